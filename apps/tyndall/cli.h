@@ -1,0 +1,16 @@
+/* The tyndall command: shared declarations of its subcommands. */
+#ifndef TYN_CLI_H
+#define TYN_CLI_H
+
+#include <stdbool.h>
+
+/* Exit statuses: 0 success, 1 runtime failure, 2 bad usage or bad input. */
+enum { TYN_EXIT_OK = 0, TYN_EXIT_FAIL = 1, TYN_EXIT_USAGE = 2 };
+
+int tyn_cmd_tables(int argc, char **argv);
+
+/* Option parsing helpers: each prints "tyndall SUB: --opt: expected ..." on failure. */
+bool tyn_cli_parse_double(const char *sub, const char *opt, const char *text, double *out);
+bool tyn_cli_parse_int(const char *sub, const char *opt, const char *text, int lo, int hi, int *out);
+
+#endif

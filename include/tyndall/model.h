@@ -1,0 +1,244 @@
+/* tyndall/model.h: the single-scattering model (phase functions, tables, integrals).
+ *
+ * Pure C17 and libm. Nothing here touches GL. This header is the manual of the model
+ * layer; docs/model-tables.md explains the table design and why it is so.
+ *
+ * Conventions
+ *   - Lengths in metres, extinction in 1/m, intensity in W/sr, radiance in W/(m^2 sr).
+ *   - Scattering angle theta: between the light's direction of travel and the direction
+ *     towards the eye; cos(theta) = 1 is forward scattering.
+ *   - A phase function p is normalised over the sphere (isotropic: 1/(4 pi));
+ *     p~ = 4 pi p is what the tables use (isotropic: 1).
+ *   - Functions that can fail return false and, when `err` is not NULL, write a message
+ *     into it. Nothing is clamped silently: invalid input is refused.
+ *   - Ownership: every init and build function copies what its desc points to and has a matching
+ *     *_release; nothing keeps pointers into caller memory.
+ */
+#ifndef TYNDALL_MODEL_H
+#define TYNDALL_MODEL_H
+
+#include <stdbool.h>
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define TYN_VERSION_STRING "0.1.0"
+
+typedef struct tyn_error { char msg[512]; } tyn_error;    /* a readable failure reason */
+
+/* ---------------------------------------------------------------------------------- */
+/* Phase functions                                                                      */
+/* ---------------------------------------------------------------------------------- */
+
+typedef enum tyn_phase_type {
+    TYN_PHASE_ISOTROPIC = 0,        /* 1/(4 pi) */
+    TYN_PHASE_HENYEY_GREENSTEIN,    /* (1-g^2) / (4 pi (1+g^2-2g cos)^1.5), g in (-1,1) */
+    TYN_PHASE_SCHLICK,              /* (1-k^2) / (4 pi (1-k cos)^2), k in (-1,1) */
+    TYN_PHASE_RAYLEIGH,             /* 3/(16 pi) (1+cos^2) */
+    TYN_PHASE_MIE_HAZY,             /* (1 + 9 ((1+cos)/2)^8) / (8 pi) */
+    TYN_PHASE_MIE_MURKY,            /* (1 + 50 ((1+cos)/2)^32) * 33 / (332 pi) */
+    TYN_PHASE_LOBES,                /* sum of w_i p_i / sum of w_i, 1..4 analytic lobes */
+    TYN_PHASE_TABULATED,            /* user samples of p(theta), theta uniform on [0, pi] */
+    TYN_PHASE_TYPE_COUNT
+} tyn_phase_type;
+
+#define TYN_PHASE_MAX_LOBES 4
+#define TYN_PHASE_MAX_SAMPLES 65536
+
+typedef struct tyn_phase_lobe {
+    tyn_phase_type type;            /* any type but LOBES and TABULATED */
+    double param;                   /* g for Henyey-Greenstein, k for Schlick, unused else */
+    double weight;                  /* > 0; weights are normalised by their sum */
+} tyn_phase_lobe;
+
+typedef struct tyn_phase_desc {
+    tyn_phase_type type;
+    double g;                       /* HENYEY_GREENSTEIN: asymmetry in (-1, 1) */
+    double k;                       /* SCHLICK: in (-1, 1) */
+    int num_lobes;                  /* LOBES: 1..4 */
+    tyn_phase_lobe lobes[TYN_PHASE_MAX_LOBES];
+    int num_samples;                /* TABULATED: >= 2 samples of p at theta_i = pi i/(n-1) */
+    const double *samples;          /* >= 0, finite, not all 0; any scale (normalised here) */
+} tyn_phase_desc;
+
+typedef struct tyn_phase {          /* a validated, normalised phase function */
+    tyn_phase_type type;
+    double g, k;
+    int num_lobes;
+    tyn_phase_lobe lobes[TYN_PHASE_MAX_LOBES];   /* weights normalised to sum 1 */
+    int num_samples;
+    double *samples;                /* TABULATED: owned copy, scaled so p integrates to 1 */
+} tyn_phase;
+
+bool tyn_phase_init(const tyn_phase_desc *desc, tyn_phase *out, tyn_error *err); /* validate + copy */
+void tyn_phase_release(tyn_phase *phase);                                         /* frees TABULATED samples */
+double tyn_phase_eval(const tyn_phase *phase, double theta);   /* p(theta) in 1/sr, theta in [0, pi] */
+double tyn_phase_eval_cos(const tyn_phase *phase, double cos_theta);             /* p from cos(theta) */
+const char *tyn_phase_type_name(tyn_phase_type type);          /* "henyey-greenstein", ... */
+bool tyn_phase_type_from_name(const char *name, tyn_phase_type *out);            /* inverse of the above */
+
+/* ---------------------------------------------------------------------------------- */
+/* Medium                                                                               */
+/* ---------------------------------------------------------------------------------- */
+
+typedef struct tyn_medium {
+    double extinction[3];           /* k_t per RGB channel, >= 0 and finite, 1/m */
+    double albedo[3];               /* Omega in [0, 1]; k_s = Omega k_t */
+    double ambient[3];              /* L_a >= 0, W/(m^2 sr): emission + multiple scattering */
+} tyn_medium;
+
+bool tyn_medium_validate(const tyn_medium *m, tyn_error *err);
+double tyn_transmittance(double extinction, double distance);  /* e^{-k d}; d = INFINITY gives 0 */
+double tyn_ambient_fog(double ambient, double extinction, double distance); /* L_a (1 - e^{-k d}) */
+
+/* ---------------------------------------------------------------------------------- */
+/* The Gamma tables (direct single scattering along a view ray)                        */
+/* ---------------------------------------------------------------------------------- */
+/*
+ * model.md's Gamma(lambda, gamma) is stored as two scaled, bounded 2D tables, chosen so
+ * that no value overflows float32 and every lookup is smooth (docs/model-tables.md):
+ *
+ *   head  H(lambda, delta) = int_0^delta      p~(th) exp(-lambda tan(th/2)) dth,
+ *         delta in (0, pi/2]: the part of the line before the foot H of the light;
+ *   tail  T(lambda, eps)   = int_0^eps p~(pi-e) exp(-lambda (cot(e/2) - cot(eps/2))) de,
+ *         eps in (0, pi/2]: the part after the foot, normalised by its own start.
+ *
+ * Stored: Hs = H (1 + lambda delta/2) / delta,  Ts = T (1 + lambda f' eps) / eps,
+ * f' = (1 + cot^2(eps/2)) / 2. Both tend to p~ at the ends of their ranges.
+ *
+ * Layout: data[layer][i][j], layer 0 = head, 1 = tail; row i (texture y) is lambda,
+ * column j (texture x) is the angle; float32, ready for a GL_R32F 2D array texture of
+ * width TYN_GAMMA_N_ANGLE, height TYN_GAMMA_N_LAMBDA, 2 layers.
+ *   lambda_i = TYN_GAMMA_LAMBDA0 sinh(i/(N_LAMBDA-1) asinh(LAMBDA_MAX/LAMBDA0))
+ *   angle_j  = TYN_GAMMA_ANGLE_MIN (pi/2/ANGLE_MIN)^(j/(N_ANGLE-1))
+ * Outside the ranges: lambda > LAMBDA_MAX uses the last row (the tables converge to p~
+ * there, error O(1/lambda)); an angle below ANGLE_MIN moves along the diagonal on which
+ * the scaled value is constant to first order (head: lambda delta fixed, tail:
+ * lambda/eps fixed), which is exact up to O(ANGLE_MIN^2).
+ * Lookups are manual bilinear filtering of texelFetch values in float32, identical in
+ * the shaders and in tyn_dss_kernel below (GPU texture filtering has 8-bit weights).
+ *
+ * A 1D table of p~(theta), TYN_PHASE_TABLE_N samples uniform on [0, pi], linear in theta,
+ * serves the short-segment quadrature (below) in shaders and here.
+ */
+#define TYN_GAMMA_N_LAMBDA 256
+#define TYN_GAMMA_N_ANGLE 256
+#define TYN_GAMMA_LAMBDA0 1e-5
+#define TYN_GAMMA_LAMBDA_MAX 1e4
+#define TYN_GAMMA_ANGLE_MIN 1e-5
+#define TYN_PHASE_TABLE_N 2048
+
+typedef struct tyn_gamma_table {
+    int n_lambda, n_angle;          /* TYN_GAMMA_N_LAMBDA, TYN_GAMMA_N_ANGLE */
+    float lambda_scale;             /* row = asinh(lambda / LAMBDA0) * lambda_scale */
+    float angle_scale;              /* column = ln(angle / ANGLE_MIN) * angle_scale */
+    float *data;                    /* 2 * n_lambda * n_angle floats, layout above */
+    int n_phase;                    /* TYN_PHASE_TABLE_N */
+    float *phase;                   /* p~(theta_j), theta_j = pi j/(n_phase-1) */
+    double build_seconds;           /* wall time of the last build */
+} tyn_gamma_table;
+
+bool tyn_gamma_build(const tyn_phase *phase, tyn_gamma_table *out, tyn_error *err);
+void tyn_gamma_release(tyn_gamma_table *tab);
+size_t tyn_gamma_bytes(const tyn_gamma_table *tab);              /* memory of data + phase */
+
+/* Bilinear lookups exactly as the shaders do them (float32). */
+float tyn_gamma_head(const tyn_gamma_table *tab, float lambda, float delta); /* Hs */
+float tyn_gamma_tail(const tyn_gamma_table *tab, float lambda, float eps);   /* Ts */
+float tyn_phase_table_eval(const tyn_gamma_table *tab, float theta);          /* p~(theta) */
+
+/* The single-scattering kernel along a ray, float32, exactly what the shaders compute:
+ *
+ *   K = int_{x0}^{x1} p~(theta(x)) e^{-k (x + r(x))} / r(x)^2 dx
+ *
+ * for a light at distance h from the ray's line whose foot is at signed distance t,
+ * r(x) = sqrt(h^2 + (x - t)^2), 0 <= x0 <= x1 (x1 = INFINITY for a ray that hits
+ * nothing). L_dss = k_s I / (4 pi) K. The segment is split at the foot; each part is the
+ * difference of two table terms, unless that difference is ill-conditioned (it cancels
+ * to less than TYN_DSS_COND_TAU of the larger term), in which case the part is
+ * integrated directly by 8-point Gauss-Legendre quadrature in the angle (or in
+ * e^{-k(x + r)} where that decays fast) with the 1D phase table. Always finite. */
+#define TYN_DSS_COND_TAU 0.125f
+float tyn_dss_kernel(const tyn_gamma_table *tab, float k, float t, float h, float x0, float x1);
+
+/* The same kernel multiplied by e^{k (x0 + r(x0))}: no underflow for large k. */
+float tyn_dss_kernel_scaled(const tyn_gamma_table *tab, float k, float t, float h, float x0, float x1);
+
+typedef struct tyn_dss_ray {
+    float origin[3];                /* eye O */
+    float dir[3];                   /* unit direction u */
+    float x0, x1;                   /* segment along the ray, 0 <= x0 <= x1 (INFINITY ok) */
+} tyn_dss_ray;
+
+/* L_dss (RGB, W/(m^2 sr)) for one point light and one ray segment, RGB medium. */
+void tyn_dss_segment(const tyn_gamma_table *tab, const float extinction[3], const float scattering[3],
+                     const float light_pos[3], const float intensity[3], const tyn_dss_ray *ray,
+                     float out_rgb[3]);
+
+/* ---------------------------------------------------------------------------------- */
+/* Surface tables (indirect single scattering onto surfaces)                           */
+/* ---------------------------------------------------------------------------------- */
+/*
+ * For a surface point P at distance l from the light, mu = k_t l:
+ *   Lambert:  L_iss = (rho_d / pi) k_s I / (4 pi l) G_d(mu, phi),
+ *             phi = angle between the normal and the direction to the light;
+ *   Phong:    L_iss = rho_s k_s I / (4 pi l) G_r(mu, phi_R),
+ *             phi_R = angle between the mirror direction of the view and the light,
+ *             with the normalised lobe (r+1)/(2 pi) cos^r around the mirror direction
+ *             (the specular BRDF as a filter of incident radiance; the lobe is not
+ *             clipped by the surface's hemisphere: that is the table's approximation).
+ * The in-scattered radiance ignores occlusion (model.md).
+ *
+ * Stored: Gs = G e^{mu} (1 + mu). Layout data[layer][i][j]: layer 0 Lambert, layers
+ * 1..TYN_PHONG_COUNT the Phong exponents 1, 2, 4, ..., 256; row i is mu, column j the
+ * angle: mu_i = MU0 sinh(i/(N_MU-1) asinh(MU_MAX/MU0)), phi_j = pi (j/(N_PHI-1))^2.
+ * mu > MU_MAX gives 0 (e^{-mu} underflows float32). Between exponents the lookup is
+ * linear in log2(r); r is clamped to [1, 256].
+ */
+#define TYN_SURF_N_MU 64
+#define TYN_SURF_N_PHI 64
+#define TYN_SURF_MU0 1e-2
+#define TYN_SURF_MU_MAX 100.0
+#define TYN_PHONG_COUNT 9
+#define TYN_SURF_LAYERS (1 + TYN_PHONG_COUNT)
+
+typedef struct tyn_surface_tables {
+    int n_mu, n_phi, n_layers;
+    float mu_scale;                 /* row = asinh(mu / MU0) * mu_scale */
+    float *data;                    /* n_layers * n_mu * n_phi floats */
+    double build_seconds;
+} tyn_surface_tables;
+
+bool tyn_surface_build(const tyn_gamma_table *gamma, tyn_surface_tables *out, tyn_error *err);
+void tyn_surface_release(tyn_surface_tables *tab);
+size_t tyn_surface_bytes(const tyn_surface_tables *tab);
+
+float tyn_surface_lambert(const tyn_surface_tables *tab, float mu, float phi);              /* G_d */
+float tyn_surface_phong(const tyn_surface_tables *tab, float exponent, float mu, float phi_r); /* G_r */
+
+/* ---------------------------------------------------------------------------------- */
+/* Double-precision references, straight from the definitions (adaptive Gauss-Kronrod) */
+/* ---------------------------------------------------------------------------------- */
+
+typedef struct tyn_quad_result {
+    double value;
+    double error;                   /* estimated absolute error */
+    int evaluations;
+    bool converged;
+} tyn_quad_result;
+
+/* K of tyn_dss_kernel by direct quadrature of p~ e^{-k(x+r)}/r^2 over [x0, x1]. */
+tyn_quad_result tyn_ref_dss_kernel(const tyn_phase *phase, double k, double t, double h,
+                                   double x0, double x1, double rel_tol);
+
+/* G_d (exponent <= 0) or G_r (exponent >= 1) from the hemisphere (lobe) integral of the
+ * in-scattered radiance, each ray integral done directly along the ray. */
+tyn_quad_result tyn_ref_surface(const tyn_phase *phase, double exponent, double mu, double phi,
+                                double rel_tol);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

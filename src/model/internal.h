@@ -1,0 +1,31 @@
+/* Private helpers shared by the model's files (tyn__ prefix). */
+#ifndef TYN_MODEL_INTERNAL_H
+#define TYN_MODEL_INTERNAL_H
+
+#include "tyndall/model.h"
+
+#include <stdarg.h>
+
+#define TYN__PI 3.14159265358979323846
+#define TYN__PI_F 3.14159265358979f
+
+void tyn__set_error(tyn_error *err, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 2, 3)))
+#endif
+    ;
+
+void *tyn__xmalloc(size_t bytes);   /* aborts with a message on out-of-memory */
+void *tyn__xcalloc(size_t n, size_t size);
+double tyn__now_seconds(void);      /* monotonic wall clock */
+
+/* Gauss-Legendre nodes and weights on [0, 1] for n = 4, 6, 8, 12. */
+const double *tyn__gl_nodes(int n);
+const double *tyn__gl_weights(int n);
+
+/* Adaptive Gauss-Kronrod (7-15) on [a, b] with a list of breakpoints. */
+typedef double (*tyn__integrand)(double x, void *ctx);
+tyn_quad_result tyn__integrate(tyn__integrand f, void *ctx, const double *points, int npoints,
+                               double rel_tol, double abs_tol, int max_intervals);
+
+#endif

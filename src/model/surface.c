@@ -1,0 +1,187 @@
+/* Surface tables: indirect single scattering onto Lambertian and Phong surfaces.
+ *
+ * With directions around the light direction (polar psi, azimuth phi), the radiance
+ * in-scattered along psi towards P depends on psi alone, and it is
+ *   k_s I / (4 pi l) E(mu, psi) / sin(psi),  E e^{mu} = sin(psi) K(mu, t=cos psi, h=sin psi)
+ * (the ray kernel of dss.c with the light at distance 1). The azimuthal integral of the
+ * BRDF lobe, W(psi, phi'), does not depend on the phase function, so a table entry is
+ * the 1D integral  G(mu, phi') = int_0^pi E(mu, psi) W(psi, phi') dpsi. */
+#include "internal.h"
+
+#include <math.h>
+#include <pthread.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define N_LOG_CELLS 16     /* psi in [1e-6, PSI_SPLIT], geometric */
+#define N_LIN_CELLS 256    /* psi in [PSI_SPLIT, pi], uniform */
+#define PSI_SPLIT 0.02
+#define N_PSI ((N_LOG_CELLS + N_LIN_CELLS) * 4)
+
+static double psi_node[N_PSI], psi_weight[N_PSI];
+static float *kernel; /* [N_PSI][SURF_LAYERS][N_PHI] */
+static pthread_once_t kernel_once = PTHREAD_ONCE_INIT;
+
+static double table_mu(int i)
+{
+    return TYN_SURF_MU0 * sinh(asinh(TYN_SURF_MU_MAX / TYN_SURF_MU0) * i / (TYN_SURF_N_MU - 1));
+}
+
+static double table_phi(int j)
+{
+    double u = (double)j / (TYN_SURF_N_PHI - 1);
+    return TYN__PI * u * u;
+}
+
+static double pow2n(double x, int log2n)
+{
+    for (int i = 0; i < log2n; i++) x *= x;
+    return x;
+}
+
+/* int_0^{2pi} max(0, a + b cos phi)^(2^e) dphi by graded composite Gauss-Legendre */
+static double lobe_azimuth(double a, double b, int e)
+{
+    if (a <= -b) return 0.0;
+    double phimax = a >= b ? TYN__PI : acos(-a / b);
+    static const double edges[] = {0.0, 1.0 / 32, 1.0 / 16, 1.0 / 8, 1.0 / 4, 1.0 / 2, 1.0};
+    const double *x = tyn__gl_nodes(12), *w = tyn__gl_weights(12);
+    double s = 0.0;
+    int panels = (e <= 2) ? 1 : 6;
+    for (int p = 0; p < panels; p++) {
+        double lo = panels == 1 ? 0.0 : edges[p] * phimax, hi = panels == 1 ? phimax : edges[p + 1] * phimax;
+        for (int q = 0; q < 12; q++) {
+            double v = a + b * cos(lo + (hi - lo) * x[q]);
+            if (v > 0.0) s += w[q] * (hi - lo) * pow2n(v, e);
+        }
+    }
+    return 2.0 * s;
+}
+
+static void build_kernel(void)
+{
+    const double *x = tyn__gl_nodes(4), *w = tyn__gl_weights(4);
+    int n = 0;
+    for (int c = 0; c < N_LOG_CELLS + N_LIN_CELLS; c++) {
+        double lo, hi;
+        if (c < N_LOG_CELLS) {
+            double l0 = log(1e-6), l1 = log(PSI_SPLIT);
+            lo = c == 0 ? 0.0 : exp(l0 + (l1 - l0) * c / N_LOG_CELLS);
+            hi = exp(l0 + (l1 - l0) * (c + 1) / N_LOG_CELLS);
+        } else {
+            int k = c - N_LOG_CELLS;
+            lo = PSI_SPLIT + (TYN__PI - PSI_SPLIT) * k / N_LIN_CELLS;
+            hi = PSI_SPLIT + (TYN__PI - PSI_SPLIT) * (k + 1) / N_LIN_CELLS;
+        }
+        for (int q = 0; q < 4; q++, n++) {
+            psi_node[n] = lo + (hi - lo) * x[q];
+            psi_weight[n] = (hi - lo) * w[q];
+        }
+    }
+    kernel = tyn__xmalloc(sizeof(float) * (size_t)N_PSI * TYN_SURF_LAYERS * TYN_SURF_N_PHI);
+    for (int k = 0; k < N_PSI; k++) {
+        double cp = cos(psi_node[k]), sp = sin(psi_node[k]);
+        for (int j = 0; j < TYN_SURF_N_PHI; j++) {
+            double phi = table_phi(j);
+            double a = cp * cos(phi), b = sp * sin(phi);
+            float *row = kernel + ((size_t)k * TYN_SURF_LAYERS) * TYN_SURF_N_PHI + j;
+            /* Lambert: clamped cosine, closed form */
+            double lam;
+            if (a >= b) lam = 2.0 * TYN__PI * a;
+            else if (a <= -b) lam = 0.0;
+            else lam = 2.0 * (a * acos(-a / b) + sqrt(b * b - a * a));
+            row[0] = (float)lam;
+            for (int e = 0; e < TYN_PHONG_COUNT; e++) {
+                double r = (double)(1 << e);
+                double peak = cos(psi_node[k] - phi); /* the largest value of a + b cos phi */
+                double v = 0.0;
+                if (peak > 0.0 && pow2n(peak, e) > 1e-12) v = (r + 1.0) / (2.0 * TYN__PI) * lobe_azimuth(a, b, e);
+                row[(size_t)(1 + e) * TYN_SURF_N_PHI] = (float)v;
+            }
+        }
+    }
+}
+
+bool tyn_surface_build(const tyn_gamma_table *gamma, tyn_surface_tables *out, tyn_error *err)
+{
+    memset(out, 0, sizeof *out);
+    if (!gamma || !gamma->data) { tyn__set_error(err, "surface tables: no gamma table"); return false; }
+    pthread_once(&kernel_once, build_kernel);
+    double t0 = tyn__now_seconds();
+    const int NM = TYN_SURF_N_MU, NP = TYN_SURF_N_PHI, NLY = TYN_SURF_LAYERS;
+    out->n_mu = NM;
+    out->n_phi = NP;
+    out->n_layers = NLY;
+    out->mu_scale = (float)((NM - 1) / asinh(TYN_SURF_MU_MAX / TYN_SURF_MU0));
+    out->data = tyn__xmalloc(sizeof(float) * (size_t)NLY * NM * NP);
+    double *acc = tyn__xmalloc(sizeof(double) * (size_t)NLY * NP);
+    for (int i = 0; i < NM; i++) {
+        double mu = table_mu(i);
+        memset(acc, 0, sizeof(double) * (size_t)NLY * NP);
+        for (int k = 0; k < N_PSI; k++) {
+            double psi = psi_node[k];
+            double e = sin(psi) * tyn_dss_kernel_scaled(gamma, (float)mu, (float)cos(psi), (float)sin(psi), 0.0f, INFINITY);
+            double we = psi_weight[k] * e;
+            const float *kr = kernel + (size_t)k * NLY * NP;
+            for (int m = 0; m < NLY * NP; m++) acc[m] += we * kr[m];
+        }
+        for (int l = 0; l < NLY; l++)
+            for (int j = 0; j < NP; j++)
+                out->data[((size_t)l * NM + i) * NP + j] = (float)(acc[(size_t)l * NP + j] * (1.0 + mu));
+    }
+    free(acc);
+    out->build_seconds = tyn__now_seconds() - t0;
+    return true;
+}
+
+void tyn_surface_release(tyn_surface_tables *tab)
+{
+    if (!tab) return;
+    free(tab->data);
+    memset(tab, 0, sizeof *tab);
+}
+
+size_t tyn_surface_bytes(const tyn_surface_tables *tab)
+{
+    return sizeof(float) * (size_t)tab->n_layers * tab->n_mu * tab->n_phi;
+}
+
+static float surf_lookup(const tyn_surface_tables *tab, int layer, float mu, float phi)
+{
+    float fr = asinhf(mu * (float)(1.0 / TYN_SURF_MU0)) * tab->mu_scale;
+    float fc = sqrtf(fmaxf(phi, 0.0f) * (1.0f / TYN__PI_F)) * (float)(tab->n_phi - 1);
+    fr = fminf(fmaxf(fr, 0.0f), (float)(tab->n_mu - 1));
+    fc = fminf(fmaxf(fc, 0.0f), (float)(tab->n_phi - 1));
+    int r0 = (int)fr, c0 = (int)fc;
+    if (r0 > tab->n_mu - 2) r0 = tab->n_mu - 2;
+    if (c0 > tab->n_phi - 2) c0 = tab->n_phi - 2;
+    float wr = fr - (float)r0, wc = fc - (float)c0;
+    const float *p = tab->data + ((size_t)layer * tab->n_mu + r0) * tab->n_phi + c0;
+    float top = p[0] + (p[1] - p[0]) * wc;
+    float bot = p[tab->n_phi] + (p[tab->n_phi + 1] - p[tab->n_phi]) * wc;
+    return top + (bot - top) * wr;
+}
+
+static float unscale(float gs, float mu)
+{
+    if (!(mu < (float)TYN_SURF_MU_MAX)) return 0.0f;
+    return gs * expf(-mu) / (1.0f + mu);
+}
+
+float tyn_surface_lambert(const tyn_surface_tables *tab, float mu, float phi)
+{
+    if (!(mu >= 0.0f)) mu = 0.0f;
+    return unscale(surf_lookup(tab, 0, mu, phi), mu);
+}
+
+float tyn_surface_phong(const tyn_surface_tables *tab, float exponent, float mu, float phi_r)
+{
+    if (!(mu >= 0.0f)) mu = 0.0f;
+    float l = log2f(fminf(fmaxf(exponent, 1.0f), 256.0f));
+    if (!(l >= 0.0f)) l = 0.0f;
+    int l0 = (int)l;
+    if (l0 > TYN_PHONG_COUNT - 2) l0 = TYN_PHONG_COUNT - 2;
+    float w = l - (float)l0;
+    float a = surf_lookup(tab, 1 + l0, mu, phi_r), b = surf_lookup(tab, 2 + l0, mu, phi_r);
+    return unscale(a + (b - a) * w, mu);
+}

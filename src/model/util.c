@@ -1,0 +1,74 @@
+/* Errors, allocation, clocks and quadrature rules for the model layer. */
+#include "internal.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+
+void tyn__set_error(tyn_error *err, const char *fmt, ...)
+{
+    if (!err) return;
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(err->msg, sizeof err->msg, fmt, ap);
+    va_end(ap);
+}
+
+void *tyn__xmalloc(size_t bytes)
+{
+    void *p = malloc(bytes ? bytes : 1);
+    if (!p) {
+        fprintf(stderr, "tyndall: out of memory allocating %zu bytes (%s:%d)\n", bytes, __FILE__, __LINE__);
+        abort();
+    }
+    return p;
+}
+
+void *tyn__xcalloc(size_t n, size_t size)
+{
+    void *p = calloc(n ? n : 1, size ? size : 1);
+    if (!p) {
+        fprintf(stderr, "tyndall: out of memory allocating %zu x %zu bytes (%s:%d)\n", n, size, __FILE__, __LINE__);
+        abort();
+    }
+    return p;
+}
+
+double tyn__now_seconds(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
+}
+
+/* Gauss-Legendre rules mapped to [0, 1]: x = (1 + xi)/2, w = w_xi/2. */
+static const double gl4_x[4] = {0.069431844202973714, 0.33000947820757187, 0.66999052179242813, 0.93056815579702623};
+static const double gl4_w[4] = {0.17392742256872687, 0.32607257743127305, 0.32607257743127305, 0.17392742256872687};
+static const double gl6_x[6] = {0.033765242898423975, 0.1693953067668677, 0.38069040695840151, 0.61930959304159849, 0.83060469323313235, 0.96623475710157603};
+static const double gl6_w[6] = {0.085662246189585248, 0.1803807865240693, 0.23395696728634563, 0.23395696728634563, 0.1803807865240693, 0.085662246189585248};
+static const double gl8_x[8] = {0.019855071751231856, 0.10166676129318658, 0.2372337950418355, 0.40828267875217511, 0.59171732124782495, 0.7627662049581645, 0.89833323870681348, 0.9801449282487682};
+static const double gl8_w[8] = {0.050614268145188088, 0.11119051722668723, 0.15685332293894369, 0.181341891689181, 0.181341891689181, 0.15685332293894369, 0.11119051722668723, 0.050614268145188088};
+static const double gl12_x[12] = {0.0092196828766403782, 0.047941371814762601, 0.11504866290284765, 0.20634102285669126, 0.31608425050090994, 0.43738329574426554, 0.5626167042557344, 0.68391574949909006, 0.79365897714330869, 0.88495133709715235, 0.95205862818523745, 0.99078031712335957};
+static const double gl12_w[12] = {0.023587668193255917, 0.053469662997659088, 0.080039164271673166, 0.10158371336153292, 0.11674626826917739, 0.12457352290670144, 0.12457352290670144, 0.11674626826917739, 0.10158371336153292, 0.080039164271673166, 0.053469662997659088, 0.023587668193255917};
+
+const double *tyn__gl_nodes(int n)
+{
+    switch (n) {
+    case 4: return gl4_x;
+    case 6: return gl6_x;
+    case 8: return gl8_x;
+    case 12: return gl12_x;
+    default: abort();
+    }
+}
+
+const double *tyn__gl_weights(int n)
+{
+    switch (n) {
+    case 4: return gl4_w;
+    case 6: return gl6_w;
+    case 8: return gl8_w;
+    case 12: return gl12_w;
+    default: abort();
+    }
+}

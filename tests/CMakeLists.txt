@@ -1,0 +1,21 @@
+pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+
+function(tyn_unit_test name)
+  add_executable(${name} ${name}.c testutil.c)
+  target_link_libraries(${name} PRIVATE tyndall PkgConfig::CMOCKA)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/src)
+  add_test(NAME ${name} COMMAND ${name})
+  set_tests_properties(${name} PROPERTIES LABELS unit
+    ENVIRONMENT "TYN_TEST_OUT=${CMAKE_BINARY_DIR}/test-out")
+endfunction()
+
+tyn_unit_test(test_quad)
+tyn_unit_test(test_phase)
+tyn_unit_test(test_medium)
+tyn_unit_test(test_dss)
+tyn_unit_test(test_extreme)
+tyn_unit_test(test_surface)
+
+# The command line: help, version, bad options, the tables demo.
+add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:tyndall_cli> ${CMAKE_BINARY_DIR}/test-out/cli)
+set_tests_properties(cli PROPERTIES LABELS cli)

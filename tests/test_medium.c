@@ -1,0 +1,57 @@
+/* The medium: validation, attenuation and the ambient fog term. */
+#include "testutil.h"
+
+#include <math.h>
+#include <string.h>
+
+static void expect_refused(tyn_medium m, const char *field)
+{
+    tyn_error err = {{0}};
+    if (tyn_medium_validate(&m, &err)) fail_msg("accepted an invalid medium (expected an error naming %s)", field);
+    if (!strstr(err.msg, field)) fail_msg("error '%s' does not name '%s'", err.msg, field);
+}
+
+static void invalid_media_are_refused_never_clamped(void **state)
+{
+    tyn_medium ok = {{0.1, 0.1, 0.1}, {0.9, 0.9, 0.9}, {0.01, 0.01, 0.01}};
+    assert_true(tyn_medium_validate(&ok, NULL));
+    tyn_medium m = ok;
+    m.extinction[1] = -0.1;
+    expect_refused(m, "medium.extinction");
+    m = ok;
+    m.extinction[0] = NAN;
+    expect_refused(m, "medium.extinction");
+    m = ok;
+    m.extinction[2] = INFINITY;
+    expect_refused(m, "medium.extinction");
+    m = ok;
+    m.albedo[0] = 1.01;
+    expect_refused(m, "medium.albedo");
+    m = ok;
+    m.albedo[2] = -0.01;
+    expect_refused(m, "medium.albedo");
+    m = ok;
+    m.ambient[1] = NAN;
+    expect_refused(m, "medium.ambient");
+}
+
+static void attenuation_and_ambient_follow_model_md(void **state)
+{
+    assert_true(fabs(tyn_transmittance(0.5, 2.0) - exp(-1.0)) < 1e-15);
+    assert_true(tyn_transmittance(0.5, INFINITY) == 0.0);
+    assert_true(tyn_transmittance(0.0, INFINITY) == 1.0);
+    /* L_a (1 - e^{-k d}), not the paper's misprinted L_a e^{-k d} */
+    assert_true(fabs(tyn_ambient_fog(2.0, 0.5, 2.0) - 2.0 * (1.0 - exp(-1.0))) < 1e-15);
+    assert_true(tyn_ambient_fog(2.0, 0.5, INFINITY) == 2.0);
+    assert_true(tyn_ambient_fog(2.0, 0.0, INFINITY) == 0.0);
+    assert_true(fabs(tyn_ambient_fog(1.0, 1e-12, 1.0) - 1e-12) < 1e-24); /* no cancellation */
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(invalid_media_are_refused_never_clamped),
+        cmocka_unit_test(attenuation_and_ambient_follow_model_md),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
