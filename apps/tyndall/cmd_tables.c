@@ -163,24 +163,36 @@ int tyn_cmd_tables(int argc, char **argv)
            tyn_surface_bytes(&st) / 1024.0, st.build_seconds * 1e3);
     printf("all tables          %.1f KiB\n", (tyn_gamma_bytes(&gt) + tyn_surface_bytes(&st)) / 1024.0);
 
-    /* DSS error: random whole rays, lambda 1e-4..100, light before/beside/behind the eye */
+    /* DSS error: random whole rays, lambda 1e-4..100, light before/beside/behind the eye.
+     * Relative error where the value is at least 1e-6 of the largest, absolute error as
+     * a fraction of the largest elsewhere (as the test suite measures it). */
+    double *ref = malloc(sizeof(double) * (size_t)nrays), *got = malloc(sizeof(double) * (size_t)nrays);
     double *rel = malloc(sizeof(double) * (size_t)nrays);
     unsigned long long seed = 0x7ab1e5ULL;
-    int n = 0;
-    for (int i = 0; i < nrays && rel; i++) {
+    double largest = 0.0;
+    for (int i = 0; i < nrays && ref && got && rel; i++) {
         double lam = exp(log(1e-4) + urand(&seed) * log(1e6)), h = exp(log(1e-3) + urand(&seed) * log(1e4));
         double t = h * (urand(&seed) * 200.0 - 100.0);
         double x1 = urand(&seed) < 0.3 ? INFINITY : h * exp(log(1e-2) + urand(&seed) * log(1e4));
         float kf = (float)(lam / h), tf = (float)t, hf = (float)h, x1f = (float)x1;
-        double ref = tyn_ref_dss_kernel(&ph, kf, tf, hf, 0.0, x1f, 1e-9).value;
-        double got = tyn_dss_kernel(&gt, kf, tf, hf, 0.0f, x1f);
-        if (ref > 1e-300) rel[n++] = fabs(got - ref) / ref;
+        ref[i] = tyn_ref_dss_kernel(&ph, kf, tf, hf, 0.0, x1f, 1e-9).value;
+        got[i] = tyn_dss_kernel(&gt, kf, tf, hf, 0.0f, x1f);
+        largest = fmax(largest, ref[i]);
+    }
+    int n = 0;
+    double small_abs = 0.0;
+    for (int i = 0; i < nrays && ref && got && rel; i++) {
+        if (ref[i] >= 1e-6 * largest) rel[n++] = fabs(got[i] - ref[i]) / ref[i];
+        else small_abs = fmax(small_abs, fabs(got[i] - ref[i]) / largest);
     }
     if (n > 0) {
         qsort(rel, (size_t)n, sizeof *rel, cmp_d);
-        printf("L_dss error         %d rays vs quadrature: max %.3e, 99th percentile %.3e, median %.3e\n", n,
-               rel[n - 1], rel[(size_t)(0.99 * (n - 1))], rel[n / 2]);
+        printf("L_dss error         %d rays vs quadrature: max %.3e, 99th percentile %.3e, median %.3e\n"
+               "                    (%d rays below 1e-6 of the largest value: abs error <= %.2e of it)\n",
+               n, rel[n - 1], rel[(size_t)(0.99 * (n - 1))], rel[n / 2], nrays - n, small_abs);
     }
+    free(ref);
+    free(got);
     free(rel);
 
     /* surface error at a few points per layer */
@@ -189,10 +201,10 @@ int tyn_cmd_tables(int argc, char **argv)
         for (int p = 0; p < npoints; p++) {
             double mu = 0.05 + 4.0 * p / npoints, phi = 0.1 + 2.9 * (p + 0.5) / npoints;
             double r = l == 0 ? 0.0 : (double)(1 << (l - 1));
-            double ref = tyn_ref_surface(&ph, r, mu, phi, 1e-6).value;
-            double got = l == 0 ? tyn_surface_lambert(&st, (float)mu, (float)phi)
+            double sref = tyn_ref_surface(&ph, r, mu, phi, 1e-6).value;
+            double sgot = l == 0 ? tyn_surface_lambert(&st, (float)mu, (float)phi)
                                 : tyn_surface_phong(&st, (float)r, (float)mu, (float)phi);
-            if (ref > 1e-12) worst = fmax(worst, fabs(got - ref) / ref);
+            if (sref > 1e-12) worst = fmax(worst, fabs(sgot - sref) / sref);
         }
         if (l == 0) printf("surface error       Lambert max %.3e", worst);
         else printf("%s Phong %d max %.3e", l == 1 ? "\n                   " : ",", 1 << (l - 1), worst);

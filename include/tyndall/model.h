@@ -112,7 +112,9 @@ double tyn_ambient_fog(double ambient, double extinction, double distance); /* L
  * column j (texture x) is the angle; float32, ready for a GL_R32F 2D array texture of
  * width TYN_GAMMA_N_ANGLE, height TYN_GAMMA_N_LAMBDA, 2 layers.
  *   lambda_i = TYN_GAMMA_LAMBDA0 sinh(i/(N_LAMBDA-1) asinh(LAMBDA_MAX/LAMBDA0))
- *   angle_j  = TYN_GAMMA_ANGLE_MIN (pi/2/ANGLE_MIN)^(j/(N_ANGLE-1))
+ *   angle_j solves ln(angle_j/ANGLE_MIN) + KAPPA angle_j = j/(N_ANGLE-1) (ln(pi/2/ANGLE_MIN) + KAPPA pi/2):
+ *   logarithmic near 0 (where the tables vary on the scale of the angle itself),
+ *   nearly uniform towards pi/2
  * Outside the ranges: lambda > LAMBDA_MAX uses the last row (the tables converge to p~
  * there, error O(1/lambda)); an angle below ANGLE_MIN moves along the diagonal on which
  * the scaled value is constant to first order (head: lambda delta fixed, tail:
@@ -128,12 +130,13 @@ double tyn_ambient_fog(double ambient, double extinction, double distance); /* L
 #define TYN_GAMMA_LAMBDA0 1e-5
 #define TYN_GAMMA_LAMBDA_MAX 1e4
 #define TYN_GAMMA_ANGLE_MIN 1e-5
+#define TYN_GAMMA_ANGLE_KAPPA 4.0
 #define TYN_PHASE_TABLE_N 2048
 
 typedef struct tyn_gamma_table {
     int n_lambda, n_angle;          /* TYN_GAMMA_N_LAMBDA, TYN_GAMMA_N_ANGLE */
     float lambda_scale;             /* row = asinh(lambda / LAMBDA0) * lambda_scale */
-    float angle_scale;              /* column = ln(angle / ANGLE_MIN) * angle_scale */
+    float angle_scale;              /* column = (ln(angle / ANGLE_MIN) + KAPPA angle) * angle_scale */
     float *data;                    /* 2 * n_lambda * n_angle floats, layout above */
     int n_phase;                    /* TYN_PHASE_TABLE_N */
     float *phase;                   /* p~(theta_j), theta_j = pi j/(n_phase-1) */
@@ -160,7 +163,7 @@ float tyn_phase_table_eval(const tyn_gamma_table *tab, float theta);          /*
  * to less than TYN_DSS_COND_TAU of the larger term), in which case the part is
  * integrated directly by 8-point Gauss-Legendre quadrature in the angle (or in
  * e^{-k(x + r)} where that decays fast) with the 1D phase table. Always finite. */
-#define TYN_DSS_COND_TAU 0.125f
+#define TYN_DSS_COND_TAU 0.0625f
 float tyn_dss_kernel(const tyn_gamma_table *tab, float k, float t, float h, float x0, float x1);
 
 /* The same kernel multiplied by e^{k (x0 + r(x0))}: no underflow for large k. */

@@ -27,6 +27,14 @@ static float atan_over(float h, float q)
     return atan2f(h, q) / h;
 }
 
+/* |atan2(h, qa) - atan2(h, qb)| / h for qa, qb >= 0 (same side of the foot) with
+ * |qa - qb| = dx, without the cancellation of subtracting the two angles */
+static float angle_span_over_h(float h, float qa, float qb, float dx)
+{
+    float den = h * h + qa * qb;
+    return atan_over(h * dx, den) * dx;
+}
+
 /* Quadrature over a part before the foot, relative to e^{-k (xa + ra)}. */
 static float quad_head(const tyn_gamma_table *tab, float k, float t, float h, float xa, float xb)
 {
@@ -44,7 +52,7 @@ static float quad_head(const tyn_gamma_table *tab, float k, float t, float h, fl
             float de = lam * sinf(0.5f * (th - th_a)) / (ca * cosf(0.5f * th));
             s += gl8_w[q] * tyn_phase_table_eval(tab, th) * expf(-de);
         }
-        return s * (atan_over(h, qb) - atan_over(h, qa));
+        return s * angle_span_over_h(h, qa, qb, xb - xa);
     }
     float wb = expf(-e), m0 = lam * ta;
     for (int q = 0; q < 8; q++) {
@@ -72,7 +80,7 @@ static float quad_tail(const tyn_gamma_table *tab, float k, float t, float h, fl
             float de = k * hs * sinf(0.5f * (ea - ep)) / sinf(0.5f * ep);
             s += gl8_w[q] * tyn_phase_table_eval(tab, TYN__PI_F - ep) * expf(-de);
         }
-        return s * (atan_over(h, qa) - atan_over(h, qb));
+        return s * angle_span_over_h(h, qa, qb, xb - xa);
     }
     float wb = expf(-e), m0 = k * (ra + qa);              /* lam cot(eps/2) at the start */
     for (int q = 0; q < 8; q++) {

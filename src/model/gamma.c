@@ -3,6 +3,7 @@
 #include "internal.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -53,12 +54,32 @@ static double table_lambda(int i)
     return TYN_GAMMA_LAMBDA0 * sinh(A * i / (TYN_GAMMA_N_LAMBDA - 1));
 }
 
-static double table_angle(int j)
+/* column coordinate of an angle: logarithmic near 0, nearly uniform towards pi/2 */
+static double angle_map(double a) { return log(a / TYN_GAMMA_ANGLE_MIN) + TYN_GAMMA_ANGLE_KAPPA * a; }
+
+static double solve_angle(int j)
 {
-    double B = log(0.5 * TYN__PI / TYN_GAMMA_ANGLE_MIN);
     if (j == TYN_GAMMA_N_ANGLE - 1) return 0.5 * TYN__PI;
-    return TYN_GAMMA_ANGLE_MIN * exp(B * j / (TYN_GAMMA_N_ANGLE - 1));
+    double c = angle_map(0.5 * TYN__PI) * j / (TYN_GAMMA_N_ANGLE - 1);
+    double a = TYN_GAMMA_ANGLE_MIN * exp(c); /* Newton on log(a) from the kappa = 0 guess */
+    for (int it = 0; it < 100; it++) {
+        double la = log(a), f = angle_map(a) - c, d = 1.0 + TYN_GAMMA_ANGLE_KAPPA * a;
+        double nla = la - f / d;
+        a = exp(nla);
+        if (fabs(nla - la) < 1e-15) break;
+    }
+    return a;
 }
+
+static double angles[TYN_GAMMA_N_ANGLE];
+static pthread_once_t angles_once = PTHREAD_ONCE_INIT;
+
+static void solve_angles(void)
+{
+    for (int j = 0; j < TYN_GAMMA_N_ANGLE; j++) angles[j] = solve_angle(j);
+}
+
+static double table_angle(int j) { return angles[j]; }
 
 /* Nodes of cell [a_{j-1}, a_j] in u = ln(angle) for an n-point rule.
  * head: val = tan(node/2), p = p~(node); tail: val = cot(node/2) - cot(a_j/2), p = p~(pi - node). */
@@ -175,11 +196,12 @@ bool tyn_gamma_build(const tyn_phase *phase, tyn_gamma_table *out, tyn_error *er
     memset(out, 0, sizeof *out);
     if (!phase) { tyn__set_error(err, "gamma table: no phase function"); return false; }
     double t0 = tyn__now_seconds();
+    pthread_once(&angles_once, solve_angles);
     const int NL = TYN_GAMMA_N_LAMBDA, NA = TYN_GAMMA_N_ANGLE;
     out->n_lambda = NL;
     out->n_angle = NA;
     out->lambda_scale = (float)((NL - 1) / asinh(TYN_GAMMA_LAMBDA_MAX / TYN_GAMMA_LAMBDA0));
-    out->angle_scale = (float)((NA - 1) / log(0.5 * TYN__PI / TYN_GAMMA_ANGLE_MIN));
+    out->angle_scale = (float)((NA - 1) / angle_map(0.5 * TYN__PI));
     out->data = tyn__xmalloc(sizeof(float) * 2 * (size_t)NL * NA);
     build_head(phase, out->data);
     build_tail(phase, out->data + (size_t)NL * NA);
@@ -215,18 +237,51 @@ size_t tyn_gamma_bytes(const tyn_gamma_table *tab)
 /* float32 lookups: what the shaders do, operation for operation                        */
 /* ---------------------------------------------------------------------------------- */
 
-static float bilinear(const float *layer, int nrow, int ncol, float fr, float fc)
+/* Catmull-Rom weights for the four samples around a fractional position w in [0, 1). */
+static void catmull_rom(float w, float out[4])
+{
+    float w2 = w * w, w3 = w2 * w;
+    out[0] = 0.5f * (-w3 + 2.0f * w2 - w);
+    out[1] = 0.5f * (3.0f * w3 - 5.0f * w2 + 2.0f);
+    out[2] = 0.5f * (-3.0f * w3 + 4.0f * w2 + w);
+    out[3] = 0.5f * (w3 - w2);
+}
+
+/* Table lookup: cubic (Catmull-Rom) along both axes from 4 x 4 texelFetch values.
+ * Past an edge the missing sample is extrapolated linearly (2 f[0] - f[1]), which keeps
+ * the interpolant third-order there too; the result is clamped at 0 (tables are >= 0). */
+static float fetch_row(const float *layer, int ncol, int r, const float wc[4], int c0)
+{
+    const float *row = layer + (size_t)r * ncol;
+    float v[4];
+    for (int j = 0; j < 4; j++) {
+        int c = c0 - 1 + j;
+        if (c < 0) v[j] = 2.0f * row[0] - row[1];
+        else if (c > ncol - 1) v[j] = 2.0f * row[ncol - 1] - row[ncol - 2];
+        else v[j] = row[c];
+    }
+    return v[0] * wc[0] + v[1] * wc[1] + v[2] * wc[2] + v[3] * wc[3];
+}
+
+static float table_lookup(const float *layer, int nrow, int ncol, float fr, float fc)
 {
     fr = fminf(fmaxf(fr, 0.0f), (float)(nrow - 1));
     fc = fminf(fmaxf(fc, 0.0f), (float)(ncol - 1));
     int r0 = (int)fr, c0 = (int)fc;
     if (r0 > nrow - 2) r0 = nrow - 2;
     if (c0 > ncol - 2) c0 = ncol - 2;
-    float wr = fr - (float)r0, wc = fc - (float)c0;
-    const float *p = layer + (size_t)r0 * ncol + c0;
-    float top = p[0] + (p[1] - p[0]) * wc;
-    float bot = p[ncol] + (p[ncol + 1] - p[ncol]) * wc;
-    return top + (bot - top) * wr;
+    float wr[4], wc[4];
+    catmull_rom(fr - (float)r0, wr);
+    catmull_rom(fc - (float)c0, wc);
+    float v[4];
+    for (int i = 0; i < 4; i++) {
+        int r = r0 - 1 + i;
+        if (r >= 0 && r <= nrow - 1) v[i] = fetch_row(layer, ncol, r, wc, c0);
+    }
+    if (r0 == 0) v[0] = 2.0f * v[1] - v[2];
+    if (r0 + 2 > nrow - 1) v[3] = 2.0f * v[2] - v[1];
+    float sum = v[0] * wr[0] + v[1] * wr[1] + v[2] * wr[2] + v[3] * wr[3];
+    return fmaxf(sum, 0.0f);
 }
 
 static float lambda_coord(const tyn_gamma_table *tab, float lambda)
@@ -236,21 +291,21 @@ static float lambda_coord(const tyn_gamma_table *tab, float lambda)
 
 static float angle_coord(const tyn_gamma_table *tab, float a)
 {
-    return logf(a * (float)(1.0 / TYN_GAMMA_ANGLE_MIN)) * tab->angle_scale;
+    return (logf(a * (float)(1.0 / TYN_GAMMA_ANGLE_MIN)) + (float)TYN_GAMMA_ANGLE_KAPPA * a) * tab->angle_scale;
 }
 
 float tyn_gamma_head(const tyn_gamma_table *tab, float lambda, float delta)
 {
     const float amin = (float)TYN_GAMMA_ANGLE_MIN;
     if (delta < amin) { lambda *= delta / amin; delta = amin; } /* lambda delta is the invariant */
-    return bilinear(tab->data, tab->n_lambda, tab->n_angle, lambda_coord(tab, lambda), angle_coord(tab, delta));
+    return table_lookup(tab->data, tab->n_lambda, tab->n_angle, lambda_coord(tab, lambda), angle_coord(tab, delta));
 }
 
 float tyn_gamma_tail(const tyn_gamma_table *tab, float lambda, float eps)
 {
     const float amin = (float)TYN_GAMMA_ANGLE_MIN;
     if (eps < amin) { lambda *= amin / fmaxf(eps, 1e-37f); eps = amin; } /* lambda / eps is the invariant */
-    return bilinear(tab->data + (size_t)tab->n_lambda * tab->n_angle, tab->n_lambda, tab->n_angle,
+    return table_lookup(tab->data + (size_t)tab->n_lambda * tab->n_angle, tab->n_lambda, tab->n_angle,
                     lambda_coord(tab, lambda), angle_coord(tab, eps));
 }
 
