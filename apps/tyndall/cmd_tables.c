@@ -17,9 +17,10 @@ static void help(FILE *f)
             "usage: tyndall tables [-o DIR] [--phase TYPE] [--g G] [--k K] [--rays N] [--surface-points N]\n"
             "\n"
             "Builds the Gamma tables (direct single scattering) and the surface tables\n"
-            "(indirect single scattering, Lambert and Phong 1..256) for one phase function,\n"
-            "writes them as heat maps (log scale) and prints their size, build time and the\n"
-            "error of the float32 table path against double-precision quadrature.\n"
+            "(indirect single scattering, Lambert and Phong r = 1, 1.41, 2, ..., 256) for one\n"
+            "phase function, writes them as heat maps (log scale) and prints their size,\n"
+            "build time and the error of the float32 table path against double-precision\n"
+            "quadrature.\n"
             "\n"
             "  -o, --output DIR      where the PNG files go (default out/tables)\n"
             "  --phase TYPE          isotropic, henyey-greenstein (default), schlick, rayleigh,\n"
@@ -30,7 +31,8 @@ static void help(FILE *f)
             "  --surface-points N    surface table points checked per layer (default 6)\n"
             "\n"
             "Files: DIR/gamma.png (head | tail; rows lambda, columns angle),\n"
-            "       DIR/surface.png (Lambert, then Phong 1, 2, ..., 256; rows mu, columns angle).\n");
+            "       DIR/surface.png (Lambert, then Phong r = 2^(e/2), e = 0..16; rows mu,\n"
+            "       columns angle).\n");
 }
 
 static bool make_dir(const char *dir)
@@ -145,9 +147,9 @@ int tyn_cmd_tables(int argc, char **argv)
         tyn_image_release(&img);
     }
     const int zoom = 3, cell = st.n_phi * zoom + 4;
-    if (tyn_image_alloc(&img, 5 * cell, 2 * (st.n_mu * zoom + 4), &err)) {
+    if (tyn_image_alloc(&img, 6 * cell, 3 * (st.n_mu * zoom + 4), &err)) {
         for (int l = 0; l < st.n_layers; l++)
-            paint_layer(&img, (l % 5) * cell, (l / 5) * (st.n_mu * zoom + 4), st.data + (size_t)l * st.n_mu * st.n_phi,
+            paint_layer(&img, (l % 6) * cell, (l / 6) * (st.n_mu * zoom + 4), st.data + (size_t)l * st.n_mu * st.n_phi,
                         st.n_mu, st.n_phi, zoom);
         snprintf(path, sizeof path, "%s/surface.png", outdir);
         if (!tyn_image_write_png(&img, path, 1.0f, &err)) { fprintf(stderr, "tyndall tables: %s\n", err.msg); rc = TYN_EXIT_FAIL; }
@@ -200,14 +202,14 @@ int tyn_cmd_tables(int argc, char **argv)
         double worst = 0.0;
         for (int p = 0; p < npoints; p++) {
             double mu = 0.05 + 4.0 * p / npoints, phi = 0.1 + 2.9 * (p + 0.5) / npoints;
-            double r = l == 0 ? 0.0 : (double)(1 << (l - 1));
+            double r = l == 0 ? 0.0 : pow(2.0, 0.5 * (l - 1));
             double sref = tyn_ref_surface(&ph, r, mu, phi, 1e-6).value;
             double sgot = l == 0 ? tyn_surface_lambert(&st, (float)mu, (float)phi)
                                 : tyn_surface_phong(&st, (float)r, (float)mu, (float)phi);
             if (sref > 1e-12) worst = fmax(worst, fabs(sgot - sref) / sref);
         }
-        if (l == 0) printf("surface error       Lambert max %.3e", worst);
-        else printf("%s Phong %d max %.3e", l == 1 ? "\n                   " : ",", 1 << (l - 1), worst);
+        if (l == 0) printf("surface error       Lambert max %.3e\n                    Phong", worst);
+        else printf("%s r=%g %.2e", (l - 1) % 6 == 5 ? "\n                         " : "", pow(2.0, 0.5 * (l - 1)), worst);
     }
     if (npoints > 0) printf("  (%d points each)\n", npoints);
     printf("heat maps           %s/gamma.png, %s/surface.png\n", outdir, outdir);

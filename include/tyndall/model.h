@@ -195,16 +195,18 @@ void tyn_dss_segment(const tyn_gamma_table *tab, const float extinction[3], cons
  * The in-scattered radiance ignores occlusion (model.md).
  *
  * Stored: Gs = G e^{mu} (1 + mu). Layout data[layer][i][j]: layer 0 Lambert, layers
- * 1..TYN_PHONG_COUNT the Phong exponents 1, 2, 4, ..., 256; row i is mu, column j the
+ * 1..TYN_PHONG_COUNT the Phong exponents r = 2^(e/2), e = 0..16 (1, 1.41, 2, ..., 256);
+ * row i is mu, column j the
  * angle: mu_i = MU0 sinh(i/(N_MU-1) asinh(MU_MAX/MU0)), phi_j = pi (j/(N_PHI-1))^2.
  * mu > MU_MAX gives 0 (e^{-mu} underflows float32). Between exponents the lookup is
- * linear in log2(r); r is clamped to [1, 256].
+ * cubic (Catmull-Rom) in log2(r) across four layers; r is clamped to [1, 256].
+ * Lookups are bicubic (Catmull-Rom) in (mu, phi), like the Gamma tables.
  */
-#define TYN_SURF_N_MU 64
-#define TYN_SURF_N_PHI 64
+#define TYN_SURF_N_MU 48
+#define TYN_SURF_N_PHI 128
 #define TYN_SURF_MU0 1e-2
 #define TYN_SURF_MU_MAX 100.0
-#define TYN_PHONG_COUNT 9
+#define TYN_PHONG_COUNT 17
 #define TYN_SURF_LAYERS (1 + TYN_PHONG_COUNT)
 
 typedef struct tyn_surface_tables {

@@ -237,53 +237,6 @@ size_t tyn_gamma_bytes(const tyn_gamma_table *tab)
 /* float32 lookups: what the shaders do, operation for operation                        */
 /* ---------------------------------------------------------------------------------- */
 
-/* Catmull-Rom weights for the four samples around a fractional position w in [0, 1). */
-static void catmull_rom(float w, float out[4])
-{
-    float w2 = w * w, w3 = w2 * w;
-    out[0] = 0.5f * (-w3 + 2.0f * w2 - w);
-    out[1] = 0.5f * (3.0f * w3 - 5.0f * w2 + 2.0f);
-    out[2] = 0.5f * (-3.0f * w3 + 4.0f * w2 + w);
-    out[3] = 0.5f * (w3 - w2);
-}
-
-/* Table lookup: cubic (Catmull-Rom) along both axes from 4 x 4 texelFetch values.
- * Past an edge the missing sample is extrapolated linearly (2 f[0] - f[1]), which keeps
- * the interpolant third-order there too; the result is clamped at 0 (tables are >= 0). */
-static float fetch_row(const float *layer, int ncol, int r, const float wc[4], int c0)
-{
-    const float *row = layer + (size_t)r * ncol;
-    float v[4];
-    for (int j = 0; j < 4; j++) {
-        int c = c0 - 1 + j;
-        if (c < 0) v[j] = 2.0f * row[0] - row[1];
-        else if (c > ncol - 1) v[j] = 2.0f * row[ncol - 1] - row[ncol - 2];
-        else v[j] = row[c];
-    }
-    return v[0] * wc[0] + v[1] * wc[1] + v[2] * wc[2] + v[3] * wc[3];
-}
-
-static float table_lookup(const float *layer, int nrow, int ncol, float fr, float fc)
-{
-    fr = fminf(fmaxf(fr, 0.0f), (float)(nrow - 1));
-    fc = fminf(fmaxf(fc, 0.0f), (float)(ncol - 1));
-    int r0 = (int)fr, c0 = (int)fc;
-    if (r0 > nrow - 2) r0 = nrow - 2;
-    if (c0 > ncol - 2) c0 = ncol - 2;
-    float wr[4], wc[4];
-    catmull_rom(fr - (float)r0, wr);
-    catmull_rom(fc - (float)c0, wc);
-    float v[4];
-    for (int i = 0; i < 4; i++) {
-        int r = r0 - 1 + i;
-        if (r >= 0 && r <= nrow - 1) v[i] = fetch_row(layer, ncol, r, wc, c0);
-    }
-    if (r0 == 0) v[0] = 2.0f * v[1] - v[2];
-    if (r0 + 2 > nrow - 1) v[3] = 2.0f * v[2] - v[1];
-    float sum = v[0] * wr[0] + v[1] * wr[1] + v[2] * wr[2] + v[3] * wr[3];
-    return fmaxf(sum, 0.0f);
-}
-
 static float lambda_coord(const tyn_gamma_table *tab, float lambda)
 {
     return asinhf(lambda * (float)(1.0 / TYN_GAMMA_LAMBDA0)) * tab->lambda_scale;
@@ -298,14 +251,14 @@ float tyn_gamma_head(const tyn_gamma_table *tab, float lambda, float delta)
 {
     const float amin = (float)TYN_GAMMA_ANGLE_MIN;
     if (delta < amin) { lambda *= delta / amin; delta = amin; } /* lambda delta is the invariant */
-    return table_lookup(tab->data, tab->n_lambda, tab->n_angle, lambda_coord(tab, lambda), angle_coord(tab, delta));
+    return tyn__table_cubic(tab->data, tab->n_lambda, tab->n_angle, lambda_coord(tab, lambda), angle_coord(tab, delta));
 }
 
 float tyn_gamma_tail(const tyn_gamma_table *tab, float lambda, float eps)
 {
     const float amin = (float)TYN_GAMMA_ANGLE_MIN;
     if (eps < amin) { lambda *= amin / fmaxf(eps, 1e-37f); eps = amin; } /* lambda / eps is the invariant */
-    return table_lookup(tab->data + (size_t)tab->n_lambda * tab->n_angle, tab->n_lambda, tab->n_angle,
+    return tyn__table_cubic(tab->data + (size_t)tab->n_lambda * tab->n_angle, tab->n_lambda, tab->n_angle,
                     lambda_coord(tab, lambda), angle_coord(tab, eps));
 }
 

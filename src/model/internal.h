@@ -28,4 +28,10 @@ typedef double (*tyn__integrand)(double x, void *ctx);
 tyn_quad_result tyn__integrate(tyn__integrand f, void *ctx, const double *points, int npoints,
                                double rel_tol, double abs_tol, int max_intervals);
 
+/* Catmull-Rom weights of the 4 samples around a fractional position w in [0, 1). */
+void tyn__catmull_rom(float w, float out[4]);
+/* Bicubic (Catmull-Rom) lookup of a row-major nrow x ncol float layer at fractional
+ * (row, column), from 4 x 4 samples with linear ghost samples past the edges; >= 0. */
+float tyn__table_cubic(const float *layer, int nrow, int ncol, float fr, float fc);
+
 #endif

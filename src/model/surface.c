@@ -33,26 +33,23 @@ static double table_phi(int j)
     return TYN__PI * u * u;
 }
 
-static double pow2n(double x, int log2n)
-{
-    for (int i = 0; i < log2n; i++) x *= x;
-    return x;
-}
+/* the Phong exponent of layer 1 + e */
+static double layer_exponent(int e) { return pow(2.0, 0.5 * e); }
 
-/* int_0^{2pi} max(0, a + b cos phi)^(2^e) dphi by graded composite Gauss-Legendre */
-static double lobe_azimuth(double a, double b, int e)
+/* int_0^{2pi} max(0, a + b cos phi)^r dphi by graded composite Gauss-Legendre */
+static double lobe_azimuth(double a, double b, double r)
 {
     if (a <= -b) return 0.0;
     double phimax = a >= b ? TYN__PI : acos(-a / b);
     static const double edges[] = {0.0, 1.0 / 32, 1.0 / 16, 1.0 / 8, 1.0 / 4, 1.0 / 2, 1.0};
     const double *x = tyn__gl_nodes(12), *w = tyn__gl_weights(12);
     double s = 0.0;
-    int panels = (e <= 2) ? 1 : 6;
+    int panels = (r <= 4.0) ? 1 : 6;
     for (int p = 0; p < panels; p++) {
         double lo = panels == 1 ? 0.0 : edges[p] * phimax, hi = panels == 1 ? phimax : edges[p + 1] * phimax;
         for (int q = 0; q < 12; q++) {
             double v = a + b * cos(lo + (hi - lo) * x[q]);
-            if (v > 0.0) s += w[q] * (hi - lo) * pow2n(v, e);
+            if (v > 0.0) s += w[q] * (hi - lo) * pow(v, r);
         }
     }
     return 2.0 * s;
@@ -92,10 +89,10 @@ static void build_kernel(void)
             else lam = 2.0 * (a * acos(-a / b) + sqrt(b * b - a * a));
             row[0] = (float)lam;
             for (int e = 0; e < TYN_PHONG_COUNT; e++) {
-                double r = (double)(1 << e);
+                double r = layer_exponent(e);
                 double peak = cos(psi_node[k] - phi); /* the largest value of a + b cos phi */
                 double v = 0.0;
-                if (peak > 0.0 && pow2n(peak, e) > 1e-12) v = (r + 1.0) / (2.0 * TYN__PI) * lobe_azimuth(a, b, e);
+                if (peak > 0.0 && pow(peak, r) > 1e-12) v = (r + 1.0) / (2.0 * TYN__PI) * lobe_azimuth(a, b, r);
                 row[(size_t)(1 + e) * TYN_SURF_N_PHI] = (float)v;
             }
         }
@@ -150,16 +147,7 @@ static float surf_lookup(const tyn_surface_tables *tab, int layer, float mu, flo
 {
     float fr = asinhf(mu * (float)(1.0 / TYN_SURF_MU0)) * tab->mu_scale;
     float fc = sqrtf(fmaxf(phi, 0.0f) * (1.0f / TYN__PI_F)) * (float)(tab->n_phi - 1);
-    fr = fminf(fmaxf(fr, 0.0f), (float)(tab->n_mu - 1));
-    fc = fminf(fmaxf(fc, 0.0f), (float)(tab->n_phi - 1));
-    int r0 = (int)fr, c0 = (int)fc;
-    if (r0 > tab->n_mu - 2) r0 = tab->n_mu - 2;
-    if (c0 > tab->n_phi - 2) c0 = tab->n_phi - 2;
-    float wr = fr - (float)r0, wc = fc - (float)c0;
-    const float *p = tab->data + ((size_t)layer * tab->n_mu + r0) * tab->n_phi + c0;
-    float top = p[0] + (p[1] - p[0]) * wc;
-    float bot = p[tab->n_phi] + (p[tab->n_phi + 1] - p[tab->n_phi]) * wc;
-    return top + (bot - top) * wr;
+    return tyn__table_cubic(tab->data + (size_t)layer * tab->n_mu * tab->n_phi, tab->n_mu, tab->n_phi, fr, fc);
 }
 
 static float unscale(float gs, float mu)
@@ -177,11 +165,20 @@ float tyn_surface_lambert(const tyn_surface_tables *tab, float mu, float phi)
 float tyn_surface_phong(const tyn_surface_tables *tab, float exponent, float mu, float phi_r)
 {
     if (!(mu >= 0.0f)) mu = 0.0f;
-    float l = log2f(fminf(fmaxf(exponent, 1.0f), 256.0f));
+    float l = 2.0f * log2f(fminf(fmaxf(exponent, 1.0f), 256.0f)); /* layers at r = 2^(e/2) */
     if (!(l >= 0.0f)) l = 0.0f;
     int l0 = (int)l;
     if (l0 > TYN_PHONG_COUNT - 2) l0 = TYN_PHONG_COUNT - 2;
-    float w = l - (float)l0;
-    float a = surf_lookup(tab, 1 + l0, mu, phi_r), b = surf_lookup(tab, 2 + l0, mu, phi_r);
-    return unscale(a + (b - a) * w, mu);
+    float cr[4];
+    tyn__catmull_rom(l - (float)l0, cr);
+    /* Catmull-Rom across the exponent layers, linear ghost layers past the ends */
+    float v[4];
+    for (int i = 0; i < 4; i++) {
+        int e = l0 - 1 + i;
+        if (e >= 0 && e < TYN_PHONG_COUNT) v[i] = surf_lookup(tab, 1 + e, mu, phi_r);
+    }
+    if (l0 == 0) v[0] = 2.0f * v[1] - v[2];
+    if (l0 + 2 > TYN_PHONG_COUNT - 1) v[3] = 2.0f * v[2] - v[1];
+    float g = cr[0] * v[0] + cr[1] * v[1] + cr[2] * v[2] + cr[3] * v[3];
+    return unscale(fmaxf(g, 0.0f), mu);
 }

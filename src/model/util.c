@@ -1,6 +1,7 @@
 /* Errors, allocation, clocks and quadrature rules for the model layer. */
 #include "internal.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
@@ -72,3 +73,54 @@ const double *tyn__gl_weights(int n)
     default: abort();
     }
 }
+
+/* ---------------------------------------------------------------------------------- */
+/* Table lookups shared by the Gamma and surface tables (float32, as the shaders do).   */
+
+/* Catmull-Rom weights for the four samples around a fractional position w in [0, 1). */
+void tyn__catmull_rom(float w, float out[4])
+{
+    float w2 = w * w, w3 = w2 * w;
+    out[0] = 0.5f * (-w3 + 2.0f * w2 - w);
+    out[1] = 0.5f * (3.0f * w3 - 5.0f * w2 + 2.0f);
+    out[2] = 0.5f * (-3.0f * w3 + 4.0f * w2 + w);
+    out[3] = 0.5f * (w3 - w2);
+}
+
+/* Table lookup: cubic (Catmull-Rom) along both axes from 4 x 4 texelFetch values.
+ * Past an edge the missing sample is extrapolated linearly (2 f[0] - f[1]), which keeps
+ * the interpolant third-order there too; the result is clamped at 0 (tables are >= 0). */
+static float fetch_row(const float *layer, int ncol, int r, const float wc[4], int c0)
+{
+    const float *row = layer + (size_t)r * ncol;
+    float v[4];
+    for (int j = 0; j < 4; j++) {
+        int c = c0 - 1 + j;
+        if (c < 0) v[j] = 2.0f * row[0] - row[1];
+        else if (c > ncol - 1) v[j] = 2.0f * row[ncol - 1] - row[ncol - 2];
+        else v[j] = row[c];
+    }
+    return v[0] * wc[0] + v[1] * wc[1] + v[2] * wc[2] + v[3] * wc[3];
+}
+
+float tyn__table_cubic(const float *layer, int nrow, int ncol, float fr, float fc)
+{
+    fr = fminf(fmaxf(fr, 0.0f), (float)(nrow - 1));
+    fc = fminf(fmaxf(fc, 0.0f), (float)(ncol - 1));
+    int r0 = (int)fr, c0 = (int)fc;
+    if (r0 > nrow - 2) r0 = nrow - 2;
+    if (c0 > ncol - 2) c0 = ncol - 2;
+    float wr[4], wc[4];
+    tyn__catmull_rom(fr - (float)r0, wr);
+    tyn__catmull_rom(fc - (float)c0, wc);
+    float v[4];
+    for (int i = 0; i < 4; i++) {
+        int r = r0 - 1 + i;
+        if (r >= 0 && r <= nrow - 1) v[i] = fetch_row(layer, ncol, r, wc, c0);
+    }
+    if (r0 == 0) v[0] = 2.0f * v[1] - v[2];
+    if (r0 + 2 > nrow - 1) v[3] = 2.0f * v[2] - v[1];
+    float sum = v[0] * wr[0] + v[1] * wr[1] + v[2] * wr[2] + v[3] * wr[3];
+    return fmaxf(sum, 0.0f);
+}
+
