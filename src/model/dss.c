@@ -40,7 +40,7 @@ static float quad_head(const tyn_gamma_table *tab, float k, float t, float h, fl
 {
     float lam = k * h;
     float qa = t - xa, qb = t - xb;
-    float ra = sqrtf(h * h + qa * qa), rb = sqrtf(h * h + qb * qb);
+    float ra = hypotf(h, qa), rb = hypotf(h, qb);
     float ta = h / (ra + qa), tb = h / (rb + qb);          /* tan(theta/2) */
     float th_a = atan2f(h, qa), th_b = atan2f(h, qb);
     float e = lam * (tb - ta);
@@ -69,7 +69,7 @@ static float quad_tail(const tyn_gamma_table *tab, float k, float t, float h, fl
 {
     float lam = k * h;
     float qa = xa - t, qb = xb - t;
-    float ra = sqrtf(h * h + qa * qa), rb = sqrtf(h * h + qb * qb);
+    float ra = hypotf(h, qa), rb = hypotf(h, qb);
     float ea = atan2f(h, qa), eb = atan2f(h, qb);
     float e = k * (xb - xa) * (1.0f + (qa + qb) / (ra + rb));
     float s = 0.0f;
@@ -112,7 +112,7 @@ static float head_part(const tyn_gamma_table *tab, float k, float t, float h, fl
 {
     float lam = k * h;
     float qa = t - xa, qb = t - xb;
-    float ra = sqrtf(h * h + qa * qa);
+    float ra = hypotf(h, qa);
     float ea = lam * (h / (ra + qa));                     /* k (v_a - t) >= 0 */
     if (ea < 60.0f) {
         float pa = head_term(tab, lam, h, qa), pb = head_term(tab, lam, h, qb);
@@ -125,10 +125,10 @@ static float head_part(const tyn_gamma_table *tab, float k, float t, float h, fl
 static float tail_part(const tyn_gamma_table *tab, float k, float t, float h, float xa, float xb)
 {
     float lam = k * h;
-    float qa = xa - t, ra = sqrtf(h * h + qa * qa);
+    float qa = xa - t, ra = hypotf(h, qa);
     float pa = tail_term(tab, k, lam, h, qa, ra);
     if (isinf(xb)) return pa;
-    float qb = xb - t, rb = sqrtf(h * h + qb * qb);
+    float qb = xb - t, rb = hypotf(h, qb);
     float dv = (xb - xa) * (1.0f + (qa + qb) / (ra + rb));
     float pb = expf(-k * dv) * tail_term(tab, k, lam, h, qb, rb);
     float d = pa - pb;
@@ -146,7 +146,7 @@ float tyn_dss_kernel_scaled(const tyn_gamma_table *tab, float k, float t, float 
         float xs = fmaxf(x0, t);
         float part = tail_part(tab, k, t, h, xs, x1);
         if (x0 < t) {
-            float q0 = t - x0, r0 = sqrtf(h * h + q0 * q0);
+            float q0 = t - x0, r0 = hypotf(h, q0);
             part *= expf(-k * (h - h * h / (r0 + q0)));  /* e^{-k((t + h) - (x0 + r0))} */
         }
         total += part;
@@ -160,7 +160,7 @@ float tyn_dss_kernel(const tyn_gamma_table *tab, float k, float t, float h, floa
     float s = tyn_dss_kernel_scaled(tab, k, t, h, x0, x1);
     if (s == 0.0f) return 0.0f;
     float q = x0 - t;
-    float v0 = x0 + sqrtf(fmaxf(h * h, H_FLOOR * H_FLOOR) + q * q);
+    float v0 = x0 + hypotf(fmaxf(h, H_FLOOR), q);
     return s * expf(-k * v0);
 }
 
@@ -182,7 +182,7 @@ void tyn_dss_segment(const tyn_gamma_table *tab, const float ext[3], const float
     float cx = diff_of_products(a[1], u[2], a[2], u[1]);
     float cy = diff_of_products(a[2], u[0], a[0], u[2]);
     float cz = diff_of_products(a[0], u[1], a[1], u[0]);
-    float h = sqrtf(cx * cx + cy * cy + cz * cz);
+    float h = hypotf(hypotf(cx, cy), cz);
     for (int c = 0; c < 3; c++) {
         float kern = tyn_dss_kernel(tab, ext[c], t, h, ray->x0, ray->x1);
         float v = scat[c] * intensity[c] * (float)(1.0 / (4.0 * TYN__PI)) * kern;
