@@ -140,6 +140,19 @@ static void build_head(const tyn_phase *ph, float *out)
     free(n12);
 }
 
+#define DENSE_N 8193 /* p~ on [pi/2, pi] for the fast-decay cells, linear interpolation */
+
+static double dense_phase(const double *dense, double theta)
+{
+    double u = (theta - 0.5 * TYN__PI) * ((DENSE_N - 1) / (0.5 * TYN__PI));
+    if (!(u > 0.0)) u = 0.0;
+    if (u > DENSE_N - 1) u = DENSE_N - 1;
+    int i = (int)u;
+    if (i > DENSE_N - 2) i = DENSE_N - 2;
+    double w = u - i;
+    return dense[i] + (dense[i + 1] - dense[i]) * w;
+}
+
 static void build_tail(const tyn_phase *ph, float *out)
 {
     const int NL = TYN_GAMMA_N_LAMBDA, NA = TYN_GAMMA_N_ANGLE;
@@ -155,6 +168,9 @@ static void build_tail(const tyn_phase *ph, float *out)
             make_nodes(ph, j, 12, true, &n12[j]);
         }
     }
+    double *dense = tyn__xmalloc(sizeof(double) * DENSE_N);
+    for (int i = 0; i < DENSE_N; i++)
+        dense[i] = 4.0 * TYN__PI * tyn_phase_eval(ph, 0.5 * TYN__PI * (1.0 + (double)i / (DENSE_N - 1)));
     const double *x12 = tyn__gl_nodes(12), *w12 = tyn__gl_weights(12);
     double p_first = 4.0 * TYN__PI * tyn_phase_eval(ph, TYN__PI - 0.5 * TYN_GAMMA_ANGLE_MIN);
     for (int i = 0; i < NL; i++) {
@@ -175,7 +191,7 @@ static void build_tail(const tyn_phase *ph, float *out)
                         double w = wb + (1.0 - wb) * x12[q];
                         double c = cot[j] - log(w) / lam;
                         double eps = 2.0 * atan(1.0 / c);
-                        s += w12[q] * 4.0 * TYN__PI * tyn_phase_eval(ph, TYN__PI - eps) * 2.0 / (1.0 + c * c);
+                        s += w12[q] * dense_phase(dense, TYN__PI - eps) * 2.0 / (1.0 + c * c);
                     }
                     s *= (1.0 - wb) / lam;
                 }
@@ -189,6 +205,7 @@ static void build_tail(const tyn_phase *ph, float *out)
     free(n12);
     free(cot);
     free(dcot);
+    free(dense);
 }
 
 bool tyn_gamma_build(const tyn_phase *phase, tyn_gamma_table *out, tyn_error *err)

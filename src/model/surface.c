@@ -36,23 +36,31 @@ static double table_phi(int j)
 /* the Phong exponent of layer 1 + e */
 static double layer_exponent(int e) { return pow(2.0, 0.5 * e); }
 
-/* int_0^{2pi} max(0, a + b cos phi)^r dphi by graded composite Gauss-Legendre */
-static double lobe_azimuth(double a, double b, double r)
+/* The azimuthal integrals  int_0^{2pi} max(0, a + b cos phi)^r dphi  for every layer
+ * exponent r_e = 2^(e/2) at once, by a graded composite Gauss-Legendre rule (the lobe
+ * peaks at phi = 0). Powers come from v and v^sqrt(2) by repeated squaring. */
+static void lobe_azimuths(double a, double b, double out[TYN_PHONG_COUNT])
 {
-    if (a <= -b) return 0.0;
+    for (int e = 0; e < TYN_PHONG_COUNT; e++) out[e] = 0.0;
+    if (a + b <= 0.0) return;
     double phimax = a >= b ? TYN__PI : acos(-a / b);
     static const double edges[] = {0.0, 1.0 / 32, 1.0 / 16, 1.0 / 8, 1.0 / 4, 1.0 / 2, 1.0};
     const double *x = tyn__gl_nodes(12), *w = tyn__gl_weights(12);
-    double s = 0.0;
-    int panels = (r <= 4.0) ? 1 : 6;
-    for (int p = 0; p < panels; p++) {
-        double lo = panels == 1 ? 0.0 : edges[p] * phimax, hi = panels == 1 ? phimax : edges[p + 1] * phimax;
+    for (int p = 0; p < 6; p++) {
+        double lo = edges[p] * phimax, hi = edges[p + 1] * phimax;
         for (int q = 0; q < 12; q++) {
             double v = a + b * cos(lo + (hi - lo) * x[q]);
-            if (v > 0.0) s += w[q] * (hi - lo) * pow(v, r);
+            if (!(v > 0.0)) continue;
+            double wq = w[q] * (hi - lo), pe = v, po = exp(1.4142135623730951 * log(v));
+            for (int e = 0; e < TYN_PHONG_COUNT; e += 2) {
+                out[e] += wq * pe;
+                if (e + 1 < TYN_PHONG_COUNT) out[e + 1] += wq * po;
+                pe *= pe;
+                po *= po;
+            }
         }
     }
-    return 2.0 * s;
+    for (int e = 0; e < TYN_PHONG_COUNT; e++) out[e] *= 2.0;
 }
 
 static void build_kernel(void)
@@ -88,12 +96,11 @@ static void build_kernel(void)
             else if (a <= -b) lam = 0.0;
             else lam = 2.0 * (a * acos(-a / b) + sqrt(b * b - a * a));
             row[0] = (float)lam;
+            double az[TYN_PHONG_COUNT];
+            lobe_azimuths(a, b, az);
             for (int e = 0; e < TYN_PHONG_COUNT; e++) {
                 double r = layer_exponent(e);
-                double peak = cos(psi_node[k] - phi); /* the largest value of a + b cos phi */
-                double v = 0.0;
-                if (peak > 0.0 && pow(peak, r) > 1e-12) v = (r + 1.0) / (2.0 * TYN__PI) * lobe_azimuth(a, b, r);
-                row[(size_t)(1 + e) * TYN_SURF_N_PHI] = (float)v;
+                row[(size_t)(1 + e) * TYN_SURF_N_PHI] = (float)((r + 1.0) / (2.0 * TYN__PI) * az[e]);
             }
         }
     }
