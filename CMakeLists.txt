@@ -26,6 +26,19 @@ add_compile_definitions(_POSIX_C_SOURCE=200809L)
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
+pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
+pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp)
+
+# The built-in scenes: scenes/*.json embedded as C strings.
+file(GLOB TYN_SCENE_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scenes/*.json)
+string(REPLACE ";" "|" TYN_SCENE_FILES_ARG "${TYN_SCENE_FILES}")
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenes.c
+  COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/builtin_scenes.c -DSYMBOL=tyn__builtin_scenes
+          "-DINPUTS=${TYN_SCENE_FILES_ARG}" -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed.cmake
+  DEPENDS ${TYN_SCENE_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed.cmake
+  COMMENT "Embedding the built-in scenes"
+  VERBATIM)
 
 # --- the library -----------------------------------------------------------------------
 add_library(tyndall
@@ -36,17 +49,26 @@ add_library(tyndall
   src/model/dss.c
   src/model/surface.c
   src/model/reference.c
+  src/geom/mesh.c
+  src/scene/scene.c
+  src/scene/procedural.c
+  src/scene/json.c
+  src/scene/load.c
+  src/scene/import.c
   src/io/image.c
+  ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenes.c
 )
 target_include_directories(tyndall PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
-target_link_libraries(tyndall PUBLIC m Threads::Threads PRIVATE PkgConfig::STB)
+target_include_directories(tyndall PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(tyndall PUBLIC m Threads::Threads PRIVATE PkgConfig::STB PkgConfig::CJSON PkgConfig::ASSIMP)
 
 # --- the command -------------------------------------------------------------------------
 add_executable(tyndall_cli
   apps/tyndall/main.c
   apps/tyndall/cmd_tables.c
+  apps/tyndall/cmd_info.c
 )
 set_target_properties(tyndall_cli PROPERTIES OUTPUT_NAME tyndall)
 target_link_libraries(tyndall_cli PRIVATE tyndall)

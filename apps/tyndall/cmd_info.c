@@ -1,0 +1,75 @@
+/* tyndall info SCENE: a summary of a scene (a JSON file, a mesh file or a built-in). */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "tyndall/scene.h"
+
+static void help(FILE *f)
+{
+    fprintf(f,
+            "usage: tyndall info SCENE\n"
+            "\n"
+            "Prints a summary of a scene: objects with their triangles, open and\n"
+            "non-manifold edges, lights, medium, camera and the scene's bounds.\n"
+            "SCENE is a scene file (.json), a mesh file assimp reads (.gltf, .glb, .obj,\n"
+            ".ply, ...) or a built-in scene:");
+    for (const char *const *b = tyn_scene_builtin_names(); *b; b++) fprintf(f, " %s", *b);
+    fprintf(f, ".\nExit status 2 when the scene is invalid; the message names the file and field.\n");
+}
+
+int tyn_cmd_info(int argc, char **argv)
+{
+    const char *scene_name = NULL;
+    for (int i = 1; i < argc; i++) {
+        if (!strcmp(argv[i], "--help") || !strcmp(argv[i], "-h")) { help(stdout); return TYN_EXIT_OK; }
+        if (argv[i][0] == '-' && argv[i][1]) {
+            fprintf(stderr, "tyndall info: unknown option '%s' (try 'tyndall info --help')\n", argv[i]);
+            return TYN_EXIT_USAGE;
+        }
+        if (scene_name) { fprintf(stderr, "tyndall info: expected one scene, got '%s' and '%s'\n", scene_name, argv[i]); return TYN_EXIT_USAGE; }
+        scene_name = argv[i];
+    }
+    if (!scene_name) { fprintf(stderr, "tyndall info: expected a scene (try 'tyndall info --help')\n"); return TYN_EXIT_USAGE; }
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_open(scene_name, &s, &err)) {
+        fprintf(stderr, "tyndall info: %s\n", err.msg);
+        return TYN_EXIT_USAGE;
+    }
+    printf("scene      %s\n", s.name);
+    printf("image      %d x %d\n", s.width, s.height);
+    printf("camera     position (%g, %g, %g) target (%g, %g, %g) up (%g, %g, %g) fov_y %g near %g far %g\n",
+           s.camera.position[0], s.camera.position[1], s.camera.position[2], s.camera.target[0], s.camera.target[1],
+           s.camera.target[2], s.camera.up[0], s.camera.up[1], s.camera.up[2], s.camera.fov_y, s.camera.near_plane,
+           s.camera.far_plane);
+    if (s.has_medium)
+        printf("medium     extinction (%g, %g, %g) /m, albedo (%g, %g, %g), phase %s, ambient (%g, %g, %g)\n",
+               s.medium.extinction[0], s.medium.extinction[1], s.medium.extinction[2], s.medium.albedo[0],
+               s.medium.albedo[1], s.medium.albedo[2], tyn_phase_type_name(s.phase.type), s.medium.ambient[0],
+               s.medium.ambient[1], s.medium.ambient[2]);
+    else
+        printf("medium     none (clear air)\n");
+    printf("lights     %d\n", s.num_lights);
+    static const char *ltype[] = {"point", "spot", "directional"};
+    for (int i = 0; i < s.num_lights; i++)
+        printf("  %-12s %-11s position (%g, %g, %g) intensity (%g, %g, %g) W/sr%s\n", s.lights[i].name[0] ? s.lights[i].name : "-",
+               ltype[s.lights[i].type], s.lights[i].position[0], s.lights[i].position[1], s.lights[i].position[2],
+               s.lights[i].intensity[0], s.lights[i].intensity[1], s.lights[i].intensity[2],
+               s.light_anim && (s.light_anim[i].position.count || s.light_anim[i].intensity.count) ? " (animated)" : "");
+    printf("objects    %d, %ld triangles\n", s.num_objects, tyn_scene_triangle_count(&s));
+    for (int i = 0; i < s.num_objects; i++) {
+        const tyn_object *o = &s.objects[i];
+        printf("  %-20.20s %-11s %8d triangles, %6d open edges, %4d non-manifold, material %s%s%s\n", o->name,
+               tyn_object_type_name(o->type), o->mesh.num_triangles, o->mesh.num_open_edges,
+               o->mesh.num_nonmanifold_edges, s.materials[o->material].name, o->casts_shadows ? "" : ", casts no shadow",
+               s.object_anim && (s.object_anim[i].translate.count || s.object_anim[i].rotate_deg.count ||
+                                 s.object_anim[i].scale.count) ? " (animated)" : "");
+    }
+    float lo[3], hi[3];
+    tyn_scene_bounds(&s, lo, hi);
+    printf("bounds     (%g, %g, %g) .. (%g, %g, %g)\n", lo[0], lo[1], lo[2], hi[0], hi[1], hi[2]);
+    if (s.duration > 0) printf("animation  %g s\n", s.duration);
+    tyn_scene_release(&s);
+    return TYN_EXIT_OK;
+}

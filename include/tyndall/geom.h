@@ -1,0 +1,55 @@
+/* tyndall/geom.h: indexed triangle meshes with welded vertices and edge adjacency.
+ *
+ * Pure C, libc and libm only. A mesh is what the silhouette and shadow-volume code
+ * needs: welded positions, counter-clockwise triangles (front faces), the neighbour
+ * across every edge, and per-corner shading normals. Open (boundary) and non-manifold
+ * edges are flagged, never rejected. Right-handed coordinates, metres. */
+#ifndef TYNDALL_GEOM_H
+#define TYNDALL_GEOM_H
+
+#include <stdint.h>
+
+#include "tyndall/model.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+#define TYN_EDGE_OPEN (-1)          /* neighbours[]: no triangle across this edge */
+#define TYN_EDGE_NONMANIFOLD (-2)   /* neighbours[]: three or more triangles share it */
+
+typedef struct tyn_mesh {
+    int num_vertices, num_triangles;
+    float *positions;               /* 3 per welded vertex */
+    uint32_t *indices;              /* 3 per triangle, counter-clockwise seen from the front */
+    float *normals;                 /* 9 per triangle: a shading normal per corner */
+    int32_t *neighbors;             /* 3 per triangle: across edge (v_i, v_{i+1}), or TYN_EDGE_* */
+    int num_open_edges;             /* edges with one triangle */
+    int num_nonmanifold_edges;      /* edges with three or more */
+    int num_flipped_edges;          /* edges whose two triangles disagree on orientation */
+    int num_degenerate;             /* zero-area triangles kept (three distinct vertices) */
+    int num_collapsed;              /* triangles dropped: two corners welded together */
+    int num_welded;                 /* input vertices merged into another */
+    float bounds_min[3], bounds_max[3];
+} tyn_mesh;
+
+typedef struct tyn_mesh_desc {
+    const float *positions;         /* 3 per input vertex */
+    int num_vertices;
+    const uint32_t *indices;        /* 3 per triangle; NULL: consecutive triples */
+    int num_triangles;
+    const float *normals;           /* optional, 3 per input vertex; NULL: flat normals */
+    float weld_epsilon;             /* 0: 1e-6 of the bounding-box diagonal */
+    const char *name;               /* for error messages */
+} tyn_mesh_desc;
+
+/* Copies, welds and links. Fails on an index out of range, a non-finite position or no
+ * triangle left; the message names desc->name. */
+bool tyn_mesh_build(const tyn_mesh_desc *desc, tyn_mesh *out, tyn_error *err);
+void tyn_mesh_release(tyn_mesh *mesh);
+bool tyn_mesh_is_closed(const tyn_mesh *mesh); /* every edge has exactly two triangles */
+
+#ifdef __cplusplus
+}
+#endif
+#endif

@@ -1,0 +1,270 @@
+/* Mesh files through assimp: glTF 2.0, OBJ, PLY and whatever else assimp reads.
+ * The only file that includes assimp. Node transforms are applied here (meshes are
+ * instanced as the node tree says), materials map to ours, KHR_lights_punctual lights
+ * become lights (their colour times intensity taken as W/sr) and the first camera can
+ * become the scene's camera. */
+#include "internal.h"
+
+#include <assimp/cimport.h>
+#include <assimp/light.h>
+#include <assimp/material.h>
+#include <assimp/postprocess.h>
+#include <assimp/scene.h>
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "model/internal.h"
+
+typedef struct mat4 { double m[4][4]; } mat4; /* row-major, as assimp's aiMatrix4x4 */
+
+static mat4 from_ai(const struct aiMatrix4x4 *a)
+{
+    mat4 r = {{{a->a1, a->a2, a->a3, a->a4}, {a->b1, a->b2, a->b3, a->b4}, {a->c1, a->c2, a->c3, a->c4}, {a->d1, a->d2, a->d3, a->d4}}};
+    return r;
+}
+
+static mat4 mul(const mat4 *a, const mat4 *b)
+{
+    mat4 r;
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++) {
+            double s = 0;
+            for (int k = 0; k < 4; k++) s += a->m[i][k] * b->m[k][j];
+            r.m[i][j] = s;
+        }
+    return r;
+}
+
+static void xform_point(const mat4 *m, const float p[3], float out[3])
+{
+    for (int i = 0; i < 3; i++) out[i] = (float)(m->m[i][0] * p[0] + m->m[i][1] * p[1] + m->m[i][2] * p[2] + m->m[i][3]);
+}
+
+static void xform_dir(const mat4 *m, const float d[3], float out[3])
+{
+    for (int i = 0; i < 3; i++) out[i] = (float)(m->m[i][0] * d[0] + m->m[i][1] * d[1] + m->m[i][2] * d[2]);
+}
+
+/* normals transform by the inverse transpose; the cofactor matrix is proportional to it */
+static void xform_normal(const mat4 *m, const float n[3], float out[3])
+{
+    double a = m->m[0][0], b = m->m[0][1], c = m->m[0][2], d = m->m[1][0], e = m->m[1][1], f = m->m[1][2], g = m->m[2][0],
+           h = m->m[2][1], k = m->m[2][2];
+    double cof[3][3] = {{e * k - f * h, f * g - d * k, d * h - e * g},
+                        {c * h - b * k, a * k - c * g, b * g - a * h},
+                        {b * f - c * e, c * d - a * f, a * e - b * d}};
+    double det = a * cof[0][0] + b * cof[0][1] + c * cof[0][2], sg = det < 0 ? -1.0 : 1.0;
+    double r[3];
+    for (int i = 0; i < 3; i++) r[i] = sg * (cof[i][0] * n[0] + cof[i][1] * n[1] + cof[i][2] * n[2]);
+    double l = sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+    for (int i = 0; i < 3; i++) out[i] = l > 0 ? (float)(r[i] / l) : 0.0f;
+}
+
+static double det3(const mat4 *m)
+{
+    return m->m[0][0] * (m->m[1][1] * m->m[2][2] - m->m[1][2] * m->m[2][1]) -
+           m->m[0][1] * (m->m[1][0] * m->m[2][2] - m->m[1][2] * m->m[2][0]) +
+           m->m[0][2] * (m->m[1][0] * m->m[2][1] - m->m[1][1] * m->m[2][0]);
+}
+
+static void append_mesh(tyn__soup *s, const struct aiMesh *am, const mat4 *m)
+{
+    if (!(am->mPrimitiveTypes & aiPrimitiveType_TRIANGLE)) return;
+    int base = s->nv;
+    for (unsigned i = 0; i < am->mNumVertices; i++) {
+        float p[3] = {am->mVertices[i].x, am->mVertices[i].y, am->mVertices[i].z}, wp[3], wn[3] = {0, 0, 0};
+        xform_point(m, p, wp);
+        if (am->mNormals) {
+            float n[3] = {am->mNormals[i].x, am->mNormals[i].y, am->mNormals[i].z};
+            xform_normal(m, n, wn);
+        }
+        tyn__soup_vertex(s, wp[0], wp[1], wp[2], wn[0], wn[1], wn[2]);
+    }
+    bool flip = det3(m) < 0; /* a mirroring transform turns the winding around */
+    for (unsigned f = 0; f < am->mNumFaces; f++) {
+        const struct aiFace *face = &am->mFaces[f];
+        if (face->mNumIndices != 3) continue;
+        int a = base + (int)face->mIndices[0], b = base + (int)face->mIndices[1], c = base + (int)face->mIndices[2];
+        if (face->mIndices[0] >= am->mNumVertices || face->mIndices[1] >= am->mNumVertices ||
+            face->mIndices[2] >= am->mNumVertices)
+            continue;
+        if (flip) tyn__soup_triangle(s, a, c, b);
+        else tyn__soup_triangle(s, a, b, c);
+    }
+}
+
+static int import_material(tyn_scene *sc, const struct aiScene *as, unsigned index, const char *file)
+{
+    tyn_material m = {{0}, {0.8f, 0.8f, 0.8f}, {0, 0, 0}, 16.0f};
+    const char *base = strrchr(file, '/');
+    base = base ? base + 1 : file;
+    struct aiString name;
+    if (index < as->mNumMaterials) {
+        const struct aiMaterial *am = as->mMaterials[index];
+        struct aiColor4D col;
+        if (aiGetMaterialColor(am, AI_MATKEY_BASE_COLOR, &col) == aiReturn_SUCCESS ||
+            aiGetMaterialColor(am, AI_MATKEY_COLOR_DIFFUSE, &col) == aiReturn_SUCCESS) {
+            m.diffuse[0] = fminf(fmaxf(col.r, 0.0f), 1.0f);
+            m.diffuse[1] = fminf(fmaxf(col.g, 0.0f), 1.0f);
+            m.diffuse[2] = fminf(fmaxf(col.b, 0.0f), 1.0f);
+        }
+        if (aiGetMaterialColor(am, AI_MATKEY_COLOR_SPECULAR, &col) == aiReturn_SUCCESS) {
+            m.specular[0] = fminf(fmaxf(col.r, 0.0f), 1.0f);
+            m.specular[1] = fminf(fmaxf(col.g, 0.0f), 1.0f);
+            m.specular[2] = fminf(fmaxf(col.b, 0.0f), 1.0f);
+        }
+        float sh;
+        if (aiGetMaterialFloatArray(am, AI_MATKEY_SHININESS, &sh, NULL) == aiReturn_SUCCESS && isfinite(sh) && sh >= 0)
+            m.shininess = sh;
+        if (aiGetMaterialString(am, AI_MATKEY_NAME, &name) == aiReturn_SUCCESS && name.length)
+            snprintf(m.name, sizeof m.name, "%.30s:%.32s", base, name.data);
+    }
+    if (!m.name[0]) snprintf(m.name, sizeof m.name, "%.40s:material%u", base, index);
+    for (int i = 0; i < sc->num_materials; i++)
+        if (!strcmp(sc->materials[i].name, m.name)) return i;
+    return tyn__scene_add_material(sc, &m);
+}
+
+typedef struct walk {
+    tyn_scene *sc;
+    const struct aiScene *as;
+    const tyn__import_opts *o;
+    tyn__soup merged;
+    int merged_material;
+    tyn_error *err;
+    bool failed;
+    int count;
+} walk;
+
+static bool emit(walk *w, tyn__soup *soup, int material, const char *name)
+{
+    char label[1200];
+    snprintf(label, sizeof label, "%s%s%s", w->o->json_path[0] ? w->o->json_path : w->o->file,
+             w->o->json_path[0] ? " " : "", w->o->json_path[0] ? w->o->file : "");
+    tyn_mesh mesh;
+    if (!tyn__soup_to_mesh(soup, label, &mesh, w->err)) return false;
+    tyn_object *ob = tyn__scene_add_object(w->sc);
+    ob->type = TYN_OBJECT_MESH;
+    ob->mesh = mesh;
+    ob->material = material;
+    ob->casts_shadows = w->o->casts_shadows;
+    ob->transform = w->o->transform;
+    snprintf(ob->name, sizeof ob->name, "%s", name);
+    return true;
+}
+
+static void walk_nodes(walk *w, const struct aiNode *node, const mat4 *parent)
+{
+    mat4 local = from_ai(&node->mTransformation), m = mul(parent, &local);
+    for (unsigned i = 0; i < node->mNumMeshes && !w->failed; i++) {
+        unsigned mi = node->mMeshes[i];
+        if (mi >= w->as->mNumMeshes) continue;
+        const struct aiMesh *am = w->as->mMeshes[mi];
+        if (w->o->merge) {
+            append_mesh(&w->merged, am, &m);
+            if (w->merged_material < 0 && w->o->material < 0) w->merged_material = import_material(w->sc, w->as, am->mMaterialIndex, w->o->file);
+        } else {
+            tyn__soup s = {0};
+            append_mesh(&s, am, &m);
+            if (s.nt == 0) { tyn__soup_free(&s); continue; }
+            int mat = w->o->material >= 0 ? w->o->material : import_material(w->sc, w->as, am->mMaterialIndex, w->o->file);
+            char name[64];
+            snprintf(name, sizeof name, "%.63s", am->mName.length ? am->mName.data : node->mName.data);
+            if (!emit(w, &s, mat, name)) w->failed = true;
+            w->count++;
+        }
+    }
+    for (unsigned i = 0; i < node->mNumChildren && !w->failed; i++) walk_nodes(w, node->mChildren[i], &m);
+}
+
+static bool node_transform(const struct aiNode *node, const char *name, const mat4 *parent, mat4 *out)
+{
+    mat4 local = from_ai(&node->mTransformation), m = mul(parent, &local);
+    if (!strcmp(node->mName.data, name)) { *out = m; return true; }
+    for (unsigned i = 0; i < node->mNumChildren; i++)
+        if (node_transform(node->mChildren[i], name, &m, out)) return true;
+    return false;
+}
+
+bool tyn__import(tyn_scene *sc, const tyn__import_opts *o, tyn_error *err)
+{
+    const char *where = o->json_path && o->json_path[0] ? o->json_path : NULL;
+    FILE *f = fopen(o->file, "rb");
+    if (!f) {
+        if (where) tyn__set_error(err, "%s: %s: cannot open mesh file '%s': %s", sc->path[0] ? sc->path : "(scene)", where, o->file, strerror(errno));
+        else tyn__set_error(err, "%s: cannot open: %s", o->file, strerror(errno));
+        return false;
+    }
+    fclose(f);
+    const struct aiScene *as = aiImportFile(o->file, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
+                                                         aiProcess_SortByPType | aiProcess_GenSmoothNormals |
+                                                         aiProcess_ValidateDataStructure);
+    if (!as || !as->mRootNode) {
+        const char *why = aiGetErrorString();
+        if (where) tyn__set_error(err, "%s: %s: cannot read mesh file '%s': %s", sc->path[0] ? sc->path : "(scene)", where, o->file, why && why[0] ? why : "unknown format");
+        else tyn__set_error(err, "%s: cannot read: %s", o->file, why && why[0] ? why : "unknown format");
+        if (as) aiReleaseImport(as);
+        return false;
+    }
+    mat4 id = {{{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}};
+    walk w = {.sc = sc, .as = as, .o = o, .merged_material = -1, .err = err};
+    int before = sc->num_objects;
+    walk_nodes(&w, as->mRootNode, &id);
+    bool ok = !w.failed;
+    if (ok && o->merge) {
+        if (w.merged.nt == 0) {
+            tyn__soup_free(&w.merged);
+        } else {
+            const char *base = strrchr(o->file, '/');
+            ok = emit(&w, &w.merged, o->material >= 0 ? o->material : w.merged_material,
+                      o->object_name ? o->object_name : base ? base + 1 : o->file);
+        }
+    }
+    if (ok && sc->num_objects == before) {
+        if (where) tyn__set_error(err, "%s: %s: mesh file '%s' contains no triangles", sc->path[0] ? sc->path : "(scene)", where, o->file);
+        else tyn__set_error(err, "%s: contains no triangles", o->file);
+        ok = false;
+    }
+    if (ok && o->import_lights)
+        for (unsigned i = 0; i < as->mNumLights; i++) {
+            const struct aiLight *al = as->mLights[i];
+            mat4 m = id;
+            node_transform(as->mRootNode, al->mName.data, &id, &m);
+            tyn_light *l = tyn__scene_add_light(sc);
+            l->type = al->mType == aiLightSource_SPOT ? TYN_LIGHT_SPOT
+                      : al->mType == aiLightSource_DIRECTIONAL ? TYN_LIGHT_DIRECTIONAL : TYN_LIGHT_POINT;
+            float p[3] = {al->mPosition.x, al->mPosition.y, al->mPosition.z}, d[3] = {al->mDirection.x, al->mDirection.y, al->mDirection.z};
+            xform_point(&m, p, l->position);
+            xform_dir(&m, d, l->direction);
+            float dl = sqrtf(l->direction[0] * l->direction[0] + l->direction[1] * l->direction[1] + l->direction[2] * l->direction[2]);
+            for (int c = 0; c < 3; c++) l->direction[c] = dl > 0 ? l->direction[c] / dl : (c == 1 ? -1.0f : 0.0f);
+            l->intensity[0] = fmaxf(al->mColorDiffuse.r, 0.0f);
+            l->intensity[1] = fmaxf(al->mColorDiffuse.g, 0.0f);
+            l->intensity[2] = fmaxf(al->mColorDiffuse.b, 0.0f);
+            l->inner_cone_deg = (float)(al->mAngleInnerCone * 180.0 / TYN__PI);
+            l->outer_cone_deg = (float)(al->mAngleOuterCone * 180.0 / TYN__PI);
+            snprintf(l->name, sizeof l->name, "%.63s", al->mName.data);
+        }
+    if (ok && o->import_camera && as->mNumCameras > 0) {
+        const struct aiCamera *ac = as->mCameras[0];
+        mat4 m = id;
+        node_transform(as->mRootNode, ac->mName.data, &id, &m);
+        float p[3] = {ac->mPosition.x, ac->mPosition.y, ac->mPosition.z}, la[3] = {ac->mLookAt.x, ac->mLookAt.y, ac->mLookAt.z},
+              up[3] = {ac->mUp.x, ac->mUp.y, ac->mUp.z}, wl[3];
+        xform_point(&m, p, sc->camera.position);
+        xform_dir(&m, la, wl);
+        xform_dir(&m, up, sc->camera.up);
+        for (int c = 0; c < 3; c++) sc->camera.target[c] = sc->camera.position[c] + wl[c];
+        double aspect = ac->mAspect > 0 ? ac->mAspect : (double)sc->width / sc->height;
+        double fy = 2.0 * atan(tan(ac->mHorizontalFOV) / aspect) * 180.0 / TYN__PI;
+        if (fy > 0 && fy < 180) sc->camera.fov_y = (float)fy;
+        if (ac->mClipPlaneNear > 0 && ac->mClipPlaneFar > ac->mClipPlaneNear) {
+            sc->camera.near_plane = ac->mClipPlaneNear;
+            sc->camera.far_plane = ac->mClipPlaneFar;
+        }
+    }
+    aiReleaseImport(as);
+    return ok;
+}
