@@ -69,6 +69,7 @@ add_executable(tyndall_cli
   apps/tyndall/main.c
   apps/tyndall/cmd_tables.c
   apps/tyndall/cmd_info.c
+  apps/tyndall/cmd_compare.c
 )
 set_target_properties(tyndall_cli PROPERTIES OUTPUT_NAME tyndall)
 target_link_libraries(tyndall_cli PRIVATE tyndall)

@@ -4,6 +4,7 @@ function(tyn_unit_test name)
   add_executable(${name} ${name}.c testutil.c)
   target_link_libraries(${name} PRIVATE tyndall PkgConfig::CMOCKA)
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/src)
+  target_compile_definitions(${name} PRIVATE TYN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}" _DEFAULT_SOURCE)
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES LABELS unit
     ENVIRONMENT "TYN_TEST_OUT=${CMAKE_BINARY_DIR}/test-out")
@@ -15,6 +16,8 @@ tyn_unit_test(test_medium)
 tyn_unit_test(test_dss)
 tyn_unit_test(test_extreme)
 tyn_unit_test(test_surface)
+tyn_unit_test(test_geom)
+tyn_unit_test(test_scene)
 
 # The command line: help, version, bad options, the tables demo.
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:tyndall_cli> ${CMAKE_BINARY_DIR}/test-out/cli)

@@ -112,7 +112,7 @@ void tyn_scene_at_time(const tyn_scene *scene, float t, tyn_light *lights, tyn_m
 void tyn_transform_matrix(const tyn_transform *t, float m[16]);
 
 long tyn_scene_triangle_count(const tyn_scene *scene);
-void tyn_scene_bounds(const tyn_scene *scene, float lo[3], float hi[3]); /* world space, at t = 0 */
+void tyn_scene_bounds(const tyn_scene *scene, float lo[3], float hi[3]); /* geometry, world space, t = 0 */
 const char *tyn_object_type_name(tyn_object_type type);
 
 #ifdef __cplusplus

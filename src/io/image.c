@@ -10,6 +10,8 @@
 
 #include <stb_image_write.h>
 
+static bool isspace_ascii(int c) { return c == ' ' || c == '\n' || c == '\r' || c == '\t'; }
+
 static void set_err(tyn_error *err, const char *fmt, const char *a, const char *b)
 {
     if (err) snprintf(err->msg, sizeof err->msg, fmt, a, b);
@@ -84,4 +86,149 @@ void tyn_heat_color(float v, float rgb[3])
     if (i > 3) i = 3;
     float w = s - (float)i;
     for (int c = 0; c < 3; c++) rgb[c] = stops[i][c] + (stops[i + 1][c] - stops[i][c]) * w;
+}
+
+bool tyn_image_write_hdr(const tyn_image *img, const char *path, tyn_error *err)
+{
+    if (!stbi_write_hdr(path, img->width, img->height, 3, img->data)) {
+        set_err(err, "%s: cannot write Radiance HDR%s", path, "");
+        return false;
+    }
+    return true;
+}
+
+static bool has_ext(const char *path, const char *ext)
+{
+    size_t n = strlen(path), m = strlen(ext);
+    if (n < m) return false;
+    for (size_t i = 0; i < m; i++)
+        if ((path[n - m + i] | 0x20) != ext[i]) return false;
+    return true;
+}
+
+bool tyn_image_write(const tyn_image *img, const char *path, float exposure, tyn_error *err)
+{
+    if (has_ext(path, ".png")) return tyn_image_write_png(img, path, exposure, err);
+    if (has_ext(path, ".pfm")) return tyn_image_write_pfm(img, path, err);
+    if (has_ext(path, ".hdr")) return tyn_image_write_hdr(img, path, err);
+    set_err(err, "%s: unknown image format (expected .png, .pfm or .hdr)%s", path, "");
+    return false;
+}
+
+bool tyn_image_read_pfm(const char *path, tyn_image *out, tyn_error *err)
+{
+    memset(out, 0, sizeof *out);
+    FILE *f = fopen(path, "rb");
+    if (!f) { set_err(err, "%s: cannot open: %s", path, strerror(errno)); return false; }
+    char kind[3] = {0};
+    int w = 0, h = 0;
+    double scale = 0;
+    int c = 0;
+    bool ok = fscanf(f, "%2s", kind) == 1 && (!strcmp(kind, "PF") || !strcmp(kind, "Pf")) &&
+              fscanf(f, "%d %d %lf", &w, &h, &scale) == 3 && (c = fgetc(f)) != EOF && isspace_ascii(c) && w > 0 &&
+              h > 0 && w <= 65536 && h <= 65536 && scale != 0.0 && isfinite(scale);
+    if (!ok) {
+        fclose(f);
+        set_err(err, "%s: not a PFM file (expected 'PF' or 'Pf', width, height, scale)%s", path, "");
+        return false;
+    }
+    int nc = kind[1] == 'F' ? 3 : 1;
+    if (!tyn_image_alloc(out, w, h, err)) { fclose(f); return false; }
+    size_t row = (size_t)w * nc;
+    float *buf = malloc(sizeof(float) * row);
+    bool little = scale < 0;
+    for (int y = 0; y < h && ok; y++) {
+        if (!buf || fread(buf, sizeof(float), row, f) != row) { ok = false; break; }
+        for (size_t i = 0; i < row; i++) {
+            uint32_t u;
+            memcpy(&u, &buf[i], 4);
+            uint16_t probe = 1;
+            bool host_little = *(uint8_t *)&probe == 1;
+            if (little != host_little) u = (u >> 24) | ((u >> 8) & 0xff00) | ((u << 8) & 0xff0000) | (u << 24);
+            memcpy(&buf[i], &u, 4);
+        }
+        float *dst = out->data + (size_t)(h - 1 - y) * w * 3; /* bottom-to-top on disk */
+        for (int x = 0; x < w; x++)
+            for (int k = 0; k < 3; k++) dst[3 * x + k] = buf[(size_t)x * nc + (nc == 3 ? k : 0)];
+    }
+    free(buf);
+    fclose(f);
+    if (!ok) {
+        tyn_image_release(out);
+        set_err(err, "%s: truncated PFM file%s", path, "");
+    }
+    return ok;
+}
+
+static int cmp_float(const void *a, const void *b)
+{
+    float x = *(const float *)a, y = *(const float *)b;
+    return (x > y) - (x < y);
+}
+
+static float *pixel_rel_errors(const tyn_image *a, const tyn_image *b)
+{
+    size_t n = (size_t)a->width * a->height;
+    double mean = 0;
+    for (size_t i = 0; i < n; i++)
+        mean += fabs(b->data[3 * i]) + fabs(b->data[3 * i + 1]) + fabs(b->data[3 * i + 2]);
+    mean /= (double)n;
+    double floor_v = mean > 0 ? 1e-3 * mean : 1e-30;
+    float *e = malloc(sizeof(float) * n);
+    if (!e) return NULL;
+    for (size_t i = 0; i < n; i++) {
+        double num = 0, den = 0;
+        for (int c = 0; c < 3; c++) {
+            num += fabs((double)a->data[3 * i + c] - b->data[3 * i + c]);
+            den += fabs(b->data[3 * i + c]);
+        }
+        double r = num / (den > floor_v ? den : floor_v);
+        e[i] = isfinite(r) ? (float)r : 1e30f;
+    }
+    return e;
+}
+
+bool tyn_image_compare(const tyn_image *a, const tyn_image *b, tyn_image_metrics *m, tyn_error *err)
+{
+    memset(m, 0, sizeof *m);
+    if (a->width != b->width || a->height != b->height) {
+        if (err) snprintf(err->msg, sizeof err->msg, "images differ in size: %dx%d and %dx%d", a->width, a->height, b->width, b->height);
+        return false;
+    }
+    size_t n = (size_t)a->width * a->height;
+    double sd = 0, sb = 0, sq = 0;
+    for (size_t i = 0; i < 3 * n; i++) {
+        double x = a->data[i], y = b->data[i];
+        if (!isfinite(x)) { m->nan_or_inf++; continue; }
+        double d = fabs(x - y);
+        sd += d;
+        sb += fabs(y);
+        sq += d * d;
+        if (d > m->max_abs) m->max_abs = d;
+    }
+    m->rel_l1 = sb > 0 ? sd / sb : (sd > 0 ? INFINITY : 0.0);
+    m->rmse = sqrt(sq / (3.0 * (double)n));
+    float *e = pixel_rel_errors(a, b);
+    if (!e) { if (err) snprintf(err->msg, sizeof err->msg, "out of memory"); return false; }
+    size_t over = 0;
+    for (size_t i = 0; i < n; i++) over += e[i] > 0.05f;
+    m->frac_over_5 = (double)over / (double)n;
+    qsort(e, n, sizeof *e, cmp_float);
+    m->p99_rel = e[(size_t)(0.99 * (double)(n - 1))];
+    free(e);
+    return true;
+}
+
+bool tyn_image_error_map(const tyn_image *a, const tyn_image *b, float full_scale, tyn_image *out, tyn_error *err)
+{
+    if (a->width != b->width || a->height != b->height) {
+        if (err) snprintf(err->msg, sizeof err->msg, "images differ in size");
+        return false;
+    }
+    if (!tyn_image_alloc(out, a->width, a->height, err)) return false;
+    float *e = pixel_rel_errors(a, b);
+    if (!e) { tyn_image_release(out); return false; }
+    for (size_t i = 0; i < (size_t)a->width * a->height; i++) tyn_heat_color(e[i] / full_scale, out->data + 3 * i);
+    free(e);
+    return true;
 }

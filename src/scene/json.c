@@ -187,9 +187,9 @@ static bool get_string(jctx *c, const cJSON *obj, const char *key, bool required
 
 static bool vec_value(jctx *c, const cJSON *v, int n, float *out, range r)
 {
-    if (!cJSON_IsArray(v) || cJSON_GetArraySize(v) != n)
-        return jfail(c, "expected an array of %d numbers, got %s%s", n, type_of(v),
-                     cJSON_IsArray(v) ? " of another length" : "");
+    if (!cJSON_IsArray(v)) return jfail(c, "expected an array of %d numbers, got %s", n, type_of(v));
+    if (cJSON_GetArraySize(v) != n)
+        return jfail(c, "expected an array of %d numbers, got %d elements", n, cJSON_GetArraySize(v));
     int i = 0;
     for (const cJSON *e = v->child; e; e = e->next, i++) {
         size_t s = push_index(c, i);
@@ -596,11 +596,13 @@ static int default_material(tyn_scene *sc)
     return tyn__scene_add_material(sc, &m);
 }
 
-static bool too_many(jctx *c, long n)
+/* true (and an error) when a tessellation asks for more triangles than an object may have */
+static bool too_many(jctx *c, double n)
 {
-    if (n > TYN__MAX_TRIANGLES_PER_OBJECT)
-        return jfail(c, "this tessellation would make %ld triangles; at most %ld per object", n,
-                     TYN__MAX_TRIANGLES_PER_OBJECT);
+    if (n > (double)TYN__MAX_TRIANGLES_PER_OBJECT) {
+        jfail(c, "this tessellation would make %.3g triangles; at most %ld per object", n, TYN__MAX_TRIANGLES_PER_OBJECT);
+        return true;
+    }
     return false;
 }
 
@@ -681,7 +683,7 @@ static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
              get_num(c, v, "size", true, 0, R_POS, &size) && get_int(c, v, "subdivisions", 1, 1, INT_MAX, &sub);
         if (!ok) break;
         s = push_key(c, "subdivisions");
-        if (too_many(c, 2L * sub * sub > 0 && sub < 100000 ? 2L * sub * sub : LONG_MAX)) ok = false;
+        if (too_many(c, 2.0 * sub * sub)) ok = false;
         pop(c, s);
         double nl = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]);
         if (ok && !(nl > 0)) {
@@ -717,7 +719,7 @@ static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
              get_int(c, v, "subdivisions", 3, 0, INT_MAX, &sub);
         if (!ok) break;
         s = push_key(c, "subdivisions");
-        if (too_many(c, sub <= 12 ? tyn__sphere_triangles(sub) : LONG_MAX)) ok = false;
+        if (too_many(c, 20.0 * pow(4.0, sub))) ok = false;
         pop(c, s);
         if (ok) tyn__gen_sphere(&soup, ce, (float)r, sub);
         break;
@@ -734,7 +736,7 @@ static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
              get_bool(c, v, cyl ? "caps" : "cap", true, &caps);
         if (!ok) break;
         s = push_key(c, "segments");
-        if (too_many(c, 4L * seg)) ok = false;
+        if (too_many(c, 4.0 * seg)) ok = false;
         pop(c, s);
         if (!ok) break;
         if (cyl) tyn__gen_cylinder(&soup, b, (float)r, (float)h, seg, caps);
@@ -750,7 +752,7 @@ static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
              get_int(c, v, "rings", 24, 3, INT_MAX, &rings);
         if (!ok) break;
         s = push_key(c, "segments");
-        if (too_many(c, (long)seg * rings > 0 && seg < 1000000 && rings < 1000000 ? 2L * seg * rings : LONG_MAX)) ok = false;
+        if (too_many(c, 2.0 * seg * rings)) ok = false;
         pop(c, s);
         if (ok) tyn__gen_torus(&soup, ce, (float)R, (float)r, seg, rings);
         break;
@@ -770,8 +772,7 @@ static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
                 ok = jfail(c, "expected an integer >= 2 (vertices along the side), got %g", res[i]);
                 pop(c, s2);
             }
-        if (ok && too_many(c, res[0] < 1e6f && res[1] < 1e6f ? 2L * (long)(res[0] - 1) * (long)(res[1] - 1) : LONG_MAX))
-            ok = false;
+        if (ok && too_many(c, 2.0 * (res[0] - 1.0) * (res[1] - 1.0))) ok = false;
         pop(c, s);
         if (!ok) break;
         int nx = (int)res[0], nz = (int)res[1];

@@ -175,8 +175,7 @@ void tyn__gen_sphere(tyn__soup *s, const float c[3], float r, int subdivisions)
         tri = nt2;
         nt *= 4;
     }
-    /* the base icosahedron faces above wind clockwise seen from outside: flip */
-    for (long f = 0; f < nt; f++) tyn__soup_triangle(s, tri[3 * f], tri[3 * f + 2], tri[3 * f + 1]);
+    for (long f = 0; f < nt; f++) tyn__soup_triangle(s, tri[3 * f], tri[3 * f + 1], tri[3 * f + 2]);
     free(tri);
 }
 

@@ -194,10 +194,4 @@ void tyn_scene_bounds(const tyn_scene *s, float lo[3], float hi[3])
             }
         }
     }
-    for (int i = 0; i < s->num_lights; i++)
-        for (int c = 0; c < 3; c++)
-            if (s->lights[i].type != TYN_LIGHT_DIRECTIONAL) {
-                lo[c] = fminf(lo[c], s->lights[i].position[c]);
-                hi[c] = fmaxf(hi[c], s->lights[i].position[c]);
-            }
 }

@@ -1,0 +1,143 @@
+/* Meshes: welding, adjacency, open / non-manifold / degenerate geometry flagged (never
+ * rejected), and the procedural shapes closed and facing outwards. */
+#include "testutil.h"
+
+#include <math.h>
+
+#include "scene/internal.h"
+#include "tyndall/geom.h"
+
+static double signed_volume(const tyn_mesh *m)
+{
+    double v = 0;
+    for (int t = 0; t < m->num_triangles; t++) {
+        const float *a = m->positions + 3 * m->indices[3 * t], *b = m->positions + 3 * m->indices[3 * t + 1],
+                    *c = m->positions + 3 * m->indices[3 * t + 2];
+        v += (a[0] * ((double)b[1] * c[2] - (double)b[2] * c[1]) - a[1] * ((double)b[0] * c[2] - (double)b[2] * c[0]) +
+              a[2] * ((double)b[0] * c[1] - (double)b[1] * c[0])) / 6.0;
+    }
+    return v;
+}
+
+static void coincident_vertices_are_welded_and_linked(void **state)
+{
+    /* two triangles of a quad given as a soup: 6 vertices, 2 of them repeated */
+    float p[] = {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 0, 0, 1, 1, 0, 0, 1, 0};
+    tyn_mesh m;
+    tyn_error err;
+    assert_true(tyn_mesh_build(&(tyn_mesh_desc){.positions = p, .num_vertices = 6, .num_triangles = 2}, &m, &err));
+    assert_int_equal(m.num_vertices, 4);
+    assert_int_equal(m.num_welded, 2);
+    assert_int_equal(m.num_open_edges, 4);
+    assert_false(tyn_mesh_is_closed(&m));
+    int linked = 0;
+    for (int i = 0; i < 6; i++) linked += m.neighbors[i] >= 0;
+    assert_int_equal(linked, 2); /* the diagonal, seen from both sides */
+    assert_true(m.normals[2] > 0.99f); /* flat normal +z from the counter-clockwise winding */
+    tyn_mesh_release(&m);
+}
+
+static void near_coincident_vertices_weld_within_epsilon(void **state)
+{
+    float p[] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1e-8f, 0, 0, 0, -1, 0, 1, 0, 0};
+    tyn_mesh m;
+    assert_true(tyn_mesh_build(&(tyn_mesh_desc){.positions = p, .num_vertices = 6, .num_triangles = 2}, &m, NULL));
+    assert_int_equal(m.num_vertices, 4);
+    tyn_mesh_release(&m);
+}
+
+static void nonmanifold_and_degenerate_geometry_is_flagged_not_rejected(void **state)
+{
+    /* three triangles sharing the edge (0,1), plus a zero-area sliver and a collapsed one */
+    float p[] = {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, -1, 0, 0, 0, 1, 2, 0, 0};
+    uint32_t idx[] = {0, 1, 2, 1, 0, 3, 0, 1, 4, 0, 1, 5, 2, 2, 3};
+    tyn_mesh m;
+    tyn_error err;
+    assert_true(tyn_mesh_build(&(tyn_mesh_desc){.positions = p, .num_vertices = 6, .indices = idx, .num_triangles = 5}, &m, &err));
+    assert_int_equal(m.num_triangles, 4); /* the collapsed one is dropped */
+    assert_int_equal(m.num_collapsed, 1);
+    assert_int_equal(m.num_degenerate, 1); /* (0, 1, 5) is colinear */
+    assert_true(m.num_nonmanifold_edges >= 1);
+    int flagged = 0;
+    for (int i = 0; i < 3 * m.num_triangles; i++) flagged += m.neighbors[i] == TYN_EDGE_NONMANIFOLD;
+    assert_int_equal(flagged, 4);
+    for (int i = 0; i < 9 * m.num_triangles; i++) assert_true(isfinite(m.normals[i]));
+    tyn_mesh_release(&m);
+}
+
+static void bad_meshes_are_refused_with_a_reason(void **state)
+{
+    float p[] = {0, 0, 0, 1, 0, 0, 0, 1, 0}, bad[] = {0, 0, 0, NAN, 0, 0, 0, 1, 0};
+    uint32_t idx[] = {0, 1, 7};
+    tyn_mesh m;
+    tyn_error err;
+    assert_false(tyn_mesh_build(&(tyn_mesh_desc){.positions = p, .num_vertices = 3, .indices = idx, .num_triangles = 1, .name = "m"}, &m, &err));
+    assert_string_equal(err.msg, "m: triangle 0 uses vertex 7, but there are only 3 vertices");
+    assert_false(tyn_mesh_build(&(tyn_mesh_desc){.positions = bad, .num_vertices = 3, .num_triangles = 1, .name = "m"}, &m, &err));
+    assert_string_equal(err.msg, "m: vertex 1 has a non-finite coordinate");
+    float same[] = {1, 1, 1, 1, 1, 1, 1, 1, 1};
+    assert_false(tyn_mesh_build(&(tyn_mesh_desc){.positions = same, .num_vertices = 3, .num_triangles = 1, .name = "m"}, &m, &err));
+    assert_string_equal(err.msg, "m: no triangles left after welding coincident vertices");
+}
+
+static void check_closed_outward(const char *name, tyn__soup *s, double volume, double tol)
+{
+    tyn_mesh m;
+    tyn_error err;
+    assert_true(tyn__soup_to_mesh(s, name, &m, &err));
+    if (!tyn_mesh_is_closed(&m) || m.num_flipped_edges)
+        fail_msg("%s: %d open, %d non-manifold, %d flipped edges", name, m.num_open_edges, m.num_nonmanifold_edges,
+                 m.num_flipped_edges);
+    double v = signed_volume(&m);
+    if (!(fabs(v - volume) <= tol * volume)) fail_msg("%s: signed volume %g, expected %g", name, v, volume);
+    tyn_mesh_release(&m);
+}
+
+static void procedural_solids_are_closed_and_face_outwards(void **state)
+{
+    const float o[3] = {0.5f, -0.25f, 2.0f}, lo[3] = {-1, 0, 2}, hi[3] = {1, 3, 2.5f};
+    tyn__soup s = {0};
+    tyn__gen_box(&s, lo, hi);
+    check_closed_outward("box", &s, 2.0 * 3.0 * 0.5, 1e-6);
+    tyn__gen_sphere(&s, o, 1.5f, 4);
+    check_closed_outward("sphere", &s, 4.0 / 3.0 * M_PI * 1.5 * 1.5 * 1.5, 0.01);
+    tyn__gen_cylinder(&s, o, 0.5f, 2.0f, 64, true);
+    check_closed_outward("cylinder", &s, M_PI * 0.25 * 2.0, 0.01);
+    tyn__gen_cone(&s, o, 0.5f, 2.0f, 64, true);
+    check_closed_outward("cone", &s, M_PI * 0.25 * 2.0 / 3.0, 0.01);
+    tyn__gen_torus(&s, o, 2.0f, 0.5f, 96, 48);
+    check_closed_outward("torus", &s, 2.0 * M_PI * M_PI * 2.0 * 0.25, 0.01);
+}
+
+static void procedural_surfaces_are_open_and_face_up(void **state)
+{
+    tyn__soup s = {0};
+    const float c[3] = {0, 0, 0}, up[3] = {0, 1, 0}, size[2] = {4, 6};
+    tyn__gen_plane(&s, c, up, 10.0f, 4);
+    tyn_mesh m;
+    assert_true(tyn__soup_to_mesh(&s, "plane", &m, NULL));
+    assert_int_equal(m.num_triangles, 32);
+    assert_int_equal(m.num_open_edges, 16);
+    for (int t = 0; t < m.num_triangles; t++) assert_true(m.normals[9 * t + 1] > 0.99f);
+    tyn_mesh_release(&m);
+    tyn__gen_heightfield(&s, c, size, 5, 7, NULL, 1.0f, 3);
+    assert_true(tyn__soup_to_mesh(&s, "heightfield", &m, NULL));
+    assert_int_equal(m.num_triangles, 2 * 4 * 6);
+    assert_int_equal(m.num_open_edges, 2 * (4 + 6));
+    assert_int_equal(m.num_flipped_edges, 0);
+    for (int t = 0; t < m.num_triangles; t++) assert_true(m.normals[9 * t + 1] > 0.0f);
+    tyn_mesh_release(&m);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(coincident_vertices_are_welded_and_linked),
+        cmocka_unit_test(near_coincident_vertices_weld_within_epsilon),
+        cmocka_unit_test(nonmanifold_and_degenerate_geometry_is_flagged_not_rejected),
+        cmocka_unit_test(bad_meshes_are_refused_with_a_reason),
+        cmocka_unit_test(procedural_solids_are_closed_and_face_outwards),
+        cmocka_unit_test(procedural_surfaces_are_open_and_face_up),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
