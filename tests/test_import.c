@@ -1,0 +1,175 @@
+/* Real files no one here wrote: the models of Debian's assimp-testmodels load with the
+ * triangle counts and bounds that an independent reading of the files gives, KHR lights
+ * come in as lights, and the malformed files among them are refused cleanly. */
+#include "testutil.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tyndall/scene.h"
+
+#define MODELS "/usr/share/assimp/models"
+#define SRC TYN_TEST_SOURCE_DIR
+
+typedef struct facts { long triangles; float lo[3], hi[3]; } facts;
+
+/* counts triangles (polygons fanned) and the vertex bounds straight from an OBJ file */
+static facts read_obj(const char *path)
+{
+    facts f = {0, {INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
+    FILE *fp = fopen(path, "r");
+    assert_non_null(fp);
+    char line[4096];
+    while (fgets(line, sizeof line, fp)) {
+        if (line[0] == 'v' && line[1] == ' ') {
+            float p[3];
+            if (sscanf(line + 2, "%f %f %f", &p[0], &p[1], &p[2]) == 3)
+                for (int c = 0; c < 3; c++) { f.lo[c] = fminf(f.lo[c], p[c]); f.hi[c] = fmaxf(f.hi[c], p[c]); }
+        } else if (line[0] == 'f' && line[1] == ' ') {
+            int n = 0;
+            for (char *tok = strtok(line + 2, " \t\r\n"); tok; tok = strtok(NULL, " \t\r\n")) n++;
+            if (n >= 3) f.triangles += n - 2;
+        }
+    }
+    fclose(fp);
+    return f;
+}
+
+/* the same for an ASCII PLY file */
+static facts read_ply(const char *path)
+{
+    facts f = {0, {INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
+    FILE *fp = fopen(path, "r");
+    assert_non_null(fp);
+    char line[4096];
+    long nv = 0, nf = 0;
+    while (fgets(line, sizeof line, fp) && strncmp(line, "end_header", 10)) {
+        sscanf(line, "element vertex %ld", &nv);
+        sscanf(line, "element face %ld", &nf);
+    }
+    for (long i = 0; i < nv && fgets(line, sizeof line, fp); i++) {
+        float p[3];
+        if (sscanf(line, "%f %f %f", &p[0], &p[1], &p[2]) == 3)
+            for (int c = 0; c < 3; c++) { f.lo[c] = fminf(f.lo[c], p[c]); f.hi[c] = fmaxf(f.hi[c], p[c]); }
+    }
+    for (long i = 0; i < nf && fgets(line, sizeof line, fp); i++) {
+        int n = 0;
+        if (sscanf(line, "%d", &n) == 1 && n >= 3) f.triangles += n - 2;
+    }
+    fclose(fp);
+    return f;
+}
+
+static void check_file(const char *rel, facts want, bool check_bounds)
+{
+    char path[1024];
+    snprintf(path, sizeof path, MODELS "/%s", rel);
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_load(path, &s, &err)) fail_msg("%s: %s", rel, err.msg);
+    float lo[3], hi[3];
+    tyn_scene_bounds(&s, lo, hi);
+    long n = tyn_scene_triangle_count(&s);
+    print_message("%-48s %6ld triangles (file says %ld), bounds (%g %g %g)..(%g %g %g)\n", rel, n, want.triangles, lo[0],
+                  lo[1], lo[2], hi[0], hi[1], hi[2]);
+    /* welding may drop triangles whose corners coincide; nothing else may go missing */
+    long collapsed = 0;
+    for (int i = 0; i < s.num_objects; i++) collapsed += s.objects[i].mesh.num_collapsed;
+    if (n + collapsed != want.triangles) fail_msg("%s: %ld triangles + %ld collapsed, expected %ld", rel, n, collapsed, want.triangles);
+    if (check_bounds)
+        for (int c = 0; c < 3; c++)
+            if (fabsf(lo[c] - want.lo[c]) > 1e-4f * (1 + fabsf(want.lo[c])) || fabsf(hi[c] - want.hi[c]) > 1e-4f * (1 + fabsf(want.hi[c])))
+                fail_msg("%s: bounds axis %d (%g, %g), expected (%g, %g)", rel, c, lo[c], hi[c], want.lo[c], want.hi[c]);
+    assert_true(s.num_lights >= 1);   /* a bare file gets a default light */
+    assert_true(s.has_medium);
+    tyn_scene_release(&s);
+}
+
+static void obj_and_ply_models_load_with_their_counts_and_bounds(void **state)
+{
+    static const char *objs[] = {"OBJ/box.obj", "OBJ/spider.obj", "OBJ/WusonOBJ.obj", "OBJ/concave_polygon.obj",
+                                 "OBJ/cube_usemtl.obj", "OBJ/multiple_spaces.obj"};
+    for (size_t i = 0; i < sizeof objs / sizeof objs[0]; i++) {
+        char path[1024];
+        snprintf(path, sizeof path, MODELS "/%s", objs[i]);
+        check_file(objs[i], read_obj(path), true);
+    }
+    static const char *plys[] = {"PLY/cube.ply"};
+    for (size_t i = 0; i < sizeof plys / sizeof plys[0]; i++) {
+        char path[1024];
+        snprintf(path, sizeof path, MODELS "/%s", plys[i]);
+        check_file(plys[i], read_ply(path), true);
+    }
+}
+
+static void gltf_models_load_as_scenes(void **state)
+{
+    /* BoxTextured: one mesh of 36 indices, POSITION bounds +-0.5 (from its accessors) */
+    facts box = {12, {-0.5f, -0.5f, -0.5f}, {0.5f, 0.5f, 0.5f}};
+    check_file("glTF2/BoxTextured-glTF-Binary/BoxTextured.glb", box, true);
+    check_file("glTF2/BoxTextured-glTF/BoxTextured.gltf", box, true);
+    check_file("glTF2/BoxTextured-glTF-Embedded/BoxTextured.gltf", box, true);
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_load(MODELS "/glTF2/2CylinderEngine-glTF-Binary/2CylinderEngine.glb", &s, &err)) fail_msg("%s", err.msg);
+    assert_true(s.num_objects > 50 && tyn_scene_triangle_count(&s) > 50000);
+    assert_true(s.num_materials >= 8); /* materials mapped: the file has 8 in use */
+    tyn_scene_release(&s);
+}
+
+static void khr_lights_punctual_become_lights(void **state)
+{
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_load(SRC "/tests/scenes/data/light.gltf", &s, &err)) fail_msg("%s", err.msg);
+    assert_int_equal(s.num_lights, 1);
+    assert_string_equal(s.lights[0].name, "bulb");
+    assert_true(s.lights[0].type == TYN_LIGHT_POINT);
+    assert_true(fabsf(s.lights[0].position[1] - 2.0f) < 1e-6f && fabsf(s.lights[0].position[2] + 0.5f) < 1e-6f);
+    assert_true(fabsf(s.lights[0].intensity[0] - 8.0f) < 1e-5f && fabsf(s.lights[0].intensity[2] - 2.0f) < 1e-5f);
+    assert_int_equal(tyn_scene_triangle_count(&s), 2);
+    tyn_scene_release(&s);
+}
+
+static void malformed_model_files_are_refused_cleanly(void **state)
+{
+    static const char *bad[] = {"invalid/OutOfMemory.off", "invalid/empty.3ds", "invalid/empty.obj", "invalid/empty.ply",
+                                "invalid/malformed.obj", "invalid/readme.txt", "invalid/emptyIrrMesh.xml",
+                                "glTF2/IndexOutOfRange/AllIndicesOutOfRange.gltf", "glTF2/MissingBin/BoxTextured.gltf",
+                                "glTF2/SchemaFailures/sceneWrongType.gltf", "glTF2/wrongTypes/badArray.gltf",
+                                "glTF2/TestNoRootNode/NoScene.gltf", "glTF2/TestNoRootNode/SceneWithoutNodes.gltf",
+                                "glTF2/RecursiveNodes/RecursiveNodes.gltf",
+                                "glTF2/BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb", "OBJ/point_cloud.obj",
+                                "OBJ/testline.obj", "OBJ/testpoints.obj"};
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        char path[1024];
+        snprintf(path, sizeof path, MODELS "/%s", bad[i]);
+        tyn_scene s;
+        tyn_error err = {{0}};
+        if (tyn_scene_load(path, &s, &err)) {
+            tyn_scene_release(&s);
+            fail_msg("%s: accepted", bad[i]);
+        }
+        if (strncmp(err.msg, path, strlen(path)) != 0) fail_msg("%s: message does not name the file: %s", bad[i], err.msg);
+        print_message("refused: %s\n", err.msg);
+    }
+}
+
+int main(void)
+{
+    FILE *probe = fopen(MODELS "/OBJ/box.obj", "r");
+    if (!probe) {
+        fprintf(stderr, "test_import: %s is missing: install Debian's assimp-testmodels (make deps)\n", MODELS);
+        return 1;
+    }
+    fclose(probe);
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(obj_and_ply_models_load_with_their_counts_and_bounds),
+        cmocka_unit_test(gltf_models_load_as_scenes),
+        cmocka_unit_test(khr_lights_punctual_become_lights),
+        cmocka_unit_test(malformed_model_files_are_refused_cleanly),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
