@@ -8,6 +8,7 @@ set(CMAKE_C_EXTENSIONS OFF)
 option(TYN_WERROR "Treat warnings as errors" OFF)
 option(TYN_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(TYN_BUILD_TESTS "Build the test suite" ON)
+option(TYN_FUZZ "Build the libFuzzer targets (clang)" OFF)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "" FORCE)
@@ -22,6 +23,9 @@ if(TYN_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 add_compile_definitions(_POSIX_C_SOURCE=200809L)
+if(TYN_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link)  # coverage for libFuzzer in the library too
+endif()
 
 find_package(PkgConfig REQUIRED)
 find_package(Threads REQUIRED)
@@ -76,6 +80,14 @@ target_link_libraries(tyndall_cli PRIVATE tyndall)
 
 install(TARGETS tyndall tyndall_cli)
 install(DIRECTORY include/tyndall DESTINATION include)
+
+if(TYN_FUZZ)
+  add_executable(fuzz_scene tests/fuzz/fuzz_scene.c)
+  target_compile_options(fuzz_scene PRIVATE -fsanitize=fuzzer)
+  target_link_options(fuzz_scene PRIVATE -fsanitize=fuzzer)
+  target_include_directories(fuzz_scene PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(fuzz_scene PRIVATE tyndall)
+endif()
 
 if(TYN_BUILD_TESTS)
   enable_testing()

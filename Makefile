@@ -5,7 +5,10 @@ ASAN_BUILD ?= build-asan
 JOBS       ?= $(shell nproc 2>/dev/null || echo 2)
 CMAKE_ARGS ?=
 
-.PHONY: all deps build demo test sanitize clean
+FUZZ_BUILD   ?= build-fuzz
+FUZZ_SECONDS ?= 60
+
+.PHONY: all deps build demo test sanitize fuzz clean
 
 all: build
 
@@ -32,5 +35,16 @@ sanitize: deps
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
 	    ctest --output-on-failure -j $(JOBS) -L unit
 
+# The scene reader under libFuzzer (clang, ASan + UBSan) for FUZZ_SECONDS, from the
+# seed corpus in tests/fuzz/corpus plus every scene file of the repository.
+fuzz: deps
+	CC=clang cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=Debug -DTYN_WERROR=ON -DTYN_SANITIZE=ON -DTYN_FUZZ=ON \
+	    -DTYN_BUILD_TESTS=OFF $(CMAKE_ARGS)
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzz_scene
+	mkdir -p $(FUZZ_BUILD)/corpus
+	cp tests/fuzz/corpus/* scenes/*.json tests/scenes/*.json tests/scenes-bad/*.json $(FUZZ_BUILD)/corpus/
+	ASAN_OPTIONS=detect_leaks=1 $(FUZZ_BUILD)/fuzz_scene -max_total_time=$(FUZZ_SECONDS) -max_len=16384 \
+	    -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 $(FUZZ_BUILD)/corpus
+
 clean:
-	rm -rf $(BUILD) $(ASAN_BUILD) out
+	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD) out

@@ -6,6 +6,10 @@
 
 #define TYN__MAX_TRIANGLES_PER_OBJECT 20000000L
 
+/* Knobs for the fuzz harness only: no file access from scenes, a smaller tessellation cap. */
+extern bool tyn__scene_files_allowed;
+extern long tyn__scene_max_triangles;
+
 /* A growable vertex soup that procedural generators and importers fill. */
 typedef struct tyn__soup {
     float *pos, *nrm;

@@ -14,6 +14,9 @@
 
 #include "model/internal.h"
 
+bool tyn__scene_files_allowed = true;
+long tyn__scene_max_triangles = TYN__MAX_TRIANGLES_PER_OBJECT;
+
 typedef struct jctx {
     const char *file;
     char dir[1024];
@@ -599,8 +602,8 @@ static int default_material(tyn_scene *sc)
 /* true (and an error) when a tessellation asks for more triangles than an object may have */
 static bool too_many(jctx *c, double n)
 {
-    if (n > (double)TYN__MAX_TRIANGLES_PER_OBJECT) {
-        jfail(c, "this tessellation would make %.3g triangles; at most %ld per object", n, TYN__MAX_TRIANGLES_PER_OBJECT);
+    if (n > (double)tyn__scene_max_triangles) {
+        jfail(c, "this tessellation would make %.3g triangles; at most %ld per object", n, tyn__scene_max_triangles);
         return true;
     }
     return false;
@@ -803,6 +806,12 @@ static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
         const char *file;
         ok = get_string(c, v, "file", true, &file);
         if (!ok) break;
+        if (!tyn__scene_files_allowed) {
+            s = push_key(c, "file");
+            ok = jfail(c, "mesh files are not read here");
+            pop(c, s);
+            break;
+        }
         char full[2048];
         resolve_path(c, file, full, sizeof full);
         s = push_key(c, "file");
