@@ -1,5 +1,7 @@
 pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
 
+file(MAKE_DIRECTORY ${CMAKE_BINARY_DIR}/test-out)
+
 function(tyn_unit_test name)
   add_executable(${name} ${name}.c testutil.c)
   target_link_libraries(${name} PRIVATE tyndall PkgConfig::CMOCKA)
@@ -19,6 +21,7 @@ tyn_unit_test(test_surface)
 tyn_unit_test(test_geom)
 tyn_unit_test(test_scene)
 tyn_unit_test(test_import)
+tyn_unit_test(test_image)
 
 # The command line: help, version, bad options, the tables demo.
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:tyndall_cli> ${CMAKE_BINARY_DIR}/test-out/cli)

@@ -41,5 +41,33 @@ expect_text "tables error" "$out/stdout" "L_dss error"
 for f in gamma.png surface.png; do
     if [ -s "$out/t/$f" ]; then passes=$((passes + 1)); else echo "FAIL: $out/t/$f missing"; fails=$((fails + 1)); fi
 done
+# info: a built-in scene, a scene file, a mesh file, and a bad scene (status 2, file and field named)
+src=$(cd "$(dirname "$0")/.." && pwd)
+check "info fig1" 0 "$bin" info fig1
+expect_text "info counts triangles" "$out/stdout" "objects    12, 4260 triangles"
+check "info paper-3" 0 "$bin" info paper-3
+expect_text "paper-3 triangles" "$out/stdout" "136266 triangles"
+check "info file" 0 "$bin" info "$src/tests/scenes/all-features.json"
+expect_text "info names objects" "$out/stdout" "tetra"
+check "info gltf" 0 "$bin" info "$src/tests/scenes/data/light.gltf"
+expect_text "info lists the KHR light" "$out/stdout" "bulb"
+check "info bad scene" 2 "$bin" info "$src/tests/scenes-bad/sphere-radius-negative.json"
+expect_text "bad scene message" "$out/stderr" "sphere-radius-negative.json: objects\[0\].radius: expected a number > 0, got -1"
+check "info missing file" 2 "$bin" info /nonexistent/scene.json
+expect_text "missing file named" "$out/stderr" "/nonexistent/scene.json: cannot open"
+check "info unknown scene" 2 "$bin" info not-a-scene
+check "info help" 0 "$bin" info --help
+expect_text "info help lists built-ins" "$out/stdout" "paper-1"
+
+# compare: two 2x1 PFM images written here (perl is part of every Debian system)
+perl -e 'print "PF\n2 1\n-1.0\n", pack("f<*", 1, 1, 1, 2, 2, 2)' > "$out/b.pfm"
+perl -e 'print "PF\n2 1\n-1.0\n", pack("f<*", 1, 1, 1, 2, 2, 2.6)' > "$out/a.pfm"
+check "compare" 0 "$bin" compare "$out/a.pfm" "$out/b.pfm" --error-map "$out/map.png"
+expect_text "compare rel_l1" "$out/stdout" "rel_l1     0.0666667"
+expect_text "compare over 5%" "$out/stdout" "over_5pct  0.5"
+if [ -s "$out/map.png" ]; then passes=$((passes + 1)); else echo "FAIL: error map missing"; fails=$((fails + 1)); fi
+check "compare size mismatch" 2 "$bin" compare "$out/a.pfm" "$out/t/gamma.png"
+check "compare one file" 2 "$bin" compare "$out/a.pfm"
+
 echo "cli: $passes passed, $fails failed"
 [ "$fails" -eq 0 ]
