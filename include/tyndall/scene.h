@@ -5,7 +5,7 @@
  * intensity in W/sr per RGB channel, extinction in 1/m, diffuse the Lambertian
  * reflectance rho (BRDF rho/pi). A scene owns everything it points to; release it with
  * tyn_scene_release. Loaders fail with a message naming the file, the JSON path of the
- * field and what was expected (TYN_SCENE_EXIT_* says which exit status the CLI uses). */
+ * field and what was expected; the CLI then exits with status 2. */
 #ifndef TYNDALL_SCENE_H
 #define TYNDALL_SCENE_H
 
@@ -88,14 +88,6 @@ typedef struct tyn_scene {
     tyn_object_anim *object_anim;   /* num_objects entries */
     tyn_medium_anim medium_anim;
 } tyn_scene;
-
-/* What the CLI exits with: bad input (a scene's fault) or a failure of the machine. */
-enum { TYN_SCENE_EXIT_BAD_INPUT = 2 };
-
-/* Options applied after loading (the command line's --width etc.); zero means keep. */
-typedef struct tyn_scene_overrides {
-    int width, height;
-} tyn_scene_overrides;
 
 bool tyn_scene_load(const char *path, tyn_scene *out, tyn_error *err); /* .json, or any mesh file */
 bool tyn_scene_parse_json(const char *text, size_t len, const char *path, tyn_scene *out, tyn_error *err);
