@@ -32,6 +32,7 @@ find_package(Threads REQUIRED)
 pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp)
+find_package(embree 3 REQUIRED)
 
 # The built-in scenes: scenes/*.json embedded as C strings.
 file(GLOB TYN_SCENE_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scenes/*.json)
@@ -60,13 +61,14 @@ add_library(tyndall
   src/scene/load.c
   src/scene/import.c
   src/io/image.c
+  src/ref/ref.c
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenes.c
 )
 target_include_directories(tyndall PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
 target_include_directories(tyndall PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(tyndall PUBLIC m Threads::Threads PRIVATE PkgConfig::STB PkgConfig::CJSON PkgConfig::ASSIMP)
+target_link_libraries(tyndall PUBLIC m Threads::Threads PRIVATE PkgConfig::STB PkgConfig::CJSON PkgConfig::ASSIMP embree)
 
 # --- the command -------------------------------------------------------------------------
 add_executable(tyndall_cli
@@ -74,6 +76,7 @@ add_executable(tyndall_cli
   apps/tyndall/cmd_tables.c
   apps/tyndall/cmd_info.c
   apps/tyndall/cmd_compare.c
+  apps/tyndall/cmd_reference.c
 )
 set_target_properties(tyndall_cli PROPERTIES OUTPUT_NAME tyndall)
 target_link_libraries(tyndall_cli PRIVATE tyndall)

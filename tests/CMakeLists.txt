@@ -22,6 +22,7 @@ tyn_unit_test(test_geom)
 tyn_unit_test(test_scene)
 tyn_unit_test(test_import)
 tyn_unit_test(test_image)
+tyn_unit_test(test_ref)
 
 # The command line: help, version, bad options, the tables demo.
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:tyndall_cli> ${CMAKE_BINARY_DIR}/test-out/cli)

@@ -69,5 +69,22 @@ if [ -s "$out/map.png" ]; then passes=$((passes + 1)); else echo "FAIL: error ma
 check "compare size mismatch" 2 "$bin" compare "$out/a.pfm" "$out/t/gamma.png"
 check "compare one file" 2 "$bin" compare "$out/a.pfm"
 
+# reference: a tiny render, its files, and refusals
+check "reference tiny" 0 "$bin" reference "$src/tests/scenes/ref-overlap.json" --no-iss --width 8 --height 6 -o "$out/ref.pfm"
+expect_text "reference reports" "$out/stdout" "shadow rays"
+check "reference compares to itself" 0 "$bin" compare "$out/ref.pfm" "$out/ref.pfm"
+expect_text "identical images" "$out/stdout" "rel_l1     0"
+check "reference png" 0 "$bin" reference fig1 --iss-unoccluded --width 8 --height 5 -o "$out/ref.png" --threads 1
+if [ -s "$out/ref.png" ]; then passes=$((passes + 1)); else echo "FAIL: ref.png missing"; fails=$((fails + 1)); fi
+check "reference default iss" 2 "$bin" reference fig1 --width 8 --height 5 -o "$out/x.pfm"
+expect_text "occluded iss not built" "$out/stderr" "use --iss-unoccluded or --no-iss"
+check "reference no output" 2 "$bin" reference fig1
+check "reference bad spp" 2 "$bin" reference fig1 --spp 0 -o "$out/x.pfm"
+expect_text "spp range" "$out/stderr" "--spp: expected an integer in \[1, 64\], got '0'"
+check "reference bad scene" 2 "$bin" reference "$src/tests/scenes-bad/camera-fov-zero.json" --no-iss -o "$out/x.pfm"
+expect_text "reference names the field" "$out/stderr" "camera.fov_y"
+check "reference bad format" 1 "$bin" reference "$src/tests/scenes/ref-overlap.json" --no-iss --width 4 --height 4 -o "$out/x.bmp"
+check "reference help" 0 "$bin" reference --help
+
 echo "cli: $passes passed, $fails failed"
 [ "$fails" -eq 0 ]

@@ -34,4 +34,8 @@ void tyn__catmull_rom(float w, float out[4]);
  * (row, column), from 4 x 4 samples with linear ghost samples past the edges; >= 0. */
 float tyn__table_cubic(const float *layer, int nrow, int ncol, float fr, float fc);
 
+/* The quadrature over the polar angle psi from the light direction that the surface
+ * tables use (log-spaced cells near 0, uniform above; Gauss-Legendre 4 per cell). */
+int tyn__psi_quadrature(const double **nodes, const double **weights);
+
 #endif

@@ -20,7 +20,7 @@
 
 static double psi_node[N_PSI], psi_weight[N_PSI];
 static float *kernel; /* [N_PSI][SURF_LAYERS][N_PHI] */
-static pthread_once_t kernel_once = PTHREAD_ONCE_INIT;
+static pthread_once_t kernel_once = PTHREAD_ONCE_INIT, psi_once = PTHREAD_ONCE_INIT;
 
 static double table_mu(int i)
 {
@@ -63,7 +63,7 @@ static void lobe_azimuths(double a, double b, double out[TYN_PHONG_COUNT])
     for (int e = 0; e < TYN_PHONG_COUNT; e++) out[e] *= 2.0;
 }
 
-static void build_kernel(void)
+static void build_psi(void)
 {
     const double *x = tyn__gl_nodes(4), *w = tyn__gl_weights(4);
     int n = 0;
@@ -83,6 +83,11 @@ static void build_kernel(void)
             psi_weight[n] = (hi - lo) * w[q];
         }
     }
+}
+
+static void build_kernel(void)
+{
+    pthread_once(&psi_once, build_psi);
     kernel = tyn__xmalloc(sizeof(float) * (size_t)N_PSI * TYN_SURF_LAYERS * TYN_SURF_N_PHI);
     for (int k = 0; k < N_PSI; k++) {
         double cp = cos(psi_node[k]), sp = sin(psi_node[k]);
@@ -104,6 +109,14 @@ static void build_kernel(void)
             }
         }
     }
+}
+
+int tyn__psi_quadrature(const double **nodes, const double **weights)
+{
+    pthread_once(&psi_once, build_psi);
+    *nodes = psi_node;
+    *weights = psi_weight;
+    return N_PSI;
 }
 
 bool tyn_surface_build(const tyn_gamma_table *gamma, tyn_surface_tables *out, tyn_error *err)

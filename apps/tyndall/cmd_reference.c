@@ -1,0 +1,109 @@
+/* tyndall reference SCENE -o OUT.pfm: the CPU reference renderer (ground truth). */
+#include <stdio.h>
+#include <string.h>
+
+#include "cli.h"
+#include "tyndall/ref.h"
+
+static void help(FILE *f)
+{
+    fprintf(f,
+            "usage: tyndall reference SCENE -o OUT.{pfm,hdr,png} [--spp N] [--no-iss | --iss-unoccluded]\n"
+            "                         [--width W --height H] [--time T] [--threads N] [--visibility-samples V]\n"
+            "\n"
+            "Renders SCENE (a scene file, a mesh file or a built-in scene) with the CPU reference\n"
+            "renderer: exact lit intervals along every ray, adaptive quadrature of the single-\n"
+            "scattering integral (docs/reference-renderer.md). Linear radiance, W/(m^2 sr).\n"
+            "\n"
+            "  -o, --output FILE        .pfm or .hdr (linear) or .png (sRGB, --exposure)\n"
+            "  --spp N                  N x N stratified samples per pixel (default 1: the pixel centre)\n"
+            "  --iss-unoccluded         indirect single scattering without occlusion of the\n"
+            "                           in-scattering rays (what the surface tables approximate)\n"
+            "  --no-iss                 no indirect single scattering\n"
+            "                           (with occlusion, the default, is not built yet: pass one of the two)\n"
+            "  --width W, --height H    image size (default the scene's)\n"
+            "  --time T                 animation time in seconds (default 0)\n"
+            "  --threads N              worker threads (default all cores); the image is the same\n"
+            "  --visibility-samples V   light visibility samples per ray, in angle and in distance (512)\n"
+            "  --exposure E             PNG only: multiply before the sRGB curve (default 1)\n");
+}
+
+int tyn_cmd_reference(int argc, char **argv)
+{
+    const char *scene_name = NULL, *out = NULL;
+    tyn_ref_desc d = {.spp = 1, .iss = TYN_REF_ISS_OCCLUDED, .progress = true};
+    double t = 0, exposure = 1;
+    for (int i = 1; i < argc; i++) {
+        const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) { help(stdout); return TYN_EXIT_OK; }
+        if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
+            if (!v) { fprintf(stderr, "tyndall reference: %s: expected a file name\n", a); return TYN_EXIT_USAGE; }
+            out = v;
+            i++;
+        } else if (!strcmp(a, "--spp")) {
+            if (!tyn_cli_parse_int("reference", a, v, 1, 64, &d.spp)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--width")) {
+            if (!tyn_cli_parse_int("reference", a, v, 1, 16384, &d.width)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--height")) {
+            if (!tyn_cli_parse_int("reference", a, v, 1, 16384, &d.height)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--threads")) {
+            if (!tyn_cli_parse_int("reference", a, v, 1, 64, &d.threads)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--visibility-samples")) {
+            if (!tyn_cli_parse_int("reference", a, v, 2, 1 << 20, &d.visibility_samples)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--time")) {
+            if (!tyn_cli_parse_double("reference", a, v, &t)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--exposure")) {
+            if (!tyn_cli_parse_double("reference", a, v, &exposure)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--no-iss")) {
+            d.iss = TYN_REF_ISS_OFF;
+        } else if (!strcmp(a, "--iss-unoccluded")) {
+            d.iss = TYN_REF_ISS_UNOCCLUDED;
+        } else if (a[0] == '-' && a[1]) {
+            fprintf(stderr, "tyndall reference: unknown option '%s' (try 'tyndall reference --help')\n", a);
+            return TYN_EXIT_USAGE;
+        } else if (!scene_name) {
+            scene_name = a;
+        } else {
+            fprintf(stderr, "tyndall reference: expected one scene, got '%s' and '%s'\n", scene_name, a);
+            return TYN_EXIT_USAGE;
+        }
+    }
+    if (!scene_name || !out) {
+        fprintf(stderr, "tyndall reference: expected a scene and -o OUT (try 'tyndall reference --help')\n");
+        return TYN_EXIT_USAGE;
+    }
+    d.time = (float)t;
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_open(scene_name, &s, &err)) {
+        fprintf(stderr, "tyndall reference: %s\n", err.msg);
+        return TYN_EXIT_USAGE;
+    }
+    tyn_image img;
+    tyn_ref_stats st;
+    int rc = TYN_EXIT_OK;
+    if (!tyn_ref_render(&s, &d, &img, &st, &err)) {
+        fprintf(stderr, "tyndall reference: %s\n", err.msg);
+        rc = TYN_EXIT_USAGE;
+    } else {
+        if (!tyn_image_write(&img, out, (float)exposure, &err)) {
+            fprintf(stderr, "tyndall reference: %s\n", err.msg);
+            rc = TYN_EXIT_FAIL;
+        } else {
+            printf("%s: %dx%d, %d spp, %.2f s, %ld shadow rays, %ld lit intervals, largest quadrature error "
+                   "estimate %.2e of its pixel%s\n",
+                   out, img.width, img.height, d.spp * d.spp, st.seconds, st.shadow_rays, st.intervals,
+                   st.max_rel_error, st.unconverged ? " (some quadratures hit their budget)" : "");
+        }
+        tyn_image_release(&img);
+    }
+    tyn_scene_release(&s);
+    return rc;
+}

@@ -1,0 +1,54 @@
+/* tyndall/ref.h: the CPU reference renderer (Embree): exact single scattering with
+ * exact volumetric shadows, the ground truth of every image test. docs/reference-renderer.md
+ * says how. Radiance in W/(m^2 sr), linear; the image's rows run top to bottom. */
+#ifndef TYNDALL_REF_H
+#define TYNDALL_REF_H
+
+#include "tyndall/image.h"
+#include "tyndall/scene.h"
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+typedef enum tyn_ref_iss {
+    TYN_REF_ISS_OCCLUDED = 0,       /* in-scattering rays occluded by the scene (not built yet) */
+    TYN_REF_ISS_UNOCCLUDED,         /* exactly what the surface tables approximate */
+    TYN_REF_ISS_OFF
+} tyn_ref_iss;
+
+typedef struct tyn_ref_desc {
+    int spp;                        /* N: N x N stratified samples per pixel; 0 = 1 */
+    tyn_ref_iss iss;
+    int threads;                    /* 0 = every core */
+    int width, height;              /* 0 = the scene's */
+    float time;                     /* animation time, seconds */
+    int visibility_samples;         /* per ray and light, each of angle and distance; 0 = 512 */
+    bool progress;                  /* a progress bar with ETA on stderr (when it is a terminal) */
+} tyn_ref_desc;
+
+typedef struct tyn_ref_stats {
+    double seconds;
+    long shadow_rays;               /* Embree occlusion queries */
+    long intervals;                 /* lit intervals integrated */
+    double max_rel_error;           /* largest quadrature error estimate relative to its pixel */
+    long unconverged;               /* quadratures that hit their interval budget */
+} tyn_ref_stats;
+
+bool tyn_ref_render(const tyn_scene *scene, const tyn_ref_desc *desc, tyn_image *out, tyn_ref_stats *stats,
+                    tyn_error *err);
+
+/* One camera ray's radiance (for tests): pixel centre (px, py) in pixel units. */
+typedef struct tyn_ref_context tyn_ref_context;
+tyn_ref_context *tyn_ref_create(const tyn_scene *scene, const tyn_ref_desc *desc, tyn_error *err);
+void tyn_ref_destroy(tyn_ref_context *ctx);
+void tyn_ref_trace(tyn_ref_context *ctx, const float origin[3], const float dir[3], double rgb[3]);
+/* The same ray by brute force: uniform steps of the DSS integrand with an occlusion query
+ * per step (n steps over the segment; a ray to infinity is cut at the renderer's x_max). */
+void tyn_ref_trace_brute(tyn_ref_context *ctx, const float origin[3], const float dir[3], int steps, double rgb[3]);
+void tyn_ref_camera_ray(const tyn_scene *scene, int width, int height, double px, double py, float origin[3], float dir[3]);
+
+#ifdef __cplusplus
+}
+#endif
+#endif

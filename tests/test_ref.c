@@ -1,0 +1,160 @@
+/* Claim: the reference renderer's exact lit intervals and adaptive quadrature agree with
+ * brute force (uniform steps, an Embree occlusion query per step) on tiny images of the
+ * cases that decide volumetric shadows; its output does not depend on the thread count;
+ * its unoccluded indirect single scattering is the hemisphere integral of the definition. */
+#include "testutil.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "model/internal.h"
+#include "tyndall/ref.h"
+
+#define SRC TYN_TEST_SOURCE_DIR
+#define BRUTE_STEPS 40000
+#define TOL 2e-3
+
+static void load(const char *name, tyn_scene *s)
+{
+    char path[1024];
+    tyn_error err;
+    snprintf(path, sizeof path, "%s/tests/scenes/%s.json", SRC, name);
+    if (!tyn_scene_load(path, s, &err)) fail_msg("%s", err.msg);
+}
+
+/* every pixel: exact vs brute force, relative to the pixel's value */
+static void agrees_with_brute_force(const char *name)
+{
+    tyn_scene s;
+    load(name, &s);
+    tyn_error err;
+    tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .threads = 1};
+    tyn_ref_context *c = tyn_ref_create(&s, &d, &err);
+    if (!c) fail_msg("%s", err.msg);
+    double worst = 0;
+    int fails = 0;
+    for (int y = 0; y < s.height; y++)
+        for (int x = 0; x < s.width; x++) {
+            float o[3], u[3];
+            double a[3], b[3];
+            tyn_ref_camera_ray(&s, s.width, s.height, x + 0.5, y + 0.5, o, u);
+            tyn_ref_trace(c, o, u, a);
+            tyn_ref_trace_brute(c, o, u, BRUTE_STEPS, b);
+            for (int ch = 0; ch < 3; ch++) {
+                double e = fabs(a[ch] - b[ch]) / fmax(b[ch], 1e-12);
+                worst = fmax(worst, e);
+                if (e > TOL) {
+                    if (fails++ < 5) print_message("  %s pixel (%d, %d) channel %d: exact %.8g brute %.8g\n", name, x, y, ch, a[ch], b[ch]);
+                }
+            }
+        }
+    print_message("%-22s %dx%d pixels: largest difference from brute force %.2e\n", name, s.width, s.height, worst);
+    tyn_ref_destroy(c);
+    tyn_scene_release(&s);
+    if (fails) fail_msg("%s: %d pixel channels differ from brute force by more than %g", name, fails, TOL);
+}
+
+static void overlapping_shadow_volumes_match_brute_force(void **state) { agrees_with_brute_force("ref-overlap"); }
+static void eye_inside_a_shadow_volume_matches_brute_force(void **state) { agrees_with_brute_force("ref-eye-in-shadow"); }
+static void light_behind_the_eye_and_open_mesh_match_brute_force(void **state) { agrees_with_brute_force("ref-light-behind"); }
+static void light_in_view_matches_brute_force(void **state) { agrees_with_brute_force("ref-light-in-view"); }
+
+static void shadows_are_really_there_and_follow_casts_shadows(void **state)
+{
+    /* a ray under both boxes: the shadowed stretch must remove light (the brute-force
+     * comparisons above are not vacuous), and objects marked casts_shadows = false must not */
+    tyn_scene s, no_cast;
+    load("ref-overlap", &s);
+    load("ref-overlap", &no_cast);
+    for (int i = 1; i < no_cast.num_objects; i++) no_cast.objects[i].casts_shadows = false;
+    tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .threads = 1};
+    tyn_ref_context *a = tyn_ref_create(&s, &d, NULL), *b = tyn_ref_create(&no_cast, &d, NULL);
+    float o[3] = {0, 1.0f, 6}, u[3] = {0, 0, -1};
+    double la[3], lb[3], bb[3];
+    tyn_ref_trace(a, o, u, la);
+    tyn_ref_trace(b, o, u, lb);
+    tyn_ref_trace_brute(b, o, u, BRUTE_STEPS, bb);
+    assert_true(la[0] < 0.9 * lb[0]);
+    assert_true(fabs(lb[0] - bb[0]) < TOL * bb[0]);
+    tyn_ref_destroy(a);
+    tyn_ref_destroy(b);
+    tyn_scene_release(&s);
+    tyn_scene_release(&no_cast);
+}
+
+static void output_is_identical_for_any_thread_count(void **state)
+{
+    tyn_scene s;
+    load("ref-eye-in-shadow", &s);
+    tyn_image one, two;
+    tyn_error err;
+    tyn_ref_desc d1 = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1, .width = 24, .height = 16};
+    tyn_ref_desc d2 = d1;
+    d2.threads = 2;
+    if (!tyn_ref_render(&s, &d1, &one, NULL, &err) || !tyn_ref_render(&s, &d2, &two, NULL, &err)) fail_msg("%s", err.msg);
+    assert_memory_equal(one.data, two.data, sizeof(float) * 3 * 24 * 16);
+    tyn_image_release(&one);
+    tyn_image_release(&two);
+    tyn_scene_release(&s);
+}
+
+static void unoccluded_iss_is_the_hemisphere_integral(void **state)
+{
+    tyn_scene s;
+    load("ref-iss-plane", &s);
+    tyn_error err;
+    tyn_ref_desc on = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1}, off = {.iss = TYN_REF_ISS_OFF, .threads = 1};
+    tyn_ref_context *a = tyn_ref_create(&s, &on, &err), *b = tyn_ref_create(&s, &off, &err);
+    assert_non_null(a);
+    assert_non_null(b);
+    const double k = 0.3, ks = 0.27, I = 20, rho = 0.7;
+    double worst = 0;
+    for (int p = 0; p < 6; p++) {
+        float o[3], u[3];
+        tyn_ref_camera_ray(&s, s.width, s.height, 1.0 + p * 1.2, 2.0 + 0.6 * p, o, u);
+        double la[3], lb[3];
+        tyn_ref_trace(a, o, u, la);
+        tyn_ref_trace(b, o, u, lb);
+        /* where the ray meets the floor y = 0 */
+        double tt = -o[1] / u[1], P[3] = {o[0] + tt * u[0], 0, o[2] + tt * u[2]};
+        double L[3] = {0.5 - P[0], 1.5, -0.5 - P[2]}, l = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
+        double phi = acos(L[1] / l);
+        double g = tyn_ref_surface(&s.phase, 0, k * l, phi, 1e-7).value;
+        double want = exp(-k * tt) * rho / TYN__PI * ks * I / (4 * TYN__PI * l) * g;
+        double got = la[0] - lb[0];
+        worst = fmax(worst, fabs(got - want) / want);
+    }
+    print_message("unoccluded ISS vs the hemisphere integral: largest relative difference %.2e\n", worst);
+    assert_true(worst < 1e-4);
+    tyn_ref_destroy(a);
+    tyn_ref_destroy(b);
+    tyn_scene_release(&s);
+}
+
+static void occluded_iss_is_refused_until_it_exists(void **state)
+{
+    tyn_scene s;
+    load("ref-iss-plane", &s);
+    tyn_image img;
+    tyn_error err;
+    tyn_ref_desc d = {.iss = TYN_REF_ISS_OCCLUDED};
+    assert_false(tyn_ref_render(&s, &d, &img, NULL, &err));
+    assert_non_null(strstr(err.msg, "not implemented yet"));
+    tyn_scene_release(&s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(overlapping_shadow_volumes_match_brute_force),
+        cmocka_unit_test(eye_inside_a_shadow_volume_matches_brute_force),
+        cmocka_unit_test(light_behind_the_eye_and_open_mesh_match_brute_force),
+        cmocka_unit_test(light_in_view_matches_brute_force),
+        cmocka_unit_test(shadows_are_really_there_and_follow_casts_shadows),
+        cmocka_unit_test(output_is_identical_for_any_thread_count),
+        cmocka_unit_test(unoccluded_iss_is_the_hemisphere_integral),
+        cmocka_unit_test(occluded_iss_is_refused_until_it_exists),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
