@@ -99,10 +99,13 @@ static void output_is_identical_for_any_thread_count(void **state)
     tyn_scene_release(&s);
 }
 
-static void unoccluded_iss_is_the_hemisphere_integral(void **state)
+/* ISS on the floor, with a Lambertian and (spec > 0) a Phong lobe, against tyn_ref_surface */
+static double iss_against_definition(double spec, double shininess)
 {
     tyn_scene s;
     load("ref-iss-plane", &s);
+    s.materials[0].specular[0] = s.materials[0].specular[1] = s.materials[0].specular[2] = (float)spec;
+    s.materials[0].shininess = (float)shininess;
     tyn_error err;
     tyn_ref_desc on = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1}, off = {.iss = TYN_REF_ISS_OFF, .threads = 1};
     tyn_ref_context *a = tyn_ref_create(&s, &on, &err), *b = tyn_ref_create(&s, &off, &err);
@@ -116,20 +119,27 @@ static void unoccluded_iss_is_the_hemisphere_integral(void **state)
         double la[3], lb[3];
         tyn_ref_trace(a, o, u, la);
         tyn_ref_trace(b, o, u, lb);
-        /* where the ray meets the floor y = 0 */
+        /* where the ray meets the floor y = 0; the mirror direction of the view there */
         double tt = -o[1] / u[1], P[3] = {o[0] + tt * u[0], 0, o[2] + tt * u[2]};
         double L[3] = {0.5 - P[0], 1.5, -0.5 - P[2]}, l = sqrt(L[0] * L[0] + L[1] * L[1] + L[2] * L[2]);
-        double phi = acos(L[1] / l);
-        double g = tyn_ref_surface(&s.phase, 0, k * l, phi, 1e-7).value;
-        double want = exp(-k * tt) * rho / TYN__PI * ks * I / (4 * TYN__PI * l) * g;
-        double got = la[0] - lb[0];
-        worst = fmax(worst, fabs(got - want) / want);
+        double R[3] = {u[0], -u[1], u[2]}, rdl = (R[0] * L[0] + R[1] * L[1] + R[2] * L[2]) / l;
+        double g = rho / TYN__PI * tyn_ref_surface(&s.phase, 0, k * l, acos(L[1] / l), 1e-7).value;
+        if (spec > 0) g += spec * tyn_ref_surface(&s.phase, shininess, k * l, acos(rdl), 1e-7).value;
+        double want = exp(-k * tt) * ks * I / (4 * TYN__PI * l) * g;
+        worst = fmax(worst, fabs((la[0] - lb[0]) - want) / want);
     }
-    print_message("unoccluded ISS vs the hemisphere integral: largest relative difference %.2e\n", worst);
-    assert_true(worst < 1e-4);
     tyn_ref_destroy(a);
     tyn_ref_destroy(b);
     tyn_scene_release(&s);
+    return worst;
+}
+
+static void unoccluded_iss_is_the_hemisphere_integral(void **state)
+{
+    double lambert = iss_against_definition(0, 0), phong = iss_against_definition(0.3, 20);
+    print_message("unoccluded ISS vs the hemisphere (lobe) integral: Lambert %.2e, Lambert + Phong 20 %.2e\n", lambert, phong);
+    assert_true(lambert < 1e-4);
+    assert_true(phong < 1e-4);
 }
 
 static void occluded_iss_is_refused_until_it_exists(void **state)

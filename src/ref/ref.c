@@ -16,6 +16,7 @@
 
 #define ISS_N_MU 256
 #define ISS_MU0 1e-3
+#define LOBE_N_PHI 1024 /* Phong azimuthal kernels tabulated over phi_R in [0, pi], cubic */
 
 typedef struct iss_table {
     double k;                       /* extinction this table is for */
@@ -38,6 +39,7 @@ struct tyn_ref_context {
     const double *psi, *psi_w;
     iss_table iss[3];
     int iss_of_channel[3];
+    double **lobe;                  /* per material with a specular lobe: [n_psi][LOBE_N_PHI] */
     atomic_long shadow_rays, intervals, unconverged;
     double max_rel_error;
     pthread_mutex_t lock;
@@ -255,22 +257,56 @@ static double lobe_azimuth(double a, double b, double r)
     return 2.0 * s;
 }
 
-/* G (exponent < 0: Lambert) at (mu, phi) from the E table; includes e^{-mu} */
-static double iss_g(const tyn_ref_context *c, const iss_table *t, double mu, double phi, double r)
+/* the lobe's azimuthal kernel (r+1)/(2 pi) int max(0, a + b cos)^r at psi node q and angle phi, cubic in phi */
+static double lobe_kernel(const double *tab, int q, double phi)
+{
+    double f = phi / TYN__PI * (LOBE_N_PHI - 1);
+    if (f < 0) f = 0;
+    if (f > LOBE_N_PHI - 1) f = LOBE_N_PHI - 1;
+    int i0 = (int)f;
+    if (i0 > LOBE_N_PHI - 2) i0 = LOBE_N_PHI - 2;
+    double w = f - i0, v[4];
+    const double *row = tab + (size_t)q * LOBE_N_PHI;
+    for (int i = 0; i < 4; i++) {
+        int j = i0 - 1 + i;
+        /* the kernel is even in phi about 0 and about pi */
+        if (j < 0) j = -j;
+        if (j > LOBE_N_PHI - 1) j = 2 * (LOBE_N_PHI - 1) - j;
+        v[i] = row[j];
+    }
+    double w2 = w * w, w3 = w2 * w;
+    double g = 0.5 * ((-w3 + 2 * w2 - w) * v[0] + (3 * w3 - 5 * w2 + 2) * v[1] + (-3 * w3 + 4 * w2 + w) * v[2] + (w3 - w2) * v[3]);
+    return g > 0 ? g : 0;
+}
+
+static double *build_lobe(const tyn_ref_context *c, double r)
+{
+    double *tab = tyn__xmalloc(sizeof(double) * (size_t)c->n_psi * LOBE_N_PHI);
+    for (int q = 0; q < c->n_psi; q++)
+        for (int j = 0; j < LOBE_N_PHI; j++) {
+            double phi = TYN__PI * j / (LOBE_N_PHI - 1), psi = c->psi[q];
+            double a = cos(psi) * cos(phi), b = fabs(sin(psi) * sin(phi)), peak = cos(psi - phi);
+            tab[(size_t)q * LOBE_N_PHI + j] =
+                peak > 0 && pow(peak, r) >= 1e-14 ? (r + 1) / (2 * TYN__PI) * lobe_azimuth(a, b, r) : 0.0;
+        }
+    return tab;
+}
+
+/* G (lobe NULL: Lambert) at (mu, phi) from the E table; includes e^{-mu} */
+static double iss_g(const tyn_ref_context *c, const iss_table *t, double mu, double phi, const double *lobe)
 {
     if (mu > t->mu_max * (1 + 1e-9)) mu = t->mu_max; /* beyond: e^{-mu} makes it negligible */
     double fr = asinh(mu / ISS_MU0) * t->scale, s = 0;
     double cf = cos(phi), sf = sin(phi);
     for (int q = 0; q < c->n_psi; q++) {
         double psi = c->psi[q], a = cos(psi) * cf, b = fabs(sin(psi) * sf), w;
-        if (r < 0) {
+        if (!lobe) {
             if (a >= b) w = 2 * TYN__PI * a;
             else if (a <= -b) continue;
             else w = 2 * (a * acos(-a / b) + sqrt(b * b - a * a));
         } else {
-            double peak = cos(psi - phi);
-            if (peak <= 0 || pow(peak, r) < 1e-12) continue;
-            w = (r + 1) / (2 * TYN__PI) * lobe_azimuth(a, b, r);
+            w = lobe_kernel(lobe, q, phi);
+            if (w == 0) continue;
         }
         s += c->psi_w[q] * iss_e(t, c->n_psi, fr, q) * w;
     }
@@ -388,8 +424,8 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
                 const iss_table *t = &c->iss[c->iss_of_channel[ch]];
                 double pre = m->albedo[ch] * m->extinction[ch] * lt->intensity[ch] / (4 * TYN__PI * l), mu = m->extinction[ch] * l;
                 double v = 0;
-                if (mat->diffuse[ch] > 0) v += mat->diffuse[ch] / TYN__PI * iss_g(c, t, mu, phi, -1.0);
-                if (mat->specular[ch] > 0) v += mat->specular[ch] * iss_g(c, t, mu, phir, fmax(mat->shininess, 0.0));
+                if (mat->diffuse[ch] > 0) v += mat->diffuse[ch] / TYN__PI * iss_g(c, t, mu, phi, NULL);
+                if (mat->specular[ch] > 0) v += mat->specular[ch] * iss_g(c, t, mu, phir, c->lobe[s->objects[rh.hit.geomID].material]);
                 surf[ch] += pre * v;
             }
         }
@@ -485,6 +521,14 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
             }
             lmax = fmax(lmax, sqrt(dd));
         }
+        c->lobe = tyn__xcalloc((size_t)s->num_materials + 1, sizeof *c->lobe);
+        for (int i = 0; i < s->num_materials; i++) {
+            const tyn_material *mt = &s->materials[i];
+            if (mt->specular[0] <= 0 && mt->specular[1] <= 0 && mt->specular[2] <= 0) continue;
+            for (int k = 0; k < i && !c->lobe[i]; k++) /* share between equal exponents */
+                if (c->lobe[k] && s->materials[k].shininess == mt->shininess) c->lobe[i] = c->lobe[k];
+            if (!c->lobe[i]) c->lobe[i] = build_lobe(c, fmax(mt->shininess, 0.0));
+        }
         int nt = 0;
         for (int ch = 0; ch < 3; ch++) {
             int found = -1;
@@ -501,6 +545,13 @@ void tyn_ref_destroy(tyn_ref_context *c)
 {
     if (!c) return;
     for (int i = 0; i < 3; i++) free(c->iss[i].e);
+    if (c->lobe)
+        for (int i = 0; i < c->scene->num_materials; i++) {
+            bool shared = false;
+            for (int k = 0; k < i; k++) shared |= c->lobe[k] == c->lobe[i];
+            if (!shared) free(c->lobe[i]);
+        }
+    free(c->lobe);
     if (c->normals)
         for (int i = 0; i < c->scene->num_objects; i++) free(c->normals[i]);
     free(c->normals);
