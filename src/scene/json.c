@@ -615,6 +615,19 @@ static void resolve_path(const jctx *c, const char *file, char *out, size_t n)
     else snprintf(out, n, "%s/%s", c->dir, file);
 }
 
+/* the keyframes of the object just added (keys validated by read_keys; NULL: none) */
+static bool object_keys(jctx *c, const cJSON *keys, tyn_scene *sc)
+{
+    if (!keys) return true;
+    size_t s = push_key(c, "keys");
+    tyn_object_anim *a = &sc->object_anim[sc->num_objects - 1];
+    bool ok = read_track(c, keys, "translate", 3, R_ANY, &a->translate, false) &&
+              read_track(c, keys, "rotate_deg", 3, R_ANY, &a->rotate_deg, false) &&
+              read_track(c, keys, "scale", 3, R_POS, &a->scale, true);
+    pop(c, s);
+    return ok;
+}
+
 static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
 {
     static const char *const common[] = {"type", "name", "material", "casts_shadows", "translate", "rotate_deg", "scale", "keys"};
@@ -829,15 +842,7 @@ static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
             for (int i = before; i < sc->num_objects; i++)
                 if (sc->objects[i].material < 0) sc->objects[i].material = default_material(sc);
         tyn__scene_finish(sc);
-        if (keys) {
-            s = push_key(c, "keys");
-            tyn_object_anim *a = &sc->object_anim[sc->num_objects - 1];
-            ok = read_track(c, keys, "translate", 3, R_ANY, &a->translate, false) &&
-                 read_track(c, keys, "rotate_deg", 3, R_ANY, &a->rotate_deg, false) &&
-                 read_track(c, keys, "scale", 3, R_POS, &a->scale, true);
-            pop(c, s);
-        }
-        return ok;
+        return object_keys(c, keys, sc);
     }
     default: break;
     }
@@ -854,15 +859,7 @@ static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
     o->transform = tr;
     snprintf(o->name, sizeof o->name, "%s", name ? name : type);
     tyn__scene_finish(sc);
-    if (keys) {
-        s = push_key(c, "keys");
-        tyn_object_anim *a = &sc->object_anim[sc->num_objects - 1];
-        ok = read_track(c, keys, "translate", 3, R_ANY, &a->translate, false) &&
-             read_track(c, keys, "rotate_deg", 3, R_ANY, &a->rotate_deg, false) &&
-             read_track(c, keys, "scale", 3, R_POS, &a->scale, true);
-        pop(c, s);
-    }
-    return ok;
+    return object_keys(c, keys, sc);
 }
 
 static bool read_list(jctx *c, const cJSON *root, const char *key, tyn_scene *sc,
