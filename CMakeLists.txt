@@ -33,6 +33,19 @@ pkg_check_modules(STB REQUIRED IMPORTED_TARGET stb)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 pkg_check_modules(ASSIMP REQUIRED IMPORTED_TARGET assimp)
 find_package(embree 3 REQUIRED)
+pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+
+# GLSL kept as files, embedded as C strings named by their file names.
+file(GLOB TYN_SHADER_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/gl/shaders/*.vert
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/gl/shaders/*.frag ${CMAKE_CURRENT_SOURCE_DIR}/src/gl/shaders/*.glsl)
+string(REPLACE ";" "|" TYN_SHADER_FILES_ARG "${TYN_SHADER_FILES}")
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/shaders.c
+  COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/shaders.c -DSYMBOL=tyn__shaders -DKEEP_EXT=1
+          "-DINPUTS=${TYN_SHADER_FILES_ARG}" -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed.cmake
+  DEPENDS ${TYN_SHADER_FILES} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/embed.cmake
+  COMMENT "Embedding the shaders"
+  VERBATIM)
 
 # The built-in scenes: scenes/*.json embedded as C strings.
 file(GLOB TYN_SCENE_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scenes/*.json)
@@ -62,13 +75,15 @@ add_library(tyndall
   src/scene/import.c
   src/io/image.c
   src/ref/ref.c
+  src/gl/gl.c
+  ${CMAKE_CURRENT_BINARY_DIR}/shaders.c
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenes.c
 )
 target_include_directories(tyndall PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:include>)
 target_include_directories(tyndall PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(tyndall PUBLIC m Threads::Threads PRIVATE PkgConfig::STB PkgConfig::CJSON PkgConfig::ASSIMP embree)
+target_link_libraries(tyndall PUBLIC m Threads::Threads PRIVATE PkgConfig::STB PkgConfig::CJSON PkgConfig::ASSIMP embree PkgConfig::EPOXY)
 
 # --- the command -------------------------------------------------------------------------
 add_executable(tyndall_cli
@@ -77,6 +92,7 @@ add_executable(tyndall_cli
   apps/tyndall/cmd_info.c
   apps/tyndall/cmd_compare.c
   apps/tyndall/cmd_reference.c
+  apps/tyndall/cmd_render.c
 )
 set_target_properties(tyndall_cli PROPERTIES OUTPUT_NAME tyndall)
 target_link_libraries(tyndall_cli PRIVATE tyndall)

@@ -11,6 +11,7 @@ int tyn_cmd_tables(int argc, char **argv);
 int tyn_cmd_info(int argc, char **argv);
 int tyn_cmd_compare(int argc, char **argv);
 int tyn_cmd_reference(int argc, char **argv);
+int tyn_cmd_render(int argc, char **argv);
 
 /* Option parsing helpers: each prints "tyndall SUB: --opt: expected ..." on failure. */
 bool tyn_cli_parse_double(const char *sub, const char *opt, const char *text, double *out);

@@ -19,6 +19,7 @@ static const command commands[] = {
     {"compare", tyn_cmd_compare, "error metrics of a float image against a reference, and an error map"},
     {"info", tyn_cmd_info, "summarise a scene: objects, triangles, open edges, lights, medium, camera, bounds"},
     {"reference", tyn_cmd_reference, "render a scene with the CPU reference renderer (exact, slow): the ground truth"},
+    {"render", tyn_cmd_render, "render a scene with the OpenGL renderer (headless), the paper's method"},
     {"tables", tyn_cmd_tables, "build the model's tables, write them as heat maps, report size, time and error"},
 };
 

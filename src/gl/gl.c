@@ -1,0 +1,429 @@
+/* The GL renderer, first slice: headless EGL context, table and mesh upload, the surface
+ * pass (step 2 without shadows) and the direct-single-scattering pass (step 3). The only
+ * files that include GL are under src/gl. */
+#include "tyndall/gl.h"
+
+#include <epoxy/egl.h>
+#include <epoxy/gl.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model/internal.h"
+
+/* shaders embedded at build time from src/gl/shaders (cmake/embed.cmake) */
+typedef struct tyn__embedded { const char *name; const char *text; } tyn__embedded;
+extern const tyn__embedded tyn__shaders[];
+
+static const char *shader_text(const char *name)
+{
+    for (const tyn__embedded *e = tyn__shaders; e->name; e++)
+        if (!strcmp(e->name, name)) return e->text;
+    return NULL;
+}
+
+/* ---------------------------------------------------------------------------------- */
+
+struct tyn_gl_headless { EGLDisplay display; EGLContext context; };
+
+tyn_gl_headless *tyn_gl_headless_create(tyn_error *err)
+{
+    PFNEGLGETPLATFORMDISPLAYEXTPROC get_display = (PFNEGLGETPLATFORMDISPLAYEXTPROC)eglGetProcAddress("eglGetPlatformDisplayEXT");
+    EGLDisplay d = EGL_NO_DISPLAY;
+    if (get_display) d = get_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, NULL);
+    EGLint major, minor;
+    if (d == EGL_NO_DISPLAY || !eglInitialize(d, &major, &minor)) {
+        /* GPU drivers: the first EGL device */
+        PFNEGLQUERYDEVICESEXTPROC query = (PFNEGLQUERYDEVICESEXTPROC)eglGetProcAddress("eglQueryDevicesEXT");
+        EGLDeviceEXT dev[4];
+        EGLint n = 0;
+        if (get_display && query && query(4, dev, &n) && n > 0) d = get_display(EGL_PLATFORM_DEVICE_EXT, dev[0], NULL);
+        if (d == EGL_NO_DISPLAY || !eglInitialize(d, &major, &minor)) {
+            tyn__set_error(err, "no headless OpenGL: neither EGL_PLATFORM_SURFACELESS_MESA nor an EGL device could be "
+                                "initialised (EGL error 0x%x); install Mesa (libegl-mesa0, libgl1-mesa-dri)", eglGetError());
+            return NULL;
+        }
+    }
+    if (!eglBindAPI(EGL_OPENGL_API)) {
+        tyn__set_error(err, "EGL: desktop OpenGL is not available (error 0x%x)", eglGetError());
+        eglTerminate(d);
+        return NULL;
+    }
+    static const EGLint attrs[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5,
+                                   EGL_CONTEXT_OPENGL_PROFILE_MASK, EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT,
+                                   EGL_CONTEXT_OPENGL_DEBUG, EGL_TRUE, EGL_NONE};
+    EGLContext c = eglCreateContext(d, EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT, attrs);
+    if (c == EGL_NO_CONTEXT || !eglMakeCurrent(d, EGL_NO_SURFACE, EGL_NO_SURFACE, c)) {
+        tyn__set_error(err, "EGL: cannot create an OpenGL 4.5 core context without a surface (error 0x%x)", eglGetError());
+        eglTerminate(d);
+        return NULL;
+    }
+    tyn_gl_headless *h = tyn__xmalloc(sizeof *h);
+    h->display = d;
+    h->context = c;
+    return h;
+}
+
+void tyn_gl_headless_destroy(tyn_gl_headless *h)
+{
+    if (!h) return;
+    eglMakeCurrent(h->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+    eglDestroyContext(h->display, h->context);
+    eglTerminate(h->display);
+    free(h);
+}
+
+const char *tyn_gl_renderer_string(void) { return (const char *)glGetString(GL_RENDERER); }
+
+/* ---------------------------------------------------------------------------------- */
+
+typedef struct gpu_mesh { GLuint vao, vbo; GLsizei count; } gpu_mesh;
+
+struct tyn_renderer {
+    const tyn_scene *scene;
+    tyn_renderer_desc desc;
+    int width, height;
+    tyn_gamma_table gamma;
+    tyn_surface_tables surf;
+    GLuint tex_gamma, tex_phase, tex_surface;
+    GLuint fbo, tex_color, tex_dist, rb_depth;
+    GLuint prog_surface, prog_dss, vao_empty;
+    gpu_mesh *meshes;
+    long gl_errors;
+    tyn_light *lights;
+    tyn_transform *transforms;
+};
+
+static void GLAPIENTRY on_debug(GLenum source, GLenum type, GLuint id, GLenum severity, GLsizei length,
+                                const GLchar *message, const void *user)
+{
+    (void)source; (void)id; (void)length;
+    if (type == GL_DEBUG_TYPE_ERROR || severity == GL_DEBUG_SEVERITY_HIGH) {
+        tyn_renderer *r = (tyn_renderer *)user;
+        r->gl_errors++;
+        fprintf(stderr, "tyndall: GL error: %s\n", message);
+    }
+}
+
+static GLuint compile(GLenum type, const char *const *parts, int n, const char *name, tyn_error *err)
+{
+    GLuint s = glCreateShader(type);
+    glShaderSource(s, n, parts, NULL);
+    glCompileShader(s);
+    GLint ok;
+    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+    if (!ok) {
+        char log[2048];
+        glGetShaderInfoLog(s, sizeof log, NULL, log);
+        tyn__set_error(err, "shader %s: %s", name, log);
+        glDeleteShader(s);
+        return 0;
+    }
+    return s;
+}
+
+static GLuint program(const char *vs_name, const char *fs_name, tyn_error *err)
+{
+    static const char *header = "#version 450 core\n";
+    const char *model = shader_text("model.glsl"), *vs = shader_text(vs_name), *fs = shader_text(fs_name);
+    if (!model || !vs || !fs) { tyn__set_error(err, "missing embedded shader (%s, %s)", vs_name, fs_name); return 0; }
+    const char *vparts[] = {header, vs}, *fparts[] = {header, model, fs};
+    GLuint v = compile(GL_VERTEX_SHADER, vparts, 2, vs_name, err);
+    if (!v) return 0;
+    GLuint f = compile(GL_FRAGMENT_SHADER, fparts, 3, fs_name, err);
+    if (!f) { glDeleteShader(v); return 0; }
+    GLuint p = glCreateProgram();
+    glAttachShader(p, v);
+    glAttachShader(p, f);
+    glLinkProgram(p);
+    glDeleteShader(v);
+    glDeleteShader(f);
+    GLint ok;
+    glGetProgramiv(p, GL_LINK_STATUS, &ok);
+    if (!ok) {
+        char log[2048];
+        glGetProgramInfoLog(p, sizeof log, NULL, log);
+        tyn__set_error(err, "program %s + %s: %s", vs_name, fs_name, log);
+        glDeleteProgram(p);
+        return 0;
+    }
+    return p;
+}
+
+static GLuint texture_array(int w, int h, int layers, const float *data)
+{
+    GLuint t;
+    glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &t);
+    glTextureStorage3D(t, 1, GL_R32F, w, h, layers);
+    glTextureSubImage3D(t, 0, 0, 0, 0, w, h, layers, GL_RED, GL_FLOAT, data);
+    glTextureParameteri(t, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTextureParameteri(t, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    return t;
+}
+
+tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *desc, tyn_error *err)
+{
+    if (desc->mode == TYN_MODE_FULL && s->has_medium) {
+        tyn__set_error(err, "render: mode 'full' (volumetric shadows) is not built yet; use --mode scatter or classic");
+        return NULL;
+    }
+    if (s->num_lights > 16) {
+        tyn__set_error(err, "render: %d lights; this renderer takes at most 16 for now", s->num_lights);
+        return NULL;
+    }
+    tyn_renderer *r = tyn__xcalloc(1, sizeof *r);
+    r->scene = s;
+    r->desc = *desc;
+    r->width = desc->width > 0 ? desc->width : s->width;
+    r->height = desc->height > 0 ? desc->height : s->height;
+    if (epoxy_has_gl_extension("GL_KHR_debug") || epoxy_gl_version() >= 43) {
+        glEnable(GL_DEBUG_OUTPUT);
+        glEnable(GL_DEBUG_OUTPUT_SYNCHRONOUS);
+        glDebugMessageCallback(on_debug, r);
+    }
+    if (!tyn_gamma_build(&s->phase, &r->gamma, err) || !tyn_surface_build(&r->gamma, &r->surf, err)) {
+        tyn_renderer_destroy(r);
+        return NULL;
+    }
+    r->tex_gamma = texture_array(r->gamma.n_angle, r->gamma.n_lambda, 2, r->gamma.data);
+    r->tex_surface = texture_array(r->surf.n_phi, r->surf.n_mu, r->surf.n_layers, r->surf.data);
+    glCreateTextures(GL_TEXTURE_2D, 1, &r->tex_phase);
+    glTextureStorage2D(r->tex_phase, 1, GL_R32F, r->gamma.n_phase, 1);
+    glTextureSubImage2D(r->tex_phase, 0, 0, 0, r->gamma.n_phase, 1, GL_RED, GL_FLOAT, r->gamma.phase);
+    r->prog_surface = program("surface.vert", "surface.frag", err);
+    r->prog_dss = r->prog_surface ? program("fullscreen.vert", "dss.frag", err) : 0;
+    if (!r->prog_dss) { tyn_renderer_destroy(r); return NULL; }
+    /* the float target: radiance, distance to the visible surface, depth */
+    glCreateFramebuffers(1, &r->fbo);
+    glCreateTextures(GL_TEXTURE_2D, 1, &r->tex_color);
+    glTextureStorage2D(r->tex_color, 1, GL_RGBA32F, r->width, r->height);
+    glCreateTextures(GL_TEXTURE_2D, 1, &r->tex_dist);
+    glTextureStorage2D(r->tex_dist, 1, GL_R32F, r->width, r->height);
+    glCreateRenderbuffers(1, &r->rb_depth);
+    glNamedRenderbufferStorage(r->rb_depth, GL_DEPTH24_STENCIL8, r->width, r->height);
+    glNamedFramebufferTexture(r->fbo, GL_COLOR_ATTACHMENT0, r->tex_color, 0);
+    glNamedFramebufferTexture(r->fbo, GL_COLOR_ATTACHMENT1, r->tex_dist, 0);
+    glNamedFramebufferRenderbuffer(r->fbo, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, r->rb_depth);
+    if (glCheckNamedFramebufferStatus(r->fbo, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+        tyn__set_error(err, "render: the float render target is not supported by %s", tyn_gl_renderer_string());
+        tyn_renderer_destroy(r);
+        return NULL;
+    }
+    glCreateVertexArrays(1, &r->vao_empty);
+    /* meshes, expanded per corner (positions and shading normals), object space */
+    r->meshes = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *r->meshes);
+    for (int i = 0; i < s->num_objects; i++) {
+        const tyn_mesh *m = &s->objects[i].mesh;
+        size_t nc = 3 * (size_t)m->num_triangles;
+        float *v = tyn__xmalloc(sizeof(float) * 6 * nc);
+        for (size_t k = 0; k < nc; k++) {
+            memcpy(v + 6 * k, m->positions + 3 * (size_t)m->indices[k], 3 * sizeof(float));
+            memcpy(v + 6 * k + 3, m->normals + 3 * k, 3 * sizeof(float));
+        }
+        gpu_mesh *g = &r->meshes[i];
+        glCreateBuffers(1, &g->vbo);
+        glNamedBufferStorage(g->vbo, (GLsizeiptr)(sizeof(float) * 6 * nc), v, 0);
+        free(v);
+        glCreateVertexArrays(1, &g->vao);
+        glVertexArrayVertexBuffer(g->vao, 0, g->vbo, 0, 6 * sizeof(float));
+        glEnableVertexArrayAttrib(g->vao, 0);
+        glEnableVertexArrayAttrib(g->vao, 1);
+        glVertexArrayAttribFormat(g->vao, 0, 3, GL_FLOAT, GL_FALSE, 0);
+        glVertexArrayAttribFormat(g->vao, 1, 3, GL_FLOAT, GL_FALSE, 3 * sizeof(float));
+        glVertexArrayAttribBinding(g->vao, 0, 0);
+        glVertexArrayAttribBinding(g->vao, 1, 0);
+        g->count = (GLsizei)nc;
+    }
+    r->lights = tyn__xcalloc((size_t)s->num_lights + 1, sizeof *r->lights);
+    r->transforms = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *r->transforms);
+    return r;
+}
+
+static void camera_frame(const tyn_camera *c, float f[3], float rt[3], float up[3])
+{
+    double F[3], R[3], U[3], fl = 0, rl = 0;
+    for (int i = 0; i < 3; i++) { F[i] = (double)c->target[i] - c->position[i]; fl += F[i] * F[i]; }
+    fl = sqrt(fl);
+    for (int i = 0; i < 3; i++) F[i] /= fl;
+    R[0] = F[1] * c->up[2] - F[2] * c->up[1];
+    R[1] = F[2] * c->up[0] - F[0] * c->up[2];
+    R[2] = F[0] * c->up[1] - F[1] * c->up[0];
+    for (int i = 0; i < 3; i++) rl += R[i] * R[i];
+    rl = sqrt(rl);
+    for (int i = 0; i < 3; i++) R[i] /= rl;
+    U[0] = R[1] * F[2] - R[2] * F[1];
+    U[1] = R[2] * F[0] - R[0] * F[2];
+    U[2] = R[0] * F[1] - R[1] * F[0];
+    for (int i = 0; i < 3; i++) { f[i] = (float)F[i]; rt[i] = (float)R[i]; up[i] = (float)U[i]; }
+}
+
+static void set_common(GLuint p, const tyn_renderer *r, const tyn_medium *m, bool medium)
+{
+    glUniform1i(glGetUniformLocation(p, "uGamma"), 0);
+    glUniform1i(glGetUniformLocation(p, "uPhase"), 1);
+    glUniform1i(glGetUniformLocation(p, "uSurface"), 2);
+    glUniform1f(glGetUniformLocation(p, "uLambdaScale"), r->gamma.lambda_scale);
+    glUniform1f(glGetUniformLocation(p, "uAngleScale"), r->gamma.angle_scale);
+    glUniform1f(glGetUniformLocation(p, "uMuScale"), r->surf.mu_scale);
+    float ext[3], scat[3], amb[3];
+    for (int c = 0; c < 3; c++) {
+        ext[c] = medium ? (float)m->extinction[c] : 0.0f;
+        scat[c] = medium ? (float)(m->extinction[c] * m->albedo[c]) : 0.0f;
+        amb[c] = medium ? (float)m->ambient[c] : 0.0f;
+    }
+    glUniform3fv(glGetUniformLocation(p, "uExt"), 1, ext);
+    glUniform3fv(glGetUniformLocation(p, "uScat"), 1, scat);
+    glUniform3fv(glGetUniformLocation(p, "uAmbient"), 1, amb);
+    int n = 0;
+    float pos[16 * 3], inten[16 * 3];
+    for (int i = 0; i < r->scene->num_lights && n < 16; i++) {
+        if (r->lights[i].type != TYN_LIGHT_POINT) continue;
+        memcpy(pos + 3 * n, r->lights[i].position, 3 * sizeof(float));
+        memcpy(inten + 3 * n, r->lights[i].intensity, 3 * sizeof(float));
+        n++;
+    }
+    glUniform1i(glGetUniformLocation(p, "uNumLights"), n);
+    if (n) {
+        glUniform3fv(glGetUniformLocation(p, "uLightPos"), n, pos);
+        glUniform3fv(glGetUniformLocation(p, "uLightI"), n, inten);
+    }
+}
+
+bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
+{
+    const tyn_scene *s = r->scene;
+    tyn_medium m;
+    tyn_scene_at_time(s, time, r->lights, &m, r->transforms);
+    bool medium = s->has_medium && r->desc.mode != TYN_MODE_CLASSIC;
+    if (medium && !tyn_medium_validate(&m, err)) return false;
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo);
+    static const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+    glDrawBuffers(2, bufs);
+    glViewport(0, 0, r->width, r->height);
+    static const float black[4] = {0, 0, 0, 0}, far_away[4] = {INFINITY, 0, 0, 0};
+    glClearBufferfv(GL_COLOR, 0, black);
+    glClearBufferfv(GL_COLOR, 1, far_away);
+    glClearBufferfi(GL_DEPTH_STENCIL, 0, 1.0f, 0);
+    glBindTextureUnit(0, r->tex_gamma);
+    glBindTextureUnit(1, r->tex_phase);
+    glBindTextureUnit(2, r->tex_surface);
+
+    /* step 2: the surfaces */
+    const tyn_camera *c = &s->camera;
+    float f[3], rt[3], up[3];
+    camera_frame(c, f, rt, up);
+    float aspect = (float)r->width / r->height, th = tanf(0.5f * c->fov_y * TYN__PI_F / 180.0f);
+    float n = c->near_plane, fa = c->far_plane;
+    float view[16] = {rt[0], up[0], -f[0], 0, rt[1], up[1], -f[1], 0, rt[2], up[2], -f[2], 0,
+                      -(rt[0] * c->position[0] + rt[1] * c->position[1] + rt[2] * c->position[2]),
+                      -(up[0] * c->position[0] + up[1] * c->position[1] + up[2] * c->position[2]),
+                      f[0] * c->position[0] + f[1] * c->position[1] + f[2] * c->position[2], 1};
+    float proj[16] = {1 / (th * aspect), 0, 0, 0, 0, 1 / th, 0, 0, 0, 0, -(fa + n) / (fa - n), -1, 0, 0, -2 * fa * n / (fa - n), 0};
+    float vp[16];
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++) {
+            float sum = 0;
+            for (int k = 0; k < 4; k++) sum += proj[k * 4 + j] * view[i * 4 + k];
+            vp[i * 4 + j] = sum;
+        }
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_BLEND);
+    glDisable(GL_CULL_FACE);
+    glUseProgram(r->prog_surface);
+    set_common(r->prog_surface, r, &m, medium);
+    glUniformMatrix4fv(glGetUniformLocation(r->prog_surface, "uViewProj"), 1, GL_FALSE, vp);
+    glUniform3fv(glGetUniformLocation(r->prog_surface, "uEye"), 1, c->position);
+    glUniform1i(glGetUniformLocation(r->prog_surface, "uMedium"), medium);
+    glUniform1i(glGetUniformLocation(r->prog_surface, "uIss"), medium && !r->desc.no_iss);
+    for (int i = 0; i < s->num_objects; i++) {
+        float M[16], N[9];
+        tyn_transform_matrix(&r->transforms[i], M);
+        /* normal matrix: cofactors of the upper 3x3 (column-major) */
+        const float a = M[0], b = M[4], cc = M[8], d = M[1], e = M[5], ff = M[9], g = M[2], h = M[6], k = M[10];
+        float cof[9] = {e * k - ff * h, cc * h - b * k, b * ff - cc * e, ff * g - d * k, a * k - cc * g, cc * d - a * ff,
+                        d * h - e * g, b * g - a * h, a * e - b * d};
+        float det = a * cof[0] + b * cof[3] + cc * cof[6];
+        for (int q = 0; q < 9; q++) N[q] = det < 0 ? -cof[q] : cof[q];
+        const tyn_material *mt = &s->materials[s->objects[i].material];
+        glUniformMatrix4fv(glGetUniformLocation(r->prog_surface, "uModel"), 1, GL_FALSE, M);
+        glUniformMatrix3fv(glGetUniformLocation(r->prog_surface, "uNormalMat"), 1, GL_FALSE, N);
+        glUniform3fv(glGetUniformLocation(r->prog_surface, "uDiffuse"), 1, mt->diffuse);
+        glUniform3fv(glGetUniformLocation(r->prog_surface, "uSpecular"), 1, mt->specular);
+        glUniform1f(glGetUniformLocation(r->prog_surface, "uShininess"), mt->shininess);
+        glBindVertexArray(r->meshes[i].vao);
+        glDrawArrays(GL_TRIANGLES, 0, r->meshes[i].count);
+    }
+
+    /* step 3: direct single scattering along every view ray, added */
+    if (medium) {
+        glDrawBuffers(1, bufs);
+        glDisable(GL_DEPTH_TEST);
+        glEnable(GL_BLEND);
+        glBlendFunc(GL_ONE, GL_ONE);
+        glUseProgram(r->prog_dss);
+        set_common(r->prog_dss, r, &m, medium);
+        glBindTextureUnit(3, r->tex_dist);
+        glUniform1i(glGetUniformLocation(r->prog_dss, "uDist"), 3);
+        glUniform3fv(glGetUniformLocation(r->prog_dss, "uCamPos"), 1, c->position);
+        glUniform3fv(glGetUniformLocation(r->prog_dss, "uCamF"), 1, f);
+        glUniform3fv(glGetUniformLocation(r->prog_dss, "uCamR"), 1, rt);
+        glUniform3fv(glGetUniformLocation(r->prog_dss, "uCamU"), 1, up);
+        glUniform1f(glGetUniformLocation(r->prog_dss, "uTanHalf"), th);
+        glUniform1f(glGetUniformLocation(r->prog_dss, "uAspect"), aspect);
+        glUniform2f(glGetUniformLocation(r->prog_dss, "uSize"), (float)r->width, (float)r->height);
+        glBindVertexArray(r->vao_empty);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+        glDisable(GL_BLEND);
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    glFinish();
+    if (r->gl_errors) {
+        tyn__set_error(err, "render: %ld GL errors (see the messages above)", r->gl_errors);
+        return false;
+    }
+    return true;
+}
+
+bool tyn_renderer_read(tyn_renderer *r, tyn_image *out, tyn_error *err)
+{
+    if (!tyn_image_alloc(out, r->width, r->height, err)) return false;
+    float *rgba = tyn__xmalloc(sizeof(float) * 4 * (size_t)r->width * r->height);
+    glGetTextureImage(r->tex_color, 0, GL_RGBA, GL_FLOAT, (GLsizei)(sizeof(float) * 4 * (size_t)r->width * r->height), rgba);
+    for (int y = 0; y < r->height; y++) /* GL rows run bottom to top */
+        for (int x = 0; x < r->width; x++)
+            memcpy(out->data + 3 * ((size_t)y * r->width + x), rgba + 4 * ((size_t)(r->height - 1 - y) * r->width + x),
+                   3 * sizeof(float));
+    free(rgba);
+    return true;
+}
+
+long tyn_renderer_gl_errors(const tyn_renderer *r) { return r->gl_errors; }
+
+void tyn_renderer_destroy(tyn_renderer *r)
+{
+    if (!r) return;
+    if (r->meshes)
+        for (int i = 0; i < r->scene->num_objects; i++) {
+            glDeleteBuffers(1, &r->meshes[i].vbo);
+            glDeleteVertexArrays(1, &r->meshes[i].vao);
+        }
+    free(r->meshes);
+    glDeleteTextures(1, &r->tex_gamma);
+    glDeleteTextures(1, &r->tex_phase);
+    glDeleteTextures(1, &r->tex_surface);
+    glDeleteTextures(1, &r->tex_color);
+    glDeleteTextures(1, &r->tex_dist);
+    glDeleteRenderbuffers(1, &r->rb_depth);
+    glDeleteFramebuffers(1, &r->fbo);
+    glDeleteVertexArrays(1, &r->vao_empty);
+    if (r->prog_surface) glDeleteProgram(r->prog_surface);
+    if (r->prog_dss) glDeleteProgram(r->prog_dss);
+    tyn_gamma_release(&r->gamma);
+    tyn_surface_release(&r->surf);
+    free(r->lights);
+    free(r->transforms);
+    if (epoxy_gl_version() >= 43) glDebugMessageCallback(NULL, NULL);
+    free(r);
+}

@@ -1,0 +1,112 @@
+/* Claim: the GL renderer's images are within 1% relative L1 of the reference renderer,
+ * with at most 1% of the pixels over 5% relative error, in the modes built so far
+ * (scatter: the medium without shadows; classic: no medium), on scenes with nothing to
+ * cast a shadow; no GL error, no NaN or Inf, the same image twice. On failure the two
+ * images and the error map are written to TYN_TEST_OUT. */
+#include "testutil.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tyndall/gl.h"
+#include "tyndall/ref.h"
+
+#define SRC TYN_TEST_SOURCE_DIR
+
+static tyn_gl_headless *gl;
+
+static int setup(void **state)
+{
+    tyn_error err;
+    gl = tyn_gl_headless_create(&err);
+    if (!gl) { fprintf(stderr, "test_gl: %s\n", err.msg); return -1; }
+    print_message("GL renderer: %s\n", tyn_gl_renderer_string());
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    tyn_gl_headless_destroy(gl);
+    return 0;
+}
+
+static void save(const char *name, const char *what, const tyn_image *img)
+{
+    const char *dir = getenv("TYN_TEST_OUT");
+    char path[1024];
+    snprintf(path, sizeof path, "%s/%s-%s", dir ? dir : ".", name, what);
+    tyn_image_write(img, path, 1.0f, NULL);
+}
+
+static void matches_reference(const char *name, tyn_render_mode mode, bool iss)
+{
+    char path[1024];
+    snprintf(path, sizeof path, "%s/tests/scenes/%s.json", SRC, name);
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_load(path, &s, &err)) fail_msg("%s", err.msg);
+    tyn_renderer_desc rd = {.mode = mode, .no_iss = !iss};
+    tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
+    if (!r) fail_msg("%s", err.msg);
+    tyn_image a, a2, b;
+    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
+    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a2, &err)) fail_msg("%s", err.msg);
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    assert_memory_equal(a.data, a2.data, sizeof(float) * 3 * (size_t)a.width * a.height);
+    tyn_renderer_destroy(r);
+    tyn_ref_desc d = {.iss = iss ? TYN_REF_ISS_UNOCCLUDED : TYN_REF_ISS_OFF};
+    if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
+    tyn_image_metrics m;
+    assert_true(tyn_image_compare(&a, &b, &m, &err));
+    print_message("%-22s %-7s iss %-3s %dx%d: rel L1 %.2e, over 5%% %.4f, p99 %.2e, max %.2e\n", name,
+                  mode == TYN_MODE_CLASSIC ? "classic" : "scatter", iss ? "on" : "off", a.width, a.height, m.rel_l1,
+                  m.frac_over_5, m.p99_rel, m.max_abs);
+    bool ok = m.nan_or_inf == 0 && m.rel_l1 <= 0.01 && m.frac_over_5 <= 0.01;
+    if (!ok) {
+        tyn_image e;
+        save(name, "gl.pfm", &a);
+        save(name, "ref.pfm", &b);
+        if (tyn_image_error_map(&a, &b, 0.05f, &e, NULL)) { save(name, "error.png", &e); tyn_image_release(&e); }
+    }
+    tyn_image_release(&a);
+    tyn_image_release(&a2);
+    tyn_image_release(&b);
+    tyn_scene_release(&s);
+    if (!ok) fail_msg("%s: outside 1%% relative L1 / 1%% of pixels over 5%% (images in TYN_TEST_OUT)", name);
+}
+
+static void glow_with_iss_matches_the_reference(void **state) { matches_reference("gl-glow", TYN_MODE_SCATTER, true); }
+static void glow_without_iss_matches_the_reference(void **state) { matches_reference("gl-glow", TYN_MODE_SCATTER, false); }
+static void rgb_medium_three_lights_light_behind_the_eye_match(void **state)
+{
+    matches_reference("gl-rgb-three-lights", TYN_MODE_SCATTER, true);
+}
+static void classic_matches_the_reference_without_medium(void **state)
+{
+    matches_reference("gl-clear-air", TYN_MODE_CLASSIC, false);
+}
+
+static void full_mode_is_refused_until_it_exists(void **state)
+{
+    tyn_scene s;
+    tyn_error err;
+    assert_true(tyn_scene_builtin("fig1", &s, &err));
+    tyn_renderer_desc rd = {.mode = TYN_MODE_FULL};
+    assert_null(tyn_renderer_create(&s, &rd, &err));
+    assert_non_null(strstr(err.msg, "not built yet"));
+    tyn_scene_release(&s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(glow_with_iss_matches_the_reference),
+        cmocka_unit_test(glow_without_iss_matches_the_reference),
+        cmocka_unit_test(rgb_medium_three_lights_light_behind_the_eye_match),
+        cmocka_unit_test(classic_matches_the_reference_without_medium),
+        cmocka_unit_test(full_mode_is_refused_until_it_exists),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
