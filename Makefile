@@ -21,9 +21,11 @@ $(BUILD)/CMakeCache.txt: | deps
 build: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS)
 
-# The demo: the model's tables as heat maps plus their measured error (out/tables/).
+# The demo: the model's tables as heat maps plus their measured error (out/tables/), and
+# fig1 rendered by the GL renderer in scatter mode (out/fig1-scatter.png; shadows to come).
 demo: build
 	$(BUILD)/tyndall tables -o out/tables
+	$(BUILD)/tyndall render fig1 --mode scatter --exposure 3 -o out/fig1-scatter.png
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)

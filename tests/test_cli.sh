@@ -86,5 +86,15 @@ expect_text "reference names the field" "$out/stderr" "camera.fov_y"
 check "reference bad format" 1 "$bin" reference "$src/tests/scenes/ref-overlap.json" --no-iss --width 4 --height 4 -o "$out/x.bmp"
 check "reference help" 0 "$bin" reference --help
 
+# render: headless GL
+check "render scatter" 0 "$bin" render "$src/tests/scenes/gl-glow.json" --mode scatter --width 32 --height 24 -o "$out/gl.pfm"
+expect_text "render names the GL renderer" "$out/stdout" "32x24 on "
+check "render png" 0 "$bin" render fig1 --mode scatter --width 32 --height 18 -o "$out/gl.png" --exposure 3
+check "render full refused" 2 "$bin" render fig1 -o "$out/gl2.pfm"
+expect_text "full not built" "$out/stderr" "not built yet"
+check "render bad mode" 2 "$bin" render fig1 --mode fancy -o "$out/gl2.pfm"
+expect_text "bad mode named" "$out/stderr" "--mode: expected classic, scatter or full, got 'fancy'"
+check "render help" 0 "$bin" render --help
+
 echo "cli: $passes passed, $fails failed"
 [ "$fails" -eq 0 ]
