@@ -68,6 +68,7 @@ add_library(tyndall
   src/model/surface.c
   src/model/reference.c
   src/geom/mesh.c
+  src/geom/shadow.c
   src/scene/scene.c
   src/scene/procedural.c
   src/scene/json.c

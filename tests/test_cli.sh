@@ -90,8 +90,7 @@ check "reference help" 0 "$bin" reference --help
 check "render scatter" 0 "$bin" render "$src/tests/scenes/gl-glow.json" --mode scatter --width 32 --height 24 -o "$out/gl.pfm"
 expect_text "render names the GL renderer" "$out/stdout" "32x24 on "
 check "render png" 0 "$bin" render fig1 --mode scatter --width 32 --height 18 -o "$out/gl.png" --exposure 3
-check "render full refused" 2 "$bin" render fig1 -o "$out/gl2.pfm"
-expect_text "full not built" "$out/stderr" "not built yet"
+check "render full" 0 "$bin" render "$src/tests/scenes/ref-overlap.json" --width 32 --height 24 -o "$out/gl2.pfm"
 check "render bad mode" 2 "$bin" render fig1 --mode fancy -o "$out/gl2.pfm"
 expect_text "bad mode named" "$out/stderr" "--mode: expected classic, scatter or full, got 'fancy'"
 check "render help" 0 "$bin" render --help

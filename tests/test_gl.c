@@ -1,8 +1,9 @@
 /* Claim: the GL renderer's images are within 1% relative L1 of the reference renderer,
- * with at most 1% of the pixels over 5% relative error, in the modes built so far
- * (scatter: the medium without shadows; classic: no medium), on scenes with nothing to
- * cast a shadow; no GL error, no NaN or Inf, the same image twice. On failure the two
- * images and the error map are written to TYN_TEST_OUT. */
+ * with at most 1% of the pixels over 5% relative error: `full` (volumetric and surface
+ * shadows) against the reference with --no-iss or --iss-unoccluded in the cases that
+ * decide volumetric shadows, `scatter` on scenes without occluders, `classic` against
+ * the reference without medium; no GL error, no NaN or Inf, the same image twice.
+ * On failure the two images and the error map are written to TYN_TEST_OUT. */
 #include "testutil.h"
 
 #include <math.h>
@@ -42,12 +43,14 @@ static void save(const char *name, const char *what, const tyn_image *img)
 
 static void matches_reference(const char *name, tyn_render_mode mode, bool iss)
 {
+    const int W = 160, H = 120;
     char path[1024];
     snprintf(path, sizeof path, "%s/tests/scenes/%s.json", SRC, name);
     tyn_scene s;
     tyn_error err;
     if (!tyn_scene_load(path, &s, &err)) fail_msg("%s", err.msg);
-    tyn_renderer_desc rd = {.mode = mode, .no_iss = !iss};
+    if (mode == TYN_MODE_CLASSIC) s.has_medium = false; /* the reference of classic: no medium */
+    tyn_renderer_desc rd = {.mode = mode, .no_iss = !iss, .width = W, .height = H};
     tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
     if (!r) fail_msg("%s", err.msg);
     tyn_image a, a2, b;
@@ -56,12 +59,12 @@ static void matches_reference(const char *name, tyn_render_mode mode, bool iss)
     assert_int_equal(tyn_renderer_gl_errors(r), 0);
     assert_memory_equal(a.data, a2.data, sizeof(float) * 3 * (size_t)a.width * a.height);
     tyn_renderer_destroy(r);
-    tyn_ref_desc d = {.iss = iss ? TYN_REF_ISS_UNOCCLUDED : TYN_REF_ISS_OFF};
+    tyn_ref_desc d = {.iss = iss ? TYN_REF_ISS_UNOCCLUDED : TYN_REF_ISS_OFF, .width = W, .height = H};
     if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
     tyn_image_metrics m;
     assert_true(tyn_image_compare(&a, &b, &m, &err));
     print_message("%-22s %-7s iss %-3s %dx%d: rel L1 %.2e, over 5%% %.4f, p99 %.2e, max %.2e\n", name,
-                  mode == TYN_MODE_CLASSIC ? "classic" : "scatter", iss ? "on" : "off", a.width, a.height, m.rel_l1,
+                  mode == TYN_MODE_CLASSIC ? "classic" : mode == TYN_MODE_SCATTER ? "scatter" : "full", iss ? "on" : "off", a.width, a.height, m.rel_l1,
                   m.frac_over_5, m.p99_rel, m.max_abs);
     bool ok = m.nan_or_inf == 0 && m.rel_l1 <= 0.01 && m.frac_over_5 <= 0.01;
     if (!ok) {
@@ -88,16 +91,13 @@ static void classic_matches_the_reference_without_medium(void **state)
     matches_reference("gl-clear-air", TYN_MODE_CLASSIC, false);
 }
 
-static void full_mode_is_refused_until_it_exists(void **state)
-{
-    tyn_scene s;
-    tyn_error err;
-    assert_true(tyn_scene_builtin("fig1", &s, &err));
-    tyn_renderer_desc rd = {.mode = TYN_MODE_FULL};
-    assert_null(tyn_renderer_create(&s, &rd, &err));
-    assert_non_null(strstr(err.msg, "not built yet"));
-    tyn_scene_release(&s);
-}
+static void full_two_overlapping_volumes(void **state) { matches_reference("ref-overlap", TYN_MODE_FULL, false); }
+static void full_eye_inside_a_shadow_volume(void **state) { matches_reference("ref-eye-in-shadow", TYN_MODE_FULL, false); }
+static void full_light_behind_the_eye_open_mesh_rgb(void **state) { matches_reference("ref-light-behind", TYN_MODE_FULL, false); }
+static void full_light_in_view(void **state) { matches_reference("ref-light-in-view", TYN_MODE_FULL, false); }
+static void full_occluder_crossing_the_near_plane(void **state) { matches_reference("gl-near-plane", TYN_MODE_FULL, false); }
+static void full_with_iss_matches_iss_unoccluded(void **state) { matches_reference("ref-eye-in-shadow", TYN_MODE_FULL, true); }
+static void classic_with_surface_shadows(void **state) { matches_reference("ref-overlap", TYN_MODE_CLASSIC, false); }
 
 int main(void)
 {
@@ -106,7 +106,13 @@ int main(void)
         cmocka_unit_test(glow_without_iss_matches_the_reference),
         cmocka_unit_test(rgb_medium_three_lights_light_behind_the_eye_match),
         cmocka_unit_test(classic_matches_the_reference_without_medium),
-        cmocka_unit_test(full_mode_is_refused_until_it_exists),
+        cmocka_unit_test(full_two_overlapping_volumes),
+        cmocka_unit_test(full_eye_inside_a_shadow_volume),
+        cmocka_unit_test(full_light_behind_the_eye_open_mesh_rgb),
+        cmocka_unit_test(full_light_in_view),
+        cmocka_unit_test(full_occluder_crossing_the_near_plane),
+        cmocka_unit_test(full_with_iss_matches_iss_unoccluded),
+        cmocka_unit_test(classic_with_surface_shadows),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

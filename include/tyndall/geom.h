@@ -49,6 +49,15 @@ bool tyn_mesh_build(const tyn_mesh_desc *desc, tyn_mesh *out, tyn_error *err);
 void tyn_mesh_release(tyn_mesh *mesh);
 bool tyn_mesh_is_closed(const tyn_mesh *mesh); /* every edge has exactly two triangles */
 
+/* Shadow volumes (step 1 of the paper) of one mesh, placed by `model` (column-major
+ * 4x4), for a point light: triangles of homogeneous world-space vertices (4 floats each,
+ * w = 0 at infinity), oriented outwards, closed even for open meshes. `out` holds
+ * tyn_shadow_volume_max_vertices(mesh) vertices; facing_tmp one bool per triangle,
+ * world_tmp 3 floats per vertex. Returns the number of vertices written. */
+size_t tyn_shadow_volume_max_vertices(const tyn_mesh *mesh);
+size_t tyn_shadow_volume(const tyn_mesh *mesh, const float model[16], const float light[3], float *out,
+                         bool *facing_tmp, float *world_tmp);
+
 #ifdef __cplusplus
 }
 #endif

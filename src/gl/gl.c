@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "model/internal.h"
+#include "tyndall/geom.h"
 
 /* shaders embedded at build time from src/gl/shaders (cmake/embed.cmake) */
 typedef struct tyn__embedded { const char *name; const char *text; } tyn__embedded;
@@ -87,8 +88,14 @@ struct tyn_renderer {
     tyn_gamma_table gamma;
     tyn_surface_tables surf;
     GLuint tex_gamma, tex_phase, tex_surface;
-    GLuint fbo, tex_color, tex_dist, rb_depth;
-    GLuint prog_surface, prog_dss, vao_empty;
+    GLuint fbo, tex_color, tex_dist, tex_normal, tex_diffuse, tex_specular, rb_depth;
+    GLuint prog_surface, prog_shadow, prog_light, vao_empty;
+    GLuint tex_heads, ssbo_nodes, vbo_volume, vao_volume;
+    GLuint capacity;                /* nodes the crossing buffer holds */
+    size_t volume_cap;              /* vertices the volume buffer holds */
+    float *volume;                  /* CPU side of the shadow volumes of one light */
+    bool *facing;
+    float *world;
     gpu_mesh *meshes;
     long gl_errors;
     tyn_light *lights;
@@ -164,10 +171,6 @@ static GLuint texture_array(int w, int h, int layers, const float *data)
 
 tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *desc, tyn_error *err)
 {
-    if (desc->mode == TYN_MODE_FULL && s->has_medium) {
-        tyn__set_error(err, "render: mode 'full' (volumetric shadows) is not built yet; use --mode scatter or classic");
-        return NULL;
-    }
     if (s->num_lights > 16) {
         tyn__set_error(err, "render: %d lights; this renderer takes at most 16 for now", s->num_lights);
         return NULL;
@@ -191,19 +194,51 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *d
     glCreateTextures(GL_TEXTURE_2D, 1, &r->tex_phase);
     glTextureStorage2D(r->tex_phase, 1, GL_R32F, r->gamma.n_phase, 1);
     glTextureSubImage2D(r->tex_phase, 0, 0, 0, r->gamma.n_phase, 1, GL_RED, GL_FLOAT, r->gamma.phase);
-    r->prog_surface = program("surface.vert", "surface.frag", err);
-    r->prog_dss = r->prog_surface ? program("fullscreen.vert", "dss.frag", err) : 0;
-    if (!r->prog_dss) { tyn_renderer_destroy(r); return NULL; }
+    r->prog_surface = program("surface.vert", "gbuffer.frag", err);
+    r->prog_shadow = r->prog_surface ? program("shadow.vert", "shadow.frag", err) : 0;
+    r->prog_light = r->prog_shadow ? program("fullscreen.vert", "light.frag", err) : 0;
+    if (!r->prog_light) { tyn_renderer_destroy(r); return NULL; }
     /* the float target: radiance, distance to the visible surface, depth */
     glCreateFramebuffers(1, &r->fbo);
     glCreateTextures(GL_TEXTURE_2D, 1, &r->tex_color);
     glTextureStorage2D(r->tex_color, 1, GL_RGBA32F, r->width, r->height);
     glCreateTextures(GL_TEXTURE_2D, 1, &r->tex_dist);
     glTextureStorage2D(r->tex_dist, 1, GL_R32F, r->width, r->height);
+    GLuint *gb[3] = {&r->tex_normal, &r->tex_diffuse, &r->tex_specular};
+    for (int i = 0; i < 3; i++) {
+        glCreateTextures(GL_TEXTURE_2D, 1, gb[i]);
+        glTextureStorage2D(*gb[i], 1, GL_RGBA32F, r->width, r->height);
+        glNamedFramebufferTexture(r->fbo, GL_COLOR_ATTACHMENT2 + i, *gb[i], 0);
+    }
     glCreateRenderbuffers(1, &r->rb_depth);
     glNamedRenderbufferStorage(r->rb_depth, GL_DEPTH24_STENCIL8, r->width, r->height);
     glNamedFramebufferTexture(r->fbo, GL_COLOR_ATTACHMENT0, r->tex_color, 0);
     glNamedFramebufferTexture(r->fbo, GL_COLOR_ATTACHMENT1, r->tex_dist, 0);
+    /* per-pixel lists of shadow-volume crossings */
+    glCreateTextures(GL_TEXTURE_2D, 1, &r->tex_heads);
+    glTextureStorage2D(r->tex_heads, 1, GL_R32UI, r->width, r->height);
+    r->capacity = (GLuint)((size_t)r->width * r->height * 8);
+    glCreateBuffers(1, &r->ssbo_nodes);
+    glNamedBufferData(r->ssbo_nodes, 16 + 16 * (GLsizeiptr)r->capacity, NULL, GL_DYNAMIC_DRAW);
+    size_t maxv = 0;
+    for (int i = 0; i < s->num_objects; i++)
+        if (s->objects[i].casts_shadows) maxv += tyn_shadow_volume_max_vertices(&s->objects[i].mesh);
+    int maxt = 1, maxvert = 1;
+    for (int i = 0; i < s->num_objects; i++) {
+        if (s->objects[i].mesh.num_triangles > maxt) maxt = s->objects[i].mesh.num_triangles;
+        if (s->objects[i].mesh.num_vertices > maxvert) maxvert = s->objects[i].mesh.num_vertices;
+    }
+    r->volume_cap = maxv ? maxv : 1;
+    r->volume = tyn__xmalloc(sizeof(float) * 4 * r->volume_cap);
+    r->facing = tyn__xmalloc(sizeof(bool) * (size_t)maxt);
+    r->world = tyn__xmalloc(sizeof(float) * 3 * (size_t)maxvert);
+    glCreateBuffers(1, &r->vbo_volume);
+    glNamedBufferData(r->vbo_volume, (GLsizeiptr)(sizeof(float) * 4 * r->volume_cap), NULL, GL_STREAM_DRAW);
+    glCreateVertexArrays(1, &r->vao_volume);
+    glVertexArrayVertexBuffer(r->vao_volume, 0, r->vbo_volume, 0, 4 * sizeof(float));
+    glEnableVertexArrayAttrib(r->vao_volume, 0);
+    glVertexArrayAttribFormat(r->vao_volume, 0, 4, GL_FLOAT, GL_FALSE, 0);
+    glVertexArrayAttribBinding(r->vao_volume, 0, 0);
     glNamedFramebufferRenderbuffer(r->fbo, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, r->rb_depth);
     if (glCheckNamedFramebufferStatus(r->fbo, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
         tyn__set_error(err, "render: the float render target is not supported by %s", tyn_gl_renderer_string());
@@ -275,19 +310,7 @@ static void set_common(GLuint p, const tyn_renderer *r, const tyn_medium *m, boo
     glUniform3fv(glGetUniformLocation(p, "uExt"), 1, ext);
     glUniform3fv(glGetUniformLocation(p, "uScat"), 1, scat);
     glUniform3fv(glGetUniformLocation(p, "uAmbient"), 1, amb);
-    int n = 0;
-    float pos[16 * 3], inten[16 * 3];
-    for (int i = 0; i < r->scene->num_lights && n < 16; i++) {
-        if (r->lights[i].type != TYN_LIGHT_POINT) continue;
-        memcpy(pos + 3 * n, r->lights[i].position, 3 * sizeof(float));
-        memcpy(inten + 3 * n, r->lights[i].intensity, 3 * sizeof(float));
-        n++;
-    }
-    glUniform1i(glGetUniformLocation(p, "uNumLights"), n);
-    if (n) {
-        glUniform3fv(glGetUniformLocation(p, "uLightPos"), n, pos);
-        glUniform3fv(glGetUniformLocation(p, "uLightI"), n, inten);
-    }
+    glUniform1i(glGetUniformLocation(p, "uMedium"), medium);
 }
 
 bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
@@ -301,8 +324,11 @@ bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
     static const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
     glDrawBuffers(2, bufs);
     glViewport(0, 0, r->width, r->height);
-    static const float black[4] = {0, 0, 0, 0}, far_away[4] = {INFINITY, 0, 0, 0};
-    glClearBufferfv(GL_COLOR, 0, black);
+    /* pixels that see no surface: the ambient fog of a ray to infinity, L_a */
+    const float sky[4] = {medium ? (float)m.ambient[0] : 0.0f, medium ? (float)m.ambient[1] : 0.0f,
+                          medium ? (float)m.ambient[2] : 0.0f, 0.0f};
+    static const float far_away[4] = {INFINITY, 0, 0, 0};
+    glClearBufferfv(GL_COLOR, 0, sky);
     glClearBufferfv(GL_COLOR, 1, far_away);
     glClearBufferfi(GL_DEPTH_STENCIL, 0, 1.0f, 0);
     glBindTextureUnit(0, r->tex_gamma);
@@ -331,12 +357,15 @@ bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
     glDepthFunc(GL_LESS);
     glDisable(GL_BLEND);
     glDisable(GL_CULL_FACE);
+    static const GLenum gbuf[5] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
+                                   GL_COLOR_ATTACHMENT3, GL_COLOR_ATTACHMENT4};
+    glDrawBuffers(5, gbuf);
+    static const float zero4[4] = {0, 0, 0, 0};
+    for (int i = 2; i < 5; i++) glClearBufferfv(GL_COLOR, i, zero4);
     glUseProgram(r->prog_surface);
     set_common(r->prog_surface, r, &m, medium);
     glUniformMatrix4fv(glGetUniformLocation(r->prog_surface, "uViewProj"), 1, GL_FALSE, vp);
     glUniform3fv(glGetUniformLocation(r->prog_surface, "uEye"), 1, c->position);
-    glUniform1i(glGetUniformLocation(r->prog_surface, "uMedium"), medium);
-    glUniform1i(glGetUniformLocation(r->prog_surface, "uIss"), medium && !r->desc.no_iss);
     for (int i = 0; i < s->num_objects; i++) {
         float M[16], N[9];
         tyn_transform_matrix(&r->transforms[i], M);
@@ -356,27 +385,80 @@ bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
         glDrawArrays(GL_TRIANGLES, 0, r->meshes[i].count);
     }
 
-    /* step 3: direct single scattering along every view ray, added */
-    if (medium) {
-        glDrawBuffers(1, bufs);
-        glDisable(GL_DEPTH_TEST);
+    /* per light: steps 1 and 4 (shadow volumes from the silhouettes, on the CPU), step 5
+     * (every crossing of every view ray into a per-pixel list, sorted in the light pass:
+     * exact where the paper's global sort is not), then the light's terms, added */
+    glDisable(GL_DEPTH_TEST);
+    glDepthMask(GL_FALSE);
+    for (int li = 0; li < s->num_lights; li++) {
+        const tyn_light *lt = &r->lights[li];
+        if (lt->type != TYN_LIGHT_POINT) continue;
+        size_t nv = 0;
+        for (int i = 0; i < s->num_objects; i++) {
+            if (!s->objects[i].casts_shadows) continue;
+            float M[16];
+            tyn_transform_matrix(&r->transforms[i], M);
+            nv += tyn_shadow_volume(&s->objects[i].mesh, M, lt->position, r->volume + 4 * nv, r->facing, r->world);
+        }
+        for (int attempt = 0; attempt < 4; attempt++) {
+            static const GLuint zero = 0;
+            glClearTexImage(r->tex_heads, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+            glClearNamedBufferSubData(r->ssbo_nodes, GL_R32UI, 0, 4, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+            if (nv == 0) break;
+            glNamedBufferSubData(r->vbo_volume, 0, (GLsizeiptr)(sizeof(float) * 4 * nv), r->volume);
+            glDrawBuffers(0, NULL);
+            glEnable(GL_DEPTH_CLAMP);
+            glUseProgram(r->prog_shadow);
+            glUniformMatrix4fv(glGetUniformLocation(r->prog_shadow, "uViewProj"), 1, GL_FALSE, vp);
+            glUniform3fv(glGetUniformLocation(r->prog_shadow, "uEye"), 1, c->position);
+            glUniform1ui(glGetUniformLocation(r->prog_shadow, "uCapacity"), r->capacity);
+            glBindImageTexture(0, r->tex_heads, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
+            glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, r->ssbo_nodes);
+            glBindVertexArray(r->vao_volume);
+            glDrawArrays(GL_TRIANGLES, 0, (GLsizei)nv);
+            glDisable(GL_DEPTH_CLAMP);
+            glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+            GLuint used = 0;
+            glGetNamedBufferSubData(r->ssbo_nodes, 0, 4, &used);
+            if (used <= r->capacity) break;
+            /* more crossings than room: grow and draw this light's volumes again */
+            r->capacity = used + used / 2;
+            glNamedBufferData(r->ssbo_nodes, 16 + 16 * (GLsizeiptr)r->capacity, NULL, GL_DYNAMIC_DRAW);
+        }
+        glDrawBuffers(1, gbuf);
         glEnable(GL_BLEND);
         glBlendFunc(GL_ONE, GL_ONE);
-        glUseProgram(r->prog_dss);
-        set_common(r->prog_dss, r, &m, medium);
+        glUseProgram(r->prog_light);
+        set_common(r->prog_light, r, &m, medium);
+        glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
         glBindTextureUnit(3, r->tex_dist);
-        glUniform1i(glGetUniformLocation(r->prog_dss, "uDist"), 3);
-        glUniform3fv(glGetUniformLocation(r->prog_dss, "uCamPos"), 1, c->position);
-        glUniform3fv(glGetUniformLocation(r->prog_dss, "uCamF"), 1, f);
-        glUniform3fv(glGetUniformLocation(r->prog_dss, "uCamR"), 1, rt);
-        glUniform3fv(glGetUniformLocation(r->prog_dss, "uCamU"), 1, up);
-        glUniform1f(glGetUniformLocation(r->prog_dss, "uTanHalf"), th);
-        glUniform1f(glGetUniformLocation(r->prog_dss, "uAspect"), aspect);
-        glUniform2f(glGetUniformLocation(r->prog_dss, "uSize"), (float)r->width, (float)r->height);
+        glBindTextureUnit(4, r->tex_normal);
+        glBindTextureUnit(5, r->tex_diffuse);
+        glBindTextureUnit(6, r->tex_specular);
+        GLuint p = r->prog_light;
+        glUniform1i(glGetUniformLocation(p, "uDist"), 3);
+        glUniform1i(glGetUniformLocation(p, "uNormal"), 4);
+        glUniform1i(glGetUniformLocation(p, "uDiffuseT"), 5);
+        glUniform1i(glGetUniformLocation(p, "uSpecularT"), 6);
+        glBindImageTexture(0, r->tex_heads, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, r->ssbo_nodes);
+        glUniform3fv(glGetUniformLocation(p, "uCamPos"), 1, c->position);
+        glUniform3fv(glGetUniformLocation(p, "uCamF"), 1, f);
+        glUniform3fv(glGetUniformLocation(p, "uCamR"), 1, rt);
+        glUniform3fv(glGetUniformLocation(p, "uCamU"), 1, up);
+        glUniform1f(glGetUniformLocation(p, "uTanHalf"), th);
+        glUniform1f(glGetUniformLocation(p, "uAspect"), aspect);
+        glUniform2f(glGetUniformLocation(p, "uSize"), (float)r->width, (float)r->height);
+        glUniform3fv(glGetUniformLocation(p, "uLightPos"), 1, lt->position);
+        glUniform3fv(glGetUniformLocation(p, "uLightI"), 1, lt->intensity);
+        glUniform1i(glGetUniformLocation(p, "uIss"), medium && !r->desc.no_iss);
+        glUniform1i(glGetUniformLocation(p, "uVolumetric"), r->desc.mode == TYN_MODE_FULL);
+        glUniform1i(glGetUniformLocation(p, "uShadows"), nv > 0);
         glBindVertexArray(r->vao_empty);
         glDrawArrays(GL_TRIANGLES, 0, 3);
         glDisable(GL_BLEND);
     }
+    glDepthMask(GL_TRUE);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
     glFinish();
     if (r->gl_errors) {
@@ -419,7 +501,18 @@ void tyn_renderer_destroy(tyn_renderer *r)
     glDeleteFramebuffers(1, &r->fbo);
     glDeleteVertexArrays(1, &r->vao_empty);
     if (r->prog_surface) glDeleteProgram(r->prog_surface);
-    if (r->prog_dss) glDeleteProgram(r->prog_dss);
+    if (r->prog_shadow) glDeleteProgram(r->prog_shadow);
+    if (r->prog_light) glDeleteProgram(r->prog_light);
+    glDeleteTextures(1, &r->tex_normal);
+    glDeleteTextures(1, &r->tex_diffuse);
+    glDeleteTextures(1, &r->tex_specular);
+    glDeleteTextures(1, &r->tex_heads);
+    glDeleteBuffers(1, &r->ssbo_nodes);
+    glDeleteBuffers(1, &r->vbo_volume);
+    glDeleteVertexArrays(1, &r->vao_volume);
+    free(r->volume);
+    free(r->facing);
+    free(r->world);
     tyn_gamma_release(&r->gamma);
     tyn_surface_release(&r->surf);
     free(r->lights);

@@ -1,0 +1,65 @@
+/* Shadow volumes for one caster and one point light (the paper's step 1).
+ *
+ * The light-facing triangles of a mesh form patches; every edge of a facing triangle
+ * whose neighbour is not facing (a silhouette edge), is open, non-manifold or borders a
+ * degenerate triangle gets a side quad extruded to infinity, and each facing triangle
+ * is a near cap with its reversed copy at infinity as the far cap. That closes every
+ * volume, open meshes included. Faces are oriented outwards, so a view ray entering a
+ * volume crosses a front face. Vertices are homogeneous: w = 1 in the mesh, w = 0 at
+ * infinity (p - S). */
+#include "tyndall/geom.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "model/internal.h"
+
+static void push(float *out, size_t *n, const float p[4])
+{
+    memcpy(out + 4 * *n, p, 4 * sizeof(float));
+    (*n)++;
+}
+
+size_t tyn_shadow_volume_max_vertices(const tyn_mesh *m) { return (size_t)m->num_triangles * 24; }
+
+size_t tyn_shadow_volume(const tyn_mesh *m, const float model[16], const float light[3], float *out, bool *facing_tmp,
+                         float *world_tmp)
+{
+    /* world-space positions */
+    for (int v = 0; v < m->num_vertices; v++) {
+        const float *p = m->positions + 3 * (size_t)v;
+        for (int c = 0; c < 3; c++)
+            world_tmp[3 * (size_t)v + c] = model[c] * p[0] + model[4 + c] * p[1] + model[8 + c] * p[2] + model[12 + c];
+    }
+    for (int t = 0; t < m->num_triangles; t++) {
+        const float *a = world_tmp + 3 * (size_t)m->indices[3 * t], *b = world_tmp + 3 * (size_t)m->indices[3 * t + 1],
+                    *c = world_tmp + 3 * (size_t)m->indices[3 * t + 2];
+        double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+        double s = n[0] * (light[0] - a[0]) + n[1] * (light[1] - a[1]) + n[2] * (light[2] - a[2]);
+        facing_tmp[t] = s > 0.0;
+    }
+    size_t count = 0;
+    for (int t = 0; t < m->num_triangles; t++) {
+        if (!facing_tmp[t]) continue;
+        float p[3][4], q[3][4];
+        for (int k = 0; k < 3; k++) {
+            const float *w = world_tmp + 3 * (size_t)m->indices[3 * t + k];
+            for (int c = 0; c < 3; c++) { p[k][c] = w[c]; q[k][c] = w[c] - light[c]; }
+            p[k][3] = 1.0f;
+            q[k][3] = 0.0f;
+        }
+        push(out, &count, p[0]); push(out, &count, p[1]); push(out, &count, p[2]);   /* near cap */
+        push(out, &count, q[0]); push(out, &count, q[2]); push(out, &count, q[1]);   /* far cap */
+        for (int k = 0; k < 3; k++) {
+            int nb = m->neighbors[3 * t + k];
+            if (nb >= 0 && facing_tmp[nb]) continue;
+            int k2 = (k + 1) % 3;
+            /* outward side of edge (v_k, v_k2): (b, a, a_inf), (b, a_inf, b_inf) */
+            push(out, &count, p[k2]); push(out, &count, p[k]); push(out, &count, q[k]);
+            push(out, &count, p[k2]); push(out, &count, q[k]); push(out, &count, q[k2]);
+        }
+    }
+    return count;
+}

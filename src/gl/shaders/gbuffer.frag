@@ -1,0 +1,29 @@
+// Deferred path: the ambient terms (the surface's rho_d L_a attenuated towards the eye,
+// plus the ambient fog L_a (1 - e^{-k d}); pixels that see no surface keep the clear
+// value L_a), the distance d, and what the per-light pass needs of the surface.
+in vec3 vPos;
+in vec3 vNormal;
+uniform vec3 uEye;
+uniform vec3 uDiffuse, uSpecular;
+uniform float uShininess;
+uniform bool uMedium;
+uniform vec3 uExt, uAmbient;
+layout(location = 0) out vec4 oColor;
+layout(location = 1) out float oDist;
+layout(location = 2) out vec4 oNormal;
+layout(location = 3) out vec4 oDiffuse;   // rgb, shininess
+layout(location = 4) out vec4 oSpecular;
+
+void main()
+{
+    vec3 n = normalize(vNormal);
+    if (!gl_FrontFacing) n = -n;
+    float d = length(vPos - uEye);
+    vec3 ext = uMedium ? uExt : vec3(0.0);
+    vec3 tr = exp(-ext * d);
+    oColor = vec4(uMedium ? tr * uDiffuse * uAmbient + uAmbient * (1.0 - tr) : vec3(0.0), 1.0);
+    oDist = d;
+    oNormal = vec4(n, 0.0);
+    oDiffuse = vec4(uDiffuse, uShininess);
+    oSpecular = vec4(uSpecular, 0.0);
+}

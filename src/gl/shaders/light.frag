@@ -1,0 +1,107 @@
+// Per light, deferred: the lit stretches of every view ray from the sorted crossings
+// (count 0 = lit; the count at the eye is minus the sum of all crossings, volumes being
+// closed), direct single scattering integrated over each lit stretch as a robust segment
+// (model.glsl), and the surface terms: direct light masked by the count at the surface,
+// indirect single scattering from the tables (unoccluded, as the model says).
+#define MAX_CROSSINGS 128
+uniform sampler2D uDist, uNormal, uDiffuseT, uSpecularT;
+layout(binding = 0, r32ui) uniform coherent uimage2D uHeads;
+layout(std430, binding = 1) buffer Nodes { uint count; uint pad0, pad1, pad2; vec4 node[]; };
+uniform vec3 uCamPos, uCamF, uCamR, uCamU;
+uniform float uTanHalf, uAspect;
+uniform vec2 uSize;
+uniform vec3 uLightPos, uLightI;
+uniform vec3 uExt, uScat;
+uniform bool uMedium, uIss, uVolumetric, uShadows;
+out vec4 oColor;
+
+float diff_of_products(float a, float b, float c, float d)
+{
+    float w = c * d;
+    return fma(a, b, -w) + fma(-c, d, w);
+}
+
+void main()
+{
+    vec2 px = vec2(gl_FragCoord.x, uSize.y - gl_FragCoord.y);
+    float x = (px.x / uSize.x * 2.0 - 1.0) * uTanHalf * uAspect, y = (1.0 - px.y / uSize.y * 2.0) * uTanHalf;
+    vec3 u = normalize(uCamF + x * uCamR + y * uCamU);
+    ivec2 ip = ivec2(gl_FragCoord.xy);
+    float d = texelFetch(uDist, ip, 0).r;
+
+    /* the crossings, sorted by distance */
+    float cd[MAX_CROSSINGS];
+    float cs[MAX_CROSSINGS];
+    int n = 0;
+    float total = 0.0;
+    if (uShadows) {
+        uint i = imageLoad(uHeads, ip).r;
+        while (i != 0u && n < MAX_CROSSINGS) {
+            vec4 e = node[i - 1u];
+            total += e.y;
+            float dist = e.x, sg = e.y;
+            int j = n++;
+            while (j > 0 && cd[j - 1] > dist) { cd[j] = cd[j - 1]; cs[j] = cs[j - 1]; j--; }
+            cd[j] = dist;
+            cs[j] = sg;
+            i = floatBitsToUint(e.z);
+        }
+    }
+    int c0 = int(round(-total)); /* volumes containing the eye */
+    /* a lit surface lies on the near cap of its own volume: crossings within 1e-4 of d
+     * belong to the surface itself, not to what is in front of it */
+    float dlim = d * (1.0 - 1e-4);
+
+    vec3 a = uLightPos - uCamPos;
+    float t = dot(a, u);
+    float h = length(vec3(diff_of_products(a.y, u.z, a.z, u.y), diff_of_products(a.z, u.x, a.x, u.z),
+                          diff_of_products(a.x, u.y, a.y, u.x)));
+    vec3 L = vec3(0.0);
+    int cnt = c0;
+    if (uMedium) {
+        float start = cnt == 0 ? 0.0 : -1.0;
+        for (int k = 0; k < n && (uVolumetric || k < 0); k++) {
+            if (!(cd[k] < dlim)) break;
+            int before = cnt;
+            cnt += int(cs[k]);
+            if (before == 0 && cnt != 0) {
+                for (int c = 0; c < 3; c++) L[c] += uScat[c] * uLightI[c] * (1.0 / (4.0 * PI_F)) * dss_kernel(uExt[c], t, h, start, cd[k]);
+            } else if (before != 0 && cnt == 0) {
+                start = cd[k];
+            }
+        }
+        if (!uVolumetric) { cnt = 0; start = 0.0; }
+        if (cnt == 0)
+            for (int c = 0; c < 3; c++) L[c] += uScat[c] * uLightI[c] * (1.0 / (4.0 * PI_F)) * dss_kernel(uExt[c], t, h, start, d);
+    }
+    /* the count at the visible surface, for its direct light */
+    int at_d = c0;
+    for (int k = 0; k < n && cd[k] < dlim; k++) at_d += int(cs[k]);
+    if (!isinf(d)) {
+        vec3 P = uCamPos + d * u;
+        vec3 nrm = texelFetch(uNormal, ip, 0).xyz;
+        vec4 dif = texelFetch(uDiffuseT, ip, 0);
+        vec3 spc = texelFetch(uSpecularT, ip, 0).rgb;
+        vec3 ld = uLightPos - P;
+        float l = length(ld);
+        ld /= l;
+        vec3 R = u - 2.0 * dot(u, nrm) * nrm;
+        float ndl = dot(nrm, ld), rdl = dot(R, ld);
+        vec3 ext = uMedium ? uExt : vec3(0.0), S = vec3(0.0);
+        if (ndl > 0.0 && (at_d == 0 || !uShadows)) {
+            float spec = rdl > 0.0 ? (dif.a + 1.0) / (2.0 * PI_F) * pow(rdl, dif.a) : 0.0;
+            S += uLightI / (l * l) * exp(-ext * l) * (dif.rgb / PI_F * ndl + spc * spec);
+        }
+        if (uMedium && uIss) {
+            float phi = acos(clamp(ndl, -1.0, 1.0)), phir = acos(clamp(rdl, -1.0, 1.0));
+            for (int c = 0; c < 3; c++) {
+                float mu = ext[c] * l, g = 0.0;
+                if (dif[c] > 0.0) g += dif[c] / PI_F * surface_lambert(mu, phi);
+                if (spc[c] > 0.0) g += spc[c] * surface_phong(max(dif.a, 1.0), mu, phir);
+                S[c] += uScat[c] * uLightI[c] / (4.0 * PI_F * l) * g;
+            }
+        }
+        L += exp(-ext * d) * S;
+    }
+    oColor = vec4(L, 1.0);
+}

@@ -1,0 +1,19 @@
+// Every crossing of a view ray with a shadow-volume face goes into a per-pixel list:
+// its distance from the eye and +1 entering (front face) or -1 leaving (back face).
+// Depth clamp is on, so faces between the eye and the near plane are not lost.
+in vec4 vWorld;
+uniform vec3 uEye;
+uniform uint uCapacity;
+layout(binding = 0, r32ui) uniform coherent uimage2D uHeads;
+layout(std430, binding = 1) buffer Nodes { uint count; uint pad0, pad1, pad2; vec4 node[]; };
+
+void main()
+{
+    vec3 p = vWorld.xyz / vWorld.w;
+    float dist = length(p - uEye);
+    uint i = atomicAdd(count, 1u);
+    if (i < uCapacity) {
+        uint next = imageAtomicExchange(uHeads, ivec2(gl_FragCoord.xy), i + 1u);
+        node[i] = vec4(dist, gl_FrontFacing ? 1.0 : -1.0, uintBitsToFloat(next), 0.0);
+    }
+}
