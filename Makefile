@@ -21,11 +21,16 @@ $(BUILD)/CMakeCache.txt: | deps
 build: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS)
 
-# The demo: the model's tables as heat maps plus their measured error (out/tables/), and
-# fig1 rendered by the GL renderer in scatter mode (out/fig1-scatter.png; shadows to come).
+# The demo: fig1 in the three modes side by side (the paper's Figure 1, out/fig1.png), a
+# moving light as frames (out/anim/, and out/anim.mp4 when ffmpeg is there), and the
+# model's tables as heat maps with their measured error (out/tables/).
 demo: build
+	$(BUILD)/tyndall render fig1 --mode all --exposure 3 -o out/fig1.png
+	mkdir -p out/anim
+	$(BUILD)/tyndall render fig1 --width 320 --height 180 --exposure 3 --frames 24 --fps 6 -o out/anim/frame%04d.png
+	if command -v ffmpeg >/dev/null 2>&1; then \
+	    ffmpeg -loglevel error -y -framerate 6 -i out/anim/frame%04d.png -pix_fmt yuv420p out/anim.mp4 && echo out/anim.mp4; fi
 	$(BUILD)/tyndall tables -o out/tables
-	$(BUILD)/tyndall render fig1 --mode scatter --exposure 3 -o out/fig1-scatter.png
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)

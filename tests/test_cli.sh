@@ -93,6 +93,15 @@ check "render png" 0 "$bin" render fig1 --mode scatter --width 32 --height 18 -o
 check "render full" 0 "$bin" render "$src/tests/scenes/ref-overlap.json" --width 32 --height 24 -o "$out/gl2.pfm"
 check "render bad mode" 2 "$bin" render fig1 --mode fancy -o "$out/gl2.pfm"
 expect_text "bad mode named" "$out/stderr" "--mode: expected classic, scatter or full, got 'fancy'"
+check "render all modes" 0 "$bin" render fig1 --mode all --width 16 --height 9 -o "$out/modes.pfm"
+expect_text "three side by side" "$out/stdout" "48x9"
+mkdir -p "$out/frames"
+check "render frames" 0 "$bin" render fig1 --width 16 --height 9 --frames 3 --fps 2 -o "$out/frames/f%04d.pfm"
+for f in f0000 f0001 f0002; do
+    if [ -s "$out/frames/$f.pfm" ]; then passes=$((passes + 1)); else echo "FAIL: frame $f missing"; fails=$((fails + 1)); fi
+done
+check "frames need a pattern" 2 "$bin" render fig1 --frames 3 -o "$out/frames/nopattern.png"
+expect_text "pattern named" "$out/stderr" "one %d or %04d"
 check "render help" 0 "$bin" render --help
 
 echo "cli: $passes passed, $fails failed"

@@ -8,19 +8,23 @@
 static void help(FILE *f)
 {
     fprintf(f,
-            "usage: tyndall render SCENE -o OUT.{png,pfm,hdr} [--mode classic|scatter|full] [--no-iss]\n"
-            "                      [--width W --height H] [--time T] [--exposure E]\n"
+            "usage: tyndall render SCENE -o OUT.{png,pfm,hdr} [--mode classic|scatter|full|all] [--no-iss]\n"
+            "                      [--width W --height H] [--time T] [--frames N --fps F] [--exposure E]\n"
             "\n"
             "Renders SCENE (a scene file, a mesh file or a built-in scene) with the OpenGL renderer\n"
             "on a headless context (Mesa's llvmpipe, or a GPU driver through EGL devices).\n"
             "\n"
-            "  --mode classic   no medium: Phong surfaces\n"
-            "  --mode scatter   the medium: direct single scattering along the view rays, indirect\n"
-            "                   single scattering on surfaces, attenuation and ambient fog\n"
-            "  --mode full      scatter plus volumetric and surface shadows (not built yet)\n"
+            "  --mode full      everything (default): single scattering along the view rays with\n"
+            "                   volumetric shadows, surfaces with shadows, indirect single\n"
+            "                   scattering, attenuation and ambient fog\n"
+            "  --mode scatter   the medium without volumetric shadows\n"
+            "  --mode classic   no medium: Phong surfaces with shadows\n"
+            "  --mode all       classic | scatter | full side by side (the paper's Figure 1)\n"
             "  --no-iss         without indirect single scattering\n"
             "  --width W, --height H   image size (default the scene's)\n"
             "  --time T         animation time in seconds\n"
+            "  --frames N       render N frames at times T + i/F; OUT must hold one %%d (e.g. f%%04d.png)\n"
+            "  --fps F          frames per second of --frames (default 30)\n"
             "  --exposure E     PNG only: multiply before the sRGB curve (default 1)\n"
             "Pixel centres are those of `tyndall reference`, so the images compare pixel for pixel.\n");
 }
@@ -29,7 +33,9 @@ int tyn_cmd_render(int argc, char **argv)
 {
     const char *scene_name = NULL, *out = NULL;
     tyn_renderer_desc d = {.mode = TYN_MODE_FULL};
-    double t = 0, exposure = 1;
+    double t = 0, exposure = 1, fps = 30;
+    int frames = 0;
+    bool all = false;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { help(stdout); return TYN_EXIT_OK; }
@@ -41,13 +47,21 @@ int tyn_cmd_render(int argc, char **argv)
             if (v && !strcmp(v, "classic")) d.mode = TYN_MODE_CLASSIC;
             else if (v && !strcmp(v, "scatter")) d.mode = TYN_MODE_SCATTER;
             else if (v && !strcmp(v, "full")) d.mode = TYN_MODE_FULL;
-            else { fprintf(stderr, "tyndall render: --mode: expected classic, scatter or full, got '%s'\n", v ? v : "(nothing)"); return TYN_EXIT_USAGE; }
+            else if (v && !strcmp(v, "all")) all = true;
+            else { fprintf(stderr, "tyndall render: --mode: expected classic, scatter, full or all, got '%s'\n", v ? v : "(nothing)"); return TYN_EXIT_USAGE; }
             i++;
         } else if (!strcmp(a, "--width") || !strcmp(a, "--height")) {
             if (!tyn_cli_parse_int("render", a, v, 1, 16384, a[2] == 'w' ? &d.width : &d.height)) return TYN_EXIT_USAGE;
             i++;
         } else if (!strcmp(a, "--time") || !strcmp(a, "--exposure")) {
             if (!tyn_cli_parse_double("render", a, v, a[2] == 't' ? &t : &exposure)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--frames")) {
+            if (!tyn_cli_parse_int("render", a, v, 1, 100000, &frames)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--fps")) {
+            if (!tyn_cli_parse_double("render", a, v, &fps)) return TYN_EXIT_USAGE;
+            if (!(fps > 0)) { fprintf(stderr, "tyndall render: --fps: expected a number > 0\n"); return TYN_EXIT_USAGE; }
             i++;
         } else if (!strcmp(a, "--no-iss")) {
             d.no_iss = true;
@@ -65,6 +79,17 @@ int tyn_cmd_render(int argc, char **argv)
         fprintf(stderr, "tyndall render: expected a scene and -o OUT (try 'tyndall render --help')\n");
         return TYN_EXIT_USAGE;
     }
+    if (frames > 0) {
+        const char *pc = strchr(out, '%');
+        int conv = 0;
+        for (const char *q = out; *q; q++)
+            if (*q == '%') conv++;
+        if (conv != 1 || !pc || !strchr("0123456789d", pc[1]) || pc[strspn(pc + 1, "0123456789") + 1] != 'd') {
+            fprintf(stderr, "tyndall render: --frames: -o must be a pattern with one %%d or %%04d, got '%s'\n", out);
+            return TYN_EXIT_USAGE;
+        }
+        if (all) { fprintf(stderr, "tyndall render: --mode all takes single frames only\n"); return TYN_EXIT_USAGE; }
+    }
     tyn_scene s;
     tyn_error err;
     if (!tyn_scene_open(scene_name, &s, &err)) {
@@ -73,23 +98,51 @@ int tyn_cmd_render(int argc, char **argv)
     }
     int rc = TYN_EXIT_OK;
     tyn_gl_headless *gl = tyn_gl_headless_create(&err);
-    tyn_renderer *r = gl ? tyn_renderer_create(&s, &d, &err) : NULL;
-    tyn_image img = {0};
     if (!gl) {
         fprintf(stderr, "tyndall render: %s\n", err.msg);
-        rc = TYN_EXIT_FAIL;
-    } else if (!r) {
-        fprintf(stderr, "tyndall render: %s\n", err.msg);
-        rc = TYN_EXIT_USAGE;
-    } else if (!tyn_renderer_render(r, (float)t, &err) || !tyn_renderer_read(r, &img, &err) ||
-               !tyn_image_write(&img, out, (float)exposure, &err)) {
-        fprintf(stderr, "tyndall render: %s\n", err.msg);
-        rc = TYN_EXIT_FAIL;
-    } else {
-        printf("%s: %dx%d on %s\n", out, img.width, img.height, tyn_gl_renderer_string());
+        tyn_scene_release(&s);
+        return TYN_EXIT_FAIL;
     }
-    tyn_image_release(&img);
-    tyn_renderer_destroy(r);
+    static const tyn_render_mode modes[3] = {TYN_MODE_CLASSIC, TYN_MODE_SCATTER, TYN_MODE_FULL};
+    int nmodes = all ? 3 : 1, count = frames > 0 ? frames : 1;
+    tyn_renderer *r[3] = {NULL, NULL, NULL};
+    for (int k = 0; k < nmodes && rc == TYN_EXIT_OK; k++) {
+        tyn_renderer_desc dk = d;
+        if (all) dk.mode = modes[k];
+        r[k] = tyn_renderer_create(&s, &dk, &err);
+        if (!r[k]) { fprintf(stderr, "tyndall render: %s\n", err.msg); rc = TYN_EXIT_USAGE; }
+    }
+    for (int f = 0; f < count && rc == TYN_EXIT_OK; f++) {
+        tyn_image img[3] = {{0}}, joined = {0};
+        for (int k = 0; k < nmodes && rc == TYN_EXIT_OK; k++)
+            if (!tyn_renderer_render(r[k], (float)(t + f / fps), &err) || !tyn_renderer_read(r[k], &img[k], &err)) {
+                fprintf(stderr, "tyndall render: %s\n", err.msg);
+                rc = TYN_EXIT_FAIL;
+            }
+        const tyn_image *outimg = &img[0];
+        if (rc == TYN_EXIT_OK && all && tyn_image_alloc(&joined, 3 * img[0].width, img[0].height, &err)) {
+            for (int k = 0; k < 3; k++)
+                for (int y = 0; y < img[k].height; y++)
+                    memcpy(joined.data + 3 * ((size_t)y * joined.width + (size_t)k * img[k].width),
+                           img[k].data + 3 * (size_t)y * img[k].width, sizeof(float) * 3 * (size_t)img[k].width);
+            outimg = &joined;
+        }
+        char path[4096];
+        if (frames > 0) snprintf(path, sizeof path, out, f);
+        else snprintf(path, sizeof path, "%s", out);
+        if (rc == TYN_EXIT_OK) {
+            if (!tyn_image_write(outimg, path, (float)exposure, &err)) {
+                fprintf(stderr, "tyndall render: %s\n", err.msg);
+                rc = TYN_EXIT_FAIL;
+            } else if (frames == 0 || f == count - 1) {
+                printf("%s: %dx%d%s on %s\n", frames > 0 ? out : path, outimg->width, outimg->height,
+                       frames > 0 ? ", all frames" : "", tyn_gl_renderer_string());
+            }
+        }
+        for (int k = 0; k < 3; k++) tyn_image_release(&img[k]);
+        tyn_image_release(&joined);
+    }
+    for (int k = 0; k < 3; k++) tyn_renderer_destroy(r[k]);
     tyn_gl_headless_destroy(gl);
     tyn_scene_release(&s);
     return rc;

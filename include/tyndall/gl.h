@@ -1,10 +1,11 @@
 /* tyndall/gl.h: the real-time renderer (OpenGL 4.5 core, through libepoxy).
  *
- * Status: the first slice of issue 5. Modes `classic` (no medium) and `scatter` (the
- * medium without volumetric shadows): the paper's steps 2 and 3 without shadows of
- * any kind; `full` (steps 1, 4, 5: silhouettes, sorted shadow planes, stencil) is not
- * built yet and is refused. The renderer draws on the GL context current when it is
- * created (the caller's, to embed it in an engine, or tyn_gl_headless's).
+ * The paper's five steps per light with exact volumetric shadows (docs/gl-renderer.md).
+ * Modes: `full` (everything), `scatter` (the medium without volumetric shadows),
+ * `classic` (no medium; surface shadows). The renderer draws on the GL context current
+ * when it is created (the caller's, to embed it in an engine, or tyn_gl_headless's),
+ * into its own float target. Not built yet: rendering into the caller's framebuffer,
+ * per-frame scene edits (add/remove lights, medium changes without a rebuild).
  * Images read back as linear float RGB, rows top to bottom, W/(m^2 sr). */
 #ifndef TYNDALL_GL_H
 #define TYNDALL_GL_H

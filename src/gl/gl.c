@@ -1,6 +1,7 @@
-/* The GL renderer, first slice: headless EGL context, table and mesh upload, the surface
- * pass (step 2 without shadows) and the direct-single-scattering pass (step 3). The only
- * files that include GL are under src/gl. */
+/* The GL renderer: headless EGL context, table and mesh upload, the deferred surface pass
+ * (step 2), per light the shadow volumes (steps 1, 4), the per-pixel crossing lists
+ * (step 5) and the light pass (step 3 over the lit stretches, the surface terms).
+ * docs/gl-renderer.md. The only files that include GL are under src/gl. */
 #include "tyndall/gl.h"
 
 #include <epoxy/egl.h>
@@ -171,10 +172,6 @@ static GLuint texture_array(int w, int h, int layers, const float *data)
 
 tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *desc, tyn_error *err)
 {
-    if (s->num_lights > 16) {
-        tyn__set_error(err, "render: %d lights; this renderer takes at most 16 for now", s->num_lights);
-        return NULL;
-    }
     tyn_renderer *r = tyn__xcalloc(1, sizeof *r);
     r->scene = s;
     r->desc = *desc;
