@@ -92,7 +92,7 @@ expect_text "render names the GL renderer" "$out/stdout" "32x24 on "
 check "render png" 0 "$bin" render fig1 --mode scatter --width 32 --height 18 -o "$out/gl.png" --exposure 3
 check "render full" 0 "$bin" render "$src/tests/scenes/ref-overlap.json" --width 32 --height 24 -o "$out/gl2.pfm"
 check "render bad mode" 2 "$bin" render fig1 --mode fancy -o "$out/gl2.pfm"
-expect_text "bad mode named" "$out/stderr" "--mode: expected classic, scatter or full, got 'fancy'"
+expect_text "bad mode named" "$out/stderr" "--mode: expected classic, scatter, full or all, got 'fancy'"
 check "render all modes" 0 "$bin" render fig1 --mode all --width 16 --height 9 -o "$out/modes.pfm"
 expect_text "three side by side" "$out/stdout" "48x9"
 mkdir -p "$out/frames"
