@@ -41,14 +41,21 @@ static void save(const char *name, const char *what, const tyn_image *img)
     tyn_image_write(img, path, 1.0f, NULL);
 }
 
-static void matches_reference(const char *name, tyn_render_mode mode, bool iss)
+/* name: a file under tests/scenes, or a built-in scene; phase: NULL to keep the scene's */
+static void matches_reference_with(const char *name, tyn_render_mode mode, bool iss, const tyn_phase_desc *phase)
 {
     const int W = 160, H = 120;
     char path[1024];
     snprintf(path, sizeof path, "%s/tests/scenes/%s.json", SRC, name);
     tyn_scene s;
     tyn_error err;
-    if (!tyn_scene_load(path, &s, &err)) fail_msg("%s", err.msg);
+    FILE *probe = fopen(path, "r");
+    if (probe) fclose(probe);
+    if (!(probe ? tyn_scene_load(path, &s, &err) : tyn_scene_builtin(name, &s, &err))) fail_msg("%s", err.msg);
+    if (phase) {
+        tyn_phase_release(&s.phase);
+        if (!tyn_phase_init(phase, &s.phase, &err)) fail_msg("%s", err.msg);
+    }
     if (mode == TYN_MODE_CLASSIC) s.has_medium = false; /* the reference of classic: no medium */
     tyn_renderer_desc rd = {.mode = mode, .no_iss = !iss, .width = W, .height = H};
     tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
@@ -80,6 +87,11 @@ static void matches_reference(const char *name, tyn_render_mode mode, bool iss)
     if (!ok) fail_msg("%s: outside 1%% relative L1 / 1%% of pixels over 5%% (images in TYN_TEST_OUT)", name);
 }
 
+static void matches_reference(const char *name, tyn_render_mode mode, bool iss)
+{
+    matches_reference_with(name, mode, iss, NULL);
+}
+
 static void glow_with_iss_matches_the_reference(void **state) { matches_reference("gl-glow", TYN_MODE_SCATTER, true); }
 static void glow_without_iss_matches_the_reference(void **state) { matches_reference("gl-glow", TYN_MODE_SCATTER, false); }
 static void rgb_medium_three_lights_light_behind_the_eye_match(void **state)
@@ -98,6 +110,17 @@ static void full_light_in_view(void **state) { matches_reference("ref-light-in-v
 static void full_occluder_crossing_the_near_plane(void **state) { matches_reference("gl-near-plane", TYN_MODE_FULL, false); }
 static void full_with_iss_matches_iss_unoccluded(void **state) { matches_reference("ref-eye-in-shadow", TYN_MODE_FULL, true); }
 static void classic_with_surface_shadows(void **state) { matches_reference("ref-overlap", TYN_MODE_CLASSIC, false); }
+static void full_sixteen_lights(void **state) { matches_reference("gl-sixteen-lights", TYN_MODE_FULL, false); }
+static void full_fig1(void **state) { matches_reference("fig1", TYN_MODE_FULL, true); }
+static void full_paper_1(void **state) { matches_reference("paper-1", TYN_MODE_FULL, false); }
+
+static void full_each_phase_function(void **state)
+{
+    for (int i = 0; i < tyn_test_phase_count; i++) {
+        print_message("  phase %s\n", tyn_test_phases[i].name);
+        matches_reference_with("ref-light-in-view", TYN_MODE_FULL, false, &tyn_test_phases[i].desc);
+    }
+}
 
 int main(void)
 {
@@ -113,6 +136,10 @@ int main(void)
         cmocka_unit_test(full_occluder_crossing_the_near_plane),
         cmocka_unit_test(full_with_iss_matches_iss_unoccluded),
         cmocka_unit_test(classic_with_surface_shadows),
+        cmocka_unit_test(full_sixteen_lights),
+        cmocka_unit_test(full_fig1),
+        cmocka_unit_test(full_paper_1),
+        cmocka_unit_test(full_each_phase_function),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
