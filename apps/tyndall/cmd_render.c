@@ -1,9 +1,16 @@
 /* tyndall render SCENE -o OUT: the real-time renderer, headless. */
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "cli.h"
 #include "tyndall/gl.h"
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return (x > y) - (x < y);
+}
 
 static void help(FILE *f)
 {
@@ -112,13 +119,18 @@ int tyn_cmd_render(int argc, char **argv)
         r[k] = tyn_renderer_create(&s, &dk, &err);
         if (!r[k]) { fprintf(stderr, "tyndall render: %s\n", err.msg); rc = TYN_EXIT_USAGE; }
     }
+    double *ms = calloc((size_t)count, sizeof(double)), *cpu = calloc((size_t)count, sizeof(double));
     for (int f = 0; f < count && rc == TYN_EXIT_OK; f++) {
         tyn_image img[3] = {{0}}, joined = {0};
-        for (int k = 0; k < nmodes && rc == TYN_EXIT_OK; k++)
+        for (int k = 0; k < nmodes && rc == TYN_EXIT_OK; k++) {
             if (!tyn_renderer_render(r[k], (float)(t + f / fps), &err) || !tyn_renderer_read(r[k], &img[k], &err)) {
                 fprintf(stderr, "tyndall render: %s\n", err.msg);
                 rc = TYN_EXIT_FAIL;
+            } else if (ms && cpu) {
+                ms[f] += tyn_renderer_timing(r[k]).frame_ms;
+                cpu[f] += tyn_renderer_timing(r[k]).cpu_volumes_ms;
             }
+        }
         const tyn_image *outimg = &img[0];
         if (rc == TYN_EXIT_OK && all && tyn_image_alloc(&joined, 3 * img[0].width, img[0].height, &err)) {
             for (int k = 0; k < 3; k++)
@@ -135,13 +147,18 @@ int tyn_cmd_render(int argc, char **argv)
                 fprintf(stderr, "tyndall render: %s\n", err.msg);
                 rc = TYN_EXIT_FAIL;
             } else if (frames == 0 || f == count - 1) {
-                printf("%s: %dx%d%s on %s\n", frames > 0 ? out : path, outimg->width, outimg->height,
-                       frames > 0 ? ", all frames" : "", tyn_gl_renderer_string());
+                qsort(ms, (size_t)count, sizeof *ms, cmp_double);
+                qsort(cpu, (size_t)count, sizeof *cpu, cmp_double);
+                printf("%s: %dx%d%s on %s; frame %.1f ms (median of %d), of which shadow volumes on the CPU %.2f ms\n",
+                       frames > 0 ? out : path, outimg->width, outimg->height, frames > 0 ? ", all frames" : "",
+                       tyn_gl_renderer_string(), ms[count / 2], count, cpu[count / 2]);
             }
         }
         for (int k = 0; k < 3; k++) tyn_image_release(&img[k]);
         tyn_image_release(&joined);
     }
+    free(ms);
+    free(cpu);
     for (int k = 0; k < 3; k++) tyn_renderer_destroy(r[k]);
     tyn_gl_headless_destroy(gl);
     tyn_scene_release(&s);

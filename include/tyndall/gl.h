@@ -38,6 +38,11 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *scene, const tyn_renderer_des
 bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err);      /* into its float target */
 bool tyn_renderer_read(tyn_renderer *r, tyn_image *out, tyn_error *err);    /* linear float RGB */
 long tyn_renderer_gl_errors(const tyn_renderer *r);  /* GL errors seen by the debug callback */
+
+/* Wall times of the last tyn_renderer_render, glFinish included: the whole frame, and
+ * the CPU's steps 1 and 4 (shadow volumes from the silhouettes) of all lights. */
+typedef struct tyn_frame_timing { double frame_ms, cpu_volumes_ms; } tyn_frame_timing;
+tyn_frame_timing tyn_renderer_timing(const tyn_renderer *r);
 void tyn_renderer_destroy(tyn_renderer *r);
 
 #ifdef __cplusplus

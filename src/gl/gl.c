@@ -101,6 +101,7 @@ struct tyn_renderer {
     long gl_errors;
     tyn_light *lights;
     tyn_transform *transforms;
+    tyn_frame_timing timing;
 };
 
 static void GLAPIENTRY on_debug(GLenum source, GLenum type, GLuint id, GLenum severity, GLsizei length,
@@ -313,6 +314,7 @@ static void set_common(GLuint p, const tyn_renderer *r, const tyn_medium *m, boo
 bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
 {
     const tyn_scene *s = r->scene;
+    double t_start = tyn__now_seconds(), t_cpu = 0;
     tyn_medium m;
     tyn_scene_at_time(s, time, r->lights, &m, r->transforms);
     bool medium = s->has_medium && r->desc.mode != TYN_MODE_CLASSIC;
@@ -391,12 +393,14 @@ bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
         const tyn_light *lt = &r->lights[li];
         if (lt->type != TYN_LIGHT_POINT) continue;
         size_t nv = 0;
+        double t0 = tyn__now_seconds();
         for (int i = 0; i < s->num_objects; i++) {
             if (!s->objects[i].casts_shadows) continue;
             float M[16];
             tyn_transform_matrix(&r->transforms[i], M);
             nv += tyn_shadow_volume(&s->objects[i].mesh, M, lt->position, r->volume + 4 * nv, r->facing, r->world);
         }
+        t_cpu += tyn__now_seconds() - t0;
         for (int attempt = 0; attempt < 4; attempt++) {
             static const GLuint zero = 0;
             glClearTexImage(r->tex_heads, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
@@ -458,6 +462,8 @@ bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
     glDepthMask(GL_TRUE);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
     glFinish();
+    r->timing.frame_ms = 1e3 * (tyn__now_seconds() - t_start);
+    r->timing.cpu_volumes_ms = 1e3 * t_cpu;
     if (r->gl_errors) {
         tyn__set_error(err, "render: %ld GL errors (see the messages above)", r->gl_errors);
         return false;
@@ -479,6 +485,8 @@ bool tyn_renderer_read(tyn_renderer *r, tyn_image *out, tyn_error *err)
 }
 
 long tyn_renderer_gl_errors(const tyn_renderer *r) { return r->gl_errors; }
+
+tyn_frame_timing tyn_renderer_timing(const tyn_renderer *r) { return r->timing; }
 
 void tyn_renderer_destroy(tyn_renderer *r)
 {
