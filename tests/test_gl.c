@@ -41,8 +41,10 @@ static void save(const char *name, const char *what, const tyn_image *img)
     tyn_image_write(img, path, 1.0f, NULL);
 }
 
-/* name: a file under tests/scenes, or a built-in scene; phase: NULL to keep the scene's */
-static void matches_reference_with(const char *name, tyn_render_mode mode, bool iss, const tyn_phase_desc *phase)
+/* name: a file under tests/scenes, or a built-in scene; phase: NULL to keep the scene's;
+ * visibility_samples: the reference's, 0 for its default (512) */
+static void matches_reference_with(const char *name, tyn_render_mode mode, bool iss, const tyn_phase_desc *phase,
+                                   int visibility_samples)
 {
     const int W = 160, H = 120;
     char path[1024];
@@ -66,7 +68,8 @@ static void matches_reference_with(const char *name, tyn_render_mode mode, bool 
     assert_int_equal(tyn_renderer_gl_errors(r), 0);
     assert_memory_equal(a.data, a2.data, sizeof(float) * 3 * (size_t)a.width * a.height);
     tyn_renderer_destroy(r);
-    tyn_ref_desc d = {.iss = iss ? TYN_REF_ISS_UNOCCLUDED : TYN_REF_ISS_OFF, .width = W, .height = H};
+    tyn_ref_desc d = {.iss = iss ? TYN_REF_ISS_UNOCCLUDED : TYN_REF_ISS_OFF, .width = W, .height = H,
+                      .visibility_samples = visibility_samples};
     if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
     tyn_image_metrics m;
     assert_true(tyn_image_compare(&a, &b, &m, &err));
@@ -89,7 +92,7 @@ static void matches_reference_with(const char *name, tyn_render_mode mode, bool 
 
 static void matches_reference(const char *name, tyn_render_mode mode, bool iss)
 {
-    matches_reference_with(name, mode, iss, NULL);
+    matches_reference_with(name, mode, iss, NULL, 0);
 }
 
 static void glow_with_iss_matches_the_reference(void **state) { matches_reference("gl-glow", TYN_MODE_SCATTER, true); }
@@ -114,11 +117,54 @@ static void full_sixteen_lights(void **state) { matches_reference("gl-sixteen-li
 static void full_fig1(void **state) { matches_reference("fig1", TYN_MODE_FULL, true); }
 static void full_paper_1(void **state) { matches_reference("paper-1", TYN_MODE_FULL, false); }
 
+static void animation_every_frame_matches(void **state)
+{
+    /* 60 frames of a light orbiting an occluder (small images), each within the
+     * thresholds of the reference at that time */
+    char path[1024];
+    snprintf(path, sizeof path, "%s/tests/scenes/gl-orbit.json", SRC);
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_load(path, &s, &err)) fail_msg("%s", err.msg);
+    tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = true};
+    tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
+    if (!r) fail_msg("%s", err.msg);
+    double worst_l1 = 0, worst_over = 0;
+    int bad = 0;
+    for (int f = 0; f < 60; f++) {
+        float t = 2.0f * f / 60.0f;
+        tyn_image a, b;
+        if (!tyn_renderer_render(r, t, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
+        /* 128 visibility samples: the occluders span > 0.25 rad seen from the light, ten
+         * times the sample spacing (pi/128), so no shadow can fall between samples */
+        tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .time = t, .visibility_samples = 128};
+        if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
+        tyn_image_metrics m;
+        assert_true(tyn_image_compare(&a, &b, &m, NULL));
+        worst_l1 = fmax(worst_l1, m.rel_l1);
+        worst_over = fmax(worst_over, m.frac_over_5);
+        if (m.nan_or_inf || m.rel_l1 > 0.01 || m.frac_over_5 > 0.01) {
+            if (bad++ == 0) { save("orbit", "gl.pfm", &a); save("orbit", "ref.pfm", &b); }
+            print_message("  frame %d (t = %.3f): rel L1 %.3e, over 5%% %.4f\n", f, t, m.rel_l1, m.frac_over_5);
+        }
+        tyn_image_release(&a);
+        tyn_image_release(&b);
+    }
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    print_message("orbit, 60 frames 64x48: worst rel L1 %.2e, worst share over 5%% %.4f\n", worst_l1, worst_over);
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+    assert_int_equal(bad, 0);
+}
+
 static void full_each_phase_function(void **state)
 {
     for (int i = 0; i < tyn_test_phase_count; i++) {
         print_message("  phase %s\n", tyn_test_phases[i].name);
-        matches_reference_with("ref-light-in-view", TYN_MODE_FULL, false, &tyn_test_phases[i].desc);
+        /* 128 visibility samples (a quarter of the default): this scene's occluders span
+         * four times the spacing pi/128 seen from the light, and ten references at the
+         * default would double the suite's time */
+        matches_reference_with("ref-light-in-view", TYN_MODE_FULL, false, &tyn_test_phases[i].desc, 128);
     }
 }
 
@@ -140,6 +186,7 @@ int main(void)
         cmocka_unit_test(full_fig1),
         cmocka_unit_test(full_paper_1),
         cmocka_unit_test(full_each_phase_function),
+        cmocka_unit_test(animation_every_frame_matches),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }
