@@ -35,12 +35,14 @@ demo: build
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
 
-# Unit tests under AddressSanitizer + UndefinedBehaviorSanitizer.
+# Unit tests under AddressSanitizer + UndefinedBehaviorSanitizer. They look for memory
+# errors and undefined behaviour; the accuracy claims run at full size in `make test`,
+# so the two longest suites use fewer random rays and surface points here.
 sanitize: deps
 	cmake -S . -B $(ASAN_BUILD) -DCMAKE_BUILD_TYPE=Debug -DTYN_WERROR=ON -DTYN_SANITIZE=ON $(CMAKE_ARGS)
 	cmake --build $(ASAN_BUILD) -j $(JOBS)
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
-	    ctest --output-on-failure -j $(JOBS) -L unit
+	    TYN_TEST_RAYS=20000 TYN_TEST_SURFACE_POINTS=8 ctest --output-on-failure -j $(JOBS) -L unit
 
 # The scene reader under libFuzzer (clang, ASan + UBSan) for FUZZ_SECONDS, from the
 # seed corpus in tests/fuzz/corpus plus every scene file of the repository.
