@@ -100,6 +100,9 @@ void tyn_scene_release(tyn_scene *scene);
 /* The scene's state at time t (seconds): lights, medium and object transforms. */
 void tyn_scene_at_time(const tyn_scene *scene, float t, tyn_light *lights, tyn_medium *medium,
                        tyn_transform *transforms);
+/* The camera's orthonormal frame: forward (towards target), right, up (right-handed:
+ * right = forward x up, up = right x forward). */
+void tyn_camera_basis(const tyn_camera *camera, double forward[3], double right[3], double up[3]);
 /* Column-major 4x4 object-to-world matrix of a transform. */
 void tyn_transform_matrix(const tyn_transform *t, float m[16]);
 

@@ -275,19 +275,8 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *d
 
 static void camera_frame(const tyn_camera *c, float f[3], float rt[3], float up[3])
 {
-    double F[3], R[3], U[3], fl = 0, rl = 0;
-    for (int i = 0; i < 3; i++) { F[i] = (double)c->target[i] - c->position[i]; fl += F[i] * F[i]; }
-    fl = sqrt(fl);
-    for (int i = 0; i < 3; i++) F[i] /= fl;
-    R[0] = F[1] * c->up[2] - F[2] * c->up[1];
-    R[1] = F[2] * c->up[0] - F[0] * c->up[2];
-    R[2] = F[0] * c->up[1] - F[1] * c->up[0];
-    for (int i = 0; i < 3; i++) rl += R[i] * R[i];
-    rl = sqrt(rl);
-    for (int i = 0; i < 3; i++) R[i] /= rl;
-    U[0] = R[1] * F[2] - R[2] * F[1];
-    U[1] = R[2] * F[0] - R[0] * F[2];
-    U[2] = R[0] * F[1] - R[1] * F[0];
+    double F[3], R[3], U[3];
+    tyn_camera_basis(c, F, R, U);
     for (int i = 0; i < 3; i++) { f[i] = (float)F[i]; rt[i] = (float)R[i]; up[i] = (float)U[i]; }
 }
 

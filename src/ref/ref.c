@@ -65,27 +65,10 @@ static void mat_normal(const float m[16], const float n[3], float o[3])
     for (int i = 0; i < 3; i++) o[i] = l > 0 ? (float)(r[i] / l) : 0.0f;
 }
 
-static void camera_frame(const tyn_camera *c, double f[3], double r[3], double u[3])
-{
-    double fl = 0, rl = 0;
-    for (int i = 0; i < 3; i++) { f[i] = (double)c->target[i] - c->position[i]; fl += f[i] * f[i]; }
-    fl = sqrt(fl);
-    for (int i = 0; i < 3; i++) f[i] /= fl;
-    r[0] = f[1] * c->up[2] - f[2] * c->up[1];
-    r[1] = f[2] * c->up[0] - f[0] * c->up[2];
-    r[2] = f[0] * c->up[1] - f[1] * c->up[0];
-    for (int i = 0; i < 3; i++) rl += r[i] * r[i];
-    rl = sqrt(rl);
-    for (int i = 0; i < 3; i++) r[i] /= rl;
-    u[0] = r[1] * f[2] - r[2] * f[1];
-    u[1] = r[2] * f[0] - r[0] * f[2];
-    u[2] = r[0] * f[1] - r[1] * f[0];
-}
-
 void tyn_ref_camera_ray(const tyn_scene *s, int width, int height, double px, double py, float origin[3], float dir[3])
 {
     double f[3], r[3], u[3];
-    camera_frame(&s->camera, f, r, u);
+    tyn_camera_basis(&s->camera, f, r, u);
     double th = tan(0.5 * s->camera.fov_y * TYN__PI / 180.0), aspect = (double)width / height;
     double x = (px / width * 2.0 - 1.0) * th * aspect, y = (1.0 - py / height * 2.0) * th, d[3], l = 0;
     for (int i = 0; i < 3; i++) { d[i] = f[i] + x * r[i] + y * u[i]; l += d[i] * d[i]; }

@@ -151,6 +151,23 @@ void tyn_scene_at_time(const tyn_scene *s, float t, tyn_light *lights, tyn_mediu
         }
 }
 
+void tyn_camera_basis(const tyn_camera *c, double f[3], double r[3], double u[3])
+{
+    double fl = 0, rl = 0;
+    for (int i = 0; i < 3; i++) { f[i] = (double)c->target[i] - c->position[i]; fl += f[i] * f[i]; }
+    fl = sqrt(fl);
+    for (int i = 0; i < 3; i++) f[i] /= fl;
+    r[0] = f[1] * c->up[2] - f[2] * c->up[1];
+    r[1] = f[2] * c->up[0] - f[0] * c->up[2];
+    r[2] = f[0] * c->up[1] - f[1] * c->up[0];
+    for (int i = 0; i < 3; i++) rl += r[i] * r[i];
+    rl = sqrt(rl);
+    for (int i = 0; i < 3; i++) r[i] /= rl;
+    u[0] = r[1] * f[2] - r[2] * f[1];
+    u[1] = r[2] * f[0] - r[0] * f[2];
+    u[2] = r[0] * f[1] - r[1] * f[0];
+}
+
 void tyn_transform_matrix(const tyn_transform *t, float m[16])
 {
     double r[3];
