@@ -135,9 +135,9 @@ static void animation_every_frame_matches(void **state)
         float t = 2.0f * f / 60.0f;
         tyn_image a, b;
         if (!tyn_renderer_render(r, t, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
-        /* 128 visibility samples: the occluders span > 0.25 rad seen from the light, ten
-         * times the sample spacing (pi/128), so no shadow can fall between samples */
-        tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .time = t, .visibility_samples = 128};
+        /* 64 visibility samples: the occluders span > 0.25 rad seen from the light, five
+         * times the sample spacing (pi/64), so no shadow can fall between samples */
+        tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .time = t, .visibility_samples = 64};
         if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
         tyn_image_metrics m;
         assert_true(tyn_image_compare(&a, &b, &m, NULL));
@@ -161,10 +161,10 @@ static void full_each_phase_function(void **state)
 {
     for (int i = 0; i < tyn_test_phase_count; i++) {
         print_message("  phase %s\n", tyn_test_phases[i].name);
-        /* 128 visibility samples (a quarter of the default): this scene's occluders span
-         * four times the spacing pi/128 seen from the light, and ten references at the
-         * default would double the suite's time */
-        matches_reference_with("ref-light-in-view", TYN_MODE_FULL, false, &tyn_test_phases[i].desc, 128);
+        /* 64 visibility samples (an eighth of the default): this scene's thinnest occluder
+         * (the torus' tube) spans 0.14 rad seen from the light, three times the spacing
+         * pi/64, and ten references at the default would double the suite's time */
+        matches_reference_with("ref-light-in-view", TYN_MODE_FULL, false, &tyn_test_phases[i].desc, 64);
     }
 }
 
