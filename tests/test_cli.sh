@@ -76,8 +76,9 @@ check "reference compares to itself" 0 "$bin" compare "$out/ref.pfm" "$out/ref.p
 expect_text "identical images" "$out/stdout" "rel_l1     0"
 check "reference png" 0 "$bin" reference fig1 --iss-unoccluded --width 8 --height 5 -o "$out/ref.png" --threads 1
 if [ -s "$out/ref.png" ]; then passes=$((passes + 1)); else echo "FAIL: ref.png missing"; fails=$((fails + 1)); fi
-check "reference default iss" 2 "$bin" reference fig1 --width 8 --height 5 -o "$out/x.pfm"
-expect_text "occluded iss not built" "$out/stderr" "use --iss-unoccluded or --no-iss"
+check "reference default iss (occluded)" 0 "$bin" reference "$src/tests/scenes/ref-iss-occluded.json" --width 4 --height 3 -o "$out/occ.pfm" --iss-directions 160
+expect_text "reference counts secondary rays" "$out/stdout" "ISS secondary rays"
+check "reference bad iss-directions" 2 "$bin" reference fig1 --iss-directions 10 -o "$out/x.pfm"
 check "reference no output" 2 "$bin" reference fig1
 check "reference bad spp" 2 "$bin" reference fig1 --spp 0 -o "$out/x.pfm"
 expect_text "spp range" "$out/stderr" "--spp: expected an integer in \[1, 64\], got '0'"

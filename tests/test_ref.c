@@ -6,6 +6,7 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "model/internal.h"
@@ -142,16 +143,99 @@ static void unoccluded_iss_is_the_hemisphere_integral(void **state)
     assert_true(phong < 1e-4);
 }
 
-static void occluded_iss_is_refused_until_it_exists(void **state)
+/* The ISS of a pixel: trace with it minus trace without it (so with the attenuation to the eye) */
+static void iss_of(tyn_ref_context *with, tyn_ref_context *without, const float o[3], const float u[3], bool brute,
+                   double out[3])
+{
+    double a[3], b[3];
+    if (brute) tyn_ref_trace_brute(with, o, u, 2000, a);
+    else tyn_ref_trace(with, o, u, a);
+    if (brute) tyn_ref_trace_brute(without, o, u, 2000, b);
+    else tyn_ref_trace(without, o, u, b);
+    for (int ch = 0; ch < 3; ch++) out[ch] = a[ch] - b[ch];
+}
+
+/* Occluded ISS (the unoccluded value minus the deficit: adaptive cubature over the
+ * directions, exact lit intervals and Gauss-Kronrod along each) on a floor beside a
+ * pillar and on the pillar, relative to the pixel: (1) against the same cubature with
+ * brute-force secondary rays (uniform steps, an occlusion query each): the ray part;
+ * (2) against 8 times the direction budget: the direction part. Also: it is below the
+ * unoccluded ISS everywhere and occlusion really removes a good part somewhere. */
+static void occluded_iss_matches_brute_force_and_converges(void **state)
+{
+    tyn_scene s;
+    load("ref-iss-occluded", &s);
+    tyn_error err;
+    tyn_ref_desc occ = {.iss = TYN_REF_ISS_OCCLUDED, .threads = 1}, unocc = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1},
+                 off = {.iss = TYN_REF_ISS_OFF, .threads = 1},
+                 fine = {.iss = TYN_REF_ISS_OCCLUDED, .threads = 1, .iss_directions = 4096};
+    tyn_ref_context *a = tyn_ref_create(&s, &occ, &err), *b = tyn_ref_create(&s, &unocc, &err),
+                    *z = tyn_ref_create(&s, &off, &err), *f = tyn_ref_create(&s, &fine, &err);
+    assert_non_null(a);
+    assert_non_null(b);
+    assert_non_null(z);
+    assert_non_null(f);
+    double worst_brute = 0, worst_fine = 0, least_ratio = 1;
+    int n = 0, step = getenv("TYN_TEST_SURFACE_POINTS") ? 3 : 2;
+    for (int y = 0; y < s.height; y += step)
+        for (int x = (y / step) & 1; x < s.width; x += 2) {
+            float o[3], u[3];
+            tyn_ref_camera_ray(&s, s.width, s.height, x + 0.5, y + 0.5, o, u);
+            double fast[3], brute[3], full[3], finer[3], pix[3];
+            tyn_ref_trace(a, o, u, pix);
+            iss_of(a, z, o, u, false, fast);
+            iss_of(a, z, o, u, true, brute);
+            iss_of(b, z, o, u, false, full);
+            iss_of(f, z, o, u, false, finer);
+            if (!(full[0] > 0)) continue;
+            double eb = fabs(fast[0] - brute[0]) / pix[0], ef = fabs(fast[0] - finer[0]) / pix[0];
+            worst_brute = fmax(worst_brute, eb);
+            worst_fine = fmax(worst_fine, ef);
+            least_ratio = fmin(least_ratio, fast[0] / full[0]);
+            assert_true(fast[0] <= full[0] * (1 + 1e-9));
+            if (eb > 2e-3 || ef > 5e-3)
+                print_message("  pixel (%d, %d): occluded %.6g brute %.6g finer %.6g unoccluded %.6g pixel %.6g\n", x, y,
+                              fast[0], brute[0], finer[0], full[0], pix[0]);
+            n++;
+        }
+    print_message("occluded ISS, %d pixels, largest difference relative to the pixel: from brute-force rays %.2e, "
+                  "from 8x the directions %.2e; least occluded/unoccluded %.3f\n",
+                  n, worst_brute, worst_fine, least_ratio);
+    tyn_ref_destroy(a);
+    tyn_ref_destroy(b);
+    tyn_ref_destroy(z);
+    tyn_ref_destroy(f);
+    tyn_scene_release(&s);
+    assert_true(n >= 6);
+    assert_true(worst_brute < 2e-3);
+    assert_true(worst_fine < 5e-3);
+    assert_true(least_ratio < 0.8); /* the pillar hides a good part of the fog somewhere */
+}
+
+/* A lone Lambertian floor hides nothing from its own upper hemisphere: occluded = unoccluded */
+static void occluded_iss_of_a_lone_floor_is_the_unoccluded_one(void **state)
 {
     tyn_scene s;
     load("ref-iss-plane", &s);
-    tyn_image img;
     tyn_error err;
-    tyn_ref_desc d = {.iss = TYN_REF_ISS_OCCLUDED};
-    assert_false(tyn_ref_render(&s, &d, &img, NULL, &err));
-    assert_non_null(strstr(err.msg, "not implemented yet"));
+    tyn_ref_desc occ = {.iss = TYN_REF_ISS_OCCLUDED, .threads = 1}, unocc = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1};
+    tyn_ref_context *a = tyn_ref_create(&s, &occ, &err), *b = tyn_ref_create(&s, &unocc, &err);
+    assert_non_null(a);
+    assert_non_null(b);
+    double worst = 0;
+    for (int p = 0; p < 6; p++) {
+        float o[3], u[3];
+        tyn_ref_camera_ray(&s, s.width, s.height, 1.0 + p * 1.2, 2.0 + 0.6 * p, o, u);
+        double la[3], lb[3];
+        tyn_ref_trace(a, o, u, la);
+        tyn_ref_trace(b, o, u, lb);
+        worst = fmax(worst, fabs(la[0] - lb[0]) / lb[0]);
+    }
+    print_message("lone floor: occluded vs unoccluded ISS %.2e\n", worst);
+    tyn_ref_destroy(a);
+    tyn_ref_destroy(b);
     tyn_scene_release(&s);
+    assert_true(worst < 1e-9);
 }
 
 int main(void)
@@ -164,7 +248,8 @@ int main(void)
         cmocka_unit_test(shadows_are_really_there_and_follow_casts_shadows),
         cmocka_unit_test(output_is_identical_for_any_thread_count),
         cmocka_unit_test(unoccluded_iss_is_the_hemisphere_integral),
-        cmocka_unit_test(occluded_iss_is_refused_until_it_exists),
+        cmocka_unit_test(occluded_iss_matches_brute_force_and_converges),
+        cmocka_unit_test(occluded_iss_of_a_lone_floor_is_the_unoccluded_one),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

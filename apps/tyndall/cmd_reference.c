@@ -10,6 +10,7 @@ static void help(FILE *f)
     fprintf(f,
             "usage: tyndall reference SCENE -o OUT.{pfm,hdr,png} [--spp N] [--no-iss | --iss-unoccluded]\n"
             "                         [--width W --height H] [--time T] [--threads N] [--visibility-samples V]\n"
+            "                         [--iss-directions N]\n"
             "\n"
             "Renders SCENE (a scene file, a mesh file or a built-in scene) with the CPU reference\n"
             "renderer: exact lit intervals along every ray, adaptive quadrature of the single-\n"
@@ -17,10 +18,12 @@ static void help(FILE *f)
             "\n"
             "  -o, --output FILE        .pfm or .hdr (linear) or .png (sRGB, --exposure)\n"
             "  --spp N                  N x N stratified samples per pixel (default 1: the pixel centre)\n"
-            "  --iss-unoccluded         indirect single scattering without occlusion of the\n"
-            "                           in-scattering rays (what the surface tables approximate)\n"
+            "  (default)                indirect single scattering with its in-scattering rays\n"
+            "                           stopped by surfaces and shadowed by the scene (exact)\n"
+            "  --iss-unoccluded         without that occlusion: what the surface tables approximate\n"
             "  --no-iss                 no indirect single scattering\n"
-            "                           (with occlusion, the default, is not built yet: pass one of the two)\n"
+            "  --iss-directions N       default mode: most secondary rays per surface point and light\n"
+            "                           (512; adaptive, fewer where the error target is met)\n"
             "  --width W, --height H    image size (default the scene's)\n"
             "  --time T                 animation time in seconds (default 0)\n"
             "  --threads N              worker threads (default all cores); the image is the same\n"
@@ -61,6 +64,9 @@ int tyn_cmd_reference(int argc, char **argv)
         } else if (!strcmp(a, "--exposure")) {
             if (!tyn_cli_parse_double("reference", a, v, &exposure)) return TYN_EXIT_USAGE;
             i++;
+        } else if (!strcmp(a, "--iss-directions")) {
+            if (!tyn_cli_parse_int("reference", a, v, 160, 1 << 22, &d.iss_directions)) return TYN_EXIT_USAGE;
+            i++;
         } else if (!strcmp(a, "--no-iss")) {
             d.iss = TYN_REF_ISS_OFF;
         } else if (!strcmp(a, "--iss-unoccluded")) {
@@ -97,10 +103,10 @@ int tyn_cmd_reference(int argc, char **argv)
             fprintf(stderr, "tyndall reference: %s\n", err.msg);
             rc = TYN_EXIT_FAIL;
         } else {
-            printf("%s: %dx%d, %d spp, %.2f s, %ld shadow rays, %ld lit intervals, largest quadrature error "
-                   "estimate %.2e of its pixel%s\n",
+            printf("%s: %dx%d, %d spp, %.2f s, %ld shadow rays, %ld lit intervals, %ld ISS secondary rays, "
+                   "largest quadrature error estimate %.2e of its pixel%s\n",
                    out, img.width, img.height, d.spp * d.spp, st.seconds, st.shadow_rays, st.intervals,
-                   st.max_rel_error, st.unconverged ? " (some quadratures hit their budget)" : "");
+                   st.iss_directions, st.max_rel_error, st.unconverged ? " (some quadratures hit their budget)" : "");
         }
         tyn_image_release(&img);
     }

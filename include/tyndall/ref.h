@@ -12,7 +12,7 @@ extern "C" {
 #endif
 
 typedef enum tyn_ref_iss {
-    TYN_REF_ISS_OCCLUDED = 0,       /* in-scattering rays occluded by the scene (not built yet) */
+    TYN_REF_ISS_OCCLUDED = 0,       /* in-scattering rays stopped by surfaces and shadowed (exact) */
     TYN_REF_ISS_UNOCCLUDED,         /* exactly what the surface tables approximate */
     TYN_REF_ISS_OFF
 } tyn_ref_iss;
@@ -25,6 +25,7 @@ typedef struct tyn_ref_desc {
     float time;                     /* animation time, seconds */
     int visibility_samples;         /* per ray and light, each of angle and distance; 0 = 512 */
     bool progress;                  /* a progress bar with ETA on stderr (when it is a terminal) */
+    int iss_directions;             /* occluded ISS: most directions per surface point and light; 0 = 512 */
 } tyn_ref_desc;
 
 typedef struct tyn_ref_stats {
@@ -33,6 +34,7 @@ typedef struct tyn_ref_stats {
     long intervals;                 /* lit intervals integrated */
     double max_rel_error;           /* largest quadrature error estimate relative to its pixel */
     long unconverged;               /* quadratures that hit their interval budget */
+    long iss_directions;            /* occluded ISS: secondary rays traced */
 } tyn_ref_stats;
 
 bool tyn_ref_render(const tyn_scene *scene, const tyn_ref_desc *desc, tyn_image *out, tyn_ref_stats *stats,

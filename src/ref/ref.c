@@ -7,6 +7,7 @@
 #include <math.h>
 #include <pthread.h>
 #include <stdatomic.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -40,6 +41,9 @@ struct tyn_ref_context {
     iss_table iss[3];
     int iss_of_channel[3];
     double **lobe;                  /* per material with a specular lobe: [n_psi][LOBE_N_PHI] */
+    double iss_tol;                 /* occluded ISS: target error relative to the unoccluded value */
+    int iss_budget;                 /* occluded ISS: integrand evaluations per surface point and light */
+    atomic_long iss_evals;
     atomic_long shadow_rays, intervals, unconverged;
     double max_rel_error;
     pthread_mutex_t lock;
@@ -114,9 +118,9 @@ static int cmp_d(const void *a, const void *b)
 }
 
 /* lit intervals of [0, D] (D finite); the last may be extended to infinity by the caller */
-static int lit_intervals(tyn_ref_context *c, const ray_geom *g, const float s[3], double D, double *iv, int cap)
+static int lit_intervals(tyn_ref_context *c, const ray_geom *g, const float s[3], double D, int V, double tol, double *iv,
+                         int cap)
 {
-    int V = c->desc.visibility_samples;
     double *x = tyn__xmalloc(sizeof(double) * (size_t)(2 * V + 2));
     int n = 0;
     double eps = 1e-7 * (c->span + D);
@@ -145,7 +149,7 @@ static int lit_intervals(tyn_ref_context *c, const ray_geom *g, const float s[3]
         bool cur = visible(c, p, s, eps);
         if (cur == prev) continue;
         double lo = x[i - 1], hi = x[i];
-        while (hi - lo > 1e-6 * D) {
+        while (hi - lo > tol * D) {
             double mid = 0.5 * (lo + hi);
             point_on(g, mid, p);
             if (visible(c, p, s, eps) == prev) lo = mid;
@@ -189,11 +193,65 @@ static int thread_count(const tyn_ref_desc *d)
     return n > 0 ? (int)n : 1;
 }
 
+/* A process-wide cache of E tables, so that tests and tools making several contexts for
+ * one medium build each table once (it takes seconds). An entry stays while a context
+ * uses it; at most ISS_CACHE_UNUSED unused ones are kept. */
+#define ISS_CACHE_UNUSED 4
+typedef struct iss_entry {
+    struct iss_entry *next;
+    tyn_phase phase;                /* samples: an owned copy */
+    double k, mu_max, *e;
+    int refs;
+} iss_entry;
+static iss_entry *iss_cache;
+static pthread_mutex_t iss_cache_lock = PTHREAD_MUTEX_INITIALIZER;
+
+static bool same_phase(const tyn_phase *a, const tyn_phase *b)
+{
+    if (a->type != b->type || a->g != b->g || a->k != b->k || a->num_lobes != b->num_lobes || a->num_samples != b->num_samples)
+        return false;
+    for (int i = 0; i < a->num_lobes; i++)
+        if (a->lobes[i].type != b->lobes[i].type || a->lobes[i].param != b->lobes[i].param ||
+            a->lobes[i].weight != b->lobes[i].weight)
+            return false;
+    for (int i = 0; i < a->num_samples; i++)
+        if (a->samples[i] != b->samples[i]) return false;
+    return true;
+}
+
+static void iss_cache_release(const double *e)
+{
+    pthread_mutex_lock(&iss_cache_lock);
+    int unused = 0;
+    for (iss_entry **pp = &iss_cache; *pp;) {
+        iss_entry *x = *pp;
+        if (x->e == e) x->refs--;
+        if (x->refs == 0 && ++unused > ISS_CACHE_UNUSED) { /* newest first: drop the oldest unused */
+            *pp = x->next;
+            free(x->phase.samples);
+            free(x->e);
+            free(x);
+            continue;
+        }
+        pp = &x->next;
+    }
+    pthread_mutex_unlock(&iss_cache_lock);
+}
+
 static void build_iss(tyn_ref_context *c, iss_table *t, double k, double lmax)
 {
     t->k = k;
     t->mu_max = fmin(fmax(k * lmax, 1e-2), 300.0);
     t->scale = 1.0 / (asinh(t->mu_max / ISS_MU0) / (ISS_N_MU - 1)); /* row = asinh(mu/MU0) * scale */
+    const tyn_phase *ph = &c->scene->phase;
+    pthread_mutex_lock(&iss_cache_lock); /* held while building: a second context waits for the first */
+    for (iss_entry *x = iss_cache; x; x = x->next)
+        if (x->k == k && x->mu_max == t->mu_max && same_phase(&x->phase, ph)) {
+            x->refs++;
+            t->e = x->e;
+            pthread_mutex_unlock(&iss_cache_lock);
+            return;
+        }
     t->e = tyn__xmalloc(sizeof(double) * ISS_N_MU * (size_t)c->n_psi);
     iss_job j = {c, t, 0};
     int nt = thread_count(&c->desc);
@@ -201,6 +259,19 @@ static void build_iss(tyn_ref_context *c, iss_table *t, double k, double lmax)
     if (nt > 64) nt = 64;
     for (int i = 0; i < nt; i++) pthread_create(&th[i], NULL, iss_worker, &j);
     for (int i = 0; i < nt; i++) pthread_join(th[i], NULL);
+    iss_entry *x = tyn__xcalloc(1, sizeof *x);
+    x->phase = *ph;
+    if (ph->num_samples > 0) {
+        x->phase.samples = tyn__xmalloc(sizeof(double) * (size_t)ph->num_samples);
+        memcpy(x->phase.samples, ph->samples, sizeof(double) * (size_t)ph->num_samples);
+    }
+    x->k = k;
+    x->mu_max = t->mu_max;
+    x->e = t->e;
+    x->refs = 1;
+    x->next = iss_cache;
+    iss_cache = x;
+    pthread_mutex_unlock(&iss_cache_lock);
 }
 
 /* E e^{mu} at psi node q, cubic in the row coordinate */
@@ -297,6 +368,267 @@ static double iss_g(const tyn_ref_context *c, const iss_table *t, double mu, dou
 }
 
 /* ---------------------------------------------------------------------------------- */
+/* Indirect single scattering with occlusion: the unoccluded value minus a deficit       */
+
+#define ISS_PIXEL_TOL 2e-3  /* occluded ISS: error target relative to the pixel, all lights together */
+#define ISS_VIS_SAMPLES 32   /* visibility samples along a secondary ray, each of angle and distance */
+#define ISS_BRUTE_STEPS 1500 /* brute force: uniform steps along each secondary ray */
+
+static double dot3(const double a[3], const double b[3]) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+
+/* geometry of the ray o + x u (u unit) relative to the light at S */
+static void ray_setup(ray_geom *g, const double o[3], const double u[3], const float S[3])
+{
+    double a[3];
+    for (int i = 0; i < 3; i++) { g->o[i] = o[i]; g->u[i] = u[i]; a[i] = S[i] - o[i]; }
+    g->t = dot3(a, u);
+    double cx = a[1] * u[2] - a[2] * u[1], cy = a[2] * u[0] - a[0] * u[2], cz = a[0] * u[1] - a[1] * u[0];
+    g->h = sqrt(cx * cx + cy * cy + cz * cz);
+}
+
+/* distance to the first surface along o + x u, or infinity */
+static double first_hit(tyn_ref_context *c, const double o[3], const double u[3])
+{
+    struct RTCIntersectContext ictx;
+    rtcInitIntersectContext(&ictx);
+    struct RTCRayHit rh;
+    memset(&rh, 0, sizeof rh);
+    rh.ray.org_x = (float)o[0]; rh.ray.org_y = (float)o[1]; rh.ray.org_z = (float)o[2];
+    rh.ray.dir_x = (float)u[0]; rh.ray.dir_y = (float)u[1]; rh.ray.dir_z = (float)u[2];
+    rh.ray.tnear = 0.0f;
+    rh.ray.tfar = INFINITY;
+    rh.ray.mask = 0xffffffffu;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(c->rtc, &ictx, &rh);
+    return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID ? (double)rh.ray.tfar : INFINITY;
+}
+
+/* far end used for a ray to infinity: past it visibility is held constant */
+static double far_end(const tyn_ref_context *c, const ray_geom *g)
+{
+    double a[3] = {g->t * g->u[0], g->t * g->u[1], g->t * g->u[2]}, alen = sqrt(g->h * g->h + dot3(a, a));
+    return fmax(g->t, 0.0) + 4.0 * (c->span + alen);
+}
+
+/* What occlusion removes from the unoccluded in-scattering integral K(0, inf) along the
+ * secondary ray from po in direction w, in two parts: DEFICIT_HIT, everything past the
+ * first surface; DEFICIT_SHADOW, the stretches before it where the light is hidden.
+ * blocked: w points into the surface itself (all of it is the hit part). Per channel; the
+ * quadrature error estimates go to *qerr. */
+enum { DEFICIT_HIT = 1, DEFICIT_SHADOW = 2 };
+
+static void deficit_exact(tyn_ref_context *c, const double po[3], const double w[3], bool blocked, const tyn_light *lt,
+                          int part, double Kd[3], double *qerr)
+{
+    ray_geom g;
+    ray_setup(&g, po, w, lt->position);
+    double thit = blocked ? 0.0 : first_hit(c, po, w);
+    double sh[2 * 72 + 2];
+    int ns = 0;
+    if ((part & DEFICIT_SHADOW) && thit > 0) {
+        double D = isfinite(thit) ? thit : far_end(c, &g), lit[2 * 64];
+        int nl = lit_intervals(c, &g, lt->position, D, ISS_VIS_SAMPLES, 1e-4, lit, 64);
+        double x = 0;
+        for (int k = 0; k < nl; k++) {
+            if (lit[2 * k] > x) { sh[2 * ns] = x; sh[2 * ns + 1] = lit[2 * k]; ns++; }
+            x = lit[2 * k + 1];
+        }
+        if (x < D) { sh[2 * ns] = x; sh[2 * ns + 1] = isfinite(thit) ? D : INFINITY; ns++; }
+    }
+    if ((part & DEFICIT_HIT) && isfinite(thit)) { sh[2 * ns] = thit; sh[2 * ns + 1] = INFINITY; ns++; }
+    const tyn_medium *m = &c->medium;
+    for (int ch = 0; ch < 3; ch++) {
+        if (ch > 0 && m->extinction[ch] == m->extinction[ch - 1]) { Kd[ch] = Kd[ch - 1]; continue; }
+        Kd[ch] = 0;
+        for (int k = 0; k < ns; k++) {
+            tyn_quad_result q = tyn_ref_dss_kernel(&c->scene->phase, m->extinction[ch], g.t, g.h, sh[2 * k], sh[2 * k + 1], 1e-3);
+            if (!q.converged) atomic_fetch_add_explicit(&c->unconverged, 1, memory_order_relaxed);
+            Kd[ch] += q.value;
+            if (ch == 0) *qerr += q.error;
+        }
+    }
+}
+
+/* The same by brute force (for the tests): uniform steps over [0, min(hit, far end)]
+ * with an occlusion query each, and over [hit, far end]; no tail past the far end. */
+static void deficit_brute(tyn_ref_context *c, const double po[3], const double w[3], bool blocked, const tyn_light *lt,
+                          int part, double Kd[3])
+{
+    ray_geom g;
+    ray_setup(&g, po, w, lt->position);
+    double thit = blocked ? 0.0 : first_hit(c, po, w), D = far_end(c, &g), eps = 1e-7 * (c->span + D);
+    for (int ch = 0; ch < 3; ch++) Kd[ch] = 0;
+    for (int stretch = 0; stretch < 2; stretch++) {
+        double x0 = stretch == 0 ? 0.0 : fmin(thit, D), x1 = stretch == 0 ? fmin(thit, D) : D;
+        if (!(part & (stretch == 0 ? DEFICIT_SHADOW : DEFICIT_HIT)) || !(x1 > x0)) continue;
+        double dx = (x1 - x0) / ISS_BRUTE_STEPS;
+        for (int i = 0; i < ISS_BRUTE_STEPS; i++) {
+            double x = x0 + (i + 0.5) * dx, p[3];
+            point_on(&g, x, p);
+            if (stretch == 0 && visible(c, p, lt->position, eps)) continue;
+            double q = g.t - x, r2 = g.h * g.h + q * q, r = sqrt(r2);
+            double v = q > 0 ? g.t + g.h * g.h / (r + q) : x + r;
+            double pt = 4 * TYN__PI * tyn_phase_eval(&c->scene->phase, atan2(g.h, q));
+            for (int ch = 0; ch < 3; ch++) Kd[ch] += pt * exp(-c->medium.extinction[ch] * v) / r2 * dx;
+        }
+    }
+}
+
+/* an orthonormal frame (t, b, z) around the unit vector z */
+static void frame_around(const double z[3], double t[3], double b[3])
+{
+    double a[3] = {fabs(z[0]) < 0.9 ? 1.0 : 0.0, fabs(z[0]) < 0.9 ? 0.0 : 1.0, 0.0};
+    t[0] = a[1] * z[2] - a[2] * z[1]; t[1] = a[2] * z[0] - a[0] * z[2]; t[2] = a[0] * z[1] - a[1] * z[0];
+    double l = sqrt(dot3(t, t));
+    for (int i = 0; i < 3; i++) t[i] /= l;
+    b[0] = z[1] * t[2] - z[2] * t[1]; b[1] = z[2] * t[0] - z[0] * t[2]; b[2] = z[0] * t[1] - z[1] * t[0];
+}
+
+/* One surface point and light: the deficit integrand over directions w, parametrised by
+ * the angle psi to the light and the azimuth phi around it. In those coordinates
+ * dw = sin psi dpsi dphi cancels the in-scattering's 1/psi peak towards the light, so
+ * the integrand (BRDF x deficit x sin psi) is bounded; what is left are the
+ * discontinuities at silhouettes seen from P and the BRDF's lobe, which the adaptive
+ * cubature below refines. */
+typedef struct iss_site {
+    tyn_ref_context *c;
+    double po[3], ng[3], n[3], R[3], ld[3], t[3], b[3], r;
+    const tyn_material *mat;
+    const tyn_light *lt;
+    bool brute;
+    double qerr;
+    int evals;
+} iss_site;
+
+static void site_eval(iss_site *st, double psi, double phi, double f[3])
+{
+    double sp = sin(psi), cp = cos(psi), w[3];
+    for (int k = 0; k < 3; k++) w[k] = cp * st->ld[k] + sp * (cos(phi) * st->t[k] + sin(phi) * st->b[k]);
+    double cn = dot3(w, st->n), cr = dot3(w, st->R);
+    double wd = cn > 0 ? cn / TYN__PI : 0.0, ws = cr > 0 ? (st->r + 1) / (2 * TYN__PI) * pow(cr, st->r) : 0.0;
+    double g[3], any = 0;
+    for (int ch = 0; ch < 3; ch++) any += g[ch] = st->mat->diffuse[ch] * wd + st->mat->specular[ch] * ws;
+    if (!(any > 0) || !(sp > 0)) { f[0] = f[1] = f[2] = 0; return; }
+    bool blocked = dot3(w, st->ng) <= 0;
+    double k3[3], q = 0;
+    if (st->brute) deficit_brute(st->c, st->po, w, blocked, st->lt, DEFICIT_HIT | DEFICIT_SHADOW, k3);
+    else deficit_exact(st->c, st->po, w, blocked, st->lt, DEFICIT_HIT | DEFICIT_SHADOW, k3, &q);
+    st->qerr += q * g[0] * sp;
+    st->evals++;
+    for (int ch = 0; ch < 3; ch++) f[ch] = g[ch] * k3[ch] * sp;
+}
+
+typedef struct iss_cell {
+    double psi0, phi0, dpsi, dphi;
+    double sub[4][3];               /* the integrand at the centres of the four quarters */
+    double q[3], err;               /* the quarters' estimate; half its difference from the centre's */
+} iss_cell;
+
+static void cell_fill(iss_site *st, iss_cell *cl, const double centre[3])
+{
+    double a = cl->dpsi * cl->dphi / 4;
+    cl->err = 0;
+    for (int i = 0; i < 4; i++)
+        site_eval(st, cl->psi0 + cl->dpsi * (0.25 + 0.5 * (i & 1)), cl->phi0 + cl->dphi * (0.25 + 0.5 * (i >> 1)), cl->sub[i]);
+    for (int ch = 0; ch < 3; ch++) {
+        cl->q[ch] = a * (cl->sub[0][ch] + cl->sub[1][ch] + cl->sub[2][ch] + cl->sub[3][ch]);
+        cl->err = fmax(cl->err, 0.5 * fabs(cl->q[ch] - 4 * a * centre[ch]));
+    }
+}
+
+/* The deficit integral per channel by adaptive cubature: 4 x 8 cells, then the cell with
+ * the largest error is split into its quarters (whose centres are known) until the summed
+ * error estimate is below tol or the evaluation budget is spent; returns that estimate. */
+static double site_integrate(iss_site *st, double tol, int budget, double out[3])
+{
+    enum { NP = 4, NA = 8 };
+    int cap = NP * NA + 3 * (budget / 16 + 1), nc = 0;
+    iss_cell *cells = tyn__xmalloc(sizeof *cells * (size_t)cap);
+    for (int i = 0; i < NP; i++)
+        for (int j = 0; j < NA; j++) {
+            iss_cell *cl = &cells[nc++];
+            cl->dpsi = TYN__PI / NP;
+            cl->dphi = 2 * TYN__PI / NA;
+            cl->psi0 = i * cl->dpsi;
+            cl->phi0 = j * cl->dphi;
+            double centre[3];
+            site_eval(st, cl->psi0 + cl->dpsi / 2, cl->phi0 + cl->dphi / 2, centre);
+            cell_fill(st, cl, centre);
+        }
+    for (;;) {
+        double total = 0;
+        int worst = 0;
+        for (int i = 0; i < nc; i++) {
+            total += cells[i].err;
+            if (cells[i].err > cells[worst].err) worst = i;
+        }
+        if (total <= tol || st->evals + 16 > budget || nc + 3 > cap) break;
+        iss_cell parent = cells[worst];
+        for (int k = 0; k < 4; k++) {
+            iss_cell *cl = k == 0 ? &cells[worst] : &cells[nc++];
+            cl->dpsi = parent.dpsi / 2;
+            cl->dphi = parent.dphi / 2;
+            cl->psi0 = parent.psi0 + cl->dpsi * (k & 1);
+            cl->phi0 = parent.phi0 + cl->dphi * (k >> 1);
+            cell_fill(st, cl, parent.sub[k]);
+        }
+    }
+    double err = 0;
+    out[0] = out[1] = out[2] = 0;
+    for (int i = 0; i < nc; i++) {
+        for (int ch = 0; ch < 3; ch++) out[ch] += cells[i].q[ch];
+        err += cells[i].err;
+    }
+    free(cells);
+    return err;
+}
+
+/* the unoccluded ISS of one light at a surface point, per channel, from the E table */
+static void iss_unoccluded(const tyn_ref_context *c, int mi, const tyn_light *lt, double l, double ndl, double rdl,
+                           double v[3])
+{
+    const tyn_medium *m = &c->medium;
+    const tyn_material *mat = &c->scene->materials[mi];
+    double phi = acos(fmax(-1.0, fmin(1.0, ndl))), phir = acos(fmax(-1.0, fmin(1.0, rdl)));
+    for (int ch = 0; ch < 3; ch++) {
+        const iss_table *t = &c->iss[c->iss_of_channel[ch]];
+        double pre = m->albedo[ch] * m->extinction[ch] * lt->intensity[ch] / (4 * TYN__PI * l), mu = m->extinction[ch] * l;
+        double g = 0;
+        if (mat->diffuse[ch] > 0) g += mat->diffuse[ch] / TYN__PI * iss_g(c, t, mu, phi, NULL);
+        if (mat->specular[ch] > 0) g += mat->specular[ch] * iss_g(c, t, mu, phir, c->lobe[mi]);
+        v[ch] = pre * g;
+    }
+}
+
+/* Subtracts from surf what occlusion removes from one light's ISS at P (d: distance from
+ * the eye; v: that light's unoccluded ISS there); returns the error estimate, in radiance
+ * at the eye. */
+static double iss_deficit(tyn_ref_context *c, const double P[3], const double ng[3], const double n[3], const double R[3],
+                          const tyn_material *mat, const tyn_light *lt, const double ld[3], const double v[3], bool brute,
+                          double tol_abs, double surf[3], double d)
+{
+    const tyn_medium *m = &c->medium;
+    iss_site st = {.c = c, .mat = mat, .lt = lt, .brute = brute, .r = fmax(mat->shininess, 0.0)};
+    double eps = 1e-6 * c->span, pre[3], u = 0;
+    for (int i = 0; i < 3; i++) {
+        st.po[i] = P[i] + ng[i] * eps;
+        st.ng[i] = ng[i]; st.n[i] = n[i]; st.R[i] = R[i]; st.ld[i] = ld[i];
+    }
+    frame_around(ld, st.t, st.b);
+    for (int ch = 0; ch < 3; ch++) {
+        pre[ch] = m->albedo[ch] * m->extinction[ch] * lt->intensity[ch] / (4 * TYN__PI);
+        if (pre[ch] > 0) u = fmax(u, v[ch] / pre[ch]); /* the unoccluded value in the integral's units */
+    }
+    /* target: tol of the light's unoccluded ISS, or tol_abs at the eye, whichever is larger */
+    double tol = fmax(c->iss_tol * u, tol_abs / fmax(pre[0] * tyn_transmittance(m->extinction[0], d), 1e-300));
+    double out[3];
+    double e = site_integrate(&st, tol, c->iss_budget, out);
+    atomic_fetch_add_explicit(&c->iss_evals, st.evals, memory_order_relaxed);
+    for (int ch = 0; ch < 3; ch++) surf[ch] -= pre[ch] * out[ch];
+    return pre[0] * tyn_transmittance(m->extinction[0], d) * (e + st.qerr);
+}
+
+/* ---------------------------------------------------------------------------------- */
 
 /* radiance along one ray; *err_out (if not NULL) gets the quadratures' summed error estimate */
 static void radiance(tyn_ref_context *c, const float of[3], const float df[3], int brute_steps, double out[3],
@@ -327,19 +659,23 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
     double L[3] = {0, 0, 0}, surf[3] = {0, 0, 0};
 
     /* the surface */
-    double P[3], n[3] = {0, 1, 0};
+    double P[3], n[3] = {0, 1, 0}, ng[3] = {0, 1, 0};
     const tyn_material *mat = NULL;
+    int ob_mat = 0;
     if (hit) {
         point_on(&g, d, P);
-        const tyn_object *ob = &s->objects[rh.hit.geomID];
-        mat = &s->materials[ob->material];
+        ob_mat = s->objects[rh.hit.geomID].material;
+        mat = &s->materials[ob_mat];
         const float *nn = c->normals[rh.hit.geomID] + 9 * (size_t)rh.hit.primID;
         double bu = rh.hit.u, bv = rh.hit.v, bw = 1 - bu - bv, l = 0;
         for (int i = 0; i < 3; i++) { n[i] = bw * nn[i] + bu * nn[3 + i] + bv * nn[6 + i]; l += n[i] * n[i]; }
         l = sqrt(l);
-        double ng[3] = {rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z};
+        ng[0] = rh.hit.Ng_x; ng[1] = rh.hit.Ng_y; ng[2] = rh.hit.Ng_z;
+        double lg = sqrt(dot3(ng, ng));
+        for (int i = 0; i < 3; i++) ng[i] = lg > 0 ? ng[i] / lg : 0.0;
         for (int i = 0; i < 3; i++) n[i] = l > 0 ? n[i] / l : ng[i];
-        if (ng[0] * g.u[0] + ng[1] * g.u[1] + ng[2] * g.u[2] > 0) for (int i = 0; i < 3; i++) n[i] = -n[i]; /* back face */
+        if (dot3(ng, g.u) > 0) /* back face: both normals to the viewer's side */
+            for (int i = 0; i < 3; i++) { n[i] = -n[i]; ng[i] = -ng[i]; }
         for (int ch = 0; ch < 3; ch++) surf[ch] = mat->diffuse[ch] * (fog ? m->ambient[ch] : 0.0);
     }
     double udn = g.u[0] * n[0] + g.u[1] * n[1] + g.u[2] * n[2], R[3];
@@ -369,7 +705,7 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
                 }
             } else {
                 double iv[512];
-                int ni = lit_intervals(c, &g, lt->position, D, iv, 256);
+                int ni = lit_intervals(c, &g, lt->position, D, c->desc.visibility_samples, 1e-6, iv, 256);
                 atomic_fetch_add_explicit(&c->intervals, ni, memory_order_relaxed);
                 for (int k = 0; k < ni; k++) {
                     double x0 = iv[2 * k], x1 = iv[2 * k + 1];
@@ -401,16 +737,31 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
                 surf[ch] += lt->intensity[ch] / (l * l) * att * (mat->diffuse[ch] / TYN__PI * ndl + mat->specular[ch] * spec);
             }
         }
-        if (fog && c->desc.iss == TYN_REF_ISS_UNOCCLUDED) {
-            double phi = acos(fmax(-1.0, fmin(1.0, ndl))), phir = acos(fmax(-1.0, fmin(1.0, rdl)));
-            for (int ch = 0; ch < 3; ch++) {
-                const iss_table *t = &c->iss[c->iss_of_channel[ch]];
-                double pre = m->albedo[ch] * m->extinction[ch] * lt->intensity[ch] / (4 * TYN__PI * l), mu = m->extinction[ch] * l;
-                double v = 0;
-                if (mat->diffuse[ch] > 0) v += mat->diffuse[ch] / TYN__PI * iss_g(c, t, mu, phi, NULL);
-                if (mat->specular[ch] > 0) v += mat->specular[ch] * iss_g(c, t, mu, phir, c->lobe[s->objects[rh.hit.geomID].material]);
-                surf[ch] += pre * v;
-            }
+        if (fog && c->desc.iss != TYN_REF_ISS_OFF) {
+            double v[3];
+            iss_unoccluded(c, ob_mat, lt, l, ndl, rdl, v);
+            for (int ch = 0; ch < 3; ch++) surf[ch] += v[ch];
+        }
+    }
+    if (hit && fog && c->desc.iss == TYN_REF_ISS_OCCLUDED) {
+        /* subtract what occlusion removes, light by light; a light whose whole unoccluded
+         * ISS here is below 1e-4 of the pixel is left as it is (the deficit is at most that) */
+        double total = 0;
+        for (int ch = 0; ch < 3; ch++)
+            total += L[ch] + tyn_transmittance(m->extinction[ch], d) * surf[ch] + tyn_ambient_fog(m->ambient[ch], m->extinction[ch], d);
+        for (int li = 0; li < s->num_lights; li++) {
+            const tyn_light *lt = &c->lights[li];
+            if (lt->type != TYN_LIGHT_POINT) continue;
+            double ld[3] = {lt->position[0] - P[0], lt->position[1] - P[1], lt->position[2] - P[2]};
+            double l = sqrt(dot3(ld, ld));
+            if (!(l > 0)) continue;
+            for (int i = 0; i < 3; i++) ld[i] /= l;
+            double v[3], bound = 0;
+            iss_unoccluded(c, ob_mat, lt, l, dot3(n, ld), dot3(R, ld), v);
+            for (int ch = 0; ch < 3; ch++) bound += tyn_transmittance(m->extinction[ch], d) * v[ch];
+            if (bound <= 1e-4 * total) { qerr += bound / 3; continue; }
+            qerr += iss_deficit(c, P, ng, n, R, mat, lt, ld, v, brute_steps > 0, ISS_PIXEL_TOL * total / 3 / s->num_lights,
+                                surf, d);
         }
     }
     for (int ch = 0; ch < 3; ch++) {
@@ -493,7 +844,10 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
         c->span = sqrt((double)(hi[0] - lo[0]) * (hi[0] - lo[0]) + (double)(hi[1] - lo[1]) * (hi[1] - lo[1]) +
                        (double)(hi[2] - lo[2]) * (hi[2] - lo[2]));
     if (!(c->span > 0)) c->span = 1.0;
-    if (s->has_medium && c->desc.iss == TYN_REF_ISS_UNOCCLUDED) {
+    c->iss_budget = c->desc.iss_directions > 0 ? c->desc.iss_directions : 512;
+    if (c->iss_budget < 160) c->iss_budget = 160;
+    c->iss_tol = 1e-3;
+    if (s->has_medium && c->desc.iss != TYN_REF_ISS_OFF) {
         c->n_psi = tyn__psi_quadrature(&c->psi, &c->psi_w);
         double lmax = c->span;
         for (int i = 0; i < s->num_lights; i++) {
@@ -527,7 +881,8 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
 void tyn_ref_destroy(tyn_ref_context *c)
 {
     if (!c) return;
-    for (int i = 0; i < 3; i++) free(c->iss[i].e);
+    for (int i = 0; i < 3; i++)
+        if (c->iss[i].e) iss_cache_release(c->iss[i].e);
     if (c->lobe)
         for (int i = 0; i < c->scene->num_materials; i++) {
             bool shared = false;
@@ -599,11 +954,6 @@ static void *render_worker(void *arg)
 bool tyn_ref_render(const tyn_scene *s, const tyn_ref_desc *desc, tyn_image *out, tyn_ref_stats *stats, tyn_error *err)
 {
     memset(out, 0, sizeof *out);
-    if (desc->iss == TYN_REF_ISS_OCCLUDED && s->has_medium) {
-        tyn__set_error(err, "reference renderer: indirect single scattering with occlusion is not implemented yet; "
-                            "use --iss-unoccluded or --no-iss");
-        return false;
-    }
     double t0 = tyn__now_seconds();
     tyn_ref_context *c = tyn_ref_create(s, desc, err);
     if (!c) return false;
@@ -620,6 +970,7 @@ bool tyn_ref_render(const tyn_scene *s, const tyn_ref_desc *desc, tyn_image *out
         stats->intervals = atomic_load(&c->intervals);
         stats->unconverged = atomic_load(&c->unconverged);
         stats->max_rel_error = c->max_rel_error;
+        stats->iss_directions = atomic_load(&c->iss_evals);
     }
     tyn_ref_destroy(c);
     return true;
