@@ -4,9 +4,12 @@
  * Modes: `full` (everything), `scatter` (the medium without volumetric shadows),
  * `classic` (no medium; surface shadows). The renderer draws on the GL context current
  * when it is created (the caller's, to embed it in an engine, or tyn_gl_headless's),
- * into its own float target. Not built yet: rendering into the caller's framebuffer,
- * per-frame scene edits (add/remove lights, medium changes without a rebuild).
- * Images read back as linear float RGB, rows top to bottom, W/(m^2 sr). */
+ * into its own float target, which can be read back (linear float RGB, rows top to
+ * bottom, W/(m^2 sr)), drawn into the caller's framebuffer (tyn_renderer_present), or
+ * used to add only the medium to an image the caller drew itself (tyn_renderer_composite).
+ * Every call that draws puts back the GL state it changes (framebuffers, viewport,
+ * program, vertex array, blend, depth and the enables it touches); texture units 0-6,
+ * image unit 0 and storage-buffer binding 1 are left as tyndall used them. */
 #ifndef TYNDALL_GL_H
 #define TYNDALL_GL_H
 
@@ -35,7 +38,40 @@ typedef struct tyn_renderer tyn_renderer;
 /* Builds the tables for the scene's phase function, uploads meshes and tables. The scene
  * must outlive the renderer. */
 tyn_renderer *tyn_renderer_create(const tyn_scene *scene, const tyn_renderer_desc *desc, tyn_error *err);
-bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err);      /* into its float target */
+/* The per-frame state, which tyn_renderer_draw uses. tyn_renderer_set_time sets all of it
+ * from the scene's animation at `time` (camera, lights, medium, object transforms); the
+ * setters below change one part, for engines that drive the scene themselves. Nothing
+ * depends on the lights or the camera beyond the frame: moving them costs no rebuild. */
+void tyn_renderer_set_time(tyn_renderer *r, float time);
+void tyn_renderer_set_camera(tyn_renderer *r, const tyn_camera *camera);
+const tyn_camera *tyn_renderer_camera(const tyn_renderer *r);
+int tyn_renderer_num_lights(const tyn_renderer *r);
+const tyn_light *tyn_renderer_light(const tyn_renderer *r, int index);   /* NULL if out of range */
+int tyn_renderer_add_light(tyn_renderer *r, const tyn_light *light, tyn_error *err); /* its index, -1 on error */
+bool tyn_renderer_set_light(tyn_renderer *r, int index, const tyn_light *light, tyn_error *err);
+bool tyn_renderer_remove_light(tyn_renderer *r, int index, tyn_error *err); /* later lights move down one */
+bool tyn_renderer_set_transform(tyn_renderer *r, int object, const tyn_transform *t, tyn_error *err);
+/* NULL: clear air. Extinction, albedo and ambient change per frame at no cost. */
+bool tyn_renderer_set_medium(tyn_renderer *r, const tyn_medium *medium, tyn_error *err);
+const tyn_medium *tyn_renderer_medium(const tyn_renderer *r);          /* NULL: clear air */
+/* A new phase function rebuilds the Gamma and surface tables (tens of ms) and uploads
+ * them; on error the old ones stay. */
+bool tyn_renderer_set_phase(tyn_renderer *r, const tyn_phase_desc *phase, tyn_error *err);
+
+bool tyn_renderer_draw(tyn_renderer *r, tyn_error *err);                   /* the state as set, into its float target */
+bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err);      /* set_time + draw */
+unsigned tyn_renderer_texture(const tyn_renderer *r);  /* the float target: a GL_RGBA32F GL_TEXTURE_2D name */
+/* The float target into the caller's framebuffer (0: the default one) at the viewport
+ * (x, y, w, h), nearest-sampled: radiance x exposure, then the sRGB curve if srgb (for
+ * an 8-bit target that is not GL_FRAMEBUFFER_SRGB). */
+bool tyn_renderer_present(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, float exposure, bool srgb,
+                          tyn_error *err);
+/* For engines that shade their own surfaces: draws the medium only (the single
+ * scattering with volumetric shadows of every light, the ambient fog) and blends it over
+ * what the caller's framebuffer holds, colour = medium + colour x e^{-k d} per channel,
+ * with d from the renderer's own depth of the scene's geometry (so the caller's camera
+ * and geometry must match the renderer's). Linear colour; uses dual-source blending. */
+bool tyn_renderer_composite(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, tyn_error *err);
 bool tyn_renderer_read(tyn_renderer *r, tyn_image *out, tyn_error *err);    /* linear float RGB */
 long tyn_renderer_gl_errors(const tyn_renderer *r);  /* GL errors seen by the debug callback */
 

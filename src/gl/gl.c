@@ -99,9 +99,16 @@ struct tyn_renderer {
     float *world;
     gpu_mesh *meshes;
     long gl_errors;
+    /* the per-frame state: from the scene's animation (tyn_renderer_set_time) or set by the caller */
+    tyn_camera camera;
     tyn_light *lights;
+    int num_lights, lights_cap;
+    tyn_medium medium;
+    bool has_medium;
+    tyn_phase phase;                /* what the tables were built for */
     tyn_transform *transforms;
     tyn_frame_timing timing;
+    GLuint prog_present;
 };
 
 static void GLAPIENTRY on_debug(GLenum source, GLenum type, GLuint id, GLenum severity, GLsizei length,
@@ -171,6 +178,31 @@ static GLuint texture_array(int w, int h, int layers, const float *data)
     return t;
 }
 
+/* (Re)builds the Gamma and surface tables for a phase function and uploads them; on
+ * failure the old tables stay. */
+static bool build_tables(tyn_renderer *r, const tyn_phase *phase, tyn_error *err)
+{
+    tyn_gamma_table g;
+    tyn_surface_tables sf;
+    if (!tyn_gamma_build(phase, &g, err)) return false;
+    if (!tyn_surface_build(&g, &sf, err)) { tyn_gamma_release(&g); return false; }
+    if (r->tex_gamma) {
+        glDeleteTextures(1, &r->tex_gamma);
+        glDeleteTextures(1, &r->tex_surface);
+        glDeleteTextures(1, &r->tex_phase);
+        tyn_gamma_release(&r->gamma);
+        tyn_surface_release(&r->surf);
+    }
+    r->gamma = g;
+    r->surf = sf;
+    r->tex_gamma = texture_array(r->gamma.n_angle, r->gamma.n_lambda, 2, r->gamma.data);
+    r->tex_surface = texture_array(r->surf.n_phi, r->surf.n_mu, r->surf.n_layers, r->surf.data);
+    glCreateTextures(GL_TEXTURE_2D, 1, &r->tex_phase);
+    glTextureStorage2D(r->tex_phase, 1, GL_R32F, r->gamma.n_phase, 1);
+    glTextureSubImage2D(r->tex_phase, 0, 0, 0, r->gamma.n_phase, 1, GL_RED, GL_FLOAT, r->gamma.phase);
+    return true;
+}
+
 tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *desc, tyn_error *err)
 {
     tyn_renderer *r = tyn__xcalloc(1, sizeof *r);
@@ -183,19 +215,15 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *d
         glEnable(GL_DEBUG_OUTPUT_SYNCHRONOUS);
         glDebugMessageCallback(on_debug, r);
     }
-    if (!tyn_gamma_build(&s->phase, &r->gamma, err) || !tyn_surface_build(&r->gamma, &r->surf, err)) {
+    if (!build_tables(r, &s->phase, err)) {
         tyn_renderer_destroy(r);
         return NULL;
     }
-    r->tex_gamma = texture_array(r->gamma.n_angle, r->gamma.n_lambda, 2, r->gamma.data);
-    r->tex_surface = texture_array(r->surf.n_phi, r->surf.n_mu, r->surf.n_layers, r->surf.data);
-    glCreateTextures(GL_TEXTURE_2D, 1, &r->tex_phase);
-    glTextureStorage2D(r->tex_phase, 1, GL_R32F, r->gamma.n_phase, 1);
-    glTextureSubImage2D(r->tex_phase, 0, 0, 0, r->gamma.n_phase, 1, GL_RED, GL_FLOAT, r->gamma.phase);
     r->prog_surface = program("surface.vert", "gbuffer.frag", err);
     r->prog_shadow = r->prog_surface ? program("shadow.vert", "shadow.frag", err) : 0;
     r->prog_light = r->prog_shadow ? program("fullscreen.vert", "light.frag", err) : 0;
-    if (!r->prog_light) { tyn_renderer_destroy(r); return NULL; }
+    r->prog_present = r->prog_light ? program("fullscreen.vert", "present.frag", err) : 0;
+    if (!r->prog_present) { tyn_renderer_destroy(r); return NULL; }
     /* the float target: radiance, distance to the visible surface, depth */
     glCreateFramebuffers(1, &r->fbo);
     glCreateTextures(GL_TEXTURE_2D, 1, &r->tex_color);
@@ -268,9 +296,112 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *d
         glVertexArrayAttribBinding(g->vao, 1, 0);
         g->count = (GLsizei)nc;
     }
-    r->lights = tyn__xcalloc((size_t)s->num_lights + 1, sizeof *r->lights);
+    r->lights_cap = s->num_lights + 4;
+    r->lights = tyn__xcalloc((size_t)r->lights_cap, sizeof *r->lights);
     r->transforms = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *r->transforms);
+    tyn_renderer_set_time(r, 0.0f);
     return r;
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* The per-frame state                                                                 */
+
+void tyn_renderer_set_time(tyn_renderer *r, float time)
+{
+    const tyn_scene *s = r->scene;
+    if (r->lights_cap < s->num_lights + 1) {
+        r->lights_cap = s->num_lights + 4;
+        r->lights = tyn__xrealloc(r->lights, sizeof *r->lights * (size_t)r->lights_cap);
+    }
+    tyn_scene_at_time(s, time, r->lights, &r->medium, r->transforms);
+    r->num_lights = s->num_lights;
+    r->camera = s->camera;
+    r->has_medium = s->has_medium;
+}
+
+void tyn_renderer_set_camera(tyn_renderer *r, const tyn_camera *camera) { r->camera = *camera; }
+const tyn_camera *tyn_renderer_camera(const tyn_renderer *r) { return &r->camera; }
+int tyn_renderer_num_lights(const tyn_renderer *r) { return r->num_lights; }
+const tyn_light *tyn_renderer_light(const tyn_renderer *r, int index)
+{
+    return index >= 0 && index < r->num_lights ? &r->lights[index] : NULL;
+}
+
+static bool light_ok(const tyn_light *l, tyn_error *err)
+{
+    for (int i = 0; i < 3; i++)
+        if (!isfinite(l->position[i]) || !isfinite(l->intensity[i]) || l->intensity[i] < 0) {
+            tyn__set_error(err, "light: position must be finite and intensity finite and >= 0 (channel %d)", i);
+            return false;
+        }
+    return true;
+}
+
+int tyn_renderer_add_light(tyn_renderer *r, const tyn_light *light, tyn_error *err)
+{
+    if (!light_ok(light, err)) return -1;
+    if (r->num_lights == r->lights_cap) {
+        r->lights_cap = 2 * r->lights_cap + 4;
+        r->lights = tyn__xrealloc(r->lights, sizeof *r->lights * (size_t)r->lights_cap);
+    }
+    r->lights[r->num_lights] = *light;
+    return r->num_lights++;
+}
+
+bool tyn_renderer_set_light(tyn_renderer *r, int index, const tyn_light *light, tyn_error *err)
+{
+    if (index < 0 || index >= r->num_lights) {
+        tyn__set_error(err, "light %d: no such light (the renderer has %d)", index, r->num_lights);
+        return false;
+    }
+    if (!light_ok(light, err)) return false;
+    r->lights[index] = *light;
+    return true;
+}
+
+bool tyn_renderer_remove_light(tyn_renderer *r, int index, tyn_error *err)
+{
+    if (index < 0 || index >= r->num_lights) {
+        tyn__set_error(err, "light %d: no such light (the renderer has %d)", index, r->num_lights);
+        return false;
+    }
+    memmove(&r->lights[index], &r->lights[index + 1], sizeof *r->lights * (size_t)(r->num_lights - index - 1));
+    r->num_lights--;
+    return true;
+}
+
+bool tyn_renderer_set_transform(tyn_renderer *r, int object, const tyn_transform *t, tyn_error *err)
+{
+    if (object < 0 || object >= r->scene->num_objects) {
+        tyn__set_error(err, "object %d: no such object (the scene has %d)", object, r->scene->num_objects);
+        return false;
+    }
+    for (int i = 0; i < 3; i++)
+        if (!isfinite(t->translate[i]) || !isfinite(t->rotate_deg[i]) || !isfinite(t->scale[i]) || t->scale[i] == 0) {
+            tyn__set_error(err, "object %d: transform must be finite with non-zero scale", object);
+            return false;
+        }
+    r->transforms[object] = *t;
+    return true;
+}
+
+bool tyn_renderer_set_medium(tyn_renderer *r, const tyn_medium *m, tyn_error *err)
+{
+    if (m && !tyn_medium_validate(m, err)) return false;
+    r->has_medium = m != NULL;
+    if (m) r->medium = *m;
+    return true;
+}
+
+const tyn_medium *tyn_renderer_medium(const tyn_renderer *r) { return r->has_medium ? &r->medium : NULL; }
+
+bool tyn_renderer_set_phase(tyn_renderer *r, const tyn_phase_desc *desc, tyn_error *err)
+{
+    tyn_phase ph;
+    if (!tyn_phase_init(desc, &ph, err)) return false;
+    bool ok = build_tables(r, &ph, err);
+    tyn_phase_release(&ph);
+    return ok;
 }
 
 static void camera_frame(const tyn_camera *c, float f[3], float rt[3], float up[3])
@@ -300,14 +431,72 @@ static void set_common(GLuint p, const tyn_renderer *r, const tyn_medium *m, boo
     glUniform1i(glGetUniformLocation(p, "uMedium"), medium);
 }
 
+/* the GL state tyndall changes, saved and put back around its passes for the caller */
+typedef struct gl_saved {
+    GLint draw_fbo, read_fbo, viewport[4], program, vao, blend_src, blend_dst, blend_src_a, blend_dst_a;
+    GLboolean depth_test, blend, cull, depth_clamp, stencil, depth_mask, scissor;
+} gl_saved;
+
+static void gl_save(gl_saved *g)
+{
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &g->draw_fbo);
+    glGetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &g->read_fbo);
+    glGetIntegerv(GL_VIEWPORT, g->viewport);
+    glGetIntegerv(GL_CURRENT_PROGRAM, &g->program);
+    glGetIntegerv(GL_VERTEX_ARRAY_BINDING, &g->vao);
+    glGetIntegerv(GL_BLEND_SRC_RGB, &g->blend_src);
+    glGetIntegerv(GL_BLEND_DST_RGB, &g->blend_dst);
+    glGetIntegerv(GL_BLEND_SRC_ALPHA, &g->blend_src_a);
+    glGetIntegerv(GL_BLEND_DST_ALPHA, &g->blend_dst_a);
+    glGetBooleanv(GL_DEPTH_WRITEMASK, &g->depth_mask);
+    g->depth_test = glIsEnabled(GL_DEPTH_TEST);
+    g->blend = glIsEnabled(GL_BLEND);
+    g->cull = glIsEnabled(GL_CULL_FACE);
+    g->depth_clamp = glIsEnabled(GL_DEPTH_CLAMP);
+    g->stencil = glIsEnabled(GL_STENCIL_TEST);
+    g->scissor = glIsEnabled(GL_SCISSOR_TEST);
+}
+
+static void enable_if(GLenum cap, GLboolean on) { if (on) glEnable(cap); else glDisable(cap); }
+
+static void gl_restore(const gl_saved *g)
+{
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, (GLuint)g->draw_fbo);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, (GLuint)g->read_fbo);
+    glViewport(g->viewport[0], g->viewport[1], g->viewport[2], g->viewport[3]);
+    glUseProgram((GLuint)g->program);
+    glBindVertexArray((GLuint)g->vao);
+    glBlendFuncSeparate((GLenum)g->blend_src, (GLenum)g->blend_dst, (GLenum)g->blend_src_a, (GLenum)g->blend_dst_a);
+    glDepthMask(g->depth_mask);
+    enable_if(GL_DEPTH_TEST, g->depth_test);
+    enable_if(GL_BLEND, g->blend);
+    enable_if(GL_CULL_FACE, g->cull);
+    enable_if(GL_DEPTH_CLAMP, g->depth_clamp);
+    enable_if(GL_STENCIL_TEST, g->stencil);
+    enable_if(GL_SCISSOR_TEST, g->scissor);
+}
+
 bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
+{
+    tyn_renderer_set_time(r, time);
+    return tyn_renderer_draw(r, err);
+}
+
+static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err);
+
+bool tyn_renderer_draw(tyn_renderer *r, tyn_error *err) { return draw_passes(r, false, err); }
+
+static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
 {
     const tyn_scene *s = r->scene;
     double t_start = tyn__now_seconds(), t_cpu = 0;
-    tyn_medium m;
-    tyn_scene_at_time(s, time, r->lights, &m, r->transforms);
-    bool medium = s->has_medium && r->desc.mode != TYN_MODE_CLASSIC;
+    tyn_medium m = r->medium;
+    bool medium = r->has_medium && r->desc.mode != TYN_MODE_CLASSIC;
     if (medium && !tyn_medium_validate(&m, err)) return false;
+    gl_saved saved;
+    gl_save(&saved);
+    glDisable(GL_STENCIL_TEST);
+    glDisable(GL_SCISSOR_TEST);
     glBindFramebuffer(GL_FRAMEBUFFER, r->fbo);
     static const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
     glDrawBuffers(2, bufs);
@@ -324,7 +513,7 @@ bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
     glBindTextureUnit(2, r->tex_surface);
 
     /* step 2: the surfaces */
-    const tyn_camera *c = &s->camera;
+    const tyn_camera *c = &r->camera;
     float f[3], rt[3], up[3];
     camera_frame(c, f, rt, up);
     float aspect = (float)r->width / r->height, th = tanf(0.5f * c->fov_y * TYN__PI_F / 180.0f);
@@ -354,6 +543,7 @@ bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
     set_common(r->prog_surface, r, &m, medium);
     glUniformMatrix4fv(glGetUniformLocation(r->prog_surface, "uViewProj"), 1, GL_FALSE, vp);
     glUniform3fv(glGetUniformLocation(r->prog_surface, "uEye"), 1, c->position);
+    glUniform1i(glGetUniformLocation(r->prog_surface, "uSurfaceTerms"), !medium_only);
     for (int i = 0; i < s->num_objects; i++) {
         float M[16], N[9];
         tyn_transform_matrix(&r->transforms[i], M);
@@ -378,7 +568,7 @@ bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
      * exact where the paper's global sort is not), then the light's terms, added */
     glDisable(GL_DEPTH_TEST);
     glDepthMask(GL_FALSE);
-    for (int li = 0; li < s->num_lights; li++) {
+    for (int li = 0; li < r->num_lights; li++) {
         const tyn_light *lt = &r->lights[li];
         if (lt->type != TYN_LIGHT_POINT) continue;
         size_t nv = 0;
@@ -444,12 +634,12 @@ bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
         glUniform1i(glGetUniformLocation(p, "uIss"), medium && !r->desc.no_iss);
         glUniform1i(glGetUniformLocation(p, "uVolumetric"), r->desc.mode == TYN_MODE_FULL);
         glUniform1i(glGetUniformLocation(p, "uShadows"), nv > 0);
+        glUniform1i(glGetUniformLocation(p, "uSurfaceTerms"), !medium_only);
         glBindVertexArray(r->vao_empty);
         glDrawArrays(GL_TRIANGLES, 0, 3);
         glDisable(GL_BLEND);
     }
-    glDepthMask(GL_TRUE);
-    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    gl_restore(&saved);
     glFinish();
     r->timing.frame_ms = 1e3 * (tyn__now_seconds() - t_start);
     r->timing.cpu_volumes_ms = 1e3 * t_cpu;
@@ -471,6 +661,67 @@ bool tyn_renderer_read(tyn_renderer *r, tyn_image *out, tyn_error *err)
                    3 * sizeof(float));
     free(rgba);
     return true;
+}
+
+unsigned tyn_renderer_texture(const tyn_renderer *r) { return r->tex_color; }
+
+/* one full-screen triangle from the float target into the caller's framebuffer */
+static bool present_pass(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, float exposure, int mode,
+                         tyn_error *err)
+{
+    if (w <= 0 || h <= 0 || !isfinite(exposure) || exposure < 0) {
+        tyn__set_error(err, "present: expected a positive viewport and a finite exposure >= 0 (got %dx%d, %g)", w, h,
+                       (double)exposure);
+        return false;
+    }
+    gl_saved saved;
+    gl_save(&saved);
+    long errors = r->gl_errors;
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, framebuffer);
+    glViewport(x, y, w, h);
+    glDisable(GL_DEPTH_TEST);
+    glDisable(GL_CULL_FACE);
+    glDisable(GL_STENCIL_TEST);
+    glDisable(GL_SCISSOR_TEST);
+    glDepthMask(GL_FALSE);
+    if (mode == 2) { /* dst = medium + dst * transmittance, per channel (dual-source blending) */
+        glEnable(GL_BLEND);
+        glBlendFuncSeparate(GL_ONE, GL_SRC1_COLOR, GL_ZERO, GL_ONE);
+    } else {
+        glDisable(GL_BLEND);
+    }
+    GLuint p = r->prog_present;
+    glUseProgram(p);
+    glBindTextureUnit(0, r->tex_color);
+    glBindTextureUnit(1, r->tex_dist);
+    glUniform1i(glGetUniformLocation(p, "uColor"), 0);
+    glUniform1i(glGetUniformLocation(p, "uDistT"), 1);
+    glUniform1i(glGetUniformLocation(p, "uMode"), mode);
+    glUniform1f(glGetUniformLocation(p, "uExposure"), exposure);
+    glUniform2f(glGetUniformLocation(p, "uOrigin"), (float)x, (float)y);
+    glUniform2f(glGetUniformLocation(p, "uScale"), (float)r->width / (float)w, (float)r->height / (float)h);
+    float ext[3];
+    for (int c = 0; c < 3; c++) ext[c] = r->has_medium && r->desc.mode != TYN_MODE_CLASSIC ? (float)r->medium.extinction[c] : 0.0f;
+    glUniform3fv(glGetUniformLocation(p, "uExt"), 1, ext);
+    glBindVertexArray(r->vao_empty);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    gl_restore(&saved);
+    if (r->gl_errors > errors) {
+        tyn__set_error(err, "present: %ld GL errors (see the messages above)", r->gl_errors - errors);
+        return false;
+    }
+    return true;
+}
+
+bool tyn_renderer_present(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, float exposure, bool srgb,
+                          tyn_error *err)
+{
+    return present_pass(r, framebuffer, x, y, w, h, exposure, srgb ? 1 : 0, err);
+}
+
+bool tyn_renderer_composite(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, tyn_error *err)
+{
+    return draw_passes(r, true, err) && present_pass(r, framebuffer, x, y, w, h, 1.0f, 2, err);
 }
 
 long tyn_renderer_gl_errors(const tyn_renderer *r) { return r->gl_errors; }
@@ -497,6 +748,7 @@ void tyn_renderer_destroy(tyn_renderer *r)
     if (r->prog_surface) glDeleteProgram(r->prog_surface);
     if (r->prog_shadow) glDeleteProgram(r->prog_shadow);
     if (r->prog_light) glDeleteProgram(r->prog_light);
+    glDeleteProgram(r->prog_present);
     glDeleteTextures(1, &r->tex_normal);
     glDeleteTextures(1, &r->tex_diffuse);
     glDeleteTextures(1, &r->tex_specular);

@@ -17,6 +17,7 @@ void tyn__set_error(tyn_error *err, const char *fmt, ...)
 
 void *tyn__xmalloc(size_t bytes);   /* aborts with a message on out-of-memory */
 void *tyn__xcalloc(size_t n, size_t size);
+void *tyn__xrealloc(void *old, size_t bytes);
 double tyn__now_seconds(void);      /* monotonic wall clock */
 
 /* Gauss-Legendre nodes and weights on [0, 1] for n = 4, 6, 8, 12. */

@@ -35,6 +35,16 @@ void *tyn__xcalloc(size_t n, size_t size)
     return p;
 }
 
+void *tyn__xrealloc(void *old, size_t bytes)
+{
+    void *p = realloc(old, bytes ? bytes : 1);
+    if (!p) {
+        fprintf(stderr, "tyndall: out of memory reallocating %zu bytes (%s:%d)\n", bytes, __FILE__, __LINE__);
+        abort();
+    }
+    return p;
+}
+
 double tyn__now_seconds(void)
 {
     struct timespec ts;

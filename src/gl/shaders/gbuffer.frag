@@ -6,7 +6,7 @@ in vec3 vNormal;
 uniform vec3 uEye;
 uniform vec3 uDiffuse, uSpecular;
 uniform float uShininess;
-uniform bool uMedium;
+uniform bool uMedium, uSurfaceTerms;  // uSurfaceTerms false: the medium's terms only (composite)
 uniform vec3 uExt, uAmbient;
 layout(location = 0) out vec4 oColor;
 layout(location = 1) out float oDist;
@@ -21,7 +21,8 @@ void main()
     float d = length(vPos - uEye);
     vec3 ext = uMedium ? uExt : vec3(0.0);
     vec3 tr = exp(-ext * d);
-    oColor = vec4(uMedium ? tr * uDiffuse * uAmbient + uAmbient * (1.0 - tr) : vec3(0.0), 1.0);
+    vec3 surf = uSurfaceTerms ? tr * uDiffuse * uAmbient : vec3(0.0);
+    oColor = vec4(uMedium ? surf + uAmbient * (1.0 - tr) : vec3(0.0), 1.0);
     oDist = d;
     oNormal = vec4(n, 0.0);
     oDiffuse = vec4(uDiffuse, uShininess);

@@ -12,7 +12,7 @@ uniform float uTanHalf, uAspect;
 uniform vec2 uSize;
 uniform vec3 uLightPos, uLightI;
 uniform vec3 uExt, uScat;
-uniform bool uMedium, uIss, uVolumetric, uShadows;
+uniform bool uMedium, uIss, uVolumetric, uShadows, uSurfaceTerms;
 out vec4 oColor;
 
 float diff_of_products(float a, float b, float c, float d)
@@ -77,7 +77,7 @@ void main()
     /* the count at the visible surface, for its direct light */
     int at_d = c0;
     for (int k = 0; k < n && cd[k] < dlim; k++) at_d += int(cs[k]);
-    if (!isinf(d)) {
+    if (!isinf(d) && uSurfaceTerms) {
         vec3 P = uCamPos + d * u;
         vec3 nrm = texelFetch(uNormal, ip, 0).xyz;
         vec4 dif = texelFetch(uDiffuseT, ip, 0);
