@@ -98,8 +98,27 @@ add_executable(tyndall_cli
 set_target_properties(tyndall_cli PROPERTIES OUTPUT_NAME tyndall)
 target_link_libraries(tyndall_cli PRIVATE tyndall)
 
-install(TARGETS tyndall tyndall_cli)
-install(DIRECTORY include/tyndall DESTINATION include)
+# --- install: the library, its headers, a pkg-config file, the command ---------------------
+include(GNUInstallDirs)
+install(TARGETS tyndall tyndall_cli
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY include/tyndall DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# relocatable: the prefix is found from where the .pc file lies (cmake --install --prefix)
+set(TYN_PC_PREFIX "\${pcfiledir}/..")
+string(REPLACE "/" ";" _tyn_libdir_parts "${CMAKE_INSTALL_LIBDIR}")
+foreach(_part IN LISTS _tyn_libdir_parts)
+  string(APPEND TYN_PC_PREFIX "/..")
+endforeach()
+configure_file(cmake/tyndall.pc.in ${CMAKE_CURRENT_BINARY_DIR}/tyndall.pc @ONLY)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tyndall.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+
+# --- the embedding example (GLFW), built here too so that it keeps compiling ------------
+pkg_check_modules(GLFW IMPORTED_TARGET glfw3)
+if(GLFW_FOUND)
+  add_executable(fog_over_my_scene examples/fog_over_my_scene.c)
+  target_link_libraries(fog_over_my_scene PRIVATE tyndall PkgConfig::GLFW PkgConfig::EPOXY)
+endif()
 
 if(TYN_FUZZ)
   add_executable(fuzz_scene tests/fuzz/fuzz_scene.c)

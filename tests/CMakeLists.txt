@@ -34,3 +34,8 @@ set_tests_properties(test_gl_api PROPERTIES LABELS gl)
 # The command line: help, version, bad options, the tables demo.
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:tyndall_cli> ${CMAKE_BINARY_DIR}/test-out/cli)
 set_tests_properties(cli PROPERTIES LABELS cli)
+
+# Installing, and building the embedding example against the installed copy.
+add_test(NAME install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR}
+         ${CMAKE_BINARY_DIR}/test-out/install)
+set_tests_properties(install PROPERTIES LABELS cli)
