@@ -3,7 +3,8 @@
  * renderer made from a scene that says the same (the phase change rebuilds the tables);
  * lights add up; removing restores; tyn_renderer_present puts the float target into a
  * caller's framebuffer; tyn_renderer_composite blends the medium over the caller's image
- * with the exact transmittance. llvmpipe headless; no GL error. */
+ * with the exact transmittance; shadow volumes are rebuilt only for what moved.
+ * llvmpipe headless; no GL error. */
 #include "testutil.h"
 
 #include <epoxy/gl.h>
@@ -272,6 +273,48 @@ static void composite_blends_the_medium_over_the_callers_image(void **state)
     tyn_scene_release(&s);
 }
 
+/* Steps 1 and 4 run again only for what moved, and the kept volumes give the same image */
+static void shadow_volumes_are_rebuilt_only_when_something_moves(void **state)
+{
+    tyn_scene s;
+    load("gl-api", &s);
+    tyn_renderer *r = make(&s);
+    tyn_error err;
+    tyn_image a, b, c, want;
+    draw(r, &a);
+    tyn_frame_timing t = tyn_renderer_timing(r);
+    assert_int_equal(t.volumes_rebuilt, 2);
+    draw(r, &b);
+    t = tyn_renderer_timing(r);
+    assert_int_equal(t.volumes_rebuilt, 0);
+    assert_int_equal(t.volumes_reused, 2);
+    assert_memory_equal(a.data, b.data, sizeof(float) * 3 * (size_t)a.width * a.height);
+    tyn_light l = *tyn_renderer_light(r, 1);
+    l.position[1] += 0.5f;
+    assert_true(tyn_renderer_set_light(r, 1, &l, &err));
+    draw(r, &c);
+    t = tyn_renderer_timing(r);
+    assert_int_equal(t.volumes_rebuilt, 1);
+    assert_int_equal(t.volumes_reused, 1);
+    tyn_transform moved = s.objects[1].transform;
+    moved.translate[0] += 0.4f;
+    assert_true(tyn_renderer_set_transform(r, 1, &moved, &err));
+    tyn_image_release(&c);
+    draw(r, &c);
+    t = tyn_renderer_timing(r);
+    assert_int_equal(t.volumes_rebuilt, 2);
+    s.lights[1].position[1] += 0.5f;
+    s.objects[1].transform = moved;
+    tyn_renderer *q = make(&s);
+    draw(q, &want);
+    assert_true(diff(&c, &want) < 1e-6);
+    tyn_renderer_destroy(q);
+    tyn_image *imgs[] = {&a, &b, &c, &want};
+    for (int i = 0; i < 4; i++) tyn_image_release(imgs[i]);
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -279,6 +322,7 @@ int main(void)
         cmocka_unit_test(setters_match_a_scene_that_says_the_same),
         cmocka_unit_test(present_puts_the_image_into_the_callers_framebuffer),
         cmocka_unit_test(composite_blends_the_medium_over_the_callers_image),
+        cmocka_unit_test(shadow_volumes_are_rebuilt_only_when_something_moves),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -75,9 +75,13 @@ bool tyn_renderer_composite(tyn_renderer *r, unsigned framebuffer, int x, int y,
 bool tyn_renderer_read(tyn_renderer *r, tyn_image *out, tyn_error *err);    /* linear float RGB */
 long tyn_renderer_gl_errors(const tyn_renderer *r);  /* GL errors seen by the debug callback */
 
-/* Wall times of the last tyn_renderer_render, glFinish included: the whole frame, and
- * the CPU's steps 1 and 4 (shadow volumes from the silhouettes) of all lights. */
-typedef struct tyn_frame_timing { double frame_ms, cpu_volumes_ms; } tyn_frame_timing;
+/* Wall times of the last draw, glFinish included: the whole frame, and the CPU's steps 1
+ * and 4 (shadow volumes from the silhouettes) of the lights whose volumes were rebuilt:
+ * a light's volumes are kept until it or a shadow caster moves. */
+typedef struct tyn_frame_timing {
+    double frame_ms, cpu_volumes_ms;
+    int volumes_rebuilt, volumes_reused;     /* lights */
+} tyn_frame_timing;
 tyn_frame_timing tyn_renderer_timing(const tyn_renderer *r);
 void tyn_renderer_destroy(tyn_renderer *r);
 

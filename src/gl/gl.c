@@ -109,6 +109,10 @@ struct tyn_renderer {
     tyn_transform *transforms;
     tyn_frame_timing timing;
     GLuint prog_present;
+    /* steps 1 and 4 are redone only when a light or a caster moved: per light its last
+     * volumes, valid for the light position and caster transforms they were built for */
+    struct volume_cache { float light[3]; size_t nv; float *v; bool valid; } *vcache;
+    tyn_transform *vcache_transforms; /* the transforms every valid entry was built with */
 };
 
 static void GLAPIENTRY on_debug(GLenum source, GLenum type, GLuint id, GLenum severity, GLsizei length,
@@ -299,6 +303,8 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *d
     r->lights_cap = s->num_lights + 4;
     r->lights = tyn__xcalloc((size_t)r->lights_cap, sizeof *r->lights);
     r->transforms = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *r->transforms);
+    r->vcache = tyn__xcalloc((size_t)r->lights_cap, sizeof *r->vcache);
+    r->vcache_transforms = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *r->vcache_transforms);
     tyn_renderer_set_time(r, 0.0f);
     return r;
 }
@@ -306,13 +312,18 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *d
 /* ---------------------------------------------------------------------------------- */
 /* The per-frame state                                                                 */
 
+static void grow_lights(tyn_renderer *r, int cap)
+{
+    r->lights = tyn__xrealloc(r->lights, sizeof *r->lights * (size_t)cap);
+    r->vcache = tyn__xrealloc(r->vcache, sizeof *r->vcache * (size_t)cap);
+    memset(r->vcache + r->lights_cap, 0, sizeof *r->vcache * (size_t)(cap - r->lights_cap));
+    r->lights_cap = cap;
+}
+
 void tyn_renderer_set_time(tyn_renderer *r, float time)
 {
     const tyn_scene *s = r->scene;
-    if (r->lights_cap < s->num_lights + 1) {
-        r->lights_cap = s->num_lights + 4;
-        r->lights = tyn__xrealloc(r->lights, sizeof *r->lights * (size_t)r->lights_cap);
-    }
+    if (r->lights_cap < s->num_lights + 1) grow_lights(r, s->num_lights + 4);
     tyn_scene_at_time(s, time, r->lights, &r->medium, r->transforms);
     r->num_lights = s->num_lights;
     r->camera = s->camera;
@@ -340,11 +351,10 @@ static bool light_ok(const tyn_light *l, tyn_error *err)
 int tyn_renderer_add_light(tyn_renderer *r, const tyn_light *light, tyn_error *err)
 {
     if (!light_ok(light, err)) return -1;
-    if (r->num_lights == r->lights_cap) {
-        r->lights_cap = 2 * r->lights_cap + 4;
-        r->lights = tyn__xrealloc(r->lights, sizeof *r->lights * (size_t)r->lights_cap);
-    }
+    if (r->num_lights == r->lights_cap) grow_lights(r, 2 * r->lights_cap + 4);
     r->lights[r->num_lights] = *light;
+    free(r->vcache[r->num_lights].v);
+    memset(&r->vcache[r->num_lights], 0, sizeof *r->vcache);
     return r->num_lights++;
 }
 
@@ -366,6 +376,10 @@ bool tyn_renderer_remove_light(tyn_renderer *r, int index, tyn_error *err)
         return false;
     }
     memmove(&r->lights[index], &r->lights[index + 1], sizeof *r->lights * (size_t)(r->num_lights - index - 1));
+    struct volume_cache gone = r->vcache[index];
+    memmove(&r->vcache[index], &r->vcache[index + 1], sizeof *r->vcache * (size_t)(r->lights_cap - index - 1));
+    gone.valid = false;
+    r->vcache[r->lights_cap - 1] = gone; /* keeps its buffer for reuse */
     r->num_lights--;
     return true;
 }
@@ -568,18 +582,40 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
      * exact where the paper's global sort is not), then the light's terms, added */
     glDisable(GL_DEPTH_TEST);
     glDepthMask(GL_FALSE);
+    bool casters_moved = false;
+    for (int i = 0; i < s->num_objects; i++)
+        if (s->objects[i].casts_shadows && memcmp(&r->transforms[i], &r->vcache_transforms[i], sizeof *r->transforms))
+            casters_moved = true;
+    if (casters_moved) {
+        for (int li = 0; li < r->lights_cap; li++) r->vcache[li].valid = false;
+        memcpy(r->vcache_transforms, r->transforms, sizeof *r->transforms * (size_t)s->num_objects);
+    }
+    r->timing.volumes_rebuilt = r->timing.volumes_reused = 0;
     for (int li = 0; li < r->num_lights; li++) {
         const tyn_light *lt = &r->lights[li];
         if (lt->type != TYN_LIGHT_POINT) continue;
+        struct volume_cache *vc = &r->vcache[li];
         size_t nv = 0;
-        double t0 = tyn__now_seconds();
-        for (int i = 0; i < s->num_objects; i++) {
-            if (!s->objects[i].casts_shadows) continue;
-            float M[16];
-            tyn_transform_matrix(&r->transforms[i], M);
-            nv += tyn_shadow_volume(&s->objects[i].mesh, M, lt->position, r->volume + 4 * nv, r->facing, r->world);
+        if (vc->valid && !memcmp(vc->light, lt->position, sizeof vc->light)) {
+            nv = vc->nv;
+            memcpy(r->volume, vc->v, sizeof(float) * 4 * nv);
+            r->timing.volumes_reused++;
+        } else {
+            double t0 = tyn__now_seconds();
+            for (int i = 0; i < s->num_objects; i++) {
+                if (!s->objects[i].casts_shadows) continue;
+                float M[16];
+                tyn_transform_matrix(&r->transforms[i], M);
+                nv += tyn_shadow_volume(&s->objects[i].mesh, M, lt->position, r->volume + 4 * nv, r->facing, r->world);
+            }
+            vc->v = tyn__xrealloc(vc->v, sizeof(float) * 4 * (nv ? nv : 1));
+            memcpy(vc->v, r->volume, sizeof(float) * 4 * nv);
+            vc->nv = nv;
+            memcpy(vc->light, lt->position, sizeof vc->light);
+            vc->valid = true;
+            r->timing.volumes_rebuilt++;
+            t_cpu += tyn__now_seconds() - t0;
         }
-        t_cpu += tyn__now_seconds() - t0;
         for (int attempt = 0; attempt < 4; attempt++) {
             static const GLuint zero = 0;
             glClearTexImage(r->tex_heads, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
@@ -761,6 +797,10 @@ void tyn_renderer_destroy(tyn_renderer *r)
     free(r->world);
     tyn_gamma_release(&r->gamma);
     tyn_surface_release(&r->surf);
+    if (r->vcache)
+        for (int i = 0; i < r->lights_cap; i++) free(r->vcache[i].v);
+    free(r->vcache);
+    free(r->vcache_transforms);
     free(r->lights);
     free(r->transforms);
     if (epoxy_gl_version() >= 43) glDebugMessageCallback(NULL, NULL);
