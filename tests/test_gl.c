@@ -168,6 +168,41 @@ static void full_each_phase_function(void **state)
     }
 }
 
+/* --shadows sorted (the paper's one global back-to-front order of the shadow planes):
+ * measured against the reference where two volumes overlap along the view; it is the
+ * case the global order gets wrong, so its error is far above the exact default's */
+static void sorted_shadows_are_measured_where_volumes_overlap(void **state)
+{
+    char path[1024];
+    snprintf(path, sizeof path, "%s/tests/scenes/ref-overlap.json", SRC);
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_load(path, &s, &err)) fail_msg("%s", err.msg);
+    const int W = 96, H = 72;
+    tyn_image img[2], ref;
+    for (int k = 0; k < 2; k++) {
+        tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = true, .width = W, .height = H,
+                                .shadows = k ? TYN_SHADOWS_SORTED : TYN_SHADOWS_EXACT};
+        tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
+        if (!r) fail_msg("%s", err.msg);
+        if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &img[k], &err)) fail_msg("%s", err.msg);
+        assert_int_equal(tyn_renderer_gl_errors(r), 0);
+        tyn_renderer_destroy(r);
+    }
+    tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .width = W, .height = H};
+    if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
+    tyn_image_metrics m[2];
+    for (int k = 0; k < 2; k++) assert_true(tyn_image_compare(&img[k], &ref, &m[k], &err));
+    print_message("ref-overlap %dx%d: exact rel L1 %.2e (over 5%% %.4f), sorted rel L1 %.2e (over 5%% %.4f)\n", W, H,
+                  m[0].rel_l1, m[0].frac_over_5, m[1].rel_l1, m[1].frac_over_5);
+    assert_int_equal(m[1].nan_or_inf, 0);
+    assert_true(m[0].rel_l1 <= 0.01);
+    assert_true(m[1].rel_l1 > 10 * m[0].rel_l1);
+    for (int k = 0; k < 2; k++) tyn_image_release(&img[k]);
+    tyn_image_release(&ref);
+    tyn_scene_release(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -185,6 +220,7 @@ int main(void)
         cmocka_unit_test(full_sixteen_lights),
         cmocka_unit_test(full_fig1),
         cmocka_unit_test(full_paper_1),
+        cmocka_unit_test(sorted_shadows_are_measured_where_volumes_overlap),
         cmocka_unit_test(full_each_phase_function),
         cmocka_unit_test(animation_every_frame_matches),
     };

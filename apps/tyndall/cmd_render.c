@@ -16,7 +16,8 @@ static void help(FILE *f)
 {
     fprintf(f,
             "usage: tyndall render SCENE -o OUT.{png,pfm,hdr} [--mode classic|scatter|full|all] [--no-iss]\n"
-            "                      [--width W --height H] [--time T] [--frames N --fps F] [--exposure E]\n"
+            "                      [--shadows exact|sorted] [--width W --height H] [--time T]\n"
+            "                      [--frames N --fps F] [--exposure E]\n"
             "\n"
             "Renders SCENE (a scene file, a mesh file or a built-in scene) with the OpenGL renderer\n"
             "on a headless context (Mesa's llvmpipe, or a GPU driver through EGL devices).\n"
@@ -28,6 +29,9 @@ static void help(FILE *f)
             "  --mode classic   no medium: Phong surfaces with shadows\n"
             "  --mode all       classic | scatter | full side by side (the paper's Figure 1)\n"
             "  --no-iss         without indirect single scattering\n"
+            "  --shadows exact  volumetric shadows from each pixel's own order of crossings (default)\n"
+            "  --shadows sorted the paper's one global back-to-front order of the shadow planes:\n"
+            "                   wrong where planes overlap differently per pixel (for comparison)\n"
             "  --width W, --height H   image size (default the scene's)\n"
             "  --time T         animation time in seconds\n"
             "  --frames N       render N frames at times T + i/F; OUT must hold one %%d (e.g. f%%04d.png)\n"
@@ -56,6 +60,11 @@ int tyn_cmd_render(int argc, char **argv)
             else if (v && !strcmp(v, "full")) d.mode = TYN_MODE_FULL;
             else if (v && !strcmp(v, "all")) all = true;
             else { fprintf(stderr, "tyndall render: --mode: expected classic, scatter, full or all, got '%s'\n", v ? v : "(nothing)"); return TYN_EXIT_USAGE; }
+            i++;
+        } else if (!strcmp(a, "--shadows")) {
+            if (v && !strcmp(v, "exact")) d.shadows = TYN_SHADOWS_EXACT;
+            else if (v && !strcmp(v, "sorted")) d.shadows = TYN_SHADOWS_SORTED;
+            else { fprintf(stderr, "tyndall render: --shadows: expected exact or sorted, got '%s'\n", v ? v : "(nothing)"); return TYN_EXIT_USAGE; }
             i++;
         } else if (!strcmp(a, "--width") || !strcmp(a, "--height")) {
             if (!tyn_cli_parse_int("render", a, v, 1, 16384, a[2] == 'w' ? &d.width : &d.height)) return TYN_EXIT_USAGE;

@@ -28,10 +28,17 @@ const char *tyn_gl_renderer_string(void);                /* GL_RENDERER of the c
 
 typedef enum tyn_render_mode { TYN_MODE_FULL = 0, TYN_MODE_CLASSIC, TYN_MODE_SCATTER } tyn_render_mode;
 
+/* How the lit stretches of a ray are found (docs/gl-renderer.md). EXACT: each pixel's
+ * shadow-volume crossings in their own order of distance. SORTED: in the paper's single
+ * global back-to-front order of the volume faces (by centroid), which is wrong where
+ * faces overlap in depth differently at different pixels: kept to measure that error. */
+typedef enum tyn_shadow_method { TYN_SHADOWS_EXACT = 0, TYN_SHADOWS_SORTED } tyn_shadow_method;
+
 typedef struct tyn_renderer_desc {
     int width, height;              /* 0 = the scene's */
     tyn_render_mode mode;
     bool no_iss;                    /* indirect single scattering off */
+    tyn_shadow_method shadows;
 } tyn_renderer_desc;
 
 typedef struct tyn_renderer tyn_renderer;

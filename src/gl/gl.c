@@ -91,7 +91,10 @@ struct tyn_renderer {
     GLuint tex_gamma, tex_phase, tex_surface;
     GLuint fbo, tex_color, tex_dist, tex_normal, tex_diffuse, tex_specular, rb_depth;
     GLuint prog_surface, prog_shadow, prog_light, vao_empty;
-    GLuint tex_heads, ssbo_nodes, vbo_volume, vao_volume;
+    GLuint tex_heads, ssbo_nodes, vbo_volume, vao_volume, ssbo_ranks;
+    float *ranks;                   /* --shadows sorted: per volume triangle, its back-to-front place */
+    float *rank_key;
+    int *rank_index;
     GLuint capacity;                /* nodes the crossing buffer holds */
     size_t volume_cap;              /* vertices the volume buffer holds */
     float *volume;                  /* CPU side of the shadow volumes of one light */
@@ -262,6 +265,14 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *d
     r->volume = tyn__xmalloc(sizeof(float) * 4 * r->volume_cap);
     r->facing = tyn__xmalloc(sizeof(bool) * (size_t)maxt);
     r->world = tyn__xmalloc(sizeof(float) * 3 * (size_t)maxvert);
+    if (r->desc.shadows == TYN_SHADOWS_SORTED) {
+        size_t nt = r->volume_cap / 3 + 1;
+        r->ranks = tyn__xmalloc(sizeof(float) * nt);
+        r->rank_key = tyn__xmalloc(sizeof(float) * nt);
+        r->rank_index = tyn__xmalloc(sizeof(int) * nt);
+        glCreateBuffers(1, &r->ssbo_ranks);
+        glNamedBufferData(r->ssbo_ranks, (GLsizeiptr)(sizeof(float) * nt), NULL, GL_STREAM_DRAW);
+    }
     glCreateBuffers(1, &r->vbo_volume);
     glNamedBufferData(r->vbo_volume, (GLsizeiptr)(sizeof(float) * 4 * r->volume_cap), NULL, GL_STREAM_DRAW);
     glCreateVertexArrays(1, &r->vao_volume);
@@ -500,6 +511,38 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err);
 
 bool tyn_renderer_draw(tyn_renderer *r, tyn_error *err) { return draw_passes(r, false, err); }
 
+/* --shadows sorted, the paper's step 4: every shadow-volume triangle ranked by the
+ * distance of its centroid from the eye, back to front (a vertex at infinity stands at
+ * the far plane's distance from the light); the light pass then takes each pixel's
+ * crossings in that global order instead of its own distances */
+static const float *rank_key_of;
+static int cmp_rank(const void *a, const void *b)
+{
+    float x = rank_key_of[*(const int *)a], y = rank_key_of[*(const int *)b];
+    return (x < y) - (x > y); /* far first */
+}
+
+static void rank_triangles(tyn_renderer *r, size_t nv, const float light[3])
+{
+    size_t nt = nv / 3;
+    const float *eye = r->camera.position, far = r->camera.far_plane;
+    for (size_t t = 0; t < nt; t++) {
+        float c[3] = {0, 0, 0};
+        for (int k = 0; k < 3; k++) {
+            const float *v = r->volume + 4 * (3 * t + (size_t)k);
+            for (int i = 0; i < 3; i++) c[i] += (v[3] != 0 ? v[i] / v[3] : light[i] + far * v[i]) / 3;
+        }
+        float d = 0;
+        for (int i = 0; i < 3; i++) d += (c[i] - eye[i]) * (c[i] - eye[i]);
+        r->rank_key[t] = d;
+        r->rank_index[t] = (int)t;
+    }
+    rank_key_of = r->rank_key;
+    qsort(r->rank_index, nt, sizeof(int), cmp_rank);
+    for (size_t i = 0; i < nt; i++) r->ranks[r->rank_index[i]] = (float)(nt - 1 - i); /* nearest first in the walk */
+    glNamedBufferSubData(r->ssbo_ranks, 0, (GLsizeiptr)(sizeof(float) * (nt ? nt : 1)), r->ranks);
+}
+
 static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
 {
     const tyn_scene *s = r->scene;
@@ -622,12 +665,20 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
             glClearNamedBufferSubData(r->ssbo_nodes, GL_R32UI, 0, 4, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
             if (nv == 0) break;
             glNamedBufferSubData(r->vbo_volume, 0, (GLsizeiptr)(sizeof(float) * 4 * nv), r->volume);
+            bool sorted = r->desc.shadows == TYN_SHADOWS_SORTED;
+            if (sorted && attempt == 0) {
+                double t1 = tyn__now_seconds();
+                rank_triangles(r, nv, lt->position);
+                t_cpu += tyn__now_seconds() - t1;
+            }
+            if (sorted) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, r->ssbo_ranks);
             glDrawBuffers(0, NULL);
             glEnable(GL_DEPTH_CLAMP);
             glUseProgram(r->prog_shadow);
             glUniformMatrix4fv(glGetUniformLocation(r->prog_shadow, "uViewProj"), 1, GL_FALSE, vp);
             glUniform3fv(glGetUniformLocation(r->prog_shadow, "uEye"), 1, c->position);
             glUniform1ui(glGetUniformLocation(r->prog_shadow, "uCapacity"), r->capacity);
+            glUniform1i(glGetUniformLocation(r->prog_shadow, "uSorted"), sorted);
             glBindImageTexture(0, r->tex_heads, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
             glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, r->ssbo_nodes);
             glBindVertexArray(r->vao_volume);
@@ -671,6 +722,7 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
         glUniform1i(glGetUniformLocation(p, "uVolumetric"), r->desc.mode == TYN_MODE_FULL);
         glUniform1i(glGetUniformLocation(p, "uShadows"), nv > 0);
         glUniform1i(glGetUniformLocation(p, "uSurfaceTerms"), !medium_only);
+        glUniform1i(glGetUniformLocation(p, "uSortedOrder"), r->desc.shadows == TYN_SHADOWS_SORTED);
         glBindVertexArray(r->vao_empty);
         glDrawArrays(GL_TRIANGLES, 0, 3);
         glDisable(GL_BLEND);
@@ -791,6 +843,10 @@ void tyn_renderer_destroy(tyn_renderer *r)
     glDeleteTextures(1, &r->tex_heads);
     glDeleteBuffers(1, &r->ssbo_nodes);
     glDeleteBuffers(1, &r->vbo_volume);
+    if (r->ssbo_ranks) glDeleteBuffers(1, &r->ssbo_ranks);
+    free(r->ranks);
+    free(r->rank_key);
+    free(r->rank_index);
     glDeleteVertexArrays(1, &r->vao_volume);
     free(r->volume);
     free(r->facing);

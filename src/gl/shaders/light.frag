@@ -12,7 +12,7 @@ uniform float uTanHalf, uAspect;
 uniform vec2 uSize;
 uniform vec3 uLightPos, uLightI;
 uniform vec3 uExt, uScat;
-uniform bool uMedium, uIss, uVolumetric, uShadows, uSurfaceTerms;
+uniform bool uMedium, uIss, uVolumetric, uShadows, uSurfaceTerms, uSortedOrder;
 out vec4 oColor;
 
 float diff_of_products(float a, float b, float c, float d)
@@ -32,6 +32,7 @@ void main()
     /* the crossings, sorted by distance */
     float cd[MAX_CROSSINGS];
     float cs[MAX_CROSSINGS];
+    float ck[MAX_CROSSINGS]; /* the order: the distance, or with --shadows sorted the global rank */
     int n = 0;
     float total = 0.0;
     if (uShadows) {
@@ -39,11 +40,12 @@ void main()
         while (i != 0u && n < MAX_CROSSINGS) {
             vec4 e = node[i - 1u];
             total += e.y;
-            float dist = e.x, sg = e.y;
+            float dist = e.x, sg = e.y, key = e.w;
             int j = n++;
-            while (j > 0 && cd[j - 1] > dist) { cd[j] = cd[j - 1]; cs[j] = cs[j - 1]; j--; }
+            while (j > 0 && ck[j - 1] > key) { cd[j] = cd[j - 1]; cs[j] = cs[j - 1]; ck[j] = ck[j - 1]; j--; }
             cd[j] = dist;
             cs[j] = sg;
+            ck[j] = key;
             i = floatBitsToUint(e.z);
         }
     }
@@ -61,22 +63,28 @@ void main()
     if (uMedium) {
         float start = cnt == 0 ? 0.0 : -1.0;
         for (int k = 0; k < n && (uVolumetric || k < 0); k++) {
-            if (!(cd[k] < dlim)) break;
+            if (!(cd[k] < dlim)) { if (uSortedOrder) continue; break; }
             int before = cnt;
             cnt += int(cs[k]);
             if (before == 0 && cnt != 0) {
-                for (int c = 0; c < 3; c++) L[c] += uScat[c] * uLightI[c] * (1.0 / (4.0 * PI_F)) * dss_kernel(uExt[c], t, h, start, cd[k]);
+                /* out of order (sorted mode only), the stretch runs backwards and counts negative */
+                for (int c = 0; c < 3; c++)
+                    L[c] += uScat[c] * uLightI[c] * (1.0 / (4.0 * PI_F)) *
+                            (start <= cd[k] ? dss_kernel(uExt[c], t, h, start, cd[k]) : -dss_kernel(uExt[c], t, h, cd[k], start));
             } else if (before != 0 && cnt == 0) {
                 start = cd[k];
             }
         }
         if (!uVolumetric) { cnt = 0; start = 0.0; }
         if (cnt == 0)
-            for (int c = 0; c < 3; c++) L[c] += uScat[c] * uLightI[c] * (1.0 / (4.0 * PI_F)) * dss_kernel(uExt[c], t, h, start, d);
+            for (int c = 0; c < 3; c++)
+                L[c] += uScat[c] * uLightI[c] * (1.0 / (4.0 * PI_F)) *
+                        (start <= d ? dss_kernel(uExt[c], t, h, start, d) : -dss_kernel(uExt[c], t, h, d, start));
     }
     /* the count at the visible surface, for its direct light */
     int at_d = c0;
-    for (int k = 0; k < n && cd[k] < dlim; k++) at_d += int(cs[k]);
+    for (int k = 0; k < n; k++)
+        if (cd[k] < dlim) at_d += int(cs[k]);
     if (!isinf(d) && uSurfaceTerms) {
         vec3 P = uCamPos + d * u;
         vec3 nrm = texelFetch(uNormal, ip, 0).xyz;

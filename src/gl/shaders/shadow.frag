@@ -6,6 +6,10 @@ uniform vec3 uEye;
 uniform uint uCapacity;
 layout(binding = 0, r32ui) uniform coherent uimage2D uHeads;
 layout(std430, binding = 1) buffer Nodes { uint count; uint pad0, pad1, pad2; vec4 node[]; };
+// --shadows sorted: the face's place in the paper's global back-to-front order (from the
+// CPU), which the light pass then uses instead of the per-pixel distance
+layout(std430, binding = 2) readonly buffer Ranks { float rank[]; };
+uniform bool uSorted;
 
 void main()
 {
@@ -14,6 +18,6 @@ void main()
     uint i = atomicAdd(count, 1u);
     if (i < uCapacity) {
         uint next = imageAtomicExchange(uHeads, ivec2(gl_FragCoord.xy), i + 1u);
-        node[i] = vec4(dist, gl_FrontFacing ? 1.0 : -1.0, uintBitsToFloat(next), 0.0);
+        node[i] = vec4(dist, gl_FrontFacing ? 1.0 : -1.0, uintBitsToFloat(next), uSorted ? rank[gl_PrimitiveID] : dist);
     }
 }
