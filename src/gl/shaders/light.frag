@@ -21,6 +21,18 @@ float diff_of_products(float a, float b, float c, float d)
     return fma(a, b, -w) + fma(-c, d, w);
 }
 
+/* the single scattering of one lit stretch [a, b] per channel (a grey medium: once);
+ * out of order (--shadows sorted only) the stretch runs backwards and counts negative */
+vec3 stretch(float t, float h, float a, float b)
+{
+    float lo = min(a, b), hi = max(a, b), sg = a <= b ? 1.0 : -1.0;
+    vec3 v;
+    v.r = dss_kernel(uExt.r, t, h, lo, hi);
+    v.g = uExt.g == uExt.r ? v.r : dss_kernel(uExt.g, t, h, lo, hi);
+    v.b = uExt.b == uExt.r ? v.r : (uExt.b == uExt.g ? v.g : dss_kernel(uExt.b, t, h, lo, hi));
+    return sg * v;
+}
+
 void main()
 {
     vec2 px = vec2(gl_FragCoord.x, uSize.y - gl_FragCoord.y);
@@ -68,18 +80,14 @@ void main()
             cnt += int(cs[k]);
             if (before == 0 && cnt != 0) {
                 /* out of order (sorted mode only), the stretch runs backwards and counts negative */
-                for (int c = 0; c < 3; c++)
-                    L[c] += uScat[c] * uLightI[c] * (1.0 / (4.0 * PI_F)) *
-                            (start <= cd[k] ? dss_kernel(uExt[c], t, h, start, cd[k]) : -dss_kernel(uExt[c], t, h, cd[k], start));
+                L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(t, h, start, cd[k]);
             } else if (before != 0 && cnt == 0) {
                 start = cd[k];
             }
         }
         if (!uVolumetric) { cnt = 0; start = 0.0; }
         if (cnt == 0)
-            for (int c = 0; c < 3; c++)
-                L[c] += uScat[c] * uLightI[c] * (1.0 / (4.0 * PI_F)) *
-                        (start <= d ? dss_kernel(uExt[c], t, h, start, d) : -dss_kernel(uExt[c], t, h, d, start));
+            L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(t, h, start, d);
     }
     /* the count at the visible surface, for its direct light */
     int at_d = c0;
@@ -102,12 +110,15 @@ void main()
         }
         if (uMedium && uIss) {
             float phi = acos(clamp(ndl, -1.0, 1.0)), phir = acos(clamp(rdl, -1.0, 1.0));
+            vec3 glam = vec3(0.0), gp = vec3(0.0);
             for (int c = 0; c < 3; c++) {
-                float mu = ext[c] * l, g = 0.0;
-                if (dif[c] > 0.0) g += dif[c] / PI_F * surface_lambert(mu, phi);
-                if (spc[c] > 0.0) g += spc[c] * surface_phong(max(dif.a, 1.0), mu, phir);
-                S[c] += uScat[c] * uLightI[c] / (4.0 * PI_F * l) * g;
+                /* a grey medium: the tables once, not per channel */
+                if (c > 0 && ext[c] == ext[0]) { glam[c] = glam[0]; gp[c] = gp[0]; continue; }
+                float mu = ext[c] * l;
+                if (dif.r + dif.g + dif.b > 0.0) glam[c] = surface_lambert(mu, phi);
+                if (spc.r + spc.g + spc.b > 0.0) gp[c] = surface_phong(max(dif.a, 1.0), mu, phir);
             }
+            S += uScat * uLightI / (4.0 * PI_F * l) * (dif.rgb / PI_F * glam + spc * gp);
         }
         L += exp(-ext * d) * S;
     }
