@@ -94,9 +94,11 @@ add_executable(tyndall_cli
   apps/tyndall/cmd_compare.c
   apps/tyndall/cmd_reference.c
   apps/tyndall/cmd_render.c
+  apps/tyndall/cmd_view.c
 )
 set_target_properties(tyndall_cli PROPERTIES OUTPUT_NAME tyndall)
-target_link_libraries(tyndall_cli PRIVATE tyndall)
+pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
+target_link_libraries(tyndall_cli PRIVATE tyndall PkgConfig::GLFW)
 
 # --- install: the library, its headers, a pkg-config file, the command ---------------------
 include(GNUInstallDirs)
@@ -114,11 +116,8 @@ configure_file(cmake/tyndall.pc.in ${CMAKE_CURRENT_BINARY_DIR}/tyndall.pc @ONLY)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/tyndall.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 
 # --- the embedding example (GLFW), built here too so that it keeps compiling ------------
-pkg_check_modules(GLFW IMPORTED_TARGET glfw3)
-if(GLFW_FOUND)
-  add_executable(fog_over_my_scene examples/fog_over_my_scene.c)
-  target_link_libraries(fog_over_my_scene PRIVATE tyndall PkgConfig::GLFW PkgConfig::EPOXY)
-endif()
+add_executable(fog_over_my_scene examples/fog_over_my_scene.c)
+target_link_libraries(fog_over_my_scene PRIVATE tyndall PkgConfig::GLFW PkgConfig::EPOXY)
 
 if(TYN_FUZZ)
   add_executable(fuzz_scene tests/fuzz/fuzz_scene.c)

@@ -39,3 +39,8 @@ set_tests_properties(cli PROPERTIES LABELS cli)
 add_test(NAME install COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_install.sh ${CMAKE_BINARY_DIR} ${CMAKE_SOURCE_DIR}
          ${CMAKE_BINARY_DIR}/test-out/install)
 set_tests_properties(install PROPERTIES LABELS cli)
+
+# The viewer under Xvfb, driven by a script, against headless renders of the same state.
+add_test(NAME view COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_view.sh $<TARGET_FILE:tyndall_cli> ${CMAKE_SOURCE_DIR}
+         ${CMAKE_BINARY_DIR}/test-out/view)
+set_tests_properties(view PROPERTIES LABELS cli)

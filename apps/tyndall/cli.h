@@ -12,9 +12,15 @@ int tyn_cmd_info(int argc, char **argv);
 int tyn_cmd_compare(int argc, char **argv);
 int tyn_cmd_reference(int argc, char **argv);
 int tyn_cmd_render(int argc, char **argv);
+int tyn_cmd_view(int argc, char **argv);
 
 /* Option parsing helpers: each prints "tyndall SUB: --opt: expected ..." on failure. */
 bool tyn_cli_parse_double(const char *sub, const char *opt, const char *text, double *out);
 bool tyn_cli_parse_int(const char *sub, const char *opt, const char *text, int lo, int hi, int *out);
+
+/* --extinction / --albedo (< 0: keep) and --phase-g (NaN: keep) on a loaded scene; the
+ * medium is validated, with a message naming the option. */
+struct tyn_scene;
+bool tyn_cli_override_medium(const char *sub, struct tyn_scene *s, double extinction, double albedo, double g);
 
 #endif

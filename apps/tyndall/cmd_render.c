@@ -1,4 +1,5 @@
 /* tyndall render SCENE -o OUT: the real-time renderer, headless. */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -18,6 +19,7 @@ static void help(FILE *f)
             "usage: tyndall render SCENE -o OUT.{png,pfm,hdr} [--mode classic|scatter|full|all] [--no-iss]\n"
             "                      [--shadows exact|sorted] [--width W --height H] [--time T]\n"
             "                      [--frames N --fps F] [--exposure E]\n"
+            "                      [--extinction K] [--albedo A] [--phase-g G]\n"
             "\n"
             "Renders SCENE (a scene file, a mesh file or a built-in scene) with the OpenGL renderer\n"
             "on a headless context (Mesa's llvmpipe, or a GPU driver through EGL devices).\n"
@@ -37,6 +39,8 @@ static void help(FILE *f)
             "  --frames N       render N frames at times T + i/F; OUT must hold one %%d (e.g. f%%04d.png)\n"
             "  --fps F          frames per second of --frames (default 30)\n"
             "  --exposure E     PNG only: multiply before the sRGB curve (default 1)\n"
+            "  --extinction K, --albedo A   override the scene's medium (all channels)\n"
+            "  --phase-g G      override the phase function: Henyey-Greenstein with asymmetry G\n"
             "Pixel centres are those of `tyndall reference`, so the images compare pixel for pixel.\n");
 }
 
@@ -47,6 +51,7 @@ int tyn_cmd_render(int argc, char **argv)
     double t = 0, exposure = 1, fps = 30;
     int frames = 0;
     bool all = false;
+    double ov_ext = -1, ov_alb = -1, ov_g = NAN;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { help(stdout); return TYN_EXIT_OK; }
@@ -79,6 +84,13 @@ int tyn_cmd_render(int argc, char **argv)
             if (!tyn_cli_parse_double("render", a, v, &fps)) return TYN_EXIT_USAGE;
             if (!(fps > 0)) { fprintf(stderr, "tyndall render: --fps: expected a number > 0\n"); return TYN_EXIT_USAGE; }
             i++;
+        } else if (!strcmp(a, "--extinction") || !strcmp(a, "--albedo") || !strcmp(a, "--phase-g")) {
+            double x;
+            if (!tyn_cli_parse_double("render", a, v, &x)) return TYN_EXIT_USAGE;
+            if (a[2] == 'e') ov_ext = x;
+            else if (a[2] == 'a') ov_alb = x;
+            else ov_g = x;
+            i++;
         } else if (!strcmp(a, "--no-iss")) {
             d.no_iss = true;
         } else if (a[0] == '-' && a[1]) {
@@ -110,6 +122,10 @@ int tyn_cmd_render(int argc, char **argv)
     tyn_error err;
     if (!tyn_scene_open(scene_name, &s, &err)) {
         fprintf(stderr, "tyndall render: %s\n", err.msg);
+        return TYN_EXIT_USAGE;
+    }
+    if (!tyn_cli_override_medium("render", &s, ov_ext, ov_alb, ov_g)) {
+        tyn_scene_release(&s);
         return TYN_EXIT_USAGE;
     }
     int rc = TYN_EXIT_OK;

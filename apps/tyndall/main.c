@@ -8,6 +8,7 @@
 
 #include "cli.h"
 #include "tyndall/model.h"
+#include "tyndall/scene.h"
 
 typedef struct command {
     const char *name;
@@ -21,6 +22,7 @@ static const command commands[] = {
     {"reference", tyn_cmd_reference, "render a scene with the CPU reference renderer (exact, slow): the ground truth"},
     {"render", tyn_cmd_render, "render a scene with the OpenGL renderer (headless), the paper's method"},
     {"tables", tyn_cmd_tables, "build the model's tables, write them as heat maps, report size, time and error"},
+    {"view", tyn_cmd_view, "the interactive viewer: a window, move the camera and the lights, change the fog"},
 };
 
 static void usage(FILE *f)
@@ -61,6 +63,38 @@ bool tyn_cli_parse_int(const char *sub, const char *opt, const char *text, int l
         return false;
     }
     *out = (int)v;
+    return true;
+}
+
+bool tyn_cli_override_medium(const char *sub, tyn_scene *s, double extinction, double albedo, double g)
+{
+    tyn_error err;
+    if (extinction >= 0 || albedo >= 0 || !isnan(g)) {
+        if (!s->has_medium) {
+            fprintf(stderr, "tyndall %s: --extinction/--albedo/--phase-g: the scene has no medium\n", sub);
+            return false;
+        }
+    }
+    for (int c = 0; c < 3; c++) {
+        if (extinction >= 0) s->medium.extinction[c] = extinction;
+        if (albedo >= 0) s->medium.albedo[c] = albedo;
+    }
+    /* an override holds for the whole animation: its keys stop counting (freed with the scene) */
+    if (extinction >= 0) s->medium_anim.extinction.count = 0;
+    if (albedo >= 0) s->medium_anim.albedo.count = 0;
+    if (s->has_medium && !tyn_medium_validate(&s->medium, &err)) {
+        fprintf(stderr, "tyndall %s: --extinction/--albedo: %s\n", sub, err.msg);
+        return false;
+    }
+    if (!isnan(g)) {
+        tyn_phase ph;
+        if (!tyn_phase_init(&(tyn_phase_desc){.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = g}, &ph, &err)) {
+            fprintf(stderr, "tyndall %s: --phase-g: %s\n", sub, err.msg);
+            return false;
+        }
+        tyn_phase_release(&s->phase);
+        s->phase = ph;
+    }
     return true;
 }
 

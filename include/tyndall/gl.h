@@ -51,6 +51,9 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *scene, const tyn_renderer_des
  * depends on the lights or the camera beyond the frame: moving them costs no rebuild. */
 void tyn_renderer_set_time(tyn_renderer *r, float time);
 void tyn_renderer_set_camera(tyn_renderer *r, const tyn_camera *camera);
+void tyn_renderer_set_mode(tyn_renderer *r, tyn_render_mode mode, bool no_iss); /* per frame, free */
+int tyn_renderer_width(const tyn_renderer *r);
+int tyn_renderer_height(const tyn_renderer *r);
 const tyn_camera *tyn_renderer_camera(const tyn_renderer *r);
 int tyn_renderer_num_lights(const tyn_renderer *r);
 const tyn_light *tyn_renderer_light(const tyn_renderer *r, int index);   /* NULL if out of range */

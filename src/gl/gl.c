@@ -342,6 +342,13 @@ void tyn_renderer_set_time(tyn_renderer *r, float time)
 }
 
 void tyn_renderer_set_camera(tyn_renderer *r, const tyn_camera *camera) { r->camera = *camera; }
+void tyn_renderer_set_mode(tyn_renderer *r, tyn_render_mode mode, bool no_iss)
+{
+    r->desc.mode = mode;
+    r->desc.no_iss = no_iss;
+}
+int tyn_renderer_width(const tyn_renderer *r) { return r->width; }
+int tyn_renderer_height(const tyn_renderer *r) { return r->height; }
 const tyn_camera *tyn_renderer_camera(const tyn_renderer *r) { return &r->camera; }
 int tyn_renderer_num_lights(const tyn_renderer *r) { return r->num_lights; }
 const tyn_light *tyn_renderer_light(const tyn_renderer *r, int index)
