@@ -19,7 +19,7 @@ static const char controls[] =
     "  + -               extinction x1.25 / x0.8;  [ ]: albedo -0.05 / +0.05\n"
     "  , .               phase asymmetry g -0.05 / +0.05 (Henyey-Greenstein; the tables are rebuilt)\n"
     "  Space             play / pause the scene's animation;  P: screenshot (tyndall-view-NNNN.png)\n"
-    "  F1 or H           print these controls;  Esc: quit\n";
+    "  F1 or H           print these controls;  T: print the frame's timing;  Esc: quit\n";
 
 static void help(FILE *f)
 {
@@ -35,7 +35,7 @@ static void help(FILE *f)
             "  --exposure E     display exposure (default 1)\n"
             "  --script FILE    drive the viewer by events, one per line, FRAME ACTION [ARGS]:\n"
             "                   key NAME (1 2 3 i plus minus bracketleft bracketright comma period\n"
-            "                   tab left right up down pageup pagedown space p w a s d h),\n"
+            "                   tab left right up down pageup pagedown space p w a s d h t),\n"
             "                   drag left|right DX DY, scroll DY, resize W H, screenshot FILE\n"
             "                   (.pfm linear, .png), state (print the parameters on stdout), quit;\n"
             "                   the session ends after the last event\n"
@@ -185,6 +185,13 @@ static void key(viewer *v, int k)
     case GLFW_KEY_A: fly(v, 0, -1); break;
     case GLFW_KEY_D: fly(v, 0, 1); break;
     case GLFW_KEY_F1: case GLFW_KEY_H: printf("tyndall view controls:\n%s", controls); fflush(stdout); break;
+    case GLFW_KEY_T: {
+        tyn_frame_timing t = tyn_renderer_timing(v->r);
+        printf("timing: frame %.2f ms, CPU volumes %.2f ms, GPU surfaces %.2f ms, shadow volumes %.2f ms, lights %.2f ms\n",
+               t.frame_ms, t.cpu_volumes_ms, t.gpu_surface_ms, t.gpu_shadow_ms, t.gpu_light_ms);
+        fflush(stdout);
+        break;
+    }
     case GLFW_KEY_P: {
         char path[64];
         snprintf(path, sizeof path, "tyndall-view-%04d.png", v->shots++);
@@ -235,7 +242,7 @@ static int key_by_name(const char *n)
         {"comma", GLFW_KEY_COMMA}, {"period", GLFW_KEY_PERIOD}, {"tab", GLFW_KEY_TAB}, {"left", GLFW_KEY_LEFT},
         {"right", GLFW_KEY_RIGHT}, {"up", GLFW_KEY_UP}, {"down", GLFW_KEY_DOWN}, {"pageup", GLFW_KEY_PAGE_UP},
         {"pagedown", GLFW_KEY_PAGE_DOWN}, {"space", GLFW_KEY_SPACE}, {"p", GLFW_KEY_P}, {"w", GLFW_KEY_W},
-        {"a", GLFW_KEY_A}, {"s", GLFW_KEY_S}, {"d", GLFW_KEY_D}, {"h", GLFW_KEY_H}, {"escape", GLFW_KEY_ESCAPE}};
+        {"a", GLFW_KEY_A}, {"s", GLFW_KEY_S}, {"d", GLFW_KEY_D}, {"h", GLFW_KEY_H}, {"t", GLFW_KEY_T}, {"escape", GLFW_KEY_ESCAPE}};
     for (size_t i = 0; i < sizeof names / sizeof names[0]; i++)
         if (!strcmp(n, names[i].name)) return names[i].key;
     return -1;
@@ -428,10 +435,11 @@ int tyn_cmd_view(int argc, char **argv)
         glfwPollEvents();
         tyn_frame_timing t = tyn_renderer_timing(v.r);
         fps = t.frame_ms > 0 ? 1000.0 / t.frame_ms : 0;
-        char title[256];
+        char title[512];
         snprintf(title, sizeof title,
-                 "tyndall view: %s | %.1f fps, %.1f ms (shadow volumes %.2f ms) | %s, ISS %s | k %.3g albedo %.2f g %.2f | F1: help",
-                 v.scene.name, fps, t.frame_ms, t.cpu_volumes_ms,
+                 "tyndall view: %s | %.1f fps, %.1f ms: CPU volumes %.2f, GPU surfaces %.1f, shadows %.1f, lights %.1f | "
+                 "%s, ISS %s | k %.3g albedo %.2f g %.2f | F1: help",
+                 v.scene.name, fps, t.frame_ms, t.cpu_volumes_ms, t.gpu_surface_ms, t.gpu_shadow_ms, t.gpu_light_ms,
                  v.mode == TYN_MODE_CLASSIC ? "classic" : v.mode == TYN_MODE_SCATTER ? "scatter" : "full",
                  v.no_iss ? "off" : "on", v.medium.extinction[0], v.medium.albedo[0], v.g);
         glfwSetWindowTitle(v.win, title);

@@ -91,6 +91,10 @@ long tyn_renderer_gl_errors(const tyn_renderer *r);  /* GL errors seen by the de
 typedef struct tyn_frame_timing {
     double frame_ms, cpu_volumes_ms;
     int volumes_rebuilt, volumes_reused;     /* lights */
+    /* GPU time (timestamp queries) of the surface pass (step 2), of all lights' shadow-
+     * volume passes (step 5) and of all lights' light passes (step 3 and the surface
+     * terms); the rest of frame_ms is the CPU and the GPU waiting for it */
+    double gpu_surface_ms, gpu_shadow_ms, gpu_light_ms;
 } tyn_frame_timing;
 tyn_frame_timing tyn_renderer_timing(const tyn_renderer *r);
 void tyn_renderer_destroy(tyn_renderer *r);

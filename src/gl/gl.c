@@ -116,7 +116,40 @@ struct tyn_renderer {
      * volumes, valid for the light position and caster transforms they were built for */
     struct volume_cache { float light[3]; size_t nv; float *v; bool valid; } *vcache;
     tyn_transform *vcache_transforms; /* the transforms every valid entry was built with */
+    GLuint *queries;                /* GPU timestamps of the last draw, and what each one ends */
+    int *query_tag, nq, query_cap;
 };
+
+enum { STAMP_START, STAMP_SURFACE, STAMP_GAP, STAMP_SHADOW, STAMP_LIGHT };
+
+static void stamp(tyn_renderer *r, int tag)
+{
+    if (r->nq == r->query_cap) {
+        int cap = 2 * r->query_cap + 16;
+        r->queries = tyn__xrealloc(r->queries, sizeof *r->queries * (size_t)cap);
+        r->query_tag = tyn__xrealloc(r->query_tag, sizeof *r->query_tag * (size_t)cap);
+        glGenQueries(cap - r->query_cap, r->queries + r->query_cap);
+        r->query_cap = cap;
+    }
+    glQueryCounter(r->queries[r->nq], GL_TIMESTAMP);
+    r->query_tag[r->nq++] = tag;
+}
+
+/* after glFinish: the GPU time of each kind of pass */
+static void read_stamps(tyn_renderer *r)
+{
+    double ms[5] = {0, 0, 0, 0, 0};
+    GLuint64 prev = 0;
+    for (int i = 0; i < r->nq; i++) {
+        GLuint64 t = 0;
+        glGetQueryObjectui64v(r->queries[i], GL_QUERY_RESULT, &t);
+        if (i > 0) ms[r->query_tag[i]] += 1e-6 * (double)(t - prev);
+        prev = t;
+    }
+    r->timing.gpu_surface_ms = ms[STAMP_SURFACE];
+    r->timing.gpu_shadow_ms = ms[STAMP_SHADOW];
+    r->timing.gpu_light_ms = ms[STAMP_LIGHT];
+}
 
 static void GLAPIENTRY on_debug(GLenum source, GLenum type, GLuint id, GLenum severity, GLsizei length,
                                 const GLchar *message, const void *user)
@@ -561,6 +594,8 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
     gl_save(&saved);
     glDisable(GL_STENCIL_TEST);
     glDisable(GL_SCISSOR_TEST);
+    r->nq = 0;
+    stamp(r, STAMP_START);
     glBindFramebuffer(GL_FRAMEBUFFER, r->fbo);
     static const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
     glDrawBuffers(2, bufs);
@@ -626,6 +661,7 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
         glBindVertexArray(r->meshes[i].vao);
         glDrawArrays(GL_TRIANGLES, 0, r->meshes[i].count);
     }
+    stamp(r, STAMP_SURFACE);
 
     /* per light: steps 1 and 4 (shadow volumes from the silhouettes, on the CPU), step 5
      * (every crossing of every view ray into a per-pixel list, sorted in the light pass:
@@ -666,6 +702,7 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
             r->timing.volumes_rebuilt++;
             t_cpu += tyn__now_seconds() - t0;
         }
+        stamp(r, STAMP_GAP);
         for (int attempt = 0; attempt < 4; attempt++) {
             static const GLuint zero = 0;
             glClearTexImage(r->tex_heads, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
@@ -699,6 +736,7 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
             r->capacity = used + used / 2;
             glNamedBufferData(r->ssbo_nodes, 16 + 16 * (GLsizeiptr)r->capacity, NULL, GL_DYNAMIC_DRAW);
         }
+        stamp(r, STAMP_SHADOW);
         glDrawBuffers(1, gbuf);
         glEnable(GL_BLEND);
         glBlendFunc(GL_ONE, GL_ONE);
@@ -733,10 +771,12 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
         glBindVertexArray(r->vao_empty);
         glDrawArrays(GL_TRIANGLES, 0, 3);
         glDisable(GL_BLEND);
+        stamp(r, STAMP_LIGHT);
     }
     gl_restore(&saved);
     glFinish();
     r->timing.frame_ms = 1e3 * (tyn__now_seconds() - t_start);
+    read_stamps(r);
     r->timing.cpu_volumes_ms = 1e3 * t_cpu;
     if (r->gl_errors) {
         tyn__set_error(err, "render: %ld GL errors (see the messages above)", r->gl_errors);
@@ -864,6 +904,9 @@ void tyn_renderer_destroy(tyn_renderer *r)
         for (int i = 0; i < r->lights_cap; i++) free(r->vcache[i].v);
     free(r->vcache);
     free(r->vcache_transforms);
+    if (r->query_cap) glDeleteQueries(r->query_cap, r->queries);
+    free(r->queries);
+    free(r->query_tag);
     free(r->lights);
     free(r->transforms);
     if (epoxy_gl_version() >= 43) glDebugMessageCallback(NULL, NULL);
