@@ -26,10 +26,8 @@ float diff_of_products(float a, float b, float c, float d)
 vec3 stretch(float t, float h, float a, float b)
 {
     float lo = min(a, b), hi = max(a, b), sg = a <= b ? 1.0 : -1.0;
-    vec3 v;
-    v.r = dss_kernel(uExt.r, t, h, lo, hi);
-    v.g = uExt.g == uExt.r ? v.r : dss_kernel(uExt.g, t, h, lo, hi);
-    v.b = uExt.b == uExt.r ? v.r : (uExt.b == uExt.g ? v.g : dss_kernel(uExt.b, t, h, lo, hi));
+    vec3 v = vec3(0.0);
+    for (int c = 0; c < 3; c++) v[c] = c > 0 && uExt[c] == uExt[0] ? v[0] : dss_kernel(uExt[c], t, h, lo, hi);
     return sg * v;
 }
 
@@ -43,8 +41,9 @@ void main()
 
     /* the crossings, sorted by distance */
     float cd[MAX_CROSSINGS];
-    float cs[MAX_CROSSINGS];
-    float ck[MAX_CROSSINGS]; /* the order: the distance, or with --shadows sorted the global rank */
+    float cs[MAX_CROSSINGS]; /* the sign; with --shadows sorted, sign x (1 + the global rank), the order */
+    cd[0] = 0.0;
+    cs[0] = 0.0;
     int n = 0;
     float total = 0.0;
     if (uShadows) {
@@ -52,12 +51,14 @@ void main()
         while (i != 0u && n < MAX_CROSSINGS) {
             vec4 e = node[i - 1u];
             total += e.y;
-            float dist = e.x, sg = e.y, key = e.w;
+            float dist = e.x, sg = uSortedOrder ? e.y * (1.0 + e.w) : e.y;
             int j = n++;
-            while (j > 0 && ck[j - 1] > key) { cd[j] = cd[j - 1]; cs[j] = cs[j - 1]; ck[j] = ck[j - 1]; j--; }
+            if (uSortedOrder)
+                while (j > 0 && abs(cs[j - 1]) > abs(sg)) { cd[j] = cd[j - 1]; cs[j] = cs[j - 1]; j--; }
+            else
+                while (j > 0 && cd[j - 1] > dist) { cd[j] = cd[j - 1]; cs[j] = cs[j - 1]; j--; }
             cd[j] = dist;
             cs[j] = sg;
-            ck[j] = key;
             i = floatBitsToUint(e.z);
         }
     }
@@ -75,9 +76,9 @@ void main()
     if (uMedium) {
         float start = cnt == 0 ? 0.0 : -1.0;
         for (int k = 0; k < n && (uVolumetric || k < 0); k++) {
-            if (!(cd[k] < dlim)) { if (uSortedOrder) continue; break; }
+            if (!(cd[k] < dlim)) { if (uSortedOrder) continue; else break; }
             int before = cnt;
-            cnt += int(cs[k]);
+            cnt += int(sign(cs[k]));
             if (before == 0 && cnt != 0) {
                 /* out of order (sorted mode only), the stretch runs backwards and counts negative */
                 L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(t, h, start, cd[k]);
@@ -91,8 +92,10 @@ void main()
     }
     /* the count at the visible surface, for its direct light */
     int at_d = c0;
-    for (int k = 0; k < n; k++)
-        if (cd[k] < dlim) at_d += int(cs[k]);
+    for (int k = 0; k < n; k++) {
+        if (!(cd[k] < dlim)) { if (uSortedOrder) continue; else break; }
+        at_d += int(sign(cs[k]));
+    }
     if (!isinf(d) && uSurfaceTerms) {
         vec3 P = uCamPos + d * u;
         vec3 nrm = texelFetch(uNormal, ip, 0).xyz;
