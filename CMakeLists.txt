@@ -37,7 +37,8 @@ pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 
 # GLSL kept as files, embedded as C strings named by their file names.
 file(GLOB TYN_SHADER_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/gl/shaders/*.vert
-     ${CMAKE_CURRENT_SOURCE_DIR}/src/gl/shaders/*.frag ${CMAKE_CURRENT_SOURCE_DIR}/src/gl/shaders/*.glsl)
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/gl/shaders/*.frag ${CMAKE_CURRENT_SOURCE_DIR}/src/gl/shaders/*.glsl
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/gl/shaders/*.comp)
 string(REPLACE ";" "|" TYN_SHADER_FILES_ARG "${TYN_SHADER_FILES}")
 add_custom_command(
   OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/shaders.c
@@ -77,6 +78,7 @@ add_library(tyndall
   src/io/image.c
   src/ref/ref.c
   src/gl/gl.c
+  src/gl/baseline.c
   ${CMAKE_CURRENT_BINARY_DIR}/shaders.c
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenes.c
 )

@@ -30,6 +30,8 @@ set_tests_properties(test_gl PROPERTIES LABELS gl)
 tyn_unit_test(test_gl_api)
 target_link_libraries(test_gl_api PRIVATE PkgConfig::EPOXY)
 set_tests_properties(test_gl_api PROPERTIES LABELS gl)
+tyn_unit_test(test_baseline)
+set_tests_properties(test_baseline PROPERTIES LABELS gl)
 
 # The command line: help, version, bad options, the tables demo.
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:tyndall_cli> ${CMAKE_BINARY_DIR}/test-out/cli)

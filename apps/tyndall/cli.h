@@ -13,10 +13,13 @@ int tyn_cmd_compare(int argc, char **argv);
 int tyn_cmd_reference(int argc, char **argv);
 int tyn_cmd_render(int argc, char **argv);
 int tyn_cmd_view(int argc, char **argv);
+int tyn_cmd_bench(int argc, char **argv);
 
 /* Option parsing helpers: each prints "tyndall SUB: --opt: expected ..." on failure. */
 bool tyn_cli_parse_double(const char *sub, const char *opt, const char *text, double *out);
 bool tyn_cli_parse_int(const char *sub, const char *opt, const char *text, int lo, int hi, int *out);
+/* a froxel grid "WxHxD", each 1..1024 (D 1..512) */
+bool tyn_cli_parse_grid(const char *sub, const char *opt, const char *text, int out[3]);
 
 /* --extinction / --albedo (< 0: keep) and --phase-g (NaN: keep) on a loaded scene; the
  * medium is validated, with a message naming the option. */

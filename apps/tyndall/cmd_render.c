@@ -16,7 +16,8 @@ static int cmp_double(const void *a, const void *b)
 static void help(FILE *f)
 {
     fprintf(f,
-            "usage: tyndall render SCENE -o OUT.{png,pfm,hdr} [--mode classic|scatter|full|all] [--no-iss]\n"
+            "usage: tyndall render SCENE -o OUT.{png,pfm,hdr} [--mode classic|scatter|full|all|raymarch|froxel]\n"
+            "                      [--no-iss] [--steps N] [--froxels WxHxD] [--shadow-map N]\n"
             "                      [--shadows exact|sorted] [--width W --height H] [--time T]\n"
             "                      [--frames N --fps F] [--exposure E]\n"
             "                      [--extinction K] [--albedo A] [--phase-g G]\n"
@@ -30,6 +31,13 @@ static void help(FILE *f)
             "  --mode scatter   the medium without volumetric shadows\n"
             "  --mode classic   no medium: Phong surfaces with shadows\n"
             "  --mode all       classic | scatter | full side by side (the paper's Figure 1)\n"
+            "  --mode raymarch  a baseline (docs/bench.md): cube shadow maps and --steps jittered\n"
+            "                   steps per pixel through the medium (what engines usually do)\n"
+            "  --mode froxel    a baseline: cube shadow maps and a --froxels grid (Wronski 2014,\n"
+            "                   Hillaire 2015: inject, integrate front to back, apply)\n"
+            "  --steps N        ray-marching steps per pixel (default 64)\n"
+            "  --froxels WxHxD  froxel grid: screen tiles across, down, depth slices (default 160x90x64)\n"
+            "  --shadow-map N   baselines: texels per cube shadow-map face side (default 1024)\n"
             "  --no-iss         without indirect single scattering\n"
             "  --shadows exact  volumetric shadows from each pixel's own order of crossings (default)\n"
             "  --shadows sorted the paper's one global back-to-front order of the shadow planes:\n"
@@ -64,7 +72,9 @@ int tyn_cmd_render(int argc, char **argv)
             else if (v && !strcmp(v, "scatter")) d.mode = TYN_MODE_SCATTER;
             else if (v && !strcmp(v, "full")) d.mode = TYN_MODE_FULL;
             else if (v && !strcmp(v, "all")) all = true;
-            else { fprintf(stderr, "tyndall render: --mode: expected classic, scatter, full or all, got '%s'\n", v ? v : "(nothing)"); return TYN_EXIT_USAGE; }
+            else if (v && !strcmp(v, "raymarch")) d.mode = TYN_MODE_RAYMARCH;
+            else if (v && !strcmp(v, "froxel")) d.mode = TYN_MODE_FROXEL;
+            else { fprintf(stderr, "tyndall render: --mode: expected classic, scatter, full, all, raymarch or froxel, got '%s'\n", v ? v : "(nothing)"); return TYN_EXIT_USAGE; }
             i++;
         } else if (!strcmp(a, "--shadows")) {
             if (v && !strcmp(v, "exact")) d.shadows = TYN_SHADOWS_EXACT;
@@ -90,6 +100,15 @@ int tyn_cmd_render(int argc, char **argv)
             if (a[2] == 'e') ov_ext = x;
             else if (a[2] == 'a') ov_alb = x;
             else ov_g = x;
+            i++;
+        } else if (!strcmp(a, "--steps")) {
+            if (!tyn_cli_parse_int("render", a, v, 1, 4096, &d.baseline.march_steps)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--shadow-map")) {
+            if (!tyn_cli_parse_int("render", a, v, 16, 8192, &d.baseline.shadow_map_size)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--froxels")) {
+            if (!tyn_cli_parse_grid("render", a, v, d.baseline.froxels)) return TYN_EXIT_USAGE;
             i++;
         } else if (!strcmp(a, "--no-iss")) {
             d.no_iss = true;

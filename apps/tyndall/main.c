@@ -66,6 +66,19 @@ bool tyn_cli_parse_int(const char *sub, const char *opt, const char *text, int l
     return true;
 }
 
+bool tyn_cli_parse_grid(const char *sub, const char *opt, const char *text, int out[3])
+{
+    int v[3], n = -1;
+    if (text && sscanf(text, "%dx%dx%d%n", &v[0], &v[1], &v[2], &n) == 3 && n == (int)strlen(text) && v[0] >= 1 &&
+        v[0] <= 1024 && v[1] >= 1 && v[1] <= 1024 && v[2] >= 1 && v[2] <= 512) {
+        memcpy(out, v, sizeof v);
+        return true;
+    }
+    fprintf(stderr, "tyndall %s: %s: expected a grid WxHxD (W, H in [1, 1024], D in [1, 512]), got '%s'\n", sub, opt,
+            text ? text : "(nothing)");
+    return false;
+}
+
 bool tyn_cli_override_medium(const char *sub, tyn_scene *s, double extinction, double albedo, double g)
 {
     tyn_error err;

@@ -9,7 +9,7 @@
  * used to add only the medium to an image the caller drew itself (tyn_renderer_composite).
  * Every call that draws puts back the GL state it changes (framebuffers, viewport,
  * program, vertex array, blend, depth and the enables it touches); texture units 0-6,
- * image unit 0 and storage-buffer binding 1 are left as tyndall used them. */
+ * image units 0-3 and storage-buffer bindings 1-3 are left as tyndall used them. */
 #ifndef TYNDALL_GL_H
 #define TYNDALL_GL_H
 
@@ -26,7 +26,20 @@ tyn_gl_headless *tyn_gl_headless_create(tyn_error *err); /* made current on this
 void tyn_gl_headless_destroy(tyn_gl_headless *ctx);
 const char *tyn_gl_renderer_string(void);                /* GL_RENDERER of the current context */
 
-typedef enum tyn_render_mode { TYN_MODE_FULL = 0, TYN_MODE_CLASSIC, TYN_MODE_SCATTER } tyn_render_mode;
+/* FULL, CLASSIC, SCATTER: the paper's method and its reductions. RAYMARCH and FROXEL are
+ * the baselines engines use instead (docs/bench.md), in the same renderer: cube shadow
+ * maps, and the medium by N jittered steps per pixel or by a froxel grid; no indirect
+ * single scattering. */
+typedef enum tyn_render_mode {
+    TYN_MODE_FULL = 0, TYN_MODE_CLASSIC, TYN_MODE_SCATTER, TYN_MODE_RAYMARCH, TYN_MODE_FROXEL
+} tyn_render_mode;
+
+/* The baselines' parameters; 0 = the default. */
+typedef struct tyn_baseline_desc {
+    int march_steps;                /* RAYMARCH: steps per pixel (64), at most 4096 */
+    int froxels[3];                 /* FROXEL: grid width, height, depth slices (160 x 90 x 64) */
+    int shadow_map_size;            /* texels per cube face side (1024); memory 24 B x size^2 per light */
+} tyn_baseline_desc;
 
 /* How the lit stretches of a ray are found (docs/gl-renderer.md). EXACT: each pixel's
  * shadow-volume crossings in their own order of distance. SORTED: in the paper's single
@@ -39,6 +52,7 @@ typedef struct tyn_renderer_desc {
     tyn_render_mode mode;
     bool no_iss;                    /* indirect single scattering off */
     tyn_shadow_method shadows;
+    tyn_baseline_desc baseline;
 } tyn_renderer_desc;
 
 typedef struct tyn_renderer tyn_renderer;
@@ -52,6 +66,9 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *scene, const tyn_renderer_des
 void tyn_renderer_set_time(tyn_renderer *r, float time);
 void tyn_renderer_set_camera(tyn_renderer *r, const tyn_camera *camera);
 void tyn_renderer_set_mode(tyn_renderer *r, tyn_render_mode mode, bool no_iss); /* per frame, free */
+/* The baselines' parameters (checked: positive, grid at most 1024 x 1024 x 512, shadow
+ * maps 16 to 8192); textures are remade at the next draw that needs them. */
+bool tyn_renderer_set_baseline(tyn_renderer *r, const tyn_baseline_desc *b, tyn_error *err);
 int tyn_renderer_width(const tyn_renderer *r);
 int tyn_renderer_height(const tyn_renderer *r);
 const tyn_camera *tyn_renderer_camera(const tyn_renderer *r);

@@ -11,7 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "model/internal.h"
+#include "gl/internal.h"
 #include "tyndall/geom.h"
 
 /* shaders embedded at build time from src/gl/shaders (cmake/embed.cmake) */
@@ -80,49 +80,8 @@ const char *tyn_gl_renderer_string(void) { return (const char *)glGetString(GL_R
 
 /* ---------------------------------------------------------------------------------- */
 
-typedef struct gpu_mesh { GLuint vao, vbo; GLsizei count; } gpu_mesh;
 
-struct tyn_renderer {
-    const tyn_scene *scene;
-    tyn_renderer_desc desc;
-    int width, height;
-    tyn_gamma_table gamma;
-    tyn_surface_tables surf;
-    GLuint tex_gamma, tex_phase, tex_surface;
-    GLuint fbo, tex_color, tex_dist, tex_normal, tex_diffuse, tex_specular, rb_depth;
-    GLuint prog_surface, prog_shadow, prog_light, vao_empty;
-    GLuint tex_heads, ssbo_nodes, vbo_volume, vao_volume, ssbo_ranks;
-    float *ranks;                   /* --shadows sorted: per volume triangle, its back-to-front place */
-    float *rank_key;
-    int *rank_index;
-    GLuint capacity;                /* nodes the crossing buffer holds */
-    size_t volume_cap;              /* vertices the volume buffer holds */
-    float *volume;                  /* CPU side of the shadow volumes of one light */
-    bool *facing;
-    float *world;
-    gpu_mesh *meshes;
-    long gl_errors;
-    /* the per-frame state: from the scene's animation (tyn_renderer_set_time) or set by the caller */
-    tyn_camera camera;
-    tyn_light *lights;
-    int num_lights, lights_cap;
-    tyn_medium medium;
-    bool has_medium;
-    tyn_phase phase;                /* what the tables were built for */
-    tyn_transform *transforms;
-    tyn_frame_timing timing;
-    GLuint prog_present;
-    /* steps 1 and 4 are redone only when a light or a caster moved: per light its last
-     * volumes, valid for the light position and caster transforms they were built for */
-    struct volume_cache { float light[3]; size_t nv; float *v; bool valid; } *vcache;
-    tyn_transform *vcache_transforms; /* the transforms every valid entry was built with */
-    GLuint *queries;                /* GPU timestamps of the last draw, and what each one ends */
-    int *query_tag, nq, query_cap;
-};
-
-enum { STAMP_START, STAMP_SURFACE, STAMP_GAP, STAMP_SHADOW, STAMP_LIGHT };
-
-static void stamp(tyn_renderer *r, int tag)
+void tyn__gl_stamp(tyn_renderer *r, int tag)
 {
     if (r->nq == r->query_cap) {
         int cap = 2 * r->query_cap + 16;
@@ -179,28 +138,39 @@ static GLuint compile(GLenum type, const char *const *parts, int n, const char *
     return s;
 }
 
-static GLuint program(const char *vs_name, const char *fs_name, tyn_error *err)
+/* A program from embedded shader files: vs_name (NULL for a compute program) and the
+ * fragment or compute shader main_name, which gets model.glsl and, if extra_name is not
+ * NULL, that file (shared code) prepended. */
+GLuint tyn__gl_program(const char *vs_name, const char *main_name, const char *extra_name, tyn_error *err)
 {
     static const char *header = "#version 450 core\n";
-    const char *model = shader_text("model.glsl"), *vs = shader_text(vs_name), *fs = shader_text(fs_name);
-    if (!model || !vs || !fs) { tyn__set_error(err, "missing embedded shader (%s, %s)", vs_name, fs_name); return 0; }
-    const char *vparts[] = {header, vs}, *fparts[] = {header, model, fs};
-    GLuint v = compile(GL_VERTEX_SHADER, vparts, 2, vs_name, err);
-    if (!v) return 0;
-    GLuint f = compile(GL_FRAGMENT_SHADER, fparts, 3, fs_name, err);
-    if (!f) { glDeleteShader(v); return 0; }
+    const char *model = shader_text("model.glsl"), *vs = vs_name ? shader_text(vs_name) : "",
+               *fs = shader_text(main_name), *extra = extra_name ? shader_text(extra_name) : "";
+    if (!model || !vs || !fs || !extra) {
+        tyn__set_error(err, "missing embedded shader (%s, %s, %s)", vs_name ? vs_name : "-", main_name,
+                       extra_name ? extra_name : "-");
+        return 0;
+    }
     GLuint p = glCreateProgram();
-    glAttachShader(p, v);
+    if (vs_name) {
+        const char *vparts[] = {header, vs};
+        GLuint v = compile(GL_VERTEX_SHADER, vparts, 2, vs_name, err);
+        if (!v) { glDeleteProgram(p); return 0; }
+        glAttachShader(p, v);
+        glDeleteShader(v);
+    }
+    const char *fparts[] = {header, model, extra, fs};
+    GLuint f = compile(vs_name ? GL_FRAGMENT_SHADER : GL_COMPUTE_SHADER, fparts, 4, main_name, err);
+    if (!f) { glDeleteProgram(p); return 0; }
     glAttachShader(p, f);
-    glLinkProgram(p);
-    glDeleteShader(v);
     glDeleteShader(f);
+    glLinkProgram(p);
     GLint ok;
     glGetProgramiv(p, GL_LINK_STATUS, &ok);
     if (!ok) {
         char log[2048];
         glGetProgramInfoLog(p, sizeof log, NULL, log);
-        tyn__set_error(err, "program %s + %s: %s", vs_name, fs_name, log);
+        tyn__set_error(err, "program %s + %s: %s", vs_name ? vs_name : "-", main_name, log);
         glDeleteProgram(p);
         return 0;
     }
@@ -245,6 +215,7 @@ static bool build_tables(tyn_renderer *r, const tyn_phase *phase, tyn_error *err
 
 tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *desc, tyn_error *err)
 {
+    if (!tyn__baseline_check(&desc->baseline, err)) return NULL;
     tyn_renderer *r = tyn__xcalloc(1, sizeof *r);
     r->scene = s;
     r->desc = *desc;
@@ -259,10 +230,10 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *d
         tyn_renderer_destroy(r);
         return NULL;
     }
-    r->prog_surface = program("surface.vert", "gbuffer.frag", err);
-    r->prog_shadow = r->prog_surface ? program("shadow.vert", "shadow.frag", err) : 0;
-    r->prog_light = r->prog_shadow ? program("fullscreen.vert", "light.frag", err) : 0;
-    r->prog_present = r->prog_light ? program("fullscreen.vert", "present.frag", err) : 0;
+    r->prog_surface = tyn__gl_program("surface.vert", "gbuffer.frag", NULL, err);
+    r->prog_shadow = r->prog_surface ? tyn__gl_program("shadow.vert", "shadow.frag", NULL, err) : 0;
+    r->prog_light = r->prog_shadow ? tyn__gl_program("fullscreen.vert", "light.frag", NULL, err) : 0;
+    r->prog_present = r->prog_light ? tyn__gl_program("fullscreen.vert", "present.frag", NULL, err) : 0;
     if (!r->prog_present) { tyn_renderer_destroy(r); return NULL; }
     /* the float target: radiance, distance to the visible surface, depth */
     glCreateFramebuffers(1, &r->fbo);
@@ -469,14 +440,14 @@ bool tyn_renderer_set_phase(tyn_renderer *r, const tyn_phase_desc *desc, tyn_err
     return ok;
 }
 
-static void camera_frame(const tyn_camera *c, float f[3], float rt[3], float up[3])
+void tyn__gl_camera_frame(const tyn_camera *c, float f[3], float rt[3], float up[3])
 {
     double F[3], R[3], U[3];
     tyn_camera_basis(c, F, R, U);
     for (int i = 0; i < 3; i++) { f[i] = (float)F[i]; rt[i] = (float)R[i]; up[i] = (float)U[i]; }
 }
 
-static void set_common(GLuint p, const tyn_renderer *r, const tyn_medium *m, bool medium)
+void tyn__gl_set_common(GLuint p, const tyn_renderer *r, const tyn_medium *m, bool medium)
 {
     glUniform1i(glGetUniformLocation(p, "uGamma"), 0);
     glUniform1i(glGetUniformLocation(p, "uPhase"), 1);
@@ -551,6 +522,46 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err);
 
 bool tyn_renderer_draw(tyn_renderer *r, tyn_error *err) { return draw_passes(r, false, err); }
 
+void tyn__gl_view_proj(const float eye[3], const float f[3], const float rt[3], const float up[3], float th,
+                       float aspect, float n, float fa, float vp[16])
+{
+    float view[16] = {rt[0], up[0], -f[0], 0, rt[1], up[1], -f[1], 0, rt[2], up[2], -f[2], 0,
+                      -(rt[0] * eye[0] + rt[1] * eye[1] + rt[2] * eye[2]),
+                      -(up[0] * eye[0] + up[1] * eye[1] + up[2] * eye[2]),
+                      f[0] * eye[0] + f[1] * eye[1] + f[2] * eye[2], 1};
+    float proj[16] = {1 / (th * aspect), 0, 0, 0, 0, 1 / th, 0, 0, 0, 0, -(fa + n) / (fa - n), -1, 0, 0, -2 * fa * n / (fa - n), 0};
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++) {
+            float sum = 0;
+            for (int k = 0; k < 4; k++) sum += proj[k * 4 + j] * view[i * 4 + k];
+            vp[i * 4 + j] = sum;
+        }
+}
+
+void tyn__gl_draw_objects(tyn_renderer *r, GLuint p, bool casters_only)
+{
+    const tyn_scene *s = r->scene;
+    for (int i = 0; i < s->num_objects; i++) {
+        if (casters_only && !s->objects[i].casts_shadows) continue;
+        float M[16], N[9];
+        tyn_transform_matrix(&r->transforms[i], M);
+        /* normal matrix: cofactors of the upper 3x3 (column-major) */
+        const float a = M[0], b = M[4], cc = M[8], d = M[1], e = M[5], ff = M[9], g = M[2], h = M[6], k = M[10];
+        float cof[9] = {e * k - ff * h, cc * h - b * k, b * ff - cc * e, ff * g - d * k, a * k - cc * g, cc * d - a * ff,
+                        d * h - e * g, b * g - a * h, a * e - b * d};
+        float det = a * cof[0] + b * cof[3] + cc * cof[6];
+        for (int q = 0; q < 9; q++) N[q] = det < 0 ? -cof[q] : cof[q];
+        const tyn_material *mt = &s->materials[s->objects[i].material];
+        glUniformMatrix4fv(glGetUniformLocation(p, "uModel"), 1, GL_FALSE, M);
+        glUniformMatrix3fv(glGetUniformLocation(p, "uNormalMat"), 1, GL_FALSE, N);
+        glUniform3fv(glGetUniformLocation(p, "uDiffuse"), 1, mt->diffuse);
+        glUniform3fv(glGetUniformLocation(p, "uSpecular"), 1, mt->specular);
+        glUniform1f(glGetUniformLocation(p, "uShininess"), mt->shininess);
+        glBindVertexArray(r->meshes[i].vao);
+        glDrawArrays(GL_TRIANGLES, 0, r->meshes[i].count);
+    }
+}
+
 /* --shadows sorted, the paper's step 4: every shadow-volume triangle ranked by the
  * distance of its centroid from the eye, back to front (a vertex at infinity stands at
  * the far plane's distance from the light); the light pass then takes each pixel's
@@ -583,89 +594,19 @@ static void rank_triangles(tyn_renderer *r, size_t nv, const float light[3])
     glNamedBufferSubData(r->ssbo_ranks, 0, (GLsizeiptr)(sizeof(float) * (nt ? nt : 1)), r->ranks);
 }
 
-static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
+/* per light: steps 1 and 4 (shadow volumes from the silhouettes, on the CPU), step 5
+ * (every crossing of every view ray into a per-pixel list, sorted in the light pass:
+ * exact where the paper's global sort is not), then the light's terms, added; returns
+ * the CPU seconds of steps 1 and 4 */
+static double volume_passes(tyn_renderer *r, const float vp[16], bool medium, const tyn_medium *m, bool medium_only)
 {
     const tyn_scene *s = r->scene;
-    double t_start = tyn__now_seconds(), t_cpu = 0;
-    tyn_medium m = r->medium;
-    bool medium = r->has_medium && r->desc.mode != TYN_MODE_CLASSIC;
-    if (medium && !tyn_medium_validate(&m, err)) return false;
-    gl_saved saved;
-    gl_save(&saved);
-    glDisable(GL_STENCIL_TEST);
-    glDisable(GL_SCISSOR_TEST);
-    r->nq = 0;
-    stamp(r, STAMP_START);
-    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo);
-    static const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
-    glDrawBuffers(2, bufs);
-    glViewport(0, 0, r->width, r->height);
-    /* pixels that see no surface: the ambient fog of a ray to infinity, L_a */
-    const float sky[4] = {medium ? (float)m.ambient[0] : 0.0f, medium ? (float)m.ambient[1] : 0.0f,
-                          medium ? (float)m.ambient[2] : 0.0f, 0.0f};
-    static const float far_away[4] = {INFINITY, 0, 0, 0};
-    glClearBufferfv(GL_COLOR, 0, sky);
-    glClearBufferfv(GL_COLOR, 1, far_away);
-    glClearBufferfi(GL_DEPTH_STENCIL, 0, 1.0f, 0);
-    glBindTextureUnit(0, r->tex_gamma);
-    glBindTextureUnit(1, r->tex_phase);
-    glBindTextureUnit(2, r->tex_surface);
-
-    /* step 2: the surfaces */
     const tyn_camera *c = &r->camera;
     float f[3], rt[3], up[3];
-    camera_frame(c, f, rt, up);
+    tyn__gl_camera_frame(c, f, rt, up);
     float aspect = (float)r->width / r->height, th = tanf(0.5f * c->fov_y * TYN__PI_F / 180.0f);
-    float n = c->near_plane, fa = c->far_plane;
-    float view[16] = {rt[0], up[0], -f[0], 0, rt[1], up[1], -f[1], 0, rt[2], up[2], -f[2], 0,
-                      -(rt[0] * c->position[0] + rt[1] * c->position[1] + rt[2] * c->position[2]),
-                      -(up[0] * c->position[0] + up[1] * c->position[1] + up[2] * c->position[2]),
-                      f[0] * c->position[0] + f[1] * c->position[1] + f[2] * c->position[2], 1};
-    float proj[16] = {1 / (th * aspect), 0, 0, 0, 0, 1 / th, 0, 0, 0, 0, -(fa + n) / (fa - n), -1, 0, 0, -2 * fa * n / (fa - n), 0};
-    float vp[16];
-    for (int i = 0; i < 4; i++)
-        for (int j = 0; j < 4; j++) {
-            float sum = 0;
-            for (int k = 0; k < 4; k++) sum += proj[k * 4 + j] * view[i * 4 + k];
-            vp[i * 4 + j] = sum;
-        }
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
-    glDisable(GL_BLEND);
-    glDisable(GL_CULL_FACE);
-    static const GLenum gbuf[5] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
-                                   GL_COLOR_ATTACHMENT3, GL_COLOR_ATTACHMENT4};
-    glDrawBuffers(5, gbuf);
-    static const float zero4[4] = {0, 0, 0, 0};
-    for (int i = 2; i < 5; i++) glClearBufferfv(GL_COLOR, i, zero4);
-    glUseProgram(r->prog_surface);
-    set_common(r->prog_surface, r, &m, medium);
-    glUniformMatrix4fv(glGetUniformLocation(r->prog_surface, "uViewProj"), 1, GL_FALSE, vp);
-    glUniform3fv(glGetUniformLocation(r->prog_surface, "uEye"), 1, c->position);
-    glUniform1i(glGetUniformLocation(r->prog_surface, "uSurfaceTerms"), !medium_only);
-    for (int i = 0; i < s->num_objects; i++) {
-        float M[16], N[9];
-        tyn_transform_matrix(&r->transforms[i], M);
-        /* normal matrix: cofactors of the upper 3x3 (column-major) */
-        const float a = M[0], b = M[4], cc = M[8], d = M[1], e = M[5], ff = M[9], g = M[2], h = M[6], k = M[10];
-        float cof[9] = {e * k - ff * h, cc * h - b * k, b * ff - cc * e, ff * g - d * k, a * k - cc * g, cc * d - a * ff,
-                        d * h - e * g, b * g - a * h, a * e - b * d};
-        float det = a * cof[0] + b * cof[3] + cc * cof[6];
-        for (int q = 0; q < 9; q++) N[q] = det < 0 ? -cof[q] : cof[q];
-        const tyn_material *mt = &s->materials[s->objects[i].material];
-        glUniformMatrix4fv(glGetUniformLocation(r->prog_surface, "uModel"), 1, GL_FALSE, M);
-        glUniformMatrix3fv(glGetUniformLocation(r->prog_surface, "uNormalMat"), 1, GL_FALSE, N);
-        glUniform3fv(glGetUniformLocation(r->prog_surface, "uDiffuse"), 1, mt->diffuse);
-        glUniform3fv(glGetUniformLocation(r->prog_surface, "uSpecular"), 1, mt->specular);
-        glUniform1f(glGetUniformLocation(r->prog_surface, "uShininess"), mt->shininess);
-        glBindVertexArray(r->meshes[i].vao);
-        glDrawArrays(GL_TRIANGLES, 0, r->meshes[i].count);
-    }
-    stamp(r, STAMP_SURFACE);
-
-    /* per light: steps 1 and 4 (shadow volumes from the silhouettes, on the CPU), step 5
-     * (every crossing of every view ray into a per-pixel list, sorted in the light pass:
-     * exact where the paper's global sort is not), then the light's terms, added */
+    static const GLenum gbuf[1] = {GL_COLOR_ATTACHMENT0};
+    double t_cpu = 0;
     glDisable(GL_DEPTH_TEST);
     glDepthMask(GL_FALSE);
     bool casters_moved = false;
@@ -702,7 +643,7 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
             r->timing.volumes_rebuilt++;
             t_cpu += tyn__now_seconds() - t0;
         }
-        stamp(r, STAMP_GAP);
+        tyn__gl_stamp(r, STAMP_GAP);
         for (int attempt = 0; attempt < 4; attempt++) {
             static const GLuint zero = 0;
             glClearTexImage(r->tex_heads, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
@@ -736,12 +677,12 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
             r->capacity = used + used / 2;
             glNamedBufferData(r->ssbo_nodes, 16 + 16 * (GLsizeiptr)r->capacity, NULL, GL_DYNAMIC_DRAW);
         }
-        stamp(r, STAMP_SHADOW);
+        tyn__gl_stamp(r, STAMP_SHADOW);
         glDrawBuffers(1, gbuf);
         glEnable(GL_BLEND);
         glBlendFunc(GL_ONE, GL_ONE);
         glUseProgram(r->prog_light);
-        set_common(r->prog_light, r, &m, medium);
+        tyn__gl_set_common(r->prog_light, r, m, medium);
         glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
         glBindTextureUnit(3, r->tex_dist);
         glBindTextureUnit(4, r->tex_normal);
@@ -771,13 +712,73 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
         glBindVertexArray(r->vao_empty);
         glDrawArrays(GL_TRIANGLES, 0, 3);
         glDisable(GL_BLEND);
-        stamp(r, STAMP_LIGHT);
+        tyn__gl_stamp(r, STAMP_LIGHT);
     }
+    return t_cpu;
+}
+
+static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
+{
+    double t_start = tyn__now_seconds(), t_cpu = 0;
+    tyn_medium m = r->medium;
+    bool medium = r->has_medium && r->desc.mode != TYN_MODE_CLASSIC;
+    if (medium && !tyn_medium_validate(&m, err)) return false;
+    gl_saved saved;
+    gl_save(&saved);
+    glDisable(GL_STENCIL_TEST);
+    glDisable(GL_SCISSOR_TEST);
+    r->nq = 0;
+    tyn__gl_stamp(r, STAMP_START);
+    glBindFramebuffer(GL_FRAMEBUFFER, r->fbo);
+    static const GLenum bufs[2] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1};
+    glDrawBuffers(2, bufs);
+    glViewport(0, 0, r->width, r->height);
+    /* pixels that see no surface: the ambient fog of a ray to infinity, L_a */
+    const float sky[4] = {medium ? (float)m.ambient[0] : 0.0f, medium ? (float)m.ambient[1] : 0.0f,
+                          medium ? (float)m.ambient[2] : 0.0f, 0.0f};
+    static const float far_away[4] = {INFINITY, 0, 0, 0};
+    glClearBufferfv(GL_COLOR, 0, sky);
+    glClearBufferfv(GL_COLOR, 1, far_away);
+    glClearBufferfi(GL_DEPTH_STENCIL, 0, 1.0f, 0);
+    glBindTextureUnit(0, r->tex_gamma);
+    glBindTextureUnit(1, r->tex_phase);
+    glBindTextureUnit(2, r->tex_surface);
+
+    /* step 2: the surfaces */
+    const tyn_camera *c = &r->camera;
+    float f[3], rt[3], up[3];
+    tyn__gl_camera_frame(c, f, rt, up);
+    float aspect = (float)r->width / r->height, th = tanf(0.5f * c->fov_y * TYN__PI_F / 180.0f);
+    float vp[16];
+    tyn__gl_view_proj(c->position, f, rt, up, th, aspect, c->near_plane, c->far_plane, vp);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glDisable(GL_BLEND);
+    glDisable(GL_CULL_FACE);
+    static const GLenum gbuf[5] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
+                                   GL_COLOR_ATTACHMENT3, GL_COLOR_ATTACHMENT4};
+    glDrawBuffers(5, gbuf);
+    static const float zero4[4] = {0, 0, 0, 0};
+    for (int i = 2; i < 5; i++) glClearBufferfv(GL_COLOR, i, zero4);
+    glUseProgram(r->prog_surface);
+    tyn__gl_set_common(r->prog_surface, r, &m, medium);
+    glUniformMatrix4fv(glGetUniformLocation(r->prog_surface, "uViewProj"), 1, GL_FALSE, vp);
+    glUniform3fv(glGetUniformLocation(r->prog_surface, "uEye"), 1, c->position);
+    glUniform1i(glGetUniformLocation(r->prog_surface, "uSurfaceTerms"), !medium_only);
+    tyn__gl_draw_objects(r, r->prog_surface, false);
+    tyn__gl_stamp(r, STAMP_SURFACE);
+
+    bool ok = true;
+    if (r->desc.mode == TYN_MODE_RAYMARCH || r->desc.mode == TYN_MODE_FROXEL)
+        ok = tyn__baseline_draw(r, medium, medium_only, err);
+    else
+        t_cpu = volume_passes(r, vp, medium, &m, medium_only);
     gl_restore(&saved);
     glFinish();
     r->timing.frame_ms = 1e3 * (tyn__now_seconds() - t_start);
     read_stamps(r);
     r->timing.cpu_volumes_ms = 1e3 * t_cpu;
+    if (!ok) return false;
     if (r->gl_errors) {
         tyn__set_error(err, "render: %ld GL errors (see the messages above)", r->gl_errors);
         return false;
@@ -872,6 +873,7 @@ void tyn_renderer_destroy(tyn_renderer *r)
             glDeleteVertexArrays(1, &r->meshes[i].vao);
         }
     free(r->meshes);
+    tyn__baseline_release(r);
     glDeleteTextures(1, &r->tex_gamma);
     glDeleteTextures(1, &r->tex_phase);
     glDeleteTextures(1, &r->tex_surface);

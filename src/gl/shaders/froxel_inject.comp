@@ -1,0 +1,16 @@
+// Baseline, froxels (Wronski 2014, Hillaire 2015), pass 1: each froxel's centre gets
+// sigma_s times the in-scattered radiance of every light, with its shadow map.
+layout(local_size_x = 4, local_size_y = 4, local_size_z = 4) in;
+layout(binding = 1, rgba32f) uniform writeonly image3D uInject;
+uniform ivec3 uGrid;
+uniform vec3 uExt, uScat;
+
+void main()
+{
+    ivec3 id = ivec3(gl_GlobalInvocationID);
+    if (any(greaterThanEqual(id, uGrid))) return;
+    vec3 dir = froxel_dir(vec2(id.xy) + 0.5, vec2(uGrid.xy));
+    vec3 x = uCamPos + slice_depth((float(id.z) + 0.5) / float(uGrid.z)) * dir;
+    vec3 s = in_box(x) ? uScat * inscatter(x, normalize(dir), uExt) : vec3(0.0);
+    imageStore(uInject, id, vec4(s, 0.0));
+}

@@ -1,0 +1,26 @@
+// Baseline, froxels, pass 2: front to back along each column, every slice's scattering
+// integrated against its own transmittance, S (1 - e^{-k len}) / k, added to what the
+// slices before it scattered times their transmittance; stored at the slice's far end.
+layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
+layout(binding = 1, rgba32f) uniform readonly image3D uInject;
+layout(binding = 2, rgba32f) uniform writeonly image3D uFxL;
+layout(binding = 3, rgba32f) uniform writeonly image3D uFxT;
+uniform ivec3 uGrid;
+uniform vec3 uExt;
+
+void main()
+{
+    ivec2 id = ivec2(gl_GlobalInvocationID.xy);
+    if (any(greaterThanEqual(id, uGrid.xy))) return;
+    float dl = length(froxel_dir(vec2(id) + 0.5, vec2(uGrid.xy)));
+    vec3 L = vec3(0.0), T = vec3(1.0);
+    float z0 = 0.0;
+    for (int k = 0; k < uGrid.z; k++) {
+        float z1 = slice_depth(float(k + 1) / float(uGrid.z)), len = (z1 - z0) * dl;
+        L += T * imageLoad(uInject, ivec3(id, k)).rgb * step_weight(uExt, len);
+        T *= exp(-uExt * len);
+        imageStore(uFxL, ivec3(id, k), vec4(L, 0.0));
+        imageStore(uFxT, ivec3(id, k), vec4(T, 0.0));
+        z0 = z1;
+    }
+}

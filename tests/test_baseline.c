@@ -1,0 +1,161 @@
+/* Claims about the baselines (docs/bench.md), so that the bench compares against correct
+ * implementations of them: shadow-mapped ray marching converges to the reference renderer
+ * as its steps grow (512 steps within 0.5% relative L1 where two shadow volumes overlap,
+ * and at least 3 x closer than 16 steps); froxels converge as the grid is refined; with
+ * no medium, the baselines' shadow-mapped surfaces equal the paper's classic mode up to
+ * shadow-map edges; bad parameters are refused with the field named. Images of a failing
+ * comparison go to TYN_TEST_OUT. */
+#include "testutil.h"
+
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tyndall/gl.h"
+#include "tyndall/ref.h"
+
+#define SRC TYN_TEST_SOURCE_DIR
+enum { W = 96, H = 72 };
+
+static tyn_gl_headless *gl;
+static tyn_scene scene;
+static tyn_image reference;     /* ref-overlap without ISS */
+
+static int setup(void **state)
+{
+    (void)state;
+    tyn_error err;
+    gl = tyn_gl_headless_create(&err);
+    if (!gl) { fprintf(stderr, "test_baseline: %s\n", err.msg); return -1; }
+    if (!tyn_scene_load(SRC "/tests/scenes/ref-overlap.json", &scene, &err)) { fprintf(stderr, "%s\n", err.msg); return -1; }
+    tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .width = W, .height = H};
+    if (!tyn_ref_render(&scene, &d, &reference, NULL, &err)) { fprintf(stderr, "%s\n", err.msg); return -1; }
+    return 0;
+}
+
+static int teardown(void **state)
+{
+    (void)state;
+    tyn_image_release(&reference);
+    tyn_scene_release(&scene);
+    tyn_gl_headless_destroy(gl);
+    return 0;
+}
+
+static void render(const tyn_scene *s, tyn_render_mode mode, const tyn_baseline_desc *b, tyn_image *out)
+{
+    tyn_error err;
+    tyn_renderer_desc rd = {.mode = mode, .no_iss = true, .width = W, .height = H, .baseline = *b};
+    tyn_renderer *r = tyn_renderer_create(s, &rd, &err);
+    if (!r) fail_msg("%s", err.msg);
+    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, out, &err)) fail_msg("%s", err.msg);
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    tyn_renderer_destroy(r);
+}
+
+static void save(const char *name, const tyn_image *a, const tyn_image *b)
+{
+    const char *dir = getenv("TYN_TEST_OUT");
+    char path[1024];
+    tyn_image e;
+    snprintf(path, sizeof path, "%s/baseline-%s.pfm", dir ? dir : ".", name);
+    tyn_image_write(a, path, 1.0f, NULL);
+    snprintf(path, sizeof path, "%s/baseline-%s-ref.pfm", dir ? dir : ".", name);
+    tyn_image_write(b, path, 1.0f, NULL);
+    if (tyn_image_error_map(a, b, 0.05f, &e, NULL)) {
+        snprintf(path, sizeof path, "%s/baseline-%s-error.png", dir ? dir : ".", name);
+        tyn_image_write(&e, path, 1.0f, NULL);
+        tyn_image_release(&e);
+    }
+}
+
+static double error_of(const char *name, const tyn_image *a, const tyn_image *b, double limit)
+{
+    tyn_image_metrics m;
+    tyn_error err;
+    if (!tyn_image_compare(a, b, &m, &err)) fail_msg("%s", err.msg);
+    print_message("%-28s rel L1 %.3e  p99 %.3e  over 5%% %.4f\n", name, m.rel_l1, m.p99_rel, m.frac_over_5);
+    assert_int_equal(m.nan_or_inf, 0);
+    if (m.rel_l1 > limit) {
+        save(name, a, b);
+        fail_msg("%s: relative L1 %.3e over %.3e (images in TYN_TEST_OUT)", name, m.rel_l1, limit);
+    }
+    return m.rel_l1;
+}
+
+static void raymarching_converges_to_the_reference(void **state)
+{
+    (void)state;
+    tyn_image few, many;
+    render(&scene, TYN_MODE_RAYMARCH, &(tyn_baseline_desc){.march_steps = 16, .shadow_map_size = 2048}, &few);
+    render(&scene, TYN_MODE_RAYMARCH, &(tyn_baseline_desc){.march_steps = 512, .shadow_map_size = 2048}, &many);
+    double e16 = error_of("raymarch-16", &few, &reference, 1.0);
+    double e512 = error_of("raymarch-512", &many, &reference, 0.005);
+    assert_true(e512 * 3 < e16);
+    tyn_image_release(&few);
+    tyn_image_release(&many);
+}
+
+static void froxels_converge_with_the_grid(void **state)
+{
+    (void)state;
+    tyn_image coarse, fine;
+    render(&scene, TYN_MODE_FROXEL, &(tyn_baseline_desc){.froxels = {12, 9, 8}, .shadow_map_size = 2048}, &coarse);
+    render(&scene, TYN_MODE_FROXEL, &(tyn_baseline_desc){.froxels = {96, 72, 128}, .shadow_map_size = 2048}, &fine);
+    double ec = error_of("froxel-12x9x8", &coarse, &reference, 1.0);
+    double ef = error_of("froxel-96x72x128", &fine, &reference, 0.01);
+    assert_true(ef * 2 < ec);
+    tyn_image_release(&coarse);
+    tyn_image_release(&fine);
+}
+
+/* no medium: both baselines are the shadow-mapped Phong surfaces, which must equal the
+ * paper's classic mode (exact shadow volumes) except along shadow edges */
+static void without_medium_the_baselines_are_classic_surfaces(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_load(SRC "/tests/scenes/ref-overlap.json", &s, &err)) fail_msg("%s", err.msg);
+    s.has_medium = false;
+    tyn_image classic, march, frox;
+    render(&s, TYN_MODE_CLASSIC, &(tyn_baseline_desc){0}, &classic);
+    render(&s, TYN_MODE_RAYMARCH, &(tyn_baseline_desc){0}, &march);
+    render(&s, TYN_MODE_FROXEL, &(tyn_baseline_desc){0}, &frox);
+    error_of("raymarch, clear air", &march, &classic, 0.005);
+    error_of("froxel, clear air", &frox, &classic, 0.005);
+    tyn_image_release(&classic);
+    tyn_image_release(&march);
+    tyn_image_release(&frox);
+    tyn_scene_release(&s);
+}
+
+static void bad_parameters_are_refused(void **state)
+{
+    (void)state;
+    tyn_error err;
+    tyn_renderer_desc rd = {.mode = TYN_MODE_RAYMARCH, .width = 8, .height = 8, .baseline = {.march_steps = -1}};
+    assert_null(tyn_renderer_create(&scene, &rd, &err));
+    assert_non_null(strstr(err.msg, "march_steps"));
+    rd.baseline.march_steps = 0;
+    tyn_renderer *r = tyn_renderer_create(&scene, &rd, &err);
+    assert_non_null(r);
+    assert_false(tyn_renderer_set_baseline(r, &(tyn_baseline_desc){.froxels = {0, 2000, 0}}, &err));
+    assert_non_null(strstr(err.msg, "height"));
+    assert_false(tyn_renderer_set_baseline(r, &(tyn_baseline_desc){.shadow_map_size = 8}, &err));
+    assert_non_null(strstr(err.msg, "shadow_map_size"));
+    assert_true(tyn_renderer_set_baseline(r, &(tyn_baseline_desc){.march_steps = 8, .froxels = {8, 8, 8}}, &err));
+    assert_true(tyn_renderer_render(r, 0.0f, &err));
+    tyn_renderer_destroy(r);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(raymarching_converges_to_the_reference),
+        cmocka_unit_test(froxels_converge_with_the_grid),
+        cmocka_unit_test(without_medium_the_baselines_are_classic_surfaces),
+        cmocka_unit_test(bad_parameters_are_refused),
+    };
+    return cmocka_run_group_tests(tests, setup, teardown);
+}
