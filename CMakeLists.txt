@@ -97,10 +97,11 @@ add_executable(tyndall_cli
   apps/tyndall/cmd_reference.c
   apps/tyndall/cmd_render.c
   apps/tyndall/cmd_view.c
+  apps/tyndall/cmd_bench.c
 )
 set_target_properties(tyndall_cli PROPERTIES OUTPUT_NAME tyndall)
 pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
-target_link_libraries(tyndall_cli PRIVATE tyndall PkgConfig::GLFW)
+target_link_libraries(tyndall_cli PRIVATE tyndall PkgConfig::GLFW PkgConfig::STB)
 
 # --- install: the library, its headers, a pkg-config file, the command ---------------------
 include(GNUInstallDirs)

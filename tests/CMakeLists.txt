@@ -46,3 +46,7 @@ set_tests_properties(install PROPERTIES LABELS cli)
 add_test(NAME view COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_view.sh $<TARGET_FILE:tyndall_cli> ${CMAKE_SOURCE_DIR}
          ${CMAKE_BINARY_DIR}/test-out/view)
 set_tests_properties(view PROPERTIES LABELS cli)
+
+# `tyndall bench --quick`: completes, sane numbers, outputs written, cache reused.
+add_test(NAME bench COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_bench.sh $<TARGET_FILE:tyndall_cli> ${CMAKE_BINARY_DIR}/test-out/bench)
+set_tests_properties(bench PROPERTIES LABELS cli)

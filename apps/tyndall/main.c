@@ -17,6 +17,7 @@ typedef struct command {
 } command;
 
 static const command commands[] = {
+    {"bench", tyn_cmd_bench, "time the paper's method (Table I) and the engines' baselines, with their error"},
     {"compare", tyn_cmd_compare, "error metrics of a float image against a reference, and an error map"},
     {"info", tyn_cmd_info, "summarise a scene: objects, triangles, open edges, lights, medium, camera, bounds"},
     {"reference", tyn_cmd_reference, "render a scene with the CPU reference renderer (exact, slow): the ground truth"},

@@ -1,0 +1,55 @@
+#!/bin/sh
+# Claim: `tyndall bench --quick` (the CI smoke test) completes and its numbers are sane:
+# one result per scene and method, every time finite and positive with min <= median <=
+# max, every error finite; the paper's method without ISS within 1% relative L1 of the
+# no-ISS reference; classic (no medium) far from it; ray marching closer with 128 steps
+# than with 16; the markdown, the crops and the plots are written; a second run reuses
+# the cached reference; bad options exit 2 naming what was wrong. Never a speed.
+# usage: test_bench.sh TYNDALL OUT_DIR
+set -u
+bin=$1 out=$2
+fails=0
+fail() { echo "FAIL: $*"; fails=$((fails + 1)); }
+rm -rf "$out" && mkdir -p "$out"
+command -v jq > /dev/null || { echo "FAIL: jq is not installed (deps/debian-packages.txt)"; exit 1; }
+"$bin" bench --quick --out "$out/run" --cache "$out/cache" > "$out/quick.txt" 2> "$out/quick.err"
+rc=$?; [ "$rc" -eq 0 ] || { cat "$out/quick.err"; fail "bench --quick: exit $rc"; }
+j="$out/run/bench.json"
+[ -s "$j" ] || { echo "FAIL: no $j"; exit 1; }
+check() { # a jq expression that must be true
+    jq -e "$1" "$j" > /dev/null || fail "$2"
+}
+check '.results | length == 27' "expected 3 scenes x 9 methods"
+check '[.results[] | .frame_ms_median > 0 and .frame_ms_min > 0 and .frame_ms_min <= .frame_ms_median
+        and .frame_ms_median <= .frame_ms_max and .frames >= 1] | all' "a frame time is missing, not positive or out of order"
+check '[.results[] | (.rel_l1 | type) == "number" and .rel_l1 >= 0 and (.p99_rel_error | type) == "number"
+        and .non_finite == 0] | all' "an error is missing or not finite, or an image has NaN/Inf"
+check '[.results[] | (.device | length) > 0 and .width == 160 and .height == 90] | all' "device or size missing"
+check '[.results[] | select(.method == "full-no-iss") | .rel_l1 < 0.01] | all' "full-no-iss over 1% of the reference"
+check '[.results[] | select(.method == "classic") | .rel_l1 > 0.5] | all' "classic (no medium) looks like the fog"
+check '[.results[] | select(.method | startswith("raymarch") or startswith("froxel")) | .rel_l1 < 0.3] | all' \
+      "a baseline is over 30% off the reference"
+for s in paper-1 paper-2 paper-3; do
+    jq -e --arg s "$s" '[.results[] | select(.scene == $s)] as $r
+        | ($r[] | select(.method == "raymarch-128") | .rel_l1) < ($r[] | select(.method == "raymarch-16") | .rel_l1)' \
+        "$j" > /dev/null || fail "$s: 128 ray-marching steps no closer than 16"
+    [ -s "$out/run/crops-$s-160x90.png" ] || fail "no crops for $s"
+    [ -s "$out/run/plot-$s.png" ] || fail "no plot for $s"
+done
+grep -q '| paper-2 | 160x90 |' "$out/run/bench.md" || fail "bench.md has no Table I row"
+"$bin" bench --quick --scenes paper-1 --methods classic --out "$out/again" --cache "$out/cache" --no-plot \
+    > /dev/null 2> "$out/again.err" || fail "second run"
+grep -q "reference paper-1 160x90 (no-iss): $out/cache/" "$out/again.err" || fail "the cached reference was not reused"
+expect2() { # args: what-to-find, bench arguments...
+    what=$1; shift
+    "$bin" bench "$@" --out "$out/bad" > /dev/null 2> "$out/bad.err"
+    rc=$?; [ "$rc" -eq 2 ] || fail "bench $*: exit $rc, expected 2"
+    grep -q -- "$what" "$out/bad.err" || fail "bench $*: the message does not name '$what'"
+}
+expect2 "--sizes" --sizes 0x5
+expect2 "nope" --methods full,nope
+expect2 "nosuch.json" --scenes "$out/nosuch.json"
+expect2 "--reference" --reference exact
+expect2 "--frames" --frames 0
+[ "$fails" -eq 0 ] && echo "bench: all checks passed"
+exit "$fails"
