@@ -8,7 +8,7 @@
  * bottom, W/(m^2 sr)), drawn into the caller's framebuffer (tyn_renderer_present), or
  * used to add only the medium to an image the caller drew itself (tyn_renderer_composite).
  * Every call that draws puts back the GL state it changes (framebuffers, viewport,
- * program, vertex array, blend, depth and the enables it touches); texture units 0-6,
+ * program, vertex array, blend, depth and the enables it touches); texture units 0-9,
  * image units 0-3 and storage-buffer bindings 1-3 are left as tyndall used them. */
 #ifndef TYNDALL_GL_H
 #define TYNDALL_GL_H
