@@ -16,10 +16,17 @@ static const char controls[] =
     "  Tab               select the next light; arrows move it in x and z,\n"
     "                    PageUp / PageDown in y (moving a light pauses the animation)\n"
     "  1 2 3             classic | scatter | full;  I: indirect single scattering on/off\n"
+    "  4 5               the baselines: ray marching (64 steps) | froxels (160x90x64)\n"
     "  + -               extinction x1.25 / x0.8;  [ ]: albedo -0.05 / +0.05\n"
     "  , .               phase asymmetry g -0.05 / +0.05 (Henyey-Greenstein; the tables are rebuilt)\n"
     "  Space             play / pause the scene's animation;  P: screenshot (tyndall-view-NNNN.png)\n"
     "  F1 or H           print these controls;  T: print the frame's timing;  Esc: quit\n";
+
+static const char *mode_name(tyn_render_mode m)
+{
+    static const char *names[] = {"full", "classic", "scatter", "raymarch-64", "froxel-160x90x64"};
+    return m >= 0 && m <= TYN_MODE_FROXEL ? names[m] : "?";
+}
 
 static void help(FILE *f)
 {
@@ -133,7 +140,7 @@ static void set_phase(viewer *v, double g)
 static void print_state(const viewer *v)
 {
     printf("state: mode %s iss %s extinction %.6g %.6g %.6g albedo %.6g %.6g %.6g g %.4g time %.3f lights %d\n",
-           v->mode == TYN_MODE_CLASSIC ? "classic" : v->mode == TYN_MODE_SCATTER ? "scatter" : "full",
+           mode_name(v->mode),
            v->no_iss ? "off" : "on", v->medium.extinction[0], v->medium.extinction[1], v->medium.extinction[2],
            v->medium.albedo[0], v->medium.albedo[1], v->medium.albedo[2], v->g, v->time, tyn_renderer_num_lights(v->r));
     fflush(stdout);
@@ -157,6 +164,8 @@ static void key(viewer *v, int k)
     case GLFW_KEY_1: v->mode = TYN_MODE_CLASSIC; break;
     case GLFW_KEY_2: v->mode = TYN_MODE_SCATTER; break;
     case GLFW_KEY_3: v->mode = TYN_MODE_FULL; break;
+    case GLFW_KEY_4: v->mode = TYN_MODE_RAYMARCH; break;
+    case GLFW_KEY_5: v->mode = TYN_MODE_FROXEL; break;
     case GLFW_KEY_I: v->no_iss = !v->no_iss; break;
     case GLFW_KEY_EQUAL: case GLFW_KEY_KP_ADD: case GLFW_KEY_MINUS: case GLFW_KEY_KP_SUBTRACT:
     case GLFW_KEY_LEFT_BRACKET: case GLFW_KEY_RIGHT_BRACKET: {
@@ -237,7 +246,7 @@ static void on_scroll(GLFWwindow *w, double dx, double dy)
 static int key_by_name(const char *n)
 {
     static const struct { const char *name; int key; } names[] = {
-        {"1", GLFW_KEY_1}, {"2", GLFW_KEY_2}, {"3", GLFW_KEY_3}, {"i", GLFW_KEY_I}, {"plus", GLFW_KEY_EQUAL},
+        {"1", GLFW_KEY_1}, {"2", GLFW_KEY_2}, {"3", GLFW_KEY_3}, {"4", GLFW_KEY_4}, {"5", GLFW_KEY_5}, {"i", GLFW_KEY_I}, {"plus", GLFW_KEY_EQUAL},
         {"minus", GLFW_KEY_MINUS}, {"bracketleft", GLFW_KEY_LEFT_BRACKET}, {"bracketright", GLFW_KEY_RIGHT_BRACKET},
         {"comma", GLFW_KEY_COMMA}, {"period", GLFW_KEY_PERIOD}, {"tab", GLFW_KEY_TAB}, {"left", GLFW_KEY_LEFT},
         {"right", GLFW_KEY_RIGHT}, {"up", GLFW_KEY_UP}, {"down", GLFW_KEY_DOWN}, {"pageup", GLFW_KEY_PAGE_UP},
@@ -440,7 +449,7 @@ int tyn_cmd_view(int argc, char **argv)
                  "tyndall view: %s | %.1f fps, %.1f ms: CPU volumes %.2f, GPU surfaces %.1f, shadows %.1f, lights %.1f | "
                  "%s, ISS %s | k %.3g albedo %.2f g %.2f | F1: help",
                  v.scene.name, fps, t.frame_ms, t.cpu_volumes_ms, t.gpu_surface_ms, t.gpu_shadow_ms, t.gpu_light_ms,
-                 v.mode == TYN_MODE_CLASSIC ? "classic" : v.mode == TYN_MODE_SCATTER ? "scatter" : "full",
+                 mode_name(v.mode),
                  v.no_iss ? "off" : "on", v.medium.extinction[0], v.medium.albedo[0], v.g);
         glfwSetWindowTitle(v.win, title);
         if (nev > 0 && next_ev >= nev && !v.quit) v.quit = true; /* a script ends the session */

@@ -59,6 +59,8 @@ static void fog_box(const tyn_renderer *r, float lo[3], float hi[3])
             lo[i] = fminf(lo[i], r->lights[li].position[i]);
             hi[i] = fmaxf(hi[i], r->lights[li].position[i]);
         }
+    if (!(lo[0] <= hi[0] && lo[1] <= hi[1] && lo[2] <= hi[2])) /* no geometry and no lights */
+        for (int i = 0; i < 3; i++) { lo[i] = r->camera.position[i]; hi[i] = r->camera.position[i]; }
     float diag = 0;
     for (int i = 0; i < 3; i++) diag += (hi[i] - lo[i]) * (hi[i] - lo[i]);
     float grow = 0.1f * sqrtf(diag) + 1e-3f;
