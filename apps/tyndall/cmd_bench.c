@@ -642,7 +642,7 @@ static bool write_plot(const options *o, const char *scene, const char *label, c
     fprintf(f, "set terminal pngcairo size 960,640 noenhanced\nset output '%s'\nset logscale xy\nset grid\n"
                "set title '%s: frame time against error (reference: %s)'\n"
                "set xlabel 'relative L1 error against the reference'\nset ylabel 'frame time, median (ms)'\n"
-               "set key top left\nplot ",
+               "set format x '%%.0e'\nset key top right box opaque\nplot ",
             png, scene, ref_name(o->reference));
     for (int b = 0; b < blocks; b++)
         fprintf(f, "%s'%s' index %d using 2:3 with points pt 7 ps 1.5 title '%dx%d', '%s' index %d using 2:3:1 with labels "
