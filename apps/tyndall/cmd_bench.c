@@ -522,27 +522,17 @@ static bool write_json(const char *path, const options *o, const char *device, c
         const result *r = &res[i];
         fprintf(f, "    {\"scene\": ");
         json_string(f, r->scene);
-        fprintf(f, ", \"method\": \"%s\", \"width\": %d, \"height\": %d, \"frames\": %d,\n     \"frame_ms_median\": ",
+        fprintf(f, ", \"method\": \"%s\", \"width\": %d, \"height\": %d, \"frames\": %d,\n    ",
                 METHODS[r->method].name, r->width, r->height, r->frames);
-        json_number(f, r->ms_median);
-        fprintf(f, ", \"frame_ms_min\": ");
-        json_number(f, r->ms_min);
-        fprintf(f, ", \"frame_ms_max\": ");
-        json_number(f, r->ms_max);
-        fprintf(f, ",\n     \"gpu_surface_ms\": ");
-        json_number(f, r->gpu_surface);
-        fprintf(f, ", \"gpu_shadow_ms\": ");
-        json_number(f, r->gpu_shadow);
-        fprintf(f, ", \"gpu_light_ms\": ");
-        json_number(f, r->gpu_light);
-        fprintf(f, ", \"cpu_volumes_ms\": ");
-        json_number(f, r->cpu_volumes);
-        fprintf(f, ",\n     \"rel_l1\": ");
-        json_number(f, r->err.rel_l1);
-        fprintf(f, ", \"p99_rel_error\": ");
-        json_number(f, r->err.p99_rel);
-        fprintf(f, ", \"frac_over_5pct\": ");
-        json_number(f, r->err.frac_over_5);
+        const struct { const char *key; double value; } fields[] = {
+            {"frame_ms_median", r->ms_median}, {"frame_ms_min", r->ms_min}, {"frame_ms_max", r->ms_max},
+            {"gpu_surface_ms", r->gpu_surface}, {"gpu_shadow_ms", r->gpu_shadow}, {"gpu_light_ms", r->gpu_light},
+            {"cpu_volumes_ms", r->cpu_volumes}, {"rel_l1", r->err.rel_l1}, {"p99_rel_error", r->err.p99_rel},
+            {"frac_over_5pct", r->err.frac_over_5}};
+        for (size_t k = 0; k < sizeof fields / sizeof fields[0]; k++) {
+            fprintf(f, "%s \"%s\": ", k == 0 ? "" : k % 3 == 0 ? ",\n    " : ",", fields[k].key);
+            json_number(f, fields[k].value);
+        }
         fprintf(f, ", \"non_finite\": %ld, \"reference\": \"%s\", \"device\": ", r->err.nan_or_inf, ref_name(o->reference));
         json_string(f, device);
         fprintf(f, "}%s\n", i + 1 < n ? "," : "");

@@ -145,14 +145,6 @@ static void set_baseline_uniforms(const tyn_renderer *r, GLuint p, const float l
     glUniform1f(glGetUniformLocation(p, "uZFar"), zfar);
 }
 
-static void gbuffer_inputs(GLuint p)
-{
-    glUniform1i(glGetUniformLocation(p, "uDist"), 3);
-    glUniform1i(glGetUniformLocation(p, "uNormal"), 4);
-    glUniform1i(glGetUniformLocation(p, "uDiffuseT"), 5);
-    glUniform1i(glGetUniformLocation(p, "uSpecularT"), 6);
-}
-
 static GLuint texture_3d(const int dims[3])
 {
     GLuint t;
@@ -191,10 +183,6 @@ bool tyn__baseline_draw(tyn_renderer *r, bool medium, bool medium_only, tyn_erro
     shadow_maps(r, shadow_far);
     tyn__gl_stamp(r, STAMP_SHADOW);
     glBindTextureUnit(UNIT_SMAP, r->tex_smap);
-    glBindTextureUnit(3, r->tex_dist);
-    glBindTextureUnit(4, r->tex_normal);
-    glBindTextureUnit(5, r->tex_diffuse);
-    glBindTextureUnit(6, r->tex_specular);
 
     /* the froxel slices reach the fog box's farthest view depth */
     const tyn_camera *c = &r->camera;
@@ -254,7 +242,7 @@ bool tyn__baseline_draw(tyn_renderer *r, bool medium, bool medium_only, tyn_erro
     glUseProgram(p);
     tyn__gl_set_common(p, r, m, medium);
     set_baseline_uniforms(r, p, lo, hi, shadow_far, z0, zfar);
-    gbuffer_inputs(p);
+    tyn__gl_bind_gbuffer(r, p);
     glUniform1i(glGetUniformLocation(p, "uSurfaceTerms"), !medium_only);
     if (froxel) {
         glBindTextureUnit(UNIT_FX_L, r->tex_fx_l);

@@ -538,6 +538,18 @@ void tyn__gl_view_proj(const float eye[3], const float f[3], const float rt[3], 
         }
 }
 
+void tyn__gl_bind_gbuffer(const tyn_renderer *r, GLuint p)
+{
+    glBindTextureUnit(3, r->tex_dist);
+    glBindTextureUnit(4, r->tex_normal);
+    glBindTextureUnit(5, r->tex_diffuse);
+    glBindTextureUnit(6, r->tex_specular);
+    glUniform1i(glGetUniformLocation(p, "uDist"), 3);
+    glUniform1i(glGetUniformLocation(p, "uNormal"), 4);
+    glUniform1i(glGetUniformLocation(p, "uDiffuseT"), 5);
+    glUniform1i(glGetUniformLocation(p, "uSpecularT"), 6);
+}
+
 void tyn__gl_draw_objects(tyn_renderer *r, GLuint p, bool casters_only)
 {
     const tyn_scene *s = r->scene;
@@ -684,15 +696,8 @@ static double volume_passes(tyn_renderer *r, const float vp[16], bool medium, co
         glUseProgram(r->prog_light);
         tyn__gl_set_common(r->prog_light, r, m, medium);
         glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
-        glBindTextureUnit(3, r->tex_dist);
-        glBindTextureUnit(4, r->tex_normal);
-        glBindTextureUnit(5, r->tex_diffuse);
-        glBindTextureUnit(6, r->tex_specular);
         GLuint p = r->prog_light;
-        glUniform1i(glGetUniformLocation(p, "uDist"), 3);
-        glUniform1i(glGetUniformLocation(p, "uNormal"), 4);
-        glUniform1i(glGetUniformLocation(p, "uDiffuseT"), 5);
-        glUniform1i(glGetUniformLocation(p, "uSpecularT"), 6);
+        tyn__gl_bind_gbuffer(r, p);
         glBindImageTexture(0, r->tex_heads, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
         glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, r->ssbo_nodes);
         glUniform3fv(glGetUniformLocation(p, "uCamPos"), 1, c->position);

@@ -64,6 +64,9 @@ void tyn__gl_camera_frame(const tyn_camera *c, float f[3], float rt[3], float up
 /* column-major view-projection of an eye with forward f, right rt, up up (orthonormal) */
 void tyn__gl_view_proj(const float eye[3], const float f[3], const float rt[3], const float up[3], float tan_half,
                        float aspect, float n, float fa, float vp[16]);
+/* the G-buffer (distance, normal, diffuse, specular) on texture units 3-6, as p's
+ * uDist, uNormal, uDiffuseT, uSpecularT */
+void tyn__gl_bind_gbuffer(const tyn_renderer *r, GLuint p);
 /* the scene's objects with their current transforms, through the program p (uModel,
  * uNormalMat, the material uniforms); casters_only: those that cast shadows */
 void tyn__gl_draw_objects(tyn_renderer *r, GLuint p, bool casters_only);
