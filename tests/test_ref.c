@@ -238,6 +238,30 @@ static void occluded_iss_of_a_lone_floor_is_the_unoccluded_one(void **state)
     assert_true(worst < 1e-9);
 }
 
+/* An ISS direction budget below the cubature's first level is refused, naming the field,
+ * not silently raised; 0 (the default) and the minimum are accepted */
+static void too_few_iss_directions_are_refused(void **state)
+{
+    tyn_scene s;
+    load("ref-iss-occluded", &s);
+    tyn_error err;
+    int bad[] = {1, 100, TYN_REF_ISS_DIRECTIONS_MIN - 1, -5};
+    for (int i = 0; i < 4; i++) {
+        tyn_ref_desc d = {.iss = TYN_REF_ISS_OCCLUDED, .threads = 1, .iss_directions = bad[i]};
+        err.msg[0] = 0;
+        assert_null(tyn_ref_create(&s, &d, &err));
+        assert_non_null(strstr(err.msg, "iss_directions"));
+    }
+    int good[] = {0, TYN_REF_ISS_DIRECTIONS_MIN};
+    for (int i = 0; i < 2; i++) {
+        tyn_ref_desc d = {.iss = TYN_REF_ISS_OCCLUDED, .threads = 1, .iss_directions = good[i]};
+        tyn_ref_context *c = tyn_ref_create(&s, &d, &err);
+        assert_non_null(c);
+        tyn_ref_destroy(c);
+    }
+    tyn_scene_release(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -250,6 +274,7 @@ int main(void)
         cmocka_unit_test(unoccluded_iss_is_the_hemisphere_integral),
         cmocka_unit_test(occluded_iss_matches_brute_force_and_converges),
         cmocka_unit_test(occluded_iss_of_a_lone_floor_is_the_unoccluded_one),
+        cmocka_unit_test(too_few_iss_directions_are_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -65,7 +65,7 @@ int tyn_cmd_reference(int argc, char **argv)
             if (!tyn_cli_parse_double("reference", a, v, &exposure)) return TYN_EXIT_USAGE;
             i++;
         } else if (!strcmp(a, "--iss-directions")) {
-            if (!tyn_cli_parse_int("reference", a, v, 160, 1 << 22, &d.iss_directions)) return TYN_EXIT_USAGE;
+            if (!tyn_cli_parse_int("reference", a, v, TYN_REF_ISS_DIRECTIONS_MIN, 1 << 22, &d.iss_directions)) return TYN_EXIT_USAGE;
             i++;
         } else if (!strcmp(a, "--no-iss")) {
             d.iss = TYN_REF_ISS_OFF;

@@ -25,8 +25,11 @@ typedef struct tyn_ref_desc {
     float time;                     /* animation time, seconds */
     int visibility_samples;         /* per ray and light, each of angle and distance; 0 = 512 */
     bool progress;                  /* a progress bar with ETA on stderr (when it is a terminal) */
-    int iss_directions;             /* occluded ISS: most directions per surface point and light; 0 = 512 */
+    int iss_directions;             /* occluded ISS: most directions per surface point and light; 0 = 512,
+                                       else >= TYN_REF_ISS_DIRECTIONS_MIN (fewer is refused) */
 } tyn_ref_desc;
+
+#define TYN_REF_ISS_DIRECTIONS_MIN 160  /* the occluded ISS cubature's first level */
 
 typedef struct tyn_ref_stats {
     double seconds;

@@ -784,6 +784,12 @@ void tyn_ref_trace_brute(tyn_ref_context *c, const float o[3], const float d[3],
 
 tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, tyn_error *err)
 {
+    /* the adaptive cubature's first level around a light takes 160 directions */
+    if (desc->iss_directions != 0 && desc->iss_directions < TYN_REF_ISS_DIRECTIONS_MIN) {
+        tyn__set_error(err, "reference renderer: iss_directions must be 0 (512) or at least %d, got %d",
+                       TYN_REF_ISS_DIRECTIONS_MIN, desc->iss_directions);
+        return NULL;
+    }
     tyn_ref_context *c = tyn__xcalloc(1, sizeof *c);
     c->scene = s;
     c->desc = *desc;
@@ -845,7 +851,6 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
                        (double)(hi[2] - lo[2]) * (hi[2] - lo[2]));
     if (!(c->span > 0)) c->span = 1.0;
     c->iss_budget = c->desc.iss_directions > 0 ? c->desc.iss_directions : 512;
-    if (c->iss_budget < 160) c->iss_budget = 160;
     c->iss_tol = 1e-3;
     if (s->has_medium && c->desc.iss != TYN_REF_ISS_OFF) {
         c->n_psi = tyn__psi_quadrature(&c->psi, &c->psi_w);
