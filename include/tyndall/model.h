@@ -119,8 +119,9 @@ double tyn_ambient_fog(double ambient, double extinction, double distance); /* L
  * there, error O(1/lambda)); an angle below ANGLE_MIN moves along the diagonal on which
  * the scaled value is constant to first order (head: lambda delta fixed, tail:
  * lambda/eps fixed), which is exact up to O(ANGLE_MIN^2).
- * Lookups are manual bilinear filtering of texelFetch values in float32, identical in
- * the shaders and in tyn_dss_kernel below (GPU texture filtering has 8-bit weights).
+ * Lookups are manual bicubic (Catmull-Rom along both axes, 4 x 4 texelFetch values)
+ * filtering in float32, identical in the shaders and in tyn_dss_kernel below (GPU
+ * texture filtering has 8-bit weights and is only bilinear).
  *
  * A 1D table of p~(theta), TYN_PHASE_TABLE_N samples uniform on [0, pi], linear in theta,
  * serves the short-segment quadrature (below) in shaders and here.
@@ -147,7 +148,7 @@ bool tyn_gamma_build(const tyn_phase *phase, tyn_gamma_table *out, tyn_error *er
 void tyn_gamma_release(tyn_gamma_table *tab);
 size_t tyn_gamma_bytes(const tyn_gamma_table *tab);              /* memory of data + phase */
 
-/* Bilinear lookups exactly as the shaders do them (float32). */
+/* Bicubic (Catmull-Rom) lookups exactly as the shaders do them (float32). */
 float tyn_gamma_head(const tyn_gamma_table *tab, float lambda, float delta); /* Hs */
 float tyn_gamma_tail(const tyn_gamma_table *tab, float lambda, float eps);   /* Ts */
 float tyn_phase_table_eval(const tyn_gamma_table *tab, float theta);          /* p~(theta) */

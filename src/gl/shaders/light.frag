@@ -75,7 +75,7 @@ void main()
     int cnt = c0;
     if (uMedium) {
         float start = cnt == 0 ? 0.0 : -1.0;
-        for (int k = 0; k < n && (uVolumetric || k < 0); k++) {
+        for (int k = 0; uVolumetric && k < n; k++) {
             if (!(cd[k] < dlim)) { if (uSortedOrder) continue; else break; }
             int before = cnt;
             cnt += int(sign(cs[k]));
