@@ -3,7 +3,8 @@
 # frame-numbered events, and what its screenshot shows is what `tyndall render` renders
 # headless for the same state: ISS off, extinction x1.25 twice, albedo +0.05, phase
 # g +0.05, classic mode; the changes took effect; orbiting, moving a light and resizing
-# change the picture; without a display it exits 2 naming `tyndall render`.
+# change the picture; a resize keeps a Mie scene's phase function (the headless render at
+# the new size); without a display it exits 2 naming `tyndall render`.
 # usage: test_view.sh TYNDALL SOURCE_DIR OUT_DIR
 set -u
 bin=$1 src=$2 out=$3
@@ -56,5 +57,12 @@ e=$(rel "$out/fog.pfm" "$out/start.pfm"); below 0.05 "${e:-0}" || fail "the medi
 e=$(rel "$out/orbit.pfm" "$out/start.pfm"); below 0.05 "${e:-0}" || fail "orbiting changed too little: rel L1 ${e:-none}"
 e=$(rel "$out/light.pfm" "$out/orbit.pfm"); below 0.01 "${e:-0}" || fail "moving the light changed too little: rel L1 ${e:-none}"
 head -c 20 "$out/resized.pfm" | tr '\n' ' ' | grep -q "PF 96 64" || fail "the resized window's screenshot is not 96x64"
+# a Mie phase function survives a resize (the new renderer keeps the scene's phase)
+mie="$src/tests/scenes/gl-mie.json"
+printf '1 resize 96 64\n5 screenshot %s\n' "$out/mie-resized.pfm" > "$out/mie.txt"
+timeout 300 xvfb-run -a -s "-screen 0 1024x768x24" "$bin" view "$mie" --script "$out/mie.txt" > "$out/mie.out" 2>&1
+rc=$?; [ "$rc" -eq 0 ] || { cat "$out/mie.out"; fail "Mie session: exit $rc"; }
+"$bin" render "$mie" --width 96 --height 64 -o "$out/mie-headless.pfm" > /dev/null || fail "headless Mie render"
+e=$(rel "$out/mie-resized.pfm" "$out/mie-headless.pfm"); below "${e:-1}" 1e-4 || fail "Mie scene after a resize vs headless: rel L1 ${e:-none}"
 echo "view: $fails failed"
 [ "$fails" -eq 0 ]

@@ -60,7 +60,7 @@ typedef struct viewer {
     tyn_camera cam;
     double dist, yaw, pitch;        /* the camera around its target */
     tyn_render_mode mode;
-    bool no_iss, playing, light_edited, medium_edited, quit;
+    bool no_iss, playing, light_edited, medium_edited, phase_edited, quit;
     double time, g;
     tyn_medium medium;
     int selected, shots;
@@ -133,8 +133,10 @@ static void set_phase(viewer *v, double g)
 {
     tyn_error err;
     g = fmax(-0.95, fmin(0.95, g));
-    if (tyn_renderer_set_phase(v->r, &(tyn_phase_desc){.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = g}, &err)) v->g = g;
-    else fprintf(stderr, "tyndall view: %s\n", err.msg);
+    if (tyn_renderer_set_phase(v->r, &(tyn_phase_desc){.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = g}, &err)) {
+        v->g = g;
+        v->phase_edited = true;
+    } else fprintf(stderr, "tyndall view: %s\n", err.msg);
 }
 
 static void print_state(const viewer *v)
@@ -402,7 +404,9 @@ int tyn_cmd_view(int argc, char **argv)
             if (!v.r) { fprintf(stderr, "tyndall view: %s\n", err.msg); rc = TYN_EXIT_FAIL; break; }
             if (old) {
                 for (int i = 0; i < tyn_renderer_num_lights(old); i++) tyn_renderer_set_light(v.r, i, tyn_renderer_light(old, i), &err);
-                if (v.scene.phase.type != TYN_PHASE_HENYEY_GREENSTEIN || v.g != v.scene.phase.g) set_phase(&v, v.g);
+                /* the new renderer has the scene's phase function: only a phase changed
+                 * with the keys needs its tables again */
+                if (v.phase_edited) set_phase(&v, v.g);
                 tyn_renderer_destroy(old);
             }
             fw = w;
