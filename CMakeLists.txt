@@ -77,6 +77,7 @@ add_library(tyndall
   src/scene/import.c
   src/io/image.c
   src/ref/ref.c
+  src/gl/state.c
   src/gl/gl.c
   src/gl/baseline.c
   ${CMAKE_CURRENT_BINARY_DIR}/shaders.c

@@ -3,7 +3,10 @@
  * renderer made from a scene that says the same (the phase change rebuilds the tables);
  * lights add up; removing restores; tyn_renderer_present puts the float target into a
  * caller's framebuffer; tyn_renderer_composite blends the medium over the caller's image
- * with the exact transmittance; shadow volumes are rebuilt only for what moved.
+ * with the exact transmittance; shadow volumes are rebuilt only for what moved. The
+ * caller's debug callback and GL state survive every call, and tyndall's own state is
+ * not disturbed by the caller's; GL errors are counted per renderer and per call; a
+ * baseline program that fails to link leaks nothing and is not linked again.
  * llvmpipe headless; no GL error. */
 #include "testutil.h"
 
@@ -13,6 +16,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "gl/internal.h"
 #include "tyndall/gl.h"
 
 #define SRC TYN_TEST_SOURCE_DIR
@@ -315,6 +319,316 @@ static void shadow_volumes_are_rebuilt_only_when_something_moves(void **state)
     tyn_scene_release(&s);
 }
 
+/* ---------------------------------------------------------------------------------- */
+/* Living inside a caller's GL context                                                  */
+
+typedef struct caller_log { int errors, messages; } caller_log;
+
+static void GLAPIENTRY caller_callback(GLenum source, GLenum type, GLuint id, GLenum severity, GLsizei length,
+                                       const GLchar *message, const void *user)
+{
+    caller_log *log = (caller_log *)user;
+    log->messages++;
+    if (type == GL_DEBUG_TYPE_ERROR) log->errors++;
+}
+
+/* the installed callback is caller_callback (GL returns it as a data pointer) */
+static bool is_caller_callback(void *fn)
+{
+    GLDEBUGPROC want = caller_callback;
+    return memcmp(&fn, &want, sizeof fn) == 0;
+}
+
+static void drain_gl_errors(void)
+{
+    while (glGetError() != GL_NO_ERROR) {}
+}
+
+/* an engine's callback stays installed through create, draw and destroy, receives
+ * tyndall's messages while tyndall runs, and its own errors afterwards */
+static void the_callers_debug_callback_is_kept(void **state)
+{
+    caller_log log = {0};
+    glEnable(GL_DEBUG_OUTPUT);
+    glEnable(GL_DEBUG_OUTPUT_SYNCHRONOUS);
+    glDebugMessageCallback(caller_callback, &log);
+    tyn_scene s;
+    load("gl-api", &s);
+    tyn_renderer *r = make(&s);
+    tyn_image img;
+    draw(r, &img);
+    void *fn = NULL, *user = NULL;
+    glGetPointerv(GL_DEBUG_CALLBACK_FUNCTION, &fn);
+    glGetPointerv(GL_DEBUG_CALLBACK_USER_PARAM, &user);
+    assert_true(is_caller_callback(fn));
+    assert_ptr_equal(user, &log);
+    /* an error inside a tyndall call reaches the caller too: an incomplete framebuffer */
+    GLuint empty;
+    glCreateFramebuffers(1, &empty);
+    tyn_error err;
+    assert_false(tyn_renderer_present(r, empty, 0, 0, img.width, img.height, 1.0f, false, &err));
+    assert_true(log.errors > 0);
+    tyn_renderer_destroy(r);
+    glGetPointerv(GL_DEBUG_CALLBACK_FUNCTION, &fn);
+    assert_true(is_caller_callback(fn));
+    int before = log.errors;
+    glBindFramebuffer(GL_FRAMEBUFFER, 987654); /* never generated: GL_INVALID_OPERATION */
+    assert_int_equal(log.errors, before + 1);
+    drain_gl_errors();
+    glDeleteFramebuffers(1, &empty);
+    glDebugMessageCallback(NULL, NULL);
+    glDisable(GL_DEBUG_OUTPUT);
+    tyn_image_release(&img);
+    tyn_scene_release(&s);
+}
+
+/* A renderer counts the errors of its own calls whatever other renderers did (the
+ * viewer makes the new one before destroying the old), the count starts again at each
+ * call, and a caller's error between calls is not tyndall's */
+static void gl_errors_are_counted_per_renderer_and_per_call(void **state)
+{
+    tyn_scene s;
+    load("gl-api", &s);
+    tyn_renderer *r = make(&s), *other = make(&s);
+    tyn_renderer_destroy(other);
+    tyn_error err;
+    tyn_image img;
+    draw(r, &img);
+    GLuint empty;
+    glCreateFramebuffers(1, &empty);
+    err.msg[0] = 0;
+    assert_false(tyn_renderer_present(r, empty, 0, 0, img.width, img.height, 1.0f, false, &err));
+    print_message("present into an incomplete framebuffer: %s\n", err.msg);
+    assert_non_null(strstr(err.msg, "GL error"));
+    assert_true(tyn_renderer_gl_errors(r) > 0);
+    glBindFramebuffer(GL_FRAMEBUFFER, 987654); /* the caller's own error */
+    tyn_image again;
+    draw(r, &again); /* succeeds, no error counted */
+    assert_memory_equal(img.data, again.data, sizeof(float) * 3 * (size_t)img.width * img.height);
+    drain_gl_errors();
+    glDeleteFramebuffers(1, &empty);
+    tyn_image_release(&img);
+    tyn_image_release(&again);
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
+/* the state a hostile caller leaves, and the queries that read it back */
+static GLuint hostile_buffer;
+static void set_hostile_state(void)
+{
+    glDepthMask(GL_FALSE);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_GREATER);
+    glDepthRange(0.2, 0.7);
+    glClipControl(GL_UPPER_LEFT, GL_ZERO_TO_ONE);
+    glColorMask(GL_FALSE, GL_TRUE, GL_FALSE, GL_FALSE);
+    glColorMaski(3, GL_TRUE, GL_FALSE, GL_TRUE, GL_FALSE);
+    glEnable(GL_BLEND);
+    glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_DST_ALPHA, GL_ZERO);
+    glBlendEquationSeparate(GL_MAX, GL_FUNC_REVERSE_SUBTRACT);
+    glEnable(GL_CULL_FACE);
+    glCullFace(GL_FRONT);
+    glFrontFace(GL_CW);
+    glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
+    glEnable(GL_SCISSOR_TEST);
+    glScissor(1, 2, 3, 4);
+    glEnable(GL_STENCIL_TEST);
+    glStencilMaskSeparate(GL_FRONT, 0x0f);
+    glStencilMaskSeparate(GL_BACK, 0x30);
+    glEnable(GL_POLYGON_OFFSET_FILL);
+    glEnable(GL_CLIP_DISTANCE0);
+    glEnable(GL_RASTERIZER_DISCARD);
+    glEnable(GL_SAMPLE_ALPHA_TO_COVERAGE);
+    glEnable(GL_FRAMEBUFFER_SRGB);
+    glEnable(GL_COLOR_LOGIC_OP);
+    glPixelStorei(GL_PACK_ROW_LENGTH, 7);
+    glPixelStorei(GL_PACK_ALIGNMENT, 8);
+    glPixelStorei(GL_UNPACK_ROW_LENGTH, 5);
+    glPixelStorei(GL_UNPACK_SKIP_ROWS, 2);
+    glCreateBuffers(1, &hostile_buffer);
+    glNamedBufferData(hostile_buffer, 64, NULL, GL_STATIC_DRAW);
+    glBindBuffer(GL_PIXEL_UNPACK_BUFFER, hostile_buffer);
+    glBindBuffer(GL_PIXEL_PACK_BUFFER, hostile_buffer);
+    glViewport(3, 4, 5, 6);
+}
+
+static void assert_hostile_state(const char *after)
+{
+    GLint i[4];
+    GLboolean b[4];
+    GLfloat f[2];
+    print_message("  the caller's state after %s\n", after);
+    glGetBooleanv(GL_DEPTH_WRITEMASK, b);
+    assert_false(b[0]);
+    assert_true(glIsEnabled(GL_DEPTH_TEST));
+    glGetIntegerv(GL_DEPTH_FUNC, i);
+    assert_int_equal(i[0], GL_GREATER);
+    glGetFloatv(GL_DEPTH_RANGE, f);
+    assert_true(fabsf(f[0] - 0.2f) < 1e-6f && fabsf(f[1] - 0.7f) < 1e-6f);
+    glGetIntegerv(GL_CLIP_ORIGIN, i);
+    assert_int_equal(i[0], GL_UPPER_LEFT);
+    glGetIntegerv(GL_CLIP_DEPTH_MODE, i);
+    assert_int_equal(i[0], GL_ZERO_TO_ONE);
+    glGetBooleani_v(GL_COLOR_WRITEMASK, 0, b);
+    assert_true(!b[0] && b[1] && !b[2] && !b[3]);
+    glGetBooleani_v(GL_COLOR_WRITEMASK, 3, b);
+    assert_true(b[0] && !b[1] && b[2] && !b[3]);
+    assert_true(glIsEnabled(GL_BLEND));
+    glGetIntegerv(GL_BLEND_SRC_RGB, i);
+    glGetIntegerv(GL_BLEND_DST_RGB, i + 1);
+    glGetIntegerv(GL_BLEND_SRC_ALPHA, i + 2);
+    glGetIntegerv(GL_BLEND_DST_ALPHA, i + 3);
+    assert_true(i[0] == GL_SRC_ALPHA && i[1] == GL_ONE_MINUS_SRC_ALPHA && i[2] == GL_DST_ALPHA && i[3] == GL_ZERO);
+    glGetIntegerv(GL_BLEND_EQUATION_RGB, i);
+    glGetIntegerv(GL_BLEND_EQUATION_ALPHA, i + 1);
+    assert_true(i[0] == GL_MAX && i[1] == GL_FUNC_REVERSE_SUBTRACT);
+    assert_true(glIsEnabled(GL_CULL_FACE));
+    glGetIntegerv(GL_CULL_FACE_MODE, i);
+    assert_int_equal(i[0], GL_FRONT);
+    glGetIntegerv(GL_FRONT_FACE, i);
+    assert_int_equal(i[0], GL_CW);
+    glGetIntegerv(GL_POLYGON_MODE, i);
+    assert_int_equal(i[0], GL_LINE);
+    assert_true(glIsEnabled(GL_SCISSOR_TEST));
+    glGetIntegerv(GL_SCISSOR_BOX, i);
+    assert_true(i[0] == 1 && i[1] == 2 && i[2] == 3 && i[3] == 4);
+    glGetIntegerv(GL_VIEWPORT, i);
+    assert_true(i[0] == 3 && i[1] == 4 && i[2] == 5 && i[3] == 6);
+    assert_true(glIsEnabled(GL_STENCIL_TEST));
+    glGetIntegerv(GL_STENCIL_WRITEMASK, i);
+    glGetIntegerv(GL_STENCIL_BACK_WRITEMASK, i + 1);
+    assert_true(i[0] == 0x0f && i[1] == 0x30);
+    GLenum caps[] = {GL_POLYGON_OFFSET_FILL, GL_CLIP_DISTANCE0, GL_RASTERIZER_DISCARD, GL_SAMPLE_ALPHA_TO_COVERAGE,
+                     GL_FRAMEBUFFER_SRGB, GL_COLOR_LOGIC_OP};
+    for (int k = 0; k < 6; k++) assert_true(glIsEnabled(caps[k]));
+    glGetIntegerv(GL_PACK_ROW_LENGTH, i);
+    glGetIntegerv(GL_PACK_ALIGNMENT, i + 1);
+    glGetIntegerv(GL_UNPACK_ROW_LENGTH, i + 2);
+    glGetIntegerv(GL_UNPACK_SKIP_ROWS, i + 3);
+    assert_true(i[0] == 7 && i[1] == 8 && i[2] == 5 && i[3] == 2);
+    glGetIntegerv(GL_PIXEL_UNPACK_BUFFER_BINDING, i);
+    glGetIntegerv(GL_PIXEL_PACK_BUFFER_BINDING, i + 1);
+    assert_true(i[0] == (GLint)hostile_buffer && i[1] == (GLint)hostile_buffer);
+}
+
+static void clear_hostile_state(void)
+{
+    glDepthMask(GL_TRUE);
+    glDepthFunc(GL_LESS);
+    glDepthRange(0, 1);
+    glClipControl(GL_LOWER_LEFT, GL_NEGATIVE_ONE_TO_ONE);
+    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+    glBlendFunc(GL_ONE, GL_ZERO);
+    glBlendEquation(GL_FUNC_ADD);
+    glCullFace(GL_BACK);
+    glFrontFace(GL_CCW);
+    glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
+    glStencilMask(~0u);
+    GLenum caps[] = {GL_DEPTH_TEST, GL_BLEND, GL_CULL_FACE, GL_SCISSOR_TEST, GL_STENCIL_TEST, GL_POLYGON_OFFSET_FILL,
+                     GL_CLIP_DISTANCE0, GL_RASTERIZER_DISCARD, GL_SAMPLE_ALPHA_TO_COVERAGE, GL_FRAMEBUFFER_SRGB,
+                     GL_COLOR_LOGIC_OP};
+    for (int k = 0; k < 11; k++) glDisable(caps[k]);
+    glPixelStorei(GL_PACK_ROW_LENGTH, 0);
+    glPixelStorei(GL_PACK_ALIGNMENT, 4);
+    glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
+    glPixelStorei(GL_UNPACK_SKIP_ROWS, 0);
+    glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
+    glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
+    glDeleteBuffers(1, &hostile_buffer);
+}
+
+/* Depth writes off, GL_GREATER, a zero-to-one clip range, masked colour, wireframe, a
+ * scissor box, pixel buffers bound...: the same image as from a clean context, from
+ * create, set_phase, draw and read, and every piece of that state back after each call,
+ * present and composite included */
+static void a_hostile_callers_state_changes_nothing_and_comes_back(void **state)
+{
+    tyn_scene s;
+    load("gl-api", &s);
+    tyn_renderer *clean = make(&s);
+    tyn_image want;
+    draw(clean, &want);
+    tyn_renderer_destroy(clean);
+    tyn_error err;
+    int W = want.width, H = want.height;
+    GLuint tex, fbo = caller_target(W, H, 0.25f, &tex);
+    set_hostile_state();
+    tyn_renderer *r = make(&s);
+    assert_hostile_state("create");
+    tyn_phase_desc ph = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 0.3};
+    assert_true(tyn_renderer_set_phase(r, &ph, &err));
+    assert_hostile_state("set_phase");
+    assert_true(tyn_renderer_draw(r, &err));
+    assert_hostile_state("draw");
+    tyn_image got;
+    assert_true(tyn_renderer_read(r, &got, &err));
+    assert_hostile_state("read");
+    assert_true(tyn_renderer_present(r, fbo, 0, 0, W, H, 1.0f, false, &err));
+    assert_hostile_state("present");
+    clear_hostile_state();
+    double e = diff(&got, &want);
+    print_message("under a hostile caller's state vs a clean context: %.2e\n", e);
+    assert_true(e < 1e-6);
+    /* what present wrote went through tyndall's state, not the caller's masks and blend */
+    float *p = read_target(tex, W, H);
+    double worst = 0;
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++)
+            for (int c = 0; c < 3; c++)
+                worst = fmax(worst, fabs(p[4 * ((size_t)(H - 1 - y) * W + x) + c] - want.data[3 * ((size_t)y * W + x) + c]));
+    free(p);
+    print_message("present under a hostile caller's state: largest difference %.2e\n", worst);
+    assert_true(worst < 1e-6);
+    set_hostile_state();
+    assert_true(tyn_renderer_composite(r, fbo, 0, 0, W, H, &err));
+    assert_hostile_state("composite");
+    clear_hostile_state();
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    glDeleteFramebuffers(1, &fbo);
+    glDeleteTextures(1, &tex);
+    tyn_image_release(&got);
+    tyn_image_release(&want);
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
+static int live_programs(void)
+{
+    int n = 0;
+    for (GLuint i = 1; i < 4096; i++) n += glIsProgram(i) == GL_TRUE;
+    return n;
+}
+
+/* A baseline program that does not link: the error names it, the programs linked before
+ * it are deleted, and later frames give the same error without linking anything again */
+static void a_baseline_link_failure_leaks_nothing_and_is_not_retried(void **state)
+{
+    tyn_scene s;
+    load("gl-api", &s);
+    int before = live_programs();
+    tyn_error err;
+    tyn_renderer *r = tyn_renderer_create(&s, &(tyn_renderer_desc){.mode = TYN_MODE_RAYMARCH}, &err);
+    assert_non_null(r);
+    int with_renderer = live_programs();
+    tyn__gl_fail_shader = "froxel_apply.frag";
+    long linked = tyn__gl_programs_linked;
+    for (int k = 0; k < 3; k++) {
+        err.msg[0] = 0;
+        assert_false(tyn_renderer_draw(r, &err));
+        assert_non_null(strstr(err.msg, "froxel_apply.frag"));
+        assert_int_equal(live_programs(), with_renderer);
+    }
+    print_message("a failed baseline link: '%.80s...', %ld programs linked over 3 frames\n", err.msg,
+                  tyn__gl_programs_linked - linked);
+    assert_int_equal(tyn__gl_programs_linked - linked, 4); /* the four before it, once */
+    tyn__gl_fail_shader = NULL;
+    tyn_renderer_destroy(r);
+    assert_int_equal(live_programs(), before);
+    drain_gl_errors();
+    tyn_scene_release(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -323,6 +637,10 @@ int main(void)
         cmocka_unit_test(present_puts_the_image_into_the_callers_framebuffer),
         cmocka_unit_test(composite_blends_the_medium_over_the_callers_image),
         cmocka_unit_test(shadow_volumes_are_rebuilt_only_when_something_moves),
+        cmocka_unit_test(the_callers_debug_callback_is_kept),
+        cmocka_unit_test(gl_errors_are_counted_per_renderer_and_per_call),
+        cmocka_unit_test(a_hostile_callers_state_changes_nothing_and_comes_back),
+        cmocka_unit_test(a_baseline_link_failure_leaks_nothing_and_is_not_retried),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -3,6 +3,7 @@
  * marching (N jittered steps per pixel) or by a froxel grid (inject, integrate, apply).
  * Same lights, medium, phase table and surface shading as the paper's passes. */
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -39,15 +40,38 @@ bool tyn_renderer_set_baseline(tyn_renderer *r, const tyn_baseline_desc *b, tyn_
     return true;
 }
 
+/* The five programs, linked on first use. A failure is kept with its message: nothing
+ * linked so far leaks, and later calls give the same error without linking again. */
 static bool ensure_programs(tyn_renderer *r, tyn_error *err)
 {
     if (r->prog_apply) return true;
-    r->prog_smap = tyn__gl_program("surface.vert", "shadowmap.frag", NULL, err);
-    if (r->prog_smap) r->prog_march = tyn__gl_program("fullscreen.vert", "raymarch.frag", "baseline.glsl", err);
-    if (r->prog_march) r->prog_inject = tyn__gl_program(NULL, "froxel_inject.comp", "baseline.glsl", err);
-    if (r->prog_inject) r->prog_integrate = tyn__gl_program(NULL, "froxel_integrate.comp", "baseline.glsl", err);
-    if (r->prog_integrate) r->prog_apply = tyn__gl_program("fullscreen.vert", "froxel_apply.frag", "baseline.glsl", err);
-    return r->prog_apply != 0;
+    if (r->baseline_failed) {
+        tyn__set_error(err, "%s", r->baseline_error);
+        return false;
+    }
+    static const char *const names[5][3] = {{"surface.vert", "shadowmap.frag", NULL},
+                                            {"fullscreen.vert", "raymarch.frag", "baseline.glsl"},
+                                            {NULL, "froxel_inject.comp", "baseline.glsl"},
+                                            {NULL, "froxel_integrate.comp", "baseline.glsl"},
+                                            {"fullscreen.vert", "froxel_apply.frag", "baseline.glsl"}};
+    GLuint p[5] = {0};
+    tyn_error e = {{0}};
+    for (int i = 0; i < 5; i++) {
+        p[i] = tyn__gl_program(names[i][0], names[i][1], names[i][2], &e);
+        if (!p[i]) {
+            for (int k = 0; k < i; k++) glDeleteProgram(p[k]);
+            r->baseline_failed = true;
+            memcpy(r->baseline_error, e.msg, sizeof r->baseline_error);
+            tyn__set_error(err, "%s", r->baseline_error);
+            return false;
+        }
+    }
+    r->prog_smap = p[0];
+    r->prog_march = p[1];
+    r->prog_inject = p[2];
+    r->prog_integrate = p[3];
+    r->prog_apply = p[4];
+    return true;
 }
 
 /* the fog box: the scene's bounds with its lights, grown by 10 % of its diagonal */

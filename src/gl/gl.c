@@ -110,20 +110,14 @@ static void read_stamps(tyn_renderer *r)
     r->timing.gpu_light_ms = ms[STAMP_LIGHT];
 }
 
-static void GLAPIENTRY on_debug(GLenum source, GLenum type, GLuint id, GLenum severity, GLsizei length,
-                                const GLchar *message, const void *user)
-{
-    (void)source; (void)id; (void)length;
-    if (type == GL_DEBUG_TYPE_ERROR || severity == GL_DEBUG_SEVERITY_HIGH) {
-        tyn_renderer *r = (tyn_renderer *)user;
-        r->gl_errors++;
-        fprintf(stderr, "tyndall: GL error: %s\n", message);
-    }
-}
+const char *tyn__gl_fail_shader;
+long tyn__gl_programs_linked;
 
 static GLuint compile(GLenum type, const char *const *parts, int n, const char *name, tyn_error *err)
 {
     GLuint s = glCreateShader(type);
+    static const char *const broken[] = {"#version 450 core\n", "this does not compile;\n"};
+    if (tyn__gl_fail_shader && !strcmp(name, tyn__gl_fail_shader)) parts = broken, n = 2;
     glShaderSource(s, n, parts, NULL);
     glCompileShader(s);
     GLint ok;
@@ -174,6 +168,7 @@ GLuint tyn__gl_program(const char *vs_name, const char *main_name, const char *e
         glDeleteProgram(p);
         return 0;
     }
+    tyn__gl_programs_linked++;
     return p;
 }
 
@@ -213,6 +208,8 @@ static bool build_tables(tyn_renderer *r, const tyn_phase *phase, tyn_error *err
     return true;
 }
 
+static bool create_objects(tyn_renderer *r, tyn_error *err);
+
 tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *desc, tyn_error *err)
 {
     if (!tyn__baseline_check(&desc->baseline, err)) return NULL;
@@ -221,20 +218,39 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *d
     r->desc = *desc;
     r->width = desc->width > 0 ? desc->width : s->width;
     r->height = desc->height > 0 ? desc->height : s->height;
-    if (epoxy_has_gl_extension("GL_KHR_debug") || epoxy_gl_version() >= 43) {
-        glEnable(GL_DEBUG_OUTPUT);
-        glEnable(GL_DEBUG_OUTPUT_SYNCHRONOUS);
-        glDebugMessageCallback(on_debug, r);
+    GLint max_size = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
+    if (r->width < 1 || r->height < 1 || r->width > max_size || r->height > max_size) {
+        tyn__set_error(err, "renderer: width and height must be 1..%d (GL_MAX_TEXTURE_SIZE of %s), got %dx%d", max_size,
+                       tyn_gl_renderer_string(), r->width, r->height);
+        free(r);
+        return NULL;
     }
-    if (!build_tables(r, &s->phase, err)) {
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(r, &saved);
+    if (!create_objects(r, err)) {
+        tyn__gl_leave(r, &saved, "renderer", NULL);
         tyn_renderer_destroy(r);
         return NULL;
     }
+    if (!tyn__gl_leave(r, &saved, "renderer: creating", err)) {
+        tyn_renderer_destroy(r);
+        return NULL;
+    }
+    tyn_renderer_set_time(r, 0.0f);
+    return r;
+}
+
+/* the GL objects of a renderer whose scene, desc and size are set */
+static bool create_objects(tyn_renderer *r, tyn_error *err)
+{
+    const tyn_scene *s = r->scene;
+    if (!build_tables(r, &s->phase, err)) return false;
     r->prog_surface = tyn__gl_program("surface.vert", "gbuffer.frag", NULL, err);
     r->prog_shadow = r->prog_surface ? tyn__gl_program("shadow.vert", "shadow.frag", NULL, err) : 0;
     r->prog_light = r->prog_shadow ? tyn__gl_program("fullscreen.vert", "light.frag", NULL, err) : 0;
     r->prog_present = r->prog_light ? tyn__gl_program("fullscreen.vert", "present.frag", NULL, err) : 0;
-    if (!r->prog_present) { tyn_renderer_destroy(r); return NULL; }
+    if (!r->prog_present) return false;
     /* the float target: radiance, distance to the visible surface, depth */
     glCreateFramebuffers(1, &r->fbo);
     glCreateTextures(GL_TEXTURE_2D, 1, &r->tex_color);
@@ -287,8 +303,7 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *d
     glNamedFramebufferRenderbuffer(r->fbo, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, r->rb_depth);
     if (glCheckNamedFramebufferStatus(r->fbo, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
         tyn__set_error(err, "render: the float render target is not supported by %s", tyn_gl_renderer_string());
-        tyn_renderer_destroy(r);
-        return NULL;
+        return false;
     }
     glCreateVertexArrays(1, &r->vao_empty);
     /* meshes, expanded per corner (positions and shading normals), object space */
@@ -320,8 +335,7 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *d
     r->transforms = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *r->transforms);
     r->vcache = tyn__xcalloc((size_t)r->lights_cap, sizeof *r->vcache);
     r->vcache_transforms = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *r->vcache_transforms);
-    tyn_renderer_set_time(r, 0.0f);
-    return r;
+    return true;
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -435,7 +449,10 @@ bool tyn_renderer_set_phase(tyn_renderer *r, const tyn_phase_desc *desc, tyn_err
 {
     tyn_phase ph;
     if (!tyn_phase_init(desc, &ph, err)) return false;
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(r, &saved);
     bool ok = build_tables(r, &ph, err);
+    ok = tyn__gl_leave(r, &saved, "set_phase", ok ? err : NULL) && ok;
     tyn_phase_release(&ph);
     return ok;
 }
@@ -465,51 +482,6 @@ void tyn__gl_set_common(GLuint p, const tyn_renderer *r, const tyn_medium *m, bo
     glUniform3fv(glGetUniformLocation(p, "uScat"), 1, scat);
     glUniform3fv(glGetUniformLocation(p, "uAmbient"), 1, amb);
     glUniform1i(glGetUniformLocation(p, "uMedium"), medium);
-}
-
-/* the GL state tyndall changes, saved and put back around its passes for the caller */
-typedef struct gl_saved {
-    GLint draw_fbo, read_fbo, viewport[4], program, vao, blend_src, blend_dst, blend_src_a, blend_dst_a;
-    GLboolean depth_test, blend, cull, depth_clamp, stencil, depth_mask, scissor;
-} gl_saved;
-
-static void gl_save(gl_saved *g)
-{
-    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &g->draw_fbo);
-    glGetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &g->read_fbo);
-    glGetIntegerv(GL_VIEWPORT, g->viewport);
-    glGetIntegerv(GL_CURRENT_PROGRAM, &g->program);
-    glGetIntegerv(GL_VERTEX_ARRAY_BINDING, &g->vao);
-    glGetIntegerv(GL_BLEND_SRC_RGB, &g->blend_src);
-    glGetIntegerv(GL_BLEND_DST_RGB, &g->blend_dst);
-    glGetIntegerv(GL_BLEND_SRC_ALPHA, &g->blend_src_a);
-    glGetIntegerv(GL_BLEND_DST_ALPHA, &g->blend_dst_a);
-    glGetBooleanv(GL_DEPTH_WRITEMASK, &g->depth_mask);
-    g->depth_test = glIsEnabled(GL_DEPTH_TEST);
-    g->blend = glIsEnabled(GL_BLEND);
-    g->cull = glIsEnabled(GL_CULL_FACE);
-    g->depth_clamp = glIsEnabled(GL_DEPTH_CLAMP);
-    g->stencil = glIsEnabled(GL_STENCIL_TEST);
-    g->scissor = glIsEnabled(GL_SCISSOR_TEST);
-}
-
-static void enable_if(GLenum cap, GLboolean on) { if (on) glEnable(cap); else glDisable(cap); }
-
-static void gl_restore(const gl_saved *g)
-{
-    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, (GLuint)g->draw_fbo);
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, (GLuint)g->read_fbo);
-    glViewport(g->viewport[0], g->viewport[1], g->viewport[2], g->viewport[3]);
-    glUseProgram((GLuint)g->program);
-    glBindVertexArray((GLuint)g->vao);
-    glBlendFuncSeparate((GLenum)g->blend_src, (GLenum)g->blend_dst, (GLenum)g->blend_src_a, (GLenum)g->blend_dst_a);
-    glDepthMask(g->depth_mask);
-    enable_if(GL_DEPTH_TEST, g->depth_test);
-    enable_if(GL_BLEND, g->blend);
-    enable_if(GL_CULL_FACE, g->cull);
-    enable_if(GL_DEPTH_CLAMP, g->depth_clamp);
-    enable_if(GL_STENCIL_TEST, g->stencil);
-    enable_if(GL_SCISSOR_TEST, g->scissor);
 }
 
 bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
@@ -728,10 +700,8 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
     tyn_medium m = r->medium;
     bool medium = r->has_medium && r->desc.mode != TYN_MODE_CLASSIC;
     if (medium && !tyn_medium_validate(&m, err)) return false;
-    gl_saved saved;
-    gl_save(&saved);
-    glDisable(GL_STENCIL_TEST);
-    glDisable(GL_SCISSOR_TEST);
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(r, &saved);
     r->nq = 0;
     tyn__gl_stamp(r, STAMP_START);
     glBindFramebuffer(GL_FRAMEBUFFER, r->fbo);
@@ -778,24 +748,25 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
         ok = tyn__baseline_draw(r, medium, medium_only, err);
     else
         t_cpu = volume_passes(r, vp, medium, &m, medium_only);
-    gl_restore(&saved);
     glFinish();
     r->timing.frame_ms = 1e3 * (tyn__now_seconds() - t_start);
     read_stamps(r);
     r->timing.cpu_volumes_ms = 1e3 * t_cpu;
-    if (!ok) return false;
-    if (r->gl_errors) {
-        tyn__set_error(err, "render: %ld GL errors (see the messages above)", r->gl_errors);
-        return false;
-    }
-    return true;
+    return tyn__gl_leave(r, &saved, "render", ok ? err : NULL) && ok;
 }
 
 bool tyn_renderer_read(tyn_renderer *r, tyn_image *out, tyn_error *err)
 {
     if (!tyn_image_alloc(out, r->width, r->height, err)) return false;
     float *rgba = tyn__xmalloc(sizeof(float) * 4 * (size_t)r->width * r->height);
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(r, &saved);
     glGetTextureImage(r->tex_color, 0, GL_RGBA, GL_FLOAT, (GLsizei)(sizeof(float) * 4 * (size_t)r->width * r->height), rgba);
+    if (!tyn__gl_leave(r, &saved, "read", err)) {
+        free(rgba);
+        tyn_image_release(out);
+        return false;
+    }
     for (int y = 0; y < r->height; y++) /* GL rows run bottom to top */
         for (int x = 0; x < r->width; x++)
             memcpy(out->data + 3 * ((size_t)y * r->width + x), rgba + 4 * ((size_t)(r->height - 1 - y) * r->width + x),
@@ -815,15 +786,10 @@ static bool present_pass(tyn_renderer *r, unsigned framebuffer, int x, int y, in
                        (double)exposure);
         return false;
     }
-    gl_saved saved;
-    gl_save(&saved);
-    long errors = r->gl_errors;
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(r, &saved);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, framebuffer);
     glViewport(x, y, w, h);
-    glDisable(GL_DEPTH_TEST);
-    glDisable(GL_CULL_FACE);
-    glDisable(GL_STENCIL_TEST);
-    glDisable(GL_SCISSOR_TEST);
     glDepthMask(GL_FALSE);
     if (mode == 2) { /* dst = medium + dst * transmittance, per channel (dual-source blending) */
         glEnable(GL_BLEND);
@@ -846,12 +812,7 @@ static bool present_pass(tyn_renderer *r, unsigned framebuffer, int x, int y, in
     glUniform3fv(glGetUniformLocation(p, "uExt"), 1, ext);
     glBindVertexArray(r->vao_empty);
     glDrawArrays(GL_TRIANGLES, 0, 3);
-    gl_restore(&saved);
-    if (r->gl_errors > errors) {
-        tyn__set_error(err, "present: %ld GL errors (see the messages above)", r->gl_errors - errors);
-        return false;
-    }
-    return true;
+    return tyn__gl_leave(r, &saved, "present", err);
 }
 
 bool tyn_renderer_present(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, float exposure, bool srgb,
@@ -916,6 +877,5 @@ void tyn_renderer_destroy(tyn_renderer *r)
     free(r->query_tag);
     free(r->lights);
     free(r->transforms);
-    if (epoxy_gl_version() >= 43) glDebugMessageCallback(NULL, NULL);
     free(r);
 }

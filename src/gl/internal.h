@@ -28,7 +28,9 @@ struct tyn_renderer {
     bool *facing;
     float *world;
     gpu_mesh *meshes;
-    long gl_errors;
+    long gl_errors;                 /* in the current (or last) call, through the debug scope */
+    GLDEBUGPROC debug_forward;      /* the caller's callback during a call, if it had debug output on */
+    const void *debug_forward_user;
     /* the per-frame state: from the scene's animation (tyn_renderer_set_time) or set by the caller */
     tyn_camera camera;
     tyn_light *lights;
@@ -52,13 +54,42 @@ struct tyn_renderer {
     GLuint tex_fx_in, tex_fx_l, tex_fx_t;
     int fx_dims[3];                 /* what the froxel textures were made for */
     unsigned frame_index;           /* the ray-marching jitter's frame */
+    bool baseline_failed;           /* a baseline program did not link: baseline_error says why */
+    char baseline_error[sizeof(((tyn_error *)0)->msg)];
 };
+
+/* The caller's GL state, saved on entry to every call that touches GL (state.c) */
+enum { TYN__GL_MAX_ENABLES = 32, TYN__GL_MAX_PIXEL = 12, TYN__GL_COLOR_MASKS = 8 };
+typedef struct tyn__gl_caller_state {
+    GLint draw_fbo, read_fbo, viewport[4], scissor_box[4], program, vao, pack_buffer, unpack_buffer;
+    GLint blend_src, blend_dst, blend_src_a, blend_dst_a, blend_eq, blend_eq_a, depth_func, clip_origin, clip_depth;
+    GLint stencil_mask, stencil_mask_back, polygon_mode[2], front_face, provoking;
+    GLfloat depth_range[2];
+    GLboolean depth_mask, color_mask[TYN__GL_COLOR_MASKS][4], enables[TYN__GL_MAX_ENABLES];
+    GLint pixel[TYN__GL_MAX_PIXEL];
+    bool has_debug;
+    GLboolean debug_output, debug_sync;
+    GLDEBUGPROC debug_fn;
+    void *debug_user;
+} tyn__gl_caller_state;
+
+/* Saves the caller's state, installs r's debug callback (r->gl_errors counts from 0) and
+ * puts the neutral state in place: every enable of state.c's list off, depth writes on
+ * with GL_LESS, colour writes on, clip range -1..1, fill, CCW front faces, no pixel
+ * buffers, default pixel storage, blending ONE/ZERO with ADD. */
+void tyn__gl_enter(tyn_renderer *r, tyn__gl_caller_state *g);
+/* Puts everything back; false (err: "what: N GL errors") if r's callback saw errors. */
+bool tyn__gl_leave(tyn_renderer *r, const tyn__gl_caller_state *g, const char *what, tyn_error *err);
 
 enum { STAMP_START, STAMP_SURFACE, STAMP_GAP, STAMP_SHADOW, STAMP_LIGHT };
 
 /* a GPU timestamp ending a pass of that kind */
 void tyn__gl_stamp(tyn_renderer *r, int tag);
 GLuint tyn__gl_program(const char *vs_name, const char *main_name, const char *extra_name, tyn_error *err);
+/* Fault injection for the tests: a shader file name whose compilation tyn__gl_program
+ * makes fail (NULL: none), and the number of programs it has linked so far. */
+extern const char *tyn__gl_fail_shader;
+extern long tyn__gl_programs_linked;
 void tyn__gl_set_common(GLuint p, const tyn_renderer *r, const tyn_medium *m, bool medium);
 void tyn__gl_camera_frame(const tyn_camera *c, float f[3], float rt[3], float up[3]);
 /* column-major view-projection of an eye with forward f, right rt, up up (orthonormal) */
