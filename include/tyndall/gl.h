@@ -7,9 +7,20 @@
  * into its own float target, which can be read back (linear float RGB, rows top to
  * bottom, W/(m^2 sr)), drawn into the caller's framebuffer (tyn_renderer_present), or
  * used to add only the medium to an image the caller drew itself (tyn_renderer_composite).
- * Every call that draws puts back the GL state it changes (framebuffers, viewport,
- * program, vertex array, blend, depth and the enables it touches); texture units 0-9,
- * image units 0-3 and storage-buffer bindings 1-3 are left as tyndall used them. */
+ * Every call that touches GL (create, set_phase, draw, present, composite, read) works
+ * whatever state the caller left and puts it back: framebuffers, viewport, scissor box,
+ * program, vertex array, pixel pack/unpack buffers and storage parameters, blend
+ * function and equation, depth function, mask and range, clip control, colour and
+ * stencil write masks, polygon mode, front face, provoking vertex, and the enables
+ * (depth, blend, cull, stencil, scissor, depth clamp, polygon offsets, rasterizer
+ * discard, primitive restart, sample coverage and shading, logic op, framebuffer sRGB,
+ * clip distances 0-7, debug output). Blending is saved as for draw buffer 0 (a caller's
+ * per-buffer glBlendFunci comes back as buffer 0's). Texture units 0-9, image units 0-3
+ * and storage-buffer bindings 1-3 are left as tyndall used them.
+ * GL errors: during each such call tyndall installs its own debug callback (the
+ * caller's is put back afterwards, and receives every message of the call too if the
+ * caller had debug output on); tyn_renderer_gl_errors counts that call's errors, and a
+ * call that caused any fails. */
 #ifndef TYNDALL_GL_H
 #define TYNDALL_GL_H
 
@@ -100,7 +111,7 @@ bool tyn_renderer_present(tyn_renderer *r, unsigned framebuffer, int x, int y, i
  * and geometry must match the renderer's). Linear colour; uses dual-source blending. */
 bool tyn_renderer_composite(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, tyn_error *err);
 bool tyn_renderer_read(tyn_renderer *r, tyn_image *out, tyn_error *err);    /* linear float RGB */
-long tyn_renderer_gl_errors(const tyn_renderer *r);  /* GL errors seen by the debug callback */
+long tyn_renderer_gl_errors(const tyn_renderer *r);  /* GL errors of the last call that touched GL */
 
 /* Wall times of the last draw, glFinish included: the whole frame, and the CPU's steps 1
  * and 4 (shadow volumes from the silhouettes) of the lights whose volumes were rebuilt:
