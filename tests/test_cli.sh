@@ -111,5 +111,29 @@ check "frames need a pattern" 2 "$bin" render fig1 --frames 3 -o "$out/frames/no
 expect_text "pattern named" "$out/stderr" "one %d or %04d"
 check "render help" 0 "$bin" render --help
 
+# outputs: parent folders are made (a fresh clone has no out/), a failed write says why
+rm -rf "$out/new"
+check "render makes the output's folders" 0 "$bin" render fig1 --width 16 --height 9 -o "$out/new/a/b/fig.png"
+if [ -s "$out/new/a/b/fig.png" ]; then passes=$((passes + 1)); else echo "FAIL: render into new folders wrote nothing"; fails=$((fails + 1)); fi
+check "reference makes the output's folders" 0 "$bin" reference fig1 --no-iss --width 8 --height 6 -o "$out/new/r/ref.pfm"
+check "frames make their folder" 0 "$bin" render fig1 --width 16 --height 9 --frames 2 -o "$out/new/frames/f%04d.png"
+if [ -s "$out/new/frames/f0001.png" ]; then passes=$((passes + 1)); else echo "FAIL: frames into a new folder"; fails=$((fails + 1)); fi
+check "tables make nested folders" 0 "$bin" tables -o "$out/new/t/u" --rays 200 --surface-points 1
+check "compare error map makes its folder" 0 "$bin" compare "$out/gl.pfm" "$out/gl.pfm" --error-map "$out/new/e/map.png"
+touch "$out/new/file"
+check "a file where a folder must go" 1 "$bin" render fig1 --width 16 --height 9 -o "$out/new/file/x.png"
+expect_text "the folder failure names the path and why" "$out/stderr" "new/file/x.png: cannot create its folder: Not a directory"
+mkdir -p "$out/new/ro" && chmod 555 "$out/new/ro"
+if [ "$(id -u)" -ne 0 ]; then
+    check "an unwritable folder" 1 "$bin" render fig1 --width 16 --height 9 -o "$out/new/ro/x.png"
+    expect_text "the write failure says why" "$out/stderr" "cannot write PNG: Permission denied"
+fi
+if [ -w /dev/full ]; then
+    ln -sf /dev/full "$out/new/full.png"
+    check "a full disk" 1 "$bin" render fig1 --width 16 --height 9 -o "$out/new/full.png"
+    expect_text "the disk-full failure says why" "$out/stderr" "cannot write PNG: No space left on device"
+fi
+chmod 755 "$out/new/ro"
+
 echo "cli: $passes passed, $fails failed"
 [ "$fails" -eq 0 ]

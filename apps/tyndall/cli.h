@@ -21,6 +21,15 @@ bool tyn_cli_parse_int(const char *sub, const char *opt, const char *text, int l
 /* a froxel grid "WxHxD", each 1..1024 (D 1..512) */
 bool tyn_cli_parse_grid(const char *sub, const char *opt, const char *text, int out[3]);
 
+/* mkdir -p DIR, and mkdir -p of the folder a file PATH goes in: false with errno set
+ * (the caller names the path and strerror(errno)) */
+bool tyn_cli_make_dirs(const char *dir);
+bool tyn_cli_make_parent_dirs(const char *path);
+/* an image to PATH (.png, .pfm, .hdr) with its parent folders made first; on failure
+ * prints "tyndall SUB: ..." naming the path and the reason */
+struct tyn_image;
+bool tyn_cli_write_image(const char *sub, const struct tyn_image *img, const char *path, float exposure);
+
 /* --extinction / --albedo (< 0: keep) and --phase-g (NaN: keep) on a loaded scene; the
  * medium is validated, with a message naming the option. */
 struct tyn_scene;

@@ -227,21 +227,6 @@ static const char *ref_name(tyn_ref_iss m)
     return m == TYN_REF_ISS_OCCLUDED ? "occluded" : m == TYN_REF_ISS_UNOCCLUDED ? "unoccluded" : "no-iss";
 }
 
-/* mkdir -p */
-static bool make_dirs(const char *path)
-{
-    char buf[1024];
-    if (strlen(path) >= sizeof buf) return false;
-    strcpy(buf, path);
-    for (char *p = buf + 1; *p; p++)
-        if (*p == '/') {
-            *p = 0;
-            if (mkdir(buf, 0777) && errno != EEXIST) return false;
-            *p = '/';
-        }
-    return !mkdir(buf, 0777) || errno == EEXIST;
-}
-
 /* FNV-1a over everything that decides the reference image */
 static uint64_t fnv(uint64_t h, const void *data, size_t n)
 {
@@ -318,7 +303,7 @@ static bool reference_image(const options *o, const tyn_scene *s, const char *la
         if (out->data) tyn_image_release(out);
         fprintf(stderr, "tyndall bench: %s: unreadable cached reference, rendering it again\n", path);
     }
-    if (!make_dirs(o->cache)) {
+    if (!tyn_cli_make_dirs(o->cache)) {
         fprintf(stderr, "tyndall bench: --cache %s: cannot create the directory (%s)\n", o->cache, strerror(errno));
         return false;
     }
@@ -661,7 +646,7 @@ int tyn_cmd_bench(int argc, char **argv)
         return rc < 0 ? TYN_EXIT_OK : rc;
     }
     rc = TYN_EXIT_OK;
-    if (!make_dirs(o.out)) {
+    if (!tyn_cli_make_dirs(o.out)) {
         fprintf(stderr, "tyndall bench: --out %s: cannot create the directory (%s)\n", o.out, strerror(errno));
         for (int i = 0; i < 3; i++) free(lists[i]);
         return TYN_EXIT_FAIL;

@@ -8,7 +8,7 @@
 static void help(FILE *f)
 {
     fprintf(f,
-            "usage: tyndall compare A.pfm B.pfm [--error-map OUT.png] [--full-scale E]\n"
+            "usage: tyndall compare A.pfm B.pfm [--error-map OUT.png] [--full-scale E] [--exposure X]\n"
             "\n"
             "Compares the float image A with the reference B (same size, PFM) and prints:\n"
             "  rel_l1       sum |a - b| / sum |b| over all pixels and channels\n"
@@ -20,13 +20,17 @@ static void help(FILE *f)
             "image's mean, so that black pixels do not divide by zero).\n"
             "\n"
             "  --error-map OUT.png   write the pixels' relative errors as a heat map\n"
-            "  --full-scale E        relative error shown white in the map (default 0.05)\n");
+            "  --full-scale E        relative error shown white in the map (default 0.05)\n"
+            "  --exposure X          also the difference as displayed: both images x X as 8-bit sRGB\n"
+            "                        (what tyndall render --exposure X writes to PNG):\n"
+            "    display_mean_abs    mean |a - b| over pixels and channels, as a fraction of 255\n"
+            "    display_over_2pct   fraction of pixels with a channel differing by more than 2%% of 255\n");
 }
 
 int tyn_cmd_compare(int argc, char **argv)
 {
     const char *files[2] = {NULL, NULL}, *map = NULL;
-    double scale = 0.05;
+    double scale = 0.05, exposure = -1;
     int nf = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i];
@@ -38,6 +42,10 @@ int tyn_cmd_compare(int argc, char **argv)
             if (!tyn_cli_parse_double("compare", a, i + 1 < argc ? argv[i + 1] : NULL, &scale)) return TYN_EXIT_USAGE;
             i++;
             if (!(scale > 0)) { fprintf(stderr, "tyndall compare: --full-scale: expected a number > 0\n"); return TYN_EXIT_USAGE; }
+        } else if (!strcmp(a, "--exposure")) {
+            if (!tyn_cli_parse_double("compare", a, i + 1 < argc ? argv[i + 1] : NULL, &exposure)) return TYN_EXIT_USAGE;
+            i++;
+            if (!(exposure > 0)) { fprintf(stderr, "tyndall compare: --exposure: expected a number > 0\n"); return TYN_EXIT_USAGE; }
         } else if (a[0] == '-' && a[1]) {
             fprintf(stderr, "tyndall compare: unknown option '%s' (try 'tyndall compare --help')\n", a);
             return TYN_EXIT_USAGE;
@@ -66,10 +74,15 @@ int tyn_cmd_compare(int argc, char **argv)
         printf("rel_l1     %.6g\nrmse       %.6g\nover_5pct  %.6g\np99_rel    %.6g\nmax_abs    %.6g\n", m.rel_l1, m.rmse,
                m.frac_over_5, m.p99_rel, m.max_abs);
         if (m.nan_or_inf) printf("non-finite %ld values in %s\n", m.nan_or_inf, files[0]);
+        double dm, d2;
+        if (exposure > 0 && tyn_image_display_diff(&a, &b, (float)exposure, &dm, &d2, &err))
+            printf("display_mean_abs  %.6g\ndisplay_over_2pct %.6g\n", dm, d2);
         if (map) {
             tyn_image e;
-            if (!tyn_image_error_map(&a, &b, (float)scale, &e, &err) || !tyn_image_write_png(&e, map, 1.0f, &err)) {
+            if (!tyn_image_error_map(&a, &b, (float)scale, &e, &err)) {
                 fprintf(stderr, "tyndall compare: %s\n", err.msg);
+                rc = TYN_EXIT_FAIL;
+            } else if (!tyn_cli_write_image("compare", &e, map, 1.0f)) {
                 rc = TYN_EXIT_FAIL;
             }
             tyn_image_release(&e);

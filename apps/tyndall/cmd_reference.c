@@ -99,8 +99,7 @@ int tyn_cmd_reference(int argc, char **argv)
         fprintf(stderr, "tyndall reference: %s\n", err.msg);
         rc = TYN_EXIT_USAGE;
     } else {
-        if (!tyn_image_write(&img, out, (float)exposure, &err)) {
-            fprintf(stderr, "tyndall reference: %s\n", err.msg);
+        if (!tyn_cli_write_image("reference", &img, out, (float)exposure)) {
             rc = TYN_EXIT_FAIL;
         } else {
             printf("%s: %dx%d, %d spp, %.2f s, %ld shadow rays, %ld lit intervals, %ld ISS secondary rays, "

@@ -187,8 +187,7 @@ int tyn_cmd_render(int argc, char **argv)
         if (frames > 0) snprintf(path, sizeof path, out, f);
         else snprintf(path, sizeof path, "%s", out);
         if (rc == TYN_EXIT_OK) {
-            if (!tyn_image_write(outimg, path, (float)exposure, &err)) {
-                fprintf(stderr, "tyndall render: %s\n", err.msg);
+            if (!tyn_cli_write_image("render", outimg, path, (float)exposure)) {
                 rc = TYN_EXIT_FAIL;
             } else if (frames == 0 || f == count - 1) {
                 qsort(ms, (size_t)count, sizeof *ms, cmp_double);

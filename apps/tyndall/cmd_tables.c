@@ -35,23 +35,6 @@ static void help(FILE *f)
             "       columns angle).\n");
 }
 
-static bool make_dir(const char *dir)
-{
-    char buf[4096];
-    size_t n = strlen(dir);
-    if (n >= sizeof buf) return false;
-    memcpy(buf, dir, n + 1);
-    for (size_t i = 1; i <= n; i++) {
-        if (buf[i] == '/' || buf[i] == '\0') {
-            char c = buf[i];
-            buf[i] = '\0';
-            if (mkdir(buf, 0777) != 0 && errno != EEXIST) return false;
-            buf[i] = c;
-        }
-    }
-    return true;
-}
-
 /* paints a rows x cols float layer into img at (x0, y0), log scale, scaled up by `zoom` */
 static void paint_layer(tyn_image *img, int x0, int y0, const float *v, int rows, int cols, int zoom)
 {
@@ -130,7 +113,7 @@ int tyn_cmd_tables(int argc, char **argv)
         fprintf(stderr, "tyndall tables: %s\n", err.msg);
         return TYN_EXIT_FAIL;
     }
-    if (!make_dir(outdir)) {
+    if (!tyn_cli_make_dirs(outdir)) {
         fprintf(stderr, "tyndall tables: %s: cannot create directory: %s\n", outdir, strerror(errno));
         return TYN_EXIT_FAIL;
     }
@@ -143,7 +126,7 @@ int tyn_cmd_tables(int argc, char **argv)
         paint_layer(&img, 0, 0, gt.data, gt.n_lambda, gt.n_angle, 1);
         paint_layer(&img, gt.n_angle + 8, 0, gt.data + (size_t)gt.n_lambda * gt.n_angle, gt.n_lambda, gt.n_angle, 1);
         snprintf(path, sizeof path, "%s/gamma.png", outdir);
-        if (!tyn_image_write_png(&img, path, 1.0f, &err)) { fprintf(stderr, "tyndall tables: %s\n", err.msg); rc = TYN_EXIT_FAIL; }
+        if (!tyn_cli_write_image("tables", &img, path, 1.0f)) rc = TYN_EXIT_FAIL;
         tyn_image_release(&img);
     }
     const int zoom = 3, cell = st.n_phi * zoom + 4;
@@ -152,7 +135,7 @@ int tyn_cmd_tables(int argc, char **argv)
             paint_layer(&img, (l % 6) * cell, (l / 6) * (st.n_mu * zoom + 4), st.data + (size_t)l * st.n_mu * st.n_phi,
                         st.n_mu, st.n_phi, zoom);
         snprintf(path, sizeof path, "%s/surface.png", outdir);
-        if (!tyn_image_write_png(&img, path, 1.0f, &err)) { fprintf(stderr, "tyndall tables: %s\n", err.msg); rc = TYN_EXIT_FAIL; }
+        if (!tyn_cli_write_image("tables", &img, path, 1.0f)) rc = TYN_EXIT_FAIL;
         tyn_image_release(&img);
     }
 

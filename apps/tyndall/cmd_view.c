@@ -152,9 +152,9 @@ static bool screenshot(viewer *v, const char *path)
 {
     tyn_image img;
     tyn_error err;
-    bool ok = tyn_renderer_read(v->r, &img, &err) && tyn_image_write(&img, path, v->exposure, &err);
-    if (ok) printf("screenshot: %s\n", path);
-    else fprintf(stderr, "tyndall view: %s\n", err.msg);
+    bool ok = tyn_renderer_read(v->r, &img, &err);
+    if (!ok) fprintf(stderr, "tyndall view: %s\n", err.msg);
+    else if ((ok = tyn_cli_write_image("view", &img, path, v->exposure))) printf("screenshot: %s\n", path);
     tyn_image_release(&img);
     return ok;
 }

@@ -6,7 +6,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <sys/stat.h>
+
 #include "cli.h"
+#include "tyndall/image.h"
 #include "tyndall/model.h"
 #include "tyndall/scene.h"
 
@@ -38,6 +41,52 @@ static void usage(FILE *f)
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         fprintf(f, "  %-10s %s\n", commands[i].name, commands[i].summary);
     fprintf(f, "\n'tyndall COMMAND --help' describes a command's options.\n");
+}
+
+bool tyn_cli_make_dirs(const char *dir)
+{
+    char buf[4096];
+    size_t n = strlen(dir);
+    if (n == 0) return true;
+    if (n >= sizeof buf) { errno = ENAMETOOLONG; return false; }
+    memcpy(buf, dir, n + 1);
+    for (size_t i = 1; i <= n; i++)
+        if (buf[i] == '/' || buf[i] == '\0') {
+            char c = buf[i];
+            buf[i] = '\0';
+            if (mkdir(buf, 0777) != 0 && errno != EEXIST) return false;
+            buf[i] = c;
+        }
+    struct stat st;
+    if (stat(dir, &st) != 0) return false;
+    if (!S_ISDIR(st.st_mode)) { errno = ENOTDIR; return false; }
+    return true;
+}
+
+bool tyn_cli_make_parent_dirs(const char *path)
+{
+    const char *slash = strrchr(path, '/');
+    if (!slash || slash == path) return true;
+    char buf[4096];
+    size_t n = (size_t)(slash - path);
+    if (n >= sizeof buf) { errno = ENAMETOOLONG; return false; }
+    memcpy(buf, path, n);
+    buf[n] = '\0';
+    return tyn_cli_make_dirs(buf);
+}
+
+bool tyn_cli_write_image(const char *sub, const tyn_image *img, const char *path, float exposure)
+{
+    if (!tyn_cli_make_parent_dirs(path)) {
+        fprintf(stderr, "tyndall %s: %s: cannot create its folder: %s\n", sub, path, strerror(errno));
+        return false;
+    }
+    tyn_error err;
+    if (!tyn_image_write(img, path, exposure, &err)) {
+        fprintf(stderr, "tyndall %s: %s\n", sub, err.msg);
+        return false;
+    }
+    return true;
 }
 
 bool tyn_cli_parse_double(const char *sub, const char *opt, const char *text, double *out)

@@ -42,6 +42,12 @@ typedef struct tyn_image_metrics {
 } tyn_image_metrics;
 
 bool tyn_image_compare(const tyn_image *a, const tyn_image *b, tyn_image_metrics *out, tyn_error *err);
+/* The difference as displayed: both images x exposure through the sRGB curve to 8 bits
+ * (as tyn_image_write_png does); mean_abs: the mean |a8 - b8| / 255 over pixels and
+ * channels; frac_over_2pct: the fraction of pixels with a channel differing by more than
+ * 2 % of the 8-bit range. */
+bool tyn_image_display_diff(const tyn_image *a, const tyn_image *b, float exposure, double *mean_abs,
+                            double *frac_over_2pct, tyn_error *err);
 /* The pixels' relative errors as a heat map: 0 black, `full_scale` (e.g. 0.05) and above white. */
 bool tyn_image_error_map(const tyn_image *a, const tyn_image *b, float full_scale, tyn_image *out, tyn_error *err);
 

@@ -63,16 +63,51 @@ static uint8_t to_srgb8(float v)
     return (uint8_t)lrintf(s * 255.0f);
 }
 
+/* stb writes through this into a file we opened, so that a failure has its errno */
+typedef struct file_sink { FILE *f; bool failed; int error; } file_sink;
+static void to_file(void *ctx, void *data, int size)
+{
+    file_sink *s = ctx;
+    if (!s->failed && fwrite(data, 1, (size_t)size, s->f) != (size_t)size) {
+        s->failed = true;
+        s->error = errno;
+    }
+}
+
+static bool sink_open(file_sink *s, const char *path, const char *kind, tyn_error *err)
+{
+    s->failed = false;
+    s->f = fopen(path, "wb");
+    if (!s->f) {
+        if (err) snprintf(err->msg, sizeof err->msg, "%s: cannot write %s: %s", path, kind, strerror(errno));
+        return false;
+    }
+    return true;
+}
+
+static bool sink_close(file_sink *s, int stb_ok, const char *path, const char *kind, tyn_error *err)
+{
+    if (fclose(s->f) != 0 && !s->failed) { s->failed = true; s->error = errno; }
+    if (s->failed || !stb_ok) {
+        if (err)
+            snprintf(err->msg, sizeof err->msg, "%s: cannot write %s: %s", path, kind,
+                     s->failed ? strerror(s->error) : "the encoder failed");
+        return false;
+    }
+    return true;
+}
+
 bool tyn_image_write_png(const tyn_image *img, const char *path, float exposure, tyn_error *err)
 {
     size_t n = (size_t)img->width * img->height * 3;
     uint8_t *px = malloc(n);
     if (!px) { set_err(err, "%s: out of memory%s", path, ""); return false; }
     for (size_t i = 0; i < n; i++) px[i] = to_srgb8(img->data[i] * exposure);
-    int ok = stbi_write_png(path, img->width, img->height, 3, px, img->width * 3);
+    file_sink s;
+    if (!sink_open(&s, path, "PNG", err)) { free(px); return false; }
+    int ok = stbi_write_png_to_func(to_file, &s, img->width, img->height, 3, px, img->width * 3);
     free(px);
-    if (!ok) { set_err(err, "%s: cannot write PNG%s", path, ""); return false; }
-    return true;
+    return sink_close(&s, ok, path, "PNG", err);
 }
 
 void tyn_heat_color(float v, float rgb[3])
@@ -90,11 +125,10 @@ void tyn_heat_color(float v, float rgb[3])
 
 bool tyn_image_write_hdr(const tyn_image *img, const char *path, tyn_error *err)
 {
-    if (!stbi_write_hdr(path, img->width, img->height, 3, img->data)) {
-        set_err(err, "%s: cannot write Radiance HDR%s", path, "");
-        return false;
-    }
-    return true;
+    file_sink s;
+    if (!sink_open(&s, path, "Radiance HDR", err)) return false;
+    int ok = stbi_write_hdr_to_func(to_file, &s, img->width, img->height, 3, img->data);
+    return sink_close(&s, ok, path, "Radiance HDR", err);
 }
 
 static bool has_ext(const char *path, const char *ext)
@@ -216,6 +250,32 @@ bool tyn_image_compare(const tyn_image *a, const tyn_image *b, tyn_image_metrics
     qsort(e, n, sizeof *e, cmp_float);
     m->p99_rel = e[(size_t)(0.99 * (double)(n - 1))];
     free(e);
+    return true;
+}
+
+bool tyn_image_display_diff(const tyn_image *a, const tyn_image *b, float exposure, double *mean_abs,
+                            double *frac_over_2pct, tyn_error *err)
+{
+    if (a->width != b->width || a->height != b->height) {
+        if (err)
+            snprintf(err->msg, sizeof err->msg, "images differ in size: %dx%d and %dx%d", a->width, a->height, b->width,
+                     b->height);
+        return false;
+    }
+    size_t n = (size_t)a->width * a->height;
+    double sum = 0;
+    size_t over = 0;
+    for (size_t i = 0; i < n; i++) {
+        int worst = 0;
+        for (int c = 0; c < 3; c++) {
+            int d = abs((int)to_srgb8(a->data[3 * i + c] * exposure) - (int)to_srgb8(b->data[3 * i + c] * exposure));
+            sum += d;
+            if (d > worst) worst = d;
+        }
+        over += worst > 0.02 * 255;
+    }
+    *mean_abs = sum / (3.0 * (double)n * 255.0);
+    *frac_over_2pct = (double)over / (double)n;
     return true;
 }
 
