@@ -8,7 +8,7 @@ CMAKE_ARGS ?=
 FUZZ_BUILD   ?= build-fuzz
 FUZZ_SECONDS ?= 60
 
-.PHONY: all deps build demo test sanitize fuzz clean
+.PHONY: all deps build demo test sanitize fuzz soak clean
 
 all: build
 
@@ -22,18 +22,23 @@ build: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS)
 
 # The demo: fig1 in the three modes side by side (the paper's Figure 1, out/fig1.png), a
-# moving light as frames (out/anim/, and out/anim.mp4 when ffmpeg is there), and the
-# model's tables as heat maps with their measured error (out/tables/).
+# moving light as frames (out/anim/) and as out/anim.mp4 (ffmpeg), and the model's tables
+# as heat maps with their measured error (out/tables/). The commands make their folders.
 demo: build
 	$(BUILD)/tyndall render fig1 --mode all --exposure 3 -o out/fig1.png
-	mkdir -p out/anim
 	$(BUILD)/tyndall render fig1 --width 320 --height 180 --exposure 3 --frames 24 --fps 6 -o out/anim/frame%04d.png
-	if command -v ffmpeg >/dev/null 2>&1; then \
-	    ffmpeg -loglevel error -y -framerate 6 -i out/anim/frame%04d.png -pix_fmt yuv420p out/anim.mp4 && echo out/anim.mp4; fi
+	ffmpeg -loglevel error -y -framerate 6 -i out/anim/frame%04d.png -pix_fmt yuv420p out/anim.mp4
+	@echo out/anim.mp4
 	$(BUILD)/tyndall tables -o out/tables
 
 test: build
 	cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# The GL renderer for SOAK_FRAMES frames of a changing scene (tests/soak.c): no GL error,
+# no NaN, no growth of GL objects or resident memory after the first 100 frames.
+SOAK_FRAMES ?= 10000
+soak: build
+	$(BUILD)/tests/soak $(SOAK_FRAMES)
 
 # Unit tests under AddressSanitizer + UndefinedBehaviorSanitizer. They look for memory
 # errors and undefined behaviour; the accuracy claims run at full size in `make test`,
