@@ -33,6 +33,15 @@ set_tests_properties(test_gl_api PROPERTIES LABELS gl)
 tyn_unit_test(test_baseline)
 set_tests_properties(test_baseline PROPERTIES LABELS gl)
 
+# The soak: thousands of frames of a changing scene, GL objects and memory must not grow
+# (`make soak` runs 10,000 frames; this short run keeps it working under make test).
+add_executable(soak soak.c)
+target_link_libraries(soak PRIVATE tyndall PkgConfig::EPOXY)
+target_include_directories(soak PRIVATE ${CMAKE_SOURCE_DIR}/src)
+target_compile_definitions(soak PRIVATE TYN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+add_test(NAME soak_short COMMAND soak 300)
+set_tests_properties(soak_short PROPERTIES LABELS gl)
+
 # The command line: help, version, bad options, the tables demo.
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:tyndall_cli> ${CMAKE_BINARY_DIR}/test-out/cli)
 set_tests_properties(cli PROPERTIES LABELS cli)
