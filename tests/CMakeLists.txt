@@ -42,6 +42,11 @@ target_compile_definitions(soak PRIVATE TYN_TEST_SOURCE_DIR="${CMAKE_SOURCE_DIR}
 add_test(NAME soak_short COMMAND soak 300)
 set_tests_properties(soak_short PROPERTIES LABELS gl)
 
+# Figure 1 shows its volumetric shadows: the scatter and full panels differ enough.
+add_test(NAME fig1_contrast COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_fig1.sh $<TARGET_FILE:tyndall_cli> ${CMAKE_SOURCE_DIR}
+         ${CMAKE_BINARY_DIR}/test-out/fig1)
+set_tests_properties(fig1_contrast PROPERTIES LABELS cli)
+
 # The command line: help, version, bad options, the tables demo.
 add_test(NAME cli COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/test_cli.sh $<TARGET_FILE:tyndall_cli> ${CMAKE_BINARY_DIR}/test-out/cli)
 set_tests_properties(cli PROPERTIES LABELS cli)
