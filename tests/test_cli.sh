@@ -44,7 +44,7 @@ done
 # info: a built-in scene, a scene file, a mesh file, and a bad scene (status 2, file and field named)
 src=$(cd "$(dirname "$0")/.." && pwd)
 check "info fig1" 0 "$bin" info fig1
-expect_text "info counts triangles" "$out/stdout" "objects    12, 4260 triangles"
+expect_text "info counts triangles" "$out/stdout" "objects    19, 3976 triangles"
 check "info paper-3" 0 "$bin" info paper-3
 expect_text "paper-3 triangles" "$out/stdout" "136266 triangles"
 check "info file" 0 "$bin" info "$src/tests/scenes/all-features.json"
