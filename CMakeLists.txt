@@ -39,6 +39,15 @@ pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
 file(GLOB TYN_SHADER_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/gl/shaders/*.vert
      ${CMAKE_CURRENT_SOURCE_DIR}/src/gl/shaders/*.frag ${CMAKE_CURRENT_SOURCE_DIR}/src/gl/shaders/*.glsl
      ${CMAKE_CURRENT_SOURCE_DIR}/src/gl/shaders/*.comp)
+# model.h's constants as GLSL #defines (model_defines.glsl, generated)
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/model_defines.glsl
+  COMMAND ${CMAKE_COMMAND} -DHEADER=${CMAKE_CURRENT_SOURCE_DIR}/include/tyndall/model.h
+          -DOUT=${CMAKE_CURRENT_BINARY_DIR}/model_defines.glsl -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/glsl_defines.cmake
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/include/tyndall/model.h ${CMAKE_CURRENT_SOURCE_DIR}/cmake/glsl_defines.cmake
+  COMMENT "Generating model_defines.glsl from model.h"
+  VERBATIM)
+list(APPEND TYN_SHADER_FILES ${CMAKE_CURRENT_BINARY_DIR}/model_defines.glsl)
 string(REPLACE ";" "|" TYN_SHADER_FILES_ARG "${TYN_SHADER_FILES}")
 add_custom_command(
   OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/shaders.c
@@ -77,9 +86,18 @@ add_library(tyndall
   src/scene/import.c
   src/io/image.c
   src/ref/ref.c
+  src/gl/context.c
   src/gl/state.c
-  src/gl/gl.c
+  src/gl/program.c
+  src/gl/frame.c
+  src/gl/pass_surface.c
+  src/gl/pass_shadow.c
+  src/gl/pass_light.c
+  src/gl/pass_present.c
+  src/gl/renderer.c
   src/gl/baseline.c
+  src/gl/baseline_march.c
+  src/gl/baseline_froxel.c
   ${CMAKE_CURRENT_BINARY_DIR}/shaders.c
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenes.c
 )

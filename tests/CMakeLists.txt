@@ -25,13 +25,12 @@ tyn_unit_test(test_image)
 tyn_unit_test(test_ref)
 
 # The GL renderer against the reference (llvmpipe headless in CI): label gl.
-tyn_unit_test(test_gl)
-set_tests_properties(test_gl PROPERTIES LABELS gl)
-tyn_unit_test(test_gl_api)
-target_link_libraries(test_gl_api PRIVATE PkgConfig::EPOXY)
-set_tests_properties(test_gl_api PROPERTIES LABELS gl)
-tyn_unit_test(test_baseline)
-set_tests_properties(test_baseline PROPERTIES LABELS gl)
+foreach(t test_gl test_gl_api test_baseline)
+  tyn_unit_test(${t})
+  target_sources(${t} PRIVATE testutil_gl.c)
+  target_link_libraries(${t} PRIVATE PkgConfig::EPOXY)
+  set_tests_properties(${t} PROPERTIES LABELS gl)
+endforeach()
 
 # The soak: thousands of frames of a changing scene, GL objects and memory must not grow
 # (`make soak` runs 10,000 frames; this short run keeps it working under make test).

@@ -9,9 +9,12 @@
  * - no pixel is NaN or infinite;
  * - after the first 100 frames the number of live GL objects (buffers, textures,
  *   framebuffers, renderbuffers, vertex arrays, programs, shaders, queries) never
- *   exceeds its count at frame 100, and resident memory ends at most SLACK_KIB above
- *   its frame-100 value (allocators keep some slack; a leak of one 48x32 float image
- *   per frame would be 180 MiB).
+ *   exceeds its count at frame 100, and resident memory over the second half of the run
+ *   stays within SLACK_KIB of its highest value over the first half (from frame 100):
+ *   allocators and llvmpipe settle within a few MiB early and then stay there, while a
+ *   leak grows with the frames (one 48x32 float image per frame would be 90 MiB by the
+ *   end of the second half; 1 KiB per frame, 5 MiB). Memory is judged in runs of
+ *   MEMORY_FRAMES frames or more (the short run in make test only reports it).
  * Prints the figures. usage: soak [FRAMES]  (make soak runs 10,000; ctest runs 300) */
 #include <epoxy/gl.h>
 #include <math.h>
@@ -23,7 +26,7 @@
 
 #include "tyndall/gl.h"
 
-enum { W = 48, H = 32, SETTLE = 100, SLACK_KIB = 4096, MAX_NAME = 4096 };
+enum { W = 48, H = 32, SETTLE = 100, SLACK_KIB = 2048, MEMORY_FRAMES = 2000, MAX_NAME = 4096 };
 
 static long rss_kib(void)
 {
@@ -97,7 +100,7 @@ int main(int argc, char **argv)
     static const tyn_render_mode modes[3] = {TYN_MODE_FULL, TYN_MODE_SCATTER, TYN_MODE_CLASSIC};
     tyn_image img = {0};
     gl_counts at_settle = {{0}}, worst = {{0}};
-    long rss_settle = 0, rss_max = 0, non_finite = 0;
+    long rss_settle = 0, rss_max = 0, rss_first_half = 0, rss_second_half = 0, non_finite = 0;
     double t_start = 0;
     int rc = 0;
     for (int f = 0; f < frames && !rc; f++) {
@@ -138,12 +141,14 @@ int main(int argc, char **argv)
         if (non_finite) { rc = fail("non-finite pixels", f, NULL); break; }
         if (f == SETTLE) {
             at_settle = worst = count_objects();
-            rss_settle = rss_max = rss_kib();
+            rss_settle = rss_max = rss_first_half = rss_kib();
             t_start = (double)clock() / CLOCKS_PER_SEC;
-        } else if (f > SETTLE && (f % 100 == 0 || f == frames - 1)) {
+        } else if (f > SETTLE && (f % 50 == 0 || f == frames - 1)) {
             gl_counts c = count_objects();
             long rss = rss_kib();
             if (rss > rss_max) rss_max = rss;
+            long *half = 2 * f <= frames ? &rss_first_half : &rss_second_half;
+            if (rss > *half) *half = rss;
             for (int i = 0; i < 8; i++) {
                 if (c.n[i] > worst.n[i]) worst.n[i] = c.n[i];
                 if (c.n[i] > at_settle.n[i]) {
@@ -160,12 +165,16 @@ int main(int argc, char **argv)
     printf("soak: %d frames at %dx%d on %s; GL objects at frame %d: %d (", frames, W, H, tyn_gl_renderer_string(), SETTLE,
            total(&at_settle));
     for (int i = 0; i < 8; i++) printf("%s%d %s", i ? ", " : "", at_settle.n[i], kinds[i]);
-    printf("), at most %d after it; resident memory at frame %d %ld KiB, at most %ld, at the end %ld (%+ld KiB); "
-           "non-finite pixels %ld; CPU %.1f s after frame %d\n",
-           total(&worst), SETTLE, rss_settle, rss_max, rss_end, rss_end - rss_settle, non_finite, cpu, SETTLE);
-    if (!rc && rss_end - rss_settle > SLACK_KIB) {
-        char msg[96];
-        snprintf(msg, sizeof msg, "%+ld KiB since frame %d (slack %d KiB)", rss_end - rss_settle, SETTLE, SLACK_KIB);
+    printf("), at most %d after it; resident memory at frame %d %ld KiB, highest %ld in the first half, %ld in the "
+           "second (%+ld), at the end %ld (%+ld since frame %d); non-finite pixels %ld; CPU %.1f s after frame %d\n",
+           total(&worst), SETTLE, rss_settle, rss_first_half, rss_second_half, rss_second_half - rss_first_half, rss_end,
+           rss_end - rss_settle, SETTLE, non_finite, cpu, SETTLE);
+    if (frames < MEMORY_FRAMES)
+        printf("soak: resident memory not judged: under %d frames it is still settling\n", MEMORY_FRAMES);
+    else if (!rc && rss_second_half - rss_first_half > SLACK_KIB) {
+        char msg[128];
+        snprintf(msg, sizeof msg, "%+ld KiB from the first half's highest to the second's (slack %d KiB)",
+                 rss_second_half - rss_first_half, SLACK_KIB);
         rc = fail("resident memory grew", frames - 1, msg);
     }
     glDeleteFramebuffers(1, &fbo);

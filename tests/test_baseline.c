@@ -5,7 +5,7 @@
  * no medium, the baselines' shadow-mapped surfaces equal the paper's classic mode up to
  * shadow-map edges; bad parameters are refused with the field named. Images of a failing
  * comparison go to TYN_TEST_OUT. */
-#include "testutil.h"
+#include "testutil_gl.h"
 
 #include <stdio.h>
 #include <stdlib.h>
@@ -17,7 +17,6 @@
 #define SRC TYN_TEST_SOURCE_DIR
 enum { W = 96, H = 72 };
 
-static tyn_gl_headless *gl;
 static tyn_scene scene;
 static tyn_image reference;     /* ref-overlap without ISS */
 
@@ -25,8 +24,7 @@ static int setup(void **state)
 {
     (void)state;
     tyn_error err;
-    gl = tyn_gl_headless_create(&err);
-    if (!gl) { fprintf(stderr, "test_baseline: %s\n", err.msg); return -1; }
+    if (tyn_test_gl_setup(state)) return -1;
     if (!tyn_scene_load(SRC "/tests/scenes/ref-overlap.json", &scene, &err)) { fprintf(stderr, "%s\n", err.msg); return -1; }
     tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .width = W, .height = H};
     if (!tyn_ref_render(&scene, &d, &reference, NULL, &err)) { fprintf(stderr, "%s\n", err.msg); return -1; }
@@ -38,8 +36,7 @@ static int teardown(void **state)
     (void)state;
     tyn_image_release(&reference);
     tyn_scene_release(&scene);
-    tyn_gl_headless_destroy(gl);
-    return 0;
+    return tyn_test_gl_teardown(state);
 }
 
 static void render(const tyn_scene *s, tyn_render_mode mode, const tyn_baseline_desc *b, tyn_image *out)
@@ -53,33 +50,13 @@ static void render(const tyn_scene *s, tyn_render_mode mode, const tyn_baseline_
     tyn_renderer_destroy(r);
 }
 
-static void save(const char *name, const tyn_image *a, const tyn_image *b)
-{
-    const char *dir = getenv("TYN_TEST_OUT");
-    char path[1024];
-    tyn_image e;
-    snprintf(path, sizeof path, "%s/baseline-%s.pfm", dir ? dir : ".", name);
-    tyn_image_write(a, path, 1.0f, NULL);
-    snprintf(path, sizeof path, "%s/baseline-%s-ref.pfm", dir ? dir : ".", name);
-    tyn_image_write(b, path, 1.0f, NULL);
-    if (tyn_image_error_map(a, b, 0.05f, &e, NULL)) {
-        snprintf(path, sizeof path, "%s/baseline-%s-error.png", dir ? dir : ".", name);
-        tyn_image_write(&e, path, 1.0f, NULL);
-        tyn_image_release(&e);
-    }
-}
-
 static double error_of(const char *name, const tyn_image *a, const tyn_image *b, double limit)
 {
     tyn_image_metrics m;
-    tyn_error err;
-    if (!tyn_image_compare(a, b, &m, &err)) fail_msg("%s", err.msg);
-    print_message("%-28s rel L1 %.3e  p99 %.3e  over 5%% %.4f\n", name, m.rel_l1, m.p99_rel, m.frac_over_5);
-    assert_int_equal(m.nan_or_inf, 0);
-    if (m.rel_l1 > limit) {
-        save(name, a, b);
+    char label[64];
+    snprintf(label, sizeof label, "baseline %s", name);
+    if (!tyn_test_expect_image(label, a, b, limit, -1, &m))
         fail_msg("%s: relative L1 %.3e over %.3e (images in TYN_TEST_OUT)", name, m.rel_l1, limit);
-    }
     return m.rel_l1;
 }
 
@@ -115,8 +92,7 @@ static void without_medium_the_baselines_are_classic_surfaces(void **state)
 {
     (void)state;
     tyn_scene s;
-    tyn_error err;
-    if (!tyn_scene_load(SRC "/tests/scenes/ref-overlap.json", &s, &err)) fail_msg("%s", err.msg);
+    tyn_test_load_scene("ref-overlap", &s);
     s.has_medium = false;
     tyn_image classic, march, frox;
     render(&s, TYN_MODE_CLASSIC, &(tyn_baseline_desc){0}, &classic);

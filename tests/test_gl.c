@@ -4,42 +4,14 @@
  * decide volumetric shadows, `scatter` on scenes without occluders, `classic` against
  * the reference without medium; no GL error, no NaN or Inf, the same image twice.
  * On failure the two images and the error map are written to TYN_TEST_OUT. */
-#include "testutil.h"
+#include "testutil_gl.h"
 
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-#include "tyndall/gl.h"
 #include "tyndall/ref.h"
-
-#define SRC TYN_TEST_SOURCE_DIR
-
-static tyn_gl_headless *gl;
-
-static int setup(void **state)
-{
-    tyn_error err;
-    gl = tyn_gl_headless_create(&err);
-    if (!gl) { fprintf(stderr, "test_gl: %s\n", err.msg); return -1; }
-    print_message("GL renderer: %s\n", tyn_gl_renderer_string());
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    tyn_gl_headless_destroy(gl);
-    return 0;
-}
-
-static void save(const char *name, const char *what, const tyn_image *img)
-{
-    const char *dir = getenv("TYN_TEST_OUT");
-    char path[1024];
-    snprintf(path, sizeof path, "%s/%s-%s", dir ? dir : ".", name, what);
-    tyn_image_write(img, path, 1.0f, NULL);
-}
 
 /* name: a file under tests/scenes, or a built-in scene; phase: NULL to keep the scene's;
  * visibility_samples: the reference's, 0 for its default (512) */
@@ -47,13 +19,9 @@ static void matches_reference_with(const char *name, tyn_render_mode mode, bool 
                                    int visibility_samples)
 {
     const int W = 160, H = 120;
-    char path[1024];
-    snprintf(path, sizeof path, "%s/tests/scenes/%s.json", SRC, name);
     tyn_scene s;
     tyn_error err;
-    FILE *probe = fopen(path, "r");
-    if (probe) fclose(probe);
-    if (!(probe ? tyn_scene_load(path, &s, &err) : tyn_scene_builtin(name, &s, &err))) fail_msg("%s", err.msg);
+    tyn_test_load_scene(name, &s);
     if (phase) {
         tyn_phase_release(&s.phase);
         if (!tyn_phase_init(phase, &s.phase, &err)) fail_msg("%s", err.msg);
@@ -71,18 +39,10 @@ static void matches_reference_with(const char *name, tyn_render_mode mode, bool 
     tyn_ref_desc d = {.iss = iss ? TYN_REF_ISS_UNOCCLUDED : TYN_REF_ISS_OFF, .width = W, .height = H,
                       .visibility_samples = visibility_samples};
     if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
-    tyn_image_metrics m;
-    assert_true(tyn_image_compare(&a, &b, &m, &err));
-    print_message("%-22s %-7s iss %-3s %dx%d: rel L1 %.2e, over 5%% %.4f, p99 %.2e, max %.2e\n", name,
-                  mode == TYN_MODE_CLASSIC ? "classic" : mode == TYN_MODE_SCATTER ? "scatter" : "full", iss ? "on" : "off", a.width, a.height, m.rel_l1,
-                  m.frac_over_5, m.p99_rel, m.max_abs);
-    bool ok = m.nan_or_inf == 0 && m.rel_l1 <= 0.01 && m.frac_over_5 <= 0.01;
-    if (!ok) {
-        tyn_image e;
-        save(name, "gl.pfm", &a);
-        save(name, "ref.pfm", &b);
-        if (tyn_image_error_map(&a, &b, 0.05f, &e, NULL)) { save(name, "error.png", &e); tyn_image_release(&e); }
-    }
+    char label[96];
+    snprintf(label, sizeof label, "%s %s iss %s", name,
+             mode == TYN_MODE_CLASSIC ? "classic" : mode == TYN_MODE_SCATTER ? "scatter" : "full", iss ? "on" : "off");
+    bool ok = tyn_test_expect_image(label, &a, &b, 0.01, 0.01, NULL);
     tyn_image_release(&a);
     tyn_image_release(&a2);
     tyn_image_release(&b);
@@ -121,11 +81,9 @@ static void animation_every_frame_matches(void **state)
 {
     /* 60 frames of a light orbiting an occluder (small images), each within the
      * thresholds of the reference at that time */
-    char path[1024];
-    snprintf(path, sizeof path, "%s/tests/scenes/gl-orbit.json", SRC);
     tyn_scene s;
     tyn_error err;
-    if (!tyn_scene_load(path, &s, &err)) fail_msg("%s", err.msg);
+    tyn_test_load_scene("gl-orbit", &s);
     tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = true};
     tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
     if (!r) fail_msg("%s", err.msg);
@@ -140,13 +98,11 @@ static void animation_every_frame_matches(void **state)
         tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .time = t, .visibility_samples = 64};
         if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
         tyn_image_metrics m;
-        assert_true(tyn_image_compare(&a, &b, &m, NULL));
+        char label[64];
+        snprintf(label, sizeof label, "  orbit frame %d", f);
+        if (!tyn_test_expect_image(label, &a, &b, 0.01, 0.01, &m)) bad++;
         worst_l1 = fmax(worst_l1, m.rel_l1);
         worst_over = fmax(worst_over, m.frac_over_5);
-        if (m.nan_or_inf || m.rel_l1 > 0.01 || m.frac_over_5 > 0.01) {
-            if (bad++ == 0) { save("orbit", "gl.pfm", &a); save("orbit", "ref.pfm", &b); }
-            print_message("  frame %d (t = %.3f): rel L1 %.3e, over 5%% %.4f\n", f, t, m.rel_l1, m.frac_over_5);
-        }
         tyn_image_release(&a);
         tyn_image_release(&b);
     }
@@ -173,11 +129,9 @@ static void full_each_phase_function(void **state)
  * case the global order gets wrong, so its error is far above the exact default's */
 static void sorted_shadows_are_measured_where_volumes_overlap(void **state)
 {
-    char path[1024];
-    snprintf(path, sizeof path, "%s/tests/scenes/ref-overlap.json", SRC);
     tyn_scene s;
     tyn_error err;
-    if (!tyn_scene_load(path, &s, &err)) fail_msg("%s", err.msg);
+    tyn_test_load_scene("ref-overlap", &s);
     const int W = 96, H = 72;
     tyn_image img[2], ref;
     for (int k = 0; k < 2; k++) {
@@ -192,11 +146,8 @@ static void sorted_shadows_are_measured_where_volumes_overlap(void **state)
     tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .width = W, .height = H};
     if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
     tyn_image_metrics m[2];
-    for (int k = 0; k < 2; k++) assert_true(tyn_image_compare(&img[k], &ref, &m[k], &err));
-    print_message("ref-overlap %dx%d: exact rel L1 %.2e (over 5%% %.4f), sorted rel L1 %.2e (over 5%% %.4f)\n", W, H,
-                  m[0].rel_l1, m[0].frac_over_5, m[1].rel_l1, m[1].frac_over_5);
-    assert_int_equal(m[1].nan_or_inf, 0);
-    assert_true(m[0].rel_l1 <= 0.01);
+    assert_true(tyn_test_expect_image("ref-overlap exact", &img[0], &ref, 0.01, -1, &m[0]));
+    assert_true(tyn_test_expect_image("ref-overlap sorted", &img[1], &ref, -1, -1, &m[1]));
     assert_true(m[1].rel_l1 > 10 * m[0].rel_l1);
     for (int k = 0; k < 2; k++) tyn_image_release(&img[k]);
     tyn_image_release(&ref);
@@ -224,5 +175,5 @@ int main(void)
         cmocka_unit_test(full_each_phase_function),
         cmocka_unit_test(animation_every_frame_matches),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, tyn_test_gl_setup, tyn_test_gl_teardown);
 }

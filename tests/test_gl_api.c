@@ -8,7 +8,7 @@
  * not disturbed by the caller's; GL errors are counted per renderer and per call; a
  * baseline program that fails to link leaks nothing and is not linked again.
  * llvmpipe headless; no GL error. */
-#include "testutil.h"
+#include "testutil_gl.h"
 
 #include <epoxy/gl.h>
 #include <math.h>
@@ -21,29 +21,7 @@
 
 #define SRC TYN_TEST_SOURCE_DIR
 
-static tyn_gl_headless *gl;
-
-static int setup(void **state)
-{
-    tyn_error err;
-    gl = tyn_gl_headless_create(&err);
-    if (!gl) { fprintf(stderr, "test_gl_api: %s\n", err.msg); return -1; }
-    return 0;
-}
-
-static int teardown(void **state)
-{
-    tyn_gl_headless_destroy(gl);
-    return 0;
-}
-
-static void load(const char *name, tyn_scene *s)
-{
-    char path[1024];
-    tyn_error err;
-    snprintf(path, sizeof path, "%s/tests/scenes/%s.json", SRC, name);
-    if (!tyn_scene_load(path, s, &err)) fail_msg("%s", err.msg);
-}
+static void load(const char *name, tyn_scene *s) { tyn_test_load_scene(name, s); }
 
 static tyn_renderer *make(const tyn_scene *s)
 {
@@ -413,136 +391,303 @@ static void gl_errors_are_counted_per_renderer_and_per_call(void **state)
     tyn_scene_release(&s);
 }
 
-/* the state a hostile caller leaves, and the queries that read it back */
-static GLuint hostile_buffer;
-static void set_hostile_state(void)
+/* ---------------------------------------------------------------------------------- */
+/* A caller's GL state: set, read back, compared                                        */
+
+enum { N_CAPS = 21, N_PIXEL = 8 };
+static const GLenum caps[N_CAPS] = {
+    GL_DEPTH_TEST, GL_BLEND, GL_CULL_FACE, GL_SCISSOR_TEST, GL_STENCIL_TEST, GL_DEPTH_CLAMP, GL_POLYGON_OFFSET_FILL,
+    GL_POLYGON_OFFSET_LINE, GL_POLYGON_OFFSET_POINT, GL_CLIP_DISTANCE0, GL_CLIP_DISTANCE5, GL_RASTERIZER_DISCARD,
+    GL_SAMPLE_ALPHA_TO_COVERAGE, GL_SAMPLE_COVERAGE, GL_SAMPLE_MASK, GL_FRAMEBUFFER_SRGB, GL_COLOR_LOGIC_OP,
+    GL_PRIMITIVE_RESTART, GL_PRIMITIVE_RESTART_FIXED_INDEX, GL_DEBUG_OUTPUT, GL_DEBUG_OUTPUT_SYNCHRONOUS};
+static const GLenum pixel_names[N_PIXEL] = {GL_PACK_ROW_LENGTH,   GL_PACK_ALIGNMENT,   GL_PACK_SKIP_ROWS,
+                                            GL_PACK_SKIP_PIXELS,  GL_UNPACK_ROW_LENGTH, GL_UNPACK_ALIGNMENT,
+                                            GL_UNPACK_SKIP_ROWS,  GL_UNPACK_SKIP_PIXELS};
+
+typedef struct caller_state {
+    GLboolean cap[N_CAPS], depth_mask, color_mask[8][4];
+    GLint depth_func, clip_origin, clip_depth, blend[4], blend_eq[2], cull_mode, front_face, polygon_mode, provoking;
+    GLint scissor[4], viewport[4], stencil_mask[2], pixel[N_PIXEL];
+    GLint draw_fbo, read_fbo, program, vao, pack_buffer, unpack_buffer, ubo; /* names, 0 for none */
+    GLfloat depth_range[2];
+} caller_state;
+
+/* the caller's own objects to leave bound */
+static GLuint own_fbo, own_tex, own_program, own_vao, own_buffer;
+static void make_own_objects(void)
 {
-    glDepthMask(GL_FALSE);
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_GREATER);
-    glDepthRange(0.2, 0.7);
-    glClipControl(GL_UPPER_LEFT, GL_ZERO_TO_ONE);
-    glColorMask(GL_FALSE, GL_TRUE, GL_FALSE, GL_FALSE);
-    glColorMaski(3, GL_TRUE, GL_FALSE, GL_TRUE, GL_FALSE);
-    glEnable(GL_BLEND);
-    glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_DST_ALPHA, GL_ZERO);
-    glBlendEquationSeparate(GL_MAX, GL_FUNC_REVERSE_SUBTRACT);
-    glEnable(GL_CULL_FACE);
-    glCullFace(GL_FRONT);
-    glFrontFace(GL_CW);
-    glPolygonMode(GL_FRONT_AND_BACK, GL_LINE);
-    glEnable(GL_SCISSOR_TEST);
-    glScissor(1, 2, 3, 4);
-    glEnable(GL_STENCIL_TEST);
-    glStencilMaskSeparate(GL_FRONT, 0x0f);
-    glStencilMaskSeparate(GL_BACK, 0x30);
-    glEnable(GL_POLYGON_OFFSET_FILL);
-    glEnable(GL_CLIP_DISTANCE0);
-    glEnable(GL_RASTERIZER_DISCARD);
-    glEnable(GL_SAMPLE_ALPHA_TO_COVERAGE);
-    glEnable(GL_FRAMEBUFFER_SRGB);
-    glEnable(GL_COLOR_LOGIC_OP);
-    glPixelStorei(GL_PACK_ROW_LENGTH, 7);
-    glPixelStorei(GL_PACK_ALIGNMENT, 8);
-    glPixelStorei(GL_UNPACK_ROW_LENGTH, 5);
-    glPixelStorei(GL_UNPACK_SKIP_ROWS, 2);
-    glCreateBuffers(1, &hostile_buffer);
-    glNamedBufferData(hostile_buffer, 64, NULL, GL_STATIC_DRAW);
-    glBindBuffer(GL_PIXEL_UNPACK_BUFFER, hostile_buffer);
-    glBindBuffer(GL_PIXEL_PACK_BUFFER, hostile_buffer);
-    glViewport(3, 4, 5, 6);
+    own_fbo = caller_target(8, 8, 0.0f, &own_tex);
+    own_program = glCreateProgram();
+    GLuint vs = glCreateShader(GL_VERTEX_SHADER);
+    const char *src = "#version 450 core\nvoid main() { gl_Position = vec4(0.0); }\n";
+    glShaderSource(vs, 1, &src, NULL);
+    glCompileShader(vs);
+    glAttachShader(own_program, vs);
+    glLinkProgram(own_program);
+    glDeleteShader(vs);
+    glCreateVertexArrays(1, &own_vao);
+    glCreateBuffers(1, &own_buffer);
+    glNamedBufferData(own_buffer, 1024, NULL, GL_STATIC_DRAW);
 }
 
-static void assert_hostile_state(const char *after)
+static void delete_own_objects(void)
 {
-    GLint i[4];
-    GLboolean b[4];
-    GLfloat f[2];
-    print_message("  the caller's state after %s\n", after);
-    glGetBooleanv(GL_DEPTH_WRITEMASK, b);
-    assert_false(b[0]);
-    assert_true(glIsEnabled(GL_DEPTH_TEST));
-    glGetIntegerv(GL_DEPTH_FUNC, i);
-    assert_int_equal(i[0], GL_GREATER);
-    glGetFloatv(GL_DEPTH_RANGE, f);
-    assert_true(fabsf(f[0] - 0.2f) < 1e-6f && fabsf(f[1] - 0.7f) < 1e-6f);
-    glGetIntegerv(GL_CLIP_ORIGIN, i);
-    assert_int_equal(i[0], GL_UPPER_LEFT);
-    glGetIntegerv(GL_CLIP_DEPTH_MODE, i);
-    assert_int_equal(i[0], GL_ZERO_TO_ONE);
-    glGetBooleani_v(GL_COLOR_WRITEMASK, 0, b);
-    assert_true(!b[0] && b[1] && !b[2] && !b[3]);
-    glGetBooleani_v(GL_COLOR_WRITEMASK, 3, b);
-    assert_true(b[0] && !b[1] && b[2] && !b[3]);
-    assert_true(glIsEnabled(GL_BLEND));
-    glGetIntegerv(GL_BLEND_SRC_RGB, i);
-    glGetIntegerv(GL_BLEND_DST_RGB, i + 1);
-    glGetIntegerv(GL_BLEND_SRC_ALPHA, i + 2);
-    glGetIntegerv(GL_BLEND_DST_ALPHA, i + 3);
-    assert_true(i[0] == GL_SRC_ALPHA && i[1] == GL_ONE_MINUS_SRC_ALPHA && i[2] == GL_DST_ALPHA && i[3] == GL_ZERO);
-    glGetIntegerv(GL_BLEND_EQUATION_RGB, i);
-    glGetIntegerv(GL_BLEND_EQUATION_ALPHA, i + 1);
-    assert_true(i[0] == GL_MAX && i[1] == GL_FUNC_REVERSE_SUBTRACT);
-    assert_true(glIsEnabled(GL_CULL_FACE));
-    glGetIntegerv(GL_CULL_FACE_MODE, i);
-    assert_int_equal(i[0], GL_FRONT);
-    glGetIntegerv(GL_FRONT_FACE, i);
-    assert_int_equal(i[0], GL_CW);
-    glGetIntegerv(GL_POLYGON_MODE, i);
-    assert_int_equal(i[0], GL_LINE);
-    assert_true(glIsEnabled(GL_SCISSOR_TEST));
-    glGetIntegerv(GL_SCISSOR_BOX, i);
-    assert_true(i[0] == 1 && i[1] == 2 && i[2] == 3 && i[3] == 4);
-    glGetIntegerv(GL_VIEWPORT, i);
-    assert_true(i[0] == 3 && i[1] == 4 && i[2] == 5 && i[3] == 6);
-    assert_true(glIsEnabled(GL_STENCIL_TEST));
-    glGetIntegerv(GL_STENCIL_WRITEMASK, i);
-    glGetIntegerv(GL_STENCIL_BACK_WRITEMASK, i + 1);
-    assert_true(i[0] == 0x0f && i[1] == 0x30);
-    GLenum caps[] = {GL_POLYGON_OFFSET_FILL, GL_CLIP_DISTANCE0, GL_RASTERIZER_DISCARD, GL_SAMPLE_ALPHA_TO_COVERAGE,
-                     GL_FRAMEBUFFER_SRGB, GL_COLOR_LOGIC_OP};
-    for (int k = 0; k < 6; k++) assert_true(glIsEnabled(caps[k]));
-    glGetIntegerv(GL_PACK_ROW_LENGTH, i);
-    glGetIntegerv(GL_PACK_ALIGNMENT, i + 1);
-    glGetIntegerv(GL_UNPACK_ROW_LENGTH, i + 2);
-    glGetIntegerv(GL_UNPACK_SKIP_ROWS, i + 3);
-    assert_true(i[0] == 7 && i[1] == 8 && i[2] == 5 && i[3] == 2);
-    glGetIntegerv(GL_PIXEL_UNPACK_BUFFER_BINDING, i);
-    glGetIntegerv(GL_PIXEL_PACK_BUFFER_BINDING, i + 1);
-    assert_true(i[0] == (GLint)hostile_buffer && i[1] == (GLint)hostile_buffer);
+    glDeleteFramebuffers(1, &own_fbo);
+    glDeleteTextures(1, &own_tex);
+    glDeleteProgram(own_program);
+    glDeleteVertexArrays(1, &own_vao);
+    glDeleteBuffers(1, &own_buffer);
 }
 
-static void clear_hostile_state(void)
+/* GL's defaults */
+static caller_state neutral_state(void)
 {
-    glDepthMask(GL_TRUE);
-    glDepthFunc(GL_LESS);
-    glDepthRange(0, 1);
-    glClipControl(GL_LOWER_LEFT, GL_NEGATIVE_ONE_TO_ONE);
-    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-    glBlendFunc(GL_ONE, GL_ZERO);
-    glBlendEquation(GL_FUNC_ADD);
-    glCullFace(GL_BACK);
-    glFrontFace(GL_CCW);
-    glPolygonMode(GL_FRONT_AND_BACK, GL_FILL);
-    glStencilMask(~0u);
-    GLenum caps[] = {GL_DEPTH_TEST, GL_BLEND, GL_CULL_FACE, GL_SCISSOR_TEST, GL_STENCIL_TEST, GL_POLYGON_OFFSET_FILL,
-                     GL_CLIP_DISTANCE0, GL_RASTERIZER_DISCARD, GL_SAMPLE_ALPHA_TO_COVERAGE, GL_FRAMEBUFFER_SRGB,
-                     GL_COLOR_LOGIC_OP};
-    for (int k = 0; k < 11; k++) glDisable(caps[k]);
-    glPixelStorei(GL_PACK_ROW_LENGTH, 0);
-    glPixelStorei(GL_PACK_ALIGNMENT, 4);
-    glPixelStorei(GL_UNPACK_ROW_LENGTH, 0);
-    glPixelStorei(GL_UNPACK_SKIP_ROWS, 0);
-    glBindBuffer(GL_PIXEL_UNPACK_BUFFER, 0);
-    glBindBuffer(GL_PIXEL_PACK_BUFFER, 0);
-    glDeleteBuffers(1, &hostile_buffer);
+    caller_state c;
+    memset(&c, 0, sizeof c);
+    c.depth_mask = GL_TRUE;
+    for (int i = 0; i < 8; i++)
+        for (int k = 0; k < 4; k++) c.color_mask[i][k] = GL_TRUE;
+    c.depth_func = GL_LESS;
+    c.clip_origin = GL_LOWER_LEFT;
+    c.clip_depth = GL_NEGATIVE_ONE_TO_ONE;
+    c.blend[0] = c.blend[2] = GL_ONE;
+    c.blend[1] = c.blend[3] = GL_ZERO;
+    c.blend_eq[0] = c.blend_eq[1] = GL_FUNC_ADD;
+    c.cull_mode = GL_BACK;
+    c.front_face = GL_CCW;
+    c.polygon_mode = GL_FILL;
+    c.provoking = GL_LAST_VERTEX_CONVENTION;
+    c.scissor[2] = c.scissor[3] = c.viewport[2] = c.viewport[3] = 64;
+    c.stencil_mask[0] = c.stencil_mask[1] = 0xff;
+    c.pixel[1] = c.pixel[5] = 4; /* the alignments */
+    c.depth_range[1] = 1.0f;
+    return c;
 }
 
-/* Depth writes off, GL_GREATER, a zero-to-one clip range, masked colour, wireframe, a
- * scissor box, pixel buffers bound...: the same image as from a clean context, from
- * create, set_phase, draw and read, and every piece of that state back after each call,
- * present and composite included */
-static void a_hostile_callers_state_changes_nothing_and_comes_back(void **state)
+/* depth writes off, GL_GREATER, a zero-to-one clip range, masked colour, wireframe, CW,
+ * a scissor box, rasterizer discard, pixel buffers and a program bound... */
+static caller_state hostile_state(void)
+{
+    caller_state c = neutral_state();
+    for (int i = 0; i < N_CAPS; i++) c.cap[i] = caps[i] != GL_DEBUG_OUTPUT && caps[i] != GL_DEBUG_OUTPUT_SYNCHRONOUS;
+    c.depth_mask = GL_FALSE;
+    c.depth_func = GL_GREATER;
+    c.depth_range[0] = 0.2f;
+    c.depth_range[1] = 0.7f;
+    c.clip_origin = GL_UPPER_LEFT;
+    c.clip_depth = GL_ZERO_TO_ONE;
+    const GLboolean m0[4] = {GL_FALSE, GL_TRUE, GL_FALSE, GL_FALSE}, m3[4] = {GL_TRUE, GL_FALSE, GL_TRUE, GL_FALSE};
+    memcpy(c.color_mask[0], m0, 4);
+    memcpy(c.color_mask[3], m3, 4);
+    const GLint blend[4] = {GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_DST_ALPHA, GL_ZERO};
+    memcpy(c.blend, blend, sizeof blend);
+    c.blend_eq[0] = GL_MAX;
+    c.blend_eq[1] = GL_FUNC_REVERSE_SUBTRACT;
+    c.cull_mode = GL_FRONT;
+    c.front_face = GL_CW;
+    c.polygon_mode = GL_LINE;
+    c.provoking = GL_FIRST_VERTEX_CONVENTION;
+    const GLint sc[4] = {1, 2, 3, 4}, vp[4] = {3, 4, 5, 6}, px[N_PIXEL] = {7, 8, 1, 2, 5, 1, 2, 3};
+    memcpy(c.scissor, sc, sizeof sc);
+    memcpy(c.viewport, vp, sizeof vp);
+    memcpy(c.pixel, px, sizeof px);
+    c.stencil_mask[0] = 0x0f;
+    c.stencil_mask[1] = 0x30;
+    c.draw_fbo = c.read_fbo = (GLint)own_fbo;
+    c.program = (GLint)own_program;
+    c.vao = (GLint)own_vao;
+    c.pack_buffer = c.unpack_buffer = c.ubo = (GLint)own_buffer;
+    return c;
+}
+
+static GLint pick(tyn_rng *g, const GLint *v, int n) { return v[(int)(tyn_rng_uniform(g) * n) % n]; }
+
+static caller_state random_state(tyn_rng *g)
+{
+    caller_state c = neutral_state();
+    for (int i = 0; i < N_CAPS; i++) c.cap[i] = tyn_rng_uniform(g) < 0.5;
+    c.depth_mask = tyn_rng_uniform(g) < 0.5;
+    for (int i = 0; i < 8; i++)
+        for (int k = 0; k < 4; k++) c.color_mask[i][k] = tyn_rng_uniform(g) < 0.5;
+    static const GLint funcs[] = {GL_NEVER, GL_LESS, GL_EQUAL, GL_LEQUAL, GL_GREATER, GL_NOTEQUAL, GL_GEQUAL, GL_ALWAYS};
+    static const GLint blends[] = {GL_ZERO, GL_ONE, GL_SRC_COLOR, GL_DST_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_CONSTANT_COLOR};
+    static const GLint eqs[] = {GL_FUNC_ADD, GL_FUNC_SUBTRACT, GL_FUNC_REVERSE_SUBTRACT, GL_MIN, GL_MAX};
+    static const GLint culls[] = {GL_FRONT, GL_BACK, GL_FRONT_AND_BACK}, faces[] = {GL_CW, GL_CCW};
+    static const GLint modes[] = {GL_FILL, GL_LINE, GL_POINT}, aligns[] = {1, 2, 4, 8};
+    static const GLint origins[] = {GL_LOWER_LEFT, GL_UPPER_LEFT}, depths[] = {GL_NEGATIVE_ONE_TO_ONE, GL_ZERO_TO_ONE};
+    static const GLint provoking[] = {GL_FIRST_VERTEX_CONVENTION, GL_LAST_VERTEX_CONVENTION};
+    c.depth_func = pick(g, funcs, 8);
+    c.depth_range[0] = (float)tyn_rng_range(g, 0, 0.5);
+    c.depth_range[1] = (float)tyn_rng_range(g, 0.5, 1);
+    c.clip_origin = pick(g, origins, 2);
+    c.clip_depth = pick(g, depths, 2);
+    for (int i = 0; i < 4; i++) c.blend[i] = pick(g, blends, 6);
+    for (int i = 0; i < 2; i++) c.blend_eq[i] = pick(g, eqs, 5);
+    c.cull_mode = pick(g, culls, 3);
+    c.front_face = pick(g, faces, 2);
+    c.polygon_mode = pick(g, modes, 3);
+    c.provoking = pick(g, provoking, 2);
+    for (int i = 0; i < 4; i++) {
+        c.scissor[i] = (GLint)tyn_rng_range(g, 0, 40);
+        c.viewport[i] = (GLint)tyn_rng_range(g, 0, 40);
+    }
+    for (int i = 0; i < 2; i++) c.stencil_mask[i] = (GLint)tyn_rng_range(g, 0, 255);
+    for (int i = 0; i < N_PIXEL; i++)
+        c.pixel[i] = pixel_names[i] == GL_PACK_ALIGNMENT || pixel_names[i] == GL_UNPACK_ALIGNMENT ? pick(g, aligns, 4)
+                                                                                                 : (GLint)tyn_rng_range(g, 0, 9);
+    GLint own = (GLint)own_buffer;
+    c.draw_fbo = tyn_rng_uniform(g) < 0.5 ? (GLint)own_fbo : 0;
+    c.read_fbo = tyn_rng_uniform(g) < 0.5 ? (GLint)own_fbo : 0;
+    c.program = tyn_rng_uniform(g) < 0.5 ? (GLint)own_program : 0;
+    c.vao = tyn_rng_uniform(g) < 0.5 ? (GLint)own_vao : 0;
+    c.pack_buffer = tyn_rng_uniform(g) < 0.5 ? own : 0;
+    c.unpack_buffer = tyn_rng_uniform(g) < 0.5 ? own : 0;
+    c.ubo = tyn_rng_uniform(g) < 0.5 ? own : 0;
+    return c;
+}
+
+static void apply_state(const caller_state *c)
+{
+    for (int i = 0; i < N_CAPS; i++) {
+        if (c->cap[i]) glEnable(caps[i]);
+        else glDisable(caps[i]);
+    }
+    glDepthMask(c->depth_mask);
+    for (int i = 0; i < 8; i++)
+        glColorMaski((GLuint)i, c->color_mask[i][0], c->color_mask[i][1], c->color_mask[i][2], c->color_mask[i][3]);
+    glDepthFunc((GLenum)c->depth_func);
+    glDepthRange(c->depth_range[0], c->depth_range[1]);
+    glClipControl((GLenum)c->clip_origin, (GLenum)c->clip_depth);
+    glBlendFuncSeparate((GLenum)c->blend[0], (GLenum)c->blend[1], (GLenum)c->blend[2], (GLenum)c->blend[3]);
+    glBlendEquationSeparate((GLenum)c->blend_eq[0], (GLenum)c->blend_eq[1]);
+    glCullFace((GLenum)c->cull_mode);
+    glFrontFace((GLenum)c->front_face);
+    glPolygonMode(GL_FRONT_AND_BACK, (GLenum)c->polygon_mode);
+    glProvokingVertex((GLenum)c->provoking);
+    glScissor(c->scissor[0], c->scissor[1], c->scissor[2], c->scissor[3]);
+    glViewport(c->viewport[0], c->viewport[1], c->viewport[2], c->viewport[3]);
+    glStencilMaskSeparate(GL_FRONT, (GLuint)c->stencil_mask[0]);
+    glStencilMaskSeparate(GL_BACK, (GLuint)c->stencil_mask[1]);
+    for (int i = 0; i < N_PIXEL; i++) glPixelStorei(pixel_names[i], c->pixel[i]);
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, (GLuint)c->draw_fbo);
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, (GLuint)c->read_fbo);
+    glUseProgram((GLuint)c->program);
+    glBindVertexArray((GLuint)c->vao);
+    glBindBuffer(GL_PIXEL_PACK_BUFFER, (GLuint)c->pack_buffer);
+    glBindBuffer(GL_PIXEL_UNPACK_BUFFER, (GLuint)c->unpack_buffer);
+    if (c->ubo) glBindBufferRange(GL_UNIFORM_BUFFER, TYN__FRAME_BINDING, (GLuint)c->ubo, 256, 512);
+    else glBindBufferBase(GL_UNIFORM_BUFFER, TYN__FRAME_BINDING, 0);
+}
+
+static caller_state read_state(void)
+{
+    caller_state c;
+    memset(&c, 0, sizeof c);
+    for (int i = 0; i < N_CAPS; i++) c.cap[i] = glIsEnabled(caps[i]);
+    glGetBooleanv(GL_DEPTH_WRITEMASK, &c.depth_mask);
+    for (int i = 0; i < 8; i++) glGetBooleani_v(GL_COLOR_WRITEMASK, (GLuint)i, c.color_mask[i]);
+    glGetIntegerv(GL_DEPTH_FUNC, &c.depth_func);
+    glGetFloatv(GL_DEPTH_RANGE, c.depth_range);
+    glGetIntegerv(GL_CLIP_ORIGIN, &c.clip_origin);
+    glGetIntegerv(GL_CLIP_DEPTH_MODE, &c.clip_depth);
+    static const GLenum blend[4] = {GL_BLEND_SRC_RGB, GL_BLEND_DST_RGB, GL_BLEND_SRC_ALPHA, GL_BLEND_DST_ALPHA};
+    for (int i = 0; i < 4; i++) glGetIntegerv(blend[i], &c.blend[i]);
+    glGetIntegerv(GL_BLEND_EQUATION_RGB, &c.blend_eq[0]);
+    glGetIntegerv(GL_BLEND_EQUATION_ALPHA, &c.blend_eq[1]);
+    glGetIntegerv(GL_CULL_FACE_MODE, &c.cull_mode);
+    glGetIntegerv(GL_FRONT_FACE, &c.front_face);
+    GLint pm[2];
+    glGetIntegerv(GL_POLYGON_MODE, pm);
+    c.polygon_mode = pm[0];
+    glGetIntegerv(GL_PROVOKING_VERTEX, &c.provoking);
+    glGetIntegerv(GL_SCISSOR_BOX, c.scissor);
+    glGetIntegerv(GL_VIEWPORT, c.viewport);
+    glGetIntegerv(GL_STENCIL_WRITEMASK, &c.stencil_mask[0]);
+    glGetIntegerv(GL_STENCIL_BACK_WRITEMASK, &c.stencil_mask[1]);
+    for (int i = 0; i < 2; i++) c.stencil_mask[i] &= 0xff; /* an 8-bit stencil buffer */
+    for (int i = 0; i < N_PIXEL; i++) glGetIntegerv(pixel_names[i], &c.pixel[i]);
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &c.draw_fbo);
+    glGetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &c.read_fbo);
+    glGetIntegerv(GL_CURRENT_PROGRAM, &c.program);
+    glGetIntegerv(GL_VERTEX_ARRAY_BINDING, &c.vao);
+    glGetIntegerv(GL_PIXEL_PACK_BUFFER_BINDING, &c.pack_buffer);
+    glGetIntegerv(GL_PIXEL_UNPACK_BUFFER_BINDING, &c.unpack_buffer);
+    glGetIntegeri_v(GL_UNIFORM_BUFFER_BINDING, TYN__FRAME_BINDING, &c.ubo);
+    return c;
+}
+
+/* every piece of want is what GL reports, else the test fails naming it */
+static void expect_state(const caller_state *want, const char *after)
+{
+    caller_state got = read_state();
+    caller_state w = *want;
+    for (int i = 0; i < 2; i++) w.stencil_mask[i] &= 0xff;
+    for (int i = 0; i < N_CAPS; i++)
+        if (got.cap[i] != w.cap[i]) fail_msg("after %s: enable 0x%x is %d, the caller left %d", after, caps[i], got.cap[i], w.cap[i]);
+#define SAME(field) \
+    if (memcmp(&got.field, &w.field, sizeof got.field)) fail_msg("after %s: %s is not what the caller left", after, #field)
+    SAME(depth_mask); SAME(color_mask); SAME(depth_func); SAME(clip_origin); SAME(clip_depth); SAME(blend);
+    SAME(blend_eq); SAME(cull_mode); SAME(front_face); SAME(polygon_mode); SAME(provoking); SAME(scissor);
+    SAME(viewport); SAME(stencil_mask); SAME(pixel); SAME(draw_fbo); SAME(read_fbo); SAME(program); SAME(vao);
+    SAME(pack_buffer); SAME(unpack_buffer); SAME(ubo);
+#undef SAME
+    for (int i = 0; i < 2; i++)
+        if (fabsf(got.depth_range[i] - w.depth_range[i]) > 1e-6f) fail_msg("after %s: the depth range changed", after);
+}
+
+/* the float target of a caller's framebuffer against an image (rows top to bottom) */
+static double target_vs(GLuint tex, const tyn_image *img)
+{
+    int W = img->width, H = img->height;
+    float *p = read_target(tex, W, H);
+    double worst = 0;
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++)
+            for (int c = 0; c < 3; c++)
+                worst = fmax(worst, fabs(p[4 * ((size_t)(H - 1 - y) * W + x) + c] - img->data[3 * ((size_t)y * W + x) + c]));
+    free(p);
+    return worst;
+}
+
+/* Under the given caller state: create, set_phase, draw, read, present and composite
+ * give the clean image bit for bit and leave every piece of that state as it was. */
+static void under_caller_state(const caller_state *cs, const tyn_scene *s, const tyn_image *want)
+{
+    tyn_error err;
+    int W = want->width, H = want->height;
+    GLuint tex, fbo = caller_target(W, H, 0.25f, &tex);
+    caller_state neutral = neutral_state();
+    apply_state(cs);
+    tyn_renderer *r = make(s);
+    expect_state(cs, "create");
+    tyn_phase_desc ph = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 0.3};
+    assert_true(tyn_renderer_set_phase(r, &ph, &err));
+    expect_state(cs, "set_phase");
+    assert_true(tyn_renderer_draw(r, &err));
+    expect_state(cs, "draw");
+    tyn_image got;
+    assert_true(tyn_renderer_read(r, &got, &err));
+    expect_state(cs, "read");
+    assert_true(tyn_renderer_present(r, fbo, 0, 0, W, H, 1.0f, false, &err));
+    expect_state(cs, "present");
+    apply_state(&neutral);
+    double e = diff(&got, want), ep = target_vs(tex, want);
+    assert_true(e < 1e-6);
+    assert_true(ep < 1e-6); /* present went through tyndall's state, not the caller's masks and blend */
+    apply_state(cs);
+    assert_true(tyn_renderer_composite(r, fbo, 0, 0, W, H, &err));
+    expect_state(cs, "composite");
+    apply_state(&neutral);
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    glDeleteFramebuffers(1, &fbo);
+    glDeleteTextures(1, &tex);
+    tyn_image_release(&got);
+    tyn_renderer_destroy(r);
+}
+
+/* Depth writes off and GL_GREATER (and the rest of hostile_state), then 12 randomised
+ * caller states: the same image as from a clean context and the state back, every call */
+static void a_callers_state_changes_nothing_and_comes_back(void **state)
 {
     tyn_scene s;
     load("gl-api", &s);
@@ -550,46 +695,18 @@ static void a_hostile_callers_state_changes_nothing_and_comes_back(void **state)
     tyn_image want;
     draw(clean, &want);
     tyn_renderer_destroy(clean);
-    tyn_error err;
-    int W = want.width, H = want.height;
-    GLuint tex, fbo = caller_target(W, H, 0.25f, &tex);
-    set_hostile_state();
-    tyn_renderer *r = make(&s);
-    assert_hostile_state("create");
-    tyn_phase_desc ph = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 0.3};
-    assert_true(tyn_renderer_set_phase(r, &ph, &err));
-    assert_hostile_state("set_phase");
-    assert_true(tyn_renderer_draw(r, &err));
-    assert_hostile_state("draw");
-    tyn_image got;
-    assert_true(tyn_renderer_read(r, &got, &err));
-    assert_hostile_state("read");
-    assert_true(tyn_renderer_present(r, fbo, 0, 0, W, H, 1.0f, false, &err));
-    assert_hostile_state("present");
-    clear_hostile_state();
-    double e = diff(&got, &want);
-    print_message("under a hostile caller's state vs a clean context: %.2e\n", e);
-    assert_true(e < 1e-6);
-    /* what present wrote went through tyndall's state, not the caller's masks and blend */
-    float *p = read_target(tex, W, H);
-    double worst = 0;
-    for (int y = 0; y < H; y++)
-        for (int x = 0; x < W; x++)
-            for (int c = 0; c < 3; c++)
-                worst = fmax(worst, fabs(p[4 * ((size_t)(H - 1 - y) * W + x) + c] - want.data[3 * ((size_t)y * W + x) + c]));
-    free(p);
-    print_message("present under a hostile caller's state: largest difference %.2e\n", worst);
-    assert_true(worst < 1e-6);
-    set_hostile_state();
-    assert_true(tyn_renderer_composite(r, fbo, 0, 0, W, H, &err));
-    assert_hostile_state("composite");
-    clear_hostile_state();
-    assert_int_equal(tyn_renderer_gl_errors(r), 0);
-    glDeleteFramebuffers(1, &fbo);
-    glDeleteTextures(1, &tex);
-    tyn_image_release(&got);
+    make_own_objects();
+    caller_state hostile = hostile_state();
+    under_caller_state(&hostile, &s, &want);
+    print_message("a hostile caller's state: the same image, the state back after every call\n");
+    tyn_rng g = {12345};
+    for (int round = 0; round < 12; round++) {
+        caller_state cs = random_state(&g);
+        under_caller_state(&cs, &s, &want);
+    }
+    print_message("12 randomised caller states: the same image, the state back after every call\n");
+    delete_own_objects();
     tyn_image_release(&want);
-    tyn_renderer_destroy(r);
     tyn_scene_release(&s);
 }
 
@@ -629,6 +746,33 @@ static void a_baseline_link_failure_leaks_nothing_and_is_not_retried(void **stat
     tyn_scene_release(&s);
 }
 
+/* The uniform table: a program must have exactly the plain uniforms its desc lists, so a
+ * uniform the shader lacks (misspelt or unused) and one the desc forgot are both link
+ * errors naming the uniform, not a silent location -1 */
+static void a_programs_uniforms_are_checked_at_link(void **state)
+{
+    int before = live_programs();
+    tyn__gl_program p;
+    tyn_error err;
+    const tyn__uniform ok[] = {TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN, TYN__U_SCALE};
+    assert_true(tyn__gl_program_link(&(tyn__gl_program_desc){"fullscreen.vert", "present.frag", NULL, ok, 4}, &p, &err));
+    assert_true(tyn__gl_loc(&p, TYN__U_EXPOSURE) >= 0);
+    assert_int_equal(p.loc[TYN__U_LIGHT_POS], -1);
+    tyn__gl_program_release(&p);
+    const tyn__uniform extra[] = {TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN, TYN__U_SCALE, TYN__U_LIGHT_POS};
+    err.msg[0] = 0;
+    assert_false(tyn__gl_program_link(&(tyn__gl_program_desc){"fullscreen.vert", "present.frag", NULL, extra, 5}, &p, &err));
+    print_message("a uniform the program lacks: %s\n", err.msg);
+    assert_non_null(strstr(err.msg, "uLightPos"));
+    const tyn__uniform missing[] = {TYN__U_MODE, TYN__U_ORIGIN, TYN__U_SCALE};
+    err.msg[0] = 0;
+    assert_false(tyn__gl_program_link(&(tyn__gl_program_desc){"fullscreen.vert", "present.frag", NULL, missing, 3}, &p, &err));
+    print_message("a uniform the desc forgot: %s\n", err.msg);
+    assert_non_null(strstr(err.msg, "uExposure"));
+    assert_int_equal(live_programs(), before); /* the refused programs were deleted */
+    drain_gl_errors();
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -639,8 +783,9 @@ int main(void)
         cmocka_unit_test(shadow_volumes_are_rebuilt_only_when_something_moves),
         cmocka_unit_test(the_callers_debug_callback_is_kept),
         cmocka_unit_test(gl_errors_are_counted_per_renderer_and_per_call),
-        cmocka_unit_test(a_hostile_callers_state_changes_nothing_and_comes_back),
+        cmocka_unit_test(a_callers_state_changes_nothing_and_comes_back),
         cmocka_unit_test(a_baseline_link_failure_leaks_nothing_and_is_not_retried),
+        cmocka_unit_test(a_programs_uniforms_are_checked_at_link),
     };
-    return cmocka_run_group_tests(tests, setup, teardown);
+    return cmocka_run_group_tests(tests, tyn_test_gl_setup, tyn_test_gl_teardown);
 }

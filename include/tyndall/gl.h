@@ -15,8 +15,9 @@
  * (depth, blend, cull, stencil, scissor, depth clamp, polygon offsets, rasterizer
  * discard, primitive restart, sample coverage and shading, logic op, framebuffer sRGB,
  * clip distances 0-7, debug output). Blending is saved as for draw buffer 0 (a caller's
- * per-buffer glBlendFunci comes back as buffer 0's). Texture units 0-9, image units 0-3
- * and storage-buffer bindings 1-3 are left as tyndall used them.
+ * per-buffer glBlendFunci comes back as buffer 0's), and uniform-buffer binding 7 (its
+ * frame constants). Texture units 0-10, image units 0-3 and storage-buffer bindings 1-3
+ * are left as tyndall used them.
  * GL errors: during each such call tyndall installs its own debug callback (the
  * caller's is put back afterwards, and receives every message of the call too if the
  * caller had debug output on); tyn_renderer_gl_errors counts that call's errors, and a

@@ -165,6 +165,7 @@ float tyn_phase_table_eval(const tyn_gamma_table *tab, float theta);          /*
  * integrated directly by 8-point Gauss-Legendre quadrature in the angle (or in
  * e^{-k(x + r)} where that decays fast) with the 1D phase table. Always finite. */
 #define TYN_DSS_COND_TAU 0.0625f
+#define TYN_DSS_H_FLOOR 1e-30f  /* a light exactly on the line: the integral diverges; kept finite */
 float tyn_dss_kernel(const tyn_gamma_table *tab, float k, float t, float h, float x0, float x1);
 
 /* The same kernel multiplied by e^{k (x0 + r(x0))}: no underflow for large k. */

@@ -1,69 +1,92 @@
-/* What the GL renderer's files share (src/gl): the renderer's state and helpers. */
+/* What the GL layer's files share (docs/gl-passes.md): programs and their uniform table,
+ * the caller's state and the pass state, the frame, and each pass's objects. The
+ * renderer (renderer.c) owns a frame and the passes; passes and baselines see only the
+ * frame and their own objects. */
 #ifndef TYNDALL_GL_INTERNAL_H
 #define TYNDALL_GL_INTERNAL_H
 
 #include <epoxy/gl.h>
+#include <stddef.h>
+#include <stdint.h>
 
 #include "model/internal.h"
 #include "tyndall/gl.h"
 
-typedef struct gpu_mesh { GLuint vao, vbo; GLsizei count; } gpu_mesh;
+/* ---------------------------------------------------------------------------------- */
+/* program.c: embedded shaders, linking, the uniform table                             */
 
-struct tyn_renderer {
-    const tyn_scene *scene;
-    tyn_renderer_desc desc;
-    int width, height;
-    tyn_gamma_table gamma;
-    tyn_surface_tables surf;
-    GLuint tex_gamma, tex_phase, tex_surface;
-    GLuint fbo, tex_color, tex_dist, tex_normal, tex_diffuse, tex_specular, rb_depth;
-    GLuint prog_surface, prog_shadow, prog_light, vao_empty;
-    GLuint tex_heads, ssbo_nodes, vbo_volume, vao_volume, ssbo_ranks;
-    float *ranks;                   /* --shadows sorted: per volume triangle, its back-to-front place */
-    float *rank_key;
-    int *rank_index;
-    GLuint capacity;                /* nodes the crossing buffer holds */
-    size_t volume_cap;              /* vertices the volume buffer holds */
-    float *volume;                  /* CPU side of the shadow volumes of one light */
-    bool *facing;
-    float *world;
-    gpu_mesh *meshes;
-    long gl_errors;                 /* in the current (or last) call, through the debug scope */
-    GLDEBUGPROC debug_forward;      /* the caller's callback during a call, if it had debug output on */
-    const void *debug_forward_user;
-    /* the per-frame state: from the scene's animation (tyn_renderer_set_time) or set by the caller */
-    tyn_camera camera;
-    tyn_light *lights;
-    int num_lights, lights_cap;
-    tyn_medium medium;
-    bool has_medium;
-    tyn_phase phase;                /* what the tables were built for */
-    tyn_transform *transforms;
-    tyn_frame_timing timing;
-    GLuint prog_present;
-    /* steps 1 and 4 are redone only when a light or a caster moved: per light its last
-     * volumes, valid for the light position and caster transforms they were built for */
-    struct volume_cache { float light[3]; size_t nv; float *v; bool valid; } *vcache;
-    tyn_transform *vcache_transforms; /* the transforms every valid entry was built with */
-    GLuint *queries;                /* GPU timestamps of the last draw, and what each one ends */
-    int *query_tag, nq, query_cap;
-    /* the baselines (baseline.c): cube shadow maps, ray marching, froxels */
-    GLuint prog_smap, prog_march, prog_inject, prog_integrate, prog_apply;
-    GLuint tex_smap, fbo_smap, ssbo_blights;
-    int smap_lights, smap_size;     /* what tex_smap was made for */
-    GLuint tex_fx_in, tex_fx_l, tex_fx_t;
-    int fx_dims[3];                 /* what the froxel textures were made for */
-    unsigned frame_index;           /* the ray-marching jitter's frame */
-    bool baseline_failed;           /* a baseline program did not link: baseline_error says why */
-    char baseline_error[sizeof(((tyn_error *)0)->msg)];
-};
+typedef enum tyn__uniform {
+    TYN__U_VIEW_PROJ, TYN__U_MODEL, TYN__U_NORMAL_MAT, TYN__U_DIFFUSE, TYN__U_SPECULAR, TYN__U_SHININESS,
+    TYN__U_SURFACE_TERMS, TYN__U_CAPACITY, TYN__U_SORTED, TYN__U_LIGHT_POS, TYN__U_LIGHT_I, TYN__U_ISS,
+    TYN__U_VOLUMETRIC, TYN__U_SHADOWS, TYN__U_SORTED_ORDER, TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN,
+    TYN__U_SCALE, TYN__U_SHADOW_FAR, TYN__U_NUM_LIGHTS, TYN__U_SHADOW_TEXEL, TYN__U_BOX_LO, TYN__U_BOX_HI,
+    TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME,
+    TYN__U_COUNT
+} tyn__uniform;
 
-/* The caller's GL state, saved on entry to every call that touches GL (state.c) */
+/* vs NULL: a compute program. The fragment or compute shader gets model_defines.glsl,
+ * frame.glsl, model.glsl and extra (if not NULL) before it. uniforms: every plain
+ * uniform the program has (samplers and images are bound in the GLSL), no other. */
+typedef struct tyn__gl_program_desc {
+    const char *vs, *main, *extra;
+    const tyn__uniform *uniforms;
+    int num_uniforms;
+} tyn__gl_program_desc;
+
+typedef struct tyn__gl_program {
+    GLuint id;
+    const char *name;           /* the main shader's file name */
+    GLint loc[TYN__U_COUNT];    /* -1: not one of the program's uniforms */
+} tyn__gl_program;
+
+/* Links; false (err names the file and the uniform) if a shader does not compile, the
+ * program does not link, a listed uniform is missing, a plain uniform is not listed, or
+ * the Frame block's layout differs from tyn__gl_frame_block. */
+bool tyn__gl_program_link(const tyn__gl_program_desc *d, tyn__gl_program *out, tyn_error *err);
+void tyn__gl_program_release(tyn__gl_program *p);
+/* p's location of u; aborts (a broken invariant) if u is not one of p's uniforms */
+GLint tyn__gl_loc(const tyn__gl_program *p, tyn__uniform u);
+void tyn__gl_set_1i(const tyn__gl_program *p, tyn__uniform u, int v);
+void tyn__gl_set_1ui(const tyn__gl_program *p, tyn__uniform u, unsigned v);
+void tyn__gl_set_1f(const tyn__gl_program *p, tyn__uniform u, float v);
+void tyn__gl_set_2f(const tyn__gl_program *p, tyn__uniform u, float a, float b);
+void tyn__gl_set_3fv(const tyn__gl_program *p, tyn__uniform u, const float v[3]);
+void tyn__gl_set_3iv(const tyn__gl_program *p, tyn__uniform u, const int v[3]);
+void tyn__gl_set_mat3(const tyn__gl_program *p, tyn__uniform u, const float m[9]);
+void tyn__gl_set_mat4(const tyn__gl_program *p, tyn__uniform u, const float m[16]);
+
+/* Fault injection for the tests: a shader file name whose compilation is made to fail
+ * (NULL: none), and the number of programs linked so far. */
+extern const char *tyn__gl_fail_shader;
+extern long tyn__gl_programs_linked;
+
+/* ---------------------------------------------------------------------------------- */
+/* state.c: the caller's state around every call, the pass state                      */
+
+/* What a pass declares of the fixed-function state; zero is the neutral state. */
+typedef enum tyn__blend { TYN__BLEND_NONE, TYN__BLEND_ADD, TYN__BLEND_COMPOSITE } tyn__blend;
+typedef struct tyn__gl_pass_state {
+    bool depth_test;            /* with GL_LESS */
+    bool no_depth_write;
+    bool depth_clamp;
+    tyn__blend blend;           /* ADD: ONE, ONE; COMPOSITE: ONE, SRC1_COLOR (alpha ZERO, ONE) */
+} tyn__gl_pass_state;
+/* Sets what differs between *cache (the state in place) and *want; *cache = *want. */
+void tyn__gl_apply(tyn__gl_pass_state *cache, const tyn__gl_pass_state *want);
+
+/* The per-call debug scope: errors seen during the call, the caller's callback */
+typedef struct tyn__gl_debug {
+    long errors;
+    GLDEBUGPROC forward;        /* the caller's callback during a call, if it had debug output on */
+    const void *forward_user;
+} tyn__gl_debug;
+
 enum { TYN__GL_MAX_ENABLES = 32, TYN__GL_MAX_PIXEL = 12, TYN__GL_COLOR_MASKS = 8 };
 typedef struct tyn__gl_caller_state {
     GLint draw_fbo, read_fbo, viewport[4], scissor_box[4], program, vao, pack_buffer, unpack_buffer;
     GLint blend_src, blend_dst, blend_src_a, blend_dst_a, blend_eq, blend_eq_a, depth_func, clip_origin, clip_depth;
     GLint stencil_mask, stencil_mask_back, polygon_mode[2], front_face, provoking;
+    GLint ubo, ubo_start, ubo_size;  /* the frame block's binding point */
     GLfloat depth_range[2];
     GLboolean depth_mask, color_mask[TYN__GL_COLOR_MASKS][4], enables[TYN__GL_MAX_ENABLES];
     GLint pixel[TYN__GL_MAX_PIXEL];
@@ -73,38 +96,171 @@ typedef struct tyn__gl_caller_state {
     void *debug_user;
 } tyn__gl_caller_state;
 
-/* Saves the caller's state, installs r's debug callback (r->gl_errors counts from 0) and
- * puts the neutral state in place: every enable of state.c's list off, depth writes on
- * with GL_LESS, colour writes on, clip range -1..1, fill, CCW front faces, no pixel
- * buffers, default pixel storage, blending ONE/ZERO with ADD. */
-void tyn__gl_enter(tyn_renderer *r, tyn__gl_caller_state *g);
-/* Puts everything back; false (err: "what: N GL errors") if r's callback saw errors. */
-bool tyn__gl_leave(tyn_renderer *r, const tyn__gl_caller_state *g, const char *what, tyn_error *err);
+/* Saves the caller's state into g, installs the debug callback counting into d (from 0),
+ * and puts the neutral state in place (docs/gl-renderer.md); *cache = the neutral
+ * pass state. */
+void tyn__gl_enter(tyn__gl_debug *d, tyn__gl_caller_state *g, tyn__gl_pass_state *cache);
+/* Puts the caller's state back; false (err: "what: N GL errors") if d saw errors. */
+bool tyn__gl_leave(tyn__gl_debug *d, const tyn__gl_caller_state *g, const char *what, tyn_error *err);
 
-enum { STAMP_START, STAMP_SURFACE, STAMP_GAP, STAMP_SHADOW, STAMP_LIGHT };
+/* ---------------------------------------------------------------------------------- */
+/* frame.c: targets, tables, meshes, the frame constants, drawing, timing              */
 
-/* a GPU timestamp ending a pass of that kind */
-void tyn__gl_stamp(tyn_renderer *r, int tag);
-GLuint tyn__gl_program(const char *vs_name, const char *main_name, const char *extra_name, tyn_error *err);
-/* Fault injection for the tests: a shader file name whose compilation tyn__gl_program
- * makes fail (NULL: none), and the number of programs it has linked so far. */
-extern const char *tyn__gl_fail_shader;
-extern long tyn__gl_programs_linked;
-void tyn__gl_set_common(GLuint p, const tyn_renderer *r, const tyn_medium *m, bool medium);
-void tyn__gl_camera_frame(const tyn_camera *c, float f[3], float rt[3], float up[3]);
+/* The std140 block Frame (frame.glsl), at uniform-buffer binding TYN__FRAME_BINDING */
+enum { TYN__FRAME_BINDING = 7 };
+typedef struct tyn__gl_frame_block {
+    float cam_pos[3], tan_half;
+    float cam_f[3], aspect;
+    float cam_r[3], lambda_scale;
+    float cam_u[3], angle_scale;
+    float ext[3], mu_scale;         /* ext, scat: 0 without medium */
+    float scat[3];
+    uint32_t medium;                /* GLSL bool */
+    float ambient[3], pad0;
+    float size[2], pad1[2];
+} tyn__gl_frame_block;
+_Static_assert(sizeof(tyn__gl_frame_block) == 128, "tyn__gl_frame_block mirrors frame.glsl's std140 block");
+_Static_assert(offsetof(tyn__gl_frame_block, cam_f) == 16 && offsetof(tyn__gl_frame_block, ext) == 64 &&
+                   offsetof(tyn__gl_frame_block, medium) == 92 && offsetof(tyn__gl_frame_block, size) == 112,
+               "tyn__gl_frame_block's offsets are frame.glsl's");
+/* each member's GLSL name and offset, for the check at link */
+typedef struct tyn__gl_block_member { const char *name; size_t offset; } tyn__gl_block_member;
+extern const tyn__gl_block_member tyn__gl_frame_members[];
+extern const int tyn__gl_frame_num_members;
+
+typedef struct tyn__gl_mesh { GLuint vao, vbo; GLsizei count; } tyn__gl_mesh;
+
+enum { TYN__STAMP_START, TYN__STAMP_SURFACE, TYN__STAMP_GAP, TYN__STAMP_SHADOW, TYN__STAMP_LIGHT };
+enum { TYN__UNIT_GAMMA, TYN__UNIT_PHASE, TYN__UNIT_SURFACE, TYN__UNIT_DIST, TYN__UNIT_NORMAL, TYN__UNIT_DIFFUSE,
+       TYN__UNIT_SPECULAR }; /* texture units, as frame.glsl and model.glsl bind them */
+
+typedef struct tyn__gl_frame {
+    const tyn_scene *scene;
+    int width, height;
+    /* the float target: radiance, distance to the visible surface, G-buffer (normal,
+     * diffuse + shininess, specular), depth-stencil */
+    GLuint fbo, tex_color, tex_dist, tex_normal, tex_diffuse, tex_specular, rb_depth, vao_empty, ubo;
+    tyn_gamma_table gamma;          /* the phase function's tables, and their textures */
+    tyn_surface_tables surf;
+    GLuint tex_gamma, tex_phase, tex_surface;
+    tyn__gl_mesh *meshes;           /* per object, expanded per corner, object space */
+    /* this draw's inputs, set by the renderer before tyn__gl_frame_begin */
+    const tyn_camera *camera;
+    const tyn_light *lights;
+    int num_lights;
+    const tyn_transform *transforms;
+    const tyn_medium *medium;       /* NULL: clear air, or a mode without medium */
+    bool surface_terms;             /* false: the medium's terms only (composite) */
+    /* filled by tyn__gl_frame_begin */
+    float cam_f[3], cam_r[3], cam_u[3], tan_half, aspect, view_proj[16];
+    tyn__gl_frame_block block;
+    tyn__gl_pass_state state;       /* the pass state in place */
+    GLuint *queries;                /* GPU timestamps of the draw, and what each one ends */
+    int *query_tag, nq, query_cap;
+} tyn__gl_frame;
+
+bool tyn__gl_frame_create(tyn__gl_frame *f, const tyn_scene *s, int width, int height, tyn_error *err);
+void tyn__gl_frame_destroy(tyn__gl_frame *f);
+/* (Re)builds the Gamma and surface tables and uploads them; on failure the old stay. */
+bool tyn__gl_frame_set_phase(tyn__gl_frame *f, const tyn_phase *phase, tyn_error *err);
+/* The camera frame and view-projection, the Frame block uploaded and bound, the tables
+ * bound, the timestamps restarted. */
+void tyn__gl_frame_begin(tyn__gl_frame *f);
+/* binds the Frame block's buffer (present and composite, outside a draw) */
+void tyn__gl_frame_bind_block(const tyn__gl_frame *f);
+void tyn__gl_frame_stamp(tyn__gl_frame *f, int tag);
+/* after glFinish: GPU ms of the surface, shadow and light passes */
+void tyn__gl_frame_read_stamps(const tyn__gl_frame *f, double *surface_ms, double *shadow_ms, double *light_ms);
+/* the G-buffer (distance, normal, diffuse, specular) on its texture units */
+void tyn__gl_frame_bind_gbuffer(const tyn__gl_frame *f);
+/* the scene's objects with their transforms through p (uModel, uNormalMat and the
+ * material uniforms); casters_only: those that cast shadows */
+void tyn__gl_frame_draw_objects(const tyn__gl_frame *f, const tyn__gl_program *p, bool casters_only);
+/* one full-screen triangle */
+void tyn__gl_frame_fullscreen(const tyn__gl_frame *f);
 /* column-major view-projection of an eye with forward f, right rt, up up (orthonormal) */
 void tyn__gl_view_proj(const float eye[3], const float f[3], const float rt[3], const float up[3], float tan_half,
                        float aspect, float n, float fa, float vp[16]);
-/* the G-buffer (distance, normal, diffuse, specular) on texture units 3-6, as p's
- * uDist, uNormal, uDiffuseT, uSpecularT */
-void tyn__gl_bind_gbuffer(const tyn_renderer *r, GLuint p);
-/* the scene's objects with their current transforms, through the program p (uModel,
- * uNormalMat, the material uniforms); casters_only: those that cast shadows */
-void tyn__gl_draw_objects(tyn_renderer *r, GLuint p, bool casters_only);
 
-/* the baselines' passes after the surface pass: shadow maps, then ray marching or froxels */
-bool tyn__baseline_draw(tyn_renderer *r, bool medium, bool medium_only, tyn_error *err);
-void tyn__baseline_release(tyn_renderer *r);
-bool tyn__baseline_check(const tyn_baseline_desc *b, tyn_error *err);
+/* ---------------------------------------------------------------------------------- */
+/* The passes, each with its objects, create and destroy                               */
+
+/* pass_surface.c: step 2, the G-buffer and the ambient terms */
+typedef struct tyn__gl_surface_pass { tyn__gl_program prog; } tyn__gl_surface_pass;
+bool tyn__gl_surface_create(tyn__gl_surface_pass *p, tyn_error *err);
+void tyn__gl_surface_destroy(tyn__gl_surface_pass *p);
+void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f);
+
+/* pass_shadow.c: steps 1 and 4 on the CPU, kept per light; step 5, the crossings */
+typedef struct tyn__gl_volume_cache { float light[3]; size_t nv; float *v; bool valid; } tyn__gl_volume_cache;
+typedef struct tyn__gl_shadow_pass {
+    tyn__gl_program prog;
+    bool sorted;                    /* --shadows sorted: the paper's global order */
+    GLuint tex_heads, ssbo_nodes, vbo_volume, vao_volume, ssbo_ranks;
+    GLuint capacity;                /* nodes the crossing buffer holds */
+    size_t volume_cap;              /* vertices the volume buffer holds */
+    float *volume;                  /* CPU side of the shadow volumes of one light */
+    bool *facing;
+    float *world;
+    float *ranks, *rank_key;        /* sorted: per triangle its back-to-front place */
+    int *rank_index;
+    tyn__gl_volume_cache *cache;    /* per light */
+    int cache_cap;
+    tyn_transform *cache_transforms; /* the transforms every valid entry was built with */
+    int rebuilt, reused;            /* lights, in this draw */
+} tyn__gl_shadow_pass;
+bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool sorted, tyn_error *err);
+void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p, const tyn__gl_frame *f);
+void tyn__gl_shadow_reserve(tyn__gl_shadow_pass *p, int lights);   /* room for this many lights' volumes */
+void tyn__gl_shadow_forget(tyn__gl_shadow_pass *p, int light);     /* a new light at this index */
+void tyn__gl_shadow_remove(tyn__gl_shadow_pass *p, int light);     /* the lights after it move down */
+/* before the lights: every cached volume dropped if a caster moved */
+void tyn__gl_shadow_begin(tyn__gl_shadow_pass *p, const tyn__gl_frame *f);
+/* light li's volumes (rebuilt or reused) and their crossings into the per-pixel lists,
+ * left bound for the light pass; returns the number of volume vertices (0: no shadows)
+ * and adds the CPU seconds of steps 1 and 4 to *cpu_seconds */
+size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, double *cpu_seconds);
+
+/* pass_light.c: step 3 per light */
+typedef struct tyn__gl_light_pass { tyn__gl_program prog; } tyn__gl_light_pass;
+typedef struct tyn__gl_light_flags { bool iss, volumetric, shadows, sorted; } tyn__gl_light_flags;
+bool tyn__gl_light_create(tyn__gl_light_pass *p, tyn_error *err);
+void tyn__gl_light_destroy(tyn__gl_light_pass *p);
+void tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light, tyn__gl_light_flags flags);
+
+/* pass_present.c: the float target into the caller's framebuffer */
+typedef struct tyn__gl_present_pass { tyn__gl_program prog; } tyn__gl_present_pass;
+enum { TYN__PRESENT_LINEAR, TYN__PRESENT_SRGB, TYN__PRESENT_COMPOSITE };
+bool tyn__gl_present_create(tyn__gl_present_pass *p, tyn_error *err);
+void tyn__gl_present_destroy(tyn__gl_present_pass *p);
+void tyn__gl_present_draw(tyn__gl_present_pass *p, tyn__gl_frame *f, unsigned framebuffer, int x, int y, int w, int h,
+                          float exposure, int mode);
+
+/* baseline.c, baseline_march.c, baseline_froxel.c: what engines use instead */
+typedef struct tyn__gl_baseline_inputs {
+    float lo[3], hi[3];             /* the fog box */
+    float shadow_far;               /* the shadow maps' radial range */
+    float z0, zfar;                 /* froxel slices */
+    int smap_size;
+} tyn__gl_baseline_inputs;
+typedef struct tyn__gl_baselines {
+    tyn__gl_program smap, march, inject, integrate, apply;
+    bool linked, failed;
+    char error[sizeof(((tyn_error *)0)->msg)]; /* why linking failed */
+    GLuint tex_smap, fbo_smap, ssbo_lights;
+    int smap_lights, smap_size;     /* what tex_smap was made for */
+    GLuint tex_fx_in, tex_fx_l, tex_fx_t;
+    int fx_dims[3];                 /* what the froxel textures were made for */
+    unsigned frame_index;           /* the ray-marching jitter's frame */
+} tyn__gl_baselines;
+bool tyn__gl_baseline_check(const tyn_baseline_desc *b, tyn_error *err);
+void tyn__gl_baselines_destroy(tyn__gl_baselines *b);
+/* after the surface pass: shadow maps, then ray marching (mode RAYMARCH) or froxels */
+bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_baseline_desc *d, tyn_render_mode mode,
+                           tyn_error *err);
+/* the uniforms of baseline.glsl (lights, shadow maps, fog box, slices) on p */
+void tyn__gl_baseline_uniforms(const tyn__gl_program *p, const tyn__gl_frame *f, const tyn__gl_baseline_inputs *in);
+void tyn__gl_march_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn__gl_baseline_inputs *in, int steps);
+void tyn__gl_froxel_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn__gl_baseline_inputs *in, const int dims[3]);
 
 #endif

@@ -12,7 +12,11 @@
  * the renderer making the call as its user data: errors are counted for that renderer
  * and that call (tyn_renderer_gl_errors), messages are passed on to the caller's own
  * callback when it had one and debug output on, and the caller's callback is back in
- * place afterwards. */
+ * place afterwards.
+ *
+ * Inside a call the passes change the fixed-function state only through
+ * tyn__gl_apply: each declares a tyn__gl_pass_state, and only what differs from the
+ * state in place is set. */
 #include <stdio.h>
 #include <string.h>
 
@@ -42,12 +46,12 @@ _Static_assert((int)N_PIXEL <= (int)TYN__GL_MAX_PIXEL, "tyn__gl_caller_state hol
 static void GLAPIENTRY on_debug(GLenum source, GLenum type, GLuint id, GLenum severity, GLsizei length,
                                 const GLchar *message, const void *user)
 {
-    tyn_renderer *r = (tyn_renderer *)user;
+    tyn__gl_debug *d = (tyn__gl_debug *)user;
     if (type == GL_DEBUG_TYPE_ERROR || severity == GL_DEBUG_SEVERITY_HIGH) {
-        r->gl_errors++;
+        d->errors++;
         fprintf(stderr, "tyndall: GL error: %s\n", message);
     }
-    if (r->debug_forward) r->debug_forward(source, type, id, severity, length, message, r->debug_forward_user);
+    if (d->forward) d->forward(source, type, id, severity, length, message, d->forward_user);
 }
 
 static void enable_if(GLenum cap, GLboolean on)
@@ -56,7 +60,7 @@ static void enable_if(GLenum cap, GLboolean on)
     else glDisable(cap);
 }
 
-void tyn__gl_enter(tyn_renderer *r, tyn__gl_caller_state *g)
+void tyn__gl_enter(tyn__gl_debug *r, tyn__gl_caller_state *g, tyn__gl_pass_state *cache)
 {
     memset(g, 0, sizeof *g);
     /* the debug scope first, so that what follows is counted for r */
@@ -70,13 +74,13 @@ void tyn__gl_enter(tyn_renderer *r, tyn__gl_caller_state *g)
         _Static_assert(sizeof fn == sizeof g->debug_fn, "GL returns the callback as a data pointer");
         memcpy(&g->debug_fn, &fn, sizeof fn); /* ISO C has no cast from void * to a function */
         g->debug_user = user;
-        r->debug_forward = g->debug_output ? g->debug_fn : NULL;
-        r->debug_forward_user = user;
+        r->forward = g->debug_output ? g->debug_fn : NULL;
+        r->forward_user = user;
         glDebugMessageCallback(on_debug, r);
         glEnable(GL_DEBUG_OUTPUT);
         glEnable(GL_DEBUG_OUTPUT_SYNCHRONOUS);
     }
-    r->gl_errors = 0;
+    r->errors = 0;
 
     glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &g->draw_fbo);
     glGetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &g->read_fbo);
@@ -86,6 +90,9 @@ void tyn__gl_enter(tyn_renderer *r, tyn__gl_caller_state *g)
     glGetIntegerv(GL_VERTEX_ARRAY_BINDING, &g->vao);
     glGetIntegerv(GL_PIXEL_PACK_BUFFER_BINDING, &g->pack_buffer);
     glGetIntegerv(GL_PIXEL_UNPACK_BUFFER_BINDING, &g->unpack_buffer);
+    glGetIntegeri_v(GL_UNIFORM_BUFFER_BINDING, TYN__FRAME_BINDING, &g->ubo);
+    glGetIntegeri_v(GL_UNIFORM_BUFFER_START, TYN__FRAME_BINDING, &g->ubo_start);
+    glGetIntegeri_v(GL_UNIFORM_BUFFER_SIZE, TYN__FRAME_BINDING, &g->ubo_size);
     glGetIntegerv(GL_BLEND_SRC_RGB, &g->blend_src);
     glGetIntegerv(GL_BLEND_DST_RGB, &g->blend_dst);
     glGetIntegerv(GL_BLEND_SRC_ALPHA, &g->blend_src_a);
@@ -123,9 +130,10 @@ void tyn__gl_enter(tyn_renderer *r, tyn__gl_caller_state *g)
     glProvokingVertex(GL_LAST_VERTEX_CONVENTION);
     glBlendEquation(GL_FUNC_ADD);
     glBlendFunc(GL_ONE, GL_ZERO);
+    *cache = (tyn__gl_pass_state){0};
 }
 
-bool tyn__gl_leave(tyn_renderer *r, const tyn__gl_caller_state *g, const char *what, tyn_error *err)
+bool tyn__gl_leave(tyn__gl_debug *r, const tyn__gl_caller_state *g, const char *what, tyn_error *err)
 {
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, (GLuint)g->draw_fbo);
     glBindFramebuffer(GL_READ_FRAMEBUFFER, (GLuint)g->read_fbo);
@@ -135,6 +143,10 @@ bool tyn__gl_leave(tyn_renderer *r, const tyn__gl_caller_state *g, const char *w
     glBindVertexArray((GLuint)g->vao);
     glBindBuffer(GL_PIXEL_PACK_BUFFER, (GLuint)g->pack_buffer);
     glBindBuffer(GL_PIXEL_UNPACK_BUFFER, (GLuint)g->unpack_buffer);
+    if (g->ubo_size > 0)
+        glBindBufferRange(GL_UNIFORM_BUFFER, TYN__FRAME_BINDING, (GLuint)g->ubo, g->ubo_start, g->ubo_size);
+    else
+        glBindBufferBase(GL_UNIFORM_BUFFER, TYN__FRAME_BINDING, (GLuint)g->ubo);
     glBlendFuncSeparate((GLenum)g->blend_src, (GLenum)g->blend_dst, (GLenum)g->blend_src_a, (GLenum)g->blend_dst_a);
     glBlendEquationSeparate((GLenum)g->blend_eq, (GLenum)g->blend_eq_a);
     glDepthFunc((GLenum)g->depth_func);
@@ -150,16 +162,29 @@ bool tyn__gl_leave(tyn_renderer *r, const tyn__gl_caller_state *g, const char *w
         glColorMaski((GLuint)i, g->color_mask[i][0], g->color_mask[i][1], g->color_mask[i][2], g->color_mask[i][3]);
     for (int i = 0; i < N_OFF; i++) enable_if(neutral_off[i], g->enables[i]);
     for (int i = 0; i < N_PIXEL; i++) glPixelStorei(pixel_params[i], g->pixel[i]);
-    long errors = r->gl_errors;
+    long errors = r->errors;
     if (g->has_debug) {
         glDebugMessageCallback(g->debug_fn, g->debug_user);
         enable_if(GL_DEBUG_OUTPUT, g->debug_output);
         enable_if(GL_DEBUG_OUTPUT_SYNCHRONOUS, g->debug_sync);
-        r->debug_forward = NULL;
+        r->forward = NULL;
     }
     if (errors) {
         tyn__set_error(err, "%s: %ld GL error%s (see the messages above)", what, errors, errors == 1 ? "" : "s");
         return false;
     }
     return true;
+}
+
+void tyn__gl_apply(tyn__gl_pass_state *cache, const tyn__gl_pass_state *want)
+{
+    if (cache->depth_test != want->depth_test) enable_if(GL_DEPTH_TEST, want->depth_test);
+    if (cache->no_depth_write != want->no_depth_write) glDepthMask(want->no_depth_write ? GL_FALSE : GL_TRUE);
+    if (cache->depth_clamp != want->depth_clamp) enable_if(GL_DEPTH_CLAMP, want->depth_clamp);
+    if (cache->blend != want->blend) {
+        enable_if(GL_BLEND, want->blend != TYN__BLEND_NONE);
+        if (want->blend == TYN__BLEND_ADD) glBlendFunc(GL_ONE, GL_ONE);
+        if (want->blend == TYN__BLEND_COMPOSITE) glBlendFuncSeparate(GL_ONE, GL_SRC1_COLOR, GL_ZERO, GL_ONE);
+    }
+    *cache = *want;
 }

@@ -10,7 +10,6 @@
 #include <float.h>
 #include <math.h>
 
-#define H_FLOOR 1e-30f /* a light exactly on the line: the integral diverges; keep it finite */
 
 static const float gl8_x[8] = {0.019855071751231856f, 0.10166676129318658f, 0.2372337950418355f, 0.40828267875217511f,
                                0.59171732124782495f, 0.7627662049581645f, 0.89833323870681348f, 0.9801449282487682f};
@@ -139,7 +138,7 @@ static float tail_part(const tyn_gamma_table *tab, float k, float t, float h, fl
 float tyn_dss_kernel_scaled(const tyn_gamma_table *tab, float k, float t, float h, float x0, float x1)
 {
     if (!(x1 > x0) || !(x0 >= 0.0f) || !(k >= 0.0f) || isnan(t) || isnan(h)) return 0.0f;
-    h = fmaxf(fabsf(h), H_FLOOR);
+    h = fmaxf(fabsf(h), TYN_DSS_H_FLOOR);
     float total = 0.0f;
     if (x0 < t) total += head_part(tab, k, t, h, x0, fminf(x1, t));
     if (x1 > t) {
@@ -160,7 +159,7 @@ float tyn_dss_kernel(const tyn_gamma_table *tab, float k, float t, float h, floa
     float s = tyn_dss_kernel_scaled(tab, k, t, h, x0, x1);
     if (s == 0.0f) return 0.0f;
     float q = x0 - t;
-    float v0 = x0 + hypotf(fmaxf(h, H_FLOOR), q);
+    float v0 = x0 + hypotf(fmaxf(h, TYN_DSS_H_FLOOR), q);
     return s * expf(-k * v0);
 }
 

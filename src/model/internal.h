@@ -39,4 +39,13 @@ float tyn__table_cubic(const float *layer, int nrow, int ncol, float fr, float f
  * tables use (log-spaced cells near 0, uniform above; Gauss-Legendre 4 per cell). */
 int tyn__psi_quadrature(const double **nodes, const double **weights);
 
+/* Text files embedded at build time (cmake/embed.cmake): a table ending in {NULL, NULL}. */
+typedef struct tyn__embedded { const char *name; const char *text; } tyn__embedded;
+const char *tyn__embedded_find(const tyn__embedded *table, const char *name); /* NULL: none */
+
+/* The normal matrix of an affine column-major 4x4 m: the cofactors of its upper 3x3
+ * (proportional to the inverse transpose), negated if its determinant is negative so
+ * that normals keep their side; column-major 3x3 */
+void tyn__normal_matrix(const float m[16], float n[9]);
+
 #endif

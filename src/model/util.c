@@ -4,6 +4,7 @@
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 #include <time.h>
 
 void tyn__set_error(tyn_error *err, const char *fmt, ...)
@@ -134,3 +135,19 @@ float tyn__table_cubic(const float *layer, int nrow, int ncol, float fr, float f
     return fmaxf(sum, 0.0f);
 }
 
+
+const char *tyn__embedded_find(const tyn__embedded *table, const char *name)
+{
+    for (const tyn__embedded *e = table; e->name; e++)
+        if (!strcmp(e->name, name)) return e->text;
+    return NULL;
+}
+
+void tyn__normal_matrix(const float m[16], float n[9])
+{
+    const float a = m[0], b = m[4], c = m[8], d = m[1], e = m[5], f = m[9], g = m[2], h = m[6], k = m[10];
+    const float cof[9] = {e * k - f * h, c * h - b * k, b * f - c * e, f * g - d * k, a * k - c * g,
+                          c * d - a * f, d * h - e * g, b * g - a * h, a * e - b * d};
+    float det = a * cof[0] + b * cof[3] + c * cof[6];
+    for (int q = 0; q < 9; q++) n[q] = det < 0 ? -cof[q] : cof[q];
+}

@@ -56,15 +56,14 @@ static void mat_point(const float m[16], const float p[3], float o[3])
     for (int c = 0; c < 3; c++) o[c] = m[c] * p[0] + m[4 + c] * p[1] + m[8 + c] * p[2] + m[12 + c];
 }
 
-static void mat_normal(const float m[16], const float n[3], float o[3])
+/* a normal through the normal matrix nm (tyn__normal_matrix), renormalised */
+static void mat_normal(const float nm[9], const float n[3], float o[3])
 {
-    /* cofactor matrix of the upper 3x3: proportional to the inverse transpose */
-    double a = m[0], b = m[4], c = m[8], d = m[1], e = m[5], f = m[9], g = m[2], h = m[6], k = m[10];
-    double cof[3][3] = {{e * k - f * h, f * g - d * k, d * h - e * g},
-                        {c * h - b * k, a * k - c * g, b * g - a * h},
-                        {b * f - c * e, c * d - a * f, a * e - b * d}};
-    double det = a * cof[0][0] + b * cof[0][1] + c * cof[0][2], s = det < 0 ? -1 : 1, r[3], l = 0;
-    for (int i = 0; i < 3; i++) { r[i] = s * (cof[i][0] * n[0] + cof[i][1] * n[1] + cof[i][2] * n[2]); l += r[i] * r[i]; }
+    double r[3], l = 0;
+    for (int i = 0; i < 3; i++) {
+        r[i] = (double)nm[i] * n[0] + (double)nm[3 + i] * n[1] + (double)nm[6 + i] * n[2];
+        l += r[i] * r[i];
+    }
     l = sqrt(l);
     for (int i = 0; i < 3; i++) o[i] = l > 0 ? (float)(r[i] / l) : 0.0f;
 }
@@ -836,7 +835,9 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
         }
         memcpy(ib, me->indices, sizeof(unsigned) * 3 * (size_t)me->num_triangles);
         c->normals[i] = tyn__xmalloc(sizeof(float) * 9 * (size_t)me->num_triangles);
-        for (int k = 0; k < 3 * me->num_triangles; k++) mat_normal(M, me->normals + 3 * (size_t)k, c->normals[i] + 3 * (size_t)k);
+        float NM[9];
+        tyn__normal_matrix(M, NM);
+        for (int k = 0; k < 3 * me->num_triangles; k++) mat_normal(NM, me->normals + 3 * (size_t)k, c->normals[i] + 3 * (size_t)k);
         rtcCommitGeometry(geom);
         rtcAttachGeometryByID(c->rtc, geom, (unsigned)i);
         if (s->objects[i].casts_shadows) rtcAttachGeometryByID(c->shadow, geom, (unsigned)i);

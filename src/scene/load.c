@@ -10,7 +10,6 @@
 #include "model/internal.h"
 
 /* the scenes under scenes/, embedded at build time (builtin_scenes.c, generated) */
-typedef struct tyn__embedded { const char *name; const char *text; } tyn__embedded;
 extern const tyn__embedded tyn__builtin_scenes[];
 
 static const char *const *names_list(void)
@@ -28,14 +27,14 @@ const char *const *tyn_scene_builtin_names(void) { return names_list(); }
 
 bool tyn_scene_builtin(const char *name, tyn_scene *out, tyn_error *err)
 {
-    for (const tyn__embedded *e = tyn__builtin_scenes; e->name; e++)
-        if (!strcmp(e->name, name)) {
-            char label[96];
-            snprintf(label, sizeof label, "scenes/%s.json", name);
-            if (!tyn_scene_parse_json(e->text, strlen(e->text), label, out, err)) return false;
-            out->path[0] = '\0';
-            return true;
-        }
+    const char *text = tyn__embedded_find(tyn__builtin_scenes, name);
+    if (text) {
+        char label[96];
+        snprintf(label, sizeof label, "scenes/%s.json", name);
+        if (!tyn_scene_parse_json(text, strlen(text), label, out, err)) return false;
+        out->path[0] = '\0';
+        return true;
+    }
     tyn__set_error(err, "'%s' is not a built-in scene or a file", name);
     return false;
 }

@@ -5,19 +5,10 @@
 struct BLight { vec4 pos; vec4 intensity; };
 layout(std430, binding = 3) readonly buffer BLights { BLight blight[]; };
 uniform int uNumLights;
-uniform samplerCubeArrayShadow uShadowMap;
+layout(binding = 7) uniform samplerCubeArrayShadow uShadowMap;
 uniform float uShadowFar, uShadowTexel;   // the maps' radial range; 2 / texels per side
 uniform vec3 uBoxLo, uBoxHi;
-uniform vec3 uCamPos, uCamF, uCamR, uCamU;
-uniform float uTanHalf, uAspect;
-uniform vec2 uSize;
 uniform float uZ0, uZFar;                 // froxels: slice depths z(w) = z0 ((1 + Z / z0)^w - 1)
-
-vec3 camera_dir(vec2 frag)
-{
-    float x = (frag.x / uSize.x * 2.0 - 1.0) * uTanHalf * uAspect, y = (frag.y / uSize.y * 2.0 - 1.0) * uTanHalf;
-    return normalize(uCamF + x * uCamR + y * uCamU);
-}
 
 // the light's visibility at p (n: the surface normal, or 0 in the medium): the radial
 // distance, less 1.5 texel footprints, against the map; surfaces also move off along n

@@ -1,16 +1,15 @@
 // Baseline, froxels, pass 3: at each pixel, the grid's accumulated scattering and
 // transmittance at the surface's view depth (trilinear; in front of the first slice's
 // far end, interpolated from nothing), over the surfaces' shadow-mapped direct light.
-uniform sampler2D uDist, uNormal, uDiffuseT, uSpecularT;
-uniform sampler3D uFxL, uFxT;
+layout(binding = 8) uniform sampler3D uFxL;
+layout(binding = 9) uniform sampler3D uFxT;
 uniform ivec3 uGrid;
-uniform vec3 uExt;
 uniform bool uSurfaceTerms;
 out vec4 oColor;
 
 void main()
 {
-    vec3 u = camera_dir(gl_FragCoord.xy);
+    vec3 u = view_ray(gl_FragCoord.xy);
     ivec2 ip = ivec2(gl_FragCoord.xy);
     float d = texelFetch(uDist, ip, 0).r;
     float z = isinf(d) ? uZFar : d * dot(u, uCamF);

@@ -3,7 +3,6 @@
 layout(local_size_x = 4, local_size_y = 4, local_size_z = 4) in;
 layout(binding = 1, rgba32f) uniform writeonly image3D uInject;
 uniform ivec3 uGrid;
-uniform vec3 uExt, uScat;
 
 void main()
 {

@@ -6,7 +6,6 @@ layout(binding = 1, rgba32f) uniform readonly image3D uInject;
 layout(binding = 2, rgba32f) uniform writeonly image3D uFxL;
 layout(binding = 3, rgba32f) uniform writeonly image3D uFxT;
 uniform ivec3 uGrid;
-uniform vec3 uExt;
 
 void main()
 {

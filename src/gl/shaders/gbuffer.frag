@@ -3,11 +3,9 @@
 // value L_a), the distance d, and what the per-light pass needs of the surface.
 in vec3 vPos;
 in vec3 vNormal;
-uniform vec3 uEye;
 uniform vec3 uDiffuse, uSpecular;
 uniform float uShininess;
-uniform bool uMedium, uSurfaceTerms;  // uSurfaceTerms false: the medium's terms only (composite)
-uniform vec3 uExt, uAmbient;
+uniform bool uSurfaceTerms;  // false: the medium's terms only (composite)
 layout(location = 0) out vec4 oColor;
 layout(location = 1) out float oDist;
 layout(location = 2) out vec4 oNormal;
@@ -18,7 +16,7 @@ void main()
 {
     vec3 n = normalize(vNormal);
     if (!gl_FrontFacing) n = -n;
-    float d = length(vPos - uEye);
+    float d = length(vPos - uCamPos);
     vec3 ext = uMedium ? uExt : vec3(0.0);
     vec3 tr = exp(-ext * d);
     vec3 surf = uSurfaceTerms ? tr * uDiffuse * uAmbient : vec3(0.0);

@@ -4,15 +4,10 @@
 // (model.glsl), and the surface terms: direct light masked by the count at the surface,
 // indirect single scattering from the tables (unoccluded, as the model says).
 #define MAX_CROSSINGS 128
-uniform sampler2D uDist, uNormal, uDiffuseT, uSpecularT;
 layout(binding = 0, r32ui) uniform coherent uimage2D uHeads;
 layout(std430, binding = 1) buffer Nodes { uint count; uint pad0, pad1, pad2; vec4 node[]; };
-uniform vec3 uCamPos, uCamF, uCamR, uCamU;
-uniform float uTanHalf, uAspect;
-uniform vec2 uSize;
 uniform vec3 uLightPos, uLightI;
-uniform vec3 uExt, uScat;
-uniform bool uMedium, uIss, uVolumetric, uShadows, uSurfaceTerms, uSortedOrder;
+uniform bool uIss, uVolumetric, uShadows, uSurfaceTerms, uSortedOrder;
 out vec4 oColor;
 
 float diff_of_products(float a, float b, float c, float d)
@@ -33,9 +28,7 @@ vec3 stretch(float t, float h, float a, float b)
 
 void main()
 {
-    vec2 px = vec2(gl_FragCoord.x, uSize.y - gl_FragCoord.y);
-    float x = (px.x / uSize.x * 2.0 - 1.0) * uTanHalf * uAspect, y = (1.0 - px.y / uSize.y * 2.0) * uTanHalf;
-    vec3 u = normalize(uCamF + x * uCamR + y * uCamU);
+    vec3 u = view_ray(gl_FragCoord.xy);
     ivec2 ip = ivec2(gl_FragCoord.xy);
     float d = texelFetch(uDist, ip, 0).r;
 

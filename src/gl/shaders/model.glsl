@@ -3,16 +3,17 @@
 // Tables: uGamma (R32F 2D array: layer 0 head, 1 tail), uPhase (R32F 2D, one row),
 // uSurface (R32F 2D array: layer 0 Lambert, 1.. Phong r = 2^(e/2)).
 
-uniform sampler2DArray uGamma;
-uniform sampler2D uPhase;
-uniform sampler2DArray uSurface;
-uniform float uLambdaScale, uAngleScale, uMuScale;
+// Table scales: in the Frame block (frame.glsl). Constants: model.h's, through
+// model_defines.glsl (generated at build time).
+layout(binding = 0) uniform sampler2DArray uGamma;
+layout(binding = 1) uniform sampler2D uPhase;
+layout(binding = 2) uniform sampler2DArray uSurface;
 
 const float PI_F = 3.14159265358979;
-const float LAMBDA0 = 1e-5, ANGLE_MIN = 1e-5, ANGLE_KAPPA = 4.0;
-const float MU0 = 1e-2, MU_MAX = 100.0;
-const float COND_TAU = 0.0625;
-const float H_FLOOR = 1e-30;
+const float LAMBDA0 = TYN_GAMMA_LAMBDA0, ANGLE_MIN = TYN_GAMMA_ANGLE_MIN, ANGLE_KAPPA = TYN_GAMMA_ANGLE_KAPPA;
+const float MU0 = TYN_SURF_MU0, MU_MAX = TYN_SURF_MU_MAX;
+const float COND_TAU = TYN_DSS_COND_TAU;
+const float H_FLOOR = TYN_DSS_H_FLOOR;
 
 vec4 catmull_rom(float w)
 {

@@ -2,11 +2,10 @@
 // 1: x exposure, then the sRGB curve (for an 8-bit, non-sRGB target); 2: composite the
 // medium over the caller's own image with dual-source blending,
 // dst = medium + dst * e^{-k d} per channel (the target holds only the medium's terms).
-uniform sampler2D uColor, uDistT;
+layout(binding = 10) uniform sampler2D uColor;  // the distance: frame.glsl's uDist
 uniform int uMode;
 uniform float uExposure;
 uniform vec2 uOrigin, uScale;
-uniform vec3 uExt;
 layout(location = 0, index = 0) out vec4 oColor;
 layout(location = 0, index = 1) out vec4 oFactor;
 
@@ -23,7 +22,7 @@ void main()
     vec3 c = texelFetch(uColor, ip, 0).rgb;
     oFactor = vec4(0.0);
     if (uMode == 2) {
-        float d = texelFetch(uDistT, ip, 0).r;
+        float d = texelFetch(uDist, ip, 0).r;
         oColor = vec4(c, 0.0);
         oFactor = vec4(isinf(d) ? vec3(0.0) : exp(-uExt * d), 1.0);
     } else if (uMode == 1) {

@@ -2,9 +2,7 @@
 // over the view ray's part inside the fog box and before the surface, one jitter per
 // pixel (interleaved gradient noise, shifted per frame); each step's in-scattering at
 // its jittered point times the step's exact transmittance integral. All lights at once.
-uniform sampler2D uDist, uNormal, uDiffuseT, uSpecularT;
-uniform vec3 uExt, uScat;
-uniform bool uMedium, uSurfaceTerms;
+uniform bool uSurfaceTerms;
 uniform int uSteps;
 uniform float uFrame;
 out vec4 oColor;
@@ -13,7 +11,7 @@ float ign(vec2 p) { return fract(52.9829189 * fract(dot(p, vec2(0.06711056, 0.00
 
 void main()
 {
-    vec3 u = camera_dir(gl_FragCoord.xy);
+    vec3 u = view_ray(gl_FragCoord.xy);
     ivec2 ip = ivec2(gl_FragCoord.xy);
     float d = texelFetch(uDist, ip, 0).r;
     vec3 ext = uMedium ? uExt : vec3(0.0), L = vec3(0.0);

@@ -2,7 +2,6 @@
 // its distance from the eye and +1 entering (front face) or -1 leaving (back face).
 // Depth clamp is on, so faces between the eye and the near plane are not lost.
 in vec4 vWorld;
-uniform vec3 uEye;
 uniform uint uCapacity;
 layout(binding = 0, r32ui) uniform coherent uimage2D uHeads;
 layout(std430, binding = 1) buffer Nodes { uint count; uint pad0, pad1, pad2; vec4 node[]; };
@@ -14,7 +13,7 @@ uniform bool uSorted;
 void main()
 {
     vec3 p = vWorld.xyz / vWorld.w;
-    float dist = length(p - uEye);
+    float dist = length(p - uCamPos);
     uint i = atomicAdd(count, 1u);
     if (i < uCapacity) {
         uint next = imageAtomicExchange(uHeads, ivec2(gl_FragCoord.xy), i + 1u);

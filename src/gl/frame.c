@@ -1,0 +1,258 @@
+/* The frame every pass draws into and reads from: the float target and G-buffer, the
+ * phase function's tables, the scene's meshes, the Frame uniform block, object drawing
+ * and the GPU timestamps. */
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gl/internal.h"
+
+#define MEMBER(glsl, field) {glsl, offsetof(tyn__gl_frame_block, field)}
+const tyn__gl_block_member tyn__gl_frame_members[] = {
+    MEMBER("uCamPos", cam_pos), MEMBER("uTanHalf", tan_half),         MEMBER("uCamF", cam_f),
+    MEMBER("uAspect", aspect),  MEMBER("uCamR", cam_r),               MEMBER("uLambdaScale", lambda_scale),
+    MEMBER("uCamU", cam_u),     MEMBER("uAngleScale", angle_scale),   MEMBER("uExt", ext),
+    MEMBER("uMuScale", mu_scale), MEMBER("uScat", scat),              MEMBER("uMedium", medium),
+    MEMBER("uAmbient", ambient), MEMBER("uSize", size),
+};
+const int tyn__gl_frame_num_members = sizeof tyn__gl_frame_members / sizeof tyn__gl_frame_members[0];
+
+static GLuint texture_array(int w, int h, int layers, const float *data)
+{
+    GLuint t;
+    glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &t);
+    glTextureStorage3D(t, 1, GL_R32F, w, h, layers);
+    glTextureSubImage3D(t, 0, 0, 0, 0, w, h, layers, GL_RED, GL_FLOAT, data);
+    glTextureParameteri(t, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glTextureParameteri(t, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    return t;
+}
+
+static GLuint texture_2d(GLenum format, int w, int h)
+{
+    GLuint t;
+    glCreateTextures(GL_TEXTURE_2D, 1, &t);
+    glTextureStorage2D(t, 1, format, w, h);
+    return t;
+}
+
+bool tyn__gl_frame_set_phase(tyn__gl_frame *f, const tyn_phase *phase, tyn_error *err)
+{
+    tyn_gamma_table g;
+    tyn_surface_tables sf;
+    if (!tyn_gamma_build(phase, &g, err)) return false;
+    if (!tyn_surface_build(&g, &sf, err)) { tyn_gamma_release(&g); return false; }
+    if (f->tex_gamma) {
+        GLuint t[3] = {f->tex_gamma, f->tex_surface, f->tex_phase};
+        glDeleteTextures(3, t);
+        tyn_gamma_release(&f->gamma);
+        tyn_surface_release(&f->surf);
+    }
+    f->gamma = g;
+    f->surf = sf;
+    f->tex_gamma = texture_array(g.n_angle, g.n_lambda, 2, g.data);
+    f->tex_surface = texture_array(sf.n_phi, sf.n_mu, sf.n_layers, sf.data);
+    f->tex_phase = texture_2d(GL_R32F, g.n_phase, 1);
+    glTextureSubImage2D(f->tex_phase, 0, 0, 0, g.n_phase, 1, GL_RED, GL_FLOAT, g.phase);
+    return true;
+}
+
+bool tyn__gl_frame_create(tyn__gl_frame *f, const tyn_scene *s, int width, int height, tyn_error *err)
+{
+    memset(f, 0, sizeof *f);
+    f->scene = s;
+    f->width = width;
+    f->height = height;
+    if (!tyn__gl_frame_set_phase(f, &s->phase, err)) return false;
+    glCreateFramebuffers(1, &f->fbo);
+    f->tex_color = texture_2d(GL_RGBA32F, width, height);
+    f->tex_dist = texture_2d(GL_R32F, width, height);
+    f->tex_normal = texture_2d(GL_RGBA32F, width, height);
+    f->tex_diffuse = texture_2d(GL_RGBA32F, width, height);
+    f->tex_specular = texture_2d(GL_RGBA32F, width, height);
+    const GLuint attach[5] = {f->tex_color, f->tex_dist, f->tex_normal, f->tex_diffuse, f->tex_specular};
+    for (int i = 0; i < 5; i++) glNamedFramebufferTexture(f->fbo, GL_COLOR_ATTACHMENT0 + (GLenum)i, attach[i], 0);
+    glCreateRenderbuffers(1, &f->rb_depth);
+    glNamedRenderbufferStorage(f->rb_depth, GL_DEPTH24_STENCIL8, width, height);
+    glNamedFramebufferRenderbuffer(f->fbo, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, f->rb_depth);
+    if (glCheckNamedFramebufferStatus(f->fbo, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+        tyn__set_error(err, "render: the float render target is not supported by %s", tyn_gl_renderer_string());
+        return false;
+    }
+    glCreateVertexArrays(1, &f->vao_empty);
+    glCreateBuffers(1, &f->ubo);
+    tyn__gl_frame_block zero;
+    memset(&zero, 0, sizeof zero);
+    glNamedBufferStorage(f->ubo, sizeof zero, &zero, GL_DYNAMIC_STORAGE_BIT);
+    /* meshes, expanded per corner (positions and shading normals), object space */
+    f->meshes = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *f->meshes);
+    for (int i = 0; i < s->num_objects; i++) {
+        const tyn_mesh *m = &s->objects[i].mesh;
+        size_t nc = 3 * (size_t)m->num_triangles;
+        float *v = tyn__xmalloc(sizeof(float) * 6 * (nc ? nc : 1));
+        for (size_t k = 0; k < nc; k++) {
+            memcpy(v + 6 * k, m->positions + 3 * (size_t)m->indices[k], 3 * sizeof(float));
+            memcpy(v + 6 * k + 3, m->normals + 3 * k, 3 * sizeof(float));
+        }
+        tyn__gl_mesh *g = &f->meshes[i];
+        glCreateBuffers(1, &g->vbo);
+        glNamedBufferStorage(g->vbo, (GLsizeiptr)(sizeof(float) * 6 * (nc ? nc : 1)), v, 0);
+        free(v);
+        glCreateVertexArrays(1, &g->vao);
+        glVertexArrayVertexBuffer(g->vao, 0, g->vbo, 0, 6 * sizeof(float));
+        for (GLuint a = 0; a < 2; a++) {
+            glEnableVertexArrayAttrib(g->vao, a);
+            glVertexArrayAttribFormat(g->vao, a, 3, GL_FLOAT, GL_FALSE, a * 3 * sizeof(float));
+            glVertexArrayAttribBinding(g->vao, a, 0);
+        }
+        g->count = (GLsizei)nc;
+    }
+    return true;
+}
+
+void tyn__gl_frame_destroy(tyn__gl_frame *f)
+{
+    if (f->meshes)
+        for (int i = 0; i < f->scene->num_objects; i++) {
+            glDeleteBuffers(1, &f->meshes[i].vbo);
+            glDeleteVertexArrays(1, &f->meshes[i].vao);
+        }
+    free(f->meshes);
+    GLuint tex[8] = {f->tex_gamma, f->tex_phase, f->tex_surface, f->tex_color,
+                     f->tex_dist, f->tex_normal, f->tex_diffuse, f->tex_specular};
+    glDeleteTextures(8, tex);
+    glDeleteRenderbuffers(1, &f->rb_depth);
+    glDeleteFramebuffers(1, &f->fbo);
+    glDeleteVertexArrays(1, &f->vao_empty);
+    glDeleteBuffers(1, &f->ubo);
+    if (f->gamma.data) tyn_gamma_release(&f->gamma);
+    if (f->surf.data) tyn_surface_release(&f->surf);
+    if (f->query_cap) glDeleteQueries(f->query_cap, f->queries);
+    free(f->queries);
+    free(f->query_tag);
+    memset(f, 0, sizeof *f);
+}
+
+void tyn__gl_view_proj(const float eye[3], const float f[3], const float rt[3], const float up[3], float th,
+                       float aspect, float n, float fa, float vp[16])
+{
+    float view[16] = {rt[0], up[0], -f[0], 0, rt[1], up[1], -f[1], 0, rt[2], up[2], -f[2], 0,
+                      -(rt[0] * eye[0] + rt[1] * eye[1] + rt[2] * eye[2]),
+                      -(up[0] * eye[0] + up[1] * eye[1] + up[2] * eye[2]),
+                      f[0] * eye[0] + f[1] * eye[1] + f[2] * eye[2], 1};
+    float proj[16] = {1 / (th * aspect), 0, 0, 0, 0, 1 / th, 0, 0, 0, 0, -(fa + n) / (fa - n), -1, 0, 0, -2 * fa * n / (fa - n), 0};
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++) {
+            float sum = 0;
+            for (int k = 0; k < 4; k++) sum += proj[k * 4 + j] * view[i * 4 + k];
+            vp[i * 4 + j] = sum;
+        }
+}
+
+void tyn__gl_frame_bind_block(const tyn__gl_frame *f) { glBindBufferBase(GL_UNIFORM_BUFFER, TYN__FRAME_BINDING, f->ubo); }
+
+void tyn__gl_frame_begin(tyn__gl_frame *f)
+{
+    const tyn_camera *c = f->camera;
+    double F[3], R[3], U[3];
+    tyn_camera_basis(c, F, R, U);
+    for (int i = 0; i < 3; i++) {
+        f->cam_f[i] = (float)F[i];
+        f->cam_r[i] = (float)R[i];
+        f->cam_u[i] = (float)U[i];
+    }
+    f->aspect = (float)f->width / (float)f->height;
+    f->tan_half = tanf(0.5f * c->fov_y * TYN__PI_F / 180.0f);
+    tyn__gl_view_proj(c->position, f->cam_f, f->cam_r, f->cam_u, f->tan_half, f->aspect, c->near_plane, c->far_plane,
+                      f->view_proj);
+    tyn__gl_frame_block *b = &f->block;
+    memset(b, 0, sizeof *b);
+    memcpy(b->cam_pos, c->position, sizeof b->cam_pos);
+    memcpy(b->cam_f, f->cam_f, sizeof b->cam_f);
+    memcpy(b->cam_r, f->cam_r, sizeof b->cam_r);
+    memcpy(b->cam_u, f->cam_u, sizeof b->cam_u);
+    b->tan_half = f->tan_half;
+    b->aspect = f->aspect;
+    b->lambda_scale = f->gamma.lambda_scale;
+    b->angle_scale = f->gamma.angle_scale;
+    b->mu_scale = f->surf.mu_scale;
+    const tyn_medium *m = f->medium;
+    for (int i = 0; i < 3; i++) {
+        b->ext[i] = m ? (float)m->extinction[i] : 0.0f;
+        b->scat[i] = m ? (float)(m->extinction[i] * m->albedo[i]) : 0.0f;
+        b->ambient[i] = m ? (float)m->ambient[i] : 0.0f;
+    }
+    b->medium = m != NULL;
+    b->size[0] = (float)f->width;
+    b->size[1] = (float)f->height;
+    glNamedBufferSubData(f->ubo, 0, sizeof *b, b);
+    tyn__gl_frame_bind_block(f);
+    glBindTextureUnit(TYN__UNIT_GAMMA, f->tex_gamma);
+    glBindTextureUnit(TYN__UNIT_PHASE, f->tex_phase);
+    glBindTextureUnit(TYN__UNIT_SURFACE, f->tex_surface);
+    f->nq = 0;
+}
+
+void tyn__gl_frame_stamp(tyn__gl_frame *f, int tag)
+{
+    if (f->nq == f->query_cap) {
+        int cap = 2 * f->query_cap + 16;
+        f->queries = tyn__xrealloc(f->queries, sizeof *f->queries * (size_t)cap);
+        f->query_tag = tyn__xrealloc(f->query_tag, sizeof *f->query_tag * (size_t)cap);
+        glGenQueries(cap - f->query_cap, f->queries + f->query_cap);
+        f->query_cap = cap;
+    }
+    glQueryCounter(f->queries[f->nq], GL_TIMESTAMP);
+    f->query_tag[f->nq++] = tag;
+}
+
+void tyn__gl_frame_read_stamps(const tyn__gl_frame *f, double *surface_ms, double *shadow_ms, double *light_ms)
+{
+    double ms[5] = {0, 0, 0, 0, 0};
+    GLuint64 prev = 0;
+    for (int i = 0; i < f->nq; i++) {
+        GLuint64 t = 0;
+        glGetQueryObjectui64v(f->queries[i], GL_QUERY_RESULT, &t);
+        if (i > 0) ms[f->query_tag[i]] += 1e-6 * (double)(t - prev);
+        prev = t;
+    }
+    *surface_ms = ms[TYN__STAMP_SURFACE];
+    *shadow_ms = ms[TYN__STAMP_SHADOW];
+    *light_ms = ms[TYN__STAMP_LIGHT];
+}
+
+void tyn__gl_frame_bind_gbuffer(const tyn__gl_frame *f)
+{
+    glBindTextureUnit(TYN__UNIT_DIST, f->tex_dist);
+    glBindTextureUnit(TYN__UNIT_NORMAL, f->tex_normal);
+    glBindTextureUnit(TYN__UNIT_DIFFUSE, f->tex_diffuse);
+    glBindTextureUnit(TYN__UNIT_SPECULAR, f->tex_specular);
+}
+
+void tyn__gl_frame_draw_objects(const tyn__gl_frame *f, const tyn__gl_program *p, bool casters_only)
+{
+    const tyn_scene *s = f->scene;
+    glUseProgram(p->id);
+    for (int i = 0; i < s->num_objects; i++) {
+        if (casters_only && !s->objects[i].casts_shadows) continue;
+        float M[16], N[9];
+        tyn_transform_matrix(&f->transforms[i], M);
+        tyn__normal_matrix(M, N);
+        const tyn_material *mt = &s->materials[s->objects[i].material];
+        tyn__gl_set_mat4(p, TYN__U_MODEL, M);
+        if (p->loc[TYN__U_NORMAL_MAT] >= 0) { /* the shadow maps' programs have no shading */
+            tyn__gl_set_mat3(p, TYN__U_NORMAL_MAT, N);
+            tyn__gl_set_3fv(p, TYN__U_DIFFUSE, mt->diffuse);
+            tyn__gl_set_3fv(p, TYN__U_SPECULAR, mt->specular);
+            tyn__gl_set_1f(p, TYN__U_SHININESS, mt->shininess);
+        }
+        glBindVertexArray(f->meshes[i].vao);
+        glDrawArrays(GL_TRIANGLES, 0, f->meshes[i].count);
+    }
+}
+
+void tyn__gl_frame_fullscreen(const tyn__gl_frame *f)
+{
+    glBindVertexArray(f->vao_empty);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+}

@@ -1,0 +1,35 @@
+/* The float target into the caller's framebuffer, one full-screen triangle: radiance
+ * times an exposure (linear, or through the sRGB curve), or the composite of the medium
+ * over the caller's own image, colour = medium + colour x e^{-k d} per channel, with
+ * dual-source blending (present.frag). */
+#include "gl/internal.h"
+
+static const tyn__uniform uniforms[] = {TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN, TYN__U_SCALE};
+
+bool tyn__gl_present_create(tyn__gl_present_pass *p, tyn_error *err)
+{
+    const tyn__gl_program_desc d = {"fullscreen.vert", "present.frag", NULL, uniforms, sizeof uniforms / sizeof *uniforms};
+    return tyn__gl_program_link(&d, &p->prog, err);
+}
+
+void tyn__gl_present_destroy(tyn__gl_present_pass *p) { tyn__gl_program_release(&p->prog); }
+
+void tyn__gl_present_draw(tyn__gl_present_pass *p, tyn__gl_frame *f, unsigned framebuffer, int x, int y, int w, int h,
+                          float exposure, int mode)
+{
+    const tyn__gl_pass_state state = {.no_depth_write = true,
+                                      .blend = mode == TYN__PRESENT_COMPOSITE ? TYN__BLEND_COMPOSITE : TYN__BLEND_NONE};
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, framebuffer);
+    glViewport(x, y, w, h);
+    tyn__gl_apply(&f->state, &state);
+    tyn__gl_frame_bind_block(f);
+    glBindTextureUnit(10, f->tex_color);
+    glBindTextureUnit(TYN__UNIT_DIST, f->tex_dist);
+    const tyn__gl_program *g = &p->prog;
+    glUseProgram(g->id);
+    tyn__gl_set_1i(g, TYN__U_MODE, mode);
+    tyn__gl_set_1f(g, TYN__U_EXPOSURE, exposure);
+    tyn__gl_set_2f(g, TYN__U_ORIGIN, (float)x, (float)y);
+    tyn__gl_set_2f(g, TYN__U_SCALE, (float)f->width / (float)w, (float)f->height / (float)h);
+    tyn__gl_frame_fullscreen(f);
+}

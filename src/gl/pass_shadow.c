@@ -1,0 +1,204 @@
+/* Steps 1, 4 and 5 per light. On the CPU (src/geom/shadow.c), the shadow volumes of
+ * every caster, kept per light until it or a caster moves. On the GPU, every face drawn
+ * with depth clamp (nothing lost between the eye and the near plane) and no depth test:
+ * each fragment appends its crossing (distance from the eye, +1 entering, -1 leaving)
+ * to a per-pixel linked list, which the light pass sorts and walks. The node buffer
+ * grows, and the light is drawn again, when a frame has more crossings than it holds. */
+#include <stdlib.h>
+#include <string.h>
+
+#include "gl/internal.h"
+#include "tyndall/geom.h"
+
+static const tyn__uniform uniforms[] = {TYN__U_VIEW_PROJ, TYN__U_CAPACITY, TYN__U_SORTED};
+static const tyn__gl_pass_state state = {.no_depth_write = true, .depth_clamp = true};
+
+bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool sorted, tyn_error *err)
+{
+    memset(p, 0, sizeof *p);
+    const tyn__gl_program_desc d = {"shadow.vert", "shadow.frag", NULL, uniforms, sizeof uniforms / sizeof *uniforms};
+    if (!tyn__gl_program_link(&d, &p->prog, err)) return false;
+    const tyn_scene *s = f->scene;
+    p->sorted = sorted;
+    glCreateTextures(GL_TEXTURE_2D, 1, &p->tex_heads);
+    glTextureStorage2D(p->tex_heads, 1, GL_R32UI, f->width, f->height);
+    p->capacity = (GLuint)((size_t)f->width * f->height * 8);
+    glCreateBuffers(1, &p->ssbo_nodes);
+    glNamedBufferData(p->ssbo_nodes, 16 + 16 * (GLsizeiptr)p->capacity, NULL, GL_DYNAMIC_DRAW);
+    size_t maxv = 0;
+    int maxt = 1, maxvert = 1;
+    for (int i = 0; i < s->num_objects; i++) {
+        if (s->objects[i].casts_shadows) maxv += tyn_shadow_volume_max_vertices(&s->objects[i].mesh);
+        if (s->objects[i].mesh.num_triangles > maxt) maxt = s->objects[i].mesh.num_triangles;
+        if (s->objects[i].mesh.num_vertices > maxvert) maxvert = s->objects[i].mesh.num_vertices;
+    }
+    p->volume_cap = maxv ? maxv : 1;
+    p->volume = tyn__xmalloc(sizeof(float) * 4 * p->volume_cap);
+    p->facing = tyn__xmalloc(sizeof(bool) * (size_t)maxt);
+    p->world = tyn__xmalloc(sizeof(float) * 3 * (size_t)maxvert);
+    if (sorted) {
+        size_t nt = p->volume_cap / 3 + 1;
+        p->ranks = tyn__xmalloc(sizeof(float) * nt);
+        p->rank_key = tyn__xmalloc(sizeof(float) * nt);
+        p->rank_index = tyn__xmalloc(sizeof(int) * nt);
+        glCreateBuffers(1, &p->ssbo_ranks);
+        glNamedBufferData(p->ssbo_ranks, (GLsizeiptr)(sizeof(float) * nt), NULL, GL_STREAM_DRAW);
+    }
+    glCreateBuffers(1, &p->vbo_volume);
+    glNamedBufferData(p->vbo_volume, (GLsizeiptr)(sizeof(float) * 4 * p->volume_cap), NULL, GL_STREAM_DRAW);
+    glCreateVertexArrays(1, &p->vao_volume);
+    glVertexArrayVertexBuffer(p->vao_volume, 0, p->vbo_volume, 0, 4 * sizeof(float));
+    glEnableVertexArrayAttrib(p->vao_volume, 0);
+    glVertexArrayAttribFormat(p->vao_volume, 0, 4, GL_FLOAT, GL_FALSE, 0);
+    glVertexArrayAttribBinding(p->vao_volume, 0, 0);
+    p->cache_transforms = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->cache_transforms);
+    return true;
+}
+
+void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p, const tyn__gl_frame *f)
+{
+    (void)f;
+    tyn__gl_program_release(&p->prog);
+    glDeleteTextures(1, &p->tex_heads);
+    GLuint b[3] = {p->ssbo_nodes, p->vbo_volume, p->ssbo_ranks};
+    glDeleteBuffers(3, b);
+    glDeleteVertexArrays(1, &p->vao_volume);
+    free(p->ranks);
+    free(p->rank_key);
+    free(p->rank_index);
+    free(p->volume);
+    free(p->facing);
+    free(p->world);
+    for (int i = 0; i < p->cache_cap; i++) free(p->cache[i].v);
+    free(p->cache);
+    free(p->cache_transforms);
+    memset(p, 0, sizeof *p);
+}
+
+void tyn__gl_shadow_reserve(tyn__gl_shadow_pass *p, int lights)
+{
+    if (lights <= p->cache_cap) return;
+    p->cache = tyn__xrealloc(p->cache, sizeof *p->cache * (size_t)lights);
+    memset(p->cache + p->cache_cap, 0, sizeof *p->cache * (size_t)(lights - p->cache_cap));
+    p->cache_cap = lights;
+}
+
+void tyn__gl_shadow_forget(tyn__gl_shadow_pass *p, int light) { p->cache[light].valid = false; }
+
+void tyn__gl_shadow_remove(tyn__gl_shadow_pass *p, int light)
+{
+    tyn__gl_volume_cache gone = p->cache[light];
+    memmove(&p->cache[light], &p->cache[light + 1], sizeof *p->cache * (size_t)(p->cache_cap - light - 1));
+    gone.valid = false;
+    p->cache[p->cache_cap - 1] = gone; /* keeps its buffer for reuse */
+}
+
+void tyn__gl_shadow_begin(tyn__gl_shadow_pass *p, const tyn__gl_frame *f)
+{
+    const tyn_scene *s = f->scene;
+    bool moved = false;
+    for (int i = 0; i < s->num_objects; i++)
+        if (s->objects[i].casts_shadows && memcmp(&f->transforms[i], &p->cache_transforms[i], sizeof *f->transforms))
+            moved = true;
+    if (moved) {
+        for (int li = 0; li < p->cache_cap; li++) p->cache[li].valid = false;
+        memcpy(p->cache_transforms, f->transforms, sizeof *f->transforms * (size_t)s->num_objects);
+    }
+    p->rebuilt = p->reused = 0;
+}
+
+/* --shadows sorted, the paper's step 4: every shadow-volume triangle ranked by the
+ * distance of its centroid from the eye, back to front (a vertex at infinity stands at
+ * the far plane's distance from the light); the light pass then takes each pixel's
+ * crossings in that global order instead of its own distances */
+static const float *rank_key_of;
+static int cmp_rank(const void *a, const void *b)
+{
+    float x = rank_key_of[*(const int *)a], y = rank_key_of[*(const int *)b];
+    return (x < y) - (x > y); /* far first */
+}
+
+static void rank_triangles(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, size_t nv, const float light[3])
+{
+    size_t nt = nv / 3;
+    const float *eye = f->camera->position, far = f->camera->far_plane;
+    for (size_t t = 0; t < nt; t++) {
+        float c[3] = {0, 0, 0};
+        for (int k = 0; k < 3; k++) {
+            const float *v = p->volume + 4 * (3 * t + (size_t)k);
+            for (int i = 0; i < 3; i++) c[i] += (v[3] != 0 ? v[i] / v[3] : light[i] + far * v[i]) / 3;
+        }
+        float d = 0;
+        for (int i = 0; i < 3; i++) d += (c[i] - eye[i]) * (c[i] - eye[i]);
+        p->rank_key[t] = d;
+        p->rank_index[t] = (int)t;
+    }
+    rank_key_of = p->rank_key;
+    qsort(p->rank_index, nt, sizeof(int), cmp_rank);
+    for (size_t i = 0; i < nt; i++) p->ranks[p->rank_index[i]] = (float)(nt - 1 - i); /* nearest first in the walk */
+    glNamedBufferSubData(p->ssbo_ranks, 0, (GLsizeiptr)(sizeof(float) * (nt ? nt : 1)), p->ranks);
+}
+
+/* steps 1 and 4 for light li, or its kept volumes; the vertex count */
+static size_t volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, int li)
+{
+    const tyn_scene *s = f->scene;
+    const tyn_light *lt = &f->lights[li];
+    tyn__gl_volume_cache *vc = &p->cache[li];
+    if (vc->valid && !memcmp(vc->light, lt->position, sizeof vc->light)) {
+        memcpy(p->volume, vc->v, sizeof(float) * 4 * vc->nv);
+        p->reused++;
+        return vc->nv;
+    }
+    size_t nv = 0;
+    for (int i = 0; i < s->num_objects; i++) {
+        if (!s->objects[i].casts_shadows) continue;
+        float M[16];
+        tyn_transform_matrix(&f->transforms[i], M);
+        nv += tyn_shadow_volume(&s->objects[i].mesh, M, lt->position, p->volume + 4 * nv, p->facing, p->world);
+    }
+    vc->v = tyn__xrealloc(vc->v, sizeof(float) * 4 * (nv ? nv : 1));
+    memcpy(vc->v, p->volume, sizeof(float) * 4 * nv);
+    vc->nv = nv;
+    memcpy(vc->light, lt->position, sizeof vc->light);
+    vc->valid = true;
+    p->rebuilt++;
+    return nv;
+}
+
+size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, double *cpu_seconds)
+{
+    double t0 = tyn__now_seconds();
+    size_t nv = volumes(p, f, li);
+    if (nv && p->sorted) rank_triangles(p, f, nv, f->lights[li].position);
+    *cpu_seconds += tyn__now_seconds() - t0;
+    tyn__gl_frame_stamp(f, TYN__STAMP_GAP);
+    tyn__gl_apply(&f->state, &state);
+    glBindImageTexture(0, p->tex_heads, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, p->ssbo_nodes);
+    if (p->sorted) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, p->ssbo_ranks);
+    for (int attempt = 0; attempt < 4; attempt++) {
+        static const GLuint zero = 0;
+        glClearTexImage(p->tex_heads, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+        glClearNamedBufferSubData(p->ssbo_nodes, GL_R32UI, 0, 4, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+        if (nv == 0) break;
+        glNamedBufferSubData(p->vbo_volume, 0, (GLsizeiptr)(sizeof(float) * 4 * nv), p->volume);
+        glDrawBuffers(0, NULL);
+        glUseProgram(p->prog.id);
+        tyn__gl_set_mat4(&p->prog, TYN__U_VIEW_PROJ, f->view_proj);
+        tyn__gl_set_1ui(&p->prog, TYN__U_CAPACITY, p->capacity);
+        tyn__gl_set_1i(&p->prog, TYN__U_SORTED, p->sorted);
+        glBindVertexArray(p->vao_volume);
+        glDrawArrays(GL_TRIANGLES, 0, (GLsizei)nv);
+        glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+        GLuint used = 0;
+        glGetNamedBufferSubData(p->ssbo_nodes, 0, 4, &used);
+        if (used <= p->capacity) break;
+        /* more crossings than room: grow and draw this light's volumes again */
+        p->capacity = used + used / 2;
+        glNamedBufferData(p->ssbo_nodes, 16 + 16 * (GLsizeiptr)p->capacity, NULL, GL_DYNAMIC_DRAW);
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, p->ssbo_nodes);
+    }
+    tyn__gl_frame_stamp(f, TYN__STAMP_SHADOW);
+    return nv;
+}

@@ -1,0 +1,40 @@
+/* Step 2, deferred: one draw per object into the float target: the ambient terms
+ * (colour), the distance to the eye, and the G-buffer the light pass shades from.
+ * Pixels that see no surface keep the ambient fog of a ray to infinity, L_a. */
+#include <math.h>
+
+#include "gl/internal.h"
+
+static const tyn__uniform uniforms[] = {TYN__U_VIEW_PROJ, TYN__U_MODEL,     TYN__U_NORMAL_MAT,   TYN__U_DIFFUSE,
+                                        TYN__U_SPECULAR,  TYN__U_SHININESS, TYN__U_SURFACE_TERMS};
+static const tyn__gl_pass_state state = {.depth_test = true};
+
+bool tyn__gl_surface_create(tyn__gl_surface_pass *p, tyn_error *err)
+{
+    const tyn__gl_program_desc d = {"surface.vert", "gbuffer.frag", NULL, uniforms, sizeof uniforms / sizeof *uniforms};
+    return tyn__gl_program_link(&d, &p->prog, err);
+}
+
+void tyn__gl_surface_destroy(tyn__gl_surface_pass *p) { tyn__gl_program_release(&p->prog); }
+
+void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f)
+{
+    const tyn_medium *m = f->medium;
+    glBindFramebuffer(GL_FRAMEBUFFER, f->fbo);
+    glViewport(0, 0, f->width, f->height);
+    static const GLenum bufs[5] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2,
+                                   GL_COLOR_ATTACHMENT3, GL_COLOR_ATTACHMENT4};
+    glDrawBuffers(5, bufs);
+    tyn__gl_apply(&f->state, &state);
+    const float sky[4] = {m ? (float)m->ambient[0] : 0.0f, m ? (float)m->ambient[1] : 0.0f,
+                          m ? (float)m->ambient[2] : 0.0f, 0.0f};
+    static const float far_away[4] = {INFINITY, 0, 0, 0}, zero4[4] = {0, 0, 0, 0};
+    glClearBufferfv(GL_COLOR, 0, sky);
+    glClearBufferfv(GL_COLOR, 1, far_away);
+    for (int i = 2; i < 5; i++) glClearBufferfv(GL_COLOR, i, zero4);
+    glClearBufferfi(GL_DEPTH_STENCIL, 0, 1.0f, 0);
+    tyn__gl_set_mat4(&p->prog, TYN__U_VIEW_PROJ, f->view_proj);
+    tyn__gl_set_1i(&p->prog, TYN__U_SURFACE_TERMS, f->surface_terms);
+    tyn__gl_frame_draw_objects(f, &p->prog, false);
+    tyn__gl_frame_stamp(f, TYN__STAMP_SURFACE);
+}

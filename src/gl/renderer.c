@@ -1,0 +1,321 @@
+/* The renderer (include/tyndall/gl.h): the per-frame state behind the public API, and
+ * the frame in the order the paper gives it (docs/gl-renderer.md, docs/gl-passes.md):
+ * step 2, the surfaces; per light, steps 1 and 4 (the shadow volumes) and 5 (their
+ * crossings), then step 3 (the light pass); or, for the baselines, their passes after
+ * the surfaces. Every call that touches GL runs between tyn__gl_enter and tyn__gl_leave,
+ * which keep the caller's state and count this call's GL errors. */
+#include "tyndall/gl.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gl/internal.h"
+
+struct tyn_renderer {
+    const tyn_scene *scene;
+    tyn_renderer_desc desc;
+    tyn__gl_debug debug;
+    tyn__gl_frame frame;
+    tyn__gl_surface_pass surface;
+    tyn__gl_shadow_pass shadow;
+    tyn__gl_light_pass light;
+    tyn__gl_present_pass present;
+    tyn__gl_baselines baselines;
+    bool created;                   /* every pass made: destroy releases them */
+    /* the per-frame state: from the scene's animation (tyn_renderer_set_time) or set by the caller */
+    tyn_camera camera;
+    tyn_light *lights;
+    int num_lights, lights_cap;
+    tyn_medium medium;
+    bool has_medium;
+    tyn_transform *transforms;
+    tyn_frame_timing timing;
+};
+
+static bool create_passes(tyn_renderer *r, int width, int height, tyn_error *err)
+{
+    return tyn__gl_frame_create(&r->frame, r->scene, width, height, err) && tyn__gl_surface_create(&r->surface, err) &&
+           tyn__gl_shadow_create(&r->shadow, &r->frame, r->desc.shadows == TYN_SHADOWS_SORTED, err) &&
+           tyn__gl_light_create(&r->light, err) && tyn__gl_present_create(&r->present, err);
+}
+
+tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *desc, tyn_error *err)
+{
+    if (!tyn__gl_baseline_check(&desc->baseline, err)) return NULL;
+    int width = desc->width > 0 ? desc->width : s->width, height = desc->height > 0 ? desc->height : s->height;
+    GLint max_size = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
+    if (width < 1 || height < 1 || width > max_size || height > max_size) {
+        tyn__set_error(err, "renderer: width and height must be 1..%d (GL_MAX_TEXTURE_SIZE of %s), got %dx%d", max_size,
+                       tyn_gl_renderer_string(), width, height);
+        return NULL;
+    }
+    tyn_renderer *r = tyn__xcalloc(1, sizeof *r);
+    r->scene = s;
+    r->desc = *desc;
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    bool ok = create_passes(r, width, height, err);
+    r->created = true;
+    ok = tyn__gl_leave(&r->debug, &saved, "renderer: creating", ok ? err : NULL) && ok;
+    if (!ok) {
+        tyn_renderer_destroy(r);
+        return NULL;
+    }
+    r->lights_cap = s->num_lights + 4;
+    r->lights = tyn__xcalloc((size_t)r->lights_cap, sizeof *r->lights);
+    tyn__gl_shadow_reserve(&r->shadow, r->lights_cap);
+    r->transforms = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *r->transforms);
+    tyn_renderer_set_time(r, 0.0f);
+    return r;
+}
+
+void tyn_renderer_destroy(tyn_renderer *r)
+{
+    if (!r) return;
+    if (r->created) {
+        tyn__gl_caller_state saved;
+        tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+        tyn__gl_baselines_destroy(&r->baselines);
+        tyn__gl_present_destroy(&r->present);
+        tyn__gl_light_destroy(&r->light);
+        tyn__gl_shadow_destroy(&r->shadow, &r->frame);
+        tyn__gl_surface_destroy(&r->surface);
+        tyn__gl_frame_destroy(&r->frame);
+        tyn__gl_leave(&r->debug, &saved, "renderer: destroying", NULL);
+    }
+    free(r->lights);
+    free(r->transforms);
+    free(r);
+}
+
+bool tyn_renderer_set_baseline(tyn_renderer *r, const tyn_baseline_desc *b, tyn_error *err)
+{
+    if (!tyn__gl_baseline_check(b, err)) return false;
+    r->desc.baseline = *b;
+    return true;
+}
+
+static void grow_lights(tyn_renderer *r, int cap)
+{
+    r->lights = tyn__xrealloc(r->lights, sizeof *r->lights * (size_t)cap);
+    tyn__gl_shadow_reserve(&r->shadow, cap);
+    r->lights_cap = cap;
+}
+
+void tyn_renderer_set_time(tyn_renderer *r, float time)
+{
+    const tyn_scene *s = r->scene;
+    if (r->lights_cap < s->num_lights + 1) grow_lights(r, s->num_lights + 4);
+    tyn_scene_at_time(s, time, r->lights, &r->medium, r->transforms);
+    r->num_lights = s->num_lights;
+    r->camera = s->camera;
+    r->has_medium = s->has_medium;
+}
+
+void tyn_renderer_set_camera(tyn_renderer *r, const tyn_camera *camera) { r->camera = *camera; }
+void tyn_renderer_set_mode(tyn_renderer *r, tyn_render_mode mode, bool no_iss)
+{
+    r->desc.mode = mode;
+    r->desc.no_iss = no_iss;
+}
+int tyn_renderer_width(const tyn_renderer *r) { return r->frame.width; }
+int tyn_renderer_height(const tyn_renderer *r) { return r->frame.height; }
+const tyn_camera *tyn_renderer_camera(const tyn_renderer *r) { return &r->camera; }
+int tyn_renderer_num_lights(const tyn_renderer *r) { return r->num_lights; }
+const tyn_light *tyn_renderer_light(const tyn_renderer *r, int index)
+{
+    return index >= 0 && index < r->num_lights ? &r->lights[index] : NULL;
+}
+
+static bool light_ok(const tyn_light *l, tyn_error *err)
+{
+    for (int i = 0; i < 3; i++)
+        if (!isfinite(l->position[i]) || !isfinite(l->intensity[i]) || l->intensity[i] < 0) {
+            tyn__set_error(err, "light: position must be finite and intensity finite and >= 0 (channel %d)", i);
+            return false;
+        }
+    return true;
+}
+
+int tyn_renderer_add_light(tyn_renderer *r, const tyn_light *light, tyn_error *err)
+{
+    if (!light_ok(light, err)) return -1;
+    if (r->num_lights == r->lights_cap) grow_lights(r, 2 * r->lights_cap + 4);
+    r->lights[r->num_lights] = *light;
+    tyn__gl_shadow_forget(&r->shadow, r->num_lights);
+    return r->num_lights++;
+}
+
+bool tyn_renderer_set_light(tyn_renderer *r, int index, const tyn_light *light, tyn_error *err)
+{
+    if (index < 0 || index >= r->num_lights) {
+        tyn__set_error(err, "light %d: no such light (the renderer has %d)", index, r->num_lights);
+        return false;
+    }
+    if (!light_ok(light, err)) return false;
+    r->lights[index] = *light;
+    return true;
+}
+
+bool tyn_renderer_remove_light(tyn_renderer *r, int index, tyn_error *err)
+{
+    if (index < 0 || index >= r->num_lights) {
+        tyn__set_error(err, "light %d: no such light (the renderer has %d)", index, r->num_lights);
+        return false;
+    }
+    memmove(&r->lights[index], &r->lights[index + 1], sizeof *r->lights * (size_t)(r->num_lights - index - 1));
+    tyn__gl_shadow_remove(&r->shadow, index);
+    r->num_lights--;
+    return true;
+}
+
+bool tyn_renderer_set_transform(tyn_renderer *r, int object, const tyn_transform *t, tyn_error *err)
+{
+    if (object < 0 || object >= r->scene->num_objects) {
+        tyn__set_error(err, "object %d: no such object (the scene has %d)", object, r->scene->num_objects);
+        return false;
+    }
+    for (int i = 0; i < 3; i++)
+        if (!isfinite(t->translate[i]) || !isfinite(t->rotate_deg[i]) || !isfinite(t->scale[i]) || t->scale[i] == 0) {
+            tyn__set_error(err, "object %d: transform must be finite with non-zero scale", object);
+            return false;
+        }
+    r->transforms[object] = *t;
+    return true;
+}
+
+bool tyn_renderer_set_medium(tyn_renderer *r, const tyn_medium *m, tyn_error *err)
+{
+    if (m && !tyn_medium_validate(m, err)) return false;
+    r->has_medium = m != NULL;
+    if (m) r->medium = *m;
+    return true;
+}
+
+const tyn_medium *tyn_renderer_medium(const tyn_renderer *r) { return r->has_medium ? &r->medium : NULL; }
+
+bool tyn_renderer_set_phase(tyn_renderer *r, const tyn_phase_desc *desc, tyn_error *err)
+{
+    tyn_phase ph;
+    if (!tyn_phase_init(desc, &ph, err)) return false;
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    bool ok = tyn__gl_frame_set_phase(&r->frame, &ph, err);
+    ok = tyn__gl_leave(&r->debug, &saved, "set_phase", ok ? err : NULL) && ok;
+    tyn_phase_release(&ph);
+    return ok;
+}
+
+/* per light: steps 1 and 4, step 5, then step 3; the CPU seconds of steps 1 and 4 */
+static double light_passes(tyn_renderer *r)
+{
+    tyn__gl_frame *f = &r->frame;
+    double cpu = 0;
+    tyn__gl_shadow_begin(&r->shadow, f);
+    for (int li = 0; li < r->num_lights; li++) {
+        if (r->lights[li].type != TYN_LIGHT_POINT) continue;
+        size_t nv = tyn__gl_shadow_draw(&r->shadow, f, li, &cpu);
+        tyn__gl_light_flags flags = {.iss = f->medium && !r->desc.no_iss,
+                                     .volumetric = r->desc.mode == TYN_MODE_FULL,
+                                     .shadows = nv > 0,
+                                     .sorted = r->desc.shadows == TYN_SHADOWS_SORTED};
+        tyn__gl_light_draw(&r->light, f, &r->lights[li], flags);
+    }
+    r->timing.volumes_rebuilt = r->shadow.rebuilt;
+    r->timing.volumes_reused = r->shadow.reused;
+    return cpu;
+}
+
+static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
+{
+    double t_start = tyn__now_seconds(), t_cpu = 0;
+    bool medium = r->has_medium && r->desc.mode != TYN_MODE_CLASSIC;
+    if (medium && !tyn_medium_validate(&r->medium, err)) return false;
+    tyn__gl_frame *f = &r->frame;
+    f->camera = &r->camera;
+    f->lights = r->lights;
+    f->num_lights = r->num_lights;
+    f->transforms = r->transforms;
+    f->medium = medium ? &r->medium : NULL;
+    f->surface_terms = !medium_only;
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &f->state);
+    tyn__gl_frame_begin(f);
+    tyn__gl_frame_stamp(f, TYN__STAMP_START);
+    tyn__gl_surface_draw(&r->surface, f);
+    bool ok = true;
+    r->timing.volumes_rebuilt = r->timing.volumes_reused = 0;
+    if (r->desc.mode == TYN_MODE_RAYMARCH || r->desc.mode == TYN_MODE_FROXEL)
+        ok = tyn__gl_baseline_draw(&r->baselines, f, &r->desc.baseline, r->desc.mode, err);
+    else
+        t_cpu = light_passes(r);
+    glFinish();
+    r->timing.frame_ms = 1e3 * (tyn__now_seconds() - t_start);
+    tyn__gl_frame_read_stamps(f, &r->timing.gpu_surface_ms, &r->timing.gpu_shadow_ms, &r->timing.gpu_light_ms);
+    r->timing.cpu_volumes_ms = 1e3 * t_cpu;
+    return tyn__gl_leave(&r->debug, &saved, "render", ok ? err : NULL) && ok;
+}
+
+bool tyn_renderer_draw(tyn_renderer *r, tyn_error *err) { return draw_passes(r, false, err); }
+
+bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
+{
+    tyn_renderer_set_time(r, time);
+    return tyn_renderer_draw(r, err);
+}
+
+bool tyn_renderer_read(tyn_renderer *r, tyn_image *out, tyn_error *err)
+{
+    const tyn__gl_frame *f = &r->frame;
+    if (!tyn_image_alloc(out, f->width, f->height, err)) return false;
+    size_t n = (size_t)f->width * f->height;
+    float *rgba = tyn__xmalloc(sizeof(float) * 4 * n);
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    glGetTextureImage(f->tex_color, 0, GL_RGBA, GL_FLOAT, (GLsizei)(sizeof(float) * 4 * n), rgba);
+    if (!tyn__gl_leave(&r->debug, &saved, "read", err)) {
+        free(rgba);
+        tyn_image_release(out);
+        return false;
+    }
+    for (int y = 0; y < f->height; y++) /* GL rows run bottom to top */
+        for (int x = 0; x < f->width; x++)
+            memcpy(out->data + 3 * ((size_t)y * f->width + x), rgba + 4 * ((size_t)(f->height - 1 - y) * f->width + x),
+                   3 * sizeof(float));
+    free(rgba);
+    return true;
+}
+
+unsigned tyn_renderer_texture(const tyn_renderer *r) { return r->frame.tex_color; }
+
+static bool present(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, float exposure, int mode,
+                    tyn_error *err)
+{
+    if (w <= 0 || h <= 0 || !isfinite(exposure) || exposure < 0) {
+        tyn__set_error(err, "present: expected a positive viewport and a finite exposure >= 0 (got %dx%d, %g)", w, h,
+                       (double)exposure);
+        return false;
+    }
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    tyn__gl_present_draw(&r->present, &r->frame, framebuffer, x, y, w, h, exposure, mode);
+    return tyn__gl_leave(&r->debug, &saved, "present", err);
+}
+
+bool tyn_renderer_present(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, float exposure, bool srgb,
+                          tyn_error *err)
+{
+    return present(r, framebuffer, x, y, w, h, exposure, srgb ? TYN__PRESENT_SRGB : TYN__PRESENT_LINEAR, err);
+}
+
+bool tyn_renderer_composite(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, tyn_error *err)
+{
+    return draw_passes(r, true, err) && present(r, framebuffer, x, y, w, h, 1.0f, TYN__PRESENT_COMPOSITE, err);
+}
+
+long tyn_renderer_gl_errors(const tyn_renderer *r) { return r->debug.errors; }
+
+tyn_frame_timing tyn_renderer_timing(const tyn_renderer *r) { return r->timing; }
