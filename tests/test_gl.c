@@ -154,6 +154,40 @@ static void sorted_shadows_are_measured_where_volumes_overlap(void **state)
     tyn_scene_release(&s);
 }
 
+/* The default light pass (TYN_DSS_TABLE: the lit stretches from a per-light table built
+ * each frame) against the exact per-pixel kernel (TYN_DSS_EXACT), for every phase
+ * function, a scene with the light in view (the table's hardest rows: rays passing
+ * close to the light) and RGB extinction: within 5e-4 relative L1, at most 0.1 % of the
+ * pixels over 5 % */
+static void the_inscattering_table_matches_the_exact_kernel(void **state)
+{
+    const char *scenes[2] = {"ref-light-in-view", "gl-rgb-three-lights"};
+    for (int sc = 0; sc < 2; sc++)
+        for (int i = 0; i < tyn_test_phase_count; i++) {
+            tyn_scene s;
+            tyn_error err;
+            tyn_test_load_scene(scenes[sc], &s);
+            tyn_phase_release(&s.phase);
+            if (!tyn_phase_init(&tyn_test_phases[i].desc, &s.phase, &err)) fail_msg("%s", err.msg);
+            tyn_image img[2];
+            for (int k = 0; k < 2; k++) {
+                tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = true, .width = 160, .height = 120,
+                                        .dss = k ? TYN_DSS_EXACT : TYN_DSS_TABLE};
+                tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
+                if (!r) fail_msg("%s", err.msg);
+                if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &img[k], &err)) fail_msg("%s", err.msg);
+                tyn_renderer_destroy(r);
+            }
+            char label[96];
+            snprintf(label, sizeof label, "table vs exact %s %s", scenes[sc], tyn_test_phases[i].name);
+            bool ok = tyn_test_expect_image(label, &img[0], &img[1], 5e-4, 0.001, NULL);
+            tyn_image_release(&img[0]);
+            tyn_image_release(&img[1]);
+            tyn_scene_release(&s);
+            if (!ok) fail_msg("%s: the table is too far from the exact kernel", label);
+        }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -174,6 +208,7 @@ int main(void)
         cmocka_unit_test(sorted_shadows_are_measured_where_volumes_overlap),
         cmocka_unit_test(full_each_phase_function),
         cmocka_unit_test(animation_every_frame_matches),
+        cmocka_unit_test(the_inscattering_table_matches_the_exact_kernel),
     };
     return cmocka_run_group_tests(tests, tyn_test_gl_setup, tyn_test_gl_teardown);
 }

@@ -755,18 +755,18 @@ static void a_programs_uniforms_are_checked_at_link(void **state)
     tyn__gl_program p;
     tyn_error err;
     const tyn__uniform ok[] = {TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN, TYN__U_SCALE};
-    assert_true(tyn__gl_program_link(&(tyn__gl_program_desc){"fullscreen.vert", "present.frag", NULL, ok, 4}, &p, &err));
+    assert_true(tyn__gl_program_link(&(tyn__gl_program_desc){"fullscreen.vert", "present.frag", NULL, NULL, ok, 4}, &p, &err));
     assert_true(tyn__gl_loc(&p, TYN__U_EXPOSURE) >= 0);
     assert_int_equal(p.loc[TYN__U_LIGHT_POS], -1);
     tyn__gl_program_release(&p);
     const tyn__uniform extra[] = {TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN, TYN__U_SCALE, TYN__U_LIGHT_POS};
     err.msg[0] = 0;
-    assert_false(tyn__gl_program_link(&(tyn__gl_program_desc){"fullscreen.vert", "present.frag", NULL, extra, 5}, &p, &err));
+    assert_false(tyn__gl_program_link(&(tyn__gl_program_desc){"fullscreen.vert", "present.frag", NULL, NULL, extra, 5}, &p, &err));
     print_message("a uniform the program lacks: %s\n", err.msg);
     assert_non_null(strstr(err.msg, "uLightPos"));
     const tyn__uniform missing[] = {TYN__U_MODE, TYN__U_ORIGIN, TYN__U_SCALE};
     err.msg[0] = 0;
-    assert_false(tyn__gl_program_link(&(tyn__gl_program_desc){"fullscreen.vert", "present.frag", NULL, missing, 3}, &p, &err));
+    assert_false(tyn__gl_program_link(&(tyn__gl_program_desc){"fullscreen.vert", "present.frag", NULL, NULL, missing, 3}, &p, &err));
     print_message("a uniform the desc forgot: %s\n", err.msg);
     assert_non_null(strstr(err.msg, "uExposure"));
     assert_int_equal(live_programs(), before); /* the refused programs were deleted */

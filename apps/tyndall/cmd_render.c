@@ -18,7 +18,7 @@ static void help(FILE *f)
     fprintf(f,
             "usage: tyndall render SCENE -o OUT.{png,pfm,hdr} [--mode classic|scatter|full|all|raymarch|froxel]\n"
             "                      [--no-iss] [--steps N] [--froxels WxHxD] [--shadow-map N]\n"
-            "                      [--shadows exact|sorted] [--width W --height H] [--time T]\n"
+            "                      [--shadows exact|sorted] [--dss table|exact] [--width W --height H] [--time T]\n"
             "                      [--frames N --fps F] [--exposure E]\n"
             "                      [--extinction K] [--albedo A] [--phase-g G]\n"
             "\n"
@@ -42,6 +42,9 @@ static void help(FILE *f)
             "  --shadows exact  volumetric shadows from each pixel's own order of crossings (default)\n"
             "  --shadows sorted the paper's one global back-to-front order of the shadow planes:\n"
             "                   wrong where planes overlap differently per pixel (for comparison)\n"
+            "  --dss table      each lit stretch from a per-light, per-frame table of the in-scattering\n"
+            "                   (a compute pass; one fetch per end; default)\n"
+            "  --dss exact      each lit stretch by the robust segment kernel per pixel (slower)\n"
             "  --width W, --height H   image size (default the scene's)\n"
             "  --time T         animation time in seconds\n"
             "  --frames N       render N frames at times T + i/F; OUT must hold one %%d (e.g. f%%04d.png)\n"
@@ -80,6 +83,11 @@ int tyn_cmd_render(int argc, char **argv)
             if (v && !strcmp(v, "exact")) d.shadows = TYN_SHADOWS_EXACT;
             else if (v && !strcmp(v, "sorted")) d.shadows = TYN_SHADOWS_SORTED;
             else { fprintf(stderr, "tyndall render: --shadows: expected exact or sorted, got '%s'\n", v ? v : "(nothing)"); return TYN_EXIT_USAGE; }
+            i++;
+        } else if (!strcmp(a, "--dss")) {
+            if (v && !strcmp(v, "table")) d.dss = TYN_DSS_TABLE;
+            else if (v && !strcmp(v, "exact")) d.dss = TYN_DSS_EXACT;
+            else { fprintf(stderr, "tyndall render: --dss: expected table or exact, got '%s'\n", v ? v : "(nothing)"); return TYN_EXIT_USAGE; }
             i++;
         } else if (!strcmp(a, "--width") || !strcmp(a, "--height")) {
             if (!tyn_cli_parse_int("render", a, v, 1, 16384, a[2] == 'w' ? &d.width : &d.height)) return TYN_EXIT_USAGE;

@@ -58,12 +58,18 @@ typedef struct tyn_baseline_desc {
  * global back-to-front order of the volume faces (by centroid), which is wrong where
  * faces overlap in depth differently at different pixels: kept to measure that error. */
 typedef enum tyn_shadow_method { TYN_SHADOWS_EXACT = 0, TYN_SHADOWS_SORTED } tyn_shadow_method;
+/* How the light pass integrates a lit stretch of a view ray: TABLE, from a table of the
+ * light's in-scattering built for the frame (a compute pass, 512 x 256, one bilinear
+ * fetch per end; docs/gl-passes.md); EXACT, the robust segment kernel per pixel
+ * (tyn_dss_kernel's float32 mirror: two bicubic Gamma lookups and quadrature fallbacks). */
+typedef enum tyn_dss_method { TYN_DSS_TABLE = 0, TYN_DSS_EXACT } tyn_dss_method;
 
 typedef struct tyn_renderer_desc {
     int width, height;              /* 0 = the scene's */
     tyn_render_mode mode;
     bool no_iss;                    /* indirect single scattering off */
     tyn_shadow_method shadows;
+    tyn_dss_method dss;
     tyn_baseline_desc baseline;
 } tyn_renderer_desc;
 

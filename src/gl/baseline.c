@@ -47,13 +47,13 @@ static bool ensure_programs(tyn__gl_baselines *b, tyn_error *err)
         return false;
     }
     const tyn__gl_program_desc descs[5] = {
-        {"surface.vert", "shadowmap.frag", NULL, LIST(TYN__U_VIEW_PROJ, TYN__U_MODEL, TYN__U_LIGHT_POS, TYN__U_SHADOW_FAR)},
-        {"fullscreen.vert", "raymarch.frag", "baseline.glsl",
+        {"surface.vert", "shadowmap.frag", NULL, NULL, LIST(TYN__U_VIEW_PROJ, TYN__U_MODEL, TYN__U_LIGHT_POS, TYN__U_SHADOW_FAR)},
+        {"fullscreen.vert", "raymarch.frag", "baseline.glsl", NULL,
          LIST(LIGHTS, TYN__U_BOX_LO, TYN__U_BOX_HI, TYN__U_SURFACE_TERMS, TYN__U_STEPS, TYN__U_FRAME)},
-        {NULL, "froxel_inject.comp", "baseline.glsl",
+        {NULL, "froxel_inject.comp", "baseline.glsl", NULL,
          LIST(LIGHTS, TYN__U_BOX_LO, TYN__U_BOX_HI, TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID)},
-        {NULL, "froxel_integrate.comp", "baseline.glsl", LIST(TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID)},
-        {"fullscreen.vert", "froxel_apply.frag", "baseline.glsl",
+        {NULL, "froxel_integrate.comp", "baseline.glsl", NULL, LIST(TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID)},
+        {"fullscreen.vert", "froxel_apply.frag", "baseline.glsl", NULL,
          LIST(LIGHTS, TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_SURFACE_TERMS)},
     };
     tyn__gl_program *progs[5] = {&b->smap, &b->march, &b->inject, &b->integrate, &b->apply};

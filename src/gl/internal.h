@@ -29,6 +29,7 @@ typedef enum tyn__uniform {
  * uniform the program has (samplers and images are bound in the GLSL), no other. */
 typedef struct tyn__gl_program_desc {
     const char *vs, *main, *extra;
+    const char *defines;        /* "#define ..." lines before everything else, or NULL */
     const tyn__uniform *uniforms;
     int num_uniforms;
 } tyn__gl_program_desc;
@@ -221,12 +222,22 @@ void tyn__gl_shadow_begin(tyn__gl_shadow_pass *p, const tyn__gl_frame *f);
  * and adds the CPU seconds of steps 1 and 4 to *cpu_seconds */
 size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, double *cpu_seconds);
 
-/* pass_light.c: step 3 per light */
-typedef struct tyn__gl_light_pass { tyn__gl_program prog; } tyn__gl_light_pass;
-typedef struct tyn__gl_light_flags { bool iss, volumetric, shadows, sorted; } tyn__gl_light_flags;
-bool tyn__gl_light_create(tyn__gl_light_pass *p, tyn_error *err);
+/* pass_light.c: step 3 per light, one program per variant (light.frag's TYN_LIGHT_*) */
+typedef struct tyn__gl_light_flags { bool iss, volumetric, shadows, sorted, table; } tyn__gl_light_flags;
+enum { TYN__LIGHT_VARIANTS = 128, TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256 };
+typedef struct tyn__gl_light_pass {
+    tyn__gl_program variant[TYN__LIGHT_VARIANTS]; /* id 0: not linked yet */
+    tyn__gl_program build;          /* inscatter_table.comp */
+    GLuint tex_table;               /* this light's G(gamma, alpha), RGBA32F */
+    bool failed;
+    char error[sizeof(((tyn_error *)0)->msg)];
+} tyn__gl_light_pass;
+/* links the variants a frame of this mode uses (the others on first use) */
+bool tyn__gl_light_create(tyn__gl_light_pass *p, tyn_render_mode mode, bool iss, bool sorted, bool table,
+                          tyn_error *err);
 void tyn__gl_light_destroy(tyn__gl_light_pass *p);
-void tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light, tyn__gl_light_flags flags);
+bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light, tyn__gl_light_flags flags,
+                        tyn_error *err);
 
 /* pass_present.c: the float target into the caller's framebuffer */
 typedef struct tyn__gl_present_pass { tyn__gl_program prog; } tyn__gl_present_pass;

@@ -1,37 +1,114 @@
 /* Step 3 per light, full screen, added into the float target: the pixel's crossings
  * sorted, the lit stretches of its view ray integrated with the robust segment kernel,
  * the surface's direct light masked by the count at the surface, and the indirect
- * single scattering from the surface tables (light.frag). */
+ * single scattering from the surface tables (light.frag).
+ *
+ * One program per variant: light.frag's paths (medium, volumetric shadows, ISS, shadow
+ * volumes present, surface terms, the sorted order) are compile-time constants, because
+ * llvmpipe pays for every path behind a uniform branch whether or not it is taken. The
+ * variants of the renderer's mode are linked at create; any other on first use. */
+#include <stdio.h>
+#include <string.h>
+
 #include "gl/internal.h"
 
-static const tyn__uniform uniforms[] = {TYN__U_LIGHT_POS, TYN__U_LIGHT_I,      TYN__U_ISS,          TYN__U_VOLUMETRIC,
-                                        TYN__U_SHADOWS,   TYN__U_SURFACE_TERMS, TYN__U_SORTED_ORDER};
+enum { V_MEDIUM = 1, V_VOLUMETRIC = 2, V_ISS = 4, V_SHADOWS = 8, V_SURFACE = 16, V_SORTED = 32, V_TABLE = 64 };
+enum { UNIT_TABLE = 11, IMAGE_TABLE = 4 }; /* light.frag's uInscatter, inscatter_table.comp's uTable */
 static const tyn__gl_pass_state state = {.no_depth_write = true, .blend = TYN__BLEND_ADD};
 
-bool tyn__gl_light_create(tyn__gl_light_pass *p, tyn_error *err)
+static int variant_key(const tyn__gl_frame *f, tyn__gl_light_flags flags)
 {
-    const tyn__gl_program_desc d = {"fullscreen.vert", "light.frag", NULL, uniforms, sizeof uniforms / sizeof *uniforms};
-    return tyn__gl_program_link(&d, &p->prog, err);
+    int k = 0;
+    if (f->medium) k |= V_MEDIUM | (flags.volumetric ? V_VOLUMETRIC : 0) | (flags.iss ? V_ISS : 0) | (flags.table ? V_TABLE : 0);
+    if (flags.shadows) k |= V_SHADOWS | (flags.sorted ? V_SORTED : 0);
+    if (f->surface_terms) k |= V_SURFACE;
+    return k;
 }
 
-void tyn__gl_light_destroy(tyn__gl_light_pass *p) { tyn__gl_program_release(&p->prog); }
-
-void tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light, tyn__gl_light_flags flags)
+static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error *err)
 {
+    tyn__gl_program *v = &p->variant[key];
+    if (v->id) return v;
+    if (p->failed) {
+        tyn__set_error(err, "%s", p->error);
+        return NULL;
+    }
+    char defines[256];
+    snprintf(defines, sizeof defines,
+             "#define TYN_LIGHT_MEDIUM %d\n#define TYN_LIGHT_VOLUMETRIC %d\n#define TYN_LIGHT_ISS %d\n"
+             "#define TYN_LIGHT_SHADOWS %d\n#define TYN_LIGHT_SURFACE %d\n#define TYN_LIGHT_SORTED %d\n"
+             "#define TYN_LIGHT_TABLE %d\n",
+             !!(key & V_MEDIUM), !!(key & V_VOLUMETRIC), !!(key & V_ISS), !!(key & V_SHADOWS), !!(key & V_SURFACE),
+             !!(key & V_SORTED), !!(key & V_TABLE));
+    /* a variant with neither the medium nor the surfaces adds nothing and reads no light */
+    static const tyn__uniform light[] = {TYN__U_LIGHT_POS, TYN__U_LIGHT_I};
+    bool lit = key & (V_MEDIUM | V_SURFACE);
+    const tyn__gl_program_desc d = {"fullscreen.vert", "light.frag", NULL, defines, light, lit ? 2 : 0};
+    tyn_error e = {{0}};
+    if (!tyn__gl_program_link(&d, v, &e)) {
+        p->failed = true;
+        memcpy(p->error, e.msg, sizeof p->error); /* names light.frag */
+        tyn__set_error(err, "%s", p->error);
+        return NULL;
+    }
+    return v;
+}
+
+bool tyn__gl_light_create(tyn__gl_light_pass *p, tyn_render_mode mode, bool iss, bool sorted, bool table,
+                          tyn_error *err)
+{
+    memset(p, 0, sizeof *p);
+    static const tyn__uniform build[] = {TYN__U_LIGHT_POS};
+    const tyn__gl_program_desc d = {NULL, "inscatter_table.comp", NULL, NULL, build, 1};
+    if (!tyn__gl_program_link(&d, &p->build, err)) return false;
+    glCreateTextures(GL_TEXTURE_2D, 1, &p->tex_table);
+    glTextureStorage2D(p->tex_table, 1, GL_RGBA32F, TYN__TABLE_COLUMNS, TYN__TABLE_ROWS);
+    glTextureParameteri(p->tex_table, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTextureParameteri(p->tex_table, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTextureParameteri(p->tex_table, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTextureParameteri(p->tex_table, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    if (mode != TYN_MODE_CLASSIC && mode != TYN_MODE_SCATTER && mode != TYN_MODE_FULL) return true;
+    int base = V_SURFACE | (mode != TYN_MODE_CLASSIC ? V_MEDIUM | (iss ? V_ISS : 0) | (table ? V_TABLE : 0) : 0) |
+               (mode == TYN_MODE_FULL ? V_VOLUMETRIC : 0);
+    return variant(p, base, err) && variant(p, base | V_SHADOWS | (sorted ? V_SORTED : 0), err);
+}
+
+void tyn__gl_light_destroy(tyn__gl_light_pass *p)
+{
+    for (int k = 0; k < TYN__LIGHT_VARIANTS; k++) tyn__gl_program_release(&p->variant[k]);
+    tyn__gl_program_release(&p->build);
+    glDeleteTextures(1, &p->tex_table);
+}
+
+/* this light's G(gamma, alpha) for the frame (inscatter_table.comp) */
+static void build_table(tyn__gl_light_pass *p, const tyn_light *light)
+{
+    glUseProgram(p->build.id);
+    tyn__gl_set_3fv(&p->build, TYN__U_LIGHT_POS, light->position);
+    glBindImageTexture(IMAGE_TABLE, p->tex_table, 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+    glDispatchCompute((TYN__TABLE_ROWS + 15) / 16, 1, 1);
+    glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
+    glBindTextureUnit(UNIT_TABLE, p->tex_table);
+}
+
+bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light, tyn__gl_light_flags flags,
+                        tyn_error *err)
+{
+    int key = variant_key(f, flags);
+    const tyn__gl_program *g = variant(p, key, err);
+    if (!g) return false;
+    if (key & V_TABLE) build_table(p, light);
     static const GLenum color[1] = {GL_COLOR_ATTACHMENT0};
     glDrawBuffers(1, color);
     tyn__gl_apply(&f->state, &state);
     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
     tyn__gl_frame_bind_gbuffer(f);
-    const tyn__gl_program *g = &p->prog;
     glUseProgram(g->id);
-    tyn__gl_set_3fv(g, TYN__U_LIGHT_POS, light->position);
-    tyn__gl_set_3fv(g, TYN__U_LIGHT_I, light->intensity);
-    tyn__gl_set_1i(g, TYN__U_ISS, flags.iss);
-    tyn__gl_set_1i(g, TYN__U_VOLUMETRIC, flags.volumetric);
-    tyn__gl_set_1i(g, TYN__U_SHADOWS, flags.shadows);
-    tyn__gl_set_1i(g, TYN__U_SURFACE_TERMS, f->surface_terms);
-    tyn__gl_set_1i(g, TYN__U_SORTED_ORDER, flags.sorted);
+    if (key & (V_MEDIUM | V_SURFACE)) {
+        tyn__gl_set_3fv(g, TYN__U_LIGHT_POS, light->position);
+        tyn__gl_set_3fv(g, TYN__U_LIGHT_I, light->intensity);
+    }
     tyn__gl_frame_fullscreen(f);
     tyn__gl_frame_stamp(f, TYN__STAMP_LIGHT);
+    return true;
 }

@@ -8,7 +8,7 @@ static const tyn__uniform uniforms[] = {TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORI
 
 bool tyn__gl_present_create(tyn__gl_present_pass *p, tyn_error *err)
 {
-    const tyn__gl_program_desc d = {"fullscreen.vert", "present.frag", NULL, uniforms, sizeof uniforms / sizeof *uniforms};
+    const tyn__gl_program_desc d = {"fullscreen.vert", "present.frag", NULL, NULL, uniforms, sizeof uniforms / sizeof *uniforms};
     return tyn__gl_program_link(&d, &p->prog, err);
 }
 

@@ -16,7 +16,7 @@ static const tyn__gl_pass_state state = {.no_depth_write = true, .depth_clamp = 
 bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool sorted, tyn_error *err)
 {
     memset(p, 0, sizeof *p);
-    const tyn__gl_program_desc d = {"shadow.vert", "shadow.frag", NULL, uniforms, sizeof uniforms / sizeof *uniforms};
+    const tyn__gl_program_desc d = {"shadow.vert", "shadow.frag", NULL, NULL, uniforms, sizeof uniforms / sizeof *uniforms};
     if (!tyn__gl_program_link(&d, &p->prog, err)) return false;
     const tyn_scene *s = f->scene;
     p->sorted = sorted;

@@ -11,7 +11,7 @@ static const tyn__gl_pass_state state = {.depth_test = true};
 
 bool tyn__gl_surface_create(tyn__gl_surface_pass *p, tyn_error *err)
 {
-    const tyn__gl_program_desc d = {"surface.vert", "gbuffer.frag", NULL, uniforms, sizeof uniforms / sizeof *uniforms};
+    const tyn__gl_program_desc d = {"surface.vert", "gbuffer.frag", NULL, NULL, uniforms, sizeof uniforms / sizeof *uniforms};
     return tyn__gl_program_link(&d, &p->prog, err);
 }
 

@@ -112,7 +112,7 @@ static bool fill_uniforms(tyn__gl_program *out, const tyn__gl_program_desc *d, t
         bool opaque;
         switch (type) { /* samplers and images: bound in the GLSL */
         case GL_SAMPLER_2D: case GL_SAMPLER_2D_ARRAY: case GL_SAMPLER_3D: case GL_SAMPLER_CUBE_MAP_ARRAY_SHADOW:
-        case GL_UNSIGNED_INT_IMAGE_2D: case GL_IMAGE_3D: opaque = true; break;
+        case GL_UNSIGNED_INT_IMAGE_2D: case GL_IMAGE_2D: case GL_IMAGE_3D: opaque = true; break;
         default: opaque = false;
         }
         if (block >= 0 || opaque) continue;
@@ -151,8 +151,8 @@ bool tyn__gl_program_link(const tyn__gl_program_desc *d, tyn__gl_program *out, t
         glAttachShader(p, v);
         glDeleteShader(v);
     }
-    const char *fparts[] = {header, defines, frame, model, extra, fs};
-    GLuint f = compile(d->vs ? GL_FRAGMENT_SHADER : GL_COMPUTE_SHADER, fparts, 6, d->main, err);
+    const char *fparts[] = {header, d->defines ? d->defines : "", defines, frame, model, extra, fs};
+    GLuint f = compile(d->vs ? GL_FRAGMENT_SHADER : GL_COMPUTE_SHADER, fparts, 7, d->main, err);
     if (!f) { glDeleteProgram(p); return false; }
     glAttachShader(p, f);
     glDeleteShader(f);

@@ -38,7 +38,9 @@ static bool create_passes(tyn_renderer *r, int width, int height, tyn_error *err
 {
     return tyn__gl_frame_create(&r->frame, r->scene, width, height, err) && tyn__gl_surface_create(&r->surface, err) &&
            tyn__gl_shadow_create(&r->shadow, &r->frame, r->desc.shadows == TYN_SHADOWS_SORTED, err) &&
-           tyn__gl_light_create(&r->light, err) && tyn__gl_present_create(&r->present, err);
+           tyn__gl_light_create(&r->light, r->desc.mode, !r->desc.no_iss, r->desc.shadows == TYN_SHADOWS_SORTED,
+                                r->desc.dss == TYN_DSS_TABLE, err) &&
+           tyn__gl_present_create(&r->present, err);
 }
 
 tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *desc, tyn_error *err)
@@ -209,24 +211,25 @@ bool tyn_renderer_set_phase(tyn_renderer *r, const tyn_phase_desc *desc, tyn_err
     return ok;
 }
 
-/* per light: steps 1 and 4, step 5, then step 3; the CPU seconds of steps 1 and 4 */
-static double light_passes(tyn_renderer *r)
+/* per light: steps 1 and 4, step 5, then step 3; adds the CPU seconds of steps 1 and 4 */
+static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
 {
     tyn__gl_frame *f = &r->frame;
-    double cpu = 0;
+    bool ok = true;
     tyn__gl_shadow_begin(&r->shadow, f);
     for (int li = 0; li < r->num_lights; li++) {
         if (r->lights[li].type != TYN_LIGHT_POINT) continue;
-        size_t nv = tyn__gl_shadow_draw(&r->shadow, f, li, &cpu);
+        size_t nv = tyn__gl_shadow_draw(&r->shadow, f, li, cpu);
         tyn__gl_light_flags flags = {.iss = f->medium && !r->desc.no_iss,
                                      .volumetric = r->desc.mode == TYN_MODE_FULL,
                                      .shadows = nv > 0,
-                                     .sorted = r->desc.shadows == TYN_SHADOWS_SORTED};
-        tyn__gl_light_draw(&r->light, f, &r->lights[li], flags);
+                                     .sorted = r->desc.shadows == TYN_SHADOWS_SORTED,
+                                     .table = r->desc.dss == TYN_DSS_TABLE};
+        if (!(ok = tyn__gl_light_draw(&r->light, f, &r->lights[li], flags, err))) break;
     }
     r->timing.volumes_rebuilt = r->shadow.rebuilt;
     r->timing.volumes_reused = r->shadow.reused;
-    return cpu;
+    return ok;
 }
 
 static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
@@ -251,7 +254,7 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
     if (r->desc.mode == TYN_MODE_RAYMARCH || r->desc.mode == TYN_MODE_FROXEL)
         ok = tyn__gl_baseline_draw(&r->baselines, f, &r->desc.baseline, r->desc.mode, err);
     else
-        t_cpu = light_passes(r);
+        ok = light_passes(r, &t_cpu, err);
     glFinish();
     r->timing.frame_ms = 1e3 * (tyn__now_seconds() - t_start);
     tyn__gl_frame_read_stamps(f, &r->timing.gpu_surface_ms, &r->timing.gpu_shadow_ms, &r->timing.gpu_light_ms);

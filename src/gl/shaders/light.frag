@@ -7,7 +7,17 @@
 layout(binding = 0, r32ui) uniform coherent uimage2D uHeads;
 layout(std430, binding = 1) buffer Nodes { uint count; uint pad0, pad1, pad2; vec4 node[]; };
 uniform vec3 uLightPos, uLightI;
-uniform bool uIss, uVolumetric, uShadows, uSurfaceTerms, uSortedOrder;
+// The variant: pass_light.c compiles one program per combination a frame uses, each
+// TYN_LIGHT_* 0 or 1, because llvmpipe pays for every path behind a uniform branch
+// whether it is taken or not (docs/bench-results.md measures what each costs).
+const bool kMedium = TYN_LIGHT_MEDIUM != 0;        // the medium's terms (not classic)
+const bool kVolumetric = TYN_LIGHT_VOLUMETRIC != 0; // volumetric shadows (full)
+const bool kIss = TYN_LIGHT_ISS != 0;              // indirect single scattering on surfaces
+const bool kShadows = TYN_LIGHT_SHADOWS != 0;      // the light has shadow volumes
+const bool kSurfaceTerms = TYN_LIGHT_SURFACE != 0; // the surfaces' terms (off: composite)
+const bool kSortedOrder = TYN_LIGHT_SORTED != 0;   // --shadows sorted
+const bool kTable = TYN_LIGHT_TABLE != 0;          // the stretches from this light's table
+layout(binding = 11) uniform sampler2D uInscatter; // inscatter_table.comp's G(gamma, alpha)
 out vec4 oColor;
 
 float diff_of_products(float a, float b, float c, float d)
@@ -22,6 +32,17 @@ vec3 stretch(float t, float h, float a, float b)
 {
     float lo = min(a, b), hi = max(a, b), sg = a <= b ? 1.0 : -1.0;
     vec3 v = vec3(0.0);
+    if (kTable) { /* G at the two ends from the light's table (inscatter_table.comp) */
+        if (!(hi > lo)) return v;
+        float D2 = t * t + h * h, gam = atan(h, t), span = PI_F - gam;
+        vec2 n = vec2(textureSize(uInscatter, 0));
+        float row = (sqrt(gam / PI_F) * (n.y - 1.0) + 0.5) / n.y;
+        float s0 = atan(lo * h, D2 - lo * t) / span;
+        float s1 = isinf(hi) ? 1.0 : atan(hi * h, D2 - hi * t) / span;
+        vec3 g0 = texture(uInscatter, vec2((s0 * (n.x - 1.0) + 0.5) / n.x, row)).rgb;
+        vec3 g1 = texture(uInscatter, vec2((s1 * (n.x - 1.0) + 0.5) / n.x, row)).rgb;
+        return sg * max(g1 - g0, vec3(0.0)) / max(h, H_FLOOR);
+    }
     for (int c = 0; c < 3; c++) v[c] = c > 0 && uExt[c] == uExt[0] ? v[0] : dss_kernel(uExt[c], t, h, lo, hi);
     return sg * v;
 }
@@ -39,14 +60,14 @@ void main()
     cs[0] = 0.0;
     int n = 0;
     float total = 0.0;
-    if (uShadows) {
+    if (kShadows) {
         uint i = imageLoad(uHeads, ip).r;
         while (i != 0u && n < MAX_CROSSINGS) {
             vec4 e = node[i - 1u];
             total += e.y;
-            float dist = e.x, sg = uSortedOrder ? e.y * (1.0 + e.w) : e.y;
+            float dist = e.x, sg = kSortedOrder ? e.y * (1.0 + e.w) : e.y;
             int j = n++;
-            if (uSortedOrder)
+            if (kSortedOrder)
                 while (j > 0 && abs(cs[j - 1]) > abs(sg)) { cd[j] = cd[j - 1]; cs[j] = cs[j - 1]; j--; }
             else
                 while (j > 0 && cd[j - 1] > dist) { cd[j] = cd[j - 1]; cs[j] = cs[j - 1]; j--; }
@@ -66,10 +87,10 @@ void main()
                           diff_of_products(a.x, u.y, a.y, u.x)));
     vec3 L = vec3(0.0);
     int cnt = c0;
-    if (uMedium) {
+    if (kMedium) {
         float start = cnt == 0 ? 0.0 : -1.0;
-        for (int k = 0; uVolumetric && k < n; k++) {
-            if (!(cd[k] < dlim)) { if (uSortedOrder) continue; else break; }
+        for (int k = 0; kVolumetric && k < n; k++) {
+            if (!(cd[k] < dlim)) { if (kSortedOrder) continue; else break; }
             int before = cnt;
             cnt += int(sign(cs[k]));
             if (before == 0 && cnt != 0) {
@@ -79,17 +100,17 @@ void main()
                 start = cd[k];
             }
         }
-        if (!uVolumetric) { cnt = 0; start = 0.0; }
+        if (!kVolumetric) { cnt = 0; start = 0.0; }
         if (cnt == 0)
             L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(t, h, start, d);
     }
     /* the count at the visible surface, for its direct light */
     int at_d = c0;
     for (int k = 0; k < n; k++) {
-        if (!(cd[k] < dlim)) { if (uSortedOrder) continue; else break; }
+        if (!(cd[k] < dlim)) { if (kSortedOrder) continue; else break; }
         at_d += int(sign(cs[k]));
     }
-    if (!isinf(d) && uSurfaceTerms) {
+    if (!isinf(d) && kSurfaceTerms) {
         vec3 P = uCamPos + d * u;
         vec3 nrm = texelFetch(uNormal, ip, 0).xyz;
         vec4 dif = texelFetch(uDiffuseT, ip, 0);
@@ -99,12 +120,12 @@ void main()
         ld /= l;
         vec3 R = u - 2.0 * dot(u, nrm) * nrm;
         float ndl = dot(nrm, ld), rdl = dot(R, ld);
-        vec3 ext = uMedium ? uExt : vec3(0.0), S = vec3(0.0);
-        if (ndl > 0.0 && (at_d == 0 || !uShadows)) {
+        vec3 ext = kMedium ? uExt : vec3(0.0), S = vec3(0.0);
+        if (ndl > 0.0 && (at_d == 0 || !kShadows)) {
             float spec = rdl > 0.0 ? (dif.a + 1.0) / (2.0 * PI_F) * pow(rdl, dif.a) : 0.0;
             S += uLightI / (l * l) * exp(-ext * l) * (dif.rgb / PI_F * ndl + spc * spec);
         }
-        if (uMedium && uIss) {
+        if (kMedium && kIss) {
             float phi = acos(clamp(ndl, -1.0, 1.0)), phir = acos(clamp(rdl, -1.0, 1.0));
             vec3 glam = vec3(0.0), gp = vec3(0.0);
             for (int c = 0; c < 3; c++) {
