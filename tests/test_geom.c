@@ -3,6 +3,7 @@
 #include "testutil.h"
 
 #include <math.h>
+#include <stdlib.h>
 
 #include "scene/internal.h"
 #include "tyndall/geom.h"
@@ -129,6 +130,50 @@ static void procedural_surfaces_are_open_and_face_up(void **state)
     tyn_mesh_release(&m);
 }
 
+/* The count of volumes containing a point, from the near caps the segment light -> point
+ * crosses, is what the volumes mean: 0 in front of a box, 1 behind it, 2 behind two
+ * boxes in a row, 3 behind the open triangle below them too, 0 beside everything, 1
+ * behind the first box only; on a diagonal edge of a box's top (a tie) it still counts
+ * once */
+static void the_count_of_volumes_at_a_point_is_right(void **state)
+{
+    const float light[3] = {0, 5, 0}, id[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+    tyn__soup s = {0};
+    tyn_mesh box1, box2, tri;
+    tyn_error err;
+    tyn__gen_box(&s, (const float[]){-1, 3, -1}, (const float[]){1, 3.5f, 1});
+    assert_true(tyn__soup_to_mesh(&s, "box1", &box1, &err));
+    tyn__gen_box(&s, (const float[]){-0.5f, 1.5f, -0.5f}, (const float[]){0.5f, 2, 0.5f});
+    assert_true(tyn__soup_to_mesh(&s, "box2", &box2, &err));
+    float tp[9] = {-2, 0.5f, -2, 0, 0.5f, 3, 2, 0.5f, -2}; /* an open triangle facing the light */
+    assert_true(tyn_mesh_build(&(tyn_mesh_desc){.positions = tp, .num_vertices = 3, .num_triangles = 1}, &tri, &err));
+    const tyn_mesh *meshes[3] = {&box1, &box2, &tri};
+    size_t cap = 0;
+    for (int i = 0; i < 3; i++) cap += tyn_shadow_volume_max_vertices(meshes[i]);
+    float *vol = malloc(sizeof(float) * 4 * cap), world[3 * 64];
+    bool facing[64];
+    size_t nv = 0;
+    for (int i = 0; i < 3; i++) nv += tyn_shadow_volume(meshes[i], id, light, vol + 4 * nv, facing, world);
+    const struct { float p[3]; int want; } cases[] = {
+        {{0, 4, 0}, 0},      /* between the light and the first box */
+        {{0, 2.5f, 0}, 1},   /* behind the first box */
+        {{0, 1, 0}, 2},      /* behind both boxes */
+        {{0, -1, 0}, 3},     /* behind the triangle too */
+        {{5, 1, 5}, 0},      /* off to the side */
+        {{0.8f, 1, 0}, 1},   /* behind the first box only */
+    };
+    for (int k = 0; k < 6; k++) {
+        int got = tyn_shadow_volume_count_at(vol, nv, light, cases[k].p);
+        if (got != cases[k].want)
+            fail_msg("point (%g, %g, %g): %d volumes, expected %d", cases[k].p[0], cases[k].p[1], cases[k].p[2], got,
+                     cases[k].want);
+    }
+    free(vol);
+    tyn_mesh_release(&box1);
+    tyn_mesh_release(&box2);
+    tyn_mesh_release(&tri);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -138,6 +183,7 @@ int main(void)
         cmocka_unit_test(bad_meshes_are_refused_with_a_reason),
         cmocka_unit_test(procedural_solids_are_closed_and_face_outwards),
         cmocka_unit_test(procedural_surfaces_are_open_and_face_up),
+        cmocka_unit_test(the_count_of_volumes_at_a_point_is_right),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -57,6 +57,11 @@ bool tyn_mesh_is_closed(const tyn_mesh *mesh); /* every edge has exactly two tri
 size_t tyn_shadow_volume_max_vertices(const tyn_mesh *mesh);
 size_t tyn_shadow_volume(const tyn_mesh *mesh, const float model[16], const float light[3], float *out,
                          bool *facing_tmp, float *world_tmp);
+/* How many of the volumes contain the point p: the volumes' near caps (their light-facing
+ * triangles, every triangle with w = 1 at all three vertices) that the segment from the
+ * light to p crosses (each facing triangle bounds one closed volume behind it). Ties on
+ * an edge count for one side only (half-open barycentric test). */
+int tyn_shadow_volume_count_at(const float *volume, size_t num_vertices, const float light[3], const float p[3]);
 
 #ifdef __cplusplus
 }

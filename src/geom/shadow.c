@@ -63,3 +63,34 @@ size_t tyn_shadow_volume(const tyn_mesh *m, const float model[16], const float l
     }
     return count;
 }
+
+int tyn_shadow_volume_count_at(const float *volume, size_t num_vertices, const float light[3], const float p[3])
+{
+    /* the point moved off any edge or vertex a segment could meet exactly (axis-aligned
+     * scenes with the eye right under the light): by 1e-6 of the distance, along a
+     * direction no mesh is likely to align with */
+    const double o[3] = {light[0], light[1], light[2]};
+    double d[3] = {p[0] - o[0], p[1] - o[1], p[2] - o[2]};
+    double len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * 1e-6;
+    static const double jitter[3] = {0.5773502691896258, 0.2357022603955158, 0.7821925551724141};
+    for (int i = 0; i < 3; i++) d[i] += len * jitter[i];
+    int count = 0;
+    for (size_t t = 0; t + 2 < num_vertices; t += 3) {
+        const float *a = volume + 4 * t, *b = a + 4, *c = a + 8;
+        if (a[3] == 0 || b[3] == 0 || c[3] == 0) continue; /* sides and far caps */
+        /* Moller-Trumbore, segment parameter in (0, 1], barycentrics half-open */
+        double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        double q[3] = {d[1] * e2[2] - d[2] * e2[1], d[2] * e2[0] - d[0] * e2[2], d[0] * e2[1] - d[1] * e2[0]};
+        double det = e1[0] * q[0] + e1[1] * q[1] + e1[2] * q[2];
+        if (det == 0) continue;
+        double s[3] = {o[0] - a[0], o[1] - a[1], o[2] - a[2]}, inv = 1.0 / det;
+        double u = inv * (s[0] * q[0] + s[1] * q[1] + s[2] * q[2]);
+        if (!(u >= 0 && u < 1)) continue;
+        double r[3] = {s[1] * e1[2] - s[2] * e1[1], s[2] * e1[0] - s[0] * e1[2], s[0] * e1[1] - s[1] * e1[0]};
+        double v = inv * (d[0] * r[0] + d[1] * r[1] + d[2] * r[2]);
+        if (!(v >= 0 && u + v < 1)) continue;
+        double tt = inv * (e2[0] * r[0] + e2[1] * r[1] + e2[2] * r[2]);
+        if (tt > 0 && tt <= 1) count++;
+    }
+    return count;
+}

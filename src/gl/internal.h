@@ -20,7 +20,7 @@ typedef enum tyn__uniform {
     TYN__U_SURFACE_TERMS, TYN__U_CAPACITY, TYN__U_SORTED, TYN__U_LIGHT_POS, TYN__U_LIGHT_I, TYN__U_ISS,
     TYN__U_VOLUMETRIC, TYN__U_SHADOWS, TYN__U_SORTED_ORDER, TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN,
     TYN__U_SCALE, TYN__U_SHADOW_FAR, TYN__U_NUM_LIGHTS, TYN__U_SHADOW_TEXEL, TYN__U_BOX_LO, TYN__U_BOX_HI,
-    TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME,
+    TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT,
     TYN__U_COUNT
 } tyn__uniform;
 
@@ -67,7 +67,8 @@ extern long tyn__gl_programs_linked;
 /* What a pass declares of the fixed-function state; zero is the neutral state. */
 typedef enum tyn__blend { TYN__BLEND_NONE, TYN__BLEND_ADD, TYN__BLEND_COMPOSITE } tyn__blend;
 typedef struct tyn__gl_pass_state {
-    bool depth_test;            /* with GL_LESS */
+    bool depth_test;            /* with GL_LESS, or GL_LEQUAL if depth_lequal */
+    bool depth_lequal;
     bool no_depth_write;
     bool depth_clamp;
     tyn__blend blend;           /* ADD: ONE, ONE; COMPOSITE: ONE, SRC1_COLOR (alpha ZERO, ONE) */
@@ -217,13 +218,18 @@ void tyn__gl_shadow_forget(tyn__gl_shadow_pass *p, int light);     /* a new ligh
 void tyn__gl_shadow_remove(tyn__gl_shadow_pass *p, int light);     /* the lights after it move down */
 /* before the lights: every cached volume dropped if a caster moved */
 void tyn__gl_shadow_begin(tyn__gl_shadow_pass *p, const tyn__gl_frame *f);
-/* light li's volumes (rebuilt or reused) and their crossings into the per-pixel lists,
- * left bound for the light pass; returns the number of volume vertices (0: no shadows)
- * and adds the CPU seconds of steps 1 and 4 to *cpu_seconds */
-size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, double *cpu_seconds);
+/* light li's volumes (rebuilt or reused) and their crossings in front of the visible
+ * surfaces into the per-pixel lists, left bound for the light pass (those behind are
+ * rejected by the depth test: the count at the eye, which needed them, comes from the
+ * CPU: *eye_count); returns the number of volume vertices (0: no shadows) and adds the
+ * CPU seconds of steps 1 and 4 and of the eye's count to *cpu_seconds */
+size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, int *eye_count, double *cpu_seconds);
 
 /* pass_light.c: step 3 per light, one program per variant (light.frag's TYN_LIGHT_*) */
-typedef struct tyn__gl_light_flags { bool iss, volumetric, shadows, sorted, table; } tyn__gl_light_flags;
+typedef struct tyn__gl_light_flags {
+    bool iss, volumetric, shadows, sorted, table;
+    int eye_count;              /* the light's volumes containing the eye */
+} tyn__gl_light_flags;
 enum { TYN__LIGHT_VARIANTS = 128, TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256 };
 typedef struct tyn__gl_light_pass {
     tyn__gl_program variant[TYN__LIGHT_VARIANTS]; /* id 0: not linked yet */

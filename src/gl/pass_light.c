@@ -41,9 +41,11 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
              !!(key & V_MEDIUM), !!(key & V_VOLUMETRIC), !!(key & V_ISS), !!(key & V_SHADOWS), !!(key & V_SURFACE),
              !!(key & V_SORTED), !!(key & V_TABLE));
     /* a variant with neither the medium nor the surfaces adds nothing and reads no light */
-    static const tyn__uniform light[] = {TYN__U_LIGHT_POS, TYN__U_LIGHT_I};
-    bool lit = key & (V_MEDIUM | V_SURFACE);
-    const tyn__gl_program_desc d = {"fullscreen.vert", "light.frag", NULL, defines, light, lit ? 2 : 0};
+    tyn__uniform uniforms[3];
+    int nu = 0;
+    if (key & (V_MEDIUM | V_SURFACE)) { uniforms[nu++] = TYN__U_LIGHT_POS; uniforms[nu++] = TYN__U_LIGHT_I; }
+    if ((key & V_SHADOWS) && (key & (V_SURFACE | V_VOLUMETRIC))) uniforms[nu++] = TYN__U_EYE_COUNT;
+    const tyn__gl_program_desc d = {"fullscreen.vert", "light.frag", NULL, defines, uniforms, nu};
     tyn_error e = {{0}};
     if (!tyn__gl_program_link(&d, v, &e)) {
         p->failed = true;
@@ -108,6 +110,7 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
         tyn__gl_set_3fv(g, TYN__U_LIGHT_POS, light->position);
         tyn__gl_set_3fv(g, TYN__U_LIGHT_I, light->intensity);
     }
+    if (g->loc[TYN__U_EYE_COUNT] >= 0) tyn__gl_set_1i(g, TYN__U_EYE_COUNT, flags.eye_count);
     tyn__gl_frame_fullscreen(f);
     tyn__gl_frame_stamp(f, TYN__STAMP_LIGHT);
     return true;

@@ -11,7 +11,10 @@
 #include "tyndall/geom.h"
 
 static const tyn__uniform uniforms[] = {TYN__U_VIEW_PROJ, TYN__U_CAPACITY, TYN__U_SORTED};
-static const tyn__gl_pass_state state = {.no_depth_write = true, .depth_clamp = true};
+/* depth test against the surfaces (LEQUAL: faces clamped to the far plane still count in
+ * pixels that see no surface), depth clamp (nothing lost before the near plane) */
+static const tyn__gl_pass_state state = {.depth_test = true, .depth_lequal = true, .no_depth_write = true,
+                                         .depth_clamp = true};
 
 bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool sorted, tyn_error *err)
 {
@@ -166,11 +169,12 @@ static size_t volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, int li)
     return nv;
 }
 
-size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, double *cpu_seconds)
+size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, int *eye_count, double *cpu_seconds)
 {
     double t0 = tyn__now_seconds();
     size_t nv = volumes(p, f, li);
     if (nv && p->sorted) rank_triangles(p, f, nv, f->lights[li].position);
+    *eye_count = nv ? tyn_shadow_volume_count_at(p->volume, nv, f->lights[li].position, f->camera->position) : 0;
     *cpu_seconds += tyn__now_seconds() - t0;
     tyn__gl_frame_stamp(f, TYN__STAMP_GAP);
     tyn__gl_apply(&f->state, &state);

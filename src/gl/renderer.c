@@ -219,12 +219,14 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
     tyn__gl_shadow_begin(&r->shadow, f);
     for (int li = 0; li < r->num_lights; li++) {
         if (r->lights[li].type != TYN_LIGHT_POINT) continue;
-        size_t nv = tyn__gl_shadow_draw(&r->shadow, f, li, cpu);
+        int eye_count = 0;
+        size_t nv = tyn__gl_shadow_draw(&r->shadow, f, li, &eye_count, cpu);
         tyn__gl_light_flags flags = {.iss = f->medium && !r->desc.no_iss,
                                      .volumetric = r->desc.mode == TYN_MODE_FULL,
                                      .shadows = nv > 0,
                                      .sorted = r->desc.shadows == TYN_SHADOWS_SORTED,
-                                     .table = r->desc.dss == TYN_DSS_TABLE};
+                                     .table = r->desc.dss == TYN_DSS_TABLE,
+                                     .eye_count = eye_count};
         if (!(ok = tyn__gl_light_draw(&r->light, f, &r->lights[li], flags, err))) break;
     }
     r->timing.volumes_rebuilt = r->shadow.rebuilt;

@@ -179,6 +179,7 @@ bool tyn__gl_leave(tyn__gl_debug *r, const tyn__gl_caller_state *g, const char *
 void tyn__gl_apply(tyn__gl_pass_state *cache, const tyn__gl_pass_state *want)
 {
     if (cache->depth_test != want->depth_test) enable_if(GL_DEPTH_TEST, want->depth_test);
+    if (cache->depth_lequal != want->depth_lequal) glDepthFunc(want->depth_lequal ? GL_LEQUAL : GL_LESS);
     if (cache->no_depth_write != want->no_depth_write) glDepthMask(want->no_depth_write ? GL_FALSE : GL_TRUE);
     if (cache->depth_clamp != want->depth_clamp) enable_if(GL_DEPTH_CLAMP, want->depth_clamp);
     if (cache->blend != want->blend) {

@@ -1,12 +1,13 @@
-// Per light, deferred: the lit stretches of every view ray from the sorted crossings
-// (count 0 = lit; the count at the eye is minus the sum of all crossings, volumes being
-// closed), direct single scattering integrated over each lit stretch as a robust segment
+// Per light, deferred: the lit stretches of every view ray from the sorted crossings in
+// front of the surface (count 0 = lit, starting from the count at the eye, which the CPU
+// gives: the faces behind the surface are rejected by the depth test), direct single scattering integrated over each lit stretch as a robust segment
 // (model.glsl), and the surface terms: direct light masked by the count at the surface,
 // indirect single scattering from the tables (unoccluded, as the model says).
 #define MAX_CROSSINGS 128
 layout(binding = 0, r32ui) uniform coherent uimage2D uHeads;
 layout(std430, binding = 1) buffer Nodes { uint count; uint pad0, pad1, pad2; vec4 node[]; };
 uniform vec3 uLightPos, uLightI;
+uniform int uEyeCount;  // the light's volumes containing the eye (the CPU counts them)
 // The variant: pass_light.c compiles one program per combination a frame uses, each
 // TYN_LIGHT_* 0 or 1, because llvmpipe pays for every path behind a uniform branch
 // whether it is taken or not (docs/bench-results.md measures what each costs).
@@ -59,12 +60,10 @@ void main()
     cd[0] = 0.0;
     cs[0] = 0.0;
     int n = 0;
-    float total = 0.0;
     if (kShadows) {
         uint i = imageLoad(uHeads, ip).r;
         while (i != 0u && n < MAX_CROSSINGS) {
             vec4 e = node[i - 1u];
-            total += e.y;
             float dist = e.x, sg = kSortedOrder ? e.y * (1.0 + e.w) : e.y;
             int j = n++;
             if (kSortedOrder)
@@ -76,7 +75,8 @@ void main()
             i = floatBitsToUint(e.z);
         }
     }
-    int c0 = int(round(-total)); /* volumes containing the eye */
+    int c0 = kShadows ? uEyeCount : 0; /* volumes containing the eye: the faces behind the
+                                       * surface, which would give it, are not in the list */
     /* a lit surface lies on the near cap of its own volume: crossings within 1e-4 of d
      * belong to the surface itself, not to what is in front of it */
     float dlim = d * (1.0 - 1e-4);
