@@ -16,7 +16,7 @@
  * discard, primitive restart, sample coverage and shading, logic op, framebuffer sRGB,
  * clip distances 0-7, debug output). Blending is saved as for draw buffer 0 (a caller's
  * per-buffer glBlendFunci comes back as buffer 0's), and uniform-buffer binding 7 (its
- * frame constants). Texture units 0-10, image units 0-3 and storage-buffer bindings 1-3
+ * frame constants). Texture units 0-11, image units 0-4 and storage-buffer bindings 1-3
  * are left as tyndall used them.
  * GL errors: during each such call tyndall installs its own debug callback (the
  * caller's is put back afterwards, and receives every message of the call too if the
