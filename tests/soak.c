@@ -3,7 +3,9 @@
  * Claim: over N frames (default 10,000) of tests/scenes/gl-orbit.json at 48x32, with the
  * animation running, a caster moving and turning, the medium's extinction and albedo
  * changing, 0 to 3 extra lights added and removed, every mode in turn (full, scatter,
- * classic, and every 16th frame ray marching or froxels), the phase function rebuilt
+ * classic, and every 16th frame ray marching or froxels; ISS on and off; the first
+ * 96 frames through every combination, so that every light-pass variant, linked on
+ * first use, is there by frame 100), the phase function rebuilt
  * every 100 frames, and composite and present into a caller's framebuffer every 10th:
  * - no GL error is reported and every call succeeds;
  * - no pixel is NaN or infinite;
@@ -108,7 +110,12 @@ int main(int argc, char **argv)
         tyn_renderer_set_time(r, t);
         tyn_render_mode mode = modes[f % 3];
         if (f % 16 == 5) mode = (f / 16) % 2 ? TYN_MODE_RAYMARCH : TYN_MODE_FROXEL;
-        tyn_renderer_set_mode(r, mode, f % 7 == 0);
+        /* the first 96 frames go through every mode x ISS x composite once or more, so
+         * that every light-pass variant (programs linked on first use) exists by frame
+         * 100; then a pattern that mixes them differently */
+        bool settling = f < 96, no_iss = settling ? (f / 3) % 2 : f % 7 == 0;
+        bool composite = settling ? (f / 6) % 2 : f % 10 == 3;
+        tyn_renderer_set_mode(r, mode, no_iss);
         tyn_transform tr = {{0.3f * sinf(t), 0, 0.2f * cosf(0.7f * t)}, {0, 40.0f * t, 0}, {1, 1 + 0.3f * sinf(t), 1}};
         if (!tyn_renderer_set_transform(r, 1, &tr, &err)) { rc = fail("set_transform", f, err.msg); break; }
         tyn_medium m = s.medium;
@@ -131,7 +138,7 @@ int main(int argc, char **argv)
             if (!tyn_renderer_set_phase(r, &ph, &err)) { rc = fail("set_phase", f, err.msg); break; }
         }
         if (!tyn_renderer_draw(r, &err)) { rc = fail("draw", f, err.msg); break; }
-        if (f % 10 == 3) {
+        if (composite) {
             if (!tyn_renderer_present(r, fbo, 0, 0, W, H, 1.0f, true, &err)) { rc = fail("present", f, err.msg); break; }
             if (!tyn_renderer_composite(r, fbo, 0, 0, W, H, &err)) { rc = fail("composite", f, err.msg); break; }
         }
