@@ -195,6 +195,8 @@ void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f);
 
 /* pass_shadow.c: steps 1 and 4 on the CPU, kept per light; step 5, the crossings */
 typedef struct tyn__gl_volume_cache { float light[3]; size_t nv; float *v; bool valid; } tyn__gl_volume_cache;
+/* steps 1 and 4 on up to this many threads, for scenes with this many caster triangles */
+enum { TYN__SHADOW_THREADS = 4, TYN__SHADOW_THREADED_TRIANGLES = 4096 };
 typedef struct tyn__gl_shadow_pass {
     tyn__gl_program prog;
     bool sorted;                    /* --shadows sorted: the paper's global order */
@@ -202,8 +204,10 @@ typedef struct tyn__gl_shadow_pass {
     GLuint capacity;                /* nodes the crossing buffer holds */
     size_t volume_cap;              /* vertices the volume buffer holds */
     float *volume;                  /* CPU side of the shadow volumes of one light */
-    bool *facing;
+    bool *facing;                   /* scratch, per thread */
     float *world;
+    int threads, max_triangles, max_vertices, caster_triangles;
+    size_t *slab, *slab_count;      /* per object: where its volume starts in volume, its vertices */
     float *ranks, *rank_key;        /* sorted: per triangle its back-to-front place */
     int *rank_index;
     tyn__gl_volume_cache *cache;    /* per light */

@@ -4,8 +4,10 @@
  * each fragment appends its crossing (distance from the eye, +1 entering, -1 leaving)
  * to a per-pixel linked list, which the light pass sorts and walks. The node buffer
  * grows, and the light is drawn again, when a frame has more crossings than it holds. */
+#include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "gl/internal.h"
 #include "tyndall/geom.h"
@@ -37,8 +39,21 @@ bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool 
     }
     p->volume_cap = maxv ? maxv : 1;
     p->volume = tyn__xmalloc(sizeof(float) * 4 * p->volume_cap);
-    p->facing = tyn__xmalloc(sizeof(bool) * (size_t)maxt);
-    p->world = tyn__xmalloc(sizeof(float) * 3 * (size_t)maxvert);
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    p->threads = cores > 1 ? (cores > TYN__SHADOW_THREADS ? TYN__SHADOW_THREADS : (int)cores) : 1;
+    p->max_triangles = maxt;
+    p->max_vertices = maxvert;
+    p->facing = tyn__xmalloc(sizeof(bool) * (size_t)maxt * (size_t)p->threads);
+    p->world = tyn__xmalloc(sizeof(float) * 3 * (size_t)maxvert * (size_t)p->threads);
+    p->slab = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->slab);
+    p->slab_count = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->slab_count);
+    for (int i = 0, off = 0; i < s->num_objects; i++) {
+        p->slab[i] = (size_t)off;
+        if (s->objects[i].casts_shadows) {
+            off += (int)tyn_shadow_volume_max_vertices(&s->objects[i].mesh);
+            p->caster_triangles += s->objects[i].mesh.num_triangles;
+        }
+    }
     if (sorted) {
         size_t nt = p->volume_cap / 3 + 1;
         p->ranks = tyn__xmalloc(sizeof(float) * nt);
@@ -72,6 +87,8 @@ void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p, const tyn__gl_frame *f)
     free(p->volume);
     free(p->facing);
     free(p->world);
+    free(p->slab);
+    free(p->slab_count);
     for (int i = 0; i < p->cache_cap; i++) free(p->cache[i].v);
     free(p->cache);
     free(p->cache_transforms);
@@ -142,7 +159,35 @@ static void rank_triangles(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, size_
     glNamedBufferSubData(p->ssbo_ranks, 0, (GLsizeiptr)(sizeof(float) * (nt ? nt : 1)), p->ranks);
 }
 
-/* steps 1 and 4 for light li, or its kept volumes; the vertex count */
+/* Steps 1 and 4 of the objects first, first + step, ... into each one's own slab of the
+ * volume buffer (every object's most vertices apart), with the thread's own scratch */
+typedef struct volume_job {
+    const tyn__gl_shadow_pass *p;
+    const tyn__gl_frame *f;
+    const float *light;
+    int first, step;
+} volume_job;
+
+static void *volume_worker(void *arg)
+{
+    const volume_job *j = arg;
+    const tyn__gl_shadow_pass *p = j->p;
+    const tyn_scene *s = j->f->scene;
+    bool *facing = p->facing + (size_t)p->max_triangles * (size_t)j->first;
+    float *world = p->world + 3 * (size_t)p->max_vertices * (size_t)j->first;
+    for (int i = j->first; i < s->num_objects; i += j->step) {
+        p->slab_count[i] = 0;
+        if (!s->objects[i].casts_shadows) continue;
+        float M[16];
+        tyn_transform_matrix(&j->f->transforms[i], M);
+        p->slab_count[i] = tyn_shadow_volume(&s->objects[i].mesh, M, j->light, p->volume + 4 * p->slab[i], facing, world);
+    }
+    return NULL;
+}
+
+/* steps 1 and 4 for light li, or its kept volumes; the vertex count. Scenes with many
+ * caster triangles share the objects among threads; the slabs are then packed in object
+ * order, so the volumes are the same as from one thread, vertex for vertex. */
 static size_t volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, int li)
 {
     const tyn_scene *s = f->scene;
@@ -153,12 +198,26 @@ static size_t volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, int li)
         p->reused++;
         return vc->nv;
     }
+    int nt = p->caster_triangles >= TYN__SHADOW_THREADED_TRIANGLES ? p->threads : 1;
+    volume_job jobs[TYN__SHADOW_THREADS];
+    pthread_t th[TYN__SHADOW_THREADS];
+    int started = 0;
+    for (int t = 0; t < nt; t++) jobs[t] = (volume_job){p, f, lt->position, t, nt};
+    for (int t = 1; t < nt; t++)
+        if (pthread_create(&th[t], NULL, volume_worker, &jobs[t]) == 0) started = t;
+        else break;
+    if (started < nt - 1) { /* a thread did not start: this one does the rest alone */
+        for (int t = 1; t <= started; t++) pthread_join(th[t], NULL);
+        started = 0;
+        jobs[0].step = 1;
+    }
+    volume_worker(&jobs[0]);
+    for (int t = 1; t <= started; t++) pthread_join(th[t], NULL);
     size_t nv = 0;
     for (int i = 0; i < s->num_objects; i++) {
-        if (!s->objects[i].casts_shadows) continue;
-        float M[16];
-        tyn_transform_matrix(&f->transforms[i], M);
-        nv += tyn_shadow_volume(&s->objects[i].mesh, M, lt->position, p->volume + 4 * nv, p->facing, p->world);
+        if (p->slab_count[i] && p->slab[i] != nv)
+            memmove(p->volume + 4 * nv, p->volume + 4 * p->slab[i], sizeof(float) * 4 * p->slab_count[i]);
+        nv += p->slab_count[i];
     }
     vc->v = tyn__xrealloc(vc->v, sizeof(float) * 4 * (nv ? nv : 1));
     memcpy(vc->v, p->volume, sizeof(float) * 4 * nv);
