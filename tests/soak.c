@@ -102,7 +102,7 @@ int main(int argc, char **argv)
     static const tyn_render_mode modes[3] = {TYN_MODE_FULL, TYN_MODE_SCATTER, TYN_MODE_CLASSIC};
     tyn_image img = {0};
     gl_counts at_settle = {{0}}, worst = {{0}};
-    long rss_settle = 0, rss_max = 0, rss_first_half = 0, rss_second_half = 0, non_finite = 0;
+    long rss_settle = 0, rss_first_half = 0, rss_second_half = 0, non_finite = 0;
     double t_start = 0;
     int rc = 0;
     for (int f = 0; f < frames && !rc; f++) {
@@ -148,12 +148,11 @@ int main(int argc, char **argv)
         if (non_finite) { rc = fail("non-finite pixels", f, NULL); break; }
         if (f == SETTLE) {
             at_settle = worst = count_objects();
-            rss_settle = rss_max = rss_first_half = rss_kib();
+            rss_settle = rss_first_half = rss_kib();
             t_start = (double)clock() / CLOCKS_PER_SEC;
         } else if (f > SETTLE && (f % 50 == 0 || f == frames - 1)) {
             gl_counts c = count_objects();
             long rss = rss_kib();
-            if (rss > rss_max) rss_max = rss;
             long *half = 2 * f <= frames ? &rss_first_half : &rss_second_half;
             if (rss > *half) *half = rss;
             for (int i = 0; i < 8; i++) {

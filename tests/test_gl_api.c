@@ -19,9 +19,6 @@
 #include "gl/internal.h"
 #include "tyndall/gl.h"
 
-#define SRC TYN_TEST_SOURCE_DIR
-
-static void load(const char *name, tyn_scene *s) { tyn_test_load_scene(name, s); }
 
 static tyn_renderer *make(const tyn_scene *s)
 {
@@ -54,7 +51,7 @@ static double diff(const tyn_image *a, const tyn_image *b)
 static void lights_add_up_and_removing_restores(void **state)
 {
     tyn_scene s;
-    load("gl-api", &s);
+    tyn_test_load_scene("gl-api", &s);
     tyn_renderer *r = make(&s);
     tyn_error err;
     tyn_image both, one, two, none, again;
@@ -101,7 +98,7 @@ static void lights_add_up_and_removing_restores(void **state)
 static void setters_match_a_scene_that_says_the_same(void **state)
 {
     tyn_scene s;
-    load("gl-api", &s);
+    tyn_test_load_scene("gl-api", &s);
     tyn_renderer *r = make(&s);
     tyn_error err;
     tyn_camera cam = s.camera;
@@ -180,7 +177,7 @@ static float *read_target(GLuint tex, int w, int h)
 static void present_puts_the_image_into_the_callers_framebuffer(void **state)
 {
     tyn_scene s;
-    load("gl-api", &s);
+    tyn_test_load_scene("gl-api", &s);
     tyn_renderer *r = make(&s);
     tyn_error err;
     tyn_image img;
@@ -216,7 +213,7 @@ static void present_puts_the_image_into_the_callers_framebuffer(void **state)
 static void composite_blends_the_medium_over_the_callers_image(void **state)
 {
     tyn_scene s;
-    load("gl-wall", &s);
+    tyn_test_load_scene("gl-wall", &s);
     tyn_renderer *r = make(&s);
     tyn_error err;
     tyn_image full;
@@ -259,7 +256,7 @@ static void composite_blends_the_medium_over_the_callers_image(void **state)
 static void shadow_volumes_are_rebuilt_only_when_something_moves(void **state)
 {
     tyn_scene s;
-    load("gl-api", &s);
+    tyn_test_load_scene("gl-api", &s);
     tyn_renderer *r = make(&s);
     tyn_error err;
     tyn_image a, b, c, want;
@@ -331,7 +328,7 @@ static void the_callers_debug_callback_is_kept(void **state)
     glEnable(GL_DEBUG_OUTPUT_SYNCHRONOUS);
     glDebugMessageCallback(caller_callback, &log);
     tyn_scene s;
-    load("gl-api", &s);
+    tyn_test_load_scene("gl-api", &s);
     tyn_renderer *r = make(&s);
     tyn_image img;
     draw(r, &img);
@@ -366,7 +363,7 @@ static void the_callers_debug_callback_is_kept(void **state)
 static void gl_errors_are_counted_per_renderer_and_per_call(void **state)
 {
     tyn_scene s;
-    load("gl-api", &s);
+    tyn_test_load_scene("gl-api", &s);
     tyn_renderer *r = make(&s), *other = make(&s);
     tyn_renderer_destroy(other);
     tyn_error err;
@@ -690,7 +687,7 @@ static void under_caller_state(const caller_state *cs, const tyn_scene *s, const
 static void a_callers_state_changes_nothing_and_comes_back(void **state)
 {
     tyn_scene s;
-    load("gl-api", &s);
+    tyn_test_load_scene("gl-api", &s);
     tyn_renderer *clean = make(&s);
     tyn_image want;
     draw(clean, &want);
@@ -722,7 +719,7 @@ static int live_programs(void)
 static void a_baseline_link_failure_leaks_nothing_and_is_not_retried(void **state)
 {
     tyn_scene s;
-    load("gl-api", &s);
+    tyn_test_load_scene("gl-api", &s);
     int before = live_programs();
     tyn_error err;
     tyn_renderer *r = tyn_renderer_create(&s, &(tyn_renderer_desc){.mode = TYN_MODE_RAYMARCH}, &err);

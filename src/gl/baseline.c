@@ -42,10 +42,6 @@ bool tyn__gl_baseline_check(const tyn_baseline_desc *b, tyn_error *err)
 static bool ensure_programs(tyn__gl_baselines *b, tyn_error *err)
 {
     if (b->linked) return true;
-    if (b->failed) {
-        tyn__set_error(err, "%s", b->error);
-        return false;
-    }
     const tyn__gl_program_desc descs[5] = {
         {"surface.vert", "shadowmap.frag", NULL, NULL, LIST(TYN__U_VIEW_PROJ, TYN__U_MODEL, TYN__U_LIGHT_POS, TYN__U_SHADOW_FAR)},
         {"fullscreen.vert", "raymarch.frag", "baseline.glsl", NULL,
@@ -57,13 +53,9 @@ static bool ensure_programs(tyn__gl_baselines *b, tyn_error *err)
          LIST(LIGHTS, TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_SURFACE_TERMS)},
     };
     tyn__gl_program *progs[5] = {&b->smap, &b->march, &b->inject, &b->integrate, &b->apply};
-    tyn_error e = {{0}};
     for (int i = 0; i < 5; i++)
-        if (!tyn__gl_program_link(&descs[i], progs[i], &e)) {
+        if (!tyn__gl_program_link_kept(&descs[i], progs[i], &b->kept, err)) {
             for (int k = 0; k < i; k++) tyn__gl_program_release(progs[k]);
-            b->failed = true;
-            memcpy(b->error, e.msg, sizeof b->error);
-            tyn__set_error(err, "%s", b->error);
             return false;
         }
     b->linked = true;

@@ -237,10 +237,10 @@ void tyn__gl_frame_draw_objects(const tyn__gl_frame *f, const tyn__gl_program *p
         if (casters_only && !s->objects[i].casts_shadows) continue;
         float M[16], N[9];
         tyn_transform_matrix(&f->transforms[i], M);
-        tyn__normal_matrix(M, N);
         const tyn_material *mt = &s->materials[s->objects[i].material];
         tyn__gl_set_mat4(p, TYN__U_MODEL, M);
         if (p->loc[TYN__U_NORMAL_MAT] >= 0) { /* the shadow maps' programs have no shading */
+            tyn__normal_matrix(M, N);
             tyn__gl_set_mat3(p, TYN__U_NORMAL_MAT, N);
             tyn__gl_set_3fv(p, TYN__U_DIFFUSE, mt->diffuse);
             tyn__gl_set_3fv(p, TYN__U_SPECULAR, mt->specular);

@@ -45,6 +45,12 @@ typedef struct tyn__gl_program {
  * the Frame block's layout differs from tyn__gl_frame_block. */
 bool tyn__gl_program_link(const tyn__gl_program_desc *d, tyn__gl_program *out, tyn_error *err);
 void tyn__gl_program_release(tyn__gl_program *p);
+/* A failure kept: a set of programs linked on first use fails once, with its message,
+ * and every later try gives the same error without linking again. */
+typedef struct tyn__gl_link_failure { bool failed; char error[sizeof(((tyn_error *)0)->msg)]; } tyn__gl_link_failure;
+/* tyn__gl_program_link unless *kept already failed; a failure is recorded in *kept */
+bool tyn__gl_program_link_kept(const tyn__gl_program_desc *d, tyn__gl_program *out, tyn__gl_link_failure *kept,
+                               tyn_error *err);
 /* p's location of u; aborts (a broken invariant) if u is not one of p's uniforms */
 GLint tyn__gl_loc(const tyn__gl_program *p, tyn__uniform u);
 void tyn__gl_set_1i(const tyn__gl_program *p, tyn__uniform u, int v);
@@ -194,7 +200,15 @@ void tyn__gl_surface_destroy(tyn__gl_surface_pass *p);
 void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f);
 
 /* pass_shadow.c: steps 1 and 4 on the CPU, kept per light; step 5, the crossings */
-typedef struct tyn__gl_volume_cache { float light[3]; size_t nv; float *v; bool valid; } tyn__gl_volume_cache;
+typedef struct tyn__gl_volume_cache {
+    float light[3];                 /* the light the volumes were built for */
+    size_t nv;
+    float *v;                       /* nv homogeneous vertices */
+    bool valid;
+    float eye[3];                   /* the eye eye_count was counted for */
+    int eye_count;                  /* the volumes containing it */
+    bool eye_valid;
+} tyn__gl_volume_cache;
 /* steps 1 and 4 on up to this many threads, for scenes with this many caster triangles */
 enum { TYN__SHADOW_THREADS = 4, TYN__SHADOW_THREADED_TRIANGLES = 4096 };
 typedef struct tyn__gl_shadow_pass {
@@ -203,7 +217,7 @@ typedef struct tyn__gl_shadow_pass {
     GLuint tex_heads, ssbo_nodes, vbo_volume, vao_volume, ssbo_ranks;
     GLuint capacity;                /* nodes the crossing buffer holds */
     size_t volume_cap;              /* vertices the volume buffer holds */
-    float *volume;                  /* CPU side of the shadow volumes of one light */
+    float *volume;                  /* where steps 1 and 4 build one light's volumes (then cached) */
     bool *facing;                   /* scratch, per thread */
     float *world;
     int threads, max_triangles, max_vertices, caster_triangles;
@@ -216,7 +230,7 @@ typedef struct tyn__gl_shadow_pass {
     int rebuilt, reused;            /* lights, in this draw */
 } tyn__gl_shadow_pass;
 bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool sorted, tyn_error *err);
-void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p, const tyn__gl_frame *f);
+void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p);
 void tyn__gl_shadow_reserve(tyn__gl_shadow_pass *p, int lights);   /* room for this many lights' volumes */
 void tyn__gl_shadow_forget(tyn__gl_shadow_pass *p, int light);     /* a new light at this index */
 void tyn__gl_shadow_remove(tyn__gl_shadow_pass *p, int light);     /* the lights after it move down */
@@ -239,8 +253,7 @@ typedef struct tyn__gl_light_pass {
     tyn__gl_program variant[TYN__LIGHT_VARIANTS]; /* id 0: not linked yet */
     tyn__gl_program build;          /* inscatter_table.comp */
     GLuint tex_table;               /* this light's G(gamma, alpha), RGBA32F */
-    bool failed;
-    char error[sizeof(((tyn_error *)0)->msg)];
+    tyn__gl_link_failure kept;
 } tyn__gl_light_pass;
 /* links the variants a frame of this mode uses (the others on first use) */
 bool tyn__gl_light_create(tyn__gl_light_pass *p, tyn_render_mode mode, bool iss, bool sorted, bool table,
@@ -266,8 +279,8 @@ typedef struct tyn__gl_baseline_inputs {
 } tyn__gl_baseline_inputs;
 typedef struct tyn__gl_baselines {
     tyn__gl_program smap, march, inject, integrate, apply;
-    bool linked, failed;
-    char error[sizeof(((tyn_error *)0)->msg)]; /* why linking failed */
+    bool linked;
+    tyn__gl_link_failure kept;
     GLuint tex_smap, fbo_smap, ssbo_lights;
     int smap_lights, smap_size;     /* what tex_smap was made for */
     GLuint tex_fx_in, tex_fx_l, tex_fx_t;

@@ -29,10 +29,6 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
 {
     tyn__gl_program *v = &p->variant[key];
     if (v->id) return v;
-    if (p->failed) {
-        tyn__set_error(err, "%s", p->error);
-        return NULL;
-    }
     char defines[256];
     snprintf(defines, sizeof defines,
              "#define TYN_LIGHT_MEDIUM %d\n#define TYN_LIGHT_VOLUMETRIC %d\n#define TYN_LIGHT_ISS %d\n"
@@ -46,29 +42,13 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
     if (key & (V_MEDIUM | V_SURFACE)) { uniforms[nu++] = TYN__U_LIGHT_POS; uniforms[nu++] = TYN__U_LIGHT_I; }
     if ((key & V_SHADOWS) && (key & (V_SURFACE | V_VOLUMETRIC))) uniforms[nu++] = TYN__U_EYE_COUNT;
     const tyn__gl_program_desc d = {"fullscreen.vert", "light.frag", NULL, defines, uniforms, nu};
-    tyn_error e = {{0}};
-    if (!tyn__gl_program_link(&d, v, &e)) {
-        p->failed = true;
-        memcpy(p->error, e.msg, sizeof p->error); /* names light.frag */
-        tyn__set_error(err, "%s", p->error);
-        return NULL;
-    }
-    return v;
+    return tyn__gl_program_link_kept(&d, v, &p->kept, err) ? v : NULL;
 }
 
 bool tyn__gl_light_create(tyn__gl_light_pass *p, tyn_render_mode mode, bool iss, bool sorted, bool table,
                           tyn_error *err)
 {
     memset(p, 0, sizeof *p);
-    static const tyn__uniform build[] = {TYN__U_LIGHT_POS};
-    const tyn__gl_program_desc d = {NULL, "inscatter_table.comp", NULL, NULL, build, 1};
-    if (!tyn__gl_program_link(&d, &p->build, err)) return false;
-    glCreateTextures(GL_TEXTURE_2D, 1, &p->tex_table);
-    glTextureStorage2D(p->tex_table, 1, GL_RGBA32F, TYN__TABLE_COLUMNS, TYN__TABLE_ROWS);
-    glTextureParameteri(p->tex_table, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTextureParameteri(p->tex_table, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTextureParameteri(p->tex_table, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTextureParameteri(p->tex_table, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     if (mode != TYN_MODE_CLASSIC && mode != TYN_MODE_SCATTER && mode != TYN_MODE_FULL) return true;
     int base = V_SURFACE | (mode != TYN_MODE_CLASSIC ? V_MEDIUM | (iss ? V_ISS : 0) | (table ? V_TABLE : 0) : 0) |
                (mode == TYN_MODE_FULL ? V_VOLUMETRIC : 0);
@@ -82,15 +62,28 @@ void tyn__gl_light_destroy(tyn__gl_light_pass *p)
     glDeleteTextures(1, &p->tex_table);
 }
 
-/* this light's G(gamma, alpha) for the frame (inscatter_table.comp) */
-static void build_table(tyn__gl_light_pass *p, const tyn_light *light)
+/* this light's G(gamma, alpha) for the frame (inscatter_table.comp); the program and the
+ * texture are made on first use (classic, --dss exact and the baselines never need them) */
+static bool build_table(tyn__gl_light_pass *p, const tyn_light *light, tyn_error *err)
 {
+    if (!p->build.id) {
+        static const tyn__uniform build[] = {TYN__U_LIGHT_POS};
+        const tyn__gl_program_desc d = {NULL, "inscatter_table.comp", NULL, NULL, build, 1};
+        if (!tyn__gl_program_link_kept(&d, &p->build, &p->kept, err)) return false;
+        glCreateTextures(GL_TEXTURE_2D, 1, &p->tex_table);
+        glTextureStorage2D(p->tex_table, 1, GL_RGBA32F, TYN__TABLE_COLUMNS, TYN__TABLE_ROWS);
+        glTextureParameteri(p->tex_table, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTextureParameteri(p->tex_table, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTextureParameteri(p->tex_table, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTextureParameteri(p->tex_table, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    }
     glUseProgram(p->build.id);
     tyn__gl_set_3fv(&p->build, TYN__U_LIGHT_POS, light->position);
     glBindImageTexture(IMAGE_TABLE, p->tex_table, 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
     glDispatchCompute((TYN__TABLE_ROWS + 15) / 16, 1, 1);
     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
     glBindTextureUnit(UNIT_TABLE, p->tex_table);
+    return true;
 }
 
 bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light, tyn__gl_light_flags flags,
@@ -99,7 +92,7 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
     int key = variant_key(f, flags);
     const tyn__gl_program *g = variant(p, key, err);
     if (!g) return false;
-    if (key & V_TABLE) build_table(p, light);
+    if ((key & V_TABLE) && !build_table(p, light, err)) return false;
     static const GLenum color[1] = {GL_COLOR_ATTACHMENT0};
     glDrawBuffers(1, color);
     tyn__gl_apply(&f->state, &state);

@@ -30,10 +30,17 @@ bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool 
     p->capacity = (GLuint)((size_t)f->width * f->height * 8);
     glCreateBuffers(1, &p->ssbo_nodes);
     glNamedBufferData(p->ssbo_nodes, 16 + 16 * (GLsizeiptr)p->capacity, NULL, GL_DYNAMIC_DRAW);
+    /* every caster's slab of the volume buffer: its most vertices, one after the other */
+    p->slab = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->slab);
+    p->slab_count = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->slab_count);
     size_t maxv = 0;
     int maxt = 1, maxvert = 1;
     for (int i = 0; i < s->num_objects; i++) {
-        if (s->objects[i].casts_shadows) maxv += tyn_shadow_volume_max_vertices(&s->objects[i].mesh);
+        p->slab[i] = maxv;
+        if (s->objects[i].casts_shadows) {
+            maxv += tyn_shadow_volume_max_vertices(&s->objects[i].mesh);
+            p->caster_triangles += s->objects[i].mesh.num_triangles;
+        }
         if (s->objects[i].mesh.num_triangles > maxt) maxt = s->objects[i].mesh.num_triangles;
         if (s->objects[i].mesh.num_vertices > maxvert) maxvert = s->objects[i].mesh.num_vertices;
     }
@@ -45,15 +52,6 @@ bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool 
     p->max_vertices = maxvert;
     p->facing = tyn__xmalloc(sizeof(bool) * (size_t)maxt * (size_t)p->threads);
     p->world = tyn__xmalloc(sizeof(float) * 3 * (size_t)maxvert * (size_t)p->threads);
-    p->slab = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->slab);
-    p->slab_count = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->slab_count);
-    for (int i = 0, off = 0; i < s->num_objects; i++) {
-        p->slab[i] = (size_t)off;
-        if (s->objects[i].casts_shadows) {
-            off += (int)tyn_shadow_volume_max_vertices(&s->objects[i].mesh);
-            p->caster_triangles += s->objects[i].mesh.num_triangles;
-        }
-    }
     if (sorted) {
         size_t nt = p->volume_cap / 3 + 1;
         p->ranks = tyn__xmalloc(sizeof(float) * nt);
@@ -73,9 +71,8 @@ bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool 
     return true;
 }
 
-void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p, const tyn__gl_frame *f)
+void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p)
 {
-    (void)f;
     tyn__gl_program_release(&p->prog);
     glDeleteTextures(1, &p->tex_heads);
     GLuint b[3] = {p->ssbo_nodes, p->vbo_volume, p->ssbo_ranks};
@@ -138,14 +135,15 @@ static int cmp_rank(const void *a, const void *b)
     return (x < y) - (x > y); /* far first */
 }
 
-static void rank_triangles(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, size_t nv, const float light[3])
+static void rank_triangles(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, const float *volume, size_t nv,
+                           const float light[3])
 {
     size_t nt = nv / 3;
     const float *eye = f->camera->position, far = f->camera->far_plane;
     for (size_t t = 0; t < nt; t++) {
         float c[3] = {0, 0, 0};
         for (int k = 0; k < 3; k++) {
-            const float *v = p->volume + 4 * (3 * t + (size_t)k);
+            const float *v = volume + 4 * (3 * t + (size_t)k);
             for (int i = 0; i < 3; i++) c[i] += (v[3] != 0 ? v[i] / v[3] : light[i] + far * v[i]) / 3;
         }
         float d = 0;
@@ -185,18 +183,18 @@ static void *volume_worker(void *arg)
     return NULL;
 }
 
-/* steps 1 and 4 for light li, or its kept volumes; the vertex count. Scenes with many
- * caster triangles share the objects among threads; the slabs are then packed in object
- * order, so the volumes are the same as from one thread, vertex for vertex. */
-static size_t volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, int li)
+/* steps 1 and 4 for light li into its cache entry, unless the entry holds them already.
+ * Scenes with many caster triangles share the objects among threads; the slabs are then
+ * packed in object order, so the volumes are the same as from one thread, vertex for
+ * vertex. */
+static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, int li)
 {
     const tyn_scene *s = f->scene;
     const tyn_light *lt = &f->lights[li];
     tyn__gl_volume_cache *vc = &p->cache[li];
     if (vc->valid && !memcmp(vc->light, lt->position, sizeof vc->light)) {
-        memcpy(p->volume, vc->v, sizeof(float) * 4 * vc->nv);
         p->reused++;
-        return vc->nv;
+        return vc;
     }
     int nt = p->caster_triangles >= TYN__SHADOW_THREADED_TRIANGLES ? p->threads : 1;
     volume_job jobs[TYN__SHADOW_THREADS];
@@ -224,28 +222,36 @@ static size_t volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, int li)
     vc->nv = nv;
     memcpy(vc->light, lt->position, sizeof vc->light);
     vc->valid = true;
+    vc->eye_valid = false;
     p->rebuilt++;
-    return nv;
+    return vc;
 }
 
 size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, int *eye_count, double *cpu_seconds)
 {
     double t0 = tyn__now_seconds();
-    size_t nv = volumes(p, f, li);
-    if (nv && p->sorted) rank_triangles(p, f, nv, f->lights[li].position);
-    *eye_count = nv ? tyn_shadow_volume_count_at(p->volume, nv, f->lights[li].position, f->camera->position) : 0;
+    tyn__gl_volume_cache *vc = volumes(p, f, li);
+    size_t nv = vc->nv;
+    const float *eye = f->camera->position;
+    if (nv && p->sorted) rank_triangles(p, f, vc->v, nv, f->lights[li].position);
+    if (!vc->eye_valid || memcmp(vc->eye, eye, sizeof vc->eye)) { /* the eye or the volumes moved */
+        vc->eye_count = nv ? tyn_shadow_volume_count_at(vc->v, nv, f->lights[li].position, eye) : 0;
+        memcpy(vc->eye, eye, sizeof vc->eye);
+        vc->eye_valid = true;
+    }
+    *eye_count = vc->eye_count;
     *cpu_seconds += tyn__now_seconds() - t0;
     tyn__gl_frame_stamp(f, TYN__STAMP_GAP);
     tyn__gl_apply(&f->state, &state);
     glBindImageTexture(0, p->tex_heads, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, p->ssbo_nodes);
     if (p->sorted) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, p->ssbo_ranks);
+    if (nv) glNamedBufferSubData(p->vbo_volume, 0, (GLsizeiptr)(sizeof(float) * 4 * nv), vc->v);
     for (int attempt = 0; attempt < 4; attempt++) {
         static const GLuint zero = 0;
         glClearTexImage(p->tex_heads, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
         glClearNamedBufferSubData(p->ssbo_nodes, GL_R32UI, 0, 4, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
         if (nv == 0) break;
-        glNamedBufferSubData(p->vbo_volume, 0, (GLsizeiptr)(sizeof(float) * 4 * nv), p->volume);
         glDrawBuffers(0, NULL);
         glUseProgram(p->prog.id);
         tyn__gl_set_mat4(&p->prog, TYN__U_VIEW_PROJ, f->view_proj);

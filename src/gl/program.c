@@ -169,6 +169,19 @@ bool tyn__gl_program_link(const tyn__gl_program_desc *d, tyn__gl_program *out, t
     return true;
 }
 
+bool tyn__gl_program_link_kept(const tyn__gl_program_desc *d, tyn__gl_program *out, tyn__gl_link_failure *kept,
+                               tyn_error *err)
+{
+    if (!kept->failed) {
+        tyn_error e = {{0}};
+        if (tyn__gl_program_link(d, out, &e)) return true;
+        kept->failed = true;
+        memcpy(kept->error, e.msg, sizeof kept->error);
+    }
+    tyn__set_error(err, "%s", kept->error);
+    return false;
+}
+
 void tyn__gl_program_release(tyn__gl_program *p)
 {
     if (p->id) glDeleteProgram(p->id);

@@ -23,7 +23,6 @@ struct tyn_renderer {
     tyn__gl_light_pass light;
     tyn__gl_present_pass present;
     tyn__gl_baselines baselines;
-    bool created;                   /* every pass made: destroy releases them */
     /* the per-frame state: from the scene's animation (tyn_renderer_set_time) or set by the caller */
     tyn_camera camera;
     tyn_light *lights;
@@ -60,7 +59,6 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *d
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &r->frame.state);
     bool ok = create_passes(r, width, height, err);
-    r->created = true;
     ok = tyn__gl_leave(&r->debug, &saved, "renderer: creating", ok ? err : NULL) && ok;
     if (!ok) {
         tyn_renderer_destroy(r);
@@ -77,17 +75,16 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *d
 void tyn_renderer_destroy(tyn_renderer *r)
 {
     if (!r) return;
-    if (r->created) {
-        tyn__gl_caller_state saved;
-        tyn__gl_enter(&r->debug, &saved, &r->frame.state);
-        tyn__gl_baselines_destroy(&r->baselines);
-        tyn__gl_present_destroy(&r->present);
-        tyn__gl_light_destroy(&r->light);
-        tyn__gl_shadow_destroy(&r->shadow, &r->frame);
-        tyn__gl_surface_destroy(&r->surface);
-        tyn__gl_frame_destroy(&r->frame);
-        tyn__gl_leave(&r->debug, &saved, "renderer: destroying", NULL);
-    }
+    /* the passes a failed create did not make are zero: their destroys do nothing */
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    tyn__gl_baselines_destroy(&r->baselines);
+    tyn__gl_present_destroy(&r->present);
+    tyn__gl_light_destroy(&r->light);
+    tyn__gl_shadow_destroy(&r->shadow);
+    tyn__gl_surface_destroy(&r->surface);
+    tyn__gl_frame_destroy(&r->frame);
+    tyn__gl_leave(&r->debug, &saved, "renderer: destroying", NULL);
     free(r->lights);
     free(r->transforms);
     free(r);

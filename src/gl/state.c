@@ -60,7 +60,7 @@ static void enable_if(GLenum cap, GLboolean on)
     else glDisable(cap);
 }
 
-void tyn__gl_enter(tyn__gl_debug *r, tyn__gl_caller_state *g, tyn__gl_pass_state *cache)
+void tyn__gl_enter(tyn__gl_debug *d, tyn__gl_caller_state *g, tyn__gl_pass_state *cache)
 {
     memset(g, 0, sizeof *g);
     /* the debug scope first, so that what follows is counted for r */
@@ -74,13 +74,13 @@ void tyn__gl_enter(tyn__gl_debug *r, tyn__gl_caller_state *g, tyn__gl_pass_state
         _Static_assert(sizeof fn == sizeof g->debug_fn, "GL returns the callback as a data pointer");
         memcpy(&g->debug_fn, &fn, sizeof fn); /* ISO C has no cast from void * to a function */
         g->debug_user = user;
-        r->forward = g->debug_output ? g->debug_fn : NULL;
-        r->forward_user = user;
-        glDebugMessageCallback(on_debug, r);
+        d->forward = g->debug_output ? g->debug_fn : NULL;
+        d->forward_user = user;
+        glDebugMessageCallback(on_debug, d);
         glEnable(GL_DEBUG_OUTPUT);
         glEnable(GL_DEBUG_OUTPUT_SYNCHRONOUS);
     }
-    r->errors = 0;
+    d->errors = 0;
 
     glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &g->draw_fbo);
     glGetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &g->read_fbo);
@@ -133,7 +133,7 @@ void tyn__gl_enter(tyn__gl_debug *r, tyn__gl_caller_state *g, tyn__gl_pass_state
     *cache = (tyn__gl_pass_state){0};
 }
 
-bool tyn__gl_leave(tyn__gl_debug *r, const tyn__gl_caller_state *g, const char *what, tyn_error *err)
+bool tyn__gl_leave(tyn__gl_debug *d, const tyn__gl_caller_state *g, const char *what, tyn_error *err)
 {
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, (GLuint)g->draw_fbo);
     glBindFramebuffer(GL_READ_FRAMEBUFFER, (GLuint)g->read_fbo);
@@ -162,12 +162,12 @@ bool tyn__gl_leave(tyn__gl_debug *r, const tyn__gl_caller_state *g, const char *
         glColorMaski((GLuint)i, g->color_mask[i][0], g->color_mask[i][1], g->color_mask[i][2], g->color_mask[i][3]);
     for (int i = 0; i < N_OFF; i++) enable_if(neutral_off[i], g->enables[i]);
     for (int i = 0; i < N_PIXEL; i++) glPixelStorei(pixel_params[i], g->pixel[i]);
-    long errors = r->errors;
+    long errors = d->errors;
     if (g->has_debug) {
         glDebugMessageCallback(g->debug_fn, g->debug_user);
         enable_if(GL_DEBUG_OUTPUT, g->debug_output);
         enable_if(GL_DEBUG_OUTPUT_SYNCHRONOUS, g->debug_sync);
-        r->forward = NULL;
+        d->forward = NULL;
     }
     if (errors) {
         tyn__set_error(err, "%s: %ld GL error%s (see the messages above)", what, errors, errors == 1 ? "" : "s");

@@ -29,19 +29,28 @@ float diff_of_products(float a, float b, float c, float d)
 
 /* the single scattering of one lit stretch [a, b] per channel (a grey medium: once);
  * out of order (--shadows sorted only) the stretch runs backwards and counts negative */
+/* the pixel's row of the light's table and what every stretch of the pixel shares
+ * (set once per pixel by table_row, read by stretch) */
+float tRow, tD2, tSpan;
+void table_row(float t, float h)
+{
+    float gam = atan(h, t);
+    tD2 = t * t + h * h;
+    tSpan = PI_F - gam;
+    tRow = (sqrt(gam / PI_F) * (float(textureSize(uInscatter, 0).y) - 1.0) + 0.5) / float(textureSize(uInscatter, 0).y);
+}
+
 vec3 stretch(float t, float h, float a, float b)
 {
     float lo = min(a, b), hi = max(a, b), sg = a <= b ? 1.0 : -1.0;
     vec3 v = vec3(0.0);
     if (kTable) { /* G at the two ends from the light's table (inscatter_table.comp) */
         if (!(hi > lo)) return v;
-        float D2 = t * t + h * h, gam = atan(h, t), span = PI_F - gam;
-        vec2 n = vec2(textureSize(uInscatter, 0));
-        float row = (sqrt(gam / PI_F) * (n.y - 1.0) + 0.5) / n.y;
-        float s0 = atan(lo * h, D2 - lo * t) / span;
-        float s1 = isinf(hi) ? 1.0 : atan(hi * h, D2 - hi * t) / span;
-        vec3 g0 = texture(uInscatter, vec2((s0 * (n.x - 1.0) + 0.5) / n.x, row)).rgb;
-        vec3 g1 = texture(uInscatter, vec2((s1 * (n.x - 1.0) + 0.5) / n.x, row)).rgb;
+        float nx = float(textureSize(uInscatter, 0).x);
+        float s0 = atan(lo * h, tD2 - lo * t) / tSpan;
+        float s1 = isinf(hi) ? 1.0 : atan(hi * h, tD2 - hi * t) / tSpan;
+        vec3 g0 = texture(uInscatter, vec2((s0 * (nx - 1.0) + 0.5) / nx, tRow)).rgb;
+        vec3 g1 = texture(uInscatter, vec2((s1 * (nx - 1.0) + 0.5) / nx, tRow)).rgb;
         return sg * max(g1 - g0, vec3(0.0)) / max(h, H_FLOOR);
     }
     for (int c = 0; c < 3; c++) v[c] = c > 0 && uExt[c] == uExt[0] ? v[0] : dss_kernel(uExt[c], t, h, lo, hi);
@@ -85,6 +94,7 @@ void main()
     float t = dot(a, u);
     float h = length(vec3(diff_of_products(a.y, u.z, a.z, u.y), diff_of_products(a.z, u.x, a.x, u.z),
                           diff_of_products(a.x, u.y, a.y, u.x)));
+    if (kTable && kMedium) table_row(t, h);
     vec3 L = vec3(0.0);
     int cnt = c0;
     if (kMedium) {
