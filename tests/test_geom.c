@@ -135,7 +135,7 @@ static void procedural_surfaces_are_open_and_face_up(void **state)
  * boxes in a row, 3 behind the open triangle below them too, 0 beside everything, 1
  * behind the first box only; on a diagonal edge of a box's top (a tie) it still counts
  * once */
-static void the_count_of_volumes_at_a_point_is_right(void **state)
+static void the_count_of_volumes_at_a_point_is_right_and_the_parts_make_the_volume(void **state)
 {
     const float light[3] = {0, 5, 0}, id[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
     tyn__soup s = {0};
@@ -168,6 +168,32 @@ static void the_count_of_volumes_at_a_point_is_right(void **state)
             fail_msg("point (%g, %g, %g): %d volumes, expected %d", cases[k].p[0], cases[k].p[1], cases[k].p[2], got,
                      cases[k].want);
     }
+    /* the two parts: the closed volume less its far caps, in the same order, and the caps
+     * alone count the same */
+    float *sides = malloc(sizeof(float) * 4 * cap), *caps = malloc(sizeof(float) * 4 * cap);
+    size_t ns = 0, nc = 0;
+    for (int i = 0; i < 3; i++) {
+        size_t c = 0;
+        assert_true(tyn_shadow_volume_sides_max_vertices(meshes[i]) >= 18 * (size_t)meshes[i]->num_triangles);
+        ns += tyn_shadow_volume_sides(meshes[i], id, light, sides + 4 * ns, caps + 4 * nc, &c, facing, world);
+        nc += c;
+    }
+    assert_int_equal(nv, ns + 2 * nc);
+    size_t is = 0, ic = 0;
+    for (size_t t = 0; t < nv; t += 3) {
+        const float *v = vol + 4 * t;
+        int finite = (v[3] != 0) + (v[7] != 0) + (v[11] != 0);
+        if (finite == 0) continue; /* a far cap */
+        float *dst = finite == 3 ? caps + 4 * ic : sides + 4 * is;
+        assert_true(finite == 3 ? ic + 3 <= nc : is + 3 <= ns);
+        assert_memory_equal(v, dst, sizeof(float) * 12);
+        *(finite == 3 ? &ic : &is) += 3;
+    }
+    assert_int_equal(is, ns);
+    assert_int_equal(ic, nc);
+    for (int k = 0; k < 6; k++) assert_int_equal(tyn_shadow_volume_count_at(caps, nc, light, cases[k].p), cases[k].want);
+    free(sides);
+    free(caps);
     free(vol);
     tyn_mesh_release(&box1);
     tyn_mesh_release(&box2);
@@ -183,7 +209,7 @@ int main(void)
         cmocka_unit_test(bad_meshes_are_refused_with_a_reason),
         cmocka_unit_test(procedural_solids_are_closed_and_face_outwards),
         cmocka_unit_test(procedural_surfaces_are_open_and_face_up),
-        cmocka_unit_test(the_count_of_volumes_at_a_point_is_right),
+        cmocka_unit_test(the_count_of_volumes_at_a_point_is_right_and_the_parts_make_the_volume),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -57,6 +57,17 @@ bool tyn_mesh_is_closed(const tyn_mesh *mesh); /* every edge has exactly two tri
 size_t tyn_shadow_volume_max_vertices(const tyn_mesh *mesh);
 size_t tyn_shadow_volume(const tyn_mesh *mesh, const float model[16], const float light[3], float *out,
                          bool *facing_tmp, float *world_tmp);
+/* The same volume in the two parts a z-pass count in front of the visible surfaces uses
+ * (the GL shadow pass): its side quads into `sides` (6 vertices per silhouette edge, as
+ * above; at most tyn_shadow_volume_sides_max_vertices(mesh)), returned, and its near caps
+ * into `caps` (3 vertices per facing triangle, w = 1; at most 3 per triangle), their count
+ * into *num_caps; the far caps are left out. A view ray that ends on a visible surface
+ * meets a near cap only where it ends (the cap is the caster's own facing triangle) and a
+ * far cap never, so the sides alone change the count along it in front of the surface;
+ * tyn_shadow_volume_count_at on the caps gives the count at its start. */
+size_t tyn_shadow_volume_sides_max_vertices(const tyn_mesh *mesh);
+size_t tyn_shadow_volume_sides(const tyn_mesh *mesh, const float model[16], const float light[3], float *sides,
+                               float *caps, size_t *num_caps, bool *facing_tmp, float *world_tmp);
 /* How many of the volumes contain the point p: the volumes' near caps (their light-facing
  * triangles, every triangle with w = 1 at all three vertices) that the segment from the
  * light to p crosses (each facing triangle bounds one closed volume behind it). Ties on

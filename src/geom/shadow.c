@@ -23,8 +23,10 @@ static void push(float *out, size_t *n, const float p[4])
 
 size_t tyn_shadow_volume_max_vertices(const tyn_mesh *m) { return (size_t)m->num_triangles * 24; }
 
-size_t tyn_shadow_volume(const tyn_mesh *m, const float model[16], const float light[3], float *out, bool *facing_tmp,
-                         float *world_tmp)
+/* the volume into out (closed: near cap, far cap and sides per facing triangle) or, with
+ * caps given, the sides into out and the near caps alone into caps */
+static size_t build(const tyn_mesh *m, const float model[16], const float light[3], float *out, float *caps,
+                    size_t *num_caps, bool *facing_tmp, float *world_tmp)
 {
     /* world-space positions */
     for (int v = 0; v < m->num_vertices; v++) {
@@ -40,7 +42,7 @@ size_t tyn_shadow_volume(const tyn_mesh *m, const float model[16], const float l
         double s = n[0] * (light[0] - a[0]) + n[1] * (light[1] - a[1]) + n[2] * (light[2] - a[2]);
         facing_tmp[t] = s > 0.0;
     }
-    size_t count = 0;
+    size_t count = 0, ncaps = 0;
     for (int t = 0; t < m->num_triangles; t++) {
         if (!facing_tmp[t]) continue;
         float p[3][4], q[3][4];
@@ -50,8 +52,12 @@ size_t tyn_shadow_volume(const tyn_mesh *m, const float model[16], const float l
             p[k][3] = 1.0f;
             q[k][3] = 0.0f;
         }
-        push(out, &count, p[0]); push(out, &count, p[1]); push(out, &count, p[2]);   /* near cap */
-        push(out, &count, q[0]); push(out, &count, q[2]); push(out, &count, q[1]);   /* far cap */
+        if (caps) {
+            push(caps, &ncaps, p[0]); push(caps, &ncaps, p[1]); push(caps, &ncaps, p[2]); /* near cap */
+        } else {
+            push(out, &count, p[0]); push(out, &count, p[1]); push(out, &count, p[2]);   /* near cap */
+            push(out, &count, q[0]); push(out, &count, q[2]); push(out, &count, q[1]);   /* far cap */
+        }
         for (int k = 0; k < 3; k++) {
             int nb = m->neighbors[3 * t + k];
             if (nb >= 0 && facing_tmp[nb]) continue;
@@ -61,7 +67,22 @@ size_t tyn_shadow_volume(const tyn_mesh *m, const float model[16], const float l
             push(out, &count, p[k2]); push(out, &count, q[k]); push(out, &count, q[k2]);
         }
     }
+    if (num_caps) *num_caps = ncaps;
     return count;
+}
+
+size_t tyn_shadow_volume(const tyn_mesh *m, const float model[16], const float light[3], float *out, bool *facing_tmp,
+                         float *world_tmp)
+{
+    return build(m, model, light, out, NULL, NULL, facing_tmp, world_tmp);
+}
+
+size_t tyn_shadow_volume_sides_max_vertices(const tyn_mesh *m) { return (size_t)m->num_triangles * 18; }
+
+size_t tyn_shadow_volume_sides(const tyn_mesh *m, const float model[16], const float light[3], float *sides,
+                               float *caps, size_t *num_caps, bool *facing_tmp, float *world_tmp)
+{
+    return build(m, model, light, sides, caps, num_caps, facing_tmp, world_tmp);
 }
 
 int tyn_shadow_volume_count_at(const float *volume, size_t num_vertices, const float light[3], const float p[3])

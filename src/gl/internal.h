@@ -202,8 +202,9 @@ void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f);
 /* pass_shadow.c: steps 1 and 4 on the CPU, kept per light; step 5, the crossings */
 typedef struct tyn__gl_volume_cache {
     float light[3];                 /* the light the volumes were built for */
-    size_t nv;
-    float *v;                       /* nv homogeneous vertices */
+    size_t nv, nc;
+    float *v;                       /* nv homogeneous vertices: the volumes' sides (drawn) */
+    float *c;                       /* nc: their near caps (the count at the eye, on the CPU) */
     bool valid;
     float eye[3];                   /* the eye eye_count was counted for */
     int eye_count;                  /* the volumes containing it */
@@ -216,12 +217,13 @@ typedef struct tyn__gl_shadow_pass {
     bool sorted;                    /* --shadows sorted: the paper's global order */
     GLuint tex_heads, ssbo_nodes, vbo_volume, vao_volume, ssbo_ranks;
     GLuint capacity;                /* nodes the crossing buffer holds */
-    size_t volume_cap;              /* vertices the volume buffer holds */
-    float *volume;                  /* where steps 1 and 4 build one light's volumes (then cached) */
+    size_t volume_cap, caps_cap;    /* vertices the volume and caps buffers hold */
+    float *volume, *caps;           /* where steps 1 and 4 build one light's volumes (then cached) */
     bool *facing;                   /* scratch, per thread */
     float *world;
     int threads, max_triangles, max_vertices, caster_triangles;
-    size_t *slab, *slab_count;      /* per object: where its volume starts in volume, its vertices */
+    size_t *slab, *slab_count;      /* per object: where its sides start in volume, their vertices */
+    size_t *cap_slab, *cap_count;   /* per object: where its near caps start in caps, their vertices */
     float *ranks, *rank_key;        /* sorted: per triangle its back-to-front place */
     int *rank_index;
     tyn__gl_volume_cache *cache;    /* per light */

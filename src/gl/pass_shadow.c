@@ -1,9 +1,13 @@
 /* Steps 1, 4 and 5 per light. On the CPU (src/geom/shadow.c), the shadow volumes of
- * every caster, kept per light until it or a caster moves. On the GPU, every face drawn
- * with depth clamp (nothing lost between the eye and the near plane) and no depth test:
- * each fragment appends its crossing (distance from the eye, +1 entering, -1 leaving)
- * to a per-pixel linked list, which the light pass sorts and walks. The node buffer
- * grows, and the light is drawn again, when a frame has more crossings than it holds. */
+ * every caster, kept per light until it or a caster moves: their sides, which are drawn,
+ * and their near caps, which give the count at the eye. On the GPU, the sides drawn with
+ * depth clamp (nothing lost between the eye and the near plane) and the depth test
+ * against the visible surfaces: each fragment in front of them appends its crossing
+ * (distance from the eye, +1 entering, -1 leaving) to a per-pixel linked list, which the
+ * light pass sorts and walks from the count at the eye. No cap is drawn: a near cap is
+ * the caster's own facing triangle, which a view ray meets only where it ends, and a far
+ * cap lies at infinity. The node buffer grows, and the light is drawn again, when a frame
+ * has more crossings than it holds. */
 #include <pthread.h>
 #include <stdlib.h>
 #include <string.h>
@@ -33,12 +37,16 @@ bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool 
     /* every caster's slab of the volume buffer: its most vertices, one after the other */
     p->slab = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->slab);
     p->slab_count = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->slab_count);
-    size_t maxv = 0;
+    p->cap_slab = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->cap_slab);
+    p->cap_count = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->cap_count);
+    size_t maxv = 0, maxc = 0;
     int maxt = 1, maxvert = 1;
     for (int i = 0; i < s->num_objects; i++) {
         p->slab[i] = maxv;
+        p->cap_slab[i] = maxc;
         if (s->objects[i].casts_shadows) {
-            maxv += tyn_shadow_volume_max_vertices(&s->objects[i].mesh);
+            maxv += tyn_shadow_volume_sides_max_vertices(&s->objects[i].mesh);
+            maxc += 3 * (size_t)s->objects[i].mesh.num_triangles;
             p->caster_triangles += s->objects[i].mesh.num_triangles;
         }
         if (s->objects[i].mesh.num_triangles > maxt) maxt = s->objects[i].mesh.num_triangles;
@@ -46,6 +54,8 @@ bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool 
     }
     p->volume_cap = maxv ? maxv : 1;
     p->volume = tyn__xmalloc(sizeof(float) * 4 * p->volume_cap);
+    p->caps_cap = maxc ? maxc : 1;
+    p->caps = tyn__xmalloc(sizeof(float) * 4 * p->caps_cap);
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     p->threads = cores > 1 ? (cores > TYN__SHADOW_THREADS ? TYN__SHADOW_THREADS : (int)cores) : 1;
     p->max_triangles = maxt;
@@ -82,11 +92,17 @@ void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p)
     free(p->rank_key);
     free(p->rank_index);
     free(p->volume);
+    free(p->caps);
     free(p->facing);
     free(p->world);
     free(p->slab);
     free(p->slab_count);
-    for (int i = 0; i < p->cache_cap; i++) free(p->cache[i].v);
+    free(p->cap_slab);
+    free(p->cap_count);
+    for (int i = 0; i < p->cache_cap; i++) {
+        free(p->cache[i].v);
+        free(p->cache[i].c);
+    }
     free(p->cache);
     free(p->cache_transforms);
     memset(p, 0, sizeof *p);
@@ -174,11 +190,12 @@ static void *volume_worker(void *arg)
     bool *facing = p->facing + (size_t)p->max_triangles * (size_t)j->first;
     float *world = p->world + 3 * (size_t)p->max_vertices * (size_t)j->first;
     for (int i = j->first; i < s->num_objects; i += j->step) {
-        p->slab_count[i] = 0;
+        p->slab_count[i] = p->cap_count[i] = 0;
         if (!s->objects[i].casts_shadows) continue;
         float M[16];
         tyn_transform_matrix(&j->f->transforms[i], M);
-        p->slab_count[i] = tyn_shadow_volume(&s->objects[i].mesh, M, j->light, p->volume + 4 * p->slab[i], facing, world);
+        p->slab_count[i] = tyn_shadow_volume_sides(&s->objects[i].mesh, M, j->light, p->volume + 4 * p->slab[i],
+                                                   p->caps + 4 * p->cap_slab[i], &p->cap_count[i], facing, world);
     }
     return NULL;
 }
@@ -211,15 +228,21 @@ static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame
     }
     volume_worker(&jobs[0]);
     for (int t = 1; t <= started; t++) pthread_join(th[t], NULL);
-    size_t nv = 0;
+    size_t nv = 0, nc = 0;
     for (int i = 0; i < s->num_objects; i++) {
         if (p->slab_count[i] && p->slab[i] != nv)
             memmove(p->volume + 4 * nv, p->volume + 4 * p->slab[i], sizeof(float) * 4 * p->slab_count[i]);
+        if (p->cap_count[i] && p->cap_slab[i] != nc)
+            memmove(p->caps + 4 * nc, p->caps + 4 * p->cap_slab[i], sizeof(float) * 4 * p->cap_count[i]);
         nv += p->slab_count[i];
+        nc += p->cap_count[i];
     }
     vc->v = tyn__xrealloc(vc->v, sizeof(float) * 4 * (nv ? nv : 1));
     memcpy(vc->v, p->volume, sizeof(float) * 4 * nv);
+    vc->c = tyn__xrealloc(vc->c, sizeof(float) * 4 * (nc ? nc : 1));
+    memcpy(vc->c, p->caps, sizeof(float) * 4 * nc);
     vc->nv = nv;
+    vc->nc = nc;
     memcpy(vc->light, lt->position, sizeof vc->light);
     vc->valid = true;
     vc->eye_valid = false;
@@ -235,7 +258,7 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, int
     const float *eye = f->camera->position;
     if (nv && p->sorted) rank_triangles(p, f, vc->v, nv, f->lights[li].position);
     if (!vc->eye_valid || memcmp(vc->eye, eye, sizeof vc->eye)) { /* the eye or the volumes moved */
-        vc->eye_count = nv ? tyn_shadow_volume_count_at(vc->v, nv, f->lights[li].position, eye) : 0;
+        vc->eye_count = vc->nc ? tyn_shadow_volume_count_at(vc->c, vc->nc, f->lights[li].position, eye) : 0;
         memcpy(vc->eye, eye, sizeof vc->eye);
         vc->eye_valid = true;
     }

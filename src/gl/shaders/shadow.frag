@@ -1,6 +1,10 @@
 // Every crossing of a view ray with a shadow-volume face goes into a per-pixel list:
 // its distance from the eye and +1 entering (front face) or -1 leaving (back face).
-// Depth clamp is on, so faces between the eye and the near plane are not lost.
+// Depth clamp is on, so faces between the eye and the near plane are not lost. The depth
+// test against the visible surfaces runs before this shader (early_fragment_tests):
+// without it a shader with side effects runs, and appends, for every fragment, the ones
+// behind the surface included.
+layout(early_fragment_tests) in;
 in vec4 vWorld;
 uniform uint uCapacity;
 layout(binding = 0, r32ui) uniform coherent uimage2D uHeads;
