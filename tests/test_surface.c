@@ -1,10 +1,13 @@
 /* Claim: the Lambertian and Phong surface tables (float32 lookups, as the shaders do
  * them) are within 1% of the hemisphere (lobe) integral of the in-scattered radiance
  * computed from the definitions, wherever the value is >= 1e-4 of the largest value
- * of the set; exponents between the tabulated ones included. */
+ * of the set; exponents between the tabulated ones included. The same for a Phong lookup
+ * in one exponent's combined layer (tyn_surface_phong_layer, what the GL light pass
+ * reads), which also equals the four-layer lookup to 1e-5 of the set's largest value. */
 #include "testutil.h"
 
 #include <math.h>
+#include <stdlib.h>
 
 #include "model/internal.h"
 
@@ -26,7 +29,9 @@ static void surface_tables_within_one_percent_of_the_hemisphere_integral(void **
     int npts = tyn_test_env_int("TYN_TEST_SURFACE_POINTS", 24);
     tyn_rng rng = {0xfacade00u + (uint64_t)(tp - tyn_test_phases)};
     for (int e = 0; e < nexp; e++) {
-        double ref[64], got[64], mu[64], phi[64], largest = 0.0;
+        double ref[64], got[64], one[64], mu[64], phi[64], largest = 0.0;
+        float *layer = malloc(sizeof(float) * (size_t)st.n_mu * (size_t)st.n_phi);
+        if (exps[e] > 0.0) tyn_surface_phong_layer(&st, (float)exps[e], layer);
         for (int p = 0; p < npts && p < 64; p++) {
             mu[p] = p == 0 ? 0.0 : tyn_rng_log(&rng, 1e-3, 20.0);
             phi[p] = p == 1 ? 0.0 : tyn_rng_range(&rng, 0.0, TYN__PI);
@@ -35,15 +40,22 @@ static void surface_tables_within_one_percent_of_the_hemisphere_integral(void **
             ref[p] = q.value;
             got[p] = exps[e] <= 0.0 ? tyn_surface_lambert(&st, (float)mu[p], (float)phi[p])
                                     : tyn_surface_phong(&st, (float)exps[e], (float)mu[p], (float)phi[p]);
+            one[p] = exps[e] <= 0.0 ? got[p] : tyn_surface_phong_at(&st, layer, (float)mu[p], (float)phi[p]);
             largest = fmax(largest, ref[p]);
         }
+        free(layer);
         double worst = 0.0;
         int fails = 0;
         for (int p = 0; p < npts && p < 64; p++) {
+            if (!(fabs(one[p] - got[p]) <= 1e-5 * largest)) {
+                fails++;
+                print_message("  FAIL %s r=%g mu=%g phi=%g: four layers %.8g, combined layer %.8g\n", tp->name,
+                              exps[e], mu[p], phi[p], got[p], one[p]);
+            }
             if (ref[p] < SMALL_FRACTION * largest) continue;
-            double rel = fabs(got[p] - ref[p]) / ref[p];
+            double rel = fmax(fabs(got[p] - ref[p]), fabs(one[p] - ref[p])) / ref[p];
             worst = fmax(worst, rel);
-            if (rel > TOL_REL || !isfinite(got[p])) {
+            if (rel > TOL_REL || !isfinite(got[p]) || !isfinite(one[p])) {
                 fails++;
                 print_message("  FAIL %s r=%g mu=%g phi=%g: ref %.8g table %.8g (%.3f%%)\n", tp->name, exps[e], mu[p],
                               phi[p], ref[p], got[p], 100.0 * rel);

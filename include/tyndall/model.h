@@ -225,6 +225,15 @@ size_t tyn_surface_bytes(const tyn_surface_tables *tab);
 float tyn_surface_lambert(const tyn_surface_tables *tab, float mu, float phi);              /* G_d */
 float tyn_surface_phong(const tyn_surface_tables *tab, float exponent, float mu, float phi_r); /* G_r */
 
+/* One Phong exponent's layer: the four exponent layers tyn_surface_phong combines for it
+ * (the same weights, its ghost layers folded in) combined once, texel by texel, into
+ * `out` (n_mu * n_phi floats, row mu, column angle). tyn_surface_phong_at, one bicubic
+ * lookup in it, equals tyn_surface_phong (four) up to rounding, except that the latter
+ * clamps each layer's lookup at 0 before combining them: a renderer builds one such
+ * layer per material (the GL light pass does). */
+void tyn_surface_phong_layer(const tyn_surface_tables *tab, float exponent, float *out);
+float tyn_surface_phong_at(const tyn_surface_tables *tab, const float *layer, float mu, float phi_r);
+
 /* ---------------------------------------------------------------------------------- */
 /* Double-precision references, straight from the definitions (adaptive Gauss-Kronrod) */
 /* ---------------------------------------------------------------------------------- */

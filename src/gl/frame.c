@@ -36,6 +36,41 @@ static GLuint texture_2d(GLenum format, int w, int h)
     return t;
 }
 
+/* Indirect single scattering on a Phong surface reads one layer per material: the four
+ * exponent layers tyn_surface_phong combines for its exponent, combined once here
+ * (tyn_surface_phong_layer), so that the light pass pays one bicubic lookup instead of
+ * four (docs/bench-results.md). Materials with the same exponent share a layer. */
+static float iss_exponent_of(const tyn_material *m) { return fminf(fmaxf(m->shininess, 1.0f), 256.0f); }
+
+void tyn__gl_frame_iss_layers(tyn__gl_frame *f)
+{
+    const tyn_scene *s = f->scene;
+    if (f->iss_layers >= 0) {
+        bool same = true;
+        for (int i = 0; i < s->num_materials && same; i++)
+            same = iss_exponent_of(&s->materials[i]) == f->iss_exponent[f->iss_layer[i] - 1];
+        if (same) return;
+    }
+    f->iss_exponent = tyn__xrealloc(f->iss_exponent, sizeof(float) * (size_t)(s->num_materials + 1));
+    f->iss_layer = tyn__xrealloc(f->iss_layer, sizeof(int) * (size_t)(s->num_materials + 1));
+    int n = 0;
+    for (int i = 0; i < s->num_materials; i++) {
+        float e = iss_exponent_of(&s->materials[i]);
+        int j = 0;
+        while (j < n && f->iss_exponent[j] != e) j++;
+        if (j == n) f->iss_exponent[n++] = e;
+        f->iss_layer[i] = 1 + j;
+    }
+    size_t texels = (size_t)f->surf.n_mu * (size_t)f->surf.n_phi;
+    float *data = tyn__xmalloc(sizeof(float) * texels * (size_t)(1 + n));
+    memcpy(data, f->surf.data, sizeof(float) * texels); /* Lambert */
+    for (int j = 0; j < n; j++) tyn_surface_phong_layer(&f->surf, f->iss_exponent[j], data + texels * (size_t)(1 + j));
+    glDeleteTextures(1, &f->tex_surface);
+    f->tex_surface = texture_array(f->surf.n_phi, f->surf.n_mu, 1 + n, data);
+    free(data);
+    f->iss_layers = n;
+}
+
 bool tyn__gl_frame_set_phase(tyn__gl_frame *f, const tyn_phase *phase, tyn_error *err)
 {
     tyn_gamma_table g;
@@ -43,15 +78,16 @@ bool tyn__gl_frame_set_phase(tyn__gl_frame *f, const tyn_phase *phase, tyn_error
     if (!tyn_gamma_build(phase, &g, err)) return false;
     if (!tyn_surface_build(&g, &sf, err)) { tyn_gamma_release(&g); return false; }
     if (f->tex_gamma) {
-        GLuint t[3] = {f->tex_gamma, f->tex_surface, f->tex_phase};
-        glDeleteTextures(3, t);
+        GLuint t[2] = {f->tex_gamma, f->tex_phase};
+        glDeleteTextures(2, t);
         tyn_gamma_release(&f->gamma);
         tyn_surface_release(&f->surf);
     }
     f->gamma = g;
     f->surf = sf;
     f->tex_gamma = texture_array(g.n_angle, g.n_lambda, 2, g.data);
-    f->tex_surface = texture_array(sf.n_phi, sf.n_mu, sf.n_layers, sf.data);
+    f->iss_layers = -1; /* tex_surface made by tyn__gl_frame_iss_layers */
+    tyn__gl_frame_iss_layers(f);
     f->tex_phase = texture_2d(GL_R32F, g.n_phase, 1);
     glTextureSubImage2D(f->tex_phase, 0, 0, 0, g.n_phase, 1, GL_RED, GL_FLOAT, g.phase);
     return true;
@@ -127,6 +163,8 @@ void tyn__gl_frame_destroy(tyn__gl_frame *f)
     glDeleteBuffers(1, &f->ubo);
     if (f->gamma.data) tyn_gamma_release(&f->gamma);
     if (f->surf.data) tyn_surface_release(&f->surf);
+    free(f->iss_exponent);
+    free(f->iss_layer);
     if (f->query_cap) glDeleteQueries(f->query_cap, f->queries);
     free(f->queries);
     free(f->query_tag);
@@ -186,6 +224,7 @@ void tyn__gl_frame_begin(tyn__gl_frame *f)
     b->size[0] = (float)f->width;
     b->size[1] = (float)f->height;
     glNamedBufferSubData(f->ubo, 0, sizeof *b, b);
+    tyn__gl_frame_iss_layers(f);
     tyn__gl_frame_bind_block(f);
     glBindTextureUnit(TYN__UNIT_GAMMA, f->tex_gamma);
     glBindTextureUnit(TYN__UNIT_PHASE, f->tex_phase);
@@ -245,6 +284,7 @@ void tyn__gl_frame_draw_objects(const tyn__gl_frame *f, const tyn__gl_program *p
             tyn__gl_set_3fv(p, TYN__U_DIFFUSE, mt->diffuse);
             tyn__gl_set_3fv(p, TYN__U_SPECULAR, mt->specular);
             tyn__gl_set_1f(p, TYN__U_SHININESS, mt->shininess);
+            tyn__gl_set_1f(p, TYN__U_ISS_LAYER, (float)f->iss_layer[s->objects[i].material]);
         }
         glBindVertexArray(f->meshes[i].vao);
         glDrawArrays(GL_TRIANGLES, 0, f->meshes[i].count);

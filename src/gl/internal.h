@@ -16,7 +16,7 @@
 /* program.c: embedded shaders, linking, the uniform table                             */
 
 typedef enum tyn__uniform {
-    TYN__U_VIEW_PROJ, TYN__U_MODEL, TYN__U_NORMAL_MAT, TYN__U_DIFFUSE, TYN__U_SPECULAR, TYN__U_SHININESS,
+    TYN__U_VIEW_PROJ, TYN__U_MODEL, TYN__U_NORMAL_MAT, TYN__U_DIFFUSE, TYN__U_SPECULAR, TYN__U_SHININESS, TYN__U_ISS_LAYER,
     TYN__U_SURFACE_TERMS, TYN__U_CAPACITY, TYN__U_SORTED, TYN__U_LIGHT_POS, TYN__U_LIGHT_I, TYN__U_ISS,
     TYN__U_VOLUMETRIC, TYN__U_SHADOWS, TYN__U_SORTED_ORDER, TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN,
     TYN__U_SCALE, TYN__U_SHADOW_FAR, TYN__U_NUM_LIGHTS, TYN__U_SHADOW_TEXEL, TYN__U_BOX_LO, TYN__U_BOX_HI,
@@ -150,7 +150,11 @@ typedef struct tyn__gl_frame {
     GLuint fbo, tex_color, tex_dist, tex_normal, tex_diffuse, tex_specular, rb_depth, vao_empty, ubo;
     tyn_gamma_table gamma;          /* the phase function's tables, and their textures */
     tyn_surface_tables surf;
-    GLuint tex_gamma, tex_phase, tex_surface;
+    GLuint tex_gamma, tex_phase, tex_surface; /* tex_surface: Lambert, then one Phong layer per
+                                               * distinct exponent of the scene's materials */
+    float *iss_exponent;            /* the exponents those layers were combined for */
+    int *iss_layer;                 /* per material: its layer in tex_surface */
+    int iss_layers;                 /* Phong layers in tex_surface */
     tyn__gl_mesh *meshes;           /* per object, expanded per corner, object space */
     /* this draw's inputs, set by the renderer before tyn__gl_frame_begin */
     const tyn_camera *camera;
@@ -174,6 +178,9 @@ bool tyn__gl_frame_set_phase(tyn__gl_frame *f, const tyn_phase *phase, tyn_error
 /* The camera frame and view-projection, the Frame block uploaded and bound, the tables
  * bound, the timestamps restarted. */
 void tyn__gl_frame_begin(tyn__gl_frame *f);
+/* tex_surface's Phong layers for the materials' exponents as they are now (rebuilt when
+ * one changed since the last call or the phase function did) */
+void tyn__gl_frame_iss_layers(tyn__gl_frame *f);
 /* binds the Frame block's buffer (present and composite, outside a draw) */
 void tyn__gl_frame_bind_block(const tyn__gl_frame *f);
 void tyn__gl_frame_stamp(tyn__gl_frame *f, int tag);

@@ -6,7 +6,7 @@
 #include "gl/internal.h"
 
 static const tyn__uniform uniforms[] = {TYN__U_VIEW_PROJ, TYN__U_MODEL,     TYN__U_NORMAL_MAT,   TYN__U_DIFFUSE,
-                                        TYN__U_SPECULAR,  TYN__U_SHININESS, TYN__U_SURFACE_TERMS};
+                                        TYN__U_SPECULAR,  TYN__U_SHININESS, TYN__U_ISS_LAYER, TYN__U_SURFACE_TERMS};
 static const tyn__gl_pass_state state = {.depth_test = true};
 
 bool tyn__gl_surface_create(tyn__gl_surface_pass *p, tyn_error *err)

@@ -16,7 +16,7 @@ long tyn__gl_programs_linked;
 static const char *const uniform_names[TYN__U_COUNT] = {
     [TYN__U_VIEW_PROJ] = "uViewProj",       [TYN__U_MODEL] = "uModel",
     [TYN__U_NORMAL_MAT] = "uNormalMat",     [TYN__U_DIFFUSE] = "uDiffuse",
-    [TYN__U_SPECULAR] = "uSpecular",        [TYN__U_SHININESS] = "uShininess",
+    [TYN__U_SPECULAR] = "uSpecular",        [TYN__U_SHININESS] = "uShininess", [TYN__U_ISS_LAYER] = "uIssLayer",
     [TYN__U_SURFACE_TERMS] = "uSurfaceTerms", [TYN__U_CAPACITY] = "uCapacity",
     [TYN__U_SORTED] = "uSorted",            [TYN__U_LIGHT_POS] = "uLightPos",
     [TYN__U_LIGHT_I] = "uLightI",           [TYN__U_ISS] = "uIss",

@@ -182,6 +182,42 @@ float tyn_surface_lambert(const tyn_surface_tables *tab, float mu, float phi)
     return unscale(surf_lookup(tab, 0, mu, phi), mu);
 }
 
+/* the four exponent layers tyn_surface_phong combines for this exponent and their weights
+ * (Catmull-Rom in log2 r; a ghost layer past either end is the linear extrapolation of the
+ * two beside it, folded into their weights): layers 1 + e[i], weights w[i] */
+static void phong_weights(float exponent, int e[4], float w[4])
+{
+    float l = 2.0f * log2f(fminf(fmaxf(exponent, 1.0f), 256.0f)); /* layers at r = 2^(e/2) */
+    if (!(l >= 0.0f)) l = 0.0f;
+    int l0 = (int)l;
+    if (l0 > TYN_PHONG_COUNT - 2) l0 = TYN_PHONG_COUNT - 2;
+    float cr[4];
+    tyn__catmull_rom(l - (float)l0, cr);
+    for (int i = 0; i < 4; i++) { e[i] = l0 - 1 + i; w[i] = cr[i]; }
+    if (l0 == 0) { e[0] = 0; w[1] += 2.0f * w[0]; w[2] -= w[0]; w[0] = 0.0f; }
+    if (l0 + 2 > TYN_PHONG_COUNT - 1) { e[3] = TYN_PHONG_COUNT - 1; w[2] += 2.0f * w[3]; w[1] -= w[3]; w[3] = 0.0f; }
+}
+
+void tyn_surface_phong_layer(const tyn_surface_tables *tab, float exponent, float *out)
+{
+    int e[4];
+    float w[4];
+    phong_weights(exponent, e, w);
+    size_t n = (size_t)tab->n_mu * tab->n_phi;
+    const float *src[4];
+    for (int i = 0; i < 4; i++) src[i] = tab->data + (size_t)(1 + e[i]) * n;
+    for (size_t k = 0; k < n; k++)
+        out[k] = w[0] * src[0][k] + w[1] * src[1][k] + w[2] * src[2][k] + w[3] * src[3][k];
+}
+
+float tyn_surface_phong_at(const tyn_surface_tables *tab, const float *layer, float mu, float phi_r)
+{
+    if (!(mu >= 0.0f)) mu = 0.0f;
+    float fr = asinhf(mu * (float)(1.0 / TYN_SURF_MU0)) * tab->mu_scale;
+    float fc = sqrtf(fmaxf(phi_r, 0.0f) * (1.0f / TYN__PI_F)) * (float)(tab->n_phi - 1);
+    return unscale(tyn__table_cubic(layer, tab->n_mu, tab->n_phi, fr, fc), mu);
+}
+
 float tyn_surface_phong(const tyn_surface_tables *tab, float exponent, float mu, float phi_r)
 {
     if (!(mu >= 0.0f)) mu = 0.0f;

@@ -5,12 +5,13 @@ in vec3 vPos;
 in vec3 vNormal;
 uniform vec3 uDiffuse, uSpecular;
 uniform float uShininess;
+uniform float uIssLayer;     // the material's Phong layer of the surface tables (frame.c)
 uniform bool uSurfaceTerms;  // false: the medium's terms only (composite)
 layout(location = 0) out vec4 oColor;
 layout(location = 1) out float oDist;
 layout(location = 2) out vec4 oNormal;
 layout(location = 3) out vec4 oDiffuse;   // rgb, shininess
-layout(location = 4) out vec4 oSpecular;
+layout(location = 4) out vec4 oSpecular;  // rgb, the Phong layer
 
 void main()
 {
@@ -24,5 +25,5 @@ void main()
     oDist = d;
     oNormal = vec4(n, 0.0);
     oDiffuse = vec4(uDiffuse, uShininess);
-    oSpecular = vec4(uSpecular, 0.0);
+    oSpecular = vec4(uSpecular, uIssLayer);
 }

@@ -124,7 +124,8 @@ void main()
         vec3 P = uCamPos + d * u;
         vec3 nrm = texelFetch(uNormal, ip, 0).xyz;
         vec4 dif = texelFetch(uDiffuseT, ip, 0);
-        vec3 spc = texelFetch(uSpecularT, ip, 0).rgb;
+        vec4 spc4 = texelFetch(uSpecularT, ip, 0);
+        vec3 spc = spc4.rgb;
         vec3 ld = uLightPos - P;
         float l = length(ld);
         ld /= l;
@@ -143,7 +144,7 @@ void main()
                 if (c > 0 && ext[c] == ext[0]) { glam[c] = glam[0]; gp[c] = gp[0]; continue; }
                 float mu = ext[c] * l;
                 if (dif.r + dif.g + dif.b > 0.0) glam[c] = surface_lambert(mu, phi);
-                if (spc.r + spc.g + spc.b > 0.0) gp[c] = surface_phong(max(dif.a, 1.0), mu, phir);
+                if (spc.r + spc.g + spc.b > 0.0) gp[c] = surface_phong(int(spc4.a + 0.5), mu, phir);
             }
             S += uScat * uLightI / (4.0 * PI_F * l) * (dif.rgb / PI_F * glam + spc * gp);
         }

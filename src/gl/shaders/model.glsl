@@ -1,7 +1,7 @@
 // model.glsl: the Gamma and surface table lookups and the DSS kernel, operation for
 // operation as src/model/{util,gamma,dss,surface}.c do them in float32 (the CPU mirror).
 // Tables: uGamma (R32F 2D array: layer 0 head, 1 tail), uPhase (R32F 2D, one row),
-// uSurface (R32F 2D array: layer 0 Lambert, 1.. Phong r = 2^(e/2)).
+// uSurface (R32F 2D array: layer 0 Lambert, then one Phong layer per material exponent).
 
 // Table scales: in the Frame block (frame.glsl). Constants: model.h's, through
 // model_defines.glsl (generated at build time).
@@ -213,19 +213,10 @@ float surface_unscale(float gs, float mu) { return mu < MU_MAX ? gs * exp(-mu) /
 
 float surface_lambert(float mu, float phi) { mu = max(mu, 0.0); return surface_unscale(surface_lookup(0, mu, phi), mu); }
 
-float surface_phong(float r, float mu, float phi)
+// one material's Phong layer (frame.c: the four exponent layers of tyn_surface_phong
+// combined once for its exponent), as tyn_surface_phong_at
+float surface_phong(int layer, float mu, float phi)
 {
     mu = max(mu, 0.0);
-    int count = textureSize(uSurface, 0).z - 1;
-    float l = 2.0 * log2(min(max(r, 1.0), 256.0));
-    int l0 = min(int(l), count - 2);
-    vec4 cr = catmull_rom(l - float(l0));
-    float v[4];
-    for (int i = 0; i < 4; i++) {
-        int e = l0 - 1 + i;
-        if (e >= 0 && e < count) v[i] = surface_lookup(1 + e, mu, phi);
-    }
-    if (l0 == 0) v[0] = 2.0 * v[1] - v[2];
-    if (l0 + 2 > count - 1) v[3] = 2.0 * v[2] - v[1];
-    return surface_unscale(max(cr.x * v[0] + cr.y * v[1] + cr.z * v[2] + cr.w * v[3], 0.0), mu);
+    return surface_unscale(surface_lookup(layer, mu, phi), mu);
 }
