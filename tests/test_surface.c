@@ -3,7 +3,9 @@
  * computed from the definitions, wherever the value is >= 1e-4 of the largest value
  * of the set; exponents between the tabulated ones included. The same for a Phong lookup
  * in one exponent's combined layer (tyn_surface_phong_layer, what the GL light pass
- * reads), which also equals the four-layer lookup to 1e-5 of the set's largest value. */
+ * reads in its combined form), which also equals the four-layer lookup to 1e-5 of the
+ * set's largest value, and for the bilinear lookup in the resampled layer
+ * (tyn_surface_resample), which is what the GL light pass reads. */
 #include "testutil.h"
 
 #include <math.h>
@@ -29,9 +31,11 @@ static void surface_tables_within_one_percent_of_the_hemisphere_integral(void **
     int npts = tyn_test_env_int("TYN_TEST_SURFACE_POINTS", 24);
     tyn_rng rng = {0xfacade00u + (uint64_t)(tp - tyn_test_phases)};
     for (int e = 0; e < nexp; e++) {
-        double ref[64], got[64], one[64], mu[64], phi[64], largest = 0.0;
+        double ref[64], got[64], one[64], fine[64], mu[64], phi[64], largest = 0.0;
         float *layer = malloc(sizeof(float) * (size_t)st.n_mu * (size_t)st.n_phi);
+        float *fl = malloc(sizeof(float) * (size_t)TYN_SURF_FINE_ROWS(&st) * (size_t)TYN_SURF_FINE_COLS(&st));
         if (exps[e] > 0.0) tyn_surface_phong_layer(&st, (float)exps[e], layer);
+        tyn_surface_resample(&st, exps[e] > 0.0 ? layer : st.data, fl);
         for (int p = 0; p < npts && p < 64; p++) {
             mu[p] = p == 0 ? 0.0 : tyn_rng_log(&rng, 1e-3, 20.0);
             phi[p] = p == 1 ? 0.0 : tyn_rng_range(&rng, 0.0, TYN__PI);
@@ -41,10 +45,12 @@ static void surface_tables_within_one_percent_of_the_hemisphere_integral(void **
             got[p] = exps[e] <= 0.0 ? tyn_surface_lambert(&st, (float)mu[p], (float)phi[p])
                                     : tyn_surface_phong(&st, (float)exps[e], (float)mu[p], (float)phi[p]);
             one[p] = exps[e] <= 0.0 ? got[p] : tyn_surface_phong_at(&st, layer, (float)mu[p], (float)phi[p]);
+            fine[p] = tyn_surface_resampled_at(&st, fl, (float)mu[p], (float)phi[p]);
             largest = fmax(largest, ref[p]);
         }
         free(layer);
-        double worst = 0.0;
+        free(fl);
+        double worst = 0.0, worst_fine = 0.0;
         int fails = 0;
         for (int p = 0; p < npts && p < 64; p++) {
             if (!(fabs(one[p] - got[p]) <= 1e-5 * largest)) {
@@ -54,15 +60,22 @@ static void surface_tables_within_one_percent_of_the_hemisphere_integral(void **
             }
             if (ref[p] < SMALL_FRACTION * largest) continue;
             double rel = fmax(fabs(got[p] - ref[p]), fabs(one[p] - ref[p])) / ref[p];
+            double rel_fine = fabs(fine[p] - ref[p]) / ref[p];
             worst = fmax(worst, rel);
+            worst_fine = fmax(worst_fine, rel_fine);
+            if (rel_fine > TOL_REL || !isfinite(fine[p])) {
+                fails++;
+                print_message("  FAIL %s r=%g mu=%g phi=%g: ref %.8g resampled %.8g (%.3f%%)\n", tp->name, exps[e],
+                              mu[p], phi[p], ref[p], fine[p], 100.0 * rel_fine);
+            }
             if (rel > TOL_REL || !isfinite(got[p]) || !isfinite(one[p])) {
                 fails++;
                 print_message("  FAIL %s r=%g mu=%g phi=%g: ref %.8g table %.8g (%.3f%%)\n", tp->name, exps[e], mu[p],
                               phi[p], ref[p], got[p], 100.0 * rel);
             }
         }
-        print_message("%-34s %-8s r=%-5g max rel error %.3e over %d points\n", tp->name,
-                      exps[e] <= 0 ? "lambert" : "phong", exps[e], worst, npts);
+        print_message("%-34s %-8s r=%-5g max rel error %.3e, resampled %.3e, over %d points\n", tp->name,
+                      exps[e] <= 0 ? "lambert" : "phong", exps[e], worst, worst_fine, npts);
         if (fails) fail_msg("%s: %d surface table values outside 1%%", tp->name, fails);
     }
     tyn_surface_release(&st);

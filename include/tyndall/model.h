@@ -234,6 +234,17 @@ float tyn_surface_phong(const tyn_surface_tables *tab, float exponent, float mu,
 void tyn_surface_phong_layer(const tyn_surface_tables *tab, float exponent, float *out);
 float tyn_surface_phong_at(const tyn_surface_tables *tab, const float *layer, float mu, float phi_r);
 
+/* A layer resampled TYN_SURF_FINE times finer in both directions, each fine texel the
+ * bicubic lookup at its place (tyn_surface_resample: TYN_SURF_FINE_ROWS x _COLS floats
+ * from n_mu x n_phi), so that one bilinear lookup (tyn_surface_resampled_at; a GL_LINEAR
+ * fetch on the GPU) stands for a bicubic one: the GL light pass reads its indirect
+ * single scattering this way. Held to the same 1 % of quadrature as the tables. */
+#define TYN_SURF_FINE 4
+#define TYN_SURF_FINE_ROWS(tab) (((tab)->n_mu - 1) * TYN_SURF_FINE + 1)
+#define TYN_SURF_FINE_COLS(tab) (((tab)->n_phi - 1) * TYN_SURF_FINE + 1)
+void tyn_surface_resample(const tyn_surface_tables *tab, const float *layer, float *out);
+float tyn_surface_resampled_at(const tyn_surface_tables *tab, const float *fine, float mu, float phi);
+
 /* ---------------------------------------------------------------------------------- */
 /* Double-precision references, straight from the definitions (adaptive Gauss-Kronrod) */
 /* ---------------------------------------------------------------------------------- */

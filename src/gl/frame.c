@@ -36,10 +36,12 @@ static GLuint texture_2d(GLenum format, int w, int h)
     return t;
 }
 
-/* Indirect single scattering on a Phong surface reads one layer per material: the four
- * exponent layers tyn_surface_phong combines for its exponent, combined once here
- * (tyn_surface_phong_layer), so that the light pass pays one bicubic lookup instead of
- * four (docs/bench-results.md). Materials with the same exponent share a layer. */
+/* Indirect single scattering reads tex_surface: the Lambert layer, then one Phong layer per
+ * material (the four exponent layers tyn_surface_phong combines for its exponent,
+ * combined once here: tyn_surface_phong_layer; materials with the same exponent share
+ * one), each resampled four times finer (tyn_surface_resample), so that the light pass
+ * pays one bilinear fetch where the model's lookup is four bicubic ones of 16 texels
+ * (docs/bench-results.md). */
 static float iss_exponent_of(const tyn_material *m) { return fminf(fmaxf(m->shininess, 1.0f), 256.0f); }
 
 void tyn__gl_frame_iss_layers(tyn__gl_frame *f)
@@ -62,11 +64,21 @@ void tyn__gl_frame_iss_layers(tyn__gl_frame *f)
         f->iss_layer[i] = 1 + j;
     }
     size_t texels = (size_t)f->surf.n_mu * (size_t)f->surf.n_phi;
-    float *data = tyn__xmalloc(sizeof(float) * texels * (size_t)(1 + n));
-    memcpy(data, f->surf.data, sizeof(float) * texels); /* Lambert */
-    for (int j = 0; j < n; j++) tyn_surface_phong_layer(&f->surf, f->iss_exponent[j], data + texels * (size_t)(1 + j));
+    int rows = TYN_SURF_FINE_ROWS(&f->surf), cols = TYN_SURF_FINE_COLS(&f->surf);
+    size_t fine = (size_t)rows * (size_t)cols;
+    float *phong = tyn__xmalloc(sizeof(float) * texels), *data = tyn__xmalloc(sizeof(float) * fine * (size_t)(1 + n));
+    tyn_surface_resample(&f->surf, f->surf.data, data); /* Lambert */
+    for (int j = 0; j < n; j++) {
+        tyn_surface_phong_layer(&f->surf, f->iss_exponent[j], phong);
+        tyn_surface_resample(&f->surf, phong, data + fine * (size_t)(1 + j));
+    }
     glDeleteTextures(1, &f->tex_surface);
-    f->tex_surface = texture_array(f->surf.n_phi, f->surf.n_mu, 1 + n, data);
+    f->tex_surface = texture_array(cols, rows, 1 + n, data);
+    glTextureParameteri(f->tex_surface, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTextureParameteri(f->tex_surface, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTextureParameteri(f->tex_surface, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTextureParameteri(f->tex_surface, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    free(phong);
     free(data);
     f->iss_layers = n;
 }

@@ -218,6 +218,33 @@ float tyn_surface_phong_at(const tyn_surface_tables *tab, const float *layer, fl
     return unscale(tyn__table_cubic(layer, tab->n_mu, tab->n_phi, fr, fc), mu);
 }
 
+void tyn_surface_resample(const tyn_surface_tables *tab, const float *layer, float *out)
+{
+    int rows = TYN_SURF_FINE_ROWS(tab), cols = TYN_SURF_FINE_COLS(tab);
+    for (int i = 0; i < rows; i++)
+        for (int j = 0; j < cols; j++)
+            out[(size_t)i * cols + j] = tyn__table_cubic(layer, tab->n_mu, tab->n_phi, (float)i / TYN_SURF_FINE,
+                                                         (float)j / TYN_SURF_FINE);
+}
+
+float tyn_surface_resampled_at(const tyn_surface_tables *tab, const float *fine, float mu, float phi)
+{
+    if (!(mu >= 0.0f)) mu = 0.0f;
+    int rows = TYN_SURF_FINE_ROWS(tab), cols = TYN_SURF_FINE_COLS(tab);
+    float fr = asinhf(mu * (float)(1.0 / TYN_SURF_MU0)) * tab->mu_scale * TYN_SURF_FINE;
+    float fc = sqrtf(fmaxf(phi, 0.0f) * (1.0f / TYN__PI_F)) * (float)(tab->n_phi - 1) * TYN_SURF_FINE;
+    /* bilinear, as a GL_LINEAR fetch with clamp-to-edge does it */
+    fr = fminf(fmaxf(fr, 0.0f), (float)(rows - 1));
+    fc = fminf(fmaxf(fc, 0.0f), (float)(cols - 1));
+    int r0 = (int)fr, c0 = (int)fc;
+    if (r0 > rows - 2) r0 = rows - 2;
+    if (c0 > cols - 2) c0 = cols - 2;
+    float a = fr - (float)r0, b = fc - (float)c0;
+    const float *p = fine + (size_t)r0 * cols + c0;
+    float top = p[0] + (p[1] - p[0]) * b, bottom = p[cols] + (p[cols + 1] - p[cols]) * b;
+    return unscale(top + (bottom - top) * a, mu);
+}
+
 float tyn_surface_phong(const tyn_surface_tables *tab, float exponent, float mu, float phi_r)
 {
     if (!(mu >= 0.0f)) mu = 0.0f;

@@ -1,7 +1,8 @@
 // model.glsl: the Gamma and surface table lookups and the DSS kernel, operation for
 // operation as src/model/{util,gamma,dss,surface}.c do them in float32 (the CPU mirror).
 // Tables: uGamma (R32F 2D array: layer 0 head, 1 tail), uPhase (R32F 2D, one row),
-// uSurface (R32F 2D array: layer 0 Lambert, then one Phong layer per material exponent).
+// uSurface (R32F 2D array, linear: layer 0 Lambert, then one Phong layer per material
+// exponent, resampled finer).
 
 // Table scales: in the Frame block (frame.glsl). Constants: model.h's, through
 // model_defines.glsl (generated at build time).
@@ -201,12 +202,14 @@ float dss_kernel(float k, float t, float h, float x0, float x1)
     return total * exp(-k * v0);
 }
 
+// uSurface holds every layer resampled TYN_SURF_FINE times finer (frame.c): one bilinear
+// fetch, as tyn_surface_resampled_at
 float surface_lookup(int layer, float mu, float phi)
 {
-    float fr = asinh(mu * (1.0 / MU0)) * uMuScale;
-    int nphi = textureSize(uSurface, 0).x;
-    float fc = sqrt(max(phi, 0.0) * (1.0 / PI_F)) * float(nphi - 1);
-    return table_cubic(uSurface, layer, fr, fc);
+    vec2 size = vec2(textureSize(uSurface, 0).xy);
+    float fr = asinh(mu * (1.0 / MU0)) * uMuScale * float(TYN_SURF_FINE);
+    float fc = sqrt(max(phi, 0.0) * (1.0 / PI_F)) * (size.x - 1.0);
+    return texture(uSurface, vec3((fc + 0.5) / size.x, (fr + 0.5) / size.y, float(layer))).r;
 }
 
 float surface_unscale(float gs, float mu) { return mu < MU_MAX ? gs * exp(-mu) / (1.0 + mu) : 0.0; }
