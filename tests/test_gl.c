@@ -73,6 +73,10 @@ static void full_light_in_view(void **state) { matches_reference("ref-light-in-v
 static void full_occluder_crossing_the_near_plane(void **state) { matches_reference("gl-near-plane", TYN_MODE_FULL, false); }
 static void full_with_iss_matches_iss_unoccluded(void **state) { matches_reference("ref-eye-in-shadow", TYN_MODE_FULL, true); }
 static void classic_with_surface_shadows(void **state) { matches_reference("ref-overlap", TYN_MODE_CLASSIC, false); }
+/* classic counts its shadows in the stencil buffer from the CPU's count at the eye */
+static void classic_eye_inside_a_shadow_volume(void **state) { matches_reference("ref-eye-in-shadow", TYN_MODE_CLASSIC, false); }
+static void classic_occluder_crossing_the_near_plane(void **state) { matches_reference("gl-near-plane", TYN_MODE_CLASSIC, false); }
+static void classic_paper_1(void **state) { matches_reference("paper-1", TYN_MODE_CLASSIC, false); }
 static void full_sixteen_lights(void **state) { matches_reference("gl-sixteen-lights", TYN_MODE_FULL, false); }
 static void full_fig1(void **state) { matches_reference("fig1", TYN_MODE_FULL, true); }
 static void full_paper_1(void **state) { matches_reference("paper-1", TYN_MODE_FULL, false); }
@@ -202,6 +206,9 @@ int main(void)
         cmocka_unit_test(full_occluder_crossing_the_near_plane),
         cmocka_unit_test(full_with_iss_matches_iss_unoccluded),
         cmocka_unit_test(classic_with_surface_shadows),
+        cmocka_unit_test(classic_eye_inside_a_shadow_volume),
+        cmocka_unit_test(classic_occluder_crossing_the_near_plane),
+        cmocka_unit_test(classic_paper_1),
         cmocka_unit_test(full_sixteen_lights),
         cmocka_unit_test(full_fig1),
         cmocka_unit_test(full_paper_1),

@@ -20,6 +20,15 @@
 #include "tyndall/gl.h"
 
 
+static tyn_renderer *make_mode(const tyn_scene *s, tyn_render_mode mode)
+{
+    tyn_error err;
+    tyn_renderer_desc d = {.mode = mode};
+    tyn_renderer *r = tyn_renderer_create(s, &d, &err);
+    if (!r) fail_msg("%s", err.msg);
+    return r;
+}
+
 static tyn_renderer *make(const tyn_scene *s)
 {
     tyn_error err;
@@ -405,14 +414,20 @@ typedef struct caller_state {
     GLboolean cap[N_CAPS], depth_mask, color_mask[8][4];
     GLint depth_func, clip_origin, clip_depth, blend[4], blend_eq[2], cull_mode, front_face, polygon_mode, provoking;
     GLint scissor[4], viewport[4], stencil_mask[2], pixel[N_PIXEL];
+    GLint stencil_func[2][3], stencil_op[2][3]; /* front, back: func ref mask; fail zfail zpass */
     GLint draw_fbo, read_fbo, program, vao, pack_buffer, unpack_buffer, ubo; /* names, 0 for none */
     GLfloat depth_range[2];
 } caller_state;
 
 /* the caller's own objects to leave bound */
 static GLuint own_fbo, own_tex, own_program, own_vao, own_buffer;
+static GLuint stencil_fbo, stencil_rb; /* read_state's: where the stencil references read unclamped */
 static void make_own_objects(void)
 {
+    glCreateRenderbuffers(1, &stencil_rb);
+    glNamedRenderbufferStorage(stencil_rb, GL_DEPTH24_STENCIL8, 8, 8);
+    glCreateFramebuffers(1, &stencil_fbo);
+    glNamedFramebufferRenderbuffer(stencil_fbo, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, stencil_rb);
     own_fbo = caller_target(8, 8, 0.0f, &own_tex);
     own_program = glCreateProgram();
     GLuint vs = glCreateShader(GL_VERTEX_SHADER);
@@ -429,6 +444,8 @@ static void make_own_objects(void)
 
 static void delete_own_objects(void)
 {
+    glDeleteFramebuffers(1, &stencil_fbo);
+    glDeleteRenderbuffers(1, &stencil_rb);
     glDeleteFramebuffers(1, &own_fbo);
     glDeleteTextures(1, &own_tex);
     glDeleteProgram(own_program);
@@ -456,6 +473,11 @@ static caller_state neutral_state(void)
     c.provoking = GL_LAST_VERTEX_CONVENTION;
     c.scissor[2] = c.scissor[3] = c.viewport[2] = c.viewport[3] = 64;
     c.stencil_mask[0] = c.stencil_mask[1] = 0xff;
+    for (int i = 0; i < 2; i++) {
+        c.stencil_func[i][0] = GL_ALWAYS;
+        c.stencil_func[i][2] = 0xff;
+        for (int k = 0; k < 3; k++) c.stencil_op[i][k] = GL_KEEP;
+    }
     c.pixel[1] = c.pixel[5] = 4; /* the alignments */
     c.depth_range[1] = 1.0f;
     return c;
@@ -490,6 +512,10 @@ static caller_state hostile_state(void)
     memcpy(c.pixel, px, sizeof px);
     c.stencil_mask[0] = 0x0f;
     c.stencil_mask[1] = 0x30;
+    const GLint sf[2][3] = {{GL_NOTEQUAL, 3, 0x7f}, {GL_GREATER, 200, 0x0f}};
+    const GLint so[2][3] = {{GL_INVERT, GL_INCR, GL_ZERO}, {GL_REPLACE, GL_DECR_WRAP, GL_INCR_WRAP}};
+    memcpy(c.stencil_func, sf, sizeof sf);
+    memcpy(c.stencil_op, so, sizeof so);
     c.draw_fbo = c.read_fbo = (GLint)own_fbo;
     c.program = (GLint)own_program;
     c.vao = (GLint)own_vao;
@@ -529,6 +555,13 @@ static caller_state random_state(tyn_rng *g)
         c.viewport[i] = (GLint)tyn_rng_range(g, 0, 40);
     }
     for (int i = 0; i < 2; i++) c.stencil_mask[i] = (GLint)tyn_rng_range(g, 0, 255);
+    static const GLint sops[] = {GL_KEEP, GL_ZERO, GL_REPLACE, GL_INCR, GL_INCR_WRAP, GL_DECR, GL_DECR_WRAP, GL_INVERT};
+    for (int i = 0; i < 2; i++) {
+        c.stencil_func[i][0] = pick(g, funcs, 8);
+        c.stencil_func[i][1] = (GLint)tyn_rng_range(g, 0, 255);
+        c.stencil_func[i][2] = (GLint)tyn_rng_range(g, 0, 255);
+        for (int k = 0; k < 3; k++) c.stencil_op[i][k] = pick(g, sops, 8);
+    }
     for (int i = 0; i < N_PIXEL; i++)
         c.pixel[i] = pixel_names[i] == GL_PACK_ALIGNMENT || pixel_names[i] == GL_UNPACK_ALIGNMENT ? pick(g, aligns, 4)
                                                                                                  : (GLint)tyn_rng_range(g, 0, 9);
@@ -565,6 +598,11 @@ static void apply_state(const caller_state *c)
     glViewport(c->viewport[0], c->viewport[1], c->viewport[2], c->viewport[3]);
     glStencilMaskSeparate(GL_FRONT, (GLuint)c->stencil_mask[0]);
     glStencilMaskSeparate(GL_BACK, (GLuint)c->stencil_mask[1]);
+    for (int i = 0; i < 2; i++) {
+        GLenum face = i ? GL_BACK : GL_FRONT;
+        glStencilFuncSeparate(face, (GLenum)c->stencil_func[i][0], c->stencil_func[i][1], (GLuint)c->stencil_func[i][2]);
+        glStencilOpSeparate(face, (GLenum)c->stencil_op[i][0], (GLenum)c->stencil_op[i][1], (GLenum)c->stencil_op[i][2]);
+    }
     for (int i = 0; i < N_PIXEL; i++) glPixelStorei(pixel_names[i], c->pixel[i]);
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, (GLuint)c->draw_fbo);
     glBindFramebuffer(GL_READ_FRAMEBUFFER, (GLuint)c->read_fbo);
@@ -602,6 +640,23 @@ static caller_state read_state(void)
     glGetIntegerv(GL_STENCIL_WRITEMASK, &c.stencil_mask[0]);
     glGetIntegerv(GL_STENCIL_BACK_WRITEMASK, &c.stencil_mask[1]);
     for (int i = 0; i < 2; i++) c.stencil_mask[i] &= 0xff; /* an 8-bit stencil buffer */
+    static const GLenum sq[2][6] = {
+        {GL_STENCIL_FUNC, GL_STENCIL_REF, GL_STENCIL_VALUE_MASK, GL_STENCIL_FAIL, GL_STENCIL_PASS_DEPTH_FAIL,
+         GL_STENCIL_PASS_DEPTH_PASS},
+        {GL_STENCIL_BACK_FUNC, GL_STENCIL_BACK_REF, GL_STENCIL_BACK_VALUE_MASK, GL_STENCIL_BACK_FAIL,
+         GL_STENCIL_BACK_PASS_DEPTH_FAIL, GL_STENCIL_BACK_PASS_DEPTH_PASS}};
+    /* the references read clamped to the draw framebuffer's stencil bits: read them with
+     * an 8-bit stencil bound */
+    GLint bound;
+    glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &bound);
+    if (stencil_fbo) glBindFramebuffer(GL_DRAW_FRAMEBUFFER, stencil_fbo);
+    for (int i = 0; i < 2; i++)
+        for (int k = 0; k < 3; k++) {
+            glGetIntegerv(sq[i][k], &c.stencil_func[i][k]);
+            glGetIntegerv(sq[i][3 + k], &c.stencil_op[i][k]);
+        }
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, (GLuint)bound);
+    for (int i = 0; i < 2; i++) c.stencil_func[i][2] &= 0xff;
     for (int i = 0; i < N_PIXEL; i++) glGetIntegerv(pixel_names[i], &c.pixel[i]);
     glGetIntegerv(GL_DRAW_FRAMEBUFFER_BINDING, &c.draw_fbo);
     glGetIntegerv(GL_READ_FRAMEBUFFER_BINDING, &c.read_fbo);
@@ -619,13 +674,14 @@ static void expect_state(const caller_state *want, const char *after)
     caller_state got = read_state();
     caller_state w = *want;
     for (int i = 0; i < 2; i++) w.stencil_mask[i] &= 0xff;
+    for (int i = 0; i < 2; i++) w.stencil_func[i][2] &= 0xff;
     for (int i = 0; i < N_CAPS; i++)
         if (got.cap[i] != w.cap[i]) fail_msg("after %s: enable 0x%x is %d, the caller left %d", after, caps[i], got.cap[i], w.cap[i]);
 #define SAME(field) \
     if (memcmp(&got.field, &w.field, sizeof got.field)) fail_msg("after %s: %s is not what the caller left", after, #field)
     SAME(depth_mask); SAME(color_mask); SAME(depth_func); SAME(clip_origin); SAME(clip_depth); SAME(blend);
     SAME(blend_eq); SAME(cull_mode); SAME(front_face); SAME(polygon_mode); SAME(provoking); SAME(scissor);
-    SAME(viewport); SAME(stencil_mask); SAME(pixel); SAME(draw_fbo); SAME(read_fbo); SAME(program); SAME(vao);
+    SAME(viewport); SAME(stencil_mask); SAME(stencil_func); SAME(stencil_op); SAME(pixel); SAME(draw_fbo); SAME(read_fbo); SAME(program); SAME(vao);
     SAME(pack_buffer); SAME(unpack_buffer); SAME(ubo);
 #undef SAME
     for (int i = 0; i < 2; i++)
@@ -648,14 +704,14 @@ static double target_vs(GLuint tex, const tyn_image *img)
 
 /* Under the given caller state: create, set_phase, draw, read, present and composite
  * give the clean image bit for bit and leave every piece of that state as it was. */
-static void under_caller_state(const caller_state *cs, const tyn_scene *s, const tyn_image *want)
+static void under_caller_state(const caller_state *cs, const tyn_scene *s, tyn_render_mode mode, const tyn_image *want)
 {
     tyn_error err;
     int W = want->width, H = want->height;
     GLuint tex, fbo = caller_target(W, H, 0.25f, &tex);
     caller_state neutral = neutral_state();
     apply_state(cs);
-    tyn_renderer *r = make(s);
+    tyn_renderer *r = make_mode(s, mode);
     expect_state(cs, "create");
     tyn_phase_desc ph = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 0.3};
     assert_true(tyn_renderer_set_phase(r, &ph, &err));
@@ -683,27 +739,31 @@ static void under_caller_state(const caller_state *cs, const tyn_scene *s, const
 }
 
 /* Depth writes off and GL_GREATER (and the rest of hostile_state), then 12 randomised
- * caller states: the same image as from a clean context and the state back, every call */
+ * caller states: the same image as from a clean context and the state back, every call;
+ * full (per-pixel lists) and classic (the stencil count) */
 static void a_callers_state_changes_nothing_and_comes_back(void **state)
 {
     tyn_scene s;
     tyn_test_load_scene("gl-api", &s);
-    tyn_renderer *clean = make(&s);
-    tyn_image want;
-    draw(clean, &want);
-    tyn_renderer_destroy(clean);
+    static const tyn_render_mode modes[2] = {TYN_MODE_FULL, TYN_MODE_CLASSIC};
+    tyn_image want[2];
+    for (int m = 0; m < 2; m++) {
+        tyn_renderer *clean = make_mode(&s, modes[m]);
+        draw(clean, &want[m]);
+        tyn_renderer_destroy(clean);
+    }
     make_own_objects();
     caller_state hostile = hostile_state();
-    under_caller_state(&hostile, &s, &want);
+    for (int m = 0; m < 2; m++) under_caller_state(&hostile, &s, modes[m], &want[m]);
     print_message("a hostile caller's state: the same image, the state back after every call\n");
     tyn_rng g = {12345};
     for (int round = 0; round < 12; round++) {
         caller_state cs = random_state(&g);
-        under_caller_state(&cs, &s, &want);
+        under_caller_state(&cs, &s, modes[round % 2], &want[round % 2]);
     }
     print_message("12 randomised caller states: the same image, the state back after every call\n");
     delete_own_objects();
-    tyn_image_release(&want);
+    for (int m = 0; m < 2; m++) tyn_image_release(&want[m]);
     tyn_scene_release(&s);
 }
 

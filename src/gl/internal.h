@@ -72,12 +72,17 @@ extern long tyn__gl_programs_linked;
 
 /* What a pass declares of the fixed-function state; zero is the neutral state. */
 typedef enum tyn__blend { TYN__BLEND_NONE, TYN__BLEND_ADD, TYN__BLEND_COMPOSITE } tyn__blend;
+typedef enum { TYN__STENCIL_OFF, TYN__STENCIL_COUNT, TYN__STENCIL_EQUAL } tyn__stencil;
 typedef struct tyn__gl_pass_state {
     bool depth_test;            /* with GL_LESS, or GL_LEQUAL if depth_lequal */
     bool depth_lequal;
     bool no_depth_write;
     bool depth_clamp;
     tyn__blend blend;           /* ADD: ONE, ONE; COMPOSITE: ONE, SRC1_COLOR (alpha ZERO, ONE) */
+    tyn__stencil stencil;       /* COUNT: front faces increment, back faces decrement (wrapping)
+                                 * where the depth test passes; EQUAL: only where the stencil
+                                 * equals stencil_ref, unchanged */
+    int stencil_ref;
 } tyn__gl_pass_state;
 /* Sets what differs between *cache (the state in place) and *want; *cache = *want. */
 void tyn__gl_apply(tyn__gl_pass_state *cache, const tyn__gl_pass_state *want);
@@ -94,6 +99,8 @@ typedef struct tyn__gl_caller_state {
     GLint draw_fbo, read_fbo, viewport[4], scissor_box[4], program, vao, pack_buffer, unpack_buffer;
     GLint blend_src, blend_dst, blend_src_a, blend_dst_a, blend_eq, blend_eq_a, depth_func, clip_origin, clip_depth;
     GLint stencil_mask, stencil_mask_back, polygon_mode[2], front_face, provoking;
+    GLint stencil_func[2][3], stencil_op[2][3]; /* front, back: func ref mask; fail zfail zpass */
+    bool stencil_saved;                         /* tyn__gl_save_stencil was called */
     GLint ubo, ubo_start, ubo_size;  /* the frame block's binding point */
     GLfloat depth_range[2];
     GLboolean depth_mask, color_mask[TYN__GL_COLOR_MASKS][4], enables[TYN__GL_MAX_ENABLES];
@@ -108,6 +115,9 @@ typedef struct tyn__gl_caller_state {
  * and puts the neutral state in place (docs/gl-renderer.md); *cache = the neutral
  * pass state. */
 void tyn__gl_enter(tyn__gl_debug *d, tyn__gl_caller_state *g, tyn__gl_pass_state *cache);
+/* before a pass turns the stencil test on: the caller's stencil functions and operations,
+ * read with fbo (8 stencil bits) bound for the draw, put back by tyn__gl_leave */
+void tyn__gl_save_stencil(tyn__gl_caller_state *g, GLuint fbo);
 /* Puts the caller's state back; false (err: "what: N GL errors") if d saw errors. */
 bool tyn__gl_leave(tyn__gl_debug *d, const tyn__gl_caller_state *g, const char *what, tyn_error *err);
 
@@ -220,7 +230,7 @@ typedef struct tyn__gl_volume_cache {
 /* steps 1 and 4 on up to this many threads, for scenes with this many caster triangles */
 enum { TYN__SHADOW_THREADS = 4, TYN__SHADOW_THREADED_TRIANGLES = 4096 };
 typedef struct tyn__gl_shadow_pass {
-    tyn__gl_program prog;
+    tyn__gl_program prog, prog_count; /* the lists; the stencil count */
     bool sorted;                    /* --shadows sorted: the paper's global order */
     GLuint tex_heads, ssbo_nodes, vbo_volume, vao_volume, ssbo_ranks;
     GLuint capacity;                /* nodes the crossing buffer holds */
@@ -249,12 +259,17 @@ void tyn__gl_shadow_begin(tyn__gl_shadow_pass *p, const tyn__gl_frame *f);
  * surfaces into the per-pixel lists, left bound for the light pass (those behind are
  * rejected by the depth test: the count at the eye, which needed them, comes from the
  * CPU: *eye_count); returns the number of volume vertices (0: no shadows) and adds the
- * CPU seconds of steps 1 and 4 and of the eye's count to *cpu_seconds */
-size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, int *eye_count, double *cpu_seconds);
+ * CPU seconds of steps 1 and 4 and of the eye's count to *cpu_seconds. With count_only
+ * (no volumetric shadows to draw: the count at the surfaces is all the light pass needs),
+ * the crossings are counted in the stencil buffer instead (Everitt and Kilgard's z-pass,
+ * the count at the eye from the CPU), no list. */
+size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, bool count_only, int *eye_count,
+                           double *cpu_seconds);
 
 /* pass_light.c: step 3 per light, one program per variant (light.frag's TYN_LIGHT_*) */
 typedef struct tyn__gl_light_flags {
     bool iss, volumetric, shadows, sorted, table;
+    bool stencil;               /* the shadows counted in the stencil buffer (no list) */
     int eye_count;              /* the light's volumes containing the eye */
 } tyn__gl_light_flags;
 enum { TYN__LIGHT_VARIANTS = 128, TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256 };

@@ -20,7 +20,7 @@ static int variant_key(const tyn__gl_frame *f, tyn__gl_light_flags flags)
 {
     int k = 0;
     if (f->medium) k |= V_MEDIUM | (flags.volumetric ? V_VOLUMETRIC : 0) | (flags.iss ? V_ISS : 0) | (flags.table ? V_TABLE : 0);
-    if (flags.shadows) k |= V_SHADOWS | (flags.sorted ? V_SORTED : 0);
+    if (flags.shadows && !flags.stencil) k |= V_SHADOWS | (flags.sorted ? V_SORTED : 0);
     if (f->surface_terms) k |= V_SURFACE;
     return k;
 }
@@ -95,7 +95,12 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
     if ((key & V_TABLE) && !build_table(p, light, err)) return false;
     static const GLenum color[1] = {GL_COLOR_ATTACHMENT0};
     glDrawBuffers(1, color);
-    tyn__gl_apply(&f->state, &state);
+    tyn__gl_pass_state st = state;
+    if (flags.stencil && flags.shadows) { /* lit where the count, the eye's included, is 0 */
+        st.stencil = TYN__STENCIL_EQUAL;
+        st.stencil_ref = (256 - flags.eye_count % 256) % 256;
+    }
+    tyn__gl_apply(&f->state, &st);
     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
     tyn__gl_frame_bind_gbuffer(f);
     glUseProgram(g->id);

@@ -21,12 +21,21 @@ static const tyn__uniform uniforms[] = {TYN__U_VIEW_PROJ, TYN__U_CAPACITY, TYN__
  * pixels that see no surface), depth clamp (nothing lost before the near plane) */
 static const tyn__gl_pass_state state = {.depth_test = true, .depth_lequal = true, .no_depth_write = true,
                                          .depth_clamp = true};
+/* the same faces counted in the stencil buffer (z-pass, wrapping: a count of 256 volumes
+ * in front of a surface reads as 0) */
+static const tyn__gl_pass_state state_count = {.depth_test = true, .depth_lequal = true, .no_depth_write = true,
+                                               .depth_clamp = true, .stencil = TYN__STENCIL_COUNT};
 
 bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool sorted, tyn_error *err)
 {
     memset(p, 0, sizeof *p);
     const tyn__gl_program_desc d = {"shadow.vert", "shadow.frag", NULL, NULL, uniforms, sizeof uniforms / sizeof *uniforms};
     if (!tyn__gl_program_link(&d, &p->prog, err)) return false;
+    const tyn__gl_program_desc dc = {"shadow.vert", "stencil.frag", NULL, NULL, uniforms, 1};
+    if (!tyn__gl_program_link(&dc, &p->prog_count, err)) {
+        tyn__gl_program_release(&p->prog);
+        return false;
+    }
     const tyn_scene *s = f->scene;
     p->sorted = sorted;
     glCreateTextures(GL_TEXTURE_2D, 1, &p->tex_heads);
@@ -84,6 +93,7 @@ bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool 
 void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p)
 {
     tyn__gl_program_release(&p->prog);
+    tyn__gl_program_release(&p->prog_count);
     glDeleteTextures(1, &p->tex_heads);
     GLuint b[3] = {p->ssbo_nodes, p->vbo_volume, p->ssbo_ranks};
     glDeleteBuffers(3, b);
@@ -250,7 +260,8 @@ static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame
     return vc;
 }
 
-size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, int *eye_count, double *cpu_seconds)
+size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, bool count_only, int *eye_count,
+                           double *cpu_seconds)
 {
     double t0 = tyn__now_seconds();
     tyn__gl_volume_cache *vc = volumes(p, f, li);
@@ -265,6 +276,21 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, int
     *eye_count = vc->eye_count;
     *cpu_seconds += tyn__now_seconds() - t0;
     tyn__gl_frame_stamp(f, TYN__STAMP_GAP);
+    if (count_only) {
+        static const GLint zero = 0;
+        tyn__gl_apply(&f->state, &state_count);
+        glClearBufferiv(GL_STENCIL, 0, &zero);
+        if (nv) {
+            glNamedBufferSubData(p->vbo_volume, 0, (GLsizeiptr)(sizeof(float) * 4 * nv), vc->v);
+            glDrawBuffers(0, NULL);
+            glUseProgram(p->prog_count.id);
+            tyn__gl_set_mat4(&p->prog_count, TYN__U_VIEW_PROJ, f->view_proj);
+            glBindVertexArray(p->vao_volume);
+            glDrawArrays(GL_TRIANGLES, 0, (GLsizei)nv);
+        }
+        tyn__gl_frame_stamp(f, TYN__STAMP_SHADOW);
+        return nv;
+    }
     tyn__gl_apply(&f->state, &state);
     glBindImageTexture(0, p->tex_heads, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, p->ssbo_nodes);

@@ -217,12 +217,15 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
     for (int li = 0; li < r->num_lights; li++) {
         if (r->lights[li].type != TYN_LIGHT_POINT) continue;
         int eye_count = 0;
-        size_t nv = tyn__gl_shadow_draw(&r->shadow, f, li, &eye_count, cpu);
+        /* without a medium only the count at the surfaces matters: the stencil buffer */
+        bool stencil = f->medium == NULL;
+        size_t nv = tyn__gl_shadow_draw(&r->shadow, f, li, stencil, &eye_count, cpu);
         tyn__gl_light_flags flags = {.iss = f->medium && !r->desc.no_iss,
                                      .volumetric = r->desc.mode == TYN_MODE_FULL,
                                      .shadows = nv > 0,
                                      .sorted = r->desc.shadows == TYN_SHADOWS_SORTED,
                                      .table = r->desc.dss == TYN_DSS_TABLE,
+                                     .stencil = stencil,
                                      .eye_count = eye_count};
         if (!(ok = tyn__gl_light_draw(&r->light, f, &r->lights[li], flags, err))) break;
     }
@@ -245,6 +248,7 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
     f->surface_terms = !medium_only;
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &f->state);
+    tyn__gl_save_stencil(&saved, f->fbo); /* classic counts shadows in the stencil buffer */
     tyn__gl_frame_begin(f);
     tyn__gl_frame_stamp(f, TYN__STAMP_START);
     tyn__gl_surface_draw(&r->surface, f);

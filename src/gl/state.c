@@ -60,6 +60,26 @@ static void enable_if(GLenum cap, GLboolean on)
     else glDisable(cap);
 }
 
+/* The stencil functions and operations are left as the caller had them (the stencil test
+ * is off) unless a pass turns the test on, which sets them all; a call whose passes may do
+ * so saves them first. GL reports a stencil reference clamped to the bits of the bound
+ * draw framebuffer's stencil, so they are read with `fbo` (8 bits) bound. */
+void tyn__gl_save_stencil(tyn__gl_caller_state *g, GLuint fbo)
+{
+    static const GLenum q[2][6] = {
+        {GL_STENCIL_FUNC, GL_STENCIL_REF, GL_STENCIL_VALUE_MASK, GL_STENCIL_FAIL, GL_STENCIL_PASS_DEPTH_FAIL,
+         GL_STENCIL_PASS_DEPTH_PASS},
+        {GL_STENCIL_BACK_FUNC, GL_STENCIL_BACK_REF, GL_STENCIL_BACK_VALUE_MASK, GL_STENCIL_BACK_FAIL,
+         GL_STENCIL_BACK_PASS_DEPTH_FAIL, GL_STENCIL_BACK_PASS_DEPTH_PASS}};
+    glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo);
+    for (int i = 0; i < 2; i++)
+        for (int k = 0; k < 3; k++) {
+            glGetIntegerv(q[i][k], &g->stencil_func[i][k]);
+            glGetIntegerv(q[i][3 + k], &g->stencil_op[i][k]);
+        }
+    g->stencil_saved = true;
+}
+
 void tyn__gl_enter(tyn__gl_debug *d, tyn__gl_caller_state *g, tyn__gl_pass_state *cache)
 {
     memset(g, 0, sizeof *g);
@@ -155,6 +175,11 @@ bool tyn__gl_leave(tyn__gl_debug *d, const tyn__gl_caller_state *g, const char *
     glClipControl((GLenum)g->clip_origin, (GLenum)g->clip_depth);
     glStencilMaskSeparate(GL_FRONT, (GLuint)g->stencil_mask);
     glStencilMaskSeparate(GL_BACK, (GLuint)g->stencil_mask_back);
+    for (int i = 0; i < 2 && g->stencil_saved; i++) {
+        GLenum face = i ? GL_BACK : GL_FRONT;
+        glStencilFuncSeparate(face, (GLenum)g->stencil_func[i][0], g->stencil_func[i][1], (GLuint)g->stencil_func[i][2]);
+        glStencilOpSeparate(face, (GLenum)g->stencil_op[i][0], (GLenum)g->stencil_op[i][1], (GLenum)g->stencil_op[i][2]);
+    }
     glPolygonMode(GL_FRONT_AND_BACK, (GLenum)g->polygon_mode[0]);
     glFrontFace((GLenum)g->front_face);
     glProvokingVertex((GLenum)g->provoking);
@@ -182,6 +207,17 @@ void tyn__gl_apply(tyn__gl_pass_state *cache, const tyn__gl_pass_state *want)
     if (cache->depth_lequal != want->depth_lequal) glDepthFunc(want->depth_lequal ? GL_LEQUAL : GL_LESS);
     if (cache->no_depth_write != want->no_depth_write) glDepthMask(want->no_depth_write ? GL_FALSE : GL_TRUE);
     if (cache->depth_clamp != want->depth_clamp) enable_if(GL_DEPTH_CLAMP, want->depth_clamp);
+    if (cache->stencil != want->stencil || (want->stencil == TYN__STENCIL_EQUAL && cache->stencil_ref != want->stencil_ref)) {
+        enable_if(GL_STENCIL_TEST, want->stencil != TYN__STENCIL_OFF);
+        if (want->stencil == TYN__STENCIL_COUNT) {
+            glStencilFunc(GL_ALWAYS, 0, 0xff);
+            glStencilOpSeparate(GL_FRONT, GL_KEEP, GL_KEEP, GL_INCR_WRAP);
+            glStencilOpSeparate(GL_BACK, GL_KEEP, GL_KEEP, GL_DECR_WRAP);
+        } else {
+            glStencilFunc(want->stencil == TYN__STENCIL_EQUAL ? GL_EQUAL : GL_ALWAYS, want->stencil_ref & 0xff, 0xff);
+            glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
+        }
+    }
     if (cache->blend != want->blend) {
         enable_if(GL_BLEND, want->blend != TYN__BLEND_NONE);
         if (want->blend == TYN__BLEND_ADD) glBlendFunc(GL_ONE, GL_ONE);
