@@ -11,6 +11,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "tyndall/geom.h"
 #include "tyndall/ref.h"
 
 /* name: a file under tests/scenes, or a built-in scene; phase: NULL to keep the scene's;
@@ -80,6 +81,82 @@ static void classic_paper_1(void **state) { matches_reference("paper-1", TYN_MOD
 static void full_sixteen_lights(void **state) { matches_reference("gl-sixteen-lights", TYN_MODE_FULL, false); }
 static void full_fig1(void **state) { matches_reference("fig1", TYN_MODE_FULL, true); }
 static void full_paper_1(void **state) { matches_reference("paper-1", TYN_MODE_FULL, false); }
+
+/* 90 thin plates in a row above the view, the light above them: the rays beneath the
+ * row cross 180 shadow-volume faces (counted here on the CPU along the central ray),
+ * more than the light pass sorts in registers (32), more than a pixel's own slots (8),
+ * and more than the 128 the light pass once kept and silently cut. Every such pixel
+ * must be right, not only the image on average: the worst pixel within 3 % of the
+ * reference (the cut lists gave 47 %). */
+static void a_pixel_crossed_by_180_faces_is_right(void **state)
+{
+    tyn_scene s;
+    tyn_error err;
+    tyn_test_load_scene("gl-many-crossings", &s);
+    /* the central ray's crossings, from the count of volumes along it */
+    const float *eye = s.camera.position, *light = s.lights[0].position;
+    float dir[3], len = 0;
+    for (int i = 0; i < 3; i++) {
+        dir[i] = s.camera.target[i] - eye[i];
+        len += dir[i] * dir[i];
+    }
+    len = sqrtf(len);
+    size_t nc_all = 0, cap = 0;
+    for (int i = 0; i < s.num_objects; i++) cap += 3 * (size_t)s.objects[i].mesh.num_triangles;
+    float *caps = malloc(sizeof(float) * 4 * cap);
+    for (int i = 0; i < s.num_objects; i++) {
+        const tyn_mesh *m = &s.objects[i].mesh;
+        float M[16], *sides = malloc(sizeof(float) * 4 * tyn_shadow_volume_sides_max_vertices(m));
+        float *world = malloc(sizeof(float) * 3 * (size_t)m->num_vertices);
+        bool *facing = malloc(sizeof(bool) * (size_t)m->num_triangles);
+        size_t nc = 0;
+        tyn_transform_matrix(&s.objects[i].transform, M);
+        if (s.objects[i].casts_shadows) tyn_shadow_volume_sides(m, M, light, sides, caps + 4 * nc_all, &nc, facing, world);
+        nc_all += nc;
+        free(sides);
+        free(world);
+        free(facing);
+    }
+    int crossings = 0, prev = 0;
+    for (int k = 0; k <= 6000; k++) { /* to 30 m, past the row's last volume, in 5 mm steps */
+        float x = 0.005f * (float)k, p[3];
+        for (int i = 0; i < 3; i++) p[i] = eye[i] + x * dir[i] / len;
+        int c = tyn_shadow_volume_count_at(caps, nc_all, light, p);
+        crossings += abs(c - prev);
+        prev = c;
+    }
+    free(caps);
+    print_message("the central ray crosses %d shadow-volume faces\n", crossings);
+    assert_true(crossings > 128);
+
+    tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = true};
+    tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
+    if (!r) fail_msg("%s", err.msg);
+    tyn_image a, b;
+    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    tyn_renderer_destroy(r);
+    tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF};
+    if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
+    bool ok = tyn_test_expect_image("gl-many-crossings full iss off", &a, &b, 0.01, 0.01, NULL);
+    double worst = 0, largest = 0;
+    size_t n = (size_t)a.width * a.height;
+    for (size_t i = 0; i < 3 * n; i++) largest = fmax(largest, b.data[i]);
+    for (size_t i = 0; i < n; i++) {
+        double ref = 0, e = 0;
+        for (int c = 0; c < 3; c++) {
+            ref = fmax(ref, b.data[3 * i + c]);
+            e = fmax(e, fabs(a.data[3 * i + c] - b.data[3 * i + c]));
+        }
+        if (ref >= 1e-3 * largest) worst = fmax(worst, e / ref);
+    }
+    print_message("worst pixel %.2f %%\n", 100 * worst);
+    tyn_image_release(&a);
+    tyn_image_release(&b);
+    tyn_scene_release(&s);
+    assert_true(ok);
+    assert_true(worst <= 0.03);
+}
 
 static void animation_every_frame_matches(void **state)
 {
@@ -209,6 +286,7 @@ int main(void)
         cmocka_unit_test(classic_eye_inside_a_shadow_volume),
         cmocka_unit_test(classic_occluder_crossing_the_near_plane),
         cmocka_unit_test(classic_paper_1),
+        cmocka_unit_test(a_pixel_crossed_by_180_faces_is_right),
         cmocka_unit_test(full_sixteen_lights),
         cmocka_unit_test(full_fig1),
         cmocka_unit_test(full_paper_1),

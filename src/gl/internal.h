@@ -17,7 +17,7 @@
 
 typedef enum tyn__uniform {
     TYN__U_VIEW_PROJ, TYN__U_MODEL, TYN__U_NORMAL_MAT, TYN__U_DIFFUSE, TYN__U_SPECULAR, TYN__U_SHININESS, TYN__U_ISS_LAYER,
-    TYN__U_SURFACE_TERMS, TYN__U_CAPACITY, TYN__U_SORTED, TYN__U_LIGHT_POS, TYN__U_LIGHT_I, TYN__U_ISS,
+    TYN__U_SURFACE_TERMS, TYN__U_CAPACITY, TYN__U_LIGHT_POS, TYN__U_LIGHT_I, TYN__U_ISS,
     TYN__U_VOLUMETRIC, TYN__U_SHADOWS, TYN__U_SORTED_ORDER, TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN,
     TYN__U_SCALE, TYN__U_SHADOW_FAR, TYN__U_NUM_LIGHTS, TYN__U_SHADOW_TEXEL, TYN__U_BOX_LO, TYN__U_BOX_HI,
     TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT,
@@ -229,11 +229,15 @@ typedef struct tyn__gl_volume_cache {
 } tyn__gl_volume_cache;
 /* steps 1 and 4 on up to this many threads, for scenes with this many caster triangles */
 enum { TYN__SHADOW_THREADS = 4, TYN__SHADOW_THREADED_TRIANGLES = 4096 };
+enum { TYN__SLOTS = 8 };            /* crossings per pixel in its own slots (shadow.frag) */
+extern const char tyn__gl_slots_define[]; /* "#define TYN_SLOTS 8\n" for the shaders */
 typedef struct tyn__gl_shadow_pass {
-    tyn__gl_program prog, prog_count; /* the lists; the stencil count */
+    tyn__gl_program prog, prog_count; /* the crossings; the stencil count */
     bool sorted;                    /* --shadows sorted: the paper's global order */
-    GLuint tex_heads, ssbo_nodes, vbo_volume, vao_volume, ssbo_ranks;
-    GLuint capacity;                /* nodes the crossing buffer holds */
+    /* per pixel its count of crossings and the head of its overflow list; its TYN__SLOTS
+     * slots (and their ranks, sorted); the overflow nodes */
+    GLuint tex_count, tex_overflow, ssbo_slots, ssbo_slot_ranks, ssbo_nodes, vbo_volume, vao_volume, ssbo_ranks;
+    GLuint capacity;                /* overflow nodes the node buffer holds */
     size_t volume_cap, caps_cap;    /* vertices the volume and caps buffers hold */
     float *volume, *caps;           /* where steps 1 and 4 build one light's volumes (then cached) */
     bool *facing;                   /* scratch, per thread */

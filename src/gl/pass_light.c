@@ -29,12 +29,12 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
 {
     tyn__gl_program *v = &p->variant[key];
     if (v->id) return v;
-    char defines[256];
+    char defines[320];
     snprintf(defines, sizeof defines,
-             "#define TYN_LIGHT_MEDIUM %d\n#define TYN_LIGHT_VOLUMETRIC %d\n#define TYN_LIGHT_ISS %d\n"
+             "%s#define TYN_LIGHT_MEDIUM %d\n#define TYN_LIGHT_VOLUMETRIC %d\n#define TYN_LIGHT_ISS %d\n"
              "#define TYN_LIGHT_SHADOWS %d\n#define TYN_LIGHT_SURFACE %d\n#define TYN_LIGHT_SORTED %d\n"
              "#define TYN_LIGHT_TABLE %d\n",
-             !!(key & V_MEDIUM), !!(key & V_VOLUMETRIC), !!(key & V_ISS), !!(key & V_SHADOWS), !!(key & V_SURFACE),
+             tyn__gl_slots_define, !!(key & V_MEDIUM), !!(key & V_VOLUMETRIC), !!(key & V_ISS), !!(key & V_SHADOWS), !!(key & V_SURFACE),
              !!(key & V_SORTED), !!(key & V_TABLE));
     /* a variant with neither the medium nor the surfaces adds nothing and reads no light */
     tyn__uniform uniforms[3];

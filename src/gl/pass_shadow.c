@@ -2,13 +2,16 @@
  * every caster, kept per light until it or a caster moves: their sides, which are drawn,
  * and their near caps, which give the count at the eye. On the GPU, the sides drawn with
  * depth clamp (nothing lost between the eye and the near plane) and the depth test
- * against the visible surfaces: each fragment in front of them appends its crossing
- * (distance from the eye, +1 entering, -1 leaving) to a per-pixel linked list, which the
- * light pass sorts and walks from the count at the eye. No cap is drawn: a near cap is
- * the caster's own facing triangle, which a view ray meets only where it ends, and a far
- * cap lies at infinity. The node buffer grows, and the light is drawn again, when a frame
- * has more crossings than it holds. */
+ * against the visible surfaces: each fragment in front of them adds its crossing
+ * (distance from the eye, the sign bit set leaving a volume) to its pixel's crossings:
+ * the first TYN__SLOTS into the pixel's own slots, the rest into an overflow list, which
+ * the light pass sorts and walks from the count at the eye. No cap is drawn: a near cap
+ * is the caster's own facing triangle, which a view ray meets only where it ends, and a
+ * far cap lies at infinity. The overflow nodes grow, and the light is drawn again, when
+ * a frame has more than they hold. Without a medium the same sides are counted in the
+ * stencil buffer instead (count_only). */
 #include <pthread.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 #include <unistd.h>
@@ -16,7 +19,9 @@
 #include "gl/internal.h"
 #include "tyndall/geom.h"
 
-static const tyn__uniform uniforms[] = {TYN__U_VIEW_PROJ, TYN__U_CAPACITY, TYN__U_SORTED};
+static const tyn__uniform uniforms[] = {TYN__U_VIEW_PROJ, TYN__U_CAPACITY};
+const char tyn__gl_slots_define[] = "#define TYN_SLOTS 8\n";
+_Static_assert(TYN__SLOTS == 8, "tyn__gl_slots_define says TYN__SLOTS");
 /* depth test against the surfaces (LEQUAL: faces clamped to the far plane still count in
  * pixels that see no surface), depth clamp (nothing lost before the near plane) */
 static const tyn__gl_pass_state state = {.depth_test = true, .depth_lequal = true, .no_depth_write = true,
@@ -29,7 +34,9 @@ static const tyn__gl_pass_state state_count = {.depth_test = true, .depth_lequal
 bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool sorted, tyn_error *err)
 {
     memset(p, 0, sizeof *p);
-    const tyn__gl_program_desc d = {"shadow.vert", "shadow.frag", NULL, NULL, uniforms, sizeof uniforms / sizeof *uniforms};
+    char defines[96];
+    snprintf(defines, sizeof defines, "%s#define TYN_SHADOW_SORTED %d\n", tyn__gl_slots_define, sorted ? 1 : 0);
+    const tyn__gl_program_desc d = {"shadow.vert", "shadow.frag", NULL, defines, uniforms, sizeof uniforms / sizeof *uniforms};
     if (!tyn__gl_program_link(&d, &p->prog, err)) return false;
     const tyn__gl_program_desc dc = {"shadow.vert", "stencil.frag", NULL, NULL, uniforms, 1};
     if (!tyn__gl_program_link(&dc, &p->prog_count, err)) {
@@ -38,9 +45,20 @@ bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool 
     }
     const tyn_scene *s = f->scene;
     p->sorted = sorted;
-    glCreateTextures(GL_TEXTURE_2D, 1, &p->tex_heads);
-    glTextureStorage2D(p->tex_heads, 1, GL_R32UI, f->width, f->height);
-    p->capacity = (GLuint)((size_t)f->width * f->height * 8);
+    GLuint tex[2];
+    glCreateTextures(GL_TEXTURE_2D, 2, tex);
+    p->tex_count = tex[0];
+    p->tex_overflow = tex[1];
+    glTextureStorage2D(p->tex_count, 1, GL_R32UI, f->width, f->height);
+    glTextureStorage2D(p->tex_overflow, 1, GL_R32UI, f->width, f->height);
+    size_t slots = (size_t)f->width * (size_t)f->height * TYN__SLOTS;
+    glCreateBuffers(1, &p->ssbo_slots);
+    glNamedBufferData(p->ssbo_slots, (GLsizeiptr)(sizeof(GLuint) * slots), NULL, GL_DYNAMIC_DRAW);
+    if (sorted) {
+        glCreateBuffers(1, &p->ssbo_slot_ranks);
+        glNamedBufferData(p->ssbo_slot_ranks, (GLsizeiptr)(sizeof(float) * slots), NULL, GL_DYNAMIC_DRAW);
+    }
+    p->capacity = (GLuint)((size_t)f->width * f->height / 4 + 1024); /* grows when a frame needs more */
     glCreateBuffers(1, &p->ssbo_nodes);
     glNamedBufferData(p->ssbo_nodes, 16 + 16 * (GLsizeiptr)p->capacity, NULL, GL_DYNAMIC_DRAW);
     /* every caster's slab of the volume buffer: its most vertices, one after the other */
@@ -94,9 +112,10 @@ void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p)
 {
     tyn__gl_program_release(&p->prog);
     tyn__gl_program_release(&p->prog_count);
-    glDeleteTextures(1, &p->tex_heads);
-    GLuint b[3] = {p->ssbo_nodes, p->vbo_volume, p->ssbo_ranks};
-    glDeleteBuffers(3, b);
+    GLuint t[2] = {p->tex_count, p->tex_overflow};
+    glDeleteTextures(2, t);
+    GLuint b[5] = {p->ssbo_nodes, p->vbo_volume, p->ssbo_ranks, p->ssbo_slots, p->ssbo_slot_ranks};
+    glDeleteBuffers(5, b);
     glDeleteVertexArrays(1, &p->vao_volume);
     free(p->ranks);
     free(p->rank_key);
@@ -292,27 +311,30 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
         return nv;
     }
     tyn__gl_apply(&f->state, &state);
-    glBindImageTexture(0, p->tex_heads, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
+    glBindImageTexture(0, p->tex_count, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
+    glBindImageTexture(5, p->tex_overflow, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, p->ssbo_nodes);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, p->ssbo_slots);
+    if (p->sorted) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, p->ssbo_slot_ranks);
     if (p->sorted) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, p->ssbo_ranks);
     if (nv) glNamedBufferSubData(p->vbo_volume, 0, (GLsizeiptr)(sizeof(float) * 4 * nv), vc->v);
     for (int attempt = 0; attempt < 4; attempt++) {
         static const GLuint zero = 0;
-        glClearTexImage(p->tex_heads, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+        glClearTexImage(p->tex_count, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+        glClearTexImage(p->tex_overflow, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
         glClearNamedBufferSubData(p->ssbo_nodes, GL_R32UI, 0, 4, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
         if (nv == 0) break;
         glDrawBuffers(0, NULL);
         glUseProgram(p->prog.id);
         tyn__gl_set_mat4(&p->prog, TYN__U_VIEW_PROJ, f->view_proj);
         tyn__gl_set_1ui(&p->prog, TYN__U_CAPACITY, p->capacity);
-        tyn__gl_set_1i(&p->prog, TYN__U_SORTED, p->sorted);
         glBindVertexArray(p->vao_volume);
         glDrawArrays(GL_TRIANGLES, 0, (GLsizei)nv);
         glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
         GLuint used = 0;
         glGetNamedBufferSubData(p->ssbo_nodes, 0, 4, &used);
         if (used <= p->capacity) break;
-        /* more crossings than room: grow and draw this light's volumes again */
+        /* more overflow crossings than room: grow and draw this light's volumes again */
         p->capacity = used + used / 2;
         glNamedBufferData(p->ssbo_nodes, 16 + 16 * (GLsizeiptr)p->capacity, NULL, GL_DYNAMIC_DRAW);
         glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, p->ssbo_nodes);

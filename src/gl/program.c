@@ -18,7 +18,7 @@ static const char *const uniform_names[TYN__U_COUNT] = {
     [TYN__U_NORMAL_MAT] = "uNormalMat",     [TYN__U_DIFFUSE] = "uDiffuse",
     [TYN__U_SPECULAR] = "uSpecular",        [TYN__U_SHININESS] = "uShininess", [TYN__U_ISS_LAYER] = "uIssLayer",
     [TYN__U_SURFACE_TERMS] = "uSurfaceTerms", [TYN__U_CAPACITY] = "uCapacity",
-    [TYN__U_SORTED] = "uSorted",            [TYN__U_LIGHT_POS] = "uLightPos",
+    [TYN__U_LIGHT_POS] = "uLightPos",
     [TYN__U_LIGHT_I] = "uLightI",           [TYN__U_ISS] = "uIss",
     [TYN__U_VOLUMETRIC] = "uVolumetric",    [TYN__U_SHADOWS] = "uShadows",
     [TYN__U_SORTED_ORDER] = "uSortedOrder", [TYN__U_MODE] = "uMode",

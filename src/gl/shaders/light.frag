@@ -3,9 +3,18 @@
 // gives: the faces behind the surface are rejected by the depth test), direct single scattering integrated over each lit stretch as a robust segment
 // (model.glsl), and the surface terms: direct light masked by the count at the surface,
 // indirect single scattering from the tables (unoccluded, as the model says).
-#define MAX_CROSSINGS 128
-layout(binding = 0, r32ui) uniform coherent uimage2D uHeads;
-layout(std430, binding = 1) buffer Nodes { uint count; uint pad0, pad1, pad2; vec4 node[]; };
+// A pixel's crossings (shadow.frag): its first TYN_SLOTS in its own slots, the rest in its
+// overflow list. Up to MAX_SORTED are sorted in registers; a pixel with more is walked by
+// selection (each step the next distance, scanning them all): slow, rare, and exact for
+// any number of crossings.
+#define MAX_SORTED 32
+layout(binding = 0, r32ui) uniform coherent uimage2D uCount;
+layout(binding = 5, r32ui) uniform coherent uimage2D uOverflow;
+layout(std430, binding = 1) buffer Nodes { uint used; uint pad0, pad1, pad2; uvec4 node[]; };
+layout(std430, binding = 3) buffer Slots { uint slot[]; };
+#if TYN_LIGHT_SORTED
+layout(std430, binding = 4) buffer SlotRanks { float slot_rank[]; };
+#endif
 uniform vec3 uLightPos, uLightI;
 uniform int uEyeCount;  // the light's volumes containing the eye (the CPU counts them)
 // The variant: pass_light.c compiles one program per combination a frame uses, each
@@ -63,31 +72,10 @@ void main()
     ivec2 ip = ivec2(gl_FragCoord.xy);
     float d = texelFetch(uDist, ip, 0).r;
 
-    /* the crossings, sorted by distance */
-    float cd[MAX_CROSSINGS];
-    float cs[MAX_CROSSINGS]; /* the sign; with --shadows sorted, sign x (1 + the global rank), the order */
-    cd[0] = 0.0;
-    cs[0] = 0.0;
-    int n = 0;
-    if (kShadows) {
-        uint i = imageLoad(uHeads, ip).r;
-        while (i != 0u && n < MAX_CROSSINGS) {
-            vec4 e = node[i - 1u];
-            float dist = e.x, sg = kSortedOrder ? e.y * (1.0 + e.w) : e.y;
-            int j = n++;
-            if (kSortedOrder)
-                while (j > 0 && abs(cs[j - 1]) > abs(sg)) { cd[j] = cd[j - 1]; cs[j] = cs[j - 1]; j--; }
-            else
-                while (j > 0 && cd[j - 1] > dist) { cd[j] = cd[j - 1]; cs[j] = cs[j - 1]; j--; }
-            cd[j] = dist;
-            cs[j] = sg;
-            i = floatBitsToUint(e.z);
-        }
-    }
     int c0 = kShadows ? uEyeCount : 0; /* volumes containing the eye: the faces behind the
                                        * surface, which would give it, are not in the list */
-    /* a lit surface lies on the near cap of its own volume: crossings within 1e-4 of d
-     * belong to the surface itself, not to what is in front of it */
+    /* a lit surface lies on its volume's sides where they leave it: crossings within 1e-4
+     * of d belong to the surface itself, not to what is in front of it */
     float dlim = d * (1.0 - 1e-4);
 
     vec3 a = uLightPos - uCamPos;
@@ -96,29 +84,94 @@ void main()
                           diff_of_products(a.x, u.y, a.y, u.x)));
     if (kTable && kMedium) table_row(t, h);
     vec3 L = vec3(0.0);
-    int cnt = c0;
-    if (kMedium) {
-        float start = cnt == 0 ? 0.0 : -1.0;
-        for (int k = 0; kVolumetric && k < n; k++) {
-            if (!(cd[k] < dlim)) { if (kSortedOrder) continue; else break; }
-            int before = cnt;
-            cnt += int(sign(cs[k]));
-            if (before == 0 && cnt != 0) {
-                /* out of order (sorted mode only), the stretch runs backwards and counts negative */
-                L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(t, h, start, cd[k]);
-            } else if (before != 0 && cnt == 0) {
-                start = cd[k];
+    int cnt = c0, at_d = c0; /* the count along the ray; at the visible surface */
+    float start = cnt == 0 ? 0.0 : -1.0;
+
+    /* the crossings in order: by distance, or with --shadows sorted by the global rank
+     * (key); sorted here when there are at most MAX_SORTED, else found one by one */
+    uint n = kShadows ? imageLoad(uCount, ip).r : 0u;
+    uint base = (uint(ip.y) * uint(uSize.x) + uint(ip.x)) * uint(TYN_SLOTS);
+    uint head = n > uint(TYN_SLOTS) ? imageLoad(uOverflow, ip).r : 0u;
+    bool many = n > uint(MAX_SORTED);
+    float ck[MAX_SORTED], cd[MAX_SORTED], cs[MAX_SORTED];
+    int m = 0;
+    if (!many) {
+        uint i = head;
+        for (uint q = 0u; q < n; q++) {
+            uint bits; float key = 0.0;
+            if (q < uint(TYN_SLOTS)) {
+                bits = slot[base + q];
+#if TYN_LIGHT_SORTED
+                key = slot_rank[base + q];
+#endif
+            } else {
+                if (i == 0u) break; /* dropped: more than the overflow nodes held */
+                uvec4 e = node[i - 1u];
+                bits = e.x;
+                key = uintBitsToFloat(e.z);
+                i = e.y;
             }
+            float dist = uintBitsToFloat(bits & 0x7fffffffu), sg = (bits & 0x80000000u) != 0u ? -1.0 : 1.0;
+            if (!kSortedOrder) key = dist;
+            int j = m++;
+            while (j > 0 && ck[j - 1] > key) { ck[j] = ck[j - 1]; cd[j] = cd[j - 1]; cs[j] = cs[j - 1]; j--; }
+            ck[j] = key;
+            cd[j] = dist;
+            cs[j] = sg;
         }
+    }
+    float last = -1.0; /* selection: the key of the last crossing taken (keys are >= 0) */
+    for (int k = 0; kShadows; k++) {
+        float dist, sg;
+        if (!many) {
+            if (k >= m) break;
+            dist = cd[k];
+            sg = cs[k];
+        } else { /* the next key after last, and the sum of the signs of its ties */
+            float best = 0.0;
+            bool found = false;
+            dist = 0.0;
+            sg = 0.0;
+            uint i = head;
+            for (uint q = 0u; q < n; q++) {
+                uint bits; float key = 0.0;
+                if (q < uint(TYN_SLOTS)) {
+                    bits = slot[base + q];
+#if TYN_LIGHT_SORTED
+                    key = slot_rank[base + q];
+#endif
+                } else {
+                    if (i == 0u) break;
+                    uvec4 e = node[i - 1u];
+                    bits = e.x;
+                    key = uintBitsToFloat(e.z);
+                    i = e.y;
+                }
+                float dd = uintBitsToFloat(bits & 0x7fffffffu), s1 = (bits & 0x80000000u) != 0u ? -1.0 : 1.0;
+                if (!kSortedOrder) key = dd;
+                if (!(key > last)) continue;
+                if (!found || key < best) { best = key; dist = dd; sg = s1; found = true; }
+                else if (key == best) sg += s1;
+            }
+            if (!found) break;
+            last = best;
+        }
+        if (!(dist < dlim)) { if (kSortedOrder) continue; else break; }
+        at_d += int(sg);
+        if (!kMedium || !kVolumetric) continue;
+        int before = cnt;
+        cnt += int(sg);
+        if (before == 0 && cnt != 0) {
+            /* out of order (sorted mode only), the stretch runs backwards and counts negative */
+            L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(t, h, start, dist);
+        } else if (before != 0 && cnt == 0) {
+            start = dist;
+        }
+    }
+    if (kMedium) {
         if (!kVolumetric) { cnt = 0; start = 0.0; }
         if (cnt == 0)
             L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(t, h, start, d);
-    }
-    /* the count at the visible surface, for its direct light */
-    int at_d = c0;
-    for (int k = 0; k < n; k++) {
-        if (!(cd[k] < dlim)) { if (kSortedOrder) continue; else break; }
-        at_d += int(sign(cs[k]));
     }
     if (!isinf(d) && kSurfaceTerms) {
         vec3 P = uCamPos + d * u;
