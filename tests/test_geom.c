@@ -192,6 +192,24 @@ static void the_count_of_volumes_at_a_point_is_right_and_the_parts_make_the_volu
     assert_int_equal(is, ns);
     assert_int_equal(ic, nc);
     for (int k = 0; k < 6; k++) assert_int_equal(tyn_shadow_volume_count_at(caps, nc, light, cases[k].p), cases[k].want);
+    /* and from each mesh's facing triangles, without the volume (the bounds test first:
+     * box1's misses the segments off to the side) */
+    bool face[3][64];
+    for (int i = 0; i < 3; i++) {
+        size_t c;
+        tyn_shadow_volume_sides(meshes[i], id, light, sides, NULL, &c, face[i], world);
+    }
+    for (int k = 0; k < 6; k++) {
+        int got = 0;
+        for (int i = 0; i < 3; i++) got += tyn_shadow_count_mesh(meshes[i], id, face[i], light, cases[k].p);
+        assert_int_equal(got, cases[k].want);
+    }
+    /* placed by a model matrix: box2 moved 3 m along x, a point behind it in its new place */
+    const float moved[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 3, 0, 0, 1}, behind[3] = {4.2f, 0.2f, 0}, lm[3] = {3, 5, 0};
+    tyn_shadow_volume_sides(&box2, moved, lm, sides, NULL, &nc, face[1], world);
+    assert_int_equal(tyn_shadow_count_mesh(&box2, moved, face[1], lm, (const float[]){3.0f, 1.0f, 0.0f}), 1);
+    assert_int_equal(tyn_shadow_count_mesh(&box2, moved, face[1], lm, behind), 0);
+    assert_int_equal(tyn_shadow_count_mesh(&box2, id, face[1], lm, (const float[]){3.0f, 1.0f, 0.0f}), 0);
     free(sides);
     free(caps);
     free(vol);

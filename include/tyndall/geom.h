@@ -60,11 +60,13 @@ size_t tyn_shadow_volume(const tyn_mesh *mesh, const float model[16], const floa
 /* The same volume in the two parts a z-pass count in front of the visible surfaces uses
  * (the GL shadow pass): its side quads into `sides` (6 vertices per silhouette edge, as
  * above; at most tyn_shadow_volume_sides_max_vertices(mesh)), returned, and its near caps
- * into `caps` (3 vertices per facing triangle, w = 1; at most 3 per triangle), their count
- * into *num_caps; the far caps are left out. A view ray that ends on a visible surface
+ * into `caps` unless it is NULL (3 vertices per facing triangle, w = 1; at most 3 per
+ * triangle), their count into *num_caps; the far caps are left out. facing_tmp is left
+ * holding which triangles face the light (what tyn_shadow_count_mesh takes). A view ray that ends on a visible surface
  * meets a near cap only where it ends (the cap is the caster's own facing triangle) and a
  * far cap never, so the sides alone change the count along it in front of the surface;
- * tyn_shadow_volume_count_at on the caps gives the count at its start. */
+ * tyn_shadow_volume_count_at on the caps, or tyn_shadow_count_mesh, gives the count at its
+ * start. */
 size_t tyn_shadow_volume_sides_max_vertices(const tyn_mesh *mesh);
 size_t tyn_shadow_volume_sides(const tyn_mesh *mesh, const float model[16], const float light[3], float *sides,
                                float *caps, size_t *num_caps, bool *facing_tmp, float *world_tmp);
@@ -73,6 +75,12 @@ size_t tyn_shadow_volume_sides(const tyn_mesh *mesh, const float model[16], cons
  * light to p crosses (each facing triangle bounds one closed volume behind it). Ties on
  * an edge count for one side only (half-open barycentric test). */
 int tyn_shadow_volume_count_at(const float *volume, size_t num_vertices, const float light[3], const float p[3]);
+/* The same count for one mesh's volume without building it: its facing triangles (as
+ * tyn_shadow_volume_sides left them in facing_tmp) crossed by the segment from the light
+ * to p, placed by model exactly as the volumes are; the mesh's bounds first, so that a
+ * caster nowhere near the segment costs eight corners. */
+int tyn_shadow_count_mesh(const tyn_mesh *mesh, const float model[16], const bool *facing, const float light[3],
+                          const float p[3]);
 
 #ifdef __cplusplus
 }

@@ -23,17 +23,19 @@ static void push(float *out, size_t *n, const float p[4])
 
 size_t tyn_shadow_volume_max_vertices(const tyn_mesh *m) { return (size_t)m->num_triangles * 24; }
 
+/* a vertex in world space, the same float arithmetic everywhere */
+static void to_world(const float model[16], const float *p, float *w)
+{
+    for (int c = 0; c < 3; c++) w[c] = model[c] * p[0] + model[4 + c] * p[1] + model[8 + c] * p[2] + model[12 + c];
+}
+
 /* the volume into out (closed: near cap, far cap and sides per facing triangle) or, with
- * caps given, the sides into out and the near caps alone into caps */
-static size_t build(const tyn_mesh *m, const float model[16], const float light[3], float *out, float *caps,
-                    size_t *num_caps, bool *facing_tmp, float *world_tmp)
+ * sides_only, the sides into out and the near caps alone into caps (if not NULL) */
+static size_t build(const tyn_mesh *m, const float model[16], const float light[3], float *out, bool sides_only,
+                    float *caps, size_t *num_caps, bool *facing_tmp, float *world_tmp)
 {
     /* world-space positions */
-    for (int v = 0; v < m->num_vertices; v++) {
-        const float *p = m->positions + 3 * (size_t)v;
-        for (int c = 0; c < 3; c++)
-            world_tmp[3 * (size_t)v + c] = model[c] * p[0] + model[4 + c] * p[1] + model[8 + c] * p[2] + model[12 + c];
-    }
+    for (int v = 0; v < m->num_vertices; v++) to_world(model, m->positions + 3 * (size_t)v, world_tmp + 3 * (size_t)v);
     for (int t = 0; t < m->num_triangles; t++) {
         const float *a = world_tmp + 3 * (size_t)m->indices[3 * t], *b = world_tmp + 3 * (size_t)m->indices[3 * t + 1],
                     *c = world_tmp + 3 * (size_t)m->indices[3 * t + 2];
@@ -52,8 +54,8 @@ static size_t build(const tyn_mesh *m, const float model[16], const float light[
             p[k][3] = 1.0f;
             q[k][3] = 0.0f;
         }
-        if (caps) {
-            push(caps, &ncaps, p[0]); push(caps, &ncaps, p[1]); push(caps, &ncaps, p[2]); /* near cap */
+        if (sides_only) {
+            if (caps) { push(caps, &ncaps, p[0]); push(caps, &ncaps, p[1]); push(caps, &ncaps, p[2]); } /* near cap */
         } else {
             push(out, &count, p[0]); push(out, &count, p[1]); push(out, &count, p[2]);   /* near cap */
             push(out, &count, q[0]); push(out, &count, q[2]); push(out, &count, q[1]);   /* far cap */
@@ -74,7 +76,7 @@ static size_t build(const tyn_mesh *m, const float model[16], const float light[
 size_t tyn_shadow_volume(const tyn_mesh *m, const float model[16], const float light[3], float *out, bool *facing_tmp,
                          float *world_tmp)
 {
-    return build(m, model, light, out, NULL, NULL, facing_tmp, world_tmp);
+    return build(m, model, light, out, false, NULL, NULL, facing_tmp, world_tmp);
 }
 
 size_t tyn_shadow_volume_sides_max_vertices(const tyn_mesh *m) { return (size_t)m->num_triangles * 18; }
@@ -82,36 +84,89 @@ size_t tyn_shadow_volume_sides_max_vertices(const tyn_mesh *m) { return (size_t)
 size_t tyn_shadow_volume_sides(const tyn_mesh *m, const float model[16], const float light[3], float *sides,
                                float *caps, size_t *num_caps, bool *facing_tmp, float *world_tmp)
 {
-    return build(m, model, light, sides, caps, num_caps, facing_tmp, world_tmp);
+    return build(m, model, light, sides, true, caps, num_caps, facing_tmp, world_tmp);
+}
+
+/* The segment from the light o to p, p moved off any edge or vertex a segment could meet
+ * exactly (axis-aligned scenes with the eye right under the light): by 1e-6 of the
+ * distance, along a direction no mesh is likely to align with. */
+static void segment(const float light[3], const float p[3], double o[3], double d[3])
+{
+    for (int i = 0; i < 3; i++) {
+        o[i] = light[i];
+        d[i] = (double)p[i] - o[i];
+    }
+    double len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * 1e-6;
+    static const double jitter[3] = {0.5773502691896258, 0.2357022603955158, 0.7821925551724141};
+    for (int i = 0; i < 3; i++) d[i] += len * jitter[i];
+}
+
+/* Moller-Trumbore, segment parameter in (0, 1], barycentrics half-open */
+static int crosses(const double o[3], const double d[3], const float *a, const float *b, const float *c)
+{
+    double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+    double q[3] = {d[1] * e2[2] - d[2] * e2[1], d[2] * e2[0] - d[0] * e2[2], d[0] * e2[1] - d[1] * e2[0]};
+    double det = e1[0] * q[0] + e1[1] * q[1] + e1[2] * q[2];
+    if (det == 0) return 0;
+    double s[3] = {o[0] - a[0], o[1] - a[1], o[2] - a[2]}, inv = 1.0 / det;
+    double u = inv * (s[0] * q[0] + s[1] * q[1] + s[2] * q[2]);
+    if (!(u >= 0 && u < 1)) return 0;
+    double r[3] = {s[1] * e1[2] - s[2] * e1[1], s[2] * e1[0] - s[0] * e1[2], s[0] * e1[1] - s[1] * e1[0]};
+    double v = inv * (d[0] * r[0] + d[1] * r[1] + d[2] * r[2]);
+    if (!(v >= 0 && u + v < 1)) return 0;
+    double tt = inv * (e2[0] * r[0] + e2[1] * r[1] + e2[2] * r[2]);
+    return tt > 0 && tt <= 1;
 }
 
 int tyn_shadow_volume_count_at(const float *volume, size_t num_vertices, const float light[3], const float p[3])
 {
-    /* the point moved off any edge or vertex a segment could meet exactly (axis-aligned
-     * scenes with the eye right under the light): by 1e-6 of the distance, along a
-     * direction no mesh is likely to align with */
-    const double o[3] = {light[0], light[1], light[2]};
-    double d[3] = {p[0] - o[0], p[1] - o[1], p[2] - o[2]};
-    double len = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]) * 1e-6;
-    static const double jitter[3] = {0.5773502691896258, 0.2357022603955158, 0.7821925551724141};
-    for (int i = 0; i < 3; i++) d[i] += len * jitter[i];
+    double o[3], d[3];
+    segment(light, p, o, d);
     int count = 0;
     for (size_t t = 0; t + 2 < num_vertices; t += 3) {
         const float *a = volume + 4 * t, *b = a + 4, *c = a + 8;
         if (a[3] == 0 || b[3] == 0 || c[3] == 0) continue; /* sides and far caps */
-        /* Moller-Trumbore, segment parameter in (0, 1], barycentrics half-open */
-        double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-        double q[3] = {d[1] * e2[2] - d[2] * e2[1], d[2] * e2[0] - d[0] * e2[2], d[0] * e2[1] - d[1] * e2[0]};
-        double det = e1[0] * q[0] + e1[1] * q[1] + e1[2] * q[2];
-        if (det == 0) continue;
-        double s[3] = {o[0] - a[0], o[1] - a[1], o[2] - a[2]}, inv = 1.0 / det;
-        double u = inv * (s[0] * q[0] + s[1] * q[1] + s[2] * q[2]);
-        if (!(u >= 0 && u < 1)) continue;
-        double r[3] = {s[1] * e1[2] - s[2] * e1[1], s[2] * e1[0] - s[0] * e1[2], s[0] * e1[1] - s[1] * e1[0]};
-        double v = inv * (d[0] * r[0] + d[1] * r[1] + d[2] * r[2]);
-        if (!(v >= 0 && u + v < 1)) continue;
-        double tt = inv * (e2[0] * r[0] + e2[1] * r[1] + e2[2] * r[2]);
-        if (tt > 0 && tt <= 1) count++;
+        count += crosses(o, d, a, b, c);
+    }
+    return count;
+}
+
+int tyn_shadow_count_mesh(const tyn_mesh *m, const float model[16], const bool *facing, const float light[3],
+                          const float p[3])
+{
+    double o[3], d[3];
+    segment(light, p, o, d);
+    /* the segment against the mesh's bounds in world space (its box's corners placed by
+     * model, padded by 1e-5 of their size): most casters are nowhere near it */
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (int k = 0; k < 8; k++) {
+        float c[3] = {k & 1 ? m->bounds_max[0] : m->bounds_min[0], k & 2 ? m->bounds_max[1] : m->bounds_min[1],
+                      k & 4 ? m->bounds_max[2] : m->bounds_min[2]}, w[3];
+        to_world(model, c, w);
+        for (int i = 0; i < 3; i++) { lo[i] = fmin(lo[i], w[i]); hi[i] = fmax(hi[i], w[i]); }
+    }
+    double t0 = 0, t1 = 1;
+    for (int i = 0; i < 3; i++) {
+        double pad = 1e-5 * (hi[i] - lo[i]) + 1e-6 * (fabs(lo[i]) + fabs(hi[i]));
+        double a = lo[i] - pad, b = hi[i] + pad;
+        if (d[i] == 0) {
+            if (o[i] < a || o[i] > b) return 0;
+            continue;
+        }
+        double ta = (a - o[i]) / d[i], tb = (b - o[i]) / d[i];
+        if (ta > tb) { double x = ta; ta = tb; tb = x; }
+        t0 = fmax(t0, ta);
+        t1 = fmin(t1, tb);
+        if (!(t0 <= t1)) return 0;
+    }
+    int count = 0;
+    for (int t = 0; t < m->num_triangles; t++) {
+        if (!facing[t]) continue;
+        float a[3], b[3], c[3];
+        to_world(model, m->positions + 3 * (size_t)m->indices[3 * t], a);
+        to_world(model, m->positions + 3 * (size_t)m->indices[3 * t + 1], b);
+        to_world(model, m->positions + 3 * (size_t)m->indices[3 * t + 2], c);
+        count += crosses(o, d, a, b, c);
     }
     return count;
 }

@@ -219,9 +219,9 @@ void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f);
 /* pass_shadow.c: steps 1 and 4 on the CPU, kept per light; step 5, the crossings */
 typedef struct tyn__gl_volume_cache {
     float light[3];                 /* the light the volumes were built for */
-    size_t nv, nc;
+    size_t nv;
     float *v;                       /* nv homogeneous vertices: the volumes' sides (drawn) */
-    float *c;                       /* nc: their near caps (the count at the eye, on the CPU) */
+    bool *facing;                   /* per caster triangle (tri_slab): faces the light */
     bool valid;
     float eye[3];                   /* the eye eye_count was counted for */
     int eye_count;                  /* the volumes containing it */
@@ -238,13 +238,12 @@ typedef struct tyn__gl_shadow_pass {
      * slots (and their ranks, sorted); the overflow nodes */
     GLuint tex_count, tex_overflow, ssbo_slots, ssbo_slot_ranks, ssbo_nodes, vbo_volume, vao_volume, ssbo_ranks;
     GLuint capacity;                /* overflow nodes the node buffer holds */
-    size_t volume_cap, caps_cap;    /* vertices the volume and caps buffers hold */
-    float *volume, *caps;           /* where steps 1 and 4 build one light's volumes (then cached) */
-    bool *facing;                   /* scratch, per thread */
+    size_t volume_cap;              /* vertices the volume buffer holds */
+    float *volume;                  /* where steps 1 and 4 build one light's volumes (then cached) */
     float *world;
-    int threads, max_triangles, max_vertices, caster_triangles;
+    int threads, max_vertices, caster_triangles;
     size_t *slab, *slab_count;      /* per object: where its sides start in volume, their vertices */
-    size_t *cap_slab, *cap_count;   /* per object: where its near caps start in caps, their vertices */
+    size_t *tri_slab;               /* per object: where its triangles start in a facing array */
     float *ranks, *rank_key;        /* sorted: per triangle its back-to-front place */
     int *rank_index;
     tyn__gl_volume_cache *cache;    /* per light */

@@ -64,30 +64,23 @@ bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool 
     /* every caster's slab of the volume buffer: its most vertices, one after the other */
     p->slab = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->slab);
     p->slab_count = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->slab_count);
-    p->cap_slab = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->cap_slab);
-    p->cap_count = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->cap_count);
-    size_t maxv = 0, maxc = 0;
-    int maxt = 1, maxvert = 1;
+    p->tri_slab = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->tri_slab);
+    size_t maxv = 0;
+    int maxvert = 1;
     for (int i = 0; i < s->num_objects; i++) {
         p->slab[i] = maxv;
-        p->cap_slab[i] = maxc;
+        p->tri_slab[i] = (size_t)p->caster_triangles;
         if (s->objects[i].casts_shadows) {
             maxv += tyn_shadow_volume_sides_max_vertices(&s->objects[i].mesh);
-            maxc += 3 * (size_t)s->objects[i].mesh.num_triangles;
             p->caster_triangles += s->objects[i].mesh.num_triangles;
         }
-        if (s->objects[i].mesh.num_triangles > maxt) maxt = s->objects[i].mesh.num_triangles;
         if (s->objects[i].mesh.num_vertices > maxvert) maxvert = s->objects[i].mesh.num_vertices;
     }
     p->volume_cap = maxv ? maxv : 1;
     p->volume = tyn__xmalloc(sizeof(float) * 4 * p->volume_cap);
-    p->caps_cap = maxc ? maxc : 1;
-    p->caps = tyn__xmalloc(sizeof(float) * 4 * p->caps_cap);
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     p->threads = cores > 1 ? (cores > TYN__SHADOW_THREADS ? TYN__SHADOW_THREADS : (int)cores) : 1;
-    p->max_triangles = maxt;
     p->max_vertices = maxvert;
-    p->facing = tyn__xmalloc(sizeof(bool) * (size_t)maxt * (size_t)p->threads);
     p->world = tyn__xmalloc(sizeof(float) * 3 * (size_t)maxvert * (size_t)p->threads);
     if (sorted) {
         size_t nt = p->volume_cap / 3 + 1;
@@ -121,16 +114,14 @@ void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p)
     free(p->rank_key);
     free(p->rank_index);
     free(p->volume);
-    free(p->caps);
-    free(p->facing);
+
     free(p->world);
     free(p->slab);
     free(p->slab_count);
-    free(p->cap_slab);
-    free(p->cap_count);
+    free(p->tri_slab);
     for (int i = 0; i < p->cache_cap; i++) {
         free(p->cache[i].v);
-        free(p->cache[i].c);
+        free(p->cache[i].facing);
     }
     free(p->cache);
     free(p->cache_transforms);
@@ -208,6 +199,7 @@ typedef struct volume_job {
     const tyn__gl_shadow_pass *p;
     const tyn__gl_frame *f;
     const float *light;
+    bool *facing;               /* the cache entry's, every object at its tri_slab */
     int first, step;
 } volume_job;
 
@@ -216,15 +208,15 @@ static void *volume_worker(void *arg)
     const volume_job *j = arg;
     const tyn__gl_shadow_pass *p = j->p;
     const tyn_scene *s = j->f->scene;
-    bool *facing = p->facing + (size_t)p->max_triangles * (size_t)j->first;
     float *world = p->world + 3 * (size_t)p->max_vertices * (size_t)j->first;
     for (int i = j->first; i < s->num_objects; i += j->step) {
-        p->slab_count[i] = p->cap_count[i] = 0;
+        p->slab_count[i] = 0;
         if (!s->objects[i].casts_shadows) continue;
         float M[16];
+        size_t caps;
         tyn_transform_matrix(&j->f->transforms[i], M);
-        p->slab_count[i] = tyn_shadow_volume_sides(&s->objects[i].mesh, M, j->light, p->volume + 4 * p->slab[i],
-                                                   p->caps + 4 * p->cap_slab[i], &p->cap_count[i], facing, world);
+        p->slab_count[i] = tyn_shadow_volume_sides(&s->objects[i].mesh, M, j->light, p->volume + 4 * p->slab[i], NULL,
+                                                   &caps, j->facing + p->tri_slab[i], world);
     }
     return NULL;
 }
@@ -246,7 +238,8 @@ static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame
     volume_job jobs[TYN__SHADOW_THREADS];
     pthread_t th[TYN__SHADOW_THREADS];
     int started = 0;
-    for (int t = 0; t < nt; t++) jobs[t] = (volume_job){p, f, lt->position, t, nt};
+    if (!vc->facing) vc->facing = tyn__xmalloc(sizeof(bool) * ((size_t)p->caster_triangles + 1));
+    for (int t = 0; t < nt; t++) jobs[t] = (volume_job){p, f, lt->position, vc->facing, t, nt};
     for (int t = 1; t < nt; t++)
         if (pthread_create(&th[t], NULL, volume_worker, &jobs[t]) == 0) started = t;
         else break;
@@ -257,21 +250,15 @@ static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame
     }
     volume_worker(&jobs[0]);
     for (int t = 1; t <= started; t++) pthread_join(th[t], NULL);
-    size_t nv = 0, nc = 0;
+    size_t nv = 0;
     for (int i = 0; i < s->num_objects; i++) {
         if (p->slab_count[i] && p->slab[i] != nv)
             memmove(p->volume + 4 * nv, p->volume + 4 * p->slab[i], sizeof(float) * 4 * p->slab_count[i]);
-        if (p->cap_count[i] && p->cap_slab[i] != nc)
-            memmove(p->caps + 4 * nc, p->caps + 4 * p->cap_slab[i], sizeof(float) * 4 * p->cap_count[i]);
         nv += p->slab_count[i];
-        nc += p->cap_count[i];
     }
     vc->v = tyn__xrealloc(vc->v, sizeof(float) * 4 * (nv ? nv : 1));
     memcpy(vc->v, p->volume, sizeof(float) * 4 * nv);
-    vc->c = tyn__xrealloc(vc->c, sizeof(float) * 4 * (nc ? nc : 1));
-    memcpy(vc->c, p->caps, sizeof(float) * 4 * nc);
     vc->nv = nv;
-    vc->nc = nc;
     memcpy(vc->light, lt->position, sizeof vc->light);
     vc->valid = true;
     vc->eye_valid = false;
@@ -288,7 +275,14 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
     const float *eye = f->camera->position;
     if (nv && p->sorted) rank_triangles(p, f, vc->v, nv, f->lights[li].position);
     if (!vc->eye_valid || memcmp(vc->eye, eye, sizeof vc->eye)) { /* the eye or the volumes moved */
-        vc->eye_count = vc->nc ? tyn_shadow_volume_count_at(vc->c, vc->nc, f->lights[li].position, eye) : 0;
+        vc->eye_count = 0;
+        for (int i = 0; i < f->scene->num_objects && nv; i++) {
+            if (!f->scene->objects[i].casts_shadows) continue;
+            float M[16];
+            tyn_transform_matrix(&f->transforms[i], M);
+            vc->eye_count += tyn_shadow_count_mesh(&f->scene->objects[i].mesh, M, vc->facing + p->tri_slab[i],
+                                                   f->lights[li].position, eye);
+        }
         memcpy(vc->eye, eye, sizeof vc->eye);
         vc->eye_valid = true;
     }
