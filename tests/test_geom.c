@@ -218,6 +218,73 @@ static void the_count_of_volumes_at_a_point_is_right_and_the_parts_make_the_volu
     tyn_mesh_release(&tri);
 }
 
+/* Facing decided in the mesh's own space (its planes, the light moved by the inverse of
+ * the model matrix) is the world-space normal against the light, for rotations,
+ * non-uniform scales and mirrors, but for triangles within 1e-5 of edge-on; a singular
+ * model (a box squashed flat) falls back to world space and still casts from its top. */
+static void facing_in_object_space_is_facing_in_world_space(void **state)
+{
+    tyn__soup s = {0};
+    tyn_mesh sph, box;
+    tyn_error err;
+    tyn__gen_sphere(&s, (const float[]){0.3f, -0.2f, 0.1f}, 1.0f, 3);
+    assert_true(tyn__soup_to_mesh(&s, "sphere", &sph, &err));
+    assert_non_null(sph.planes);
+    tyn_rng g = {77};
+    bool *facing = malloc((size_t)sph.num_triangles);
+    float *world = malloc(sizeof(float) * 3 * (size_t)sph.num_vertices);
+    float *sides = malloc(sizeof(float) * 4 * tyn_shadow_volume_sides_max_vertices(&sph));
+    int compared = 0;
+    for (int round = 0; round < 20; round++) {
+        double ax = tyn_rng_range(&g, 0, 6.3), ay = tyn_rng_range(&g, 0, 6.3);
+        float sc[3] = {(float)tyn_rng_range(&g, 0.2, 3), (float)tyn_rng_range(&g, 0.2, 3), (float)tyn_rng_range(&g, 0.2, 3)};
+        if (round % 2) sc[0] = -sc[0]; /* a mirror */
+        float cx = (float)cos(ax), sx = (float)sin(ax), cy = (float)cos(ay), sy = (float)sin(ay);
+        /* column-major: R = Ry * Rx, then the scale, then a translation */
+        float R[9] = {cy, 0, -sy, sy * sx, cx, cy * sx, sy * cx, -sx, cy * cx};
+        float M[16] = {0};
+        for (int c = 0; c < 3; c++)
+            for (int r = 0; r < 3; r++) M[4 * c + r] = R[3 * c + r] * sc[c];
+        M[12] = 1.5f; M[13] = -0.5f; M[14] = 2.0f; M[15] = 1.0f;
+        float light[3] = {(float)tyn_rng_range(&g, -6, 6), (float)tyn_rng_range(&g, -6, 6), (float)tyn_rng_range(&g, -6, 6)};
+        size_t nc;
+        tyn_shadow_volume_sides(&sph, M, light, sides, NULL, &nc, facing, world);
+        for (int t = 0; t < sph.num_triangles; t++) {
+            float w[3][3];
+            for (int k = 0; k < 3; k++) {
+                const float *p = sph.positions + 3 * (size_t)sph.indices[3 * t + k];
+                for (int c = 0; c < 3; c++) w[k][c] = M[c] * p[0] + M[4 + c] * p[1] + M[8 + c] * p[2] + M[12 + c];
+            }
+            double e1[3], e2[3], n[3], l[3];
+            for (int c = 0; c < 3; c++) { e1[c] = w[1][c] - w[0][c]; e2[c] = w[2][c] - w[0][c]; l[c] = light[c] - w[0][c]; }
+            n[0] = e1[1] * e2[2] - e1[2] * e2[1]; n[1] = e1[2] * e2[0] - e1[0] * e2[2]; n[2] = e1[0] * e2[1] - e1[1] * e2[0];
+            double nn = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]), ll = sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+            double side = (n[0] * l[0] + n[1] * l[1] + n[2] * l[2]) / (nn * ll);
+            if (fabs(side) < 1e-5) continue;
+            compared++;
+            if (facing[t] != (side > 0)) fail_msg("round %d triangle %d: facing %d, world-space side %g", round, t, facing[t], side);
+        }
+    }
+    assert_true(compared > 20 * sph.num_triangles * 9 / 10);
+    /* squashed flat: no inverse; the top still faces a light above and casts */
+    tyn__gen_box(&s, (const float[]){-1, 0, -1}, (const float[]){1, 1, 1});
+    assert_true(tyn__soup_to_mesh(&s, "box", &box, &err));
+    const float flat[16] = {1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 2, 0, 1}, above[3] = {0.2f, 5, 0.1f};
+    bool bf[64];
+    float bw[3 * 64], bs[4 * 24 * 12];
+    size_t nc;
+    size_t nv = tyn_shadow_volume_sides(&box, flat, above, bs, NULL, &nc, bf, bw);
+    assert_true(nv > 0);
+    assert_int_equal(tyn_shadow_count_mesh(&box, flat, bf, above, (const float[]){0.2f, 0.0f, 0.1f}), 1);
+    assert_int_equal(tyn_shadow_count_mesh(&box, flat, bf, above, (const float[]){0.2f, 3.0f, 0.1f}), 0);
+    free(facing);
+    free(world);
+    free(sides);
+    tyn_mesh_release(&sph);
+    tyn_mesh_release(&box);
+    tyn__soup_free(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -228,6 +295,7 @@ int main(void)
         cmocka_unit_test(procedural_solids_are_closed_and_face_outwards),
         cmocka_unit_test(procedural_surfaces_are_open_and_face_up),
         cmocka_unit_test(the_count_of_volumes_at_a_point_is_right_and_the_parts_make_the_volume),
+        cmocka_unit_test(facing_in_object_space_is_facing_in_world_space),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

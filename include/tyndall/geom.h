@@ -31,6 +31,8 @@ typedef struct tyn_mesh {
     int num_collapsed;              /* triangles dropped: two corners welded together */
     int num_welded;                 /* input vertices merged into another */
     float bounds_min[3], bounds_max[3];
+    float *planes;                  /* 4 per triangle: unit normal n and d, n.x + d = 0 on it
+                                     * (0, 0, 0, 0 for a zero-area one); NULL: none */
 } tyn_mesh;
 
 typedef struct tyn_mesh_desc {
@@ -53,7 +55,10 @@ bool tyn_mesh_is_closed(const tyn_mesh *mesh); /* every edge has exactly two tri
  * 4x4), for a point light: triangles of homogeneous world-space vertices (4 floats each,
  * w = 0 at infinity), oriented outwards, closed even for open meshes. `out` holds
  * tyn_shadow_volume_max_vertices(mesh) vertices; facing_tmp one bool per triangle,
- * world_tmp 3 floats per vertex. Returns the number of vertices written. */
+ * world_tmp 3 floats per vertex. Returns the number of vertices written. A triangle faces
+ * the light when the light is strictly in front of its plane: decided in the mesh's own
+ * space from its planes when model is invertible (four products per triangle), else
+ * from its world-space vertices. */
 size_t tyn_shadow_volume_max_vertices(const tyn_mesh *mesh);
 size_t tyn_shadow_volume(const tyn_mesh *mesh, const float model[16], const float light[3], float *out,
                          bool *facing_tmp, float *world_tmp);

@@ -206,6 +206,23 @@ bool tyn_mesh_build(const tyn_mesh_desc *d, tyn_mesh *m, tyn_error *err)
     m->normals = nrm;
     m->neighbors = nb;
     for (int c = 0; c < 3; c++) { m->bounds_min[c] = lo[c]; m->bounds_max[c] = hi[c]; }
+    /* the triangles' planes: which side of each a light is on, with four products
+     * (src/geom/shadow.c) */
+    m->planes = tyn__xmalloc(sizeof(float) * 4 * (size_t)kept);
+    for (int t = 0; t < kept; t++) {
+        const float *a = pos + 3 * (size_t)idx[3 * t], *b = pos + 3 * (size_t)idx[3 * t + 1],
+                    *c = pos + 3 * (size_t)idx[3 * t + 2];
+        double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
+        double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+        double len = sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        float *pl = m->planes + 4 * (size_t)t;
+        if (!(len > 0.0)) {
+            pl[0] = pl[1] = pl[2] = pl[3] = 0.0f;
+            continue;
+        }
+        for (int k = 0; k < 3; k++) pl[k] = (float)(n[k] / len);
+        pl[3] = (float)(-(n[0] * a[0] + n[1] * a[1] + n[2] * a[2]) / len);
+    }
     return true;
 }
 
@@ -216,6 +233,7 @@ void tyn_mesh_release(tyn_mesh *m)
     free(m->indices);
     free(m->normals);
     free(m->neighbors);
+    free(m->planes);
     memset(m, 0, sizeof *m);
 }
 

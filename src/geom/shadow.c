@@ -29,12 +29,39 @@ static void to_world(const float model[16], const float *p, float *w)
     for (int c = 0; c < 3; c++) w[c] = model[c] * p[0] + model[4 + c] * p[1] + model[8 + c] * p[2] + model[12 + c];
 }
 
-/* the volume into out (closed: near cap, far cap and sides per facing triangle) or, with
- * sides_only, the sides into out and the near caps alone into caps (if not NULL) */
-static size_t build(const tyn_mesh *m, const float model[16], const float light[3], float *out, bool sides_only,
-                    float *caps, size_t *num_caps, bool *facing_tmp, float *world_tmp)
+/* the light in the mesh's own space, and the sign of model's determinant (a mirror flips
+ * which side is in front); false if model is singular or nearly so */
+static bool light_in_object(const float model[16], const float light[3], double out[3], double *sign)
 {
-    /* world-space positions */
+    const double a = model[0], b = model[4], c = model[8], d = model[1], e = model[5], f = model[9], g = model[2],
+                 h = model[6], i = model[10];
+    double A = e * i - f * h, B = f * g - d * i, C = d * h - e * g;
+    double det = a * A + b * B + c * C;
+    double scale = fabs(a) + fabs(b) + fabs(c) + fabs(d) + fabs(e) + fabs(f) + fabs(g) + fabs(h) + fabs(i);
+    if (!(fabs(det) > 1e-9 * scale * scale * scale)) return false;
+    double x = light[0] - model[12], y = light[1] - model[13], z = light[2] - model[14];
+    /* the inverse is the adjugate over det */
+    out[0] = (A * x + (c * h - b * i) * y + (b * f - c * e) * z) / det;
+    out[1] = (B * x + (a * i - c * g) * y + (c * d - a * f) * z) / det;
+    out[2] = (C * x + (b * g - a * h) * y + (a * e - b * d) * z) / det;
+    *sign = det > 0 ? 1.0 : -1.0;
+    return true;
+}
+
+/* Which triangles face the light. With the mesh's planes and an invertible model, in the
+ * mesh's own space: four products per triangle, no vertex moved; else in world space
+ * from world_tmp (filled here), the triangle's normal against the light. Returns whether
+ * world_tmp holds the world positions. */
+static bool facing_of(const tyn_mesh *m, const float model[16], const float light[3], bool *facing, float *world_tmp)
+{
+    double lo[3], sign;
+    if (m->planes && light_in_object(model, light, lo, &sign)) {
+        for (int t = 0; t < m->num_triangles; t++) {
+            const float *pl = m->planes + 4 * (size_t)t;
+            facing[t] = sign * (pl[0] * lo[0] + pl[1] * lo[1] + pl[2] * lo[2] + pl[3]) > 0.0;
+        }
+        return false;
+    }
     for (int v = 0; v < m->num_vertices; v++) to_world(model, m->positions + 3 * (size_t)v, world_tmp + 3 * (size_t)v);
     for (int t = 0; t < m->num_triangles; t++) {
         const float *a = world_tmp + 3 * (size_t)m->indices[3 * t], *b = world_tmp + 3 * (size_t)m->indices[3 * t + 1],
@@ -42,18 +69,40 @@ static size_t build(const tyn_mesh *m, const float model[16], const float light[
         double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
         double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
         double s = n[0] * (light[0] - a[0]) + n[1] * (light[1] - a[1]) + n[2] * (light[2] - a[2]);
-        facing_tmp[t] = s > 0.0;
+        facing[t] = s > 0.0;
     }
+    return true;
+}
+
+/* vertex v of the mesh: its world position (w = 1) and its direction from the light (the
+ * point at infinity, w = 0) */
+static void corner(const tyn_mesh *m, const float model[16], const float light[3], const float *world, uint32_t v,
+                   float p[4], float q[4])
+{
+    float w[3];
+    if (world) memcpy(w, world + 3 * (size_t)v, sizeof w);
+    else to_world(model, m->positions + 3 * (size_t)v, w);
+    for (int c = 0; c < 3; c++) { p[c] = w[c]; q[c] = w[c] - light[c]; }
+    p[3] = 1.0f;
+    q[3] = 0.0f;
+}
+
+/* the volume into out (closed: near cap, far cap and sides per facing triangle) or, with
+ * sides_only, the sides into out and the near caps alone into caps (if not NULL) */
+static size_t build(const tyn_mesh *m, const float model[16], const float light[3], float *out, bool sides_only,
+                    float *caps, size_t *num_caps, bool *facing_tmp, float *world_tmp)
+{
+    const float *world = facing_of(m, model, light, facing_tmp, world_tmp) ? world_tmp : NULL;
+    bool all = !sides_only || caps; /* every corner of a facing triangle is needed */
     size_t count = 0, ncaps = 0;
     for (int t = 0; t < m->num_triangles; t++) {
         if (!facing_tmp[t]) continue;
+        const int32_t *nb = m->neighbors + 3 * (size_t)t;
+        bool silhouette = !(nb[0] >= 0 && facing_tmp[nb[0]]) || !(nb[1] >= 0 && facing_tmp[nb[1]]) ||
+                          !(nb[2] >= 0 && facing_tmp[nb[2]]);
+        if (!all && !silhouette) continue;
         float p[3][4], q[3][4];
-        for (int k = 0; k < 3; k++) {
-            const float *w = world_tmp + 3 * (size_t)m->indices[3 * t + k];
-            for (int c = 0; c < 3; c++) { p[k][c] = w[c]; q[k][c] = w[c] - light[c]; }
-            p[k][3] = 1.0f;
-            q[k][3] = 0.0f;
-        }
+        for (int k = 0; k < 3; k++) corner(m, model, light, world, m->indices[3 * t + k], p[k], q[k]);
         if (sides_only) {
             if (caps) { push(caps, &ncaps, p[0]); push(caps, &ncaps, p[1]); push(caps, &ncaps, p[2]); } /* near cap */
         } else {
@@ -61,8 +110,7 @@ static size_t build(const tyn_mesh *m, const float model[16], const float light[
             push(out, &count, q[0]); push(out, &count, q[2]); push(out, &count, q[1]);   /* far cap */
         }
         for (int k = 0; k < 3; k++) {
-            int nb = m->neighbors[3 * t + k];
-            if (nb >= 0 && facing_tmp[nb]) continue;
+            if (nb[k] >= 0 && facing_tmp[nb[k]]) continue;
             int k2 = (k + 1) % 3;
             /* outward side of edge (v_k, v_k2): (b, a, a_inf), (b, a_inf, b_inf) */
             push(out, &count, p[k2]); push(out, &count, p[k]); push(out, &count, q[k]);

@@ -248,20 +248,11 @@ float tyn_surface_resampled_at(const tyn_surface_tables *tab, const float *fine,
 float tyn_surface_phong(const tyn_surface_tables *tab, float exponent, float mu, float phi_r)
 {
     if (!(mu >= 0.0f)) mu = 0.0f;
-    float l = 2.0f * log2f(fminf(fmaxf(exponent, 1.0f), 256.0f)); /* layers at r = 2^(e/2) */
-    if (!(l >= 0.0f)) l = 0.0f;
-    int l0 = (int)l;
-    if (l0 > TYN_PHONG_COUNT - 2) l0 = TYN_PHONG_COUNT - 2;
-    float cr[4];
-    tyn__catmull_rom(l - (float)l0, cr);
     /* Catmull-Rom across the exponent layers, linear ghost layers past the ends */
-    float v[4];
-    for (int i = 0; i < 4; i++) {
-        int e = l0 - 1 + i;
-        if (e >= 0 && e < TYN_PHONG_COUNT) v[i] = surf_lookup(tab, 1 + e, mu, phi_r);
-    }
-    if (l0 == 0) v[0] = 2.0f * v[1] - v[2];
-    if (l0 + 2 > TYN_PHONG_COUNT - 1) v[3] = 2.0f * v[2] - v[1];
-    float g = cr[0] * v[0] + cr[1] * v[1] + cr[2] * v[2] + cr[3] * v[3];
+    int e[4];
+    float w[4], g = 0.0f;
+    phong_weights(exponent, e, w);
+    for (int i = 0; i < 4; i++)
+        if (w[i] != 0.0f) g += w[i] * surf_lookup(tab, 1 + e[i], mu, phi_r);
     return unscale(fmaxf(g, 0.0f), mu);
 }
