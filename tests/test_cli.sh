@@ -84,6 +84,11 @@ check "reference bad spp" 2 "$bin" reference fig1 --spp 0 -o "$out/x.pfm"
 expect_text "spp range" "$out/stderr" "--spp: expected an integer in \[1, 64\], got '0'"
 check "reference bad scene" 2 "$bin" reference "$src/tests/scenes-bad/camera-fov-zero.json" --no-iss -o "$out/x.pfm"
 expect_text "reference names the field" "$out/stderr" "camera.fov_y"
+# a spot light is read but not rendered yet: said on stderr, the point light still renders
+check "render spot" 0 "$bin" render "$src/tests/scenes/spot-unrendered.json" -o "$out/spot.pfm"
+expect_text "spot left out said" "$out/stderr" "light 0 'lamp' is a spot light: only point lights are rendered yet"
+check "reference spot" 0 "$bin" reference "$src/tests/scenes/spot-unrendered.json" --no-iss -o "$out/spot-ref.pfm"
+expect_text "spot left out said (reference)" "$out/stderr" "is a spot light"
 check "reference bad format" 1 "$bin" reference "$src/tests/scenes/ref-overlap.json" --no-iss --width 4 --height 4 -o "$out/x.bmp"
 check "reference help" 0 "$bin" reference --help
 

@@ -655,12 +655,14 @@ int tyn_cmd_bench(int argc, char **argv)
     tyn_scene *scenes = calloc((size_t)o.nscenes, sizeof *scenes);
     tyn_error err;
     int loaded = 0;
-    for (; loaded < o.nscenes; loaded++)
+    for (; loaded < o.nscenes; loaded++) {
         if (!tyn_scene_open(o.scenes[loaded], &scenes[loaded], &err)) {
             fprintf(stderr, "tyndall bench: %s\n", err.msg);
             rc = TYN_EXIT_USAGE;
             break;
         }
+        tyn_cli_warn_unrendered_lights("bench", &scenes[loaded]);
+    }
     tyn_gl_headless *gl = NULL;
     if (rc == TYN_EXIT_OK && !(gl = tyn_gl_headless_create(&err))) {
         fprintf(stderr, "tyndall bench: %s\n", err.msg);

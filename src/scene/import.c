@@ -246,6 +246,13 @@ bool tyn__import(tyn_scene *sc, const tyn__import_opts *o, tyn_error *err)
             l->inner_cone_deg = (float)(al->mAngleInnerCone * 180.0 / TYN__PI);
             l->outer_cone_deg = (float)(al->mAngleOuterCone * 180.0 / TYN__PI);
             snprintf(l->name, sizeof l->name, "%.63s", al->mName.data);
+            if (l->type == TYN_LIGHT_SPOT && !(l->inner_cone_deg >= 0 && l->inner_cone_deg < l->outer_cone_deg &&
+                                               l->outer_cone_deg <= 90)) {
+                tyn__set_error(err, "%s: light '%s': expected cone half-angles 0 <= inner < outer <= 90 degrees, got %g and %g",
+                               o->file, l->name, l->inner_cone_deg, l->outer_cone_deg);
+                ok = false;
+                break;
+            }
         }
     if (ok && o->import_camera && as->mNumCameras > 0) {
         const struct aiCamera *ac = as->mCameras[0];

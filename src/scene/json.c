@@ -541,6 +541,15 @@ static bool read_light(jctx *c, const cJSON *v, tyn_scene *sc)
         return false;
     }
     for (int i = 0; i < 3; i++) l.direction[i] = (float)(l.direction[i] / dl);
+    /* KHR_lights_punctual's cone: half-angles, 0 <= inner < outer <= 90 degrees */
+    if (l.type == TYN_LIGHT_SPOT && !(inner < outer && outer <= 90.0)) {
+        const char *key = outer > 90.0 ? "outer_cone_deg" : "inner_cone_deg";
+        size_t s = push_key(c, key);
+        jfail(c, "expected 0 <= inner_cone_deg < outer_cone_deg <= 90 (half-angles in degrees), got %g and %g", inner,
+              outer);
+        pop(c, s);
+        return false;
+    }
     l.inner_cone_deg = (float)inner;
     l.outer_cone_deg = (float)outer;
     if (name) snprintf(l.name, sizeof l.name, "%s", name);
