@@ -238,6 +238,8 @@ typedef struct tyn__gl_shadow_pass {
      * slots (and their ranks, sorted); the overflow nodes */
     GLuint tex_count, tex_overflow, ssbo_slots, ssbo_slot_ranks, ssbo_nodes, vbo_volume, vao_volume, ssbo_ranks;
     GLuint capacity;                /* overflow nodes the node buffer holds */
+    GLuint ssbo_log;                /* per light: the overflow nodes it wanted this frame */
+    int log_cap;
     size_t volume_cap;              /* vertices the volume buffer holds */
     float *volume;                  /* where steps 1 and 4 build one light's volumes (then cached) */
     float *world;
@@ -268,6 +270,10 @@ void tyn__gl_shadow_begin(tyn__gl_shadow_pass *p, const tyn__gl_frame *f);
  * the count at the eye from the CPU), no list. */
 size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, bool count_only, int *eye_count,
                            double *cpu_seconds);
+/* after a frame's lights: whether a light wanted more overflow nodes than there were (its
+ * pixels then lack crossings); if so the node buffer has grown and the frame must be
+ * drawn again. Reads the per-light log back: the one wait for the GPU per frame. */
+bool tyn__gl_shadow_overflowed(tyn__gl_shadow_pass *p, int lights);
 
 /* pass_light.c: step 3 per light, one program per variant (light.frag's TYN_LIGHT_*) */
 typedef struct tyn__gl_light_flags {

@@ -7,8 +7,8 @@
  * the first TYN__SLOTS into the pixel's own slots, the rest into an overflow list, which
  * the light pass sorts and walks from the count at the eye. No cap is drawn: a near cap
  * is the caster's own facing triangle, which a view ray meets only where it ends, and a
- * far cap lies at infinity. The overflow nodes grow, and the light is drawn again, when
- * a frame has more than they hold. Without a medium the same sides are counted in the
+ * far cap lies at infinity. The overflow nodes grow, and the frame is drawn again, when a
+ * light wanted more than they hold (checked once per frame, after it). Without a medium the same sides are counted in the
  * stencil buffer instead (count_only). */
 #include <pthread.h>
 #include <stdio.h>
@@ -107,8 +107,8 @@ void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p)
     tyn__gl_program_release(&p->prog_count);
     GLuint t[2] = {p->tex_count, p->tex_overflow};
     glDeleteTextures(2, t);
-    GLuint b[5] = {p->ssbo_nodes, p->vbo_volume, p->ssbo_ranks, p->ssbo_slots, p->ssbo_slot_ranks};
-    glDeleteBuffers(5, b);
+    GLuint b[6] = {p->ssbo_nodes, p->vbo_volume, p->ssbo_ranks, p->ssbo_slots, p->ssbo_slot_ranks, p->ssbo_log};
+    glDeleteBuffers(6, b);
     glDeleteVertexArrays(1, &p->vao_volume);
     free(p->ranks);
     free(p->rank_key);
@@ -158,6 +158,15 @@ void tyn__gl_shadow_begin(tyn__gl_shadow_pass *p, const tyn__gl_frame *f)
         memcpy(p->cache_transforms, f->transforms, sizeof *f->transforms * (size_t)s->num_objects);
     }
     p->rebuilt = p->reused = 0;
+    /* the overflow log: one counter per light, zero for the lights that draw no list */
+    if (p->log_cap < f->num_lights) {
+        glDeleteBuffers(1, &p->ssbo_log);
+        p->log_cap = f->num_lights + 8;
+        glCreateBuffers(1, &p->ssbo_log);
+        glNamedBufferData(p->ssbo_log, (GLsizeiptr)(sizeof(GLuint) * (size_t)p->log_cap), NULL, GL_DYNAMIC_READ);
+    }
+    static const GLuint zero = 0;
+    if (p->log_cap) glClearNamedBufferData(p->ssbo_log, GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
 }
 
 /* --shadows sorted, the paper's step 4: every shadow-volume triangle ranked by the
@@ -312,12 +321,11 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
     if (p->sorted) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, p->ssbo_slot_ranks);
     if (p->sorted) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, p->ssbo_ranks);
     if (nv) glNamedBufferSubData(p->vbo_volume, 0, (GLsizeiptr)(sizeof(float) * 4 * nv), vc->v);
-    for (int attempt = 0; attempt < 4; attempt++) {
-        static const GLuint zero = 0;
-        glClearTexImage(p->tex_count, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
-        glClearTexImage(p->tex_overflow, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
-        glClearNamedBufferSubData(p->ssbo_nodes, GL_R32UI, 0, 4, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
-        if (nv == 0) break;
+    static const GLuint zero = 0;
+    glClearTexImage(p->tex_count, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+    glClearTexImage(p->tex_overflow, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+    glClearNamedBufferSubData(p->ssbo_nodes, GL_R32UI, 0, 4, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+    if (nv) {
         glDrawBuffers(0, NULL);
         glUseProgram(p->prog.id);
         tyn__gl_set_mat4(&p->prog, TYN__U_VIEW_PROJ, f->view_proj);
@@ -325,14 +333,27 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
         glBindVertexArray(p->vao_volume);
         glDrawArrays(GL_TRIANGLES, 0, (GLsizei)nv);
         glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
-        GLuint used = 0;
-        glGetNamedBufferSubData(p->ssbo_nodes, 0, 4, &used);
-        if (used <= p->capacity) break;
-        /* more overflow crossings than room: grow and draw this light's volumes again */
-        p->capacity = used + used / 2;
-        glNamedBufferData(p->ssbo_nodes, 16 + 16 * (GLsizeiptr)p->capacity, NULL, GL_DYNAMIC_DRAW);
-        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, p->ssbo_nodes);
+        /* the overflow nodes this light wanted, into its place in the log, read once
+         * after the frame (tyn__gl_shadow_overflowed): no wait for the GPU per light */
+        if (li < p->log_cap)
+            glCopyNamedBufferSubData(p->ssbo_nodes, p->ssbo_log, 0, (GLintptr)(sizeof(GLuint) * (size_t)li), sizeof(GLuint));
     }
     tyn__gl_frame_stamp(f, TYN__STAMP_SHADOW);
     return nv;
+}
+
+bool tyn__gl_shadow_overflowed(tyn__gl_shadow_pass *p, int lights)
+{
+    if (lights <= 0 || p->log_cap <= 0) return false;
+    int n = lights < p->log_cap ? lights : p->log_cap;
+    GLuint *used = tyn__xmalloc(sizeof(GLuint) * (size_t)n), most = 0;
+    glGetNamedBufferSubData(p->ssbo_log, 0, (GLsizeiptr)(sizeof(GLuint) * (size_t)n), used);
+    for (int i = 0; i < n; i++)
+        if (used[i] > most) most = used[i];
+    free(used);
+    if (most <= p->capacity) return false;
+    /* more overflow crossings than room: grow; the frame is drawn again */
+    p->capacity = most + most / 2;
+    glNamedBufferData(p->ssbo_nodes, 16 + 16 * (GLsizeiptr)p->capacity, NULL, GL_DYNAMIC_DRAW);
+    return true;
 }

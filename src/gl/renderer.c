@@ -249,15 +249,22 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &f->state);
     tyn__gl_save_stencil(&saved, f->fbo); /* classic counts shadows in the stencil buffer */
-    tyn__gl_frame_begin(f);
-    tyn__gl_frame_stamp(f, TYN__STAMP_START);
-    tyn__gl_surface_draw(&r->surface, f);
     bool ok = true;
-    r->timing.volumes_rebuilt = r->timing.volumes_reused = 0;
-    if (r->desc.mode == TYN_MODE_RAYMARCH || r->desc.mode == TYN_MODE_FROXEL)
-        ok = tyn__gl_baseline_draw(&r->baselines, f, &r->desc.baseline, r->desc.mode, err);
-    else
+    /* a frame whose crossings overflowed the nodes is drawn again, with more (rare: the
+     * buffer only grows) */
+    for (int attempt = 0; attempt < 4; attempt++) {
+        tyn__gl_frame_begin(f);
+        tyn__gl_frame_stamp(f, TYN__STAMP_START);
+        tyn__gl_surface_draw(&r->surface, f);
+        r->timing.volumes_rebuilt = r->timing.volumes_reused = 0;
+        t_cpu = 0;
+        if (r->desc.mode == TYN_MODE_RAYMARCH || r->desc.mode == TYN_MODE_FROXEL) {
+            ok = tyn__gl_baseline_draw(&r->baselines, f, &r->desc.baseline, r->desc.mode, err);
+            break;
+        }
         ok = light_passes(r, &t_cpu, err);
+        if (!ok || !tyn__gl_shadow_overflowed(&r->shadow, r->num_lights)) break;
+    }
     glFinish();
     r->timing.frame_ms = 1e3 * (tyn__now_seconds() - t_start);
     tyn__gl_frame_read_stamps(f, &r->timing.gpu_surface_ms, &r->timing.gpu_shadow_ms, &r->timing.gpu_light_ms);
