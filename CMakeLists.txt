@@ -77,6 +77,7 @@ add_library(tyndall
   src/model/dss.c
   src/model/surface.c
   src/model/reference.c
+  src/model/spot.c
   src/geom/mesh.c
   src/geom/shadow.c
   src/scene/scene.c

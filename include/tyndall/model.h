@@ -245,6 +245,16 @@ float tyn_surface_phong_at(const tyn_surface_tables *tab, const float *layer, fl
 void tyn_surface_resample(const tyn_surface_tables *tab, const float *layer, float *out);
 float tyn_surface_resampled_at(const tyn_surface_tables *tab, const float *fine, float mu, float phi);
 
+/* Spot lights (KHR_lights_punctual; docs/lights.md). tyn_spot_falloff: s^2 with
+ * s = clamp((cos_angle - cos_outer) / (cos_inner - cos_outer), 0, 1) (cos_inner > cos_outer;
+ * equal cones: a hard edge). tyn_cone_intervals: the parts of x in [x0, x1] (x1 may be
+ * +inf) of the ray o + x u (u unit) inside the closed cone with apex `apex`, unit `axis`
+ * and half-angle acos(cos_half), 0 <= cos_half < 1 (its forward nappe only): at most two
+ * intervals, increasing, into out[0..3]; returns how many. */
+double tyn_spot_falloff(double cos_angle, double cos_inner, double cos_outer);
+int tyn_cone_intervals(const double o[3], const double u[3], const double apex[3], const double axis[3],
+                       double cos_half, double x0, double x1, double out[4]);
+
 /* ---------------------------------------------------------------------------------- */
 /* Double-precision references, straight from the definitions (adaptive Gauss-Kronrod) */
 /* ---------------------------------------------------------------------------------- */

@@ -1,0 +1,143 @@
+/* Claim: tyn_cone_intervals gives exactly the parts of a ray segment inside a spot's cone
+ * (its forward nappe, closed): against membership tested point by point on 2000 random
+ * rays and cones and on the degenerate cases (through the apex, along the axis, along a
+ * generator, from inside, a 90 degree cone); and tyn_spot_falloff is KHR_lights_punctual's
+ * s^2, 1 inside the inner cone, 0 outside the outer one, continuous between. */
+#include "testutil.h"
+
+#include <math.h>
+
+#include "tyndall/model.h"
+
+static bool inside(const double o[3], const double u[3], const double apex[3], const double axis[3], double c, double x)
+{
+    double w[3], wl = 0, wa = 0;
+    for (int i = 0; i < 3; i++) {
+        w[i] = o[i] + x * u[i] - apex[i];
+        wl += w[i] * w[i];
+        wa += w[i] * axis[i];
+    }
+    return wa >= c * sqrt(wl);
+}
+
+static void unit(tyn_rng *g, double v[3])
+{
+    double l;
+    do {
+        l = 0;
+        for (int i = 0; i < 3; i++) { v[i] = tyn_rng_range(g, -1, 1); l += v[i] * v[i]; }
+    } while (l < 1e-4 || l > 1);
+    for (int i = 0; i < 3; i++) v[i] /= sqrt(l);
+}
+
+/* every sample's membership agrees with the intervals, but within tol of an end */
+static int check_case(const double o[3], const double u[3], const double apex[3], const double axis[3], double c,
+                      double x0, double x1, const char *what)
+{
+    double iv[4];
+    int n = tyn_cone_intervals(o, u, apex, axis, c, x0, x1, iv);
+    assert_true(n >= 0 && n <= 2);
+    for (int k = 0; k < n; k++) {
+        assert_true(iv[2 * k] >= x0 && iv[2 * k + 1] <= x1 && iv[2 * k] < iv[2 * k + 1]);
+        if (k) assert_true(iv[2 * k] > iv[2 * k - 1]);
+    }
+    double end = isinf(x1) ? x0 + 60 : x1, tol = 1e-6 * (1 + fabs(end));
+    int bad = 0;
+    for (int i = 0; i <= 4000; i++) {
+        double x = x0 + (end - x0) * i / 4000.0;
+        bool in_iv = false, near_end = false;
+        for (int k = 0; k < n; k++) {
+            in_iv |= x >= iv[2 * k] && x <= iv[2 * k + 1];
+            near_end |= fabs(x - iv[2 * k]) < tol || fabs(x - iv[2 * k + 1]) < tol;
+        }
+        if (in_iv != inside(o, u, apex, axis, c, x) && !near_end) {
+            if (!bad) print_message("  %s: x = %.9g inside %d, intervals %d\n", what, x, inside(o, u, apex, axis, c, x), n);
+            bad++;
+        }
+    }
+    return bad;
+}
+
+static void cone_intervals_are_the_cone(void **state)
+{
+    tyn_rng g = {0x5b07u};
+    int bad = 0, nonempty = 0;
+    for (int r = 0; r < 2000; r++) {
+        double o[3], u[3], apex[3], axis[3];
+        for (int i = 0; i < 3; i++) { o[i] = tyn_rng_range(&g, -5, 5); apex[i] = tyn_rng_range(&g, -5, 5); }
+        unit(&g, u);
+        unit(&g, axis);
+        if (r % 5 == 0) /* aim the ray near the apex */
+            for (int i = 0; i < 3; i++) u[i] = apex[i] - o[i] + tyn_rng_range(&g, -0.3, 0.3);
+        double l = sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+        for (int i = 0; i < 3; i++) u[i] /= l;
+        double half = r % 97 == 0 ? 90.0 : tyn_rng_range(&g, 1, 89);
+        double c = cos(half * M_PI / 180), x0 = tyn_rng_range(&g, 0, 2);
+        double x1 = r % 3 == 0 ? INFINITY : x0 + tyn_rng_range(&g, 0.01, 30);
+        double iv[4];
+        nonempty += tyn_cone_intervals(o, u, apex, axis, c, x0, x1, iv) > 0;
+        bad += check_case(o, u, apex, axis, c, x0, x1, "random") > 0;
+    }
+    print_message("2000 random rays: %d cross their cone, %d disagree\n", nonempty, bad);
+    assert_true(nonempty > 400);
+    assert_int_equal(bad, 0);
+
+    const double apex[3] = {0, 3, 0}, down[3] = {0, -1, 0}, c25 = cos(25 * M_PI / 180);
+    double iv[4];
+    /* along the axis from above the apex: inside from the apex on */
+    const double o1[3] = {0, 5, 0};
+    assert_int_equal(tyn_cone_intervals(o1, down, apex, down, c25, 0, INFINITY, iv), 1);
+    assert_true(fabs(iv[0] - 2) < 1e-9 && isinf(iv[1]));
+    assert_int_equal(check_case(o1, down, apex, down, c25, 0, INFINITY, "axis"), 0);
+    /* from inside, outwards across the side */
+    const double o2[3] = {0, 1, 0}, side[3] = {1, 0, 0};
+    assert_int_equal(tyn_cone_intervals(o2, side, apex, down, c25, 0, INFINITY, iv), 1);
+    assert_true(iv[0] == 0 && fabs(iv[1] - 2 * tan(25 * M_PI / 180)) < 1e-9);
+    /* along a generator, just inside: the linear case */
+    double gdir[3] = {sin(25 * M_PI / 180), -cos(25 * M_PI / 180), 0};
+    const double o3[3] = {-0.01, 3, 0};
+    assert_int_equal(check_case(o3, gdir, apex, down, c25, 0, 20, "generator"), 0);
+    assert_int_equal(tyn_cone_intervals(o3, gdir, apex, down, c25, 0, 20, iv), 1);
+    /* the mirror nappe is not the cone: a ray through the space above the apex */
+    const double o4[3] = {-3, 5, 0};
+    assert_int_equal(tyn_cone_intervals(o4, side, apex, down, c25, 0, INFINITY, iv), 0);
+    /* a 90 degree cone is the half-space below the apex */
+    const double o5[3] = {0, 5, 0.5}, slant[3] = {0, -0.6, 0.8};
+    assert_int_equal(tyn_cone_intervals(o5, slant, apex, down, 0.0, 0, 10, iv), 1);
+    assert_true(fabs(iv[0] - 2 / 0.6) < 1e-9 && iv[1] == 10);
+    /* an empty segment */
+    assert_int_equal(tyn_cone_intervals(o1, down, apex, down, c25, 3, 3, iv), 0);
+}
+
+static void the_falloff_is_khr_lights_punctual(void **state)
+{
+    double ci = cos(10 * M_PI / 180), co = cos(25 * M_PI / 180);
+    assert_true(tyn_spot_falloff(1.0, ci, co) == 1.0);
+    assert_true(tyn_spot_falloff(ci, ci, co) == 1.0);
+    assert_true(tyn_spot_falloff(co, ci, co) == 0.0);
+    assert_true(tyn_spot_falloff(cos(40 * M_PI / 180), ci, co) == 0.0);
+    double c = cos(17.5 * M_PI / 180), s = (c - co) / (ci - co);
+    assert_true(fabs(tyn_spot_falloff(c, ci, co) - s * s) < 1e-15);
+    /* continuous: no step larger than the slope allows across the shell */
+    double prev = tyn_spot_falloff(cos(30 * M_PI / 180), ci, co);
+    for (int i = 1; i <= 3000; i++) {
+        double a = (30 - 30.0 * i / 3000) * M_PI / 180, v = tyn_spot_falloff(cos(a), ci, co);
+        assert_true(v >= prev - 1e-15 && v - prev < 0.01);
+        prev = v;
+    }
+    /* inner = 0 (the falloff over the whole cone), inner close to outer, equal cones */
+    assert_true(tyn_spot_falloff(1.0, 1.0, co) == 1.0);
+    assert_true(tyn_spot_falloff(cos(12.5 * M_PI / 180), 1.0, co) > 0.0);
+    double near = cos(24.999 * M_PI / 180);
+    assert_true(tyn_spot_falloff(cos(24.9995 * M_PI / 180), near, co) > 0.2);
+    assert_true(tyn_spot_falloff(co, co, co) == 1.0 && tyn_spot_falloff(co - 1e-9, co, co) == 0.0);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(cone_intervals_are_the_cone),
+        cmocka_unit_test(the_falloff_is_khr_lights_punctual),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
