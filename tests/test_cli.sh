@@ -84,11 +84,14 @@ check "reference bad spp" 2 "$bin" reference fig1 --spp 0 -o "$out/x.pfm"
 expect_text "spp range" "$out/stderr" "--spp: expected an integer in \[1, 64\], got '0'"
 check "reference bad scene" 2 "$bin" reference "$src/tests/scenes-bad/camera-fov-zero.json" --no-iss -o "$out/x.pfm"
 expect_text "reference names the field" "$out/stderr" "camera.fov_y"
-# a spot light is read but not rendered yet: said on stderr, the point light still renders
+# a spot light: the GL renderer does not render it yet and says so, the point light
+# still renders; the reference renders it without ISS, and refuses its ISS naming it
 check "render spot" 0 "$bin" render "$src/tests/scenes/spot-unrendered.json" -o "$out/spot.pfm"
-expect_text "spot left out said" "$out/stderr" "light 0 'lamp' is a spot light: only point lights are rendered yet"
+expect_text "spot left out said" "$out/stderr" "light 0 'lamp' is a spot light, which this command does not render yet"
 check "reference spot" 0 "$bin" reference "$src/tests/scenes/spot-unrendered.json" --no-iss -o "$out/spot-ref.pfm"
-expect_text "spot left out said (reference)" "$out/stderr" "is a spot light"
+if grep -q "warning" "$out/stderr"; then echo "FAIL: reference spot: warned"; cat "$out/stderr"; fails=$((fails + 1)); else passes=$((passes + 1)); fi
+check "reference spot with ISS" 2 "$bin" reference "$src/tests/scenes/spot-unrendered.json" --iss-unoccluded -o "$out/spot-ref.pfm"
+expect_text "spot ISS refused" "$out/stderr" "light 0 'lamp' is a spot light, whose indirect single scattering is not computed yet"
 check "reference bad format" 1 "$bin" reference "$src/tests/scenes/ref-overlap.json" --no-iss --width 4 --height 4 -o "$out/x.bmp"
 check "reference help" 0 "$bin" reference --help
 

@@ -60,6 +60,10 @@ static void overlapping_shadow_volumes_match_brute_force(void **state) { agrees_
 static void eye_inside_a_shadow_volume_matches_brute_force(void **state) { agrees_with_brute_force("ref-eye-in-shadow"); }
 static void light_behind_the_eye_and_open_mesh_match_brute_force(void **state) { agrees_with_brute_force("ref-light-behind"); }
 static void light_in_view_matches_brute_force(void **state) { agrees_with_brute_force("ref-light-in-view"); }
+/* spot lights: the stretches clipped to the outer cone, the falloff integrated in the
+ * shell (brute force: the falloff at every step) */
+static void spot_light_seen_from_outside_matches_brute_force(void **state) { agrees_with_brute_force("ref-spot"); }
+static void eye_inside_a_spot_cone_matches_brute_force(void **state) { agrees_with_brute_force("ref-spot-eye-inside"); }
 
 static void shadows_are_really_there_and_follow_casts_shadows(void **state)
 {
@@ -269,6 +273,8 @@ int main(void)
         cmocka_unit_test(eye_inside_a_shadow_volume_matches_brute_force),
         cmocka_unit_test(light_behind_the_eye_and_open_mesh_match_brute_force),
         cmocka_unit_test(light_in_view_matches_brute_force),
+        cmocka_unit_test(spot_light_seen_from_outside_matches_brute_force),
+        cmocka_unit_test(eye_inside_a_spot_cone_matches_brute_force),
         cmocka_unit_test(shadows_are_really_there_and_follow_casts_shadows),
         cmocka_unit_test(output_is_identical_for_any_thread_count),
         cmocka_unit_test(unoccluded_iss_is_the_hemisphere_integral),

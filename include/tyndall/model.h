@@ -269,6 +269,11 @@ typedef struct tyn_quad_result {
 /* K of tyn_dss_kernel by direct quadrature of p~ e^{-k(x+r)}/r^2 over [x0, x1]. */
 tyn_quad_result tyn_ref_dss_kernel(const tyn_phase *phase, double k, double t, double h,
                                    double x0, double x1, double rel_tol);
+/* The same with the integrand times weight(x) (a spot light's falloff along the ray);
+ * weight NULL is tyn_ref_dss_kernel. */
+typedef double (*tyn_ref_weight)(double x, void *ctx);
+tyn_quad_result tyn_ref_dss_kernel_weighted(const tyn_phase *phase, double k, double t, double h, double x0, double x1,
+                                            tyn_ref_weight weight, void *weight_ctx, double rel_tol);
 
 /* G_d (exponent <= 0) or G_r (exponent >= 1) from the hemisphere (lobe) integral of the
  * in-scattered radiance, each ray integral done directly along the ray. */

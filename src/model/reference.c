@@ -10,6 +10,8 @@ typedef struct ray_ctx {
     const tyn_phase *phase;
     double k, t, h;
     double tail_from, tail_len;    /* for the mapped infinite part */
+    tyn_ref_weight weight;         /* NULL: 1 */
+    void *weight_ctx;
 } ray_ctx;
 
 /* p~(theta) e^{-k (x + r)} / r^2 : the first line of model.md, per unit k_s I/(4 pi) */
@@ -20,7 +22,8 @@ static double ray_integrand(double x, void *vctx)
     if (!(r2 > 0.0)) return 0.0;
     double v = q > 0.0 ? c->t + c->h * c->h / (r + q) : x + r; /* x + r without cancellation */
     double theta = atan2(c->h, q);
-    return 4.0 * TYN__PI * tyn_phase_eval(c->phase, theta) * exp(-c->k * v) / r2;
+    double w = c->weight ? c->weight(x, c->weight_ctx) : 1.0;
+    return w == 0.0 ? 0.0 : w * 4.0 * TYN__PI * tyn_phase_eval(c->phase, theta) * exp(-c->k * v) / r2;
 }
 
 static double ray_integrand_mapped(double u, void *vctx)
@@ -47,11 +50,17 @@ static int cmp_double(const void *a, const void *b)
 tyn_quad_result tyn_ref_dss_kernel(const tyn_phase *phase, double k, double t, double h, double x0, double x1,
                                    double rel_tol)
 {
+    return tyn_ref_dss_kernel_weighted(phase, k, t, h, x0, x1, NULL, NULL, rel_tol);
+}
+
+tyn_quad_result tyn_ref_dss_kernel_weighted(const tyn_phase *phase, double k, double t, double h, double x0, double x1,
+                                            tyn_ref_weight weight, void *weight_ctx, double rel_tol)
+{
     tyn_quad_result res = {0.0, 0.0, 0, true};
     h = fabs(h);
     if (!(x1 > x0)) return res;
     if (h == 0.0 && t >= x0 && t <= x1) { res.value = INFINITY; return res; }
-    ray_ctx c = {phase, k, t, h, 0.0, 0.0};
+    ray_ctx c = {phase, k, t, h, 0.0, 0.0, weight, weight_ctx};
     double end = isinf(x1) ? fmax(x0, t) + 1000.0 * fmax(h, 1e-300) + (k > 0 ? 10.0 / k : 0.0) : x1;
     if (isinf(x1) && end <= x0) end = x0 + fmax(h, 1.0);
     double pts[64];
