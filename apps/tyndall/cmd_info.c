@@ -52,11 +52,16 @@ int tyn_cmd_info(int argc, char **argv)
         printf("medium     none (clear air)\n");
     printf("lights     %d\n", s.num_lights);
     static const char *ltype[] = {"point", "spot", "directional"};
-    for (int i = 0; i < s.num_lights; i++)
-        printf("  %-12s %-11s position (%g, %g, %g) intensity (%g, %g, %g) W/sr%s\n", s.lights[i].name[0] ? s.lights[i].name : "-",
-               ltype[s.lights[i].type], s.lights[i].position[0], s.lights[i].position[1], s.lights[i].position[2],
-               s.lights[i].intensity[0], s.lights[i].intensity[1], s.lights[i].intensity[2],
+    for (int i = 0; i < s.num_lights; i++) {
+        const tyn_light *l = &s.lights[i];
+        bool sun = l->type == TYN_LIGHT_DIRECTIONAL;
+        printf("  %-12s %-11s ", l->name[0] ? l->name : "-", ltype[l->type]);
+        if (!sun) printf("position (%g, %g, %g) ", l->position[0], l->position[1], l->position[2]);
+        if (l->type != TYN_LIGHT_POINT) printf("direction (%.4g, %.4g, %.4g) ", l->direction[0], l->direction[1], l->direction[2]);
+        if (l->type == TYN_LIGHT_SPOT) printf("cone %g-%g deg ", l->inner_cone_deg, l->outer_cone_deg);
+        printf("intensity (%g, %g, %g) %s%s\n", l->intensity[0], l->intensity[1], l->intensity[2], sun ? "W/m^2" : "W/sr",
                s.light_anim && (s.light_anim[i].position.count || s.light_anim[i].intensity.count) ? " (animated)" : "");
+    }
     printf("objects    %d, %ld triangles\n", s.num_objects, tyn_scene_triangle_count(&s));
     for (int i = 0; i < s.num_objects; i++) {
         const tyn_object *o = &s.objects[i];
