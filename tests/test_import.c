@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 
 #include "tyndall/scene.h"
 
@@ -182,8 +183,24 @@ static void malformed_model_files_are_refused_cleanly(void **state)
     }
 }
 
+#if defined(__SANITIZE_ADDRESS__)
+#define TYN_TEST_ASAN 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define TYN_TEST_ASAN 1
+#endif
+#endif
+
 int main(void)
 {
+    /* invalid/OutOfMemory.off makes assimp ask for about 15 GiB, which it touches before
+     * giving up: with 2 cores' worth of other tests beside it, the kernel's OOM killer
+     * took this test once. An 8 GiB address space makes that allocation fail at once
+     * (refused like any other bad file). Not under ASan, which reserves terabytes. */
+#ifndef TYN_TEST_ASAN
+    struct rlimit as = {8ull << 30, 8ull << 30};
+    if (setrlimit(RLIMIT_AS, &as) != 0) perror("test_import: setrlimit");
+#endif
     FILE *probe = fopen(MODELS "/OBJ/box.obj", "r");
     if (!probe) {
         fprintf(stderr, "test_import: %s is missing: install Debian's assimp-testmodels (make deps)\n", MODELS);
