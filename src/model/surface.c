@@ -163,11 +163,24 @@ size_t tyn_surface_bytes(const tyn_surface_tables *tab)
     return sizeof(float) * (size_t)tab->n_layers * tab->n_mu * tab->n_phi;
 }
 
+/* (mu, phi) to a layer's fractional row and column */
+static void surf_coords(const tyn_surface_tables *tab, float mu, float phi, float *fr, float *fc)
+{
+    *fr = asinhf(mu * (float)(1.0 / TYN_SURF_MU0)) * tab->mu_scale;
+    *fc = sqrtf(fmaxf(phi, 0.0f) * (1.0f / TYN__PI_F)) * (float)(tab->n_phi - 1);
+}
+
+/* the bicubic lookup in one layer (n_mu x n_phi floats) */
+static float layer_lookup(const tyn_surface_tables *tab, const float *layer, float mu, float phi)
+{
+    float fr, fc;
+    surf_coords(tab, mu, phi, &fr, &fc);
+    return tyn__table_cubic(layer, tab->n_mu, tab->n_phi, fr, fc);
+}
+
 static float surf_lookup(const tyn_surface_tables *tab, int layer, float mu, float phi)
 {
-    float fr = asinhf(mu * (float)(1.0 / TYN_SURF_MU0)) * tab->mu_scale;
-    float fc = sqrtf(fmaxf(phi, 0.0f) * (1.0f / TYN__PI_F)) * (float)(tab->n_phi - 1);
-    return tyn__table_cubic(tab->data + (size_t)layer * tab->n_mu * tab->n_phi, tab->n_mu, tab->n_phi, fr, fc);
+    return layer_lookup(tab, tab->data + (size_t)layer * tab->n_mu * tab->n_phi, mu, phi);
 }
 
 static float unscale(float gs, float mu)
@@ -213,9 +226,7 @@ void tyn_surface_phong_layer(const tyn_surface_tables *tab, float exponent, floa
 float tyn_surface_phong_at(const tyn_surface_tables *tab, const float *layer, float mu, float phi_r)
 {
     if (!(mu >= 0.0f)) mu = 0.0f;
-    float fr = asinhf(mu * (float)(1.0 / TYN_SURF_MU0)) * tab->mu_scale;
-    float fc = sqrtf(fmaxf(phi_r, 0.0f) * (1.0f / TYN__PI_F)) * (float)(tab->n_phi - 1);
-    return unscale(tyn__table_cubic(layer, tab->n_mu, tab->n_phi, fr, fc), mu);
+    return unscale(layer_lookup(tab, layer, mu, phi_r), mu);
 }
 
 void tyn_surface_resample(const tyn_surface_tables *tab, const float *layer, float *out)
@@ -231,8 +242,10 @@ float tyn_surface_resampled_at(const tyn_surface_tables *tab, const float *fine,
 {
     if (!(mu >= 0.0f)) mu = 0.0f;
     int rows = TYN_SURF_FINE_ROWS(tab), cols = TYN_SURF_FINE_COLS(tab);
-    float fr = asinhf(mu * (float)(1.0 / TYN_SURF_MU0)) * tab->mu_scale * TYN_SURF_FINE;
-    float fc = sqrtf(fmaxf(phi, 0.0f) * (1.0f / TYN__PI_F)) * (float)(tab->n_phi - 1) * TYN_SURF_FINE;
+    float fr, fc;
+    surf_coords(tab, mu, phi, &fr, &fc);
+    fr *= TYN_SURF_FINE;
+    fc *= TYN_SURF_FINE;
     /* bilinear, as a GL_LINEAR fetch with clamp-to-edge does it */
     fr = fminf(fmaxf(fr, 0.0f), (float)(rows - 1));
     fc = fminf(fmaxf(fc, 0.0f), (float)(cols - 1));
