@@ -582,51 +582,51 @@ static double site_integrate(iss_site *st, double tol, int budget, double out[3]
     return err;
 }
 
-/* the unoccluded ISS of one light at a surface point, per channel, from the E table */
-/* A spot light's falloff at a point (1 for a point light), and along a view ray */
+/* A spot light's cone (made once per light and ray) and its falloff at a point; NULL
+ * stands for a point light (falloff 1) */
 typedef struct spot_ray { double o[3], u[3], s[3], a[3], ci, co; } spot_ray;
 
-static void spot_of(const tyn_light *lt, spot_ray *sr)
+static void spot_of(const tyn_light *lt, const ray_geom *g, spot_ray *sr)
 {
-    for (int i = 0; i < 3; i++) { sr->s[i] = lt->position[i]; sr->a[i] = lt->direction[i]; }
+    for (int i = 0; i < 3; i++) {
+        sr->s[i] = lt->position[i];
+        sr->a[i] = lt->direction[i];
+        sr->o[i] = g->o[i];
+        sr->u[i] = g->u[i];
+    }
     sr->ci = cos(lt->inner_cone_deg * TYN__PI / 180.0);
     sr->co = cos(lt->outer_cone_deg * TYN__PI / 180.0);
 }
 
-static double falloff_at(const tyn_light *lt, const double p[3])
+static double falloff_at(const spot_ray *sr, const double p[3])
 {
-    if (lt->type != TYN_LIGHT_SPOT) return 1.0;
-    spot_ray sr;
-    spot_of(lt, &sr);
-    double w[3] = {p[0] - sr.s[0], p[1] - sr.s[1], p[2] - sr.s[2]}, l = sqrt(dot3(w, w));
-    return l > 0 ? tyn_spot_falloff(dot3(w, sr.a) / l, sr.ci, sr.co) : 1.0;
+    if (!sr) return 1.0;
+    double w[3] = {p[0] - sr->s[0], p[1] - sr->s[1], p[2] - sr->s[2]}, l = sqrt(dot3(w, w));
+    return l > 0 ? tyn_spot_falloff(dot3(w, sr->a) / l, sr->ci, sr->co) : 1.0;
 }
 
+/* the falloff at distance x along the spot_ray's ray */
 static double spot_weight(double x, void *v)
 {
     const spot_ray *sr = v;
-    double w[3];
-    for (int i = 0; i < 3; i++) w[i] = sr->o[i] + x * sr->u[i] - sr->s[i];
-    double l = sqrt(dot3(w, w));
-    return l > 0 ? tyn_spot_falloff(dot3(w, sr->a) / l, sr->ci, sr->co) : 1.0;
+    double p[3];
+    for (int i = 0; i < 3; i++) p[i] = sr->o[i] + x * sr->u[i];
+    return falloff_at(sr, p);
 }
 
 /* the single scattering of a spot over a lit stretch [x0, x1] per channel, added to K:
  * clipped to the outer cone exactly; inside the inner cone the point light's kernel, in
  * the shell between them the kernel weighted by the falloff */
-static void spot_stretch(tyn_ref_context *c, const ray_geom *g, const tyn_light *lt, double x0, double x1, double K[3],
-                         double *qerr)
+static void spot_stretch(tyn_ref_context *c, const ray_geom *g, const tyn_light *lt, spot_ray *sr, double x0, double x1,
+                         double K[3], double *qerr)
 {
     const tyn_medium *m = &c->medium;
     const tyn_phase *ph = &c->scene->phase;
-    spot_ray sr;
-    spot_of(lt, &sr);
-    for (int i = 0; i < 3; i++) { sr.o[i] = g->o[i]; sr.u[i] = g->u[i]; }
     double outer[4];
-    int no = tyn_cone_intervals(sr.o, sr.u, sr.s, sr.a, sr.co, x0, x1, outer);
+    int no = tyn_cone_intervals(sr->o, sr->u, sr->s, sr->a, sr->co, x0, x1, outer);
     for (int k = 0; k < no; k++) {
         double p0 = outer[2 * k], p1 = outer[2 * k + 1], inner[4];
-        int ni = sr.ci < 1.0 ? tyn_cone_intervals(sr.o, sr.u, sr.s, sr.a, sr.ci, p0, p1, inner) : 0;
+        int ni = sr->ci < 1.0 ? tyn_cone_intervals(sr->o, sr->u, sr->s, sr->a, sr->ci, p0, p1, inner) : 0;
         double piece[12];
         bool weighted[6];
         int np = 0;
@@ -642,7 +642,7 @@ static void spot_stretch(tyn_ref_context *c, const ray_geom *g, const tyn_light 
             for (int ch = 0; ch < 3; ch++) {
                 if (ch > 0 && m->extinction[ch] == m->extinction[ch - 1]) continue;
                 tyn_quad_result r = tyn_ref_dss_kernel_weighted(ph, m->extinction[ch], g->t, g->h, piece[2 * q],
-                                                                piece[2 * q + 1], weighted[q] ? spot_weight : NULL, &sr, 1e-6);
+                                                                piece[2 * q + 1], weighted[q] ? spot_weight : NULL, sr, 1e-6);
                 if (!r.converged) atomic_fetch_add_explicit(&c->unconverged, 1, memory_order_relaxed);
                 K[ch] += r.value;
                 *qerr += m->albedo[ch] * m->extinction[ch] * lt->intensity[ch] / (4 * TYN__PI) * r.error;
@@ -653,6 +653,7 @@ static void spot_stretch(tyn_ref_context *c, const ray_geom *g, const tyn_light 
         if (m->extinction[ch] == m->extinction[ch - 1]) K[ch] = K[ch - 1];
 }
 
+/* the unoccluded ISS of one light at a surface point, per channel, from the E table */
 static void iss_unoccluded(const tyn_ref_context *c, int mi, const tyn_light *lt, double l, double ndl, double rdl,
                            double v[3])
 {
@@ -757,6 +758,8 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
         g.t = a[0] * g.u[0] + a[1] * g.u[1] + a[2] * g.u[2];
         double cx = a[1] * g.u[2] - a[2] * g.u[1], cy = a[2] * g.u[0] - a[0] * g.u[2], cz = a[0] * g.u[1] - a[1] * g.u[0];
         g.h = sqrt(cx * cx + cy * cy + cz * cz);
+        spot_ray spot_cone, *spot = NULL;
+        if (lt->type == TYN_LIGHT_SPOT) spot_of(lt, &g, spot = &spot_cone);
         if (fog) {
             double alen = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
             double D = hit ? d : fmax(g.t, 0.0) + 4.0 * (c->span + alen);
@@ -769,7 +772,7 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
                     if (!visible(c, p, lt->position, eps)) continue;
                     double q = g.t - x, r2 = g.h * g.h + q * q, r = sqrt(r2);
                     double v = q > 0 ? g.t + g.h * g.h / (r + q) : x + r;
-                    double pt = 4 * TYN__PI * tyn_phase_eval(&s->phase, atan2(g.h, q)) * falloff_at(lt, p);
+                    double pt = 4 * TYN__PI * tyn_phase_eval(&s->phase, atan2(g.h, q)) * falloff_at(spot, p);
                     for (int ch = 0; ch < 3; ch++) K[ch] += pt * exp(-m->extinction[ch] * v) / r2 * dx;
                 }
             } else {
@@ -779,8 +782,8 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
                 for (int k = 0; k < ni; k++) {
                     double x0 = iv[2 * k], x1 = iv[2 * k + 1];
                     if (!hit && k == ni - 1 && x1 >= D) x1 = INFINITY;
-                    if (lt->type == TYN_LIGHT_SPOT) {
-                        spot_stretch(c, &g, lt, x0, x1, K, &qerr);
+                    if (spot) {
+                        spot_stretch(c, &g, lt, spot, x0, x1, K, &qerr);
                         continue;
                     }
                     for (int ch = 0; ch < 3; ch++) {
@@ -803,7 +806,7 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
         double rdl = R[0] * ld[0] + R[1] * ld[1] + R[2] * ld[2];
         double eps = 1e-6 * (c->span + l), po[3];
         for (int i = 0; i < 3; i++) po[i] = P[i] + n[i] * eps;
-        double fall = falloff_at(lt, P);
+        double fall = falloff_at(spot, P);
         if (ndl > 0 && fall > 0 && visible(c, po, lt->position, eps)) {
             double spec = fall * (rdl > 0 ? (mat->shininess + 1) / (2 * TYN__PI) * pow(rdl, mat->shininess) : 0.0);
             for (int ch = 0; ch < 3; ch++) {
