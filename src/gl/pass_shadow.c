@@ -1,6 +1,7 @@
 /* Steps 1, 4 and 5 per light. On the CPU (src/geom/shadow.c), the shadow volumes of
  * every caster, kept per light until it or a caster moves: their sides, which are drawn,
- * and their near caps, which give the count at the eye. On the GPU, the sides drawn with
+ * and which triangles face the light, which give the count at the eye
+ * (tyn_shadow_count_mesh). On the GPU, the sides drawn with
  * depth clamp (nothing lost between the eye and the near plane) and the depth test
  * against the visible surfaces: each fragment in front of them adds its crossing
  * (distance from the eye, the sign bit set leaving a volume) to its pixel's crossings:
@@ -8,8 +9,8 @@
  * the light pass sorts and walks from the count at the eye. No cap is drawn: a near cap
  * is the caster's own facing triangle, which a view ray meets only where it ends, and a
  * far cap lies at infinity. The overflow nodes grow, and the frame is drawn again, when a
- * light wanted more than they hold (checked once per frame, after it). Without a medium the same sides are counted in the
- * stencil buffer instead (count_only). */
+ * light wanted more than they hold (checked once per frame, after it). Without a medium
+ * the same sides are counted in the stencil buffer instead (count_only). */
 #include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -114,7 +115,6 @@ void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p)
     free(p->rank_key);
     free(p->rank_index);
     free(p->volume);
-
     free(p->world);
     free(p->slab);
     free(p->slab_count);
@@ -298,12 +298,12 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
     *eye_count = vc->eye_count;
     *cpu_seconds += tyn__now_seconds() - t0;
     tyn__gl_frame_stamp(f, TYN__STAMP_GAP);
+    if (nv) glNamedBufferSubData(p->vbo_volume, 0, (GLsizeiptr)(sizeof(float) * 4 * nv), vc->v);
     if (count_only) {
         static const GLint zero = 0;
         tyn__gl_apply(&f->state, &state_count);
         glClearBufferiv(GL_STENCIL, 0, &zero);
         if (nv) {
-            glNamedBufferSubData(p->vbo_volume, 0, (GLsizeiptr)(sizeof(float) * 4 * nv), vc->v);
             glDrawBuffers(0, NULL);
             glUseProgram(p->prog_count.id);
             tyn__gl_set_mat4(&p->prog_count, TYN__U_VIEW_PROJ, f->view_proj);
@@ -320,7 +320,6 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, p->ssbo_slots);
     if (p->sorted) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, p->ssbo_slot_ranks);
     if (p->sorted) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, p->ssbo_ranks);
-    if (nv) glNamedBufferSubData(p->vbo_volume, 0, (GLsizeiptr)(sizeof(float) * 4 * nv), vc->v);
     static const GLuint zero = 0;
     glClearTexImage(p->tex_count, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
     glClearTexImage(p->tex_overflow, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
