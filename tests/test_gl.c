@@ -17,7 +17,7 @@
 /* name: a file under tests/scenes, or a built-in scene; phase: NULL to keep the scene's;
  * visibility_samples: the reference's, 0 for its default (512) */
 static void matches_reference_with(const char *name, tyn_render_mode mode, bool iss, const tyn_phase_desc *phase,
-                                   int visibility_samples)
+                                   int visibility_samples, tyn_dss_method dss)
 {
     const int W = 160, H = 120;
     tyn_scene s;
@@ -28,7 +28,7 @@ static void matches_reference_with(const char *name, tyn_render_mode mode, bool 
         if (!tyn_phase_init(phase, &s.phase, &err)) fail_msg("%s", err.msg);
     }
     if (mode == TYN_MODE_CLASSIC) s.has_medium = false; /* the reference of classic: no medium */
-    tyn_renderer_desc rd = {.mode = mode, .no_iss = !iss, .width = W, .height = H};
+    tyn_renderer_desc rd = {.mode = mode, .no_iss = !iss, .width = W, .height = H, .dss = dss};
     tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
     if (!r) fail_msg("%s", err.msg);
     tyn_image a, a2, b;
@@ -41,8 +41,9 @@ static void matches_reference_with(const char *name, tyn_render_mode mode, bool 
                       .visibility_samples = visibility_samples};
     if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
     char label[96];
-    snprintf(label, sizeof label, "%s %s iss %s", name,
-             mode == TYN_MODE_CLASSIC ? "classic" : mode == TYN_MODE_SCATTER ? "scatter" : "full", iss ? "on" : "off");
+    snprintf(label, sizeof label, "%s %s iss %s%s", name,
+             mode == TYN_MODE_CLASSIC ? "classic" : mode == TYN_MODE_SCATTER ? "scatter" : "full", iss ? "on" : "off",
+             dss == TYN_DSS_EXACT ? " dss exact" : "");
     bool ok = tyn_test_expect_image(label, &a, &b, 0.01, 0.01, NULL);
     tyn_image_release(&a);
     tyn_image_release(&a2);
@@ -53,7 +54,7 @@ static void matches_reference_with(const char *name, tyn_render_mode mode, bool 
 
 static void matches_reference(const char *name, tyn_render_mode mode, bool iss)
 {
-    matches_reference_with(name, mode, iss, NULL, 0);
+    matches_reference_with(name, mode, iss, NULL, 0, TYN_DSS_TABLE);
 }
 
 static void glow_with_iss_matches_the_reference(void **state) { matches_reference("gl-glow", TYN_MODE_SCATTER, true); }
@@ -81,6 +82,36 @@ static void classic_paper_1(void **state) { matches_reference("paper-1", TYN_MOD
 static void full_sixteen_lights(void **state) { matches_reference("gl-sixteen-lights", TYN_MODE_FULL, false); }
 static void full_fig1(void **state) { matches_reference("fig1", TYN_MODE_FULL, true); }
 static void full_paper_1(void **state) { matches_reference("paper-1", TYN_MODE_FULL, false); }
+
+/* Spot lights: the lit stretches clipped to the cone, the falloff shell integrated
+ * (light.frag), the surfaces' direct light times the falloff, shadows as a point light's */
+static void full_spot_seen_from_outside_its_cone(void **state) { matches_reference("ref-spot", TYN_MODE_FULL, false); }
+static void full_spot_seen_from_outside_exact_kernel(void **state)
+{
+    matches_reference_with("ref-spot", TYN_MODE_FULL, false, NULL, 0, TYN_DSS_EXACT);
+}
+/* inner = 0: the whole cone is falloff shell */
+static void full_eye_inside_a_spot_cone(void **state) { matches_reference("ref-spot-eye-inside", TYN_MODE_FULL, false); }
+static void full_spot_cone_crossing_the_near_plane(void **state)
+{
+    matches_reference("gl-spot-near-plane", TYN_MODE_FULL, false);
+}
+static void full_spot_overlapping_volumes_and_a_point_light(void **state)
+{
+    matches_reference("gl-spot-overlap", TYN_MODE_FULL, false);
+}
+static void full_spot_nearly_hard_edge_forward_phase(void **state)
+{
+    matches_reference("gl-spot-hard-edge", TYN_MODE_FULL, false);
+}
+static void scatter_spot_wide_shell_looking_at_the_light(void **state)
+{
+    matches_reference("gl-spot-wide-shell", TYN_MODE_SCATTER, false);
+}
+static void classic_spot_surface_falloff_and_shadows(void **state)
+{
+    matches_reference("gl-spot-overlap", TYN_MODE_CLASSIC, false);
+}
 
 /* 90 thin plates in a row above the view, the light above them: the rays beneath the
  * row cross 180 shadow-volume faces (counted here on the CPU along the central ray),
@@ -201,7 +232,7 @@ static void full_each_phase_function(void **state)
         /* 64 visibility samples (an eighth of the default): this scene's thinnest occluder
          * (the torus' tube) spans 0.14 rad seen from the light, three times the spacing
          * pi/64, and ten references at the default would double the suite's time */
-        matches_reference_with("ref-light-in-view", TYN_MODE_FULL, false, &tyn_test_phases[i].desc, 64);
+        matches_reference_with("ref-light-in-view", TYN_MODE_FULL, false, &tyn_test_phases[i].desc, 64, TYN_DSS_TABLE);
     }
 }
 
@@ -290,6 +321,14 @@ int main(void)
         cmocka_unit_test(full_sixteen_lights),
         cmocka_unit_test(full_fig1),
         cmocka_unit_test(full_paper_1),
+        cmocka_unit_test(full_spot_seen_from_outside_its_cone),
+        cmocka_unit_test(full_spot_seen_from_outside_exact_kernel),
+        cmocka_unit_test(full_eye_inside_a_spot_cone),
+        cmocka_unit_test(full_spot_cone_crossing_the_near_plane),
+        cmocka_unit_test(full_spot_overlapping_volumes_and_a_point_light),
+        cmocka_unit_test(full_spot_nearly_hard_edge_forward_phase),
+        cmocka_unit_test(scatter_spot_wide_shell_looking_at_the_light),
+        cmocka_unit_test(classic_spot_surface_falloff_and_shadows),
         cmocka_unit_test(sorted_shadows_are_measured_where_volumes_overlap),
         cmocka_unit_test(full_each_phase_function),
         cmocka_unit_test(animation_every_frame_matches),

@@ -171,13 +171,23 @@ bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_bas
 
     /* the lights, for every pass */
     int nl = f->num_lights;
-    float *bl = tyn__xcalloc((size_t)(nl > 0 ? nl : 1), 8 * sizeof(float));
+    enum { STRIDE = 12 }; /* baseline.glsl's BLight */
+    float *bl = tyn__xcalloc((size_t)(nl > 0 ? nl : 1), STRIDE * sizeof(float));
     for (int li = 0; li < nl; li++) {
-        memcpy(bl + 8 * li, f->lights[li].position, 3 * sizeof(float));
-        if (f->lights[li].type == TYN_LIGHT_POINT) memcpy(bl + 8 * li + 4, f->lights[li].intensity, 3 * sizeof(float));
+        const tyn_light *l = &f->lights[li];
+        float *o = bl + STRIDE * li;
+        memcpy(o, l->position, 3 * sizeof(float));
+        if (l->type != TYN_LIGHT_DIRECTIONAL) memcpy(o + 4, l->intensity, 3 * sizeof(float));
+        o[11] = -2.0f; /* a point light: no cone */
+        if (l->type == TYN_LIGHT_SPOT) {
+            memcpy(o + 8, l->direction, 3 * sizeof(float));
+            o[3] = (float)cos(l->inner_cone_deg * (3.14159265358979323846 / 180.0));
+            o[11] = (float)cos(l->outer_cone_deg * (3.14159265358979323846 / 180.0));
+        }
     }
     if (!b->ssbo_lights) glCreateBuffers(1, &b->ssbo_lights);
-    glNamedBufferData(b->ssbo_lights, (GLsizeiptr)(8 * sizeof(float) * (size_t)(nl > 0 ? nl : 1)), bl, GL_STREAM_DRAW);
+    glNamedBufferData(b->ssbo_lights, (GLsizeiptr)(STRIDE * sizeof(float) * (size_t)(nl > 0 ? nl : 1)), bl,
+                      GL_STREAM_DRAW);
     free(bl);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, b->ssbo_lights);
 

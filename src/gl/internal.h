@@ -20,7 +20,7 @@ typedef enum tyn__uniform {
     TYN__U_SURFACE_TERMS, TYN__U_CAPACITY, TYN__U_LIGHT_POS, TYN__U_LIGHT_I, TYN__U_ISS,
     TYN__U_VOLUMETRIC, TYN__U_SHADOWS, TYN__U_SORTED_ORDER, TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN,
     TYN__U_SCALE, TYN__U_SHADOW_FAR, TYN__U_NUM_LIGHTS, TYN__U_SHADOW_TEXEL, TYN__U_BOX_LO, TYN__U_BOX_HI,
-    TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT,
+    TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT, TYN__U_SPOT_DIR, TYN__U_SPOT_COS,
     TYN__U_COUNT
 } tyn__uniform;
 
@@ -278,10 +278,11 @@ bool tyn__gl_shadow_overflowed(tyn__gl_shadow_pass *p, int lights);
 /* pass_light.c: step 3 per light, one program per variant (light.frag's TYN_LIGHT_*) */
 typedef struct tyn__gl_light_flags {
     bool iss, volumetric, shadows, sorted, table;
+    bool spot;                  /* a spot light: its cone and falloff (uSpotDir, uSpotCos) */
     bool stencil;               /* the shadows counted in the stencil buffer (no list) */
     int eye_count;              /* the light's volumes containing the eye */
 } tyn__gl_light_flags;
-enum { TYN__LIGHT_VARIANTS = 128, TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256 };
+enum { TYN__LIGHT_VARIANTS = 256, TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256 };
 typedef struct tyn__gl_light_pass {
     tyn__gl_program variant[TYN__LIGHT_VARIANTS]; /* id 0: not linked yet */
     tyn__gl_program build;          /* inscatter_table.comp */

@@ -7,12 +7,13 @@
  * volumes present, surface terms, the sorted order) are compile-time constants, because
  * llvmpipe pays for every path behind a uniform branch whether or not it is taken. The
  * variants of the renderer's mode are linked at create; any other on first use. */
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
 #include "gl/internal.h"
 
-enum { V_MEDIUM = 1, V_VOLUMETRIC = 2, V_ISS = 4, V_SHADOWS = 8, V_SURFACE = 16, V_SORTED = 32, V_TABLE = 64 };
+enum { V_MEDIUM = 1, V_VOLUMETRIC = 2, V_ISS = 4, V_SHADOWS = 8, V_SURFACE = 16, V_SORTED = 32, V_TABLE = 64, V_SPOT = 128 };
 enum { UNIT_TABLE = 11, IMAGE_TABLE = 4 }; /* light.frag's uInscatter, inscatter_table.comp's uTable */
 static const tyn__gl_pass_state state = {.no_depth_write = true, .blend = TYN__BLEND_ADD};
 
@@ -22,6 +23,7 @@ static int variant_key(const tyn__gl_frame *f, tyn__gl_light_flags flags)
     if (f->medium) k |= V_MEDIUM | (flags.volumetric ? V_VOLUMETRIC : 0) | (flags.iss ? V_ISS : 0) | (flags.table ? V_TABLE : 0);
     if (flags.shadows && !flags.stencil) k |= V_SHADOWS | (flags.sorted ? V_SORTED : 0);
     if (f->surface_terms) k |= V_SURFACE;
+    if (flags.spot && (k & (V_MEDIUM | V_SURFACE))) k |= V_SPOT;
     return k;
 }
 
@@ -29,17 +31,18 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
 {
     tyn__gl_program *v = &p->variant[key];
     if (v->id) return v;
-    char defines[320];
+    char defines[360];
     snprintf(defines, sizeof defines,
              "%s#define TYN_LIGHT_MEDIUM %d\n#define TYN_LIGHT_VOLUMETRIC %d\n#define TYN_LIGHT_ISS %d\n"
              "#define TYN_LIGHT_SHADOWS %d\n#define TYN_LIGHT_SURFACE %d\n#define TYN_LIGHT_SORTED %d\n"
-             "#define TYN_LIGHT_TABLE %d\n",
+             "#define TYN_LIGHT_TABLE %d\n#define TYN_LIGHT_SPOT %d\n",
              tyn__gl_slots_define, !!(key & V_MEDIUM), !!(key & V_VOLUMETRIC), !!(key & V_ISS), !!(key & V_SHADOWS), !!(key & V_SURFACE),
-             !!(key & V_SORTED), !!(key & V_TABLE));
+             !!(key & V_SORTED), !!(key & V_TABLE), !!(key & V_SPOT));
     /* a variant with neither the medium nor the surfaces adds nothing and reads no light */
-    tyn__uniform uniforms[3];
+    tyn__uniform uniforms[5];
     int nu = 0;
     if (key & (V_MEDIUM | V_SURFACE)) { uniforms[nu++] = TYN__U_LIGHT_POS; uniforms[nu++] = TYN__U_LIGHT_I; }
+    if (key & V_SPOT) { uniforms[nu++] = TYN__U_SPOT_DIR; uniforms[nu++] = TYN__U_SPOT_COS; }
     if ((key & V_SHADOWS) && (key & (V_SURFACE | V_VOLUMETRIC))) uniforms[nu++] = TYN__U_EYE_COUNT;
     const tyn__gl_program_desc d = {"fullscreen.vert", "light.frag", NULL, defines, uniforms, nu};
     return tyn__gl_program_link_kept(&d, v, &p->kept, err) ? v : NULL;
@@ -107,6 +110,11 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
     if (key & (V_MEDIUM | V_SURFACE)) {
         tyn__gl_set_3fv(g, TYN__U_LIGHT_POS, light->position);
         tyn__gl_set_3fv(g, TYN__U_LIGHT_I, light->intensity);
+    }
+    if (key & V_SPOT) {
+        tyn__gl_set_3fv(g, TYN__U_SPOT_DIR, light->direction);
+        tyn__gl_set_2f(g, TYN__U_SPOT_COS, (float)cos(light->outer_cone_deg * (3.14159265358979323846 / 180.0)),
+                       (float)cos(light->inner_cone_deg * (3.14159265358979323846 / 180.0)));
     }
     if (g->loc[TYN__U_EYE_COUNT] >= 0) tyn__gl_set_1i(g, TYN__U_EYE_COUNT, flags.eye_count);
     tyn__gl_frame_fullscreen(f);

@@ -215,7 +215,7 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
     bool ok = true;
     tyn__gl_shadow_begin(&r->shadow, f);
     for (int li = 0; li < r->num_lights; li++) {
-        if (r->lights[li].type != TYN_LIGHT_POINT) continue;
+        if (r->lights[li].type == TYN_LIGHT_DIRECTIONAL) continue;
         int eye_count = 0;
         /* without a medium only the count at the surfaces matters: the stencil buffer */
         bool stencil = f->medium == NULL;
@@ -225,6 +225,7 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
                                      .shadows = nv > 0,
                                      .sorted = r->desc.shadows == TYN_SHADOWS_SORTED,
                                      .table = r->desc.dss == TYN_DSS_TABLE,
+                                     .spot = r->lights[li].type == TYN_LIGHT_SPOT,
                                      .stencil = stencil,
                                      .eye_count = eye_count};
         if (!(ok = tyn__gl_light_draw(&r->light, f, &r->lights[li], flags, err))) break;

@@ -2,7 +2,9 @@
 // camera rays, the lights from a storage buffer, cube shadow maps with 2 x 2 PCF, the
 // surfaces' direct light (the light pass's Phong, times the shadow map's visibility),
 // the in-scattering at a point, and the fog box both baselines integrate inside.
-struct BLight { vec4 pos; vec4 intensity; };
+// a light: its position (w: a spot's cos inner), intensity, and a spot's axis (w: its
+// cos outer; < -1 for a point light)
+struct BLight { vec4 pos; vec4 intensity; vec4 spot; };
 layout(std430, binding = 3) readonly buffer BLights { BLight blight[]; };
 uniform int uNumLights;
 layout(binding = 7) uniform samplerCubeArrayShadow uShadowMap;
@@ -21,6 +23,15 @@ float shadow_visibility(int li, vec3 p, vec3 n)
     return texture(uShadowMap, vec4(w, float(li)), ref);
 }
 
+// the light's falloff towards -ld (ld: the unit direction from the point to the light)
+float falloff(int li, vec3 ld)
+{
+    vec4 sp = blight[li].spot;
+    if (sp.w < -1.0) return 1.0;
+    float s = clamp((-dot(ld, sp.xyz) - sp.w) / (blight[li].pos.w - sp.w), 0.0, 1.0);
+    return s * s;
+}
+
 // sum over the lights of p(theta) I e^{-k l} / l^2 V at x seen along u (per unit sigma_s)
 vec3 inscatter(vec3 x, vec3 u, vec3 ext)
 {
@@ -30,7 +41,7 @@ vec3 inscatter(vec3 x, vec3 u, vec3 ext)
         if (I == vec3(0.0)) continue;
         vec3 ld = blight[li].pos.xyz - x;
         float l2 = max(dot(ld, ld), 1e-12), l = sqrt(l2);
-        float V = shadow_visibility(li, x, vec3(0.0));
+        float V = shadow_visibility(li, x, vec3(0.0)) * falloff(li, ld / l);
         if (V <= 0.0) continue;
         float th = acos(clamp(dot(u, ld) / l, -1.0, 1.0));
         s += V * phase_table(th) * (1.0 / (4.0 * PI_F)) * I * exp(-ext * l) / l2;
@@ -48,7 +59,7 @@ vec3 surface_direct(vec3 P, vec3 nrm, vec3 u, vec4 dif, vec3 spc, vec3 ext)
         ld /= l;
         float ndl = dot(nrm, ld);
         if (ndl <= 0.0 || I == vec3(0.0)) continue;
-        float V = shadow_visibility(li, P, nrm);
+        float V = shadow_visibility(li, P, nrm) * falloff(li, ld);
         if (V <= 0.0) continue;
         float rdl = dot(R, ld);
         float spec = rdl > 0.0 ? (dif.a + 1.0) / (2.0 * PI_F) * pow(rdl, dif.a) : 0.0;

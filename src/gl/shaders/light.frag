@@ -36,8 +36,6 @@ float diff_of_products(float a, float b, float c, float d)
     return fma(a, b, -w) + fma(-c, d, w);
 }
 
-/* the single scattering of one lit stretch [a, b] per channel (a grey medium: once);
- * out of order (--shadows sorted only) the stretch runs backwards and counts negative */
 /* the pixel's row of the light's table and what every stretch of the pixel shares
  * (set once per pixel by table_row, read by stretch) */
 float tRow, tD2, tSpan;
@@ -46,24 +44,98 @@ void table_row(float t, float h)
     float gam = atan(h, t);
     tD2 = t * t + h * h;
     tSpan = PI_F - gam;
+    if (!kTable) return;
     tRow = (sqrt(gam / PI_F) * (float(textureSize(uInscatter, 0).y) - 1.0) + 0.5) / float(textureSize(uInscatter, 0).y);
 }
 
+/* alpha, the angle at the light between the eye and the point at x of the ray (the
+ * table's column coordinate, 0 at the eye, tSpan at infinity) */
+float alpha_at(float x, float t, float h) { return isinf(x) ? tSpan : atan(x * h, tD2 - x * t); }
+
+/* the kernel of [lo, hi] (lo <= hi), whose ends are at the angles a0, a1 */
+vec3 kernel(float t, float h, float lo, float hi, float a0, float a1)
+{
+    vec3 v = vec3(0.0);
+    if (!(hi > lo)) return v;
+    if (kTable) { /* G at the two ends from the light's table (inscatter_table.comp) */
+        float nx = float(textureSize(uInscatter, 0).x);
+        vec3 g0 = texture(uInscatter, vec2((a0 / tSpan * (nx - 1.0) + 0.5) / nx, tRow)).rgb;
+        vec3 g1 = texture(uInscatter, vec2((a1 / tSpan * (nx - 1.0) + 0.5) / nx, tRow)).rgb;
+        return max(g1 - g0, vec3(0.0)) / max(h, H_FLOOR);
+    }
+    for (int c = 0; c < 3; c++) v[c] = c > 0 && uExt[c] == uExt[0] ? v[0] : dss_kernel(uExt[c], t, h, lo, hi);
+    return v;
+}
+
+#if TYN_LIGHT_SPOT
+uniform vec3 uSpotDir; /* the unit axis */
+uniform vec2 uSpotCos; /* cos outer, cos inner */
+/* The pixel's ray against the cone, in alpha: the point at alpha sees the light from the
+ * direction -(sin(th) n + cos(th) u), th = gamma + alpha the scattering angle and n the
+ * unit normal from the ray to the light, so its cosine to the axis is
+ * sR cos(th - sPhi): inside the outer cone where |th - sPhi| < sBo (one interval, the
+ * cone being convex), inside the inner one where |th - sPhi| < sBi (< 0: nowhere). */
+float sR, sPhi, sBo, sBi, sGam;
+void spot_row(vec3 u, vec3 w, float t, float h)
+{
+    vec3 n = h > 0.0 ? cross(u, w) / h : vec3(0.0);
+    float A = -dot(n, uSpotDir), B = -dot(u, uSpotDir);
+    sR = hyp(A, B);
+    sPhi = atan(A, B);
+    if (sPhi < -0.5 * PI_F) sPhi += 2.0 * PI_F; /* the window that meets [0, pi] */
+    sBo = sR > uSpotCos.x ? acos(uSpotCos.x / sR) : -1.0;
+    sBi = sR > uSpotCos.y ? acos(min(uSpotCos.y / sR, 1.0)) : -1.0;
+    sGam = PI_F - tSpan;
+}
+
+/* the distance along the ray at the angle al: the ray's own end where al is that end's */
+float x_at(float al, float a_end, float x_end)
+{
+    if (al == a_end) return x_end;
+    if (!(al < tSpan)) return 1.0 / 0.0;
+    return sqrt(tD2) * sin(al) / sin(sGam + al);
+}
+
+/* the falloff shell between the cones over [a0, a1]: the kernel weighted by the mean of
+ * s^2 over the piece with the integrand p(th) e^{-k (x + r)} as the weight (8-point
+ * Gauss-Legendre in alpha, where dx / r^2 = d(alpha) / h; x + r = t + h tan(th / 2)),
+ * which is exact wherever s^2 is constant and never leaves [0, 1] */
+vec3 shell(float t, float h, float x0, float x1, float a0, float a1)
+{
+    if (!(a1 > a0)) return vec3(0.0);
+    vec3 K = kernel(t, h, x0, x1, a0, a1);
+    vec3 num = vec3(0.0), den = vec3(0.0);
+    float hh = max(h, H_FLOOR), z0 = tan(0.5 * (sGam + a0));
+    for (int q = 0; q < 8; q++) {
+        float th = sGam + a0 + (a1 - a0) * GL8_X[q];
+        float s = clamp((sR * cos(th - sPhi) - uSpotCos.x) / (uSpotCos.y - uSpotCos.x), 0.0, 1.0);
+        vec3 f = GL8_W[q] * phase_table(th) * exp(-uExt * (hh * (tan(0.5 * th) - z0)));
+        num += f * (s * s);
+        den += f;
+    }
+    return K * vec3(den.x > 0.0 ? num.x / den.x : 0.0, den.y > 0.0 ? num.y / den.y : 0.0,
+                    den.z > 0.0 ? num.z / den.z : 0.0);
+}
+#endif
+
+/* the single scattering of one lit stretch [a, b] per channel (a grey medium: once);
+ * out of order (--shadows sorted only) the stretch runs backwards and counts negative.
+ * A spot's: the part inside the inner cone as a point light's, the shell's weighted by
+ * the falloff, nothing outside the outer cone. */
 vec3 stretch(float t, float h, float a, float b)
 {
     float lo = min(a, b), hi = max(a, b), sg = a <= b ? 1.0 : -1.0;
-    vec3 v = vec3(0.0);
-    if (kTable) { /* G at the two ends from the light's table (inscatter_table.comp) */
-        if (!(hi > lo)) return v;
-        float nx = float(textureSize(uInscatter, 0).x);
-        float s0 = atan(lo * h, tD2 - lo * t) / tSpan;
-        float s1 = isinf(hi) ? 1.0 : atan(hi * h, tD2 - hi * t) / tSpan;
-        vec3 g0 = texture(uInscatter, vec2((s0 * (nx - 1.0) + 0.5) / nx, tRow)).rgb;
-        vec3 g1 = texture(uInscatter, vec2((s1 * (nx - 1.0) + 0.5) / nx, tRow)).rgb;
-        return sg * max(g1 - g0, vec3(0.0)) / max(h, H_FLOOR);
-    }
-    for (int c = 0; c < 3; c++) v[c] = c > 0 && uExt[c] == uExt[0] ? v[0] : dss_kernel(uExt[c], t, h, lo, hi);
-    return sg * v;
+    if (!(hi > lo)) return vec3(0.0);
+    float a0 = alpha_at(lo, t, h), a1 = alpha_at(hi, t, h);
+#if TYN_LIGHT_SPOT
+    float o0 = max(a0, sPhi - sGam - sBo), o1 = min(a1, sPhi - sGam + sBo);
+    if (!(o1 > o0)) return vec3(0.0);
+    float i0 = clamp(sPhi - sGam - sBi, o0, o1), i1 = clamp(sPhi - sGam + sBi, i0, o1);
+    float xo0 = x_at(o0, a0, lo), xo1 = x_at(o1, a1, hi), xi0 = x_at(i0, o0, xo0), xi1 = x_at(i1, o1, xo1);
+    return sg * (kernel(t, h, xi0, xi1, i0, i1) + shell(t, h, xo0, xi0, o0, i0) + shell(t, h, xi1, xo1, i1, o1));
+#else
+    return sg * kernel(t, h, lo, hi, a0, a1);
+#endif
 }
 
 void main()
@@ -80,9 +152,13 @@ void main()
 
     vec3 a = uLightPos - uCamPos;
     float t = dot(a, u);
-    float h = length(vec3(diff_of_products(a.y, u.z, a.z, u.y), diff_of_products(a.z, u.x, a.x, u.z),
-                          diff_of_products(a.x, u.y, a.y, u.x)));
-    if (kTable && kMedium) table_row(t, h);
+    vec3 w = vec3(diff_of_products(a.y, u.z, a.z, u.y), diff_of_products(a.z, u.x, a.x, u.z),
+                  diff_of_products(a.x, u.y, a.y, u.x)); /* a x u */
+    float h = length(w);
+    if (kMedium) table_row(t, h);
+#if TYN_LIGHT_SPOT
+    if (kMedium) spot_row(u, w, t, h);
+#endif
     vec3 L = vec3(0.0);
     int cnt = c0, at_d = c0; /* the count along the ray; at the visible surface */
     float start = cnt == 0 ? 0.0 : -1.0;
@@ -201,6 +277,12 @@ void main()
             }
             S += uScat * uLightI / (4.0 * PI_F * l) * (dif.rgb / PI_F * glam + spc * gp);
         }
+#if TYN_LIGHT_SPOT
+        /* a spot's falloff at the surface point: exact on its direct light, an
+         * approximation on its ISS (docs/lights.md measures it) */
+        float sf = clamp((-dot(ld, uSpotDir) - uSpotCos.x) / (uSpotCos.y - uSpotCos.x), 0.0, 1.0);
+        S *= sf * sf;
+#endif
         L += exp(-ext * d) * S;
     }
     oColor = vec4(L, 1.0);
