@@ -84,8 +84,7 @@ check "reference bad spp" 2 "$bin" reference fig1 --spp 0 -o "$out/x.pfm"
 expect_text "spp range" "$out/stderr" "--spp: expected an integer in \[1, 64\], got '0'"
 check "reference bad scene" 2 "$bin" reference "$src/tests/scenes-bad/camera-fov-zero.json" --no-iss -o "$out/x.pfm"
 expect_text "reference names the field" "$out/stderr" "camera.fov_y"
-# a spot light beside a point light: every command renders it, without a word; the
-# reference refuses its ISS, naming it
+# a spot light beside a point light: every command renders it, ISS included, without a word
 check "render spot" 0 "$bin" render "$src/tests/scenes/spot-and-point.json" -o "$out/spot.pfm"
 if grep -q "warning" "$out/stderr"; then echo "FAIL: render spot: warned"; cat "$out/stderr"; fails=$((fails + 1)); else passes=$((passes + 1)); fi
 check "reference spot" 0 "$bin" reference "$src/tests/scenes/spot-and-point.json" --no-iss -o "$out/spot-ref.pfm"
@@ -93,8 +92,7 @@ if grep -q "warning" "$out/stderr"; then echo "FAIL: reference spot: warned"; ca
 # a directional light: not rendered yet, and said so
 check "render directional" 0 "$bin" render "$src/tests/scenes/all-features.json" --no-iss --width 16 --height 12 -o "$out/dir.pfm"
 expect_text "directional left out said" "$out/stderr" "light 2 is a directional light, which this command does not render yet"
-check "reference spot with ISS" 2 "$bin" reference "$src/tests/scenes/spot-and-point.json" --iss-unoccluded -o "$out/spot-ref.pfm"
-expect_text "spot ISS refused" "$out/stderr" "light 0 'lamp' is a spot light, whose indirect single scattering is not computed yet"
+check "reference spot with ISS" 0 "$bin" reference "$src/tests/scenes/spot-and-point.json" --iss-unoccluded --width 16 --height 12 -o "$out/spot-ref.pfm"
 check "reference bad format" 1 "$bin" reference "$src/tests/scenes/ref-overlap.json" --no-iss --width 4 --height 4 -o "$out/x.bmp"
 check "reference help" 0 "$bin" reference --help
 

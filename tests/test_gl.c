@@ -113,6 +113,44 @@ static void classic_spot_surface_falloff_and_shadows(void **state)
     matches_reference("gl-spot-overlap", TYN_MODE_CLASSIC, false);
 }
 
+/* A spot's ISS in GL is the point light's from the surface tables times the factor F of
+ * tyn_spot_iss_build (the falloff averaged over what reaches a surface facing the light):
+ * an approximation (docs/lights.md). Against the reference's exact unoccluded spot ISS it
+ * must stay within the error measured when it was made (at most 6 % relative L1) and cut
+ * the error of leaving the ISS out at least 3-fold, on a floor mostly outside the cone, a
+ * wall facing the light and two occluders inside the cone. */
+static void spot_iss_approximation_is_what_was_measured(void **state)
+{
+    const char *scenes[3] = {"ref-spot", "gl-spot-wall", "gl-spot-overlap"};
+    for (int i = 0; i < 3; i++) {
+        tyn_scene s;
+        tyn_error err;
+        tyn_test_load_scene(scenes[i], &s);
+        tyn_image img[2], ref;
+        for (int k = 0; k < 2; k++) {
+            tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = k == 1, .width = 64, .height = 48};
+            tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
+            if (!r) fail_msg("%s", err.msg);
+            if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &img[k], &err)) fail_msg("%s", err.msg);
+            tyn_renderer_destroy(r);
+        }
+        tyn_ref_desc d = {.iss = TYN_REF_ISS_UNOCCLUDED, .width = 64, .height = 48};
+        if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
+        char label[96];
+        tyn_image_metrics with, without;
+        snprintf(label, sizeof label, "%s spot ISS", scenes[i]);
+        bool ok = tyn_test_expect_image(label, &img[0], &ref, 0.06, -1, &with);
+        snprintf(label, sizeof label, "%s no ISS", scenes[i]);
+        tyn_test_expect_image(label, &img[1], &ref, 1.0, -1, &without);
+        print_message("%s: the approximation cuts the error of no ISS %.1f-fold\n", scenes[i], without.rel_l1 / with.rel_l1);
+        for (int k = 0; k < 2; k++) tyn_image_release(&img[k]);
+        tyn_image_release(&ref);
+        tyn_scene_release(&s);
+        if (!ok) fail_msg("%s: the spot ISS approximation is further from the reference than measured", scenes[i]);
+        assert_true(with.rel_l1 * 3 < without.rel_l1);
+    }
+}
+
 /* 90 thin plates in a row above the view, the light above them: the rays beneath the
  * row cross 180 shadow-volume faces (counted here on the CPU along the central ray),
  * more than the light pass sorts in registers (32), more than a pixel's own slots (8),
@@ -329,6 +367,7 @@ int main(void)
         cmocka_unit_test(full_spot_nearly_hard_edge_forward_phase),
         cmocka_unit_test(scatter_spot_wide_shell_looking_at_the_light),
         cmocka_unit_test(classic_spot_surface_falloff_and_shadows),
+        cmocka_unit_test(spot_iss_approximation_is_what_was_measured),
         cmocka_unit_test(sorted_shadows_are_measured_where_volumes_overlap),
         cmocka_unit_test(full_each_phase_function),
         cmocka_unit_test(animation_every_frame_matches),

@@ -216,6 +216,74 @@ static void occluded_iss_matches_brute_force_and_converges(void **state)
     assert_true(least_ratio < 0.8); /* the pillar hides a good part of the fog somewhere */
 }
 
+/* A spot's ISS (the point light's times the falloff towards P, corrected by the cubature
+ * of what the falloff changes along every in-scattering ray; occluded: with the lit
+ * stretches too), unoccluded and occluded, on the floor and the occluder of ref-spot,
+ * relative to the pixel: against brute-force secondary rays (the falloff and visibility
+ * at every step) within 2e-3, against 8 times the directions within 5e-3; never above
+ * the same light as a point light's, and well below it somewhere (outside the cone);
+ * occluded never above unoccluded. */
+static void spot_iss_matches_brute_force_and_converges(void **state)
+{
+    tyn_scene s, pt;
+    load("ref-spot", &s);
+    load("ref-spot", &pt);
+    pt.lights[0].type = TYN_LIGHT_POINT;
+    tyn_error err;
+    tyn_ref_desc unocc = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1}, occ = {.iss = TYN_REF_ISS_OCCLUDED, .threads = 1},
+                 off = {.iss = TYN_REF_ISS_OFF, .threads = 1},
+                 fine = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1, .iss_directions = 4096};
+    tyn_ref_context *a = tyn_ref_create(&s, &unocc, &err), *o = tyn_ref_create(&s, &occ, &err),
+                    *z = tyn_ref_create(&s, &off, &err), *f = tyn_ref_create(&s, &fine, &err),
+                    *p = tyn_ref_create(&pt, &unocc, &err), *pz = tyn_ref_create(&pt, &off, &err);
+    assert_non_null(a);
+    assert_non_null(o);
+    assert_non_null(z);
+    assert_non_null(f);
+    assert_non_null(p);
+    assert_non_null(pz);
+    double worst_brute = 0, worst_brute_occ = 0, worst_fine = 0, least_ratio = 1;
+    int n = 0;
+    for (int y = 0; y < s.height; y += 2)
+        for (int x = (y / 2) & 1; x < s.width; x += 2) {
+            float or[3], u[3];
+            tyn_ref_camera_ray(&s, s.width, s.height, x + 0.5, y + 0.5, or, u);
+            double fast[3], brute[3], finer[3], occl[3], occl_brute[3], point[3], pix[3];
+            tyn_ref_trace(a, or, u, pix);
+            iss_of(a, z, or, u, false, fast);
+            iss_of(a, z, or, u, true, brute);
+            iss_of(f, z, or, u, false, finer);
+            iss_of(o, z, or, u, false, occl);
+            iss_of(o, z, or, u, true, occl_brute);
+            iss_of(p, pz, or, u, false, point);
+            if (!(point[0] > 1e-3 * pix[0])) continue;
+            double eb = fabs(fast[0] - brute[0]) / pix[0], ef = fabs(fast[0] - finer[0]) / pix[0];
+            double eo = fabs(occl[0] - occl_brute[0]) / pix[0];
+            worst_brute = fmax(worst_brute, eb);
+            worst_brute_occ = fmax(worst_brute_occ, eo);
+            worst_fine = fmax(worst_fine, ef);
+            least_ratio = fmin(least_ratio, fast[0] / point[0]);
+            assert_true(fast[0] <= point[0] * (1 + 1e-9) + 2e-3 * pix[0]);
+            assert_true(occl[0] <= fast[0] + 2e-3 * pix[0]);
+            if (eb > 2e-3 || ef > 5e-3 || eo > 2e-3)
+                print_message("  pixel (%d, %d): spot ISS %.6g brute %.6g finer %.6g occluded %.6g brute %.6g point %.6g "
+                              "pixel %.6g\n", x, y, fast[0], brute[0], finer[0], occl[0], occl_brute[0], point[0], pix[0]);
+            n++;
+        }
+    print_message("spot ISS, %d pixels, largest difference relative to the pixel: unoccluded from brute-force rays %.2e, "
+                  "occluded %.2e, from 8x the directions %.2e; least spot/point %.3f\n",
+                  n, worst_brute, worst_brute_occ, worst_fine, least_ratio);
+    tyn_ref_context *all[6] = {a, o, z, f, p, pz};
+    for (int i = 0; i < 6; i++) tyn_ref_destroy(all[i]);
+    tyn_scene_release(&s);
+    tyn_scene_release(&pt);
+    assert_true(n >= 6);
+    assert_true(worst_brute < 2e-3);
+    assert_true(worst_brute_occ < 2e-3);
+    assert_true(worst_fine < 5e-3);
+    assert_true(least_ratio < 0.5); /* outside the cone the falloff removes most of it */
+}
+
 /* A lone Lambertian floor hides nothing from its own upper hemisphere: occluded = unoccluded */
 static void occluded_iss_of_a_lone_floor_is_the_unoccluded_one(void **state)
 {
@@ -280,6 +348,7 @@ int main(void)
         cmocka_unit_test(unoccluded_iss_is_the_hemisphere_integral),
         cmocka_unit_test(occluded_iss_matches_brute_force_and_converges),
         cmocka_unit_test(occluded_iss_of_a_lone_floor_is_the_unoccluded_one),
+        cmocka_unit_test(spot_iss_matches_brute_force_and_converges),
         cmocka_unit_test(too_few_iss_directions_are_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -2,10 +2,12 @@
  * (its forward nappe, closed): against membership tested point by point on 2000 random
  * rays and cones and on the degenerate cases (through the apex, along the axis, along a
  * generator, from inside, a 90 degree cone); and tyn_spot_falloff is KHR_lights_punctual's
- * s^2, 1 inside the inner cone, 0 outside the outer one, continuous between. */
+ * s^2, 1 inside the inner cone, 0 outside the outer one, continuous between; and the
+ * spot ISS factor table is its definition, integrated independently around the receiver. */
 #include "testutil.h"
 
 #include <math.h>
+#include <stdlib.h>
 
 #include "tyndall/model.h"
 
@@ -133,11 +135,70 @@ static void the_falloff_is_khr_lights_punctual(void **state)
     assert_true(tyn_spot_falloff(co, co, co) == 1.0 && tyn_spot_falloff(co - 1e-9, co, co) == 0.0);
 }
 
+/* F(chi, mu) by its definition around the receiving point P (the table integrates around
+ * the light): the light at the origin, its axis z, P at distance 1 and angle chi from it,
+ * the normal towards the light; directions w from P in (psi from the normal, phi), each
+ * in-scattering ray in the angle th between it and the light (dx / r^2 = dth / h), the
+ * Lambert cosine, midpoint rules. */
+static double factor_by_definition(const tyn_phase *ph, double ci, double co, double chi, double mu)
+{
+    enum { NPSI = 96, NPHI = 64, NTH = 256 };
+    double P[3] = {sin(chi), 0, cos(chi)}, nn[3] = {-P[0], -P[1], -P[2]};
+    double e1[3] = {cos(chi), 0, -sin(chi)}, e2[3] = {0, 1, 0}; /* orthonormal with nn */
+    double num = 0, den = 0;
+    for (int i = 0; i < NPSI; i++) {
+        double psi = (i + 0.5) * (0.5 * M_PI / NPSI), t = cos(psi), h = sin(psi);
+        for (int j = 0; j < NPHI; j++) {
+            double phi = (j + 0.5) * (2 * M_PI / NPHI), w[3];
+            for (int k = 0; k < 3; k++) w[k] = t * nn[k] + h * (cos(phi) * e1[k] + sin(phi) * e2[k]);
+            double dth = (M_PI - psi) / NTH;
+            for (int q = 0; q < NTH; q++) {
+                double th = psi + (q + 0.5) * dth, x = t - h / tan(th), Q[3], ql = 0;
+                for (int k = 0; k < 3; k++) { Q[k] = P[k] + x * w[k]; ql += Q[k] * Q[k]; }
+                double f = dth * cos(psi) * tyn_phase_eval(ph, th) * exp(-mu * (t + h * tan(0.5 * th)));
+                num += f * tyn_spot_falloff(Q[2] / sqrt(ql), ci, co);
+                den += f;
+            }
+        }
+    }
+    return num / den;
+}
+
+static void the_spot_iss_factor_is_its_definition(void **state)
+{
+    (void)state;
+    tyn_phase ph;
+    tyn_error err;
+    tyn_phase_desc d = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 0.4};
+    if (!tyn_phase_init(&d, &ph, &err)) fail_msg("%s", err.msg);
+    tyn_gamma_table tab;
+    if (!tyn_gamma_build(&ph, &tab, &err)) fail_msg("%s", err.msg);
+    tyn_spot_iss_table *t = malloc(sizeof *t);
+    double ci = cos(10 * M_PI / 180), co = cos(30 * M_PI / 180);
+    tyn_spot_iss_build(&tab, ci, co, t);
+    const double chis[] = {0.0, 0.3, 0.5236, 0.9, 2.0}, mus[] = {0.0, 0.45, 3.0};
+    double worst = 0;
+    for (size_t a = 0; a < sizeof chis / sizeof *chis; a++)
+        for (size_t b = 0; b < sizeof mus / sizeof *mus; b++) {
+            double want = factor_by_definition(&ph, ci, co, chis[a], mus[b]);
+            double got = tyn_spot_iss_factor(t, (float)chis[a], (float)mus[b]);
+            worst = fmax(worst, fabs(got - want));
+            if (fabs(got - want) > 1e-3)
+                print_message("  chi %.4f mu %.2f: table %.6f definition %.6f\n", chis[a], mus[b], got, want);
+        }
+    print_message("spot ISS factor: largest difference from its definition %.2e\n", worst);
+    assert_true(worst < 1e-3);
+    free(t);
+    tyn_gamma_release(&tab);
+    tyn_phase_release(&ph);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(cone_intervals_are_the_cone),
         cmocka_unit_test(the_falloff_is_khr_lights_punctual),
+        cmocka_unit_test(the_spot_iss_factor_is_its_definition),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -255,6 +255,27 @@ double tyn_spot_falloff(double cos_angle, double cos_inner, double cos_outer);
 int tyn_cone_intervals(const double o[3], const double u[3], const double apex[3], const double axis[3],
                        double cos_half, double x0, double x1, double out[4]);
 
+/* A spot light's ISS factor F(chi, mu) (docs/lights.md): the mean of the falloff s^2 over
+ * the directions leaving the light, each weighted by the single scattering it sends to a
+ * point at distance l from the light (mu = k l) and at angle chi from the axis, over the
+ * whole sphere around that point (its BRDF and any occlusion left out):
+ *   F = int s^2(v) W(v) dv / int W(v) dv,  W(v) = l K(k, l cos b, l sin b, 0, inf),
+ * b the angle between v and the direction to the point, K the DSS kernel of the ray from
+ * the light along v with the point as its "light" (reciprocity). The GL renderer
+ * multiplies a point light's ISS from the surface tables by it: exact where s^2 is
+ * constant over what reaches the point, an approximation elsewhere (measured there).
+ * Built from the phase table of tab; row i: mu_i = TYN_SURF_MU0 sinh(i / mu_scale) up to
+ * TYN_SURF_MU_MAX; column j: chi_j = pi j / (TYN_SPOT_ISS_N_CHI - 1); bilinear lookups
+ * (tyn_spot_iss_factor, as the shader's GL_LINEAR fetch). */
+#define TYN_SPOT_ISS_N_CHI 128
+#define TYN_SPOT_ISS_N_MU 32
+typedef struct tyn_spot_iss_table {
+    float mu_scale;
+    float data[TYN_SPOT_ISS_N_MU * TYN_SPOT_ISS_N_CHI];
+} tyn_spot_iss_table;
+void tyn_spot_iss_build(const tyn_gamma_table *tab, double cos_inner, double cos_outer, tyn_spot_iss_table *out);
+float tyn_spot_iss_factor(const tyn_spot_iss_table *t, float chi, float mu);
+
 /* ---------------------------------------------------------------------------------- */
 /* Double-precision references, straight from the definitions (adaptive Gauss-Kronrod) */
 /* ---------------------------------------------------------------------------------- */

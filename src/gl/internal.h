@@ -20,7 +20,7 @@ typedef enum tyn__uniform {
     TYN__U_SURFACE_TERMS, TYN__U_CAPACITY, TYN__U_LIGHT_POS, TYN__U_LIGHT_I, TYN__U_ISS,
     TYN__U_VOLUMETRIC, TYN__U_SHADOWS, TYN__U_SORTED_ORDER, TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN,
     TYN__U_SCALE, TYN__U_SHADOW_FAR, TYN__U_NUM_LIGHTS, TYN__U_SHADOW_TEXEL, TYN__U_BOX_LO, TYN__U_BOX_HI,
-    TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT, TYN__U_SPOT_DIR, TYN__U_SPOT_COS,
+    TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT, TYN__U_SPOT_DIR, TYN__U_SPOT_COS, TYN__U_SPOT_LAYER,
     TYN__U_COUNT
 } tyn__uniform;
 
@@ -165,6 +165,7 @@ typedef struct tyn__gl_frame {
     float *iss_exponent;            /* the exponents those layers were combined for */
     int *iss_layer;                 /* per material: its layer in tex_surface */
     int iss_layers;                 /* Phong layers in tex_surface */
+    unsigned phase_serial;          /* counts tyn__gl_frame_set_phase's changes of the tables */
     tyn__gl_mesh *meshes;           /* per object, expanded per corner, object space */
     /* this draw's inputs, set by the renderer before tyn__gl_frame_begin */
     const tyn_camera *camera;
@@ -279,6 +280,7 @@ bool tyn__gl_shadow_overflowed(tyn__gl_shadow_pass *p, int lights);
 typedef struct tyn__gl_light_flags {
     bool iss, volumetric, shadows, sorted, table;
     bool spot;                  /* a spot light: its cone and falloff (uSpotDir, uSpotCos) */
+    int index;                  /* the light's index in the frame (its spot ISS layer) */
     bool stencil;               /* the shadows counted in the stencil buffer (no list) */
     int eye_count;              /* the light's volumes containing the eye */
 } tyn__gl_light_flags;
@@ -287,6 +289,9 @@ typedef struct tyn__gl_light_pass {
     tyn__gl_program variant[TYN__LIGHT_VARIANTS]; /* id 0: not linked yet */
     tyn__gl_program build;          /* inscatter_table.comp */
     GLuint tex_table;               /* this light's G(gamma, alpha), RGBA32F */
+    GLuint tex_spot_iss;            /* R32F array: the spot ISS factor of light i in layer i */
+    int spot_layers;                /* layers of tex_spot_iss */
+    struct tyn__gl_spot_key { float ci, co; unsigned phase_serial; bool built; } *spot_key;
     tyn__gl_link_failure kept;
 } tyn__gl_light_pass;
 /* links the variants a frame of this mode uses (the others on first use) */

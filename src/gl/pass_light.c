@@ -9,12 +9,14 @@
  * variants of the renderer's mode are linked at create; any other on first use. */
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "gl/internal.h"
 
 enum { V_MEDIUM = 1, V_VOLUMETRIC = 2, V_ISS = 4, V_SHADOWS = 8, V_SURFACE = 16, V_SORTED = 32, V_TABLE = 64, V_SPOT = 128 };
-enum { UNIT_TABLE = 11, IMAGE_TABLE = 4 }; /* light.frag's uInscatter, inscatter_table.comp's uTable */
+enum { UNIT_TABLE = 11, IMAGE_TABLE = 4, UNIT_SPOT_ISS = 12 }; /* light.frag's uInscatter, inscatter_table.comp's
+                                                                * uTable, light.frag's uSpotIss */
 static const tyn__gl_pass_state state = {.no_depth_write = true, .blend = TYN__BLEND_ADD};
 
 static int variant_key(const tyn__gl_frame *f, tyn__gl_light_flags flags)
@@ -39,10 +41,11 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
              tyn__gl_slots_define, !!(key & V_MEDIUM), !!(key & V_VOLUMETRIC), !!(key & V_ISS), !!(key & V_SHADOWS), !!(key & V_SURFACE),
              !!(key & V_SORTED), !!(key & V_TABLE), !!(key & V_SPOT));
     /* a variant with neither the medium nor the surfaces adds nothing and reads no light */
-    tyn__uniform uniforms[5];
+    tyn__uniform uniforms[6];
     int nu = 0;
     if (key & (V_MEDIUM | V_SURFACE)) { uniforms[nu++] = TYN__U_LIGHT_POS; uniforms[nu++] = TYN__U_LIGHT_I; }
     if (key & V_SPOT) { uniforms[nu++] = TYN__U_SPOT_DIR; uniforms[nu++] = TYN__U_SPOT_COS; }
+    if ((key & V_SPOT) && (key & V_ISS) && (key & V_SURFACE)) uniforms[nu++] = TYN__U_SPOT_LAYER;
     if ((key & V_SHADOWS) && (key & (V_SURFACE | V_VOLUMETRIC))) uniforms[nu++] = TYN__U_EYE_COUNT;
     const tyn__gl_program_desc d = {"fullscreen.vert", "light.frag", NULL, defines, uniforms, nu};
     return tyn__gl_program_link_kept(&d, v, &p->kept, err) ? v : NULL;
@@ -63,6 +66,38 @@ void tyn__gl_light_destroy(tyn__gl_light_pass *p)
     for (int k = 0; k < TYN__LIGHT_VARIANTS; k++) tyn__gl_program_release(&p->variant[k]);
     tyn__gl_program_release(&p->build);
     glDeleteTextures(1, &p->tex_table);
+    glDeleteTextures(1, &p->tex_spot_iss);
+    free(p->spot_key);
+}
+
+/* light index's spot ISS factor (tyn_spot_iss_build) in its layer, built again when its
+ * cone or the phase function changed */
+static void spot_iss_layer(tyn__gl_light_pass *p, const tyn__gl_frame *f, int index, const tyn_light *light)
+{
+    if (p->spot_layers < f->num_lights) {
+        glDeleteTextures(1, &p->tex_spot_iss);
+        glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &p->tex_spot_iss);
+        glTextureStorage3D(p->tex_spot_iss, 1, GL_R32F, TYN_SPOT_ISS_N_CHI, TYN_SPOT_ISS_N_MU, f->num_lights);
+        glTextureParameteri(p->tex_spot_iss, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTextureParameteri(p->tex_spot_iss, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTextureParameteri(p->tex_spot_iss, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTextureParameteri(p->tex_spot_iss, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        free(p->spot_key);
+        p->spot_key = tyn__xcalloc((size_t)f->num_lights, sizeof *p->spot_key);
+        p->spot_layers = f->num_lights;
+    }
+    float ci = (float)cos(light->inner_cone_deg * (3.14159265358979323846 / 180.0));
+    float co = (float)cos(light->outer_cone_deg * (3.14159265358979323846 / 180.0));
+    struct tyn__gl_spot_key *k = &p->spot_key[index];
+    if (!k->built || k->ci != ci || k->co != co || k->phase_serial != f->phase_serial) {
+        tyn_spot_iss_table *t = tyn__xmalloc(sizeof *t);
+        tyn_spot_iss_build(&f->gamma, ci, co, t);
+        glTextureSubImage3D(p->tex_spot_iss, 0, 0, 0, index, TYN_SPOT_ISS_N_CHI, TYN_SPOT_ISS_N_MU, 1, GL_RED, GL_FLOAT,
+                            t->data);
+        free(t);
+        *k = (struct tyn__gl_spot_key){ci, co, f->phase_serial, true};
+    }
+    glBindTextureUnit(UNIT_SPOT_ISS, p->tex_spot_iss);
 }
 
 /* this light's G(gamma, alpha) for the frame (inscatter_table.comp); the program and the
@@ -115,6 +150,10 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
         tyn__gl_set_3fv(g, TYN__U_SPOT_DIR, light->direction);
         tyn__gl_set_2f(g, TYN__U_SPOT_COS, (float)cos(light->outer_cone_deg * (3.14159265358979323846 / 180.0)),
                        (float)cos(light->inner_cone_deg * (3.14159265358979323846 / 180.0)));
+    }
+    if (g->loc[TYN__U_SPOT_LAYER] >= 0) {
+        spot_iss_layer(p, f, flags.index, light);
+        tyn__gl_set_1i(g, TYN__U_SPOT_LAYER, flags.index);
     }
     if (g->loc[TYN__U_EYE_COUNT] >= 0) tyn__gl_set_1i(g, TYN__U_EYE_COUNT, flags.eye_count);
     tyn__gl_frame_fullscreen(f);

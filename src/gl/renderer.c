@@ -226,6 +226,7 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
                                      .sorted = r->desc.shadows == TYN_SHADOWS_SORTED,
                                      .table = r->desc.dss == TYN_DSS_TABLE,
                                      .spot = r->lights[li].type == TYN_LIGHT_SPOT,
+                                     .index = li,
                                      .stencil = stencil,
                                      .eye_count = eye_count};
         if (!(ok = tyn__gl_light_draw(&r->light, f, &r->lights[li], flags, err))) break;

@@ -409,6 +409,78 @@ static double far_end(const tyn_ref_context *c, const ray_geom *g)
     return fmax(g->t, 0.0) + 4.0 * (c->span + alen);
 }
 
+/* A spot light's cone (made once per light and ray) and its falloff at a point; NULL
+ * stands for a point light (falloff 1) */
+typedef struct spot_ray { double o[3], u[3], s[3], a[3], ci, co; } spot_ray;
+
+static void spot_of(const tyn_light *lt, const ray_geom *g, spot_ray *sr)
+{
+    for (int i = 0; i < 3; i++) {
+        sr->s[i] = lt->position[i];
+        sr->a[i] = lt->direction[i];
+        sr->o[i] = g->o[i];
+        sr->u[i] = g->u[i];
+    }
+    sr->ci = cos(lt->inner_cone_deg * TYN__PI / 180.0);
+    sr->co = cos(lt->outer_cone_deg * TYN__PI / 180.0);
+}
+
+static double falloff_at(const spot_ray *sr, const double p[3])
+{
+    if (!sr) return 1.0;
+    double w[3] = {p[0] - sr->s[0], p[1] - sr->s[1], p[2] - sr->s[2]}, l = sqrt(dot3(w, w));
+    return l > 0 ? tyn_spot_falloff(dot3(w, sr->a) / l, sr->ci, sr->co) : 1.0;
+}
+
+/* the falloff at distance x along the spot_ray's ray */
+static double spot_weight(double x, void *v)
+{
+    const spot_ray *sr = v;
+    double p[3];
+    for (int i = 0; i < 3; i++) p[i] = sr->o[i] + x * sr->u[i];
+    return falloff_at(sr, p);
+}
+
+/* the single scattering of a spot over a lit stretch [x0, x1] per channel, added to K:
+ * clipped to the outer cone exactly; inside the inner cone the point light's kernel, in
+ * the shell between them the kernel weighted by the falloff (relative tolerance tol); *qerr
+ * gets the error estimates weighted by err_w per channel */
+static void spot_stretch(tyn_ref_context *c, const ray_geom *g, spot_ray *sr, double x0, double x1, double tol,
+                         const double err_w[3], double K[3], double *qerr)
+{
+    const tyn_medium *m = &c->medium;
+    const tyn_phase *ph = &c->scene->phase;
+    double outer[4];
+    int no = tyn_cone_intervals(sr->o, sr->u, sr->s, sr->a, sr->co, x0, x1, outer);
+    for (int k = 0; k < no; k++) {
+        double p0 = outer[2 * k], p1 = outer[2 * k + 1], inner[4];
+        int ni = sr->ci < 1.0 ? tyn_cone_intervals(sr->o, sr->u, sr->s, sr->a, sr->ci, p0, p1, inner) : 0;
+        double piece[12];
+        bool weighted[6];
+        int np = 0;
+        double cur = p0;
+        for (int j = 0; j < ni; j++) {
+            piece[2 * np] = cur; piece[2 * np + 1] = inner[2 * j]; weighted[np++] = true;
+            piece[2 * np] = inner[2 * j]; piece[2 * np + 1] = inner[2 * j + 1]; weighted[np++] = false;
+            cur = inner[2 * j + 1];
+        }
+        piece[2 * np] = cur; piece[2 * np + 1] = p1; weighted[np++] = true;
+        for (int q = 0; q < np; q++) {
+            if (!(piece[2 * q + 1] > piece[2 * q])) continue;
+            for (int ch = 0; ch < 3; ch++) {
+                if (ch > 0 && m->extinction[ch] == m->extinction[ch - 1]) continue;
+                tyn_quad_result r = tyn_ref_dss_kernel_weighted(ph, m->extinction[ch], g->t, g->h, piece[2 * q],
+                                                                piece[2 * q + 1], weighted[q] ? spot_weight : NULL, sr, tol);
+                if (!r.converged) atomic_fetch_add_explicit(&c->unconverged, 1, memory_order_relaxed);
+                K[ch] += r.value;
+                *qerr += err_w[ch] * r.error;
+            }
+        }
+    }
+    for (int ch = 1; ch < 3; ch++)
+        if (m->extinction[ch] == m->extinction[ch - 1]) K[ch] = K[ch - 1];
+}
+
 /* What occlusion removes from the unoccluded in-scattering integral K(0, inf) along the
  * secondary ray from po in direction w, in two parts: DEFICIT_HIT, everything past the
  * first surface; DEFICIT_SHADOW, the stretches before it where the light is hidden.
@@ -473,6 +545,71 @@ static void deficit_brute(tyn_ref_context *c, const double po[3], const double w
     }
 }
 
+/* A spot light's deficit along the secondary ray from po in direction w, relative to the
+ * point light's K(0, inf) times fall_p (the falloff towards the surface point):
+ * fall_p K(0, inf) - int s^2 V K over the lit stretches (occluded: before the first
+ * surface, with Embree visibility; unoccluded: the whole ray, V = 1). Signed; it vanishes
+ * towards the light, where s^2 = fall_p, so the cubature never meets the 1/psi peak
+ * there. Per channel. */
+static void deficit_spot(tyn_ref_context *c, const double po[3], const double w[3], bool blocked, const tyn_light *lt,
+                         bool occluded, double fall_p, double Kd[3], double *qerr)
+{
+    ray_geom g;
+    ray_setup(&g, po, w, lt->position);
+    spot_ray sr;
+    spot_of(lt, &g, &sr);
+    const tyn_medium *m = &c->medium;
+    double lit[2 * 64];
+    int nl = 1;
+    lit[0] = 0;
+    lit[1] = INFINITY;
+    if (occluded) {
+        double thit = blocked ? 0.0 : first_hit(c, po, w);
+        nl = 0;
+        if (thit > 0) {
+            double D = isfinite(thit) ? thit : far_end(c, &g);
+            nl = lit_intervals(c, &g, lt->position, D, ISS_VIS_SAMPLES, 1e-4, lit, 64);
+            if (!isfinite(thit) && nl > 0 && lit[2 * nl - 1] >= D) lit[2 * nl - 1] = INFINITY;
+        }
+    }
+    static const double err_w[3] = {1, 0, 0};
+    double S[3] = {0, 0, 0};
+    for (int k = 0; k < nl; k++) spot_stretch(c, &g, &sr, lit[2 * k], lit[2 * k + 1], 1e-3, err_w, S, qerr);
+    for (int ch = 0; ch < 3; ch++) {
+        if (ch > 0 && m->extinction[ch] == m->extinction[ch - 1]) { Kd[ch] = Kd[ch - 1]; continue; }
+        tyn_quad_result q = tyn_ref_dss_kernel(&c->scene->phase, m->extinction[ch], g.t, g.h, 0.0, INFINITY, 1e-3);
+        if (!q.converged) atomic_fetch_add_explicit(&c->unconverged, 1, memory_order_relaxed);
+        Kd[ch] = fall_p * q.value - S[ch];
+        if (ch == 0) *qerr += fall_p * q.error;
+    }
+}
+
+/* The same by brute force (for the tests): ISS_BRUTE_STEPS uniform steps in the angle th
+ * at the point between the ray and the light, over the whole ray (dx / r^2 = dth / h),
+ * each step's integrand times fall_p - s^2 V (V: an occlusion query and 0 past the first
+ * surface when occluded, else 1). */
+static void deficit_spot_brute(tyn_ref_context *c, const double po[3], const double w[3], bool blocked,
+                               const tyn_light *lt, bool occluded, double fall_p, double Kd[3])
+{
+    ray_geom g;
+    ray_setup(&g, po, w, lt->position);
+    spot_ray sr;
+    spot_of(lt, &g, &sr);
+    for (int ch = 0; ch < 3; ch++) Kd[ch] = 0;
+    if (!(g.h > 0)) return;
+    double thit = occluded ? (blocked ? 0.0 : first_hit(c, po, w)) : INFINITY;
+    double th0 = atan2(g.h, g.t), dth = (TYN__PI - th0) / ISS_BRUTE_STEPS, eps = 1e-7 * c->span;
+    for (int i = 0; i < ISS_BRUTE_STEPS; i++) {
+        double th = th0 + (i + 0.5) * dth, x = g.t - g.h / tan(th), r = g.h / sin(th), p[3];
+        point_on(&g, x, p);
+        double V = !occluded ? 1.0 : x < thit && visible(c, p, lt->position, eps * (1 + x)) ? 1.0 : 0.0;
+        double wgt = fall_p - falloff_at(&sr, p) * V;
+        if (wgt == 0) continue;
+        double pt = 4 * TYN__PI * tyn_phase_eval(&c->scene->phase, th);
+        for (int ch = 0; ch < 3; ch++) Kd[ch] += wgt * pt * exp(-c->medium.extinction[ch] * (x + r)) * dth / g.h;
+    }
+}
+
 /* an orthonormal frame (t, b, z) around the unit vector z */
 static void frame_around(const double z[3], double t[3], double b[3])
 {
@@ -495,6 +632,8 @@ typedef struct iss_site {
     const tyn_material *mat;
     const tyn_light *lt;
     bool brute;
+    bool spot, occluded;            /* a spot's deficit (deficit_spot); occlusion counted */
+    double fall_p;                  /* a spot's falloff towards the surface point */
     double qerr;
     int evals;
 } iss_site;
@@ -510,7 +649,9 @@ static void site_eval(iss_site *st, double psi, double phi, double f[3])
     if (!(any > 0) || !(sp > 0)) { f[0] = f[1] = f[2] = 0; return; }
     bool blocked = dot3(w, st->ng) <= 0;
     double k3[3], q = 0;
-    if (st->brute) deficit_brute(st->c, st->po, w, blocked, st->lt, DEFICIT_HIT | DEFICIT_SHADOW, k3);
+    if (st->spot && st->brute) deficit_spot_brute(st->c, st->po, w, blocked, st->lt, st->occluded, st->fall_p, k3);
+    else if (st->spot) deficit_spot(st->c, st->po, w, blocked, st->lt, st->occluded, st->fall_p, k3, &q);
+    else if (st->brute) deficit_brute(st->c, st->po, w, blocked, st->lt, DEFICIT_HIT | DEFICIT_SHADOW, k3);
     else deficit_exact(st->c, st->po, w, blocked, st->lt, DEFICIT_HIT | DEFICIT_SHADOW, k3, &q);
     st->qerr += q * g[0] * sp;
     st->evals++;
@@ -582,77 +723,6 @@ static double site_integrate(iss_site *st, double tol, int budget, double out[3]
     return err;
 }
 
-/* A spot light's cone (made once per light and ray) and its falloff at a point; NULL
- * stands for a point light (falloff 1) */
-typedef struct spot_ray { double o[3], u[3], s[3], a[3], ci, co; } spot_ray;
-
-static void spot_of(const tyn_light *lt, const ray_geom *g, spot_ray *sr)
-{
-    for (int i = 0; i < 3; i++) {
-        sr->s[i] = lt->position[i];
-        sr->a[i] = lt->direction[i];
-        sr->o[i] = g->o[i];
-        sr->u[i] = g->u[i];
-    }
-    sr->ci = cos(lt->inner_cone_deg * TYN__PI / 180.0);
-    sr->co = cos(lt->outer_cone_deg * TYN__PI / 180.0);
-}
-
-static double falloff_at(const spot_ray *sr, const double p[3])
-{
-    if (!sr) return 1.0;
-    double w[3] = {p[0] - sr->s[0], p[1] - sr->s[1], p[2] - sr->s[2]}, l = sqrt(dot3(w, w));
-    return l > 0 ? tyn_spot_falloff(dot3(w, sr->a) / l, sr->ci, sr->co) : 1.0;
-}
-
-/* the falloff at distance x along the spot_ray's ray */
-static double spot_weight(double x, void *v)
-{
-    const spot_ray *sr = v;
-    double p[3];
-    for (int i = 0; i < 3; i++) p[i] = sr->o[i] + x * sr->u[i];
-    return falloff_at(sr, p);
-}
-
-/* the single scattering of a spot over a lit stretch [x0, x1] per channel, added to K:
- * clipped to the outer cone exactly; inside the inner cone the point light's kernel, in
- * the shell between them the kernel weighted by the falloff */
-static void spot_stretch(tyn_ref_context *c, const ray_geom *g, const tyn_light *lt, spot_ray *sr, double x0, double x1,
-                         double K[3], double *qerr)
-{
-    const tyn_medium *m = &c->medium;
-    const tyn_phase *ph = &c->scene->phase;
-    double outer[4];
-    int no = tyn_cone_intervals(sr->o, sr->u, sr->s, sr->a, sr->co, x0, x1, outer);
-    for (int k = 0; k < no; k++) {
-        double p0 = outer[2 * k], p1 = outer[2 * k + 1], inner[4];
-        int ni = sr->ci < 1.0 ? tyn_cone_intervals(sr->o, sr->u, sr->s, sr->a, sr->ci, p0, p1, inner) : 0;
-        double piece[12];
-        bool weighted[6];
-        int np = 0;
-        double cur = p0;
-        for (int j = 0; j < ni; j++) {
-            piece[2 * np] = cur; piece[2 * np + 1] = inner[2 * j]; weighted[np++] = true;
-            piece[2 * np] = inner[2 * j]; piece[2 * np + 1] = inner[2 * j + 1]; weighted[np++] = false;
-            cur = inner[2 * j + 1];
-        }
-        piece[2 * np] = cur; piece[2 * np + 1] = p1; weighted[np++] = true;
-        for (int q = 0; q < np; q++) {
-            if (!(piece[2 * q + 1] > piece[2 * q])) continue;
-            for (int ch = 0; ch < 3; ch++) {
-                if (ch > 0 && m->extinction[ch] == m->extinction[ch - 1]) continue;
-                tyn_quad_result r = tyn_ref_dss_kernel_weighted(ph, m->extinction[ch], g->t, g->h, piece[2 * q],
-                                                                piece[2 * q + 1], weighted[q] ? spot_weight : NULL, sr, 1e-6);
-                if (!r.converged) atomic_fetch_add_explicit(&c->unconverged, 1, memory_order_relaxed);
-                K[ch] += r.value;
-                *qerr += m->albedo[ch] * m->extinction[ch] * lt->intensity[ch] / (4 * TYN__PI) * r.error;
-            }
-        }
-    }
-    for (int ch = 1; ch < 3; ch++)
-        if (m->extinction[ch] == m->extinction[ch - 1]) K[ch] = K[ch - 1];
-}
-
 /* the unoccluded ISS of one light at a surface point, per channel, from the E table */
 static void iss_unoccluded(const tyn_ref_context *c, int mi, const tyn_light *lt, double l, double ndl, double rdl,
                            double v[3])
@@ -670,15 +740,17 @@ static void iss_unoccluded(const tyn_ref_context *c, int mi, const tyn_light *lt
     }
 }
 
-/* Subtracts from surf what occlusion removes from one light's ISS at P (d: distance from
- * the eye; v: that light's unoccluded ISS there); returns the error estimate, in radiance
- * at the eye. */
+/* Subtracts from surf what occlusion (if occluded) removes from one light's ISS at P, and
+ * for a spot what its falloff over the in-scattering rays changes from fall_p times the
+ * point light's (d: distance from the eye; v: the point light's unoccluded ISS there,
+ * from the table); returns the error estimate, in radiance at the eye. */
 static double iss_deficit(tyn_ref_context *c, const double P[3], const double ng[3], const double n[3], const double R[3],
                           const tyn_material *mat, const tyn_light *lt, const double ld[3], const double v[3], bool brute,
-                          double tol_abs, double surf[3], double d)
+                          bool occluded, double fall_p, double tol_abs, double surf[3], double d)
 {
     const tyn_medium *m = &c->medium;
-    iss_site st = {.c = c, .mat = mat, .lt = lt, .brute = brute, .r = fmax(mat->shininess, 0.0)};
+    iss_site st = {.c = c, .mat = mat, .lt = lt, .brute = brute, .r = fmax(mat->shininess, 0.0),
+                   .spot = lt->type == TYN_LIGHT_SPOT, .occluded = occluded, .fall_p = fall_p};
     double eps = 1e-6 * c->span, pre[3], u = 0;
     for (int i = 0; i < 3; i++) {
         st.po[i] = P[i] + ng[i] * eps;
@@ -689,10 +761,13 @@ static double iss_deficit(tyn_ref_context *c, const double P[3], const double ng
         pre[ch] = m->albedo[ch] * m->extinction[ch] * lt->intensity[ch] / (4 * TYN__PI);
         if (pre[ch] > 0) u = fmax(u, v[ch] / pre[ch]); /* the unoccluded value in the integral's units */
     }
-    /* target: tol of the light's unoccluded ISS, or tol_abs at the eye, whichever is larger */
+    /* target: tol of the light's unoccluded ISS (a spot's: of fall_p times it), or tol_abs
+     * at the eye, whichever is larger */
+    if (st.spot) u *= fall_p;
     double tol = fmax(c->iss_tol * u, tol_abs / fmax(pre[0] * tyn_transmittance(m->extinction[0], d), 1e-300));
     double out[3];
-    double e = site_integrate(&st, tol, c->iss_budget, out);
+    /* a spot: twice the directions (the cone's edges seen from P are more to resolve) */
+    double e = site_integrate(&st, tol, st.spot ? 2 * c->iss_budget : c->iss_budget, out);
     atomic_fetch_add_explicit(&c->iss_evals, st.evals, memory_order_relaxed);
     for (int ch = 0; ch < 3; ch++) surf[ch] -= pre[ch] * out[ch];
     return pre[0] * tyn_transmittance(m->extinction[0], d) * (e + st.qerr);
@@ -727,6 +802,7 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
     const tyn_medium *m = &c->medium;
     bool fog = s->has_medium;
     double L[3] = {0, 0, 0}, surf[3] = {0, 0, 0};
+    bool any_spot = false;
 
     /* the surface */
     double P[3], n[3] = {0, 1, 0}, ng[3] = {0, 1, 0};
@@ -761,7 +837,8 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
         spot_ray spot_cone, *spot = NULL;
         if (lt->type == TYN_LIGHT_SPOT) spot_of(lt, &g, spot = &spot_cone);
         if (fog) {
-            double alen = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
+            double alen = sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]), pre[3];
+            for (int ch = 0; ch < 3; ch++) pre[ch] = m->albedo[ch] * m->extinction[ch] * lt->intensity[ch] / (4 * TYN__PI);
             double D = hit ? d : fmax(g.t, 0.0) + 4.0 * (c->span + alen);
             double K[3] = {0, 0, 0};
             if (brute_steps > 0) {
@@ -783,7 +860,7 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
                     double x0 = iv[2 * k], x1 = iv[2 * k + 1];
                     if (!hit && k == ni - 1 && x1 >= D) x1 = INFINITY;
                     if (spot) {
-                        spot_stretch(c, &g, lt, spot, x0, x1, K, &qerr);
+                        spot_stretch(c, &g, spot, x0, x1, 1e-6, pre, K, &qerr);
                         continue;
                     }
                     for (int ch = 0; ch < 3; ch++) {
@@ -814,21 +891,26 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
                 surf[ch] += lt->intensity[ch] / (l * l) * att * (mat->diffuse[ch] / TYN__PI * ndl * fall + mat->specular[ch] * spec);
             }
         }
-        if (fog && c->desc.iss != TYN_REF_ISS_OFF && lt->type == TYN_LIGHT_POINT) {
+        if (fog && c->desc.iss != TYN_REF_ISS_OFF) {
+            /* a spot's: the point light's times the falloff towards P, corrected below */
             double v[3];
             iss_unoccluded(c, ob_mat, lt, l, ndl, rdl, v);
-            for (int ch = 0; ch < 3; ch++) surf[ch] += v[ch];
+            for (int ch = 0; ch < 3; ch++) surf[ch] += fall * v[ch];
+            any_spot |= spot != NULL;
         }
     }
-    if (hit && fog && c->desc.iss == TYN_REF_ISS_OCCLUDED) {
-        /* subtract what occlusion removes, light by light; a light whose whole unoccluded
-         * ISS here is below 1e-4 of the pixel is left as it is (the deficit is at most that) */
+    if (hit && fog && (c->desc.iss == TYN_REF_ISS_OCCLUDED || (c->desc.iss == TYN_REF_ISS_UNOCCLUDED && any_spot))) {
+        /* subtract what occlusion removes (occluded ISS) and what a spot's falloff over the
+         * in-scattering rays changes, light by light, to 2e-3 of the pixel; a light whose
+         * whole unoccluded ISS here is below 1e-4 of the pixel is left as it is (the
+         * deficit is at most that) */
         double total = 0;
         for (int ch = 0; ch < 3; ch++)
             total += L[ch] + tyn_transmittance(m->extinction[ch], d) * surf[ch] + tyn_ambient_fog(m->ambient[ch], m->extinction[ch], d);
         for (int li = 0; li < s->num_lights; li++) {
             const tyn_light *lt = &c->lights[li];
-            if (lt->type != TYN_LIGHT_POINT) continue;
+            bool occluded = c->desc.iss == TYN_REF_ISS_OCCLUDED;
+            if (lt->type == TYN_LIGHT_DIRECTIONAL || (!occluded && lt->type != TYN_LIGHT_SPOT)) continue;
             double ld[3] = {lt->position[0] - P[0], lt->position[1] - P[1], lt->position[2] - P[2]};
             double l = sqrt(dot3(ld, ld));
             if (!(l > 0)) continue;
@@ -837,8 +919,14 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
             iss_unoccluded(c, ob_mat, lt, l, dot3(n, ld), dot3(R, ld), v);
             for (int ch = 0; ch < 3; ch++) bound += tyn_transmittance(m->extinction[ch], d) * v[ch];
             if (bound <= 1e-4 * total) { qerr += bound / 3; continue; }
-            qerr += iss_deficit(c, P, ng, n, R, mat, lt, ld, v, brute_steps > 0, ISS_PIXEL_TOL * total / 3 / s->num_lights,
-                                surf, d);
+            double fall = 1.0;
+            if (lt->type == TYN_LIGHT_SPOT) {
+                spot_ray sr;
+                spot_of(lt, &g, &sr);
+                fall = falloff_at(&sr, P);
+            }
+            qerr += iss_deficit(c, P, ng, n, R, mat, lt, ld, v, brute_steps > 0, occluded, fall,
+                                ISS_PIXEL_TOL * total / 3 / s->num_lights, surf, d);
         }
     }
     for (int ch = 0; ch < 3; ch++) {
@@ -867,15 +955,6 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
                        TYN_REF_ISS_DIRECTIONS_MIN, desc->iss_directions);
         return NULL;
     }
-    /* a spot's indirect single scattering (the falloff varies over the in-scattering
-     * rays) is not computed yet: refused, not left out */
-    for (int i = 0; i < s->num_lights && desc->iss != TYN_REF_ISS_OFF && s->has_medium; i++)
-        if (s->lights[i].type == TYN_LIGHT_SPOT) {
-            tyn__set_error(err, "reference renderer: light %d%s%s%s is a spot light, whose indirect single scattering "
-                                "is not computed yet: render it without ISS (--no-iss)",
-                           i, s->lights[i].name[0] ? " '" : "", s->lights[i].name, s->lights[i].name[0] ? "'" : "");
-            return NULL;
-        }
     tyn_ref_context *c = tyn__xcalloc(1, sizeof *c);
     c->scene = s;
     c->desc = *desc;

@@ -88,6 +88,19 @@ void spot_row(vec3 u, vec3 w, float t, float h)
     sGam = PI_F - tSpan;
 }
 
+#if TYN_LIGHT_ISS
+/* the spot's ISS factor F(chi, mu) (tyn_spot_iss_build): this light's layer, bilinear */
+layout(binding = 12) uniform sampler2DArray uSpotIss;
+uniform int uSpotLayer;
+float spot_iss(float chi, float mu)
+{
+    vec2 size = vec2(textureSize(uSpotIss, 0).xy);
+    float fr = asinh(max(mu, 0.0) * (1.0 / MU0)) * ((size.y - 1.0) / asinh(MU_MAX / MU0));
+    float fc = chi * (1.0 / PI_F) * (size.x - 1.0);
+    return texture(uSpotIss, vec3((fc + 0.5) / size.x, (fr + 0.5) / size.y, float(uSpotLayer))).r;
+}
+#endif
+
 /* the distance along the ray at the angle al: the ray's own end where al is that end's */
 float x_at(float al, float a_end, float x_end)
 {
@@ -261,9 +274,14 @@ void main()
         vec3 R = u - 2.0 * dot(u, nrm) * nrm;
         float ndl = dot(nrm, ld), rdl = dot(R, ld);
         vec3 ext = kMedium ? uExt : vec3(0.0), S = vec3(0.0);
+        float fall = 1.0; /* a spot's falloff towards P */
+#if TYN_LIGHT_SPOT
+        float sf = clamp((-dot(ld, uSpotDir) - uSpotCos.x) / (uSpotCos.y - uSpotCos.x), 0.0, 1.0);
+        fall = sf * sf;
+#endif
         if (ndl > 0.0 && (at_d == 0 || !kShadows)) {
             float spec = rdl > 0.0 ? (dif.a + 1.0) / (2.0 * PI_F) * pow(rdl, dif.a) : 0.0;
-            S += uLightI / (l * l) * exp(-ext * l) * (dif.rgb / PI_F * ndl + spc * spec);
+            S += fall * uLightI / (l * l) * exp(-ext * l) * (dif.rgb / PI_F * ndl + spc * spec);
         }
         if (kMedium && kIss) {
             float phi = acos(clamp(ndl, -1.0, 1.0)), phir = acos(clamp(rdl, -1.0, 1.0));
@@ -274,15 +292,14 @@ void main()
                 float mu = ext[c] * l;
                 if (dif.r + dif.g + dif.b > 0.0) glam[c] = surface_lambert(mu, phi);
                 if (spc.r + spc.g + spc.b > 0.0) gp[c] = surface_phong(int(spc4.a + 0.5), mu, phir);
+#if TYN_LIGHT_SPOT && TYN_LIGHT_ISS
+                float F = spot_iss(acos(clamp(-dot(ld, uSpotDir), -1.0, 1.0)), mu);
+                glam[c] *= F;
+                gp[c] *= F;
+#endif
             }
             S += uScat * uLightI / (4.0 * PI_F * l) * (dif.rgb / PI_F * glam + spc * gp);
         }
-#if TYN_LIGHT_SPOT
-        /* a spot's falloff at the surface point: exact on its direct light, an
-         * approximation on its ISS (docs/lights.md measures it) */
-        float sf = clamp((-dot(ld, uSpotDir) - uSpotCos.x) / (uSpotCos.y - uSpotCos.x), 0.0, 1.0);
-        S *= sf * sf;
-#endif
         L += exp(-ext * d) * S;
     }
     oColor = vec4(L, 1.0);
