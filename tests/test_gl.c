@@ -108,6 +108,7 @@ static void scatter_spot_wide_shell_looking_at_the_light(void **state)
 {
     matches_reference("gl-spot-wide-shell", TYN_MODE_SCATTER, false);
 }
+static void full_street(void **state) { matches_reference("street", TYN_MODE_FULL, false); }
 static void classic_spot_surface_falloff_and_shadows(void **state)
 {
     matches_reference("gl-spot-overlap", TYN_MODE_CLASSIC, false);
@@ -367,6 +368,7 @@ int main(void)
         cmocka_unit_test(full_spot_nearly_hard_edge_forward_phase),
         cmocka_unit_test(scatter_spot_wide_shell_looking_at_the_light),
         cmocka_unit_test(classic_spot_surface_falloff_and_shadows),
+        cmocka_unit_test(full_street),
         cmocka_unit_test(spot_iss_approximation_is_what_was_measured),
         cmocka_unit_test(sorted_shadows_are_measured_where_volumes_overlap),
         cmocka_unit_test(full_each_phase_function),

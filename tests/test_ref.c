@@ -243,9 +243,9 @@ static void spot_iss_matches_brute_force_and_converges(void **state)
     assert_non_null(p);
     assert_non_null(pz);
     double worst_brute = 0, worst_brute_occ = 0, worst_fine = 0, least_ratio = 1;
-    int n = 0;
+    int n = 0, step = getenv("TYN_TEST_SURFACE_POINTS") ? 4 : 2; /* fewer under the sanitizers */
     for (int y = 0; y < s.height; y += 2)
-        for (int x = (y / 2) & 1; x < s.width; x += 2) {
+        for (int x = (y / 2) & 1; x < s.width; x += step) {
             float or[3], u[3];
             tyn_ref_camera_ray(&s, s.width, s.height, x + 0.5, y + 0.5, or, u);
             double fast[3], brute[3], finer[3], occl[3], occl_brute[3], point[3], pix[3];
@@ -277,7 +277,7 @@ static void spot_iss_matches_brute_force_and_converges(void **state)
     for (int i = 0; i < 6; i++) tyn_ref_destroy(all[i]);
     tyn_scene_release(&s);
     tyn_scene_release(&pt);
-    assert_true(n >= 6);
+    assert_true(n >= 12 / step);
     assert_true(worst_brute < 2e-3);
     assert_true(worst_brute_occ < 2e-3);
     assert_true(worst_fine < 5e-3);

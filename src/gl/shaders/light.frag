@@ -110,24 +110,26 @@ float x_at(float al, float a_end, float x_end)
 }
 
 /* the falloff shell between the cones over [a0, a1]: the kernel weighted by the mean of
- * s^2 over the piece with the integrand p(th) e^{-k (x + r)} as the weight (8-point
- * Gauss-Legendre in alpha, where dx / r^2 = d(alpha) / h; x + r = t + h tan(th / 2)),
- * which is exact wherever s^2 is constant and never leaves [0, 1] */
+ * s^2 over the piece with the integrand p(th) e^{-k (x + r)} as the weight (4-point
+ * Gauss-Legendre in alpha, where dx / r^2 = d(alpha) / h; x + r = t + h tan(th / 2); k the
+ * first channel's, for all three), which is exact wherever s^2 is constant and never
+ * leaves [0, 1] */
+const float GL4_X[4] = float[4](0.069431844202973712, 0.33000947820757187, 0.66999052179242813, 0.93056815579702629);
+const float GL4_W[4] = float[4](0.17392742256872693, 0.32607257743127307, 0.32607257743127307, 0.17392742256872693);
 vec3 shell(float t, float h, float x0, float x1, float a0, float a1)
 {
     if (!(a1 > a0)) return vec3(0.0);
     vec3 K = kernel(t, h, x0, x1, a0, a1);
-    vec3 num = vec3(0.0), den = vec3(0.0);
-    float hh = max(h, H_FLOOR), z0 = tan(0.5 * (sGam + a0));
-    for (int q = 0; q < 8; q++) {
-        float th = sGam + a0 + (a1 - a0) * GL8_X[q];
+    float num = 0.0, den = 0.0;
+    float hk = max(h, H_FLOOR) * uExt.r, z0 = tan(0.5 * (sGam + a0));
+    for (int q = 0; q < 4; q++) {
+        float th = sGam + a0 + (a1 - a0) * GL4_X[q];
         float s = clamp((sR * cos(th - sPhi) - uSpotCos.x) / (uSpotCos.y - uSpotCos.x), 0.0, 1.0);
-        vec3 f = GL8_W[q] * phase_table(th) * exp(-uExt * (hh * (tan(0.5 * th) - z0)));
+        float f = GL4_W[q] * phase_table(th) * exp(-hk * (tan(0.5 * th) - z0));
         num += f * (s * s);
         den += f;
     }
-    return K * vec3(den.x > 0.0 ? num.x / den.x : 0.0, den.y > 0.0 ? num.y / den.y : 0.0,
-                    den.z > 0.0 ? num.z / den.z : 0.0);
+    return K * (den > 0.0 ? num / den : 0.0);
 }
 #endif
 
