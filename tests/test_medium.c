@@ -13,7 +13,7 @@ static void expect_refused(tyn_medium m, const char *field)
 
 static void invalid_media_are_refused_never_clamped(void **state)
 {
-    tyn_medium ok = {{0.1, 0.1, 0.1}, {0.9, 0.9, 0.9}, {0.01, 0.01, 0.01}};
+    tyn_medium ok = {.extinction = {0.1, 0.1, 0.1}, .albedo = {0.9, 0.9, 0.9}, .ambient = {0.01, 0.01, 0.01}};
     assert_true(tyn_medium_validate(&ok, NULL));
     tyn_medium m = ok;
     m.extinction[1] = -0.1;
@@ -33,6 +33,18 @@ static void invalid_media_are_refused_never_clamped(void **state)
     m = ok;
     m.ambient[1] = NAN;
     expect_refused(m, "medium.ambient");
+    /* bounds: a box with min < max on every axis, finite */
+    m = ok;
+    m.bounded = true;
+    m.bounds_min[0] = m.bounds_min[1] = m.bounds_min[2] = -1;
+    m.bounds_max[0] = m.bounds_max[1] = m.bounds_max[2] = 1;
+    assert_true(tyn_medium_validate(&m, NULL));
+    m.bounds_max[1] = -2;
+    expect_refused(m, "medium.bounds");
+    m.bounds_max[1] = -1; /* empty: min = max */
+    expect_refused(m, "medium.bounds");
+    m.bounds_max[1] = INFINITY;
+    expect_refused(m, "medium.bounds");
 }
 
 static void attenuation_and_ambient_follow_model_md(void **state)

@@ -64,6 +64,32 @@ static void light_in_view_matches_brute_force(void **state) { agrees_with_brute_
  * shell (brute force: the falloff at every step) */
 static void spot_light_seen_from_outside_matches_brute_force(void **state) { agrees_with_brute_force("ref-spot"); }
 static void eye_inside_a_spot_cone_matches_brute_force(void **state) { agrees_with_brute_force("ref-spot-eye-inside"); }
+/* A medium that ends (medium.bounds): scattering and extinction only inside the box, a
+ * light's path attenuated only where it runs inside (brute force: every step's own path
+ * length in the box) */
+static void bounded_medium_light_inside_eye_outside_matches_brute_force(void **state)
+{
+    agrees_with_brute_force("ref-bounds-point");
+}
+static void bounded_medium_light_outside_matches_brute_force(void **state)
+{
+    agrees_with_brute_force("ref-bounds-light-outside");
+}
+/* Directional lights: the closed form over each lit stretch (brute force: the path to the
+ * box's boundary towards the sun and a visibility query at every step) */
+static void sunlight_through_a_window_eye_inside_matches_brute_force(void **state)
+{
+    agrees_with_brute_force("ref-sun-window");
+}
+static void sunlight_through_a_window_eye_outside_matches_brute_force(void **state)
+{
+    agrees_with_brute_force("ref-sun-window-outside");
+}
+static void grazing_sun_matches_brute_force(void **state) { agrees_with_brute_force("ref-sun-grazing"); }
+static void two_suns_a_spot_and_a_point_light_match_brute_force(void **state)
+{
+    agrees_with_brute_force("ref-sun-mixed");
+}
 
 static void shadows_are_really_there_and_follow_casts_shadows(void **state)
 {
@@ -343,6 +369,12 @@ int main(void)
         cmocka_unit_test(light_in_view_matches_brute_force),
         cmocka_unit_test(spot_light_seen_from_outside_matches_brute_force),
         cmocka_unit_test(eye_inside_a_spot_cone_matches_brute_force),
+        cmocka_unit_test(bounded_medium_light_inside_eye_outside_matches_brute_force),
+        cmocka_unit_test(bounded_medium_light_outside_matches_brute_force),
+        cmocka_unit_test(sunlight_through_a_window_eye_inside_matches_brute_force),
+        cmocka_unit_test(sunlight_through_a_window_eye_outside_matches_brute_force),
+        cmocka_unit_test(grazing_sun_matches_brute_force),
+        cmocka_unit_test(two_suns_a_spot_and_a_point_light_match_brute_force),
         cmocka_unit_test(shadows_are_really_there_and_follow_casts_shadows),
         cmocka_unit_test(output_is_identical_for_any_thread_count),
         cmocka_unit_test(unoccluded_iss_is_the_hemisphere_integral),

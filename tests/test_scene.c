@@ -66,6 +66,7 @@ static void fields_land_where_the_manual_says(void **state)
     assert_true(s.camera.fov_y == 40.0f && s.camera.near_plane == 0.1f && s.camera.far_plane == 50.0f);
     assert_true(s.has_medium);
     assert_true(s.medium.extinction[2] == (double)0.3f && s.medium.albedo[1] == (double)0.8f);
+    assert_true(s.medium.bounded && s.medium.bounds_min[1] == -1.0 && s.medium.bounds_max[0] == 20.0);
     assert_int_equal(s.phase.type, TYN_PHASE_LOBES);
     assert_true(fabs(s.phase.lobes[0].weight - 0.75) < 1e-12); /* weights normalised */
     assert_int_equal(s.num_lights, 3);

@@ -48,6 +48,10 @@ int tyn_cmd_info(int argc, char **argv)
                s.medium.extinction[0], s.medium.extinction[1], s.medium.extinction[2], s.medium.albedo[0],
                s.medium.albedo[1], s.medium.albedo[2], tyn_phase_type_name(s.phase.type), s.medium.ambient[0],
                s.medium.ambient[1], s.medium.ambient[2]);
+    if (s.has_medium && s.medium.bounded)
+        printf("           inside (%g, %g, %g) .. (%g, %g, %g) only (medium.bounds; clear air outside)\n",
+               s.medium.bounds_min[0], s.medium.bounds_min[1], s.medium.bounds_min[2], s.medium.bounds_max[0],
+               s.medium.bounds_max[1], s.medium.bounds_max[2]);
     else
         printf("medium     none (clear air)\n");
     printf("lights     %d\n", s.num_lights);

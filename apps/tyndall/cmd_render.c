@@ -151,7 +151,7 @@ int tyn_cmd_render(int argc, char **argv)
         fprintf(stderr, "tyndall render: %s\n", err.msg);
         return TYN_EXIT_USAGE;
     }
-    tyn_cli_warn_unrendered_lights("render", &s);
+    tyn_cli_warn_unrendered_lights("render", &s, false);
     if (!tyn_cli_override_medium("render", &s, ov_ext, ov_alb, ov_g)) {
         tyn_scene_release(&s);
         return TYN_EXIT_USAGE;
@@ -170,7 +170,7 @@ int tyn_cmd_render(int argc, char **argv)
         tyn_renderer_desc dk = d;
         if (all) dk.mode = modes[k];
         r[k] = tyn_renderer_create(&s, &dk, &err);
-        if (!r[k]) { fprintf(stderr, "tyndall render: %s\n", err.msg); rc = TYN_EXIT_USAGE; }
+        if (!r[k]) { fprintf(stderr, "tyndall render: %s: %s\n", scene_name, err.msg); rc = TYN_EXIT_USAGE; }
     }
     double *ms = calloc((size_t)count, sizeof(double)), *cpu = calloc((size_t)count, sizeof(double));
     for (int f = 0; f < count && rc == TYN_EXIT_OK; f++) {

@@ -361,7 +361,7 @@ int tyn_cmd_view(int argc, char **argv)
         free(ev);
         return TYN_EXIT_USAGE;
     }
-    tyn_cli_warn_unrendered_lights("view", &v.scene);
+    tyn_cli_warn_unrendered_lights("view", &v.scene, false);
     if (!glfwInit()) {
         fprintf(stderr, "tyndall view: no display: a window cannot be opened here (GLFW could not start); "
                         "`tyndall render` renders without one\n");

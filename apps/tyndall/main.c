@@ -181,9 +181,9 @@ int main(int argc, char **argv)
     return TYN_EXIT_USAGE;
 }
 
-void tyn_cli_warn_unrendered_lights(const char *sub, const tyn_scene *s)
+void tyn_cli_warn_unrendered_lights(const char *sub, const tyn_scene *s, bool suns_rendered)
 {
-    for (int i = 0; i < s->num_lights; i++) {
+    for (int i = 0; i < s->num_lights && !suns_rendered; i++) {
         const tyn_light *l = &s->lights[i];
         if (l->type != TYN_LIGHT_DIRECTIONAL) continue;
         fprintf(stderr, "tyndall %s: warning: light %d%s%s%s is a directional light, which this command does not render yet: it is left out (docs/lights.md)\n",

@@ -87,6 +87,8 @@ typedef struct tyn_medium {
     double extinction[3];           /* k_t per RGB channel, >= 0 and finite, 1/m */
     double albedo[3];               /* Omega in [0, 1]; k_s = Omega k_t */
     double ambient[3];              /* L_a >= 0, W/(m^2 sr): emission + multiple scattering */
+    bool bounded;                   /* the medium fills only the box [bounds_min, bounds_max] */
+    double bounds_min[3], bounds_max[3]; /* (clear air outside; docs/lights.md) */
 } tyn_medium;
 
 bool tyn_medium_validate(const tyn_medium *m, tyn_error *err);

@@ -42,9 +42,20 @@ static bool create_passes(tyn_renderer *r, int width, int height, tyn_error *err
            tyn__gl_present_create(&r->present, err);
 }
 
+/* a medium that ends (medium.bounds) is not rendered by the GL renderer yet
+ * (docs/lights.md): refused, not rendered as if unbounded */
+static bool medium_supported(const tyn_medium *m, tyn_error *err)
+{
+    if (!m->bounded) return true;
+    tyn__set_error(err, "medium.bounds: the GL renderer does not render a medium that ends yet (docs/lights.md); "
+                        "`tyndall reference` does, or leave the bounds out");
+    return false;
+}
+
 tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *desc, tyn_error *err)
 {
     if (!tyn__gl_baseline_check(&desc->baseline, err)) return NULL;
+    if (s->has_medium && !medium_supported(&s->medium, err)) return NULL;
     int width = desc->width > 0 ? desc->width : s->width, height = desc->height > 0 ? desc->height : s->height;
     GLint max_size = 0;
     glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
@@ -188,7 +199,7 @@ bool tyn_renderer_set_transform(tyn_renderer *r, int object, const tyn_transform
 
 bool tyn_renderer_set_medium(tyn_renderer *r, const tyn_medium *m, tyn_error *err)
 {
-    if (m && !tyn_medium_validate(m, err)) return false;
+    if (m && (!tyn_medium_validate(m, err) || !medium_supported(m, err))) return false;
     r->has_medium = m != NULL;
     if (m) r->medium = *m;
     return true;

@@ -222,6 +222,12 @@ bool tyn_medium_validate(const tyn_medium *m, tyn_error *err)
             return false;
         }
     }
+    for (int c = 0; m->bounded && c < 3; c++)
+        if (!isfinite(m->bounds_min[c]) || !isfinite(m->bounds_max[c]) || !(m->bounds_min[c] < m->bounds_max[c])) {
+            tyn__set_error(err, "medium.bounds: expected finite min < max on every axis, got %g and %g on axis %c",
+                           m->bounds_min[c], m->bounds_max[c], "xyz"[c]);
+            return false;
+        }
     return true;
 }
 

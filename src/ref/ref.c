@@ -116,14 +116,41 @@ static int cmp_d(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-/* lit intervals of [0, D] (D finite); the last may be extended to infinity by the caller */
-static int lit_intervals(tyn_ref_context *c, const ray_geom *g, const float s[3], double D, int V, double tol, double *iv,
-                         int cap)
+/* the point x sees the sun: nothing along the unit w (towards the sun) to infinity */
+static bool visible_dir(tyn_ref_context *c, const double x[3], const double w[3], double eps)
+{
+    struct RTCIntersectContext ictx;
+    rtcInitIntersectContext(&ictx);
+    struct RTCRay ray = {0};
+    ray.org_x = (float)x[0];
+    ray.org_y = (float)x[1];
+    ray.org_z = (float)x[2];
+    ray.dir_x = (float)w[0];
+    ray.dir_y = (float)w[1];
+    ray.dir_z = (float)w[2];
+    ray.tnear = (float)eps;
+    ray.tfar = INFINITY;
+    ray.mask = 0xffffffffu;
+    rtcOccluded1(c->shadow, &ictx, &ray);
+    atomic_fetch_add_explicit(&c->shadow_rays, 1, memory_order_relaxed);
+    return ray.tfar >= 0.0f;
+}
+
+/* the light at s, or the sun towards the unit sun_dir (s unused) */
+static bool sees(tyn_ref_context *c, const double p[3], const float s[3], const double *sun_dir, double eps)
+{
+    return sun_dir ? visible_dir(c, p, sun_dir, eps) : visible(c, p, s, eps);
+}
+
+/* lit intervals of [0, D] (D finite) for the light at s (sun_dir NULL) or the sun towards
+ * sun_dir; the last may be extended to infinity by the caller */
+static int lit_intervals_of(tyn_ref_context *c, const ray_geom *g, const float s[3], const double *sun_dir, double D,
+                            int V, double tol, double *iv, int cap)
 {
     double *x = tyn__xmalloc(sizeof(double) * (size_t)(2 * V + 2));
     int n = 0;
     double eps = 1e-7 * (c->span + D);
-    if (g->h > 0) {
+    if (!sun_dir && g->h > 0) {
         double a0 = atan2(-g->t, g->h), a1 = atan2(D - g->t, g->h);
         for (int i = 0; i < V; i++) {
             double a = a0 + (a1 - a0) * i / (V - 1), xi = g->t + g->h * tan(a);
@@ -141,17 +168,17 @@ static int lit_intervals(tyn_ref_context *c, const ray_geom *g, const float s[3]
     int count = 0;
     double p[3];
     point_on(g, x[0], p);
-    bool prev = visible(c, p, s, eps);
+    bool prev = sees(c, p, s, sun_dir, eps);
     double start = prev ? 0.0 : -1.0;
     for (int i = 1; i < m; i++) {
         point_on(g, x[i], p);
-        bool cur = visible(c, p, s, eps);
+        bool cur = sees(c, p, s, sun_dir, eps);
         if (cur == prev) continue;
         double lo = x[i - 1], hi = x[i];
         while (hi - lo > tol * D) {
             double mid = 0.5 * (lo + hi);
             point_on(g, mid, p);
-            if (visible(c, p, s, eps) == prev) lo = mid;
+            if (sees(c, p, s, sun_dir, eps) == prev) lo = mid;
             else hi = mid;
         }
         double edge = 0.5 * (lo + hi);
@@ -162,6 +189,96 @@ static int lit_intervals(tyn_ref_context *c, const ray_geom *g, const float s[3]
     if (prev && count < cap) { iv[2 * count] = start; iv[2 * count + 1] = D; count++; }
     free(x);
     return count;
+}
+
+static int lit_intervals(tyn_ref_context *c, const ray_geom *g, const float s[3], double D, int V, double tol, double *iv,
+                         int cap)
+{
+    return lit_intervals_of(c, g, s, NULL, D, V, tol, iv, cap);
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* The medium's box (medium.bounds; docs/lights.md): clear air outside it                */
+
+/* [*t0, *t1] of the ray o + x u (x >= 0) inside the box ([0, inf) without bounds; *t1 <
+ * *t0 when it misses) */
+static void box_span(const tyn_medium *m, const double o[3], const double u[3], double *t0, double *t1)
+{
+    double lo = 0, hi = INFINITY;
+    for (int i = 0; m->bounded && i < 3; i++) {
+        if (u[i] != 0) {
+            double a = (m->bounds_min[i] - o[i]) / u[i], b = (m->bounds_max[i] - o[i]) / u[i];
+            lo = fmax(lo, fmin(a, b));
+            hi = fmin(hi, fmax(a, b));
+        } else if (o[i] < m->bounds_min[i] || o[i] > m->bounds_max[i]) {
+            hi = -1;
+        }
+    }
+    *t0 = lo;
+    *t1 = hi;
+}
+
+/* the length inside the box of the ray p + s w (w unit, s >= 0), to the distance l */
+static double in_box(const tyn_medium *m, const double p[3], const double w[3], double l)
+{
+    double t0, t1;
+    box_span(m, p, w, &t0, &t1);
+    return fmax(0.0, fmin(t1, l) - t0);
+}
+
+/* the length inside the box of the segment from a to the light at b */
+static double in_box_to(const tyn_medium *m, const double a[3], const float b[3])
+{
+    double w[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, l = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    if (!(l > 0)) return 0.0;
+    for (int i = 0; i < 3; i++) w[i] /= l;
+    return in_box(m, a, w, l);
+}
+
+static bool inside_box(const tyn_medium *m, const float p[3])
+{
+    for (int i = 0; m->bounded && i < 3; i++)
+        if (p[i] < m->bounds_min[i] || p[i] > m->bounds_max[i]) return false;
+    return true;
+}
+
+/* int_{x0}^{x1} e^{-k (x - b0)} e^{-k l(x)} dx in closed form, l(x) the path from the point
+ * x of the ray o + x u to the box's boundary towards the sun (unit w), [x0, x1] inside the
+ * box: l is the least of three affine functions (one per axis), so the integral is a sum
+ * of exponentials over the pieces where one of them is the least */
+static double sun_stretch(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k, double b0,
+                          double x0, double x1)
+{
+    double A[3], B[3], cut[8];
+    int na = 0, nc = 0;
+    for (int i = 0; i < 3; i++) {
+        if (w[i] == 0) continue;
+        double f = w[i] > 0 ? m->bounds_max[i] : m->bounds_min[i];
+        A[na] = (f - o[i]) / w[i];
+        B[na] = -u[i] / w[i];
+        na++;
+    }
+    cut[nc++] = x0;
+    for (int i = 0; i < na; i++)
+        for (int j = i + 1; j < na; j++)
+            if (B[i] != B[j]) {
+                double x = (A[j] - A[i]) / (B[i] - B[j]);
+                if (x > x0 && x < x1) cut[nc++] = x;
+            }
+    cut[nc++] = x1;
+    qsort(cut, (size_t)nc, sizeof *cut, cmp_d);
+    double total = 0;
+    for (int p = 0; p + 1 < nc; p++) {
+        double a = cut[p], b = cut[p + 1], mid = 0.5 * (a + b);
+        if (!(b > a)) continue;
+        int best = 0;
+        for (int i = 1; i < na; i++)
+            if (A[i] + B[i] * mid < A[best] + B[best] * mid) best = i;
+        double lam = k * (1 + B[best]), z = lam * (b - a);
+        double start = exp(-k * (a - b0 + fmax(A[best] + B[best] * a, 0.0)));
+        total += start * (fabs(z) < 1e-9 ? (b - a) : -expm1(-z) / lam);
+    }
+    return total;
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -775,6 +892,68 @@ static double iss_deficit(tyn_ref_context *c, const double P[3], const double ng
 
 /* ---------------------------------------------------------------------------------- */
 
+/* the kernel's weight for a light outside the medium's box: e^{-k l} for its light's path
+ * l inside the box instead of the kernel's e^{-k r}, times a spot's falloff */
+typedef struct box_light { spot_ray *spot; const tyn_medium *m; const float *s; const ray_geom *g; double k; } box_light;
+
+static double box_weight(double x, void *v)
+{
+    const box_light *b = v;
+    double p[3];
+    point_on(b->g, x, p);
+    double w[3] = {b->s[0] - p[0], b->s[1] - p[1], b->s[2] - p[2]}, r = sqrt(dot3(w, w));
+    return falloff_at(b->spot, p) * exp(b->k * (r - in_box_to(b->m, p, b->s)));
+}
+
+/* A directional light (the sun; docs/lights.md): irradiance E along its direction, which
+ * enters the medium's box unattenuated. Along the view ray the scattering angle is
+ * constant, so each lit stretch (Embree visibility towards the sun) inside [b0, b1] is
+ * sun_stretch's closed form; brute force: uniform steps over [b0, b1]. Surfaces: E e^{-k l}
+ * with l the path towards the sun inside the box, if the sun is not hidden. Adds to L
+ * and surf. */
+static void sun_light(tyn_ref_context *c, const ray_geom *g, const tyn_light *lt, bool hit, double d, double b0, double b1,
+                      int brute_steps, const double P[3], const double n[3], const double R[3], const tyn_material *mat,
+                      double L[3], double surf[3])
+{
+    const tyn_scene *s = c->scene;
+    const tyn_medium *m = &c->medium;
+    bool fog = s->has_medium;
+    double w[3] = {-lt->direction[0], -lt->direction[1], -lt->direction[2]};
+    double xe = fmin(hit ? d : INFINITY, b1);
+    if (fog && xe > b0 && isfinite(xe)) {
+        double ph = tyn_phase_eval(&s->phase, acos(fmax(-1.0, fmin(1.0, dot3(g->u, w))))), S[3] = {0, 0, 0};
+        if (brute_steps > 0) {
+            double dx = (xe - b0) / brute_steps, eps = 1e-7 * (c->span + xe);
+            for (int i = 0; i < brute_steps; i++) {
+                double x = b0 + (i + 0.5) * dx, p[3];
+                point_on(g, x, p);
+                if (!visible_dir(c, p, w, eps)) continue;
+                double l = in_box(m, p, w, INFINITY);
+                for (int ch = 0; ch < 3; ch++) S[ch] += exp(-m->extinction[ch] * (x - b0 + l)) * dx;
+            }
+        } else {
+            double iv[512];
+            int ni = lit_intervals_of(c, g, NULL, w, xe, c->desc.visibility_samples, 1e-6, iv, 256);
+            atomic_fetch_add_explicit(&c->intervals, ni, memory_order_relaxed);
+            for (int k = 0; k < ni; k++) {
+                double x0 = fmax(iv[2 * k], b0), x1 = fmin(iv[2 * k + 1], xe);
+                if (!(x1 > x0)) continue;
+                for (int ch = 0; ch < 3; ch++) S[ch] += sun_stretch(m, g->o, g->u, w, m->extinction[ch], b0, x0, x1);
+            }
+        }
+        for (int ch = 0; ch < 3; ch++) L[ch] += m->albedo[ch] * m->extinction[ch] * lt->intensity[ch] * ph * S[ch];
+    }
+    if (!hit) return;
+    double ndl = dot3(n, w), rdl = dot3(R, w), eps = 1e-6 * c->span, po[3];
+    for (int i = 0; i < 3; i++) po[i] = P[i] + n[i] * eps;
+    if (!(ndl > 0) || !visible_dir(c, po, w, eps)) return;
+    double spec = rdl > 0 ? (mat->shininess + 1) / (2 * TYN__PI) * pow(rdl, mat->shininess) : 0.0;
+    double l = fog ? in_box(m, P, w, INFINITY) : 0.0;
+    for (int ch = 0; ch < 3; ch++)
+        surf[ch] += lt->intensity[ch] * (fog ? exp(-m->extinction[ch] * l) : 1.0) *
+                    (mat->diffuse[ch] / TYN__PI * ndl + mat->specular[ch] * spec);
+}
+
 /* radiance along one ray; *err_out (if not NULL) gets the quadratures' summed error estimate */
 static void radiance(tyn_ref_context *c, const float of[3], const float df[3], int brute_steps, double out[3],
                      double *err_out)
@@ -826,10 +1005,19 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
     }
     double udn = g.u[0] * n[0] + g.u[1] * n[1] + g.u[2] * n[2], R[3];
     for (int i = 0; i < 3; i++) R[i] = g.u[i] - 2 * udn * n[i];
+    /* the view ray's part in the medium (all of it without bounds): light scatters in
+     * [b0, b1] only, attenuated from b0 on; ld_path is the medium's length before d */
+    double b0, b1;
+    box_span(m, g.o, g.u, &b0, &b1);
+    if (!fog || !(b1 > b0)) b0 = b1 = 0;
+    double ld_path = fog ? (m->bounded ? fmax(0.0, fmin(d, b1) - b0) : d) : 0.0;
 
     for (int li = 0; li < s->num_lights; li++) {
         const tyn_light *lt = &c->lights[li];
-        if (lt->type == TYN_LIGHT_DIRECTIONAL) continue; /* not rendered yet (docs/lights.md) */
+        if (lt->type == TYN_LIGHT_DIRECTIONAL) {
+            sun_light(c, &g, lt, hit, d, b0, b1, brute_steps, P, n, R, mat, L, surf);
+            continue;
+        }
         double a[3] = {lt->position[0] - g.o[0], lt->position[1] - g.o[1], lt->position[2] - g.o[2]};
         g.t = a[0] * g.u[0] + a[1] * g.u[1] + a[2] * g.u[2];
         double cx = a[1] * g.u[2] - a[2] * g.u[1], cy = a[2] * g.u[0] - a[0] * g.u[2], cz = a[0] * g.u[1] - a[1] * g.u[0];
@@ -841,16 +1029,21 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
             for (int ch = 0; ch < 3; ch++) pre[ch] = m->albedo[ch] * m->extinction[ch] * lt->intensity[ch] / (4 * TYN__PI);
             double D = hit ? d : fmax(g.t, 0.0) + 4.0 * (c->span + alen);
             double K[3] = {0, 0, 0};
+            /* a light outside the medium's box: its light is attenuated only inside it */
+            bool outside = m->bounded && !inside_box(m, lt->position);
             if (brute_steps > 0) {
-                double eps = 1e-7 * (c->span + D), dx = D / brute_steps;
-                for (int i = 0; i < brute_steps; i++) {
-                    double x = (i + 0.5) * dx, p[3];
+                /* uniform steps over the ray's part in the medium */
+                double xa = m->bounded ? b0 : 0.0, xb = m->bounded ? fmin(D, b1) : D;
+                double eps = 1e-7 * (c->span + D), dx = (xb - xa) / brute_steps;
+                for (int i = 0; i < brute_steps && xb > xa; i++) {
+                    double x = xa + (i + 0.5) * dx, p[3];
                     point_on(&g, x, p);
                     if (!visible(c, p, lt->position, eps)) continue;
                     double q = g.t - x, r2 = g.h * g.h + q * q, r = sqrt(r2);
                     double v = q > 0 ? g.t + g.h * g.h / (r + q) : x + r;
+                    if (m->bounded) v = x + in_box_to(m, p, lt->position);
                     double pt = 4 * TYN__PI * tyn_phase_eval(&s->phase, atan2(g.h, q)) * falloff_at(spot, p);
-                    for (int ch = 0; ch < 3; ch++) K[ch] += pt * exp(-m->extinction[ch] * v) / r2 * dx;
+                    for (int ch = 0; ch < 3; ch++) K[ch] += pt * exp(-m->extinction[ch] * (v - b0)) / r2 * dx;
                 }
             } else {
                 double iv[512];
@@ -859,6 +1052,22 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
                 for (int k = 0; k < ni; k++) {
                     double x0 = iv[2 * k], x1 = iv[2 * k + 1];
                     if (!hit && k == ni - 1 && x1 >= D) x1 = INFINITY;
+                    x0 = fmax(x0, b0);
+                    x1 = fmin(x1, b1);
+                    if (!(x1 > x0)) continue;
+                    if (outside) {
+                        box_light bl = {.spot = spot, .m = m, .s = lt->position, .g = &g};
+                        for (int ch = 0; ch < 3; ch++) {
+                            if (ch > 0 && m->extinction[ch] == m->extinction[ch - 1]) { K[ch] += 0; continue; }
+                            bl.k = m->extinction[ch];
+                            tyn_quad_result q = tyn_ref_dss_kernel_weighted(&s->phase, bl.k, g.t, g.h, x0, x1, box_weight,
+                                                                            &bl, 1e-6);
+                            if (!q.converged) atomic_fetch_add_explicit(&c->unconverged, 1, memory_order_relaxed);
+                            K[ch] += q.value;
+                            qerr += pre[ch] * q.error;
+                        }
+                        continue;
+                    }
                     if (spot) {
                         spot_stretch(c, &g, spot, x0, x1, 1e-6, pre, K, &qerr);
                         continue;
@@ -872,7 +1081,12 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
                     }
                 }
             }
-            for (int ch = 0; ch < 3; ch++) L[ch] += m->albedo[ch] * m->extinction[ch] * lt->intensity[ch] / (4 * TYN__PI) * K[ch];
+            if (outside)
+                for (int ch = 1; ch < 3; ch++)
+                    if (m->extinction[ch] == m->extinction[ch - 1]) K[ch] = K[ch - 1];
+            /* attenuated from the box's entry b0, not from the eye (brute force: already) */
+            double entry = brute_steps > 0 ? 0.0 : b0;
+            for (int ch = 0; ch < 3; ch++) L[ch] += pre[ch] * exp(m->extinction[ch] * entry) * K[ch];
         }
         if (!hit) continue;
         double ld[3] = {lt->position[0] - P[0], lt->position[1] - P[1], lt->position[2] - P[2]};
@@ -886,8 +1100,9 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
         double fall = falloff_at(spot, P);
         if (ndl > 0 && fall > 0 && visible(c, po, lt->position, eps)) {
             double spec = fall * (rdl > 0 ? (mat->shininess + 1) / (2 * TYN__PI) * pow(rdl, mat->shininess) : 0.0);
+            double path = m->bounded ? in_box_to(m, P, lt->position) : l;
             for (int ch = 0; ch < 3; ch++) {
-                double att = fog ? exp(-m->extinction[ch] * l) : 1.0;
+                double att = fog ? exp(-m->extinction[ch] * path) : 1.0;
                 surf[ch] += lt->intensity[ch] / (l * l) * att * (mat->diffuse[ch] / TYN__PI * ndl * fall + mat->specular[ch] * spec);
             }
         }
@@ -931,8 +1146,8 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
     }
     for (int ch = 0; ch < 3; ch++) {
         double k = fog ? m->extinction[ch] : 0.0;
-        double tr = hit ? tyn_transmittance(k, d) : 0.0;
-        out[ch] = L[ch] + tr * surf[ch] + (fog ? tyn_ambient_fog(m->ambient[ch], k, d) : 0.0);
+        double tr = hit ? tyn_transmittance(k, ld_path) : 0.0;
+        out[ch] = L[ch] + tr * surf[ch] + (fog ? tyn_ambient_fog(m->ambient[ch], k, ld_path) : 0.0);
         if (!hit && !fog) out[ch] = 0.0;
     }
     if (err_out) *err_out = qerr;
@@ -954,6 +1169,23 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
         tyn__set_error(err, "reference renderer: iss_directions must be 0 (512) or at least %d, got %d",
                        TYN_REF_ISS_DIRECTIONS_MIN, desc->iss_directions);
         return NULL;
+    }
+    /* what is not computed yet is refused, not left out (docs/lights.md) */
+    if (s->has_medium && !tyn_medium_validate(&s->medium, err)) return NULL;
+    for (int i = 0; i < s->num_lights && s->has_medium && !s->medium.bounded; i++)
+        if (s->lights[i].type == TYN_LIGHT_DIRECTIONAL) {
+            tyn__set_error(err, "reference renderer: light %d is directional and the medium has no bounds: sunlight in "
+                                "an unbounded medium never arrives (medium.bounds)", i);
+            return NULL;
+        }
+    if (s->has_medium && desc->iss != TYN_REF_ISS_OFF) {
+        bool sun = false;
+        for (int i = 0; i < s->num_lights; i++) sun |= s->lights[i].type == TYN_LIGHT_DIRECTIONAL;
+        if (s->medium.bounded || sun) {
+            tyn__set_error(err, "reference renderer: indirect single scattering %s is not computed yet: render it "
+                                "without ISS (--no-iss)", sun ? "from a directional light" : "in a medium that ends (medium.bounds)");
+            return NULL;
+        }
     }
     tyn_ref_context *c = tyn__xcalloc(1, sizeof *c);
     c->scene = s;

@@ -471,8 +471,30 @@ static bool read_phase(jctx *c, const cJSON *v, tyn_phase *out)
 
 static bool read_medium(jctx *c, const cJSON *v, tyn_scene *sc)
 {
-    static const char *const fields[] = {"extinction", "albedo", "phase", "ambient", "keys", NULL};
+    static const char *const fields[] = {"extinction", "albedo", "phase", "ambient", "bounds", "keys", NULL};
     if (!want_object(c, v) || !check_fields(c, v, fields)) return false;
+    const cJSON *bx = cJSON_GetObjectItemCaseSensitive(v, "bounds");
+    if (bx) { /* an axis-aligned box, clear air outside */
+        static const char *const bf[] = {"min", "max", NULL};
+        size_t s = push_key(c, "bounds");
+        float lo[3], hi[3];
+        bool ok = want_object(c, bx) && check_fields(c, bx, bf) && get_vec(c, bx, "min", 3, true, NULL, R_ANY, lo) &&
+                  get_vec(c, bx, "max", 3, true, NULL, R_ANY, hi);
+        for (int i = 0; ok && i < 3; i++)
+            if (!(lo[i] < hi[i])) {
+                size_t s2 = push_key(c, "max");
+                push_index(c, i);
+                ok = jfail(c, "expected a number > min[%d] (%g), got %g", i, lo[i], hi[i]);
+                pop(c, s2);
+            }
+        pop(c, s);
+        if (!ok) return false;
+        sc->medium.bounded = true;
+        for (int i = 0; i < 3; i++) {
+            sc->medium.bounds_min[i] = lo[i];
+            sc->medium.bounds_max[i] = hi[i];
+        }
+    }
     float e[3], a[3], l[3];
     if (!get_rgb(c, v, "extinction", false, 0.1f, R_NONNEG, e) || !get_rgb(c, v, "albedo", false, 0.9f, R_UNIT, a) ||
         !get_rgb(c, v, "ambient", false, 0.0f, R_NONNEG, l))
@@ -948,6 +970,17 @@ bool tyn_scene_parse_json(const char *text, size_t len, const char *path, tyn_sc
     if (ok) ok = read_list(&c, root, "materials", out, read_material);
     if (ok) ok = read_list(&c, root, "lights", out, read_light);
     if (ok) ok = read_list(&c, root, "objects", out, read_object);
+    /* sunlight in an unbounded medium never arrives: a directional light needs bounds */
+    for (int i = 0; ok && out->has_medium && !out->medium.bounded && i < out->num_lights; i++)
+        if (out->lights[i].type == TYN_LIGHT_DIRECTIONAL) {
+            size_t s = push_key(&c, "medium");
+            size_t s2 = push_key(&c, "bounds");
+            ok = jfail(&c, "missing: light %d is directional, and sunlight in an unbounded medium never arrives: give "
+                           "the medium a box ({\"min\": [x, y, z], \"max\": [x, y, z]}) outside which the air is clear",
+                       i);
+            pop(&c, s2);
+            pop(&c, s);
+        }
     cJSON_Delete(root);
     if (!ok) {
         tyn_scene_release(out);

@@ -101,6 +101,16 @@ static bool load_mesh_as_scene(const char *path, tyn_scene *out, tyn_error *err)
         out->medium.albedo[c] = 0.9f;
         out->medium.ambient[c] = 0.0f;
     }
+    /* sunlight needs the fog to end (docs/lights.md): with a directional light it fills the
+     * scene's bounds, a quarter of their extent beyond them on every side */
+    for (int i = 0; i < out->num_lights; i++)
+        if (out->lights[i].type == TYN_LIGHT_DIRECTIONAL) {
+            out->medium.bounded = true;
+            for (int c = 0; c < 3; c++) {
+                out->medium.bounds_min[c] = lo[c] - 0.25f * ext;
+                out->medium.bounds_max[c] = hi[c] + 0.25f * ext;
+            }
+        }
     bool has_point = false;
     for (int i = 0; i < out->num_lights; i++) has_point |= out->lights[i].type == TYN_LIGHT_POINT;
     if (!has_point) {
