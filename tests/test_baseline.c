@@ -3,7 +3,8 @@
  * as its steps grow (512 steps within 0.5% relative L1 where two shadow volumes overlap,
  * and at least 3 x closer than 16 steps); froxels converge as the grid is refined; with
  * no medium, the baselines' shadow-mapped surfaces equal the paper's classic mode up to
- * shadow-map edges; they honour a spot light's cone and falloff (the same convergence);
+ * shadow-map edges; they honour a spot light's cone and falloff and a medium that ends
+ * (the same convergence);
  * bad parameters are refused with the field named. Images of a failing
  * comparison go to TYN_TEST_OUT. */
 #include "testutil_gl.h"
@@ -108,6 +109,27 @@ static void the_baselines_honour_a_spot_cone_and_falloff(void **state)
     tyn_scene_release(&s);
 }
 
+/* a medium that ends, the light outside it: the baselines integrate inside its box only,
+ * the light's path attenuated over its part in the box */
+static void the_baselines_honour_a_medium_that_ends(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    tyn_error err;
+    tyn_test_load_scene("ref-bounds-light-outside", &s);
+    tyn_image ref, march, frox;
+    tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .width = W, .height = H};
+    if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
+    render(&s, TYN_MODE_RAYMARCH, &(tyn_baseline_desc){.march_steps = 512, .shadow_map_size = 2048}, &march);
+    render(&s, TYN_MODE_FROXEL, &(tyn_baseline_desc){.froxels = {96, 72, 128}, .shadow_map_size = 2048}, &frox);
+    error_of("raymarch-512, bounds", &march, &ref, 0.005);
+    error_of("froxel-96x72x128, bounds", &frox, &ref, 0.01);
+    tyn_image_release(&ref);
+    tyn_image_release(&march);
+    tyn_image_release(&frox);
+    tyn_scene_release(&s);
+}
+
 /* no medium: both baselines are the shadow-mapped Phong surfaces, which must equal the
  * paper's classic mode (exact shadow volumes) except along shadow edges */
 static void without_medium_the_baselines_are_classic_surfaces(void **state)
@@ -153,6 +175,7 @@ int main(void)
         cmocka_unit_test(raymarching_converges_to_the_reference),
         cmocka_unit_test(froxels_converge_with_the_grid),
         cmocka_unit_test(the_baselines_honour_a_spot_cone_and_falloff),
+        cmocka_unit_test(the_baselines_honour_a_medium_that_ends),
         cmocka_unit_test(without_medium_the_baselines_are_classic_surfaces),
         cmocka_unit_test(bad_parameters_are_refused),
     };

@@ -90,11 +90,12 @@ if grep -q "warning" "$out/stderr"; then echo "FAIL: render spot: warned"; cat "
 check "reference spot" 0 "$bin" reference "$src/tests/scenes/spot-and-point.json" --no-iss -o "$out/spot-ref.pfm"
 if grep -q "warning" "$out/stderr"; then echo "FAIL: reference spot: warned"; cat "$out/stderr"; fails=$((fails + 1)); else passes=$((passes + 1)); fi
 # a directional light: not rendered by GL yet, and said so; a medium that ends (bounds):
-# refused by GL, naming the file and the field
+# rendered without ISS, its ISS refused naming the file and the field
 check "render directional" 0 "$bin" render "$src/tests/scenes/sun-clear-air.json" -o "$out/dir.pfm"
 expect_text "directional left out said" "$out/stderr" "light 0 'sun' is a directional light, which this command does not render yet"
-check "render bounded medium" 2 "$bin" render "$src/tests/scenes/all-features.json" --no-iss --width 16 --height 12 -o "$out/dir.pfm"
-expect_text "bounded medium refused" "$out/stderr" "all-features.json: medium.bounds: the GL renderer does not render a medium that ends yet"
+check "render bounded medium" 0 "$bin" render "$src/tests/scenes/all-features.json" --no-iss --width 16 --height 12 -o "$out/dir.pfm"
+check "render bounded medium ISS" 2 "$bin" render "$src/tests/scenes/all-features.json" --width 16 --height 12 -o "$out/dir.pfm"
+expect_text "bounded ISS refused" "$out/stderr" "all-features.json: medium.bounds: indirect single scattering in a medium that ends is not computed yet"
 # sunlight in a medium that ends: the reference renders it (no ISS yet: refused, said why)
 check "reference sun" 0 "$bin" reference "$src/tests/scenes/ref-sun-window.json" --no-iss -o "$out/sun-ref.pfm"
 if grep -q "warning" "$out/stderr"; then echo "FAIL: reference sun: warned"; cat "$out/stderr"; fails=$((fails + 1)); else passes=$((passes + 1)); fi

@@ -109,6 +109,17 @@ static void scatter_spot_wide_shell_looking_at_the_light(void **state)
     matches_reference("gl-spot-wide-shell", TYN_MODE_SCATTER, false);
 }
 static void full_street(void **state) { matches_reference("street", TYN_MODE_FULL, false); }
+/* a medium that ends (medium.bounds): the stretches clipped to the box and attenuated
+ * from its entry, the sky's ambient over the ray's part in it; a light outside the box
+ * (its path's part in the box, by a weighted mean over each stretch) */
+static void full_bounded_medium_light_inside_eye_outside(void **state)
+{
+    matches_reference("ref-bounds-point", TYN_MODE_FULL, false);
+}
+static void full_bounded_medium_light_outside(void **state)
+{
+    matches_reference("ref-bounds-light-outside", TYN_MODE_FULL, false);
+}
 static void classic_spot_surface_falloff_and_shadows(void **state)
 {
     matches_reference("gl-spot-overlap", TYN_MODE_CLASSIC, false);
@@ -369,6 +380,8 @@ int main(void)
         cmocka_unit_test(scatter_spot_wide_shell_looking_at_the_light),
         cmocka_unit_test(classic_spot_surface_falloff_and_shadows),
         cmocka_unit_test(full_street),
+        cmocka_unit_test(full_bounded_medium_light_inside_eye_outside),
+        cmocka_unit_test(full_bounded_medium_light_outside),
         cmocka_unit_test(spot_iss_approximation_is_what_was_measured),
         cmocka_unit_test(sorted_shadows_are_measured_where_volumes_overlap),
         cmocka_unit_test(full_each_phase_function),

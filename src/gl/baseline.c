@@ -88,6 +88,11 @@ static void fog_box(const tyn__gl_frame *f, float lo[3], float hi[3])
     for (int i = 0; i < 3; i++) diag += (hi[i] - lo[i]) * (hi[i] - lo[i]);
     float grow = 0.1f * sqrtf(diag) + 1e-3f;
     for (int i = 0; i < 3; i++) { lo[i] -= grow; hi[i] += grow; }
+    /* a medium that ends: its own box */
+    for (int i = 0; f->medium && f->medium->bounded && i < 3; i++) {
+        lo[i] = (float)f->medium->bounds_min[i];
+        hi[i] = (float)f->medium->bounds_max[i];
+    }
 }
 
 /* every light's six faces of radial distance, into one cube-map array */

@@ -13,7 +13,8 @@ const tyn__gl_block_member tyn__gl_frame_members[] = {
     MEMBER("uAspect", aspect),  MEMBER("uCamR", cam_r),               MEMBER("uLambdaScale", lambda_scale),
     MEMBER("uCamU", cam_u),     MEMBER("uAngleScale", angle_scale),   MEMBER("uExt", ext),
     MEMBER("uMuScale", mu_scale), MEMBER("uScat", scat),              MEMBER("uMedium", medium),
-    MEMBER("uAmbient", ambient), MEMBER("uSize", size),
+    MEMBER("uAmbient", ambient), MEMBER("uSize", size),               MEMBER("uMediumLo", box_lo),
+    MEMBER("uBounded", bounded), MEMBER("uMediumHi", box_hi),
 };
 const int tyn__gl_frame_num_members = sizeof tyn__gl_frame_members / sizeof tyn__gl_frame_members[0];
 
@@ -234,6 +235,11 @@ void tyn__gl_frame_begin(tyn__gl_frame *f)
         b->ambient[i] = m ? (float)m->ambient[i] : 0.0f;
     }
     b->medium = m != NULL;
+    b->bounded = m && m->bounded;
+    for (int i = 0; m && m->bounded && i < 3; i++) {
+        b->box_lo[i] = (float)m->bounds_min[i];
+        b->box_hi[i] = (float)m->bounds_max[i];
+    }
     b->size[0] = (float)f->width;
     b->size[1] = (float)f->height;
     glNamedBufferSubData(f->ubo, 0, sizeof *b, b);

@@ -136,8 +136,11 @@ typedef struct tyn__gl_frame_block {
     uint32_t medium;                /* GLSL bool */
     float ambient[3], pad0;
     float size[2], pad1[2];
+    float box_lo[3];                /* medium.bounds (bounded: 1), else unused */
+    uint32_t bounded;               /* GLSL bool */
+    float box_hi[3], pad2;
 } tyn__gl_frame_block;
-_Static_assert(sizeof(tyn__gl_frame_block) == 128, "tyn__gl_frame_block mirrors frame.glsl's std140 block");
+_Static_assert(sizeof(tyn__gl_frame_block) == 160, "tyn__gl_frame_block mirrors frame.glsl's std140 block");
 _Static_assert(offsetof(tyn__gl_frame_block, cam_f) == 16 && offsetof(tyn__gl_frame_block, ext) == 64 &&
                    offsetof(tyn__gl_frame_block, medium) == 92 && offsetof(tyn__gl_frame_block, size) == 112,
                "tyn__gl_frame_block's offsets are frame.glsl's");
@@ -212,7 +215,10 @@ void tyn__gl_view_proj(const float eye[3], const float f[3], const float rt[3], 
 /* The passes, each with its objects, create and destroy                               */
 
 /* pass_surface.c: step 2, the G-buffer and the ambient terms */
-typedef struct tyn__gl_surface_pass { tyn__gl_program prog; } tyn__gl_surface_pass;
+typedef struct tyn__gl_surface_pass {
+    tyn__gl_program prog;
+    tyn__gl_program sky;            /* sky.frag: a bounded medium's sky pixels */
+} tyn__gl_surface_pass;
 bool tyn__gl_surface_create(tyn__gl_surface_pass *p, tyn_error *err);
 void tyn__gl_surface_destroy(tyn__gl_surface_pass *p);
 void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f);
@@ -281,10 +287,11 @@ typedef struct tyn__gl_light_flags {
     bool iss, volumetric, shadows, sorted, table;
     bool spot;                  /* a spot light: its cone and falloff (uSpotDir, uSpotCos) */
     int index;                  /* the light's index in the frame (its spot ISS layer) */
+    bool outside;               /* the light is outside the medium's bounds */
     bool stencil;               /* the shadows counted in the stencil buffer (no list) */
     int eye_count;              /* the light's volumes containing the eye */
 } tyn__gl_light_flags;
-enum { TYN__LIGHT_VARIANTS = 256, TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256 };
+enum { TYN__LIGHT_VARIANTS = 1024, TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256 };
 typedef struct tyn__gl_light_pass {
     tyn__gl_program variant[TYN__LIGHT_VARIANTS]; /* id 0: not linked yet */
     tyn__gl_program build;          /* inscatter_table.comp */

@@ -1,6 +1,7 @@
 /* Step 2, deferred: one draw per object into the float target: the ambient terms
  * (colour), the distance to the eye, and the G-buffer the light pass shades from.
- * Pixels that see no surface keep the ambient fog of a ray to infinity, L_a. */
+ * Pixels that see no surface keep the ambient fog of a ray to infinity, L_a, or in a
+ * medium that ends the ambient fog of their ray's part in its box (sky.frag). */
 #include <math.h>
 
 #include "gl/internal.h"
@@ -12,10 +13,15 @@ static const tyn__gl_pass_state state = {.depth_test = true};
 bool tyn__gl_surface_create(tyn__gl_surface_pass *p, tyn_error *err)
 {
     const tyn__gl_program_desc d = {"surface.vert", "gbuffer.frag", NULL, NULL, uniforms, sizeof uniforms / sizeof *uniforms};
-    return tyn__gl_program_link(&d, &p->prog, err);
+    const tyn__gl_program_desc sky = {"fullscreen.vert", "sky.frag", NULL, NULL, NULL, 0};
+    return tyn__gl_program_link(&d, &p->prog, err) && tyn__gl_program_link(&sky, &p->sky, err);
 }
 
-void tyn__gl_surface_destroy(tyn__gl_surface_pass *p) { tyn__gl_program_release(&p->prog); }
+void tyn__gl_surface_destroy(tyn__gl_surface_pass *p)
+{
+    tyn__gl_program_release(&p->prog);
+    tyn__gl_program_release(&p->sky);
+}
 
 void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f)
 {
@@ -26,8 +32,9 @@ void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f)
                                    GL_COLOR_ATTACHMENT3, GL_COLOR_ATTACHMENT4};
     glDrawBuffers(5, bufs);
     tyn__gl_apply(&f->state, &state);
-    const float sky[4] = {m ? (float)m->ambient[0] : 0.0f, m ? (float)m->ambient[1] : 0.0f,
-                          m ? (float)m->ambient[2] : 0.0f, 0.0f};
+    bool bounded = m && m->bounded; /* then the sky's ambient fog comes from sky.frag */
+    const float sky[4] = {m && !bounded ? (float)m->ambient[0] : 0.0f, m && !bounded ? (float)m->ambient[1] : 0.0f,
+                          m && !bounded ? (float)m->ambient[2] : 0.0f, 0.0f};
     static const float far_away[4] = {INFINITY, 0, 0, 0}, zero4[4] = {0, 0, 0, 0};
     glClearBufferfv(GL_COLOR, 0, sky);
     glClearBufferfv(GL_COLOR, 1, far_away);
@@ -36,5 +43,14 @@ void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f)
     tyn__gl_set_mat4(&p->prog, TYN__U_VIEW_PROJ, f->view_proj);
     tyn__gl_set_1i(&p->prog, TYN__U_SURFACE_TERMS, f->surface_terms);
     tyn__gl_frame_draw_objects(f, &p->prog, false);
+    if (bounded) {
+        static const tyn__gl_pass_state sky_state = {.no_depth_write = true, .blend = TYN__BLEND_ADD};
+        glDrawBuffers(1, bufs);
+        tyn__gl_apply(&f->state, &sky_state);
+        glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
+        tyn__gl_frame_bind_gbuffer(f);
+        glUseProgram(p->sky.id);
+        tyn__gl_frame_fullscreen(f);
+    }
     tyn__gl_frame_stamp(f, TYN__STAMP_SURFACE);
 }

@@ -42,20 +42,20 @@ static bool create_passes(tyn_renderer *r, int width, int height, tyn_error *err
            tyn__gl_present_create(&r->present, err);
 }
 
-/* a medium that ends (medium.bounds) is not rendered by the GL renderer yet
- * (docs/lights.md): refused, not rendered as if unbounded */
-static bool medium_supported(const tyn_medium *m, tyn_error *err)
+/* the ISS of a medium that ends (medium.bounds) is not computed yet (docs/lights.md):
+ * refused, not rendered as if unbounded */
+static bool medium_supported(const tyn_medium *m, bool iss, tyn_error *err)
 {
-    if (!m->bounded) return true;
-    tyn__set_error(err, "medium.bounds: the GL renderer does not render a medium that ends yet (docs/lights.md); "
-                        "`tyndall reference` does, or leave the bounds out");
+    if (!m->bounded || !iss) return true;
+    tyn__set_error(err, "medium.bounds: indirect single scattering in a medium that ends is not computed yet "
+                        "(docs/lights.md): render without ISS (--no-iss)");
     return false;
 }
 
 tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *desc, tyn_error *err)
 {
     if (!tyn__gl_baseline_check(&desc->baseline, err)) return NULL;
-    if (s->has_medium && !medium_supported(&s->medium, err)) return NULL;
+    if (s->has_medium && !medium_supported(&s->medium, !desc->no_iss && desc->mode != TYN_MODE_CLASSIC, err)) return NULL;
     int width = desc->width > 0 ? desc->width : s->width, height = desc->height > 0 ? desc->height : s->height;
     GLint max_size = 0;
     glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
@@ -199,7 +199,7 @@ bool tyn_renderer_set_transform(tyn_renderer *r, int object, const tyn_transform
 
 bool tyn_renderer_set_medium(tyn_renderer *r, const tyn_medium *m, tyn_error *err)
 {
-    if (m && (!tyn_medium_validate(m, err) || !medium_supported(m, err))) return false;
+    if (m && (!tyn_medium_validate(m, err) || !medium_supported(m, !r->desc.no_iss, err))) return false;
     r->has_medium = m != NULL;
     if (m) r->medium = *m;
     return true;
@@ -217,6 +217,13 @@ bool tyn_renderer_set_phase(tyn_renderer *r, const tyn_phase_desc *desc, tyn_err
     ok = tyn__gl_leave(&r->debug, &saved, "set_phase", ok ? err : NULL) && ok;
     tyn_phase_release(&ph);
     return ok;
+}
+
+static bool inside_bounds(const tyn_medium *m, const float p[3])
+{
+    for (int i = 0; i < 3; i++)
+        if (p[i] < m->bounds_min[i] || p[i] > m->bounds_max[i]) return false;
+    return true;
 }
 
 /* per light: steps 1 and 4, step 5, then step 3; adds the CPU seconds of steps 1 and 4 */
@@ -238,6 +245,7 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
                                      .table = r->desc.dss == TYN_DSS_TABLE,
                                      .spot = r->lights[li].type == TYN_LIGHT_SPOT,
                                      .index = li,
+                                     .outside = f->medium && f->medium->bounded && !inside_bounds(f->medium, r->lights[li].position),
                                      .stencil = stencil,
                                      .eye_count = eye_count};
         if (!(ok = tyn__gl_light_draw(&r->light, f, &r->lights[li], flags, err))) break;
@@ -251,7 +259,8 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
 {
     double t_start = tyn__now_seconds(), t_cpu = 0;
     bool medium = r->has_medium && r->desc.mode != TYN_MODE_CLASSIC;
-    if (medium && !tyn_medium_validate(&r->medium, err)) return false;
+    if (medium && (!tyn_medium_validate(&r->medium, err) || !medium_supported(&r->medium, !r->desc.no_iss, err)))
+        return false;
     tyn__gl_frame *f = &r->frame;
     f->camera = &r->camera;
     f->lights = r->lights;

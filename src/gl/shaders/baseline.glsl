@@ -44,7 +44,7 @@ vec3 inscatter(vec3 x, vec3 u, vec3 ext)
         float V = shadow_visibility(li, x, vec3(0.0)) * falloff(li, ld / l);
         if (V <= 0.0) continue;
         float th = acos(clamp(dot(u, ld) / l, -1.0, 1.0));
-        s += V * phase_table(th) * (1.0 / (4.0 * PI_F)) * I * exp(-ext * l) / l2;
+        s += V * phase_table(th) * (1.0 / (4.0 * PI_F)) * I * exp(-ext * medium_length(x, ld / l, l)) / l2;
     }
     return s;
 }
@@ -63,7 +63,7 @@ vec3 surface_direct(vec3 P, vec3 nrm, vec3 u, vec4 dif, vec3 spc, vec3 ext)
         if (V <= 0.0) continue;
         float rdl = dot(R, ld);
         float spec = rdl > 0.0 ? (dif.a + 1.0) / (2.0 * PI_F) * pow(rdl, dif.a) : 0.0;
-        S += V * I / (l * l) * exp(-ext * l) * (dif.rgb / PI_F * ndl + spc * spec);
+        S += V * I / (l * l) * exp(-ext * medium_length(P, ld, l)) * (dif.rgb / PI_F * ndl + spc * spec);
     }
     return S;
 }

@@ -10,6 +10,8 @@ layout(std140, binding = 7) uniform Frame {
     vec3 uScat;    bool uMedium;         // scattering coefficient; a medium in this mode
     vec3 uAmbient; float uFramePad0;     // the ambient radiance L_a
     vec2 uSize;    vec2 uFramePad1;      // the target's size in pixels
+    vec3 uMediumLo; bool uBounded;       // medium.bounds: the medium fills this box only
+    vec3 uMediumHi; float uFramePad2;
 };
 layout(binding = 3) uniform sampler2D uDist;
 layout(binding = 4) uniform sampler2D uNormal;
@@ -21,4 +23,24 @@ vec3 view_ray(vec2 frag)
 {
     float x = (frag.x / uSize.x * 2.0 - 1.0) * uTanHalf * uAspect, y = (frag.y / uSize.y * 2.0 - 1.0) * uTanHalf;
     return normalize(uCamF + x * uCamR + y * uCamU);
+}
+
+// the part [t0, t1] of the ray o + x u (x >= 0) inside the medium's box ([0, inf)
+// unbounded; t1 <= t0: it misses)
+vec2 medium_span(vec3 o, vec3 u)
+{
+    if (!uBounded) return vec2(0.0, 1.0 / 0.0);
+    vec3 uu = u;
+    for (int c = 0; c < 3; c++) if (abs(uu[c]) < 1e-30) uu[c] = 1e-30;
+    vec3 a = (uMediumLo - o) / uu, b = (uMediumHi - o) / uu;
+    vec3 lo = min(a, b), hi = max(a, b);
+    return vec2(max(max(lo.x, lo.y), max(lo.z, 0.0)), min(min(hi.x, hi.y), hi.z));
+}
+
+// the length inside the medium of the ray o + x u, x in [0, l]
+float medium_length(vec3 o, vec3 u, float l)
+{
+    if (!uBounded) return l;
+    vec2 s = medium_span(o, u);
+    return max(0.0, min(s.y, l) - s.x);
 }

@@ -11,11 +11,14 @@ void main()
 {
     ivec2 id = ivec2(gl_GlobalInvocationID.xy);
     if (any(greaterThanEqual(id, uGrid.xy))) return;
-    float dl = length(froxel_dir(vec2(id) + 0.5, vec2(uGrid.xy)));
+    vec3 dir = froxel_dir(vec2(id) + 0.5, vec2(uGrid.xy));
+    float dl = length(dir);
+    vec2 span = medium_span(uCamPos, dir / dl); /* a medium that ends: only its box's part */
     vec3 L = vec3(0.0), T = vec3(1.0);
     float z0 = 0.0;
     for (int k = 0; k < uGrid.z; k++) {
-        float z1 = slice_depth(float(k + 1) / float(uGrid.z)), len = (z1 - z0) * dl;
+        float z1 = slice_depth(float(k + 1) / float(uGrid.z));
+        float len = max(0.0, min(z1 * dl, span.y) - max(z0 * dl, span.x));
         L += T * imageLoad(uInject, ivec3(id, k)).rgb * step_weight(uExt, len);
         T *= exp(-uExt * len);
         imageStore(uFxL, ivec3(id, k), vec4(L, 0.0));

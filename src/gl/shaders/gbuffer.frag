@@ -1,6 +1,7 @@
 // Deferred path: the ambient terms (the surface's rho_d L_a attenuated towards the eye,
 // plus the ambient fog L_a (1 - e^{-k d}); pixels that see no surface keep the clear
-// value L_a), the distance d, and what the per-light pass needs of the surface.
+// value L_a; sky.frag's in a medium that ends), the distance d, and what the per-light
+// pass needs of the surface.
 in vec3 vPos;
 in vec3 vNormal;
 uniform vec3 uDiffuse, uSpecular;
@@ -19,7 +20,7 @@ void main()
     if (!gl_FrontFacing) n = -n;
     float d = length(vPos - uCamPos);
     vec3 ext = uMedium ? uExt : vec3(0.0);
-    vec3 tr = exp(-ext * d);
+    vec3 tr = exp(-ext * medium_length(uCamPos, (vPos - uCamPos) / d, d)); /* medium.bounds: the box's part */
     vec3 surf = uSurfaceTerms ? tr * uDiffuse * uAmbient : vec3(0.0);
     oColor = vec4(uMedium ? surf + uAmbient * (1.0 - tr) : vec3(0.0), 1.0);
     oDist = d;

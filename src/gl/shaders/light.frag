@@ -29,6 +29,8 @@ const bool kSortedOrder = TYN_LIGHT_SORTED != 0;   // --shadows sorted
 const bool kTable = TYN_LIGHT_TABLE != 0;          // the stretches from this light's table
 layout(binding = 11) uniform sampler2D uInscatter; // inscatter_table.comp's G(gamma, alpha)
 out vec4 oColor;
+const float GL4_X[4] = float[4](0.069431844202973712, 0.33000947820757187, 0.66999052179242813, 0.93056815579702629);
+const float GL4_W[4] = float[4](0.17392742256872693, 0.32607257743127307, 0.32607257743127307, 0.17392742256872693);
 
 float diff_of_products(float a, float b, float c, float d)
 {
@@ -47,6 +49,12 @@ void table_row(float t, float h)
     if (!kTable) return;
     tRow = (sqrt(gam / PI_F) * (float(textureSize(uInscatter, 0).y) - 1.0) + 0.5) / float(textureSize(uInscatter, 0).y);
 }
+
+#if TYN_LIGHT_BOUNDED
+/* medium.bounds: the pixel's ray in the box, [sB0, sB1] (set in main); the light's path
+ * is attenuated only inside it */
+float sB0 = 0.0, sB1 = 1.0 / 0.0;
+#endif
 
 /* alpha, the angle at the light between the eye and the point at x of the ray (the
  * table's column coordinate, 0 at the eye, tSpan at infinity) */
@@ -114,8 +122,6 @@ float x_at(float al, float a_end, float x_end)
  * Gauss-Legendre in alpha, where dx / r^2 = d(alpha) / h; x + r = t + h tan(th / 2); k the
  * first channel's, for all three), which is exact wherever s^2 is constant and never
  * leaves [0, 1] */
-const float GL4_X[4] = float[4](0.069431844202973712, 0.33000947820757187, 0.66999052179242813, 0.93056815579702629);
-const float GL4_W[4] = float[4](0.17392742256872693, 0.32607257743127307, 0.32607257743127307, 0.17392742256872693);
 vec3 shell(float t, float h, float x0, float x1, float a0, float a1)
 {
     if (!(a1 > a0)) return vec3(0.0);
@@ -137,19 +143,60 @@ vec3 shell(float t, float h, float x0, float x1, float a0, float a1)
  * out of order (--shadows sorted only) the stretch runs backwards and counts negative.
  * A spot's: the part inside the inner cone as a point light's, the shell's weighted by
  * the falloff, nothing outside the outer cone. */
-vec3 stretch(float t, float h, float a, float b)
+#if TYN_LIGHT_OUTSIDE
+/* a light outside the medium's box: the kernel's e^{-k r} is e^{-k l} with l the light's
+ * path inside the box; the stretch's kernel times the integrand-weighted mean of
+ * e^{k (r - l)} (4-point Gauss-Legendre in alpha, as the spot's shell) */
+vec3 outside_factor(vec3 u, float t, float h, float a0, float a1)
+{
+    vec3 num = vec3(0.0), den = vec3(0.0);
+    float gam = PI_F - tSpan, hh = max(h, H_FLOOR), z0 = tan(0.5 * (gam + a0)), D = sqrt(tD2);
+    for (int q = 0; q < 4; q++) {
+        float al = a0 + (a1 - a0) * GL4_X[q], th = gam + al;
+        float x = D * sin(al) / sin(th);
+        vec3 Q = uCamPos + x * u, w = uLightPos - Q;
+        float r = length(w), l = medium_length(Q, w / r, r);
+        vec3 f = GL4_W[q] * phase_table(th) * exp(-uExt * (hh * (tan(0.5 * th) - z0)));
+        num += f * exp(uExt * (r - l));
+        den += f;
+    }
+    return vec3(den.x > 0.0 ? num.x / den.x : 1.0, den.y > 0.0 ? num.y / den.y : 1.0, den.z > 0.0 ? num.z / den.z : 1.0);
+}
+#endif
+
+vec3 stretch_in(float t, float h, float lo, float hi, float a0, float a1);
+vec3 stretch(vec3 u, float t, float h, float a, float b)
 {
     float lo = min(a, b), hi = max(a, b), sg = a <= b ? 1.0 : -1.0;
+#if TYN_LIGHT_BOUNDED
+    /* the part in the medium's box, attenuated from where the ray enters it */
+    lo = max(lo, sB0);
+    hi = min(hi, sB1);
+#endif
     if (!(hi > lo)) return vec3(0.0);
     float a0 = alpha_at(lo, t, h), a1 = alpha_at(hi, t, h);
+    vec3 v = stretch_in(t, h, lo, hi, a0, a1);
+#if TYN_LIGHT_OUTSIDE
+    v *= outside_factor(u, t, h, a0, a1);
+#endif
+#if TYN_LIGHT_BOUNDED
+    v *= exp(uExt * sB0);
+#endif
+    return sg * v;
+}
+
+/* the stretch [lo, hi] (at the angles a0, a1): a point light's kernel, a spot's clipped to
+ * its cone */
+vec3 stretch_in(float t, float h, float lo, float hi, float a0, float a1)
+{
 #if TYN_LIGHT_SPOT
     float o0 = max(a0, sPhi - sGam - sBo), o1 = min(a1, sPhi - sGam + sBo);
     if (!(o1 > o0)) return vec3(0.0);
     float i0 = clamp(sPhi - sGam - sBi, o0, o1), i1 = clamp(sPhi - sGam + sBi, i0, o1);
     float xo0 = x_at(o0, a0, lo), xo1 = x_at(o1, a1, hi), xi0 = x_at(i0, o0, xo0), xi1 = x_at(i1, o1, xo1);
-    return sg * (kernel(t, h, xi0, xi1, i0, i1) + shell(t, h, xo0, xi0, o0, i0) + shell(t, h, xi1, xo1, i1, o1));
+    return kernel(t, h, xi0, xi1, i0, i1) + shell(t, h, xo0, xi0, o0, i0) + shell(t, h, xi1, xo1, i1, o1);
 #else
-    return sg * kernel(t, h, lo, hi, a0, a1);
+    return kernel(t, h, lo, hi, a0, a1);
 #endif
 }
 
@@ -173,6 +220,11 @@ void main()
     if (kMedium) table_row(t, h);
 #if TYN_LIGHT_SPOT
     if (kMedium) spot_row(u, w, t, h);
+#endif
+#if TYN_LIGHT_BOUNDED
+    vec2 span = medium_span(uCamPos, u);
+    sB0 = span.x;
+    sB1 = span.y > span.x ? span.y : span.x;
 #endif
     vec3 L = vec3(0.0);
     int cnt = c0, at_d = c0; /* the count along the ray; at the visible surface */
@@ -254,7 +306,7 @@ void main()
         cnt += int(sg);
         if (before == 0 && cnt != 0) {
             /* out of order (sorted mode only), the stretch runs backwards and counts negative */
-            L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(t, h, start, dist);
+            L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(u, t, h, start, dist);
         } else if (before != 0 && cnt == 0) {
             start = dist;
         }
@@ -262,7 +314,7 @@ void main()
     if (kMedium) {
         if (!kVolumetric) { cnt = 0; start = 0.0; }
         if (cnt == 0)
-            L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(t, h, start, d);
+            L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(u, t, h, start, d);
     }
     if (!isinf(d) && kSurfaceTerms) {
         vec3 P = uCamPos + d * u;
@@ -276,6 +328,11 @@ void main()
         vec3 R = u - 2.0 * dot(u, nrm) * nrm;
         float ndl = dot(nrm, ld), rdl = dot(R, ld);
         vec3 ext = kMedium ? uExt : vec3(0.0), S = vec3(0.0);
+        float lpath = l, dpath = d; /* the light's and the eye's paths in the medium */
+#if TYN_LIGHT_BOUNDED
+        lpath = medium_length(P, ld, l);
+        dpath = medium_length(uCamPos, u, d);
+#endif
         float fall = 1.0; /* a spot's falloff towards P */
 #if TYN_LIGHT_SPOT
         float sf = clamp((-dot(ld, uSpotDir) - uSpotCos.x) / (uSpotCos.y - uSpotCos.x), 0.0, 1.0);
@@ -283,7 +340,7 @@ void main()
 #endif
         if (ndl > 0.0 && (at_d == 0 || !kShadows)) {
             float spec = rdl > 0.0 ? (dif.a + 1.0) / (2.0 * PI_F) * pow(rdl, dif.a) : 0.0;
-            S += fall * uLightI / (l * l) * exp(-ext * l) * (dif.rgb / PI_F * ndl + spc * spec);
+            S += fall * uLightI / (l * l) * exp(-ext * lpath) * (dif.rgb / PI_F * ndl + spc * spec);
         }
         if (kMedium && kIss) {
             float phi = acos(clamp(ndl, -1.0, 1.0)), phir = acos(clamp(rdl, -1.0, 1.0));
@@ -302,7 +359,7 @@ void main()
             }
             S += uScat * uLightI / (4.0 * PI_F * l) * (dif.rgb / PI_F * glam + spc * gp);
         }
-        L += exp(-ext * d) * S;
+        L += exp(-ext * dpath) * S;
     }
     oColor = vec4(L, 1.0);
 }

@@ -23,14 +23,15 @@ void main()
             vec3 w = step_weight(ext, dt);
             for (int i = 0; i < uSteps; i++) {
                 float ts = t0 + float(i) * dt;
-                L += exp(-ext * ts) * w * inscatter(uCamPos + (ts + j * dt) * u, u, ext);
+                /* attenuated from the eye, or in a medium that ends from where the ray enters it */
+                L += exp(-ext * (uBounded ? ts - t0 : ts)) * w * inscatter(uCamPos + (ts + j * dt) * u, u, ext);
             }
             L *= uScat;
         }
     }
     if (!isinf(d) && uSurfaceTerms) {
         vec3 nrm = texelFetch(uNormal, ip, 0).xyz;
-        L += exp(-ext * d) * surface_direct(uCamPos + d * u, nrm, u, texelFetch(uDiffuseT, ip, 0),
+        L += exp(-ext * medium_length(uCamPos, u, d)) * surface_direct(uCamPos + d * u, nrm, u, texelFetch(uDiffuseT, ip, 0),
                                             texelFetch(uSpecularT, ip, 0).rgb, ext);
     }
     oColor = vec4(L, 1.0);
