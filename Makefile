@@ -22,11 +22,13 @@ build: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j $(JOBS)
 
 # The demo: fig1 in the three modes side by side (the paper's Figure 1, out/fig1.png), the
-# street lamps' spot cones (out/street.png), a moving light as frames (out/anim/) and as out/anim.mp4 (ffmpeg), and the model's tables
+# street lamps' spot cones (out/street.png), sunbeams through a room's windows
+# (out/window.png), a moving light as frames (out/anim/) and as out/anim.mp4 (ffmpeg), and the model's tables
 # as heat maps with their measured error (out/tables/). The commands make their folders.
 demo: build
 	$(BUILD)/tyndall render fig1 --mode all --exposure 3 -o out/fig1.png
 	$(BUILD)/tyndall render street --exposure 3 -o out/street.png
+	$(BUILD)/tyndall render window --no-iss --exposure 3 -o out/window.png
 	$(BUILD)/tyndall render fig1 --width 320 --height 180 --exposure 3 --frames 24 --fps 6 -o out/anim/frame%04d.png
 	ffmpeg -loglevel error -y -framerate 6 -i out/anim/frame%04d.png -pix_fmt yuv420p out/anim.mp4
 	@echo out/anim.mp4

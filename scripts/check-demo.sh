@@ -7,6 +7,7 @@ fails=0
 need() { if [ -s "$1" ]; then :; else echo "check-demo: $1 is missing or empty"; fails=$((fails + 1)); fi; }
 need "$out/fig1.png"
 need "$out/street.png"
+need "$out/window.png"
 i=0
 while [ $i -lt 24 ]; do need "$(printf '%s/anim/frame%04d.png' "$out" $i)"; i=$((i + 1)); done
 need "$out/anim.mp4"

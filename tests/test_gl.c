@@ -109,6 +109,7 @@ static void scatter_spot_wide_shell_looking_at_the_light(void **state)
     matches_reference("gl-spot-wide-shell", TYN_MODE_SCATTER, false);
 }
 static void full_street(void **state) { matches_reference("street", TYN_MODE_FULL, false); }
+static void full_window(void **state) { matches_reference("window", TYN_MODE_FULL, false); }
 /* a medium that ends (medium.bounds): the stretches clipped to the box and attenuated
  * from its entry, the sky's ambient over the ray's part in it; a light outside the box
  * (its path's part in the box, by a weighted mean over each stretch) */
@@ -120,6 +121,22 @@ static void full_bounded_medium_light_outside(void **state)
 {
     matches_reference("ref-bounds-light-outside", TYN_MODE_FULL, false);
 }
+/* Directional lights: volumes extruded along the direction, the count at the eye towards
+ * the sun, each lit stretch in closed form in the box (light.frag's sun_stretch) */
+static void full_sunlight_through_a_window_eye_inside(void **state)
+{
+    matches_reference("ref-sun-window", TYN_MODE_FULL, false);
+}
+static void full_sunlight_through_a_window_eye_outside(void **state)
+{
+    matches_reference("ref-sun-window-outside", TYN_MODE_FULL, false);
+}
+static void full_sun_grazing_the_box(void **state) { matches_reference("ref-sun-grazing", TYN_MODE_FULL, false); }
+static void full_two_suns_a_spot_and_a_point_light(void **state)
+{
+    matches_reference("ref-sun-mixed", TYN_MODE_FULL, false);
+}
+static void classic_sunlight_surface_shadows(void **state) { matches_reference("ref-sun-mixed", TYN_MODE_CLASSIC, false); }
 static void classic_spot_surface_falloff_and_shadows(void **state)
 {
     matches_reference("gl-spot-overlap", TYN_MODE_CLASSIC, false);
@@ -380,8 +397,14 @@ int main(void)
         cmocka_unit_test(scatter_spot_wide_shell_looking_at_the_light),
         cmocka_unit_test(classic_spot_surface_falloff_and_shadows),
         cmocka_unit_test(full_street),
+        cmocka_unit_test(full_window),
         cmocka_unit_test(full_bounded_medium_light_inside_eye_outside),
         cmocka_unit_test(full_bounded_medium_light_outside),
+        cmocka_unit_test(full_sunlight_through_a_window_eye_inside),
+        cmocka_unit_test(full_sunlight_through_a_window_eye_outside),
+        cmocka_unit_test(full_sun_grazing_the_box),
+        cmocka_unit_test(full_two_suns_a_spot_and_a_point_light),
+        cmocka_unit_test(classic_sunlight_surface_shadows),
         cmocka_unit_test(spot_iss_approximation_is_what_was_measured),
         cmocka_unit_test(sorted_shadows_are_measured_where_volumes_overlap),
         cmocka_unit_test(full_each_phase_function),

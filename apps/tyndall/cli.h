@@ -34,8 +34,8 @@ bool tyn_cli_write_image(const char *sub, const struct tyn_image *img, const cha
  * medium is validated, with a message naming the option. */
 struct tyn_scene;
 bool tyn_cli_override_medium(const char *sub, struct tyn_scene *s, double extinction, double albedo, double g);
-/* a line on stderr per light the command reads but does not render yet (docs/lights.md):
- * directional lights, unless suns_rendered (the reference renders them) */
-void tyn_cli_warn_unrendered_lights(const char *sub, const struct tyn_scene *s, bool suns_rendered);
+/* a line on stderr per light that what the command runs leaves out (docs/lights.md): with
+ * baselines (ray marching, froxels), directional lights */
+void tyn_cli_warn_unrendered_lights(const char *sub, const struct tyn_scene *s, bool baselines);
 
 #endif

@@ -181,12 +181,12 @@ int main(int argc, char **argv)
     return TYN_EXIT_USAGE;
 }
 
-void tyn_cli_warn_unrendered_lights(const char *sub, const tyn_scene *s, bool suns_rendered)
+void tyn_cli_warn_unrendered_lights(const char *sub, const tyn_scene *s, bool baselines)
 {
-    for (int i = 0; i < s->num_lights && !suns_rendered; i++) {
+    for (int i = 0; i < s->num_lights && baselines; i++) {
         const tyn_light *l = &s->lights[i];
         if (l->type != TYN_LIGHT_DIRECTIONAL) continue;
-        fprintf(stderr, "tyndall %s: warning: light %d%s%s%s is a directional light, which this command does not render yet: it is left out (docs/lights.md)\n",
+        fprintf(stderr, "tyndall %s: warning: light %d%s%s%s is a directional light, which the baselines (raymarch, froxel) do not render yet: they leave it out (docs/lights.md)\n",
                 sub, i, l->name[0] ? " '" : "", l->name, l->name[0] ? "'" : "");
     }
 }

@@ -86,6 +86,14 @@ int tyn_shadow_volume_count_at(const float *volume, size_t num_vertices, const f
  * caster nowhere near the segment costs eight corners. */
 int tyn_shadow_count_mesh(const tyn_mesh *mesh, const float model[16], const bool *facing, const float light[3],
                           const float p[3]);
+/* The two above for a light in homogeneous coordinates: a point (x, y, z, 1), or a
+ * directional light (-direction, 0), the point at infinity it comes from: its volumes
+ * extruded along its direction (parallel sides), facing meaning n . (-direction) > 0,
+ * the count along the segment from p towards it to beyond the mesh's bounds. */
+size_t tyn_shadow_volume_sides4(const tyn_mesh *mesh, const float model[16], const float light[4], float *sides,
+                                float *caps, size_t *num_caps, bool *facing_tmp, float *world_tmp);
+int tyn_shadow_count_mesh4(const tyn_mesh *mesh, const float model[16], const bool *facing, const float light[4],
+                           const float p[3]);
 
 #ifdef __cplusplus
 }

@@ -31,7 +31,7 @@ static void to_world(const float model[16], const float *p, float *w)
 
 /* the light in the mesh's own space, and the sign of model's determinant (a mirror flips
  * which side is in front); false if model is singular or nearly so */
-static bool light_in_object(const float model[16], const float light[3], double out[3], double *sign)
+static bool light_in_object(const float model[16], const float light[4], double out[3], double *sign)
 {
     const double a = model[0], b = model[4], c = model[8], d = model[1], e = model[5], f = model[9], g = model[2],
                  h = model[6], i = model[10];
@@ -39,7 +39,8 @@ static bool light_in_object(const float model[16], const float light[3], double 
     double det = a * A + b * B + c * C;
     double scale = fabs(a) + fabs(b) + fabs(c) + fabs(d) + fabs(e) + fabs(f) + fabs(g) + fabs(h) + fabs(i);
     if (!(fabs(det) > 1e-9 * scale * scale * scale)) return false;
-    double x = light[0] - model[12], y = light[1] - model[13], z = light[2] - model[14];
+    /* a point (w = 1) less the translation; a direction (w = 0) as it is */
+    double x = light[0] - light[3] * model[12], y = light[1] - light[3] * model[13], z = light[2] - light[3] * model[14];
     /* the inverse is the adjugate over det */
     out[0] = (A * x + (c * h - b * i) * y + (b * f - c * e) * z) / det;
     out[1] = (B * x + (a * i - c * g) * y + (c * d - a * f) * z) / det;
@@ -52,13 +53,13 @@ static bool light_in_object(const float model[16], const float light[3], double 
  * mesh's own space: four products per triangle, no vertex moved; else in world space
  * from world_tmp (filled here), the triangle's normal against the light. Returns whether
  * world_tmp holds the world positions. */
-static bool facing_of(const tyn_mesh *m, const float model[16], const float light[3], bool *facing, float *world_tmp)
+static bool facing_of(const tyn_mesh *m, const float model[16], const float light[4], bool *facing, float *world_tmp)
 {
     double lo[3], sign;
     if (m->planes && light_in_object(model, light, lo, &sign)) {
         for (int t = 0; t < m->num_triangles; t++) {
             const float *pl = m->planes + 4 * (size_t)t;
-            facing[t] = sign * (pl[0] * lo[0] + pl[1] * lo[1] + pl[2] * lo[2] + pl[3]) > 0.0;
+            facing[t] = sign * (pl[0] * lo[0] + pl[1] * lo[1] + pl[2] * lo[2] + pl[3] * light[3]) > 0.0;
         }
         return false;
     }
@@ -68,7 +69,8 @@ static bool facing_of(const tyn_mesh *m, const float model[16], const float ligh
                     *c = world_tmp + 3 * (size_t)m->indices[3 * t + 2];
         double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
         double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
-        double s = n[0] * (light[0] - a[0]) + n[1] * (light[1] - a[1]) + n[2] * (light[2] - a[2]);
+        double s = n[0] * (light[0] - light[3] * a[0]) + n[1] * (light[1] - light[3] * a[1]) +
+                   n[2] * (light[2] - light[3] * a[2]);
         facing[t] = s > 0.0;
     }
     return true;
@@ -76,20 +78,21 @@ static bool facing_of(const tyn_mesh *m, const float model[16], const float ligh
 
 /* vertex v of the mesh: its world position (w = 1) and its direction from the light (the
  * point at infinity, w = 0) */
-static void corner(const tyn_mesh *m, const float model[16], const float light[3], const float *world, uint32_t v,
+static void corner(const tyn_mesh *m, const float model[16], const float light[4], const float *world, uint32_t v,
                    float p[4], float q[4])
 {
     float w[3];
     if (world) memcpy(w, world + 3 * (size_t)v, sizeof w);
     else to_world(model, m->positions + 3 * (size_t)v, w);
-    for (int c = 0; c < 3; c++) { p[c] = w[c]; q[c] = w[c] - light[c]; }
+    /* away from a point light; along a directional light's travel (-light) */
+    for (int c = 0; c < 3; c++) { p[c] = w[c]; q[c] = light[3] != 0 ? w[c] - light[c] : -light[c]; }
     p[3] = 1.0f;
     q[3] = 0.0f;
 }
 
 /* the volume into out (closed: near cap, far cap and sides per facing triangle) or, with
  * sides_only, the sides into out and the near caps alone into caps (if not NULL) */
-static size_t build(const tyn_mesh *m, const float model[16], const float light[3], float *out, bool sides_only,
+static size_t build(const tyn_mesh *m, const float model[16], const float light[4], float *out, bool sides_only,
                     float *caps, size_t *num_caps, bool *facing_tmp, float *world_tmp)
 {
     const float *world = facing_of(m, model, light, facing_tmp, world_tmp) ? world_tmp : NULL;
@@ -124,13 +127,21 @@ static size_t build(const tyn_mesh *m, const float model[16], const float light[
 size_t tyn_shadow_volume(const tyn_mesh *m, const float model[16], const float light[3], float *out, bool *facing_tmp,
                          float *world_tmp)
 {
-    return build(m, model, light, out, false, NULL, NULL, facing_tmp, world_tmp);
+    const float l4[4] = {light[0], light[1], light[2], 1.0f};
+    return build(m, model, l4, out, false, NULL, NULL, facing_tmp, world_tmp);
 }
 
 size_t tyn_shadow_volume_sides_max_vertices(const tyn_mesh *m) { return (size_t)m->num_triangles * 18; }
 
 size_t tyn_shadow_volume_sides(const tyn_mesh *m, const float model[16], const float light[3], float *sides,
                                float *caps, size_t *num_caps, bool *facing_tmp, float *world_tmp)
+{
+    const float l4[4] = {light[0], light[1], light[2], 1.0f};
+    return build(m, model, l4, sides, true, caps, num_caps, facing_tmp, world_tmp);
+}
+
+size_t tyn_shadow_volume_sides4(const tyn_mesh *m, const float model[16], const float light[4], float *sides,
+                                float *caps, size_t *num_caps, bool *facing_tmp, float *world_tmp)
 {
     return build(m, model, light, sides, true, caps, num_caps, facing_tmp, world_tmp);
 }
@@ -182,10 +193,14 @@ int tyn_shadow_volume_count_at(const float *volume, size_t num_vertices, const f
 int tyn_shadow_count_mesh(const tyn_mesh *m, const float model[16], const bool *facing, const float light[3],
                           const float p[3])
 {
-    double o[3], d[3];
-    segment(light, p, o, d);
-    /* the segment against the mesh's bounds in world space (its box's corners placed by
-     * model, padded by 1e-5 of their size): most casters are nowhere near it */
+    const float l4[4] = {light[0], light[1], light[2], 1.0f};
+    return tyn_shadow_count_mesh4(m, model, facing, l4, p);
+}
+
+int tyn_shadow_count_mesh4(const tyn_mesh *m, const float model[16], const bool *facing, const float light[4],
+                           const float p[3])
+{
+    /* the mesh's bounds in world space (its box's corners placed by model) */
     double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (int k = 0; k < 8; k++) {
         float c[3] = {k & 1 ? m->bounds_max[0] : m->bounds_min[0], k & 2 ? m->bounds_max[1] : m->bounds_min[1],
@@ -193,6 +208,18 @@ int tyn_shadow_count_mesh(const tyn_mesh *m, const float model[16], const bool *
         to_world(model, c, w);
         for (int i = 0; i < 3; i++) { lo[i] = fmin(lo[i], w[i]); hi[i] = fmax(hi[i], w[i]); }
     }
+    /* a directional light: the segment from p towards it to beyond the mesh's bounds */
+    float from[3] = {light[0], light[1], light[2]};
+    if (light[3] == 0) {
+        double reach = 1;
+        for (int i = 0; i < 3; i++) reach += fabs(p[i] - lo[i]) + fabs(p[i] - hi[i]);
+        double ll = sqrt((double)light[0] * light[0] + (double)light[1] * light[1] + (double)light[2] * light[2]);
+        for (int i = 0; i < 3; i++) from[i] = (float)(p[i] + 2 * reach * light[i] / ll);
+    }
+    double o[3], d[3];
+    segment(from, p, o, d);
+    /* the segment against those bounds, padded by 1e-5 of their size: most casters are
+     * nowhere near it */
     double t0 = 0, t1 = 1;
     for (int i = 0; i < 3; i++) {
         double pad = 1e-5 * (hi[i] - lo[i]) + 1e-6 * (fabs(lo[i]) + fabs(hi[i]));

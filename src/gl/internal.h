@@ -225,7 +225,8 @@ void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f);
 
 /* pass_shadow.c: steps 1 and 4 on the CPU, kept per light; step 5, the crossings */
 typedef struct tyn__gl_volume_cache {
-    float light[3];                 /* the light the volumes were built for */
+    float light[4];                 /* the light the volumes were built for (homogeneous:
+                                     * a directional light is (-direction, 0)) */
     size_t nv;
     float *v;                       /* nv homogeneous vertices: the volumes' sides (drawn) */
     bool *facing;                   /* per caster triangle (tri_slab): faces the light */
@@ -282,16 +283,26 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
  * drawn again. Reads the per-light log back: the one wait for the GPU per frame. */
 bool tyn__gl_shadow_overflowed(tyn__gl_shadow_pass *p, int lights);
 
+/* a light in homogeneous coordinates: a point or spot (position, 1); a directional light
+ * (-direction, 0), the point at infinity it comes from */
+static inline void tyn__gl_light4(const tyn_light *l, float out[4])
+{
+    bool sun = l->type == TYN_LIGHT_DIRECTIONAL;
+    for (int i = 0; i < 3; i++) out[i] = sun ? -l->direction[i] : l->position[i];
+    out[3] = sun ? 0.0f : 1.0f;
+}
+
 /* pass_light.c: step 3 per light, one program per variant (light.frag's TYN_LIGHT_*) */
 typedef struct tyn__gl_light_flags {
     bool iss, volumetric, shadows, sorted, table;
     bool spot;                  /* a spot light: its cone and falloff (uSpotDir, uSpotCos) */
     int index;                  /* the light's index in the frame (its spot ISS layer) */
     bool outside;               /* the light is outside the medium's bounds */
+    bool sun;                   /* a directional light (uLightPos: the direction towards it) */
     bool stencil;               /* the shadows counted in the stencil buffer (no list) */
     int eye_count;              /* the light's volumes containing the eye */
 } tyn__gl_light_flags;
-enum { TYN__LIGHT_VARIANTS = 1024, TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256 };
+enum { TYN__LIGHT_VARIANTS = 2048, TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256 };
 typedef struct tyn__gl_light_pass {
     tyn__gl_program variant[TYN__LIGHT_VARIANTS]; /* id 0: not linked yet */
     tyn__gl_program build;          /* inscatter_table.comp */

@@ -14,7 +14,7 @@
 
 #include "gl/internal.h"
 
-enum { V_MEDIUM = 1, V_VOLUMETRIC = 2, V_ISS = 4, V_SHADOWS = 8, V_SURFACE = 16, V_SORTED = 32, V_TABLE = 64, V_SPOT = 128, V_BOUNDED = 256, V_OUTSIDE = 512 };
+enum { V_MEDIUM = 1, V_VOLUMETRIC = 2, V_ISS = 4, V_SHADOWS = 8, V_SURFACE = 16, V_SORTED = 32, V_TABLE = 64, V_SPOT = 128, V_BOUNDED = 256, V_OUTSIDE = 512, V_SUN = 1024 };
 enum { UNIT_TABLE = 11, IMAGE_TABLE = 4, UNIT_SPOT_ISS = 12 }; /* light.frag's uInscatter, inscatter_table.comp's
                                                                 * uTable, light.frag's uSpotIss */
 static const tyn__gl_pass_state state = {.no_depth_write = true, .blend = TYN__BLEND_ADD};
@@ -27,6 +27,7 @@ static int variant_key(const tyn__gl_frame *f, tyn__gl_light_flags flags)
     if (f->surface_terms) k |= V_SURFACE;
     if (flags.spot && (k & (V_MEDIUM | V_SURFACE))) k |= V_SPOT;
     if (f->medium && f->medium->bounded) k |= V_BOUNDED | (flags.outside ? V_OUTSIDE : 0);
+    if (flags.sun && (k & (V_MEDIUM | V_SURFACE))) k = (k & ~(V_TABLE | V_SPOT | V_OUTSIDE | V_ISS)) | V_SUN;
     return k;
 }
 
@@ -34,14 +35,15 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
 {
     tyn__gl_program *v = &p->variant[key];
     if (v->id) return v;
-    char defines[420];
+    char defines[460];
     snprintf(defines, sizeof defines,
              "%s#define TYN_LIGHT_MEDIUM %d\n#define TYN_LIGHT_VOLUMETRIC %d\n#define TYN_LIGHT_ISS %d\n"
              "#define TYN_LIGHT_SHADOWS %d\n#define TYN_LIGHT_SURFACE %d\n#define TYN_LIGHT_SORTED %d\n"
              "#define TYN_LIGHT_TABLE %d\n#define TYN_LIGHT_SPOT %d\n#define TYN_LIGHT_BOUNDED %d\n"
-             "#define TYN_LIGHT_OUTSIDE %d\n",
+             "#define TYN_LIGHT_OUTSIDE %d\n#define TYN_LIGHT_SUN %d\n",
              tyn__gl_slots_define, !!(key & V_MEDIUM), !!(key & V_VOLUMETRIC), !!(key & V_ISS), !!(key & V_SHADOWS), !!(key & V_SURFACE),
-             !!(key & V_SORTED), !!(key & V_TABLE), !!(key & V_SPOT), !!(key & V_BOUNDED), !!(key & V_OUTSIDE));
+             !!(key & V_SORTED), !!(key & V_TABLE), !!(key & V_SPOT), !!(key & V_BOUNDED), !!(key & V_OUTSIDE),
+             !!(key & V_SUN));
     /* a variant with neither the medium nor the surfaces adds nothing and reads no light */
     tyn__uniform uniforms[6];
     int nu = 0;
@@ -144,8 +146,10 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
     tyn__gl_frame_bind_gbuffer(f);
     glUseProgram(g->id);
-    if (key & (V_MEDIUM | V_SURFACE)) {
-        tyn__gl_set_3fv(g, TYN__U_LIGHT_POS, light->position);
+    if (key & (V_MEDIUM | V_SURFACE)) { /* a directional light: the direction towards it */
+        float l4[4];
+        tyn__gl_light4(light, l4);
+        tyn__gl_set_3fv(g, TYN__U_LIGHT_POS, l4);
         tyn__gl_set_3fv(g, TYN__U_LIGHT_I, light->intensity);
     }
     if (key & V_SPOT) {

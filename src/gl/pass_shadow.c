@@ -224,8 +224,8 @@ static void *volume_worker(void *arg)
         float M[16];
         size_t caps;
         tyn_transform_matrix(&j->f->transforms[i], M);
-        p->slab_count[i] = tyn_shadow_volume_sides(&s->objects[i].mesh, M, j->light, p->volume + 4 * p->slab[i], NULL,
-                                                   &caps, j->facing + p->tri_slab[i], world);
+        p->slab_count[i] = tyn_shadow_volume_sides4(&s->objects[i].mesh, M, j->light, p->volume + 4 * p->slab[i], NULL,
+                                                    &caps, j->facing + p->tri_slab[i], world);
     }
     return NULL;
 }
@@ -237,9 +237,10 @@ static void *volume_worker(void *arg)
 static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, int li)
 {
     const tyn_scene *s = f->scene;
-    const tyn_light *lt = &f->lights[li];
+    float l4[4];
+    tyn__gl_light4(&f->lights[li], l4);
     tyn__gl_volume_cache *vc = &p->cache[li];
-    if (vc->valid && !memcmp(vc->light, lt->position, sizeof vc->light)) {
+    if (vc->valid && !memcmp(vc->light, l4, sizeof vc->light)) {
         p->reused++;
         return vc;
     }
@@ -248,7 +249,7 @@ static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame
     pthread_t th[TYN__SHADOW_THREADS];
     int started = 0;
     if (!vc->facing) vc->facing = tyn__xmalloc(sizeof(bool) * ((size_t)p->caster_triangles + 1));
-    for (int t = 0; t < nt; t++) jobs[t] = (volume_job){p, f, lt->position, vc->facing, t, nt};
+    for (int t = 0; t < nt; t++) jobs[t] = (volume_job){p, f, l4, vc->facing, t, nt};
     for (int t = 1; t < nt; t++)
         if (pthread_create(&th[t], NULL, volume_worker, &jobs[t]) == 0) started = t;
         else break;
@@ -268,7 +269,7 @@ static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame
     vc->v = tyn__xrealloc(vc->v, sizeof(float) * 4 * (nv ? nv : 1));
     memcpy(vc->v, p->volume, sizeof(float) * 4 * nv);
     vc->nv = nv;
-    memcpy(vc->light, lt->position, sizeof vc->light);
+    memcpy(vc->light, l4, sizeof vc->light);
     vc->valid = true;
     vc->eye_valid = false;
     p->rebuilt++;
@@ -282,15 +283,18 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
     tyn__gl_volume_cache *vc = volumes(p, f, li);
     size_t nv = vc->nv;
     const float *eye = f->camera->position;
-    if (nv && p->sorted) rank_triangles(p, f, vc->v, nv, f->lights[li].position);
+    /* sorted: a vertex at infinity placed at the far-plane distance from the light, or from
+     * the eye for a directional light */
+    if (nv && p->sorted)
+        rank_triangles(p, f, vc->v, nv, vc->light[3] != 0 ? f->lights[li].position : f->camera->position);
     if (!vc->eye_valid || memcmp(vc->eye, eye, sizeof vc->eye)) { /* the eye or the volumes moved */
         vc->eye_count = 0;
         for (int i = 0; i < f->scene->num_objects && nv; i++) {
             if (!f->scene->objects[i].casts_shadows) continue;
             float M[16];
             tyn_transform_matrix(&f->transforms[i], M);
-            vc->eye_count += tyn_shadow_count_mesh(&f->scene->objects[i].mesh, M, vc->facing + p->tri_slab[i],
-                                                   f->lights[li].position, eye);
+            vc->eye_count += tyn_shadow_count_mesh4(&f->scene->objects[i].mesh, M, vc->facing + p->tri_slab[i],
+                                                    vc->light, eye);
         }
         memcpy(vc->eye, eye, sizeof vc->eye);
         vc->eye_valid = true;

@@ -52,10 +52,32 @@ static bool medium_supported(const tyn_medium *m, bool iss, tyn_error *err)
     return false;
 }
 
+/* sunlight needs a medium that ends, and its ISS is not computed yet (docs/lights.md) */
+static bool suns_supported(const tyn_medium *m, const tyn_light *lights, int n, bool iss, tyn_error *err)
+{
+    for (int i = 0; m && i < n; i++) {
+        if (lights[i].type != TYN_LIGHT_DIRECTIONAL) continue;
+        if (!m->bounded) {
+            tyn__set_error(err, "light %d is directional and the medium has no bounds: sunlight in an unbounded medium "
+                                "never arrives (medium.bounds)", i);
+            return false;
+        }
+        if (iss) {
+            tyn__set_error(err, "light %d: indirect single scattering from a directional light is not computed yet "
+                                "(docs/lights.md): render without ISS (--no-iss)", i);
+            return false;
+        }
+    }
+    return true;
+}
+
 tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *desc, tyn_error *err)
 {
     if (!tyn__gl_baseline_check(&desc->baseline, err)) return NULL;
-    if (s->has_medium && !medium_supported(&s->medium, !desc->no_iss && desc->mode != TYN_MODE_CLASSIC, err)) return NULL;
+    bool iss = !desc->no_iss && desc->mode != TYN_MODE_CLASSIC;
+    if (s->has_medium && (!medium_supported(&s->medium, iss, err) ||
+                          !suns_supported(&s->medium, s->lights, s->num_lights, iss, err)))
+        return NULL;
     int width = desc->width > 0 ? desc->width : s->width, height = desc->height > 0 ? desc->height : s->height;
     GLint max_size = 0;
     glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
@@ -233,7 +255,7 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
     bool ok = true;
     tyn__gl_shadow_begin(&r->shadow, f);
     for (int li = 0; li < r->num_lights; li++) {
-        if (r->lights[li].type == TYN_LIGHT_DIRECTIONAL) continue;
+        bool sun = r->lights[li].type == TYN_LIGHT_DIRECTIONAL;
         int eye_count = 0;
         /* without a medium only the count at the surfaces matters: the stencil buffer */
         bool stencil = f->medium == NULL;
@@ -242,10 +264,12 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
                                      .volumetric = r->desc.mode == TYN_MODE_FULL,
                                      .shadows = nv > 0,
                                      .sorted = r->desc.shadows == TYN_SHADOWS_SORTED,
-                                     .table = r->desc.dss == TYN_DSS_TABLE,
+                                     .table = r->desc.dss == TYN_DSS_TABLE && !sun,
+                                     .sun = sun,
                                      .spot = r->lights[li].type == TYN_LIGHT_SPOT,
                                      .index = li,
-                                     .outside = f->medium && f->medium->bounded && !inside_bounds(f->medium, r->lights[li].position),
+                                     .outside = !sun && f->medium && f->medium->bounded &&
+                                                !inside_bounds(f->medium, r->lights[li].position),
                                      .stencil = stencil,
                                      .eye_count = eye_count};
         if (!(ok = tyn__gl_light_draw(&r->light, f, &r->lights[li], flags, err))) break;
@@ -259,7 +283,8 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
 {
     double t_start = tyn__now_seconds(), t_cpu = 0;
     bool medium = r->has_medium && r->desc.mode != TYN_MODE_CLASSIC;
-    if (medium && (!tyn_medium_validate(&r->medium, err) || !medium_supported(&r->medium, !r->desc.no_iss, err)))
+    if (medium && (!tyn_medium_validate(&r->medium, err) || !medium_supported(&r->medium, !r->desc.no_iss, err) ||
+                   !suns_supported(&r->medium, r->lights, r->num_lights, !r->desc.no_iss, err)))
         return false;
     tyn__gl_frame *f = &r->frame;
     f->camera = &r->camera;

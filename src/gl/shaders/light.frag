@@ -50,11 +50,9 @@ void table_row(float t, float h)
     tRow = (sqrt(gam / PI_F) * (float(textureSize(uInscatter, 0).y) - 1.0) + 0.5) / float(textureSize(uInscatter, 0).y);
 }
 
-#if TYN_LIGHT_BOUNDED
-/* medium.bounds: the pixel's ray in the box, [sB0, sB1] (set in main); the light's path
- * is attenuated only inside it */
+/* medium.bounds: the pixel's ray in the box, [sB0, sB1] (set in main with
+ * TYN_LIGHT_BOUNDED); the light's path is attenuated only inside it */
 float sB0 = 0.0, sB1 = 1.0 / 0.0;
-#endif
 
 /* alpha, the angle at the light between the eye and the point at x of the ray (the
  * table's column coordinate, 0 at the eye, tSpan at infinity) */
@@ -164,6 +162,53 @@ vec3 outside_factor(vec3 u, float t, float h, float a0, float a1)
 }
 #endif
 
+#if TYN_LIGHT_SUN
+/* A directional light (uLightPos: the unit direction towards it): the scattering angle is
+ * the same all along the ray (sPhase: p~ there), so a lit stretch [x0, x1] inside the box
+ * is p~ int e^{-k (x - b0)} e^{-k l(x)} dx in closed form, l(x) the path from the point to
+ * the box's boundary towards the sun: the least of three affine functions of x, so a sum
+ * of exponentials over at most three pieces (as the reference's sun_stretch) */
+float sPhase = 0.0;
+vec3 sun_stretch(vec3 u, float x0, float x1)
+{
+    vec3 w = uLightPos;
+    float A[3], B[3], c[5];
+    bool ok[3];
+    for (int i = 0; i < 3; i++) {
+        ok[i] = abs(w[i]) > 1e-12;
+        float f = w[i] > 0.0 ? uMediumHi[i] : uMediumLo[i];
+        A[i] = ok[i] ? (f - uCamPos[i]) / w[i] : 1e30;
+        B[i] = ok[i] ? -u[i] / w[i] : 0.0;
+    }
+    int n = 0;
+    c[n++] = x0;
+    for (int i = 0; i < 3; i++)
+        for (int j = i + 1; j < 3; j++)
+            if (ok[i] && ok[j] && B[i] != B[j]) {
+                float x = (A[j] - A[i]) / (B[i] - B[j]);
+                if (x > x0 && x < x1) c[n++] = x;
+            }
+    c[n++] = x1;
+    for (int i = 1; i < n; i++) /* sort */
+        for (int j = i; j > 0 && c[j - 1] > c[j]; j--) { float y = c[j]; c[j] = c[j - 1]; c[j - 1] = y; }
+    vec3 total = vec3(0.0);
+    for (int p = 0; p + 1 < n; p++) {
+        float a = c[p], b = c[p + 1], mid = 0.5 * (a + b);
+        if (!(b > a)) continue;
+        int best = -1;
+        float bl = 1e38;
+        for (int i = 0; i < 3; i++)
+            if (ok[i] && A[i] + B[i] * mid < bl) { bl = A[i] + B[i] * mid; best = i; }
+        float Ab = best >= 0 ? A[best] : 0.0, Bb = best >= 0 ? B[best] : 0.0;
+        vec3 lam = uExt * (1.0 + Bb), z = lam * (b - a);
+        vec3 start = exp(-uExt * (a - sB0 + max(Ab + Bb * a, 0.0)));
+        for (int ch = 0; ch < 3; ch++)
+            total[ch] += start[ch] * (abs(z[ch]) < 1e-4 ? (b - a) * (1.0 - 0.5 * z[ch]) : (1.0 - exp(-z[ch])) / lam[ch]);
+    }
+    return sPhase * total;
+}
+#endif
+
 vec3 stretch_in(float t, float h, float lo, float hi, float a0, float a1);
 vec3 stretch(vec3 u, float t, float h, float a, float b)
 {
@@ -174,6 +219,9 @@ vec3 stretch(vec3 u, float t, float h, float a, float b)
     hi = min(hi, sB1);
 #endif
     if (!(hi > lo)) return vec3(0.0);
+#if TYN_LIGHT_SUN
+    return sg * sun_stretch(u, lo, hi);
+#endif
     float a0 = alpha_at(lo, t, h), a1 = alpha_at(hi, t, h);
     vec3 v = stretch_in(t, h, lo, hi, a0, a1);
 #if TYN_LIGHT_OUTSIDE
@@ -220,6 +268,9 @@ void main()
     if (kMedium) table_row(t, h);
 #if TYN_LIGHT_SPOT
     if (kMedium) spot_row(u, w, t, h);
+#endif
+#if TYN_LIGHT_SUN
+    sPhase = phase_table(acos(clamp(dot(u, uLightPos), -1.0, 1.0)));
 #endif
 #if TYN_LIGHT_BOUNDED
     vec2 span = medium_span(uCamPos, u);
@@ -325,10 +376,15 @@ void main()
         vec3 ld = uLightPos - P;
         float l = length(ld);
         ld /= l;
+#if TYN_LIGHT_SUN
+        ld = uLightPos; /* towards the sun, which is infinitely far */
+        l = 1.0 / 0.0;
+#endif
         vec3 R = u - 2.0 * dot(u, nrm) * nrm;
         float ndl = dot(nrm, ld), rdl = dot(R, ld);
         vec3 ext = kMedium ? uExt : vec3(0.0), S = vec3(0.0);
-        float lpath = l, dpath = d; /* the light's and the eye's paths in the medium */
+        float lpath = kMedium ? l : 0.0, dpath = d; /* the light's and the eye's paths in the medium (the
+                                                     * sun's is infinite in clear air: 0 then) */
 #if TYN_LIGHT_BOUNDED
         lpath = medium_length(P, ld, l);
         dpath = medium_length(uCamPos, u, d);
@@ -338,9 +394,13 @@ void main()
         float sf = clamp((-dot(ld, uSpotDir) - uSpotCos.x) / (uSpotCos.y - uSpotCos.x), 0.0, 1.0);
         fall = sf * sf;
 #endif
+        float inv_l2 = 1.0 / (l * l);
+#if TYN_LIGHT_SUN
+        inv_l2 = 1.0; /* irradiance */
+#endif
         if (ndl > 0.0 && (at_d == 0 || !kShadows)) {
             float spec = rdl > 0.0 ? (dif.a + 1.0) / (2.0 * PI_F) * pow(rdl, dif.a) : 0.0;
-            S += fall * uLightI / (l * l) * exp(-ext * lpath) * (dif.rgb / PI_F * ndl + spc * spec);
+            S += fall * uLightI * inv_l2 * exp(-ext * lpath) * (dif.rgb / PI_F * ndl + spc * spec);
         }
         if (kMedium && kIss) {
             float phi = acos(clamp(ndl, -1.0, 1.0)), phir = acos(clamp(rdl, -1.0, 1.0));
