@@ -218,6 +218,72 @@ static void the_count_of_volumes_at_a_point_is_right_and_the_parts_make_the_volu
     tyn_mesh_release(&tri);
 }
 
+/* A directional light ((-direction, 0)): the same boxes and triangle as above under a sun
+ * straight above, tilted a little: the counts behind them as for a light above; the
+ * sides parallel (every far vertex is the direction of travel); facing in object space
+ * (a rotated, scaled model) as in world space; the count along a tilted direction
+ * follows the tilt (a point displaced sideways under box2's shadow). */
+static void a_directional_lights_volumes_are_parallel_and_count_right(void **state)
+{
+    const float id[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+    const float sun[4] = {0.02f, 1, 0.01f, 0}; /* towards the sun: nearly straight up */
+    tyn__soup s = {0};
+    tyn_mesh box1, box2, tri;
+    tyn_error err;
+    tyn__gen_box(&s, (const float[]){-1, 3, -1}, (const float[]){1, 3.5f, 1});
+    assert_true(tyn__soup_to_mesh(&s, "box1", &box1, &err));
+    tyn__gen_box(&s, (const float[]){-0.5f, 1.5f, -0.5f}, (const float[]){0.5f, 2, 0.5f});
+    assert_true(tyn__soup_to_mesh(&s, "box2", &box2, &err));
+    float tp[9] = {-2, 0.5f, -2, 0, 0.5f, 3, 2, 0.5f, -2};
+    assert_true(tyn_mesh_build(&(tyn_mesh_desc){.positions = tp, .num_vertices = 3, .num_triangles = 1}, &tri, &err));
+    const tyn_mesh *meshes[3] = {&box1, &box2, &tri};
+    float *sides = malloc(sizeof(float) * 4 * 18 * 64), world[3 * 64];
+    bool face[3][64];
+    for (int i = 0; i < 3; i++) {
+        size_t c;
+        size_t n = tyn_shadow_volume_sides4(meshes[i], id, sun, sides, NULL, &c, face[i], world);
+        assert_true(n > 0);
+        for (size_t v = 0; v < n; v++) { /* a vertex at infinity is the direction of travel */
+            const float *q = sides + 4 * v;
+            if (q[3] == 0) assert_true(q[0] == -sun[0] && q[1] == -sun[1] && q[2] == -sun[2]);
+        }
+    }
+    const struct { float p[3]; int want; } cases[] = {
+        {{0, 4, 0}, 0}, {{0, 2.5f, 0}, 1}, {{0, 1, 0}, 2}, {{0, -1, 0}, 3}, {{5, 1, 5}, 0}, {{0.8f, 1, 0}, 1},
+        {{-0.515f, 1, 0}, 2}, /* outside box2 seen from straight above, in its shadow leaning with the sun */
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof *cases; k++) {
+        int got = 0;
+        for (int i = 0; i < 3; i++) got += tyn_shadow_count_mesh4(meshes[i], id, face[i], sun, cases[k].p);
+        if (got != cases[k].want)
+            fail_msg("point (%g, %g, %g): %d volumes, expected %d", cases[k].p[0], cases[k].p[1], cases[k].p[2], got,
+                     cases[k].want);
+    }
+    /* facing in object space (rotated, scaled) as in world space */
+    const float c = 0.8f, sn = 0.6f, M[16] = {2 * c, 0, -2 * sn, 0, 0, 1, 0, 0, sn, 0, c, 0, 1, 2, 3, 1};
+    const float tilted[4] = {0.7f, 0.5f, -0.3f, 0};
+    bool fo[64];
+    size_t cc;
+    tyn_shadow_volume_sides4(&box1, M, tilted, sides, NULL, &cc, fo, world);
+    for (int t = 0; t < box1.num_triangles; t++) {
+        float a[3], b[3], d[3];
+        const float *pa = box1.positions + 3 * box1.indices[3 * t], *pb = box1.positions + 3 * box1.indices[3 * t + 1],
+                    *pd = box1.positions + 3 * box1.indices[3 * t + 2];
+        for (int i = 0; i < 3; i++) {
+            a[i] = M[i] * pa[0] + M[4 + i] * pa[1] + M[8 + i] * pa[2] + M[12 + i];
+            b[i] = M[i] * pb[0] + M[4 + i] * pb[1] + M[8 + i] * pb[2] + M[12 + i];
+            d[i] = M[i] * pd[0] + M[4 + i] * pd[1] + M[8 + i] * pd[2] + M[12 + i];
+        }
+        double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {d[0] - a[0], d[1] - a[1], d[2] - a[2]};
+        double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+        assert_int_equal(fo[t], n[0] * tilted[0] + n[1] * tilted[1] + n[2] * tilted[2] > 0);
+    }
+    free(sides);
+    tyn_mesh_release(&box1);
+    tyn_mesh_release(&box2);
+    tyn_mesh_release(&tri);
+}
+
 /* Facing decided in the mesh's own space (its planes, the light moved by the inverse of
  * the model matrix) is the world-space normal against the light, for rotations,
  * non-uniform scales and mirrors, but for triangles within 1e-5 of edge-on; a singular
@@ -296,6 +362,7 @@ int main(void)
         cmocka_unit_test(procedural_surfaces_are_open_and_face_up),
         cmocka_unit_test(the_count_of_volumes_at_a_point_is_right_and_the_parts_make_the_volume),
         cmocka_unit_test(facing_in_object_space_is_facing_in_world_space),
+        cmocka_unit_test(a_directional_lights_volumes_are_parallel_and_count_right),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
