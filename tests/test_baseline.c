@@ -88,25 +88,34 @@ static void froxels_converge_with_the_grid(void **state)
     tyn_image_release(&fine);
 }
 
-/* a spot (its cone and falloff) beside a point light: the baselines converge to the
- * reference as they do for point lights */
-static void the_baselines_honour_a_spot_cone_and_falloff(void **state)
+/* the baselines converge to the reference on scene name as they do for point lights:
+ * raymarch-512 within 0.5 %, froxel-96x72x128 within 1 % relative L1 */
+static void baselines_converge_on(const char *name, const char *what)
 {
-    (void)state;
     tyn_scene s;
     tyn_error err;
-    tyn_test_load_scene("gl-spot-overlap", &s);
+    tyn_test_load_scene(name, &s);
     tyn_image ref, march, frox;
     tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .width = W, .height = H};
     if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
     render(&s, TYN_MODE_RAYMARCH, &(tyn_baseline_desc){.march_steps = 512, .shadow_map_size = 2048}, &march);
     render(&s, TYN_MODE_FROXEL, &(tyn_baseline_desc){.froxels = {96, 72, 128}, .shadow_map_size = 2048}, &frox);
-    error_of("raymarch-512, spot", &march, &ref, 0.005);
-    error_of("froxel-96x72x128, spot", &frox, &ref, 0.01);
+    char label[64];
+    snprintf(label, sizeof label, "raymarch-512, %s", what);
+    error_of(label, &march, &ref, 0.005);
+    snprintf(label, sizeof label, "froxel-96x72x128, %s", what);
+    error_of(label, &frox, &ref, 0.01);
     tyn_image_release(&ref);
     tyn_image_release(&march);
     tyn_image_release(&frox);
     tyn_scene_release(&s);
+}
+
+/* a spot (its cone and falloff) beside a point light */
+static void the_baselines_honour_a_spot_cone_and_falloff(void **state)
+{
+    (void)state;
+    baselines_converge_on("gl-spot-overlap", "spot");
 }
 
 /* a medium that ends, the light outside it: the baselines integrate inside its box only,
@@ -114,20 +123,7 @@ static void the_baselines_honour_a_spot_cone_and_falloff(void **state)
 static void the_baselines_honour_a_medium_that_ends(void **state)
 {
     (void)state;
-    tyn_scene s;
-    tyn_error err;
-    tyn_test_load_scene("ref-bounds-light-outside", &s);
-    tyn_image ref, march, frox;
-    tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .width = W, .height = H};
-    if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
-    render(&s, TYN_MODE_RAYMARCH, &(tyn_baseline_desc){.march_steps = 512, .shadow_map_size = 2048}, &march);
-    render(&s, TYN_MODE_FROXEL, &(tyn_baseline_desc){.froxels = {96, 72, 128}, .shadow_map_size = 2048}, &frox);
-    error_of("raymarch-512, bounds", &march, &ref, 0.005);
-    error_of("froxel-96x72x128, bounds", &frox, &ref, 0.01);
-    tyn_image_release(&ref);
-    tyn_image_release(&march);
-    tyn_image_release(&frox);
-    tyn_scene_release(&s);
+    baselines_converge_on("ref-bounds-light-outside", "bounds");
 }
 
 /* no medium: both baselines are the shadow-mapped Phong surfaces, which must equal the

@@ -135,18 +135,24 @@ static void procedural_surfaces_are_open_and_face_up(void **state)
  * boxes in a row, 3 behind the open triangle below them too, 0 beside everything, 1
  * behind the first box only; on a diagonal edge of a box's top (a tie) it still counts
  * once */
+/* two boxes one above the other and an open triangle below them, facing up */
+static void three_casters(tyn_mesh *box1, tyn_mesh *box2, tyn_mesh *tri)
+{
+    tyn__soup s = {0};
+    tyn_error err;
+    tyn__gen_box(&s, (const float[]){-1, 3, -1}, (const float[]){1, 3.5f, 1});
+    assert_true(tyn__soup_to_mesh(&s, "box1", box1, &err));
+    tyn__gen_box(&s, (const float[]){-0.5f, 1.5f, -0.5f}, (const float[]){0.5f, 2, 0.5f});
+    assert_true(tyn__soup_to_mesh(&s, "box2", box2, &err));
+    float tp[9] = {-2, 0.5f, -2, 0, 0.5f, 3, 2, 0.5f, -2};
+    assert_true(tyn_mesh_build(&(tyn_mesh_desc){.positions = tp, .num_vertices = 3, .num_triangles = 1}, tri, &err));
+}
+
 static void the_count_of_volumes_at_a_point_is_right_and_the_parts_make_the_volume(void **state)
 {
     const float light[3] = {0, 5, 0}, id[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
-    tyn__soup s = {0};
     tyn_mesh box1, box2, tri;
-    tyn_error err;
-    tyn__gen_box(&s, (const float[]){-1, 3, -1}, (const float[]){1, 3.5f, 1});
-    assert_true(tyn__soup_to_mesh(&s, "box1", &box1, &err));
-    tyn__gen_box(&s, (const float[]){-0.5f, 1.5f, -0.5f}, (const float[]){0.5f, 2, 0.5f});
-    assert_true(tyn__soup_to_mesh(&s, "box2", &box2, &err));
-    float tp[9] = {-2, 0.5f, -2, 0, 0.5f, 3, 2, 0.5f, -2}; /* an open triangle facing the light */
-    assert_true(tyn_mesh_build(&(tyn_mesh_desc){.positions = tp, .num_vertices = 3, .num_triangles = 1}, &tri, &err));
+    three_casters(&box1, &box2, &tri);
     const tyn_mesh *meshes[3] = {&box1, &box2, &tri};
     size_t cap = 0;
     for (int i = 0; i < 3; i++) cap += tyn_shadow_volume_max_vertices(meshes[i]);
@@ -227,15 +233,8 @@ static void a_directional_lights_volumes_are_parallel_and_count_right(void **sta
 {
     const float id[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
     const float sun[4] = {0.02f, 1, 0.01f, 0}; /* towards the sun: nearly straight up */
-    tyn__soup s = {0};
     tyn_mesh box1, box2, tri;
-    tyn_error err;
-    tyn__gen_box(&s, (const float[]){-1, 3, -1}, (const float[]){1, 3.5f, 1});
-    assert_true(tyn__soup_to_mesh(&s, "box1", &box1, &err));
-    tyn__gen_box(&s, (const float[]){-0.5f, 1.5f, -0.5f}, (const float[]){0.5f, 2, 0.5f});
-    assert_true(tyn__soup_to_mesh(&s, "box2", &box2, &err));
-    float tp[9] = {-2, 0.5f, -2, 0, 0.5f, 3, 2, 0.5f, -2};
-    assert_true(tyn_mesh_build(&(tyn_mesh_desc){.positions = tp, .num_vertices = 3, .num_triangles = 1}, &tri, &err));
+    three_casters(&box1, &box2, &tri);
     const tyn_mesh *meshes[3] = {&box1, &box2, &tri};
     float *sides = malloc(sizeof(float) * 4 * 18 * 64), world[3 * 64];
     bool face[3][64];

@@ -81,26 +81,33 @@ void tyn_ref_camera_ray(const tyn_scene *s, int width, int height, double px, do
 
 /* ---------------------------------------------------------------------------------- */
 
-static bool visible(tyn_ref_context *c, const double x[3], const float s[3], double eps)
+/* nothing of the shadow scene on x + t w, t in [tnear, tfar] (w unit) */
+static bool unoccluded(tyn_ref_context *c, const double x[3], const double w[3], double tnear, double tfar)
 {
-    double d[3] = {s[0] - x[0], s[1] - x[1], s[2] - x[2]};
-    double l = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
-    if (!(l > eps)) return true;
     struct RTCIntersectContext ictx;
     rtcInitIntersectContext(&ictx);
     struct RTCRay ray = {0};
     ray.org_x = (float)x[0];
     ray.org_y = (float)x[1];
     ray.org_z = (float)x[2];
-    ray.dir_x = (float)(d[0] / l);
-    ray.dir_y = (float)(d[1] / l);
-    ray.dir_z = (float)(d[2] / l);
-    ray.tnear = (float)eps;
-    ray.tfar = (float)(l - eps);
+    ray.dir_x = (float)w[0];
+    ray.dir_y = (float)w[1];
+    ray.dir_z = (float)w[2];
+    ray.tnear = (float)tnear;
+    ray.tfar = (float)tfar;
     ray.mask = 0xffffffffu;
     rtcOccluded1(c->shadow, &ictx, &ray);
     atomic_fetch_add_explicit(&c->shadow_rays, 1, memory_order_relaxed);
     return ray.tfar >= 0.0f;
+}
+
+static bool visible(tyn_ref_context *c, const double x[3], const float s[3], double eps)
+{
+    double d[3] = {s[0] - x[0], s[1] - x[1], s[2] - x[2]};
+    double l = sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+    if (!(l > eps)) return true;
+    for (int i = 0; i < 3; i++) d[i] /= l;
+    return unoccluded(c, x, d, eps, l - eps);
 }
 
 typedef struct ray_geom { double o[3], u[3], t, h; } ray_geom;
@@ -119,21 +126,7 @@ static int cmp_d(const void *a, const void *b)
 /* the point x sees the sun: nothing along the unit w (towards the sun) to infinity */
 static bool visible_dir(tyn_ref_context *c, const double x[3], const double w[3], double eps)
 {
-    struct RTCIntersectContext ictx;
-    rtcInitIntersectContext(&ictx);
-    struct RTCRay ray = {0};
-    ray.org_x = (float)x[0];
-    ray.org_y = (float)x[1];
-    ray.org_z = (float)x[2];
-    ray.dir_x = (float)w[0];
-    ray.dir_y = (float)w[1];
-    ray.dir_z = (float)w[2];
-    ray.tnear = (float)eps;
-    ray.tfar = INFINITY;
-    ray.mask = 0xffffffffu;
-    rtcOccluded1(c->shadow, &ictx, &ray);
-    atomic_fetch_add_explicit(&c->shadow_rays, 1, memory_order_relaxed);
-    return ray.tfar >= 0.0f;
+    return unoccluded(c, x, w, eps, INFINITY);
 }
 
 /* the light at s, or the sun towards the unit sun_dir (s unused) */
