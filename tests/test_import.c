@@ -159,6 +159,33 @@ static void a_gltf_spot_light_is_its_json_equivalent(void **state)
     tyn_scene_release(&j);
 }
 
+/* a KHR_lights_punctual directional light on a rotated node: the light its JSON
+ * equivalent gives, and the fog the import adds ends at the scene's bounds (sunlight in
+ * an unbounded medium never arrives) */
+static void a_gltf_directional_light_is_its_json_equivalent(void **state)
+{
+    tyn_scene g, j;
+    tyn_error err;
+    if (!tyn_scene_load(SRC "/tests/scenes/data/sun.gltf", &g, &err)) fail_msg("%s", err.msg);
+    if (!tyn_scene_load(SRC "/tests/scenes/sun-gltf-equivalent.json", &j, &err)) fail_msg("%s", err.msg);
+    const tyn_light *a = NULL, *b = &j.lights[0];
+    for (int i = 0; i < g.num_lights; i++)
+        if (g.lights[i].type == TYN_LIGHT_DIRECTIONAL) a = &g.lights[i];
+    assert_non_null(a);
+    assert_string_equal(a->name, b->name);
+    for (int c = 0; c < 3; c++) {
+        assert_true(fabsf(a->direction[c] - b->direction[c]) < 1e-5f);
+        assert_true(fabsf(a->intensity[c] - b->intensity[c]) < 1e-4f);
+    }
+    assert_true(g.has_medium && g.medium.bounded);
+    float lo[3], hi[3];
+    tyn_scene_bounds(&g, lo, hi);
+    for (int c = 0; c < 3; c++) assert_true(g.medium.bounds_min[c] < lo[c] && g.medium.bounds_max[c] > hi[c]);
+    assert_int_equal(tyn_scene_triangle_count(&g), tyn_scene_triangle_count(&j));
+    tyn_scene_release(&g);
+    tyn_scene_release(&j);
+}
+
 static void malformed_model_files_are_refused_cleanly(void **state)
 {
     static const char *bad[] = {"invalid/OutOfMemory.off", "invalid/empty.3ds", "invalid/empty.obj", "invalid/empty.ply",
@@ -211,6 +238,7 @@ int main(void)
         cmocka_unit_test(obj_and_ply_models_load_with_their_counts_and_bounds),
         cmocka_unit_test(gltf_models_load_as_scenes),
         cmocka_unit_test(a_gltf_spot_light_is_its_json_equivalent),
+        cmocka_unit_test(a_gltf_directional_light_is_its_json_equivalent),
         cmocka_unit_test(khr_lights_punctual_become_lights),
         cmocka_unit_test(malformed_model_files_are_refused_cleanly),
     };
