@@ -92,6 +92,7 @@ typedef struct tyn_medium {
 } tyn_medium;
 
 bool tyn_medium_validate(const tyn_medium *m, tyn_error *err);
+bool tyn_medium_contains(const tyn_medium *m, const float p[3]); /* in its box (always, unbounded) */
 double tyn_transmittance(double extinction, double distance);  /* e^{-k d}; d = INFINITY gives 0 */
 double tyn_ambient_fog(double ambient, double extinction, double distance); /* L_a (1 - e^{-k d}) */
 

@@ -186,8 +186,10 @@ bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_bas
         o[11] = -2.0f; /* a point light: no cone */
         if (l->type == TYN_LIGHT_SPOT) {
             memcpy(o + 8, l->direction, 3 * sizeof(float));
-            o[3] = (float)cos(l->inner_cone_deg * (3.14159265358979323846 / 180.0));
-            o[11] = (float)cos(l->outer_cone_deg * (3.14159265358979323846 / 180.0));
+            float cone[2];
+            tyn__gl_spot_cosines(l, cone);
+            o[3] = cone[1];
+            o[11] = cone[0];
         }
     }
     if (!b->ssbo_lights) glCreateBuffers(1, &b->ssbo_lights);

@@ -6,6 +6,7 @@
 #define TYNDALL_GL_INTERNAL_H
 
 #include <epoxy/gl.h>
+#include <math.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -290,6 +291,13 @@ static inline void tyn__gl_light4(const tyn_light *l, float out[4])
     bool sun = l->type == TYN_LIGHT_DIRECTIONAL;
     for (int i = 0; i < 3; i++) out[i] = sun ? -l->direction[i] : l->position[i];
     out[3] = sun ? 0.0f : 1.0f;
+}
+
+/* a spot's cosines of its cone's half-angles: out[0] outer, out[1] inner */
+static inline void tyn__gl_spot_cosines(const tyn_light *l, float out[2])
+{
+    out[0] = (float)cos(l->outer_cone_deg * (TYN__PI / 180.0));
+    out[1] = (float)cos(l->inner_cone_deg * (TYN__PI / 180.0));
 }
 
 /* pass_light.c: step 3 per light, one program per variant (light.frag's TYN_LIGHT_*) */

@@ -90,8 +90,9 @@ static void spot_iss_layer(tyn__gl_light_pass *p, const tyn__gl_frame *f, int in
         p->spot_key = tyn__xcalloc((size_t)f->num_lights, sizeof *p->spot_key);
         p->spot_layers = f->num_lights;
     }
-    float ci = (float)cos(light->inner_cone_deg * (3.14159265358979323846 / 180.0));
-    float co = (float)cos(light->outer_cone_deg * (3.14159265358979323846 / 180.0));
+    float cone[2];
+    tyn__gl_spot_cosines(light, cone);
+    float ci = cone[1], co = cone[0];
     struct tyn__gl_spot_key *k = &p->spot_key[index];
     if (!k->built || k->ci != ci || k->co != co || k->phase_serial != f->phase_serial) {
         tyn_spot_iss_table *t = tyn__xmalloc(sizeof *t);
@@ -154,8 +155,9 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
     }
     if (key & V_SPOT) {
         tyn__gl_set_3fv(g, TYN__U_SPOT_DIR, light->direction);
-        tyn__gl_set_2f(g, TYN__U_SPOT_COS, (float)cos(light->outer_cone_deg * (3.14159265358979323846 / 180.0)),
-                       (float)cos(light->inner_cone_deg * (3.14159265358979323846 / 180.0)));
+        float cone[2];
+        tyn__gl_spot_cosines(light, cone);
+        tyn__gl_set_2f(g, TYN__U_SPOT_COS, cone[0], cone[1]);
     }
     if (g->loc[TYN__U_SPOT_LAYER] >= 0) {
         spot_iss_layer(p, f, flags.index, light);

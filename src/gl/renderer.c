@@ -241,13 +241,6 @@ bool tyn_renderer_set_phase(tyn_renderer *r, const tyn_phase_desc *desc, tyn_err
     return ok;
 }
 
-static bool inside_bounds(const tyn_medium *m, const float p[3])
-{
-    for (int i = 0; i < 3; i++)
-        if (p[i] < m->bounds_min[i] || p[i] > m->bounds_max[i]) return false;
-    return true;
-}
-
 /* per light: steps 1 and 4, step 5, then step 3; adds the CPU seconds of steps 1 and 4 */
 static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
 {
@@ -268,8 +261,7 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
                                      .sun = sun,
                                      .spot = r->lights[li].type == TYN_LIGHT_SPOT,
                                      .index = li,
-                                     .outside = !sun && f->medium && f->medium->bounded &&
-                                                !inside_bounds(f->medium, r->lights[li].position),
+                                     .outside = !sun && f->medium && !tyn_medium_contains(f->medium, r->lights[li].position),
                                      .stencil = stencil,
                                      .eye_count = eye_count};
         if (!(ok = tyn__gl_light_draw(&r->light, f, &r->lights[li], flags, err))) break;

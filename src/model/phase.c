@@ -231,6 +231,13 @@ bool tyn_medium_validate(const tyn_medium *m, tyn_error *err)
     return true;
 }
 
+bool tyn_medium_contains(const tyn_medium *m, const float p[3])
+{
+    for (int i = 0; m->bounded && i < 3; i++)
+        if (p[i] < m->bounds_min[i] || p[i] > m->bounds_max[i]) return false;
+    return true;
+}
+
 double tyn_transmittance(double k, double d)
 {
     if (!(k > 0.0) || !(d > 0.0)) return 1.0;

@@ -228,13 +228,6 @@ static double in_box_to(const tyn_medium *m, const double a[3], const float b[3]
     return in_box(m, a, w, l);
 }
 
-static bool inside_box(const tyn_medium *m, const float p[3])
-{
-    for (int i = 0; m->bounded && i < 3; i++)
-        if (p[i] < m->bounds_min[i] || p[i] > m->bounds_max[i]) return false;
-    return true;
-}
-
 /* int_{x0}^{x1} e^{-k (x - b0)} e^{-k l(x)} dx in closed form, l(x) the path from the point
  * x of the ray o + x u to the box's boundary towards the sun (unit w), [x0, x1] inside the
  * box: l is the least of three affine functions (one per axis), so the integral is a sum
@@ -1023,7 +1016,7 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
             double D = hit ? d : fmax(g.t, 0.0) + 4.0 * (c->span + alen);
             double K[3] = {0, 0, 0};
             /* a light outside the medium's box: its light is attenuated only inside it */
-            bool outside = m->bounded && !inside_box(m, lt->position);
+            bool outside = !tyn_medium_contains(m, lt->position);
             if (brute_steps > 0) {
                 /* uniform steps over the ray's part in the medium */
                 double xa = m->bounded ? b0 : 0.0, xb = m->bounded ? fmin(D, b1) : D;
@@ -1051,7 +1044,7 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
                     if (outside) {
                         box_light bl = {.spot = spot, .m = m, .s = lt->position, .g = &g};
                         for (int ch = 0; ch < 3; ch++) {
-                            if (ch > 0 && m->extinction[ch] == m->extinction[ch - 1]) { K[ch] += 0; continue; }
+                            if (ch > 0 && m->extinction[ch] == m->extinction[ch - 1]) continue; /* copied below */
                             bl.k = m->extinction[ch];
                             tyn_quad_result q = tyn_ref_dss_kernel_weighted(&s->phase, bl.k, g.t, g.h, x0, x1, box_weight,
                                                                             &bl, 1e-6);

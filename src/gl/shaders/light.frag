@@ -40,11 +40,12 @@ float diff_of_products(float a, float b, float c, float d)
 
 /* the pixel's row of the light's table and what every stretch of the pixel shares
  * (set once per pixel by table_row, read by stretch) */
-float tRow, tD2, tSpan;
+float tRow, tD2, tSpan, tGam;
 void table_row(float t, float h)
 {
     float gam = atan(h, t);
     tD2 = t * t + h * h;
+    tGam = gam;
     tSpan = PI_F - gam;
     if (!kTable) return;
     tRow = (sqrt(gam / PI_F) * (float(textureSize(uInscatter, 0).y) - 1.0) + 0.5) / float(textureSize(uInscatter, 0).y);
@@ -81,7 +82,7 @@ uniform vec2 uSpotCos; /* cos outer, cos inner */
  * unit normal from the ray to the light, so its cosine to the axis is
  * sR cos(th - sPhi): inside the outer cone where |th - sPhi| < sBo (one interval, the
  * cone being convex), inside the inner one where |th - sPhi| < sBi (< 0: nowhere). */
-float sR, sPhi, sBo, sBi, sGam;
+float sR, sPhi, sBo, sBi;
 void spot_row(vec3 u, vec3 w, float t, float h)
 {
     vec3 n = h > 0.0 ? cross(u, w) / h : vec3(0.0);
@@ -91,7 +92,6 @@ void spot_row(vec3 u, vec3 w, float t, float h)
     if (sPhi < -0.5 * PI_F) sPhi += 2.0 * PI_F; /* the window that meets [0, pi] */
     sBo = sR > uSpotCos.x ? acos(uSpotCos.x / sR) : -1.0;
     sBi = sR > uSpotCos.y ? acos(min(uSpotCos.y / sR, 1.0)) : -1.0;
-    sGam = PI_F - tSpan;
 }
 
 #if TYN_LIGHT_ISS
@@ -112,7 +112,7 @@ float x_at(float al, float a_end, float x_end)
 {
     if (al == a_end) return x_end;
     if (!(al < tSpan)) return 1.0 / 0.0;
-    return sqrt(tD2) * sin(al) / sin(sGam + al);
+    return sqrt(tD2) * sin(al) / sin(tGam + al);
 }
 
 /* the falloff shell between the cones over [a0, a1]: the kernel weighted by the mean of
@@ -125,9 +125,9 @@ vec3 shell(float t, float h, float x0, float x1, float a0, float a1)
     if (!(a1 > a0)) return vec3(0.0);
     vec3 K = kernel(t, h, x0, x1, a0, a1);
     float num = 0.0, den = 0.0;
-    float hk = max(h, H_FLOOR) * uExt.r, z0 = tan(0.5 * (sGam + a0));
+    float hk = max(h, H_FLOOR) * uExt.r, z0 = tan(0.5 * (tGam + a0));
     for (int q = 0; q < 4; q++) {
-        float th = sGam + a0 + (a1 - a0) * GL4_X[q];
+        float th = tGam + a0 + (a1 - a0) * GL4_X[q];
         float s = clamp((sR * cos(th - sPhi) - uSpotCos.x) / (uSpotCos.y - uSpotCos.x), 0.0, 1.0);
         float f = GL4_W[q] * phase_table(th) * exp(-hk * (tan(0.5 * th) - z0));
         num += f * (s * s);
@@ -137,10 +137,6 @@ vec3 shell(float t, float h, float x0, float x1, float a0, float a1)
 }
 #endif
 
-/* the single scattering of one lit stretch [a, b] per channel (a grey medium: once);
- * out of order (--shadows sorted only) the stretch runs backwards and counts negative.
- * A spot's: the part inside the inner cone as a point light's, the shell's weighted by
- * the falloff, nothing outside the outer cone. */
 #if TYN_LIGHT_OUTSIDE
 /* a light outside the medium's box: the kernel's e^{-k r} is e^{-k l} with l the light's
  * path inside the box; the stretch's kernel times the integrand-weighted mean of
@@ -148,9 +144,9 @@ vec3 shell(float t, float h, float x0, float x1, float a0, float a1)
 vec3 outside_factor(vec3 u, float t, float h, float a0, float a1)
 {
     vec3 num = vec3(0.0), den = vec3(0.0);
-    float gam = PI_F - tSpan, hh = max(h, H_FLOOR), z0 = tan(0.5 * (gam + a0)), D = sqrt(tD2);
+    float hh = max(h, H_FLOOR), z0 = tan(0.5 * (tGam + a0)), D = sqrt(tD2);
     for (int q = 0; q < 4; q++) {
-        float al = a0 + (a1 - a0) * GL4_X[q], th = gam + al;
+        float al = a0 + (a1 - a0) * GL4_X[q], th = tGam + al;
         float x = D * sin(al) / sin(th);
         vec3 Q = uCamPos + x * u, w = uLightPos - Q;
         float r = length(w), l = medium_length(Q, w / r, r);
@@ -210,6 +206,10 @@ vec3 sun_stretch(vec3 u, float x0, float x1)
 #endif
 
 vec3 stretch_in(float t, float h, float lo, float hi, float a0, float a1);
+/* the single scattering of one lit stretch [a, b] per channel (a grey medium: once);
+ * out of order (--shadows sorted only) the stretch runs backwards and counts negative.
+ * A spot's: the part inside the inner cone as a point light's, the shell's weighted by
+ * the falloff, nothing outside the outer cone. */
 vec3 stretch(vec3 u, float t, float h, float a, float b)
 {
     float lo = min(a, b), hi = max(a, b), sg = a <= b ? 1.0 : -1.0;
@@ -238,9 +238,9 @@ vec3 stretch(vec3 u, float t, float h, float a, float b)
 vec3 stretch_in(float t, float h, float lo, float hi, float a0, float a1)
 {
 #if TYN_LIGHT_SPOT
-    float o0 = max(a0, sPhi - sGam - sBo), o1 = min(a1, sPhi - sGam + sBo);
+    float o0 = max(a0, sPhi - tGam - sBo), o1 = min(a1, sPhi - tGam + sBo);
     if (!(o1 > o0)) return vec3(0.0);
-    float i0 = clamp(sPhi - sGam - sBi, o0, o1), i1 = clamp(sPhi - sGam + sBi, i0, o1);
+    float i0 = clamp(sPhi - tGam - sBi, o0, o1), i1 = clamp(sPhi - tGam + sBi, i0, o1);
     float xo0 = x_at(o0, a0, lo), xo1 = x_at(o1, a1, hi), xi0 = x_at(i0, o0, xo0), xi1 = x_at(i1, o1, xo1);
     return kernel(t, h, xi0, xi1, i0, i1) + shell(t, h, xo0, xi0, o0, i0) + shell(t, h, xi1, xo1, i1, o1);
 #else
@@ -405,6 +405,9 @@ void main()
         if (kMedium && kIss) {
             float phi = acos(clamp(ndl, -1.0, 1.0)), phir = acos(clamp(rdl, -1.0, 1.0));
             vec3 glam = vec3(0.0), gp = vec3(0.0);
+#if TYN_LIGHT_SPOT && TYN_LIGHT_ISS
+            float chi = acos(clamp(-dot(ld, uSpotDir), -1.0, 1.0)); /* P's angle from the axis */
+#endif
             for (int c = 0; c < 3; c++) {
                 /* a grey medium: the tables once, not per channel */
                 if (c > 0 && ext[c] == ext[0]) { glam[c] = glam[0]; gp[c] = gp[0]; continue; }
@@ -412,7 +415,7 @@ void main()
                 if (dif.r + dif.g + dif.b > 0.0) glam[c] = surface_lambert(mu, phi);
                 if (spc.r + spc.g + spc.b > 0.0) gp[c] = surface_phong(int(spc4.a + 0.5), mu, phir);
 #if TYN_LIGHT_SPOT && TYN_LIGHT_ISS
-                float F = spot_iss(acos(clamp(-dot(ld, uSpotDir), -1.0, 1.0)), mu);
+                float F = spot_iss(chi, mu);
                 glam[c] *= F;
                 gp[c] *= F;
 #endif
