@@ -101,11 +101,11 @@ expect_text "render sun ISS refused" "$out/stderr" "window: medium.bounds: indir
 check "render bounded medium" 0 "$bin" render "$src/tests/scenes/all-features.json" --no-iss --width 16 --height 12 -o "$out/dir.pfm"
 check "render bounded medium ISS" 2 "$bin" render "$src/tests/scenes/all-features.json" --width 16 --height 12 -o "$out/dir.pfm"
 expect_text "bounded ISS refused" "$out/stderr" "all-features.json: medium.bounds: indirect single scattering in a medium that ends is not computed yet"
-# sunlight in a medium that ends: the reference renders it (no ISS yet: refused, said why)
+# sunlight in a medium that ends: the reference renders it, with and without ISS
 check "reference sun" 0 "$bin" reference "$src/tests/scenes/ref-sun-window.json" --no-iss -o "$out/sun-ref.pfm"
 if grep -q "warning" "$out/stderr"; then echo "FAIL: reference sun: warned"; cat "$out/stderr"; fails=$((fails + 1)); else passes=$((passes + 1)); fi
-check "reference sun with ISS" 2 "$bin" reference "$src/tests/scenes/ref-sun-window.json" --iss-unoccluded -o "$out/sun-ref.pfm"
-expect_text "sun ISS refused" "$out/stderr" "indirect single scattering from a directional light is not computed yet"
+check "reference sun with ISS" 0 "$bin" reference "$src/tests/scenes/ref-sun-window.json" --iss-unoccluded --width 6 --height 4 -o "$out/sun-ref.pfm"
+if grep -q "warning" "$out/stderr"; then echo "FAIL: reference sun with ISS: warned"; cat "$out/stderr"; fails=$((fails + 1)); else passes=$((passes + 1)); fi
 check "reference spot with ISS" 0 "$bin" reference "$src/tests/scenes/spot-and-point.json" --iss-unoccluded --width 16 --height 12 -o "$out/spot-ref.pfm"
 check "reference bad format" 1 "$bin" reference "$src/tests/scenes/ref-overlap.json" --no-iss --width 4 --height 4 -o "$out/x.bmp"
 check "reference help" 0 "$bin" reference --help

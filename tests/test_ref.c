@@ -310,6 +310,123 @@ static void spot_iss_matches_brute_force_and_converges(void **state)
     assert_true(least_ratio < 0.5); /* outside the cone the falloff removes most of it */
 }
 
+/* The ISS of the sun on a matte floor at the bottom of a slab of isotropic haze of depth
+ * H (ref-sun-iss-slab: wide enough to be infinite), the sun straight down: along the
+ * backward ray at cosine mu from the zenith the sunlight's path is H - s mu, so
+ * L(mu) = sigma_s E / (4 pi) e^{-k H} (1 - e^{-k H (1 - mu) / mu}) / (k (1 - mu)) and the
+ * ISS is rho / pi 2 pi int_0^1 mu L(mu) dmu (Simpson, 20000 intervals): against the
+ * reference's cubature of sun_arriving, unoccluded and occluded (nothing hides the sky),
+ * within its target, 2e-3 of the pixel. */
+static void sun_iss_over_a_slab_is_its_closed_form(void **state)
+{
+    tyn_scene s;
+    load("ref-sun-iss-slab", &s);
+    double k = s.medium.extinction[0], H = s.medium.bounds_max[1], E = s.lights[0].intensity[0];
+    double sigma = s.medium.albedo[0] * k, rho = s.materials[s.objects[0].material].diffuse[0], sum = 0;
+    int N = 20000;
+    for (int i = 0; i <= N; i++) {
+        double mu = (double)i / N, f = 0;
+        if (mu > 0) f = mu * (mu < 1 ? -expm1(-k * H * (1 - mu) / mu) / (k * (1 - mu)) : H);
+        sum += f * (i == 0 || i == N ? 1 : i % 2 ? 4 : 2);
+    }
+    double want = rho / TYN__PI * 2 * TYN__PI * sigma * E / (4 * TYN__PI) * exp(-k * H) * sum / (3.0 * N);
+    const float o[3] = {0, 2, 0}, u[3] = {0, -1, 0};
+    tyn_error err;
+    double worst = 0;
+    for (int mode = 0; mode < 2; mode++) {
+        tyn_ref_desc with = {.iss = mode ? TYN_REF_ISS_OCCLUDED : TYN_REF_ISS_UNOCCLUDED, .threads = 1},
+                     off = {.iss = TYN_REF_ISS_OFF, .threads = 1};
+        tyn_ref_context *a = tyn_ref_create(&s, &with, &err), *z = tyn_ref_create(&s, &off, &err);
+        if (!a || !z) fail_msg("%s", err.msg);
+        double got[3], pix[3], T = exp(-k * 2.0); /* to the floor: 2 m of haze to the eye */
+        iss_of(a, z, o, u, false, got);
+        tyn_ref_trace(a, o, u, pix);
+        double e = fabs(got[0] - T * want) / pix[0];
+        print_message("sun ISS over the slab, %s: %.8g, closed form %.8g (%.2e of it, %.2e of the pixel)\n",
+                      mode ? "occluded" : "unoccluded", got[0] / T, want, fabs(got[0] / T - want) / want, e);
+        worst = fmax(worst, e);
+        tyn_ref_destroy(a);
+        tyn_ref_destroy(z);
+    }
+    tyn_scene_release(&s);
+    assert_true(want > 0);
+    assert_true(worst < 2e-3);
+}
+
+/* The ISS of every light in a scene where it is a cubature over the directions (the sun;
+ * any light in a medium that ends: the table's value corrected by what the box removes
+ * or adds along every in-scattering ray), unoccluded and occluded, on every second
+ * surface pixel of the scene, relative to the pixel: against the same cubature with
+ * brute-force secondary rays within 2e-3, against 8x the directions within fine_max and
+ * 2e-3 on average, occluded never above unoccluded; returns the least occluded /
+ * unoccluded ratio. */
+static double cubature_iss_agrees(const char *name, int step, double fine_max)
+{
+    tyn_scene s;
+    load(name, &s);
+    tyn_error err;
+    tyn_ref_desc occ = {.iss = TYN_REF_ISS_OCCLUDED, .threads = 1}, unocc = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1},
+                 off = {.iss = TYN_REF_ISS_OFF, .threads = 1},
+                 fine = {.iss = TYN_REF_ISS_OCCLUDED, .threads = 1, .iss_directions = 4096};
+    tyn_ref_context *a = tyn_ref_create(&s, &occ, &err), *b = tyn_ref_create(&s, &unocc, &err),
+                    *z = tyn_ref_create(&s, &off, &err), *f = tyn_ref_create(&s, &fine, &err);
+    if (!a || !b || !z || !f) fail_msg("%s: %s", name, err.msg);
+    double worst_brute = 0, worst_brute_u = 0, worst_fine = 0, mean_fine = 0, least_ratio = 1;
+    int n = 0;
+    for (int y = 0; y < s.height; y += step)
+        for (int x = (y / step) & 1; x < s.width; x += 2) {
+            float o[3], u[3];
+            tyn_ref_camera_ray(&s, s.width, s.height, x + 0.5, y + 0.5, o, u);
+            double fast[3], brute[3], full[3], full_brute[3], finer[3], pix[3];
+            tyn_ref_trace(a, o, u, pix);
+            iss_of(a, z, o, u, false, fast);
+            iss_of(b, z, o, u, false, full);
+            if (!(full[0] > 1e-3 * pix[0])) continue;
+            iss_of(a, z, o, u, true, brute);
+            iss_of(b, z, o, u, true, full_brute);
+            iss_of(f, z, o, u, false, finer);
+            double eb = fabs(fast[0] - brute[0]) / pix[0], eu = fabs(full[0] - full_brute[0]) / pix[0];
+            double ef = fabs(fast[0] - finer[0]) / pix[0];
+            worst_brute = fmax(worst_brute, eb);
+            worst_brute_u = fmax(worst_brute_u, eu);
+            worst_fine = fmax(worst_fine, ef);
+            mean_fine += ef;
+            least_ratio = fmin(least_ratio, fast[0] / full[0]);
+            if (eb > 2e-3 || eu > 2e-3 || ef > 5e-3 || fast[0] > full[0] + 2e-3 * pix[0])
+                print_message("  %s pixel (%d, %d): occluded %.6g brute %.6g finer %.6g unoccluded %.6g brute %.6g "
+                              "pixel %.6g\n", name, x, y, fast[0], brute[0], finer[0], full[0], full_brute[0], pix[0]);
+            assert_true(fast[0] <= full[0] + 2e-3 * pix[0]);
+            n++;
+        }
+    print_message("%s ISS, %d pixels, largest difference relative to the pixel: from brute-force rays %.2e occluded, "
+                  "%.2e unoccluded, from 8x the directions %.2e (mean %.2e); least occluded/unoccluded %.3f\n",
+                  name, n, worst_brute, worst_brute_u, worst_fine, mean_fine / fmax(n, 1), least_ratio);
+    tyn_ref_context *all[4] = {a, b, z, f};
+    for (int i = 0; i < 4; i++) tyn_ref_destroy(all[i]);
+    tyn_scene_release(&s);
+    assert_true(n >= 4);
+    assert_true(worst_brute < 2e-3);
+    assert_true(worst_brute_u < 2e-3);
+    assert_true(worst_fine < fine_max);
+    assert_true(mean_fine / n < 2e-3);
+    return least_ratio;
+}
+
+static void sun_iss_matches_brute_force_and_converges(void **state)
+{
+    /* the room's walls hide most of the sky's haze from the floor somewhere; the occluded
+     * cubature converges slowest beside the table, whose silhouette cuts the beam seen from
+     * the floor (1.1e-2 of the pixel there at the default budget, 5e-4 on average) */
+    assert_true(cubature_iss_agrees("ref-sun-window", getenv("TYN_TEST_SURFACE_POINTS") ? 3 : 2, 1.5e-2) < 0.8);
+}
+
+static void bounded_iss_matches_brute_force_and_converges(void **state)
+{
+    int step = getenv("TYN_TEST_SURFACE_POINTS") ? 4 : 3;
+    cubature_iss_agrees("ref-bounds-point", step, 5e-3);
+    cubature_iss_agrees("ref-bounds-light-outside", step, 5e-3);
+}
+
 /* A lone Lambertian floor hides nothing from its own upper hemisphere: occluded = unoccluded */
 static void occluded_iss_of_a_lone_floor_is_the_unoccluded_one(void **state)
 {
@@ -381,6 +498,9 @@ int main(void)
         cmocka_unit_test(occluded_iss_matches_brute_force_and_converges),
         cmocka_unit_test(occluded_iss_of_a_lone_floor_is_the_unoccluded_one),
         cmocka_unit_test(spot_iss_matches_brute_force_and_converges),
+        cmocka_unit_test(sun_iss_over_a_slab_is_its_closed_form),
+        cmocka_unit_test(sun_iss_matches_brute_force_and_converges),
+        cmocka_unit_test(bounded_iss_matches_brute_force_and_converges),
         cmocka_unit_test(too_few_iss_directions_are_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

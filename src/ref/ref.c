@@ -267,6 +267,47 @@ static double sun_stretch(const tyn_medium *m, const double o[3], const double u
     return total;
 }
 
+/* The sun's in-scattering integral along the ray g over its part [b0, xe] in the box,
+ * per channel, without sigma_s E p (constant along the ray): the lit stretches (Embree
+ * visibility towards the sun when occluded, the whole part otherwise) each in closed
+ * form by sun_stretch, attenuated from b0 (V visibility samples, edges to tol of the
+ * length); brute force (brute_steps > 0): uniform steps with the path and (occluded) a
+ * visibility query at each. w: unit, towards the sun. */
+static void sun_inscatter(tyn_ref_context *c, const ray_geom *g, const double w[3], double b0, double xe, bool occluded,
+                          int V, double tol, int brute_steps, double S[3])
+{
+    const tyn_medium *m = &c->medium;
+    S[0] = S[1] = S[2] = 0;
+    if (!(xe > b0) || !isfinite(xe)) return;
+    if (brute_steps > 0) {
+        double dx = (xe - b0) / brute_steps, eps = 1e-7 * (c->span + xe);
+        for (int i = 0; i < brute_steps; i++) {
+            double x = b0 + (i + 0.5) * dx, p[3];
+            point_on(g, x, p);
+            if (occluded && !visible_dir(c, p, w, eps)) continue;
+            double l = in_box(m, p, w, INFINITY);
+            for (int ch = 0; ch < 3; ch++) S[ch] += exp(-m->extinction[ch] * (x - b0 + l)) * dx;
+        }
+        return;
+    }
+    double iv[512];
+    int ni = 1;
+    iv[0] = b0;
+    iv[1] = xe;
+    if (occluded) {
+        ni = lit_intervals_of(c, g, NULL, w, xe, V, tol, iv, 256);
+        atomic_fetch_add_explicit(&c->intervals, ni, memory_order_relaxed);
+    }
+    for (int k = 0; k < ni; k++) {
+        double x0 = fmax(iv[2 * k], b0), x1 = fmin(iv[2 * k + 1], xe);
+        if (!(x1 > x0)) continue;
+        for (int ch = 0; ch < 3; ch++) {
+            if (ch > 0 && m->extinction[ch] == m->extinction[ch - 1]) { S[ch] = S[ch - 1]; continue; }
+            S[ch] += sun_stretch(m, g->o, g->u, w, m->extinction[ch], b0, x0, x1);
+        }
+    }
+}
+
 /* ---------------------------------------------------------------------------------- */
 /* Indirect single scattering without occlusion                                        */
 
@@ -584,6 +625,19 @@ static void spot_stretch(tyn_ref_context *c, const ray_geom *g, spot_ray *sr, do
         if (m->extinction[ch] == m->extinction[ch - 1]) K[ch] = K[ch - 1];
 }
 
+/* the kernel's weight for a light outside the medium's box: e^{-k l} for its light's path
+ * l inside the box instead of the kernel's e^{-k r}, times a spot's falloff */
+typedef struct box_light { spot_ray *spot; const tyn_medium *m; const float *s; const ray_geom *g; double k; } box_light;
+
+static double box_weight(double x, void *v)
+{
+    const box_light *b = v;
+    double p[3];
+    point_on(b->g, x, p);
+    double w[3] = {b->s[0] - p[0], b->s[1] - p[1], b->s[2] - p[2]}, r = sqrt(dot3(w, w));
+    return falloff_at(b->spot, p) * exp(b->k * (r - in_box_to(b->m, p, b->s)));
+}
+
 /* What occlusion removes from the unoccluded in-scattering integral K(0, inf) along the
  * secondary ray from po in direction w, in two parts: DEFICIT_HIT, everything past the
  * first surface; DEFICIT_SHADOW, the stretches before it where the light is hidden.
@@ -648,19 +702,22 @@ static void deficit_brute(tyn_ref_context *c, const double po[3], const double w
     }
 }
 
-/* A spot light's deficit along the secondary ray from po in direction w, relative to the
- * point light's K(0, inf) times fall_p (the falloff towards the surface point):
- * fall_p K(0, inf) - int s^2 V K over the lit stretches (occluded: before the first
- * surface, with Embree visibility; unoccluded: the whole ray, V = 1). Signed; it vanishes
- * towards the light, where s^2 = fall_p, so the cubature never meets the 1/psi peak
- * there. Per channel. */
-static void deficit_spot(tyn_ref_context *c, const double po[3], const double w[3], bool blocked, const tyn_light *lt,
-                         bool occluded, double fall_p, double Kd[3], double *qerr)
+/* The deficit along the secondary ray from po in direction w of a spot light or of any
+ * light in a medium that ends, relative to the point light's K(0, inf) in the unbounded
+ * medium times fall_p (the falloff towards the surface point, 1 for a point light):
+ * fall_p K(0, inf) - int s^2 V K_box over the lit stretches (occluded: before the first
+ * surface, with Embree visibility; unoccluded: the whole ray, V = 1), K_box the kernel
+ * as the view ray's (its part in the box, attenuated from the box's entry b0, a light
+ * outside the box weighted by its path inside). Signed. For a spot in an unbounded
+ * medium, or a light and point inside the box, it vanishes towards the light (s^2 =
+ * fall_p there), so the cubature never meets the 1/psi peak there. Per channel. */
+static void deficit_general(tyn_ref_context *c, const double po[3], const double w[3], bool blocked, const tyn_light *lt,
+                            bool occluded, double fall_p, double Kd[3], double *qerr)
 {
     ray_geom g;
     ray_setup(&g, po, w, lt->position);
-    spot_ray sr;
-    spot_of(lt, &g, &sr);
+    spot_ray sr, *spot = NULL;
+    if (lt->type == TYN_LIGHT_SPOT) spot_of(lt, &g, spot = &sr);
     const tyn_medium *m = &c->medium;
     double lit[2 * 64];
     int nl = 1;
@@ -675,42 +732,84 @@ static void deficit_spot(tyn_ref_context *c, const double po[3], const double w[
             if (!isfinite(thit) && nl > 0 && lit[2 * nl - 1] >= D) lit[2 * nl - 1] = INFINITY;
         }
     }
+    double b0, b1;
+    box_span(m, po, w, &b0, &b1);
+    bool outside = !tyn_medium_contains(m, lt->position);
     static const double err_w[3] = {1, 0, 0};
     double S[3] = {0, 0, 0};
-    for (int k = 0; k < nl; k++) spot_stretch(c, &g, &sr, lit[2 * k], lit[2 * k + 1], 1e-3, err_w, S, qerr);
+    for (int k = 0; k < nl; k++) {
+        double x0 = fmax(lit[2 * k], b0), x1 = fmin(lit[2 * k + 1], b1);
+        if (!(x1 > x0)) continue;
+        if (spot && !outside) {
+            spot_stretch(c, &g, spot, x0, x1, 1e-3, err_w, S, qerr);
+            continue;
+        }
+        box_light bl = {.spot = spot, .m = m, .s = lt->position, .g = &g};
+        for (int ch = 0; ch < 3; ch++) {
+            if (ch > 0 && m->extinction[ch] == m->extinction[ch - 1]) { S[ch] = S[ch - 1]; continue; }
+            bl.k = m->extinction[ch];
+            tyn_quad_result q = outside ? tyn_ref_dss_kernel_weighted(&c->scene->phase, bl.k, g.t, g.h, x0, x1, box_weight, &bl, 1e-3)
+                                        : tyn_ref_dss_kernel(&c->scene->phase, bl.k, g.t, g.h, x0, x1, 1e-3);
+            if (!q.converged) atomic_fetch_add_explicit(&c->unconverged, 1, memory_order_relaxed);
+            S[ch] += q.value;
+            if (ch == 0) *qerr += q.error;
+        }
+    }
     for (int ch = 0; ch < 3; ch++) {
         if (ch > 0 && m->extinction[ch] == m->extinction[ch - 1]) { Kd[ch] = Kd[ch - 1]; continue; }
         tyn_quad_result q = tyn_ref_dss_kernel(&c->scene->phase, m->extinction[ch], g.t, g.h, 0.0, INFINITY, 1e-3);
         if (!q.converged) atomic_fetch_add_explicit(&c->unconverged, 1, memory_order_relaxed);
-        Kd[ch] = fall_p * q.value - S[ch];
+        Kd[ch] = fall_p * q.value - (b0 > 0 ? exp(m->extinction[ch] * b0) : 1.0) * S[ch];
         if (ch == 0) *qerr += fall_p * q.error;
     }
 }
 
 /* The same by brute force (for the tests): ISS_BRUTE_STEPS uniform steps in the angle th
  * at the point between the ray and the light, over the whole ray (dx / r^2 = dth / h),
- * each step's integrand times fall_p - s^2 V (V: an occlusion query and 0 past the first
+ * each step's integrand fall_p e^{-k (x + r)} minus, inside the box, s^2 V e^{-k (x - b0
+ * + l)} (l: the light's path inside the box; V: an occlusion query and 0 past the first
  * surface when occluded, else 1). */
-static void deficit_spot_brute(tyn_ref_context *c, const double po[3], const double w[3], bool blocked,
-                               const tyn_light *lt, bool occluded, double fall_p, double Kd[3])
+static void deficit_general_brute(tyn_ref_context *c, const double po[3], const double w[3], bool blocked,
+                                  const tyn_light *lt, bool occluded, double fall_p, double Kd[3])
 {
     ray_geom g;
     ray_setup(&g, po, w, lt->position);
-    spot_ray sr;
-    spot_of(lt, &g, &sr);
+    spot_ray sr, *spot = NULL;
+    if (lt->type == TYN_LIGHT_SPOT) spot_of(lt, &g, spot = &sr);
+    const tyn_medium *m = &c->medium;
     for (int ch = 0; ch < 3; ch++) Kd[ch] = 0;
     if (!(g.h > 0)) return;
-    double thit = occluded ? (blocked ? 0.0 : first_hit(c, po, w)) : INFINITY;
+    double thit = occluded ? (blocked ? 0.0 : first_hit(c, po, w)) : INFINITY, b0, b1;
+    box_span(m, po, w, &b0, &b1);
     double th0 = atan2(g.h, g.t), dth = (TYN__PI - th0) / ISS_BRUTE_STEPS, eps = 1e-7 * c->span;
     for (int i = 0; i < ISS_BRUTE_STEPS; i++) {
         double th = th0 + (i + 0.5) * dth, x = g.t - g.h / tan(th), r = g.h / sin(th), p[3];
         point_on(&g, x, p);
-        double V = !occluded ? 1.0 : x < thit && visible(c, p, lt->position, eps * (1 + x)) ? 1.0 : 0.0;
-        double wgt = fall_p - falloff_at(&sr, p) * V;
-        if (wgt == 0) continue;
+        bool in = x >= b0 && x <= b1;
+        double V = !in ? 0.0 : !occluded ? 1.0 : x < thit && visible(c, p, lt->position, eps * (1 + x)) ? 1.0 : 0.0;
+        double s2 = V > 0 ? falloff_at(spot, p) : 0.0, l = m->bounded ? in_box_to(m, p, lt->position) : r;
         double pt = 4 * TYN__PI * tyn_phase_eval(&c->scene->phase, th);
-        for (int ch = 0; ch < 3; ch++) Kd[ch] += wgt * pt * exp(-c->medium.extinction[ch] * (x + r)) * dth / g.h;
+        for (int ch = 0; ch < 3; ch++) {
+            double k = m->extinction[ch];
+            Kd[ch] += pt * (fall_p * exp(-k * (x + r)) - (s2 > 0 ? s2 * exp(-k * (x - b0 + l)) : 0.0)) * dth / g.h;
+        }
     }
+}
+
+/* The sun's in-scattered radiance arriving at po from direction w, without sigma_s E: the
+ * phase at the angle to the sun times sun_inscatter along the backward ray in the box,
+ * up to the first surface when occluded (none when w points into the surface). */
+static void sun_arriving(tyn_ref_context *c, const double po[3], const double w[3], const double sun[3], bool blocked,
+                         bool occluded, bool brute, double k3[3])
+{
+    ray_geom g = {.t = 0, .h = 0};
+    for (int i = 0; i < 3; i++) { g.o[i] = po[i]; g.u[i] = w[i]; }
+    double b0, b1, S[3];
+    box_span(&c->medium, po, w, &b0, &b1);
+    double xe = !occluded ? b1 : blocked ? 0.0 : fmin(b1, first_hit(c, po, w));
+    sun_inscatter(c, &g, sun, b0, xe, occluded, 4 * ISS_VIS_SAMPLES, 1e-4, brute ? ISS_BRUTE_STEPS : 0, S);
+    double ph = tyn_phase_eval(&c->scene->phase, acos(fmax(-1.0, fmin(1.0, dot3(w, sun)))));
+    for (int ch = 0; ch < 3; ch++) k3[ch] = ph * S[ch];
 }
 
 /* an orthonormal frame (t, b, z) around the unit vector z */
@@ -735,7 +834,8 @@ typedef struct iss_site {
     const tyn_material *mat;
     const tyn_light *lt;
     bool brute;
-    bool spot, occluded;            /* a spot's deficit (deficit_spot); occlusion counted */
+    bool general, occluded;         /* a spot's or a bounded medium's deficit (deficit_general); occlusion counted */
+    bool sun;                       /* the sun's radiance itself (sun_arriving), not a deficit; ld towards the sun */
     double fall_p;                  /* a spot's falloff towards the surface point */
     double qerr;
     int evals;
@@ -752,8 +852,9 @@ static void site_eval(iss_site *st, double psi, double phi, double f[3])
     if (!(any > 0) || !(sp > 0)) { f[0] = f[1] = f[2] = 0; return; }
     bool blocked = dot3(w, st->ng) <= 0;
     double k3[3], q = 0;
-    if (st->spot && st->brute) deficit_spot_brute(st->c, st->po, w, blocked, st->lt, st->occluded, st->fall_p, k3);
-    else if (st->spot) deficit_spot(st->c, st->po, w, blocked, st->lt, st->occluded, st->fall_p, k3, &q);
+    if (st->sun) sun_arriving(st->c, st->po, w, st->ld, blocked, st->occluded, st->brute, k3);
+    else if (st->general && st->brute) deficit_general_brute(st->c, st->po, w, blocked, st->lt, st->occluded, st->fall_p, k3);
+    else if (st->general) deficit_general(st->c, st->po, w, blocked, st->lt, st->occluded, st->fall_p, k3, &q);
     else if (st->brute) deficit_brute(st->c, st->po, w, blocked, st->lt, DEFICIT_HIT | DEFICIT_SHADOW, k3);
     else deficit_exact(st->c, st->po, w, blocked, st->lt, DEFICIT_HIT | DEFICIT_SHADOW, k3, &q);
     st->qerr += q * g[0] * sp;
@@ -779,12 +880,15 @@ static void cell_fill(iss_site *st, iss_cell *cl, const double centre[3])
     }
 }
 
-/* The deficit integral per channel by adaptive cubature: 4 x 8 cells, then the cell with
+/* The deficit integral per channel by adaptive cubature: 4 x 8 cells (the sun: 8 x 16), then the cell with
  * the largest error is split into its quarters (whose centres are known) until the summed
- * error estimate is below tol or the evaluation budget is spent; returns that estimate. */
-static double site_integrate(iss_site *st, double tol, int budget, double out[3])
+ * error estimate is below tol (or rel times the largest channel's estimate) or the
+ * evaluation budget is spent; returns that error estimate. */
+static double site_integrate(iss_site *st, double tol, double rel, int budget, double out[3])
 {
-    enum { NP = 4, NA = 8 };
+    /* the sun's first level is finer: its cubature carries all of the ISS, and a sunbeam
+     * seen from P can be narrow */
+    int NP = st->sun ? 8 : 4, NA = st->sun ? 16 : 8;
     int cap = NP * NA + 3 * (budget / 16 + 1), nc = 0;
     iss_cell *cells = tyn__xmalloc(sizeof *cells * (size_t)cap);
     for (int i = 0; i < NP; i++)
@@ -799,13 +903,15 @@ static double site_integrate(iss_site *st, double tol, int budget, double out[3]
             cell_fill(st, cl, centre);
         }
     for (;;) {
-        double total = 0;
+        double total = 0, sum[3] = {0, 0, 0};
         int worst = 0;
         for (int i = 0; i < nc; i++) {
             total += cells[i].err;
+            for (int ch = 0; ch < 3; ch++) sum[ch] += cells[i].q[ch];
             if (cells[i].err > cells[worst].err) worst = i;
         }
-        if (total <= tol || st->evals + 16 > budget || nc + 3 > cap) break;
+        double scale = fmax(fabs(sum[0]), fmax(fabs(sum[1]), fabs(sum[2])));
+        if (total <= fmax(tol, rel * scale) || st->evals + 16 > budget || nc + 3 > cap) break;
         iss_cell parent = cells[worst];
         for (int k = 0; k < 4; k++) {
             iss_cell *cl = k == 0 ? &cells[worst] : &cells[nc++];
@@ -843,6 +949,14 @@ static void iss_unoccluded(const tyn_ref_context *c, int mi, const tyn_light *lt
     }
 }
 
+/* both the light and the surface point are in the medium's box (always, unbounded): the
+ * surface tables' attenuation is then the true one, the box only cuts rays short */
+static bool light_and_point_in_box(const tyn_medium *m, const tyn_light *lt, const double P[3])
+{
+    const float Pf[3] = {(float)P[0], (float)P[1], (float)P[2]};
+    return tyn_medium_contains(m, lt->position) && tyn_medium_contains(m, Pf);
+}
+
 /* Subtracts from surf what occlusion (if occluded) removes from one light's ISS at P, and
  * for a spot what its falloff over the in-scattering rays changes from fall_p times the
  * point light's (d: distance from the eye; v: the point light's unoccluded ISS there,
@@ -852,8 +966,9 @@ static double iss_deficit(tyn_ref_context *c, const double P[3], const double ng
                           bool occluded, double fall_p, double tol_abs, double surf[3], double d)
 {
     const tyn_medium *m = &c->medium;
+    bool spot = lt->type == TYN_LIGHT_SPOT;
     iss_site st = {.c = c, .mat = mat, .lt = lt, .brute = brute, .r = fmax(mat->shininess, 0.0),
-                   .spot = lt->type == TYN_LIGHT_SPOT, .occluded = occluded, .fall_p = fall_p};
+                   .general = spot || m->bounded, .occluded = occluded, .fall_p = fall_p};
     double eps = 1e-6 * c->span, pre[3], u = 0;
     for (int i = 0; i < 3; i++) {
         st.po[i] = P[i] + ng[i] * eps;
@@ -866,11 +981,14 @@ static double iss_deficit(tyn_ref_context *c, const double P[3], const double ng
     }
     /* target: tol of the light's unoccluded ISS (a spot's: of fall_p times it), or tol_abs
      * at the eye, whichever is larger */
-    if (st.spot) u *= fall_p;
+    if (spot) u *= fall_p;
     double tol = fmax(c->iss_tol * u, tol_abs / fmax(pre[0] * tyn_transmittance(m->extinction[0], d), 1e-300));
     double out[3];
     /* a spot: twice the directions (the cone's edges seen from P are more to resolve) */
-    double e = site_integrate(&st, tol, st.spot ? 2 * c->iss_budget : c->iss_budget, out);
+    /* the light or P outside the box: the table's attenuation is wrong there and the
+     * cubature carries the bulk, four times the directions */
+    bool within = light_and_point_in_box(m, lt, P);
+    double e = site_integrate(&st, tol, 0.0, (!within ? 4 : spot ? 2 : 1) * c->iss_budget, out);
     atomic_fetch_add_explicit(&c->iss_evals, st.evals, memory_order_relaxed);
     for (int ch = 0; ch < 3; ch++) surf[ch] -= pre[ch] * out[ch];
     return pre[0] * tyn_transmittance(m->extinction[0], d) * (e + st.qerr);
@@ -878,25 +996,38 @@ static double iss_deficit(tyn_ref_context *c, const double P[3], const double ng
 
 /* ---------------------------------------------------------------------------------- */
 
-/* the kernel's weight for a light outside the medium's box: e^{-k l} for its light's path
- * l inside the box instead of the kernel's e^{-k r}, times a spot's falloff */
-typedef struct box_light { spot_ray *spot; const tyn_medium *m; const float *s; const ray_geom *g; double k; } box_light;
-
-static double box_weight(double x, void *v)
+/* Adds to surf the ISS of the sun at P: no table (the paper's tables are a point
+ * light's), the cubature over the directions (around the sun's direction, where the
+ * phase function peaks) of the BRDF times sun_arriving, to iss_tol of its value or
+ * tol_abs at the eye; returns the error estimate, in radiance at the eye. */
+static double iss_sun(tyn_ref_context *c, const double P[3], const double ng[3], const double n[3], const double R[3],
+                      const tyn_material *mat, const tyn_light *lt, bool brute, bool occluded, double tol_abs, double surf[3],
+                      double d)
 {
-    const box_light *b = v;
-    double p[3];
-    point_on(b->g, x, p);
-    double w[3] = {b->s[0] - p[0], b->s[1] - p[1], b->s[2] - p[2]}, r = sqrt(dot3(w, w));
-    return falloff_at(b->spot, p) * exp(b->k * (r - in_box_to(b->m, p, b->s)));
+    const tyn_medium *m = &c->medium;
+    iss_site st = {.c = c, .mat = mat, .lt = lt, .brute = brute, .r = fmax(mat->shininess, 0.0), .sun = true,
+                   .occluded = occluded, .fall_p = 1.0};
+    double eps = 1e-6 * c->span, pre[3];
+    for (int i = 0; i < 3; i++) {
+        st.po[i] = P[i] + ng[i] * eps;
+        st.ng[i] = ng[i]; st.n[i] = n[i]; st.R[i] = R[i]; st.ld[i] = -lt->direction[i];
+    }
+    frame_around(st.ld, st.t, st.b);
+    for (int ch = 0; ch < 3; ch++) pre[ch] = m->albedo[ch] * m->extinction[ch] * lt->intensity[ch];
+    double out[3];
+    /* four times the directions: no table carries the bulk, the cubature is all of it */
+    double e = site_integrate(&st, tol_abs / fmax(pre[0] * tyn_transmittance(m->extinction[0], d), 1e-300), c->iss_tol,
+                              4 * c->iss_budget, out);
+    atomic_fetch_add_explicit(&c->iss_evals, st.evals, memory_order_relaxed);
+    for (int ch = 0; ch < 3; ch++) surf[ch] += pre[ch] * out[ch];
+    return pre[0] * tyn_transmittance(m->extinction[0], d) * e;
 }
 
 /* A directional light (the sun; docs/lights.md): irradiance E along its direction, which
  * enters the medium's box unattenuated. Along the view ray the scattering angle is
- * constant, so each lit stretch (Embree visibility towards the sun) inside [b0, b1] is
- * sun_stretch's closed form; brute force: uniform steps over [b0, b1]. Surfaces: E e^{-k l}
- * with l the path towards the sun inside the box, if the sun is not hidden. Adds to L
- * and surf. */
+ * constant, so each lit stretch inside [b0, b1] is sun_stretch's closed form
+ * (sun_inscatter). Surfaces: E e^{-k l} with l the path towards the sun inside the box,
+ * if the sun is not hidden. Adds to L and surf. */
 static void sun_light(tyn_ref_context *c, const ray_geom *g, const tyn_light *lt, bool hit, double d, double b0, double b1,
                       int brute_steps, const double P[3], const double n[3], const double R[3], const tyn_material *mat,
                       double L[3], double surf[3])
@@ -907,26 +1038,8 @@ static void sun_light(tyn_ref_context *c, const ray_geom *g, const tyn_light *lt
     double w[3] = {-lt->direction[0], -lt->direction[1], -lt->direction[2]};
     double xe = fmin(hit ? d : INFINITY, b1);
     if (fog && xe > b0 && isfinite(xe)) {
-        double ph = tyn_phase_eval(&s->phase, acos(fmax(-1.0, fmin(1.0, dot3(g->u, w))))), S[3] = {0, 0, 0};
-        if (brute_steps > 0) {
-            double dx = (xe - b0) / brute_steps, eps = 1e-7 * (c->span + xe);
-            for (int i = 0; i < brute_steps; i++) {
-                double x = b0 + (i + 0.5) * dx, p[3];
-                point_on(g, x, p);
-                if (!visible_dir(c, p, w, eps)) continue;
-                double l = in_box(m, p, w, INFINITY);
-                for (int ch = 0; ch < 3; ch++) S[ch] += exp(-m->extinction[ch] * (x - b0 + l)) * dx;
-            }
-        } else {
-            double iv[512];
-            int ni = lit_intervals_of(c, g, NULL, w, xe, c->desc.visibility_samples, 1e-6, iv, 256);
-            atomic_fetch_add_explicit(&c->intervals, ni, memory_order_relaxed);
-            for (int k = 0; k < ni; k++) {
-                double x0 = fmax(iv[2 * k], b0), x1 = fmin(iv[2 * k + 1], xe);
-                if (!(x1 > x0)) continue;
-                for (int ch = 0; ch < 3; ch++) S[ch] += sun_stretch(m, g->o, g->u, w, m->extinction[ch], b0, x0, x1);
-            }
-        }
+        double ph = tyn_phase_eval(&s->phase, acos(fmax(-1.0, fmin(1.0, dot3(g->u, w))))), S[3];
+        sun_inscatter(c, g, w, b0, xe, true, c->desc.visibility_samples, 1e-6, brute_steps, S);
         for (int ch = 0; ch < 3; ch++) L[ch] += m->albedo[ch] * m->extinction[ch] * lt->intensity[ch] * ph * S[ch];
     }
     if (!hit) return;
@@ -1100,18 +1213,28 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
             any_spot |= spot != NULL;
         }
     }
-    if (hit && fog && (c->desc.iss == TYN_REF_ISS_OCCLUDED || (c->desc.iss == TYN_REF_ISS_UNOCCLUDED && any_spot))) {
-        /* subtract what occlusion removes (occluded ISS) and what a spot's falloff over the
-         * in-scattering rays changes, light by light, to 2e-3 of the pixel; a light whose
-         * whole unoccluded ISS here is below 1e-4 of the pixel is left as it is (the
-         * deficit is at most that) */
+    bool any_sun = false;
+    for (int li = 0; li < s->num_lights; li++) any_sun |= c->lights[li].type == TYN_LIGHT_DIRECTIONAL;
+    if (hit && fog && c->desc.iss != TYN_REF_ISS_OFF &&
+        (c->desc.iss == TYN_REF_ISS_OCCLUDED || any_spot || any_sun || m->bounded)) {
+        /* subtract what occlusion removes (occluded ISS), what a spot's falloff over the
+         * in-scattering rays and the medium's bounds change, light by light, to 2e-3 of
+         * the pixel; a light whose whole unoccluded ISS here is below 1e-4 of the pixel is
+         * left as it is where the deficit is at most that (not when the light or P is
+         * outside the box: the table's attenuation is then too strong). The sun's ISS is
+         * the cubature itself. */
         double total = 0;
         for (int ch = 0; ch < 3; ch++)
             total += L[ch] + tyn_transmittance(m->extinction[ch], d) * surf[ch] + tyn_ambient_fog(m->ambient[ch], m->extinction[ch], d);
         for (int li = 0; li < s->num_lights; li++) {
             const tyn_light *lt = &c->lights[li];
             bool occluded = c->desc.iss == TYN_REF_ISS_OCCLUDED;
-            if (lt->type == TYN_LIGHT_DIRECTIONAL || (!occluded && lt->type != TYN_LIGHT_SPOT)) continue;
+            if (lt->type == TYN_LIGHT_DIRECTIONAL) {
+                qerr += iss_sun(c, P, ng, n, R, mat, lt, brute_steps > 0, occluded, ISS_PIXEL_TOL * total / 3 / s->num_lights,
+                                surf, d);
+                continue;
+            }
+            if (!occluded && lt->type != TYN_LIGHT_SPOT && !m->bounded) continue;
             double ld[3] = {lt->position[0] - P[0], lt->position[1] - P[1], lt->position[2] - P[2]};
             double l = sqrt(dot3(ld, ld));
             if (!(l > 0)) continue;
@@ -1119,7 +1242,8 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
             double v[3], bound = 0;
             iss_unoccluded(c, ob_mat, lt, l, dot3(n, ld), dot3(R, ld), v);
             for (int ch = 0; ch < 3; ch++) bound += tyn_transmittance(m->extinction[ch], d) * v[ch];
-            if (bound <= 1e-4 * total) { qerr += bound / 3; continue; }
+            bool within = light_and_point_in_box(m, lt, P);
+            if (within && bound <= 1e-4 * total) { qerr += bound / 3; continue; }
             double fall = 1.0;
             if (lt->type == TYN_LIGHT_SPOT) {
                 spot_ray sr;
@@ -1164,15 +1288,6 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
                                 "an unbounded medium never arrives (medium.bounds)", i);
             return NULL;
         }
-    if (s->has_medium && desc->iss != TYN_REF_ISS_OFF) {
-        bool sun = false;
-        for (int i = 0; i < s->num_lights; i++) sun |= s->lights[i].type == TYN_LIGHT_DIRECTIONAL;
-        if (s->medium.bounded || sun) {
-            tyn__set_error(err, "reference renderer: indirect single scattering %s is not computed yet: render it "
-                                "without ISS (--no-iss)", sun ? "from a directional light" : "in a medium that ends (medium.bounds)");
-            return NULL;
-        }
-    }
     tyn_ref_context *c = tyn__xcalloc(1, sizeof *c);
     c->scene = s;
     c->desc = *desc;
