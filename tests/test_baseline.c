@@ -89,8 +89,8 @@ static void froxels_converge_with_the_grid(void **state)
 }
 
 /* the baselines converge to the reference on scene name as they do for point lights:
- * raymarch-512 within 0.5 %, froxel-96x72x128 within 1 % relative L1 */
-static void baselines_converge_on(const char *name, const char *what)
+ * raymarch-512 within 0.5 %, froxel-96x72xZ within 1 % relative L1 */
+static void baselines_converge_with(const char *name, const char *what, int slices)
 {
     tyn_scene s;
     tyn_error err;
@@ -99,17 +99,19 @@ static void baselines_converge_on(const char *name, const char *what)
     tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .width = W, .height = H};
     if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
     render(&s, TYN_MODE_RAYMARCH, &(tyn_baseline_desc){.march_steps = 512, .shadow_map_size = 2048}, &march);
-    render(&s, TYN_MODE_FROXEL, &(tyn_baseline_desc){.froxels = {96, 72, 128}, .shadow_map_size = 2048}, &frox);
+    render(&s, TYN_MODE_FROXEL, &(tyn_baseline_desc){.froxels = {96, 72, slices}, .shadow_map_size = 2048}, &frox);
     char label[64];
     snprintf(label, sizeof label, "raymarch-512, %s", what);
     error_of(label, &march, &ref, 0.005);
-    snprintf(label, sizeof label, "froxel-96x72x128, %s", what);
+    snprintf(label, sizeof label, "froxel-96x72x%d, %s", slices, what);
     error_of(label, &frox, &ref, 0.01);
     tyn_image_release(&ref);
     tyn_image_release(&march);
     tyn_image_release(&frox);
     tyn_scene_release(&s);
 }
+
+static void baselines_converge_on(const char *name, const char *what) { baselines_converge_with(name, what, 128); }
 
 /* a spot (its cone and falloff) beside a point light */
 static void the_baselines_honour_a_spot_cone_and_falloff(void **state)
@@ -124,6 +126,16 @@ static void the_baselines_honour_a_medium_that_ends(void **state)
 {
     (void)state;
     baselines_converge_on("ref-bounds-light-outside", "bounds");
+}
+
+/* sunlight through a window, and two suns with a spot and a point light: the baselines'
+ * orthographic shadow maps over the fog box and the sun's path in it (the window's thin
+ * beam needs twice the froxel slices: 1.5e-2 with 128, 8.9e-3 with 256, 5.4e-3 with 512) */
+static void the_baselines_honour_sunlight(void **state)
+{
+    (void)state;
+    baselines_converge_with("ref-sun-window", "sun", 256);
+    baselines_converge_on("ref-sun-mixed", "suns, spot, point");
 }
 
 /* no medium: both baselines are the shadow-mapped Phong surfaces, which must equal the
@@ -172,6 +184,7 @@ int main(void)
         cmocka_unit_test(froxels_converge_with_the_grid),
         cmocka_unit_test(the_baselines_honour_a_spot_cone_and_falloff),
         cmocka_unit_test(the_baselines_honour_a_medium_that_ends),
+        cmocka_unit_test(the_baselines_honour_sunlight),
         cmocka_unit_test(without_medium_the_baselines_are_classic_surfaces),
         cmocka_unit_test(bad_parameters_are_refused),
     };

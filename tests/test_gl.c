@@ -132,6 +132,14 @@ static void full_sunlight_through_a_window_eye_outside(void **state)
     matches_reference("ref-sun-window-outside", TYN_MODE_FULL, false);
 }
 static void full_sun_grazing_the_box(void **state) { matches_reference("ref-sun-grazing", TYN_MODE_FULL, false); }
+/* the sun's ISS (the slab's table plus the box's correction grid; outside the box by
+ * directions) against the reference's unoccluded sun ISS, which is most of these images */
+static void full_sun_iss_eye_inside(void **state) { matches_reference("ref-sun-window", TYN_MODE_FULL, true); }
+static void full_sun_iss_eye_outside_ground_outside_the_box(void **state)
+{
+    matches_reference("ref-sun-window-outside", TYN_MODE_FULL, true);
+}
+static void full_sun_iss_grazing(void **state) { matches_reference("ref-sun-grazing", TYN_MODE_FULL, true); }
 static void full_two_suns_a_spot_and_a_point_light(void **state)
 {
     matches_reference("ref-sun-mixed", TYN_MODE_FULL, false);
@@ -403,6 +411,9 @@ int main(void)
         cmocka_unit_test(full_sunlight_through_a_window_eye_inside),
         cmocka_unit_test(full_sunlight_through_a_window_eye_outside),
         cmocka_unit_test(full_sun_grazing_the_box),
+        cmocka_unit_test(full_sun_iss_eye_inside),
+        cmocka_unit_test(full_sun_iss_eye_outside_ground_outside_the_box),
+        cmocka_unit_test(full_sun_iss_grazing),
         cmocka_unit_test(full_two_suns_a_spot_and_a_point_light),
         cmocka_unit_test(classic_sunlight_surface_shadows),
         cmocka_unit_test(spot_iss_approximation_is_what_was_measured),

@@ -193,12 +193,149 @@ static void the_spot_iss_factor_is_its_definition(void **state)
     tyn_phase_release(&ph);
 }
 
+/* T(mu, chi) straight from its definition: the sphere of directions w on a uniform grid
+ * in (polar angle from the normal, azimuth), the exact phase function at w's angle to the
+ * sun, the slab's backward-ray integral in closed form, its own Lambert cosine */
+static double sun_table_by_definition(const tyn_phase *ph, double chi, double mu)
+{
+    enum { NT = 1200, NF = 600 };
+    double sun[3] = {sin(chi), 0, cos(chi)}, s = 0; /* the normal along z */
+    for (int i = 0; i < NT; i++) {
+        double th = (i + 0.5) * (M_PI / 2) / NT, st = sin(th), ct = cos(th);
+        for (int j = 0; j < NF; j++) {
+            double f = (j + 0.5) * 2 * M_PI / NF, w[3] = {st * cos(f), st * sin(f), ct};
+            double c = w[0] * sun[0] + w[1] * sun[1] + w[2] * sun[2];
+            c = fmax(-1.0, fmin(1.0, c));
+            s += tyn_phase_eval(ph, acos(c)) * tyn_sun_slab_g(mu, c) * ct / M_PI * st;
+        }
+    }
+    return s * (M_PI / 2 / NT) * (2 * M_PI / NF);
+}
+
+/* the slab's integral G against a direct quadrature along the backward ray, and the
+ * table T against its definition on and between its nodes, for a peaked phase function */
+static void the_sun_iss_table_is_its_definition(void **state)
+{
+    (void)state;
+    const double cs[] = {-0.7, 0.0, 0.3, 0.999999, 1.0}, ms[] = {0.0, 0.02, 1.5, 12.0};
+    for (size_t a = 0; a < 5; a++)
+        for (size_t b = 0; b < 4; b++) {
+            /* G = k e^{k l} int_0^{s_max} e^{-k s} e^{-k (l - s c)} ds, k = 1, l = mu */
+            double c = cs[a], mu = ms[b], smax = c > 0 ? mu / c : 60.0, n = 200000, q = 0;
+            for (int i = 0; i < n; i++) q += exp(-(i + 0.5) * smax / n * (1 - c)) * smax / n;
+            double g = tyn_sun_slab_g(mu, c);
+            if (fabs(g - q) > 1e-6 * fmax(1.0, q)) fail_msg("G(%g, %g) = %.9g, quadrature %.9g", mu, c, g, q);
+        }
+    tyn_phase ph;
+    tyn_error err;
+    tyn_phase_desc d = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 0.7};
+    if (!tyn_phase_init(&d, &ph, &err)) fail_msg("%s", err.msg);
+    tyn_gamma_table tab;
+    if (!tyn_gamma_build(&ph, &tab, &err)) fail_msg("%s", err.msg);
+    tyn_sun_iss_table *t = malloc(sizeof *t);
+    tyn_sun_iss_build(&tab, t);
+    const double chis[] = {0.0, 0.4, 1.2, 1.6, 2.5}, mus[] = {0.0, 0.3, 2.0, 9.0};
+    double worst = 0;
+    for (size_t a = 0; a < sizeof chis / sizeof *chis; a++)
+        for (size_t b = 0; b < sizeof mus / sizeof *mus; b++) {
+            double want = sun_table_by_definition(&ph, chis[a], mus[b]);
+            double got = tyn_sun_iss_value(t, (float)chis[a], (float)mus[b]);
+            double e = fabs(got - want) / fmax(want, 1e-3);
+            worst = fmax(worst, e);
+            if (e > 5e-3) print_message("  chi %.4f mu %.2f: table %.6f definition %.6f\n", chis[a], mus[b], got, want);
+        }
+    print_message("sun ISS table: largest difference from its definition %.2e (relative)\n", worst);
+    assert_true(worst < 5e-3);
+    free(t);
+    tyn_gamma_release(&tab);
+    tyn_phase_release(&ph);
+}
+
+/* The sun's unoccluded ISS per unit sigma_s E at p (normal n) straight from its definition:
+ * the hemisphere on a fine grid, the exact phase function, the box's closed form along
+ * every backward ray (tyn_sun_stretch) */
+static double sun_iss_by_definition(const tyn_medium *m, const tyn_phase *ph, const double w[3], const double p[3],
+                                    const double n[3])
+{
+    enum { NT = 400, NF = 400 };
+    double t[3], b[3], a[3] = {fabs(n[0]) < 0.9 ? 1.0 : 0.0, fabs(n[0]) < 0.9 ? 0.0 : 1.0, 0}, s = 0;
+    t[0] = n[1] * a[2] - n[2] * a[1]; t[1] = n[2] * a[0] - n[0] * a[2]; t[2] = n[0] * a[1] - n[1] * a[0];
+    double l = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+    for (int i = 0; i < 3; i++) t[i] /= l;
+    b[0] = n[1] * t[2] - n[2] * t[1]; b[1] = n[2] * t[0] - n[0] * t[2]; b[2] = n[0] * t[1] - n[1] * t[0];
+    for (int i = 0; i < NT; i++) {
+        double th = (i + 0.5) * (M_PI / 2) / NT, st = sin(th), ct = cos(th);
+        for (int j = 0; j < NF; j++) {
+            double f = (j + 0.5) * 2 * M_PI / NF, u[3], lo = 0, hi = INFINITY;
+            for (int k = 0; k < 3; k++) u[k] = st * cos(f) * t[k] + st * sin(f) * b[k] + ct * n[k];
+            for (int k = 0; k < 3; k++)
+                if (u[k] != 0) {
+                    double x0 = (m->bounds_min[k] - p[k]) / u[k], x1 = (m->bounds_max[k] - p[k]) / u[k];
+                    lo = fmax(lo, fmin(x0, x1));
+                    hi = fmin(hi, fmax(x0, x1));
+                }
+            if (!(hi > lo)) continue;
+            double c = fmax(-1.0, fmin(1.0, u[0] * w[0] + u[1] * w[1] + u[2] * w[2]));
+            s += tyn_phase_eval(ph, acos(c)) * tyn_sun_stretch(m, p, u, w, m->extinction[0], lo, lo, hi) * ct / M_PI * st;
+        }
+    }
+    return s * (M_PI / 2 / NT) * (2 * M_PI / NF);
+}
+
+/* the slab's table plus the box's correction grid (what light.frag computes) against the
+ * definition, in a room-sized box with the sun entering through its top and a side: on
+ * the floor, the ceiling, the walls (axis normals: within 1.5e-2) and mid-room with a
+ * tilted normal (the grid's axis normals blended: within 8e-2) */
+static void the_sun_iss_is_its_definition_in_a_box(void **state)
+{
+    (void)state;
+    tyn_phase ph;
+    tyn_error err;
+    tyn_phase_desc d = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 0.6};
+    if (!tyn_phase_init(&d, &ph, &err)) fail_msg("%s", err.msg);
+    tyn_gamma_table tab;
+    if (!tyn_gamma_build(&ph, &tab, &err)) fail_msg("%s", err.msg);
+    tyn_medium m = {.extinction = {0.15, 0.15, 0.15}, .albedo = {0.95, 0.95, 0.95}, .bounded = true,
+                    .bounds_min = {-3, 0, -3}, .bounds_max = {3, 3, 3}};
+    double w[3] = {1, 0.6, -0.15}, lw = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+    for (int i = 0; i < 3; i++) w[i] /= lw;
+    tyn_sun_iss_table *t = malloc(sizeof *t);
+    tyn_sun_iss_build(&tab, t);
+    tyn_sun_iss_grid g = {.data = NULL};
+    tyn_sun_iss_grid_build(&m, w, &tab, &g);
+    const double pts[][6] = {{0.3, 0, 0.7, 0, 1, 0},   {-2.2, 0, -1.4, 0, 1, 0}, {0.5, 3, -0.2, 0, -1, 0},
+                             {-2.7, 3, 2.5, 0, -1, 0}, {3, 1.7, 0.4, -1, 0, 0},  {-3, 1.2, 0.9, 1, 0, 0},
+                             {0.1, 1.3, -3, 0, 0, 1},  {0.2, 1.5, 0.3, 0.6, 0.8, 0}};
+    double worst = 0, tilted = 0;
+    for (size_t i = 0; i < sizeof pts / sizeof *pts; i++) {
+        const double *p = pts[i], *n = pts[i] + 3;
+        double want = sun_iss_by_definition(&m, &ph, w, p, n), got[3];
+        tyn_sun_iss_at(t, &g, &m, w, p, n, got);
+        double e = fabs(got[0] - want) / want;
+        bool axis = fabs(n[0]) == 1 || fabs(n[1]) == 1 || fabs(n[2]) == 1;
+        if (axis) worst = fmax(worst, e);
+        else tilted = fmax(tilted, e);
+        print_message("  p (%.1f %.1f %.1f) n (%.1f %.1f %.1f): table + grid %.6f, definition %.6f (%.2e)\n", p[0], p[1],
+                      p[2], n[0], n[1], n[2], got[0], want, e);
+    }
+    print_message("sun ISS in a box: largest difference from its definition %.2e (relative) with axis normals, "
+                  "%.2e tilted\n", worst, tilted);
+    tyn_sun_iss_grid_release(&g);
+    free(t);
+    tyn_gamma_release(&tab);
+    tyn_phase_release(&ph);
+    assert_true(worst < 1.5e-2);
+    assert_true(tilted < 8e-2); /* the axes' blend by n_i^2: measured 5.9e-2 at 37 degrees mid-room */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(cone_intervals_are_the_cone),
         cmocka_unit_test(the_falloff_is_khr_lights_punctual),
         cmocka_unit_test(the_spot_iss_factor_is_its_definition),
+        cmocka_unit_test(the_sun_iss_table_is_its_definition),
+        cmocka_unit_test(the_sun_iss_is_its_definition_in_a_box),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -36,6 +36,5 @@ struct tyn_scene;
 bool tyn_cli_override_medium(const char *sub, struct tyn_scene *s, double extinction, double albedo, double g);
 /* a line on stderr per light that what the command runs leaves out (docs/lights.md): with
  * baselines (ray marching, froxels), directional lights */
-void tyn_cli_warn_unrendered_lights(const char *sub, const struct tyn_scene *s, bool baselines);
 
 #endif

@@ -661,7 +661,6 @@ int tyn_cmd_bench(int argc, char **argv)
             rc = TYN_EXIT_USAGE;
             break;
         }
-        tyn_cli_warn_unrendered_lights("bench", &scenes[loaded], true);
     }
     tyn_gl_headless *gl = NULL;
     if (rc == TYN_EXIT_OK && !(gl = tyn_gl_headless_create(&err))) {

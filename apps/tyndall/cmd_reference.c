@@ -92,7 +92,6 @@ int tyn_cmd_reference(int argc, char **argv)
         fprintf(stderr, "tyndall reference: %s\n", err.msg);
         return TYN_EXIT_USAGE;
     }
-    tyn_cli_warn_unrendered_lights("reference", &s, false);
     tyn_image img;
     tyn_ref_stats st;
     int rc = TYN_EXIT_OK;

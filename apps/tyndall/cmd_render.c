@@ -151,7 +151,6 @@ int tyn_cmd_render(int argc, char **argv)
         fprintf(stderr, "tyndall render: %s\n", err.msg);
         return TYN_EXIT_USAGE;
     }
-    tyn_cli_warn_unrendered_lights("render", &s, d.mode == TYN_MODE_RAYMARCH || d.mode == TYN_MODE_FROXEL);
     if (!tyn_cli_override_medium("render", &s, ov_ext, ov_alb, ov_g)) {
         tyn_scene_release(&s);
         return TYN_EXIT_USAGE;

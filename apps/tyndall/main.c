@@ -180,13 +180,3 @@ int main(int argc, char **argv)
     fprintf(stderr, "tyndall: unknown command '%s' (try 'tyndall --help')\n", argv[1]);
     return TYN_EXIT_USAGE;
 }
-
-void tyn_cli_warn_unrendered_lights(const char *sub, const tyn_scene *s, bool baselines)
-{
-    for (int i = 0; i < s->num_lights && baselines; i++) {
-        const tyn_light *l = &s->lights[i];
-        if (l->type != TYN_LIGHT_DIRECTIONAL) continue;
-        fprintf(stderr, "tyndall %s: warning: light %d%s%s%s is a directional light, which the baselines (raymarch, froxel) do not render yet: they leave it out (docs/lights.md)\n",
-                sub, i, l->name[0] ? " '" : "", l->name, l->name[0] ? "'" : "");
-    }
-}

@@ -279,6 +279,56 @@ typedef struct tyn_spot_iss_table {
 void tyn_spot_iss_build(const tyn_gamma_table *tab, double cos_inner, double cos_outer, tyn_spot_iss_table *out);
 float tyn_spot_iss_factor(const tyn_spot_iss_table *t, float chi, float mu);
 
+/* The sun's ISS over a slab (docs/lights.md): a Lambertian surface at depth l below the
+ * face through which the sunlight enters a medium that goes on beyond it, its normal at
+ * chi from the direction towards the sun, receives
+ *   ISS = rho sigma_s E e^{-k l} / k  T(k l, chi),
+ *   T(mu, chi) = int_sphere p(psi) G(mu, cos psi) max(0, cos n.w) / pi dw,
+ * psi the angle between w and the direction towards the sun, G = tyn_sun_slab_g: along
+ * the backward ray the light's path is l - s cos psi, so its integral is e^{-k l} G / k.
+ * The GL renderer corrects it for the box's other faces by a few directions per pixel.
+ * Built from the phase table of tab (the azimuth in closed form, psi by Gauss-Legendre
+ * dense towards the sun); row i: mu_i = TYN_SURF_MU0 sinh(i / mu_scale),
+ * column j: chi_j = pi j / (TYN_SUN_ISS_N_CHI - 1); bilinear (tyn_sun_iss_value). */
+#define TYN_SUN_ISS_N_CHI 64
+#define TYN_SUN_ISS_N_MU 64
+typedef struct tyn_sun_iss_table {
+    float mu_scale;
+    float data[TYN_SUN_ISS_N_MU * TYN_SUN_ISS_N_CHI];
+} tyn_sun_iss_table;
+double tyn_sun_slab_g(double mu, double cos_psi);
+void tyn_sun_iss_build(const tyn_gamma_table *tab, tyn_sun_iss_table *out);
+float tyn_sun_iss_value(const tyn_sun_iss_table *t, float chi, float mu);
+
+/* int_{x0}^{x1} e^{-k (x - b0)} e^{-k l(x)} dx in closed form, l(x) the path from the point
+ * x of the ray o + x u (u unit) to the box's boundary towards the sun (unit w), [x0, x1]
+ * inside the box (docs/lights.md: the least of three affine functions, so at most three
+ * exponential pieces) */
+double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k, double b0,
+                       double x0, double x1);
+
+/* The box's correction to the slab (docs/lights.md): on a grid over the medium's box
+ * (node-centred, at most TYN_SUN_GRID_MAX nodes per axis, proportional to the box's
+ * extent), for the six axis normals (+x, -x, +y, -y, +z, -z), per channel,
+ *   C = int_{H(n)} cos / pi p(psi) (S_box - S_slab) dw
+ * (per unit sigma_s E; S: the in-scattering integral along the backward ray, through the
+ * box in closed form, and the slab's e^{-k l} G / k), by 512 directions over the sphere.
+ * data: RGBA floats (A unused), face-major: [face][z][y][x], as a 3D texture of depth
+ * 6 n[2]. A point's unoccluded sun ISS (tyn_sun_iss_at, as light.frag): the slab's table
+ * plus the correction interpolated trilinearly and blended over the normal's axes by
+ * their squared components (exact for axis-aligned normals, at the nodes). */
+#define TYN_SUN_GRID_MAX 16
+typedef struct tyn_sun_iss_grid {
+    int n[3];
+    float *data;
+} tyn_sun_iss_grid;
+void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g);
+void tyn_sun_iss_grid_release(tyn_sun_iss_grid *g);
+/* the unoccluded ISS per unit sigma_s E of a Lambertian surface (BRDF 1 / pi) at p, normal n
+ * (unit), w towards the sun, per channel */
+void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_sun_iss_grid *g, const tyn_medium *m, const double w[3],
+                    const double p[3], const double n[3], double out[3]);
+
 /* ---------------------------------------------------------------------------------- */
 /* Double-precision references, straight from the definitions (adaptive Gauss-Kronrod) */
 /* ---------------------------------------------------------------------------------- */

@@ -1,5 +1,6 @@
 /* The methods engines use instead of the paper's (docs/bench.md), after the same surface
- * pass: a cube shadow map per point light, then the medium by ray marching
+ * pass: a cube shadow map per point or spot light, an orthographic one over the fog box
+ * per directional light, then the medium by ray marching
  * (baseline_march.c) or by a froxel grid (baseline_froxel.c). Same lights, medium,
  * phase table and surface shading as the paper's passes. This file: their programs,
  * their shared inputs (the fog box, the lights' buffer, the shadow maps) and the order. */
@@ -11,7 +12,7 @@
 #include "gl/internal.h"
 
 enum { DEFAULT_STEPS = 64, DEFAULT_FX = 160, DEFAULT_FY = 90, DEFAULT_FZ = 64, DEFAULT_SMAP = 1024 };
-enum { UNIT_SMAP = 7 }; /* baseline.glsl's uShadowMap */
+enum { UNIT_SMAP = 7, UNIT_SUNMAP = 10 }; /* baseline.glsl's uShadowMap, uSunMap */
 
 bool tyn__gl_baseline_check(const tyn_baseline_desc *b, tyn_error *err)
 {
@@ -37,13 +38,15 @@ bool tyn__gl_baseline_check(const tyn_baseline_desc *b, tyn_error *err)
 #define LIST(...) (const tyn__uniform[]){__VA_ARGS__}, sizeof((const tyn__uniform[]){__VA_ARGS__}) / sizeof(tyn__uniform)
 #define LIGHTS TYN__U_NUM_LIGHTS, TYN__U_SHADOW_FAR, TYN__U_SHADOW_TEXEL
 
-/* The five programs, linked on first use. A failure is kept with its message: nothing
+/* The six programs, linked on first use. A failure is kept with its message: nothing
  * linked so far leaks, and later calls give the same error without linking again. */
 static bool ensure_programs(tyn__gl_baselines *b, tyn_error *err)
 {
     if (b->linked) return true;
-    const tyn__gl_program_desc descs[5] = {
+    enum { N = 6 };
+    const tyn__gl_program_desc descs[N] = {
         {"surface.vert", "shadowmap.frag", NULL, NULL, LIST(TYN__U_VIEW_PROJ, TYN__U_MODEL, TYN__U_LIGHT_POS, TYN__U_SHADOW_FAR)},
+        {"surface.vert", "shadowmap.frag", NULL, "#define TYN_SHADOW_ORTHO 1\n", LIST(TYN__U_VIEW_PROJ, TYN__U_MODEL)},
         {"fullscreen.vert", "raymarch.frag", "baseline.glsl", NULL,
          LIST(LIGHTS, TYN__U_BOX_LO, TYN__U_BOX_HI, TYN__U_SURFACE_TERMS, TYN__U_STEPS, TYN__U_FRAME)},
         {NULL, "froxel_inject.comp", "baseline.glsl", NULL,
@@ -52,8 +55,8 @@ static bool ensure_programs(tyn__gl_baselines *b, tyn_error *err)
         {"fullscreen.vert", "froxel_apply.frag", "baseline.glsl", NULL,
          LIST(LIGHTS, TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_SURFACE_TERMS)},
     };
-    tyn__gl_program *progs[5] = {&b->smap, &b->march, &b->inject, &b->integrate, &b->apply};
-    for (int i = 0; i < 5; i++)
+    tyn__gl_program *progs[N] = {&b->smap, &b->smap_ortho, &b->march, &b->inject, &b->integrate, &b->apply};
+    for (int i = 0; i < N; i++)
         if (!tyn__gl_program_link_kept(&descs[i], progs[i], &b->kept, err)) {
             for (int k = 0; k < i; k++) tyn__gl_program_release(progs[k]);
             return false;
@@ -64,10 +67,10 @@ static bool ensure_programs(tyn__gl_baselines *b, tyn_error *err)
 
 void tyn__gl_baselines_destroy(tyn__gl_baselines *b)
 {
-    tyn__gl_program *progs[5] = {&b->smap, &b->march, &b->inject, &b->integrate, &b->apply};
-    for (int i = 0; i < 5; i++) tyn__gl_program_release(progs[i]);
-    GLuint tex[4] = {b->tex_smap, b->tex_fx_in, b->tex_fx_l, b->tex_fx_t};
-    glDeleteTextures(4, tex);
+    tyn__gl_program *progs[6] = {&b->smap, &b->smap_ortho, &b->march, &b->inject, &b->integrate, &b->apply};
+    for (int i = 0; i < 6; i++) tyn__gl_program_release(progs[i]);
+    GLuint tex[5] = {b->tex_smap, b->tex_fx_in, b->tex_fx_l, b->tex_fx_t, b->tex_sunmap};
+    glDeleteTextures(5, tex);
     glDeleteFramebuffers(1, &b->fbo_smap);
     glDeleteBuffers(1, &b->ssbo_lights);
     memset(b, 0, sizeof *b);
@@ -128,6 +131,7 @@ static void shadow_maps(tyn__gl_baselines *b, tyn__gl_frame *f, int size, float 
     const tyn__gl_program *p = &b->smap;
     tyn__gl_set_1f(p, TYN__U_SHADOW_FAR, shadow_far);
     for (int li = 0; li < f->num_lights; li++) {
+        if (f->lights[li].type == TYN_LIGHT_DIRECTIONAL) continue; /* sun_maps */
         const float *L = f->lights[li].position;
         tyn__gl_set_3fv(p, TYN__U_LIGHT_POS, L);
         for (int face = 0; face < 6; face++) {
@@ -141,6 +145,79 @@ static void shadow_maps(tyn__gl_baselines *b, tyn__gl_frame *f, int size, float 
             tyn__gl_frame_draw_objects(f, p, true);
         }
     }
+}
+
+/* A sun's light space fitted to the fog box: x along rt, y along up, z along the light's
+ * travel d, each scaled so that the box's projection spans [-1, 1]; out: the orthographic
+ * view-projection (column-major; its first three rows are baseline.glsl's BLight.ls),
+ * *foot the world size of a texel of a size x size map, *zscale the depth's units per metre */
+static void sun_space(const float dir[3], const float lo[3], const float hi[3], int size, float vp[16], float *foot,
+                      float *zscale)
+{
+    float d[3], l = sqrtf(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
+    for (int i = 0; i < 3; i++) d[i] = dir[i] / l;
+    float a[3] = {0, 1, 0};
+    if (fabsf(d[1]) >= 0.9f) { a[0] = 1; a[1] = 0; }
+    float rt[3] = {d[1] * a[2] - d[2] * a[1], d[2] * a[0] - d[0] * a[2], d[0] * a[1] - d[1] * a[0]};
+    float lr = sqrtf(rt[0] * rt[0] + rt[1] * rt[1] + rt[2] * rt[2]);
+    for (int i = 0; i < 3; i++) rt[i] /= lr;
+    float up[3] = {rt[1] * d[2] - rt[2] * d[1], rt[2] * d[0] - rt[0] * d[2], rt[0] * d[1] - rt[1] * d[0]};
+    const float *ax[3] = {rt, up, d};
+    float mn[3] = {INFINITY, INFINITY, INFINITY}, mx[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (int k = 0; k < 8; k++) {
+        float q[3] = {k & 1 ? hi[0] : lo[0], k & 2 ? hi[1] : lo[1], k & 4 ? hi[2] : lo[2]};
+        for (int r = 0; r < 3; r++) {
+            float v = ax[r][0] * q[0] + ax[r][1] * q[1] + ax[r][2] * q[2];
+            mn[r] = fminf(mn[r], v);
+            mx[r] = fmaxf(mx[r], v);
+        }
+    }
+    memset(vp, 0, 16 * sizeof(float));
+    for (int r = 0; r < 3; r++) {
+        float e = fmaxf(0.5f * (mx[r] - mn[r]), 1e-6f), c = 0.5f * (mx[r] + mn[r]);
+        for (int k = 0; k < 3; k++) vp[k * 4 + r] = ax[r][k] / e;
+        vp[12 + r] = -c / e;
+        if (r == 2) *zscale = 1 / e;
+    }
+    vp[15] = 1;
+    *foot = fmaxf(mx[0] - mn[0], mx[1] - mn[1]) / (float)size;
+}
+
+/* every directional light's depth along its direction over the fog box, into one 2D
+ * array (a layer per light index; points' layers unused) */
+static void sun_maps(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn__gl_baseline_inputs *in)
+{
+    int nl = f->num_lights > 0 ? f->num_lights : 1, size = in->smap_size;
+    if (!b->tex_sunmap || b->sunmap_lights < nl || b->sunmap_size != size) {
+        glDeleteTextures(1, &b->tex_sunmap);
+        glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &b->tex_sunmap);
+        glTextureStorage3D(b->tex_sunmap, 1, GL_DEPTH_COMPONENT32F, size, size, nl);
+        glTextureParameteri(b->tex_sunmap, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTextureParameteri(b->tex_sunmap, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTextureParameteri(b->tex_sunmap, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
+        glTextureParameteri(b->tex_sunmap, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
+        glTextureParameteri(b->tex_sunmap, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTextureParameteri(b->tex_sunmap, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        b->sunmap_lights = nl;
+        b->sunmap_size = size;
+    }
+    static const tyn__gl_pass_state state = {.depth_test = true};
+    glBindFramebuffer(GL_FRAMEBUFFER, b->fbo_smap);
+    glViewport(0, 0, size, size);
+    tyn__gl_apply(&f->state, &state);
+    const tyn__gl_program *p = &b->smap_ortho;
+    glUseProgram(p->id);
+    glEnable(GL_DEPTH_CLAMP); /* casters beyond the box towards the sun: depth 0, not clipped */
+    for (int li = 0; li < f->num_lights; li++) {
+        if (f->lights[li].type != TYN_LIGHT_DIRECTIONAL) continue;
+        float vp[16], foot, zs;
+        sun_space(f->lights[li].direction, in->lo, in->hi, size, vp, &foot, &zs);
+        glNamedFramebufferTextureLayer(b->fbo_smap, GL_DEPTH_ATTACHMENT, b->tex_sunmap, 0, li);
+        glClearBufferfv(GL_DEPTH, 0, (const float[]){1.0f});
+        tyn__gl_set_mat4(p, TYN__U_VIEW_PROJ, vp);
+        tyn__gl_frame_draw_objects(f, p, true);
+    }
+    glDisable(GL_DEPTH_CLAMP);
 }
 
 /* a uniform of baseline.glsl, where p has it (each program uses a part of the file) */
@@ -176,14 +253,24 @@ bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_bas
 
     /* the lights, for every pass */
     int nl = f->num_lights;
-    enum { STRIDE = 12 }; /* baseline.glsl's BLight */
+    enum { STRIDE = 24 }; /* baseline.glsl's BLight */
     float *bl = tyn__xcalloc((size_t)(nl > 0 ? nl : 1), STRIDE * sizeof(float));
     for (int li = 0; li < nl; li++) {
         const tyn_light *l = &f->lights[li];
         float *o = bl + STRIDE * li;
         memcpy(o, l->position, 3 * sizeof(float));
-        if (l->type != TYN_LIGHT_DIRECTIONAL) memcpy(o + 4, l->intensity, 3 * sizeof(float));
+        memcpy(o + 4, l->intensity, 3 * sizeof(float));
         o[11] = -2.0f; /* a point light: no cone */
+        if (l->type == TYN_LIGHT_DIRECTIONAL) { /* the unit direction towards the sun; -3 marks it */
+            float n = sqrtf(l->direction[0] * l->direction[0] + l->direction[1] * l->direction[1] +
+                            l->direction[2] * l->direction[2]);
+            for (int i = 0; i < 3; i++) o[i] = -l->direction[i] / n;
+            o[11] = -3.0f;
+            float vp[16];
+            sun_space(l->direction, in.lo, in.hi, in.smap_size, vp, &o[8], &o[9]); /* spot.x, .y: foot, zscale */
+            for (int r = 0; r < 3; r++)
+                for (int k = 0; k < 4; k++) o[12 + 4 * r + k] = vp[k * 4 + r]; /* ls[r] */
+        }
         if (l->type == TYN_LIGHT_SPOT) {
             memcpy(o + 8, l->direction, 3 * sizeof(float));
             float cone[2];
@@ -199,6 +286,10 @@ bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_bas
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, b->ssbo_lights);
 
     shadow_maps(b, f, in.smap_size, in.shadow_far);
+    bool suns = false;
+    for (int li = 0; li < nl; li++) suns |= f->lights[li].type == TYN_LIGHT_DIRECTIONAL;
+    if (suns || !b->tex_sunmap) sun_maps(b, f, &in); /* made once even without suns: the sampler needs a texture */
+    glBindTextureUnit(UNIT_SUNMAP, b->tex_sunmap);
     tyn__gl_frame_stamp(f, TYN__STAMP_SHADOW);
     glBindTextureUnit(UNIT_SMAP, b->tex_smap);
 

@@ -316,6 +316,19 @@ typedef struct tyn__gl_light_pass {
     tyn__gl_program build;          /* inscatter_table.comp */
     GLuint tex_table;               /* this light's G(gamma, alpha), RGBA32F */
     GLuint tex_spot_iss;            /* R32F array: the spot ISS factor of light i in layer i */
+    GLuint tex_sun_iss;             /* R32F: the suns' ISS over a slab (tyn_sun_iss_build) */
+    unsigned sun_iss_serial;        /* the frame's phase_serial it was built for */
+    bool sun_iss_built;
+    /* per light index: a sun's correction grid (tyn_sun_iss_grid_build), RGBA32F 3D, and
+     * what it was built for */
+    struct tyn__gl_sun_grid {
+        GLuint tex;
+        int n[3];
+        float dir[3], ext[3];
+        double lo[3], hi[3];
+        unsigned phase_serial;
+    } *sun_grid;
+    int sun_grids;
     int spot_layers;                /* layers of tex_spot_iss */
     struct tyn__gl_spot_key { float ci, co; unsigned phase_serial; bool built; } *spot_key;
     tyn__gl_link_failure kept;
@@ -343,11 +356,13 @@ typedef struct tyn__gl_baseline_inputs {
     int smap_size;
 } tyn__gl_baseline_inputs;
 typedef struct tyn__gl_baselines {
-    tyn__gl_program smap, march, inject, integrate, apply;
+    tyn__gl_program smap, smap_ortho, march, inject, integrate, apply;
     bool linked;
     tyn__gl_link_failure kept;
     GLuint tex_smap, fbo_smap, ssbo_lights;
     int smap_lights, smap_size;     /* what tex_smap was made for */
+    GLuint tex_sunmap;              /* the suns' orthographic maps over the fog box, one layer per light */
+    int sunmap_lights, sunmap_size; /* what tex_sunmap was made for */
     GLuint tex_fx_in, tex_fx_l, tex_fx_t;
     int fx_dims[3];                 /* what the froxel textures were made for */
     unsigned frame_index;           /* the ray-marching jitter's frame */

@@ -15,8 +15,8 @@
 #include "gl/internal.h"
 
 enum { V_MEDIUM = 1, V_VOLUMETRIC = 2, V_ISS = 4, V_SHADOWS = 8, V_SURFACE = 16, V_SORTED = 32, V_TABLE = 64, V_SPOT = 128, V_BOUNDED = 256, V_OUTSIDE = 512, V_SUN = 1024 };
-enum { UNIT_TABLE = 11, IMAGE_TABLE = 4, UNIT_SPOT_ISS = 12 }; /* light.frag's uInscatter, inscatter_table.comp's
-                                                                * uTable, light.frag's uSpotIss */
+/* light.frag's uInscatter, inscatter_table.comp's uTable, light.frag's uSpotIss, uSunIss, uSunGrid */
+enum { UNIT_TABLE = 11, IMAGE_TABLE = 4, UNIT_SPOT_ISS = 12, UNIT_SUN_ISS = 13, UNIT_SUN_GRID = 14 };
 static const tyn__gl_pass_state state = {.no_depth_write = true, .blend = TYN__BLEND_ADD};
 
 static int variant_key(const tyn__gl_frame *f, tyn__gl_light_flags flags)
@@ -27,7 +27,7 @@ static int variant_key(const tyn__gl_frame *f, tyn__gl_light_flags flags)
     if (f->surface_terms) k |= V_SURFACE;
     if (flags.spot && (k & (V_MEDIUM | V_SURFACE))) k |= V_SPOT;
     if (f->medium && f->medium->bounded) k |= V_BOUNDED | (flags.outside ? V_OUTSIDE : 0);
-    if (flags.sun && (k & (V_MEDIUM | V_SURFACE))) k = (k & ~(V_TABLE | V_SPOT | V_OUTSIDE | V_ISS)) | V_SUN;
+    if (flags.sun && (k & (V_MEDIUM | V_SURFACE))) k = (k & ~(V_TABLE | V_SPOT | V_OUTSIDE)) | V_SUN;
     return k;
 }
 
@@ -71,7 +71,79 @@ void tyn__gl_light_destroy(tyn__gl_light_pass *p)
     tyn__gl_program_release(&p->build);
     glDeleteTextures(1, &p->tex_table);
     glDeleteTextures(1, &p->tex_spot_iss);
+    glDeleteTextures(1, &p->tex_sun_iss);
+    for (int i = 0; i < p->sun_grids; i++) glDeleteTextures(1, &p->sun_grid[i].tex);
+    free(p->sun_grid);
     free(p->spot_key);
+}
+
+/* light index's (a sun's) correction grid, built again when its direction, the medium's
+ * box or extinction or the phase function changed */
+static void sun_iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int index, const tyn_light *light)
+{
+    if (p->sun_grids < f->num_lights) {
+        p->sun_grid = realloc(p->sun_grid, sizeof *p->sun_grid * (size_t)f->num_lights);
+        if (!p->sun_grid) tyn__xmalloc((size_t)-1); /* aborts with the message */
+        memset(p->sun_grid + p->sun_grids, 0, sizeof *p->sun_grid * (size_t)(f->num_lights - p->sun_grids));
+        p->sun_grids = f->num_lights;
+    }
+    struct tyn__gl_sun_grid *k = &p->sun_grid[index];
+    const tyn_medium *m = f->medium;
+    bool same = k->tex && k->phase_serial == f->phase_serial;
+    for (int i = 0; i < 3 && same; i++)
+        same = k->dir[i] == light->direction[i] && k->ext[i] == m->extinction[i] && k->lo[i] == m->bounds_min[i] &&
+               k->hi[i] == m->bounds_max[i];
+    if (!same) {
+        double w[3] = {-light->direction[0], -light->direction[1], -light->direction[2]};
+        double l = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+        for (int i = 0; i < 3; i++) w[i] /= l;
+        tyn_sun_iss_grid g = {.data = NULL};
+        tyn_sun_iss_grid_build(m, w, &f->gamma, &g);
+        if (!k->tex || k->n[0] != g.n[0] || k->n[1] != g.n[1] || k->n[2] != g.n[2]) {
+            glDeleteTextures(1, &k->tex);
+            glCreateTextures(GL_TEXTURE_3D, 1, &k->tex);
+            glTextureStorage3D(k->tex, 1, GL_RGBA32F, g.n[0], g.n[1], 6 * g.n[2]);
+            glTextureParameteri(k->tex, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+            glTextureParameteri(k->tex, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+            glTextureParameteri(k->tex, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+            glTextureParameteri(k->tex, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+            glTextureParameteri(k->tex, GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE);
+        }
+        glTextureSubImage3D(k->tex, 0, 0, 0, 0, g.n[0], g.n[1], 6 * g.n[2], GL_RGBA, GL_FLOAT, g.data);
+        for (int i = 0; i < 3; i++) {
+            k->n[i] = g.n[i];
+            k->dir[i] = light->direction[i];
+            k->ext[i] = m->extinction[i];
+            k->lo[i] = m->bounds_min[i];
+            k->hi[i] = m->bounds_max[i];
+        }
+        k->phase_serial = f->phase_serial;
+        tyn_sun_iss_grid_release(&g);
+    }
+    glBindTextureUnit(UNIT_SUN_GRID, k->tex);
+}
+
+/* the sun's ISS table (tyn_sun_iss_build), one for every sun, built again when the phase
+ * function changed */
+static void sun_iss_table(tyn__gl_light_pass *p, const tyn__gl_frame *f)
+{
+    if (!p->tex_sun_iss) {
+        glCreateTextures(GL_TEXTURE_2D, 1, &p->tex_sun_iss);
+        glTextureStorage2D(p->tex_sun_iss, 1, GL_R32F, TYN_SUN_ISS_N_CHI, TYN_SUN_ISS_N_MU);
+        glTextureParameteri(p->tex_sun_iss, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTextureParameteri(p->tex_sun_iss, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTextureParameteri(p->tex_sun_iss, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTextureParameteri(p->tex_sun_iss, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    }
+    if (!p->sun_iss_built || p->sun_iss_serial != f->phase_serial) {
+        tyn_sun_iss_table *t = tyn__xmalloc(sizeof *t);
+        tyn_sun_iss_build(&f->gamma, t);
+        glTextureSubImage2D(p->tex_sun_iss, 0, 0, 0, TYN_SUN_ISS_N_CHI, TYN_SUN_ISS_N_MU, GL_RED, GL_FLOAT, t->data);
+        free(t);
+        p->sun_iss_serial = f->phase_serial;
+        p->sun_iss_built = true;
+    }
+    glBindTextureUnit(UNIT_SUN_ISS, p->tex_sun_iss);
 }
 
 /* light index's spot ISS factor (tyn_spot_iss_build) in its layer, built again when its
@@ -162,6 +234,10 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
     if (g->loc[TYN__U_SPOT_LAYER] >= 0) {
         spot_iss_layer(p, f, flags.index, light);
         tyn__gl_set_1i(g, TYN__U_SPOT_LAYER, flags.index);
+    }
+    if ((key & V_SUN) && (key & V_ISS) && (key & V_SURFACE)) {
+        sun_iss_table(p, f);
+        sun_iss_grid(p, f, flags.index, light);
     }
     if (g->loc[TYN__U_EYE_COUNT] >= 0) tyn__gl_set_1i(g, TYN__U_EYE_COUNT, flags.eye_count);
     tyn__gl_frame_fullscreen(f);

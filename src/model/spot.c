@@ -1,5 +1,6 @@
 /* Spot lights' geometry (issue 13, docs/lights.md): where a view ray runs inside a cone,
- * and KHR_lights_punctual's falloff between the inner and the outer cone. */
+ * and KHR_lights_punctual's falloff between the inner and the outer cone; the spot's and
+ * the sun's ISS tables. */
 #include <math.h>
 #include <stdlib.h>
 
@@ -154,15 +155,229 @@ void tyn_spot_iss_build(const tyn_gamma_table *tab, double cos_inner, double cos
     free(A);
 }
 
+/* bilinear in a rows x cols table at fractional row fr (>= 0) and column fc, clamped to
+ * the table, as a GL_LINEAR fetch */
+static float bilinear(const float *data, int rows, int cols, float fr, float fc)
+{
+    fr = fminf(fmaxf(fr, 0.0f), (float)(rows - 1));
+    fc = fminf(fmaxf(fc, 0.0f), (float)(cols - 1));
+    int r0 = (int)fr < rows - 2 ? (int)fr : rows - 2, c0 = (int)fc < cols - 2 ? (int)fc : cols - 2;
+    float wr = fr - (float)r0, wc = fc - (float)c0;
+    const float *d = data + r0 * cols + c0;
+    float lo = d[0] + (d[1] - d[0]) * wc, hi = d[cols] + (d[cols + 1] - d[cols]) * wc;
+    return lo + (hi - lo) * wr;
+}
+
 float tyn_spot_iss_factor(const tyn_spot_iss_table *t, float chi, float mu)
 {
-    float fr = asinhf(fmaxf(mu, 0.0f) / (float)TYN_SURF_MU0) * t->mu_scale;
-    float fc = fminf(fmaxf(chi, 0.0f), (float)TYN__PI) / (float)TYN__PI * (TYN_SPOT_ISS_N_CHI - 1);
-    fr = fminf(fr, TYN_SPOT_ISS_N_MU - 1);
-    int r0 = (int)fr < TYN_SPOT_ISS_N_MU - 2 ? (int)fr : TYN_SPOT_ISS_N_MU - 2;
-    int c0 = (int)fc < TYN_SPOT_ISS_N_CHI - 2 ? (int)fc : TYN_SPOT_ISS_N_CHI - 2;
-    float wr = fr - (float)r0, wc = fc - (float)c0;
-    const float *d = t->data + r0 * TYN_SPOT_ISS_N_CHI + c0;
-    float lo = d[0] + (d[1] - d[0]) * wc, hi = d[TYN_SPOT_ISS_N_CHI] + (d[TYN_SPOT_ISS_N_CHI + 1] - d[TYN_SPOT_ISS_N_CHI]) * wc;
-    return lo + (hi - lo) * wr;
+    return bilinear(t->data, TYN_SPOT_ISS_N_MU, TYN_SPOT_ISS_N_CHI, asinhf(fmaxf(mu, 0.0f) / (float)TYN_SURF_MU0) * t->mu_scale,
+                    chi / (float)TYN__PI * (TYN_SPOT_ISS_N_CHI - 1));
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* The sun's ISS over a slab (tyn_sun_iss_build)                                       */
+
+/* (1/pi) int_0^{2 pi} max(0, cos n.w) dphi for w at polar angle psi around the sun's
+ * direction and the normal n at chi from it: a = cos psi cos chi, b = sin psi sin chi */
+static double lambert_azimuth(double psi, double chi)
+{
+    double a = cos(psi) * cos(chi), b = sin(psi) * sin(chi);
+    if (a >= b) return 2 * a;
+    if (a <= -b) return 0.0;
+    return 2 / TYN__PI * (a * acos(-a / b) + sqrt(b * b - a * a));
+}
+
+/* the slab's backward-ray integral in units of 1/k: G = (1 - e^{-mu (1 - c) / c}) / (1 - c)
+ * towards the sun's side (c > 0, the ray reaches the face the light enters through), 1 /
+ * (1 - c) away from it */
+double tyn_sun_slab_g(double mu, double c)
+{
+    if (!(c > 0)) return 1 / (1 - c);
+    double z = mu * (1 - c) / c;
+    return z < 1e-6 ? mu / c * (1 - 0.5 * z) : -expm1(-z) / (1 - c);
+}
+
+#define SUN_PANELS 128
+void tyn_sun_iss_build(const tyn_gamma_table *tab, tyn_sun_iss_table *out)
+{
+    const double *x = tyn__gl_nodes(4), *w = tyn__gl_weights(4);
+    out->mu_scale = (float)((TYN_SUN_ISS_N_MU - 1) / asinh(TYN_SURF_MU_MAX / TYN_SURF_MU0));
+    /* psi = pi s^2: nodes dense towards the sun, where the phase function peaks */
+    enum { N = 4 * SUN_PANELS };
+    double *psi = tyn__xmalloc(sizeof(double) * N * 2), *wp = psi + N;
+    for (int p = 0; p < SUN_PANELS; p++)
+        for (int q = 0; q < 4; q++) {
+            double sv = (p + x[q]) / SUN_PANELS;
+            psi[4 * p + q] = TYN__PI * sv * sv;
+            wp[4 * p + q] = w[q] / SUN_PANELS * 2 * TYN__PI * sv * sin(psi[4 * p + q]) *
+                            (double)tyn_phase_table_eval(tab, (float)psi[4 * p + q]) / (4 * TYN__PI);
+        }
+    for (int r = 0; r < TYN_SUN_ISS_N_MU; r++) {
+        double mu = TYN_SURF_MU0 * sinh(r / (double)out->mu_scale);
+        for (int j = 0; j < TYN_SUN_ISS_N_CHI; j++) {
+            double chi = TYN__PI * j / (TYN_SUN_ISS_N_CHI - 1), s = 0;
+            for (int i = 0; i < N; i++) s += wp[i] * tyn_sun_slab_g(mu, cos(psi[i])) * lambert_azimuth(psi[i], chi);
+            out->data[r * TYN_SUN_ISS_N_CHI + j] = (float)s;
+        }
+    }
+    free(psi);
+}
+
+float tyn_sun_iss_value(const tyn_sun_iss_table *t, float chi, float mu)
+{
+    return bilinear(t->data, TYN_SUN_ISS_N_MU, TYN_SUN_ISS_N_CHI, asinhf(fmaxf(mu, 0.0f) / (float)TYN_SURF_MU0) * t->mu_scale,
+                    chi / (float)TYN__PI * (TYN_SUN_ISS_N_CHI - 1));
+}
+
+/* int_{x0}^{x1} e^{-k (x - b0)} e^{-k l(x)} dx in closed form, l(x) the path from the point
+ * x of the ray o + x u to the box's boundary towards the sun (unit w), [x0, x1] inside the
+ * box: l is the least of three affine functions (one per axis), so the integral is a sum
+ * of exponentials over the pieces where one of them is the least */
+double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k, double b0,
+                       double x0, double x1)
+{
+    double A[3], B[3], cut[8];
+    int na = 0, nc = 0;
+    for (int i = 0; i < 3; i++) {
+        if (w[i] == 0) continue;
+        double f = w[i] > 0 ? m->bounds_max[i] : m->bounds_min[i];
+        A[na] = (f - o[i]) / w[i];
+        B[na] = -u[i] / w[i];
+        na++;
+    }
+    cut[nc++] = x0;
+    for (int i = 0; i < na; i++)
+        for (int j = i + 1; j < na; j++)
+            if (B[i] != B[j]) {
+                double x = (A[j] - A[i]) / (B[i] - B[j]);
+                if (x > x0 && x < x1) cut[nc++] = x;
+            }
+    cut[nc++] = x1;
+    for (int i = 1; i < nc; i++) /* insertion sort: at most five */
+        for (int j = i; j > 0 && cut[j - 1] > cut[j]; j--) { double t = cut[j]; cut[j] = cut[j - 1]; cut[j - 1] = t; }
+    double total = 0;
+    for (int p = 0; p + 1 < nc; p++) {
+        double a = cut[p], b = cut[p + 1], mid = 0.5 * (a + b);
+        if (!(b > a)) continue;
+        int best = 0;
+        for (int i = 1; i < na; i++)
+            if (A[i] + B[i] * mid < A[best] + B[best] * mid) best = i;
+        double lam = k * (1 + B[best]), z = lam * (b - a);
+        double start = exp(-k * (a - b0 + fmax(A[best] + B[best] * a, 0.0)));
+        total += start * (fabs(z) < 1e-9 ? (b - a) : -expm1(-z) / lam);
+    }
+    return total;
+}
+
+/* the sun's integral along the ray o + s w through the box, from where it enters to
+ * where it leaves, attenuated from its entry; 0 when it misses */
+static double sun_through_box(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k)
+{
+    double lo = 0, hi = INFINITY;
+    for (int i = 0; i < 3; i++) {
+        if (u[i] != 0) {
+            double a = (m->bounds_min[i] - o[i]) / u[i], b = (m->bounds_max[i] - o[i]) / u[i];
+            lo = fmax(lo, fmin(a, b));
+            hi = fmin(hi, fmax(a, b));
+        } else if (o[i] < m->bounds_min[i] || o[i] > m->bounds_max[i]) {
+            return 0.0;
+        }
+    }
+    return hi > lo ? tyn_sun_stretch(m, o, u, w, k, lo, lo, hi) : 0.0;
+}
+
+/* the path from p to the box's boundary towards the sun (unit w), p inside */
+static double sun_depth(const tyn_medium *m, const double p[3], const double w[3])
+{
+    double l = INFINITY;
+    for (int i = 0; i < 3; i++)
+        if (w[i] != 0) l = fmin(l, ((w[i] > 0 ? m->bounds_max[i] : m->bounds_min[i]) - p[i]) / w[i]);
+    return fmax(l, 0.0);
+}
+
+#define GRID_DIRS 1024
+void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g)
+{
+    double ext[3], span = 0;
+    for (int i = 0; i < 3; i++) span = fmax(span, ext[i] = m->bounds_max[i] - m->bounds_min[i]);
+    for (int i = 0; i < 3; i++) {
+        int n = (int)lround(TYN_SUN_GRID_MAX * ext[i] / span);
+        g->n[i] = n < 2 ? 2 : n > TYN_SUN_GRID_MAX ? TYN_SUN_GRID_MAX : n;
+    }
+    /* a spherical Fibonacci set: the directions, their phase at the angle to the sun */
+    double (*dir)[3] = tyn__xmalloc(sizeof *dir * GRID_DIRS), *ph = tyn__xmalloc(sizeof *ph * GRID_DIRS);
+    for (int j = 0; j < GRID_DIRS; j++) {
+        double z = 1 - 2 * (j + 0.5) / GRID_DIRS, r = sqrt(fmax(0.0, 1 - z * z)), f = 2.399963229728653 * j;
+        dir[j][0] = r * cos(f); dir[j][1] = r * sin(f); dir[j][2] = z;
+        double c = dir[j][0] * w[0] + dir[j][1] * w[1] + dir[j][2] * w[2];
+        ph[j] = tyn_phase_table_eval(tab, (float)acos(fmax(-1.0, fmin(1.0, c)))) / (4 * TYN__PI);
+    }
+    size_t nodes = (size_t)g->n[0] * g->n[1] * g->n[2];
+    free(g->data);
+    g->data = tyn__xcalloc(nodes * 6 * 4, sizeof(float));
+    for (int z = 0; z < g->n[2]; z++)
+        for (int y = 0; y < g->n[1]; y++)
+            for (int x = 0; x < g->n[0]; x++) {
+                int idx[3] = {x, y, z};
+                double p[3];
+                /* nodes dense towards the faces (Chebyshev-Lobatto), where the correction
+                 * changes fastest: at 0.5 - 0.5 cos(pi t), t uniform */
+                for (int i = 0; i < 3; i++)
+                    p[i] = m->bounds_min[i] + ext[i] * (0.5 - 0.5 * cos(TYN__PI * idx[i] / (g->n[i] - 1)));
+                double lp = sun_depth(m, p, w), acc[6][3] = {{0}};
+                for (int j = 0; j < GRID_DIRS; j++) {
+                    double c = dir[j][0] * w[0] + dir[j][1] * w[1] + dir[j][2] * w[2], d[3];
+                    for (int ch = 0; ch < 3; ch++) {
+                        double k = fmax(m->extinction[ch], 1e-20);
+                        if (ch > 0 && m->extinction[ch] == m->extinction[ch - 1]) { d[ch] = d[ch - 1]; continue; }
+                        d[ch] = ph[j] * (sun_through_box(m, p, dir[j], w, k) - exp(-k * lp) * tyn_sun_slab_g(k * lp, c) / k);
+                    }
+                    for (int f = 0; f < 6; f++) {
+                        double cn = (f & 1 ? -1.0 : 1.0) * dir[j][f >> 1];
+                        if (cn > 0)
+                            for (int ch = 0; ch < 3; ch++) acc[f][ch] += cn * d[ch];
+                    }
+                }
+                /* weight 4 pi / GRID_DIRS per direction, the Lambert cosine over pi */
+                for (int f = 0; f < 6; f++)
+                    for (int ch = 0; ch < 3; ch++)
+                        g->data[(((size_t)f * g->n[2] + z) * g->n[1] + y) * g->n[0] * 4 + (size_t)x * 4 + ch] =
+                            (float)(acc[f][ch] * 4.0 / GRID_DIRS);
+            }
+    free(dir);
+    free(ph);
+}
+
+void tyn_sun_iss_grid_release(tyn_sun_iss_grid *g)
+{
+    free(g->data);
+    g->data = NULL;
+}
+
+void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_sun_iss_grid *g, const tyn_medium *m, const double w[3],
+                    const double p[3], const double n[3], double out[3])
+{
+    double f[3], c = n[0] * w[0] + n[1] * w[1] + n[2] * w[2], lp = sun_depth(m, p, w);
+    int i0[3];
+    for (int i = 0; i < 3; i++) {
+        double e = m->bounds_max[i] - m->bounds_min[i], v = fmin(fmax((p[i] - m->bounds_min[i]) / e, 0.0), 1.0);
+        double u = acos(1 - 2 * v) / TYN__PI * (g->n[i] - 1);
+        i0[i] = (int)u < g->n[i] - 2 ? (int)u : g->n[i] - 2;
+        f[i] = u - i0[i];
+    }
+    for (int ch = 0; ch < 3; ch++) {
+        double k = fmax(m->extinction[ch], 1e-20), corr = 0;
+        for (int a = 0; a < 3; a++) {
+            int face = 2 * a + (n[a] < 0);
+            double v = 0;
+            for (int q = 0; q < 8; q++) {
+                int x = i0[0] + (q & 1), y = i0[1] + (q >> 1 & 1), z = i0[2] + (q >> 2);
+                double wq = (q & 1 ? f[0] : 1 - f[0]) * (q >> 1 & 1 ? f[1] : 1 - f[1]) * (q >> 2 ? f[2] : 1 - f[2]);
+                v += wq * g->data[(((size_t)face * g->n[2] + z) * g->n[1] + y) * g->n[0] * 4 + (size_t)x * 4 + ch];
+            }
+            corr += n[a] * n[a] * v;
+        }
+        double mu = k * lp;
+        out[ch] = exp(-mu) / k * tyn_sun_iss_value(t, (float)acos(fmax(-1.0, fmin(1.0, c))), (float)mu) + corr;
+    }
 }

@@ -228,49 +228,10 @@ static double in_box_to(const tyn_medium *m, const double a[3], const float b[3]
     return in_box(m, a, w, l);
 }
 
-/* int_{x0}^{x1} e^{-k (x - b0)} e^{-k l(x)} dx in closed form, l(x) the path from the point
- * x of the ray o + x u to the box's boundary towards the sun (unit w), [x0, x1] inside the
- * box: l is the least of three affine functions (one per axis), so the integral is a sum
- * of exponentials over the pieces where one of them is the least */
-static double sun_stretch(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k, double b0,
-                          double x0, double x1)
-{
-    double A[3], B[3], cut[8];
-    int na = 0, nc = 0;
-    for (int i = 0; i < 3; i++) {
-        if (w[i] == 0) continue;
-        double f = w[i] > 0 ? m->bounds_max[i] : m->bounds_min[i];
-        A[na] = (f - o[i]) / w[i];
-        B[na] = -u[i] / w[i];
-        na++;
-    }
-    cut[nc++] = x0;
-    for (int i = 0; i < na; i++)
-        for (int j = i + 1; j < na; j++)
-            if (B[i] != B[j]) {
-                double x = (A[j] - A[i]) / (B[i] - B[j]);
-                if (x > x0 && x < x1) cut[nc++] = x;
-            }
-    cut[nc++] = x1;
-    qsort(cut, (size_t)nc, sizeof *cut, cmp_d);
-    double total = 0;
-    for (int p = 0; p + 1 < nc; p++) {
-        double a = cut[p], b = cut[p + 1], mid = 0.5 * (a + b);
-        if (!(b > a)) continue;
-        int best = 0;
-        for (int i = 1; i < na; i++)
-            if (A[i] + B[i] * mid < A[best] + B[best] * mid) best = i;
-        double lam = k * (1 + B[best]), z = lam * (b - a);
-        double start = exp(-k * (a - b0 + fmax(A[best] + B[best] * a, 0.0)));
-        total += start * (fabs(z) < 1e-9 ? (b - a) : -expm1(-z) / lam);
-    }
-    return total;
-}
-
 /* The sun's in-scattering integral along the ray g over its part [b0, xe] in the box,
  * per channel, without sigma_s E p (constant along the ray): the lit stretches (Embree
  * visibility towards the sun when occluded, the whole part otherwise) each in closed
- * form by sun_stretch, attenuated from b0 (V visibility samples, edges to tol of the
+ * form by tyn_sun_stretch, attenuated from b0 (V visibility samples, edges to tol of the
  * length); brute force (brute_steps > 0): uniform steps with the path and (occluded) a
  * visibility query at each. w: unit, towards the sun. */
 static void sun_inscatter(tyn_ref_context *c, const ray_geom *g, const double w[3], double b0, double xe, bool occluded,
@@ -303,7 +264,7 @@ static void sun_inscatter(tyn_ref_context *c, const ray_geom *g, const double w[
         if (!(x1 > x0)) continue;
         for (int ch = 0; ch < 3; ch++) {
             if (ch > 0 && m->extinction[ch] == m->extinction[ch - 1]) { S[ch] = S[ch - 1]; continue; }
-            S[ch] += sun_stretch(m, g->o, g->u, w, m->extinction[ch], b0, x0, x1);
+            S[ch] += tyn_sun_stretch(m, g->o, g->u, w, m->extinction[ch], b0, x0, x1);
         }
     }
 }
@@ -1025,7 +986,7 @@ static double iss_sun(tyn_ref_context *c, const double P[3], const double ng[3],
 
 /* A directional light (the sun; docs/lights.md): irradiance E along its direction, which
  * enters the medium's box unattenuated. Along the view ray the scattering angle is
- * constant, so each lit stretch inside [b0, b1] is sun_stretch's closed form
+ * constant, so each lit stretch inside [b0, b1] is tyn_sun_stretch's closed form
  * (sun_inscatter). Surfaces: E e^{-k l} with l the path towards the sun inside the box,
  * if the sun is not hidden. Adds to L and surf. */
 static void sun_light(tyn_ref_context *c, const ray_geom *g, const tyn_light *lt, bool hit, double d, double b0, double b1,

@@ -1,13 +1,17 @@
 // baseline.glsl: what the two baselines share (docs/bench.md), after model.glsl: the
-// camera rays, the lights from a storage buffer, cube shadow maps with 2 x 2 PCF, the
+// camera rays, the lights from a storage buffer, cube shadow maps with 2 x 2 PCF (suns:
+// orthographic maps over the fog box), the
 // surfaces' direct light (the light pass's Phong, times the shadow map's visibility),
 // the in-scattering at a point, and the fog box both baselines integrate inside.
-// a light: its position (w: a spot's cos inner), intensity, and a spot's axis (w: its
-// cos outer; < -1 for a point light)
-struct BLight { vec4 pos; vec4 intensity; vec4 spot; };
+// a light: its position (w: a spot's cos inner; a sun: the unit direction towards it),
+// intensity, and a spot's axis (w: its cos outer; -2 for a point light, -3 for a sun; a
+// sun's x: its map's texel in metres, y: depth units per metre); a sun's light space
+// (ls: the rows of baseline.c's sun_space, to [-1, 1] over the fog box)
+struct BLight { vec4 pos; vec4 intensity; vec4 spot; vec4 ls[3]; };
 layout(std430, binding = 3) readonly buffer BLights { BLight blight[]; };
 uniform int uNumLights;
 layout(binding = 7) uniform samplerCubeArrayShadow uShadowMap;
+layout(binding = 10) uniform sampler2DArrayShadow uSunMap; // the suns' orthographic maps over the fog box
 uniform float uShadowFar, uShadowTexel;   // the maps' radial range; 2 / texels per side
 uniform vec3 uBoxLo, uBoxHi;
 uniform float uZ0, uZFar;                 // froxels: slice depths z(w) = z0 ((1 + Z / z0)^w - 1)
@@ -21,6 +25,21 @@ float shadow_visibility(int li, vec3 p, vec3 n)
     vec3 w = p + n * (1.5 * foot) - lp;
     float ref = min((length(w) - 1.5 * foot) / uShadowFar, 1.0);
     return texture(uShadowMap, vec4(w, float(li)), ref);
+}
+
+bool is_sun(int li) { return blight[li].spot.w < -2.5; }
+
+// a sun's visibility at p (n: the surface normal, or 0): its orthographic map over the fog
+// box, the depth less 1.5 texel footprints, surfaces' slope-scaled: across a texel a
+// surface's depth in the map changes by the tangent of its angle from the sun (moving the
+// point off along n instead would shift the shadows' edges sideways by as much)
+float sun_visibility(int li, vec3 p, vec3 n)
+{
+    vec4 q = vec4(p, 1.0);
+    vec3 s = vec3(dot(blight[li].ls[0], q), dot(blight[li].ls[1], q), dot(blight[li].ls[2], q));
+    float cn = n == vec3(0.0) ? 1.0 : clamp(dot(n, blight[li].pos.xyz), 0.2, 1.0);
+    float bias = (1.5 + 1.5 * sqrt(1.0 - cn * cn) / cn) * blight[li].spot.x * blight[li].spot.y;
+    return texture(uSunMap, vec4(0.5 * s.xy + 0.5, float(li), min(0.5 * (s.z - bias) + 0.5, 1.0)));
 }
 
 // the light's falloff towards -ld (ld: the unit direction from the point to the light)
@@ -39,6 +58,14 @@ vec3 inscatter(vec3 x, vec3 u, vec3 ext)
     for (int li = 0; li < uNumLights; li++) {
         vec3 I = blight[li].intensity.rgb;
         if (I == vec3(0.0)) continue;
+        if (is_sun(li)) { /* irradiance from the unit direction pos, through the box */
+            vec3 w = blight[li].pos.xyz;
+            float V = sun_visibility(li, x, vec3(0.0));
+            if (V <= 0.0) continue;
+            float th = acos(clamp(dot(u, w), -1.0, 1.0));
+            s += V * phase_table(th) * (1.0 / (4.0 * PI_F)) * I * exp(-ext * medium_length(x, w, 1e30));
+            continue;
+        }
         vec3 ld = blight[li].pos.xyz - x;
         float l2 = max(dot(ld, ld), 1e-12), l = sqrt(l2);
         float V = shadow_visibility(li, x, vec3(0.0)) * falloff(li, ld / l);
@@ -54,16 +81,17 @@ vec3 surface_direct(vec3 P, vec3 nrm, vec3 u, vec4 dif, vec3 spc, vec3 ext)
     vec3 S = vec3(0.0), R = u - 2.0 * dot(u, nrm) * nrm;
     for (int li = 0; li < uNumLights; li++) {
         vec3 I = blight[li].intensity.rgb;
-        vec3 ld = blight[li].pos.xyz - P;
-        float l = length(ld);
-        ld /= l;
+        bool sun = is_sun(li);
+        vec3 ld = sun ? blight[li].pos.xyz : blight[li].pos.xyz - P;
+        float l = sun ? 1e30 : length(ld), inv_l2 = sun ? 1.0 : 1.0 / (l * l);
+        if (!sun) ld /= l;
         float ndl = dot(nrm, ld);
         if (ndl <= 0.0 || I == vec3(0.0)) continue;
-        float V = shadow_visibility(li, P, nrm) * falloff(li, ld);
+        float V = sun ? sun_visibility(li, P, nrm) : shadow_visibility(li, P, nrm) * falloff(li, ld);
         if (V <= 0.0) continue;
         float rdl = dot(R, ld);
         float spec = rdl > 0.0 ? (dif.a + 1.0) / (2.0 * PI_F) * pow(rdl, dif.a) : 0.0;
-        S += V * I / (l * l) * exp(-ext * medium_length(P, ld, l)) * (dif.rgb / PI_F * ndl + spc * spec);
+        S += V * I * inv_l2 * exp(-ext * medium_length(P, ld, l)) * (dif.rgb / PI_F * ndl + spc * spec);
     }
     return S;
 }

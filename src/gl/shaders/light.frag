@@ -74,6 +74,15 @@ vec3 kernel(float t, float h, float lo, float hi, float a0, float a1)
     return v;
 }
 
+/* texture coordinates in a lights' ISS table (tyn_spot_iss_build, tyn_sun_iss_build):
+ * columns chi in [0, pi], rows mu = MU0 sinh(row / scale) up to MU_MAX */
+vec2 iss_table_coords(vec2 size, float chi, float mu)
+{
+    float fr = asinh(max(mu, 0.0) * (1.0 / MU0)) * ((size.y - 1.0) / asinh(MU_MAX / MU0));
+    float fc = chi * (1.0 / PI_F) * (size.x - 1.0);
+    return vec2((fc + 0.5) / size.x, (fr + 0.5) / size.y);
+}
+
 #if TYN_LIGHT_SPOT
 uniform vec3 uSpotDir; /* the unit axis */
 uniform vec2 uSpotCos; /* cos outer, cos inner */
@@ -100,10 +109,7 @@ layout(binding = 12) uniform sampler2DArray uSpotIss;
 uniform int uSpotLayer;
 float spot_iss(float chi, float mu)
 {
-    vec2 size = vec2(textureSize(uSpotIss, 0).xy);
-    float fr = asinh(max(mu, 0.0) * (1.0 / MU0)) * ((size.y - 1.0) / asinh(MU_MAX / MU0));
-    float fc = chi * (1.0 / PI_F) * (size.x - 1.0);
-    return texture(uSpotIss, vec3((fc + 0.5) / size.x, (fr + 0.5) / size.y, float(uSpotLayer))).r;
+    return texture(uSpotIss, vec3(iss_table_coords(vec2(textureSize(uSpotIss, 0).xy), chi, mu), float(uSpotLayer))).r;
 }
 #endif
 
@@ -165,7 +171,11 @@ vec3 outside_factor(vec3 u, float t, float h, float a0, float a1)
  * the box's boundary towards the sun: the least of three affine functions of x, so a sum
  * of exponentials over at most three pieces (as the reference's sun_stretch) */
 float sPhase = 0.0;
-vec3 sun_stretch(vec3 u, float x0, float x1)
+vec3 sun_stretch_from(vec3 o, vec3 u, float b0, float x0, float x1);
+vec3 sun_stretch(vec3 u, float x0, float x1) { return sPhase * sun_stretch_from(uCamPos, u, sB0, x0, x1); }
+
+/* the same integral along the ray o + x u attenuated from b0, without the phase */
+vec3 sun_stretch_from(vec3 o, vec3 u, float b0, float x0, float x1)
 {
     vec3 w = uLightPos;
     float A[3], B[3], c[5];
@@ -173,7 +183,7 @@ vec3 sun_stretch(vec3 u, float x0, float x1)
     for (int i = 0; i < 3; i++) {
         ok[i] = abs(w[i]) > 1e-12;
         float f = w[i] > 0.0 ? uMediumHi[i] : uMediumLo[i];
-        A[i] = ok[i] ? (f - uCamPos[i]) / w[i] : 1e30;
+        A[i] = ok[i] ? (f - o[i]) / w[i] : 1e30;
         B[i] = ok[i] ? -u[i] / w[i] : 0.0;
     }
     int n = 0;
@@ -197,12 +207,72 @@ vec3 sun_stretch(vec3 u, float x0, float x1)
             if (ok[i] && A[i] + B[i] * mid < bl) { bl = A[i] + B[i] * mid; best = i; }
         float Ab = best >= 0 ? A[best] : 0.0, Bb = best >= 0 ? B[best] : 0.0;
         vec3 lam = uExt * (1.0 + Bb), z = lam * (b - a);
-        vec3 start = exp(-uExt * (a - sB0 + max(Ab + Bb * a, 0.0)));
+        vec3 start = exp(-uExt * (a - b0 + max(Ab + Bb * a, 0.0)));
         for (int ch = 0; ch < 3; ch++)
             total[ch] += start[ch] * (abs(z[ch]) < 1e-4 ? (b - a) * (1.0 - 0.5 * z[ch]) : (1.0 - exp(-z[ch])) / lam[ch]);
     }
-    return sPhase * total;
+    return total;
 }
+
+#if TYN_LIGHT_ISS
+/* The sun's ISS at P (docs/lights.md), per unit sigma_s E: the slab's table
+ * (tyn_sun_iss_build: the box ending only where the light enters, P at depth lP below
+ * that face) plus the box's correction from the grid (tyn_sun_iss_grid_build: six axis
+ * normals per node, trilinear, blended by the normal's squared components); outside the
+ * box by a few directions; the Phong lobe by the radiance along the mirror direction
+ * alone. Unoccluded, as the point lights'. */
+layout(binding = 13) uniform sampler2D uSunIss;
+layout(binding = 14) uniform sampler3D uSunGrid;
+const int SUN_OUT_DIRS = 128;
+
+/* the sun's in-scattering along P + s w in the box, per channel, without the phase */
+vec3 sun_arriving(vec3 P, vec3 w)
+{
+    vec2 sp = medium_span(P, w);
+    return sp.y > sp.x ? sun_stretch_from(P, w, sp.x, sp.x, sp.y) : vec3(0.0);
+}
+
+vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float lP)
+{
+    vec3 sw = uLightPos, k = max(uExt, vec3(1e-20)), iss = vec3(0.0), ext = uMediumHi - uMediumLo;
+    vec3 Pn = P + n * (1e-5 * length(ext));
+    bool inside = all(greaterThanEqual(P, uMediumLo - 1e-4 * ext)) && all(lessThanEqual(P, uMediumHi + 1e-4 * ext));
+    if (!inside && rho_d.r + rho_d.g + rho_d.b > 0.0) {
+        /* outside the box (clear air): what reaches P from the box, by SUN_OUT_DIRS
+         * cosine-distributed directions, each the box's closed form */
+        vec3 t = normalize(cross(n, abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0))), b = cross(n, t);
+        vec3 acc = vec3(0.0);
+        for (int i = 0; i < SUN_OUT_DIRS; i++) {
+            float r = sqrt((float(i) + 0.5) / float(SUN_OUT_DIRS)), f = 2.3999632 * float(i);
+            vec3 w = r * (cos(f) * t + sin(f) * b) + sqrt(max(0.0, 1.0 - r * r)) * n;
+            acc += phase_table(acos(clamp(dot(w, sw), -1.0, 1.0))) * sun_arriving(Pn, w);
+        }
+        iss += rho_d * acc * (1.0 / (4.0 * PI_F * float(SUN_OUT_DIRS)));
+    } else if (rho_d.r + rho_d.g + rho_d.b > 0.0) {
+        vec3 base, mu = k * lP;
+        float chi = acos(clamp(dot(n, sw), -1.0, 1.0));
+        for (int c = 0; c < 3; c++) {
+            if (c > 0 && k[c] == k[0]) { base[c] = base[0]; continue; }
+            base[c] = exp(-mu[c]) / k[c] * texture(uSunIss, iss_table_coords(vec2(textureSize(uSunIss, 0)), chi, mu[c])).r;
+        }
+        /* the grid's nodes at 0.5 - 0.5 cos(pi t) of the box, t uniform */
+        vec3 size = vec3(textureSize(uSunGrid, 0)), g = clamp((P - uMediumLo) / (uMediumHi - uMediumLo), 0.0, 1.0);
+        g = acos(1.0 - 2.0 * g) * (1.0 / PI_F);
+        float nz = size.z / 6.0;
+        vec2 xy = (g.xy * (size.xy - 1.0) + 0.5) / size.xy;
+        vec3 corr = vec3(0.0);
+        for (int a = 0; a < 3; a++) {
+            float face = float(2 * a + (n[a] < 0.0 ? 1 : 0));
+            corr += n[a] * n[a] * texture(uSunGrid, vec3(xy, (face * nz + g.z * (nz - 1.0) + 0.5) / size.z)).rgb;
+        }
+        iss += rho_d * (base + corr);
+    }
+    if (rho_s.r + rho_s.g + rho_s.b > 0.0)
+        iss += rho_s * phase_table(acos(clamp(dot(R, sw), -1.0, 1.0))) * (1.0 / (4.0 * PI_F)) *
+               sun_arriving(Pn, R);
+    return iss;
+}
+#endif
 #endif
 
 vec3 stretch_in(float t, float h, float lo, float hi, float a0, float a1);
@@ -402,6 +472,9 @@ void main()
             float spec = rdl > 0.0 ? (dif.a + 1.0) / (2.0 * PI_F) * pow(rdl, dif.a) : 0.0;
             S += fall * uLightI * inv_l2 * exp(-ext * lpath) * (dif.rgb / PI_F * ndl + spc * spec);
         }
+#if TYN_LIGHT_SUN && TYN_LIGHT_ISS
+        if (kMedium && kIss) S += uScat * uLightI * sun_iss(P, nrm, R, dif.rgb, spc, lpath);
+#elif TYN_LIGHT_ISS
         if (kMedium && kIss) {
             float phi = acos(clamp(ndl, -1.0, 1.0)), phir = acos(clamp(rdl, -1.0, 1.0));
             vec3 glam = vec3(0.0), gp = vec3(0.0);
@@ -422,6 +495,7 @@ void main()
             }
             S += uScat * uLightI / (4.0 * PI_F * l) * (dif.rgb / PI_F * glam + spc * gp);
         }
+#endif
         L += exp(-ext * dpath) * S;
     }
     oColor = vec4(L, 1.0);
