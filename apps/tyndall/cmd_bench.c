@@ -679,7 +679,11 @@ int tyn_cmd_bench(int argc, char **argv)
             int w = o.sizes[zi][0], h = o.sizes[zi][1], first = n;
             tyn_image ref = {0};
             if (!reference_image(&o, &scenes[si], label, w, h, &ref)) { rc = TYN_EXIT_FAIL; break; }
-            tyn_renderer_desc d = {.width = w, .height = h, .mode = TYN_MODE_FULL};
+            /* created with ISS only when a method renders it (a scene whose ISS the GL
+             * renderer refuses still benches its other methods) */
+            bool iss = false;
+            for (int mi = 0; mi < NMETHODS; mi++) iss |= o.use[mi] && METHODS[mi].mode == TYN_MODE_FULL && !METHODS[mi].no_iss;
+            tyn_renderer_desc d = {.width = w, .height = h, .mode = TYN_MODE_FULL, .no_iss = !iss};
             tyn_renderer *r = tyn_renderer_create(&scenes[si], &d, &err);
             if (!r) {
                 fprintf(stderr, "tyndall bench: %s: %s\n", label, err.msg);
