@@ -140,6 +140,9 @@ static void full_sun_iss_eye_outside_ground_outside_the_box(void **state)
     matches_reference("ref-sun-window-outside", TYN_MODE_FULL, true);
 }
 static void full_sun_iss_grazing(void **state) { matches_reference("ref-sun-grazing", TYN_MODE_FULL, true); }
+/* a point light's ISS in a medium that ends (the light inside): the tables less the
+ * correction grid inside the box, the floor outside it by directions around the light */
+static void full_bounded_iss_light_inside(void **state) { matches_reference("ref-bounds-point", TYN_MODE_FULL, true); }
 static void full_two_suns_a_spot_and_a_point_light(void **state)
 {
     matches_reference("ref-sun-mixed", TYN_MODE_FULL, false);
@@ -414,6 +417,7 @@ int main(void)
         cmocka_unit_test(full_sun_iss_eye_inside),
         cmocka_unit_test(full_sun_iss_eye_outside_ground_outside_the_box),
         cmocka_unit_test(full_sun_iss_grazing),
+        cmocka_unit_test(full_bounded_iss_light_inside),
         cmocka_unit_test(full_two_suns_a_spot_and_a_point_light),
         cmocka_unit_test(classic_sunlight_surface_shadows),
         cmocka_unit_test(spot_iss_approximation_is_what_was_measured),

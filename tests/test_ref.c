@@ -381,6 +381,7 @@ static double cubature_iss_agrees(const char *name, int step, double fine_max)
             tyn_ref_trace(a, o, u, pix);
             iss_of(a, z, o, u, false, fast);
             iss_of(b, z, o, u, false, full);
+            assert_true(isfinite(pix[0]) && isfinite(fast[0]) && isfinite(full[0]));
             if (!(full[0] > 1e-3 * pix[0])) continue;
             iss_of(a, z, o, u, true, brute);
             iss_of(b, z, o, u, true, full_brute);

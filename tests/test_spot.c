@@ -328,6 +328,65 @@ static void the_sun_iss_is_its_definition_in_a_box(void **state)
     assert_true(tilted < 8e-2); /* the axes' blend by n_i^2: measured 5.9e-2 at 37 degrees mid-room */
 }
 
+/* a point light's correction grid in a box (the unbounded tables' in-scattering beyond
+ * where each backward ray leaves the box) against its definition: the hemisphere on a
+ * fine grid, the kernel beyond the exit (tyn_dss_kernel), at nodes' neighbourhoods on the
+ * floor, a wall, the ceiling, mid-room */
+static void the_point_iss_correction_is_its_definition(void **state)
+{
+    (void)state;
+    tyn_phase ph;
+    tyn_error err;
+    tyn_phase_desc d = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 0.3};
+    if (!tyn_phase_init(&d, &ph, &err)) fail_msg("%s", err.msg);
+    tyn_gamma_table tab;
+    if (!tyn_gamma_build(&ph, &tab, &err)) fail_msg("%s", err.msg);
+    tyn_medium m = {.extinction = {0.2, 0.2, 0.2}, .albedo = {0.9, 0.9, 0.9}, .bounded = true,
+                    .bounds_min = {-3, 0, -3}, .bounds_max = {3, 4, 3}};
+    const float light[3] = {0.5f, 3.0f, 0.0f};
+    tyn_sun_iss_grid g = {.data = NULL};
+    tyn_point_iss_grid_build(&m, light, &tab, &g);
+    const double pts[][6] = {{0.3, 0, 0.7, 0, 1, 0}, {-2.2, 0, -1.4, 0, 1, 0}, {3, 1.7, 0.4, -1, 0, 0},
+                             {0.5, 4, -0.2, 0, -1, 0}, {-1.0, 2.0, 1.0, 0, 0, 1}};
+    double worst = 0;
+    for (size_t i = 0; i < sizeof pts / sizeof *pts; i++) {
+        const double *p = pts[i], *n = pts[i] + 3;
+        double t[3], b[3], a[3] = {fabs(n[0]) < 0.9 ? 1.0 : 0.0, fabs(n[0]) < 0.9 ? 0.0 : 1.0, 0}, want = 0;
+        t[0] = n[1] * a[2] - n[2] * a[1]; t[1] = n[2] * a[0] - n[0] * a[2]; t[2] = n[0] * a[1] - n[1] * a[0];
+        double l = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+        for (int k = 0; k < 3; k++) t[k] /= l;
+        b[0] = n[1] * t[2] - n[2] * t[1]; b[1] = n[2] * t[0] - n[0] * t[2]; b[2] = n[0] * t[1] - n[1] * t[0];
+        enum { NT = 200, NF = 200 };
+        for (int it = 0; it < NT; it++) {
+            double th = (it + 0.5) * (M_PI / 2) / NT, st = sin(th), ct = cos(th);
+            for (int j = 0; j < NF; j++) {
+                double f = (j + 0.5) * 2 * M_PI / NF, u[3], hi = INFINITY, q[3];
+                for (int k = 0; k < 3; k++) u[k] = st * cos(f) * t[k] + st * sin(f) * b[k] + ct * n[k];
+                for (int k = 0; k < 3; k++) {
+                    if (u[k] != 0) hi = fmin(hi, fmax((m.bounds_min[k] - p[k]) / u[k], (m.bounds_max[k] - p[k]) / u[k]));
+                    q[k] = light[k] - p[k];
+                }
+                double tt = q[0] * u[0] + q[1] * u[1] + q[2] * u[2];
+                double cx = q[1] * u[2] - q[2] * u[1], cy = q[2] * u[0] - q[0] * u[2], cz = q[0] * u[1] - q[1] * u[0];
+                want += tyn_dss_kernel(&tab, 0.2f, (float)tt, (float)sqrt(cx * cx + cy * cy + cz * cz), (float)fmax(hi, 0.0),
+                                       INFINITY) * ct / M_PI * st;
+            }
+        }
+        want *= (M_PI / 2 / NT) * (2 * M_PI / NF);
+        double got[3];
+        tyn_point_iss_correction_at(&g, &m, p, n, got);
+        double e = fabs(got[0] - want) / want;
+        worst = fmax(worst, e);
+        print_message("  p (%.1f %.1f %.1f) n (%.0f %.0f %.0f): grid %.6g, definition %.6g (%.2e)\n", p[0], p[1], p[2], n[0],
+                      n[1], n[2], got[0], want, e);
+    }
+    print_message("point light's ISS correction in a box: largest difference from its definition %.2e (relative)\n", worst);
+    tyn_sun_iss_grid_release(&g);
+    tyn_gamma_release(&tab);
+    tyn_phase_release(&ph);
+    assert_true(worst < 4e-2); /* measured 2.8e-2 at most (a wall point between nodes); it is a part of the ISS */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -336,6 +395,7 @@ int main(void)
         cmocka_unit_test(the_spot_iss_factor_is_its_definition),
         cmocka_unit_test(the_sun_iss_table_is_its_definition),
         cmocka_unit_test(the_sun_iss_is_its_definition_in_a_box),
+        cmocka_unit_test(the_point_iss_correction_is_its_definition),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -73,7 +73,7 @@ int tyn_cmd_compare(int argc, char **argv)
     } else {
         printf("rel_l1     %.6g\nrmse       %.6g\nover_5pct  %.6g\np99_rel    %.6g\nmax_abs    %.6g\n", m.rel_l1, m.rmse,
                m.frac_over_5, m.p99_rel, m.max_abs);
-        if (m.nan_or_inf) printf("non-finite %ld values in %s\n", m.nan_or_inf, files[0]);
+        if (m.nan_or_inf) printf("non-finite %ld values in %s or %s\n", m.nan_or_inf, files[0], files[1]);
         double dm, d2;
         if (exposure > 0 && tyn_image_display_diff(&a, &b, (float)exposure, &dm, &d2, &err))
             printf("display_mean_abs  %.6g\ndisplay_over_2pct %.6g\n", dm, d2);

@@ -38,7 +38,7 @@ bool tyn_image_write(const tyn_image *img, const char *path, float exposure, tyn
  * mean of sum_c |b| over the image (so black pixels do not divide by zero). */
 typedef struct tyn_image_metrics {
     double rel_l1, rmse, frac_over_5, p99_rel, max_abs;
-    long nan_or_inf;                /* non-finite values in a */
+    long nan_or_inf;                /* non-finite values in a or b (left out of the metrics) */
 } tyn_image_metrics;
 
 bool tyn_image_compare(const tyn_image *a, const tyn_image *b, tyn_image_metrics *out, tyn_error *err);

@@ -329,6 +329,20 @@ void tyn_sun_iss_grid_release(tyn_sun_iss_grid *g);
 void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_sun_iss_grid *g, const tyn_medium *m, const double w[3],
                     const double p[3], const double n[3], double out[3]);
 
+/* A point light's (or a spot's) ISS in a medium that ends, the light inside the box: the
+ * unbounded surface tables count the in-scattering along each backward ray beyond where
+ * it leaves the box, which the box does not hold; the grid (as the sun's: six axis
+ * normals per node, TYN_POINT_GRID_DIRS directions) holds
+ *   C = int_{H(n)} cos / pi K(b1, inf) dw,
+ * K the DSS kernel (tyn_dss_kernel, with p~) of the backward ray beyond its exit b1, so
+ * that the ISS is the table's minus rho_d sigma_s I / (4 pi) C (the GL renderer's light
+ * pass; tyn_point_iss_correction_at interpolates as it does). Built again when the light
+ * moves. */
+#define TYN_POINT_GRID_DIRS 256
+void tyn_point_iss_grid_build(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g);
+void tyn_point_iss_correction_at(const tyn_sun_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3],
+                                 double out[3]);
+
 /* ---------------------------------------------------------------------------------- */
 /* Double-precision references, straight from the definitions (adaptive Gauss-Kronrod) */
 /* ---------------------------------------------------------------------------------- */

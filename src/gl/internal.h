@@ -319,14 +319,16 @@ typedef struct tyn__gl_light_pass {
     GLuint tex_sun_iss;             /* R32F: the suns' ISS over a slab (tyn_sun_iss_build) */
     unsigned sun_iss_serial;        /* the frame's phase_serial it was built for */
     bool sun_iss_built;
-    /* per light index: a sun's correction grid (tyn_sun_iss_grid_build), RGBA32F 3D, and
-     * what it was built for */
+    /* per light index, in a medium that ends: its ISS correction grid
+     * (tyn_sun_iss_grid_build, tyn_point_iss_grid_build), RGBA32F 3D, and what it was built
+     * for (dir: a sun's direction, a point light's position) */
     struct tyn__gl_sun_grid {
         GLuint tex;
         int n[3];
         float dir[3], ext[3];
         double lo[3], hi[3];
         unsigned phase_serial;
+        bool sun;
     } *sun_grid;
     int sun_grids;
     int spot_layers;                /* layers of tex_spot_iss */

@@ -77,9 +77,10 @@ void tyn__gl_light_destroy(tyn__gl_light_pass *p)
     free(p->spot_key);
 }
 
-/* light index's (a sun's) correction grid, built again when its direction, the medium's
- * box or extinction or the phase function changed */
-static void sun_iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int index, const tyn_light *light)
+/* light index's ISS correction grid over the medium's box (a sun's: tyn_sun_iss_grid_build;
+ * a point or spot light's: tyn_point_iss_grid_build), built again when the light's
+ * direction or position, the box, the extinction or the phase function changed */
+static void iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int index, const tyn_light *light)
 {
     if (p->sun_grids < f->num_lights) {
         p->sun_grid = realloc(p->sun_grid, sizeof *p->sun_grid * (size_t)f->num_lights);
@@ -89,16 +90,22 @@ static void sun_iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int inde
     }
     struct tyn__gl_sun_grid *k = &p->sun_grid[index];
     const tyn_medium *m = f->medium;
-    bool same = k->tex && k->phase_serial == f->phase_serial;
+    bool sun = light->type == TYN_LIGHT_DIRECTIONAL;
+    const float *key = sun ? light->direction : light->position;
+    bool same = k->tex && k->phase_serial == f->phase_serial && k->sun == sun;
     for (int i = 0; i < 3 && same; i++)
-        same = k->dir[i] == light->direction[i] && k->ext[i] == m->extinction[i] && k->lo[i] == m->bounds_min[i] &&
+        same = k->dir[i] == key[i] && k->ext[i] == m->extinction[i] && k->lo[i] == m->bounds_min[i] &&
                k->hi[i] == m->bounds_max[i];
     if (!same) {
-        double w[3] = {-light->direction[0], -light->direction[1], -light->direction[2]};
-        double l = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-        for (int i = 0; i < 3; i++) w[i] /= l;
         tyn_sun_iss_grid g = {.data = NULL};
-        tyn_sun_iss_grid_build(m, w, &f->gamma, &g);
+        if (sun) {
+            double w[3] = {-light->direction[0], -light->direction[1], -light->direction[2]};
+            double l = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+            for (int i = 0; i < 3; i++) w[i] /= l;
+            tyn_sun_iss_grid_build(m, w, &f->gamma, &g);
+        } else {
+            tyn_point_iss_grid_build(m, light->position, &f->gamma, &g);
+        }
         if (!k->tex || k->n[0] != g.n[0] || k->n[1] != g.n[1] || k->n[2] != g.n[2]) {
             glDeleteTextures(1, &k->tex);
             glCreateTextures(GL_TEXTURE_3D, 1, &k->tex);
@@ -112,12 +119,13 @@ static void sun_iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int inde
         glTextureSubImage3D(k->tex, 0, 0, 0, 0, g.n[0], g.n[1], 6 * g.n[2], GL_RGBA, GL_FLOAT, g.data);
         for (int i = 0; i < 3; i++) {
             k->n[i] = g.n[i];
-            k->dir[i] = light->direction[i];
+            k->dir[i] = key[i];
             k->ext[i] = m->extinction[i];
             k->lo[i] = m->bounds_min[i];
             k->hi[i] = m->bounds_max[i];
         }
         k->phase_serial = f->phase_serial;
+        k->sun = sun;
         tyn_sun_iss_grid_release(&g);
     }
     glBindTextureUnit(UNIT_SUN_GRID, k->tex);
@@ -235,10 +243,8 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
         spot_iss_layer(p, f, flags.index, light);
         tyn__gl_set_1i(g, TYN__U_SPOT_LAYER, flags.index);
     }
-    if ((key & V_SUN) && (key & V_ISS) && (key & V_SURFACE)) {
-        sun_iss_table(p, f);
-        sun_iss_grid(p, f, flags.index, light);
-    }
+    if ((key & V_ISS) && (key & V_SURFACE) && (key & V_SUN)) sun_iss_table(p, f);
+    if ((key & V_ISS) && (key & V_SURFACE) && (key & V_BOUNDED)) iss_grid(p, f, flags.index, light);
     if (g->loc[TYN__U_EYE_COUNT] >= 0) tyn__gl_set_1i(g, TYN__U_EYE_COUNT, flags.eye_count);
     tyn__gl_frame_fullscreen(f);
     tyn__gl_frame_stamp(f, TYN__STAMP_LIGHT);

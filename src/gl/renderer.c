@@ -42,9 +42,9 @@ static bool create_passes(tyn_renderer *r, int width, int height, tyn_error *err
            tyn__gl_present_create(&r->present, err);
 }
 
-/* sunlight needs a medium that ends; the ISS of a point or spot light in a medium that
- * ends (medium.bounds) is not computed yet (docs/lights.md): refused, not rendered as if
- * the medium went on */
+/* sunlight needs a medium that ends; the ISS of a point or spot light outside the box
+ * of a medium that ends (medium.bounds) is not computed yet (docs/lights.md): refused,
+ * not rendered as if the medium went on */
 static bool lights_supported(const tyn_medium *m, const tyn_light *lights, int n, bool iss, tyn_error *err)
 {
     for (int i = 0; i < n; i++) {
@@ -53,9 +53,9 @@ static bool lights_supported(const tyn_medium *m, const tyn_light *lights, int n
                                 "never arrives (medium.bounds)", i);
             return false;
         }
-        if (lights[i].type != TYN_LIGHT_DIRECTIONAL && m->bounded && iss) {
-            tyn__set_error(err, "medium.bounds: indirect single scattering of a point or spot light (light %d) in a "
-                                "medium that ends is not computed yet (docs/lights.md): render without ISS (--no-iss)", i);
+        if (lights[i].type != TYN_LIGHT_DIRECTIONAL && m->bounded && iss && !tyn_medium_contains(m, lights[i].position)) {
+            tyn__set_error(err, "medium.bounds: indirect single scattering of a point or spot light outside the medium's "
+                                "box (light %d) is not computed yet (docs/lights.md): render without ISS (--no-iss)", i);
             return false;
         }
     }

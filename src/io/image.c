@@ -233,7 +233,8 @@ bool tyn_image_compare(const tyn_image *a, const tyn_image *b, tyn_image_metrics
     double sd = 0, sb = 0, sq = 0;
     for (size_t i = 0; i < 3 * n; i++) {
         double x = a->data[i], y = b->data[i];
-        if (!isfinite(x)) { m->nan_or_inf++; continue; }
+        /* either image (a NaN in the reference would otherwise read as no error at all) */
+        if (!isfinite(x) || !isfinite(y)) { m->nan_or_inf++; continue; }
         double d = fabs(x - y);
         sd += d;
         sb += fabs(y);

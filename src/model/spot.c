@@ -295,8 +295,13 @@ static double sun_depth(const tyn_medium *m, const double p[3], const double w[3
     return fmax(l, 0.0);
 }
 
-#define GRID_DIRS 1024
-void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g)
+/* A correction grid over the medium's box (tyn_sun_iss_grid_build, tyn_point_iss_grid_build):
+ * at every node p (dense towards the faces) and for the six axis normals,
+ *   sum_j (4 pi / dirs) max(0, w_j . n) / pi f(p, w_j)
+ * over a spherical Fibonacci set w_j, f per channel from the callback. */
+typedef void (*grid_fn)(const void *ctx, const double p[3], const double w[3], double out[3]);
+
+static void grid_build(const tyn_medium *m, int dirs, grid_fn fn, const void *ctx, tyn_sun_iss_grid *g)
 {
     double ext[3], span = 0;
     for (int i = 0; i < 3; i++) span = fmax(span, ext[i] = m->bounds_max[i] - m->bounds_min[i]);
@@ -304,13 +309,10 @@ void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_ga
         int n = (int)lround(TYN_SUN_GRID_MAX * ext[i] / span);
         g->n[i] = n < 2 ? 2 : n > TYN_SUN_GRID_MAX ? TYN_SUN_GRID_MAX : n;
     }
-    /* a spherical Fibonacci set: the directions, their phase at the angle to the sun */
-    double (*dir)[3] = tyn__xmalloc(sizeof *dir * GRID_DIRS), *ph = tyn__xmalloc(sizeof *ph * GRID_DIRS);
-    for (int j = 0; j < GRID_DIRS; j++) {
-        double z = 1 - 2 * (j + 0.5) / GRID_DIRS, r = sqrt(fmax(0.0, 1 - z * z)), f = 2.399963229728653 * j;
+    double (*dir)[3] = tyn__xmalloc(sizeof *dir * (size_t)dirs);
+    for (int j = 0; j < dirs; j++) {
+        double z = 1 - 2 * (j + 0.5) / dirs, r = sqrt(fmax(0.0, 1 - z * z)), f = 2.399963229728653 * j;
         dir[j][0] = r * cos(f); dir[j][1] = r * sin(f); dir[j][2] = z;
-        double c = dir[j][0] * w[0] + dir[j][1] * w[1] + dir[j][2] * w[2];
-        ph[j] = tyn_phase_table_eval(tab, (float)acos(fmax(-1.0, fmin(1.0, c)))) / (4 * TYN__PI);
     }
     size_t nodes = (size_t)g->n[0] * g->n[1] * g->n[2];
     free(g->data);
@@ -319,33 +321,108 @@ void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_ga
         for (int y = 0; y < g->n[1]; y++)
             for (int x = 0; x < g->n[0]; x++) {
                 int idx[3] = {x, y, z};
-                double p[3];
-                /* nodes dense towards the faces (Chebyshev-Lobatto), where the correction
-                 * changes fastest: at 0.5 - 0.5 cos(pi t), t uniform */
+                double p[3], acc[6][3] = {{0}};
+                /* nodes dense towards the faces (Chebyshev-Lobatto), where the corrections
+                 * change fastest: at 0.5 - 0.5 cos(pi t), t uniform */
                 for (int i = 0; i < 3; i++)
                     p[i] = m->bounds_min[i] + ext[i] * (0.5 - 0.5 * cos(TYN__PI * idx[i] / (g->n[i] - 1)));
-                double lp = sun_depth(m, p, w), acc[6][3] = {{0}};
-                for (int j = 0; j < GRID_DIRS; j++) {
-                    double c = dir[j][0] * w[0] + dir[j][1] * w[1] + dir[j][2] * w[2], d[3];
-                    for (int ch = 0; ch < 3; ch++) {
-                        double k = fmax(m->extinction[ch], 1e-20);
-                        if (ch > 0 && m->extinction[ch] == m->extinction[ch - 1]) { d[ch] = d[ch - 1]; continue; }
-                        d[ch] = ph[j] * (sun_through_box(m, p, dir[j], w, k) - exp(-k * lp) * tyn_sun_slab_g(k * lp, c) / k);
-                    }
+                for (int j = 0; j < dirs; j++) {
+                    double d[3];
+                    fn(ctx, p, dir[j], d);
                     for (int f = 0; f < 6; f++) {
                         double cn = (f & 1 ? -1.0 : 1.0) * dir[j][f >> 1];
                         if (cn > 0)
                             for (int ch = 0; ch < 3; ch++) acc[f][ch] += cn * d[ch];
                     }
                 }
-                /* weight 4 pi / GRID_DIRS per direction, the Lambert cosine over pi */
+                /* weight 4 pi / dirs per direction, the Lambert cosine over pi */
                 for (int f = 0; f < 6; f++)
                     for (int ch = 0; ch < 3; ch++)
                         g->data[(((size_t)f * g->n[2] + z) * g->n[1] + y) * g->n[0] * 4 + (size_t)x * 4 + ch] =
-                            (float)(acc[f][ch] * 4.0 / GRID_DIRS);
+                            (float)(acc[f][ch] * 4.0 / dirs);
             }
     free(dir);
-    free(ph);
+}
+
+/* the grid at p for the unit normal n: trilinear per axis normal, blended by n_i^2 */
+static void grid_at(const tyn_sun_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3], double out[3])
+{
+    double f[3];
+    int i0[3];
+    for (int i = 0; i < 3; i++) {
+        double e = m->bounds_max[i] - m->bounds_min[i], v = fmin(fmax((p[i] - m->bounds_min[i]) / e, 0.0), 1.0);
+        double u = acos(1 - 2 * v) / TYN__PI * (g->n[i] - 1);
+        i0[i] = (int)u < g->n[i] - 2 ? (int)u : g->n[i] - 2;
+        f[i] = u - i0[i];
+    }
+    for (int ch = 0; ch < 3; ch++) {
+        out[ch] = 0;
+        for (int a = 0; a < 3; a++) {
+            int face = 2 * a + (n[a] < 0);
+            double v = 0;
+            for (int q = 0; q < 8; q++) {
+                int x = i0[0] + (q & 1), y = i0[1] + (q >> 1 & 1), z = i0[2] + (q >> 2);
+                double wq = (q & 1 ? f[0] : 1 - f[0]) * (q >> 1 & 1 ? f[1] : 1 - f[1]) * (q >> 2 ? f[2] : 1 - f[2]);
+                v += wq * g->data[(((size_t)face * g->n[2] + z) * g->n[1] + y) * g->n[0] * 4 + (size_t)x * 4 + ch];
+            }
+            out[ch] += n[a] * n[a] * v;
+        }
+    }
+}
+
+typedef struct sun_ctx { const tyn_medium *m; const double *w; const tyn_gamma_table *tab; } sun_ctx;
+
+/* the box's arriving radiance minus the slab's, times the phase (per unit sigma_s E) */
+static void sun_correction(const void *v, const double p[3], const double u[3], double out[3])
+{
+    const sun_ctx *c = v;
+    const double *w = c->w;
+    double cs = u[0] * w[0] + u[1] * w[1] + u[2] * w[2], lp = sun_depth(c->m, p, w);
+    double ph = tyn_phase_table_eval(c->tab, (float)acos(fmax(-1.0, fmin(1.0, cs)))) / (4 * TYN__PI);
+    for (int ch = 0; ch < 3; ch++) {
+        double k = fmax(c->m->extinction[ch], 1e-20);
+        if (ch > 0 && c->m->extinction[ch] == c->m->extinction[ch - 1]) { out[ch] = out[ch - 1]; continue; }
+        out[ch] = ph * (sun_through_box(c->m, p, u, w, k) - exp(-k * lp) * tyn_sun_slab_g(k * lp, cs) / k);
+    }
+}
+
+void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g)
+{
+    sun_ctx c = {m, w, tab};
+    grid_build(m, 1024, sun_correction, &c, g);
+}
+
+typedef struct point_ctx { const tyn_medium *m; const float *s; const tyn_gamma_table *tab; } point_ctx;
+
+/* a point light's in-scattering integral beyond where the backward ray leaves the box
+ * (what the unbounded surface tables count and the box does not hold), per channel */
+static void point_beyond_box(const void *v, const double p[3], const double u[3], double out[3])
+{
+    const point_ctx *c = v;
+    double hi = INFINITY, a[3];
+    for (int i = 0; i < 3; i++) {
+        if (u[i] != 0) hi = fmin(hi, fmax((c->m->bounds_min[i] - p[i]) / u[i], (c->m->bounds_max[i] - p[i]) / u[i]));
+        a[i] = c->s[i] - p[i];
+    }
+    double t = a[0] * u[0] + a[1] * u[1] + a[2] * u[2];
+    double cx = a[1] * u[2] - a[2] * u[1], cy = a[2] * u[0] - a[0] * u[2], cz = a[0] * u[1] - a[1] * u[0];
+    double h = sqrt(cx * cx + cy * cy + cz * cz);
+    for (int ch = 0; ch < 3; ch++) {
+        if (ch > 0 && c->m->extinction[ch] == c->m->extinction[ch - 1]) { out[ch] = out[ch - 1]; continue; }
+        out[ch] = tyn_dss_kernel(c->tab, (float)c->m->extinction[ch], (float)t, (float)h, (float)fmax(hi, 0.0), INFINITY);
+    }
+}
+
+void tyn_point_iss_grid_build(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g)
+{
+    point_ctx c = {m, light, tab};
+    grid_build(m, TYN_POINT_GRID_DIRS, point_beyond_box, &c, g);
+}
+
+void tyn_point_iss_correction_at(const tyn_sun_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3],
+                                 double out[3])
+{
+    grid_at(g, m, p, n, out);
 }
 
 void tyn_sun_iss_grid_release(tyn_sun_iss_grid *g)
@@ -357,27 +434,10 @@ void tyn_sun_iss_grid_release(tyn_sun_iss_grid *g)
 void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_sun_iss_grid *g, const tyn_medium *m, const double w[3],
                     const double p[3], const double n[3], double out[3])
 {
-    double f[3], c = n[0] * w[0] + n[1] * w[1] + n[2] * w[2], lp = sun_depth(m, p, w);
-    int i0[3];
-    for (int i = 0; i < 3; i++) {
-        double e = m->bounds_max[i] - m->bounds_min[i], v = fmin(fmax((p[i] - m->bounds_min[i]) / e, 0.0), 1.0);
-        double u = acos(1 - 2 * v) / TYN__PI * (g->n[i] - 1);
-        i0[i] = (int)u < g->n[i] - 2 ? (int)u : g->n[i] - 2;
-        f[i] = u - i0[i];
-    }
+    double corr[3], c = n[0] * w[0] + n[1] * w[1] + n[2] * w[2], lp = sun_depth(m, p, w);
+    grid_at(g, m, p, n, corr);
     for (int ch = 0; ch < 3; ch++) {
-        double k = fmax(m->extinction[ch], 1e-20), corr = 0;
-        for (int a = 0; a < 3; a++) {
-            int face = 2 * a + (n[a] < 0);
-            double v = 0;
-            for (int q = 0; q < 8; q++) {
-                int x = i0[0] + (q & 1), y = i0[1] + (q >> 1 & 1), z = i0[2] + (q >> 2);
-                double wq = (q & 1 ? f[0] : 1 - f[0]) * (q >> 1 & 1 ? f[1] : 1 - f[1]) * (q >> 2 ? f[2] : 1 - f[2]);
-                v += wq * g->data[(((size_t)face * g->n[2] + z) * g->n[1] + y) * g->n[0] * 4 + (size_t)x * 4 + ch];
-            }
-            corr += n[a] * n[a] * v;
-        }
-        double mu = k * lp;
-        out[ch] = exp(-mu) / k * tyn_sun_iss_value(t, (float)acos(fmax(-1.0, fmin(1.0, c))), (float)mu) + corr;
+        double k = fmax(m->extinction[ch], 1e-20), mu = k * lp;
+        out[ch] = exp(-mu) / k * tyn_sun_iss_value(t, (float)acos(fmax(-1.0, fmin(1.0, c))), (float)mu) + corr[ch];
     }
 }

@@ -720,7 +720,8 @@ static void deficit_general(tyn_ref_context *c, const double po[3], const double
         if (ch > 0 && m->extinction[ch] == m->extinction[ch - 1]) { Kd[ch] = Kd[ch - 1]; continue; }
         tyn_quad_result q = tyn_ref_dss_kernel(&c->scene->phase, m->extinction[ch], g.t, g.h, 0.0, INFINITY, 1e-3);
         if (!q.converged) atomic_fetch_add_explicit(&c->unconverged, 1, memory_order_relaxed);
-        Kd[ch] = fall_p * q.value - (b0 > 0 ? exp(m->extinction[ch] * b0) : 1.0) * S[ch];
+        /* (S is 0 where the ray misses the box, whose b0 may then be infinite) */
+        Kd[ch] = fall_p * q.value - (S[ch] != 0 && b0 > 0 ? exp(m->extinction[ch] * b0) * S[ch] : S[ch]);
         if (ch == 0) *qerr += fall_p * q.error;
     }
 }

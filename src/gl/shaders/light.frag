@@ -143,6 +143,33 @@ vec3 shell(float t, float h, float x0, float x1, float a0, float a1)
 }
 #endif
 
+#if TYN_LIGHT_ISS && TYN_LIGHT_BOUNDED
+/* this light's ISS correction over the medium's box (tyn_sun_iss_grid_build,
+ * tyn_point_iss_grid_build): six axis normals per node, the nodes at 0.5 - 0.5 cos(pi t)
+ * of the box (t uniform), trilinear, blended by the normal's squared components */
+layout(binding = 14) uniform sampler3D uIssGrid;
+vec3 grid_correction(vec3 P, vec3 n)
+{
+    vec3 size = vec3(textureSize(uIssGrid, 0)), g = clamp((P - uMediumLo) / (uMediumHi - uMediumLo), 0.0, 1.0);
+    g = acos(1.0 - 2.0 * g) * (1.0 / PI_F);
+    float nz = size.z / 6.0;
+    vec2 xy = (g.xy * (size.xy - 1.0) + 0.5) / size.xy;
+    vec3 corr = vec3(0.0);
+    for (int a = 0; a < 3; a++) {
+        float face = float(2 * a + (n[a] < 0.0 ? 1 : 0));
+        corr += n[a] * n[a] * texture(uIssGrid, vec3(xy, (face * nz + g.z * (nz - 1.0) + 0.5) / size.z)).rgb;
+    }
+    return corr;
+}
+
+/* P within the medium's box (a surface on its faces included) */
+bool in_medium(vec3 P)
+{
+    vec3 e = 1e-4 * (uMediumHi - uMediumLo);
+    return all(greaterThanEqual(P, uMediumLo - e)) && all(lessThanEqual(P, uMediumHi + e));
+}
+#endif
+
 #if TYN_LIGHT_OUTSIDE
 /* a light outside the medium's box: the kernel's e^{-k r} is e^{-k l} with l the light's
  * path inside the box; the stretch's kernel times the integrand-weighted mean of
@@ -222,7 +249,6 @@ vec3 sun_stretch_from(vec3 o, vec3 u, float b0, float x0, float x1)
  * box by a few directions; the Phong lobe by the radiance along the mirror direction
  * alone. Unoccluded, as the point lights'. */
 layout(binding = 13) uniform sampler2D uSunIss;
-layout(binding = 14) uniform sampler3D uSunGrid;
 const int SUN_OUT_DIRS = 128;
 
 /* the sun's in-scattering along P + s w in the box, per channel, without the phase */
@@ -234,9 +260,9 @@ vec3 sun_arriving(vec3 P, vec3 w)
 
 vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float lP)
 {
-    vec3 sw = uLightPos, k = max(uExt, vec3(1e-20)), iss = vec3(0.0), ext = uMediumHi - uMediumLo;
-    vec3 Pn = P + n * (1e-5 * length(ext));
-    bool inside = all(greaterThanEqual(P, uMediumLo - 1e-4 * ext)) && all(lessThanEqual(P, uMediumHi + 1e-4 * ext));
+    vec3 sw = uLightPos, k = max(uExt, vec3(1e-20)), iss = vec3(0.0);
+    vec3 Pn = P + n * (1e-5 * length(uMediumHi - uMediumLo));
+    bool inside = in_medium(P);
     if (!inside && rho_d.r + rho_d.g + rho_d.b > 0.0) {
         /* outside the box (clear air): what reaches P from the box, by SUN_OUT_DIRS
          * cosine-distributed directions, each the box's closed form */
@@ -256,16 +282,7 @@ vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float lP)
             base[c] = exp(-mu[c]) / k[c] * texture(uSunIss, iss_table_coords(vec2(textureSize(uSunIss, 0)), chi, mu[c])).r;
         }
         /* the grid's nodes at 0.5 - 0.5 cos(pi t) of the box, t uniform */
-        vec3 size = vec3(textureSize(uSunGrid, 0)), g = clamp((P - uMediumLo) / (uMediumHi - uMediumLo), 0.0, 1.0);
-        g = acos(1.0 - 2.0 * g) * (1.0 / PI_F);
-        float nz = size.z / 6.0;
-        vec2 xy = (g.xy * (size.xy - 1.0) + 0.5) / size.xy;
-        vec3 corr = vec3(0.0);
-        for (int a = 0; a < 3; a++) {
-            float face = float(2 * a + (n[a] < 0.0 ? 1 : 0));
-            corr += n[a] * n[a] * texture(uSunGrid, vec3(xy, (face * nz + g.z * (nz - 1.0) + 0.5) / size.z)).rgb;
-        }
-        iss += rho_d * (base + corr);
+        iss += rho_d * (base + grid_correction(P, n));
     }
     if (rho_s.r + rho_s.g + rho_s.b > 0.0)
         iss += rho_s * phase_table(acos(clamp(dot(R, sw), -1.0, 1.0))) * (1.0 / (4.0 * PI_F)) *
@@ -317,6 +334,46 @@ vec3 stretch_in(float t, float h, float lo, float hi, float a0, float a1)
     return kernel(t, h, lo, hi, a0, a1);
 #endif
 }
+
+#if TYN_LIGHT_ISS && TYN_LIGHT_BOUNDED && !TYN_LIGHT_SUN
+/* a point light's in-scattering along P + x w inside the box, attenuated from where the ray
+ * enters it (the exact kernel: the light's table is the eye's), per channel */
+vec3 point_arriving(vec3 P, vec3 w)
+{
+    vec2 sp = medium_span(P, w);
+    if (!(sp.y > sp.x)) return vec3(0.0);
+    vec3 a = uLightPos - P, v;
+    float t = dot(a, w), h = length(cross(a, w));
+    for (int c = 0; c < 3; c++)
+        v[c] = c > 0 && uExt[c] == uExt[0] ? v[0] : exp(uExt[c] * sp.x) * dss_kernel(uExt[c], t, h, sp.x, sp.y);
+    return v;
+}
+
+/* the ISS (per unit sigma_s I / (4 pi)) of a surface outside the box: the diffuse part by
+ * a midpoint rule in (psi, phi) around the direction to the light, where the arriving
+ * radiance peaks as 1 / psi (cancelled by dw = sin psi dpsi dphi: a rule in the normal's
+ * frame misses the peak and measured 20 % low); the Phong lobe by the mirror direction */
+const int POINT_OUT_PSI = 8, POINT_OUT_PHI = 8;
+vec3 point_iss_outside(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s)
+{
+    vec3 Pn = P + n * (1e-5 * length(uMediumHi - uMediumLo)), acc = vec3(0.0), ld = normalize(uLightPos - P);
+    vec3 t = normalize(cross(ld, abs(ld.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0))), b = cross(ld, t);
+    const float dpsi = PI_F / float(POINT_OUT_PSI), dphi = 2.0 * PI_F / float(POINT_OUT_PHI);
+    if (rho_d.r + rho_d.g + rho_d.b > 0.0)
+        for (int i = 0; i < POINT_OUT_PSI; i++) {
+            float psi = (float(i) + 0.5) * dpsi, sp = sin(psi), cp = cos(psi);
+            for (int j = 0; j < POINT_OUT_PHI; j++) {
+                float phi = (float(j) + 0.5) * dphi;
+                vec3 w = cp * ld + sp * (cos(phi) * t + sin(phi) * b);
+                float cn = dot(w, n);
+                if (cn > 0.0) acc += cn * sp * point_arriving(Pn, w);
+            }
+        }
+    vec3 iss = rho_d * acc * (dpsi * dphi / PI_F);
+    if (rho_s.r + rho_s.g + rho_s.b > 0.0) iss += rho_s * point_arriving(Pn, R);
+    return iss;
+}
+#endif
 
 void main()
 {
@@ -493,7 +550,19 @@ void main()
                 gp[c] *= F;
 #endif
             }
-            S += uScat * uLightI / (4.0 * PI_F * l) * (dif.rgb / PI_F * glam + spc * gp);
+            vec3 iss = uScat * uLightI / (4.0 * PI_F * l) * (dif.rgb / PI_F * glam + spc * gp);
+#if TYN_LIGHT_BOUNDED
+            /* a medium that ends (the light inside it: the renderer refuses the others) */
+            float F0 = 1.0;
+#if TYN_LIGHT_SPOT
+            F0 = spot_iss(chi, ext[0] * l);
+#endif
+            if (in_medium(P)) /* the tables count what lies beyond the box along each backward ray */
+                iss -= F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * dif.rgb * grid_correction(P, nrm);
+            else              /* clear air: what reaches P from the box, by directions */
+                iss = F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * point_iss_outside(P, nrm, R, dif.rgb, spc);
+#endif
+            S += iss;
         }
 #endif
         L += exp(-ext * dpath) * S;
