@@ -308,8 +308,8 @@ double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3]
                        double x0, double x1);
 
 /* The box's correction to the slab (docs/lights.md): on a grid over the medium's box
- * (node-centred, at most TYN_SUN_GRID_MAX nodes per axis, proportional to the box's
- * extent), for the six axis normals (+x, -x, +y, -y, +z, -z), per channel,
+ * (node-centred, dense towards the faces, at most TYN_SUN_GRID_MAX nodes per axis,
+ * proportional to the box's extent), for the six axis normals (+x, -x, +y, -y, +z, -z), per channel,
  *   C = int_{H(n)} cos / pi p(psi) (S_box - S_slab) dw
  * (per unit sigma_s E; S: the in-scattering integral along the backward ray, through the
  * box in closed form, and the slab's e^{-k l} G / k), by 512 directions over the sphere.
@@ -317,7 +317,7 @@ double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3]
  * 6 n[2]. A point's unoccluded sun ISS (tyn_sun_iss_at, as light.frag): the slab's table
  * plus the correction interpolated trilinearly and blended over the normal's axes by
  * their squared components (exact for axis-aligned normals, at the nodes). */
-#define TYN_SUN_GRID_MAX 16
+#define TYN_SUN_GRID_MAX 24
 typedef struct tyn_sun_iss_grid {
     int n[3];
     float *data;
@@ -332,13 +332,15 @@ void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_sun_iss_grid *g, const
 /* A point light's (or a spot's) ISS in a medium that ends, the light inside the box: the
  * unbounded surface tables count the in-scattering along each backward ray beyond where
  * it leaves the box, which the box does not hold; the grid (as the sun's: six axis
- * normals per node, TYN_POINT_GRID_DIRS directions) holds
+ * normals per node, at most TYN_POINT_GRID_MAX nodes per axis, TYN_POINT_GRID_DIRS
+ * directions around the light) holds
  *   C = int_{H(n)} cos / pi K(b1, inf) dw,
  * K the DSS kernel (tyn_dss_kernel, with p~) of the backward ray beyond its exit b1, so
  * that the ISS is the table's minus rho_d sigma_s I / (4 pi) C (the GL renderer's light
  * pass; tyn_point_iss_correction_at interpolates as it does). Built again when the light
  * moves. */
 #define TYN_POINT_GRID_DIRS 256
+#define TYN_POINT_GRID_MAX 16   /* nodes per axis at most: rebuilt whenever the light moves */
 void tyn_point_iss_grid_build(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g);
 void tyn_point_iss_correction_at(const tyn_sun_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3],
                                  double out[3]);

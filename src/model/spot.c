@@ -297,17 +297,21 @@ static double sun_depth(const tyn_medium *m, const double p[3], const double w[3
 
 /* A correction grid over the medium's box (tyn_sun_iss_grid_build, tyn_point_iss_grid_build):
  * at every node p (dense towards the faces) and for the six axis normals,
- *   sum_j (4 pi / dirs) max(0, w_j . n) / pi f(p, w_j)
- * over a spherical Fibonacci set w_j, f per channel from the callback. */
+ *   sum_j a_j max(0, w_j . n) / pi f(p, w_j)
+ * f per channel from the callback, over a spherical Fibonacci set w_j (a_j = 4 pi / dirs),
+ * or, around a point light, a midpoint rule in the angle psi to the direction towards it
+ * and the azimuth (a_j = sin psi dpsi dphi, which cancels the 1/psi peak of what arrives
+ * from near the light: the uniform set missed it where a light is near a face). */
 typedef void (*grid_fn)(const void *ctx, const double p[3], const double w[3], double out[3]);
 
-static void grid_build(const tyn_medium *m, int dirs, grid_fn fn, const void *ctx, tyn_sun_iss_grid *g)
+static void grid_build(const tyn_medium *m, int max_nodes, int dirs, grid_fn fn, const void *ctx, const float *around,
+                       tyn_sun_iss_grid *g)
 {
     double ext[3], span = 0;
     for (int i = 0; i < 3; i++) span = fmax(span, ext[i] = m->bounds_max[i] - m->bounds_min[i]);
     for (int i = 0; i < 3; i++) {
-        int n = (int)lround(TYN_SUN_GRID_MAX * ext[i] / span);
-        g->n[i] = n < 2 ? 2 : n > TYN_SUN_GRID_MAX ? TYN_SUN_GRID_MAX : n;
+        int n = (int)lround(max_nodes * ext[i] / span);
+        g->n[i] = n < 2 ? 2 : n > max_nodes ? max_nodes : n;
     }
     double (*dir)[3] = tyn__xmalloc(sizeof *dir * (size_t)dirs);
     for (int j = 0; j < dirs; j++) {
@@ -326,20 +330,44 @@ static void grid_build(const tyn_medium *m, int dirs, grid_fn fn, const void *ct
                  * change fastest: at 0.5 - 0.5 cos(pi t), t uniform */
                 for (int i = 0; i < 3; i++)
                     p[i] = m->bounds_min[i] + ext[i] * (0.5 - 0.5 * cos(TYN__PI * idx[i] / (g->n[i] - 1)));
+                /* around a light: the frame (t, b, c) with c towards it */
+                double c[3] = {0, 0, 1}, t[3] = {1, 0, 0}, b[3] = {0, 1, 0}, lc = 0;
+                for (int i = 0; around && i < 3; i++) {
+                    c[i] = around[i] - p[i];
+                    lc += c[i] * c[i];
+                }
+                if (around && lc > 0) {
+                    lc = sqrt(lc);
+                    for (int i = 0; i < 3; i++) c[i] /= lc;
+                    double a[3] = {fabs(c[0]) < 0.9 ? 1.0 : 0.0, fabs(c[0]) < 0.9 ? 0.0 : 1.0, 0};
+                    t[0] = c[1] * a[2] - c[2] * a[1]; t[1] = c[2] * a[0] - c[0] * a[2]; t[2] = c[0] * a[1] - c[1] * a[0];
+                    double lt = sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+                    for (int i = 0; i < 3; i++) t[i] /= lt;
+                    b[0] = c[1] * t[2] - c[2] * t[1]; b[1] = c[2] * t[0] - c[0] * t[2]; b[2] = c[0] * t[1] - c[1] * t[0];
+                }
+                int np = 16, na = dirs / np;
                 for (int j = 0; j < dirs; j++) {
-                    double d[3];
-                    fn(ctx, p, dir[j], d);
+                    double d[3], w[3], wt = 4 * TYN__PI / dirs;
+                    if (around) {
+                        double psi = (j / na + 0.5) * TYN__PI / np, phi = (j % na + 0.5) * 2 * TYN__PI / na;
+                        for (int i = 0; i < 3; i++)
+                            w[i] = cos(psi) * c[i] + sin(psi) * (cos(phi) * t[i] + sin(phi) * b[i]);
+                        wt = sin(psi) * (TYN__PI / np) * (2 * TYN__PI / na);
+                    } else {
+                        for (int i = 0; i < 3; i++) w[i] = dir[j][i];
+                    }
+                    fn(ctx, p, w, d);
                     for (int f = 0; f < 6; f++) {
-                        double cn = (f & 1 ? -1.0 : 1.0) * dir[j][f >> 1];
+                        double cn = (f & 1 ? -1.0 : 1.0) * w[f >> 1];
                         if (cn > 0)
-                            for (int ch = 0; ch < 3; ch++) acc[f][ch] += cn * d[ch];
+                            for (int ch = 0; ch < 3; ch++) acc[f][ch] += wt * cn * d[ch];
                     }
                 }
-                /* weight 4 pi / dirs per direction, the Lambert cosine over pi */
+                /* the Lambert cosine over pi */
                 for (int f = 0; f < 6; f++)
                     for (int ch = 0; ch < 3; ch++)
                         g->data[(((size_t)f * g->n[2] + z) * g->n[1] + y) * g->n[0] * 4 + (size_t)x * 4 + ch] =
-                            (float)(acc[f][ch] * 4.0 / dirs);
+                            (float)(acc[f][ch] / TYN__PI);
             }
     free(dir);
 }
@@ -389,7 +417,7 @@ static void sun_correction(const void *v, const double p[3], const double u[3], 
 void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g)
 {
     sun_ctx c = {m, w, tab};
-    grid_build(m, 1024, sun_correction, &c, g);
+    grid_build(m, TYN_SUN_GRID_MAX, 1024, sun_correction, &c, NULL, g);
 }
 
 typedef struct point_ctx { const tyn_medium *m; const float *s; const tyn_gamma_table *tab; } point_ctx;
@@ -416,7 +444,7 @@ static void point_beyond_box(const void *v, const double p[3], const double u[3]
 void tyn_point_iss_grid_build(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g)
 {
     point_ctx c = {m, light, tab};
-    grid_build(m, TYN_POINT_GRID_DIRS, point_beyond_box, &c, g);
+    grid_build(m, TYN_POINT_GRID_MAX, TYN_POINT_GRID_DIRS, point_beyond_box, &c, light, g);
 }
 
 void tyn_point_iss_correction_at(const tyn_sun_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3],

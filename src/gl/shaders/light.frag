@@ -246,8 +246,8 @@ vec3 sun_stretch_from(vec3 o, vec3 u, float b0, float x0, float x1)
  * (tyn_sun_iss_build: the box ending only where the light enters, P at depth lP below
  * that face) plus the box's correction from the grid (tyn_sun_iss_grid_build: six axis
  * normals per node, trilinear, blended by the normal's squared components); outside the
- * box by a few directions; the Phong lobe by the radiance along the mirror direction
- * alone. Unoccluded, as the point lights'. */
+ * box by directions; the Phong lobe by directions distributed as it is. Unoccluded, as
+ * the point lights'. */
 layout(binding = 13) uniform sampler2D uSunIss;
 const int SUN_OUT_DIRS = 128;
 
@@ -258,12 +258,13 @@ vec3 sun_arriving(vec3 P, vec3 w)
     return sp.y > sp.x ? sun_stretch_from(P, w, sp.x, sp.x, sp.y) : vec3(0.0);
 }
 
-vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float lP)
+const int SUN_LOBE_DIRS = 16;
+vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float shininess, float lP)
 {
     vec3 sw = uLightPos, k = max(uExt, vec3(1e-20)), iss = vec3(0.0);
     vec3 Pn = P + n * (1e-5 * length(uMediumHi - uMediumLo));
     bool inside = in_medium(P);
-    if (!inside && rho_d.r + rho_d.g + rho_d.b > 0.0) {
+    for (int once = inside ? 1 : 0; once < 1 && rho_d.r + rho_d.g + rho_d.b > 0.0; once++) { /* a loop: see point_iss_outside's caller */
         /* outside the box (clear air): what reaches P from the box, by SUN_OUT_DIRS
          * cosine-distributed directions, each the box's closed form */
         vec3 t = normalize(cross(n, abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0))), b = cross(n, t);
@@ -274,7 +275,8 @@ vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float lP)
             acc += phase_table(acos(clamp(dot(w, sw), -1.0, 1.0))) * sun_arriving(Pn, w);
         }
         iss += rho_d * acc * (1.0 / (4.0 * PI_F * float(SUN_OUT_DIRS)));
-    } else if (rho_d.r + rho_d.g + rho_d.b > 0.0) {
+    }
+    if (inside && rho_d.r + rho_d.g + rho_d.b > 0.0) {
         vec3 base, mu = k * lP;
         float chi = acos(clamp(dot(n, sw), -1.0, 1.0));
         for (int c = 0; c < 3; c++) {
@@ -284,9 +286,20 @@ vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float lP)
         /* the grid's nodes at 0.5 - 0.5 cos(pi t) of the box, t uniform */
         iss += rho_d * (base + grid_correction(P, n));
     }
-    if (rho_s.r + rho_s.g + rho_s.b > 0.0)
-        iss += rho_s * phase_table(acos(clamp(dot(R, sw), -1.0, 1.0))) * (1.0 / (4.0 * PI_F)) *
-               sun_arriving(Pn, R);
+    if (rho_s.r + rho_s.g + rho_s.b > 0.0) {
+        /* the normalised Phong lobe by SUN_LOBE_DIRS directions distributed as it is (cos a =
+         * u^(1 / (r + 1)), u stratified): the mirror direction alone measured 6e-2 on
+         * `window`'s wooden floor (r = 24), where the phase function peaks inside the lobe */
+        vec3 t = normalize(cross(R, abs(R.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0))), b = cross(R, t);
+        vec3 acc = vec3(0.0);
+        for (int i = 0; i < SUN_LOBE_DIRS; i++) {
+            float ca = pow((float(i) + 0.5) / float(SUN_LOBE_DIRS), 1.0 / (shininess + 1.0));
+            float sa = sqrt(max(0.0, 1.0 - ca * ca)), f = 2.3999632 * float(i);
+            vec3 w = ca * R + sa * (cos(f) * t + sin(f) * b);
+            acc += phase_table(acos(clamp(dot(w, sw), -1.0, 1.0))) * sun_arriving(Pn, w);
+        }
+        iss += rho_s * acc * (1.0 / (4.0 * PI_F * float(SUN_LOBE_DIRS)));
+    }
     return iss;
 }
 #endif
@@ -337,16 +350,22 @@ vec3 stretch_in(float t, float h, float lo, float hi, float a0, float a1)
 
 #if TYN_LIGHT_ISS && TYN_LIGHT_BOUNDED && !TYN_LIGHT_SUN
 /* a point light's in-scattering along P + x w inside the box, attenuated from where the ray
- * enters it (the exact kernel: the light's table is the eye's), per channel */
+ * enters it, per channel: 4 Gauss-Legendre nodes in the angle th at the point between the
+ * ray and the light (dx / r^2 = dth / h takes the 1 / r^2 peak), x = t - h cot th, r = h /
+ * sin th. Not the table (it is the eye's) nor dss_kernel: llvmpipe runs every loop's body
+ * once even when no pixel of the block enters it, and dss_kernel there cost 90 ms a frame */
 vec3 point_arriving(vec3 P, vec3 w)
 {
     vec2 sp = medium_span(P, w);
     if (!(sp.y > sp.x)) return vec3(0.0);
-    vec3 a = uLightPos - P, v;
-    float t = dot(a, w), h = length(cross(a, w));
-    for (int c = 0; c < 3; c++)
-        v[c] = c > 0 && uExt[c] == uExt[0] ? v[0] : exp(uExt[c] * sp.x) * dss_kernel(uExt[c], t, h, sp.x, sp.y);
-    return v;
+    vec3 a = uLightPos - P, v = vec3(0.0);
+    float t = dot(a, w), h = max(length(cross(a, w)), 1e-6 * length(a));
+    float th0 = atan(h, t - sp.x), th1 = isinf(sp.y) ? PI_F : atan(h, t - sp.y);
+    for (int q = 0; q < 4; q++) {
+        float th = th0 + (th1 - th0) * GL4_X[q], r = h / sin(th), x = t - h * cos(th) / sin(th);
+        v += GL4_W[q] * phase_table(th) * exp(-uExt * (x - sp.x + r));
+    }
+    return v * ((th1 - th0) / h);
 }
 
 /* the ISS (per unit sigma_s I / (4 pi)) of a surface outside the box: the diffuse part by
@@ -530,7 +549,7 @@ void main()
             S += fall * uLightI * inv_l2 * exp(-ext * lpath) * (dif.rgb / PI_F * ndl + spc * spec);
         }
 #if TYN_LIGHT_SUN && TYN_LIGHT_ISS
-        if (kMedium && kIss) S += uScat * uLightI * sun_iss(P, nrm, R, dif.rgb, spc, lpath);
+        if (kMedium && kIss) S += uScat * uLightI * sun_iss(P, nrm, R, dif.rgb, spc, dif.a, lpath);
 #elif TYN_LIGHT_ISS
         if (kMedium && kIss) {
             float phi = acos(clamp(ndl, -1.0, 1.0)), phir = acos(clamp(rdl, -1.0, 1.0));
@@ -557,9 +576,14 @@ void main()
 #if TYN_LIGHT_SPOT
             F0 = spot_iss(chi, ext[0] * l);
 #endif
-            if (in_medium(P)) /* the tables count what lies beyond the box along each backward ray */
+            bool inside = in_medium(P);
+            if (inside) /* the tables count what lies beyond the box along each backward ray */
                 iss -= F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * dif.rgb * grid_correction(P, nrm);
-            else              /* clear air: what reaches P from the box, by directions */
+            /* clear air: what reaches P from the box, by directions. A loop run once or not at
+             * all, not an if: llvmpipe skips a loop that no pixel of its block enters, but
+             * runs an if's body whatever the mask (measured: 2 kernels there cost 180 ms a
+             * frame at 640x360 on every pixel) */
+            for (int once = inside ? 1 : 0; once < 1; once++)
                 iss = F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * point_iss_outside(P, nrm, R, dif.rgb, spc);
 #endif
             S += iss;
