@@ -164,15 +164,21 @@ static double factor_by_definition(const tyn_phase *ph, double ci, double co, do
     return num / den;
 }
 
+/* a Henyey-Greenstein phase function of asymmetry g and its tables */
+static void hg_tables(double g, tyn_phase *ph, tyn_gamma_table *tab)
+{
+    tyn_error err;
+    tyn_phase_desc d = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = g};
+    if (!tyn_phase_init(&d, ph, &err)) fail_msg("%s", err.msg);
+    if (!tyn_gamma_build(ph, tab, &err)) fail_msg("%s", err.msg);
+}
+
 static void the_spot_iss_factor_is_its_definition(void **state)
 {
     (void)state;
     tyn_phase ph;
-    tyn_error err;
-    tyn_phase_desc d = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 0.4};
-    if (!tyn_phase_init(&d, &ph, &err)) fail_msg("%s", err.msg);
     tyn_gamma_table tab;
-    if (!tyn_gamma_build(&ph, &tab, &err)) fail_msg("%s", err.msg);
+    hg_tables(0.4, &ph, &tab);
     tyn_spot_iss_table *t = malloc(sizeof *t);
     double ci = cos(10 * M_PI / 180), co = cos(30 * M_PI / 180);
     tyn_spot_iss_build(&tab, ci, co, t);
@@ -227,11 +233,8 @@ static void the_sun_iss_table_is_its_definition(void **state)
             if (fabs(g - q) > 1e-6 * fmax(1.0, q)) fail_msg("G(%g, %g) = %.9g, quadrature %.9g", mu, c, g, q);
         }
     tyn_phase ph;
-    tyn_error err;
-    tyn_phase_desc d = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 0.7};
-    if (!tyn_phase_init(&d, &ph, &err)) fail_msg("%s", err.msg);
     tyn_gamma_table tab;
-    if (!tyn_gamma_build(&ph, &tab, &err)) fail_msg("%s", err.msg);
+    hg_tables(0.7, &ph, &tab);
     tyn_sun_iss_table *t = malloc(sizeof *t);
     tyn_sun_iss_build(&tab, t);
     const double chis[] = {0.0, 0.4, 1.2, 1.6, 2.5}, mus[] = {0.0, 0.3, 2.0, 9.0};
@@ -290,11 +293,8 @@ static void the_sun_iss_is_its_definition_in_a_box(void **state)
 {
     (void)state;
     tyn_phase ph;
-    tyn_error err;
-    tyn_phase_desc d = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 0.6};
-    if (!tyn_phase_init(&d, &ph, &err)) fail_msg("%s", err.msg);
     tyn_gamma_table tab;
-    if (!tyn_gamma_build(&ph, &tab, &err)) fail_msg("%s", err.msg);
+    hg_tables(0.6, &ph, &tab);
     tyn_medium m = {.extinction = {0.15, 0.15, 0.15}, .albedo = {0.95, 0.95, 0.95}, .bounded = true,
                     .bounds_min = {-3, 0, -3}, .bounds_max = {3, 3, 3}};
     double w[3] = {1, 0.6, -0.15}, lw = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
@@ -336,11 +336,8 @@ static void the_point_iss_correction_is_its_definition(void **state)
 {
     (void)state;
     tyn_phase ph;
-    tyn_error err;
-    tyn_phase_desc d = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 0.3};
-    if (!tyn_phase_init(&d, &ph, &err)) fail_msg("%s", err.msg);
     tyn_gamma_table tab;
-    if (!tyn_gamma_build(&ph, &tab, &err)) fail_msg("%s", err.msg);
+    hg_tables(0.3, &ph, &tab);
     tyn_medium m = {.extinction = {0.2, 0.2, 0.2}, .albedo = {0.9, 0.9, 0.9}, .bounded = true,
                     .bounds_min = {-3, 0, -3}, .bounds_max = {3, 4, 3}};
     const float light[3] = {0.5f, 3.0f, 0.0f};

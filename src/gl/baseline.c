@@ -106,12 +106,7 @@ static void shadow_maps(tyn__gl_baselines *b, tyn__gl_frame *f, int size, float 
         glDeleteTextures(1, &b->tex_smap);
         glCreateTextures(GL_TEXTURE_CUBE_MAP_ARRAY, 1, &b->tex_smap);
         glTextureStorage3D(b->tex_smap, 1, GL_DEPTH_COMPONENT32F, size, size, 6 * nl);
-        glTextureParameteri(b->tex_smap, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-        glTextureParameteri(b->tex_smap, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-        glTextureParameteri(b->tex_smap, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
-        glTextureParameteri(b->tex_smap, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
-        glTextureParameteri(b->tex_smap, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-        glTextureParameteri(b->tex_smap, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        tyn__gl_texture_linear(b->tex_smap, true);
         b->smap_lights = nl;
         b->smap_size = size;
     }
@@ -192,12 +187,7 @@ static void sun_maps(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn__gl_basel
         glDeleteTextures(1, &b->tex_sunmap);
         glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &b->tex_sunmap);
         glTextureStorage3D(b->tex_sunmap, 1, GL_DEPTH_COMPONENT32F, size, size, nl);
-        glTextureParameteri(b->tex_sunmap, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-        glTextureParameteri(b->tex_sunmap, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-        glTextureParameteri(b->tex_sunmap, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
-        glTextureParameteri(b->tex_sunmap, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
-        glTextureParameteri(b->tex_sunmap, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-        glTextureParameteri(b->tex_sunmap, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        tyn__gl_texture_linear(b->tex_sunmap, true);
         b->sunmap_lights = nl;
         b->sunmap_size = size;
     }

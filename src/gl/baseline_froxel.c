@@ -13,11 +13,7 @@ static GLuint texture_3d(const int dims[3])
     GLuint t;
     glCreateTextures(GL_TEXTURE_3D, 1, &t);
     glTextureStorage3D(t, 1, GL_RGBA32F, dims[0], dims[1], dims[2]);
-    glTextureParameteri(t, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTextureParameteri(t, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTextureParameteri(t, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTextureParameteri(t, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-    glTextureParameteri(t, GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE);
+    tyn__gl_texture_linear(t, false);
     return t;
 }
 

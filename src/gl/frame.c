@@ -75,10 +75,7 @@ void tyn__gl_frame_iss_layers(tyn__gl_frame *f)
     }
     glDeleteTextures(1, &f->tex_surface);
     f->tex_surface = texture_array(cols, rows, 1 + n, data);
-    glTextureParameteri(f->tex_surface, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-    glTextureParameteri(f->tex_surface, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-    glTextureParameteri(f->tex_surface, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-    glTextureParameteri(f->tex_surface, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    tyn__gl_texture_linear(f->tex_surface, false);
     free(phong);
     free(data);
     f->iss_layers = n;

@@ -293,6 +293,20 @@ static inline void tyn__gl_light4(const tyn_light *l, float out[4])
     out[3] = sun ? 0.0f : 1.0f;
 }
 
+/* a texture's sampling: bilinear, clamped to its edges; depth_compare: a shadow map's
+ * (compared with LEQUAL, 2 x 2 PCF) */
+static inline void tyn__gl_texture_linear(GLuint tex, bool depth_compare)
+{
+    glTextureParameteri(tex, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTextureParameteri(tex, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTextureParameteri(tex, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTextureParameteri(tex, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glTextureParameteri(tex, GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE);
+    if (!depth_compare) return;
+    glTextureParameteri(tex, GL_TEXTURE_COMPARE_MODE, GL_COMPARE_REF_TO_TEXTURE);
+    glTextureParameteri(tex, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
+}
+
 /* a spot's cosines of its cone's half-angles: out[0] outer, out[1] inner */
 static inline void tyn__gl_spot_cosines(const tyn_light *l, float out[2])
 {

@@ -110,11 +110,7 @@ static void iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int index, c
             glDeleteTextures(1, &k->tex);
             glCreateTextures(GL_TEXTURE_3D, 1, &k->tex);
             glTextureStorage3D(k->tex, 1, GL_RGBA32F, g.n[0], g.n[1], 6 * g.n[2]);
-            glTextureParameteri(k->tex, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-            glTextureParameteri(k->tex, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-            glTextureParameteri(k->tex, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-            glTextureParameteri(k->tex, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-            glTextureParameteri(k->tex, GL_TEXTURE_WRAP_R, GL_CLAMP_TO_EDGE);
+            tyn__gl_texture_linear(k->tex, false);
         }
         glTextureSubImage3D(k->tex, 0, 0, 0, 0, g.n[0], g.n[1], 6 * g.n[2], GL_RGBA, GL_FLOAT, g.data);
         for (int i = 0; i < 3; i++) {
@@ -138,10 +134,7 @@ static void sun_iss_table(tyn__gl_light_pass *p, const tyn__gl_frame *f)
     if (!p->tex_sun_iss) {
         glCreateTextures(GL_TEXTURE_2D, 1, &p->tex_sun_iss);
         glTextureStorage2D(p->tex_sun_iss, 1, GL_R32F, TYN_SUN_ISS_N_CHI, TYN_SUN_ISS_N_MU);
-        glTextureParameteri(p->tex_sun_iss, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-        glTextureParameteri(p->tex_sun_iss, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-        glTextureParameteri(p->tex_sun_iss, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-        glTextureParameteri(p->tex_sun_iss, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        tyn__gl_texture_linear(p->tex_sun_iss, false);
     }
     if (!p->sun_iss_built || p->sun_iss_serial != f->phase_serial) {
         tyn_sun_iss_table *t = tyn__xmalloc(sizeof *t);
@@ -162,10 +155,7 @@ static void spot_iss_layer(tyn__gl_light_pass *p, const tyn__gl_frame *f, int in
         glDeleteTextures(1, &p->tex_spot_iss);
         glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &p->tex_spot_iss);
         glTextureStorage3D(p->tex_spot_iss, 1, GL_R32F, TYN_SPOT_ISS_N_CHI, TYN_SPOT_ISS_N_MU, f->num_lights);
-        glTextureParameteri(p->tex_spot_iss, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-        glTextureParameteri(p->tex_spot_iss, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-        glTextureParameteri(p->tex_spot_iss, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-        glTextureParameteri(p->tex_spot_iss, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        tyn__gl_texture_linear(p->tex_spot_iss, false);
         free(p->spot_key);
         p->spot_key = tyn__xcalloc((size_t)f->num_lights, sizeof *p->spot_key);
         p->spot_layers = f->num_lights;
@@ -195,10 +185,7 @@ static bool build_table(tyn__gl_light_pass *p, const tyn_light *light, tyn_error
         if (!tyn__gl_program_link_kept(&d, &p->build, &p->kept, err)) return false;
         glCreateTextures(GL_TEXTURE_2D, 1, &p->tex_table);
         glTextureStorage2D(p->tex_table, 1, GL_RGBA32F, TYN__TABLE_COLUMNS, TYN__TABLE_ROWS);
-        glTextureParameteri(p->tex_table, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-        glTextureParameteri(p->tex_table, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-        glTextureParameteri(p->tex_table, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-        glTextureParameteri(p->tex_table, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        tyn__gl_texture_linear(p->tex_table, false);
     }
     glUseProgram(p->build.id);
     tyn__gl_set_3fv(&p->build, TYN__U_LIGHT_POS, light->position);
