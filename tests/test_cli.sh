@@ -90,8 +90,7 @@ if grep -q "warning" "$out/stderr"; then echo "FAIL: render spot: warned"; cat "
 check "reference spot" 0 "$bin" reference "$src/tests/scenes/spot-and-point.json" --no-iss -o "$out/spot-ref.pfm"
 if grep -q "warning" "$out/stderr"; then echo "FAIL: reference spot: warned"; cat "$out/stderr"; fails=$((fails + 1)); else passes=$((passes + 1)); fi
 # a directional light: rendered without a word by the paper's method and the baselines;
-# in a medium that ends the sun's and a lamp's ISS render, the ISS of a light outside the
-# box is refused naming the file, the field and the light
+# in a medium that ends every light's ISS renders, a light outside the box's too
 check "render directional" 0 "$bin" render "$src/tests/scenes/sun-clear-air.json" -o "$out/dir.pfm"
 if grep -q "warning" "$out/stderr"; then echo "FAIL: render directional: warned"; cat "$out/stderr"; fails=$((fails + 1)); else passes=$((passes + 1)); fi
 check "raymarch directional" 0 "$bin" render "$src/tests/scenes/sun-clear-air.json" --mode raymarch -o "$out/dir.pfm"
@@ -99,8 +98,7 @@ if grep -q "warning" "$out/stderr"; then echo "FAIL: raymarch directional: warne
 check "render sun ISS" 0 "$bin" render "$src/tests/scenes/ref-sun-window.json" --width 32 --height 18 -o "$out/dir.pfm"
 check "render sun and lamp ISS in a bounded medium" 0 "$bin" render window --width 32 --height 18 -o "$out/dir.pfm"
 check "render bounded medium" 0 "$bin" render "$src/tests/scenes/all-features.json" --no-iss --width 16 --height 12 -o "$out/dir.pfm"
-check "render bounded medium ISS, light outside" 2 "$bin" render "$src/tests/scenes/ref-bounds-light-outside.json" --width 16 --height 12 -o "$out/dir.pfm"
-expect_text "ISS of a light outside the box refused" "$out/stderr" "ref-bounds-light-outside.json: medium.bounds: indirect single scattering of a point or spot light outside the medium's box (light 0) is not computed yet"
+check "render bounded medium ISS, light outside" 0 "$bin" render "$src/tests/scenes/ref-bounds-light-outside.json" --width 16 --height 12 -o "$out/dir.pfm"
 # sunlight in a medium that ends: the reference renders it, with and without ISS
 check "reference sun" 0 "$bin" reference "$src/tests/scenes/ref-sun-window.json" --no-iss -o "$out/sun-ref.pfm"
 if grep -q "warning" "$out/stderr"; then echo "FAIL: reference sun: warned"; cat "$out/stderr"; fails=$((fails + 1)); else passes=$((passes + 1)); fi

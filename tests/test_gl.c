@@ -16,10 +16,9 @@
 
 /* name: a file under tests/scenes, or a built-in scene; phase: NULL to keep the scene's;
  * visibility_samples: the reference's, 0 for its default (512) */
-static void matches_reference_with(const char *name, tyn_render_mode mode, bool iss, const tyn_phase_desc *phase,
-                                   int visibility_samples, tyn_dss_method dss)
+static void matches_reference_sized(const char *name, tyn_render_mode mode, bool iss, const tyn_phase_desc *phase,
+                                    int visibility_samples, tyn_dss_method dss, int W, int H)
 {
-    const int W = 160, H = 120;
     tyn_scene s;
     tyn_error err;
     tyn_test_load_scene(name, &s);
@@ -50,6 +49,12 @@ static void matches_reference_with(const char *name, tyn_render_mode mode, bool 
     tyn_image_release(&b);
     tyn_scene_release(&s);
     if (!ok) fail_msg("%s: outside 1%% relative L1 / 1%% of pixels over 5%% (images in TYN_TEST_OUT)", name);
+}
+
+static void matches_reference_with(const char *name, tyn_render_mode mode, bool iss, const tyn_phase_desc *phase,
+                                   int visibility_samples, tyn_dss_method dss)
+{
+    matches_reference_sized(name, mode, iss, phase, visibility_samples, dss, 160, 120);
 }
 
 static void matches_reference(const char *name, tyn_render_mode mode, bool iss)
@@ -143,6 +148,12 @@ static void full_sun_iss_grazing(void **state) { matches_reference("ref-sun-graz
 /* a point light's ISS in a medium that ends (the light inside): the tables less the
  * correction grid inside the box, the floor outside it by directions around the light */
 static void full_bounded_iss_light_inside(void **state) { matches_reference("ref-bounds-point", TYN_MODE_FULL, true); }
+/* the light outside the box: every surface by 16 x 16 directions around the light (at
+ * 48x32: the reference's ISS of a light outside the box takes 50 ms a pixel) */
+static void full_bounded_iss_light_outside(void **state)
+{
+    matches_reference_sized("ref-bounds-light-outside", TYN_MODE_FULL, true, NULL, 0, TYN_DSS_TABLE, 48, 32);
+}
 static void full_two_suns_a_spot_and_a_point_light(void **state)
 {
     matches_reference("ref-sun-mixed", TYN_MODE_FULL, false);
@@ -418,6 +429,7 @@ int main(void)
         cmocka_unit_test(full_sun_iss_eye_outside_ground_outside_the_box),
         cmocka_unit_test(full_sun_iss_grazing),
         cmocka_unit_test(full_bounded_iss_light_inside),
+        cmocka_unit_test(full_bounded_iss_light_outside),
         cmocka_unit_test(full_two_suns_a_spot_and_a_point_light),
         cmocka_unit_test(classic_sunlight_surface_shadows),
         cmocka_unit_test(spot_iss_approximation_is_what_was_measured),

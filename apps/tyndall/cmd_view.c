@@ -61,7 +61,6 @@ typedef struct viewer {
     double dist, yaw, pitch;        /* the camera around its target */
     tyn_render_mode mode;
     bool no_iss, playing, light_edited, medium_edited, phase_edited, quit;
-    bool iss_unavailable;           /* a point or spot light outside a medium's box: no ISS (docs/lights.md) */
     double time, g;
     tyn_medium medium;
     int selected, shots;
@@ -169,11 +168,7 @@ static void key(viewer *v, int k)
     case GLFW_KEY_3: v->mode = TYN_MODE_FULL; break;
     case GLFW_KEY_4: v->mode = TYN_MODE_RAYMARCH; break;
     case GLFW_KEY_5: v->mode = TYN_MODE_FROXEL; break;
-    case GLFW_KEY_I:
-        if (v->iss_unavailable)
-            printf("ISS of a point or spot light outside the medium's box is not computed yet (docs/lights.md)\n");
-        else v->no_iss = !v->no_iss;
-        break;
+    case GLFW_KEY_I: v->no_iss = !v->no_iss; break;
     case GLFW_KEY_EQUAL: case GLFW_KEY_KP_ADD: case GLFW_KEY_MINUS: case GLFW_KEY_KP_SUBTRACT:
     case GLFW_KEY_LEFT_BRACKET: case GLFW_KEY_RIGHT_BRACKET: {
         bool up = k == GLFW_KEY_EQUAL || k == GLFW_KEY_KP_ADD;
@@ -366,12 +361,6 @@ int tyn_cmd_view(int argc, char **argv)
         free(ev);
         return TYN_EXIT_USAGE;
     }
-    /* the GL renderer's ISS of a point or spot light outside the box of a medium that ends
-     * is not computed yet */
-    for (int i = 0; i < v.scene.num_lights; i++)
-        v.iss_unavailable |= v.scene.has_medium && v.scene.lights[i].type != TYN_LIGHT_DIRECTIONAL &&
-                             !tyn_medium_contains(&v.scene.medium, v.scene.lights[i].position);
-    if (v.iss_unavailable) v.no_iss = true;
     if (!glfwInit()) {
         fprintf(stderr, "tyndall view: no display: a window cannot be opened here (GLFW could not start); "
                         "`tyndall render` renders without one\n");

@@ -231,7 +231,7 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
         tyn__gl_set_1i(g, TYN__U_SPOT_LAYER, flags.index);
     }
     if ((key & V_ISS) && (key & V_SURFACE) && (key & V_SUN)) sun_iss_table(p, f);
-    if ((key & V_ISS) && (key & V_SURFACE) && (key & V_BOUNDED)) iss_grid(p, f, flags.index, light);
+    if ((key & V_ISS) && (key & V_SURFACE) && (key & V_BOUNDED) && !(key & V_OUTSIDE)) iss_grid(p, f, flags.index, light);
     if (g->loc[TYN__U_EYE_COUNT] >= 0) tyn__gl_set_1i(g, TYN__U_EYE_COUNT, flags.eye_count);
     tyn__gl_frame_fullscreen(f);
     tyn__gl_frame_stamp(f, TYN__STAMP_LIGHT);

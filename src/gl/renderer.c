@@ -42,38 +42,23 @@ static bool create_passes(tyn_renderer *r, int width, int height, tyn_error *err
            tyn__gl_present_create(&r->present, err);
 }
 
-/* sunlight needs a medium that ends; the ISS of a point or spot light outside the box
- * of a medium that ends (medium.bounds) is not computed yet (docs/lights.md): refused,
- * not rendered as if the medium went on */
-static bool lights_supported(const tyn_medium *m, const tyn_light *lights, int n, bool iss, tyn_error *err)
+/* sunlight needs a medium that ends */
+static bool lights_supported(const tyn_medium *m, const tyn_light *lights, int n, tyn_error *err)
 {
-    for (int i = 0; i < n; i++) {
+    for (int i = 0; i < n; i++)
         if (lights[i].type == TYN_LIGHT_DIRECTIONAL && !m->bounded) {
             tyn__set_error(err, "light %d is directional and the medium has no bounds: sunlight in an unbounded medium "
                                 "never arrives (medium.bounds)", i);
             return false;
         }
-        if (lights[i].type != TYN_LIGHT_DIRECTIONAL && m->bounded && iss && !tyn_medium_contains(m, lights[i].position)) {
-            tyn__set_error(err, "medium.bounds: indirect single scattering of a point or spot light outside the medium's "
-                                "box (light %d) is not computed yet (docs/lights.md): render without ISS (--no-iss)", i);
-            return false;
-        }
-    }
     return true;
 }
 
-/* the mode renders ISS: the paper's scatter and full modes without --no-iss (classic has
- * no medium, the baselines no ISS) */
-static bool renders_iss(const tyn_renderer_desc *d)
-{
-    return !d->no_iss && (d->mode == TYN_MODE_SCATTER || d->mode == TYN_MODE_FULL);
-}
 
 tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *desc, tyn_error *err)
 {
     if (!tyn__gl_baseline_check(&desc->baseline, err)) return NULL;
-    bool iss = renders_iss(desc);
-    if (s->has_medium && !lights_supported(&s->medium, s->lights, s->num_lights, iss, err)) return NULL;
+    if (s->has_medium && !lights_supported(&s->medium, s->lights, s->num_lights, err)) return NULL;
     int width = desc->width > 0 ? desc->width : s->width, height = desc->height > 0 ? desc->height : s->height;
     GLint max_size = 0;
     glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
@@ -217,7 +202,7 @@ bool tyn_renderer_set_transform(tyn_renderer *r, int object, const tyn_transform
 
 bool tyn_renderer_set_medium(tyn_renderer *r, const tyn_medium *m, tyn_error *err)
 {
-    if (m && (!tyn_medium_validate(m, err) || !lights_supported(m, r->lights, r->num_lights, renders_iss(&r->desc), err)))
+    if (m && (!tyn_medium_validate(m, err) || !lights_supported(m, r->lights, r->num_lights, err)))
         return false;
     r->has_medium = m != NULL;
     if (m) r->medium = *m;
@@ -273,7 +258,7 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
     double t_start = tyn__now_seconds(), t_cpu = 0;
     bool medium = r->has_medium && r->desc.mode != TYN_MODE_CLASSIC;
     if (medium && (!tyn_medium_validate(&r->medium, err) ||
-                   !lights_supported(&r->medium, r->lights, r->num_lights, renders_iss(&r->desc), err)))
+                   !lights_supported(&r->medium, r->lights, r->num_lights, err)))
         return false;
     tyn__gl_frame *f = &r->frame;
     f->camera = &r->camera;

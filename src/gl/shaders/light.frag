@@ -264,7 +264,7 @@ vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float shininess, fl
     vec3 sw = uLightPos, k = max(uExt, vec3(1e-20)), iss = vec3(0.0);
     vec3 Pn = P + n * (1e-5 * length(uMediumHi - uMediumLo));
     bool inside = in_medium(P);
-    for (int once = inside ? 1 : 0; once < 1 && rho_d.r + rho_d.g + rho_d.b > 0.0; once++) { /* a loop: see point_iss_outside's caller */
+    if (!inside && rho_d.r + rho_d.g + rho_d.b > 0.0) {
         /* outside the box (clear air): what reaches P from the box, by SUN_OUT_DIRS
          * cosine-distributed directions, each the box's closed form */
         vec3 t = normalize(cross(n, abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0))), b = cross(n, t);
@@ -352,8 +352,10 @@ vec3 stretch_in(float t, float h, float lo, float hi, float a0, float a1)
 /* a point light's in-scattering along P + x w inside the box, attenuated from where the ray
  * enters it, per channel: 4 Gauss-Legendre nodes in the angle th at the point between the
  * ray and the light (dx / r^2 = dth / h takes the 1 / r^2 peak), x = t - h cot th, r = h /
- * sin th. Not the table (it is the eye's) nor dss_kernel: llvmpipe runs every loop's body
- * once even when no pixel of the block enters it, and dss_kernel there cost 90 ms a frame */
+ * sin th (a light outside the box: its path's part inside instead of r). Not the table
+ * (it is the eye's) nor dss_kernel: llvmpipe runs a loop's body at least once even where
+ * no pixel of the block needs it, and dss_kernel in a branch no pixel took still cost
+ * 90 ms a frame at 640x360 per call */
 vec3 point_arriving(vec3 P, vec3 w)
 {
     vec2 sp = medium_span(P, w);
@@ -363,17 +365,27 @@ vec3 point_arriving(vec3 P, vec3 w)
     float th0 = atan(h, t - sp.x), th1 = isinf(sp.y) ? PI_F : atan(h, t - sp.y);
     for (int q = 0; q < 4; q++) {
         float th = th0 + (th1 - th0) * GL4_X[q], r = h / sin(th), x = t - h * cos(th) / sin(th);
+#if TYN_LIGHT_OUTSIDE
+        vec3 Q = P + x * w;
+        r = medium_length(Q, (uLightPos - Q) / r, r);
+#endif
         v += GL4_W[q] * phase_table(th) * exp(-uExt * (x - sp.x + r));
     }
     return v * ((th1 - th0) / h);
 }
 
-/* the ISS (per unit sigma_s I / (4 pi)) of a surface outside the box: the diffuse part by
+/* the ISS (per unit sigma_s I / (4 pi)) of a surface outside the box, or of any surface
+ * when the light is outside it: the diffuse part by
  * a midpoint rule in (psi, phi) around the direction to the light, where the arriving
  * radiance peaks as 1 / psi (cancelled by dw = sin psi dpsi dphi: a rule in the normal's
  * frame misses the peak and measured 20 % low); the Phong lobe by the mirror direction */
+#if TYN_LIGHT_OUTSIDE /* the light outside the box: the box's faces seen from P cut the arriving
+                      * radiance, and 8 x 8 gave 8.7 % of pixels over 5 % (16 x 16: 0.78 %) */
+const int POINT_OUT_PSI = 16, POINT_OUT_PHI = 16;
+#else
 const int POINT_OUT_PSI = 8, POINT_OUT_PHI = 8;
-vec3 point_iss_outside(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s)
+#endif
+vec3 point_iss_directions(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s)
 {
     vec3 Pn = P + n * (1e-5 * length(uMediumHi - uMediumLo)), acc = vec3(0.0), ld = normalize(uLightPos - P);
     vec3 t = normalize(cross(ld, abs(ld.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0))), b = cross(ld, t);
@@ -576,15 +588,16 @@ void main()
 #if TYN_LIGHT_SPOT
             F0 = spot_iss(chi, ext[0] * l);
 #endif
-            bool inside = in_medium(P);
-            if (inside) /* the tables count what lies beyond the box along each backward ray */
+#if TYN_LIGHT_OUTSIDE
+            /* the light outside the box: the tables' attenuation is wrong everywhere, so
+             * every surface by directions */
+            iss = F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * point_iss_directions(P, nrm, R, dif.rgb, spc);
+#else
+            if (in_medium(P)) /* the tables count what lies beyond the box along each backward ray */
                 iss -= F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * dif.rgb * grid_correction(P, nrm);
-            /* clear air: what reaches P from the box, by directions. A loop run once or not at
-             * all, not an if: llvmpipe skips a loop that no pixel of its block enters, but
-             * runs an if's body whatever the mask (measured: 2 kernels there cost 180 ms a
-             * frame at 640x360 on every pixel) */
-            for (int once = inside ? 1 : 0; once < 1; once++)
-                iss = F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * point_iss_outside(P, nrm, R, dif.rgb, spc);
+            else              /* clear air: what reaches P from the box, by directions */
+                iss = F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * point_iss_directions(P, nrm, R, dif.rgb, spc);
+#endif
 #endif
             S += iss;
         }
