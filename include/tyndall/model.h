@@ -344,6 +344,15 @@ void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_sun_iss_grid *g, const
 void tyn_point_iss_grid_build(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g);
 void tyn_point_iss_correction_at(const tyn_sun_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3],
                                  double out[3]);
+/* The same in parts, for threads: tyn_iss_grid_alloc sizes and zeroes g for the medium's
+ * box (max_nodes: TYN_SUN_GRID_MAX or TYN_POINT_GRID_MAX), then each fill computes the
+ * z-slices first, first + step, ... (disjoint between callers; the build functions are
+ * alloc + fill(0, 1)). */
+void tyn_iss_grid_alloc(const tyn_medium *m, int max_nodes, tyn_sun_iss_grid *g);
+void tyn_sun_iss_grid_fill(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g,
+                           int first, int step);
+void tyn_point_iss_grid_fill(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g,
+                             int first, int step);
 
 /* ---------------------------------------------------------------------------------- */
 /* Double-precision references, straight from the definitions (adaptive Gauss-Kronrod) */

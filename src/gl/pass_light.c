@@ -8,9 +8,11 @@
  * llvmpipe pays for every path behind a uniform branch whether or not it is taken. The
  * variants of the renderer's mode are linked at create; any other on first use. */
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
 #include "gl/internal.h"
 
@@ -77,6 +79,48 @@ void tyn__gl_light_destroy(tyn__gl_light_pass *p)
     free(p->spot_key);
 }
 
+/* a correction grid's build, its z-slices shared by threads */
+typedef struct grid_job {
+    const tyn_medium *m;
+    const tyn_gamma_table *tab;
+    tyn_sun_iss_grid *g;
+    const float *light;
+    double w[3];
+    bool sun;
+    int first, step;
+} grid_job;
+
+static void *grid_worker(void *arg)
+{
+    const grid_job *j = arg;
+    if (j->sun) tyn_sun_iss_grid_fill(j->m, j->w, j->tab, j->g, j->first, j->step);
+    else tyn_point_iss_grid_fill(j->m, j->light, j->tab, j->g, j->first, j->step);
+    return NULL;
+}
+
+/* fills job's allocated grid on up to TYN__GRID_THREADS threads (the cores online); the
+ * slices are disjoint, so the grid is the same for any thread count */
+static void build_grid(const grid_job *job)
+{
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    int nt = cores < 1 ? 1 : cores > TYN__GRID_THREADS ? TYN__GRID_THREADS : (int)cores;
+    if (nt > job->g->n[2]) nt = job->g->n[2];
+    grid_job jobs[TYN__GRID_THREADS];
+    pthread_t th[TYN__GRID_THREADS];
+    int started = 0; /* threads 1..started run */
+    for (int t = 0; t < nt; t++) {
+        jobs[t] = *job;
+        jobs[t].first = t;
+        jobs[t].step = nt;
+    }
+    for (int t = 1; t < nt && pthread_create(&th[t], NULL, grid_worker, &jobs[t]) == 0; t++) started = t;
+    if (started < nt - 1) { /* a thread did not start: this one does every slice the others do not */
+        for (int t = started + 1; t < nt; t++) grid_worker(&jobs[t]);
+    }
+    grid_worker(&jobs[0]);
+    for (int t = 1; t <= started; t++) pthread_join(th[t], NULL);
+}
+
 /* light index's ISS correction grid over the medium's box (a sun's: tyn_sun_iss_grid_build;
  * a point or spot light's: tyn_point_iss_grid_build), built again when the light's
  * direction or position, the box, the extinction or the phase function changed */
@@ -98,14 +142,14 @@ static void iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int index, c
                k->hi[i] == m->bounds_max[i];
     if (!same) {
         tyn_sun_iss_grid g = {.data = NULL};
+        grid_job job = {.m = m, .tab = &f->gamma, .g = &g, .light = light->position, .sun = sun};
         if (sun) {
-            double w[3] = {-light->direction[0], -light->direction[1], -light->direction[2]};
-            double l = sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
-            for (int i = 0; i < 3; i++) w[i] /= l;
-            tyn_sun_iss_grid_build(m, w, &f->gamma, &g);
-        } else {
-            tyn_point_iss_grid_build(m, light->position, &f->gamma, &g);
+            double l = sqrt(light->direction[0] * light->direction[0] + light->direction[1] * light->direction[1] +
+                            light->direction[2] * light->direction[2]);
+            for (int i = 0; i < 3; i++) job.w[i] = -light->direction[i] / l;
         }
+        tyn_iss_grid_alloc(m, sun ? TYN_SUN_GRID_MAX : TYN_POINT_GRID_MAX, &g);
+        build_grid(&job);
         if (!k->tex || k->n[0] != g.n[0] || k->n[1] != g.n[1] || k->n[2] != g.n[2]) {
             glDeleteTextures(1, &k->tex);
             glCreateTextures(GL_TEXTURE_3D, 1, &k->tex);

@@ -304,8 +304,7 @@ static double sun_depth(const tyn_medium *m, const double p[3], const double w[3
  * from near the light: the uniform set missed it where a light is near a face). */
 typedef void (*grid_fn)(const void *ctx, const double p[3], const double w[3], double out[3]);
 
-static void grid_build(const tyn_medium *m, int max_nodes, int dirs, grid_fn fn, const void *ctx, const float *around,
-                       tyn_sun_iss_grid *g)
+void tyn_iss_grid_alloc(const tyn_medium *m, int max_nodes, tyn_sun_iss_grid *g)
 {
     double ext[3], span = 0;
     for (int i = 0; i < 3; i++) span = fmax(span, ext[i] = m->bounds_max[i] - m->bounds_min[i]);
@@ -313,15 +312,22 @@ static void grid_build(const tyn_medium *m, int max_nodes, int dirs, grid_fn fn,
         int n = (int)lround(max_nodes * ext[i] / span);
         g->n[i] = n < 2 ? 2 : n > max_nodes ? max_nodes : n;
     }
+    free(g->data);
+    g->data = tyn__xcalloc((size_t)g->n[0] * g->n[1] * g->n[2] * 6 * 4, sizeof(float));
+}
+
+/* fills the z-slices first, first + step, ... of the allocated grid g */
+static void grid_fill(const tyn_medium *m, int dirs, grid_fn fn, const void *ctx, const float *around,
+                      tyn_sun_iss_grid *g, int first, int step)
+{
+    double ext[3];
+    for (int i = 0; i < 3; i++) ext[i] = m->bounds_max[i] - m->bounds_min[i];
     double (*dir)[3] = tyn__xmalloc(sizeof *dir * (size_t)dirs);
     for (int j = 0; j < dirs; j++) {
         double z = 1 - 2 * (j + 0.5) / dirs, r = sqrt(fmax(0.0, 1 - z * z)), f = 2.399963229728653 * j;
         dir[j][0] = r * cos(f); dir[j][1] = r * sin(f); dir[j][2] = z;
     }
-    size_t nodes = (size_t)g->n[0] * g->n[1] * g->n[2];
-    free(g->data);
-    g->data = tyn__xcalloc(nodes * 6 * 4, sizeof(float));
-    for (int z = 0; z < g->n[2]; z++)
+    for (int z = first; z < g->n[2]; z += step)
         for (int y = 0; y < g->n[1]; y++)
             for (int x = 0; x < g->n[0]; x++) {
                 int idx[3] = {x, y, z};
@@ -414,10 +420,17 @@ static void sun_correction(const void *v, const double p[3], const double u[3], 
     }
 }
 
-void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g)
+void tyn_sun_iss_grid_fill(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g,
+                           int first, int step)
 {
     sun_ctx c = {m, w, tab};
-    grid_build(m, TYN_SUN_GRID_MAX, 1024, sun_correction, &c, NULL, g);
+    grid_fill(m, 1024, sun_correction, &c, NULL, g, first, step);
+}
+
+void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g)
+{
+    tyn_iss_grid_alloc(m, TYN_SUN_GRID_MAX, g);
+    tyn_sun_iss_grid_fill(m, w, tab, g, 0, 1);
 }
 
 typedef struct point_ctx { const tyn_medium *m; const float *s; const tyn_gamma_table *tab; } point_ctx;
@@ -441,10 +454,17 @@ static void point_beyond_box(const void *v, const double p[3], const double u[3]
     }
 }
 
-void tyn_point_iss_grid_build(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g)
+void tyn_point_iss_grid_fill(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g,
+                             int first, int step)
 {
     point_ctx c = {m, light, tab};
-    grid_build(m, TYN_POINT_GRID_MAX, TYN_POINT_GRID_DIRS, point_beyond_box, &c, light, g);
+    grid_fill(m, TYN_POINT_GRID_DIRS, point_beyond_box, &c, light, g, first, step);
+}
+
+void tyn_point_iss_grid_build(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g)
+{
+    tyn_iss_grid_alloc(m, TYN_POINT_GRID_MAX, g);
+    tyn_point_iss_grid_fill(m, light, tab, g, 0, 1);
 }
 
 void tyn_point_iss_correction_at(const tyn_sun_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3],
