@@ -301,7 +301,7 @@ static void the_sun_iss_is_its_definition_in_a_box(void **state)
     for (int i = 0; i < 3; i++) w[i] /= lw;
     tyn_sun_iss_table *t = malloc(sizeof *t);
     tyn_sun_iss_build(&tab, t);
-    tyn_sun_iss_grid g = {.data = NULL};
+    tyn_iss_grid g = {.data = NULL};
     tyn_sun_iss_grid_build(&m, w, &tab, &g);
     const double pts[][6] = {{0.3, 0, 0.7, 0, 1, 0},   {-2.2, 0, -1.4, 0, 1, 0}, {0.5, 3, -0.2, 0, -1, 0},
                              {-2.7, 3, 2.5, 0, -1, 0}, {3, 1.7, 0.4, -1, 0, 0},  {-3, 1.2, 0.9, 1, 0, 0},
@@ -320,7 +320,7 @@ static void the_sun_iss_is_its_definition_in_a_box(void **state)
     }
     print_message("sun ISS in a box: largest difference from its definition %.2e (relative) with axis normals, "
                   "%.2e tilted\n", worst, tilted);
-    tyn_sun_iss_grid_release(&g);
+    tyn_iss_grid_release(&g);
     free(t);
     tyn_gamma_release(&tab);
     tyn_phase_release(&ph);
@@ -341,7 +341,7 @@ static void the_point_iss_correction_is_its_definition(void **state)
     tyn_medium m = {.extinction = {0.2, 0.2, 0.2}, .albedo = {0.9, 0.9, 0.9}, .bounded = true,
                     .bounds_min = {-3, 0, -3}, .bounds_max = {3, 4, 3}};
     const float light[3] = {0.5f, 3.0f, 0.0f};
-    tyn_sun_iss_grid g = {.data = NULL};
+    tyn_iss_grid g = {.data = NULL};
     tyn_point_iss_grid_build(&m, light, &tab, &g);
     const double pts[][6] = {{0.3, 0, 0.7, 0, 1, 0}, {-2.2, 0, -1.4, 0, 1, 0}, {3, 1.7, 0.4, -1, 0, 0},
                              {0.5, 4, -0.2, 0, -1, 0}, {-1.0, 2.0, 1.0, 0, 0, 1}};
@@ -378,7 +378,7 @@ static void the_point_iss_correction_is_its_definition(void **state)
                       n[1], n[2], got[0], want, e);
     }
     print_message("point light's ISS correction in a box: largest difference from its definition %.2e (relative)\n", worst);
-    tyn_sun_iss_grid_release(&g);
+    tyn_iss_grid_release(&g);
     tyn_gamma_release(&tab);
     tyn_phase_release(&ph);
     assert_true(worst < 4e-2); /* measured 2.8e-2 at most (a wall point between nodes); it is a part of the ISS */

@@ -318,15 +318,15 @@ double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3]
  * plus the correction interpolated trilinearly and blended over the normal's axes by
  * their squared components (exact for axis-aligned normals, at the nodes). */
 #define TYN_SUN_GRID_MAX 24
-typedef struct tyn_sun_iss_grid {
+typedef struct tyn_iss_grid {
     int n[3];
     float *data;
-} tyn_sun_iss_grid;
-void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g);
-void tyn_sun_iss_grid_release(tyn_sun_iss_grid *g);
+} tyn_iss_grid;
+void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_iss_grid *g);
+void tyn_iss_grid_release(tyn_iss_grid *g);
 /* the unoccluded ISS per unit sigma_s E of a Lambertian surface (BRDF 1 / pi) at p, normal n
  * (unit), w towards the sun, per channel */
-void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_sun_iss_grid *g, const tyn_medium *m, const double w[3],
+void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_iss_grid *g, const tyn_medium *m, const double w[3],
                     const double p[3], const double n[3], double out[3]);
 
 /* A point light's (or a spot's) ISS in a medium that ends, the light inside the box: the
@@ -341,17 +341,17 @@ void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_sun_iss_grid *g, const
  * moves. */
 #define TYN_POINT_GRID_DIRS 256
 #define TYN_POINT_GRID_MAX 16   /* nodes per axis at most: rebuilt whenever the light moves */
-void tyn_point_iss_grid_build(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g);
-void tyn_point_iss_correction_at(const tyn_sun_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3],
+void tyn_point_iss_grid_build(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_iss_grid *g);
+void tyn_point_iss_correction_at(const tyn_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3],
                                  double out[3]);
 /* The same in parts, for threads: tyn_iss_grid_alloc sizes and zeroes g for the medium's
  * box (max_nodes: TYN_SUN_GRID_MAX or TYN_POINT_GRID_MAX), then each fill computes the
  * z-slices first, first + step, ... (disjoint between callers; the build functions are
  * alloc + fill(0, 1)). */
-void tyn_iss_grid_alloc(const tyn_medium *m, int max_nodes, tyn_sun_iss_grid *g);
-void tyn_sun_iss_grid_fill(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g,
+void tyn_iss_grid_alloc(const tyn_medium *m, int max_nodes, tyn_iss_grid *g);
+void tyn_sun_iss_grid_fill(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_iss_grid *g,
                            int first, int step);
-void tyn_point_iss_grid_fill(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g,
+void tyn_point_iss_grid_fill(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_iss_grid *g,
                              int first, int step);
 
 /* ---------------------------------------------------------------------------------- */

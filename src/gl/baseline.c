@@ -149,8 +149,7 @@ static void shadow_maps(tyn__gl_baselines *b, tyn__gl_frame *f, int size, float 
 static void sun_space(const float dir[3], const float lo[3], const float hi[3], int size, float vp[16], float *foot,
                       float *zscale)
 {
-    float d[3], l = sqrtf(dir[0] * dir[0] + dir[1] * dir[1] + dir[2] * dir[2]);
-    for (int i = 0; i < 3; i++) d[i] = dir[i] / l;
+    const float *d = dir; /* unit (the renderer's lights) */
     float a[3] = {0, 1, 0};
     if (fabsf(d[1]) >= 0.9f) { a[0] = 1; a[1] = 0; }
     float rt[3] = {d[1] * a[2] - d[2] * a[1], d[2] * a[0] - d[0] * a[2], d[0] * a[1] - d[1] * a[0]};
@@ -252,9 +251,7 @@ bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_bas
         memcpy(o + 4, l->intensity, 3 * sizeof(float));
         o[11] = -2.0f; /* a point light: no cone */
         if (l->type == TYN_LIGHT_DIRECTIONAL) { /* the unit direction towards the sun; -3 marks it */
-            float n = sqrtf(l->direction[0] * l->direction[0] + l->direction[1] * l->direction[1] +
-                            l->direction[2] * l->direction[2]);
-            for (int i = 0; i < 3; i++) o[i] = -l->direction[i] / n;
+            for (int i = 0; i < 3; i++) o[i] = -l->direction[i];
             o[11] = -3.0f;
             float vp[16];
             sun_space(l->direction, in.lo, in.hi, in.smap_size, vp, &o[8], &o[9]); /* spot.x, .y: foot, zscale */

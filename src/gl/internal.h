@@ -336,15 +336,15 @@ typedef struct tyn__gl_light_pass {
     /* per light index, in a medium that ends: its ISS correction grid
      * (tyn_sun_iss_grid_build, tyn_point_iss_grid_build), RGBA32F 3D, and what it was built
      * for (dir: a sun's direction, a point light's position) */
-    struct tyn__gl_sun_grid {
+    struct tyn__gl_iss_grid {
         GLuint tex;
         int n[3];
         float dir[3], ext[3];
         double lo[3], hi[3];
         unsigned phase_serial;
         bool sun;
-    } *sun_grid;
-    int sun_grids;
+    } *iss_grid;
+    int iss_grids;
     int spot_layers;                /* layers of tex_spot_iss */
     struct tyn__gl_spot_key { float ci, co; unsigned phase_serial; bool built; } *spot_key;
     tyn__gl_link_failure kept;

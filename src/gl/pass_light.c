@@ -17,8 +17,8 @@
 #include "gl/internal.h"
 
 enum { V_MEDIUM = 1, V_VOLUMETRIC = 2, V_ISS = 4, V_SHADOWS = 8, V_SURFACE = 16, V_SORTED = 32, V_TABLE = 64, V_SPOT = 128, V_BOUNDED = 256, V_OUTSIDE = 512, V_SUN = 1024 };
-/* light.frag's uInscatter, inscatter_table.comp's uTable, light.frag's uSpotIss, uSunIss, uSunGrid */
-enum { UNIT_TABLE = 11, IMAGE_TABLE = 4, UNIT_SPOT_ISS = 12, UNIT_SUN_ISS = 13, UNIT_SUN_GRID = 14 };
+/* light.frag's uInscatter, inscatter_table.comp's uTable, light.frag's uSpotIss, uSunIss, uIssGrid */
+enum { UNIT_TABLE = 11, IMAGE_TABLE = 4, UNIT_SPOT_ISS = 12, UNIT_SUN_ISS = 13, UNIT_ISS_GRID = 14 };
 static const tyn__gl_pass_state state = {.no_depth_write = true, .blend = TYN__BLEND_ADD};
 
 static int variant_key(const tyn__gl_frame *f, tyn__gl_light_flags flags)
@@ -74,8 +74,8 @@ void tyn__gl_light_destroy(tyn__gl_light_pass *p)
     glDeleteTextures(1, &p->tex_table);
     glDeleteTextures(1, &p->tex_spot_iss);
     glDeleteTextures(1, &p->tex_sun_iss);
-    for (int i = 0; i < p->sun_grids; i++) glDeleteTextures(1, &p->sun_grid[i].tex);
-    free(p->sun_grid);
+    for (int i = 0; i < p->iss_grids; i++) glDeleteTextures(1, &p->iss_grid[i].tex);
+    free(p->iss_grid);
     free(p->spot_key);
 }
 
@@ -83,7 +83,7 @@ void tyn__gl_light_destroy(tyn__gl_light_pass *p)
 typedef struct grid_job {
     const tyn_medium *m;
     const tyn_gamma_table *tab;
-    tyn_sun_iss_grid *g;
+    tyn_iss_grid *g;
     const float *light;
     double w[3];
     bool sun;
@@ -126,13 +126,12 @@ static void build_grid(const grid_job *job)
  * direction or position, the box, the extinction or the phase function changed */
 static void iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int index, const tyn_light *light)
 {
-    if (p->sun_grids < f->num_lights) {
-        p->sun_grid = realloc(p->sun_grid, sizeof *p->sun_grid * (size_t)f->num_lights);
-        if (!p->sun_grid) tyn__xmalloc((size_t)-1); /* aborts with the message */
-        memset(p->sun_grid + p->sun_grids, 0, sizeof *p->sun_grid * (size_t)(f->num_lights - p->sun_grids));
-        p->sun_grids = f->num_lights;
+    if (p->iss_grids < f->num_lights) {
+        p->iss_grid = tyn__xrealloc(p->iss_grid, sizeof *p->iss_grid * (size_t)f->num_lights);
+        memset(p->iss_grid + p->iss_grids, 0, sizeof *p->iss_grid * (size_t)(f->num_lights - p->iss_grids));
+        p->iss_grids = f->num_lights;
     }
-    struct tyn__gl_sun_grid *k = &p->sun_grid[index];
+    struct tyn__gl_iss_grid *k = &p->iss_grid[index];
     const tyn_medium *m = f->medium;
     bool sun = light->type == TYN_LIGHT_DIRECTIONAL;
     const float *key = sun ? light->direction : light->position;
@@ -141,13 +140,9 @@ static void iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int index, c
         same = k->dir[i] == key[i] && k->ext[i] == m->extinction[i] && k->lo[i] == m->bounds_min[i] &&
                k->hi[i] == m->bounds_max[i];
     if (!same) {
-        tyn_sun_iss_grid g = {.data = NULL};
+        tyn_iss_grid g = {.data = NULL};
         grid_job job = {.m = m, .tab = &f->gamma, .g = &g, .light = light->position, .sun = sun};
-        if (sun) {
-            double l = sqrt(light->direction[0] * light->direction[0] + light->direction[1] * light->direction[1] +
-                            light->direction[2] * light->direction[2]);
-            for (int i = 0; i < 3; i++) job.w[i] = -light->direction[i] / l;
-        }
+        for (int i = 0; sun && i < 3; i++) job.w[i] = -light->direction[i]; /* unit (the renderer's lights) */
         tyn_iss_grid_alloc(m, sun ? TYN_SUN_GRID_MAX : TYN_POINT_GRID_MAX, &g);
         build_grid(&job);
         if (!k->tex || k->n[0] != g.n[0] || k->n[1] != g.n[1] || k->n[2] != g.n[2]) {
@@ -166,9 +161,9 @@ static void iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int index, c
         }
         k->phase_serial = f->phase_serial;
         k->sun = sun;
-        tyn_sun_iss_grid_release(&g);
+        tyn_iss_grid_release(&g);
     }
-    glBindTextureUnit(UNIT_SUN_GRID, k->tex);
+    glBindTextureUnit(UNIT_ISS_GRID, k->tex);
 }
 
 /* the sun's ISS table (tyn_sun_iss_build), one for every sun, built again when the phase

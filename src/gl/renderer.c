@@ -54,7 +54,6 @@ static bool lights_supported(const tyn_medium *m, const tyn_light *lights, int n
     return true;
 }
 
-
 tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *desc, tyn_error *err)
 {
     if (!tyn__gl_baseline_check(&desc->baseline, err)) return NULL;
@@ -118,11 +117,24 @@ static void grow_lights(tyn_renderer *r, int cap)
     r->lights_cap = cap;
 }
 
+/* a spot's or a sun's direction made unit (the passes take it as one); false when it has
+ * no length */
+static bool unit_direction(tyn_light *l)
+{
+    if (l->type != TYN_LIGHT_SPOT && l->type != TYN_LIGHT_DIRECTIONAL) return true;
+    double d = sqrt((double)l->direction[0] * l->direction[0] + (double)l->direction[1] * l->direction[1] +
+                    (double)l->direction[2] * l->direction[2]);
+    if (!(d > 0 && isfinite(d))) return false;
+    for (int i = 0; i < 3; i++) l->direction[i] = (float)(l->direction[i] / d);
+    return true;
+}
+
 void tyn_renderer_set_time(tyn_renderer *r, float time)
 {
     const tyn_scene *s = r->scene;
     if (r->lights_cap < s->num_lights + 1) grow_lights(r, s->num_lights + 4);
     tyn_scene_at_time(s, time, r->lights, &r->medium, r->transforms);
+    for (int i = 0; i < s->num_lights; i++) unit_direction(&r->lights[i]); /* (a loaded scene's are already) */
     r->num_lights = s->num_lights;
     r->camera = s->camera;
     r->has_medium = s->has_medium;
@@ -143,21 +155,28 @@ const tyn_light *tyn_renderer_light(const tyn_renderer *r, int index)
     return index >= 0 && index < r->num_lights ? &r->lights[index] : NULL;
 }
 
-static bool light_ok(const tyn_light *l, tyn_error *err)
+/* checks a light from the API and stores it in *out, its direction unit */
+static bool light_ok(const tyn_light *l, tyn_light *out, tyn_error *err)
 {
     for (int i = 0; i < 3; i++)
         if (!isfinite(l->position[i]) || !isfinite(l->intensity[i]) || l->intensity[i] < 0) {
             tyn__set_error(err, "light: position must be finite and intensity finite and >= 0 (channel %d)", i);
             return false;
         }
+    *out = *l;
+    if (!unit_direction(out)) {
+        tyn__set_error(err, "light: a spot's or directional light's direction must be finite and not zero");
+        return false;
+    }
     return true;
 }
 
 int tyn_renderer_add_light(tyn_renderer *r, const tyn_light *light, tyn_error *err)
 {
-    if (!light_ok(light, err)) return -1;
+    tyn_light l;
+    if (!light_ok(light, &l, err)) return -1;
     if (r->num_lights == r->lights_cap) grow_lights(r, 2 * r->lights_cap + 4);
-    r->lights[r->num_lights] = *light;
+    r->lights[r->num_lights] = l;
     tyn__gl_shadow_forget(&r->shadow, r->num_lights);
     return r->num_lights++;
 }
@@ -168,8 +187,9 @@ bool tyn_renderer_set_light(tyn_renderer *r, int index, const tyn_light *light, 
         tyn__set_error(err, "light %d: no such light (the renderer has %d)", index, r->num_lights);
         return false;
     }
-    if (!light_ok(light, err)) return false;
-    r->lights[index] = *light;
+    tyn_light l;
+    if (!light_ok(light, &l, err)) return false;
+    r->lights[index] = l;
     return true;
 }
 

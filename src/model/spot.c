@@ -304,7 +304,7 @@ static double sun_depth(const tyn_medium *m, const double p[3], const double w[3
  * from near the light: the uniform set missed it where a light is near a face). */
 typedef void (*grid_fn)(const void *ctx, const double p[3], const double w[3], double out[3]);
 
-void tyn_iss_grid_alloc(const tyn_medium *m, int max_nodes, tyn_sun_iss_grid *g)
+void tyn_iss_grid_alloc(const tyn_medium *m, int max_nodes, tyn_iss_grid *g)
 {
     double ext[3], span = 0;
     for (int i = 0; i < 3; i++) span = fmax(span, ext[i] = m->bounds_max[i] - m->bounds_min[i]);
@@ -318,7 +318,7 @@ void tyn_iss_grid_alloc(const tyn_medium *m, int max_nodes, tyn_sun_iss_grid *g)
 
 /* fills the z-slices first, first + step, ... of the allocated grid g */
 static void grid_fill(const tyn_medium *m, int dirs, grid_fn fn, const void *ctx, const float *around,
-                      tyn_sun_iss_grid *g, int first, int step)
+                      tyn_iss_grid *g, int first, int step)
 {
     double ext[3];
     for (int i = 0; i < 3; i++) ext[i] = m->bounds_max[i] - m->bounds_min[i];
@@ -379,7 +379,7 @@ static void grid_fill(const tyn_medium *m, int dirs, grid_fn fn, const void *ctx
 }
 
 /* the grid at p for the unit normal n: trilinear per axis normal, blended by n_i^2 */
-static void grid_at(const tyn_sun_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3], double out[3])
+static void grid_at(const tyn_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3], double out[3])
 {
     double f[3];
     int i0[3];
@@ -420,14 +420,14 @@ static void sun_correction(const void *v, const double p[3], const double u[3], 
     }
 }
 
-void tyn_sun_iss_grid_fill(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g,
+void tyn_sun_iss_grid_fill(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_iss_grid *g,
                            int first, int step)
 {
     sun_ctx c = {m, w, tab};
     grid_fill(m, 1024, sun_correction, &c, NULL, g, first, step);
 }
 
-void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g)
+void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_iss_grid *g)
 {
     tyn_iss_grid_alloc(m, TYN_SUN_GRID_MAX, g);
     tyn_sun_iss_grid_fill(m, w, tab, g, 0, 1);
@@ -454,32 +454,32 @@ static void point_beyond_box(const void *v, const double p[3], const double u[3]
     }
 }
 
-void tyn_point_iss_grid_fill(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g,
+void tyn_point_iss_grid_fill(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_iss_grid *g,
                              int first, int step)
 {
     point_ctx c = {m, light, tab};
     grid_fill(m, TYN_POINT_GRID_DIRS, point_beyond_box, &c, light, g, first, step);
 }
 
-void tyn_point_iss_grid_build(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_sun_iss_grid *g)
+void tyn_point_iss_grid_build(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_iss_grid *g)
 {
     tyn_iss_grid_alloc(m, TYN_POINT_GRID_MAX, g);
     tyn_point_iss_grid_fill(m, light, tab, g, 0, 1);
 }
 
-void tyn_point_iss_correction_at(const tyn_sun_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3],
+void tyn_point_iss_correction_at(const tyn_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3],
                                  double out[3])
 {
     grid_at(g, m, p, n, out);
 }
 
-void tyn_sun_iss_grid_release(tyn_sun_iss_grid *g)
+void tyn_iss_grid_release(tyn_iss_grid *g)
 {
     free(g->data);
     g->data = NULL;
 }
 
-void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_sun_iss_grid *g, const tyn_medium *m, const double w[3],
+void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_iss_grid *g, const tyn_medium *m, const double w[3],
                     const double p[3], const double n[3], double out[3])
 {
     double corr[3], c = n[0] * w[0] + n[1] * w[1] + n[2] * w[2], lp = sun_depth(m, p, w);

@@ -143,6 +143,13 @@ vec3 shell(float t, float h, float x0, float x1, float a0, float a1)
 }
 #endif
 
+/* an orthonormal frame (t, b, z) around the unit z */
+void frame_around(vec3 z, out vec3 t, out vec3 b)
+{
+    t = normalize(cross(z, abs(z.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0)));
+    b = cross(z, t);
+}
+
 #if TYN_LIGHT_ISS && TYN_LIGHT_BOUNDED
 /* this light's ISS correction over the medium's box (tyn_sun_iss_grid_build,
  * tyn_point_iss_grid_build): six axis normals per node, the nodes at 0.5 - 0.5 cos(pi t)
@@ -267,31 +274,29 @@ vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float shininess, fl
     if (!inside && rho_d.r + rho_d.g + rho_d.b > 0.0) {
         /* outside the box (clear air): what reaches P from the box, by SUN_OUT_DIRS
          * cosine-distributed directions, each the box's closed form */
-        vec3 t = normalize(cross(n, abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0))), b = cross(n, t);
-        vec3 acc = vec3(0.0);
+        vec3 t, b, acc = vec3(0.0);
+        frame_around(n, t, b);
         for (int i = 0; i < SUN_OUT_DIRS; i++) {
             float r = sqrt((float(i) + 0.5) / float(SUN_OUT_DIRS)), f = 2.3999632 * float(i);
             vec3 w = r * (cos(f) * t + sin(f) * b) + sqrt(max(0.0, 1.0 - r * r)) * n;
             acc += phase_table(acos(clamp(dot(w, sw), -1.0, 1.0))) * sun_arriving(Pn, w);
         }
         iss += rho_d * acc * (1.0 / (4.0 * PI_F * float(SUN_OUT_DIRS)));
-    }
-    if (inside && rho_d.r + rho_d.g + rho_d.b > 0.0) {
+    } else if (rho_d.r + rho_d.g + rho_d.b > 0.0) {
         vec3 base, mu = k * lP;
         float chi = acos(clamp(dot(n, sw), -1.0, 1.0));
         for (int c = 0; c < 3; c++) {
             if (c > 0 && k[c] == k[0]) { base[c] = base[0]; continue; }
             base[c] = exp(-mu[c]) / k[c] * texture(uSunIss, iss_table_coords(vec2(textureSize(uSunIss, 0)), chi, mu[c])).r;
         }
-        /* the grid's nodes at 0.5 - 0.5 cos(pi t) of the box, t uniform */
         iss += rho_d * (base + grid_correction(P, n));
     }
     if (rho_s.r + rho_s.g + rho_s.b > 0.0) {
         /* the normalised Phong lobe by SUN_LOBE_DIRS directions distributed as it is (cos a =
          * u^(1 / (r + 1)), u stratified): the mirror direction alone measured 6e-2 on
          * `window`'s wooden floor (r = 24), where the phase function peaks inside the lobe */
-        vec3 t = normalize(cross(R, abs(R.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0))), b = cross(R, t);
-        vec3 acc = vec3(0.0);
+        vec3 t, b, acc = vec3(0.0);
+        frame_around(R, t, b);
         for (int i = 0; i < SUN_LOBE_DIRS; i++) {
             float ca = pow((float(i) + 0.5) / float(SUN_LOBE_DIRS), 1.0 / (shininess + 1.0));
             float sa = sqrt(max(0.0, 1.0 - ca * ca)), f = 2.3999632 * float(i);
@@ -388,7 +393,8 @@ const int POINT_OUT_PSI = 8, POINT_OUT_PHI = 8;
 vec3 point_iss_directions(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s)
 {
     vec3 Pn = P + n * (1e-5 * length(uMediumHi - uMediumLo)), acc = vec3(0.0), ld = normalize(uLightPos - P);
-    vec3 t = normalize(cross(ld, abs(ld.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0))), b = cross(ld, t);
+    vec3 t, b;
+    frame_around(ld, t, b);
     const float dpsi = PI_F / float(POINT_OUT_PSI), dphi = 2.0 * PI_F / float(POINT_OUT_PHI);
     if (rho_d.r + rho_d.g + rho_d.b > 0.0)
         for (int i = 0; i < POINT_OUT_PSI; i++) {
