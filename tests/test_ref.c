@@ -310,6 +310,110 @@ static void spot_iss_matches_brute_force_and_converges(void **state)
     assert_true(least_ratio < 0.5); /* outside the cone the falloff removes most of it */
 }
 
+/* The ISS factor of a spot at a floor point P outside its cone, straight from the volume
+ * integral in the light's frame: the directions v inside the cone (Gauss-Legendre in the
+ * angle to the axis, the inner cone's edge a panel edge, midpoints in the azimuth), the
+ * distance s along each (Gauss-Legendre panels, dense up to 4 times P's distance; e^{-60}
+ * beyond the last), each point Q = L + s v weighted by s^2
+ * times the phase function, e^{-k (s + |QP|)} and the Lambert cosine at P over |QP|^2
+ * (the 1/s^2 of the light and the volume element's s^2 cancel), relative to the point
+ * light's Lambertian ISS at P (the surface integral, tyn_ref_surface): what the
+ * reference's ISS of the spot over that of the same light as a point light must be. */
+static double spot_factor_in_the_light_frame(const tyn_scene *s, const double P[3])
+{
+    const tyn_light *lt = &s->lights[0];
+    double L[3], a[3], la = 0, lp = 0, ld[3], k = s->medium.extinction[0];
+    for (int i = 0; i < 3; i++) {
+        L[i] = lt->position[i];
+        a[i] = lt->direction[i];
+        la += a[i] * a[i];
+        lp += (P[i] - L[i]) * (P[i] - L[i]);
+    }
+    la = sqrt(la);
+    lp = sqrt(lp);
+    for (int i = 0; i < 3; i++) { a[i] /= la; ld[i] = (L[i] - P[i]) / lp; }
+    double e1[3] = {a[1], -a[0], 0}, e2[3], le = sqrt(e1[0] * e1[0] + e1[1] * e1[1]); /* a is not vertical here */
+    for (int i = 0; i < 3; i++) e1[i] /= le;
+    e2[0] = a[1] * e1[2] - a[2] * e1[1];
+    e2[1] = a[2] * e1[0] - a[0] * e1[2];
+    e2[2] = a[0] * e1[1] - a[1] * e1[0];
+    double ci = cos(lt->inner_cone_deg * M_PI / 180), co = cos(lt->outer_cone_deg * M_PI / 180), sum = 0;
+    const double *gx = tyn__gl_nodes(4), *gw = tyn__gl_weights(4);
+    enum { NC = 16, NF = 128, NS = 100 };
+    for (int part = 0; part < 2; part++) {
+        double c0 = part ? lt->inner_cone_deg : 0, c1 = part ? lt->outer_cone_deg : lt->inner_cone_deg;
+        c0 *= M_PI / 180;
+        c1 *= M_PI / 180;
+        for (int ic = 0; ic < NC * 4; ic++) {
+            double dc = (c1 - c0) / NC, c = c0 + (ic / 4 + gx[ic % 4]) * dc, wc = gw[ic % 4] * dc * sin(c);
+            double s2 = tyn_spot_falloff(cos(c), ci, co);
+            for (int jf = 0; jf < NF; jf++) {
+                double f = (jf + 0.5) * 2 * M_PI / NF, v[3], acc = 0;
+                for (int q = 0; q < 3; q++) v[q] = cos(c) * a[q] + sin(c) * (cos(f) * e1[q] + sin(f) * e2[q]);
+                for (int is = 0; is < NS * 4; is++) { /* [0, 4 l] in 3/4 of the panels, then to 4 l + 60 / k */
+                    int pnl = is / 4, near = pnl < 3 * NS / 4;
+                    double ds = near ? 4 * lp / (3 * NS / 4) : 60 / k / (NS / 4);
+                    double x = (near ? 0 : 4 * lp) + ((near ? pnl : pnl - 3 * NS / 4) + gx[is % 4]) * ds;
+                    double QP[3], d = 0, cn, cs = 0;
+                    for (int q = 0; q < 3; q++) { QP[q] = L[q] + x * v[q] - P[q]; d += QP[q] * QP[q]; }
+                    d = sqrt(d);
+                    cn = QP[1] / d; /* the floor's normal is y */
+                    if (!(cn > 0)) continue;
+                    for (int q = 0; q < 3; q++) cs -= v[q] * QP[q] / d; /* v against the way to P */
+                    acc += gw[is % 4] * ds * tyn_phase_eval(&s->phase, acos(fmax(-1.0, fmin(1.0, cs)))) *
+                           exp(-k * (x + d)) * cn / (d * d);
+                }
+                sum += wc * (2 * M_PI / NF) * s2 * acc;
+            }
+        }
+    }
+    double G = tyn_ref_surface(&s->phase, 0, k * lp, acos(ld[1]), 1e-7).value;
+    return 4 * M_PI * lp * sum / G;
+}
+
+/* A spot with a nearly hard edge (29 / 30 degrees) and a forward phase function
+ * (gl-spot-hard-edge): on floor points outside its cone, near its edge and far from it,
+ * the reference's unoccluded ISS over that of the same light as a point light against
+ * the volume integral over the cone (spot_factor_in_the_light_frame) within 1 %. Seen
+ * from such a point the cone's edge runs along two azimuths around the direction to the
+ * light at every polar angle; the cubature's first cells used to straddle them and
+ * missed 7-10 % of the ISS there. */
+static void hard_edged_spot_iss_is_the_integral_over_its_cone(void **state)
+{
+    tyn_scene s, pt;
+    load("gl-spot-hard-edge", &s);
+    load("gl-spot-hard-edge", &pt);
+    pt.lights[0].type = TYN_LIGHT_POINT;
+    tyn_error err;
+    tyn_ref_desc on = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1}, off = {.iss = TYN_REF_ISS_OFF, .threads = 1};
+    tyn_ref_context *a = tyn_ref_create(&s, &on, &err), *z = tyn_ref_create(&s, &off, &err),
+                    *p = tyn_ref_create(&pt, &on, &err), *pz = tyn_ref_create(&pt, &off, &err);
+    assert_non_null(a);
+    assert_non_null(z);
+    assert_non_null(p);
+    assert_non_null(pz);
+    const double pixels[][2] = {{21.5, 40.5}, {16.5, 33.5}, {24.5, 35.5}, {14.5, 32.5}}; /* of 64 x 48 */
+    int n = getenv("TYN_TEST_SURFACE_POINTS") ? 2 : 4;
+    double worst = 0;
+    for (int i = 0; i < n; i++) {
+        float o[3], u[3];
+        tyn_ref_camera_ray(&s, 64, 48, pixels[i][0], pixels[i][1], o, u);
+        double t = -o[1] / u[1], P[3] = {o[0] + t * u[0], 0, o[2] + t * u[2]}, spot[3], point[3];
+        iss_of(a, z, o, u, false, spot);
+        iss_of(p, pz, o, u, false, point);
+        double want = spot_factor_in_the_light_frame(&s, P), got = spot[0] / point[0];
+        print_message("  P (%.2f, 0, %.2f): reference's spot/point ISS %.5f, integral over the cone %.5f\n", P[0], P[2],
+                      got, want);
+        worst = fmax(worst, fabs(got / want - 1));
+    }
+    print_message("hard-edged spot ISS: largest difference from the integral over the cone %.2e (relative)\n", worst);
+    tyn_ref_context *all[4] = {a, z, p, pz};
+    for (int i = 0; i < 4; i++) tyn_ref_destroy(all[i]);
+    tyn_scene_release(&s);
+    tyn_scene_release(&pt);
+    assert_true(worst < 1e-2);
+}
+
 /* The ISS of the sun on a matte floor at the bottom of a slab of isotropic haze of depth
  * H (ref-sun-iss-slab: wide enough to be infinite), the sun straight down: along the
  * backward ray at cosine mu from the zenith the sunlight's path is H - s mu, so
@@ -500,10 +604,12 @@ int main(void)
         cmocka_unit_test(occluded_iss_matches_brute_force_and_converges),
         cmocka_unit_test(occluded_iss_of_a_lone_floor_is_the_unoccluded_one),
         cmocka_unit_test(spot_iss_matches_brute_force_and_converges),
+        cmocka_unit_test(hard_edged_spot_iss_is_the_integral_over_its_cone),
         cmocka_unit_test(sun_iss_over_a_slab_is_its_closed_form),
         cmocka_unit_test(sun_iss_matches_brute_force_and_converges),
         cmocka_unit_test(bounded_iss_matches_brute_force_and_converges),
         cmocka_unit_test(too_few_iss_directions_are_refused),
     };
+    tyn_test_filter_from_env();
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -38,6 +38,12 @@ const tyn_test_phase tyn_test_phases[] = {
 };
 const int tyn_test_phase_count = (int)(sizeof tyn_test_phases / sizeof tyn_test_phases[0]);
 
+void tyn_test_filter_from_env(void)
+{
+    const char *f = getenv("TYN_TEST_FILTER");
+    if (f && *f) cmocka_set_test_filter(f);
+}
+
 int tyn_test_env_int(const char *name, int def)
 {
     const char *v = getenv(name);

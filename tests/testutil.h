@@ -23,5 +23,7 @@ extern const int tyn_test_phase_count;
 
 /* An int from the environment (for smaller counts under sanitizers), else def. */
 int tyn_test_env_int(const char *name, int def);
+/* TYN_TEST_FILTER=pattern: only the tests whose names match run (cmocka's wildcards) */
+void tyn_test_filter_from_env(void);
 
 #endif

@@ -799,6 +799,8 @@ typedef struct iss_site {
     bool general, occluded;         /* a spot's or a bounded medium's deficit (deficit_general); occlusion counted */
     bool sun;                       /* the sun's radiance itself (sun_arriving), not a deficit; ld towards the sun */
     double fall_p;                  /* a spot's falloff towards the surface point */
+    double cuts[8];                 /* azimuths the first level's cells must not straddle */
+    int ncuts;
     double qerr;
     int evals;
 } iss_site;
@@ -842,6 +844,29 @@ static void cell_fill(iss_site *st, iss_cell *cl, const double centre[3])
     }
 }
 
+/* The azimuths around ld (the direction from P to a spot's apex, in the frame t, b) of the
+ * half-planes through that line that touch the spot's cone of cosine c (the axis a unit):
+ * seen from P, the cone's edge runs along them from the apex, whatever the polar angle, so
+ * the ISS integrand steps there (a hard edge) or bends; none where P is inside the cone
+ * or its mirror. The plane at azimuth f has the normal m = -sin f t + cos f b, and touches
+ * the cone where |m . a| = sin(half-angle): R cos(f + d) = +-s, R cos d = a.b, R sin d = a.t. */
+static int cone_azimuths(const double t[3], const double b[3], const float a[3], double c, double out[4])
+{
+    double at = 0, ab = 0;
+    for (int i = 0; i < 3; i++) { at += a[i] * t[i]; ab += a[i] * b[i]; }
+    double R = sqrt(at * at + ab * ab), s = sqrt(fmax(0.0, 1 - c * c));
+    if (!(R > s)) return 0;
+    double d = atan2(at, ab), q = acos(s / R), f[4] = {-d + q, -d - q, -d + TYN__PI + q, -d + TYN__PI - q};
+    for (int k = 0; k < 4; k++) out[k] = f[k] - 2 * TYN__PI * floor(f[k] / (2 * TYN__PI));
+    return 4;
+}
+
+static int compare_doubles(const void *x, const void *y)
+{
+    double a = *(const double *)x, b = *(const double *)y;
+    return (a > b) - (a < b);
+}
+
 /* The deficit integral per channel by adaptive cubature: 4 x 8 cells (the sun: 8 x 16), then the cell with
  * the largest error is split into its quarters (whose centres are known) until the summed
  * error estimate is below tol (or rel times the largest channel's estimate) or the
@@ -851,18 +876,30 @@ static double site_integrate(iss_site *st, double tol, double rel, int budget, d
     /* the sun's first level is finer: its cubature carries all of the ISS, and a sunbeam
      * seen from P can be narrow */
     int NP = st->sun ? 8 : 4, NA = st->sun ? 16 : 8;
-    int cap = NP * NA + 3 * (budget / 16 + 1), nc = 0;
+    int cap = NP * (NA + st->ncuts) + 3 * (budget / 16 + 1), nc = 0;
     iss_cell *cells = tyn__xmalloc(sizeof *cells * (size_t)cap);
+    /* the azimuths in pieces at the cuts (one piece, [0, 2 pi), without), each piece in
+     * cells of at most 2 pi / NA */
+    double edge[9];
+    int ne = st->ncuts;
+    for (int k = 0; k < ne; k++) edge[k] = st->cuts[k];
+    if (ne == 0) edge[ne++] = 0.0;
+    qsort(edge, (size_t)ne, sizeof *edge, compare_doubles);
+    edge[ne] = edge[0] + 2 * TYN__PI;
     for (int i = 0; i < NP; i++)
-        for (int j = 0; j < NA; j++) {
-            iss_cell *cl = &cells[nc++];
-            cl->dpsi = TYN__PI / NP;
-            cl->dphi = 2 * TYN__PI / NA;
-            cl->psi0 = i * cl->dpsi;
-            cl->phi0 = j * cl->dphi;
-            double centre[3];
-            site_eval(st, cl->psi0 + cl->dpsi / 2, cl->phi0 + cl->dphi / 2, centre);
-            cell_fill(st, cl, centre);
+        for (int e = 0; e < ne; e++) {
+            double span = edge[e + 1] - edge[e];
+            int cuts = (int)ceil(span / (2 * TYN__PI / NA) - 1e-9);
+            for (int j = 0; j < cuts; j++) {
+                iss_cell *cl = &cells[nc++];
+                cl->dpsi = TYN__PI / NP;
+                cl->dphi = span / cuts;
+                cl->psi0 = i * cl->dpsi;
+                cl->phi0 = edge[e] + j * cl->dphi;
+                double centre[3];
+                site_eval(st, cl->psi0 + cl->dpsi / 2, cl->phi0 + cl->dphi / 2, centre);
+                cell_fill(st, cl, centre);
+            }
         }
     for (;;) {
         double total = 0, sum[3] = {0, 0, 0};
@@ -937,6 +974,12 @@ static double iss_deficit(tyn_ref_context *c, const double P[3], const double ng
         st.ng[i] = ng[i]; st.n[i] = n[i]; st.R[i] = R[i]; st.ld[i] = ld[i];
     }
     frame_around(ld, st.t, st.b);
+    if (spot) {
+        st.ncuts = cone_azimuths(st.t, st.b, lt->direction, cos(lt->outer_cone_deg * TYN__PI / 180.0), st.cuts);
+        if (lt->inner_cone_deg > 0)
+            st.ncuts += cone_azimuths(st.t, st.b, lt->direction, cos(lt->inner_cone_deg * TYN__PI / 180.0),
+                                      st.cuts + st.ncuts);
+    }
     for (int ch = 0; ch < 3; ch++) {
         pre[ch] = m->albedo[ch] * m->extinction[ch] * lt->intensity[ch] / (4 * TYN__PI);
         if (pre[ch] > 0) u = fmax(u, v[ch] / pre[ch]); /* the unoccluded value in the integral's units */
