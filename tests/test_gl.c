@@ -165,41 +165,48 @@ static void classic_spot_surface_falloff_and_shadows(void **state)
 }
 
 /* A spot's ISS in GL is the point light's from the surface tables times the factor F of
- * tyn_spot_iss_build (the falloff averaged over what reaches a surface facing the light):
- * an approximation (docs/lights.md). Against the reference's exact unoccluded spot ISS it
- * must stay within the error measured when it was made (at most 6 % relative L1) and cut
- * the error of leaving the ISS out at least 3-fold, on a floor mostly outside the cone, a
- * wall facing the light and two occluders inside the cone. */
-static void spot_iss_approximation_is_what_was_measured(void **state)
+ * tyn_spot_iss_build (the falloff averaged over what reaches the surface point through
+ * its lobe: the Lambert cosine by the normal's angle and azimuth, a Phong lobe by the
+ * mirror direction's): against the reference's exact unoccluded spot ISS with the point
+ * lights' thresholds (1 % relative L1, at most 1 % of pixels over 5 %) on a floor mostly
+ * outside the cone, a wall facing the light (its normal turning from the direction to the
+ * light away from the axis), two occluders inside the cone, the eye inside a cone, a
+ * nearly hard edge with a forward phase function, and street (two spots, Phong materials
+ * from exponent 8 to 128); at 48 x 36, the reference's spot ISS being costly. Without the
+ * ISS each image is more than 5 % off. (gl-spot-near-plane is left out: its box crosses
+ * the near plane, where GL shows the box's inside and the reference's rays, from the eye,
+ * its underside.) */
+static void full_spot_iss_matches_the_reference(void **state)
 {
-    const char *scenes[3] = {"ref-spot", "gl-spot-wall", "gl-spot-overlap"};
-    for (int i = 0; i < 3; i++) {
+    const char *scenes[] = {"ref-spot", "gl-spot-wall", "gl-spot-overlap", "ref-spot-eye-inside", "gl-spot-hard-edge",
+                            "street"};
+    bool ok = true;
+    for (int i = 0; i < (int)(sizeof scenes / sizeof *scenes); i++) {
         tyn_scene s;
         tyn_error err;
         tyn_test_load_scene(scenes[i], &s);
         tyn_image img[2], ref;
         for (int k = 0; k < 2; k++) {
-            tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = k == 1, .width = 64, .height = 48};
+            tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = k == 1, .width = 48, .height = 36};
             tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
             if (!r) fail_msg("%s", err.msg);
             if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &img[k], &err)) fail_msg("%s", err.msg);
             tyn_renderer_destroy(r);
         }
-        tyn_ref_desc d = {.iss = TYN_REF_ISS_UNOCCLUDED, .width = 64, .height = 48};
+        tyn_ref_desc d = {.iss = TYN_REF_ISS_UNOCCLUDED, .width = 48, .height = 36};
         if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
         char label[96];
-        tyn_image_metrics with, without;
         snprintf(label, sizeof label, "%s spot ISS", scenes[i]);
-        bool ok = tyn_test_expect_image(label, &img[0], &ref, 0.06, -1, &with);
-        snprintf(label, sizeof label, "%s no ISS", scenes[i]);
-        tyn_test_expect_image(label, &img[1], &ref, 1.0, -1, &without);
-        print_message("%s: the approximation cuts the error of no ISS %.1f-fold\n", scenes[i], without.rel_l1 / with.rel_l1);
+        ok = tyn_test_expect_image(label, &img[0], &ref, 0.01, 0.01, NULL) && ok;
+        snprintf(label, sizeof label, "%s without ISS", scenes[i]);
+        tyn_image_metrics without;
+        tyn_test_expect_image(label, &img[1], &ref, -1, -1, &without);
+        assert_true(without.rel_l1 > 0.05); /* the ISS is a large part of these images */
         for (int k = 0; k < 2; k++) tyn_image_release(&img[k]);
         tyn_image_release(&ref);
         tyn_scene_release(&s);
-        if (!ok) fail_msg("%s: the spot ISS approximation is further from the reference than measured", scenes[i]);
-        assert_true(with.rel_l1 * 3 < without.rel_l1);
     }
+    if (!ok) fail_msg("spot ISS: outside 1%% relative L1 / 1%% of pixels over 5%% (images in TYN_TEST_OUT)");
 }
 
 /* 90 thin plates in a row above the view, the light above them: the rays beneath the
@@ -432,11 +439,12 @@ int main(void)
         cmocka_unit_test(full_bounded_iss_light_outside),
         cmocka_unit_test(full_two_suns_a_spot_and_a_point_light),
         cmocka_unit_test(classic_sunlight_surface_shadows),
-        cmocka_unit_test(spot_iss_approximation_is_what_was_measured),
+        cmocka_unit_test(full_spot_iss_matches_the_reference),
         cmocka_unit_test(sorted_shadows_are_measured_where_volumes_overlap),
         cmocka_unit_test(full_each_phase_function),
         cmocka_unit_test(animation_every_frame_matches),
         cmocka_unit_test(the_inscattering_table_matches_the_exact_kernel),
     };
+    tyn_test_filter_from_env();
     return cmocka_run_group_tests(tests, tyn_test_gl_setup, tyn_test_gl_teardown);
 }

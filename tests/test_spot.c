@@ -135,27 +135,36 @@ static void the_falloff_is_khr_lights_punctual(void **state)
     assert_true(tyn_spot_falloff(co, co, co) == 1.0 && tyn_spot_falloff(co - 1e-9, co, co) == 0.0);
 }
 
-/* F(chi, mu) by its definition around the receiving point P (the table integrates around
- * the light): the light at the origin, its axis z, P at distance 1 and angle chi from it,
- * the normal towards the light; directions w from P in (psi from the normal, phi), each
- * in-scattering ray in the angle th between it and the light (dx / r^2 = dth / h), the
- * Lambert cosine, midpoint rules. */
-static double factor_by_definition(const tyn_phase *ph, double ci, double co, double chi, double mu)
+/* F by its definition around the receiving point P (the table integrates around the
+ * light): the light at the origin, its axis z, P at distance 1 and angle chi from it, the
+ * normal at nu from the direction to the light and at azimuth dphi from the axis around
+ * the line from the light to P; directions w from P in (psi from the direction to the
+ * light, phi), each in-scattering ray in the angle th between it and the light (dx / r^2 =
+ * dth / h, h = sin psi cancelling the solid angle's), the lobe max(0, cos)^r around the
+ * normal (r = 1: Lambert) or the mirror direction (a Phong lobe), midpoint rules. */
+static double factor_by_definition(const tyn_phase *ph, double ci, double co, double chi, double mu, double nu,
+                                   double dphi, double r)
 {
-    enum { NPSI = 96, NPHI = 64, NTH = 256 };
+    enum { NPSI = 192, NPHI = 128, NTH = 256 };
     double P[3] = {sin(chi), 0, cos(chi)}, nn[3] = {-P[0], -P[1], -P[2]};
-    double e1[3] = {cos(chi), 0, -sin(chi)}, e2[3] = {0, 1, 0}; /* orthonormal with nn */
+    double e1[3] = {-cos(chi), 0, sin(chi)}, e2[3] = {0, 1, 0}; /* e1: the axis' side */
+    double n[3];
+    for (int k = 0; k < 3; k++) n[k] = cos(nu) * nn[k] + sin(nu) * (cos(dphi) * e1[k] + sin(dphi) * e2[k]);
     double num = 0, den = 0;
     for (int i = 0; i < NPSI; i++) {
-        double psi = (i + 0.5) * (0.5 * M_PI / NPSI), t = cos(psi), h = sin(psi);
+        double psi = (i + 0.5) * (M_PI / NPSI), t = cos(psi), h = sin(psi);
         for (int j = 0; j < NPHI; j++) {
-            double phi = (j + 0.5) * (2 * M_PI / NPHI), w[3];
-            for (int k = 0; k < 3; k++) w[k] = t * nn[k] + h * (cos(phi) * e1[k] + sin(phi) * e2[k]);
-            double dth = (M_PI - psi) / NTH;
+            double phi = (j + 0.5) * (2 * M_PI / NPHI), w[3], cn = 0;
+            for (int k = 0; k < 3; k++) {
+                w[k] = t * nn[k] + h * (cos(phi) * e1[k] + sin(phi) * e2[k]);
+                cn += w[k] * n[k];
+            }
+            if (!(cn > 0)) continue;
+            double lobe = r == 1 ? cn : pow(cn, r), dth = (M_PI - psi) / NTH;
             for (int q = 0; q < NTH; q++) {
                 double th = psi + (q + 0.5) * dth, x = t - h / tan(th), Q[3], ql = 0;
                 for (int k = 0; k < 3; k++) { Q[k] = P[k] + x * w[k]; ql += Q[k] * Q[k]; }
-                double f = dth * cos(psi) * tyn_phase_eval(ph, th) * exp(-mu * (t + h * tan(0.5 * th)));
+                double f = dth * lobe * tyn_phase_eval(ph, th) * exp(-mu * (t + h * tan(0.5 * th) - 1));
                 num += f * tyn_spot_falloff(Q[2] / sqrt(ql), ci, co);
                 den += f;
             }
@@ -173,28 +182,60 @@ static void hg_tables(double g, tyn_phase *ph, tyn_gamma_table *tab)
     if (!tyn_gamma_build(ph, tab, &err)) fail_msg("%s", err.msg);
 }
 
+/* the table against its definition for normals facing the light, tilted towards the
+ * axis, away from it and across it, and turned from the light, inside the inner cone, in
+ * the shell, at the outer edge and outside, near the light and a few mean free paths off;
+ * then Phong lobes around the mirror direction: r = 8 (a bin of the GL renderer's) and
+ * r = 12 between the bins 8 and 16, linear in log2 r as light.frag reads them (within
+ * 2e-3 of F on the bins, 5e-3 between them) */
 static void the_spot_iss_factor_is_its_definition(void **state)
 {
     (void)state;
     tyn_phase ph;
     tyn_gamma_table tab;
     hg_tables(0.4, &ph, &tab);
-    tyn_spot_iss_table *t = malloc(sizeof *t);
+    tyn_spot_iss_basis basis[3];
+    const float exps[3] = {1.0f, 8.0f, 16.0f};
+    tyn_spot_iss_table *t[3];
     double ci = cos(10 * M_PI / 180), co = cos(30 * M_PI / 180);
-    tyn_spot_iss_build(&tab, ci, co, t);
-    const double chis[] = {0.0, 0.3, 0.5236, 0.9, 2.0}, mus[] = {0.0, 0.45, 3.0};
-    double worst = 0;
-    for (size_t a = 0; a < sizeof chis / sizeof *chis; a++)
-        for (size_t b = 0; b < sizeof mus / sizeof *mus; b++) {
-            double want = factor_by_definition(&ph, ci, co, chis[a], mus[b]);
-            double got = tyn_spot_iss_factor(t, (float)chis[a], (float)mus[b]);
-            worst = fmax(worst, fabs(got - want));
-            if (fabs(got - want) > 1e-3)
-                print_message("  chi %.4f mu %.2f: table %.6f definition %.6f\n", chis[a], mus[b], got, want);
+    for (int e = 0; e < 3; e++) {
+        tyn_spot_iss_basis_build(&tab, exps[e], &basis[e]);
+        t[e] = malloc(sizeof *t[e]);
+        tyn_spot_iss_build(&basis[e], ci, co, t[e]);
+    }
+    const double cases[][5] = {/* chi, mu, nu, dphi, r */
+                               {0.0, 0.0, 0.0, 0.0, 1},   {0.3, 0.45, 0.0, 0.0, 1},  {0.5236, 3.0, 0.0, 0.0, 1},
+                               {0.9, 0.45, 0.0, 0.0, 1},  {2.0, 3.0, 0.0, 0.0, 1},   {0.3, 0.45, 1.2, 0.0, 1},
+                               {0.3, 0.45, 1.2, M_PI, 1}, {0.5236, 0.45, 1.0, 1.3, 1}, {0.9, 0.45, 1.4, 0.0, 1},
+                               {0.9, 3.0, 0.8, 2.5, 1},   {0.6, 0.02, 2.4, 0.7, 1},  {1.3, 0.45, 0.6, 0.0, 1},
+                               {0.0, 0.45, 1.0, 0.0, 1},  {0.3, 0.5, 2.0, 0.3, 8},   {0.5, 0.6, 2.4, 2.8, 8},
+                               {0.45, 0.6, 1.2, 0.0, 8},  {0.3, 0.5, 2.0, 0.3, 12},  {0.5, 0.6, 2.4, 2.8, 12},
+                               {0.6, 1.5, 0.9, 1.0, 12}};
+    double worst = 0, between = 0;
+    for (size_t a = 0; a < sizeof cases / sizeof *cases; a++) {
+        const double *c = cases[a];
+        double want = factor_by_definition(&ph, ci, co, c[0], c[1], c[2], c[3], c[4]), got;
+        float args[4] = {(float)c[0], (float)c[1], (float)c[2], (float)cos(c[3])};
+        if (c[4] == 1) got = tyn_spot_iss_factor(t[0], args[0], args[1], args[2], args[3]);
+        else if (c[4] == 8) got = tyn_spot_iss_factor(t[1], args[0], args[1], args[2], args[3]);
+        else {
+            double w = log2(c[4]) - 3;
+            got = (1 - w) * tyn_spot_iss_factor(t[1], args[0], args[1], args[2], args[3]) +
+                  w * tyn_spot_iss_factor(t[2], args[0], args[1], args[2], args[3]);
         }
-    print_message("spot ISS factor: largest difference from its definition %.2e\n", worst);
-    assert_true(worst < 1e-3);
-    free(t);
+        if (c[4] == 12) between = fmax(between, fabs(got - want));
+        else worst = fmax(worst, fabs(got - want));
+        print_message("  r %g chi %.4f mu %.2f nu %.2f dphi %.2f: table %.6f definition %.6f\n", c[4], c[0], c[1], c[2],
+                      c[3], got, want);
+    }
+    print_message("spot ISS factor: largest difference from its definition %.2e on the bins, %.2e between them\n",
+                  worst, between);
+    assert_true(worst < 2e-3);
+    assert_true(between < 5e-3);
+    for (int e = 0; e < 3; e++) {
+        free(t[e]);
+        tyn_spot_iss_basis_release(&basis[e]);
+    }
     tyn_gamma_release(&tab);
     tyn_phase_release(&ph);
 }

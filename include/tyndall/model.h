@@ -258,26 +258,53 @@ double tyn_spot_falloff(double cos_angle, double cos_inner, double cos_outer);
 int tyn_cone_intervals(const double o[3], const double u[3], const double apex[3], const double axis[3],
                        double cos_half, double x0, double x1, double out[4]);
 
-/* A spot light's ISS factor F(chi, mu) (docs/lights.md): the mean of the falloff s^2 over
- * the directions leaving the light, each weighted by the single scattering it sends to a
- * point at distance l from the light (mu = k l) and at angle chi from the axis, over the
- * whole sphere around that point (its BRDF and any occlusion left out):
- *   F = int s^2(v) W(v) dv / int W(v) dv,  W(v) = l K(k, l cos b, l sin b, 0, inf),
- * b the angle between v and the direction to the point, K the DSS kernel of the ray from
- * the light along v with the point as its "light" (reciprocity). The GL renderer
- * multiplies a point light's ISS from the surface tables by it: exact where s^2 is
- * constant over what reaches the point, an approximation elsewhere (measured there).
- * Built from the phase table of tab; row i: mu_i = TYN_SURF_MU0 sinh(i / mu_scale) up to
- * TYN_SURF_MU_MAX; column j: chi_j = pi j / (TYN_SPOT_ISS_N_CHI - 1); bilinear lookups
- * (tyn_spot_iss_factor, as the shader's GL_LINEAR fetch). */
+/* A spot light's ISS factor F (docs/lights.md): the mean of the falloff s^2 over the
+ * directions leaving the light, each weighted by the single scattering it sends to a
+ * point at distance l from the light (mu = k l) and at angle chi from the axis through a
+ * lobe max(0, cos)^r around the lobe's axis (r = 1: the Lambert cosine around the normal,
+ * over its hemisphere; r > 1: a Phong lobe around the mirror direction, not clipped by
+ * the surface, as the surface tables' Phong), that axis at nu from the direction to the
+ * light and the spot's axis at azimuth dphi from it around the line from the light to the
+ * point (the angle between their parts across it), occlusion left out:
+ *   F = int s^2(v) W(v) dv / int W(v) dv,
+ * W(v) what the ray from the light along v scatters to the point through the lobe. The GL
+ * renderer multiplies a point light's ISS from the surface tables by it: exact for a
+ * Lambertian surface or one Phong exponent in a medium without bounds (up to the
+ * harmonics kept), an approximation between exponents and where the medium ends.
+ * F = sum_m C_m(chi, mu, nu) cos(m dphi), m < TYN_SPOT_ISS_N_M.
+ * The basis (tyn_spot_iss_basis_init, then _fill by disjoint parts: b nodes first, first
+ * + step, ..., or _build for both) holds what depends on the phase function and the lobe
+ * alone; the table (tyn_spot_iss_fill by columns, or _build) one cone's coefficients C_m,
+ * data[m / 4][nu][mu][chi][m % 4] (two RGBA texels per node for the GPU):
+ * nu_n = pi n / (N_NRM - 1), mu_i = TYN_SURF_MU0 sinh(i / mu_scale) up to TYN_SURF_MU_MAX,
+ * chi_j = pi j / (N_CHI - 1); tyn_spot_iss_factor interpolates linearly in all three, as
+ * the shader's GL_LINEAR fetch, and sums the harmonics (cos_dphi = cos(dphi); any value
+ * where chi or nu is 0 or pi, where only C_0 is not zero), clamped to [0, 1]. The GL
+ * renderer keeps one table per spot for the exponents 2^k, k < TYN_SPOT_ISS_BINS, that
+ * its materials use, linear in log2 r between them. */
 #define TYN_SPOT_ISS_N_CHI 128
 #define TYN_SPOT_ISS_N_MU 32
+#define TYN_SPOT_ISS_N_NRM 19
+#define TYN_SPOT_ISS_N_M 8
+#define TYN_SPOT_ISS_BINS 9
+#define TYN_SPOT_ISS_N_B 256 /* the basis's polar angles: tyn_spot_iss_basis_fill's parts */
+typedef struct tyn_spot_iss_basis {
+    float mu_scale, exponent;
+    float *w;      /* [mu][nu][b][m]: the harmonics of W over the polar angles b around the point */
+    double *lobe;  /* the lobe's harmonics by angle (tabulated at init) */
+} tyn_spot_iss_basis;
+void tyn_spot_iss_basis_init(tyn_spot_iss_basis *out, float exponent);
+void tyn_spot_iss_basis_fill(const tyn_gamma_table *tab, tyn_spot_iss_basis *out, int first, int step);
+void tyn_spot_iss_basis_build(const tyn_gamma_table *tab, float exponent, tyn_spot_iss_basis *out);
+void tyn_spot_iss_basis_release(tyn_spot_iss_basis *b);
 typedef struct tyn_spot_iss_table {
     float mu_scale;
-    float data[TYN_SPOT_ISS_N_MU * TYN_SPOT_ISS_N_CHI];
+    float data[TYN_SPOT_ISS_N_M / 4][TYN_SPOT_ISS_N_NRM][TYN_SPOT_ISS_N_MU][TYN_SPOT_ISS_N_CHI][4];
 } tyn_spot_iss_table;
-void tyn_spot_iss_build(const tyn_gamma_table *tab, double cos_inner, double cos_outer, tyn_spot_iss_table *out);
-float tyn_spot_iss_factor(const tyn_spot_iss_table *t, float chi, float mu);
+void tyn_spot_iss_fill(const tyn_spot_iss_basis *basis, double cos_inner, double cos_outer, tyn_spot_iss_table *out,
+                       int first, int step);
+void tyn_spot_iss_build(const tyn_spot_iss_basis *basis, double cos_inner, double cos_outer, tyn_spot_iss_table *out);
+float tyn_spot_iss_factor(const tyn_spot_iss_table *t, float chi, float mu, float nu, float cos_dphi);
 
 /* The sun's ISS over a slab (docs/lights.md): a Lambertian surface at depth l below the
  * face through which the sunlight enters a medium that goes on beyond it, its normal at

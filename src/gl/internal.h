@@ -21,7 +21,7 @@ typedef enum tyn__uniform {
     TYN__U_SURFACE_TERMS, TYN__U_CAPACITY, TYN__U_LIGHT_POS, TYN__U_LIGHT_I, TYN__U_ISS,
     TYN__U_VOLUMETRIC, TYN__U_SHADOWS, TYN__U_SORTED_ORDER, TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN,
     TYN__U_SCALE, TYN__U_SHADOW_FAR, TYN__U_NUM_LIGHTS, TYN__U_SHADOW_TEXEL, TYN__U_BOX_LO, TYN__U_BOX_HI,
-    TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT, TYN__U_SPOT_DIR, TYN__U_SPOT_COS, TYN__U_SPOT_LAYER,
+    TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT, TYN__U_SPOT_DIR, TYN__U_SPOT_COS, TYN__U_SPOT_LAYER, TYN__U_SPOT_BINS,
     TYN__U_COUNT
 } tyn__uniform;
 
@@ -314,6 +314,15 @@ static inline void tyn__gl_spot_cosines(const tyn_light *l, float out[2])
     out[1] = (float)cos(l->inner_cone_deg * (TYN__PI / 180.0));
 }
 
+/* a Phong exponent's place among the spot ISS factors' bins (r = 2^k): log2 r, r clamped
+ * to [1, 2^(BINS - 1)], snapped to a whole bin within 1e-4 (light.frag's spot_iss_lobe
+ * reads the bins around it the same way) */
+static inline float tyn__gl_spot_bin(float r)
+{
+    float k = log2f(fminf(fmaxf(r, 1.0f), (float)(1 << (TYN_SPOT_ISS_BINS - 1)))), n = roundf(k);
+    return fabsf(k - n) < 1e-4f ? n : k;
+}
+
 /* pass_light.c: step 3 per light, one program per variant (light.frag's TYN_LIGHT_*) */
 typedef struct tyn__gl_light_flags {
     bool iss, volumetric, shadows, sorted, table;
@@ -329,7 +338,12 @@ typedef struct tyn__gl_light_pass {
     tyn__gl_program variant[TYN__LIGHT_VARIANTS]; /* id 0: not linked yet */
     tyn__gl_program build;          /* inscatter_table.comp */
     GLuint tex_table;               /* this light's G(gamma, alpha), RGBA32F */
-    GLuint tex_spot_iss;            /* R32F array: the spot ISS factor of light i in layer i */
+    GLuint tex_spot_iss;            /* RGBA32F 3D: the spot ISS factors (tyn_spot_iss_build), per
+                                     * light, per exponent bin in use, 2 N_NRM slices (harmonics
+                                     * 0-3, then 4-7) */
+    tyn_spot_iss_basis spot_basis[TYN_SPOT_ISS_BINS]; /* what they share, per bin (r = 2^k) */
+    unsigned spot_basis_serial[TYN_SPOT_ISS_BINS];    /* the frame's phase_serial each was built for */
+    unsigned spot_bins;             /* the bins in use (bit k: r = 2^k), tex_spot_iss's layout */
     GLuint tex_sun_iss;             /* R32F: the suns' ISS over a slab (tyn_sun_iss_build) */
     unsigned sun_iss_serial;        /* the frame's phase_serial it was built for */
     bool sun_iss_built;
@@ -345,7 +359,7 @@ typedef struct tyn__gl_light_pass {
         bool sun;
     } *iss_grid;
     int iss_grids;
-    int spot_layers;                /* layers of tex_spot_iss */
+    int spot_layers;                /* lights tex_spot_iss has room for */
     struct tyn__gl_spot_key { float ci, co; unsigned phase_serial; bool built; } *spot_key;
     tyn__gl_link_failure kept;
 } tyn__gl_light_pass;

@@ -47,11 +47,14 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
              !!(key & V_SORTED), !!(key & V_TABLE), !!(key & V_SPOT), !!(key & V_BOUNDED), !!(key & V_OUTSIDE),
              !!(key & V_SUN));
     /* a variant with neither the medium nor the surfaces adds nothing and reads no light */
-    tyn__uniform uniforms[6];
+    tyn__uniform uniforms[7];
     int nu = 0;
     if (key & (V_MEDIUM | V_SURFACE)) { uniforms[nu++] = TYN__U_LIGHT_POS; uniforms[nu++] = TYN__U_LIGHT_I; }
     if (key & V_SPOT) { uniforms[nu++] = TYN__U_SPOT_DIR; uniforms[nu++] = TYN__U_SPOT_COS; }
-    if ((key & V_SPOT) && (key & V_ISS) && (key & V_SURFACE)) uniforms[nu++] = TYN__U_SPOT_LAYER;
+    if ((key & V_SPOT) && (key & V_ISS) && (key & V_SURFACE)) {
+        uniforms[nu++] = TYN__U_SPOT_LAYER;
+        uniforms[nu++] = TYN__U_SPOT_BINS;
+    }
     if ((key & V_SHADOWS) && (key & (V_SURFACE | V_VOLUMETRIC))) uniforms[nu++] = TYN__U_EYE_COUNT;
     const tyn__gl_program_desc d = {"fullscreen.vert", "light.frag", NULL, defines, uniforms, nu};
     return tyn__gl_program_link_kept(&d, v, &p->kept, err) ? v : NULL;
@@ -77,6 +80,38 @@ void tyn__gl_light_destroy(tyn__gl_light_pass *p)
     for (int i = 0; i < p->iss_grids; i++) glDeleteTextures(1, &p->iss_grid[i].tex);
     free(p->iss_grid);
     free(p->spot_key);
+    for (int k = 0; k < TYN_SPOT_ISS_BINS; k++) tyn_spot_iss_basis_release(&p->spot_basis[k]);
+}
+
+/* fn(ctx, first, step) on up to TYN__GRID_THREADS threads (the cores online, at most
+ * items), thread t doing the items t, t + n, ...: disjoint parts, so that what they fill
+ * is the same for any thread count */
+typedef struct par_job {
+    void (*fn)(void *ctx, int first, int step);
+    void *ctx;
+    int first, step;
+} par_job;
+
+static void *par_worker(void *arg)
+{
+    const par_job *j = arg;
+    j->fn(j->ctx, j->first, j->step);
+    return NULL;
+}
+
+static void parallel(void (*fn)(void *ctx, int first, int step), void *ctx, int items)
+{
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    int nt = cores < 1 ? 1 : cores > TYN__GRID_THREADS ? TYN__GRID_THREADS : (int)cores;
+    if (nt > items) nt = items < 1 ? 1 : items;
+    par_job jobs[TYN__GRID_THREADS];
+    pthread_t th[TYN__GRID_THREADS];
+    int started = 0; /* threads 1..started run */
+    for (int t = 0; t < nt; t++) jobs[t] = (par_job){fn, ctx, t, nt};
+    for (int t = 1; t < nt && pthread_create(&th[t], NULL, par_worker, &jobs[t]) == 0; t++) started = t;
+    for (int t = started + 1; t < nt; t++) par_worker(&jobs[t]); /* a thread did not start: its part here */
+    par_worker(&jobs[0]);
+    for (int t = 1; t <= started; t++) pthread_join(th[t], NULL);
 }
 
 /* a correction grid's build, its z-slices shared by threads */
@@ -87,38 +122,13 @@ typedef struct grid_job {
     const float *light;
     double w[3];
     bool sun;
-    int first, step;
 } grid_job;
 
-static void *grid_worker(void *arg)
+static void grid_part(void *ctx, int first, int step)
 {
-    const grid_job *j = arg;
-    if (j->sun) tyn_sun_iss_grid_fill(j->m, j->w, j->tab, j->g, j->first, j->step);
-    else tyn_point_iss_grid_fill(j->m, j->light, j->tab, j->g, j->first, j->step);
-    return NULL;
-}
-
-/* fills job's allocated grid on up to TYN__GRID_THREADS threads (the cores online); the
- * slices are disjoint, so the grid is the same for any thread count */
-static void build_grid(const grid_job *job)
-{
-    long cores = sysconf(_SC_NPROCESSORS_ONLN);
-    int nt = cores < 1 ? 1 : cores > TYN__GRID_THREADS ? TYN__GRID_THREADS : (int)cores;
-    if (nt > job->g->n[2]) nt = job->g->n[2];
-    grid_job jobs[TYN__GRID_THREADS];
-    pthread_t th[TYN__GRID_THREADS];
-    int started = 0; /* threads 1..started run */
-    for (int t = 0; t < nt; t++) {
-        jobs[t] = *job;
-        jobs[t].first = t;
-        jobs[t].step = nt;
-    }
-    for (int t = 1; t < nt && pthread_create(&th[t], NULL, grid_worker, &jobs[t]) == 0; t++) started = t;
-    if (started < nt - 1) { /* a thread did not start: this one does every slice the others do not */
-        for (int t = started + 1; t < nt; t++) grid_worker(&jobs[t]);
-    }
-    grid_worker(&jobs[0]);
-    for (int t = 1; t <= started; t++) pthread_join(th[t], NULL);
+    const grid_job *j = ctx;
+    if (j->sun) tyn_sun_iss_grid_fill(j->m, j->w, j->tab, j->g, first, step);
+    else tyn_point_iss_grid_fill(j->m, j->light, j->tab, j->g, first, step);
 }
 
 /* light index's ISS correction grid over the medium's box (a sun's: tyn_sun_iss_grid_build;
@@ -144,7 +154,7 @@ static void iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int index, c
         grid_job job = {.m = m, .tab = &f->gamma, .g = &g, .light = light->position, .sun = sun};
         for (int i = 0; sun && i < 3; i++) job.w[i] = -light->direction[i]; /* unit (the renderer's lights) */
         tyn_iss_grid_alloc(m, sun ? TYN_SUN_GRID_MAX : TYN_POINT_GRID_MAX, &g);
-        build_grid(&job);
+        parallel(grid_part, &job, g.n[2]);
         if (!k->tex || k->n[0] != g.n[0] || k->n[1] != g.n[1] || k->n[2] != g.n[2]) {
             glDeleteTextures(1, &k->tex);
             glCreateTextures(GL_TEXTURE_3D, 1, &k->tex);
@@ -186,28 +196,93 @@ static void sun_iss_table(tyn__gl_light_pass *p, const tyn__gl_frame *f)
     glBindTextureUnit(UNIT_SUN_ISS, p->tex_sun_iss);
 }
 
-/* light index's spot ISS factor (tyn_spot_iss_build) in its layer, built again when its
- * cone or the phase function changed */
+/* the exponent bins the scene's materials need (bit k: r = 2^k): 0 (the Lambert
+ * cosine) always; for a material with a specular part the two bins around its exponent
+ * in log2 (one where it is a bin's), as light.frag's spot_iss_lobe reads them */
+static unsigned spot_bins_needed(const tyn_scene *s)
+{
+    unsigned bins = 1u;
+    for (int i = 0; i < s->num_materials; i++) {
+        const tyn_material *m = &s->materials[i];
+        if (!(m->specular[0] + m->specular[1] + m->specular[2] > 0)) continue;
+        float kb = tyn__gl_spot_bin(m->shininess);
+        int lo = (int)kb < TYN_SPOT_ISS_BINS - 2 ? (int)kb : TYN_SPOT_ISS_BINS - 2;
+        bins |= 1u << lo;
+        if (kb > (float)lo) bins |= 1u << (lo + 1);
+    }
+    return bins;
+}
+
+typedef struct spot_job {
+    const tyn_gamma_table *tab;
+    tyn_spot_iss_basis *basis;
+    tyn_spot_iss_table *table;
+    double ci, co;
+} spot_job;
+
+static void basis_part(void *ctx, int first, int step)
+{
+    const spot_job *j = ctx;
+    tyn_spot_iss_basis_fill(j->tab, j->basis, first, step);
+}
+
+static void table_part(void *ctx, int first, int step)
+{
+    const spot_job *j = ctx;
+    tyn_spot_iss_fill(j->basis, j->ci, j->co, j->table, first, step);
+}
+
+/* light index's spot ISS factors (tyn_spot_iss_build), one per exponent bin in use, in
+ * its slices; built again when its cone, the phase function or the bins in use changed
+ * (each bin's basis once per phase function; on threads), or copied from another spot's
+ * with the same cone */
 static void spot_iss_layer(tyn__gl_light_pass *p, const tyn__gl_frame *f, int index, const tyn_light *light)
 {
-    if (p->spot_layers < f->num_lights) {
+    enum { SLICES = TYN_SPOT_ISS_N_M / 4 * TYN_SPOT_ISS_N_NRM };
+    unsigned bins = spot_bins_needed(f->scene);
+    int slots = __builtin_popcount(bins);
+    if (p->spot_layers < f->num_lights || p->spot_bins != bins) {
         glDeleteTextures(1, &p->tex_spot_iss);
-        glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &p->tex_spot_iss);
-        glTextureStorage3D(p->tex_spot_iss, 1, GL_R32F, TYN_SPOT_ISS_N_CHI, TYN_SPOT_ISS_N_MU, f->num_lights);
+        glCreateTextures(GL_TEXTURE_3D, 1, &p->tex_spot_iss);
+        glTextureStorage3D(p->tex_spot_iss, 1, GL_RGBA32F, TYN_SPOT_ISS_N_CHI, TYN_SPOT_ISS_N_MU,
+                           SLICES * slots * f->num_lights);
         tyn__gl_texture_linear(p->tex_spot_iss, false);
         free(p->spot_key);
         p->spot_key = tyn__xcalloc((size_t)f->num_lights, sizeof *p->spot_key);
         p->spot_layers = f->num_lights;
+        p->spot_bins = bins;
     }
     float cone[2];
     tyn__gl_spot_cosines(light, cone);
     float ci = cone[1], co = cone[0];
     struct tyn__gl_spot_key *k = &p->spot_key[index];
     if (!k->built || k->ci != ci || k->co != co || k->phase_serial != f->phase_serial) {
+        for (int j = 0; j < p->spot_layers; j++) { /* another spot with this cone: a copy of its slices */
+            const struct tyn__gl_spot_key *o = &p->spot_key[j];
+            if (j == index || !o->built || o->ci != ci || o->co != co || o->phase_serial != f->phase_serial) continue;
+            glCopyImageSubData(p->tex_spot_iss, GL_TEXTURE_3D, 0, 0, 0, j * slots * SLICES, p->tex_spot_iss, GL_TEXTURE_3D,
+                               0, 0, 0, index * slots * SLICES, TYN_SPOT_ISS_N_CHI, TYN_SPOT_ISS_N_MU, slots * SLICES);
+            *k = *o;
+            glBindTextureUnit(UNIT_SPOT_ISS, p->tex_spot_iss);
+            return;
+        }
         tyn_spot_iss_table *t = tyn__xmalloc(sizeof *t);
-        tyn_spot_iss_build(&f->gamma, ci, co, t);
-        glTextureSubImage3D(p->tex_spot_iss, 0, 0, 0, index, TYN_SPOT_ISS_N_CHI, TYN_SPOT_ISS_N_MU, 1, GL_RED, GL_FLOAT,
-                            t->data);
+        int slot = 0;
+        for (int bin = 0; bin < TYN_SPOT_ISS_BINS; bin++) {
+            if (!(bins & (1u << bin))) continue;
+            tyn_spot_iss_basis *b = &p->spot_basis[bin];
+            spot_job job = {.tab = &f->gamma, .basis = b, .table = t, .ci = ci, .co = co};
+            if (!b->w || p->spot_basis_serial[bin] != f->phase_serial) {
+                tyn_spot_iss_basis_release(b);
+                tyn_spot_iss_basis_init(b, (float)(1 << bin));
+                parallel(basis_part, &job, TYN_SPOT_ISS_N_B);
+                p->spot_basis_serial[bin] = f->phase_serial;
+            }
+            parallel(table_part, &job, TYN_SPOT_ISS_N_CHI);
+            glTextureSubImage3D(p->tex_spot_iss, 0, 0, 0, (index * slots + slot) * SLICES, TYN_SPOT_ISS_N_CHI,
+                                TYN_SPOT_ISS_N_MU, SLICES, GL_RGBA, GL_FLOAT, t->data);
+            slot++;
+        }
         free(t);
         *k = (struct tyn__gl_spot_key){ci, co, f->phase_serial, true};
     }
@@ -268,6 +343,7 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
     if (g->loc[TYN__U_SPOT_LAYER] >= 0) {
         spot_iss_layer(p, f, flags.index, light);
         tyn__gl_set_1i(g, TYN__U_SPOT_LAYER, flags.index);
+        tyn__gl_set_1ui(g, TYN__U_SPOT_BINS, p->spot_bins);
     }
     if ((key & V_ISS) && (key & V_SURFACE) && (key & V_SUN)) sun_iss_table(p, f);
     if ((key & V_ISS) && (key & V_SURFACE) && (key & V_BOUNDED) && !(key & V_OUTSIDE)) iss_grid(p, f, flags.index, light);

@@ -30,7 +30,7 @@ static const char *const uniform_names[TYN__U_COUNT] = {
     [TYN__U_GRID] = "uGrid",                [TYN__U_STEPS] = "uSteps",
     [TYN__U_FRAME] = "uFrame",              [TYN__U_EYE_COUNT] = "uEyeCount",
     [TYN__U_SPOT_DIR] = "uSpotDir",         [TYN__U_SPOT_COS] = "uSpotCos",
-    [TYN__U_SPOT_LAYER] = "uSpotLayer",
+    [TYN__U_SPOT_LAYER] = "uSpotLayer",     [TYN__U_SPOT_BINS] = "uSpotBins",
 };
 
 /* a shader's compile status or a program's link status; on failure err gets the log

@@ -104,12 +104,39 @@ void spot_row(vec3 u, vec3 w, float t, float h)
 }
 
 #if TYN_LIGHT_ISS
-/* the spot's ISS factor F(chi, mu) (tyn_spot_iss_build): this light's layer, bilinear */
-layout(binding = 12) uniform sampler2DArray uSpotIss;
+/* the spot's ISS factor F (tyn_spot_iss_build) at P for the lobe of exponent bin 2^bin
+ * (0: the Lambert cosine): chi its angle from the axis, nu the lobe axis' from the
+ * direction to the light, cd the cosine of the azimuth between the lobe's axis and the
+ * spot's around the line from the light; this light's slices for that bin (uSpotBins:
+ * the bins in use), trilinear in (chi, mu, nu) within each set of four harmonics, summed
+ * in cos(m dphi) */
+layout(binding = 12) uniform sampler3D uSpotIss;
 uniform int uSpotLayer;
-float spot_iss(float chi, float mu)
+uniform uint uSpotBins;
+float spot_iss(int bin, float chi, float mu, float nu, float cd)
 {
-    return texture(uSpotIss, vec3(iss_table_coords(vec2(textureSize(uSpotIss, 0).xy), chi, mu), float(uSpotLayer))).r;
+    const float N = float(TYN_SPOT_ISS_N_NRM);
+    vec3 size = vec3(textureSize(uSpotIss, 0));
+    vec2 xy = iss_table_coords(size.xy, chi, mu);
+    int slot = bitCount(uSpotBins & ((1u << uint(bin)) - 1u)), slots = bitCount(uSpotBins);
+    float fz = clamp(nu * (1.0 / PI_F), 0.0, 1.0) * (N - 1.0) + 0.5, base = float(2 * (uSpotLayer * slots + slot)) * N;
+    vec4 lo = texture(uSpotIss, vec3(xy, (base + fz) / size.z));
+    vec4 hi = texture(uSpotIss, vec3(xy, (base + N + fz) / size.z));
+    /* cos(m dphi), m = 0..7, by the Chebyshev recurrence */
+    float c2 = 2.0 * cd * cd - 1.0, c3 = 2.0 * cd * c2 - cd, c4 = 2.0 * cd * c3 - c2;
+    float c5 = 2.0 * cd * c4 - c3, c6 = 2.0 * cd * c5 - c4, c7 = 2.0 * cd * c6 - c5;
+    return clamp(dot(lo, vec4(1.0, cd, c2, c3)) + dot(hi, vec4(c4, c5, c6, c7)), 0.0, 1.0);
+}
+/* a Phong lobe of exponent r: linear in log2 r between the bins around it (snapped to a
+ * whole bin within 1e-4, as tyn__gl_spot_bin) */
+float spot_iss_lobe(float r, float chi, float mu, float nu, float cd)
+{
+    float kb = log2(clamp(r, 1.0, float(1 << (TYN_SPOT_ISS_BINS - 1)))), kn = round(kb);
+    if (abs(kb - kn) < 1e-4) kb = kn;
+    int lo = min(int(kb), TYN_SPOT_ISS_BINS - 2);
+    float w = kb - float(lo), F = spot_iss(lo, chi, mu, nu, cd);
+    if (w > 0.0) F = mix(F, spot_iss(lo + 1, chi, mu, nu, cd), w);
+    return F;
 }
 #endif
 
@@ -574,6 +601,14 @@ void main()
             vec3 glam = vec3(0.0), gp = vec3(0.0);
 #if TYN_LIGHT_SPOT && TYN_LIGHT_ISS
             float chi = acos(clamp(-dot(ld, uSpotDir), -1.0, 1.0)); /* P's angle from the axis */
+            /* the azimuth between the normal and the axis around the line to the light */
+            vec3 nx = nrm - ndl * ld, ax = uSpotDir - dot(uSpotDir, ld) * ld;
+            float nxa = dot(nx, nx) * dot(ax, ax);
+            float cd = nxa > 1e-12 ? dot(nx, ax) * inversesqrt(nxa) : 1.0;
+            /* the Phong lobe's: the same factor around the mirror direction R */
+            vec3 rx = R - rdl * ld;
+            float rxa = dot(rx, rx) * dot(ax, ax);
+            float cdr = rxa > 1e-12 ? dot(rx, ax) * inversesqrt(rxa) : 1.0;
 #endif
             for (int c = 0; c < 3; c++) {
                 /* a grey medium: the tables once, not per channel */
@@ -582,9 +617,8 @@ void main()
                 if (dif.r + dif.g + dif.b > 0.0) glam[c] = surface_lambert(mu, phi);
                 if (spc.r + spc.g + spc.b > 0.0) gp[c] = surface_phong(int(spc4.a + 0.5), mu, phir);
 #if TYN_LIGHT_SPOT && TYN_LIGHT_ISS
-                float F = spot_iss(chi, mu);
-                glam[c] *= F;
-                gp[c] *= F;
+                if (dif.r + dif.g + dif.b > 0.0) glam[c] *= spot_iss(0, chi, mu, phi, cd);
+                if (spc.r + spc.g + spc.b > 0.0) gp[c] *= spot_iss_lobe(dif.a, chi, mu, phir, cdr);
 #endif
             }
             vec3 iss = uScat * uLightI / (4.0 * PI_F * l) * (dif.rgb / PI_F * glam + spc * gp);
@@ -592,7 +626,7 @@ void main()
             /* a medium that ends (the light inside it: the renderer refuses the others) */
             float F0 = 1.0;
 #if TYN_LIGHT_SPOT
-            F0 = spot_iss(chi, ext[0] * l);
+            F0 = spot_iss(0, chi, ext[0] * l, phi, cd);
 #endif
 #if TYN_LIGHT_OUTSIDE
             /* the light outside the box: the tables' attenuation is wrong everywhere, so
