@@ -172,19 +172,21 @@ static void classic_spot_surface_falloff_and_shadows(void **state)
  * outside the cone, a wall facing the light (its normal turning from the direction to the
  * light away from the axis), two occluders inside the cone, the eye inside a cone, a
  * nearly hard edge with a forward phase function, and street (two spots, Phong materials
- * from exponent 8 to 128); at 48 x 36, the reference's spot ISS being costly. Without the
+ * from exponent 8 to 128, on the GL renderer's bins; then 1.5 times, between them); at 48 x 36, the reference's spot ISS being costly. Without the
  * ISS each image is more than 5 % off. (gl-spot-near-plane is left out: its box crosses
  * the near plane, where GL shows the box's inside and the reference's rays, from the eye,
  * its underside.) */
 static void full_spot_iss_matches_the_reference(void **state)
 {
     const char *scenes[] = {"ref-spot", "gl-spot-wall", "gl-spot-overlap", "ref-spot-eye-inside", "gl-spot-hard-edge",
-                            "street"};
+                            "street", "street"};
     bool ok = true;
     for (int i = 0; i < (int)(sizeof scenes / sizeof *scenes); i++) {
         tyn_scene s;
         tyn_error err;
         tyn_test_load_scene(scenes[i], &s);
+        bool between = i == 6; /* street again, its exponents 1.5 times (12 to 192): between the bins */
+        for (int m = 0; between && m < s.num_materials; m++) s.materials[m].shininess *= 1.5f;
         tyn_image img[2], ref;
         for (int k = 0; k < 2; k++) {
             tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = k == 1, .width = 48, .height = 36};
@@ -196,9 +198,9 @@ static void full_spot_iss_matches_the_reference(void **state)
         tyn_ref_desc d = {.iss = TYN_REF_ISS_UNOCCLUDED, .width = 48, .height = 36};
         if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
         char label[96];
-        snprintf(label, sizeof label, "%s spot ISS", scenes[i]);
+        snprintf(label, sizeof label, "%s%s spot ISS", scenes[i], between ? " r x 1.5" : "");
         ok = tyn_test_expect_image(label, &img[0], &ref, 0.01, 0.01, NULL) && ok;
-        snprintf(label, sizeof label, "%s without ISS", scenes[i]);
+        snprintf(label, sizeof label, "%s%s without ISS", scenes[i], between ? " r x 1.5" : "");
         tyn_image_metrics without;
         tyn_test_expect_image(label, &img[1], &ref, -1, -1, &without);
         assert_true(without.rel_l1 > 0.05); /* the ISS is a large part of these images */

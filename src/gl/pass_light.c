@@ -16,10 +16,13 @@
 
 #include "gl/internal.h"
 
-enum { V_MEDIUM = 1, V_VOLUMETRIC = 2, V_ISS = 4, V_SHADOWS = 8, V_SURFACE = 16, V_SORTED = 32, V_TABLE = 64, V_SPOT = 128, V_BOUNDED = 256, V_OUTSIDE = 512, V_SUN = 1024 };
+enum { V_MEDIUM = 1, V_VOLUMETRIC = 2, V_ISS = 4, V_SHADOWS = 8, V_SURFACE = 16, V_SORTED = 32, V_TABLE = 64, V_SPOT = 128, V_BOUNDED = 256, V_OUTSIDE = 512, V_SUN = 1024,
+       V_LOBE_MIX = 2048 };
 /* light.frag's uInscatter, inscatter_table.comp's uTable, light.frag's uSpotIss, uSunIss, uIssGrid */
 enum { UNIT_TABLE = 11, IMAGE_TABLE = 4, UNIT_SPOT_ISS = 12, UNIT_SUN_ISS = 13, UNIT_ISS_GRID = 14 };
 static const tyn__gl_pass_state state = {.no_depth_write = true, .blend = TYN__BLEND_ADD};
+
+static unsigned spot_bins_needed(const tyn_scene *s, bool *between);
 
 static int variant_key(const tyn__gl_frame *f, tyn__gl_light_flags flags)
 {
@@ -30,6 +33,9 @@ static int variant_key(const tyn__gl_frame *f, tyn__gl_light_flags flags)
     if (flags.spot && (k & (V_MEDIUM | V_SURFACE))) k |= V_SPOT;
     if (f->medium && f->medium->bounded) k |= V_BOUNDED | (flags.outside ? V_OUTSIDE : 0);
     if (flags.sun && (k & (V_MEDIUM | V_SURFACE))) k = (k & ~(V_TABLE | V_SPOT | V_OUTSIDE)) | V_SUN;
+    bool between = false; /* a Phong exponent between the spot ISS bins: two of them mixed */
+    if ((k & V_SPOT) && (k & V_ISS) && (k & V_SURFACE)) spot_bins_needed(f->scene, &between);
+    if (between) k |= V_LOBE_MIX;
     return k;
 }
 
@@ -42,10 +48,10 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
              "%s#define TYN_LIGHT_MEDIUM %d\n#define TYN_LIGHT_VOLUMETRIC %d\n#define TYN_LIGHT_ISS %d\n"
              "#define TYN_LIGHT_SHADOWS %d\n#define TYN_LIGHT_SURFACE %d\n#define TYN_LIGHT_SORTED %d\n"
              "#define TYN_LIGHT_TABLE %d\n#define TYN_LIGHT_SPOT %d\n#define TYN_LIGHT_BOUNDED %d\n"
-             "#define TYN_LIGHT_OUTSIDE %d\n#define TYN_LIGHT_SUN %d\n",
+             "#define TYN_LIGHT_OUTSIDE %d\n#define TYN_LIGHT_SUN %d\n#define TYN_LIGHT_LOBE_MIX %d\n",
              tyn__gl_slots_define, !!(key & V_MEDIUM), !!(key & V_VOLUMETRIC), !!(key & V_ISS), !!(key & V_SHADOWS), !!(key & V_SURFACE),
              !!(key & V_SORTED), !!(key & V_TABLE), !!(key & V_SPOT), !!(key & V_BOUNDED), !!(key & V_OUTSIDE),
-             !!(key & V_SUN));
+             !!(key & V_SUN), !!(key & V_LOBE_MIX));
     /* a variant with neither the medium nor the surfaces adds nothing and reads no light */
     tyn__uniform uniforms[7];
     int nu = 0;
@@ -198,17 +204,22 @@ static void sun_iss_table(tyn__gl_light_pass *p, const tyn__gl_frame *f)
 
 /* the exponent bins the scene's materials need (bit k: r = 2^k): 0 (the Lambert
  * cosine) always; for a material with a specular part the two bins around its exponent
- * in log2 (one where it is a bin's), as light.frag's spot_iss_lobe reads them */
-static unsigned spot_bins_needed(const tyn_scene *s)
+ * in log2 (one where it is a bin's), as light.frag's spot_iss_lobe reads them; between:
+ * whether one is between two bins (the variants that mix two: TYN_LIGHT_LOBE_MIX) */
+static unsigned spot_bins_needed(const tyn_scene *s, bool *between)
 {
     unsigned bins = 1u;
+    *between = false;
     for (int i = 0; i < s->num_materials; i++) {
         const tyn_material *m = &s->materials[i];
         if (!(m->specular[0] + m->specular[1] + m->specular[2] > 0)) continue;
         float kb = tyn__gl_spot_bin(m->shininess);
         int lo = (int)kb < TYN_SPOT_ISS_BINS - 2 ? (int)kb : TYN_SPOT_ISS_BINS - 2;
         bins |= 1u << lo;
-        if (kb > (float)lo) bins |= 1u << (lo + 1);
+        if (kb > (float)lo) {
+            bins |= 1u << (lo + 1);
+            *between = true;
+        }
     }
     return bins;
 }
@@ -239,7 +250,8 @@ static void table_part(void *ctx, int first, int step)
 static void spot_iss_layer(tyn__gl_light_pass *p, const tyn__gl_frame *f, int index, const tyn_light *light)
 {
     enum { SLICES = TYN_SPOT_ISS_N_M / 4 * TYN_SPOT_ISS_N_NRM };
-    unsigned bins = spot_bins_needed(f->scene);
+    bool between;
+    unsigned bins = spot_bins_needed(f->scene, &between);
     int slots = __builtin_popcount(bins);
     if (p->spot_layers < f->num_lights || p->spot_bins != bins) {
         glDeleteTextures(1, &p->tex_spot_iss);

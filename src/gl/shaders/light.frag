@@ -134,8 +134,13 @@ float spot_iss_lobe(float r, float chi, float mu, float nu, float cd)
     float kb = log2(clamp(r, 1.0, float(1 << (TYN_SPOT_ISS_BINS - 1)))), kn = round(kb);
     if (abs(kb - kn) < 1e-4) kb = kn;
     int lo = min(int(kb), TYN_SPOT_ISS_BINS - 2);
-    float w = kb - float(lo), F = spot_iss(lo, chi, mu, nu, cd);
+    float F = spot_iss(lo, chi, mu, nu, cd);
+#if TYN_LIGHT_LOBE_MIX
+    /* (compiled in only where a material's exponent is between two bins: llvmpipe pays
+     * for the branch's fetches wherever no pixel takes it) */
+    float w = kb - float(lo);
     if (w > 0.0) F = mix(F, spot_iss(lo + 1, chi, mu, nu, cd), w);
+#endif
     return F;
 }
 #endif
