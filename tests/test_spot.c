@@ -328,8 +328,11 @@ static double sun_iss_by_definition(const tyn_medium *m, const tyn_phase *ph, co
 
 /* the slab's table plus the box's correction grid (what light.frag computes) against the
  * definition, in a room-sized box with the sun entering through its top and a side: on
- * the floor, the ceiling, the walls (axis normals: within 1.5e-2) and mid-room with a
- * tilted normal (the grid's axis normals blended: within 8e-2) */
+ * the floor, the ceiling, the walls (axis normals: within 1.5e-2) and with tilted normals
+ * (the grid's faces combined as model.h says) mid-room and half a metre from the walls
+ * (within 2.5e-2; the axes blended by n_a^2 gave 3.8e-2 mid-room) and on the floor and
+ * under the ceiling (within 0.15: measured 1.1e-1 on the floor facing from the sun, 4.5e-2
+ * under the ceiling; by n_a^2 3.9e-3 and 2.0e-1) */
 static void the_sun_iss_is_its_definition_in_a_box(void **state)
 {
     (void)state;
@@ -346,27 +349,31 @@ static void the_sun_iss_is_its_definition_in_a_box(void **state)
     tyn_sun_iss_grid_build(&m, w, &tab, &g);
     const double pts[][6] = {{0.3, 0, 0.7, 0, 1, 0},   {-2.2, 0, -1.4, 0, 1, 0}, {0.5, 3, -0.2, 0, -1, 0},
                              {-2.7, 3, 2.5, 0, -1, 0}, {3, 1.7, 0.4, -1, 0, 0},  {-3, 1.2, 0.9, 1, 0, 0},
-                             {0.1, 1.3, -3, 0, 0, 1},  {0.2, 1.5, 0.3, 0.6, 0.8, 0}};
-    double worst = 0, tilted = 0;
+                             {0.1, 1.3, -3, 0, 0, 1},  {0.2, 1.5, 0.3, 0.6, 0.8, 0}, {-2.5, 0.5, 2.4, 0.577, 0.577, -0.577},
+                             {2.6, 0.2, -2.5, -0.3, 0.9, 0.316}, {0, 0.01, 0, 0.5, 0.866, 0},
+                             {0, 0.01, 1, -0.5, 0.866, 0}, {-1, 2.9, -1, 0.2, -0.9, 0.387}};
+    double worst = 0, tilted = 0, tilted_face = 0;
     for (size_t i = 0; i < sizeof pts / sizeof *pts; i++) {
         const double *p = pts[i], *n = pts[i] + 3;
         double want = sun_iss_by_definition(&m, &ph, w, p, n), got[3];
         tyn_sun_iss_at(t, &g, &m, w, p, n, got);
         double e = fabs(got[0] - want) / want;
-        bool axis = fabs(n[0]) == 1 || fabs(n[1]) == 1 || fabs(n[2]) == 1;
+        bool axis = fabs(n[0]) == 1 || fabs(n[1]) == 1 || fabs(n[2]) == 1, at_face = p[1] < 0.1 || p[1] > 2.8;
         if (axis) worst = fmax(worst, e);
+        else if (at_face) tilted_face = fmax(tilted_face, e);
         else tilted = fmax(tilted, e);
         print_message("  p (%.1f %.1f %.1f) n (%.1f %.1f %.1f): table + grid %.6f, definition %.6f (%.2e)\n", p[0], p[1],
                       p[2], n[0], n[1], n[2], got[0], want, e);
     }
     print_message("sun ISS in a box: largest difference from its definition %.2e (relative) with axis normals, "
-                  "%.2e tilted\n", worst, tilted);
+                  "%.2e tilted, %.2e tilted at the floor and the ceiling\n", worst, tilted, tilted_face);
     tyn_iss_grid_release(&g);
     free(t);
     tyn_gamma_release(&tab);
     tyn_phase_release(&ph);
     assert_true(worst < 1.5e-2);
-    assert_true(tilted < 8e-2); /* the axes' blend by n_i^2: measured 5.9e-2 at 37 degrees mid-room */
+    assert_true(tilted < 2.5e-2);
+    assert_true(tilted_face < 0.15);
 }
 
 /* a point light's correction grid in a box (the unbounded tables' in-scattering beyond

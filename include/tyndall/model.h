@@ -336,14 +336,21 @@ double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3]
 
 /* The box's correction to the slab (docs/lights.md): on a grid over the medium's box
  * (node-centred, dense towards the faces, at most TYN_SUN_GRID_MAX nodes per axis,
- * proportional to the box's extent), for the six axis normals (+x, -x, +y, -y, +z, -z), per channel,
- *   C = int_{H(n)} cos / pi p(psi) (S_box - S_slab) dw
+ * proportional to the box's extent), per channel, for the six axis normals (faces 0-5:
+ * +x, -x, +y, -y, +z, -z)
+ *   C(n) = int_{H(n)} cos / pi p(psi) (S_box - S_slab) dw
  * (per unit sigma_s E; S: the in-scattering integral along the backward ray, through the
- * box in closed form, and the slab's e^{-k l} G / k), by 512 directions over the sphere.
- * data: RGBA floats (A unused), face-major: [face][z][y][x], as a 3D texture of depth
- * 6 n[2]. A point's unoccluded sun ISS (tyn_sun_iss_at, as light.frag): the slab's table
- * plus the correction interpolated trilinearly and blended over the normal's axes by
- * their squared components (exact for axis-aligned normals, at the nodes). */
+ * box in closed form, and the slab's e^{-k l} G / k), and (faces 6-8) the coefficients
+ * Q_ab of n_x n_y, n_y n_z, n_z n_x in C's spherical harmonics of degree 2 (C is the
+ * clamped cosine's convolution of the radiance, whose degree 2 part is a quarter of the
+ * radiance's: Q_ab = 1.092548^2 / 4 int n_a n_b (S_box - S_slab) p dw / pi... in the units
+ * above), by 1024 directions over the sphere. data: RGBA floats (A unused), face-major:
+ * [face][z][y][x], as a 3D texture of depth TYN_ISS_GRID_FACES n[2]. At a point
+ * (tyn_sun_iss_at, as light.frag), trilinear per face and, for a unit normal n,
+ *   C(n) = sum_a n_a^2 (C_a+ + C_a-) / 2 + n_a (C_a+ - C_a-) / 2 + sum_{a<b} n_a n_b Q_ab:
+ * exact for axis normals at the nodes, for tilted ones up to C's harmonics of degree 4
+ * and beyond. */
+#define TYN_ISS_GRID_FACES 9
 #define TYN_SUN_GRID_MAX 24
 typedef struct tyn_iss_grid {
     int n[3];

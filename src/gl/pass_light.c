@@ -164,10 +164,11 @@ static void iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int index, c
         if (!k->tex || k->n[0] != g.n[0] || k->n[1] != g.n[1] || k->n[2] != g.n[2]) {
             glDeleteTextures(1, &k->tex);
             glCreateTextures(GL_TEXTURE_3D, 1, &k->tex);
-            glTextureStorage3D(k->tex, 1, GL_RGBA32F, g.n[0], g.n[1], 6 * g.n[2]);
+            glTextureStorage3D(k->tex, 1, GL_RGBA32F, g.n[0], g.n[1], TYN_ISS_GRID_FACES * g.n[2]);
             tyn__gl_texture_linear(k->tex, false);
         }
-        glTextureSubImage3D(k->tex, 0, 0, 0, 0, g.n[0], g.n[1], 6 * g.n[2], GL_RGBA, GL_FLOAT, g.data);
+        glTextureSubImage3D(k->tex, 0, 0, 0, 0, g.n[0], g.n[1], TYN_ISS_GRID_FACES * g.n[2], GL_RGBA, GL_FLOAT,
+                            g.data);
         for (int i = 0; i < 3; i++) {
             k->n[i] = g.n[i];
             k->dir[i] = key[i];

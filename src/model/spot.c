@@ -458,7 +458,7 @@ void tyn_iss_grid_alloc(const tyn_medium *m, int max_nodes, tyn_iss_grid *g)
         g->n[i] = n < 2 ? 2 : n > max_nodes ? max_nodes : n;
     }
     free(g->data);
-    g->data = tyn__xcalloc((size_t)g->n[0] * g->n[1] * g->n[2] * 6 * 4, sizeof(float));
+    g->data = tyn__xcalloc((size_t)g->n[0] * g->n[1] * g->n[2] * TYN_ISS_GRID_FACES * 4, sizeof(float));
 }
 
 /* fills the z-slices first, first + step, ... of the allocated grid g */
@@ -476,7 +476,7 @@ static void grid_fill(const tyn_medium *m, int dirs, grid_fn fn, const void *ctx
         for (int y = 0; y < g->n[1]; y++)
             for (int x = 0; x < g->n[0]; x++) {
                 int idx[3] = {x, y, z};
-                double p[3], acc[6][3] = {{0}};
+                double p[3], acc[TYN_ISS_GRID_FACES][3] = {{0}};
                 /* nodes dense towards the faces (Chebyshev-Lobatto), where the corrections
                  * change fastest: at 0.5 - 0.5 cos(pi t), t uniform */
                 for (int i = 0; i < 3; i++)
@@ -513,9 +513,13 @@ static void grid_fill(const tyn_medium *m, int dirs, grid_fn fn, const void *ctx
                         if (cn > 0)
                             for (int ch = 0; ch < 3; ch++) acc[f][ch] += wt * cn * d[ch];
                     }
+                    for (int f = 0; f < 3; f++) { /* the degree 2 harmonics x y, y z, z x */
+                        double q = 0.298416 * w[f] * w[(f + 1) % 3];
+                        for (int ch = 0; ch < 3; ch++) acc[6 + f][ch] += wt * q * d[ch];
+                    }
                 }
                 /* the Lambert cosine over pi */
-                for (int f = 0; f < 6; f++)
+                for (int f = 0; f < TYN_ISS_GRID_FACES; f++)
                     for (int ch = 0; ch < 3; ch++)
                         g->data[(((size_t)f * g->n[2] + z) * g->n[1] + y) * g->n[0] * 4 + (size_t)x * 4 + ch] =
                             (float)(acc[f][ch] / TYN__PI);
@@ -523,7 +527,7 @@ static void grid_fill(const tyn_medium *m, int dirs, grid_fn fn, const void *ctx
     free(dir);
 }
 
-/* the grid at p for the unit normal n: trilinear per axis normal, blended by n_i^2 */
+/* the grid at p for the unit normal n: trilinear per face, combined as model.h says */
 static void grid_at(const tyn_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3], double out[3])
 {
     double f[3];
@@ -534,18 +538,19 @@ static void grid_at(const tyn_iss_grid *g, const tyn_medium *m, const double p[3
         i0[i] = (int)u < g->n[i] - 2 ? (int)u : g->n[i] - 2;
         f[i] = u - i0[i];
     }
+    double v[TYN_ISS_GRID_FACES][3] = {{0}};
+    for (int face = 0; face < TYN_ISS_GRID_FACES; face++)
+        for (int q = 0; q < 8; q++) {
+            int x = i0[0] + (q & 1), y = i0[1] + (q >> 1 & 1), z = i0[2] + (q >> 2);
+            double wq = (q & 1 ? f[0] : 1 - f[0]) * (q >> 1 & 1 ? f[1] : 1 - f[1]) * (q >> 2 ? f[2] : 1 - f[2]);
+            const float *d = &g->data[(((size_t)face * g->n[2] + z) * g->n[1] + y) * g->n[0] * 4 + (size_t)x * 4];
+            for (int ch = 0; ch < 3; ch++) v[face][ch] += wq * d[ch];
+        }
     for (int ch = 0; ch < 3; ch++) {
         out[ch] = 0;
-        for (int a = 0; a < 3; a++) {
-            int face = 2 * a + (n[a] < 0);
-            double v = 0;
-            for (int q = 0; q < 8; q++) {
-                int x = i0[0] + (q & 1), y = i0[1] + (q >> 1 & 1), z = i0[2] + (q >> 2);
-                double wq = (q & 1 ? f[0] : 1 - f[0]) * (q >> 1 & 1 ? f[1] : 1 - f[1]) * (q >> 2 ? f[2] : 1 - f[2]);
-                v += wq * g->data[(((size_t)face * g->n[2] + z) * g->n[1] + y) * g->n[0] * 4 + (size_t)x * 4 + ch];
-            }
-            out[ch] += n[a] * n[a] * v;
-        }
+        for (int a = 0; a < 3; a++)
+            out[ch] += n[a] * n[a] * 0.5 * (v[2 * a][ch] + v[2 * a + 1][ch]) + n[a] * 0.5 * (v[2 * a][ch] - v[2 * a + 1][ch]) +
+                       n[a] * n[(a + 1) % 3] * v[6 + a][ch];
     }
 }
 
