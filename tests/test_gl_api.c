@@ -103,6 +103,56 @@ static void lights_add_up_and_removing_restores(void **state)
     tyn_scene_release(&s);
 }
 
+/* A spot's ISS factor tables (tyn_spot_iss_build, per cone, shared by spots with the same
+ * cone) follow its cone through tyn_renderer_set_light and tyn_renderer_add_light: each
+ * image equals that of a renderer made from a scene that says the same, and the cone
+ * changes the image */
+static void a_spots_iss_follows_its_cone(void **state)
+{
+    tyn_scene s;
+    tyn_test_load_scene("ref-spot", &s);
+    tyn_renderer *r = make(&s);
+    tyn_error err;
+    tyn_image before, img[3], want[3];
+    draw(r, &before);
+    tyn_light narrow = *tyn_renderer_light(r, 0), wide = narrow, other;
+    narrow.inner_cone_deg = 5;
+    narrow.outer_cone_deg = 20;
+    other = narrow;
+    other.position[0] += 1.0f;
+    assert_true(tyn_renderer_set_light(r, 0, &narrow, &err));
+    draw(r, &img[0]);
+    assert_int_equal(tyn_renderer_add_light(r, &other, &err), 1); /* the same cone: a copy of light 0's tables */
+    draw(r, &img[1]);
+    wide.position[0] = other.position[0]; /* light 1 with light 0's first cone */
+    assert_true(tyn_renderer_set_light(r, 1, &wide, &err));
+    draw(r, &img[2]);
+    tyn_light lights[2] = {narrow, other}, *saved = s.lights;
+    s.lights = lights;
+    for (int k = 0; k < 3; k++) {
+        s.num_lights = k == 0 ? 1 : 2;
+        if (k == 2) lights[1] = wide;
+        tyn_renderer *q = make(&s);
+        draw(q, &want[k]);
+        tyn_renderer_destroy(q);
+        double e = diff(&img[k], &want[k]);
+        print_message("spot cone through the API, step %d: %.2e from a renderer made so\n", k, e);
+        assert_true(e < 1e-6);
+    }
+    s.lights = saved;
+    s.num_lights = 1;
+    double change = diff(&before, &img[0]);
+    print_message("the narrower cone changes the image by %.2e\n", change);
+    assert_true(change > 1e-2);
+    tyn_image_release(&before);
+    for (int k = 0; k < 3; k++) {
+        tyn_image_release(&img[k]);
+        tyn_image_release(&want[k]);
+    }
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
 /* camera, transform, medium and phase through the API vs a renderer made from the edited scene */
 static void setters_match_a_scene_that_says_the_same(void **state)
 {
@@ -835,6 +885,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(lights_add_up_and_removing_restores),
         cmocka_unit_test(setters_match_a_scene_that_says_the_same),
+        cmocka_unit_test(a_spots_iss_follows_its_cone),
         cmocka_unit_test(present_puts_the_image_into_the_callers_framebuffer),
         cmocka_unit_test(composite_blends_the_medium_over_the_callers_image),
         cmocka_unit_test(shadow_volumes_are_rebuilt_only_when_something_moves),
@@ -844,5 +895,6 @@ int main(void)
         cmocka_unit_test(a_baseline_link_failure_leaks_nothing_and_is_not_retried),
         cmocka_unit_test(a_programs_uniforms_are_checked_at_link),
     };
+    tyn_test_filter_from_env();
     return cmocka_run_group_tests(tests, tyn_test_gl_setup, tyn_test_gl_teardown);
 }
