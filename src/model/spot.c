@@ -179,26 +179,28 @@ void tyn_spot_iss_basis_fill(const tyn_gamma_table *tab, tyn_spot_iss_basis *out
     double mus[TYN_SPOT_ISS_N_MU];
     for (int r = 0; r < TYN_SPOT_ISS_N_MU; r++) mus[r] = TYN_SURF_MU0 * sinh(r / (double)out->mu_scale);
     double *E = tyn__xmalloc(sizeof(double) * TYN_SPOT_ISS_N_MU * N_AL);
-    double *C = tyn__xmalloc(sizeof(double) * TYN_SPOT_ISS_N_NRM * N_AL * SPOT_M);
+    enum { NM = TYN_SPOT_ISS_N_NRM * SPOT_M };
+    double *C = tyn__xmalloc(sizeof(double) * N_AL * NM); /* [al][nu][m]: contiguous per al */
     for (int i = first; i < N_B; i += step) {
         double wb, b = b_node(i, &wb), cb = cos(b), sb = sin(b), dal = (TYN__PI - b) / AL_PANELS;
         for (int a = 0; a < N_AL; a++) {
             double al = (a / 4 + x[a % 4]) * dal, th = b + al, wa = w[a % 4] * dal * wb;
             double p = tyn_phase_table_eval(tab, (float)th), e = cb + sb * tan(0.5 * th) - 1;
             for (int r = 0; r < TYN_SPOT_ISS_N_MU; r++) E[r * N_AL + a] = wa * p * exp(-mus[r] * e);
-            for (int n = 0; n < TYN_SPOT_ISS_N_NRM; n++) lobe_at(out, n, al, &C[((size_t)n * N_AL + a) * SPOT_M]);
+            for (int n = 0; n < TYN_SPOT_ISS_N_NRM; n++) lobe_at(out, n, al, &C[(size_t)a * NM + n * SPOT_M]);
         }
-        for (int r = 0; r < TYN_SPOT_ISS_N_MU; r++)
-            for (int n = 0; n < TYN_SPOT_ISS_N_NRM; n++) {
-                double acc[SPOT_M] = {0};
-                for (int a = 0; a < N_AL; a++) {
-                    double e = E[r * N_AL + a];
-                    const double *c = &C[((size_t)n * N_AL + a) * SPOT_M];
-                    for (int m = 0; m < SPOT_M; m++) acc[m] += e * c[m];
-                }
-                float *o = &out->w[BASIS_AT(r, n, i)];
-                for (int m = 0; m < SPOT_M; m++) o[m] = (float)acc[m];
+        for (int r = 0; r < TYN_SPOT_ISS_N_MU; r++) {
+            double acc[NM] = {0};
+            for (int a = 0; a < N_AL; a++) {
+                double e = E[r * N_AL + a];
+                const double *c = &C[(size_t)a * NM];
+                for (int k = 0; k < NM; k++) acc[k] += e * c[k];
             }
+            for (int n = 0; n < TYN_SPOT_ISS_N_NRM; n++) {
+                float *o = &out->w[BASIS_AT(r, n, i)];
+                for (int m = 0; m < SPOT_M; m++) o[m] = (float)acc[n * SPOT_M + m];
+            }
+        }
     }
     free(E);
     free(C);
@@ -250,7 +252,8 @@ void tyn_spot_iss_fill(const tyn_spot_iss_basis *basis, double cos_inner, double
                        int first, int step)
 {
     out->mu_scale = basis->mu_scale;
-    double *S = tyn__xmalloc(sizeof(double) * N_B * SPOT_M), totals[TYN_SPOT_ISS_N_MU][TYN_SPOT_ISS_N_NRM];
+    float *S = tyn__xmalloc(sizeof(float) * N_B * SPOT_M); /* float, as the basis: sums that vectorise */
+    double sh[SPOT_M], totals[TYN_SPOT_ISS_N_MU][TYN_SPOT_ISS_N_NRM];
     for (int r = 0; r < TYN_SPOT_ISS_N_MU; r++)
         for (int n = 0; n < TYN_SPOT_ISS_N_NRM; n++) {
             const float *wm = &basis->w[BASIS_AT(r, n, 0)];
@@ -261,12 +264,14 @@ void tyn_spot_iss_fill(const tyn_spot_iss_basis *basis, double cos_inner, double
     for (int j = first; j < TYN_SPOT_ISS_N_CHI; j += step) {
         for (int i = 0; i < N_B; i++) {
             double wb, b = b_node(i, &wb);
-            falloff_harmonics(b, TYN__PI * j / (TYN_SPOT_ISS_N_CHI - 1), cos_inner, cos_outer, &S[(size_t)i * SPOT_M]);
+            falloff_harmonics(b, TYN__PI * j / (TYN_SPOT_ISS_N_CHI - 1), cos_inner, cos_outer, sh);
+            for (int m = 0; m < SPOT_M; m++) S[(size_t)i * SPOT_M + m] = (float)sh[m];
         }
         for (int r = 0; r < TYN_SPOT_ISS_N_MU; r++)
             for (int n = 0; n < TYN_SPOT_ISS_N_NRM; n++) {
                 const float *wm = &basis->w[BASIS_AT(r, n, 0)];
-                double acc[SPOT_M] = {0}, total = totals[r][n];
+                float acc[SPOT_M] = {0};
+                double total = totals[r][n];
                 for (int i = 0; i < N_B; i++)
                     for (int m = 0; m < SPOT_M; m++) acc[m] += wm[i * SPOT_M + m] * S[i * SPOT_M + m];
                 for (int m = 0; m < SPOT_M; m++)
