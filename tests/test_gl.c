@@ -172,14 +172,15 @@ static void classic_spot_surface_falloff_and_shadows(void **state)
  * outside the cone, a wall facing the light (its normal turning from the direction to the
  * light away from the axis), two occluders inside the cone, the eye inside a cone, a
  * nearly hard edge with a forward phase function, and street (two spots, Phong materials
- * from exponent 8 to 128, on the GL renderer's bins; then 1.5 times, between them); at 48 x 36, the reference's spot ISS being costly. Without the
+ * from exponent 8 to 128, on the GL renderer's bins; then 1.5 times, between them), and
+ * two suns with a spot and a point light in a medium that ends; at 48 x 36, the reference's spot ISS being costly. Without the
  * ISS each image is more than 5 % off. (gl-spot-near-plane is left out: its box crosses
  * the near plane, where GL shows the box's inside and the reference's rays, from the eye,
  * its underside.) */
 static void full_spot_iss_matches_the_reference(void **state)
 {
     const char *scenes[] = {"ref-spot", "gl-spot-wall", "gl-spot-overlap", "ref-spot-eye-inside", "gl-spot-hard-edge",
-                            "street", "street"};
+                            "street", "street", "ref-sun-mixed"};
     bool ok = true;
     for (int i = 0; i < (int)(sizeof scenes / sizeof *scenes); i++) {
         tyn_scene s;
