@@ -173,21 +173,22 @@ static void classic_spot_surface_falloff_and_shadows(void **state)
  * light away from the axis), two occluders inside the cone, the eye inside a cone, a
  * nearly hard edge with a forward phase function, and street (two spots, Phong materials
  * from exponent 8 to 128, on the GL renderer's bins; then 1.5 times, between them), and
- * two suns with a spot and a point light in a medium that ends; at 48 x 36, the reference's spot ISS being costly. Without the
- * ISS each image is more than 5 % off. (gl-spot-near-plane is left out: its box crosses
+ * two suns with a spot and a point light in a medium that ends; at 48 x 36, the
+ * reference's spot ISS being costly. Without the ISS each image is more than 5 % off. (gl-spot-near-plane is left out: its box crosses
  * the near plane, where GL shows the box's inside and the reference's rays, from the eye,
  * its underside.) */
 static void full_spot_iss_matches_the_reference(void **state)
 {
-    const char *scenes[] = {"ref-spot", "gl-spot-wall", "gl-spot-overlap", "ref-spot-eye-inside", "gl-spot-hard-edge",
-                            "street", "street", "ref-sun-mixed"};
+    /* shininess: the scene's exponents times it (street's 1.5 times, 12 to 192: between the bins) */
+    static const struct { const char *name; float shininess; } cases[] = {
+        {"ref-spot", 1},          {"gl-spot-wall", 1}, {"gl-spot-overlap", 1}, {"ref-spot-eye-inside", 1},
+        {"gl-spot-hard-edge", 1}, {"street", 1},       {"street", 1.5f},       {"ref-sun-mixed", 1}};
     bool ok = true;
-    for (int i = 0; i < (int)(sizeof scenes / sizeof *scenes); i++) {
+    for (int i = 0; i < (int)(sizeof cases / sizeof *cases); i++) {
         tyn_scene s;
         tyn_error err;
-        tyn_test_load_scene(scenes[i], &s);
-        bool between = i == 6; /* street again, its exponents 1.5 times (12 to 192): between the bins */
-        for (int m = 0; between && m < s.num_materials; m++) s.materials[m].shininess *= 1.5f;
+        tyn_test_load_scene(cases[i].name, &s);
+        for (int m = 0; m < s.num_materials; m++) s.materials[m].shininess *= cases[i].shininess;
         tyn_image img[2], ref;
         for (int k = 0; k < 2; k++) {
             tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = k == 1, .width = 48, .height = 36};
@@ -199,9 +200,12 @@ static void full_spot_iss_matches_the_reference(void **state)
         tyn_ref_desc d = {.iss = TYN_REF_ISS_UNOCCLUDED, .width = 48, .height = 36};
         if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
         char label[96];
-        snprintf(label, sizeof label, "%s%s spot ISS", scenes[i], between ? " r x 1.5" : "");
+        char name[64];
+        if (cases[i].shininess != 1) snprintf(name, sizeof name, "%s r x %g", cases[i].name, cases[i].shininess);
+        else snprintf(name, sizeof name, "%s", cases[i].name);
+        snprintf(label, sizeof label, "%s spot ISS", name);
         ok = tyn_test_expect_image(label, &img[0], &ref, 0.01, 0.01, NULL) && ok;
-        snprintf(label, sizeof label, "%s%s without ISS", scenes[i], between ? " r x 1.5" : "");
+        snprintf(label, sizeof label, "%s without ISS", name);
         tyn_image_metrics without;
         tyn_test_expect_image(label, &img[1], &ref, -1, -1, &without);
         assert_true(without.rel_l1 > 0.05); /* the ISS is a large part of these images */

@@ -446,8 +446,9 @@ static double sun_depth(const tyn_medium *m, const double p[3], const double w[3
 }
 
 /* A correction grid over the medium's box (tyn_sun_iss_grid_build, tyn_point_iss_grid_build):
- * at every node p (dense towards the faces) and for the six axis normals,
+ * at every node p (dense towards the faces), for the six axis normals
  *   sum_j a_j max(0, w_j . n) / pi f(p, w_j)
+ * and the three mixed degree 2 harmonics (model.h),
  * f per channel from the callback, over a spherical Fibonacci set w_j (a_j = 4 pi / dirs),
  * or, around a point light, a midpoint rule in the angle psi to the direction towards it
  * and the azimuth (a_j = sin psi dpsi dphi, which cancels the 1/psi peak of what arrives
@@ -472,8 +473,8 @@ static void grid_fill(const tyn_medium *m, int dirs, grid_fn fn, const void *ctx
 {
     double ext[3];
     for (int i = 0; i < 3; i++) ext[i] = m->bounds_max[i] - m->bounds_min[i];
-    double (*dir)[3] = tyn__xmalloc(sizeof *dir * (size_t)dirs);
-    for (int j = 0; j < dirs; j++) {
+    double (*dir)[3] = around ? NULL : tyn__xmalloc(sizeof *dir * (size_t)dirs);
+    for (int j = 0; !around && j < dirs; j++) {
         double z = 1 - 2 * (j + 0.5) / dirs, r = sqrt(fmax(0.0, 1 - z * z)), f = 2.399963229728653 * j;
         dir[j][0] = r * cos(f); dir[j][1] = r * sin(f); dir[j][2] = z;
     }

@@ -861,12 +861,6 @@ static int cone_azimuths(const double t[3], const double b[3], const float a[3],
     return 4;
 }
 
-static int compare_doubles(const void *x, const void *y)
-{
-    double a = *(const double *)x, b = *(const double *)y;
-    return (a > b) - (a < b);
-}
-
 /* The deficit integral per channel by adaptive cubature: 4 x 8 cells (the sun: 8 x 16), then the cell with
  * the largest error is split into its quarters (whose centres are known) until the summed
  * error estimate is below tol (or rel times the largest channel's estimate) or the
@@ -884,7 +878,7 @@ static double site_integrate(iss_site *st, double tol, double rel, int budget, d
     int ne = st->ncuts;
     for (int k = 0; k < ne; k++) edge[k] = st->cuts[k];
     if (ne == 0) edge[ne++] = 0.0;
-    qsort(edge, (size_t)ne, sizeof *edge, compare_doubles);
+    qsort(edge, (size_t)ne, sizeof *edge, cmp_d);
     edge[ne] = edge[0] + 2 * TYN__PI;
     for (int i = 0; i < NP; i++)
         for (int e = 0; e < ne; e++) {

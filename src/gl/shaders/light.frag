@@ -127,6 +127,14 @@ float spot_iss(int bin, float chi, float mu, float nu, float cd)
     float c5 = 2.0 * cd * c4 - c3, c6 = 2.0 * cd * c5 - c4, c7 = 2.0 * cd * c6 - c5;
     return clamp(dot(lo, vec4(1.0, cd, c2, c3)) + dot(hi, vec4(c4, c5, c6, c7)), 0.0, 1.0);
 }
+/* the cosine of the azimuth between v and a around the unit ld (1 where either is along it,
+ * where the factor's harmonics beyond the first vanish) */
+float cos_azimuth(vec3 v, vec3 a, vec3 ld)
+{
+    vec3 vx = v - dot(v, ld) * ld, ax = a - dot(a, ld) * ld;
+    float d = dot(vx, vx) * dot(ax, ax);
+    return d > 1e-12 ? dot(vx, ax) * inversesqrt(d) : 1.0;
+}
 /* a Phong lobe of exponent r: linear in log2 r between the bins around it (snapped to a
  * whole bin within 1e-4, as tyn__gl_spot_bin) */
 float spot_iss_lobe(float r, float chi, float mu, float nu, float cd)
@@ -184,8 +192,9 @@ void frame_around(vec3 z, out vec3 t, out vec3 b)
 
 #if TYN_LIGHT_ISS && TYN_LIGHT_BOUNDED
 /* this light's ISS correction over the medium's box (tyn_sun_iss_grid_build,
- * tyn_point_iss_grid_build): six axis normals per node, the nodes at 0.5 - 0.5 cos(pi t)
- * of the box (t uniform), trilinear, blended by the normal's squared components */
+ * tyn_point_iss_grid_build): TYN_ISS_GRID_FACES faces per node (six axis normals, three
+ * mixed harmonics), the nodes at 0.5 - 0.5 cos(pi t) of the box (t uniform), trilinear,
+ * combined for the normal n as model.h says */
 layout(binding = 14) uniform sampler3D uIssGrid;
 vec3 grid_correction(vec3 P, vec3 n)
 {
@@ -287,8 +296,7 @@ vec3 sun_stretch_from(vec3 o, vec3 u, float b0, float x0, float x1)
 #if TYN_LIGHT_ISS
 /* The sun's ISS at P (docs/lights.md), per unit sigma_s E: the slab's table
  * (tyn_sun_iss_build: the box ending only where the light enters, P at depth lP below
- * that face) plus the box's correction from the grid (tyn_sun_iss_grid_build: six axis
- * normals per node, trilinear, blended by the normal's squared components); outside the
+ * that face) plus the box's correction from the grid (grid_correction); outside the
  * box by directions; the Phong lobe by directions distributed as it is. Unoccluded, as
  * the point lights'. */
 layout(binding = 13) uniform sampler2D uSunIss;
@@ -610,14 +618,11 @@ void main()
             vec3 glam = vec3(0.0), gp = vec3(0.0);
 #if TYN_LIGHT_SPOT && TYN_LIGHT_ISS
             float chi = acos(clamp(-dot(ld, uSpotDir), -1.0, 1.0)); /* P's angle from the axis */
-            /* the azimuth between the normal and the axis around the line to the light */
-            vec3 nx = nrm - ndl * ld, ax = uSpotDir - dot(uSpotDir, ld) * ld;
-            float nxa = dot(nx, nx) * dot(ax, ax);
-            float cd = nxa > 1e-12 ? dot(nx, ax) * inversesqrt(nxa) : 1.0;
-            /* the Phong lobe's: the same factor around the mirror direction R */
-            vec3 rx = R - rdl * ld;
-            float rxa = dot(rx, rx) * dot(ax, ax);
-            float cdr = rxa > 1e-12 ? dot(rx, ax) * inversesqrt(rxa) : 1.0;
+            /* the azimuths between the normal (the mirror direction R: the Phong lobe's) and
+             * the axis around the line to the light */
+            float cd = cos_azimuth(nrm, uSpotDir, ld), cdr = cos_azimuth(R, uSpotDir, ld);
+            /* channel 0's Lambert factor, the medium's where it ends too */
+            float F0 = spot_iss(0, chi, ext[0] * l, phi, cd);
 #endif
             for (int c = 0; c < 3; c++) {
                 /* a grey medium: the tables once, not per channel */
@@ -626,16 +631,15 @@ void main()
                 if (dif.r + dif.g + dif.b > 0.0) glam[c] = surface_lambert(mu, phi);
                 if (spc.r + spc.g + spc.b > 0.0) gp[c] = surface_phong(int(spc4.a + 0.5), mu, phir);
 #if TYN_LIGHT_SPOT && TYN_LIGHT_ISS
-                if (dif.r + dif.g + dif.b > 0.0) glam[c] *= spot_iss(0, chi, mu, phi, cd);
+                if (dif.r + dif.g + dif.b > 0.0) glam[c] *= c == 0 ? F0 : spot_iss(0, chi, mu, phi, cd);
                 if (spc.r + spc.g + spc.b > 0.0) gp[c] *= spot_iss_lobe(dif.a, chi, mu, phir, cdr);
 #endif
             }
             vec3 iss = uScat * uLightI / (4.0 * PI_F * l) * (dif.rgb / PI_F * glam + spc * gp);
 #if TYN_LIGHT_BOUNDED
             /* a medium that ends (the light inside it: the renderer refuses the others) */
+#if !TYN_LIGHT_SPOT
             float F0 = 1.0;
-#if TYN_LIGHT_SPOT
-            F0 = spot_iss(0, chi, ext[0] * l, phi, cd);
 #endif
 #if TYN_LIGHT_OUTSIDE
             /* the light outside the box: the tables' attenuation is wrong everywhere, so
