@@ -354,6 +354,42 @@ vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float shininess, fl
 #endif
 #endif
 
+/* The variants whose stretch [a, b] is C(b) - C(a) for one function C of the distance
+ * along the ray (cumulative: the stretch from the eye): a point light from the table,
+ * its medium ending or not (the box's clip and the attenuation from where the ray enters
+ * it are the same for every stretch of the ray). Not a spot (its falloff shell is a
+ * quadrature per stretch), a light outside the box (a mean over each stretch), --dss
+ * exact (the robust segment kernel is not a difference), nor the sun: its closed form
+ * from the eye, differenced, measured up to 0.3 % off the stretch's own in float32 on
+ * `window`, 28 % on a shaft that is a small part of the whole ray (and it has no table
+ * fetch to save). The light pass then evaluates C once per crossing where a lit stretch
+ * starts or ends, instead of a stretch (two ends) per lit stretch inside its loop, which
+ * llvmpipe runs for every crossing whether or not one ends there. */
+#define TYN_LIGHT_CUMULATIVE (TYN_LIGHT_TABLE && !TYN_LIGHT_SPOT && !TYN_LIGHT_OUTSIDE && !TYN_LIGHT_SUN)
+#if TYN_LIGHT_CUMULATIVE
+vec3 cG0, cScale; /* G where the ray enters the medium (0 at the eye without bounds), and
+                   * 1 / h times the attenuation to there */
+void cumulative_setup(float t, float h)
+{
+    cG0 = vec3(0.0); /* the table's first column, alpha = 0 at the eye, is 0 */
+    cScale = vec3(1.0 / max(h, H_FLOOR));
+#if TYN_LIGHT_BOUNDED
+    float nx = float(textureSize(uInscatter, 0).x), a0 = alpha_at(sB0, t, h);
+    cG0 = texture(uInscatter, vec2((a0 / tSpan * (nx - 1.0) + 0.5) / nx, tRow)).rgb;
+    cScale *= exp(uExt * sB0);
+#endif
+}
+vec3 cumulative(float t, float h, float x)
+{
+    float hi = x;
+#if TYN_LIGHT_BOUNDED
+    hi = clamp(x, sB0, sB1);
+#endif
+    float nx = float(textureSize(uInscatter, 0).x), a1 = alpha_at(hi, t, h);
+    return (texture(uInscatter, vec2((a1 / tSpan * (nx - 1.0) + 0.5) / nx, tRow)).rgb - cG0) * cScale;
+}
+#endif
+
 vec3 stretch_in(float t, float h, float lo, float hi, float a0, float a1);
 /* the single scattering of one lit stretch [a, b] per channel (a grey medium: once);
  * out of order (--shadows sorted only) the stretch runs backwards and counts negative.
@@ -486,6 +522,10 @@ void main()
     sB1 = span.y > span.x ? span.y : span.x;
 #endif
     vec3 L = vec3(0.0);
+#if TYN_LIGHT_CUMULATIVE
+    vec3 Lc = vec3(0.0); /* the lit stretches as sums of cumulative(): the ends minus the starts */
+    if (kMedium) cumulative_setup(t, h);
+#endif
     int cnt = c0, at_d = c0; /* the count along the ray; at the visible surface */
     float start = cnt == 0 ? 0.0 : -1.0;
 
@@ -563,17 +603,28 @@ void main()
         if (!kMedium || !kVolumetric) continue;
         int before = cnt;
         cnt += int(sg);
+#if TYN_LIGHT_CUMULATIVE
+        /* a lit stretch ends (+) or starts (-) here; one evaluation per crossing, not two */
+        float sgn = before == 0 && cnt != 0 ? 1.0 : before != 0 && cnt == 0 ? -1.0 : 0.0;
+        if (sgn != 0.0) Lc += sgn * cumulative(t, h, dist);
+#else
         if (before == 0 && cnt != 0) {
             /* out of order (sorted mode only), the stretch runs backwards and counts negative */
             L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(u, t, h, start, dist);
         } else if (before != 0 && cnt == 0) {
             start = dist;
         }
+#endif
     }
     if (kMedium) {
         if (!kVolumetric) { cnt = 0; start = 0.0; }
+#if TYN_LIGHT_CUMULATIVE
+        if (cnt == 0) Lc += cumulative(t, h, d);
+        L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * max(Lc, vec3(0.0));
+#else
         if (cnt == 0)
             L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(u, t, h, start, d);
+#endif
     }
     if (!isinf(d) && kSurfaceTerms) {
         vec3 P = uCamPos + d * u;
