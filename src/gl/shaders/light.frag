@@ -254,10 +254,25 @@ vec3 sun_stretch_from(vec3 o, vec3 u, float b0, float x0, float x1);
 vec3 sun_stretch(vec3 u, float x0, float x1) { return sPhase * sun_stretch_from(uCamPos, u, sB0, x0, x1); }
 
 /* the same integral along the ray o + x u attenuated from b0, without the phase */
+/* the piece [a, b] of sun_stretch_from, where one face of the box is nearest towards the
+ * sun all along (l(x) = A + B x for that face) */
+vec3 sun_piece(float A[3], float B[3], bool ok[3], float b0, float a, float b)
+{
+    if (!(b > a)) return vec3(0.0);
+    float mid = 0.5 * (a + b), Ab = 0.0, Bb = 0.0, bl = 1e38;
+    for (int i = 0; i < 3; i++)
+        if (ok[i] && A[i] + B[i] * mid < bl) { bl = A[i] + B[i] * mid; Ab = A[i]; Bb = B[i]; }
+    vec3 lam = uExt * (1.0 + Bb), z = lam * (b - a), total;
+    vec3 start = exp(-uExt * (a - b0 + max(Ab + Bb * a, 0.0)));
+    for (int ch = 0; ch < 3; ch++)
+        total[ch] = start[ch] * (abs(z[ch]) < 1e-4 ? (b - a) * (1.0 - 0.5 * z[ch]) : (1.0 - exp(-z[ch])) / lam[ch]);
+    return total;
+}
+
 vec3 sun_stretch_from(vec3 o, vec3 u, float b0, float x0, float x1)
 {
     vec3 w = uLightPos;
-    float A[3], B[3], c[5];
+    float A[3], B[3];
     bool ok[3];
     for (int i = 0; i < 3; i++) {
         ok[i] = abs(w[i]) > 1e-12;
@@ -265,32 +280,28 @@ vec3 sun_stretch_from(vec3 o, vec3 u, float b0, float x0, float x1)
         A[i] = ok[i] ? (f - o[i]) / w[i] : 1e30;
         B[i] = ok[i] ? -u[i] / w[i] : 0.0;
     }
-    int n = 0;
-    c[n++] = x0;
+    /* where two faces' lines cross inside (x0, x1) (x1 where they do not), sorted by a
+     * network of three exchanges: an insertion sort of an array indexed per pixel came
+     * out up to 0.4 % off on llvmpipe where a stretch spans two or more crossings (from
+     * the eye to far along a ray in `window`), a difference of 28 % on a narrow shaft */
+    float m[3];
+    int k = 0;
     for (int i = 0; i < 3; i++)
-        for (int j = i + 1; j < 3; j++)
+        for (int j = i + 1; j < 3; j++) {
+            float x = x1;
             if (ok[i] && ok[j] && B[i] != B[j]) {
-                float x = (A[j] - A[i]) / (B[i] - B[j]);
-                if (x > x0 && x < x1) c[n++] = x;
+                float y = (A[j] - A[i]) / (B[i] - B[j]);
+                if (y > x0 && y < x1) x = y;
             }
-    c[n++] = x1;
-    for (int i = 1; i < n; i++) /* sort */
-        for (int j = i; j > 0 && c[j - 1] > c[j]; j--) { float y = c[j]; c[j] = c[j - 1]; c[j - 1] = y; }
-    vec3 total = vec3(0.0);
-    for (int p = 0; p + 1 < n; p++) {
-        float a = c[p], b = c[p + 1], mid = 0.5 * (a + b);
-        if (!(b > a)) continue;
-        int best = -1;
-        float bl = 1e38;
-        for (int i = 0; i < 3; i++)
-            if (ok[i] && A[i] + B[i] * mid < bl) { bl = A[i] + B[i] * mid; best = i; }
-        float Ab = best >= 0 ? A[best] : 0.0, Bb = best >= 0 ? B[best] : 0.0;
-        vec3 lam = uExt * (1.0 + Bb), z = lam * (b - a);
-        vec3 start = exp(-uExt * (a - b0 + max(Ab + Bb * a, 0.0)));
-        for (int ch = 0; ch < 3; ch++)
-            total[ch] += start[ch] * (abs(z[ch]) < 1e-4 ? (b - a) * (1.0 - 0.5 * z[ch]) : (1.0 - exp(-z[ch])) / lam[ch]);
-    }
-    return total;
+            m[k++] = x;
+        }
+    float m0 = min(m[0], m[1]), m1 = max(m[0], m[1]), m2 = m[2];
+    float t1 = min(m1, m2);
+    m2 = max(m1, m2);
+    m1 = max(m0, t1);
+    m0 = min(m0, t1);
+    return sun_piece(A, B, ok, b0, x0, m0) + sun_piece(A, B, ok, b0, m0, m1) + sun_piece(A, B, ok, b0, m1, m2) +
+           sun_piece(A, B, ok, b0, m2, x1);
 }
 
 #if TYN_LIGHT_ISS
@@ -359,10 +370,9 @@ vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float shininess, fl
  * its medium ending or not (the box's clip and the attenuation from where the ray enters
  * it are the same for every stretch of the ray). Not a spot (its falloff shell is a
  * quadrature per stretch), a light outside the box (a mean over each stretch), --dss
- * exact (the robust segment kernel is not a difference), nor the sun: its closed form
- * from the eye, differenced, measured up to 0.3 % off the stretch's own in float32 on
- * `window`, 28 % on a shaft that is a small part of the whole ray (and it has no table
- * fetch to save). The light pass then evaluates C once per crossing where a lit stretch
+ * exact (the robust segment kernel is not a difference), nor the sun (its stretch is
+ * additive, `window` 6.73e-4 against the per-stretch form's 6.70e-4, but one closed form
+ * per crossing either way: nothing to save). The light pass then evaluates C once per crossing where a lit stretch
  * starts or ends, instead of a stretch (two ends) per lit stretch inside its loop, which
  * llvmpipe runs for every crossing whether or not one ends there. */
 #define TYN_LIGHT_CUMULATIVE (TYN_LIGHT_TABLE && !TYN_LIGHT_SPOT && !TYN_LIGHT_OUTSIDE && !TYN_LIGHT_SUN)
