@@ -59,17 +59,20 @@ float sB0 = 0.0, sB1 = 1.0 / 0.0;
  * table's column coordinate, 0 at the eye, tSpan at infinity) */
 float alpha_at(float x, float t, float h) { return isinf(x) ? tSpan : atan(x * h, tD2 - x * t); }
 
+/* G at the angle a of the pixel's row of the light's table (inscatter_table.comp) */
+vec3 table_g(float a)
+{
+    float nx = float(textureSize(uInscatter, 0).x);
+    return texture(uInscatter, vec2((a / tSpan * (nx - 1.0) + 0.5) / nx, tRow)).rgb;
+}
+
 /* the kernel of [lo, hi] (lo <= hi), whose ends are at the angles a0, a1 */
 vec3 kernel(float t, float h, float lo, float hi, float a0, float a1)
 {
     vec3 v = vec3(0.0);
     if (!(hi > lo)) return v;
-    if (kTable) { /* G at the two ends from the light's table (inscatter_table.comp) */
-        float nx = float(textureSize(uInscatter, 0).x);
-        vec3 g0 = texture(uInscatter, vec2((a0 / tSpan * (nx - 1.0) + 0.5) / nx, tRow)).rgb;
-        vec3 g1 = texture(uInscatter, vec2((a1 / tSpan * (nx - 1.0) + 0.5) / nx, tRow)).rgb;
-        return max(g1 - g0, vec3(0.0)) / max(h, H_FLOOR);
-    }
+    if (kTable) /* G at the two ends */
+        return max(table_g(a1) - table_g(a0), vec3(0.0)) / max(h, H_FLOOR);
     for (int c = 0; c < 3; c++) v[c] = c > 0 && uExt[c] == uExt[0] ? v[0] : dss_kernel(uExt[c], t, h, lo, hi);
     return v;
 }
@@ -253,7 +256,6 @@ float sPhase = 0.0;
 vec3 sun_stretch_from(vec3 o, vec3 u, float b0, float x0, float x1);
 vec3 sun_stretch(vec3 u, float x0, float x1) { return sPhase * sun_stretch_from(uCamPos, u, sB0, x0, x1); }
 
-/* the same integral along the ray o + x u attenuated from b0, without the phase */
 /* the piece [a, b] of sun_stretch_from, where one face of the box is nearest towards the
  * sun all along (l(x) = A + B x for that face) */
 vec3 sun_piece(float A[3], float B[3], bool ok[3], float b0, float a, float b)
@@ -269,6 +271,7 @@ vec3 sun_piece(float A[3], float B[3], bool ok[3], float b0, float a, float b)
     return total;
 }
 
+/* the same integral along the ray o + x u attenuated from b0, without the phase */
 vec3 sun_stretch_from(vec3 o, vec3 u, float b0, float x0, float x1)
 {
     vec3 w = uLightPos;
@@ -372,9 +375,10 @@ vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float shininess, fl
  * quadrature per stretch), a light outside the box (a mean over each stretch), --dss
  * exact (the robust segment kernel is not a difference), nor the sun (its stretch is
  * additive, `window` 6.73e-4 against the per-stretch form's 6.70e-4, but one closed form
- * per crossing either way: nothing to save). The light pass then evaluates C once per crossing where a lit stretch
- * starts or ends, instead of a stretch (two ends) per lit stretch inside its loop, which
- * llvmpipe runs for every crossing whether or not one ends there. */
+ * per crossing either way: nothing to save). The light pass then evaluates C once per
+ * crossing where a lit stretch starts or ends, instead of a stretch (two ends) per lit
+ * stretch inside its loop, which llvmpipe runs for every crossing whether or not one
+ * ends there. */
 #define TYN_LIGHT_CUMULATIVE (TYN_LIGHT_TABLE && !TYN_LIGHT_SPOT && !TYN_LIGHT_OUTSIDE && !TYN_LIGHT_SUN)
 #if TYN_LIGHT_CUMULATIVE
 vec3 cG0, cScale; /* G where the ray enters the medium (0 at the eye without bounds), and
@@ -384,8 +388,7 @@ void cumulative_setup(float t, float h)
     cG0 = vec3(0.0); /* the table's first column, alpha = 0 at the eye, is 0 */
     cScale = vec3(1.0 / max(h, H_FLOOR));
 #if TYN_LIGHT_BOUNDED
-    float nx = float(textureSize(uInscatter, 0).x), a0 = alpha_at(sB0, t, h);
-    cG0 = texture(uInscatter, vec2((a0 / tSpan * (nx - 1.0) + 0.5) / nx, tRow)).rgb;
+    cG0 = table_g(alpha_at(sB0, t, h));
     cScale *= exp(uExt * sB0);
 #endif
 }
@@ -395,8 +398,7 @@ vec3 cumulative(float t, float h, float x)
 #if TYN_LIGHT_BOUNDED
     hi = clamp(x, sB0, sB1);
 #endif
-    float nx = float(textureSize(uInscatter, 0).x), a1 = alpha_at(hi, t, h);
-    return (texture(uInscatter, vec2((a1 / tSpan * (nx - 1.0) + 0.5) / nx, tRow)).rgb - cG0) * cScale;
+    return (table_g(alpha_at(hi, t, h)) - cG0) * cScale;
 }
 #endif
 
