@@ -403,6 +403,103 @@ static void the_inscattering_table_matches_the_exact_kernel(void **state)
         }
 }
 
+/* The sun over a haze layer as an outdoor scene has it, hundreds of metres deep and seen
+ * from the ground: full with the sun's ISS against the reference's unoccluded ISS, a box
+ * 100, 300 and 700 m tall (the correction grid linear between nodes 230 m apart was 2.7 %
+ * off at 300 m and 853 % with negative pixels at 700 m). */
+static void sun_layer_scene(double side, double height, double k, bool outside, char *buf, size_t n)
+{
+    double h = height, eye[3] = {outside ? -0.8 * side : 0.0, fmin(1.7, 0.05 * h), outside ? 0.1 * side : 0.0};
+    double tgt[3] = {outside ? 0.0 : side, eye[1], outside ? 0.0 : 0.3 * side};
+    snprintf(buf, n,
+             "{\"camera\": {\"position\": [%.9g, %.9g, %.9g], \"target\": [%.9g, %.9g, %.9g], \"fov_y\": 100,"
+             " \"near\": %.9g, \"far\": %.9g},"
+             " \"image\": {\"width\": 16, \"height\": 10},"
+             " \"medium\": {\"extinction\": %.9g, \"albedo\": 0.9, \"phase\": {\"type\": \"henyey-greenstein\", \"g\": 0.6},"
+             "  \"bounds\": {\"min\": [%.9g, %.9g, %.9g], \"max\": [%.9g, %.9g, %.9g]}},"
+             " \"lights\": [{\"type\": \"directional\", \"direction\": [-0.5, -0.7, -0.3], \"intensity\": 3}],"
+             " \"materials\": [{\"name\": \"matte\", \"diffuse\": 0.5}, {\"name\": \"grey\", \"diffuse\": 0.4, \"specular\": 0.2,"
+             "  \"shininess\": 16}],"
+             " \"objects\": [{\"type\": \"plane\", \"size\": %.9g, \"material\": \"matte\"},"
+             "  {\"type\": \"box\", \"min\": [%.9g, 0, %.9g], \"max\": [%.9g, %.9g, %.9g], \"material\": \"grey\"}]}",
+             eye[0], eye[1], eye[2], tgt[0], tgt[1], tgt[2], 1e-4 * fmin(side, h), 40 * fmax(side, h), k, -side / 2, -0.01 * h,
+             -side / 2, side / 2, h, side / 2, 4 * side, 0.1 * side, 0.05 * side, 0.2 * side, 0.4 * h, 0.25 * side);
+}
+
+/* GL full (ISS on) against the reference's unoccluded ISS for one generated scene: every
+ * pixel finite, within 1 % relative L1 wherever the reference is not black */
+static bool sun_layer_matches(double side, double height, double k, bool outside, int W, int H)
+{
+    char json[2048], label[96];
+    sun_layer_scene(side, height, k, outside, json, sizeof json);
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_parse_json(json, strlen(json), "sun-layer", &s, &err)) fail_msg("%s", err.msg);
+    tyn_renderer *r = tyn_renderer_create(&s, &(tyn_renderer_desc){.mode = TYN_MODE_FULL, .width = W, .height = H}, &err);
+    if (!r) fail_msg("%s", err.msg);
+    tyn_image a, b;
+    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    tyn_renderer_destroy(r);
+    tyn_ref_desc d = {.iss = TYN_REF_ISS_UNOCCLUDED, .width = W, .height = H, .visibility_samples = 128};
+    if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
+    double sum = 0;
+    for (size_t i = 0; i < 3 * (size_t)W * H; i++) sum += fabs(b.data[i]);
+    snprintf(label, sizeof label, "sun layer %g x %g m k %g eye %s", side, height, k, outside ? "outside" : "inside");
+    bool ok = tyn_test_expect_image(label, &a, &b, sum > 0 ? 0.01 : -1, sum > 0 ? 0.01 : -1, NULL);
+    tyn_image_release(&a);
+    tyn_image_release(&b);
+    tyn_scene_release(&s);
+    return ok;
+}
+
+static void full_sun_iss_in_a_deep_haze_layer(void **state)
+{
+    (void)state;
+    const double heights[] = {100, 300, 700};
+    int bad = 0;
+    for (size_t i = 0; i < 3; i++) bad += !sun_layer_matches(4000, heights[i], 0.02, false, 48, 27);
+    assert_int_equal(bad, 0);
+}
+
+/* The sun's closed form and ISS over extinction 1e-4 to 1e3 per metre and boxes 1e-2 to
+ * 1e5 m wide (half as tall), the eye inside and outside, looking up and down (a 100
+ * degree field of view across the horizon): every pixel finite and not negative (dense
+ * haze gave NaN pixels from 0 * inf in the closed form: 2,068 of 160x90 on `window` at
+ * extinction 50; a box of +-1000 m 43 %). Against the reference this sweep is not yet
+ * within 1 % everywhere (docs/lights.md: the sun's ISS seen from outside dense boxes). */
+static void full_sun_over_extreme_media_is_finite(void **state)
+{
+    (void)state;
+    const double ks[] = {1e-4, 1.0, 50.0, 1e3}, sides[] = {1e-2, 100.0, 2000.0, 1e5};
+    int bad = 0;
+    for (size_t a = 0; a < sizeof ks / sizeof *ks; a++)
+        for (size_t b = 0; b < sizeof sides / sizeof *sides; b++)
+            for (int outside = 0; outside < 2; outside++) {
+                char json[2048];
+                sun_layer_scene(sides[b], sides[b] / 2, ks[a], outside, json, sizeof json);
+                tyn_scene s;
+                tyn_error err;
+                if (!tyn_scene_parse_json(json, strlen(json), "sun-layer", &s, &err)) fail_msg("%s", err.msg);
+                for (int iss = 0; iss < 2; iss++) {
+                    tyn_renderer *r = tyn_renderer_create(
+                        &s, &(tyn_renderer_desc){.mode = TYN_MODE_FULL, .no_iss = !iss, .width = 16, .height = 10}, &err);
+                    if (!r) fail_msg("%s", err.msg);
+                    tyn_image img;
+                    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &img, &err)) fail_msg("%s", err.msg);
+                    int n = 0;
+                    for (size_t i = 0; i < 3 * (size_t)img.width * img.height; i++) n += !(img.data[i] >= 0 && isfinite(img.data[i]));
+                    if (n) print_message("  k %g side %g eye %s iss %d: %d values not finite or negative\n", ks[a], sides[b],
+                                         outside ? "outside" : "inside", iss, n);
+                    bad += n > 0;
+                    tyn_image_release(&img);
+                    tyn_renderer_destroy(r);
+                }
+                tyn_scene_release(&s);
+            }
+    assert_int_equal(bad, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -442,6 +539,8 @@ int main(void)
         cmocka_unit_test(full_sun_iss_eye_inside),
         cmocka_unit_test(full_sun_iss_eye_outside_ground_outside_the_box),
         cmocka_unit_test(full_sun_iss_grazing),
+        cmocka_unit_test(full_sun_iss_in_a_deep_haze_layer),
+        cmocka_unit_test(full_sun_over_extreme_media_is_finite),
         cmocka_unit_test(full_bounded_iss_light_inside),
         cmocka_unit_test(full_bounded_iss_light_outside),
         cmocka_unit_test(full_two_suns_a_spot_and_a_point_light),

@@ -432,6 +432,96 @@ static void the_point_iss_correction_is_its_definition(void **state)
     assert_true(worst < 4e-2); /* measured 2.8e-2 at most (a wall point between nodes); it is a part of the ISS */
 }
 
+/* the sun's integrand along o + x u: e^{-k (x - b0)} e^{-k l(x)}, l(x) the path from the
+ * point to the box's boundary towards the sun, found face by face (independent of the
+ * closed form's pieces); in log space, so that it underflows only where the value does */
+static double sun_log_integrand(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k,
+                                double b0, double x)
+{
+    double l = INFINITY;
+    for (int i = 0; i < 3; i++)
+        if (w[i] != 0) l = fmin(l, ((w[i] > 0 ? m->bounds_max[i] : m->bounds_min[i]) - (o[i] + x * u[i])) / w[i]);
+    return -k * (x - b0 + fmax(l, 0.0));
+}
+
+/* adaptive Simpson on [a, b] of e^{g(x) - shift}: the integrand is e^{-k (concave)}, so
+ * its largest values are at the ends, which every level samples */
+static double simpson(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k,
+                      double b0, double shift, double a, double b, double fa, double fm, double fb, double whole,
+                      double tol, int depth)
+{
+    double m1 = 0.5 * (a + b), l = 0.5 * (a + m1), r = 0.5 * (m1 + b);
+    double fl = exp(sun_log_integrand(m, o, u, w, k, b0, l) - shift), fr = exp(sun_log_integrand(m, o, u, w, k, b0, r) - shift);
+    double left = (m1 - a) / 6 * (fa + 4 * fl + fm), right = (b - m1) / 6 * (fm + 4 * fr + fb);
+    if (depth <= 0 || fabs(left + right - whole) <= 15 * tol) return left + right + (left + right - whole) / 15;
+    return simpson(m, o, u, w, k, b0, shift, a, m1, fa, fl, fm, left, tol / 2, depth - 1) +
+           simpson(m, o, u, w, k, b0, shift, m1, b, fm, fr, fb, right, tol / 2, depth - 1);
+}
+
+/* tyn_sun_stretch over extinction 1e-4 to 1e3 per metre and boxes 1e-2 to 1e5 m on a
+ * side (and one of 1e20), looking up, down and across, from inside the box and from
+ * outside it, the sun high and grazing: finite everywhere and, up to 1e5 m, within 1e-3
+ * of adaptive quadrature of its integrand (relative; 0 where that underflows). The closed form gave NaN where a piece
+ * grows along the ray (lam < 0) and its start had underflowed: 0 * inf. */
+static void the_sun_stretch_is_finite_and_exact_over_extreme_media(void **state)
+{
+    (void)state;
+    const double ks[] = {1e-4, 1e-2, 1.0, 50.0, 1e3}, sides[] = {1e-2, 1.0, 100.0, 1e4, 1e5, 1e20};
+    const double dirs[][3] = {{0, 1, 0}, {0, -1, 0}, {0.8, 0.1, 0.59}, {-0.3, 0.5, -0.8}, {1, 0, 0}};
+    const double suns[][3] = {{0.3, 0.9, 0.3}, {-0.99, 0.1, 0.1}, {0, 1, 0}};
+    int cases = 0, nonfinite = 0;
+    double worst = 0;
+    for (size_t a = 0; a < sizeof ks / sizeof *ks; a++)
+        for (size_t b = 0; b < sizeof sides / sizeof *sides; b++)
+            for (size_t d = 0; d < sizeof dirs / sizeof *dirs; d++)
+                for (size_t s = 0; s < sizeof suns / sizeof *suns; s++)
+                    for (int outside = 0; outside < 2; outside++) {
+                        double h = sides[b], k = ks[a], u[3], w[3], lu = 0, lw = 0;
+                        for (int i = 0; i < 3; i++) { lu += dirs[d][i] * dirs[d][i]; lw += suns[s][i] * suns[s][i]; }
+                        for (int i = 0; i < 3; i++) { u[i] = dirs[d][i] / sqrt(lu); w[i] = suns[s][i] / sqrt(lw); }
+                        /* a box h wide and h / 2 tall over the ground, the eye 1.7 % of its
+                         * height above the ground, or 0.3 h beyond its x = -h / 2 side */
+                        tyn_medium m = {.extinction = {k, k, k}, .bounded = true, .bounds_min = {-h / 2, 0, -h / 2},
+                                        .bounds_max = {h / 2, h / 2, h / 2}};
+                        double o[3] = {outside ? -0.8 * h : 0.01 * h, 0.017 * h / 2, 0.1 * h}, lo = 0, hi = INFINITY;
+                        for (int i = 0; i < 3; i++) {
+                            if (u[i] == 0) continue;
+                            double t0 = (m.bounds_min[i] - o[i]) / u[i], t1 = (m.bounds_max[i] - o[i]) / u[i];
+                            lo = fmax(lo, fmin(t0, t1));
+                            hi = fmin(hi, fmax(t0, t1));
+                        }
+                        if (!(hi > lo) || o[1] < m.bounds_min[1] || o[1] > m.bounds_max[1]) continue;
+                        double b0 = lo, got = tyn_sun_stretch(&m, o, u, w, k, b0, lo, hi);
+                        cases++;
+                        if (!isfinite(got) || got < 0) {
+                            if (!nonfinite++)
+                                print_message("  k %g side %g dir %zu sun %zu outside %d: %g\n", k, h, d, s, outside, got);
+                            continue;
+                        }
+                        double ga = sun_log_integrand(&m, o, u, w, k, b0, lo), gb = sun_log_integrand(&m, o, u, w, k, b0, hi);
+                        double shift = fmax(ga, gb);
+                        double fa = exp(ga - shift), fb = exp(gb - shift);
+                        double fm = exp(sun_log_integrand(&m, o, u, w, k, b0, 0.5 * (lo + hi)) - shift);
+                        double whole = (hi - lo) / 6 * (fa + 4 * fm + fb);
+                        double q = simpson(&m, o, u, w, k, b0, shift, lo, hi, fa, fm, fb, whole, 1e-9 * (hi - lo), 60);
+                        /* both in units of e^shift; where e^shift underflows the closed form
+                         * must be 0 (or as small) */
+                        double want = q * exp(shift), scale = fmax(q, 1e-300) * exp(shift);
+                        double e = isfinite(exp(shift)) && exp(shift) > 1e-290 ? fabs(got - want) / scale
+                                                                             : (got <= 1e-280 ? 0.0 : 1.0);
+                        if (h > 1e6) continue; /* 1e20: doubles there are 1e4 apart, no quadrature
+                                                * resolves 1 / k; finite is the claim */
+                        if (e > 1e-3 && e > worst)
+                            print_message("  k %g side %g dir %zu sun %zu outside %d: closed form %.9g quadrature %.9g\n", k,
+                                          h, d, s, outside, got, want);
+                        worst = fmax(worst, e);
+                    }
+    print_message("sun's closed form: %d cases, %d not finite or negative, largest difference from quadrature %.2e\n",
+                  cases, nonfinite, worst);
+    assert_int_equal(nonfinite, 0);
+    assert_true(worst < 1e-3);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -440,6 +530,7 @@ int main(void)
         cmocka_unit_test(the_spot_iss_factor_is_its_definition),
         cmocka_unit_test(the_sun_iss_table_is_its_definition),
         cmocka_unit_test(the_sun_iss_is_its_definition_in_a_box),
+        cmocka_unit_test(the_sun_stretch_is_finite_and_exact_over_extreme_media),
         cmocka_unit_test(the_point_iss_correction_is_its_definition),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

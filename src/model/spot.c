@@ -412,16 +412,21 @@ double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3]
         int best = 0;
         for (int i = 1; i < na; i++)
             if (A[i] + B[i] * mid < A[best] + B[best] * mid) best = i;
-        double lam = k * (1 + B[best]), z = lam * (b - a);
-        double start = exp(-k * (a - b0 + fmax(A[best] + B[best] * a, 0.0)));
-        total += start * (fabs(z) < 1e-9 ? (b - a) : -expm1(-z) / lam);
+        /* the piece is (f(a) - f(b)) / lam with f(a) = e^{ga} and f(b) = e^{ga - z}, both
+         * at most 1: taken from its larger end, so that neither overflows where the other
+         * underflows (lam < 0: the integrand grows along the piece) */
+        double lam = k * (1 + B[best]), z = lam * (b - a), ga = -k * (a - b0 + fmax(A[best] + B[best] * a, 0.0));
+        if (fabs(z) < 1e-9) total += exp(ga - 0.5 * z) * (b - a);
+        else if (z > 0) total += exp(ga) * (-expm1(-z) / lam);
+        else total += exp(ga - z) * (expm1(z) / lam);
     }
     return total;
 }
 
-/* the sun's integral along the ray o + s w through the box, from where it enters to
- * where it leaves, attenuated from its entry; 0 when it misses */
-static double sun_through_box(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k)
+/* the sun's integral along the ray o + s u through the box, from where it enters to
+ * where it leaves, attenuated from its entry and times e^{k D}; 0 when it misses */
+static double sun_through_box(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k,
+                              double D)
 {
     double lo = 0, hi = INFINITY;
     for (int i = 0; i < 3; i++) {
@@ -433,7 +438,7 @@ static double sun_through_box(const tyn_medium *m, const double o[3], const doub
             return 0.0;
         }
     }
-    return hi > lo ? tyn_sun_stretch(m, o, u, w, k, lo, lo, hi) : 0.0;
+    return hi > lo ? tyn_sun_stretch(m, o, u, w, k, lo + D, lo, hi) : 0.0;
 }
 
 /* the path from p to the box's boundary towards the sun (unit w), p inside */
@@ -442,6 +447,17 @@ static double sun_depth(const tyn_medium *m, const double p[3], const double w[3
     double l = INFINITY;
     for (int i = 0; i < 3; i++)
         if (w[i] != 0) l = fmin(l, ((w[i] > 0 ? m->bounds_max[i] : m->bounds_min[i]) - p[i]) / w[i]);
+    return fmax(l, 0.0);
+}
+
+/* the distance from p (inside) to the nearest face the sunlight enters through: whatever
+ * reaches p from the box's sunlit haze has come at least that far through the medium, so
+ * the ISS at p is at most of the order of e^{-k D} / k (the grid's scale) */
+static double sun_face_distance(const tyn_medium *m, const double p[3], const double w[3])
+{
+    double l = INFINITY;
+    for (int i = 0; i < 3; i++)
+        if (w[i] != 0) l = fmin(l, w[i] > 0 ? m->bounds_max[i] - p[i] : p[i] - m->bounds_min[i]);
     return fmax(l, 0.0);
 }
 
@@ -461,7 +477,7 @@ void tyn_iss_grid_alloc(const tyn_medium *m, int max_nodes, tyn_iss_grid *g)
     for (int i = 0; i < 3; i++) span = fmax(span, ext[i] = m->bounds_max[i] - m->bounds_min[i]);
     for (int i = 0; i < 3; i++) {
         int n = (int)lround(max_nodes * ext[i] / span);
-        g->n[i] = n < 2 ? 2 : n > max_nodes ? max_nodes : n;
+        g->n[i] = n < 8 ? 8 : n > max_nodes ? max_nodes : n;
     }
     free(g->data);
     g->data = tyn__xcalloc((size_t)g->n[0] * g->n[1] * g->n[2] * TYN_ISS_GRID_FACES * 4, sizeof(float));
@@ -562,17 +578,21 @@ static void grid_at(const tyn_iss_grid *g, const tyn_medium *m, const double p[3
 
 typedef struct sun_ctx { const tyn_medium *m; const double *w; const tyn_gamma_table *tab; } sun_ctx;
 
-/* the box's arriving radiance minus the slab's, times the phase (per unit sigma_s E) */
+/* the box's arriving radiance minus the slab's, times the phase (per unit sigma_s E), over
+ * e^{-k D} at p (sun_face_distance): the correction decays as fast as the sunlight into
+ * the haze, by e^{-18} over a box 700 m tall in light haze, which a few nodes
+ * interpolated linearly could not follow (2.7 % off at 300 m, 853 % and negative at
+ * 700 m); the scaled value changes slowly between nodes */
 static void sun_correction(const void *v, const double p[3], const double u[3], double out[3])
 {
     const sun_ctx *c = v;
     const double *w = c->w;
-    double cs = u[0] * w[0] + u[1] * w[1] + u[2] * w[2], lp = sun_depth(c->m, p, w);
+    double cs = u[0] * w[0] + u[1] * w[1] + u[2] * w[2], lp = sun_depth(c->m, p, w), D = sun_face_distance(c->m, p, w);
     double ph = tyn_phase_table_eval(c->tab, (float)acos(fmax(-1.0, fmin(1.0, cs)))) / (4 * TYN__PI);
     for (int ch = 0; ch < 3; ch++) {
         double k = fmax(c->m->extinction[ch], 1e-20);
         if (ch > 0 && c->m->extinction[ch] == c->m->extinction[ch - 1]) { out[ch] = out[ch - 1]; continue; }
-        out[ch] = ph * (sun_through_box(c->m, p, u, w, k) - exp(-k * lp) * tyn_sun_slab_g(k * lp, cs) / k);
+        out[ch] = ph * (sun_through_box(c->m, p, u, w, k, D) - exp(-k * (lp - D)) * tyn_sun_slab_g(k * lp, cs) / k);
     }
 }
 
@@ -638,10 +658,13 @@ void tyn_iss_grid_release(tyn_iss_grid *g)
 void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_iss_grid *g, const tyn_medium *m, const double w[3],
                     const double p[3], const double n[3], double out[3])
 {
-    double corr[3], c = n[0] * w[0] + n[1] * w[1] + n[2] * w[2], lp = sun_depth(m, p, w);
+    double corr[3], c = n[0] * w[0] + n[1] * w[1] + n[2] * w[2], lp = sun_depth(m, p, w), D = sun_face_distance(m, p, w);
     grid_at(g, m, p, n, corr);
     for (int ch = 0; ch < 3; ch++) {
         double k = fmax(m->extinction[ch], 1e-20), mu = k * lp;
-        out[ch] = exp(-mu) / k * tyn_sun_iss_value(t, (float)acos(fmax(-1.0, fmin(1.0, c))), (float)mu) + corr[ch];
+        /* the grid holds the correction over e^{-k D}; the sum is a radiance, >= 0 where
+         * the interpolated correction overshoots the slab */
+        out[ch] = fmax(0.0, exp(-mu) / k * tyn_sun_iss_value(t, (float)acos(fmax(-1.0, fmin(1.0, c))), (float)mu) +
+                                exp(-k * D) * corr[ch]);
     }
 }

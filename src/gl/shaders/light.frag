@@ -264,10 +264,14 @@ vec3 sun_piece(float A[3], float B[3], bool ok[3], float b0, float a, float b)
     float mid = 0.5 * (a + b), Ab = 0.0, Bb = 0.0, bl = 1e38;
     for (int i = 0; i < 3; i++)
         if (ok[i] && A[i] + B[i] * mid < bl) { bl = A[i] + B[i] * mid; Ab = A[i]; Bb = B[i]; }
-    vec3 lam = uExt * (1.0 + Bb), z = lam * (b - a), total;
-    vec3 start = exp(-uExt * (a - b0 + max(Ab + Bb * a, 0.0)));
+    /* (f(a) - f(b)) / lam, f(a) = e^ga, f(b) = e^{ga - z}, from the larger end (as
+     * tyn_sun_stretch): where the integrand grows along the piece (lam < 0) the other
+     * way round gives 0 * inf */
+    vec3 lam = uExt * (1.0 + Bb), z = lam * (b - a), ga = -uExt * (a - b0 + max(Ab + Bb * a, 0.0)), total;
     for (int ch = 0; ch < 3; ch++)
-        total[ch] = start[ch] * (abs(z[ch]) < 1e-4 ? (b - a) * (1.0 - 0.5 * z[ch]) : (1.0 - exp(-z[ch])) / lam[ch]);
+        total[ch] = abs(z[ch]) < 1e-4 ? exp(ga[ch] - 0.5 * z[ch]) * (b - a)
+                  : z[ch] > 0.0       ? exp(ga[ch]) * (1.0 - exp(-z[ch])) / lam[ch]
+                                      : exp(ga[ch] - z[ch]) * (exp(z[ch]) - 1.0) / lam[ch];
     return total;
 }
 
@@ -347,7 +351,13 @@ vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float shininess, fl
             if (c > 0 && k[c] == k[0]) { base[c] = base[0]; continue; }
             base[c] = exp(-mu[c]) / k[c] * texture(uSunIss, iss_table_coords(vec2(textureSize(uSunIss, 0)), chi, mu[c])).r;
         }
-        iss += rho_d * (base + grid_correction(P, n));
+        /* the grid holds the correction over e^{-k D}, D the distance to the nearest face
+         * the sunlight enters through (tyn_sun_iss_at); a radiance, so >= 0 */
+        vec3 D = mix(P - uMediumLo, uMediumHi - P, greaterThan(sw, vec3(0.0)));
+        float Dm = 1e38;
+        for (int i = 0; i < 3; i++)
+            if (sw[i] != 0.0) Dm = min(Dm, D[i]);
+        iss += rho_d * max(base + exp(-k * max(Dm, 0.0)) * grid_correction(P, n), vec3(0.0));
     }
     if (rho_s.r + rho_s.g + rho_s.b > 0.0) {
         /* the normalised Phong lobe by SUN_LOBE_DIRS directions distributed as it is (cos a =
