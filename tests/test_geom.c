@@ -258,7 +258,7 @@ static void a_directional_lights_volumes_are_parallel_and_count_right(void **sta
             fail_msg("point (%g, %g, %g): %d volumes, expected %d", cases[k].p[0], cases[k].p[1], cases[k].p[2], got,
                      cases[k].want);
     }
-    /* facing in object space (rotated, scaled) as in world space */
+    /* casting faces in object space (rotated, scaled) as in world space */
     const float c = 0.8f, sn = 0.6f, M[16] = {2 * c, 0, -2 * sn, 0, 0, 1, 0, 0, sn, 0, c, 0, 1, 2, 3, 1};
     const float tilted[4] = {0.7f, 0.5f, -0.3f, 0};
     bool fo[64];
@@ -275,7 +275,8 @@ static void a_directional_lights_volumes_are_parallel_and_count_right(void **sta
         }
         double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {d[0] - a[0], d[1] - a[1], d[2] - a[2]};
         double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
-        assert_int_equal(fo[t], n[0] * tilted[0] + n[1] * tilted[1] + n[2] * tilted[2] > 0);
+        /* a closed mesh casts through its faces turned away from the light */
+        assert_int_equal(fo[t], n[0] * tilted[0] + n[1] * tilted[1] + n[2] * tilted[2] < 0);
     }
     free(sides);
     tyn_mesh_release(&box1);
@@ -283,8 +284,9 @@ static void a_directional_lights_volumes_are_parallel_and_count_right(void **sta
     tyn_mesh_release(&tri);
 }
 
-/* Facing decided in the mesh's own space (its planes, the light moved by the inverse of
- * the model matrix) is the world-space normal against the light, for rotations,
+/* The casting faces decided in the mesh's own space (its planes, the light moved by the
+ * inverse of the model matrix) are those of the world-space normal against the light
+ * (for a closed mesh, the faces turned away from it), for rotations,
  * non-uniform scales and mirrors, but for triangles within 1e-5 of edge-on; a singular
  * model (a box squashed flat) falls back to world space and still casts from its top. */
 static void facing_in_object_space_is_facing_in_world_space(void **state)
@@ -327,7 +329,8 @@ static void facing_in_object_space_is_facing_in_world_space(void **state)
             double side = (n[0] * l[0] + n[1] * l[1] + n[2] * l[2]) / (nn * ll);
             if (fabs(side) < 1e-5) continue;
             compared++;
-            if (facing[t] != (side > 0)) fail_msg("round %d triangle %d: facing %d, world-space side %g", round, t, facing[t], side);
+            /* the sphere is closed: it casts through its faces turned away from the light */
+            if (facing[t] != (side < 0)) fail_msg("round %d triangle %d: casts %d, world-space side %g", round, t, facing[t], side);
         }
     }
     assert_true(compared > 20 * sph.num_triangles * 9 / 10);

@@ -76,6 +76,19 @@ static void classic_matches_the_reference_without_medium(void **state)
 static void full_two_overlapping_volumes(void **state) { matches_reference("ref-overlap", TYN_MODE_FULL, false); }
 static void full_eye_inside_a_shadow_volume(void **state) { matches_reference("ref-eye-in-shadow", TYN_MODE_FULL, false); }
 static void full_light_behind_the_eye_open_mesh_rgb(void **state) { matches_reference("ref-light-behind", TYN_MODE_FULL, false); }
+/* faces cast a shadow whichever side faces the light (as the reference's rays see them):
+ * a light inside a closed box, all of whose faces point away from it (GL lit the fog
+ * around it: relative L1 2.8e6 with the housing's light alone), and a light below a
+ * one-sided ground plane seen from above (4.5e4) */
+static void full_light_inside_a_closed_box(void **state) { matches_reference("gl-light-in-closed-box", TYN_MODE_FULL, false); }
+static void classic_light_inside_a_closed_box(void **state)
+{
+    matches_reference("gl-light-in-closed-box", TYN_MODE_CLASSIC, false);
+}
+static void full_light_under_a_one_sided_plane(void **state)
+{
+    matches_reference("gl-light-under-one-sided-plane", TYN_MODE_FULL, false);
+}
 static void full_light_in_view(void **state) { matches_reference("ref-light-in-view", TYN_MODE_FULL, false); }
 static void full_occluder_crossing_the_near_plane(void **state) { matches_reference("gl-near-plane", TYN_MODE_FULL, false); }
 static void full_with_iss_matches_iss_unoccluded(void **state) { matches_reference("ref-eye-in-shadow", TYN_MODE_FULL, true); }
@@ -510,6 +523,9 @@ int main(void)
         cmocka_unit_test(full_two_overlapping_volumes),
         cmocka_unit_test(full_eye_inside_a_shadow_volume),
         cmocka_unit_test(full_light_behind_the_eye_open_mesh_rgb),
+        cmocka_unit_test(full_light_inside_a_closed_box),
+        cmocka_unit_test(classic_light_inside_a_closed_box),
+        cmocka_unit_test(full_light_under_a_one_sided_plane),
         cmocka_unit_test(full_light_in_view),
         cmocka_unit_test(full_occluder_crossing_the_near_plane),
         cmocka_unit_test(full_with_iss_matches_iss_unoccluded),

@@ -55,32 +55,36 @@ bool tyn_mesh_is_closed(const tyn_mesh *mesh); /* every edge has exactly two tri
  * 4x4), for a point light: triangles of homogeneous world-space vertices (4 floats each,
  * w = 0 at infinity), oriented outwards, closed even for open meshes. `out` holds
  * tyn_shadow_volume_max_vertices(mesh) vertices; facing_tmp one bool per triangle,
- * world_tmp 3 floats per vertex. Returns the number of vertices written. A triangle faces
- * the light when the light is strictly in front of its plane: decided in the mesh's own
- * space from its planes when model is invertible (four products per triangle), else
- * from its world-space vertices. */
+ * world_tmp 3 floats per vertex. Returns the number of vertices written. A face casts
+ * whichever of its sides faces the light (as engines cast by default): a closed,
+ * consistently oriented mesh through its faces turned away from the light (the light
+ * strictly behind their planes), taken as if flipped, which is right with the light
+ * inside it too; any other mesh through every face the light is not edge-on to, those
+ * turned away flipped. Sides are decided in the mesh's own space from its planes when
+ * model is invertible (four products per triangle), else from its world-space
+ * vertices. */
 size_t tyn_shadow_volume_max_vertices(const tyn_mesh *mesh);
 size_t tyn_shadow_volume(const tyn_mesh *mesh, const float model[16], const float light[3], float *out,
                          bool *facing_tmp, float *world_tmp);
 /* The same volume in the two parts a z-pass count in front of the visible surfaces uses
  * (the GL shadow pass): its side quads into `sides` (6 vertices per silhouette edge, as
  * above; at most tyn_shadow_volume_sides_max_vertices(mesh)), returned, and its near caps
- * into `caps` unless it is NULL (3 vertices per facing triangle, w = 1; at most 3 per
+ * into `caps` unless it is NULL (3 vertices per casting triangle, w = 1; at most 3 per
  * triangle), their count into *num_caps; the far caps are left out. facing_tmp is left
- * holding which triangles face the light (what tyn_shadow_count_mesh takes). A view ray that ends on a visible surface
- * meets a near cap only where it ends (the cap is the caster's own facing triangle) and a
- * far cap never, so the sides alone change the count along it in front of the surface;
+ * holding which triangles cast (what tyn_shadow_count_mesh takes). A view ray that ends
+ * on a visible surface meets a near cap only where it ends or behind it (a cap is the
+ * caster's own triangle) and a far cap never, so the sides alone change the count along it in front of the surface;
  * tyn_shadow_volume_count_at on the caps, or tyn_shadow_count_mesh, gives the count at its
  * start. */
 size_t tyn_shadow_volume_sides_max_vertices(const tyn_mesh *mesh);
 size_t tyn_shadow_volume_sides(const tyn_mesh *mesh, const float model[16], const float light[3], float *sides,
                                float *caps, size_t *num_caps, bool *facing_tmp, float *world_tmp);
-/* How many of the volumes contain the point p: the volumes' near caps (their light-facing
+/* How many of the volumes contain the point p: the volumes' near caps (their casting
  * triangles, every triangle with w = 1 at all three vertices) that the segment from the
- * light to p crosses (each facing triangle bounds one closed volume behind it). Ties on
+ * light to p crosses (each casting triangle bounds one closed volume behind it). Ties on
  * an edge count for one side only (half-open barycentric test). */
 int tyn_shadow_volume_count_at(const float *volume, size_t num_vertices, const float light[3], const float p[3]);
-/* The same count for one mesh's volume without building it: its facing triangles (as
+/* The same count for one mesh's volume without building it: its casting triangles (as
  * tyn_shadow_volume_sides left them in facing_tmp) crossed by the segment from the light
  * to p, placed by model exactly as the volumes are; the mesh's bounds first, so that a
  * caster nowhere near the segment costs eight corners. */
@@ -88,7 +92,7 @@ int tyn_shadow_count_mesh(const tyn_mesh *mesh, const float model[16], const boo
                           const float p[3]);
 /* The two above for a light in homogeneous coordinates: a point (x, y, z, 1), or a
  * directional light (-direction, 0), the point at infinity it comes from: its volumes
- * extruded along its direction (parallel sides), facing meaning n . (-direction) > 0,
+ * extruded along its direction (parallel sides), in front meaning n . (-direction) > 0,
  * the count along the segment from p towards it to beyond the mesh's bounds. */
 size_t tyn_shadow_volume_sides4(const tyn_mesh *mesh, const float model[16], const float light[4], float *sides,
                                 float *caps, size_t *num_caps, bool *facing_tmp, float *world_tmp);

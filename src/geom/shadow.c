@@ -1,9 +1,10 @@
 /* Shadow volumes for one caster and one point light (the paper's step 1).
  *
- * The light-facing triangles of a mesh form patches; every edge of a facing triangle
- * whose neighbour is not facing (a silhouette edge), is open, non-manifold or borders a
- * degenerate triangle gets a side quad extruded to infinity, and each facing triangle
- * is a near cap with its reversed copy at infinity as the far cap. That closes every
+ * The casting triangles of a mesh (casters_of: whichever side faces the light, those
+ * turned away flipped) form patches; every edge of a caster whose neighbour does not
+ * cast on the same side (a silhouette edge), is open, non-manifold or borders a
+ * degenerate triangle gets a side quad extruded to infinity, and each caster is a near
+ * cap with its reversed copy at infinity as the far cap. That closes every
  * volume, open meshes included. Faces are oriented outwards, so a view ray entering a
  * volume crosses a front face. Vertices are homogeneous: w = 1 in the mesh, w = 0 at
  * infinity (p - S). */
@@ -49,31 +50,62 @@ static bool light_in_object(const float model[16], const float light[4], double 
     return true;
 }
 
-/* Which triangles face the light. With the mesh's planes and an invertible model, in the
- * mesh's own space: four products per triangle, no vertex moved; else in world space
- * from world_tmp (filled here), the triangle's normal against the light. Returns whether
- * world_tmp holds the world positions. */
-static bool facing_of(const tyn_mesh *m, const float model[16], const float light[4], bool *facing, float *world_tmp)
-{
+/* Which side of each triangle the light is on: in the mesh's own space from its planes
+ * when model is invertible (four products per triangle), else in world space from
+ * world_tmp (filled by side_setup) */
+typedef struct side_ctx {
+    const tyn_mesh *m;
+    const float *light, *world;
     double lo[3], sign;
-    if (m->planes && light_in_object(model, light, lo, &sign)) {
-        for (int t = 0; t < m->num_triangles; t++) {
-            const float *pl = m->planes + 4 * (size_t)t;
-            facing[t] = sign * (pl[0] * lo[0] + pl[1] * lo[1] + pl[2] * lo[2] + pl[3] * light[3]) > 0.0;
-        }
-        return false;
-    }
+} side_ctx;
+
+static bool side_setup(side_ctx *c, const tyn_mesh *m, const float model[16], const float light[4], float *world_tmp)
+{
+    c->m = m;
+    c->light = light;
+    c->world = NULL;
+    if (m->planes && light_in_object(model, light, c->lo, &c->sign)) return false;
     for (int v = 0; v < m->num_vertices; v++) to_world(model, m->positions + 3 * (size_t)v, world_tmp + 3 * (size_t)v);
-    for (int t = 0; t < m->num_triangles; t++) {
-        const float *a = world_tmp + 3 * (size_t)m->indices[3 * t], *b = world_tmp + 3 * (size_t)m->indices[3 * t + 1],
-                    *c = world_tmp + 3 * (size_t)m->indices[3 * t + 2];
-        double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-        double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
-        double s = n[0] * (light[0] - light[3] * a[0]) + n[1] * (light[1] - light[3] * a[1]) +
-                   n[2] * (light[2] - light[3] * a[2]);
-        facing[t] = s > 0.0;
-    }
+    c->world = world_tmp;
     return true;
+}
+
+/* > 0: the light strictly in front of triangle t, < 0: behind it, 0: in its plane */
+static double side_of(const side_ctx *c, int t)
+{
+    const float *light = c->light;
+    if (!c->world) {
+        const float *pl = c->m->planes + 4 * (size_t)t;
+        return c->sign * (pl[0] * c->lo[0] + pl[1] * c->lo[1] + pl[2] * c->lo[2] + pl[3] * light[3]);
+    }
+    const uint32_t *ix = c->m->indices + 3 * (size_t)t;
+    const float *a = c->world + 3 * (size_t)ix[0], *b = c->world + 3 * (size_t)ix[1], *d = c->world + 3 * (size_t)ix[2];
+    double e1[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]}, e2[3] = {d[0] - a[0], d[1] - a[1], d[2] - a[2]};
+    double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+    return n[0] * (light[0] - light[3] * a[0]) + n[1] * (light[1] - light[3] * a[1]) + n[2] * (light[2] - light[3] * a[2]);
+}
+
+/* A face casts a shadow whichever of its sides faces the light, as engines cast by
+ * default (and as the reference's rays see it): a lantern's closed housing around its
+ * light, a one-sided ground plane above a light. A closed, consistently oriented mesh
+ * casts through its faces turned away from the light, each taken as if flipped: the
+ * same silhouette as its light-facing faces, and right with the light inside it too
+ * (where no face is turned towards it). Any other mesh casts through all its faces, the
+ * ones turned away flipped, so that every patch of either side closes its own volume
+ * (an edge between a facing and a flipped face is a side for both: the count there is
+ * 2, still "in shadow"). Edge-on and zero-area faces cast nothing. */
+static bool closed_caster(const tyn_mesh *m)
+{
+    return m->num_open_edges == 0 && m->num_nonmanifold_edges == 0 && m->num_flipped_edges == 0;
+}
+
+static void casters_of(const side_ctx *c, bool *casts)
+{
+    bool closed = closed_caster(c->m);
+    for (int t = 0; t < c->m->num_triangles; t++) {
+        double s = side_of(c, t);
+        casts[t] = closed ? s < 0.0 : s != 0.0;
+    }
 }
 
 /* vertex v of the mesh: its world position (w = 1) and its direction from the light (the
@@ -95,29 +127,36 @@ static void corner(const tyn_mesh *m, const float model[16], const float light[4
 static size_t build(const tyn_mesh *m, const float model[16], const float light[4], float *out, bool sides_only,
                     float *caps, size_t *num_caps, bool *facing_tmp, float *world_tmp)
 {
-    const float *world = facing_of(m, model, light, facing_tmp, world_tmp) ? world_tmp : NULL;
-    bool all = !sides_only || caps; /* every corner of a facing triangle is needed */
+    side_ctx sc;
+    const float *world = side_setup(&sc, m, model, light, world_tmp) ? world_tmp : NULL;
+    casters_of(&sc, facing_tmp);
+    bool all = !sides_only || caps, closed = closed_caster(m); /* every corner of a caster is needed */
     size_t count = 0, ncaps = 0;
     for (int t = 0; t < m->num_triangles; t++) {
         if (!facing_tmp[t]) continue;
+        /* a caster turned away from the light is taken flipped: its corners 0, 2, 1 */
+        bool flip = closed || side_of(&sc, t) < 0.0;
         const int32_t *nb = m->neighbors + 3 * (size_t)t;
-        bool silhouette = !(nb[0] >= 0 && facing_tmp[nb[0]]) || !(nb[1] >= 0 && facing_tmp[nb[1]]) ||
-                          !(nb[2] >= 0 && facing_tmp[nb[2]]);
-        if (!all && !silhouette) continue;
+        bool inner[3];
+        for (int k = 0; k < 3; k++) /* an edge two casters of the same side share bounds neither volume */
+            inner[k] = nb[k] >= 0 && facing_tmp[nb[k]] && (closed || (side_of(&sc, nb[k]) < 0.0) == flip);
+        if (!all && inner[0] && inner[1] && inner[2]) continue;
         float p[3][4], q[3][4];
         for (int k = 0; k < 3; k++) corner(m, model, light, world, m->indices[3 * t + k], p[k], q[k]);
+        int i1 = flip ? 2 : 1, i2 = flip ? 1 : 2;
         if (sides_only) {
-            if (caps) { push(caps, &ncaps, p[0]); push(caps, &ncaps, p[1]); push(caps, &ncaps, p[2]); } /* near cap */
+            if (caps) { push(caps, &ncaps, p[0]); push(caps, &ncaps, p[i1]); push(caps, &ncaps, p[i2]); } /* near cap */
         } else {
-            push(out, &count, p[0]); push(out, &count, p[1]); push(out, &count, p[2]);   /* near cap */
-            push(out, &count, q[0]); push(out, &count, q[2]); push(out, &count, q[1]);   /* far cap */
+            push(out, &count, p[0]); push(out, &count, p[i1]); push(out, &count, p[i2]);   /* near cap */
+            push(out, &count, q[0]); push(out, &count, q[i2]); push(out, &count, q[i1]);   /* far cap */
         }
         for (int k = 0; k < 3; k++) {
-            if (nb[k] >= 0 && facing_tmp[nb[k]]) continue;
-            int k2 = (k + 1) % 3;
-            /* outward side of edge (v_k, v_k2): (b, a, a_inf), (b, a_inf, b_inf) */
-            push(out, &count, p[k2]); push(out, &count, p[k]); push(out, &count, q[k]);
-            push(out, &count, p[k2]); push(out, &count, q[k]); push(out, &count, q[k2]);
+            if (inner[k]) continue;
+            /* the edge (a, b) as the caster runs it: (v_k, v_k+1), or reversed if flipped;
+             * its outward side (b, a, a_inf), (b, a_inf, b_inf) */
+            int a = flip ? (k + 1) % 3 : k, b = flip ? k : (k + 1) % 3;
+            push(out, &count, p[b]); push(out, &count, p[a]); push(out, &count, q[a]);
+            push(out, &count, p[b]); push(out, &count, q[a]); push(out, &count, q[b]);
         }
     }
     if (num_caps) *num_caps = ncaps;
