@@ -169,7 +169,7 @@ static void setters_match_a_scene_that_says_the_same(void **state)
     m.albedo[2] = 0.5;
     m.ambient[0] = 0.01;
     tyn_phase_desc ph = {.type = TYN_PHASE_SCHLICK, .k = 0.6};
-    tyn_renderer_set_camera(r, &cam);
+    assert_true(tyn_renderer_set_camera(r, &cam, &err));
     assert_true(tyn_renderer_set_transform(r, 1, &t, &err));
     assert_true(tyn_renderer_set_medium(r, &m, &err));
     assert_true(tyn_renderer_set_phase(r, &ph, &err));
@@ -880,10 +880,98 @@ static void a_programs_uniforms_are_checked_at_link(void **state)
     drain_gl_errors();
 }
 
+/* At the public boundary a NULL is an error with a message, not a crash, and every
+ * setter runs the checks the loader runs (tyn_light_validate, tyn_camera_validate,
+ * tyn_medium_validate): a NaN cone, inner >= outer, outer 150, light type 7, a camera
+ * looking at its own position, up along the view, NaN, near > far, an extinction beyond
+ * float range were all taken (dark lights, garbage images up to 1e29). A refused call
+ * changes nothing: the image after them is the one before. */
+#define REFUSED(call)                                                                                            \
+    do {                                                                                                         \
+        err.msg[0] = '\0';                                                                                       \
+        if (call) fail_msg("accepted: %s", #call);                                                               \
+        if (!err.msg[0]) fail_msg("no message: %s", #call);                                                      \
+        print_message("  %-62s %s\n", #call, err.msg);                                                           \
+    } while (0)
+
+static void the_api_refuses_null_and_what_the_loader_refuses(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    tyn_error err;
+    tyn_test_load_scene("gl-api", &s);
+    REFUSED(tyn_renderer_create(NULL, &(tyn_renderer_desc){.width = 8, .height = 6}, &err));
+    REFUSED(tyn_renderer_create(&s, NULL, &err));
+    REFUSED(tyn_renderer_draw(NULL, &err));
+    REFUSED(tyn_renderer_render(NULL, 0.0f, &err));
+    tyn_image img;
+    REFUSED(tyn_renderer_read(NULL, &img, &err));
+    REFUSED(tyn_renderer_set_light(NULL, 0, &s.lights[0], &err));
+    REFUSED(tyn_renderer_add_light(NULL, &s.lights[0], &err) >= 0);
+    REFUSED(tyn_renderer_set_camera(NULL, &s.camera, &err));
+    REFUSED(tyn_renderer_set_medium(NULL, &s.medium, &err));
+    REFUSED(tyn_scene_load(NULL, &s, &err));
+    REFUSED(tyn_scene_open(NULL, &s, &err));
+    REFUSED(tyn_scene_parse_json(NULL, 0, "x.json", &s, &err));
+    REFUSED(tyn_medium_validate(NULL, &err));
+    tyn_renderer_set_time(NULL, 0.0f);
+    tyn_renderer_set_mode(NULL, TYN_MODE_FULL, false);
+    tyn_renderer_destroy(NULL);
+
+    tyn_renderer *r = tyn_renderer_create(&s, &(tyn_renderer_desc){.width = 40, .height = 30}, &err);
+    if (!r) fail_msg("%s", err.msg);
+    REFUSED(tyn_renderer_read(r, NULL, &err));
+    REFUSED(tyn_renderer_set_light(r, 0, NULL, &err));
+    REFUSED(tyn_renderer_set_camera(r, NULL, &err));
+    tyn_image before, after;
+    draw(r, &before);
+    tyn_light spot = {.type = TYN_LIGHT_SPOT, .position = {0, 2, 0}, .direction = {0, -1, 0}, .intensity = {1, 1, 1},
+                      .inner_cone_deg = 10, .outer_cone_deg = 30}, l;
+    l = spot; l.outer_cone_deg = NAN;
+    REFUSED(tyn_renderer_set_light(r, 0, &l, &err));
+    l = spot; l.inner_cone_deg = 30;
+    REFUSED(tyn_renderer_set_light(r, 0, &l, &err));
+    l = spot; l.outer_cone_deg = 150;
+    REFUSED(tyn_renderer_set_light(r, 0, &l, &err));
+    l = spot; l.type = (tyn_light_type)7;
+    REFUSED(tyn_renderer_set_light(r, 0, &l, &err));
+    l = spot; l.intensity[1] = 1e38f;
+    REFUSED(tyn_renderer_add_light(r, &l, &err) >= 0);
+    l = spot; l.position[2] = 2e18f;
+    REFUSED(tyn_renderer_add_light(r, &l, &err) >= 0);
+    tyn_camera c0 = *tyn_renderer_camera(r), c;
+    c = c0; memcpy(c.target, c.position, sizeof c.target);
+    REFUSED(tyn_renderer_set_camera(r, &c, &err));
+    c = c0; for (int i = 0; i < 3; i++) c.up[i] = c.target[i] - c.position[i];
+    REFUSED(tyn_renderer_set_camera(r, &c, &err));
+    c = c0; c.position[1] = NAN;
+    REFUSED(tyn_renderer_set_camera(r, &c, &err));
+    c = c0; c.near_plane = 2 * c.far_plane;
+    REFUSED(tyn_renderer_set_camera(r, &c, &err));
+    c = c0; c.fov_y = 0;
+    REFUSED(tyn_renderer_set_camera(r, &c, &err));
+    tyn_medium m = *tyn_renderer_medium(r);
+    m.extinction[0] = 1e300;
+    REFUSED(tyn_renderer_set_medium(r, &m, &err));
+    m = *tyn_renderer_medium(r); m.ambient[2] = 1e300;
+    REFUSED(tyn_renderer_set_medium(r, &m, &err));
+    m = *tyn_renderer_medium(r); m.bounded = true;
+    m.bounds_min[0] = -1e300; m.bounds_max[0] = 1; m.bounds_min[1] = m.bounds_min[2] = -1; m.bounds_max[1] = m.bounds_max[2] = 1;
+    REFUSED(tyn_renderer_set_medium(r, &m, &err));
+    draw(r, &after);
+    assert_memory_equal(before.data, after.data, sizeof(float) * 3 * (size_t)before.width * before.height);
+    assert_int_equal(tyn_renderer_num_lights(r), s.num_lights);
+    tyn_image_release(&before);
+    tyn_image_release(&after);
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(lights_add_up_and_removing_restores),
+        cmocka_unit_test(the_api_refuses_null_and_what_the_loader_refuses),
         cmocka_unit_test(setters_match_a_scene_that_says_the_same),
         cmocka_unit_test(a_spots_iss_follows_its_cone),
         cmocka_unit_test(present_puts_the_image_into_the_callers_framebuffer),

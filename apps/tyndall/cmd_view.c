@@ -421,7 +421,7 @@ int tyn_cmd_view(int argc, char **argv)
             tyn_renderer_set_time(v.r, (float)v.time);
             if (!v.medium_edited && tyn_renderer_medium(v.r)) v.medium = *tyn_renderer_medium(v.r);
         }
-        tyn_renderer_set_camera(v.r, &v.cam);
+        if (!tyn_renderer_set_camera(v.r, &v.cam, &err)) fprintf(stderr, "tyndall view: %s\n", err.msg);
         tyn_renderer_set_mode(v.r, v.mode, v.no_iss);
         if (v.scene.has_medium && !tyn_renderer_set_medium(v.r, &v.medium, &err)) fprintf(stderr, "tyndall view: %s\n", err.msg);
         while (next_ev < nev && ev[next_ev].frame < frame) next_ev++;
@@ -430,7 +430,7 @@ int tyn_cmd_view(int argc, char **argv)
             const script_event *e = &ev[next_ev++];
             if (!strcmp(e->action, "screenshot") || !strcmp(e->action, "state")) {
                 /* the state as the events before it left it */
-                tyn_renderer_set_camera(v.r, &v.cam);
+                if (!tyn_renderer_set_camera(v.r, &v.cam, &err)) fprintf(stderr, "tyndall view: %s\n", err.msg);
                 tyn_renderer_set_mode(v.r, v.mode, v.no_iss);
                 if (v.scene.has_medium) tyn_renderer_set_medium(v.r, &v.medium, &err);
                 if (!tyn_renderer_draw(v.r, &err)) { fprintf(stderr, "tyndall view: %s\n", err.msg); rc = TYN_EXIT_FAIL; }

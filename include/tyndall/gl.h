@@ -82,7 +82,7 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *scene, const tyn_renderer_des
  * setters below change one part, for engines that drive the scene themselves. Nothing
  * depends on the lights or the camera beyond the frame: moving them costs no rebuild. */
 void tyn_renderer_set_time(tyn_renderer *r, float time);
-void tyn_renderer_set_camera(tyn_renderer *r, const tyn_camera *camera);
+bool tyn_renderer_set_camera(tyn_renderer *r, const tyn_camera *camera, tyn_error *err); /* checked as the loader does */
 void tyn_renderer_set_mode(tyn_renderer *r, tyn_render_mode mode, bool no_iss); /* per frame, free */
 /* The baselines' parameters (checked: positive, grid at most 1024 x 1024 x 512, shadow
  * maps 16 to 8192); textures are remade at the next draw that needs them. */

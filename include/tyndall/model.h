@@ -83,15 +83,22 @@ bool tyn_phase_type_from_name(const char *name, tyn_phase_type *out);           
 /* Medium                                                                               */
 /* ---------------------------------------------------------------------------------- */
 
+/* The limits every entry point holds scenes to (tyn_medium_validate, tyn_scene_validate,
+ * the renderer's setters): what float arithmetic and the reference's ray tracer (Embree:
+ * coordinates beyond about 1.8e18 abort it) hold with room to spare. */
+#define TYN_COORD_MAX 1e15          /* |x| of any position, vertex, target or box bound, m */
+#define TYN_EXTINCTION_MAX 1e6      /* k_t per channel, 1/m (1 um of it halves the light) */
+#define TYN_INTENSITY_MAX 1e20      /* a light's W/sr (or a sun's W/m^2) per channel */
+
 typedef struct tyn_medium {
-    double extinction[3];           /* k_t per RGB channel, >= 0 and finite, 1/m */
+    double extinction[3];           /* k_t per RGB channel, in [0, TYN_EXTINCTION_MAX], 1/m */
     double albedo[3];               /* Omega in [0, 1]; k_s = Omega k_t */
     double ambient[3];              /* L_a >= 0, W/(m^2 sr): emission + multiple scattering */
     bool bounded;                   /* the medium fills only the box [bounds_min, bounds_max] */
     double bounds_min[3], bounds_max[3]; /* (clear air outside; docs/lights.md) */
 } tyn_medium;
 
-bool tyn_medium_validate(const tyn_medium *m, tyn_error *err);
+bool tyn_medium_validate(const tyn_medium *m, tyn_error *err); /* NULL refused; limits above */
 bool tyn_medium_contains(const tyn_medium *m, const float p[3]); /* in its box (always, unbounded) */
 double tyn_transmittance(double extinction, double distance);  /* e^{-k d}; d = INFINITY gives 0 */
 double tyn_ambient_fog(double ambient, double extinction, double distance); /* L_a (1 - e^{-k d}) */

@@ -106,6 +106,16 @@ void tyn_camera_basis(const tyn_camera *camera, double forward[3], double right[
 /* Column-major 4x4 object-to-world matrix of a transform. */
 void tyn_transform_matrix(const tyn_transform *t, float m[16]);
 
+/* The checks every way into a scene runs (the JSON reader, the importer, the built-in
+ * scenes, the renderer's setters): finite values within TYN_COORD_MAX,
+ * TYN_INTENSITY_MAX and TYN_EXTINCTION_MAX (model.h), a spot's 0 <= inner < outer <= 90,
+ * a camera's 0 < near < far, fov_y in (0, 180), target != position, up not parallel to
+ * the view. `where` prefixes the message ("lights[2]"; NULL: "light" / "camera");
+ * tyn_scene_validate's messages start with the scene's file. */
+bool tyn_light_validate(const tyn_light *light, const char *where, tyn_error *err);
+bool tyn_camera_validate(const tyn_camera *camera, const char *where, tyn_error *err);
+bool tyn_scene_validate(const tyn_scene *scene, tyn_error *err);
+
 long tyn_scene_triangle_count(const tyn_scene *scene);
 void tyn_scene_bounds(const tyn_scene *scene, float lo[3], float hi[3]); /* geometry, world space, t = 0 */
 const char *tyn_object_type_name(tyn_object_type type);

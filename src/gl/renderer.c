@@ -54,8 +54,21 @@ static bool lights_supported(const tyn_medium *m, const tyn_light *lights, int n
     return true;
 }
 
+/* a NULL renderer at the public boundary is an error, not a crash */
+static bool have(const void *p, const char *what, tyn_error *err)
+{
+    if (p) return true;
+    tyn__set_error(err, "%s: NULL", what);
+    return false;
+}
+
 tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *desc, tyn_error *err)
 {
+    if (!desc) {
+        tyn__set_error(err, "renderer: desc is NULL (zero-initialise a tyn_renderer_desc for the defaults)");
+        return NULL;
+    }
+    if (!tyn_scene_validate(s, err)) return NULL;
     if (!tyn__gl_baseline_check(&desc->baseline, err)) return NULL;
     if (s->has_medium && !lights_supported(&s->medium, s->lights, s->num_lights, err)) return NULL;
     int width = desc->width > 0 ? desc->width : s->width, height = desc->height > 0 ? desc->height : s->height;
@@ -131,6 +144,7 @@ static bool unit_direction(tyn_light *l)
 
 void tyn_renderer_set_time(tyn_renderer *r, float time)
 {
+    if (!r) return;
     const tyn_scene *s = r->scene;
     if (r->lights_cap < s->num_lights + 1) grow_lights(r, s->num_lights + 4);
     tyn_scene_at_time(s, time, r->lights, &r->medium, r->transforms);
@@ -140,9 +154,15 @@ void tyn_renderer_set_time(tyn_renderer *r, float time)
     r->has_medium = s->has_medium;
 }
 
-void tyn_renderer_set_camera(tyn_renderer *r, const tyn_camera *camera) { r->camera = *camera; }
+bool tyn_renderer_set_camera(tyn_renderer *r, const tyn_camera *camera, tyn_error *err)
+{
+    if (!have(r, "renderer", err) || !tyn_camera_validate(camera, "camera", err)) return false;
+    r->camera = *camera;
+    return true;
+}
 void tyn_renderer_set_mode(tyn_renderer *r, tyn_render_mode mode, bool no_iss)
 {
+    if (!r) return;
     r->desc.mode = mode;
     r->desc.no_iss = no_iss;
 }
@@ -155,14 +175,11 @@ const tyn_light *tyn_renderer_light(const tyn_renderer *r, int index)
     return index >= 0 && index < r->num_lights ? &r->lights[index] : NULL;
 }
 
-/* checks a light from the API and stores it in *out, its direction unit */
+/* checks a light from the API (as the loader does) and stores it in *out, its direction
+ * unit */
 static bool light_ok(const tyn_light *l, tyn_light *out, tyn_error *err)
 {
-    for (int i = 0; i < 3; i++)
-        if (!isfinite(l->position[i]) || !isfinite(l->intensity[i]) || l->intensity[i] < 0) {
-            tyn__set_error(err, "light: position must be finite and intensity finite and >= 0 (channel %d)", i);
-            return false;
-        }
+    if (!tyn_light_validate(l, "light", err)) return false;
     *out = *l;
     if (!unit_direction(out)) {
         tyn__set_error(err, "light: a spot's or directional light's direction must be finite and not zero");
@@ -174,6 +191,7 @@ static bool light_ok(const tyn_light *l, tyn_light *out, tyn_error *err)
 int tyn_renderer_add_light(tyn_renderer *r, const tyn_light *light, tyn_error *err)
 {
     tyn_light l;
+    if (!have(r, "renderer", err)) return -1;
     if (!light_ok(light, &l, err)) return -1;
     if (r->num_lights == r->lights_cap) grow_lights(r, 2 * r->lights_cap + 4);
     r->lights[r->num_lights] = l;
@@ -183,6 +201,7 @@ int tyn_renderer_add_light(tyn_renderer *r, const tyn_light *light, tyn_error *e
 
 bool tyn_renderer_set_light(tyn_renderer *r, int index, const tyn_light *light, tyn_error *err)
 {
+    if (!have(r, "renderer", err)) return false;
     if (index < 0 || index >= r->num_lights) {
         tyn__set_error(err, "light %d: no such light (the renderer has %d)", index, r->num_lights);
         return false;
@@ -195,6 +214,7 @@ bool tyn_renderer_set_light(tyn_renderer *r, int index, const tyn_light *light, 
 
 bool tyn_renderer_remove_light(tyn_renderer *r, int index, tyn_error *err)
 {
+    if (!have(r, "renderer", err)) return false;
     if (index < 0 || index >= r->num_lights) {
         tyn__set_error(err, "light %d: no such light (the renderer has %d)", index, r->num_lights);
         return false;
@@ -207,6 +227,7 @@ bool tyn_renderer_remove_light(tyn_renderer *r, int index, tyn_error *err)
 
 bool tyn_renderer_set_transform(tyn_renderer *r, int object, const tyn_transform *t, tyn_error *err)
 {
+    if (!have(r, "renderer", err) || !have(t, "transform", err)) return false;
     if (object < 0 || object >= r->scene->num_objects) {
         tyn__set_error(err, "object %d: no such object (the scene has %d)", object, r->scene->num_objects);
         return false;
@@ -222,6 +243,7 @@ bool tyn_renderer_set_transform(tyn_renderer *r, int object, const tyn_transform
 
 bool tyn_renderer_set_medium(tyn_renderer *r, const tyn_medium *m, tyn_error *err)
 {
+    if (!have(r, "renderer", err)) return false;
     if (m && (!tyn_medium_validate(m, err) || !lights_supported(m, r->lights, r->num_lights, err)))
         return false;
     r->has_medium = m != NULL;
@@ -234,6 +256,7 @@ const tyn_medium *tyn_renderer_medium(const tyn_renderer *r) { return r->has_med
 bool tyn_renderer_set_phase(tyn_renderer *r, const tyn_phase_desc *desc, tyn_error *err)
 {
     tyn_phase ph;
+    if (!have(r, "renderer", err) || !have(desc, "phase", err)) return false;
     if (!tyn_phase_init(desc, &ph, err)) return false;
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &r->frame.state);
@@ -313,16 +336,18 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
     return tyn__gl_leave(&r->debug, &saved, "render", ok ? err : NULL) && ok;
 }
 
-bool tyn_renderer_draw(tyn_renderer *r, tyn_error *err) { return draw_passes(r, false, err); }
+bool tyn_renderer_draw(tyn_renderer *r, tyn_error *err) { return have(r, "renderer", err) && draw_passes(r, false, err); }
 
 bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
 {
+    if (!have(r, "renderer", err)) return false;
     tyn_renderer_set_time(r, time);
     return tyn_renderer_draw(r, err);
 }
 
 bool tyn_renderer_read(tyn_renderer *r, tyn_image *out, tyn_error *err)
 {
+    if (!have(r, "renderer", err) || !have(out, "image", err)) return false;
     const tyn__gl_frame *f = &r->frame;
     if (!tyn_image_alloc(out, f->width, f->height, err)) return false;
     size_t n = (size_t)f->width * f->height;
@@ -362,11 +387,13 @@ static bool present(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, 
 bool tyn_renderer_present(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, float exposure, bool srgb,
                           tyn_error *err)
 {
+    if (!have(r, "renderer", err)) return false;
     return present(r, framebuffer, x, y, w, h, exposure, srgb ? TYN__PRESENT_SRGB : TYN__PRESENT_LINEAR, err);
 }
 
 bool tyn_renderer_composite(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, tyn_error *err)
 {
+    if (!have(r, "renderer", err)) return false;
     return draw_passes(r, true, err) && present(r, framebuffer, x, y, w, h, 1.0f, TYN__PRESENT_COMPOSITE, err);
 }
 

@@ -208,24 +208,31 @@ double tyn_phase_eval(const tyn_phase *ph, double theta)
 bool tyn_medium_validate(const tyn_medium *m, tyn_error *err)
 {
     static const char *ch[3] = {"r", "g", "b"};
+    if (!m) {
+        tyn__set_error(err, "medium: NULL");
+        return false;
+    }
     for (int c = 0; c < 3; c++) {
-        if (!isfinite(m->extinction[c]) || m->extinction[c] < 0.0) {
-            tyn__set_error(err, "medium.extinction (%s): expected a finite number >= 0 (1/m), got %g", ch[c], m->extinction[c]);
+        if (!(m->extinction[c] >= 0.0 && m->extinction[c] <= TYN_EXTINCTION_MAX)) {
+            tyn__set_error(err, "medium.extinction (%s): expected a number in [0, %g] (1/m), got %g", ch[c],
+                           TYN_EXTINCTION_MAX, m->extinction[c]);
             return false;
         }
         if (!isfinite(m->albedo[c]) || m->albedo[c] < 0.0 || m->albedo[c] > 1.0) {
             tyn__set_error(err, "medium.albedo (%s): expected a number in [0, 1], got %g", ch[c], m->albedo[c]);
             return false;
         }
-        if (!isfinite(m->ambient[c]) || m->ambient[c] < 0.0) {
-            tyn__set_error(err, "medium.ambient (%s): expected a finite number >= 0, got %g", ch[c], m->ambient[c]);
+        if (!(m->ambient[c] >= 0.0 && m->ambient[c] <= TYN_INTENSITY_MAX)) {
+            tyn__set_error(err, "medium.ambient (%s): expected a number in [0, %g], got %g", ch[c], TYN_INTENSITY_MAX,
+                           m->ambient[c]);
             return false;
         }
     }
     for (int c = 0; m->bounded && c < 3; c++)
-        if (!isfinite(m->bounds_min[c]) || !isfinite(m->bounds_max[c]) || !(m->bounds_min[c] < m->bounds_max[c])) {
-            tyn__set_error(err, "medium.bounds: expected finite min < max on every axis, got %g and %g on axis %c",
-                           m->bounds_min[c], m->bounds_max[c], "xyz"[c]);
+        if (!(fabs(m->bounds_min[c]) <= TYN_COORD_MAX) || !(fabs(m->bounds_max[c]) <= TYN_COORD_MAX) ||
+            !(m->bounds_min[c] < m->bounds_max[c])) {
+            tyn__set_error(err, "medium.bounds: expected min < max within +-%g m on every axis, got %g and %g on axis %c",
+                           TYN_COORD_MAX, m->bounds_min[c], m->bounds_max[c], "xyz"[c]);
             return false;
         }
     return true;

@@ -548,6 +548,12 @@ static bool read_light(jctx *c, const cJSON *v, tyn_scene *sc)
     }
     static const float zero[3] = {0, 0, 0}, down[3] = {0, -1, 0};
     double inner, outer;
+    if (l.type == TYN_LIGHT_DIRECTIONAL && cJSON_GetObjectItemCaseSensitive(v, "position")) {
+        size_t s = push_key(c, "position");
+        jfail(c, "not for a directional light (it is infinitely far: give its direction of travel only)");
+        pop(c, s);
+        return false;
+    }
     if (!get_vec(c, v, "position", 3, l.type != TYN_LIGHT_DIRECTIONAL, zero, R_ANY, l.position) ||
         !get_vec(c, v, "direction", 3, false, down, R_ANY, l.direction) ||
         !get_rgb(c, v, "intensity", true, 0, R_NONNEG, l.intensity) ||
@@ -923,6 +929,10 @@ static void line_col(const char *text, size_t off, int *line, int *col)
 
 bool tyn_scene_parse_json(const char *text, size_t len, const char *path, tyn_scene *out, tyn_error *err)
 {
+    if (!text || !out) {
+        tyn__set_error(err, "tyn_scene_parse_json: %s is NULL", text ? "out" : "text");
+        return false;
+    }
     tyn__scene_defaults(out);
     jctx c = {.file = path ? path : "(scene)", .err = err};
     if (path) {
@@ -987,5 +997,9 @@ bool tyn_scene_parse_json(const char *text, size_t len, const char *path, tyn_sc
         return false;
     }
     tyn__scene_finish(out);
+    if (!tyn_scene_validate(out, err)) { /* what the fields' own checks leave: the limits */
+        tyn_scene_release(out);
+        return false;
+    }
     return true;
 }

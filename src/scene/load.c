@@ -123,11 +123,19 @@ static bool load_mesh_as_scene(const char *path, tyn_scene *out, tyn_error *err)
         for (int c = 0; c < 3; c++) l->intensity[c] = 2.0f * ext * ext;
     }
     tyn__scene_finish(out);
+    if (!tyn_scene_validate(out, err)) {
+        tyn_scene_release(out);
+        return false;
+    }
     return true;
 }
 
 bool tyn_scene_load(const char *path, tyn_scene *out, tyn_error *err)
 {
+    if (!path || !out) {
+        tyn__set_error(err, "tyn_scene_load: %s is NULL", path ? "out" : "path");
+        return false;
+    }
     memset(out, 0, sizeof *out);
     if (!ends_with(path, ".json")) return load_mesh_as_scene(path, out, err);
     FILE *f = fopen(path, "rb");
@@ -167,6 +175,10 @@ bool tyn_scene_load(const char *path, tyn_scene *out, tyn_error *err)
 
 bool tyn_scene_open(const char *name, tyn_scene *out, tyn_error *err)
 {
+    if (!name || !out) {
+        tyn__set_error(err, "tyn_scene_open: %s is NULL", name ? "out" : "name");
+        return false;
+    }
     for (const char *const *b = tyn_scene_builtin_names(); *b; b++)
         if (!strcmp(*b, name)) return tyn_scene_builtin(name, out, err);
     return tyn_scene_load(name, out, err);

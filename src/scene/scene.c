@@ -2,6 +2,7 @@
 #include "internal.h"
 
 #include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -211,4 +212,151 @@ void tyn_scene_bounds(const tyn_scene *s, float lo[3], float hi[3])
             }
         }
     }
+}
+
+/* ---------------------------------------------------------------------------------- */
+/* Validation: the one set of checks every way into a scene or a renderer runs          */
+
+static bool coord_ok(double v) { return isfinite(v) && fabs(v) <= TYN_COORD_MAX; }
+
+static bool vec_coords(const float v[3], const char *where, const char *field, tyn_error *err)
+{
+    for (int i = 0; i < 3; i++)
+        if (!coord_ok(v[i])) {
+            tyn__set_error(err, "%s.%s[%d]: expected a finite coordinate within +-%g m, got %g", where, field, i,
+                           TYN_COORD_MAX, (double)v[i]);
+            return false;
+        }
+    return true;
+}
+
+bool tyn_light_validate(const tyn_light *l, const char *where, tyn_error *err)
+{
+    if (!where) where = "light";
+    if (!l) {
+        tyn__set_error(err, "%s: NULL", where);
+        return false;
+    }
+    if (l->type != TYN_LIGHT_POINT && l->type != TYN_LIGHT_SPOT && l->type != TYN_LIGHT_DIRECTIONAL) {
+        tyn__set_error(err, "%s.type: expected TYN_LIGHT_POINT, TYN_LIGHT_SPOT or TYN_LIGHT_DIRECTIONAL, got %d", where,
+                       (int)l->type);
+        return false;
+    }
+    if (l->type != TYN_LIGHT_DIRECTIONAL && !vec_coords(l->position, where, "position", err)) return false;
+    for (int i = 0; i < 3; i++)
+        if (!(l->intensity[i] >= 0 && l->intensity[i] <= TYN_INTENSITY_MAX)) {
+            tyn__set_error(err, "%s.intensity[%d]: expected a number in [0, %g], got %g", where, i, TYN_INTENSITY_MAX,
+                           (double)l->intensity[i]);
+            return false;
+        }
+    if (l->type != TYN_LIGHT_POINT) {
+        double dl = 0;
+        for (int i = 0; i < 3; i++) dl += (double)l->direction[i] * l->direction[i];
+        if (!(isfinite(dl) && dl > 0)) {
+            tyn__set_error(err, "%s.direction: expected a finite non-zero vector", where);
+            return false;
+        }
+    }
+    if (l->type == TYN_LIGHT_SPOT &&
+        !(l->inner_cone_deg >= 0 && l->inner_cone_deg < l->outer_cone_deg && l->outer_cone_deg <= 90)) {
+        tyn__set_error(err, "%s.%s: expected 0 <= inner_cone_deg < outer_cone_deg <= 90 (half-angles in degrees), got %g and %g",
+                       where, l->outer_cone_deg > 90 ? "outer_cone_deg" : "inner_cone_deg", (double)l->inner_cone_deg,
+                       (double)l->outer_cone_deg);
+        return false;
+    }
+    return true;
+}
+
+bool tyn_camera_validate(const tyn_camera *c, const char *where, tyn_error *err)
+{
+    if (!where) where = "camera";
+    if (!c) {
+        tyn__set_error(err, "%s: NULL", where);
+        return false;
+    }
+    if (!vec_coords(c->position, where, "position", err) || !vec_coords(c->target, where, "target", err)) return false;
+    for (int i = 0; i < 3; i++)
+        if (!isfinite(c->up[i])) {
+            tyn__set_error(err, "%s.up[%d]: expected a finite number, got %g", where, i, (double)c->up[i]);
+            return false;
+        }
+    if (!(c->fov_y > 0 && c->fov_y < 180)) {
+        tyn__set_error(err, "%s.fov_y: expected degrees in (0, 180), got %g", where, (double)c->fov_y);
+        return false;
+    }
+    if (!(c->near_plane > 0 && c->near_plane <= TYN_COORD_MAX)) {
+        tyn__set_error(err, "%s.near: expected a number > 0, got %g", where, (double)c->near_plane);
+        return false;
+    }
+    if (!(c->far_plane > c->near_plane && isfinite(c->far_plane))) {
+        tyn__set_error(err, "%s.far: expected a finite number > near (%g), got %g", where, (double)c->near_plane,
+                       (double)c->far_plane);
+        return false;
+    }
+    double f[3], fl = 0, ul = 0, cl = 0;
+    for (int i = 0; i < 3; i++) {
+        f[i] = (double)c->target[i] - c->position[i];
+        fl += f[i] * f[i];
+        ul += (double)c->up[i] * c->up[i];
+    }
+    double cx = f[1] * c->up[2] - f[2] * c->up[1], cy = f[2] * c->up[0] - f[0] * c->up[2], cz = f[0] * c->up[1] - f[1] * c->up[0];
+    cl = cx * cx + cy * cy + cz * cz;
+    if (!(fl > 0)) {
+        tyn__set_error(err, "%s.target: expected a point other than the camera's position", where);
+        return false;
+    }
+    if (!(ul > 0)) {
+        tyn__set_error(err, "%s.up: expected a non-zero vector", where);
+        return false;
+    }
+    if (!(sqrt(cl) > 1e-6 * sqrt(fl) * sqrt(ul))) {
+        tyn__set_error(err, "%s.up: expected a vector not parallel to the view direction (target - position)", where);
+        return false;
+    }
+    return true;
+}
+
+bool tyn_scene_validate(const tyn_scene *s, tyn_error *err)
+{
+    if (!s) {
+        tyn__set_error(err, "scene: NULL");
+        return false;
+    }
+    const char *file = s->path[0] ? s->path : s->name;
+    char where[160];
+    tyn_error e;
+    for (int i = 0; i < s->num_objects; i++) {
+        const tyn_mesh *m = &s->objects[i].mesh;
+        float M[16];
+        tyn_transform_matrix(&s->objects[i].transform, M);
+        for (int k = 0; k < 8; k++) { /* the mesh's box placed by its transform */
+            float p[3] = {k & 1 ? m->bounds_max[0] : m->bounds_min[0], k & 2 ? m->bounds_max[1] : m->bounds_min[1],
+                          k & 4 ? m->bounds_max[2] : m->bounds_min[2]};
+            for (int r = 0; r < 3; r++) {
+                double w = (double)M[r] * p[0] + (double)M[4 + r] * p[1] + (double)M[8 + r] * p[2] + M[12 + r];
+                if (!coord_ok(w)) {
+                    tyn__set_error(err, "%s: objects[%d] ('%s'): expected vertices within +-%g m of the origin, got a "
+                                   "coordinate %g", file, i, s->objects[i].name, TYN_COORD_MAX, w);
+                    return false;
+                }
+            }
+        }
+    }
+    if (!tyn_camera_validate(&s->camera, "camera", &e)) {
+        tyn__set_error(err, "%s: %s", file, e.msg);
+        return false;
+    }
+    for (int i = 0; i < s->num_lights; i++) {
+        snprintf(where, sizeof where, "lights[%d]", i);
+        if (!tyn_light_validate(&s->lights[i], where, &e)) {
+            tyn__set_error(err, "%s: %s%s%s%s", file, e.msg, s->lights[i].name[0] ? " (light '" : "", s->lights[i].name,
+                           s->lights[i].name[0] ? "')" : "");
+            return false;
+        }
+    }
+    if (s->has_medium && !tyn_medium_validate(&s->medium, &e)) {
+        tyn__set_error(err, "%s: %s", file, e.msg);
+        return false;
+    }
+    return true;
 }
