@@ -583,10 +583,55 @@ static void too_few_iss_directions_are_refused(void **state)
     tyn_scene_release(&s);
 }
 
+/* The ground truth is watertight: a wall of four boxes meeting at its middle, a light
+ * behind it, the eye in front on the light's line, in fog. Every camera ray aimed exactly
+ * at a shared edge or vertex (the boxes' seams, the faces' diagonals) must stop on the
+ * wall, and every shadow ray from the fog in front (all of which cross the wall on its
+ * x = 0 seam) must be blocked: the radiance is exactly 0. */
+static void rays_through_shared_edges_and_vertices_are_stopped(void **state)
+{
+    (void)state;
+    const char *json =
+        "{\"camera\": {\"position\": [0, 1, 5], \"target\": [0, 1, 0], \"fov_y\": 60},"
+        " \"image\": {\"width\": 8, \"height\": 8},"
+        " \"medium\": {\"extinction\": 0.2, \"albedo\": 0.9, \"phase\": {\"type\": \"isotropic\"}},"
+        " \"lights\": [{\"position\": [0, 1, -3], \"intensity\": 50}],"
+        " \"objects\": [{\"type\": \"box\", \"min\": [-2, 0, -0.1], \"max\": [0, 1, 0]},"
+        "  {\"type\": \"box\", \"min\": [0, 0, -0.1], \"max\": [2, 1, 0]},"
+        "  {\"type\": \"box\", \"min\": [-2, 1, -0.1], \"max\": [0, 2, 0]},"
+        "  {\"type\": \"box\", \"min\": [0, 1, -0.1], \"max\": [2, 2, 0]}]}";
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_parse_json(json, strlen(json), "seams", &s, &err)) fail_msg("%s", err.msg);
+    tyn_ref_context *c = tyn_ref_create(&s, &(tyn_ref_desc){.iss = TYN_REF_ISS_OFF, .threads = 1}, &err);
+    if (!c) fail_msg("%s", err.msg);
+    const float o[3] = {0, 1, 5};
+    /* points on the wall's front (z = 0): the vertex the four boxes share, points along
+     * the seams, the corners' diagonals of each box face */
+    const float pts[][2] = {{0, 1}, {0, 0.5f}, {0, 1.5f}, {0, 0.25f}, {-1, 1}, {1, 1}, {-0.5f, 1},
+                            {0.5f, 0.5f}, {-0.5f, 0.5f}, {1.5f, 1.5f}, {-1.25f, 1.75f}, {0, 0.999999f}};
+    int leaks = 0;
+    for (size_t i = 0; i < sizeof pts / sizeof *pts; i++) {
+        float d[3] = {pts[i][0] - o[0], pts[i][1] - o[1], 0 - o[2]};
+        float l = sqrtf(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]);
+        for (int k = 0; k < 3; k++) d[k] /= l;
+        double rgb[3];
+        tyn_ref_trace(c, o, d, rgb);
+        if (rgb[0] != 0 || rgb[1] != 0 || rgb[2] != 0) {
+            print_message("  towards (%g, %g, 0): radiance %g %g %g\n", pts[i][0], pts[i][1], rgb[0], rgb[1], rgb[2]);
+            leaks++;
+        }
+    }
+    tyn_ref_destroy(c);
+    tyn_scene_release(&s);
+    assert_int_equal(leaks, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(overlapping_shadow_volumes_match_brute_force),
+        cmocka_unit_test(rays_through_shared_edges_and_vertices_are_stopped),
         cmocka_unit_test(eye_inside_a_shadow_volume_matches_brute_force),
         cmocka_unit_test(light_behind_the_eye_and_open_mesh_match_brute_force),
         cmocka_unit_test(light_in_view_matches_brute_force),

@@ -342,6 +342,21 @@ static void iss_cache_release(const double *e)
     pthread_mutex_unlock(&iss_cache_lock);
 }
 
+/* Runs fn(arg) on up to nt threads (at most 64) and waits for them. The workers take
+ * their rows from a shared atomic counter, so any number of them finishes the job:
+ * threads that fail to start are not joined, and if none starts the caller runs fn
+ * itself. */
+static void run_workers(void *(*fn)(void *), void *arg, int nt)
+{
+    pthread_t th[64];
+    int started = 0;
+    if (nt > 64) nt = 64;
+    for (int i = 0; i < nt; i++)
+        if (pthread_create(&th[started], NULL, fn, arg) == 0) started++;
+    if (started == 0) fn(arg);
+    for (int i = 0; i < started; i++) pthread_join(th[i], NULL);
+}
+
 static void build_iss(tyn_ref_context *c, iss_table *t, double k, double lmax)
 {
     t->k = k;
@@ -358,11 +373,7 @@ static void build_iss(tyn_ref_context *c, iss_table *t, double k, double lmax)
         }
     t->e = tyn__xmalloc(sizeof(double) * ISS_N_MU * (size_t)c->n_psi);
     iss_job j = {c, t, 0};
-    int nt = thread_count(&c->desc);
-    pthread_t th[64];
-    if (nt > 64) nt = 64;
-    for (int i = 0; i < nt; i++) pthread_create(&th[i], NULL, iss_worker, &j);
-    for (int i = 0; i < nt; i++) pthread_join(th[i], NULL);
+    run_workers(iss_worker, &j, thread_count(&c->desc));
     iss_entry *x = tyn__xcalloc(1, sizeof *x);
     x->phase = *ph;
     if (ph->num_samples > 0) {
@@ -1306,6 +1317,11 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
     c->shadow = rtcNewScene(c->device);
     rtcSetSceneBuildQuality(c->rtc, RTC_BUILD_QUALITY_HIGH);
     rtcSetSceneBuildQuality(c->shadow, RTC_BUILD_QUALITY_HIGH);
+    /* watertight: a ray exactly through an edge or a vertex that triangles share hits
+     * one of them (without it, rays through the seams of a wall of four boxes slipped
+     * through: test_ref rays_through_shared_edges_and_vertices_are_stopped) */
+    rtcSetSceneFlags(c->rtc, RTC_SCENE_FLAG_ROBUST);
+    rtcSetSceneFlags(c->shadow, RTC_SCENE_FLAG_ROBUST);
     c->lights = tyn__xcalloc((size_t)s->num_lights + 1, sizeof *c->lights);
     tyn_transform *tr = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *tr);
     tyn_scene_at_time(s, desc->time, c->lights, &c->medium, tr);
@@ -1463,11 +1479,7 @@ bool tyn_ref_render(const tyn_scene *s, const tyn_ref_desc *desc, tyn_image *out
     if (!c) return false;
     if (!tyn_image_alloc(out, c->width, c->height, err)) { tyn_ref_destroy(c); return false; }
     render_job j = {c, out, 0, 0, tyn__now_seconds()};
-    int nt = thread_count(desc);
-    if (nt > 64) nt = 64;
-    pthread_t th[64];
-    for (int i = 0; i < nt; i++) pthread_create(&th[i], NULL, render_worker, &j);
-    for (int i = 0; i < nt; i++) pthread_join(th[i], NULL);
+    run_workers(render_worker, &j, thread_count(desc));
     if (stats) {
         stats->seconds = tyn__now_seconds() - t0;
         stats->shadow_rays = atomic_load(&c->shadow_rays);
