@@ -160,5 +160,14 @@ if [ -w /dev/full ]; then
 fi
 chmod 755 "$out/new/ro"
 
+# medium overrides: every value given is checked (-0.5 and -1 were taken as "not given",
+# 1e39 rendered NaN)
+check "negative extinction refused" 2 "$bin" render fig1 --extinction -0.5 --width 8 --height 6 -o "$out/x.pfm"
+expect_text "negative extinction named" "$out/stderr" "medium.extinction (r): expected a number in"
+check "negative albedo refused" 2 "$bin" render fig1 --albedo -1 --width 8 --height 6 -o "$out/x.pfm"
+expect_text "negative albedo named" "$out/stderr" "medium.albedo (r): expected a number in .0, 1., got -1"
+check "huge extinction refused" 2 "$bin" render fig1 --extinction 1e39 --width 8 --height 6 -o "$out/x.pfm"
+expect_text "huge extinction named" "$out/stderr" "extinction"
+
 echo "cli: $passes passed, $fails failed"
 [ "$fails" -eq 0 ]

@@ -30,7 +30,7 @@ bool tyn_cli_make_parent_dirs(const char *path);
 struct tyn_image;
 bool tyn_cli_write_image(const char *sub, const struct tyn_image *img, const char *path, float exposure);
 
-/* --extinction / --albedo (< 0: keep) and --phase-g (NaN: keep) on a loaded scene; the
+/* --extinction / --albedo (NaN: keep; any other value is checked, negative ones refused) and --phase-g (NaN: keep) on a loaded scene; the
  * medium is validated, with a message naming the option. */
 struct tyn_scene;
 bool tyn_cli_override_medium(const char *sub, struct tyn_scene *s, double extinction, double albedo, double g);

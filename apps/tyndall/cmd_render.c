@@ -62,7 +62,7 @@ int tyn_cmd_render(int argc, char **argv)
     double t = 0, exposure = 1, fps = 30;
     int frames = 0;
     bool all = false;
-    double ov_ext = -1, ov_alb = -1, ov_g = NAN;
+    double ov_ext = NAN, ov_alb = NAN, ov_g = NAN; /* NaN: not given (any number given is checked) */
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { help(stdout); return TYN_EXIT_OK; }

@@ -132,19 +132,19 @@ bool tyn_cli_parse_grid(const char *sub, const char *opt, const char *text, int 
 bool tyn_cli_override_medium(const char *sub, tyn_scene *s, double extinction, double albedo, double g)
 {
     tyn_error err;
-    if (extinction >= 0 || albedo >= 0 || !isnan(g)) {
+    if (!isnan(extinction) || !isnan(albedo) || !isnan(g)) {
         if (!s->has_medium) {
             fprintf(stderr, "tyndall %s: --extinction/--albedo/--phase-g: the scene has no medium\n", sub);
             return false;
         }
     }
     for (int c = 0; c < 3; c++) {
-        if (extinction >= 0) s->medium.extinction[c] = extinction;
-        if (albedo >= 0) s->medium.albedo[c] = albedo;
+        if (!isnan(extinction)) s->medium.extinction[c] = extinction;
+        if (!isnan(albedo)) s->medium.albedo[c] = albedo;
     }
     /* an override holds for the whole animation: its keys stop counting (freed with the scene) */
-    if (extinction >= 0) s->medium_anim.extinction.count = 0;
-    if (albedo >= 0) s->medium_anim.albedo.count = 0;
+    if (!isnan(extinction)) s->medium_anim.extinction.count = 0;
+    if (!isnan(albedo)) s->medium_anim.albedo.count = 0;
     if (s->has_medium && !tyn_medium_validate(&s->medium, &err)) {
         fprintf(stderr, "tyndall %s: --extinction/--albedo: %s\n", sub, err.msg);
         return false;
