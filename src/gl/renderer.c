@@ -54,14 +54,6 @@ static bool lights_supported(const tyn_medium *m, const tyn_light *lights, int n
     return true;
 }
 
-/* a NULL renderer at the public boundary is an error, not a crash */
-static bool have(const void *p, const char *what, tyn_error *err)
-{
-    if (p) return true;
-    tyn__set_error(err, "%s: NULL", what);
-    return false;
-}
-
 tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *desc, tyn_error *err)
 {
     if (!desc) {
@@ -156,7 +148,7 @@ void tyn_renderer_set_time(tyn_renderer *r, float time)
 
 bool tyn_renderer_set_camera(tyn_renderer *r, const tyn_camera *camera, tyn_error *err)
 {
-    if (!have(r, "renderer", err) || !tyn_camera_validate(camera, "camera", err)) return false;
+    if (!tyn__have(r, "renderer", err) || !tyn_camera_validate(camera, "camera", err)) return false;
     r->camera = *camera;
     return true;
 }
@@ -191,7 +183,7 @@ static bool light_ok(const tyn_light *l, tyn_light *out, tyn_error *err)
 int tyn_renderer_add_light(tyn_renderer *r, const tyn_light *light, tyn_error *err)
 {
     tyn_light l;
-    if (!have(r, "renderer", err)) return -1;
+    if (!tyn__have(r, "renderer", err)) return -1;
     if (!light_ok(light, &l, err)) return -1;
     if (r->num_lights == r->lights_cap) grow_lights(r, 2 * r->lights_cap + 4);
     r->lights[r->num_lights] = l;
@@ -201,7 +193,7 @@ int tyn_renderer_add_light(tyn_renderer *r, const tyn_light *light, tyn_error *e
 
 bool tyn_renderer_set_light(tyn_renderer *r, int index, const tyn_light *light, tyn_error *err)
 {
-    if (!have(r, "renderer", err)) return false;
+    if (!tyn__have(r, "renderer", err)) return false;
     if (index < 0 || index >= r->num_lights) {
         tyn__set_error(err, "light %d: no such light (the renderer has %d)", index, r->num_lights);
         return false;
@@ -214,7 +206,7 @@ bool tyn_renderer_set_light(tyn_renderer *r, int index, const tyn_light *light, 
 
 bool tyn_renderer_remove_light(tyn_renderer *r, int index, tyn_error *err)
 {
-    if (!have(r, "renderer", err)) return false;
+    if (!tyn__have(r, "renderer", err)) return false;
     if (index < 0 || index >= r->num_lights) {
         tyn__set_error(err, "light %d: no such light (the renderer has %d)", index, r->num_lights);
         return false;
@@ -227,7 +219,7 @@ bool tyn_renderer_remove_light(tyn_renderer *r, int index, tyn_error *err)
 
 bool tyn_renderer_set_transform(tyn_renderer *r, int object, const tyn_transform *t, tyn_error *err)
 {
-    if (!have(r, "renderer", err) || !have(t, "transform", err)) return false;
+    if (!tyn__have(r, "renderer", err) || !tyn__have(t, "transform", err)) return false;
     if (object < 0 || object >= r->scene->num_objects) {
         tyn__set_error(err, "object %d: no such object (the scene has %d)", object, r->scene->num_objects);
         return false;
@@ -243,7 +235,7 @@ bool tyn_renderer_set_transform(tyn_renderer *r, int object, const tyn_transform
 
 bool tyn_renderer_set_medium(tyn_renderer *r, const tyn_medium *m, tyn_error *err)
 {
-    if (!have(r, "renderer", err)) return false;
+    if (!tyn__have(r, "renderer", err)) return false;
     if (m && (!tyn_medium_validate(m, err) || !lights_supported(m, r->lights, r->num_lights, err)))
         return false;
     r->has_medium = m != NULL;
@@ -256,7 +248,7 @@ const tyn_medium *tyn_renderer_medium(const tyn_renderer *r) { return r->has_med
 bool tyn_renderer_set_phase(tyn_renderer *r, const tyn_phase_desc *desc, tyn_error *err)
 {
     tyn_phase ph;
-    if (!have(r, "renderer", err) || !have(desc, "phase", err)) return false;
+    if (!tyn__have(r, "renderer", err) || !tyn__have(desc, "phase", err)) return false;
     if (!tyn_phase_init(desc, &ph, err)) return false;
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &r->frame.state);
@@ -336,18 +328,18 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
     return tyn__gl_leave(&r->debug, &saved, "render", ok ? err : NULL) && ok;
 }
 
-bool tyn_renderer_draw(tyn_renderer *r, tyn_error *err) { return have(r, "renderer", err) && draw_passes(r, false, err); }
+bool tyn_renderer_draw(tyn_renderer *r, tyn_error *err) { return tyn__have(r, "renderer", err) && draw_passes(r, false, err); }
 
 bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
 {
-    if (!have(r, "renderer", err)) return false;
+    if (!tyn__have(r, "renderer", err)) return false;
     tyn_renderer_set_time(r, time);
     return tyn_renderer_draw(r, err);
 }
 
 bool tyn_renderer_read(tyn_renderer *r, tyn_image *out, tyn_error *err)
 {
-    if (!have(r, "renderer", err) || !have(out, "image", err)) return false;
+    if (!tyn__have(r, "renderer", err) || !tyn__have(out, "image", err)) return false;
     const tyn__gl_frame *f = &r->frame;
     if (!tyn_image_alloc(out, f->width, f->height, err)) return false;
     size_t n = (size_t)f->width * f->height;
@@ -387,13 +379,13 @@ static bool present(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, 
 bool tyn_renderer_present(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, float exposure, bool srgb,
                           tyn_error *err)
 {
-    if (!have(r, "renderer", err)) return false;
+    if (!tyn__have(r, "renderer", err)) return false;
     return present(r, framebuffer, x, y, w, h, exposure, srgb ? TYN__PRESENT_SRGB : TYN__PRESENT_LINEAR, err);
 }
 
 bool tyn_renderer_composite(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, tyn_error *err)
 {
-    if (!have(r, "renderer", err)) return false;
+    if (!tyn__have(r, "renderer", err)) return false;
     return draw_passes(r, true, err) && present(r, framebuffer, x, y, w, h, 1.0f, TYN__PRESENT_COMPOSITE, err);
 }
 

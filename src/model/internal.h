@@ -15,6 +15,9 @@ void tyn__set_error(tyn_error *err, const char *fmt, ...)
 #endif
     ;
 
+/* a NULL at the public boundary: false with "WHAT: NULL" in err, else true */
+bool tyn__have(const void *p, const char *what, tyn_error *err);
+
 void *tyn__xmalloc(size_t bytes);   /* aborts with a message on out-of-memory */
 void *tyn__xcalloc(size_t n, size_t size);
 void *tyn__xrealloc(void *old, size_t bytes);

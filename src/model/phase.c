@@ -208,10 +208,7 @@ double tyn_phase_eval(const tyn_phase *ph, double theta)
 bool tyn_medium_validate(const tyn_medium *m, tyn_error *err)
 {
     static const char *ch[3] = {"r", "g", "b"};
-    if (!m) {
-        tyn__set_error(err, "medium: NULL");
-        return false;
-    }
+    if (!tyn__have(m, "medium", err)) return false;
     for (int c = 0; c < 3; c++) {
         if (!(m->extinction[c] >= 0.0 && m->extinction[c] <= TYN_EXTINCTION_MAX)) {
             tyn__set_error(err, "medium.extinction (%s): expected a number in [0, %g] (1/m), got %g", ch[c],

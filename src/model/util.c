@@ -16,6 +16,13 @@ void tyn__set_error(tyn_error *err, const char *fmt, ...)
     va_end(ap);
 }
 
+bool tyn__have(const void *p, const char *what, tyn_error *err)
+{
+    if (p) return true;
+    tyn__set_error(err, "%s: NULL", what);
+    return false;
+}
+
 void *tyn__xmalloc(size_t bytes)
 {
     void *p = malloc(bytes ? bytes : 1);

@@ -929,10 +929,8 @@ static void line_col(const char *text, size_t off, int *line, int *col)
 
 bool tyn_scene_parse_json(const char *text, size_t len, const char *path, tyn_scene *out, tyn_error *err)
 {
-    if (!text || !out) {
-        tyn__set_error(err, "tyn_scene_parse_json: %s is NULL", text ? "out" : "text");
+    if (!tyn__have(text, "tyn_scene_parse_json: text", err) || !tyn__have(out, "tyn_scene_parse_json: out", err))
         return false;
-    }
     tyn__scene_defaults(out);
     jctx c = {.file = path ? path : "(scene)", .err = err};
     if (path) {

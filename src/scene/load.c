@@ -132,10 +132,7 @@ static bool load_mesh_as_scene(const char *path, tyn_scene *out, tyn_error *err)
 
 bool tyn_scene_load(const char *path, tyn_scene *out, tyn_error *err)
 {
-    if (!path || !out) {
-        tyn__set_error(err, "tyn_scene_load: %s is NULL", path ? "out" : "path");
-        return false;
-    }
+    if (!tyn__have(path, "tyn_scene_load: path", err) || !tyn__have(out, "tyn_scene_load: out", err)) return false;
     memset(out, 0, sizeof *out);
     if (!ends_with(path, ".json")) return load_mesh_as_scene(path, out, err);
     FILE *f = fopen(path, "rb");
@@ -175,10 +172,7 @@ bool tyn_scene_load(const char *path, tyn_scene *out, tyn_error *err)
 
 bool tyn_scene_open(const char *name, tyn_scene *out, tyn_error *err)
 {
-    if (!name || !out) {
-        tyn__set_error(err, "tyn_scene_open: %s is NULL", name ? "out" : "name");
-        return false;
-    }
+    if (!tyn__have(name, "tyn_scene_open: name", err) || !tyn__have(out, "tyn_scene_open: out", err)) return false;
     for (const char *const *b = tyn_scene_builtin_names(); *b; b++)
         if (!strcmp(*b, name)) return tyn_scene_builtin(name, out, err);
     return tyn_scene_load(name, out, err);

@@ -233,10 +233,7 @@ static bool vec_coords(const float v[3], const char *where, const char *field, t
 bool tyn_light_validate(const tyn_light *l, const char *where, tyn_error *err)
 {
     if (!where) where = "light";
-    if (!l) {
-        tyn__set_error(err, "%s: NULL", where);
-        return false;
-    }
+    if (!tyn__have(l, where, err)) return false;
     if (l->type != TYN_LIGHT_POINT && l->type != TYN_LIGHT_SPOT && l->type != TYN_LIGHT_DIRECTIONAL) {
         tyn__set_error(err, "%s.type: expected TYN_LIGHT_POINT, TYN_LIGHT_SPOT or TYN_LIGHT_DIRECTIONAL, got %d", where,
                        (int)l->type);
@@ -270,10 +267,7 @@ bool tyn_light_validate(const tyn_light *l, const char *where, tyn_error *err)
 bool tyn_camera_validate(const tyn_camera *c, const char *where, tyn_error *err)
 {
     if (!where) where = "camera";
-    if (!c) {
-        tyn__set_error(err, "%s: NULL", where);
-        return false;
-    }
+    if (!tyn__have(c, where, err)) return false;
     if (!vec_coords(c->position, where, "position", err) || !vec_coords(c->target, where, "target", err)) return false;
     for (int i = 0; i < 3; i++)
         if (!isfinite(c->up[i])) {
@@ -318,10 +312,7 @@ bool tyn_camera_validate(const tyn_camera *c, const char *where, tyn_error *err)
 
 bool tyn_scene_validate(const tyn_scene *s, tyn_error *err)
 {
-    if (!s) {
-        tyn__set_error(err, "scene: NULL");
-        return false;
-    }
+    if (!tyn__have(s, "scene", err)) return false;
     const char *file = s->path[0] ? s->path : s->name;
     char where[160];
     tyn_error e;
