@@ -45,6 +45,16 @@ static bool jfail(jctx *c, const char *fmt, ...)
     return false;
 }
 
+/* the result of a shared check (tyn_camera_validate, tyn_light_validate: their message
+ * already starts with the JSON path they were given) as this reader's failure */
+static bool jcheck(jctx *c, bool ok, const tyn_error *e)
+{
+    if (ok || c->failed) return ok;
+    c->failed = true;
+    tyn__set_error(c->err, "%s: %s", c->file, e->msg);
+    return false;
+}
+
 /* path handling: push a field or an index, pop by restoring the saved length */
 static size_t push_key(jctx *c, const char *key)
 {
@@ -276,46 +286,11 @@ static bool read_camera(jctx *c, const cJSON *v, tyn_camera *cam)
         !get_num(c, v, "near", false, d.near_plane, R_POS, &nearp) ||
         !get_num(c, v, "far", false, d.far_plane, R_POS, &farp))
         return false;
-    size_t s;
-    if (!(fov > 0 && fov < 180)) {
-        s = push_key(c, "fov_y");
-        jfail(c, "expected degrees in (0, 180), got %g", fov);
-        pop(c, s);
-        return false;
-    }
-    if (!(farp > nearp)) {
-        s = push_key(c, "far");
-        jfail(c, "expected a number > near (%g), got %g", nearp, farp);
-        pop(c, s);
-        return false;
-    }
-    float f[3] = {cam->target[0] - cam->position[0], cam->target[1] - cam->position[1], cam->target[2] - cam->position[2]};
-    double fl = sqrt((double)f[0] * f[0] + (double)f[1] * f[1] + (double)f[2] * f[2]);
-    if (!(fl > 0)) {
-        s = push_key(c, "target");
-        jfail(c, "expected a point other than the camera's position");
-        pop(c, s);
-        return false;
-    }
-    double ul = sqrt((double)cam->up[0] * cam->up[0] + (double)cam->up[1] * cam->up[1] + (double)cam->up[2] * cam->up[2]);
-    double cx = (double)f[1] * cam->up[2] - (double)f[2] * cam->up[1], cy = (double)f[2] * cam->up[0] - (double)f[0] * cam->up[2],
-           cz = (double)f[0] * cam->up[1] - (double)f[1] * cam->up[0];
-    if (!(ul > 0)) {
-        s = push_key(c, "up");
-        jfail(c, "expected a non-zero vector");
-        pop(c, s);
-        return false;
-    }
-    if (!(sqrt(cx * cx + cy * cy + cz * cz) > 1e-6 * fl * ul)) {
-        s = push_key(c, "up");
-        jfail(c, "expected a vector not parallel to the view direction (target - position)");
-        pop(c, s);
-        return false;
-    }
     cam->fov_y = (float)fov;
     cam->near_plane = (float)nearp;
     cam->far_plane = (float)farp;
-    return true;
+    tyn_error e;
+    return jcheck(c, tyn_camera_validate(cam, c->path, &e), &e); /* what the API's setter checks */
 }
 
 static bool read_track(jctx *c, const cJSON *keys, const char *field, int n, range r, tyn_track3 *tr, bool rgb)
@@ -569,17 +544,10 @@ static bool read_light(jctx *c, const cJSON *v, tyn_scene *sc)
         return false;
     }
     for (int i = 0; i < 3; i++) l.direction[i] = (float)(l.direction[i] / dl);
-    /* KHR_lights_punctual's cone: half-angles, 0 <= inner < outer <= 90 degrees */
-    if (l.type == TYN_LIGHT_SPOT && !(inner < outer && outer <= 90.0)) {
-        const char *key = outer > 90.0 ? "outer_cone_deg" : "inner_cone_deg";
-        size_t s = push_key(c, key);
-        jfail(c, "expected 0 <= inner_cone_deg < outer_cone_deg <= 90 (half-angles in degrees), got %g and %g", inner,
-              outer);
-        pop(c, s);
-        return false;
-    }
     l.inner_cone_deg = (float)inner;
     l.outer_cone_deg = (float)outer;
+    tyn_error e; /* a spot's cone (KHR_lights_punctual's half-angles) and the limits, as the API's setters */
+    if (!jcheck(c, tyn_light_validate(&l, c->path, &e), &e)) return false;
     if (name) snprintf(l.name, sizeof l.name, "%s", name);
     static const char *const kf[] = {"time", "position", "intensity", NULL};
     const cJSON *keys;

@@ -283,7 +283,7 @@ bool tyn_camera_validate(const tyn_camera *c, const char *where, tyn_error *err)
         return false;
     }
     if (!(c->far_plane > c->near_plane && isfinite(c->far_plane))) {
-        tyn__set_error(err, "%s.far: expected a finite number > near (%g), got %g", where, (double)c->near_plane,
+        tyn__set_error(err, "%s.far: expected a number > near (%g), got %g", where, (double)c->near_plane,
                        (double)c->far_plane);
         return false;
     }
