@@ -122,16 +122,15 @@ static void grow_lights(tyn_renderer *r, int cap)
     r->lights_cap = cap;
 }
 
-/* a spot's or a sun's direction made unit (the passes take it as one); false when it has
- * no length */
-static bool unit_direction(tyn_light *l)
+/* a spot's or a sun's direction made unit (the passes take it as one); every light that
+ * reaches here passed tyn_light_validate, so it has a length */
+static void unit_direction(tyn_light *l)
 {
-    if (l->type != TYN_LIGHT_SPOT && l->type != TYN_LIGHT_DIRECTIONAL) return true;
+    if (l->type != TYN_LIGHT_SPOT && l->type != TYN_LIGHT_DIRECTIONAL) return;
     double d = sqrt((double)l->direction[0] * l->direction[0] + (double)l->direction[1] * l->direction[1] +
                     (double)l->direction[2] * l->direction[2]);
-    if (!(d > 0 && isfinite(d))) return false;
-    for (int i = 0; i < 3; i++) l->direction[i] = (float)(l->direction[i] / d);
-    return true;
+    if (d > 0 && isfinite(d))
+        for (int i = 0; i < 3; i++) l->direction[i] = (float)(l->direction[i] / d);
 }
 
 void tyn_renderer_set_time(tyn_renderer *r, float time)
@@ -173,10 +172,7 @@ static bool light_ok(const tyn_light *l, tyn_light *out, tyn_error *err)
 {
     if (!tyn_light_validate(l, "light", err)) return false;
     *out = *l;
-    if (!unit_direction(out)) {
-        tyn__set_error(err, "light: a spot's or directional light's direction must be finite and not zero");
-        return false;
-    }
+    unit_direction(out); /* finite and not zero: tyn_light_validate */
     return true;
 }
 
