@@ -295,6 +295,19 @@ static void the_sun_iss_table_is_its_definition(void **state)
     tyn_phase_release(&ph);
 }
 
+/* where the ray p + x u (x >= 0) is inside the medium's box: [*lo, *hi], empty if !(hi > lo) */
+static void box_span(const tyn_medium *m, const double p[3], const double u[3], double *lo, double *hi)
+{
+    *lo = 0;
+    *hi = INFINITY;
+    for (int k = 0; k < 3; k++)
+        if (u[k] != 0) {
+            double x0 = (m->bounds_min[k] - p[k]) / u[k], x1 = (m->bounds_max[k] - p[k]) / u[k];
+            *lo = fmax(*lo, fmin(x0, x1));
+            *hi = fmin(*hi, fmax(x0, x1));
+        }
+}
+
 /* The sun's unoccluded ISS per unit sigma_s E at p (normal n) straight from its definition:
  * the hemisphere on a fine grid, the exact phase function, the box's closed form along
  * every backward ray (tyn_sun_stretch) */
@@ -310,14 +323,9 @@ static double sun_iss_by_definition(const tyn_medium *m, const tyn_phase *ph, co
     for (int i = 0; i < NT; i++) {
         double th = (i + 0.5) * (M_PI / 2) / NT, st = sin(th), ct = cos(th);
         for (int j = 0; j < NF; j++) {
-            double f = (j + 0.5) * 2 * M_PI / NF, u[3], lo = 0, hi = INFINITY;
+            double f = (j + 0.5) * 2 * M_PI / NF, u[3], lo, hi;
             for (int k = 0; k < 3; k++) u[k] = st * cos(f) * t[k] + st * sin(f) * b[k] + ct * n[k];
-            for (int k = 0; k < 3; k++)
-                if (u[k] != 0) {
-                    double x0 = (m->bounds_min[k] - p[k]) / u[k], x1 = (m->bounds_max[k] - p[k]) / u[k];
-                    lo = fmax(lo, fmin(x0, x1));
-                    hi = fmin(hi, fmax(x0, x1));
-                }
+            box_span(m, p, u, &lo, &hi);
             if (!(hi > lo)) continue;
             double c = fmax(-1.0, fmin(1.0, u[0] * w[0] + u[1] * w[1] + u[2] * w[2]));
             s += tyn_phase_eval(ph, acos(c)) * tyn_sun_stretch(m, p, u, w, m->extinction[0], lo, lo, hi) * ct / M_PI * st;
@@ -483,13 +491,8 @@ static void the_sun_stretch_is_finite_and_exact_over_extreme_media(void **state)
                          * height above the ground, or 0.3 h beyond its x = -h / 2 side */
                         tyn_medium m = {.extinction = {k, k, k}, .bounded = true, .bounds_min = {-h / 2, 0, -h / 2},
                                         .bounds_max = {h / 2, h / 2, h / 2}};
-                        double o[3] = {outside ? -0.8 * h : 0.01 * h, 0.017 * h / 2, 0.1 * h}, lo = 0, hi = INFINITY;
-                        for (int i = 0; i < 3; i++) {
-                            if (u[i] == 0) continue;
-                            double t0 = (m.bounds_min[i] - o[i]) / u[i], t1 = (m.bounds_max[i] - o[i]) / u[i];
-                            lo = fmax(lo, fmin(t0, t1));
-                            hi = fmin(hi, fmax(t0, t1));
-                        }
+                        double o[3] = {outside ? -0.8 * h : 0.01 * h, 0.017 * h / 2, 0.1 * h}, lo, hi;
+                        box_span(&m, o, u, &lo, &hi);
                         if (!(hi > lo) || o[1] < m.bounds_min[1] || o[1] > m.bounds_max[1]) continue;
                         double b0 = lo, got = tyn_sun_stretch(&m, o, u, w, k, b0, lo, hi);
                         cases++;
