@@ -439,20 +439,35 @@ static void sun_layer_scene(double side, double height, double k, bool outside, 
              -side / 2, side / 2, h, side / 2, 4 * side, 0.1 * side, 0.05 * side, 0.2 * side, 0.4 * h, 0.25 * side);
 }
 
+/* the generated scene (sun_layer_scene), parsed */
+static void sun_layer_load(double side, double height, double k, bool outside, tyn_scene *s)
+{
+    char json[2048];
+    tyn_error err;
+    sun_layer_scene(side, height, k, outside, json, sizeof json);
+    if (!tyn_scene_parse_json(json, strlen(json), "sun-layer", s, &err)) fail_msg("%s", err.msg);
+}
+
+/* the renderer's frame into out (no GL error) */
+static void draw_read(tyn_renderer *r, tyn_image *out)
+{
+    tyn_error err;
+    if (!tyn_renderer_draw(r, &err) || !tyn_renderer_read(r, out, &err)) fail_msg("%s", err.msg);
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+}
+
 /* GL full (ISS on) against the reference's unoccluded ISS for one generated scene: every
  * pixel finite, within 1 % relative L1 wherever the reference is not black */
 static bool sun_layer_matches(double side, double height, double k, bool outside, int W, int H)
 {
-    char json[2048], label[96];
-    sun_layer_scene(side, height, k, outside, json, sizeof json);
+    char label[96];
     tyn_scene s;
     tyn_error err;
-    if (!tyn_scene_parse_json(json, strlen(json), "sun-layer", &s, &err)) fail_msg("%s", err.msg);
+    sun_layer_load(side, height, k, outside, &s);
     tyn_renderer *r = tyn_renderer_create(&s, &(tyn_renderer_desc){.mode = TYN_MODE_FULL, .width = W, .height = H}, &err);
     if (!r) fail_msg("%s", err.msg);
     tyn_image a, b;
-    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
-    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    draw_read(r, &a);
     tyn_renderer_destroy(r);
     tyn_ref_desc d = {.iss = TYN_REF_ISS_UNOCCLUDED, .width = W, .height = H, .visibility_samples = 128};
     if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
@@ -489,25 +504,24 @@ static void full_sun_over_extreme_media_is_finite(void **state)
     for (size_t a = 0; a < sizeof ks / sizeof *ks; a++)
         for (size_t b = 0; b < sizeof sides / sizeof *sides; b++)
             for (int outside = 0; outside < 2; outside++) {
-                char json[2048];
-                sun_layer_scene(sides[b], sides[b] / 2, ks[a], outside, json, sizeof json);
                 tyn_scene s;
                 tyn_error err;
-                if (!tyn_scene_parse_json(json, strlen(json), "sun-layer", &s, &err)) fail_msg("%s", err.msg);
-                for (int iss = 0; iss < 2; iss++) {
-                    tyn_renderer *r = tyn_renderer_create(
-                        &s, &(tyn_renderer_desc){.mode = TYN_MODE_FULL, .no_iss = !iss, .width = 16, .height = 10}, &err);
-                    if (!r) fail_msg("%s", err.msg);
+                sun_layer_load(sides[b], sides[b] / 2, ks[a], outside, &s);
+                tyn_renderer *r =
+                    tyn_renderer_create(&s, &(tyn_renderer_desc){.mode = TYN_MODE_FULL, .width = 16, .height = 10}, &err);
+                if (!r) fail_msg("%s", err.msg);
+                for (int iss = 1; iss >= 0; iss--) {
+                    tyn_renderer_set_mode(r, TYN_MODE_FULL, !iss);
                     tyn_image img;
-                    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &img, &err)) fail_msg("%s", err.msg);
+                    draw_read(r, &img);
                     int n = 0;
                     for (size_t i = 0; i < 3 * (size_t)img.width * img.height; i++) n += !(img.data[i] >= 0 && isfinite(img.data[i]));
                     if (n) print_message("  k %g side %g eye %s iss %d: %d values not finite or negative\n", ks[a], sides[b],
                                          outside ? "outside" : "inside", iss, n);
                     bad += n > 0;
                     tyn_image_release(&img);
-                    tyn_renderer_destroy(r);
                 }
+                tyn_renderer_destroy(r);
                 tyn_scene_release(&s);
             }
     assert_int_equal(bad, 0);
