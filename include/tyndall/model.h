@@ -342,18 +342,20 @@ double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3]
                        double x0, double x1);
 
 /* The box's correction to the slab (docs/lights.md): on a grid over the medium's box
- * (node-centred, dense towards the faces, at most TYN_SUN_GRID_MAX nodes per axis,
+ * (node-centred, dense towards the faces, 8 to TYN_SUN_GRID_MAX nodes per axis,
  * proportional to the box's extent), per channel, for the six axis normals (faces 0-5:
  * +x, -x, +y, -y, +z, -z)
- *   C(n) = int_{H(n)} cos / pi p(psi) (S_box - S_slab) dw
+ *   C(n) = e^{k D} int_{H(n)} cos / pi p(psi) (S_box - S_slab) dw
  * (per unit sigma_s E; S: the in-scattering integral along the backward ray, through the
- * box in closed form, and the slab's e^{-k l} G / k), and (faces 6-8) the coefficients
- * Q_ab of n_x n_y, n_y n_z, n_z n_x in C's spherical harmonics of degree 2 (C is the
+ * box in closed form, and the slab's e^{-k l} G / k; D the node's distance to the nearest
+ * face the sunlight enters through, so that C changes slowly however deep the box), and
+ * (faces 6-8) the coefficients Q_ab of n_x n_y, n_y n_z, n_z n_x in C's spherical harmonics of degree 2 (C is the
  * clamped cosine's convolution of the radiance, whose degree 2 part is a quarter of the
  * radiance's: Q_ab = 1.092548^2 / 4 int n_a n_b (S_box - S_slab) p dw / pi... in the units
  * above), by 1024 directions over the sphere. data: RGBA floats (A unused), face-major:
  * [face][z][y][x], as a 3D texture of depth TYN_ISS_GRID_FACES n[2]. At a point
- * (tyn_sun_iss_at, as light.frag), trilinear per face and, for a unit normal n,
+ * (tyn_sun_iss_at, as light.frag: the slab's table plus e^{-k D} times the grid, at
+ * least 0), trilinear per face and, for a unit normal n,
  *   C(n) = sum_a n_a^2 (C_a+ + C_a-) / 2 + n_a (C_a+ - C_a-) / 2 + sum_{a<b} n_a n_b Q_ab:
  * exact for axis normals at the nodes, for tilted ones up to C's harmonics of degree 4
  * and beyond. */
@@ -373,7 +375,7 @@ void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_iss_grid *g, const tyn
 /* A point light's (or a spot's) ISS in a medium that ends, the light inside the box: the
  * unbounded surface tables count the in-scattering along each backward ray beyond where
  * it leaves the box, which the box does not hold; the grid (as the sun's: six axis
- * normals per node, at most TYN_POINT_GRID_MAX nodes per axis, TYN_POINT_GRID_DIRS
+ * normals per node, 8 to TYN_POINT_GRID_MAX nodes per axis, TYN_POINT_GRID_DIRS
  * directions around the light) holds
  *   C = int_{H(n)} cos / pi K(b1, inf) dw,
  * K the DSS kernel (tyn_dss_kernel, with p~) of the backward ray beyond its exit b1, so
