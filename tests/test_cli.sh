@@ -105,7 +105,7 @@ if grep -q "warning" "$out/stderr"; then echo "FAIL: reference sun: warned"; cat
 check "reference sun with ISS" 0 "$bin" reference "$src/tests/scenes/ref-sun-window.json" --iss-unoccluded --width 6 --height 4 -o "$out/sun-ref.pfm"
 if grep -q "warning" "$out/stderr"; then echo "FAIL: reference sun with ISS: warned"; cat "$out/stderr"; fails=$((fails + 1)); else passes=$((passes + 1)); fi
 check "reference spot with ISS" 0 "$bin" reference "$src/tests/scenes/spot-and-point.json" --iss-unoccluded --width 16 --height 12 -o "$out/spot-ref.pfm"
-check "reference bad format" 1 "$bin" reference "$src/tests/scenes/ref-overlap.json" --no-iss --width 4 --height 4 -o "$out/x.bmp"
+check "reference bad format" 2 "$bin" reference "$src/tests/scenes/ref-overlap.json" --no-iss --width 4 --height 4 -o "$out/x.bmp"
 check "reference help" 0 "$bin" reference --help
 
 # render: headless GL
@@ -168,6 +168,15 @@ check "negative albedo refused" 2 "$bin" render fig1 --albedo -1 --width 8 --hei
 expect_text "negative albedo named" "$out/stderr" "medium.albedo (r): expected a number in .0, 1., got -1"
 check "huge extinction refused" 2 "$bin" render fig1 --extinction 1e39 --width 8 --height 6 -o "$out/x.pfm"
 expect_text "huge extinction named" "$out/stderr" "extinction"
+
+# messages that misled: an unknown scene lists the built-ins; an unknown image format is
+# a usage error (status 2) found before rendering
+check "unknown scene" 2 "$bin" render nosuch --width 8 --height 6 -o "$out/x.pfm"
+expect_text "unknown scene lists the built-ins" "$out/stderr" "nosuch: not a built-in scene (the built-ins: fig1, paper-1, .*), nor a file: No such file or directory"
+check "render to jpg" 2 "$bin" render fig1 --width 8 --height 6 -o "$out/x.jpg"
+expect_text "jpg named" "$out/stderr" "-o: '.*x.jpg': unknown image format (expected .png, .pfm or .hdr)"
+check "reference to jpg" 2 "$bin" reference fig1 --width 8 --height 6 -o "$out/x.jpg"
+check "error map to jpg" 2 "$bin" compare "$out/gl.pfm" "$out/gl.pfm" --error-map "$out/x.jpg"
 
 echo "cli: $passes passed, $fails failed"
 [ "$fails" -eq 0 ]

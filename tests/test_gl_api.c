@@ -6,10 +6,12 @@
  * with the exact transmittance; shadow volumes are rebuilt only for what moved. The
  * caller's debug callback and GL state survive every call, and tyndall's own state is
  * not disturbed by the caller's; GL errors are counted per renderer and per call; a
- * baseline program that fails to link leaks nothing and is not linked again.
+ * baseline program that fails to link leaks nothing and is not linked again. Creating a
+ * renderer with no current context, or targets larger than the driver can hold, says so.
  * llvmpipe headless; no GL error. */
 #include "testutil_gl.h"
 
+#include <epoxy/egl.h>
 #include <epoxy/gl.h>
 #include <math.h>
 #include <stdio.h>
@@ -967,11 +969,43 @@ static void the_api_refuses_null_and_what_the_loader_refuses(void **state)
     tyn_scene_release(&s);
 }
 
+/* Without a current context the message said "(null)"; targets the driver refuses
+ * (GL_OUT_OF_MEMORY, llvmpipe's "texture too large" for 4 GiB) were "not supported". */
+static void no_context_and_no_memory_are_named(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    tyn_error err;
+    tyn_test_load_scene("gl-api", &s);
+    EGLDisplay dpy = eglGetCurrentDisplay();
+    EGLContext ctx = eglGetCurrentContext();
+    assert_true(ctx != EGL_NO_CONTEXT);
+    assert_true(eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT));
+    tyn_renderer *r = tyn_renderer_create(&s, &(tyn_renderer_desc){.width = 8, .height = 6}, &err);
+    assert_true(eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, ctx));
+    if (r) fail_msg("a renderer was created with no current context");
+    print_message("  no context: %s\n", err.msg);
+    assert_non_null(strstr(err.msg, "no OpenGL context is current"));
+
+    GLint max = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max);
+    r = tyn_renderer_create(&s, &(tyn_renderer_desc){.width = max, .height = max}, &err);
+    if (r) {
+        print_message("  %dx%d targets fit on %s: nothing to check\n", max, max, tyn_gl_renderer_string());
+        tyn_renderer_destroy(r);
+    } else {
+        print_message("  %dx%d: %s\n", max, max, err.msg);
+        assert_non_null(strstr(err.msg, "out of memory"));
+    }
+    tyn_scene_release(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(lights_add_up_and_removing_restores),
         cmocka_unit_test(the_api_refuses_null_and_what_the_loader_refuses),
+        cmocka_unit_test(no_context_and_no_memory_are_named),
         cmocka_unit_test(setters_match_a_scene_that_says_the_same),
         cmocka_unit_test(a_spots_iss_follows_its_cone),
         cmocka_unit_test(present_puts_the_image_into_the_callers_framebuffer),

@@ -21,6 +21,10 @@ printf '1 key nosuchkey\n' > "$out/bad.txt"
 "$bin" view "$scene" --script "$out/bad.txt" > "$out/bad.out" 2>&1
 rc=$?; [ "$rc" -eq 2 ] || fail "bad script: exit $rc, expected 2"
 grep -q "bad.txt:1" "$out/bad.out" || fail "bad script: the message does not name the file and line"
+printf '1 screenshot %s\n' "$out/shot.jpg" > "$out/jpg.txt"     # no JPEG writer: refused at the check
+"$bin" view "$scene" --script "$out/jpg.txt" > "$out/jpg.out" 2>&1
+rc=$?; [ "$rc" -eq 2 ] || fail "screenshot to .jpg: exit $rc, expected 2"
+grep -q "jpg.txt:1" "$out/jpg.out" || fail "screenshot to .jpg: the message does not name the file and line"
 command -v xvfb-run > /dev/null || { echo "FAIL: xvfb-run is not installed (deps/debian-packages.txt: xvfb)"; exit 1; }
 cat > "$out/session.txt" <<EOS
 1 screenshot $out/start.pfm
@@ -57,6 +61,10 @@ e=$(rel "$out/fog.pfm" "$out/start.pfm"); below 0.05 "${e:-0}" || fail "the medi
 e=$(rel "$out/orbit.pfm" "$out/start.pfm"); below 0.05 "${e:-0}" || fail "orbiting changed too little: rel L1 ${e:-none}"
 e=$(rel "$out/light.pfm" "$out/orbit.pfm"); below 0.01 "${e:-0}" || fail "moving the light changed too little: rel L1 ${e:-none}"
 head -c 20 "$out/resized.pfm" | tr '\n' ' ' | grep -q "PF 96 64" || fail "the resized window's screenshot is not 96x64"
+# a screenshot that cannot be written fails the session (it exited 0)
+printf '1 screenshot %s\n' "$out/jpg.out/x.png" > "$out/unwritable.txt"
+timeout 300 xvfb-run -a -s "-screen 0 1024x768x24" "$bin" view "$scene" --script "$out/unwritable.txt" > "$out/unwritable.out" 2>&1
+rc=$?; [ "$rc" -eq 1 ] || fail "a screenshot that cannot be written: exit $rc, expected 1"
 # a Mie phase function survives a resize (the new renderer keeps the scene's phase)
 mie="$src/tests/scenes/gl-mie.json"
 printf '1 resize 96 64\n5 screenshot %s\n' "$out/mie-resized.pfm" > "$out/mie.txt"

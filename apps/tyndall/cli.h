@@ -28,6 +28,8 @@ bool tyn_cli_make_parent_dirs(const char *path);
 /* an image to PATH (.png, .pfm, .hdr) with its parent folders made first; on failure
  * prints "tyndall SUB: ..." naming the path and the reason */
 struct tyn_image;
+/* an -o value: a path that tyn_image_write can write; false (a message on stderr) if not */
+bool tyn_cli_output_image(const char *sub, const char *opt, const char *text, const char **out);
 bool tyn_cli_write_image(const char *sub, const struct tyn_image *img, const char *path, float exposure);
 
 /* --extinction / --albedo (NaN: keep; any other value is checked, negative ones refused) and --phase-g (NaN: keep) on a loaded scene; the

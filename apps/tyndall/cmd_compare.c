@@ -36,8 +36,8 @@ int tyn_cmd_compare(int argc, char **argv)
         const char *a = argv[i];
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { help(stdout); return TYN_EXIT_OK; }
         if (!strcmp(a, "--error-map")) {
-            if (i + 1 >= argc) { fprintf(stderr, "tyndall compare: --error-map: expected a PNG path\n"); return TYN_EXIT_USAGE; }
-            map = argv[++i];
+            if (!tyn_cli_output_image("compare", a, i + 1 < argc ? argv[i + 1] : NULL, &map)) return TYN_EXIT_USAGE;
+            i++;
         } else if (!strcmp(a, "--full-scale")) {
             if (!tyn_cli_parse_double("compare", a, i + 1 < argc ? argv[i + 1] : NULL, &scale)) return TYN_EXIT_USAGE;
             i++;

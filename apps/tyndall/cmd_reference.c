@@ -40,8 +40,7 @@ int tyn_cmd_reference(int argc, char **argv)
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { help(stdout); return TYN_EXIT_OK; }
         if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
-            if (!v) { fprintf(stderr, "tyndall reference: %s: expected a file name\n", a); return TYN_EXIT_USAGE; }
-            out = v;
+            if (!tyn_cli_output_image("reference", a, v, &out)) return TYN_EXIT_USAGE;
             i++;
         } else if (!strcmp(a, "--spp")) {
             if (!tyn_cli_parse_int("reference", a, v, 1, 64, &d.spp)) return TYN_EXIT_USAGE;

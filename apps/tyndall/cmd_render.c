@@ -67,8 +67,7 @@ int tyn_cmd_render(int argc, char **argv)
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { help(stdout); return TYN_EXIT_OK; }
         if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
-            if (!v) { fprintf(stderr, "tyndall render: %s: expected a file name\n", a); return TYN_EXIT_USAGE; }
-            out = v;
+            if (!tyn_cli_output_image("render", a, v, &out)) return TYN_EXIT_USAGE;
             i++;
         } else if (!strcmp(a, "--mode")) {
             if (v && !strcmp(v, "classic")) d.mode = TYN_MODE_CLASSIC;

@@ -288,7 +288,7 @@ static script_event *read_script(const char *path, int *count)
             char b[16];
             ok = sscanf(e->arg, "%15s %lf %lf", b, &e->x, &e->y) == 3 && (!strcmp(b, "left") || !strcmp(b, "right"));
         } else if (!strcmp(e->action, "scroll")) ok = sscanf(e->arg, "%lf", &e->y) == 1;
-        else if (!strcmp(e->action, "screenshot")) ok = e->arg[0] != 0;
+        else if (!strcmp(e->action, "screenshot")) ok = tyn_image_format_known(e->arg);
         else if (!strcmp(e->action, "resize")) ok = sscanf(e->arg, "%lf %lf", &e->x, &e->y) == 2 && e->x >= 16 && e->y >= 16;
         else ok = !strcmp(e->action, "state") || !strcmp(e->action, "quit");
         if (!ok) {
@@ -306,7 +306,8 @@ bad:
     return NULL;
 }
 
-static void run_event(viewer *v, const script_event *e)
+/* false if the event failed (a screenshot that could not be written) */
+static bool run_event(viewer *v, const script_event *e)
 {
     if (!strcmp(e->action, "key")) key(v, key_by_name(e->arg));
     else if (!strcmp(e->action, "drag")) {
@@ -315,10 +316,11 @@ static void run_event(viewer *v, const script_event *e)
     } else if (!strcmp(e->action, "scroll")) {
         v->dist = fmax(0.05, v->dist * pow(0.9, e->y));
         camera_from_angles(v);
-    } else if (!strcmp(e->action, "screenshot")) screenshot(v, e->arg);
+    } else if (!strcmp(e->action, "screenshot")) return screenshot(v, e->arg);
     else if (!strcmp(e->action, "state")) print_state(v);
     else if (!strcmp(e->action, "resize")) glfwSetWindowSize(v->win, (int)e->x, (int)e->y);
     else if (!strcmp(e->action, "quit")) v->quit = true;
+    return true;
 }
 
 int tyn_cmd_view(int argc, char **argv)
@@ -436,7 +438,7 @@ int tyn_cmd_view(int argc, char **argv)
                 if (!tyn_renderer_draw(v.r, &err)) { fprintf(stderr, "tyndall view: %s\n", err.msg); rc = TYN_EXIT_FAIL; }
                 drawn = true;
             }
-            run_event(&v, e);
+            if (!run_event(&v, e)) rc = TYN_EXIT_FAIL;
         }
         if (!drawn && !tyn_renderer_draw(v.r, &err)) { fprintf(stderr, "tyndall view: %s\n", err.msg); rc = TYN_EXIT_FAIL; break; }
         if (!tyn_renderer_present(v.r, 0, 0, 0, fw, fh, v.exposure, true, &err)) {

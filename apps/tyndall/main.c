@@ -89,6 +89,20 @@ bool tyn_cli_write_image(const char *sub, const tyn_image *img, const char *path
     return true;
 }
 
+bool tyn_cli_output_image(const char *sub, const char *opt, const char *text, const char **out)
+{
+    if (!text) {
+        fprintf(stderr, "tyndall %s: %s: expected an image file name (.png, .pfm or .hdr)\n", sub, opt);
+        return false;
+    }
+    if (!tyn_image_format_known(text)) {
+        fprintf(stderr, "tyndall %s: %s: '%s': unknown image format (expected .png, .pfm or .hdr)\n", sub, opt, text);
+        return false;
+    }
+    *out = text;
+    return true;
+}
+
 bool tyn_cli_parse_double(const char *sub, const char *opt, const char *text, double *out)
 {
     char *end = NULL;

@@ -45,8 +45,9 @@ typedef struct tyn_mesh_desc {
     const char *name;               /* for error messages */
 } tyn_mesh_desc;
 
-/* Copies, welds and links. Fails on an index out of range, a non-finite position or no
- * triangle left; the message names desc->name. */
+/* Copies, welds and links. Fails on an index out of range, a non-finite position, a
+ * coordinate beyond +-TYN_COORD_MAX (model.h) or no triangle left; the message names
+ * desc->name. */
 bool tyn_mesh_build(const tyn_mesh_desc *desc, tyn_mesh *out, tyn_error *err);
 void tyn_mesh_release(tyn_mesh *mesh);
 bool tyn_mesh_is_closed(const tyn_mesh *mesh); /* every edge has exactly two triangles */

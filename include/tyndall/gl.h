@@ -36,7 +36,7 @@ extern "C" {
 typedef struct tyn_gl_headless tyn_gl_headless;
 tyn_gl_headless *tyn_gl_headless_create(tyn_error *err); /* made current on this thread */
 void tyn_gl_headless_destroy(tyn_gl_headless *ctx);
-const char *tyn_gl_renderer_string(void);                /* GL_RENDERER of the current context */
+const char *tyn_gl_renderer_string(void); /* GL_RENDERER of the current context, or "no current OpenGL context" */
 
 /* FULL, CLASSIC, SCATTER: the paper's method and its reductions. RAYMARCH and FROXEL are
  * the baselines engines use instead (docs/bench.md), in the same renderer: cube shadow

@@ -27,6 +27,8 @@ bool tyn_image_read_pfm(const char *path, tyn_image *out, tyn_error *err);      
 bool tyn_image_write_hdr(const tyn_image *img, const char *path, tyn_error *err);   /* Radiance RGBE */
 /* By extension: .png (sRGB 8-bit after exposure), .pfm, .hdr (linear). */
 bool tyn_image_write(const tyn_image *img, const char *path, float exposure, tyn_error *err);
+/* whether tyn_image_write knows the path's format: .png, .pfm or .hdr (any case) */
+bool tyn_image_format_known(const char *path);
 
 /* Error metrics of a against the reference b (same size):
  *   rel_l1       = sum |a - b| / sum |b| over all pixels and channels

@@ -64,6 +64,11 @@ bool tyn_mesh_build(const tyn_mesh_desc *d, tyn_mesh *m, tyn_error *err)
                 tyn__set_error(err, "%s: vertex %d has a non-finite coordinate", name, i);
                 return false;
             }
+            if (fabsf(v) > TYN_COORD_MAX) {
+                tyn__set_error(err, "%s: vertex %d: expected coordinates within +-%g m of the origin, got %g", name, i,
+                               TYN_COORD_MAX, (double)v);
+                return false;
+            }
             lo[c] = fminf(lo[c], v);
             hi[c] = fmaxf(hi[c], v);
         }

@@ -55,4 +55,8 @@ void tyn_gl_headless_destroy(tyn_gl_headless *h)
     free(h);
 }
 
-const char *tyn_gl_renderer_string(void) { return (const char *)glGetString(GL_RENDERER); }
+const char *tyn_gl_renderer_string(void)
+{
+    const char *s = (const char *)glGetString(GL_RENDERER);
+    return s ? s : "no current OpenGL context";
+}

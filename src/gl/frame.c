@@ -122,6 +122,13 @@ bool tyn__gl_frame_create(tyn__gl_frame *f, const tyn_scene *s, int width, int h
     glCreateRenderbuffers(1, &f->rb_depth);
     glNamedRenderbufferStorage(f->rb_depth, GL_DEPTH24_STENCIL8, width, height);
     glNamedFramebufferRenderbuffer(f->fbo, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, f->rb_depth);
+    /* GL_OUT_OF_MEMORY (also the driver's "texture too large") leaves the textures empty
+     * and the framebuffer incomplete: say which it was */
+    if (glGetError() == GL_OUT_OF_MEMORY) {
+        tyn__set_error(err, "render: out of memory for the %dx%d render targets (%.0f MiB; %s): render a smaller image",
+                       width, height, (double)width * height * (4 * 16 + 4 + 4) / (1 << 20), tyn_gl_renderer_string());
+        return false;
+    }
     if (glCheckNamedFramebufferStatus(f->fbo, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
         tyn__set_error(err, "render: the float render target is not supported by %s", tyn_gl_renderer_string());
         return false;

@@ -61,6 +61,16 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *d
         return NULL;
     }
     if (!tyn_scene_validate(s, err)) return NULL;
+    if (!glGetString(GL_VERSION)) {
+        tyn__set_error(err, "renderer: no OpenGL context is current on this thread: make an OpenGL 4.5 core context "
+                            "current first (tyn_gl_headless_create, or your window's)");
+        return NULL;
+    }
+    if (epoxy_gl_version() < 45) {
+        tyn__set_error(err, "renderer: OpenGL 4.5 is needed, the current context is %s (%s)",
+                       (const char *)glGetString(GL_VERSION), tyn_gl_renderer_string());
+        return NULL;
+    }
     if (!tyn__gl_baseline_check(&desc->baseline, err)) return NULL;
     if (s->has_medium && !lights_supported(&s->medium, s->lights, s->num_lights, err)) return NULL;
     int width = desc->width > 0 ? desc->width : s->width, height = desc->height > 0 ? desc->height : s->height;

@@ -140,6 +140,11 @@ static bool has_ext(const char *path, const char *ext)
     return true;
 }
 
+bool tyn_image_format_known(const char *path)
+{
+    return path && (has_ext(path, ".png") || has_ext(path, ".pfm") || has_ext(path, ".hdr"));
+}
+
 bool tyn_image_write(const tyn_image *img, const char *path, float exposure, tyn_error *err)
 {
     if (has_ext(path, ".png")) return tyn_image_write_png(img, path, exposure, err);

@@ -140,9 +140,12 @@ typedef struct walk {
 
 static bool emit(walk *w, tyn__soup *soup, int material, const char *name)
 {
-    char label[1200];
-    snprintf(label, sizeof label, "%s%s%s", w->o->json_path[0] ? w->o->json_path : w->o->file,
-             w->o->json_path[0] ? " " : "", w->o->json_path[0] ? w->o->file : "");
+    char label[1400]; /* "scene.json: objects[0]: mesh file 'x.obj'" or "x.obj" */
+    if (w->o->json_path[0])
+        snprintf(label, sizeof label, "%s: %s: mesh file '%s'", w->sc->path[0] ? w->sc->path : "(scene)", w->o->json_path,
+                 w->o->file);
+    else
+        snprintf(label, sizeof label, "%s", w->o->file);
     tyn_mesh mesh;
     if (!tyn__soup_to_mesh(soup, label, &mesh, w->err)) return false;
     tyn_object *ob = tyn__scene_add_object(w->sc);

@@ -175,5 +175,18 @@ bool tyn_scene_open(const char *name, tyn_scene *out, tyn_error *err)
     if (!tyn__have(name, "tyn_scene_open: name", err) || !tyn__have(out, "tyn_scene_open: out", err)) return false;
     for (const char *const *b = tyn_scene_builtin_names(); *b; b++)
         if (!strcmp(*b, name)) return tyn_scene_builtin(name, out, err);
+    if (!strpbrk(name, "/.")) { /* a bare name: a built-in, else a file in the working folder */
+        FILE *probe = fopen(name, "rb");
+        if (!probe) {
+            char list[512] = "";
+            size_t n = 0;
+            for (const char *const *b = tyn_scene_builtin_names(); *b && n < sizeof list; b++)
+                n += (size_t)snprintf(list + n, sizeof list - n, "%s%s", n ? ", " : "", *b);
+            tyn__set_error(err, "%s: not a built-in scene (the built-ins: %s), nor a file: %s", name, list, strerror(errno));
+            memset(out, 0, sizeof *out);
+            return false;
+        }
+        fclose(probe);
+    }
     return tyn_scene_load(name, out, err);
 }
