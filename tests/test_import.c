@@ -1,9 +1,14 @@
 /* Real files no one here wrote: the models of Debian's assimp-testmodels load with the
  * triangle counts and bounds that an independent reading of the files gives, KHR lights
- * come in as lights, and the malformed files among them are refused cleanly. */
+ * come in as lights, and the malformed files among them are refused cleanly. glTF files
+ * written here with values no renderer should trust (an intensity or a translation of
+ * 1e39, a camera node of scale 0, an OBJ vertex at 3e38, node chains deeper than
+ * TYN_SCENE_MAX_NODE_DEPTH) are refused naming the file; a chain at the limit loads, even
+ * from a thread with a 256 KiB stack. */
 #include "testutil.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -210,6 +215,128 @@ static void malformed_model_files_are_refused_cleanly(void **state)
     }
 }
 
+/* A one-triangle glTF with a KHR point light ("bulb"): the light's intensity and the
+ * bulb node's translation as given; a camera node of the given scale if camera_scale is
+ * not NULL; the mesh at the end of a chain of `depth` nodes (1: the mesh node alone).
+ * binary: a .glb holding the same JSON. */
+static void write_gltf(const char *path, const char *intensity, const char *translation, const char *camera_scale,
+                       int depth, bool binary)
+{
+    size_t cap = 4096 + 32 * (size_t)depth, n = 0;
+    char *j = malloc(cap);
+    assert_non_null(j);
+#define PUT(...) (n += (size_t)snprintf(j + n, cap - n, __VA_ARGS__), assert_true(n < cap))
+    PUT("{\"asset\":{\"version\":\"2.0\"},\"extensionsUsed\":[\"KHR_lights_punctual\"],"
+        "\"extensions\":{\"KHR_lights_punctual\":{\"lights\":[{\"type\":\"point\",\"color\":[1,1,1],"
+        "\"intensity\":%s,\"name\":\"bulb\"}]}},", intensity);
+    if (camera_scale)
+        PUT("\"cameras\":[{\"type\":\"perspective\",\"perspective\":{\"yfov\":0.7,\"znear\":0.1,\"zfar\":100,"
+            "\"aspectRatio\":1.5}}],");
+    PUT("\"scene\":0,\"scenes\":[{\"nodes\":[0,1%s]}],\"nodes\":[", camera_scale ? ",2" : "");
+    PUT("{\"name\":\"bulb\",\"translation\":%s,\"extensions\":{\"KHR_lights_punctual\":{\"light\":0}}},",
+        translation);
+    PUT("{\"children\":[%d]}", camera_scale ? 3 : 2); /* node 1: the chain's top */
+    if (camera_scale) PUT(",{\"name\":\"cam\",\"camera\":0,\"translation\":[0,1,5],\"scale\":%s}", camera_scale);
+    int top = camera_scale ? 3 : 2;
+    for (int i = 0; i < depth - 2; i++) PUT(",{\"children\":[%d]}", top + i + 1);
+    PUT(",{\"mesh\":0}],");
+    PUT("\"meshes\":[{\"primitives\":[{\"attributes\":{\"POSITION\":0}}]}],"
+        "\"accessors\":[{\"bufferView\":0,\"componentType\":5126,\"count\":3,\"type\":\"VEC3\","
+        "\"min\":[0,0,-1],\"max\":[1,0,0]}],\"bufferViews\":[{\"buffer\":0,\"byteOffset\":0,\"byteLength\":36}],"
+        "\"buffers\":[{\"byteLength\":36,\"uri\":\"data:application/octet-stream;base64,"
+        "AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAAAAAAIC/\"}]}");
+#undef PUT
+    FILE *f = fopen(path, "wb");
+    assert_non_null(f);
+    if (binary) {
+        while (n % 4) j[n++] = ' ';
+        uint32_t h[5] = {0x46546C67u, 2, (uint32_t)(20 + n), (uint32_t)n, 0x4E4F534Au}; /* "glTF", "JSON", little-endian */
+        assert_int_equal(fwrite(h, sizeof h, 1, f), 1);
+    }
+    assert_int_equal(fwrite(j, 1, n, f), n);
+    assert_int_equal(fclose(f), 0);
+    free(j);
+}
+
+static void expect_refused(const char *path, const char *text)
+{
+    tyn_scene s;
+    tyn_error err = {{0}};
+    if (tyn_scene_load(path, &s, &err)) {
+        tyn_scene_release(&s);
+        fail_msg("%s: accepted", path);
+    }
+    print_message("refused: %s\n", err.msg);
+    if (strncmp(err.msg, path, strlen(path)) != 0) fail_msg("the message does not name the file: %s", err.msg);
+    if (!strstr(err.msg, text)) fail_msg("the message does not say '%s': %s", text, err.msg);
+}
+
+static const char *out_dir(void)
+{
+    const char *d = getenv("TYN_TEST_OUT");
+    return d && d[0] ? d : "/tmp";
+}
+
+typedef struct load_job { const char *path; bool ok; tyn_error err; int lights; } load_job;
+
+static void *load_thread(void *p)
+{
+    load_job *j = p;
+    tyn_scene s;
+    j->ok = tyn_scene_load(j->path, &s, &j->err);
+    if (j->ok) {
+        j->lights = s.num_lights;
+        tyn_scene_release(&s);
+    }
+    return NULL;
+}
+
+static void values_no_renderer_should_trust_are_refused(void **state)
+{
+    char path[1024];
+    snprintf(path, sizeof path, "%s/import-intensity-1e39.gltf", out_dir());
+    write_gltf(path, "1e39", "[0,2,0]", NULL, 1, false);
+    expect_refused(path, "lights[0].intensity[0]: expected a number in [0, 1e+20]");
+    snprintf(path, sizeof path, "%s/import-translation-1e39.gltf", out_dir());
+    write_gltf(path, "8", "[1e39,2,0]", NULL, 1, false);
+    expect_refused(path, "lights[0].position[0]: expected a finite coordinate within +-1e+15 m");
+    snprintf(path, sizeof path, "%s/import-camera-scale-0.gltf", out_dir());
+    write_gltf(path, "8", "[0,2,0]", "[0,0,0]", 1, false);
+    expect_refused(path, "camera.target: expected a point other than the camera's position");
+    expect_refused(SRC "/tests/scenes-bad/data/vertex-3e38.obj", "vertex 2: expected coordinates within +-1e+15 m");
+    /* the same file with sane values loads: the refusals are the values' */
+    snprintf(path, sizeof path, "%s/import-sane.gltf", out_dir());
+    write_gltf(path, "8", "[0,2,0]", "[1,1,1]", 1, false);
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_load(path, &s, &err)) fail_msg("%s", err.msg);
+    tyn_scene_release(&s);
+}
+
+static void node_chains_deeper_than_the_limit_are_refused(void **state)
+{
+    char path[1024];
+    snprintf(path, sizeof path, "%s/import-depth-over.gltf", out_dir());
+    write_gltf(path, "8", "[0,2,0]", NULL, TYN_SCENE_MAX_NODE_DEPTH + 1, false);
+    expect_refused(path, "nodes: expected a node hierarchy at most 10000 levels deep, got 10001");
+    snprintf(path, sizeof path, "%s/import-depth-over.glb", out_dir());
+    write_gltf(path, "8", "[0,2,0]", NULL, 2 * TYN_SCENE_MAX_NODE_DEPTH, true);
+    expect_refused(path, "got 20000");
+    /* at the limit it loads, from a thread whose stack would not hold assimp's recursion */
+    snprintf(path, sizeof path, "%s/import-depth-limit.gltf", out_dir());
+    write_gltf(path, "8", "[0,2,0]", NULL, TYN_SCENE_MAX_NODE_DEPTH, false);
+    load_job job = {.path = path};
+    pthread_attr_t attr;
+    pthread_t t;
+    assert_int_equal(pthread_attr_init(&attr), 0);
+    assert_int_equal(pthread_attr_setstacksize(&attr, 256 << 10), 0);
+    assert_int_equal(pthread_create(&t, &attr, load_thread, &job), 0);
+    pthread_attr_destroy(&attr);
+    assert_int_equal(pthread_join(t, NULL), 0);
+    if (!job.ok) fail_msg("%s", job.err.msg);
+    assert_int_equal(job.lights, 1);
+}
+
 #if defined(__SANITIZE_ADDRESS__)
 #define TYN_TEST_ASAN 1
 #elif defined(__has_feature)
@@ -241,6 +368,8 @@ int main(void)
         cmocka_unit_test(a_gltf_directional_light_is_its_json_equivalent),
         cmocka_unit_test(khr_lights_punctual_become_lights),
         cmocka_unit_test(malformed_model_files_are_refused_cleanly),
+        cmocka_unit_test(values_no_renderer_should_trust_are_refused),
+        cmocka_unit_test(node_chains_deeper_than_the_limit_are_refused),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -89,6 +89,11 @@ typedef struct tyn_scene {
     tyn_medium_anim medium_anim;
 } tyn_scene;
 
+/* glTF files whose node hierarchy is deeper than this are refused before assimp reads
+ * them (its recursion overflowed an 8 MiB stack at 20,000 levels); imports run on a
+ * thread of their own with a 64 MiB stack, so the caller's stack size does not matter. */
+#define TYN_SCENE_MAX_NODE_DEPTH 10000
+
 bool tyn_scene_load(const char *path, tyn_scene *out, tyn_error *err); /* .json, or any mesh file */
 bool tyn_scene_parse_json(const char *text, size_t len, const char *path, tyn_scene *out, tyn_error *err);
 bool tyn_scene_builtin(const char *name, tyn_scene *out, tyn_error *err); /* fig1, paper-1, ... */

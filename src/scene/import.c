@@ -10,9 +10,13 @@
 #include <assimp/material.h>
 #include <assimp/postprocess.h>
 #include <assimp/scene.h>
+#include <cjson/cJSON.h>
 #include <errno.h>
 #include <math.h>
+#include <pthread.h>
+#include <stdint.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include "model/internal.h"
@@ -191,6 +195,142 @@ static bool node_transform(const struct aiNode *node, const char *name, const ma
     return false;
 }
 
+static bool has_suffix(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), m = strlen(suffix);
+    if (n < m) return false;
+    for (size_t i = 0; i < m; i++)
+        if ((s[n - m + i] | 0x20) != suffix[i]) return false;
+    return true;
+}
+
+/* The glTF text of a .gltf file, or the JSON chunk of a .glb; NULL if there is none to
+ * read (assimp then says what is wrong with the file). */
+static char *gltf_json(FILE *f, bool binary, size_t *len)
+{
+    const size_t cap = (size_t)1 << 30;
+    size_t n = 0;
+    if (binary) {
+        unsigned char h[20];
+        if (fread(h, 1, sizeof h, f) != sizeof h || memcmp(h, "glTF", 4) != 0 || memcmp(h + 16, "JSON", 4) != 0) return NULL;
+        n = (size_t)h[12] | (size_t)h[13] << 8 | (size_t)h[14] << 16 | (size_t)h[15] << 24;
+    } else {
+        if (fseek(f, 0, SEEK_END) != 0) return NULL;
+        long end = ftell(f);
+        if (end < 0 || fseek(f, 0, SEEK_SET) != 0) return NULL;
+        n = (size_t)end;
+    }
+    if (n == 0 || n > cap) return NULL;
+    char *text = malloc(n);
+    if (!text || fread(text, 1, n, f) != n) {
+        free(text);
+        return NULL;
+    }
+    *len = n;
+    return text;
+}
+
+/* The number of nodes on the longest parent-to-child chain of a glTF's "nodes", without
+ * recursion (the point is that assimp's recursion can overflow the stack); 0 when the
+ * nodes cannot be read or form a cycle, which assimp refuses itself. */
+static long gltf_chain_depth(const cJSON *nodes)
+{
+    int n = cJSON_GetArraySize(nodes);
+    if (n <= 0) return 0;
+    size_t *first = tyn__xcalloc((size_t)n + 1, sizeof *first);
+    const cJSON **kids = tyn__xcalloc((size_t)n, sizeof *kids);
+    int i = 0;
+    for (const cJSON *node = nodes->child; node && i < n; node = node->next, i++) {
+        kids[i] = cJSON_GetObjectItemCaseSensitive(node, "children");
+        first[i + 1] = first[i] + (size_t)(cJSON_IsArray(kids[i]) ? cJSON_GetArraySize(kids[i]) : 0);
+    }
+    int *child = tyn__xcalloc(first[n] + 1, sizeof *child);
+    for (i = 0; i < n; i++) {
+        size_t k = first[i];
+        for (const cJSON *c = cJSON_IsArray(kids[i]) ? kids[i]->child : NULL; c; c = c->next, k++)
+            child[k] = cJSON_IsNumber(c) && c->valuedouble >= 0 && c->valuedouble < n ? (int)c->valuedouble : -1;
+    }
+    /* depth-first, post-order: height[i] is the chain length from node i down; 0 unseen,
+     * -1 on the current path (a child on the path is a cycle) */
+    long *height = tyn__xcalloc((size_t)n, sizeof *height), deepest = 0;
+    int *stack = tyn__xmalloc(sizeof *stack * (size_t)n);
+    size_t *next = tyn__xmalloc(sizeof *next * (size_t)n);
+    for (int root = 0; root < n && deepest >= 0; root++) {
+        if (height[root]) continue;
+        int top = 0;
+        stack[0] = root;
+        next[root] = first[root];
+        height[root] = -1;
+        while (top >= 0) {
+            int v = stack[top];
+            if (next[v] < first[v + 1]) {
+                int c = child[next[v]++];
+                if (c < 0) continue;
+                if (height[c] == -1) { deepest = -1; break; } /* a cycle */
+                if (height[c] == 0) {
+                    stack[++top] = c;
+                    next[c] = first[c];
+                    height[c] = -1;
+                }
+                continue;
+            }
+            long h = 1;
+            for (size_t k = first[v]; k < first[v + 1]; k++)
+                if (child[k] >= 0 && height[child[k]] + 1 > h) h = height[child[k]] + 1;
+            height[v] = h;
+            if (h > deepest) deepest = h;
+            top--;
+        }
+    }
+    free(first);
+    free(kids);
+    free(child);
+    free(height);
+    free(stack);
+    free(next);
+    return deepest > 0 ? deepest : 0;
+}
+
+/* glTF node hierarchies deeper than TYN_SCENE_MAX_NODE_DEPTH are refused before assimp
+ * reads them (20,000 levels overflowed its recursion on an 8 MiB stack) */
+static bool gltf_depth_ok(const char *file, const char *label, tyn_error *err)
+{
+    bool binary = has_suffix(file, ".glb");
+    if (!binary && !has_suffix(file, ".gltf")) return true;
+    FILE *f = fopen(file, "rb");
+    if (!f) return true; /* the caller has opened it already; assimp will say */
+    size_t len = 0;
+    char *text = gltf_json(f, binary, &len);
+    fclose(f);
+    if (!text) return true;
+    cJSON *root = cJSON_ParseWithLength(text, len);
+    free(text);
+    long depth = gltf_chain_depth(cJSON_GetObjectItemCaseSensitive(root, "nodes"));
+    cJSON_Delete(root);
+    if (depth > TYN_SCENE_MAX_NODE_DEPTH) {
+        tyn__set_error(err, "%s: nodes: expected a node hierarchy at most %d levels deep, got %ld", label,
+                       TYN_SCENE_MAX_NODE_DEPTH, depth);
+        return false;
+    }
+    return true;
+}
+
+static bool import_file(tyn_scene *sc, const tyn__import_opts *o, tyn_error *err);
+
+typedef struct import_job {
+    tyn_scene *sc;
+    const tyn__import_opts *o;
+    tyn_error *err;
+    bool ok;
+} import_job;
+
+static void *import_thread(void *p)
+{
+    import_job *j = p;
+    j->ok = import_file(j->sc, j->o, j->err);
+    return NULL;
+}
+
 bool tyn__import(tyn_scene *sc, const tyn__import_opts *o, tyn_error *err)
 {
     const char *where = o->json_path && o->json_path[0] ? o->json_path : NULL;
@@ -201,6 +341,29 @@ bool tyn__import(tyn_scene *sc, const tyn__import_opts *o, tyn_error *err)
         return false;
     }
     fclose(f);
+    char label[1400];
+    if (where) snprintf(label, sizeof label, "%s: %s: mesh file '%s'", sc->path[0] ? sc->path : "(scene)", where, o->file);
+    else snprintf(label, sizeof label, "%s", o->file);
+    if (!gltf_depth_ok(o->file, label, err)) return false;
+    /* assimp and the node walk below recurse once per level of the hierarchy: on a thread
+     * of their own with a stack that holds TYN_SCENE_MAX_NODE_DEPTH levels whatever the
+     * caller's thread has (an engine's loader threads often have 512 KiB) */
+    import_job job = {sc, o, err, false};
+    pthread_attr_t attr;
+    pthread_t t;
+    bool threaded = pthread_attr_init(&attr) == 0;
+    if (threaded) {
+        threaded = pthread_attr_setstacksize(&attr, (size_t)64 << 20) == 0 && pthread_create(&t, &attr, import_thread, &job) == 0;
+        pthread_attr_destroy(&attr);
+    }
+    if (threaded) pthread_join(t, NULL);
+    else import_thread(&job); /* no thread: on the caller's stack */
+    return job.ok;
+}
+
+static bool import_file(tyn_scene *sc, const tyn__import_opts *o, tyn_error *err)
+{
+    const char *where = o->json_path && o->json_path[0] ? o->json_path : NULL;
     const struct aiScene *as = aiImportFile(o->file, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
                                                          aiProcess_SortByPType | aiProcess_GenSmoothNormals |
                                                          aiProcess_ValidateDataStructure);
