@@ -52,16 +52,23 @@ sanitize: deps
 	cd $(ASAN_BUILD) && ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1 \
 	    TYN_TEST_RAYS=20000 TYN_TEST_SURFACE_POINTS=8 ctest --output-on-failure -j $(JOBS) -L unit
 
-# The scene reader under libFuzzer (clang, ASan + UBSan) for FUZZ_SECONDS, from the
-# seed corpus in tests/fuzz/corpus plus every scene file of the repository.
+# Under libFuzzer (clang, ASan + UBSan), FUZZ_SECONDS each: the scene reader, from the
+# seed corpus in tests/fuzz/corpus plus every scene file of the repository; then the
+# mesh-file path (glTF, GLB, OBJ through assimp), from the small self-contained model
+# files (scripts/fuzz-mesh-corpus.sh). assimp's own leaks are suppressed (full stacks, so
+# that the suppression can see them: tests/fuzz/lsan-assimp.supp).
 fuzz: deps
 	CC=clang cmake -S . -B $(FUZZ_BUILD) -DCMAKE_BUILD_TYPE=Debug -DTYN_WERROR=ON -DTYN_SANITIZE=ON -DTYN_FUZZ=ON \
 	    -DTYN_BUILD_TESTS=OFF $(CMAKE_ARGS)
-	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzz_scene
+	cmake --build $(FUZZ_BUILD) -j $(JOBS) --target fuzz_scene fuzz_mesh
 	mkdir -p $(FUZZ_BUILD)/corpus
 	cp tests/fuzz/corpus/* scenes/*.json tests/scenes/*.json tests/scenes-bad/*.json $(FUZZ_BUILD)/corpus/
 	ASAN_OPTIONS=detect_leaks=1 $(FUZZ_BUILD)/fuzz_scene -max_total_time=$(FUZZ_SECONDS) -max_len=16384 \
 	    -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 $(FUZZ_BUILD)/corpus
+	sh scripts/fuzz-mesh-corpus.sh $(FUZZ_BUILD)/corpus-mesh
+	ASAN_OPTIONS=detect_leaks=1:fast_unwind_on_malloc=0 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/fuzz/lsan-assimp.supp \
+	    $(FUZZ_BUILD)/fuzz_mesh -max_total_time=$(FUZZ_SECONDS) -max_len=16384 -timeout=10 -rss_limit_mb=2048 \
+	    -print_final_stats=1 $(FUZZ_BUILD)/corpus-mesh
 
 clean:
 	rm -rf $(BUILD) $(ASAN_BUILD) $(FUZZ_BUILD) out
