@@ -91,6 +91,11 @@ static void full_light_under_a_one_sided_plane(void **state)
 }
 static void full_light_in_view(void **state) { matches_reference("ref-light-in-view", TYN_MODE_FULL, false); }
 static void full_occluder_crossing_the_near_plane(void **state) { matches_reference("gl-near-plane", TYN_MODE_FULL, false); }
+/* the camera's depth is 32-bit float with reversed Z: a near plane of 1e-7 m (with far
+ * 1000 m) renders as the default 0.05 does; the 24-bit standard depth it had lost the
+ * depth tests (relative L1 1.39 full, 1.71 classic) */
+static void full_near_plane_of_1e_7(void **state) { matches_reference("gl-near-plane-1e-7", TYN_MODE_FULL, false); }
+static void classic_near_plane_of_1e_7(void **state) { matches_reference("gl-near-plane-1e-7", TYN_MODE_CLASSIC, false); }
 static void full_with_iss_matches_iss_unoccluded(void **state) { matches_reference("ref-eye-in-shadow", TYN_MODE_FULL, true); }
 static void classic_with_surface_shadows(void **state) { matches_reference("ref-overlap", TYN_MODE_CLASSIC, false); }
 /* classic counts its shadows in the stencil buffer from the CPU's count at the eye */
@@ -542,6 +547,8 @@ int main(void)
         cmocka_unit_test(full_light_under_a_one_sided_plane),
         cmocka_unit_test(full_light_in_view),
         cmocka_unit_test(full_occluder_crossing_the_near_plane),
+        cmocka_unit_test(full_near_plane_of_1e_7),
+        cmocka_unit_test(classic_near_plane_of_1e_7),
         cmocka_unit_test(full_with_iss_matches_iss_unoccluded),
         cmocka_unit_test(classic_with_surface_shadows),
         cmocka_unit_test(classic_eye_inside_a_shadow_volume),

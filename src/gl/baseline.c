@@ -133,7 +133,7 @@ static void shadow_maps(tyn__gl_baselines *b, tyn__gl_frame *f, int size, float 
             const float *d = dirs[face], *up = ups[face];
             float rt[3] = {d[1] * up[2] - d[2] * up[1], d[2] * up[0] - d[0] * up[2], d[0] * up[1] - d[1] * up[0]};
             float vp[16];
-            tyn__gl_view_proj(L, d, rt, up, 1.0f, 1.0f, 0.01f, shadow_far, vp);
+            tyn__gl_view_proj(L, d, rt, up, 1.0f, 1.0f, 0.01f, shadow_far, false, vp);
             glNamedFramebufferTextureLayer(b->fbo_smap, GL_DEPTH_ATTACHMENT, b->tex_smap, 0, 6 * li + face);
             glClearBufferfv(GL_DEPTH, 0, (const float[]){1.0f});
             tyn__gl_set_mat4(p, TYN__U_VIEW_PROJ, vp);

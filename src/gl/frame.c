@@ -120,7 +120,7 @@ bool tyn__gl_frame_create(tyn__gl_frame *f, const tyn_scene *s, int width, int h
     const GLuint attach[5] = {f->tex_color, f->tex_dist, f->tex_normal, f->tex_diffuse, f->tex_specular};
     for (int i = 0; i < 5; i++) glNamedFramebufferTexture(f->fbo, GL_COLOR_ATTACHMENT0 + (GLenum)i, attach[i], 0);
     glCreateRenderbuffers(1, &f->rb_depth);
-    glNamedRenderbufferStorage(f->rb_depth, GL_DEPTH24_STENCIL8, width, height);
+    glNamedRenderbufferStorage(f->rb_depth, GL_DEPTH32F_STENCIL8, width, height); /* reversed Z */
     glNamedFramebufferRenderbuffer(f->fbo, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, f->rb_depth);
     /* GL_OUT_OF_MEMORY (also the driver's "texture too large") leaves the textures empty
      * and the framebuffer incomplete: say which it was */
@@ -190,13 +190,16 @@ void tyn__gl_frame_destroy(tyn__gl_frame *f)
 }
 
 void tyn__gl_view_proj(const float eye[3], const float f[3], const float rt[3], const float up[3], float th,
-                       float aspect, float n, float fa, float vp[16])
+                       float aspect, float n, float fa, bool reversed_z, float vp[16])
 {
     float view[16] = {rt[0], up[0], -f[0], 0, rt[1], up[1], -f[1], 0, rt[2], up[2], -f[2], 0,
                       -(rt[0] * eye[0] + rt[1] * eye[1] + rt[2] * eye[2]),
                       -(up[0] * eye[0] + up[1] * eye[1] + up[2] * eye[2]),
                       f[0] * eye[0] + f[1] * eye[1] + f[2] * eye[2], 1};
-    float proj[16] = {1 / (th * aspect), 0, 0, 0, 0, 1 / th, 0, 0, 0, 0, -(fa + n) / (fa - n), -1, 0, 0, -2 * fa * n / (fa - n), 0};
+    /* z_clip = A z_eye + B, w_clip = -z_eye: reversed (n at 1, fa at 0): A = n/(fa-n), B = fa n/(fa-n);
+     * standard (n at -1, fa at 1): A = -(fa+n)/(fa-n), B = -2 fa n/(fa-n) */
+    float A = reversed_z ? n / (fa - n) : -(fa + n) / (fa - n), B = reversed_z ? fa * n / (fa - n) : -2 * fa * n / (fa - n);
+    float proj[16] = {1 / (th * aspect), 0, 0, 0, 0, 1 / th, 0, 0, 0, 0, A, -1, 0, 0, B, 0};
     for (int i = 0; i < 4; i++)
         for (int j = 0; j < 4; j++) {
             float sum = 0;
@@ -220,7 +223,7 @@ void tyn__gl_frame_begin(tyn__gl_frame *f)
     f->aspect = (float)f->width / (float)f->height;
     f->tan_half = tanf(0.5f * c->fov_y * TYN__PI_F / 180.0f);
     tyn__gl_view_proj(c->position, f->cam_f, f->cam_r, f->cam_u, f->tan_half, f->aspect, c->near_plane, c->far_plane,
-                      f->view_proj);
+                      true, f->view_proj);
     tyn__gl_frame_block *b = &f->block;
     memset(b, 0, sizeof *b);
     memcpy(b->cam_pos, c->position, sizeof b->cam_pos);

@@ -77,6 +77,8 @@ typedef enum { TYN__STENCIL_OFF, TYN__STENCIL_COUNT, TYN__STENCIL_EQUAL } tyn__s
 typedef struct tyn__gl_pass_state {
     bool depth_test;            /* with GL_LESS, or GL_LEQUAL if depth_lequal */
     bool depth_lequal;
+    bool reversed_z;            /* the camera's depth: GL_ZERO_TO_ONE clip control, 1 near and
+                                 * 0 far, the tests GL_GREATER / GL_GEQUAL */
     bool no_depth_write;
     bool depth_clamp;
     tyn__blend blend;           /* ADD: ONE, ONE; COMPOSITE: ONE, SRC1_COLOR (alpha ZERO, ONE) */
@@ -208,9 +210,12 @@ void tyn__gl_frame_bind_gbuffer(const tyn__gl_frame *f);
 void tyn__gl_frame_draw_objects(const tyn__gl_frame *f, const tyn__gl_program *p, bool casters_only);
 /* one full-screen triangle */
 void tyn__gl_frame_fullscreen(const tyn__gl_frame *f);
-/* column-major view-projection of an eye with forward f, right rt, up up (orthonormal) */
+/* column-major view-projection of an eye with forward f, right rt, up up (orthonormal);
+ * reversed_z: depth 1 at the near plane and 0 at the far one, for GL_ZERO_TO_ONE clip
+ * control (the camera's: a 32-bit float depth then holds any near plane), else the
+ * standard -1..1 (the baselines' shadow maps) */
 void tyn__gl_view_proj(const float eye[3], const float f[3], const float rt[3], const float up[3], float tan_half,
-                       float aspect, float n, float fa, float vp[16]);
+                       float aspect, float n, float fa, bool reversed_z, float vp[16]);
 
 /* ---------------------------------------------------------------------------------- */
 /* The passes, each with its objects, create and destroy                               */

@@ -23,14 +23,15 @@
 static const tyn__uniform uniforms[] = {TYN__U_VIEW_PROJ, TYN__U_CAPACITY};
 const char tyn__gl_slots_define[] = "#define TYN_SLOTS 8\n";
 _Static_assert(TYN__SLOTS == 8, "tyn__gl_slots_define says TYN__SLOTS");
-/* depth test against the surfaces (LEQUAL: faces clamped to the far plane still count in
- * pixels that see no surface), depth clamp (nothing lost before the near plane) */
-static const tyn__gl_pass_state state = {.depth_test = true, .depth_lequal = true, .no_depth_write = true,
-                                         .depth_clamp = true};
+/* depth test against the surfaces (reversed Z, GEQUAL: faces clamped to the far plane
+ * still count in pixels that see no surface), depth clamp (nothing lost before the near
+ * plane) */
+static const tyn__gl_pass_state state = {.depth_test = true, .depth_lequal = true, .reversed_z = true,
+                                         .no_depth_write = true, .depth_clamp = true};
 /* the same faces counted in the stencil buffer (z-pass, wrapping: a count of 256 volumes
  * in front of a surface reads as 0) */
-static const tyn__gl_pass_state state_count = {.depth_test = true, .depth_lequal = true, .no_depth_write = true,
-                                               .depth_clamp = true, .stencil = TYN__STENCIL_COUNT};
+static const tyn__gl_pass_state state_count = {.depth_test = true, .depth_lequal = true, .reversed_z = true,
+                                               .no_depth_write = true, .depth_clamp = true, .stencil = TYN__STENCIL_COUNT};
 
 bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool sorted, tyn_error *err)
 {

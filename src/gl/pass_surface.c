@@ -8,7 +8,7 @@
 
 static const tyn__uniform uniforms[] = {TYN__U_VIEW_PROJ, TYN__U_MODEL,     TYN__U_NORMAL_MAT,   TYN__U_DIFFUSE,
                                         TYN__U_SPECULAR,  TYN__U_SHININESS, TYN__U_ISS_LAYER, TYN__U_SURFACE_TERMS};
-static const tyn__gl_pass_state state = {.depth_test = true};
+static const tyn__gl_pass_state state = {.depth_test = true, .reversed_z = true};
 
 bool tyn__gl_surface_create(tyn__gl_surface_pass *p, tyn_error *err)
 {
@@ -39,7 +39,7 @@ void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f)
     glClearBufferfv(GL_COLOR, 0, sky);
     glClearBufferfv(GL_COLOR, 1, far_away);
     for (int i = 2; i < 5; i++) glClearBufferfv(GL_COLOR, i, zero4);
-    glClearBufferfi(GL_DEPTH_STENCIL, 0, 1.0f, 0);
+    glClearBufferfi(GL_DEPTH_STENCIL, 0, 0.0f, 0); /* reversed Z: 0 is the far plane */
     tyn__gl_set_mat4(&p->prog, TYN__U_VIEW_PROJ, f->view_proj);
     tyn__gl_set_1i(&p->prog, TYN__U_SURFACE_TERMS, f->surface_terms);
     tyn__gl_frame_draw_objects(f, &p->prog, false);

@@ -204,7 +204,10 @@ bool tyn__gl_leave(tyn__gl_debug *d, const tyn__gl_caller_state *g, const char *
 void tyn__gl_apply(tyn__gl_pass_state *cache, const tyn__gl_pass_state *want)
 {
     if (cache->depth_test != want->depth_test) enable_if(GL_DEPTH_TEST, want->depth_test);
-    if (cache->depth_lequal != want->depth_lequal) glDepthFunc(want->depth_lequal ? GL_LEQUAL : GL_LESS);
+    if (cache->reversed_z != want->reversed_z)
+        glClipControl(GL_LOWER_LEFT, want->reversed_z ? GL_ZERO_TO_ONE : GL_NEGATIVE_ONE_TO_ONE);
+    if (cache->depth_lequal != want->depth_lequal || cache->reversed_z != want->reversed_z)
+        glDepthFunc(want->reversed_z ? (want->depth_lequal ? GL_GEQUAL : GL_GREATER) : (want->depth_lequal ? GL_LEQUAL : GL_LESS));
     if (cache->no_depth_write != want->no_depth_write) glDepthMask(want->no_depth_write ? GL_FALSE : GL_TRUE);
     if (cache->depth_clamp != want->depth_clamp) enable_if(GL_DEPTH_CLAMP, want->depth_clamp);
     if (cache->stencil != want->stencil || (want->stencil == TYN__STENCIL_EQUAL && cache->stencil_ref != want->stencil_ref)) {
