@@ -26,7 +26,7 @@ tyn_unit_test(test_image)
 tyn_unit_test(test_ref)
 
 # The GL renderer against the reference (llvmpipe headless in CI): label gl.
-foreach(t test_gl test_gl_api test_baseline)
+foreach(t test_gl test_gl_api test_embed test_baseline)
   tyn_unit_test(${t})
   target_sources(${t} PRIVATE testutil_gl.c)
   target_link_libraries(${t} PRIVATE PkgConfig::EPOXY)

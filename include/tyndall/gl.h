@@ -117,6 +117,27 @@ bool tyn_renderer_present(tyn_renderer *r, unsigned framebuffer, int x, int y, i
  * with d from the renderer's own depth of the scene's geometry (so the caller's camera
  * and geometry must match the renderer's). Linear colour; uses dual-source blending. */
 bool tyn_renderer_composite(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, tyn_error *err);
+
+/* A frame the caller drew with its own camera and depth (docs/embedding.md). */
+typedef struct tyn_view {
+    int viewport[4];                /* x, y, w, h in framebuffer; w x h = the renderer's size */
+    float view[16];                 /* column-major, rigid (rotation + translation) */
+    float proj[16];                 /* column-major OpenGL perspective: last row (0, 0, -1, 0) up
+                                     * to scale; standard or reversed Z, finite or infinite far
+                                     * plane, off-centre or jittered */
+    bool depth_zero_to_one;         /* the caller draws with glClipControl(.., GL_ZERO_TO_ONE) */
+    unsigned depth_texture;         /* GL_TEXTURE_2D: GL_DEPTH_COMPONENT24 / 32F, GL_DEPTH24_STENCIL8 or
+                                     * GL_DEPTH32F_STENCIL8, single-sampled, covering the viewport */
+    unsigned framebuffer;           /* the caller's linear colour target (0: the default one) */
+    float max_fog_distance;         /* > 0: every view ray ends there at the latest; 0: none (the
+                                     * sky's rays run to infinity) */
+} tyn_view;
+/* The medium over the caller's frame: like tyn_renderer_composite, but the view rays and
+ * the shadow volumes use the caller's matrices and end at the caller's depth, so what
+ * the caller drew and tyndall's scene does not hold still hides the fog behind it. The
+ * scene's objects are the shadow casters; its camera is not used. Writes only the
+ * viewport's colour (colour = medium + colour x T); on error nothing is drawn. */
+bool tyn_renderer_composite_view(tyn_renderer *r, const tyn_view *view, tyn_error *err);
 bool tyn_renderer_read(tyn_renderer *r, tyn_image *out, tyn_error *err);    /* linear float RGB */
 long tyn_renderer_gl_errors(const tyn_renderer *r);  /* GL errors of the last call that touched GL */
 

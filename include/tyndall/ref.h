@@ -27,6 +27,9 @@ typedef struct tyn_ref_desc {
     bool progress;                  /* a progress bar with ETA on stderr (when it is a terminal) */
     int iss_directions;             /* occluded ISS: most directions per surface point and light; 0 = 512,
                                        else >= TYN_REF_ISS_DIRECTIONS_MIN (fewer is refused) */
+    float pixel_offset[2];          /* every sample moved by this many pixels (x right, y down):
+                                       the image of a projection jittered by (dx, dy) in NDC
+                                       (y up) is the one offset by (-dx W / 2, dy H / 2) */
 } tyn_ref_desc;
 
 #define TYN_REF_ISS_DIRECTIONS_MIN 160  /* the occluded ISS cubature's first level */

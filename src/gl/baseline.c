@@ -86,7 +86,7 @@ static void fog_box(const tyn__gl_frame *f, float lo[3], float hi[3])
             hi[i] = fmaxf(hi[i], f->lights[li].position[i]);
         }
     if (!(lo[0] <= hi[0] && lo[1] <= hi[1] && lo[2] <= hi[2])) /* no geometry and no lights */
-        for (int i = 0; i < 3; i++) { lo[i] = f->camera->position[i]; hi[i] = f->camera->position[i]; }
+        for (int i = 0; i < 3; i++) { lo[i] = f->eye.pos[i]; hi[i] = f->eye.pos[i]; }
     float diag = 0;
     for (int i = 0; i < 3; i++) diag += (hi[i] - lo[i]) * (hi[i] - lo[i]);
     float grow = 0.1f * sqrtf(diag) + 1e-3f;
@@ -133,7 +133,7 @@ static void shadow_maps(tyn__gl_baselines *b, tyn__gl_frame *f, int size, float 
             const float *d = dirs[face], *up = ups[face];
             float rt[3] = {d[1] * up[2] - d[2] * up[1], d[2] * up[0] - d[0] * up[2], d[0] * up[1] - d[1] * up[0]};
             float vp[16];
-            tyn__gl_view_proj(L, d, rt, up, 1.0f, 1.0f, 0.01f, shadow_far, false, vp);
+            tyn__gl_view_proj(L, d, rt, up, 1.0f, 1.0f, 0.01f, shadow_far, vp);
             glNamedFramebufferTextureLayer(b->fbo_smap, GL_DEPTH_ATTACHMENT, b->tex_smap, 0, 6 * li + face);
             glClearBufferfv(GL_DEPTH, 0, (const float[]){1.0f});
             tyn__gl_set_mat4(p, TYN__U_VIEW_PROJ, vp);
@@ -281,11 +281,11 @@ bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_bas
     glBindTextureUnit(UNIT_SMAP, b->tex_smap);
 
     /* the froxel slices reach the fog box's farthest view depth */
-    const tyn_camera *c = f->camera;
+    const tyn__gl_eye *c = &f->eye;
     in.zfar = c->near_plane;
     for (int k = 0; k < 8; k++) {
         float q[3] = {k & 1 ? in.hi[0] : in.lo[0], k & 2 ? in.hi[1] : in.lo[1], k & 4 ? in.hi[2] : in.lo[2]}, z = 0;
-        for (int i = 0; i < 3; i++) z += (q[i] - c->position[i]) * f->cam_f[i];
+        for (int i = 0; i < 3; i++) z += (q[i] - c->pos[i]) * c->f[i];
         in.zfar = fmaxf(in.zfar, z);
     }
     in.zfar = fminf(in.zfar, c->far_plane);

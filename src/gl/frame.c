@@ -9,11 +9,12 @@
 
 #define MEMBER(glsl, field) {glsl, offsetof(tyn__gl_frame_block, field)}
 const tyn__gl_block_member tyn__gl_frame_members[] = {
-    MEMBER("uCamPos", cam_pos), MEMBER("uTanHalf", tan_half),         MEMBER("uCamF", cam_f),
-    MEMBER("uAspect", aspect),  MEMBER("uCamR", cam_r),               MEMBER("uLambdaScale", lambda_scale),
+    MEMBER("uCamPos", cam_pos), MEMBER("uRaySX", ray_sx),             MEMBER("uCamF", cam_f),
+    MEMBER("uRaySY", ray_sy),   MEMBER("uCamR", cam_r),               MEMBER("uLambdaScale", lambda_scale),
     MEMBER("uCamU", cam_u),     MEMBER("uAngleScale", angle_scale),   MEMBER("uExt", ext),
     MEMBER("uMuScale", mu_scale), MEMBER("uScat", scat),              MEMBER("uMedium", medium),
-    MEMBER("uAmbient", ambient), MEMBER("uSize", size),               MEMBER("uMediumLo", box_lo),
+    MEMBER("uAmbient", ambient), MEMBER("uSize", size),               MEMBER("uRayOff", ray_off),
+    MEMBER("uMediumLo", box_lo),
     MEMBER("uBounded", bounded), MEMBER("uMediumHi", box_hi),
 };
 const int tyn__gl_frame_num_members = sizeof tyn__gl_frame_members / sizeof tyn__gl_frame_members[0];
@@ -190,15 +191,14 @@ void tyn__gl_frame_destroy(tyn__gl_frame *f)
 }
 
 void tyn__gl_view_proj(const float eye[3], const float f[3], const float rt[3], const float up[3], float th,
-                       float aspect, float n, float fa, bool reversed_z, float vp[16])
+                       float aspect, float n, float fa, float vp[16])
 {
     float view[16] = {rt[0], up[0], -f[0], 0, rt[1], up[1], -f[1], 0, rt[2], up[2], -f[2], 0,
                       -(rt[0] * eye[0] + rt[1] * eye[1] + rt[2] * eye[2]),
                       -(up[0] * eye[0] + up[1] * eye[1] + up[2] * eye[2]),
                       f[0] * eye[0] + f[1] * eye[1] + f[2] * eye[2], 1};
-    /* z_clip = A z_eye + B, w_clip = -z_eye: reversed (n at 1, fa at 0): A = n/(fa-n), B = fa n/(fa-n);
-     * standard (n at -1, fa at 1): A = -(fa+n)/(fa-n), B = -2 fa n/(fa-n) */
-    float A = reversed_z ? n / (fa - n) : -(fa + n) / (fa - n), B = reversed_z ? fa * n / (fa - n) : -2 * fa * n / (fa - n);
+    /* z_clip = A z_eye + B, w_clip = -z_eye, n at -1, fa at 1 */
+    float A = -(fa + n) / (fa - n), B = -2 * fa * n / (fa - n);
     float proj[16] = {1 / (th * aspect), 0, 0, 0, 0, 1 / th, 0, 0, 0, 0, A, -1, 0, 0, B, 0};
     for (int i = 0; i < 4; i++)
         for (int j = 0; j < 4; j++) {
@@ -210,28 +210,140 @@ void tyn__gl_view_proj(const float eye[3], const float f[3], const float rt[3], 
 
 void tyn__gl_frame_bind_block(const tyn__gl_frame *f) { glBindBufferBase(GL_UNIFORM_BUFFER, TYN__FRAME_BINDING, f->ubo); }
 
-void tyn__gl_frame_begin(tyn__gl_frame *f)
+void tyn__gl_eye_view_proj(const tyn__gl_eye *e, float vp[16])
 {
-    const tyn_camera *c = f->camera;
+    float view[16] = {e->r[0], e->u[0], -e->f[0], 0, e->r[1], e->u[1], -e->f[1], 0, e->r[2], e->u[2], -e->f[2], 0,
+                      -(e->r[0] * e->pos[0] + e->r[1] * e->pos[1] + e->r[2] * e->pos[2]),
+                      -(e->u[0] * e->pos[0] + e->u[1] * e->pos[1] + e->u[2] * e->pos[2]),
+                      e->f[0] * e->pos[0] + e->f[1] * e->pos[1] + e->f[2] * e->pos[2], 1};
+    /* clip x = X / sx + (ox / sx) Z with w = -Z: NDC x = (X / -Z - ox) / sx, the inverse of
+     * the eye's ray; depth reversed: n / -Z with an infinite far plane, else
+     * (n / (fa - n)) Z + fa n / (fa - n) over -Z (1 at n, 0 at fa) */
+    float n = e->near_plane, fa = e->far_plane;
+    float A = isinf(fa) ? 0.0f : n / (fa - n), B = isinf(fa) ? n : fa * n / (fa - n);
+    float proj[16] = {1 / e->sx, 0, 0, 0, 0, 1 / e->sy, 0, 0, e->ox / e->sx, e->oy / e->sy, A, -1, 0, 0, B, 0};
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++) {
+            float sum = 0;
+            for (int k = 0; k < 4; k++) sum += proj[k * 4 + j] * view[i * 4 + k];
+            vp[i * 4 + j] = sum;
+        }
+}
+
+static void eye_of_camera(const tyn_camera *c, int width, int height, tyn__gl_eye *e)
+{
     double F[3], R[3], U[3];
     tyn_camera_basis(c, F, R, U);
     for (int i = 0; i < 3; i++) {
-        f->cam_f[i] = (float)F[i];
-        f->cam_r[i] = (float)R[i];
-        f->cam_u[i] = (float)U[i];
+        e->pos[i] = c->position[i];
+        e->f[i] = (float)F[i];
+        e->r[i] = (float)R[i];
+        e->u[i] = (float)U[i];
     }
-    f->aspect = (float)f->width / (float)f->height;
-    f->tan_half = tanf(0.5f * c->fov_y * TYN__PI_F / 180.0f);
-    tyn__gl_view_proj(c->position, f->cam_f, f->cam_r, f->cam_u, f->tan_half, f->aspect, c->near_plane, c->far_plane,
-                      true, f->view_proj);
+    e->sy = tanf(0.5f * c->fov_y * TYN__PI_F / 180.0f);
+    e->sx = e->sy * (float)width / (float)height;
+    e->ox = e->oy = 0.0f;
+    e->near_plane = c->near_plane;
+    e->far_plane = c->far_plane;
+}
+
+bool tyn__gl_view_from(const tyn_view *in, tyn__gl_view *v, tyn_error *err)
+{
+    memset(v, 0, sizeof *v);
+    for (int i = 0; i < 16; i++)
+        if (!isfinite(in->view[i]) || !isfinite(in->proj[i])) {
+            tyn__set_error(err, "view: %s[%d] is not finite", isfinite(in->view[i]) ? "proj" : "view", i);
+            return false;
+        }
+    /* view: rows of the rotation orthonormal, right-handed, last row (0, 0, 0, 1) */
+    const float *V = in->view;
+    double rows[3][3];
+    for (int r = 0; r < 3; r++)
+        for (int c = 0; c < 3; c++) rows[r][c] = V[4 * c + r];
+    double det = rows[0][0] * (rows[1][1] * rows[2][2] - rows[1][2] * rows[2][1]) -
+                 rows[0][1] * (rows[1][0] * rows[2][2] - rows[1][2] * rows[2][0]) +
+                 rows[0][2] * (rows[1][0] * rows[2][1] - rows[1][1] * rows[2][0]);
+    bool rigid = fabs(V[3]) < 1e-6 && fabs(V[7]) < 1e-6 && fabs(V[11]) < 1e-6 && fabs(V[15] - 1) < 1e-6 && det > 0;
+    for (int a = 0; a < 3 && rigid; a++)
+        for (int b = 0; b < 3; b++) {
+            double d = rows[a][0] * rows[b][0] + rows[a][1] * rows[b][1] + rows[a][2] * rows[b][2];
+            if (fabs(d - (a == b)) > 1e-3) rigid = false;
+        }
+    if (!rigid) {
+        tyn__set_error(err, "view: expected a rigid view matrix (an orthonormal right-handed rotation and a translation, "
+                            "last row 0 0 0 1)");
+        return false;
+    }
+    /* proj: perspective, last row (0, 0, w, 0) with w < 0, no skew */
+    const float *P = in->proj;
+    double w = -(double)P[11];
+    if (!(w > 0) || P[3] != 0 || P[7] != 0 || P[15] != 0 || P[1] != 0 || P[4] != 0 || P[2] != 0 || P[6] != 0 ||
+        P[12] != 0 || P[13] != 0) {
+        tyn__set_error(err, "view: proj: expected an OpenGL perspective projection (last row 0 0 -1 0, no skew; "
+                            "orthographic projections are not supported)");
+        return false;
+    }
+    double a = P[10] / w, b = P[14] / w, px = P[0] / w, py = P[5] / w;
+    if (!(fabs(px) > 0) || !(fabs(py) > 0) || b == 0) {
+        tyn__set_error(err, "view: proj: singular (proj[0], proj[5] and proj[14] must not be 0)");
+        return false;
+    }
+    v->zero_to_one = in->depth_zero_to_one;
+    v->a = (float)a;
+    v->b = (float)b;
+    /* the eye depth at the two ends of the depth range: B / (z_ndc + A); the near end is the
+     * smaller positive one; a far end with z_ndc + A <= 0 is at infinity */
+    double z0 = in->depth_zero_to_one ? 0.0 : -1.0, d0 = b / (z0 + a), d1 = b / (1.0 + a);
+    bool ok0 = z0 + a != 0 && d0 > 0, ok1 = 1.0 + a != 0 && d1 > 0;
+    if (!ok0 && !ok1) {
+        tyn__set_error(err, "view: proj: its depth range holds no point in front of the eye");
+        return false;
+    }
+    bool near_is_0 = ok0 && (!ok1 || d0 < d1);
+    double n = near_is_0 ? d0 : d1, fa = near_is_0 ? (ok1 ? d1 : INFINITY) : (ok0 ? d0 : INFINITY);
+    if (fa > 1e30) fa = INFINITY;
+    v->sky_depth = near_is_0 ? 1.0f : 0.0f;
+    tyn__gl_eye *e = &v->eye;
+    for (int i = 0; i < 3; i++) {
+        e->r[i] = (float)rows[0][i];
+        e->u[i] = (float)rows[1][i];
+        e->f[i] = (float)-rows[2][i];
+        e->pos[i] = -(float)(rows[0][i] * V[12] + rows[1][i] * V[13] + rows[2][i] * V[14]);
+    }
+    /* NDC x = (px X + (P[8]/w) Z) / -Z: at Z = -1, X = (x + P[8]/w) / px */
+    e->sx = (float)(1.0 / px);
+    e->sy = (float)(1.0 / py);
+    e->ox = (float)(P[8] / w / px);
+    e->oy = (float)(P[9] / w / py);
+    e->near_plane = (float)n;
+    e->far_plane = (float)fa;
+    if (!(in->max_fog_distance >= 0) || !isfinite(in->max_fog_distance)) {
+        tyn__set_error(err, "view: max_fog_distance: expected a finite number >= 0 (0: none), got %g",
+                       (double)in->max_fog_distance);
+        return false;
+    }
+    v->max_fog_distance = in->max_fog_distance;
+    v->depth_texture = in->depth_texture;
+    memcpy(v->viewport, in->viewport, sizeof v->viewport);
+    return true;
+}
+
+void tyn__gl_frame_begin(tyn__gl_frame *f)
+{
+    if (f->view) f->eye = f->view->eye;
+    else eye_of_camera(f->camera, f->width, f->height, &f->eye);
+    const tyn__gl_eye *e = &f->eye;
+    tyn__gl_eye_view_proj(e, f->view_proj);
     tyn__gl_frame_block *b = &f->block;
     memset(b, 0, sizeof *b);
-    memcpy(b->cam_pos, c->position, sizeof b->cam_pos);
-    memcpy(b->cam_f, f->cam_f, sizeof b->cam_f);
-    memcpy(b->cam_r, f->cam_r, sizeof b->cam_r);
-    memcpy(b->cam_u, f->cam_u, sizeof b->cam_u);
-    b->tan_half = f->tan_half;
-    b->aspect = f->aspect;
+    memcpy(b->cam_pos, e->pos, sizeof b->cam_pos);
+    memcpy(b->cam_f, e->f, sizeof b->cam_f);
+    memcpy(b->cam_r, e->r, sizeof b->cam_r);
+    memcpy(b->cam_u, e->u, sizeof b->cam_u);
+    b->ray_sx = e->sx;
+    b->ray_sy = e->sy;
+    b->ray_off[0] = e->ox;
+    b->ray_off[1] = e->oy;
     b->lambda_scale = f->gamma.lambda_scale;
     b->angle_scale = f->gamma.angle_scale;
     b->mu_scale = f->surf.mu_scale;

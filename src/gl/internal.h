@@ -22,6 +22,7 @@ typedef enum tyn__uniform {
     TYN__U_VOLUMETRIC, TYN__U_SHADOWS, TYN__U_SORTED_ORDER, TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN,
     TYN__U_SCALE, TYN__U_SHADOW_FAR, TYN__U_NUM_LIGHTS, TYN__U_SHADOW_TEXEL, TYN__U_BOX_LO, TYN__U_BOX_HI,
     TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT, TYN__U_SPOT_DIR, TYN__U_SPOT_COS, TYN__U_SPOT_LAYER, TYN__U_SPOT_BINS,
+    TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH,
     TYN__U_COUNT
 } tyn__uniform;
 
@@ -59,6 +60,7 @@ void tyn__gl_set_1ui(const tyn__gl_program *p, tyn__uniform u, unsigned v);
 void tyn__gl_set_1f(const tyn__gl_program *p, tyn__uniform u, float v);
 void tyn__gl_set_2f(const tyn__gl_program *p, tyn__uniform u, float a, float b);
 void tyn__gl_set_3fv(const tyn__gl_program *p, tyn__uniform u, const float v[3]);
+void tyn__gl_set_4fv(const tyn__gl_program *p, tyn__uniform u, const float v[4]);
 void tyn__gl_set_3iv(const tyn__gl_program *p, tyn__uniform u, const int v[3]);
 void tyn__gl_set_mat3(const tyn__gl_program *p, tyn__uniform u, const float m[9]);
 void tyn__gl_set_mat4(const tyn__gl_program *p, tyn__uniform u, const float m[16]);
@@ -130,15 +132,15 @@ bool tyn__gl_leave(tyn__gl_debug *d, const tyn__gl_caller_state *g, const char *
 /* The std140 block Frame (frame.glsl), at uniform-buffer binding TYN__FRAME_BINDING */
 enum { TYN__FRAME_BINDING = 7 };
 typedef struct tyn__gl_frame_block {
-    float cam_pos[3], tan_half;
-    float cam_f[3], aspect;
+    float cam_pos[3], ray_sx;       /* the eye-space ray through NDC (x, y): (x sx + ox, y sy + oy, -1) */
+    float cam_f[3], ray_sy;
     float cam_r[3], lambda_scale;
     float cam_u[3], angle_scale;
     float ext[3], mu_scale;         /* ext, scat: 0 without medium */
     float scat[3];
     uint32_t medium;                /* GLSL bool */
     float ambient[3], pad0;
-    float size[2], pad1[2];
+    float size[2], ray_off[2];      /* ox, oy */
     float box_lo[3];                /* medium.bounds (bounded: 1), else unused */
     uint32_t bounded;               /* GLSL bool */
     float box_hi[3], pad2;
@@ -158,6 +160,30 @@ enum { TYN__STAMP_START, TYN__STAMP_SURFACE, TYN__STAMP_GAP, TYN__STAMP_SHADOW, 
 enum { TYN__UNIT_GAMMA, TYN__UNIT_PHASE, TYN__UNIT_SURFACE, TYN__UNIT_DIST, TYN__UNIT_NORMAL, TYN__UNIT_DIFFUSE,
        TYN__UNIT_SPECULAR }; /* texture units, as frame.glsl and model.glsl bind them */
 
+/* The eye of a draw: where it is, its frame, the eye-space direction through NDC (x, y),
+ * (x sx + ox, y sy + oy, -1) (from a camera: sx = tan(fov/2) aspect, sy = tan(fov/2),
+ * o = 0; from a projection matrix, its x and y rows), and the distances of its near and
+ * far planes (far may be infinite). */
+typedef struct tyn__gl_eye {
+    float pos[3], f[3], r[3], u[3];
+    float sx, sy, ox, oy;
+    float near_plane, far_plane;
+} tyn__gl_eye;
+
+/* A view the caller describes (tyn_view, checked): its eye, and what the depth import
+ * needs to turn its depth into distances: z_ndc = zero_to_one ? d : 2 d - 1, eye depth
+ * b / (z_ndc + a); sky_depth: the far end's window depth (0 or 1), read as the sky. */
+typedef struct tyn__gl_view {
+    tyn__gl_eye eye;
+    float a, b, sky_depth;
+    bool zero_to_one;
+    float max_fog_distance;         /* 0: none */
+    unsigned depth_texture;
+    int viewport[4];
+} tyn__gl_view;
+/* Checks a tyn_view's numbers and fills v (the GL objects are checked by the renderer) */
+bool tyn__gl_view_from(const tyn_view *in, tyn__gl_view *v, tyn_error *err);
+
 typedef struct tyn__gl_frame {
     const tyn_scene *scene;
     int width, height;
@@ -174,14 +200,16 @@ typedef struct tyn__gl_frame {
     unsigned phase_serial;          /* counts tyn__gl_frame_set_phase's changes of the tables */
     tyn__gl_mesh *meshes;           /* per object, expanded per corner, object space */
     /* this draw's inputs, set by the renderer before tyn__gl_frame_begin */
-    const tyn_camera *camera;
+    const tyn_camera *camera;       /* the eye from a camera, unless view is set */
+    const tyn__gl_view *view;       /* the eye from the caller's matrices (composite_view) */
     const tyn_light *lights;
     int num_lights;
     const tyn_transform *transforms;
     const tyn_medium *medium;       /* NULL: clear air, or a mode without medium */
     bool surface_terms;             /* false: the medium's terms only (composite) */
     /* filled by tyn__gl_frame_begin */
-    float cam_f[3], cam_r[3], cam_u[3], tan_half, aspect, view_proj[16];
+    tyn__gl_eye eye;
+    float view_proj[16];            /* the eye's, with tyndall's reversed Z */
     tyn__gl_frame_block block;
     tyn__gl_pass_state state;       /* the pass state in place */
     GLuint *queries;                /* GPU timestamps of the draw, and what each one ends */
@@ -210,12 +238,14 @@ void tyn__gl_frame_bind_gbuffer(const tyn__gl_frame *f);
 void tyn__gl_frame_draw_objects(const tyn__gl_frame *f, const tyn__gl_program *p, bool casters_only);
 /* one full-screen triangle */
 void tyn__gl_frame_fullscreen(const tyn__gl_frame *f);
-/* column-major view-projection of an eye with forward f, right rt, up up (orthonormal);
- * reversed_z: depth 1 at the near plane and 0 at the far one, for GL_ZERO_TO_ONE clip
- * control (the camera's: a 32-bit float depth then holds any near plane), else the
- * standard -1..1 (the baselines' shadow maps) */
+/* column-major view-projection of an eye with forward f, right rt, up up (orthonormal),
+ * standard depth (-1 near, 1 far: the baselines' shadow maps) */
 void tyn__gl_view_proj(const float eye[3], const float f[3], const float rt[3], const float up[3], float tan_half,
-                       float aspect, float n, float fa, bool reversed_z, float vp[16]);
+                       float aspect, float n, float fa, float vp[16]);
+/* the camera's view-projection of an eye (off-centre rays included) with reversed Z:
+ * depth 1 at the near plane and 0 at the far one (which may be infinite), for
+ * GL_ZERO_TO_ONE clip control: a 32-bit float depth then holds any near plane */
+void tyn__gl_eye_view_proj(const tyn__gl_eye *e, float vp[16]);
 
 /* ---------------------------------------------------------------------------------- */
 /* The passes, each with its objects, create and destroy                               */
@@ -224,9 +254,12 @@ void tyn__gl_view_proj(const float eye[3], const float f[3], const float rt[3], 
 typedef struct tyn__gl_surface_pass {
     tyn__gl_program prog;
     tyn__gl_program sky;            /* sky.frag: a bounded medium's sky pixels */
+    tyn__gl_program import;         /* depth_import.frag: the caller's depth instead */
+    GLuint sampler;                 /* nearest, no comparison: the caller's depth texture */
 } tyn__gl_surface_pass;
 bool tyn__gl_surface_create(tyn__gl_surface_pass *p, tyn_error *err);
 void tyn__gl_surface_destroy(tyn__gl_surface_pass *p);
+/* step 2 from the scene's objects, or (f->view set) from the caller's depth texture */
 void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f);
 
 /* pass_shadow.c: steps 1 and 4 on the CPU, kept per light; step 5, the crossings */

@@ -185,7 +185,7 @@ static void rank_triangles(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, const
                            const float light[3])
 {
     size_t nt = nv / 3;
-    const float *eye = f->camera->position, far = f->camera->far_plane;
+    const float *eye = f->eye.pos, far = isinf(f->eye.far_plane) ? 1e6f * f->eye.near_plane : f->eye.far_plane;
     for (size_t t = 0; t < nt; t++) {
         float c[3] = {0, 0, 0};
         for (int k = 0; k < 3; k++) {
@@ -283,11 +283,11 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
     double t0 = tyn__now_seconds();
     tyn__gl_volume_cache *vc = volumes(p, f, li);
     size_t nv = vc->nv;
-    const float *eye = f->camera->position;
+    const float *eye = f->eye.pos;
     /* sorted: a vertex at infinity placed at the far-plane distance from the light, or from
      * the eye for a directional light */
     if (nv && p->sorted)
-        rank_triangles(p, f, vc->v, nv, vc->light[3] != 0 ? f->lights[li].position : f->camera->position);
+        rank_triangles(p, f, vc->v, nv, vc->light[3] != 0 ? f->lights[li].position : f->eye.pos);
     if (!vc->eye_valid || memcmp(vc->eye, eye, sizeof vc->eye)) { /* the eye or the volumes moved */
         vc->eye_count = 0;
         for (int i = 0; i < f->scene->num_objects && nv; i++) {

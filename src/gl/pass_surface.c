@@ -14,13 +14,47 @@ bool tyn__gl_surface_create(tyn__gl_surface_pass *p, tyn_error *err)
 {
     const tyn__gl_program_desc d = {"surface.vert", "gbuffer.frag", NULL, NULL, uniforms, sizeof uniforms / sizeof *uniforms};
     const tyn__gl_program_desc sky = {"fullscreen.vert", "sky.frag", NULL, NULL, NULL, 0};
-    return tyn__gl_program_link(&d, &p->prog, err) && tyn__gl_program_link(&sky, &p->sky, err);
+    static const tyn__uniform import_uniforms[] = {TYN__U_ORIGIN, TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH};
+    const tyn__gl_program_desc import = {"fullscreen.vert", "depth_import.frag", NULL, NULL, import_uniforms, 3};
+    glCreateSamplers(1, &p->sampler);
+    glSamplerParameteri(p->sampler, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glSamplerParameteri(p->sampler, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glSamplerParameteri(p->sampler, GL_TEXTURE_COMPARE_MODE, GL_NONE);
+    return tyn__gl_program_link(&d, &p->prog, err) && tyn__gl_program_link(&sky, &p->sky, err) &&
+           tyn__gl_program_link(&import, &p->import, err);
 }
 
 void tyn__gl_surface_destroy(tyn__gl_surface_pass *p)
 {
     tyn__gl_program_release(&p->prog);
     tyn__gl_program_release(&p->sky);
+    tyn__gl_program_release(&p->import);
+    if (p->sampler) glDeleteSamplers(1, &p->sampler);
+    p->sampler = 0;
+}
+
+/* the caller's depth (f->view) into the distance, the ambient fog and tyndall's depth */
+static void import_depth(tyn__gl_surface_pass *p, tyn__gl_frame *f)
+{
+    /* the depth cleared to the far plane (0), then written through GEQUAL: always */
+    static const tyn__gl_pass_state import_state = {.depth_test = true, .depth_lequal = true, .reversed_z = true};
+    const tyn__gl_view *v = f->view;
+    const tyn__gl_eye *e = &f->eye;
+    tyn__gl_apply(&f->state, &import_state);
+    glClearBufferfi(GL_DEPTH_STENCIL, 0, 0.0f, 0);
+    glBindTextureUnit(11, v->depth_texture);
+    glBindSampler(11, p->sampler);
+    const tyn__gl_program *g = &p->import;
+    glUseProgram(g->id);
+    tyn__gl_set_2f(g, TYN__U_ORIGIN, (float)v->viewport[0], (float)v->viewport[1]);
+    const float map[4] = {v->a, v->b, v->sky_depth, v->zero_to_one ? 1.0f : 0.0f};
+    tyn__gl_set_4fv(g, TYN__U_DEPTH_MAP, map);
+    /* as tyn__gl_eye_view_proj: depth = B / z - A */
+    float n = e->near_plane, fa = e->far_plane;
+    const float our[3] = {isinf(fa) ? 0.0f : n / (fa - n), isinf(fa) ? n : fa * n / (fa - n), v->max_fog_distance};
+    tyn__gl_set_3fv(g, TYN__U_OUR_DEPTH, our);
+    tyn__gl_frame_fullscreen(f);
+    glBindSampler(11, 0);
 }
 
 void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f)
@@ -36,6 +70,11 @@ void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f)
     const float sky[4] = {m && !bounded ? (float)m->ambient[0] : 0.0f, m && !bounded ? (float)m->ambient[1] : 0.0f,
                           m && !bounded ? (float)m->ambient[2] : 0.0f, 0.0f};
     static const float far_away[4] = {INFINITY, 0, 0, 0}, zero4[4] = {0, 0, 0, 0};
+    if (f->view) {
+        import_depth(p, f);
+        tyn__gl_frame_stamp(f, TYN__STAMP_SURFACE);
+        return;
+    }
     glClearBufferfv(GL_COLOR, 0, sky);
     glClearBufferfv(GL_COLOR, 1, far_away);
     for (int i = 2; i < 5; i++) glClearBufferfv(GL_COLOR, i, zero4);

@@ -31,6 +31,7 @@ static const char *const uniform_names[TYN__U_COUNT] = {
     [TYN__U_FRAME] = "uFrame",              [TYN__U_EYE_COUNT] = "uEyeCount",
     [TYN__U_SPOT_DIR] = "uSpotDir",         [TYN__U_SPOT_COS] = "uSpotCos",
     [TYN__U_SPOT_LAYER] = "uSpotLayer",     [TYN__U_SPOT_BINS] = "uSpotBins",
+    [TYN__U_DEPTH_MAP] = "uDepthMap",       [TYN__U_OUR_DEPTH] = "uOurDepth",
 };
 
 /* a shader's compile status or a program's link status; on failure err gets the log
@@ -206,6 +207,7 @@ void tyn__gl_set_1ui(const tyn__gl_program *p, tyn__uniform u, unsigned v) { glP
 void tyn__gl_set_1f(const tyn__gl_program *p, tyn__uniform u, float v) { glProgramUniform1f(p->id, tyn__gl_loc(p, u), v); }
 void tyn__gl_set_2f(const tyn__gl_program *p, tyn__uniform u, float a, float b) { glProgramUniform2f(p->id, tyn__gl_loc(p, u), a, b); }
 void tyn__gl_set_3fv(const tyn__gl_program *p, tyn__uniform u, const float v[3]) { glProgramUniform3fv(p->id, tyn__gl_loc(p, u), 1, v); }
+void tyn__gl_set_4fv(const tyn__gl_program *p, tyn__uniform u, const float v[4]) { glProgramUniform4fv(p->id, tyn__gl_loc(p, u), 1, v); }
 void tyn__gl_set_3iv(const tyn__gl_program *p, tyn__uniform u, const int v[3]) { glProgramUniform3iv(p->id, tyn__gl_loc(p, u), 1, v); }
 void tyn__gl_set_mat3(const tyn__gl_program *p, tyn__uniform u, const float m[9])
 {

@@ -294,7 +294,7 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
     return ok;
 }
 
-static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
+static bool draw_passes(tyn_renderer *r, bool medium_only, const tyn__gl_view *view, tyn_error *err)
 {
     double t_start = tyn__now_seconds(), t_cpu = 0;
     bool medium = r->has_medium && r->desc.mode != TYN_MODE_CLASSIC;
@@ -303,6 +303,7 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
         return false;
     tyn__gl_frame *f = &r->frame;
     f->camera = &r->camera;
+    f->view = view;
     f->lights = r->lights;
     f->num_lights = r->num_lights;
     f->transforms = r->transforms;
@@ -334,7 +335,10 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, tyn_error *err)
     return tyn__gl_leave(&r->debug, &saved, "render", ok ? err : NULL) && ok;
 }
 
-bool tyn_renderer_draw(tyn_renderer *r, tyn_error *err) { return tyn__have(r, "renderer", err) && draw_passes(r, false, err); }
+bool tyn_renderer_draw(tyn_renderer *r, tyn_error *err)
+{
+    return tyn__have(r, "renderer", err) && draw_passes(r, false, NULL, err);
+}
 
 bool tyn_renderer_render(tyn_renderer *r, float time, tyn_error *err)
 {
@@ -392,7 +396,65 @@ bool tyn_renderer_present(tyn_renderer *r, unsigned framebuffer, int x, int y, i
 bool tyn_renderer_composite(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, tyn_error *err)
 {
     if (!tyn__have(r, "renderer", err)) return false;
-    return draw_passes(r, true, err) && present(r, framebuffer, x, y, w, h, 1.0f, TYN__PRESENT_COMPOSITE, err);
+    return draw_passes(r, true, NULL, err) && present(r, framebuffer, x, y, w, h, 1.0f, TYN__PRESENT_COMPOSITE, err);
+}
+
+/* the caller's depth texture: a single-sampled 2D depth texture covering the viewport */
+static bool depth_texture_ok(const tyn__gl_view *v, tyn_error *err)
+{
+    GLuint t = v->depth_texture;
+    if (t == 0 || !glIsTexture(t)) {
+        tyn__set_error(err, "view: depth_texture: %u is not a texture name", t);
+        return false;
+    }
+    GLint target = 0, format = 0, w = 0, h = 0, mode = GL_DEPTH_COMPONENT;
+    glGetTextureParameteriv(t, GL_TEXTURE_TARGET, &target);
+    if (target != GL_TEXTURE_2D) {
+        tyn__set_error(err, "view: depth_texture: expected a GL_TEXTURE_2D (single-sampled; resolve MSAA depth first), "
+                            "got target 0x%x", (unsigned)target);
+        return false;
+    }
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_INTERNAL_FORMAT, &format);
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_WIDTH, &w);
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_HEIGHT, &h);
+    if (format != GL_DEPTH_COMPONENT24 && format != GL_DEPTH_COMPONENT32F && format != GL_DEPTH24_STENCIL8 &&
+        format != GL_DEPTH32F_STENCIL8) {
+        tyn__set_error(err, "view: depth_texture: expected GL_DEPTH_COMPONENT24, GL_DEPTH_COMPONENT32F, GL_DEPTH24_STENCIL8 "
+                            "or GL_DEPTH32F_STENCIL8, got internal format 0x%x", (unsigned)format);
+        return false;
+    }
+    if (format == GL_DEPTH24_STENCIL8 || format == GL_DEPTH32F_STENCIL8)
+        glGetTextureParameteriv(t, GL_DEPTH_STENCIL_TEXTURE_MODE, &mode);
+    if (mode != GL_DEPTH_COMPONENT) {
+        tyn__set_error(err, "view: depth_texture: its GL_DEPTH_STENCIL_TEXTURE_MODE is GL_STENCIL_INDEX; expected "
+                            "GL_DEPTH_COMPONENT");
+        return false;
+    }
+    if (w < v->viewport[0] + v->viewport[2] || h < v->viewport[1] + v->viewport[3]) {
+        tyn__set_error(err, "view: depth_texture: %dx%d does not cover the viewport (%d, %d, %d x %d)", w, h, v->viewport[0],
+                       v->viewport[1], v->viewport[2], v->viewport[3]);
+        return false;
+    }
+    return true;
+}
+
+bool tyn_renderer_composite_view(tyn_renderer *r, const tyn_view *view, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err) || !tyn__have(view, "view", err)) return false;
+    tyn__gl_view v;
+    if (!tyn__gl_view_from(view, &v, err)) return false;
+    const int *vp = view->viewport;
+    if (vp[0] < 0 || vp[1] < 0 || vp[2] != r->frame.width || vp[3] != r->frame.height) {
+        tyn__set_error(err, "view: viewport: expected x, y >= 0 and the renderer's size %dx%d, got (%d, %d, %d x %d)",
+                       r->frame.width, r->frame.height, vp[0], vp[1], vp[2], vp[3]);
+        return false;
+    }
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    bool ok = depth_texture_ok(&v, err);
+    if (!tyn__gl_leave(&r->debug, &saved, "composite_view", ok ? err : NULL) || !ok) return false;
+    return draw_passes(r, true, &v, err) &&
+           present(r, view->framebuffer, vp[0], vp[1], vp[2], vp[3], 1.0f, TYN__PRESENT_COMPOSITE, err);
 }
 
 long tyn_renderer_gl_errors(const tyn_renderer *r) { return r->debug.errors; }

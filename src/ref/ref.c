@@ -1298,6 +1298,11 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
                                 "an unbounded medium never arrives (medium.bounds)", i);
             return NULL;
         }
+    if (!(fabsf(desc->pixel_offset[0]) <= 1e6f && fabsf(desc->pixel_offset[1]) <= 1e6f)) {
+        tyn__set_error(err, "reference renderer: pixel_offset: expected finite pixels, got %g %g",
+                       (double)desc->pixel_offset[0], (double)desc->pixel_offset[1]);
+        return NULL;
+    }
     tyn_ref_context *c = tyn__xcalloc(1, sizeof *c);
     c->scene = s;
     c->desc = *desc;
@@ -1445,7 +1450,8 @@ static void *render_worker(void *arg)
                 for (int sx = 0; sx < n; sx++) {
                     float o[3], d[3];
                     double rgb[3], e;
-                    tyn_ref_camera_ray(c->scene, c->width, c->height, x + (sx + 0.5) / n, y + (sy + 0.5) / n, o, d);
+                    tyn_ref_camera_ray(c->scene, c->width, c->height, x + c->desc.pixel_offset[0] + (sx + 0.5) / n,
+                                       y + c->desc.pixel_offset[1] + (sy + 0.5) / n, o, d);
                     radiance(c, o, d, 0, rgb, &e);
                     double tot = rgb[0] + rgb[1] + rgb[2];
                     if (tot > 0 && e / tot > worst) worst = e / tot;

@@ -122,5 +122,5 @@ float slice_depth(float w) { return uZ0 * (pow(1.0 + uZFar / uZ0, w) - 1.0); }
 vec3 froxel_dir(vec2 cell, vec2 grid)   // not normalised: its component along uCamF is 1
 {
     vec2 ndc = cell / grid * 2.0 - 1.0;
-    return uCamF + ndc.x * uTanHalf * uAspect * uCamR + ndc.y * uTanHalf * uCamU;
+    return ndc_ray(ndc);
 }

@@ -2,14 +2,14 @@
 // tyn__gl_frame_block in src/gl/internal.h, checked at link), the G-buffer's samplers
 // (bound by tyn__gl_frame_bind_gbuffer) and the view ray of a pixel.
 layout(std140, binding = 7) uniform Frame {
-    vec3 uCamPos;  float uTanHalf;       // the eye, tan of half the vertical field of view
-    vec3 uCamF;    float uAspect;        // forward, width / height
+    vec3 uCamPos;  float uRaySX;         // the eye; the eye-space ray through NDC (x, y) is
+    vec3 uCamF;    float uRaySY;         // (x sx + ox, y sy + oy, -1): forward, sy
     vec3 uCamR;    float uLambdaScale;   // right; the Gamma table's row scale
     vec3 uCamU;    float uAngleScale;    // up; the Gamma table's column scale
     vec3 uExt;     float uMuScale;       // extinction (0 without medium); the surface tables' scale
     vec3 uScat;    bool uMedium;         // scattering coefficient; a medium in this mode
     vec3 uAmbient; float uFramePad0;     // the ambient radiance L_a
-    vec2 uSize;    vec2 uFramePad1;      // the target's size in pixels
+    vec2 uSize;    vec2 uRayOff;         // the target's size in pixels; (ox, oy)
     vec3 uMediumLo; bool uBounded;       // medium.bounds: the medium fills this box only
     vec3 uMediumHi; float uFramePad2;
 };
@@ -18,12 +18,17 @@ layout(binding = 4) uniform sampler2D uNormal;
 layout(binding = 5) uniform sampler2D uDiffuseT;
 layout(binding = 6) uniform sampler2D uSpecularT;
 
-// the unit view ray through a fragment (gl_FragCoord.xy; GL rows bottom to top)
-vec3 view_ray(vec2 frag)
+// the view ray through NDC (x, y), its component along uCamF 1 (a camera's: sx = tan of
+// half the vertical field of view times the aspect, sy that tan, o = 0; a caller's
+// projection: its x and y rows, off-centre or jittered)
+vec3 ndc_ray(vec2 ndc)
 {
-    float x = (frag.x / uSize.x * 2.0 - 1.0) * uTanHalf * uAspect, y = (frag.y / uSize.y * 2.0 - 1.0) * uTanHalf;
-    return normalize(uCamF + x * uCamR + y * uCamU);
+    vec2 e = ndc * vec2(uRaySX, uRaySY) + uRayOff;
+    return uCamF + e.x * uCamR + e.y * uCamU;
 }
+
+// the unit view ray through a fragment (gl_FragCoord.xy; GL rows bottom to top)
+vec3 view_ray(vec2 frag) { return normalize(ndc_ray(frag / uSize * 2.0 - 1.0)); }
 
 // the part [t0, t1] of the ray o + x u (x >= 0) inside the medium's box ([0, inf)
 // unbounded; t1 <= t0: it misses)

@@ -1,7 +1,8 @@
 // The float target into the caller's framebuffer. uMode 0: linear radiance x exposure;
 // 1: x exposure, then the sRGB curve (for an 8-bit, non-sRGB target); 2: composite the
 // medium over the caller's own image with dual-source blending,
-// dst = medium + dst * e^{-k d} per channel (the target holds only the medium's terms).
+// dst = medium + dst * T per channel, T the transmittance of the pixel's ray inside the
+// medium (the target holds only the medium's terms).
 layout(binding = 10) uniform sampler2D uColor;  // the distance: frame.glsl's uDist
 uniform int uMode;
 uniform float uExposure;
@@ -24,7 +25,9 @@ void main()
     if (uMode == 2) {
         float d = texelFetch(uDist, ip, 0).r;
         oColor = vec4(c, 0.0);
-        oFactor = vec4(isinf(d) ? vec3(0.0) : exp(-uExt * d), 1.0);
+        // the transmittance of the pixel's ray inside the medium (its box), 0 to infinity: 1
+        vec3 u = view_ray(vec2(ip) + 0.5);
+        oFactor = vec4(exp(-uExt * min(medium_length(uCamPos, u, d), 3.0e38)), 1.0);
     } else if (uMode == 1) {
         c *= uExposure;
         oColor = vec4(srgb(c.r), srgb(c.g), srgb(c.b), 1.0);

@@ -1,0 +1,488 @@
+/* Claim: tyn_renderer_composite_view adds the medium to a frame the caller drew with its
+ * own shaders, matrices and depth texture (docs/embedding.md). Over the caller's depth of
+ * the same geometry it equals tyndall's own composite (which uses its own depth) for
+ * every depth format and convention: standard and reversed Z, finite and infinite far
+ * planes; an object that only the caller draws hides the glow behind it, as the reference
+ * renderer says with that object present but casting no shadow; a jittered projection is
+ * the reference offset by the same sub-pixel amount; the maximum fog distance ends every
+ * ray there; bad views are refused with a message and leave the caller's target as it
+ * was. llvmpipe headless; no GL error. */
+#include "testutil_gl.h"
+
+#include <epoxy/gl.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "tyndall/gl.h"
+#include "tyndall/ref.h"
+
+enum { W = 64, H = 48 };
+
+/* The caller: its own colour and depth textures, its own program, the triangles it draws
+ * (world space). */
+typedef struct caller {
+    GLuint fbo, color, depth, prog, vao, vbo;
+    int n;
+} caller;
+
+static const char *vs_src = "#version 450 core\n"
+                            "layout(location = 0) in vec3 aPos; uniform mat4 uViewProj;\n"
+                            "void main() { gl_Position = uViewProj * vec4(aPos, 1.0); }\n";
+static const char *fs_src = "#version 450 core\n"
+                            "uniform vec3 uColor; out vec4 oColor;\n"
+                            "void main() { oColor = vec4(uColor, 1.0); }\n";
+
+static GLuint shader(GLenum type, const char *src)
+{
+    GLuint s = glCreateShader(type);
+    glShaderSource(s, 1, &src, NULL);
+    glCompileShader(s);
+    GLint ok;
+    glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+    assert_true(ok);
+    return s;
+}
+
+/* the scene's objects as world-space triangles, plus extra (9 floats per triangle) */
+static void caller_create(caller *c, const tyn_scene *s, GLenum depth_format, const float *extra, int extra_tris)
+{
+    memset(c, 0, sizeof *c);
+    long nt = extra_tris;
+    for (int i = 0; i < s->num_objects; i++) nt += s->objects[i].mesh.num_triangles;
+    float *v = malloc(sizeof(float) * 9 * (size_t)nt);
+    assert_non_null(v);
+    for (int i = 0; i < s->num_objects; i++) {
+        const tyn_mesh *m = &s->objects[i].mesh;
+        float M[16];
+        tyn_transform_matrix(&s->objects[i].transform, M);
+        for (int t = 0; t < m->num_triangles; t++, c->n++)
+            for (int k = 0; k < 3; k++) {
+                const float *p = m->positions + 3 * (size_t)m->indices[3 * (size_t)t + k];
+                for (int r = 0; r < 3; r++)
+                    v[9 * (size_t)c->n + 3 * k + r] = M[r] * p[0] + M[4 + r] * p[1] + M[8 + r] * p[2] + M[12 + r];
+            }
+    }
+    if (extra_tris) memcpy(v + 9 * (size_t)c->n, extra, sizeof(float) * 9 * (size_t)extra_tris);
+    c->n += extra_tris;
+    glCreateBuffers(1, &c->vbo);
+    glNamedBufferStorage(c->vbo, sizeof(float) * 9 * (size_t)c->n, v, 0);
+    free(v);
+    glCreateVertexArrays(1, &c->vao);
+    glVertexArrayVertexBuffer(c->vao, 0, c->vbo, 0, 3 * sizeof(float));
+    glEnableVertexArrayAttrib(c->vao, 0);
+    glVertexArrayAttribFormat(c->vao, 0, 3, GL_FLOAT, GL_FALSE, 0);
+    glVertexArrayAttribBinding(c->vao, 0, 0);
+    GLuint a = shader(GL_VERTEX_SHADER, vs_src), b = shader(GL_FRAGMENT_SHADER, fs_src);
+    c->prog = glCreateProgram();
+    glAttachShader(c->prog, a);
+    glAttachShader(c->prog, b);
+    glLinkProgram(c->prog);
+    glDeleteShader(a);
+    glDeleteShader(b);
+    glCreateTextures(GL_TEXTURE_2D, 1, &c->color);
+    glTextureStorage2D(c->color, 1, GL_RGBA32F, W, H);
+    glCreateTextures(GL_TEXTURE_2D, 1, &c->depth);
+    glTextureStorage2D(c->depth, 1, depth_format, W, H);
+    glCreateFramebuffers(1, &c->fbo);
+    glNamedFramebufferTexture(c->fbo, GL_COLOR_ATTACHMENT0, c->color, 0);
+    bool stencil = depth_format == GL_DEPTH24_STENCIL8 || depth_format == GL_DEPTH32F_STENCIL8;
+    glNamedFramebufferTexture(c->fbo, stencil ? GL_DEPTH_STENCIL_ATTACHMENT : GL_DEPTH_ATTACHMENT, c->depth, 0);
+    assert_int_equal(glCheckNamedFramebufferStatus(c->fbo, GL_FRAMEBUFFER), GL_FRAMEBUFFER_COMPLETE);
+}
+
+static void caller_destroy(caller *c)
+{
+    glDeleteFramebuffers(1, &c->fbo);
+    glDeleteTextures(1, &c->color);
+    glDeleteTextures(1, &c->depth);
+    glDeleteProgram(c->prog);
+    glDeleteVertexArrays(1, &c->vao);
+    glDeleteBuffers(1, &c->vbo);
+}
+
+/* the caller's frame: background and surfaces in their colours, depth as its convention says */
+static void caller_draw(caller *c, const float vp[16], bool zero_to_one, bool reversed, const float bg[3],
+                        const float surface[3])
+{
+    glBindFramebuffer(GL_FRAMEBUFFER, c->fbo);
+    glViewport(0, 0, W, H);
+    glClipControl(GL_LOWER_LEFT, zero_to_one ? GL_ZERO_TO_ONE : GL_NEGATIVE_ONE_TO_ONE);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(reversed ? GL_GREATER : GL_LESS);
+    glDepthMask(GL_TRUE);
+    glClearColor(bg[0], bg[1], bg[2], 1);
+    glClearDepth(reversed ? 0.0 : 1.0);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
+    glUseProgram(c->prog);
+    glUniformMatrix4fv(glGetUniformLocation(c->prog, "uViewProj"), 1, GL_FALSE, vp);
+    glUniform3fv(glGetUniformLocation(c->prog, "uColor"), 1, surface);
+    glBindVertexArray(c->vao);
+    glDrawArrays(GL_TRIANGLES, 0, 3 * c->n);
+    glBindVertexArray(0);
+    glUseProgram(0);
+    glDisable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    glClipControl(GL_LOWER_LEFT, GL_NEGATIVE_ONE_TO_ONE);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
+
+static void mul(const float a[16], const float b[16], float out[16])
+{
+    for (int i = 0; i < 4; i++)
+        for (int j = 0; j < 4; j++) {
+            float s = 0;
+            for (int k = 0; k < 4; k++) s += a[k * 4 + j] * b[i * 4 + k];
+            out[i * 4 + j] = s;
+        }
+}
+
+/* the camera's view matrix, and a projection: standard (-1..1) or reversed (zero to one),
+ * finite or infinite far plane, shifted by (jx, jy) in NDC */
+static void camera_view(const tyn_camera *cam, float V[16])
+{
+    double f[3], r[3], u[3];
+    tyn_camera_basis(cam, f, r, u);
+    const float *p = cam->position;
+    float m[16] = {(float)r[0], (float)u[0], (float)-f[0], 0, (float)r[1], (float)u[1], (float)-f[1], 0,
+                   (float)r[2], (float)u[2], (float)-f[2], 0,
+                   (float)-(r[0] * p[0] + r[1] * p[1] + r[2] * p[2]), (float)-(u[0] * p[0] + u[1] * p[1] + u[2] * p[2]),
+                   (float)(f[0] * p[0] + f[1] * p[1] + f[2] * p[2]), 1};
+    memcpy(V, m, sizeof m);
+}
+
+static void camera_proj(const tyn_camera *cam, bool reversed, bool infinite, float jx, float jy, float P[16])
+{
+    float th = tanf(0.5f * cam->fov_y * (float)M_PI / 180.0f), n = cam->near_plane, fa = cam->far_plane;
+    float A, B;
+    if (reversed) { A = infinite ? 0.0f : n / (fa - n); B = infinite ? n : fa * n / (fa - n); }
+    else { A = infinite ? -1.0f : -(fa + n) / (fa - n); B = infinite ? -2.0f * n : -2.0f * fa * n / (fa - n); }
+    float m[16] = {1 / (th * W / H), 0, 0, 0, 0, 1 / th, 0, 0, -jx, -jy, A, -1, 0, 0, B, 0};
+    memcpy(P, m, sizeof m);
+}
+
+static float *read_color(GLuint tex)
+{
+    float *p = malloc(sizeof(float) * 4 * W * H);
+    glGetTextureImage(tex, 0, GL_RGBA, GL_FLOAT, (GLsizei)(sizeof(float) * 4 * W * H), p);
+    return p;
+}
+
+/* relative L1 of a against b over RGB */
+static double rel_l1(const float *a, const float *b)
+{
+    double num = 0, den = 0;
+    for (int i = 0; i < W * H; i++)
+        for (int c = 0; c < 3; c++) {
+            num += fabs(a[4 * i + c] - b[4 * i + c]);
+            den += fabs(b[4 * i + c]);
+        }
+    return num / den;
+}
+
+/* the caller's RGBA (rows bottom to top) as a tyn_image (rows top to bottom) */
+static void to_image(const float *rgba, tyn_image *img)
+{
+    tyn_error err;
+    assert_true(tyn_image_alloc(img, W, H, &err));
+    for (int y = 0; y < H; y++)
+        for (int x = 0; x < W; x++)
+            for (int c = 0; c < 3; c++) img->data[3 * ((size_t)y * W + x) + c] = rgba[4 * ((size_t)(H - 1 - y) * W + x) + c];
+}
+
+static const float bg[3] = {0.1f, 0.2f, 0.3f}, surf[3] = {0.6f, 0.4f, 0.2f}, black[3] = {0, 0, 0};
+
+static void the_callers_depth_gives_tyndalls_composite(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    tyn_error err;
+    tyn_test_load_scene("gl-api", &s);
+    tyn_renderer *r = tyn_renderer_create(&s, &(tyn_renderer_desc){.width = W, .height = H}, &err);
+    if (!r) fail_msg("%s", err.msg);
+    /* tyndall's own composite over the caller's colour (its depth unused) */
+    caller own;
+    caller_create(&own, &s, GL_DEPTH_COMPONENT24, NULL, 0);
+    float V[16], P[16], VP[16];
+    camera_view(&s.camera, V);
+    camera_proj(&s.camera, false, false, 0, 0, P);
+    mul(P, V, VP);
+    caller_draw(&own, VP, false, false, bg, surf);
+    if (!tyn_renderer_composite(r, own.fbo, 0, 0, W, H, &err)) fail_msg("%s", err.msg);
+    float *want = read_color(own.color);
+    static const struct { GLenum format; bool zero_to_one, reversed, infinite; const char *what; } cases[] = {
+        {GL_DEPTH_COMPONENT24, false, false, false, "24-bit, standard, finite far"},
+        {GL_DEPTH24_STENCIL8, false, false, true, "24-bit + stencil, standard, infinite far"},
+        {GL_DEPTH_COMPONENT32F, true, true, false, "32F, reversed Z, finite far"},
+        {GL_DEPTH32F_STENCIL8, true, true, true, "32F + stencil, reversed Z, infinite far"},
+        {GL_DEPTH_COMPONENT32F, true, false, false, "32F, zero-to-one, standard order"},
+    };
+    for (size_t i = 0; i < sizeof cases / sizeof *cases; i++) {
+        caller c;
+        caller_create(&c, &s, cases[i].format, NULL, 0);
+        tyn_view v = {.viewport = {0, 0, W, H}, .depth_zero_to_one = cases[i].zero_to_one, .depth_texture = c.depth,
+                      .framebuffer = c.fbo};
+        camera_view(&s.camera, v.view);
+        camera_proj(&s.camera, cases[i].reversed, cases[i].infinite, 0, 0, v.proj);
+        if (cases[i].zero_to_one && !cases[i].reversed) { /* standard order into 0..1: z_clip = (A' z + B') */
+            float n = s.camera.near_plane, fa = s.camera.far_plane;
+            v.proj[10] = -fa / (fa - n);
+            v.proj[14] = -fa * n / (fa - n);
+        }
+        mul(v.proj, v.view, VP);
+        caller_draw(&c, VP, cases[i].zero_to_one, cases[i].reversed, bg, surf);
+        if (!tyn_renderer_composite_view(r, &v, &err)) fail_msg("%s: %s", cases[i].what, err.msg);
+        assert_int_equal(tyn_renderer_gl_errors(r), 0);
+        float *got = read_color(c.color);
+        double e = rel_l1(got, want);
+        print_message("  %-44s rel L1 %.2e against tyndall's own composite\n", cases[i].what, e);
+        if (!(e <= 1e-4)) {
+            tyn_image a, b;
+            to_image(got, &a);
+            to_image(want, &b);
+            tyn_test_expect_image(cases[i].what, &a, &b, 1e-4, 1.0, NULL);
+            tyn_image_release(&a);
+            tyn_image_release(&b);
+            fail_msg("%s: %.2e", cases[i].what, e);
+        }
+        free(got);
+        caller_destroy(&c);
+    }
+    free(want);
+    caller_destroy(&own);
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
+/* gl-api's scene with black surfaces (the reference's radiance is then the medium's
+ * alone, what composite adds over black), and optionally a wall the caller draws between
+ * the eye and light 0, casting no shadow */
+static const char *scene_json =
+    "{\"camera\": {\"position\": [0, 2, 6], \"target\": [0, 0.5, 0], \"fov_y\": 50},"
+    " \"image\": {\"width\": 64, \"height\": 48},"
+    " \"medium\": {\"extinction\": 0.2, \"albedo\": 0.8, \"phase\": {\"type\": \"henyey-greenstein\", \"g\": 0.3},"
+    " \"ambient\": 0.003},"
+    " \"lights\": [{\"position\": [-1, 2.5, 0], \"intensity\": [20, 15, 10]},"
+    "  {\"position\": [1.5, 1.5, -1], \"intensity\": [5, 10, 20]}],"
+    " \"materials\": [{\"name\": \"black\", \"diffuse\": 0, \"specular\": 0}],"
+    " \"objects\": [{\"type\": \"plane\", \"size\": 20, \"material\": \"black\"},"
+    "  {\"type\": \"box\", \"min\": [-0.5, 0, -0.5], \"max\": [0.5, 1, 0.5], \"material\": \"black\"}%s]}";
+static const char *wall_json = ", {\"type\": \"box\", \"min\": [-1.6, 1.6, 2.5], \"max\": [-0.43, 2.8, 2.6], "
+                               "\"material\": \"black\", \"casts_shadows\": false}";
+/* the same wall as the caller's triangles: the box's 12 */
+static const float wall_lo[3] = {-1.6f, 1.6f, 2.5f}, wall_hi[3] = {-0.43f, 2.8f, 2.6f};
+static float wall_tris[12 * 9];
+static const float *wall(void)
+{
+    int n = 0;
+    for (int axis = 0; axis < 3; axis++)
+        for (int side = 0; side < 2; side++) {
+            int a = (axis + 1) % 3, b = (axis + 2) % 3;
+            float q[4][3];
+            for (int k = 0; k < 4; k++) {
+                q[k][axis] = side ? wall_hi[axis] : wall_lo[axis];
+                q[k][a] = (k == 1 || k == 2) ? wall_hi[a] : wall_lo[a];
+                q[k][b] = k >= 2 ? wall_hi[b] : wall_lo[b];
+            }
+            static const int tri[6] = {0, 1, 2, 0, 2, 3};
+            for (int i = 0; i < 6; i++, n++) memcpy(wall_tris + 3 * n, q[tri[i]], sizeof q[0]);
+        }
+    return wall_tris;
+}
+
+static void parse(const char *extra, tyn_scene *s)
+{
+    char json[4096];
+    tyn_error err;
+    snprintf(json, sizeof json, scene_json, extra);
+    if (!tyn_scene_parse_json(json, strlen(json), "embed.json", s, &err)) fail_msg("%s", err.msg);
+}
+
+/* composite_view over a black frame the caller drew (with the wall if given, jittered by
+ * (jx, jy) in NDC), against the reference of ref_scene offset as the jitter says */
+static double against_reference(const float *wall, float jx, float jy, const tyn_scene *ref_scene, float *out_rgba)
+{
+    tyn_scene s;
+    tyn_error err;
+    parse("", &s); /* tyndall's scene: no wall */
+    tyn_renderer *r = tyn_renderer_create(&s, &(tyn_renderer_desc){.width = W, .height = H, .no_iss = true}, &err);
+    if (!r) fail_msg("%s", err.msg);
+    caller c;
+    caller_create(&c, &s, GL_DEPTH_COMPONENT32F, wall, wall ? 12 : 0);
+    tyn_view v = {.viewport = {0, 0, W, H}, .depth_zero_to_one = true, .depth_texture = c.depth, .framebuffer = c.fbo};
+    camera_view(&s.camera, v.view);
+    camera_proj(&s.camera, true, true, jx, jy, v.proj);
+    float VP[16];
+    mul(v.proj, v.view, VP);
+    caller_draw(&c, VP, true, true, black, black);
+    if (!tyn_renderer_composite_view(r, &v, &err)) fail_msg("%s", err.msg);
+    float *got = read_color(c.color);
+    tyn_image a, b;
+    to_image(got, &a);
+    tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .width = W, .height = H, .pixel_offset = {-jx * W / 2, jy * H / 2}};
+    if (!tyn_ref_render(ref_scene, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
+    double num = 0, den = 0;
+    for (size_t i = 0; i < 3 * (size_t)W * H; i++) {
+        num += fabs(a.data[i] - b.data[i]);
+        den += fabs(b.data[i]);
+    }
+    char label[64];
+    snprintf(label, sizeof label, "embed %s jitter %g %g", wall ? "wall" : "no wall", (double)jx, (double)jy);
+    bool ok = tyn_test_expect_image(label, &a, &b, 0.01, 0.01, NULL);
+    if (out_rgba) memcpy(out_rgba, got, sizeof(float) * 4 * W * H);
+    free(got);
+    tyn_image_release(&a);
+    tyn_image_release(&b);
+    caller_destroy(&c);
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+    if (!ok) fail_msg("%s: outside 1%% relative L1 / 1%% of pixels over 5%% (images in TYN_TEST_OUT)", label);
+    return num / den;
+}
+
+static void an_object_only_the_caller_draws_hides_the_glow(void **state)
+{
+    (void)state;
+    tyn_scene with_wall, without;
+    parse(wall_json, &with_wall);
+    parse("", &without);
+    float *hidden = malloc(sizeof(float) * 4 * W * H), *open = malloc(sizeof(float) * 4 * W * H);
+    double e = against_reference(wall(), 0, 0, &with_wall, hidden);
+    double e0 = against_reference(NULL, 0, 0, &without, open);
+    double change = rel_l1(hidden, open);
+    print_message("  with the caller's wall %.2e, without %.2e relative L1 against the reference; the wall changes "
+                  "the image by %.2e\n", e, e0, change);
+    assert_true(e < 1e-3 && e0 < 1e-3);
+    assert_true(change > 0.05); /* the wall matters: tyndall's own depth would paint the glow over it */
+    free(hidden);
+    free(open);
+    tyn_scene_release(&with_wall);
+    tyn_scene_release(&without);
+}
+
+static void a_jittered_projection_is_the_reference_offset(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    parse(wall_json, &s);
+    float *a = malloc(sizeof(float) * 4 * W * H), *b = malloc(sizeof(float) * 4 * W * H);
+    const float jx = 0.37f * 2.0f / W, jy = -0.23f * 2.0f / H; /* 0.37 and -0.23 pixels */
+    double e = against_reference(wall(), jx, jy, &s, a);
+    against_reference(wall(), 0, 0, &s, b);
+    double shift = rel_l1(a, b);
+    print_message("  jittered by (0.37, -0.23) px: %.2e relative L1 against the reference offset alike; the jitter "
+                  "moves the image by %.2e\n", e, shift);
+    assert_true(e < 1e-3);
+    assert_true(shift > 100 * e); /* the jitter is seen, and followed */
+    free(a);
+    free(b);
+    tyn_scene_release(&s);
+}
+
+/* every ray ends at the maximum fog distance: over a frame of 1 the transmittance is
+ * e^{-k min(d, D)}; here the sky's pixels (d infinite) keep e^{-k D} of the background */
+static void the_maximum_fog_distance_ends_the_rays(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    tyn_error err;
+    parse("", &s);
+    s.num_lights = 0; /* the medium's attenuation and ambient fog alone */
+    tyn_renderer *r = tyn_renderer_create(&s, &(tyn_renderer_desc){.width = W, .height = H}, &err);
+    if (!r) fail_msg("%s", err.msg);
+    caller c;
+    caller_create(&c, &s, GL_DEPTH_COMPONENT32F, NULL, 0);
+    const float D = 3.0f, one[3] = {1, 1, 1};
+    tyn_view v = {.viewport = {0, 0, W, H}, .depth_zero_to_one = true, .depth_texture = c.depth, .framebuffer = c.fbo,
+                  .max_fog_distance = D};
+    camera_view(&s.camera, v.view);
+    camera_proj(&s.camera, true, true, 0, 0, v.proj);
+    float VP[16];
+    mul(v.proj, v.view, VP);
+    caller_draw(&c, VP, true, true, one, one);
+    if (!tyn_renderer_composite_view(r, &v, &err)) fail_msg("%s", err.msg);
+    float *got = read_color(c.color);
+    /* the top row sees sky: colour = L_a (1 - T) + 1 T with T = e^{-k D} */
+    double T = exp(-0.2 * D), want = 0.003 * (1 - T) + T, worst = 0;
+    for (int x = 0; x < W; x++) worst = fmax(worst, fabs(got[4 * ((size_t)(H - 1) * W + x)] - want));
+    print_message("  sky pixels with max_fog_distance %g: |colour - (L_a (1 - T) + T)| <= %.2e\n", (double)D, worst);
+    assert_true(worst < 1e-5);
+    free(got);
+    caller_destroy(&c);
+    tyn_renderer_destroy(r);
+    s.num_lights = 2;
+    tyn_scene_release(&s);
+}
+
+static void bad_views_are_refused_and_draw_nothing(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    tyn_error err;
+    parse("", &s);
+    tyn_renderer *r = tyn_renderer_create(&s, &(tyn_renderer_desc){.width = W, .height = H}, &err);
+    if (!r) fail_msg("%s", err.msg);
+    caller c;
+    caller_create(&c, &s, GL_DEPTH_COMPONENT32F, NULL, 0);
+    tyn_view good = {.viewport = {0, 0, W, H}, .depth_zero_to_one = true, .depth_texture = c.depth, .framebuffer = c.fbo};
+    camera_view(&s.camera, good.view);
+    camera_proj(&s.camera, true, true, 0, 0, good.proj);
+    float VP[16];
+    mul(good.proj, good.view, VP);
+    caller_draw(&c, VP, true, true, bg, surf);
+    float *before = read_color(c.color);
+    GLuint wrong;
+    glCreateTextures(GL_TEXTURE_2D, 1, &wrong);
+    glTextureStorage2D(wrong, 1, GL_R32F, W, H);
+    GLuint small;
+    glCreateTextures(GL_TEXTURE_2D, 1, &small);
+    glTextureStorage2D(small, 1, GL_DEPTH_COMPONENT32F, W / 2, H);
+    tyn_view v;
+    int refused = 0;
+#define REFUSE(edit, text)                                                                                         \
+    do {                                                                                                           \
+        v = good;                                                                                                  \
+        edit;                                                                                                      \
+        err.msg[0] = 0;                                                                                            \
+        if (tyn_renderer_composite_view(r, &v, &err)) fail_msg("accepted: %s", #edit);                            \
+        print_message("  %-34s %s\n", #edit, err.msg);                                                             \
+        if (!strstr(err.msg, text)) fail_msg("%s: expected '%s' in the message", #edit, text);                    \
+        refused++;                                                                                                 \
+    } while (0)
+    REFUSE(v.view[5] = NAN, "view[5] is not finite");
+    REFUSE(v.proj[0] = INFINITY, "proj[0] is not finite");
+    REFUSE(v.view[0] = 2, "rigid view matrix");
+    REFUSE(v.proj[14] = 0, "singular");
+    REFUSE((v.proj[11] = 0, v.proj[15] = 1), "orthographic projections are not supported");
+    REFUSE(v.depth_texture = wrong, "expected GL_DEPTH_COMPONENT24");
+    REFUSE(v.depth_texture = small, "does not cover the viewport");
+    REFUSE(v.depth_texture = 987654, "is not a texture name");
+    REFUSE(v.viewport[2] = W / 2, "the renderer's size");
+    REFUSE(v.max_fog_distance = -1, "max_fog_distance");
+#undef REFUSE
+    assert_false(tyn_renderer_composite_view(r, NULL, &err));
+    float *after = read_color(c.color);
+    assert_memory_equal(before, after, sizeof(float) * 4 * W * H);
+    print_message("  %d bad views refused; the caller's target unchanged\n", refused);
+    free(before);
+    free(after);
+    glDeleteTextures(1, &wrong);
+    glDeleteTextures(1, &small);
+    caller_destroy(&c);
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(the_callers_depth_gives_tyndalls_composite),
+        cmocka_unit_test(an_object_only_the_caller_draws_hides_the_glow),
+        cmocka_unit_test(a_jittered_projection_is_the_reference_offset),
+        cmocka_unit_test(the_maximum_fog_distance_ends_the_rays),
+        cmocka_unit_test(bad_views_are_refused_and_draw_nothing),
+    };
+    tyn_test_filter_from_env();
+    return cmocka_run_group_tests(tests, tyn_test_gl_setup, tyn_test_gl_teardown);
+}
