@@ -113,9 +113,11 @@ bool tyn_renderer_present(tyn_renderer *r, unsigned framebuffer, int x, int y, i
                           tyn_error *err);
 /* For engines that shade their own surfaces: draws the medium only (the single
  * scattering with volumetric shadows of every light, the ambient fog) and blends it over
- * what the caller's framebuffer holds, colour = medium + colour x e^{-k d} per channel,
- * with d from the renderer's own depth of the scene's geometry (so the caller's camera
- * and geometry must match the renderer's). Linear colour; uses dual-source blending. */
+ * what the caller's framebuffer holds, colour = medium + colour x T per channel, T the
+ * transmittance e^{-k l} of the pixel's ray inside the medium (its box if bounded) up to
+ * the renderer's own depth of the scene's geometry (so the caller's camera and geometry
+ * must match the renderer's; tyn_renderer_composite_view takes the caller's instead).
+ * Linear colour; uses dual-source blending. */
 bool tyn_renderer_composite(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, tyn_error *err);
 
 /* A frame the caller drew with its own camera and depth (docs/embedding.md). */
