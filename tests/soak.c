@@ -6,7 +6,8 @@
  * classic, and every 16th frame ray marching or froxels; ISS on and off; the first
  * 96 frames through every combination, so that every light-pass variant, linked on
  * first use, is there by frame 100), the phase function rebuilt
- * every 100 frames, and composite and present into a caller's framebuffer every 10th:
+ * every 100 frames, composite and present into a caller's framebuffer every 10th, and the
+ * renderer resized between 48x32 and 40x26 every 10th (1,000 resizes in 10,000 frames):
  * - no GL error is reported and every call succeeds;
  * - no pixel is NaN or infinite;
  * - after the first 100 frames the number of live GL objects (buffers, textures,
@@ -137,13 +138,17 @@ int main(int argc, char **argv)
                                               : (tyn_phase_desc){.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 0.5};
             if (!tyn_renderer_set_phase(r, &ph, &err)) { rc = fail("set_phase", f, err.msg); break; }
         }
+        if (f % 10 == 7) {
+            bool small = tyn_renderer_width(r) == W;
+            if (!tyn_renderer_resize(r, small ? W - 8 : W, small ? H - 6 : H, &err)) { rc = fail("resize", f, err.msg); break; }
+        }
         if (!tyn_renderer_draw(r, &err)) { rc = fail("draw", f, err.msg); break; }
         if (composite) {
             if (!tyn_renderer_present(r, fbo, 0, 0, W, H, 1.0f, true, &err)) { rc = fail("present", f, err.msg); break; }
             if (!tyn_renderer_composite(r, fbo, 0, 0, W, H, &err)) { rc = fail("composite", f, err.msg); break; }
         }
         if (!tyn_renderer_read(r, &img, &err)) { rc = fail("read", f, err.msg); break; }
-        for (size_t i = 0; i < 3 * (size_t)W * H; i++) non_finite += !isfinite(img.data[i]);
+        for (size_t i = 0; i < 3 * (size_t)img.width * img.height; i++) non_finite += !isfinite(img.data[i]);
         tyn_image_release(&img);
         if (non_finite) { rc = fail("non-finite pixels", f, NULL); break; }
         if (f == SETTLE) {

@@ -6,11 +6,16 @@
  * renderer says with that object present but casting no shadow; a jittered projection is
  * the reference offset by the same sub-pixel amount; the maximum fog distance ends every
  * ray there; bad views are refused with a message and leave the caller's target as it
- * was. llvmpipe headless; no GL error. */
+ * was; a renderer resized renders what one made at that size renders, and a size it
+ * cannot take leaves the old one; casters handed over from interleaved vertex arrays
+ * (16- and 32-bit indices) as instances with model matrices cast the shadows of the same
+ * objects read from JSON, bit for bit, moved and removed alike. llvmpipe headless; no
+ * GL error. */
 #include "testutil_gl.h"
 
 #include <epoxy/gl.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -474,6 +479,183 @@ static void bad_views_are_refused_and_draw_nothing(void **state)
     tyn_scene_release(&s);
 }
 
+static void a_resized_renderer_is_one_made_at_that_size(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    tyn_error err;
+    tyn_test_load_scene("gl-api", &s);
+    tyn_renderer *r = tyn_renderer_create(&s, &(tyn_renderer_desc){.width = W, .height = H}, &err);
+    if (!r) fail_msg("%s", err.msg);
+    static const int sizes[][2] = {{40, 30}, {97, 13}, {W, H}, {1, 1}, {40, 30}};
+    for (size_t i = 0; i < sizeof sizes / sizeof *sizes; i++) {
+        int w = sizes[i][0], h = sizes[i][1];
+        if (!tyn_renderer_resize(r, w, h, &err)) fail_msg("%s", err.msg);
+        tyn_renderer *fresh = tyn_renderer_create(&s, &(tyn_renderer_desc){.width = w, .height = h}, &err);
+        if (!fresh) fail_msg("%s", err.msg);
+        tyn_image a, b;
+        if (!tyn_renderer_draw(r, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
+        if (!tyn_renderer_draw(fresh, &err) || !tyn_renderer_read(fresh, &b, &err)) fail_msg("%s", err.msg);
+        assert_int_equal(a.width, w);
+        assert_int_equal(a.height, h);
+        assert_memory_equal(a.data, b.data, sizeof(float) * 3 * (size_t)w * h);
+        assert_int_equal(tyn_renderer_gl_errors(r), 0);
+        print_message("  resized to %dx%d: the image of a renderer made at that size, bit for bit\n", w, h);
+        tyn_image_release(&a);
+        tyn_image_release(&b);
+        tyn_renderer_destroy(fresh);
+    }
+    assert_false(tyn_renderer_resize(r, 0, 10, &err));
+    print_message("  0x10: %s\n", err.msg);
+    assert_false(tyn_renderer_resize(r, 1 << 20, 10, &err));
+    GLint max = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max);
+    if (tyn_renderer_resize(r, max, max, &err)) { /* a driver that holds it: back to 40x30 */
+        print_message("  %dx%d fits on %s\n", max, max, tyn_gl_renderer_string());
+        assert_true(tyn_renderer_resize(r, 40, 30, &err));
+    } else {
+        print_message("  %dx%d: %s (the old size stays)\n", max, max, err.msg);
+    }
+    tyn_image after;
+    assert_int_equal(tyn_renderer_width(r), 40);
+    assert_int_equal(tyn_renderer_height(r), 30);
+    if (!tyn_renderer_draw(r, &err) || !tyn_renderer_read(r, &after, &err)) fail_msg("%s", err.msg);
+    assert_int_equal(after.width, 40);
+    tyn_image_release(&after);
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
+/* gl-api's floor and a box (with a transform), or the floor alone */
+static const char *caster_json =
+    "{\"camera\": {\"position\": [0, 2, 6], \"target\": [0, 0.5, 0], \"fov_y\": 50},"
+    " \"medium\": {\"extinction\": 0.2, \"albedo\": 0.8, \"phase\": {\"type\": \"henyey-greenstein\", \"g\": 0.3}},"
+    " \"lights\": [{\"position\": [-1, 2.5, 0], \"intensity\": [20, 15, 10]},"
+    "  {\"position\": [1.5, 1.5, -1], \"intensity\": [5, 10, 20]}],"
+    " \"objects\": [{\"type\": \"plane\", \"size\": 20}%s]}";
+static const char *box_json = ", {\"type\": \"box\", \"min\": [-0.5, 0, -0.5], \"max\": [0.5, 1, 0.5],"
+                              " \"translate\": [0.2, 0, 0.3], \"rotate_deg\": [0, 30, 0], \"scale\": [1, 1.4, 0.7]}";
+
+static void parse_casters(bool box, tyn_scene *s)
+{
+    char json[2048];
+    tyn_error err;
+    snprintf(json, sizeof json, caster_json, box ? box_json : "");
+    if (!tyn_scene_parse_json(json, strlen(json), "casters.json", s, &err)) fail_msg("%s", err.msg);
+}
+
+/* composite_view of r over the caller's black frame of the geometry c holds */
+static float *over_caller(tyn_renderer *r, const tyn_scene *s, caller *c)
+{
+    tyn_error err;
+    tyn_view v = {.viewport = {0, 0, W, H}, .depth_zero_to_one = true, .depth_texture = c->depth, .framebuffer = c->fbo};
+    camera_view(&s->camera, v.view);
+    camera_proj(&s->camera, true, true, 0, 0, v.proj);
+    float VP[16];
+    mul(v.proj, v.view, VP);
+    caller_draw(c, VP, true, true, black, black);
+    if (!tyn_renderer_composite_view(r, &v, &err)) fail_msg("%s", err.msg);
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    return read_color(c->color);
+}
+
+static void casters_from_vertex_arrays_are_the_scenes_objects(void **state)
+{
+    (void)state;
+    tyn_scene with, floor_only;
+    tyn_error err;
+    parse_casters(true, &with);
+    parse_casters(false, &floor_only);
+    const tyn_object *box = &with.objects[1];
+    /* the box as an engine holds it: position, normal, uv interleaved (32 bytes), 16- and
+     * 32-bit indices */
+    int nv = box->mesh.num_vertices, ni = 3 * box->mesh.num_triangles;
+    float *vtx = calloc(8 * (size_t)nv, sizeof(float));
+    uint16_t *i16 = malloc(sizeof(uint16_t) * (size_t)ni);
+    uint32_t *i32 = malloc(sizeof(uint32_t) * (size_t)ni);
+    for (int i = 0; i < nv; i++) memcpy(vtx + 8 * i, box->mesh.positions + 3 * i, 3 * sizeof(float));
+    for (int i = 0; i < ni; i++) i16[i] = (uint16_t)(i32[i] = box->mesh.indices[i]);
+    float model[16];
+    tyn_transform_matrix(&box->transform, model);
+    tyn_renderer_desc rd = {.width = W, .height = H};
+    tyn_renderer *a = tyn_renderer_create(&with, &rd, &err), *b = tyn_renderer_create(&floor_only, &rd, &err);
+    if (!a || !b) fail_msg("%s", err.msg);
+    caller cw, cf;
+    caller_create(&cw, &with, GL_DEPTH_COMPONENT32F, NULL, 0);
+    caller_create(&cf, &floor_only, GL_DEPTH_COMPONENT32F, NULL, 0);
+    float *want = over_caller(a, &with, &cw), *open = over_caller(b, &floor_only, &cw);
+    int m16 = tyn_renderer_add_mesh(b, &(tyn_mesh_data){.positions = vtx, .stride = 32, .num_vertices = nv,
+                                                         .indices = i16, .index_size = 2, .num_indices = ni}, &err);
+    int m32 = tyn_renderer_add_mesh(b, &(tyn_mesh_data){.positions = vtx, .stride = 32, .num_vertices = nv,
+                                                         .indices = i32, .index_size = 4, .num_indices = ni}, &err);
+    if (m16 < 0 || m32 < 0) fail_msg("%s", err.msg);
+    for (int pass = 0; pass < 2; pass++) {
+        int inst = tyn_renderer_add_instance(b, pass ? m32 : m16, model, &err);
+        if (inst < 0) fail_msg("%s", err.msg);
+        float *got = over_caller(b, &floor_only, &cw);
+        print_message("  the box from %d-bit indices at stride 32: %s the JSON box's image (without it: rel L1 %.2e)\n",
+                      pass ? 32 : 16, memcmp(got, want, sizeof(float) * 4 * W * H) ? "NOT" : "bit for bit",
+                      rel_l1(open, want));
+        assert_memory_equal(got, want, sizeof(float) * 4 * W * H);
+        free(got);
+        /* moved: as the scene's object moved by set_transform */
+        tyn_transform t = box->transform;
+        t.translate[0] -= 0.6f;
+        t.rotate_deg[1] += 25;
+        float moved[16];
+        tyn_transform_matrix(&t, moved);
+        if (!tyn_renderer_set_instance(b, inst, moved, &err) || !tyn_renderer_set_transform(a, 1, &t, &err))
+            fail_msg("%s", err.msg);
+        tyn_scene moved_scene = with;
+        tyn_object moved_objects[2] = {with.objects[0], with.objects[1]};
+        moved_objects[1].transform = t;
+        moved_scene.objects = moved_objects;
+        caller cm;
+        caller_create(&cm, &moved_scene, GL_DEPTH_COMPONENT32F, NULL, 0);
+        float *wm = over_caller(a, &with, &cm), *gm = over_caller(b, &floor_only, &cm);
+        assert_memory_equal(gm, wm, sizeof(float) * 4 * W * H);
+        free(wm);
+        free(gm);
+        caller_destroy(&cm);
+        if (!tyn_renderer_set_transform(a, 1, &box->transform, &err)) fail_msg("%s", err.msg);
+        /* removed: the floor alone again */
+        if (!tyn_renderer_remove_instance(b, inst, &err)) fail_msg("%s", err.msg);
+        float *gone = over_caller(b, &floor_only, &cw);
+        assert_memory_equal(gone, open, sizeof(float) * 4 * W * H);
+        free(gone);
+        assert_false(tyn_renderer_set_instance(b, inst, model, &err));
+    }
+    print_message("  moved (set_instance) and removed: bit for bit the scene's object moved and the floor alone\n");
+    /* bad input */
+    float bad[16];
+    memcpy(bad, model, sizeof bad);
+    bad[5] = NAN;
+    assert_true(tyn_renderer_add_instance(b, m16, bad, &err) < 0);
+    print_message("  NaN model: %s\n", err.msg);
+    assert_true(tyn_renderer_add_instance(b, 7, model, &err) < 0);
+    assert_true(tyn_renderer_add_mesh(b, &(tyn_mesh_data){.positions = vtx, .stride = 8, .num_vertices = nv}, &err) < 0);
+    print_message("  stride 8: %s\n", err.msg);
+    i32[4] = (uint32_t)nv + 3;
+    assert_true(tyn_renderer_add_mesh(b, &(tyn_mesh_data){.positions = vtx, .stride = 32, .num_vertices = nv,
+                                                           .indices = i32, .index_size = 4, .num_indices = ni}, &err) < 0);
+    print_message("  index out of range: %s\n", err.msg);
+    vtx[8 * 2 + 1] = NAN;
+    assert_true(tyn_renderer_add_mesh(b, &(tyn_mesh_data){.positions = vtx, .stride = 32, .num_vertices = nv,
+                                                           .indices = i16, .index_size = 2, .num_indices = ni}, &err) < 0);
+    print_message("  NaN vertex: %s\n", err.msg);
+    free(want);
+    free(open);
+    free(vtx);
+    free(i16);
+    free(i32);
+    caller_destroy(&cw);
+    caller_destroy(&cf);
+    tyn_renderer_destroy(a);
+    tyn_renderer_destroy(b);
+    tyn_scene_release(&with);
+    tyn_scene_release(&floor_only);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -482,6 +664,8 @@ int main(void)
         cmocka_unit_test(a_jittered_projection_is_the_reference_offset),
         cmocka_unit_test(the_maximum_fog_distance_ends_the_rays),
         cmocka_unit_test(bad_views_are_refused_and_draw_nothing),
+        cmocka_unit_test(a_resized_renderer_is_one_made_at_that_size),
+        cmocka_unit_test(casters_from_vertex_arrays_are_the_scenes_objects),
     };
     tyn_test_filter_from_env();
     return cmocka_run_group_tests(tests, tyn_test_gl_setup, tyn_test_gl_teardown);

@@ -87,6 +87,10 @@ void tyn_renderer_set_mode(tyn_renderer *r, tyn_render_mode mode, bool no_iss); 
 /* The baselines' parameters (checked: positive, grid at most 1024 x 1024 x 512, shadow
  * maps 16 to 8192); textures are remade at the next draw that needs them. */
 bool tyn_renderer_set_baseline(tyn_renderer *r, const tyn_baseline_desc *b, tyn_error *err);
+/* A new size: remakes only the per-size targets (the float target, G-buffer, depth and
+ * the shadow volumes' per-pixel lists), not the tables, meshes or programs. On error
+ * (a size beyond GL_MAX_TEXTURE_SIZE, out of memory) the old size stays. */
+bool tyn_renderer_resize(tyn_renderer *r, int width, int height, tyn_error *err);
 int tyn_renderer_width(const tyn_renderer *r);
 int tyn_renderer_height(const tyn_renderer *r);
 const tyn_camera *tyn_renderer_camera(const tyn_renderer *r);
@@ -96,6 +100,28 @@ int tyn_renderer_add_light(tyn_renderer *r, const tyn_light *light, tyn_error *e
 bool tyn_renderer_set_light(tyn_renderer *r, int index, const tyn_light *light, tyn_error *err);
 bool tyn_renderer_remove_light(tyn_renderer *r, int index, tyn_error *err); /* later lights move down one */
 bool tyn_renderer_set_transform(tyn_renderer *r, int object, const tyn_transform *t, tyn_error *err);
+
+/* Shadow casters from the caller's own vertex arrays (docs/embedding.md): a mesh from
+ * positions at any stride (interleaved vertices need no repacking) and 16- or 32-bit
+ * indices, copied, welded and linked (tyn_mesh_build); instances of it with a model
+ * matrix each (column-major, affine: rigid, uniformly or non-uniformly scaled), set per
+ * frame. Instances cast volumetric shadows only: tyndall's own surface pass does not
+ * draw them (the caller does; with tyn_renderer_composite_view they hide what is behind
+ * them through the caller's depth). Adding or removing an instance remakes the objects'
+ * meshes and volumes; moving one rebuilds the volumes at the next draw, as moving a
+ * scene object does. */
+typedef struct tyn_mesh_data {
+    const void *positions;          /* the first vertex's x, y, z (floats) */
+    size_t stride;                  /* bytes from one vertex to the next, >= 12 */
+    int num_vertices;
+    const void *indices;            /* NULL: the vertices are consecutive triangles */
+    int index_size;                 /* 2 (uint16) or 4 (uint32) */
+    int num_indices;                /* a multiple of 3 */
+} tyn_mesh_data;
+int tyn_renderer_add_mesh(tyn_renderer *r, const tyn_mesh_data *mesh, tyn_error *err); /* its index, -1 on error */
+int tyn_renderer_add_instance(tyn_renderer *r, int mesh, const float model[16], tyn_error *err); /* its id, -1 */
+bool tyn_renderer_set_instance(tyn_renderer *r, int instance, const float model[16], tyn_error *err);
+bool tyn_renderer_remove_instance(tyn_renderer *r, int instance, tyn_error *err); /* ids of the others stay */
 /* NULL: clear air. Extinction, albedo and ambient change per frame at no cost. */
 bool tyn_renderer_set_medium(tyn_renderer *r, const tyn_medium *medium, tyn_error *err);
 const tyn_medium *tyn_renderer_medium(const tyn_renderer *r);          /* NULL: clear air */

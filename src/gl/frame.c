@@ -105,13 +105,20 @@ bool tyn__gl_frame_set_phase(tyn__gl_frame *f, const tyn_phase *phase, tyn_error
     return true;
 }
 
-bool tyn__gl_frame_create(tyn__gl_frame *f, const tyn_scene *s, int width, int height, tyn_error *err)
+/* the per-size state: the float target, the G-buffer and the depth-stencil buffer */
+static void targets_destroy(tyn__gl_frame *f)
 {
-    memset(f, 0, sizeof *f);
-    f->scene = s;
+    GLuint tex[5] = {f->tex_color, f->tex_dist, f->tex_normal, f->tex_diffuse, f->tex_specular};
+    glDeleteTextures(5, tex);
+    glDeleteRenderbuffers(1, &f->rb_depth);
+    glDeleteFramebuffers(1, &f->fbo);
+    f->tex_color = f->tex_dist = f->tex_normal = f->tex_diffuse = f->tex_specular = f->rb_depth = f->fbo = 0;
+}
+
+static bool targets_create(tyn__gl_frame *f, int width, int height, tyn_error *err)
+{
     f->width = width;
     f->height = height;
-    if (!tyn__gl_frame_set_phase(f, &s->phase, err)) return false;
     glCreateFramebuffers(1, &f->fbo);
     f->tex_color = texture_2d(GL_RGBA32F, width, height);
     f->tex_dist = texture_2d(GL_R32F, width, height);
@@ -134,13 +141,21 @@ bool tyn__gl_frame_create(tyn__gl_frame *f, const tyn_scene *s, int width, int h
         tyn__set_error(err, "render: the float render target is not supported by %s", tyn_gl_renderer_string());
         return false;
     }
-    glCreateVertexArrays(1, &f->vao_empty);
-    glCreateBuffers(1, &f->ubo);
-    tyn__gl_frame_block zero;
-    memset(&zero, 0, sizeof zero);
-    glNamedBufferStorage(f->ubo, sizeof zero, &zero, GL_DYNAMIC_STORAGE_BIT);
-    /* meshes, expanded per corner (positions and shading normals), object space */
+    return true;
+}
+
+bool tyn__gl_frame_resize(tyn__gl_frame *f, int width, int height, tyn_error *err)
+{
+    targets_destroy(f);
+    return targets_create(f, width, height, err);
+}
+
+/* the objects' meshes, expanded per corner (positions and shading normals), object space */
+static void meshes_create(tyn__gl_frame *f)
+{
+    const tyn_scene *s = f->scene;
     f->meshes = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *f->meshes);
+    f->num_meshes = s->num_objects;
     for (int i = 0; i < s->num_objects; i++) {
         const tyn_mesh *m = &s->objects[i].mesh;
         size_t nc = 3 * (size_t)m->num_triangles;
@@ -162,22 +177,46 @@ bool tyn__gl_frame_create(tyn__gl_frame *f, const tyn_scene *s, int width, int h
         }
         g->count = (GLsizei)nc;
     }
+}
+
+static void meshes_destroy(tyn__gl_frame *f)
+{
+    if (f->meshes)
+        for (int i = 0; i < f->num_meshes; i++) {
+            glDeleteBuffers(1, &f->meshes[i].vbo);
+            glDeleteVertexArrays(1, &f->meshes[i].vao);
+        }
+    free(f->meshes);
+    f->meshes = NULL;
+    f->num_meshes = 0;
+}
+
+void tyn__gl_frame_objects_changed(tyn__gl_frame *f)
+{
+    meshes_destroy(f);
+    meshes_create(f);
+}
+
+bool tyn__gl_frame_create(tyn__gl_frame *f, const tyn_scene *s, int width, int height, tyn_error *err)
+{
+    memset(f, 0, sizeof *f);
+    f->scene = s;
+    if (!tyn__gl_frame_set_phase(f, &s->phase, err) || !targets_create(f, width, height, err)) return false;
+    glCreateVertexArrays(1, &f->vao_empty);
+    glCreateBuffers(1, &f->ubo);
+    tyn__gl_frame_block zero;
+    memset(&zero, 0, sizeof zero);
+    glNamedBufferStorage(f->ubo, sizeof zero, &zero, GL_DYNAMIC_STORAGE_BIT);
+    meshes_create(f);
     return true;
 }
 
 void tyn__gl_frame_destroy(tyn__gl_frame *f)
 {
-    if (f->meshes)
-        for (int i = 0; i < f->scene->num_objects; i++) {
-            glDeleteBuffers(1, &f->meshes[i].vbo);
-            glDeleteVertexArrays(1, &f->meshes[i].vao);
-        }
-    free(f->meshes);
-    GLuint tex[8] = {f->tex_gamma, f->tex_phase, f->tex_surface, f->tex_color,
-                     f->tex_dist, f->tex_normal, f->tex_diffuse, f->tex_specular};
-    glDeleteTextures(8, tex);
-    glDeleteRenderbuffers(1, &f->rb_depth);
-    glDeleteFramebuffers(1, &f->fbo);
+    meshes_destroy(f);
+    GLuint tex[3] = {f->tex_gamma, f->tex_phase, f->tex_surface};
+    glDeleteTextures(3, tex);
+    targets_destroy(f);
     glDeleteVertexArrays(1, &f->vao_empty);
     glDeleteBuffers(1, &f->ubo);
     if (f->gamma.data) tyn_gamma_release(&f->gamma);
@@ -411,12 +450,12 @@ void tyn__gl_frame_draw_objects(const tyn__gl_frame *f, const tyn__gl_program *p
     const tyn_scene *s = f->scene;
     glUseProgram(p->id);
     for (int i = 0; i < s->num_objects; i++) {
-        if (casters_only && !s->objects[i].casts_shadows) continue;
-        float M[16], N[9];
-        tyn_transform_matrix(&f->transforms[i], M);
-        const tyn_material *mt = &s->materials[s->objects[i].material];
+        if (casters_only ? !s->objects[i].casts_shadows : i >= f->num_drawn) continue;
+        const float *M = f->models + 16 * (size_t)i;
+        float N[9];
         tyn__gl_set_mat4(p, TYN__U_MODEL, M);
         if (p->loc[TYN__U_NORMAL_MAT] >= 0) { /* the shadow maps' programs have no shading */
+            const tyn_material *mt = &s->materials[s->objects[i].material];
             tyn__normal_matrix(M, N);
             tyn__gl_set_mat3(p, TYN__U_NORMAL_MAT, N);
             tyn__gl_set_3fv(p, TYN__U_DIFFUSE, mt->diffuse);

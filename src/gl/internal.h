@@ -199,12 +199,15 @@ typedef struct tyn__gl_frame {
     int iss_layers;                 /* Phong layers in tex_surface */
     unsigned phase_serial;          /* counts tyn__gl_frame_set_phase's changes of the tables */
     tyn__gl_mesh *meshes;           /* per object, expanded per corner, object space */
+    int num_meshes;
     /* this draw's inputs, set by the renderer before tyn__gl_frame_begin */
     const tyn_camera *camera;       /* the eye from a camera, unless view is set */
     const tyn__gl_view *view;       /* the eye from the caller's matrices (composite_view) */
     const tyn_light *lights;
     int num_lights;
-    const tyn_transform *transforms;
+    const float *models;            /* per object its model matrix, column-major, 16 floats */
+    int num_drawn;                  /* objects [0, num_drawn) are drawn; the rest (the caller's
+                                     * casters, tyn_renderer_add_instance) only cast shadows */
     const tyn_medium *medium;       /* NULL: clear air, or a mode without medium */
     bool surface_terms;             /* false: the medium's terms only (composite) */
     /* filled by tyn__gl_frame_begin */
@@ -218,6 +221,10 @@ typedef struct tyn__gl_frame {
 
 bool tyn__gl_frame_create(tyn__gl_frame *f, const tyn_scene *s, int width, int height, tyn_error *err);
 void tyn__gl_frame_destroy(tyn__gl_frame *f);
+/* Remakes the meshes after f->scene's objects changed. */
+void tyn__gl_frame_objects_changed(tyn__gl_frame *f);
+/* Remakes the per-size targets (not the tables, the meshes or the block). */
+bool tyn__gl_frame_resize(tyn__gl_frame *f, int width, int height, tyn_error *err);
 /* (Re)builds the Gamma and surface tables and uploads them; on failure the old stay. */
 bool tyn__gl_frame_set_phase(tyn__gl_frame *f, const tyn_phase *phase, tyn_error *err);
 /* The camera frame and view-projection, the Frame block uploaded and bound, the tables
@@ -297,11 +304,16 @@ typedef struct tyn__gl_shadow_pass {
     int *rank_index;
     tyn__gl_volume_cache *cache;    /* per light */
     int cache_cap;
-    tyn_transform *cache_transforms; /* the transforms every valid entry was built with */
+    float *cache_models;            /* the model matrices every valid entry was built with */
     int rebuilt, reused;            /* lights, in this draw */
 } tyn__gl_shadow_pass;
 bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool sorted, tyn_error *err);
 void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p);
+/* remakes the per-object state after f->scene's objects changed (every light's volumes
+ * are built again) */
+void tyn__gl_shadow_objects_changed(tyn__gl_shadow_pass *p, const tyn__gl_frame *f);
+/* remakes the per-pixel state for f's size (after tyn__gl_frame_resize) */
+void tyn__gl_shadow_resize(tyn__gl_shadow_pass *p, const tyn__gl_frame *f);
 void tyn__gl_shadow_reserve(tyn__gl_shadow_pass *p, int lights);   /* room for this many lights' volumes */
 void tyn__gl_shadow_forget(tyn__gl_shadow_pass *p, int light);     /* a new light at this index */
 void tyn__gl_shadow_remove(tyn__gl_shadow_pass *p, int light);     /* the lights after it move down */

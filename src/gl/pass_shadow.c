@@ -33,20 +33,9 @@ static const tyn__gl_pass_state state = {.depth_test = true, .depth_lequal = tru
 static const tyn__gl_pass_state state_count = {.depth_test = true, .depth_lequal = true, .reversed_z = true,
                                                .no_depth_write = true, .depth_clamp = true, .stencil = TYN__STENCIL_COUNT};
 
-bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool sorted, tyn_error *err)
+/* the per-pixel state: counts, overflow heads, slots (and their ranks), the node list */
+static void per_size_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f)
 {
-    memset(p, 0, sizeof *p);
-    char defines[96];
-    snprintf(defines, sizeof defines, "%s#define TYN_SHADOW_SORTED %d\n", tyn__gl_slots_define, sorted ? 1 : 0);
-    const tyn__gl_program_desc d = {"shadow.vert", "shadow.frag", NULL, defines, uniforms, sizeof uniforms / sizeof *uniforms};
-    if (!tyn__gl_program_link(&d, &p->prog, err)) return false;
-    const tyn__gl_program_desc dc = {"shadow.vert", "stencil.frag", NULL, NULL, uniforms, 1};
-    if (!tyn__gl_program_link(&dc, &p->prog_count, err)) {
-        tyn__gl_program_release(&p->prog);
-        return false;
-    }
-    const tyn_scene *s = f->scene;
-    p->sorted = sorted;
     GLuint tex[2];
     glCreateTextures(GL_TEXTURE_2D, 2, tex);
     p->tex_count = tex[0];
@@ -56,14 +45,37 @@ bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool 
     size_t slots = (size_t)f->width * (size_t)f->height * TYN__SLOTS;
     glCreateBuffers(1, &p->ssbo_slots);
     glNamedBufferData(p->ssbo_slots, (GLsizeiptr)(sizeof(GLuint) * slots), NULL, GL_DYNAMIC_DRAW);
-    if (sorted) {
+    if (p->sorted) {
         glCreateBuffers(1, &p->ssbo_slot_ranks);
         glNamedBufferData(p->ssbo_slot_ranks, (GLsizeiptr)(sizeof(float) * slots), NULL, GL_DYNAMIC_DRAW);
     }
     p->capacity = (GLuint)((size_t)f->width * f->height / 4 + 1024); /* grows when a frame needs more */
     glCreateBuffers(1, &p->ssbo_nodes);
     glNamedBufferData(p->ssbo_nodes, 16 + 16 * (GLsizeiptr)p->capacity, NULL, GL_DYNAMIC_DRAW);
-    /* every caster's slab of the volume buffer: its most vertices, one after the other */
+}
+
+static void per_size_destroy(tyn__gl_shadow_pass *p)
+{
+    GLuint t[2] = {p->tex_count, p->tex_overflow};
+    glDeleteTextures(2, t);
+    GLuint b[3] = {p->ssbo_nodes, p->ssbo_slots, p->ssbo_slot_ranks};
+    glDeleteBuffers(3, b);
+    p->tex_count = p->tex_overflow = p->ssbo_nodes = p->ssbo_slots = p->ssbo_slot_ranks = 0;
+}
+
+void tyn__gl_shadow_resize(tyn__gl_shadow_pass *p, const tyn__gl_frame *f)
+{
+    per_size_destroy(p);
+    per_size_create(p, f);
+}
+
+/* the per-object state: every caster's slab of the volume buffer (its most vertices, one
+ * after the other), the threads' scratch, the volume buffer, the ranks (sorted), the
+ * models the cached volumes were built with */
+static void objects_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f)
+{
+    const tyn_scene *s = f->scene;
+    bool sorted = p->sorted;
     p->slab = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->slab);
     p->slab_count = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->slab_count);
     p->tri_slab = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->tri_slab);
@@ -99,19 +111,15 @@ bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool 
     glEnableVertexArrayAttrib(p->vao_volume, 0);
     glVertexArrayAttribFormat(p->vao_volume, 0, 4, GL_FLOAT, GL_FALSE, 0);
     glVertexArrayAttribBinding(p->vao_volume, 0, 0);
-    p->cache_transforms = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->cache_transforms);
-    return true;
+    p->cache_models = tyn__xcalloc(16 * ((size_t)s->num_objects + 1), sizeof *p->cache_models);
 }
 
-void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p)
+static void objects_destroy(tyn__gl_shadow_pass *p)
 {
-    tyn__gl_program_release(&p->prog);
-    tyn__gl_program_release(&p->prog_count);
-    GLuint t[2] = {p->tex_count, p->tex_overflow};
-    glDeleteTextures(2, t);
-    GLuint b[6] = {p->ssbo_nodes, p->vbo_volume, p->ssbo_ranks, p->ssbo_slots, p->ssbo_slot_ranks, p->ssbo_log};
-    glDeleteBuffers(6, b);
+    GLuint b[2] = {p->vbo_volume, p->ssbo_ranks};
+    glDeleteBuffers(2, b);
     glDeleteVertexArrays(1, &p->vao_volume);
+    p->vbo_volume = p->ssbo_ranks = p->vao_volume = 0;
     free(p->ranks);
     free(p->rank_key);
     free(p->rank_index);
@@ -120,12 +128,53 @@ void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p)
     free(p->slab);
     free(p->slab_count);
     free(p->tri_slab);
+    free(p->cache_models);
+    p->ranks = p->rank_key = NULL;
+    p->rank_index = NULL;
+    p->volume = p->world = p->cache_models = NULL;
+    p->slab = p->slab_count = p->tri_slab = NULL;
+    p->caster_triangles = 0;
+    /* the cached volumes were of the old objects (their facing flags too: sized by them) */
     for (int i = 0; i < p->cache_cap; i++) {
-        free(p->cache[i].v);
         free(p->cache[i].facing);
+        p->cache[i].facing = NULL;
+        p->cache[i].valid = p->cache[i].eye_valid = false;
     }
+}
+
+void tyn__gl_shadow_objects_changed(tyn__gl_shadow_pass *p, const tyn__gl_frame *f)
+{
+    objects_destroy(p);
+    objects_create(p, f);
+}
+
+bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool sorted, tyn_error *err)
+{
+    memset(p, 0, sizeof *p);
+    char defines[96];
+    snprintf(defines, sizeof defines, "%s#define TYN_SHADOW_SORTED %d\n", tyn__gl_slots_define, sorted ? 1 : 0);
+    const tyn__gl_program_desc d = {"shadow.vert", "shadow.frag", NULL, defines, uniforms, sizeof uniforms / sizeof *uniforms};
+    if (!tyn__gl_program_link(&d, &p->prog, err)) return false;
+    const tyn__gl_program_desc dc = {"shadow.vert", "stencil.frag", NULL, NULL, uniforms, 1};
+    if (!tyn__gl_program_link(&dc, &p->prog_count, err)) {
+        tyn__gl_program_release(&p->prog);
+        return false;
+    }
+    p->sorted = sorted;
+    per_size_create(p, f);
+    objects_create(p, f);
+    return true;
+}
+
+void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p)
+{
+    tyn__gl_program_release(&p->prog);
+    tyn__gl_program_release(&p->prog_count);
+    per_size_destroy(p);
+    objects_destroy(p);
+    for (int i = 0; i < p->cache_cap; i++) free(p->cache[i].v);
     free(p->cache);
-    free(p->cache_transforms);
+    glDeleteBuffers(1, &p->ssbo_log);
     memset(p, 0, sizeof *p);
 }
 
@@ -152,11 +201,12 @@ void tyn__gl_shadow_begin(tyn__gl_shadow_pass *p, const tyn__gl_frame *f)
     const tyn_scene *s = f->scene;
     bool moved = false;
     for (int i = 0; i < s->num_objects; i++)
-        if (s->objects[i].casts_shadows && memcmp(&f->transforms[i], &p->cache_transforms[i], sizeof *f->transforms))
+        if (s->objects[i].casts_shadows &&
+            memcmp(f->models + 16 * (size_t)i, p->cache_models + 16 * (size_t)i, 16 * sizeof(float)))
             moved = true;
     if (moved) {
         for (int li = 0; li < p->cache_cap; li++) p->cache[li].valid = false;
-        memcpy(p->cache_transforms, f->transforms, sizeof *f->transforms * (size_t)s->num_objects);
+        memcpy(p->cache_models, f->models, 16 * sizeof(float) * (size_t)s->num_objects);
     }
     p->rebuilt = p->reused = 0;
     /* the overflow log: one counter per light, zero for the lights that draw no list */
@@ -224,7 +274,7 @@ static void *volume_worker(void *arg)
         if (!s->objects[i].casts_shadows) continue;
         float M[16];
         size_t caps;
-        tyn_transform_matrix(&j->f->transforms[i], M);
+        memcpy(M, j->f->models + 16 * (size_t)i, sizeof M);
         p->slab_count[i] = tyn_shadow_volume_sides4(&s->objects[i].mesh, M, j->light, p->volume + 4 * p->slab[i], NULL,
                                                     &caps, j->facing + p->tri_slab[i], world);
     }
@@ -293,7 +343,7 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
         for (int i = 0; i < f->scene->num_objects && nv; i++) {
             if (!f->scene->objects[i].casts_shadows) continue;
             float M[16];
-            tyn_transform_matrix(&f->transforms[i], M);
+            memcpy(M, f->models + 16 * (size_t)i, sizeof M);
             vc->eye_count += tyn_shadow_count_mesh4(&f->scene->objects[i].mesh, M, vc->facing + p->tri_slab[i],
                                                     vc->light, eye);
         }

@@ -29,17 +29,39 @@ struct tyn_renderer {
     int num_lights, lights_cap;
     tyn_medium medium;
     bool has_medium;
-    tyn_transform *transforms;
+    tyn_transform *transforms;      /* the scene's objects' */
     tyn_frame_timing timing;
+    /* what the passes see: the scene with the caller's instances appended to its objects
+     * (work.objects = objects), and every object's model matrix */
+    tyn_scene work;
+    tyn_object *objects;
+    float *models;
+    /* the caller's meshes (tyn_renderer_add_mesh) and instances of them */
+    tyn_mesh *meshes;
+    int num_meshes, meshes_cap;
+    struct instance { int mesh, object; bool live; } *instances;
+    int num_instances, instances_cap;
 };
 
 static bool create_passes(tyn_renderer *r, int width, int height, tyn_error *err)
 {
-    return tyn__gl_frame_create(&r->frame, r->scene, width, height, err) && tyn__gl_surface_create(&r->surface, err) &&
+    return tyn__gl_frame_create(&r->frame, &r->work, width, height, err) && tyn__gl_surface_create(&r->surface, err) &&
            tyn__gl_shadow_create(&r->shadow, &r->frame, r->desc.shadows == TYN_SHADOWS_SORTED, err) &&
            tyn__gl_light_create(&r->light, r->desc.mode, !r->desc.no_iss, r->desc.shadows == TYN_SHADOWS_SORTED,
                                 r->desc.dss == TYN_DSS_TABLE, err) &&
            tyn__gl_present_create(&r->present, err);
+}
+
+static bool size_ok(int width, int height, tyn_error *err)
+{
+    GLint max_size = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
+    if (width < 1 || height < 1 || width > max_size || height > max_size) {
+        tyn__set_error(err, "renderer: width and height must be 1..%d (GL_MAX_TEXTURE_SIZE of %s), got %dx%d", max_size,
+                       tyn_gl_renderer_string(), width, height);
+        return false;
+    }
+    return true;
 }
 
 /* sunlight needs a medium that ends */
@@ -74,16 +96,15 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *d
     if (!tyn__gl_baseline_check(&desc->baseline, err)) return NULL;
     if (s->has_medium && !lights_supported(&s->medium, s->lights, s->num_lights, err)) return NULL;
     int width = desc->width > 0 ? desc->width : s->width, height = desc->height > 0 ? desc->height : s->height;
-    GLint max_size = 0;
-    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
-    if (width < 1 || height < 1 || width > max_size || height > max_size) {
-        tyn__set_error(err, "renderer: width and height must be 1..%d (GL_MAX_TEXTURE_SIZE of %s), got %dx%d", max_size,
-                       tyn_gl_renderer_string(), width, height);
-        return NULL;
-    }
+    if (!size_ok(width, height, err)) return NULL;
     tyn_renderer *r = tyn__xcalloc(1, sizeof *r);
     r->scene = s;
     r->desc = *desc;
+    r->work = *s;
+    r->objects = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *r->objects);
+    if (s->num_objects) memcpy(r->objects, s->objects, sizeof *r->objects * (size_t)s->num_objects);
+    r->work.objects = r->objects;
+    r->models = tyn__xcalloc(16 * ((size_t)s->num_objects + 1), sizeof *r->models);
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &r->frame.state);
     bool ok = create_passes(r, width, height, err);
@@ -115,6 +136,11 @@ void tyn_renderer_destroy(tyn_renderer *r)
     tyn__gl_leave(&r->debug, &saved, "renderer: destroying", NULL);
     free(r->lights);
     free(r->transforms);
+    free(r->objects);
+    free(r->models);
+    for (int i = 0; i < r->num_meshes; i++) tyn_mesh_release(&r->meshes[i]);
+    free(r->meshes);
+    free(r->instances);
     free(r);
 }
 
@@ -306,7 +332,9 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, const tyn__gl_view *v
     f->view = view;
     f->lights = r->lights;
     f->num_lights = r->num_lights;
-    f->transforms = r->transforms;
+    for (int i = 0; i < r->scene->num_objects; i++) tyn_transform_matrix(&r->transforms[i], r->models + 16 * (size_t)i);
+    f->models = r->models;
+    f->num_drawn = r->scene->num_objects;
     f->medium = medium ? &r->medium : NULL;
     f->surface_terms = !medium_only;
     tyn__gl_caller_state saved;
@@ -455,6 +483,168 @@ bool tyn_renderer_composite_view(tyn_renderer *r, const tyn_view *view, tyn_erro
     if (!tyn__gl_leave(&r->debug, &saved, "composite_view", ok ? err : NULL) || !ok) return false;
     return draw_passes(r, true, &v, err) &&
            present(r, view->framebuffer, vp[0], vp[1], vp[2], vp[3], 1.0f, TYN__PRESENT_COMPOSITE, err);
+}
+
+/* ---- the caller's casters: meshes from memory, instances with model matrices ---- */
+
+int tyn_renderer_add_mesh(tyn_renderer *r, const tyn_mesh_data *d, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err) || !tyn__have(d, "mesh data", err)) return -1;
+    if (!d->positions || d->num_vertices < 3 || d->stride < 3 * sizeof(float)) {
+        tyn__set_error(err, "mesh: expected positions, num_vertices >= 3 and a stride of at least 12 bytes (got %s, %d, %zu)",
+                       d->positions ? "positions" : "NULL", d->num_vertices, d->stride);
+        return -1;
+    }
+    if (d->indices && d->index_size != 2 && d->index_size != 4) {
+        tyn__set_error(err, "mesh: index_size: expected 2 or 4 bytes, got %d", d->index_size);
+        return -1;
+    }
+    int ni = d->indices ? d->num_indices : d->num_vertices;
+    if (ni < 3 || ni % 3) {
+        tyn__set_error(err, "mesh: expected a positive multiple of 3 %s, got %d", d->indices ? "indices" : "vertices", ni);
+        return -1;
+    }
+    float *pos = tyn__xmalloc(sizeof(float) * 3 * (size_t)d->num_vertices);
+    for (int i = 0; i < d->num_vertices; i++) /* the caller's interleaved vertices, unaligned */
+        memcpy(pos + 3 * (size_t)i, (const char *)d->positions + (size_t)i * d->stride, 3 * sizeof(float));
+    uint32_t *idx = NULL;
+    if (d->indices) {
+        idx = tyn__xmalloc(sizeof(uint32_t) * (size_t)ni);
+        for (int i = 0; i < ni; i++) {
+            if (d->index_size == 2) {
+                uint16_t v;
+                memcpy(&v, (const char *)d->indices + 2 * (size_t)i, 2);
+                idx[i] = v;
+            } else {
+                memcpy(&idx[i], (const char *)d->indices + 4 * (size_t)i, 4);
+            }
+        }
+    }
+    if (r->num_meshes == r->meshes_cap) {
+        r->meshes_cap = 2 * r->meshes_cap + 4;
+        r->meshes = tyn__xrealloc(r->meshes, sizeof *r->meshes * (size_t)r->meshes_cap);
+    }
+    char name[32];
+    snprintf(name, sizeof name, "mesh %d", r->num_meshes);
+    tyn_mesh_desc md = {.positions = pos, .num_vertices = d->num_vertices, .indices = idx, .num_triangles = ni / 3,
+                        .name = name};
+    bool ok = tyn_mesh_build(&md, &r->meshes[r->num_meshes], err);
+    free(pos);
+    free(idx);
+    return ok ? r->num_meshes++ : -1;
+}
+
+static bool model_ok(const float *m, const char *what, tyn_error *err)
+{
+    if (!tyn__have(m, what, err)) return false;
+    for (int i = 0; i < 16; i++)
+        if (!isfinite(m[i]) || fabsf(m[i]) > TYN_COORD_MAX) {
+            tyn__set_error(err, "%s: element %d is not a finite number within +-%g", what, i, TYN_COORD_MAX);
+            return false;
+        }
+    double det = (double)m[0] * ((double)m[5] * m[10] - (double)m[9] * m[6]) -
+                 (double)m[4] * ((double)m[1] * m[10] - (double)m[9] * m[2]) +
+                 (double)m[8] * ((double)m[1] * m[6] - (double)m[5] * m[2]);
+    if (m[3] != 0 || m[7] != 0 || m[11] != 0 || m[15] != 1 || !(fabs(det) > 1e-30)) {
+        tyn__set_error(err, "%s: expected an affine, invertible matrix (last row 0 0 0 1)", what);
+        return false;
+    }
+    return true;
+}
+
+/* the objects the passes see: the scene's, then the live instances'; the passes remade */
+static void objects_changed(tyn_renderer *r)
+{
+    int n = r->scene->num_objects, live = 0;
+    for (int i = 0; i < r->num_instances; i++) live += r->instances[i].live;
+    float *models = tyn__xcalloc(16 * ((size_t)n + live + 1), sizeof *models);
+    memcpy(models, r->models, 16 * sizeof(float) * (size_t)n);
+    tyn_object *objects = tyn__xcalloc((size_t)n + live + 1, sizeof *objects);
+    if (n) memcpy(objects, r->scene->objects, sizeof *objects * (size_t)n);
+    int k = n;
+    for (int i = 0; i < r->num_instances; i++) {
+        struct instance *in = &r->instances[i];
+        if (!in->live) continue;
+        memcpy(models + 16 * (size_t)k, r->models + 16 * (size_t)in->object, 16 * sizeof(float));
+        /* the model matrix places it; the transform (identity) is what tyn_scene_bounds sees
+         * (the baselines' fog box: the mesh where it was given) */
+        objects[k] = (tyn_object){.type = TYN_OBJECT_MESH, .mesh = r->meshes[in->mesh], .casts_shadows = true,
+                                  .transform = {.scale = {1, 1, 1}}};
+        snprintf(objects[k].name, sizeof objects[k].name, "instance %d", i);
+        in->object = k++;
+    }
+    free(r->models);
+    free(r->objects);
+    r->models = models;
+    r->objects = objects;
+    r->work.objects = objects;
+    r->work.num_objects = k;
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    tyn__gl_frame_objects_changed(&r->frame);
+    tyn__gl_shadow_objects_changed(&r->shadow, &r->frame);
+    tyn__gl_leave(&r->debug, &saved, "instances", NULL);
+}
+
+int tyn_renderer_add_instance(tyn_renderer *r, int mesh, const float model[16], tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err) || !model_ok(model, "instance: model", err)) return -1;
+    if (mesh < 0 || mesh >= r->num_meshes) {
+        tyn__set_error(err, "instance: mesh %d: no such mesh (%d added)", mesh, r->num_meshes);
+        return -1;
+    }
+    if (r->num_instances == r->instances_cap) {
+        r->instances_cap = 2 * r->instances_cap + 4;
+        r->instances = tyn__xrealloc(r->instances, sizeof *r->instances * (size_t)r->instances_cap);
+    }
+    int id = r->num_instances++;
+    /* its matrix at a new last object, for objects_changed to copy */
+    int n = r->work.num_objects;
+    r->models = tyn__xrealloc(r->models, 16 * sizeof(float) * ((size_t)n + 1));
+    memcpy(r->models + 16 * (size_t)n, model, 16 * sizeof(float));
+    r->instances[id] = (struct instance){.mesh = mesh, .object = n, .live = true};
+    objects_changed(r);
+    return id;
+}
+
+static struct instance *live_instance(tyn_renderer *r, int id, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err)) return NULL;
+    if (id < 0 || id >= r->num_instances || !r->instances[id].live) {
+        tyn__set_error(err, "instance %d: no such instance", id);
+        return NULL;
+    }
+    return &r->instances[id];
+}
+
+bool tyn_renderer_set_instance(tyn_renderer *r, int id, const float model[16], tyn_error *err)
+{
+    struct instance *in = live_instance(r, id, err);
+    if (!in || !model_ok(model, "instance: model", err)) return false;
+    memcpy(r->models + 16 * (size_t)in->object, model, 16 * sizeof(float)); /* its volumes rebuilt at the next draw */
+    return true;
+}
+
+bool tyn_renderer_remove_instance(tyn_renderer *r, int id, tyn_error *err)
+{
+    struct instance *in = live_instance(r, id, err);
+    if (!in) return false;
+    in->live = false;
+    objects_changed(r);
+    return true;
+}
+
+bool tyn_renderer_resize(tyn_renderer *r, int width, int height, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err) || !size_ok(width, height, err)) return false;
+    if (width == r->frame.width && height == r->frame.height) return true;
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    int w0 = r->frame.width, h0 = r->frame.height;
+    bool ok = tyn__gl_frame_resize(&r->frame, width, height, err);
+    if (ok) tyn__gl_shadow_resize(&r->shadow, &r->frame);
+    else tyn__gl_frame_resize(&r->frame, w0, h0, NULL); /* the old size back */
+    return tyn__gl_leave(&r->debug, &saved, "resize", ok ? err : NULL) && ok;
 }
 
 long tyn_renderer_gl_errors(const tyn_renderer *r) { return r->debug.errors; }

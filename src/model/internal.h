@@ -17,6 +17,8 @@ void tyn__set_error(tyn_error *err, const char *fmt, ...)
 
 /* a NULL at the public boundary: false with "WHAT: NULL" in err, else true */
 bool tyn__have(const void *p, const char *what, tyn_error *err);
+/* whether s ends with suffix, ASCII letters in any case (file extensions) */
+bool tyn__has_suffix(const char *s, const char *suffix);
 
 void *tyn__xmalloc(size_t bytes);   /* aborts with a message on out-of-memory */
 void *tyn__xcalloc(size_t n, size_t size);

@@ -16,6 +16,15 @@ void tyn__set_error(tyn_error *err, const char *fmt, ...)
     va_end(ap);
 }
 
+bool tyn__has_suffix(const char *s, const char *suffix)
+{
+    size_t n = strlen(s), m = strlen(suffix);
+    if (m > n) return false;
+    for (size_t i = 0; i < m; i++)
+        if ((s[n - m + i] | 0x20) != (suffix[i] | 0x20)) return false;
+    return true;
+}
+
 bool tyn__have(const void *p, const char *what, tyn_error *err)
 {
     if (p) return true;

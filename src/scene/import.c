@@ -195,15 +195,6 @@ static bool node_transform(const struct aiNode *node, const char *name, const ma
     return false;
 }
 
-static bool has_suffix(const char *s, const char *suffix)
-{
-    size_t n = strlen(s), m = strlen(suffix);
-    if (n < m) return false;
-    for (size_t i = 0; i < m; i++)
-        if ((s[n - m + i] | 0x20) != suffix[i]) return false;
-    return true;
-}
-
 /* The glTF text of a .gltf file, or the JSON chunk of a .glb; NULL if there is none to
  * read (assimp then says what is wrong with the file). */
 static char *gltf_json(FILE *f, bool binary, size_t *len)
@@ -295,8 +286,8 @@ static long gltf_chain_depth(const cJSON *nodes)
  * reads them (20,000 levels overflowed its recursion on an 8 MiB stack) */
 static bool gltf_depth_ok(const char *file, const char *label, tyn_error *err)
 {
-    bool binary = has_suffix(file, ".glb");
-    if (!binary && !has_suffix(file, ".gltf")) return true;
+    bool binary = tyn__has_suffix(file, ".glb");
+    if (!binary && !tyn__has_suffix(file, ".gltf")) return true;
     FILE *f = fopen(file, "rb");
     if (!f) return true; /* the caller has opened it already; assimp will say */
     size_t len = 0;

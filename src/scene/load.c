@@ -39,15 +39,6 @@ bool tyn_scene_builtin(const char *name, tyn_scene *out, tyn_error *err)
     return false;
 }
 
-static bool ends_with(const char *s, const char *suffix)
-{
-    size_t n = strlen(s), m = strlen(suffix);
-    if (m > n) return false;
-    for (size_t i = 0; i < m; i++)
-        if ((s[n - m + i] | 0x20) != (suffix[i] | 0x20)) return false;
-    return true;
-}
-
 /* A camera that frames the bounds from the front and a little above. */
 static void frame_bounds(tyn_scene *s)
 {
@@ -134,7 +125,7 @@ bool tyn_scene_load(const char *path, tyn_scene *out, tyn_error *err)
 {
     if (!tyn__have(path, "tyn_scene_load: path", err) || !tyn__have(out, "tyn_scene_load: out", err)) return false;
     memset(out, 0, sizeof *out);
-    if (!ends_with(path, ".json")) return load_mesh_as_scene(path, out, err);
+    if (!tyn__has_suffix(path, ".json")) return load_mesh_as_scene(path, out, err);
     FILE *f = fopen(path, "rb");
     if (!f) {
         tyn__set_error(err, "%s: cannot open: %s", path, strerror(errno));
