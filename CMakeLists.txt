@@ -68,8 +68,8 @@ add_custom_command(
   COMMENT "Embedding the built-in scenes"
   VERBATIM)
 
-# --- the library -----------------------------------------------------------------------
-add_library(tyndall
+# --- the library: one set of objects (position-independent), a static and a shared one --
+add_library(tyndall_objects OBJECT
   src/model/util.c
   src/model/quad.c
   src/model/phase.c
@@ -102,11 +102,26 @@ add_library(tyndall
   ${CMAKE_CURRENT_BINARY_DIR}/shaders.c
   ${CMAKE_CURRENT_BINARY_DIR}/builtin_scenes.c
 )
-target_include_directories(tyndall PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
-  $<INSTALL_INTERFACE:include>)
-target_include_directories(tyndall PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(tyndall PUBLIC m Threads::Threads PRIVATE PkgConfig::STB PkgConfig::CJSON PkgConfig::ASSIMP embree PkgConfig::EPOXY)
+set_target_properties(tyndall_objects PROPERTIES POSITION_INDEPENDENT_CODE ON)
+set(TYN_PRIVATE_DEPS PkgConfig::STB PkgConfig::CJSON PkgConfig::ASSIMP embree PkgConfig::EPOXY)
+target_include_directories(tyndall_objects PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(tyndall_objects PRIVATE ${TYN_PRIVATE_DEPS})
+# tyndall (static, libtyndall.a; exported as tyndall::tyndall_static) and tyndall_shared
+# (libtyndall.so; exported as tyndall::tyndall): the shared one's users link it alone
+foreach(t tyndall tyndall_shared)
+  if(t STREQUAL tyndall)
+    add_library(${t} STATIC $<TARGET_OBJECTS:tyndall_objects>)
+    set_target_properties(${t} PROPERTIES EXPORT_NAME tyndall_static)
+  else()
+    add_library(${t} SHARED $<TARGET_OBJECTS:tyndall_objects>)
+    set_target_properties(${t} PROPERTIES OUTPUT_NAME tyndall EXPORT_NAME tyndall VERSION ${PROJECT_VERSION}
+                          SOVERSION ${PROJECT_VERSION_MAJOR})
+  endif()
+  target_include_directories(${t} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                             $<INSTALL_INTERFACE:include>)
+  target_link_libraries(${t} PUBLIC m Threads::Threads PRIVATE ${TYN_PRIVATE_DEPS})
+endforeach()
 
 # --- the command -------------------------------------------------------------------------
 add_executable(tyndall_cli
@@ -125,9 +140,19 @@ target_link_libraries(tyndall_cli PRIVATE tyndall PkgConfig::GLFW PkgConfig::STB
 
 # --- install: the library, its headers, a pkg-config file, the command ---------------------
 include(GNUInstallDirs)
-install(TARGETS tyndall tyndall_cli
+install(TARGETS tyndall tyndall_shared EXPORT tyndallTargets
   ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
-  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(TARGETS tyndall_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(FILES examples/fog_over_my_scene.c DESTINATION ${CMAKE_INSTALL_DATADIR}/tyndall/examples)
+# find_package(tyndall): tyndall::tyndall (shared), tyndall::tyndall_static
+install(EXPORT tyndallTargets NAMESPACE tyndall:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tyndall)
+include(CMakePackageConfigHelpers)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/tyndallConfigVersion.cmake
+  VERSION ${PROJECT_VERSION} COMPATIBILITY SameMinorVersion)
+install(FILES cmake/tyndallConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/tyndallConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/tyndall)
 install(DIRECTORY include/tyndall DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 # relocatable: the prefix is found from where the .pc file lies (cmake --install --prefix)
 set(TYN_PC_PREFIX "\${pcfiledir}/..")
