@@ -136,7 +136,7 @@ add_executable(tyndall_cli
 )
 set_target_properties(tyndall_cli PROPERTIES OUTPUT_NAME tyndall)
 pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
-target_link_libraries(tyndall_cli PRIVATE tyndall PkgConfig::GLFW PkgConfig::STB)
+target_link_libraries(tyndall_cli PRIVATE tyndall PkgConfig::GLFW PkgConfig::STB PkgConfig::EPOXY)
 
 # --- install: the library, its headers, a pkg-config file, the command ---------------------
 include(GNUInstallDirs)

@@ -7,7 +7,9 @@
  * 96 frames through every combination, so that every light-pass variant, linked on
  * first use, is there by frame 100), the phase function rebuilt
  * every 100 frames, composite and present into a caller's framebuffer every 10th, and the
- * renderer resized between 48x32 and 40x26 every 10th (1,000 resizes in 10,000 frames):
+ * renderer resized between 48x32 and 40x26 every 10th (1,000 resizes in 10,000 frames),
+ * a caster from a vertex array moved every frame (tyn_renderer_set_instance: 10,000
+ * instance updates) and removed and added again every 25th:
  * - no GL error is reported and every call succeeds;
  * - no pixel is NaN or infinite;
  * - after the first 100 frames the number of live GL objects (buffers, textures,
@@ -21,6 +23,7 @@
  * Prints the figures. usage: soak [FRAMES]  (make soak runs 10,000; ctest runs 300) */
 #include <epoxy/gl.h>
 #include <math.h>
+#include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -93,6 +96,15 @@ int main(int argc, char **argv)
     tyn_renderer_desc d = {.width = W, .height = H, .baseline = {.march_steps = 8, .froxels = {12, 8, 8}, .shadow_map_size = 32}};
     tyn_renderer *r = tyn_renderer_create(&s, &d, &err);
     if (!r) { fprintf(stderr, "soak: %s\n", err.msg); return 1; }
+    /* a caster from the caller's vertex array: a tetrahedron, interleaved with a colour */
+    static const float tet[4][6] = {{0, 1.2f, 0, 1, 0, 0}, {-0.3f, 0.6f, -0.3f, 0, 1, 0}, {0.3f, 0.6f, -0.3f, 0, 0, 1},
+                                    {0, 0.6f, 0.35f, 1, 1, 1}};
+    static const uint16_t tet_idx[12] = {0, 1, 2, 0, 2, 3, 0, 3, 1, 1, 3, 2};
+    int tet_mesh = tyn_renderer_add_mesh(r, &(tyn_mesh_data){.positions = tet, .stride = sizeof tet[0], .num_vertices = 4,
+                                                              .indices = tet_idx, .index_size = 2, .num_indices = 12}, &err);
+    float model[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0.8f, 0, 0, 1};
+    int tet_inst = tet_mesh < 0 ? -1 : tyn_renderer_add_instance(r, tet_mesh, model, &err);
+    if (tet_inst < 0) { fprintf(stderr, "soak: %s\n", err.msg); return 1; }
     /* the caller's framebuffer for present and composite */
     GLuint tex, fbo;
     glCreateTextures(GL_TEXTURE_2D, 1, &tex);
@@ -137,6 +149,15 @@ int main(int argc, char **argv)
             tyn_phase_desc ph = (f / 100) % 2 ? (tyn_phase_desc){.type = TYN_PHASE_MIE_HAZY}
                                               : (tyn_phase_desc){.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 0.5};
             if (!tyn_renderer_set_phase(r, &ph, &err)) { rc = fail("set_phase", f, err.msg); break; }
+        }
+        model[12] = 0.8f * cosf(1.3f * t);
+        model[14] = 0.8f * sinf(1.3f * t);
+        if (!tyn_renderer_set_instance(r, tet_inst, model, &err)) { rc = fail("set_instance", f, err.msg); break; }
+        if (f % 25 == 11) {
+            if (!tyn_renderer_remove_instance(r, tet_inst, &err) || (tet_inst = tyn_renderer_add_instance(r, tet_mesh, model, &err)) < 0) {
+                rc = fail("instance remove/add", f, err.msg);
+                break;
+            }
         }
         if (f % 10 == 7) {
             bool small = tyn_renderer_width(r) == W;

@@ -19,13 +19,17 @@ j="$out/run/bench.json"
 check() { # a jq expression that must be true
     jq -e "$1" "$j" > /dev/null || fail "$2"
 }
-check '.results | length == 27' "expected 3 scenes x 9 methods"
+check '.results | length == 30' "expected 3 scenes x 10 methods"
 check '[.results[] | .frame_ms_median > 0 and .frame_ms_min > 0 and .frame_ms_min <= .frame_ms_median
         and .frame_ms_median <= .frame_ms_max and .frames >= 1] | all' "a frame time is missing, not positive or out of order"
 check '[.results[] | (.rel_l1 | type) == "number" and .rel_l1 >= 0 and (.p99_rel_error | type) == "number"
         and .non_finite == 0] | all' "an error is missing or not finite, or an image has NaN/Inf"
 check '[.results[] | (.device | length) > 0 and .width == 160 and .height == 90] | all' "device or size missing"
 check '[.results[] | select(.method == "full-no-iss") | .rel_l1 < 0.01] | all' "full-no-iss over 1% of the reference"
+# the effect over an engine's classic frame: the fog is there (classic alone is > 0.5 off),
+# though the engine's own lights are not dimmed by the fog on their way to its surfaces
+check '[.results[] | select(.method == "classic+effect") | .rel_l1 < 0.3] | all' \
+    "classic+effect (composite_view over an engine frame) does not add the fog"
 check '[.results[] | select(.method == "classic") | .rel_l1 > 0.5] | all' "classic (no medium) looks like the fog"
 check '[.results[] | select(.method | startswith("raymarch") or startswith("froxel")) | .rel_l1 < 0.3] | all' \
       "a baseline is over 30% off the reference"

@@ -30,6 +30,8 @@ bool tyn_cli_make_parent_dirs(const char *path);
 struct tyn_image;
 /* an -o value: a path that tyn_image_write can write; false (a message on stderr) if not */
 bool tyn_cli_output_image(const char *sub, const char *opt, const char *text, const char **out);
+/* a monotonic clock, seconds */
+double tyn_cli_seconds(void);
 bool tyn_cli_write_image(const char *sub, const struct tyn_image *img, const char *path, float exposure);
 
 /* --extinction / --albedo (NaN: keep; any other value is checked, negative ones refused) and --phase-g (NaN: keep) on a loaded scene; the

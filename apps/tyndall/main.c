@@ -7,6 +7,7 @@
 #include <string.h>
 
 #include <sys/stat.h>
+#include <time.h>
 
 #include "cli.h"
 #include "tyndall/image.h"
@@ -87,6 +88,13 @@ bool tyn_cli_write_image(const char *sub, const tyn_image *img, const char *path
         return false;
     }
     return true;
+}
+
+double tyn_cli_seconds(void)
+{
+    struct timespec t;
+    clock_gettime(CLOCK_MONOTONIC, &t);
+    return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
 bool tyn_cli_output_image(const char *sub, const char *opt, const char *text, const char **out)

@@ -121,7 +121,8 @@ typedef struct tyn_mesh_data {
 int tyn_renderer_add_mesh(tyn_renderer *r, const tyn_mesh_data *mesh, tyn_error *err); /* its index, -1 on error */
 int tyn_renderer_add_instance(tyn_renderer *r, int mesh, const float model[16], tyn_error *err); /* its id, -1 */
 bool tyn_renderer_set_instance(tyn_renderer *r, int instance, const float model[16], tyn_error *err);
-bool tyn_renderer_remove_instance(tyn_renderer *r, int instance, tyn_error *err); /* ids of the others stay */
+/* the ids of the others stay; a later add_instance may give this id again */
+bool tyn_renderer_remove_instance(tyn_renderer *r, int instance, tyn_error *err);
 /* NULL: clear air. Extinction, albedo and ambient change per frame at no cost. */
 bool tyn_renderer_set_medium(tyn_renderer *r, const tyn_medium *medium, tyn_error *err);
 const tyn_medium *tyn_renderer_medium(const tyn_renderer *r);          /* NULL: clear air */

@@ -593,11 +593,13 @@ int tyn_renderer_add_instance(tyn_renderer *r, int mesh, const float model[16], 
         tyn__set_error(err, "instance: mesh %d: no such mesh (%d added)", mesh, r->num_meshes);
         return -1;
     }
-    if (r->num_instances == r->instances_cap) {
+    int id = 0; /* a removed instance's id is given again */
+    while (id < r->num_instances && r->instances[id].live) id++;
+    if (id == r->instances_cap) {
         r->instances_cap = 2 * r->instances_cap + 4;
         r->instances = tyn__xrealloc(r->instances, sizeof *r->instances * (size_t)r->instances_cap);
     }
-    int id = r->num_instances++;
+    if (id == r->num_instances) r->num_instances++;
     /* its matrix at a new last object, for objects_changed to copy */
     int n = r->work.num_objects;
     r->models = tyn__xrealloc(r->models, 16 * sizeof(float) * ((size_t)n + 1));
