@@ -9,8 +9,9 @@
  * was; a renderer resized renders what one made at that size renders, and a size it
  * cannot take leaves the old one; casters handed over from interleaved vertex arrays
  * (16- and 32-bit indices) as instances with model matrices cast the shadows of the same
- * objects read from JSON, bit for bit, moved and removed alike. llvmpipe headless; no
- * GL error. */
+ * objects read from JSON, bit for bit, moved and removed alike; two views side by side
+ * in one framebuffer (split screen, two eyes) are each the view alone, the fog added once.
+ * llvmpipe headless; no GL error. */
 #include "testutil_gl.h"
 
 #include <epoxy/gl.h>
@@ -656,6 +657,95 @@ static void casters_from_vertex_arrays_are_the_scenes_objects(void **state)
     tyn_scene_release(&floor_only);
 }
 
+/* two eyes 0.3 m apart, side by side in one 2W x H framebuffer with one depth texture:
+ * each half is the image of its view alone (nothing doubled, nothing leaking across) */
+static void two_views_side_by_side_are_each_the_view_alone(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    tyn_error err;
+    parse(wall_json, &s);
+    tyn_renderer *r = tyn_renderer_create(&s, &(tyn_renderer_desc){.width = W, .height = H}, &err);
+    if (!r) fail_msg("%s", err.msg);
+    /* the split framebuffer: colour and depth 2W x H */
+    GLuint color, depth, fbo;
+    glCreateTextures(GL_TEXTURE_2D, 1, &color);
+    glTextureStorage2D(color, 1, GL_RGBA32F, 2 * W, H);
+    glCreateTextures(GL_TEXTURE_2D, 1, &depth);
+    glTextureStorage2D(depth, 1, GL_DEPTH_COMPONENT32F, 2 * W, H);
+    glCreateFramebuffers(1, &fbo);
+    glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT0, color, 0);
+    glNamedFramebufferTexture(fbo, GL_DEPTH_ATTACHMENT, depth, 0);
+    caller c;
+    caller_create(&c, &s, GL_DEPTH_COMPONENT32F, wall(), 12);
+    float *alone[2];
+    tyn_view eyes[2];
+    for (int e = 0; e < 2; e++) {
+        tyn_camera cam = s.camera;
+        cam.position[0] += e ? 0.15f : -0.15f;
+        cam.target[0] += e ? 0.15f : -0.15f;
+        tyn_view v = {.viewport = {0, 0, W, H}, .depth_zero_to_one = true, .depth_texture = c.depth, .framebuffer = c.fbo};
+        camera_view(&cam, v.view);
+        camera_proj(&cam, true, true, 0, 0, v.proj);
+        float VP[16];
+        mul(v.proj, v.view, VP);
+        caller_draw(&c, VP, true, true, bg, surf);
+        if (!tyn_renderer_composite_view(r, &v, &err)) fail_msg("%s", err.msg);
+        alone[e] = read_color(c.color);
+        /* the same eye into its half of the split framebuffer */
+        glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+        glViewport(e * W, 0, W, H);
+        glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
+        glEnable(GL_DEPTH_TEST);
+        glEnable(GL_SCISSOR_TEST);
+        glScissor(e * W, 0, W, H);
+        glDepthFunc(GL_GREATER);
+        glClearColor(bg[0], bg[1], bg[2], 1);
+        glClearDepth(0.0);
+        glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+        glUseProgram(c.prog);
+        glUniformMatrix4fv(glGetUniformLocation(c.prog, "uViewProj"), 1, GL_FALSE, VP);
+        glUniform3fv(glGetUniformLocation(c.prog, "uColor"), 1, surf);
+        glBindVertexArray(c.vao);
+        glDrawArrays(GL_TRIANGLES, 0, 3 * c.n);
+        glBindVertexArray(0);
+        glUseProgram(0);
+        glDisable(GL_SCISSOR_TEST);
+        glDisable(GL_DEPTH_TEST);
+        glDepthFunc(GL_LESS);
+        glClipControl(GL_LOWER_LEFT, GL_NEGATIVE_ONE_TO_ONE);
+        glBindFramebuffer(GL_FRAMEBUFFER, 0);
+        eyes[e] = v;
+        eyes[e].viewport[0] = e * W;
+        eyes[e].depth_texture = depth;
+        eyes[e].framebuffer = fbo;
+    }
+    for (int e = 0; e < 2; e++)
+        if (!tyn_renderer_composite_view(r, &eyes[e], &err)) fail_msg("%s", err.msg);
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    float *split = malloc(sizeof(float) * 4 * 2 * W * H);
+    glGetTextureImage(color, 0, GL_RGBA, GL_FLOAT, (GLsizei)(sizeof(float) * 4 * 2 * W * H), split);
+    double worst = 0;
+    for (int e = 0; e < 2; e++)
+        for (int y = 0; y < H; y++)
+            for (int x = 0; x < W; x++)
+                for (int ch = 0; ch < 3; ch++)
+                    worst = fmax(worst, fabs(split[4 * ((size_t)y * 2 * W + e * W + x) + ch] - alone[e][4 * ((size_t)y * W + x) + ch]));
+    double eyes_differ = rel_l1(alone[0], alone[1]);
+    print_message("  split screen: each half within %.2e of its view alone (the eyes differ by %.2e)\n", worst, eyes_differ);
+    assert_true(worst < 1e-6);
+    assert_true(eyes_differ > 1e-3);
+    free(split);
+    free(alone[0]);
+    free(alone[1]);
+    caller_destroy(&c);
+    glDeleteFramebuffers(1, &fbo);
+    glDeleteTextures(1, &color);
+    glDeleteTextures(1, &depth);
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -666,6 +756,7 @@ int main(void)
         cmocka_unit_test(bad_views_are_refused_and_draw_nothing),
         cmocka_unit_test(a_resized_renderer_is_one_made_at_that_size),
         cmocka_unit_test(casters_from_vertex_arrays_are_the_scenes_objects),
+        cmocka_unit_test(two_views_side_by_side_are_each_the_view_alone),
     };
     tyn_test_filter_from_env();
     return cmocka_run_group_tests(tests, tyn_test_gl_setup, tyn_test_gl_teardown);
