@@ -168,6 +168,19 @@ static void camera_proj(const tyn_camera *cam, bool reversed, bool infinite, flo
     memcpy(P, m, sizeof m);
 }
 
+/* the view of cam as the caller gives it (reversed Z, infinite far plane, jittered by
+ * (jx, jy) in NDC) after drawing its frame with it: background and surfaces coloured */
+static tyn_view caller_frame(caller *c, const tyn_camera *cam, float jx, float jy, const float bgc[3], const float surfc[3])
+{
+    tyn_view v = {.viewport = {0, 0, W, H}, .depth_zero_to_one = true, .depth_texture = c->depth, .framebuffer = c->fbo};
+    camera_view(cam, v.view);
+    camera_proj(cam, true, true, jx, jy, v.proj);
+    float VP[16];
+    mul(v.proj, v.view, VP);
+    caller_draw(c, VP, true, true, bgc, surfc);
+    return v;
+}
+
 static float *read_color(GLuint tex)
 {
     float *p = malloc(sizeof(float) * 4 * W * H);
@@ -316,12 +329,7 @@ static double against_reference(const float *wall, float jx, float jy, const tyn
     if (!r) fail_msg("%s", err.msg);
     caller c;
     caller_create(&c, &s, GL_DEPTH_COMPONENT32F, wall, wall ? 12 : 0);
-    tyn_view v = {.viewport = {0, 0, W, H}, .depth_zero_to_one = true, .depth_texture = c.depth, .framebuffer = c.fbo};
-    camera_view(&s.camera, v.view);
-    camera_proj(&s.camera, true, true, jx, jy, v.proj);
-    float VP[16];
-    mul(v.proj, v.view, VP);
-    caller_draw(&c, VP, true, true, black, black);
+    tyn_view v = caller_frame(&c, &s.camera, jx, jy, black, black);
     if (!tyn_renderer_composite_view(r, &v, &err)) fail_msg("%s", err.msg);
     float *got = read_color(c.color);
     tyn_image a, b;
@@ -400,13 +408,8 @@ static void the_maximum_fog_distance_ends_the_rays(void **state)
     caller c;
     caller_create(&c, &s, GL_DEPTH_COMPONENT32F, NULL, 0);
     const float D = 3.0f, one[3] = {1, 1, 1};
-    tyn_view v = {.viewport = {0, 0, W, H}, .depth_zero_to_one = true, .depth_texture = c.depth, .framebuffer = c.fbo,
-                  .max_fog_distance = D};
-    camera_view(&s.camera, v.view);
-    camera_proj(&s.camera, true, true, 0, 0, v.proj);
-    float VP[16];
-    mul(v.proj, v.view, VP);
-    caller_draw(&c, VP, true, true, one, one);
+    tyn_view v = caller_frame(&c, &s.camera, 0, 0, one, one);
+    v.max_fog_distance = D;
     if (!tyn_renderer_composite_view(r, &v, &err)) fail_msg("%s", err.msg);
     float *got = read_color(c.color);
     /* the top row sees sky: colour = L_a (1 - T) + 1 T with T = e^{-k D} */
@@ -431,12 +434,7 @@ static void bad_views_are_refused_and_draw_nothing(void **state)
     if (!r) fail_msg("%s", err.msg);
     caller c;
     caller_create(&c, &s, GL_DEPTH_COMPONENT32F, NULL, 0);
-    tyn_view good = {.viewport = {0, 0, W, H}, .depth_zero_to_one = true, .depth_texture = c.depth, .framebuffer = c.fbo};
-    camera_view(&s.camera, good.view);
-    camera_proj(&s.camera, true, true, 0, 0, good.proj);
-    float VP[16];
-    mul(good.proj, good.view, VP);
-    caller_draw(&c, VP, true, true, bg, surf);
+    tyn_view good = caller_frame(&c, &s.camera, 0, 0, bg, surf);
     float *before = read_color(c.color);
     GLuint wrong;
     glCreateTextures(GL_TEXTURE_2D, 1, &wrong);
@@ -549,12 +547,7 @@ static void parse_casters(bool box, tyn_scene *s)
 static float *over_caller(tyn_renderer *r, const tyn_scene *s, caller *c)
 {
     tyn_error err;
-    tyn_view v = {.viewport = {0, 0, W, H}, .depth_zero_to_one = true, .depth_texture = c->depth, .framebuffer = c->fbo};
-    camera_view(&s->camera, v.view);
-    camera_proj(&s->camera, true, true, 0, 0, v.proj);
-    float VP[16];
-    mul(v.proj, v.view, VP);
-    caller_draw(c, VP, true, true, black, black);
+    tyn_view v = caller_frame(c, &s->camera, 0, 0, black, black);
     if (!tyn_renderer_composite_view(r, &v, &err)) fail_msg("%s", err.msg);
     assert_int_equal(tyn_renderer_gl_errors(r), 0);
     return read_color(c->color);
