@@ -464,6 +464,9 @@ static void bad_views_are_refused_and_draw_nothing(void **state)
     REFUSE(v.depth_texture = 987654, "is not a texture name");
     REFUSE(v.viewport[2] = W / 2, "the renderer's size");
     REFUSE(v.max_fog_distance = -1, "max_fog_distance");
+    tyn_renderer_set_mode(r, TYN_MODE_CLASSIC, false);
+    REFUSE((void)0, "mode is classic");
+    tyn_renderer_set_mode(r, TYN_MODE_FULL, false);
 #undef REFUSE
     assert_false(tyn_renderer_composite_view(r, NULL, &err));
     float *after = read_color(c.color);

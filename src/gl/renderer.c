@@ -469,6 +469,11 @@ static bool depth_texture_ok(const tyn__gl_view *v, tyn_error *err)
 bool tyn_renderer_composite_view(tyn_renderer *r, const tyn_view *view, tyn_error *err)
 {
     if (!tyn__have(r, "renderer", err) || !tyn__have(view, "view", err)) return false;
+    if (r->desc.mode == TYN_MODE_CLASSIC) {
+        tyn__set_error(err, "composite_view: the renderer's mode is classic, which has no medium: set full, scatter, "
+                            "raymarch or froxel (tyn_renderer_set_mode)");
+        return false;
+    }
     tyn__gl_view v;
     if (!tyn__gl_view_from(view, &v, err)) return false;
     const int *vp = view->viewport;
