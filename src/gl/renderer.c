@@ -571,8 +571,7 @@ static void objects_changed(tyn_renderer *r)
         struct instance *in = &r->instances[i];
         if (!in->live) continue;
         memcpy(models + 16 * (size_t)k, r->models + 16 * (size_t)in->object, 16 * sizeof(float));
-        /* the model matrix places it; the transform (identity) is what tyn_scene_bounds sees
-         * (the baselines' fog box: the mesh where it was given) */
+        /* the model matrix places it (f->models); its transform stays the identity */
         objects[k] = (tyn_object){.type = TYN_OBJECT_MESH, .mesh = r->meshes[in->mesh], .casts_shadows = true,
                                   .transform = {.scale = {1, 1, 1}}};
         snprintf(objects[k].name, sizeof objects[k].name, "instance %d", i);
