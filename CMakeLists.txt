@@ -133,6 +133,7 @@ add_executable(tyndall_cli
   apps/tyndall/cmd_render.c
   apps/tyndall/cmd_view.c
   apps/tyndall/cmd_bench.c
+  apps/tyndall/bench_engine.c
 )
 set_target_properties(tyndall_cli PROPERTIES OUTPUT_NAME tyndall)
 pkg_check_modules(GLFW REQUIRED IMPORTED_TARGET glfw3)
