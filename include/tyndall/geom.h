@@ -50,6 +50,9 @@ typedef struct tyn_mesh_desc {
  * desc->name. */
 bool tyn_mesh_build(const tyn_mesh_desc *desc, tyn_mesh *out, tyn_error *err);
 void tyn_mesh_release(tyn_mesh *mesh);
+/* Grows lo..hi to hold the mesh's box placed by the column-major model matrix M (its
+ * eight corners transformed). */
+void tyn_mesh_bounds_placed(const tyn_mesh *mesh, const float M[16], float lo[3], float hi[3]);
 bool tyn_mesh_is_closed(const tyn_mesh *mesh); /* every edge has exactly two triangles */
 
 /* Shadow volumes (step 1 of the paper) of one mesh, placed by `model` (column-major

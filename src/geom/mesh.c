@@ -231,6 +231,19 @@ bool tyn_mesh_build(const tyn_mesh_desc *d, tyn_mesh *m, tyn_error *err)
     return true;
 }
 
+void tyn_mesh_bounds_placed(const tyn_mesh *me, const float M[16], float lo[3], float hi[3])
+{
+    for (int k = 0; k < 8; k++) {
+        float p[3] = {(k & 1) ? me->bounds_max[0] : me->bounds_min[0], (k & 2) ? me->bounds_max[1] : me->bounds_min[1],
+                      (k & 4) ? me->bounds_max[2] : me->bounds_min[2]};
+        for (int c = 0; c < 3; c++) {
+            float w = M[c] * p[0] + M[4 + c] * p[1] + M[8 + c] * p[2] + M[12 + c];
+            lo[c] = fminf(lo[c], w);
+            hi[c] = fmaxf(hi[c], w);
+        }
+    }
+}
+
 void tyn_mesh_release(tyn_mesh *m)
 {
     if (!m) return;

@@ -81,19 +81,8 @@ void tyn__gl_baselines_destroy(tyn__gl_baselines *b)
 static void fog_box(const tyn__gl_frame *f, float lo[3], float hi[3])
 {
     for (int c = 0; c < 3; c++) { lo[c] = INFINITY; hi[c] = -INFINITY; }
-    for (int i = 0; i < f->scene->num_objects; i++) {
-        const tyn_mesh *me = &f->scene->objects[i].mesh;
-        const float *m = f->models + 16 * (size_t)i;
-        for (int k = 0; k < 8; k++) {
-            float p[3] = {(k & 1) ? me->bounds_max[0] : me->bounds_min[0], (k & 2) ? me->bounds_max[1] : me->bounds_min[1],
-                          (k & 4) ? me->bounds_max[2] : me->bounds_min[2]};
-            for (int c = 0; c < 3; c++) {
-                float w = m[c] * p[0] + m[4 + c] * p[1] + m[8 + c] * p[2] + m[12 + c];
-                lo[c] = fminf(lo[c], w);
-                hi[c] = fmaxf(hi[c], w);
-            }
-        }
-    }
+    for (int i = 0; i < f->scene->num_objects; i++)
+        tyn_mesh_bounds_placed(&f->scene->objects[i].mesh, f->models + 16 * (size_t)i, lo, hi);
     for (int li = 0; li < f->num_lights; li++)
         for (int i = 0; i < 3; i++) {
             lo[i] = fminf(lo[i], f->lights[li].position[i]);

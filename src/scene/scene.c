@@ -199,18 +199,9 @@ void tyn_scene_bounds(const tyn_scene *s, float lo[3], float hi[3])
 {
     for (int c = 0; c < 3; c++) { lo[c] = INFINITY; hi[c] = -INFINITY; }
     for (int i = 0; i < s->num_objects; i++) {
-        const tyn_mesh *me = &s->objects[i].mesh;
         float m[16];
         tyn_transform_matrix(&s->objects[i].transform, m);
-        for (int k = 0; k < 8; k++) {
-            float p[3] = {(k & 1) ? me->bounds_max[0] : me->bounds_min[0], (k & 2) ? me->bounds_max[1] : me->bounds_min[1],
-                          (k & 4) ? me->bounds_max[2] : me->bounds_min[2]};
-            for (int c = 0; c < 3; c++) {
-                float w = m[c] * p[0] + m[4 + c] * p[1] + m[8 + c] * p[2] + m[12 + c];
-                lo[c] = fminf(lo[c], w);
-                hi[c] = fmaxf(hi[c], w);
-            }
-        }
+        tyn_mesh_bounds_placed(&s->objects[i].mesh, m, lo, hi);
     }
 }
 
