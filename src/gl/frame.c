@@ -229,16 +229,16 @@ void tyn__gl_frame_destroy(tyn__gl_frame *f)
     memset(f, 0, sizeof *f);
 }
 
-void tyn__gl_view_proj(const float eye[3], const float f[3], const float rt[3], const float up[3], float th,
-                       float aspect, float n, float fa, float vp[16])
+/* an eye's view matrix times the projection whose x and y rows invert its rays (clip x =
+ * X / sx + (ox / sx) Z with w = -Z: NDC x = (X / -Z - ox) / sx) and whose depth row is
+ * z_clip = A Z + B */
+static void eye_proj(const tyn__gl_eye *e, float A, float B, float vp[16])
 {
-    float view[16] = {rt[0], up[0], -f[0], 0, rt[1], up[1], -f[1], 0, rt[2], up[2], -f[2], 0,
-                      -(rt[0] * eye[0] + rt[1] * eye[1] + rt[2] * eye[2]),
-                      -(up[0] * eye[0] + up[1] * eye[1] + up[2] * eye[2]),
-                      f[0] * eye[0] + f[1] * eye[1] + f[2] * eye[2], 1};
-    /* z_clip = A z_eye + B, w_clip = -z_eye, n at -1, fa at 1 */
-    float A = -(fa + n) / (fa - n), B = -2 * fa * n / (fa - n);
-    float proj[16] = {1 / (th * aspect), 0, 0, 0, 0, 1 / th, 0, 0, 0, 0, A, -1, 0, 0, B, 0};
+    float view[16] = {e->r[0], e->u[0], -e->f[0], 0, e->r[1], e->u[1], -e->f[1], 0, e->r[2], e->u[2], -e->f[2], 0,
+                      -(e->r[0] * e->pos[0] + e->r[1] * e->pos[1] + e->r[2] * e->pos[2]),
+                      -(e->u[0] * e->pos[0] + e->u[1] * e->pos[1] + e->u[2] * e->pos[2]),
+                      e->f[0] * e->pos[0] + e->f[1] * e->pos[1] + e->f[2] * e->pos[2], 1};
+    float proj[16] = {1 / e->sx, 0, 0, 0, 0, 1 / e->sy, 0, 0, e->ox / e->sx, e->oy / e->sy, A, -1, 0, 0, B, 0};
     for (int i = 0; i < 4; i++)
         for (int j = 0; j < 4; j++) {
             float sum = 0;
@@ -247,26 +247,34 @@ void tyn__gl_view_proj(const float eye[3], const float f[3], const float rt[3], 
         }
 }
 
+void tyn__gl_view_proj(const float eye[3], const float f[3], const float rt[3], const float up[3], float th,
+                       float aspect, float n, float fa, float vp[16])
+{
+    tyn__gl_eye e = {.sx = th * aspect, .sy = th, .near_plane = n, .far_plane = fa};
+    for (int i = 0; i < 3; i++) {
+        e.pos[i] = eye[i];
+        e.f[i] = f[i];
+        e.r[i] = rt[i];
+        e.u[i] = up[i];
+    }
+    /* standard depth: n at -1, fa at 1 */
+    eye_proj(&e, -(fa + n) / (fa - n), -2 * fa * n / (fa - n), vp);
+}
+
 void tyn__gl_frame_bind_block(const tyn__gl_frame *f) { glBindBufferBase(GL_UNIFORM_BUFFER, TYN__FRAME_BINDING, f->ubo); }
+
+void tyn__gl_eye_depth_row(const tyn__gl_eye *e, float *A, float *B)
+{
+    float n = e->near_plane, fa = e->far_plane;
+    *A = isinf(fa) ? 0.0f : n / (fa - n);
+    *B = isinf(fa) ? n : fa * n / (fa - n);
+}
 
 void tyn__gl_eye_view_proj(const tyn__gl_eye *e, float vp[16])
 {
-    float view[16] = {e->r[0], e->u[0], -e->f[0], 0, e->r[1], e->u[1], -e->f[1], 0, e->r[2], e->u[2], -e->f[2], 0,
-                      -(e->r[0] * e->pos[0] + e->r[1] * e->pos[1] + e->r[2] * e->pos[2]),
-                      -(e->u[0] * e->pos[0] + e->u[1] * e->pos[1] + e->u[2] * e->pos[2]),
-                      e->f[0] * e->pos[0] + e->f[1] * e->pos[1] + e->f[2] * e->pos[2], 1};
-    /* clip x = X / sx + (ox / sx) Z with w = -Z: NDC x = (X / -Z - ox) / sx, the inverse of
-     * the eye's ray; depth reversed: n / -Z with an infinite far plane, else
-     * (n / (fa - n)) Z + fa n / (fa - n) over -Z (1 at n, 0 at fa) */
-    float n = e->near_plane, fa = e->far_plane;
-    float A = isinf(fa) ? 0.0f : n / (fa - n), B = isinf(fa) ? n : fa * n / (fa - n);
-    float proj[16] = {1 / e->sx, 0, 0, 0, 0, 1 / e->sy, 0, 0, e->ox / e->sx, e->oy / e->sy, A, -1, 0, 0, B, 0};
-    for (int i = 0; i < 4; i++)
-        for (int j = 0; j < 4; j++) {
-            float sum = 0;
-            for (int k = 0; k < 4; k++) sum += proj[k * 4 + j] * view[i * 4 + k];
-            vp[i * 4 + j] = sum;
-        }
+    float A, B;
+    tyn__gl_eye_depth_row(e, &A, &B);
+    eye_proj(e, A, B, vp);
 }
 
 static void eye_of_camera(const tyn_camera *c, int width, int height, tyn__gl_eye *e)
@@ -299,9 +307,7 @@ bool tyn__gl_view_from(const tyn_view *in, tyn__gl_view *v, tyn_error *err)
     double rows[3][3];
     for (int r = 0; r < 3; r++)
         for (int c = 0; c < 3; c++) rows[r][c] = V[4 * c + r];
-    double det = rows[0][0] * (rows[1][1] * rows[2][2] - rows[1][2] * rows[2][1]) -
-                 rows[0][1] * (rows[1][0] * rows[2][2] - rows[1][2] * rows[2][0]) +
-                 rows[0][2] * (rows[1][0] * rows[2][1] - rows[1][1] * rows[2][0]);
+    double det = tyn__det3(V);
     bool rigid = fabs(V[3]) < 1e-6 && fabs(V[7]) < 1e-6 && fabs(V[11]) < 1e-6 && fabs(V[15] - 1) < 1e-6 && det > 0;
     for (int a = 0; a < 3 && rigid; a++)
         for (int b = 0; b < 3; b++) {

@@ -253,6 +253,9 @@ void tyn__gl_view_proj(const float eye[3], const float f[3], const float rt[3], 
  * depth 1 at the near plane and 0 at the far one (which may be infinite), for
  * GL_ZERO_TO_ONE clip control: a 32-bit float depth then holds any near plane */
 void tyn__gl_eye_view_proj(const tyn__gl_eye *e, float vp[16]);
+/* that projection's depth row: z_clip = A Z + B, so depth = B / z - A at eye depth z
+ * (n / z with an infinite far plane; 1 at the near plane, 0 at the far one) */
+void tyn__gl_eye_depth_row(const tyn__gl_eye *e, float *A, float *B);
 
 /* ---------------------------------------------------------------------------------- */
 /* The passes, each with its objects, create and destroy                               */

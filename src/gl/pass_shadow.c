@@ -272,10 +272,8 @@ static void *volume_worker(void *arg)
     for (int i = j->first; i < s->num_objects; i += j->step) {
         p->slab_count[i] = 0;
         if (!s->objects[i].casts_shadows) continue;
-        float M[16];
         size_t caps;
-        memcpy(M, j->f->models + 16 * (size_t)i, sizeof M);
-        p->slab_count[i] = tyn_shadow_volume_sides4(&s->objects[i].mesh, M, j->light, p->volume + 4 * p->slab[i], NULL,
+        p->slab_count[i] = tyn_shadow_volume_sides4(&s->objects[i].mesh, j->f->models + 16 * (size_t)i, j->light, p->volume + 4 * p->slab[i], NULL,
                                                     &caps, j->facing + p->tri_slab[i], world);
     }
     return NULL;
@@ -342,9 +340,8 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
         vc->eye_count = 0;
         for (int i = 0; i < f->scene->num_objects && nv; i++) {
             if (!f->scene->objects[i].casts_shadows) continue;
-            float M[16];
-            memcpy(M, f->models + 16 * (size_t)i, sizeof M);
-            vc->eye_count += tyn_shadow_count_mesh4(&f->scene->objects[i].mesh, M, vc->facing + p->tri_slab[i],
+            vc->eye_count += tyn_shadow_count_mesh4(&f->scene->objects[i].mesh, f->models + 16 * (size_t)i,
+                                                    vc->facing + p->tri_slab[i],
                                                     vc->light, eye);
         }
         memcpy(vc->eye, eye, sizeof vc->eye);

@@ -49,9 +49,8 @@ static void import_depth(tyn__gl_surface_pass *p, tyn__gl_frame *f)
     tyn__gl_set_2f(g, TYN__U_ORIGIN, (float)v->viewport[0], (float)v->viewport[1]);
     const float map[4] = {v->a, v->b, v->sky_depth, v->zero_to_one ? 1.0f : 0.0f};
     tyn__gl_set_4fv(g, TYN__U_DEPTH_MAP, map);
-    /* as tyn__gl_eye_view_proj: depth = B / z - A */
-    float n = e->near_plane, fa = e->far_plane;
-    const float our[3] = {isinf(fa) ? 0.0f : n / (fa - n), isinf(fa) ? n : fa * n / (fa - n), v->max_fog_distance};
+    float our[3] = {0, 0, v->max_fog_distance}; /* depth = B / z - A, as the volumes are rasterised */
+    tyn__gl_eye_depth_row(e, &our[0], &our[1]);
     tyn__gl_set_3fv(g, TYN__U_OUR_DEPTH, our);
     tyn__gl_frame_fullscreen(f);
     glBindSampler(11, 0);

@@ -547,10 +547,7 @@ static bool model_ok(const float *m, const char *what, tyn_error *err)
             tyn__set_error(err, "%s: element %d is not a finite number within +-%g", what, i, TYN_COORD_MAX);
             return false;
         }
-    double det = (double)m[0] * ((double)m[5] * m[10] - (double)m[9] * m[6]) -
-                 (double)m[4] * ((double)m[1] * m[10] - (double)m[9] * m[2]) +
-                 (double)m[8] * ((double)m[1] * m[6] - (double)m[5] * m[2]);
-    if (m[3] != 0 || m[7] != 0 || m[11] != 0 || m[15] != 1 || !(fabs(det) > 1e-30)) {
+    if (m[3] != 0 || m[7] != 0 || m[11] != 0 || m[15] != 1 || !(fabs(tyn__det3(m)) > 1e-30)) {
         tyn__set_error(err, "%s: expected an affine, invertible matrix (last row 0 0 0 1)", what);
         return false;
     }

@@ -52,5 +52,7 @@ const char *tyn__embedded_find(const tyn__embedded *table, const char *name); /*
  * (proportional to the inverse transpose), negated if its determinant is negative so
  * that normals keep their side; column-major 3x3 */
 void tyn__normal_matrix(const float m[16], float n[9]);
+/* the determinant of a column-major 4x4's upper-left 3x3, in double */
+double tyn__det3(const float m[16]);
 
 #endif

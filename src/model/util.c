@@ -159,6 +159,13 @@ const char *tyn__embedded_find(const tyn__embedded *table, const char *name)
     return NULL;
 }
 
+double tyn__det3(const float m[16])
+{
+    return (double)m[0] * ((double)m[5] * m[10] - (double)m[9] * m[6]) -
+           (double)m[4] * ((double)m[1] * m[10] - (double)m[9] * m[2]) +
+           (double)m[8] * ((double)m[1] * m[6] - (double)m[5] * m[2]);
+}
+
 void tyn__normal_matrix(const float m[16], float n[9])
 {
     const float a = m[0], b = m[4], c = m[8], d = m[1], e = m[5], f = m[9], g = m[2], h = m[6], k = m[10];
