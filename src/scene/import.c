@@ -138,20 +138,15 @@ typedef struct walk {
     tyn__soup merged;
     int merged_material;
     tyn_error *err;
+    const char *label;              /* what a mesh's message names (tyn__import) */
     bool failed;
     int count;
 } walk;
 
 static bool emit(walk *w, tyn__soup *soup, int material, const char *name)
 {
-    char label[1400]; /* "scene.json: objects[0]: mesh file 'x.obj'" or "x.obj" */
-    if (w->o->json_path[0])
-        snprintf(label, sizeof label, "%s: %s: mesh file '%s'", w->sc->path[0] ? w->sc->path : "(scene)", w->o->json_path,
-                 w->o->file);
-    else
-        snprintf(label, sizeof label, "%s", w->o->file);
     tyn_mesh mesh;
-    if (!tyn__soup_to_mesh(soup, label, &mesh, w->err)) return false;
+    if (!tyn__soup_to_mesh(soup, w->label, &mesh, w->err)) return false;
     tyn_object *ob = tyn__scene_add_object(w->sc);
     ob->type = TYN_OBJECT_MESH;
     ob->mesh = mesh;
@@ -306,11 +301,12 @@ static bool gltf_depth_ok(const char *file, const char *label, tyn_error *err)
     return true;
 }
 
-static bool import_file(tyn_scene *sc, const tyn__import_opts *o, tyn_error *err);
+static bool import_file(tyn_scene *sc, const tyn__import_opts *o, const char *label, tyn_error *err);
 
 typedef struct import_job {
     tyn_scene *sc;
     const tyn__import_opts *o;
+    const char *label;
     tyn_error *err;
     bool ok;
 } import_job;
@@ -318,7 +314,7 @@ typedef struct import_job {
 static void *import_thread(void *p)
 {
     import_job *j = p;
-    j->ok = import_file(j->sc, j->o, j->err);
+    j->ok = import_file(j->sc, j->o, j->label, j->err);
     return NULL;
 }
 
@@ -332,14 +328,14 @@ bool tyn__import(tyn_scene *sc, const tyn__import_opts *o, tyn_error *err)
         return false;
     }
     fclose(f);
-    char label[1400];
+    char label[1400]; /* "scene.json: objects[0].file: mesh file 'x.obj'", or "x.obj" */
     if (where) snprintf(label, sizeof label, "%s: %s: mesh file '%s'", sc->path[0] ? sc->path : "(scene)", where, o->file);
     else snprintf(label, sizeof label, "%s", o->file);
     if (!gltf_depth_ok(o->file, label, err)) return false;
     /* assimp and the node walk below recurse once per level of the hierarchy: on a thread
      * of their own with a stack that holds TYN_SCENE_MAX_NODE_DEPTH levels whatever the
      * caller's thread has (an engine's loader threads often have 512 KiB) */
-    import_job job = {sc, o, err, false};
+    import_job job = {sc, o, label, err, false};
     pthread_attr_t attr;
     pthread_t t;
     bool threaded = pthread_attr_init(&attr) == 0;
@@ -352,7 +348,7 @@ bool tyn__import(tyn_scene *sc, const tyn__import_opts *o, tyn_error *err)
     return job.ok;
 }
 
-static bool import_file(tyn_scene *sc, const tyn__import_opts *o, tyn_error *err)
+static bool import_file(tyn_scene *sc, const tyn__import_opts *o, const char *label, tyn_error *err)
 {
     const char *where = o->json_path && o->json_path[0] ? o->json_path : NULL;
     const struct aiScene *as = aiImportFile(o->file, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
@@ -366,7 +362,7 @@ static bool import_file(tyn_scene *sc, const tyn__import_opts *o, tyn_error *err
         return false;
     }
     mat4 id = {{{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}};
-    walk w = {.sc = sc, .as = as, .o = o, .merged_material = -1, .err = err};
+    walk w = {.sc = sc, .as = as, .o = o, .merged_material = -1, .err = err, .label = label};
     int before = sc->num_objects;
     walk_nodes(&w, as->mRootNode, &id);
     bool ok = !w.failed;
