@@ -18,6 +18,9 @@ check() { # name, expected status, command...
 expect_text() { # name, file, text
     if grep -q -- "$3" "$2"; then passes=$((passes + 1)); else echo "FAIL: $1: '$3' not in $2:"; cat "$2"; fails=$((fails + 1)); fi
 }
+expect_no_text() { # name, file, text
+    if grep -q -- "$3" "$2"; then echo "FAIL: $1: '$3' in $2:"; cat "$2"; fails=$((fails + 1)); else passes=$((passes + 1)); fi
+}
 mkdir -p "$out"
 check "help" 0 "$bin" --help
 expect_text "help lists tables" "$out/stdout" "tables"
@@ -45,12 +48,17 @@ done
 src=$(cd "$(dirname "$0")/.." && pwd)
 check "info fig1" 0 "$bin" info fig1
 expect_text "info counts triangles" "$out/stdout" "objects    19, 3976 triangles"
+expect_no_text "info: an unbounded medium is not also clear air" "$out/stdout" "clear air"
 check "info paper-3" 0 "$bin" info paper-3
 expect_text "paper-3 triangles" "$out/stdout" "136266 triangles"
 check "info file" 0 "$bin" info "$src/tests/scenes/all-features.json"
 expect_text "info names objects" "$out/stdout" "tetra"
 check "info gltf" 0 "$bin" info "$src/tests/scenes/data/light.gltf"
 expect_text "info lists the KHR light" "$out/stdout" "bulb"
+# lights named after long node names keep the table's columns: every type word starts in one column
+check "info long light names" 0 "$bin" info "$src/tests/scenes/long-light-names.json"
+cols=$(grep -E ' (point|spot|directional) ' "$out/stdout" | awk '{ match($0, / (point|spot|directional) /); print RSTART }' | sort -u | wc -l)
+if [ "$cols" -eq 1 ]; then passes=$((passes + 1)); else echo "FAIL: info light columns: type words in $cols columns:"; cat "$out/stdout"; fails=$((fails + 1)); fi
 check "info bad scene" 2 "$bin" info "$src/tests/scenes-bad/sphere-radius-negative.json"
 expect_text "bad scene message" "$out/stderr" "sphere-radius-negative.json: objects\[0\].radius: expected a number > 0, got -1"
 check "info missing file" 2 "$bin" info /nonexistent/scene.json

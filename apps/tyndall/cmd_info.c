@@ -48,18 +48,23 @@ int tyn_cmd_info(int argc, char **argv)
                s.medium.extinction[0], s.medium.extinction[1], s.medium.extinction[2], s.medium.albedo[0],
                s.medium.albedo[1], s.medium.albedo[2], tyn_phase_type_name(s.phase.type), s.medium.ambient[0],
                s.medium.ambient[1], s.medium.ambient[2]);
-    if (s.has_medium && s.medium.bounded)
+    if (!s.has_medium)
+        printf("medium     none (clear air)\n");
+    else if (s.medium.bounded)
         printf("           inside (%g, %g, %g) .. (%g, %g, %g) only (medium.bounds; clear air outside)\n",
                s.medium.bounds_min[0], s.medium.bounds_min[1], s.medium.bounds_min[2], s.medium.bounds_max[0],
                s.medium.bounds_max[1], s.medium.bounds_max[2]);
-    else
-        printf("medium     none (clear air)\n");
     printf("lights     %d\n", s.num_lights);
     static const char *ltype[] = {"point", "spot", "directional"};
+    int name_w = 12; /* the names column as wide as the longest name (a node's name in a glTF) */
+    for (int i = 0; i < s.num_lights; i++) {
+        int n = (int)strlen(s.lights[i].name);
+        if (n > name_w) name_w = n;
+    }
     for (int i = 0; i < s.num_lights; i++) {
         const tyn_light *l = &s.lights[i];
         bool sun = l->type == TYN_LIGHT_DIRECTIONAL;
-        printf("  %-12s %-11s ", l->name[0] ? l->name : "-", ltype[l->type]);
+        printf("  %-*s %-11s ", name_w, l->name[0] ? l->name : "-", ltype[l->type]);
         if (!sun) printf("position (%g, %g, %g) ", l->position[0], l->position[1], l->position[2]);
         if (l->type != TYN_LIGHT_POINT) printf("direction (%.4g, %.4g, %.4g) ", l->direction[0], l->direction[1], l->direction[2]);
         if (l->type == TYN_LIGHT_SPOT) printf("cone %g-%g deg ", l->inner_cone_deg, l->outer_cone_deg);
