@@ -23,6 +23,7 @@ tyn_unit_test(test_spot)
 tyn_unit_test(test_scene)
 tyn_unit_test(test_import)
 tyn_unit_test(test_image)
+target_link_libraries(test_image PRIVATE PkgConfig::STB) # stb_image reads the PNGs back
 tyn_unit_test(test_ref)
 
 # The GL renderer against the reference (llvmpipe headless in CI): label gl.

@@ -120,6 +120,17 @@ check "reference help" 0 "$bin" reference --help
 check "render scatter" 0 "$bin" render "$src/tests/scenes/gl-glow.json" --mode scatter --width 32 --height 24 -o "$out/gl.pfm"
 expect_text "render names the GL renderer" "$out/stdout" "32x24 on "
 check "render png" 0 "$bin" render fig1 --mode scatter --width 32 --height 18 -o "$out/gl.png" --exposure 3
+expect_text "render: a fixed exposure is said" "$out/stdout" "exposure 3$"
+# automatic exposure (the default for PNG): the same scene with every radiance x1000 gets
+# 1/1000 of the exposure (test_image checks that the PNGs agree to one level)
+check "render auto exposure" 0 "$bin" render "$src/tests/scenes/exposure-x1.json" --width 64 --height 36 -o "$out/e1.png"
+e1=$(sed -n 's/.*exposure \([0-9.e+-]*\) (automatic).*/\1/p' "$out/stdout")
+check "render auto exposure x1000" 0 "$bin" render "$src/tests/scenes/exposure-x1000.json" --width 64 --height 36 -o "$out/e1000.png"
+e1000=$(sed -n 's/.*exposure \([0-9.e+-]*\) (automatic).*/\1/p' "$out/stdout")
+if awk -v a="$e1" -v b="$e1000" 'BEGIN { r = a / b / 1000; exit !(a > 0 && b > 0 && r > 0.99 && r < 1.01) }'; then
+    passes=$((passes + 1)); else echo "FAIL: auto exposure: $e1 and $e1000 are not 1000 apart"; fails=$((fails + 1)); fi
+check "render bad exposure" 2 "$bin" render fig1 --exposure 0 -o "$out/gl.png"
+expect_text "bad exposure named" "$out/stderr" "--exposure: expected a number > 0 or 'auto', got '0'"
 check "render full" 0 "$bin" render "$src/tests/scenes/ref-overlap.json" --width 32 --height 24 -o "$out/gl2.pfm"
 check "render bad mode" 2 "$bin" render fig1 --mode fancy -o "$out/gl2.pfm"
 expect_text "bad mode named" "$out/stderr" "--mode: expected classic, scatter, full, all, raymarch or froxel, got 'fancy'"

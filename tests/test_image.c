@@ -1,4 +1,5 @@
-/* Images: PFM round trip (standard layout), the error metrics of `tyndall compare`. */
+/* Images: PFM round trip (standard layout), the error metrics of `tyndall compare`,
+ * automatic exposure and its adaptation. */
 #include "testutil.h"
 
 #include <math.h>
@@ -7,6 +8,8 @@
 #include <string.h>
 
 #include "tyndall/image.h"
+
+#include <stb_image.h>
 
 static const char *out_path(const char *name)
 {
@@ -110,6 +113,93 @@ static void writers_choose_the_format_by_extension(void **state)
     tyn_image_release(&a);
 }
 
+/* a light's glow in fog: a bright core falling off as 1/r^2 over a dark background, a
+ * black corner and one NaN pixel, times s */
+static void glow(tyn_image *img, float s)
+{
+    assert_true(tyn_image_alloc(img, 96, 64, NULL));
+    for (int y = 0; y < 64; y++)
+        for (int x = 0; x < 96; x++) {
+            float dx = (float)x - 40, dy = (float)y - 30, r2 = dx * dx + dy * dy;
+            float v = x < 8 && y < 8 ? 0.0f : 2e-3f + 5.0f / (1.0f + r2);
+            float *p = img->data + 3 * (y * 96 + x);
+            p[0] = s * v * 1.0f;
+            p[1] = s * v * 0.9f;
+            p[2] = s * v * 0.7f;
+        }
+    img->data[3 * (50 * 96 + 90)] = NAN;
+}
+
+static void auto_exposure_writes_the_same_png_for_radiance_times_1000(void **state)
+{
+    tyn_image a, b;
+    glow(&a, 1.0f);
+    glow(&b, 1000.0f);
+    float ea = tyn_image_auto_exposure(&a, 0), eb = tyn_image_auto_exposure(&b, 0);
+    assert_true(ea > 0 && eb > 0);
+    assert_float_equal(ea / eb, 1000.0f, 1000.0f * 0.011f); /* 1/64 stop */
+    tyn_error err;
+    char pa[1024], pb[1024];
+    snprintf(pa, sizeof pa, "%s", out_path("auto-x1.png"));
+    snprintf(pb, sizeof pb, "%s", out_path("auto-x1000.png"));
+    if (!tyn_image_write_png(&a, pa, ea, &err) || !tyn_image_write_png(&b, pb, eb, &err)) fail_msg("%s", err.msg);
+    int w, h, c, w2, h2, c2;
+    unsigned char *ia = stbi_load(pa, &w, &h, &c, 3), *ib = stbi_load(pb, &w2, &h2, &c2, 3);
+    assert_non_null(ia);
+    assert_non_null(ib);
+    assert_true(w == w2 && h == h2);
+    int worst = 0, mid = 0;
+    for (int i = 0; i < 3 * w * h; i++) worst = abs(ia[i] - ib[i]) > worst ? abs(ia[i] - ib[i]) : worst;
+    mid = ia[3 * (30 * 96 + 70) + 1];
+    assert_true(worst <= 1); /* within one 8-bit level */
+    assert_true(mid > 10 && mid < 250); /* and the image is neither black nor white there */
+    stbi_image_free(ia);
+    stbi_image_free(ib);
+    tyn_image_release(&a);
+    tyn_image_release(&b);
+}
+
+static void auto_exposure_maps_the_log_average_to_middle_grey(void **state)
+{
+    /* half the pixels at 0.01, half at 0.04 (log-average 0.02), none clip: 0.18 / 0.02 = 9 */
+    tyn_image a;
+    assert_true(tyn_image_alloc(&a, 10, 10, NULL));
+    for (int i = 0; i < 100; i++)
+        for (int c = 0; c < 3; c++) a.data[3 * i + c] = i % 2 ? 0.04f : 0.01f;
+    assert_float_equal(tyn_image_auto_exposure(&a, 0), 9.0f, 9.0f * 1e-5f);
+    assert_float_equal(tyn_image_auto_exposure(&a, 0.36f), 18.0f, 18.0f * 1e-5f);
+    /* all black, or not finite: 1 */
+    memset(a.data, 0, sizeof(float) * 300);
+    assert_float_equal(tyn_image_auto_exposure(&a, 0), 1.0f, 0.0f);
+    for (int i = 0; i < 300; i++) a.data[i] = INFINITY;
+    assert_float_equal(tyn_image_auto_exposure(&a, 0), 1.0f, 0.0f);
+    tyn_image_release(&a);
+}
+
+static void auto_exposure_keeps_the_brightest_percent_from_clipping(void **state)
+{
+    /* 95 % of the pixels at 0.01, 5 % at 10: the log-average (0.0141) would put the
+     * bright ones at 128x white; the exposure holds the top 1 % at white instead */
+    tyn_image a;
+    assert_true(tyn_image_alloc(&a, 20, 10, NULL));
+    for (int i = 0; i < 200; i++)
+        for (int c = 0; c < 3; c++) a.data[3 * i + c] = i % 20 == 0 ? 10.0f : 0.01f;
+    float e = tyn_image_auto_exposure(&a, 0);
+    assert_true(e <= 0.1f && e >= 0.1f * 0.989f);
+    tyn_image_release(&a);
+}
+
+static void adaptation_moves_toward_the_target_in_stops(void **state)
+{
+    assert_float_equal(tyn_exposure_adapt(0, 4.0f, 0.1f), 4.0f, 0.0f);          /* none yet: jump */
+    assert_float_equal(tyn_exposure_adapt(1.0f, 4.0f, 0.0f), 1.0f, 1e-6f);       /* no time: stay */
+    /* one time constant: 1 - 1/e of the two stops */
+    float e = tyn_exposure_adapt(1.0f, 4.0f, TYN_EXPOSURE_ADAPT_S);
+    assert_float_equal(log2f(e), 2.0f * (1.0f - expf(-1.0f)), 1e-5f);
+    assert_float_equal(tyn_exposure_adapt(1.0f, 4.0f, 100.0f), 4.0f, 1e-4f);     /* long after: there */
+    assert_float_equal(tyn_exposure_adapt(2.0f, NAN, 0.1f), 2.0f, 0.0f);          /* a bad target: stay */
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -117,6 +207,10 @@ int main(void)
         cmocka_unit_test(bad_pfm_files_are_refused),
         cmocka_unit_test(compare_metrics_follow_their_definitions),
         cmocka_unit_test(writers_choose_the_format_by_extension),
+        cmocka_unit_test(auto_exposure_writes_the_same_png_for_radiance_times_1000),
+        cmocka_unit_test(auto_exposure_maps_the_log_average_to_middle_grey),
+        cmocka_unit_test(auto_exposure_keeps_the_brightest_percent_from_clipping),
+        cmocka_unit_test(adaptation_moves_toward_the_target_in_stops),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

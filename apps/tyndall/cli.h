@@ -25,20 +25,25 @@ bool tyn_cli_parse_grid(const char *sub, const char *opt, const char *text, int 
  * (the caller names the path and strerror(errno)) */
 bool tyn_cli_make_dirs(const char *dir);
 bool tyn_cli_make_parent_dirs(const char *path);
-/* an image to PATH (.png, .pfm, .hdr) with its parent folders made first; on failure
- * prints "tyndall SUB: ..." naming the path and the reason */
 struct tyn_image;
 /* an -o value: a path that tyn_image_write can write; false (a message on stderr) if not */
 bool tyn_cli_output_image(const char *sub, const char *opt, const char *text, const char **out);
 /* a monotonic clock, seconds */
 double tyn_cli_seconds(void);
+/* an image to PATH (.png, .pfm, .hdr) with its parent folders made first; on failure
+ * prints "tyndall SUB: ..." naming the path and the reason */
 bool tyn_cli_write_image(const char *sub, const struct tyn_image *img, const char *path, float exposure);
+/* whether PATH ends in .png (any case): the one format that an exposure changes */
+bool tyn_cli_is_png(const char *path);
+/* --exposure: a number > 0, or "auto" (0: automatic exposure, tyn_image_auto_exposure) */
+bool tyn_cli_parse_exposure(const char *sub, const char *opt, const char *text, double *out);
+/* the exposure a PNG of img gets: `fixed` when > 0, else the automatic one adapted from
+ * *adapted over dt seconds (tyn_exposure_adapt; *adapted 0 jumps), stored back */
+float tyn_cli_exposure(const struct tyn_image *img, double fixed, float *adapted, float dt);
 
 /* --extinction / --albedo (NaN: keep; any other value is checked, negative ones refused) and --phase-g (NaN: keep) on a loaded scene; the
  * medium is validated, with a message naming the option. */
 struct tyn_scene;
 bool tyn_cli_override_medium(const char *sub, struct tyn_scene *s, double extinction, double albedo, double g);
-/* a line on stderr per light that what the command runs leaves out (docs/lights.md): with
- * baselines (ray marching, froxels), directional lights */
 
 #endif

@@ -28,14 +28,17 @@ static void help(FILE *f)
             "  --time T                 animation time in seconds (default 0)\n"
             "  --threads N              worker threads (default all cores); the image is the same\n"
             "  --visibility-samples V   light visibility samples per ray, in angle and in distance (512)\n"
-            "  --exposure E             PNG only: multiply before the sRGB curve (default 1)\n");
+            "  --exposure E|auto        PNG only: multiply by E before the sRGB curve; auto (default):\n"
+            "                           the log-average luminance to middle grey, the top 1 %% at most\n"
+            "                           clipping (as `tyndall render`)\n");
 }
 
 int tyn_cmd_reference(int argc, char **argv)
 {
     const char *scene_name = NULL, *out = NULL;
     tyn_ref_desc d = {.spp = 1, .iss = TYN_REF_ISS_OCCLUDED, .progress = true};
-    double t = 0, exposure = 1;
+    double t = 0, exposure = 0; /* 0: automatic */
+    float adapted = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { help(stdout); return TYN_EXIT_OK; }
@@ -61,7 +64,7 @@ int tyn_cmd_reference(int argc, char **argv)
             if (!tyn_cli_parse_double("reference", a, v, &t)) return TYN_EXIT_USAGE;
             i++;
         } else if (!strcmp(a, "--exposure")) {
-            if (!tyn_cli_parse_double("reference", a, v, &exposure)) return TYN_EXIT_USAGE;
+            if (!tyn_cli_parse_exposure("reference", a, v, &exposure)) return TYN_EXIT_USAGE;
             i++;
         } else if (!strcmp(a, "--iss-directions")) {
             if (!tyn_cli_parse_int("reference", a, v, TYN_REF_ISS_DIRECTIONS_MIN, 1 << 22, &d.iss_directions)) return TYN_EXIT_USAGE;
@@ -98,13 +101,16 @@ int tyn_cmd_reference(int argc, char **argv)
         fprintf(stderr, "tyndall reference: %s\n", err.msg);
         rc = TYN_EXIT_USAGE;
     } else {
-        if (!tyn_cli_write_image("reference", &img, out, (float)exposure)) {
+        float e = tyn_cli_is_png(out) ? tyn_cli_exposure(&img, exposure, &adapted, 0.0f) : 1.0f;
+        if (!tyn_cli_write_image("reference", &img, out, e)) {
             rc = TYN_EXIT_FAIL;
         } else {
             printf("%s: %dx%d, %d spp, %.2f s, %ld shadow rays, %ld lit intervals, %ld ISS secondary rays, "
-                   "largest quadrature error estimate %.2e of its pixel%s\n",
+                   "largest quadrature error estimate %.2e of its pixel%s",
                    out, img.width, img.height, d.spp * d.spp, st.seconds, st.shadow_rays, st.intervals,
                    st.iss_directions, st.max_rel_error, st.unconverged ? " (some quadratures hit their budget)" : "");
+            if (tyn_cli_is_png(out)) printf("; exposure %.3g%s", e, exposure > 0 ? "" : " (automatic)");
+            printf("\n");
         }
         tyn_image_release(&img);
     }

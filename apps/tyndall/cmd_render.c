@@ -19,7 +19,7 @@ static void help(FILE *f)
             "usage: tyndall render SCENE -o OUT.{png,pfm,hdr} [--mode classic|scatter|full|all|raymarch|froxel]\n"
             "                      [--no-iss] [--steps N] [--froxels WxHxD] [--shadow-map N]\n"
             "                      [--shadows exact|sorted] [--dss table|exact] [--width W --height H] [--time T]\n"
-            "                      [--frames N --fps F] [--exposure E]\n"
+            "                      [--frames N --fps F] [--exposure E|auto]\n"
             "                      [--extinction K] [--albedo A] [--phase-g G]\n"
             "\n"
             "Renders SCENE (a scene file, a mesh file or a built-in scene) with the OpenGL renderer\n"
@@ -49,7 +49,9 @@ static void help(FILE *f)
             "  --time T         animation time in seconds\n"
             "  --frames N       render N frames at times T + i/F; OUT must hold one %%d (e.g. f%%04d.png)\n"
             "  --fps F          frames per second of --frames (default 30)\n"
-            "  --exposure E     PNG only: multiply before the sRGB curve (default 1)\n"
+            "  --exposure E     PNG only: multiply by E before the sRGB curve; auto (default): the\n"
+            "                   image's log-average luminance to middle grey (0.18), the brightest\n"
+            "                   1 %% at most clipping; over --frames adapting as an eye does (0.4 s)\n"
             "  --extinction K, --albedo A   override the scene's medium (all channels)\n"
             "  --phase-g G      override the phase function: Henyey-Greenstein with asymmetry G\n"
             "Pixel centres are those of `tyndall reference`, so the images compare pixel for pixel.\n");
@@ -59,7 +61,8 @@ int tyn_cmd_render(int argc, char **argv)
 {
     const char *scene_name = NULL, *out = NULL;
     tyn_renderer_desc d = {.mode = TYN_MODE_FULL};
-    double t = 0, exposure = 1, fps = 30;
+    double t = 0, exposure = 0, fps = 30; /* exposure 0: automatic */
+    float adapted = 0;
     int frames = 0;
     bool all = false;
     double ov_ext = NAN, ov_alb = NAN, ov_g = NAN; /* NaN: not given (any number given is checked) */
@@ -91,8 +94,11 @@ int tyn_cmd_render(int argc, char **argv)
         } else if (!strcmp(a, "--width") || !strcmp(a, "--height")) {
             if (!tyn_cli_parse_int("render", a, v, 1, 16384, a[2] == 'w' ? &d.width : &d.height)) return TYN_EXIT_USAGE;
             i++;
-        } else if (!strcmp(a, "--time") || !strcmp(a, "--exposure")) {
-            if (!tyn_cli_parse_double("render", a, v, a[2] == 't' ? &t : &exposure)) return TYN_EXIT_USAGE;
+        } else if (!strcmp(a, "--time")) {
+            if (!tyn_cli_parse_double("render", a, v, &t)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--exposure")) {
+            if (!tyn_cli_parse_exposure("render", a, v, &exposure)) return TYN_EXIT_USAGE;
             i++;
         } else if (!strcmp(a, "--frames")) {
             if (!tyn_cli_parse_int("render", a, v, 1, 100000, &frames)) return TYN_EXIT_USAGE;
@@ -194,14 +200,25 @@ int tyn_cmd_render(int argc, char **argv)
         if (frames > 0) snprintf(path, sizeof path, out, f);
         else snprintf(path, sizeof path, "%s", out);
         if (rc == TYN_EXIT_OK) {
-            if (!tyn_cli_write_image("render", outimg, path, (float)exposure)) {
+            bool png = tyn_cli_is_png(path);
+            float e = png ? tyn_cli_exposure(outimg, exposure, &adapted, f == 0 ? 0.0f : (float)(1.0 / fps)) : 1.0f;
+            char exposure_note[64] = "";
+            if (png) snprintf(exposure_note, sizeof exposure_note, "; exposure %.3g%s", e, exposure > 0 ? "" : frames > 0 ? " (automatic, adapting)" : " (automatic)");
+            if (!tyn_cli_write_image("render", outimg, path, e)) {
                 rc = TYN_EXIT_FAIL;
             } else if (frames == 0 || f == count - 1) {
-                qsort(ms, (size_t)count, sizeof *ms, cmp_double);
-                qsort(cpu, (size_t)count, sizeof *cpu, cmp_double);
-                printf("%s: %dx%d%s on %s; frame %.1f ms (median of %d), of which shadow volumes on the CPU %.2f ms\n",
-                       frames > 0 ? out : path, outimg->width, outimg->height, frames > 0 ? ", all frames" : "",
-                       tyn_gl_renderer_string(), ms[count / 2], count, cpu[count / 2]);
+                /* the first frame compiles the shaders it uses and fills the caches: apart */
+                printf("%s: %dx%d%s on %s; first frame %.1f ms (compiling its shaders)", frames > 0 ? out : path,
+                       outimg->width, outimg->height, frames > 0 ? ", all frames" : "", tyn_gl_renderer_string(), ms[0]);
+                if (count > 1) {
+                    qsort(ms + 1, (size_t)count - 1, sizeof *ms, cmp_double);
+                    qsort(cpu + 1, (size_t)count - 1, sizeof *cpu, cmp_double);
+                    printf(", then %.1f ms (median of %d), of which shadow volumes on the CPU %.2f ms", ms[1 + (count - 1) / 2],
+                           count - 1, cpu[1 + (count - 1) / 2]);
+                } else {
+                    printf(", of which shadow volumes on the CPU %.2f ms (--frames N for a frame's time)", cpu[0]);
+                }
+                printf("%s\n", exposure_note);
             }
         }
         for (int k = 0; k < 3; k++) tyn_image_release(&img[k]);

@@ -5,6 +5,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
 #include <sys/stat.h>
 #include <time.h>
@@ -122,6 +123,37 @@ bool tyn_cli_parse_double(const char *sub, const char *opt, const char *text, do
     }
     *out = v;
     return true;
+}
+
+bool tyn_cli_is_png(const char *path)
+{
+    size_t n = path ? strlen(path) : 0;
+    return n >= 4 && !strcasecmp(path + n - 4, ".png");
+}
+
+bool tyn_cli_parse_exposure(const char *sub, const char *opt, const char *text, double *out)
+{
+    if (text && !strcmp(text, "auto")) {
+        *out = 0;
+        return true;
+    }
+    char *end = NULL;
+    errno = 0;
+    double v = text ? strtod(text, &end) : 0.0;
+    if (!text || end == text || *end != '\0' || errno == ERANGE || !(v > 0) || !isfinite(v)) {
+        fprintf(stderr, "tyndall %s: %s: expected a number > 0 or 'auto', got '%s'\n", sub, opt, text ? text : "(nothing)");
+        return false;
+    }
+    *out = v;
+    return true;
+}
+
+float tyn_cli_exposure(const struct tyn_image *img, double fixed, float *adapted, float dt)
+{
+    if (fixed > 0) return (float)fixed;
+    float e = tyn_exposure_adapt(*adapted, tyn_image_auto_exposure(img, 0), dt);
+    *adapted = e;
+    return e;
 }
 
 bool tyn_cli_parse_int(const char *sub, const char *opt, const char *text, int lo, int hi, int *out)

@@ -30,6 +30,25 @@ bool tyn_image_write(const tyn_image *img, const char *path, float exposure, tyn
 /* whether tyn_image_write knows the path's format: .png, .pfm or .hdr (any case) */
 bool tyn_image_format_known(const char *path);
 
+/* Automatic exposure, as engines' eye adaptation does it: the exposure that maps the
+ * image's log-average luminance (Rec. 709 weights: 0.2126 R + 0.7152 G + 0.0722 B) to
+ * middle grey `key` (TYN_EXPOSURE_KEY, 0.18, when key <= 0), but no brighter than puts
+ * the brightest TYN_EXPOSURE_CLIP (1 %) of the pixels at white: fog at night is mostly
+ * dark, and its log-average alone would wash the glow of every light out. Pixels that are
+ * not finite, and pixels darker than TYN_EXPOSURE_RANGE (2^-16) times the brightest, are
+ * left out of the average, so that scaling every radiance by s scales the exposure by
+ * 1/s (to 1/64 stop, the percentile's bins) and the written PNG stays the same. 1 for an
+ * image with no pixel left (all black). */
+#define TYN_EXPOSURE_KEY 0.18f
+#define TYN_EXPOSURE_CLIP 0.01f
+#define TYN_EXPOSURE_RANGE 1.52587890625e-5f
+float tyn_image_auto_exposure(const tyn_image *img, float key);
+/* One step of eye adaptation: from `current` toward `target` over dt seconds, in log2
+ * space, with time constant TYN_EXPOSURE_ADAPT_S (0.4 s); current <= 0 (none yet) jumps
+ * to target. The viewer does this every frame, `render --frames` every frame at 1/fps. */
+#define TYN_EXPOSURE_ADAPT_S 0.4f
+float tyn_exposure_adapt(float current, float target, float dt);
+
 /* Error metrics of a against the reference b (same size):
  *   rel_l1       = sum |a - b| / sum |b| over all pixels and channels
  *   rmse         = sqrt(mean over pixels and channels of (a - b)^2)

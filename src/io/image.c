@@ -154,6 +154,56 @@ bool tyn_image_write(const tyn_image *img, const char *path, float exposure, tyn
     return false;
 }
 
+float tyn_image_auto_exposure(const tyn_image *img, float key)
+{
+    if (!img || !img->data || img->width <= 0 || img->height <= 0) return 1.0f;
+    if (!(key > 0)) key = TYN_EXPOSURE_KEY;
+    size_t n = (size_t)img->width * (size_t)img->height;
+    double top = 0;
+    for (size_t i = 0; i < n; i++) {
+        const float *p = img->data + 3 * i;
+        double y = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+        if (isfinite(y) && y > top) top = y;
+    }
+    if (!(top > 0) || !isfinite(top)) return 1.0f;
+    /* the log-average, and a histogram of log2(y / top) in 1/64 stops down to the range's
+     * floor for the percentile (pixels below the floor, black and non-finite ones count in
+     * the percentile's total) */
+    enum { BINS_PER_STOP = 64, STOPS = 16, BINS = BINS_PER_STOP * STOPS };
+    static const double ln2 = 0.69314718055994530942;
+    size_t hist[BINS] = {0}, used = 0;
+    double floor_y = top * TYN_EXPOSURE_RANGE, sum = 0;
+    for (size_t i = 0; i < n; i++) {
+        const float *p = img->data + 3 * i;
+        double y = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+        if (!(isfinite(y) && y > 0 && y >= floor_y)) continue;
+        double l = log(y);
+        sum += l;
+        used++;
+        int b = (int)floor((l - log(top)) / ln2 * BINS_PER_STOP) + BINS; /* 0 .. BINS: BINS is the top itself */
+        hist[b < 0 ? 0 : b >= BINS ? BINS - 1 : b]++;
+    }
+    double e = key / exp(sum / (double)used);
+    size_t over = 0, allowed = (size_t)(TYN_EXPOSURE_CLIP * (double)n);
+    for (int b = BINS - 1; b >= 0; b--) {
+        over += hist[b];
+        if (over > allowed) { /* this bin holds the percentile: its upper edge to white */
+            double y = top * exp2((double)(b + 1 - BINS) / BINS_PER_STOP);
+            if (1.0 / y < e) e = 1.0 / y;
+            break;
+        }
+    }
+    return isfinite(e) && e > 0 && e < 3.0e38 ? (float)e : 1.0f;
+}
+
+float tyn_exposure_adapt(float current, float target, float dt)
+{
+    if (!(current > 0) || !isfinite(current)) return target;
+    if (!(target > 0) || !isfinite(target)) return current;
+    double a = 1.0 - exp(-fmax(dt, 0.0f) / TYN_EXPOSURE_ADAPT_S);
+    return (float)exp2(log2(current) + a * (log2(target) - log2(current)));
+}
+
 bool tyn_image_read_pfm(const char *path, tyn_image *out, tyn_error *err)
 {
     memset(out, 0, sizeof *out);
