@@ -216,8 +216,9 @@ static void malformed_model_files_are_refused_cleanly(void **state)
 }
 
 /* A one-triangle glTF with a KHR point light ("bulb"): the light's intensity and the
- * bulb node's translation as given; a camera node of the given scale if camera_scale is
- * not NULL; the mesh at the end of a chain of `depth` nodes (1: the mesh node alone).
+ * bulb node's translation as given; a camera (yfov 0.7 rad, aspect 1.5) at (0, 1, 5) on a
+ * node of the given scale if camera_scale is not NULL (raw JSON after "scale": it may add
+ * more of the node's fields); the mesh at the end of a chain of `depth` nodes (1: the mesh node alone).
  * binary: a .glb holding the same JSON. */
 static void write_gltf(const char *path, const char *intensity, const char *translation, const char *camera_scale,
                        int depth, bool binary)
@@ -302,7 +303,7 @@ static void values_no_renderer_should_trust_are_refused(void **state)
     expect_refused(path, "lights[0].position[0]: expected a finite coordinate within +-1e+15 m");
     snprintf(path, sizeof path, "%s/import-camera-scale-0.gltf", out_dir());
     write_gltf(path, "8", "[0,2,0]", "[0,0,0]", 1, false);
-    expect_refused(path, "camera.target: expected a point other than the camera's position");
+    expect_refused(path, "camera 'cam': expected a node transform that keeps its view and up directions");
     expect_refused(SRC "/tests/scenes-bad/data/vertex-3e38.obj", "vertex 2: expected coordinates within +-1e+15 m");
     /* the same file with sane values loads: the refusals are the values' */
     snprintf(path, sizeof path, "%s/import-sane.gltf", out_dir());
@@ -310,6 +311,62 @@ static void values_no_renderer_should_trust_are_refused(void **state)
     tyn_scene s;
     tyn_error err;
     if (!tyn_scene_load(path, &s, &err)) fail_msg("%s", err.msg);
+    tyn_scene_release(&s);
+}
+
+/* The Duck's camera: under a scale of 0.01, turned. Its vertical field of view is the
+ * file's yfov (assimp 5.2 hands over yfov x aspect), its aspect the image's, its view
+ * direction the node's -Z, and its target lies in the scene's depth (not 1 cm ahead). */
+static void gltf_cameras_keep_their_field_of_view_and_look_into_the_scene(void **state)
+{
+    char path[1024];
+    snprintf(path, sizeof path, "%s/import-camera.gltf", out_dir());
+    /* a turn of 30 degrees about y (left), then 10 down about the turned x */
+    double yaw = 30 * M_PI / 180, pitch = -10 * M_PI / 180;
+    double qy[4] = {0, sin(yaw / 2), 0, cos(yaw / 2)}, qx[4] = {sin(pitch / 2), 0, 0, cos(pitch / 2)}, q[4];
+    q[0] = qy[3] * qx[0] + qy[0] * qx[3] + qy[1] * qx[2] - qy[2] * qx[1];
+    q[1] = qy[3] * qx[1] - qy[0] * qx[2] + qy[1] * qx[3] + qy[2] * qx[0];
+    q[2] = qy[3] * qx[2] + qy[0] * qx[1] - qy[1] * qx[0] + qy[2] * qx[3];
+    q[3] = qy[3] * qx[3] - qy[0] * qx[0] - qy[1] * qx[1] - qy[2] * qx[2];
+    char scale[256];
+    snprintf(scale, sizeof scale, "[0.01,0.01,0.01],\"rotation\":[%.9f,%.9f,%.9f,%.9f]", q[0], q[1], q[2], q[3]);
+    write_gltf(path, "8", "[0,2,0]", scale, 1, false);
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_load(path, &s, &err)) fail_msg("%s", err.msg);
+    print_message("camera: position (%g, %g, %g) target (%g, %g, %g) fov_y %g, image %dx%d\n", s.camera.position[0],
+                  s.camera.position[1], s.camera.position[2], s.camera.target[0], s.camera.target[1], s.camera.target[2],
+                  s.camera.fov_y, s.width, s.height);
+    assert_float_equal(s.camera.fov_y, 0.7 * 180 / M_PI, 0.1);
+    /* at its node's translation, once (assimp 5.2 also puts it in mPosition) */
+    assert_float_equal(s.camera.position[0], 0, 1e-5);
+    assert_float_equal(s.camera.position[1], 1, 1e-5);
+    assert_float_equal(s.camera.position[2], 5, 1e-5);
+    assert_int_equal(s.height, 427); /* 640 / 1.5 */
+    double want[3] = {-sin(yaw) * cos(pitch), sin(pitch), -cos(yaw) * cos(pitch)}, got[3], len = 0, dot = 0;
+    for (int c = 0; c < 3; c++) {
+        got[c] = s.camera.target[c] - s.camera.position[c];
+        len += got[c] * got[c];
+    }
+    len = sqrt(len);
+    for (int c = 0; c < 3; c++) dot += got[c] / len * want[c];
+    double angle = acos(fmin(1.0, dot)) * 180 / M_PI;
+    print_message("view direction %.4f degrees from the node's -Z; target %.3f m ahead\n", angle, len);
+    assert_true(angle < 0.1);
+    /* the target as far as the scene's bounds lie: between their nearest and farthest corner */
+    float lo[3], hi[3];
+    tyn_scene_bounds(&s, lo, hi);
+    double dmin = INFINITY, dmax = 0;
+    for (int k = 0; k < 8; k++) {
+        double d2 = 0;
+        for (int c = 0; c < 3; c++) {
+            double v = (k >> c & 1 ? hi[c] : lo[c]) - s.camera.position[c];
+            d2 += v * v;
+        }
+        dmin = fmin(dmin, sqrt(d2));
+        dmax = fmax(dmax, sqrt(d2));
+    }
+    assert_true(len >= 0.5 * dmin && len <= dmax);
     tyn_scene_release(&s);
 }
 
@@ -370,6 +427,7 @@ int main(void)
         cmocka_unit_test(malformed_model_files_are_refused_cleanly),
         cmocka_unit_test(values_no_renderer_should_trust_are_refused),
         cmocka_unit_test(node_chains_deeper_than_the_limit_are_refused),
+        cmocka_unit_test(gltf_cameras_keep_their_field_of_view_and_look_into_the_scene),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

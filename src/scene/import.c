@@ -277,36 +277,54 @@ static long gltf_chain_depth(const cJSON *nodes)
     return deepest > 0 ? deepest : 0;
 }
 
-/* glTF node hierarchies deeper than TYN_SCENE_MAX_NODE_DEPTH are refused before assimp
- * reads them (20,000 levels overflowed its recursion on an 8 MiB stack) */
-static bool gltf_depth_ok(const char *file, const char *label, tyn_error *err)
+/* What tyndall reads from a glTF's JSON itself, before assimp: the node hierarchy's
+ * depth (20,000 levels overflowed assimp's recursion on an 8 MiB stack, so deeper ones
+ * are refused), and the first camera's projection (assimp 5.2 stores yfov x aspect in
+ * mHorizontalFOV, neither the vertical nor the horizontal angle). */
+typedef struct gltf_facts {
+    long depth;
+    int camera;                     /* cameras[0]: 0 none (or not a glTF), 1 perspective, 2 orthographic */
+    double yfov, aspect;            /* radians; aspect 0 when the file gives none */
+} gltf_facts;
+
+static void gltf_read_facts(const char *file, gltf_facts *g)
 {
+    memset(g, 0, sizeof *g);
     bool binary = tyn__has_suffix(file, ".glb");
-    if (!binary && !tyn__has_suffix(file, ".gltf")) return true;
+    if (!binary && !tyn__has_suffix(file, ".gltf")) return;
     FILE *f = fopen(file, "rb");
-    if (!f) return true; /* the caller has opened it already; assimp will say */
+    if (!f) return; /* the caller has opened it already; assimp will say */
     size_t len = 0;
     char *text = gltf_json(f, binary, &len);
     fclose(f);
-    if (!text) return true;
+    if (!text) return;
     cJSON *root = cJSON_ParseWithLength(text, len);
     free(text);
-    long depth = gltf_chain_depth(cJSON_GetObjectItemCaseSensitive(root, "nodes"));
-    cJSON_Delete(root);
-    if (depth > TYN_SCENE_MAX_NODE_DEPTH) {
-        tyn__set_error(err, "%s: nodes: expected a node hierarchy at most %d levels deep, got %ld", label,
-                       TYN_SCENE_MAX_NODE_DEPTH, depth);
-        return false;
+    g->depth = gltf_chain_depth(cJSON_GetObjectItemCaseSensitive(root, "nodes"));
+    const cJSON *cams = cJSON_GetObjectItemCaseSensitive(root, "cameras");
+    const cJSON *cam = cJSON_IsArray(cams) ? cams->child : NULL;
+    const cJSON *type = cJSON_GetObjectItemCaseSensitive(cam, "type");
+    if (cJSON_IsString(type) && !strcmp(type->valuestring, "perspective")) {
+        const cJSON *pers = cJSON_GetObjectItemCaseSensitive(cam, "perspective");
+        const cJSON *yfov = cJSON_GetObjectItemCaseSensitive(pers, "yfov"), *ar = cJSON_GetObjectItemCaseSensitive(pers, "aspectRatio");
+        if (cJSON_IsNumber(yfov)) {
+            g->camera = 1;
+            g->yfov = yfov->valuedouble;
+            g->aspect = cJSON_IsNumber(ar) && ar->valuedouble > 0 && isfinite(ar->valuedouble) ? ar->valuedouble : 0;
+        }
+    } else if (cJSON_IsString(type) && !strcmp(type->valuestring, "orthographic")) {
+        g->camera = 2;
     }
-    return true;
+    cJSON_Delete(root);
 }
 
-static bool import_file(tyn_scene *sc, const tyn__import_opts *o, const char *label, tyn_error *err);
+static bool import_file(tyn_scene *sc, const tyn__import_opts *o, const char *label, const gltf_facts *g, tyn_error *err);
 
 typedef struct import_job {
     tyn_scene *sc;
     const tyn__import_opts *o;
     const char *label;
+    const gltf_facts *g;
     tyn_error *err;
     bool ok;
 } import_job;
@@ -314,7 +332,7 @@ typedef struct import_job {
 static void *import_thread(void *p)
 {
     import_job *j = p;
-    j->ok = import_file(j->sc, j->o, j->label, j->err);
+    j->ok = import_file(j->sc, j->o, j->label, j->g, j->err);
     return NULL;
 }
 
@@ -331,11 +349,17 @@ bool tyn__import(tyn_scene *sc, const tyn__import_opts *o, tyn_error *err)
     char label[1400]; /* "scene.json: objects[0].file: mesh file 'x.obj'", or "x.obj" */
     if (where) snprintf(label, sizeof label, "%s: %s: mesh file '%s'", sc->path[0] ? sc->path : "(scene)", where, o->file);
     else snprintf(label, sizeof label, "%s", o->file);
-    if (!gltf_depth_ok(o->file, label, err)) return false;
+    gltf_facts facts;
+    gltf_read_facts(o->file, &facts);
+    if (facts.depth > TYN_SCENE_MAX_NODE_DEPTH) {
+        tyn__set_error(err, "%s: nodes: expected a node hierarchy at most %d levels deep, got %ld", label,
+                       TYN_SCENE_MAX_NODE_DEPTH, facts.depth);
+        return false;
+    }
     /* assimp and the node walk below recurse once per level of the hierarchy: on a thread
      * of their own with a stack that holds TYN_SCENE_MAX_NODE_DEPTH levels whatever the
      * caller's thread has (an engine's loader threads often have 512 KiB) */
-    import_job job = {sc, o, label, err, false};
+    import_job job = {sc, o, label, &facts, err, false};
     pthread_attr_t attr;
     pthread_t t;
     bool threaded = pthread_attr_init(&attr) == 0;
@@ -348,7 +372,88 @@ bool tyn__import(tyn_scene *sc, const tyn__import_opts *o, tyn_error *err)
     return job.ok;
 }
 
-static bool import_file(tyn_scene *sc, const tyn__import_opts *o, const char *label, tyn_error *err)
+static float norm3(float v[3])
+{
+    float n = sqrtf(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+    if (n > 0 && isfinite(n))
+        for (int c = 0; c < 3; c++) v[c] /= n;
+    return n;
+}
+
+/* The file's first camera: its pose from its node (the look and up vectors normalised,
+ * since a node's scale shrinks them with it), its vertical field of view and aspect (the
+ * image's height follows), and a target where the view ray runs through the scene's
+ * bounds (the middle of its span inside them; the viewer orbits and flies at speeds that
+ * scale with that distance). */
+static bool import_camera(tyn_scene *sc, const struct aiScene *as, const gltf_facts *g, const char *label, tyn_error *err)
+{
+    mat4 id = {{{1, 0, 0, 0}, {0, 1, 0, 0}, {0, 0, 1, 0}, {0, 0, 0, 1}}}, m = id;
+    const struct aiCamera *ac = as->mCameras[0];
+    node_transform(as->mRootNode, ac->mName.data, &id, &m);
+    float p[3] = {ac->mPosition.x, ac->mPosition.y, ac->mPosition.z}, la[3] = {ac->mLookAt.x, ac->mLookAt.y, ac->mLookAt.z},
+          up[3] = {ac->mUp.x, ac->mUp.y, ac->mUp.z}, f[3], u[3], pos[3];
+    if (g->camera == 1) { /* glTF: the camera sits at its node's origin looking down -Z, +Y up (assimp 5.2
+                           * also copies the node's translation into mPosition, which the node's
+                           * transform then applies a second time) */
+        static const float o[3] = {0, 0, 0}, mz[3] = {0, 0, -1}, py[3] = {0, 1, 0};
+        memcpy(p, o, sizeof p);
+        memcpy(la, mz, sizeof la);
+        memcpy(up, py, sizeof up);
+    }
+    xform_point(&m, p, pos);
+    xform_dir(&m, la, f);
+    xform_dir(&m, up, u);
+    if (!(norm3(f) > 0) || !(norm3(u) > 0)) {
+        tyn__set_error(err, "%s: camera '%s': expected a node transform that keeps its view and up directions, got a "
+                       "degenerate one (scale 0?)", label, ac->mName.data);
+        return false;
+    }
+    double aspect = g->camera == 1 ? g->aspect : ac->mAspect;
+    double fy = g->camera == 1 ? g->yfov /* glTF's own yfov: the full vertical angle */
+                : 2.0 * atan(tan(ac->mHorizontalFOV) / (aspect > 0 ? aspect : (double)sc->width / sc->height)); /* assimp: half of the horizontal */
+    fy *= 180.0 / TYN__PI;
+    if (!(fy > 0 && fy < 180)) {
+        tyn__set_error(err, "%s: camera '%s': expected a vertical field of view in (0, 180) degrees, got %g", label,
+                       ac->mName.data, fy);
+        return false;
+    }
+    if (aspect > 0 && aspect < 1e3 && aspect > 1e-3) {
+        long h = lround(sc->width / aspect);
+        sc->height = (int)(h < 1 ? 1 : h > 16384 ? 16384 : h);
+    }
+    float lo[3], hi[3], t0 = 0, t1 = INFINITY;
+    tyn_scene_bounds(sc, lo, hi);
+    for (int c = 0; c < 3; c++) { /* the view ray's span inside the bounds (slabs) */
+        float a = (lo[c] - pos[c]) / f[c], b = (hi[c] - pos[c]) / f[c];
+        if (f[c] == 0) { a = pos[c] >= lo[c] && pos[c] <= hi[c] ? -INFINITY : INFINITY; b = -a; }
+        t0 = fmaxf(t0, fminf(a, b));
+        t1 = fminf(t1, fmaxf(a, b));
+    }
+    float dist;
+    if (t0 <= t1 && isfinite(t1)) dist = 0.5f * (t0 + t1);
+    else { /* the ray misses the bounds: as far as their centre lies along it, at least half their diagonal */
+        float along = 0, diag = 0;
+        for (int c = 0; c < 3; c++) {
+            along += (0.5f * (lo[c] + hi[c]) - pos[c]) * f[c];
+            diag += (hi[c] - lo[c]) * (hi[c] - lo[c]);
+        }
+        dist = fmaxf(along, 0.5f * sqrtf(diag));
+    }
+    if (!(dist > 0) || !isfinite(dist)) dist = 1;
+    for (int c = 0; c < 3; c++) {
+        sc->camera.position[c] = pos[c];
+        sc->camera.target[c] = pos[c] + dist * f[c];
+        sc->camera.up[c] = u[c];
+    }
+    sc->camera.fov_y = (float)fy;
+    if (ac->mClipPlaneNear > 0 && ac->mClipPlaneFar > ac->mClipPlaneNear) {
+        sc->camera.near_plane = ac->mClipPlaneNear;
+        sc->camera.far_plane = ac->mClipPlaneFar;
+    }
+    return true;
+}
+
+static bool import_file(tyn_scene *sc, const tyn__import_opts *o, const char *label, const gltf_facts *g, tyn_error *err)
 {
     const char *where = o->json_path && o->json_path[0] ? o->json_path : NULL;
     const struct aiScene *as = aiImportFile(o->file, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices |
@@ -407,24 +512,8 @@ static bool import_file(tyn_scene *sc, const tyn__import_opts *o, const char *la
                 break;
             }
         }
-    if (ok && o->import_camera && as->mNumCameras > 0) {
-        const struct aiCamera *ac = as->mCameras[0];
-        mat4 m = id;
-        node_transform(as->mRootNode, ac->mName.data, &id, &m);
-        float p[3] = {ac->mPosition.x, ac->mPosition.y, ac->mPosition.z}, la[3] = {ac->mLookAt.x, ac->mLookAt.y, ac->mLookAt.z},
-              up[3] = {ac->mUp.x, ac->mUp.y, ac->mUp.z}, wl[3];
-        xform_point(&m, p, sc->camera.position);
-        xform_dir(&m, la, wl);
-        xform_dir(&m, up, sc->camera.up);
-        for (int c = 0; c < 3; c++) sc->camera.target[c] = sc->camera.position[c] + wl[c];
-        double aspect = ac->mAspect > 0 ? ac->mAspect : (double)sc->width / sc->height;
-        double fy = 2.0 * atan(tan(ac->mHorizontalFOV) / aspect) * 180.0 / TYN__PI;
-        if (fy > 0 && fy < 180) sc->camera.fov_y = (float)fy;
-        if (ac->mClipPlaneNear > 0 && ac->mClipPlaneFar > ac->mClipPlaneNear) {
-            sc->camera.near_plane = ac->mClipPlaneNear;
-            sc->camera.far_plane = ac->mClipPlaneFar;
-        }
-    }
+    if (ok && o->import_camera && as->mNumCameras > 0 && g->camera != 2) /* orthographic: framed instead (scene-format.md) */
+        ok = import_camera(sc, as, g, label, err);
     aiReleaseImport(as);
     return ok;
 }
