@@ -134,7 +134,9 @@ static void khr_lights_punctual_become_lights(void **state)
     assert_string_equal(s.lights[0].name, "bulb");
     assert_true(s.lights[0].type == TYN_LIGHT_POINT);
     assert_true(fabsf(s.lights[0].position[1] - 2.0f) < 1e-6f && fabsf(s.lights[0].position[2] + 0.5f) < 1e-6f);
-    assert_true(fabsf(s.lights[0].intensity[0] - 8.0f) < 1e-5f && fabsf(s.lights[0].intensity[2] - 2.0f) < 1e-5f);
+    /* 8 cd (and 2 in blue) of the file in W/sr at 683 lm/W */
+    assert_float_equal(s.lights[0].intensity[0], 8.0f / 683.0f, 1e-8f);
+    assert_float_equal(s.lights[0].intensity[2], 2.0f / 683.0f, 1e-8f);
     assert_int_equal(tyn_scene_triangle_count(&s), 2);
     tyn_scene_release(&s);
 }
@@ -155,7 +157,7 @@ static void a_gltf_spot_light_is_its_json_equivalent(void **state)
     for (int c = 0; c < 3; c++) {
         assert_true(fabsf(a->position[c] - b->position[c]) < 1e-5f);
         assert_true(fabsf(a->direction[c] - b->direction[c]) < 1e-5f);
-        assert_true(fabsf(a->intensity[c] - b->intensity[c]) < 1e-4f);
+        assert_float_equal(a->intensity[c], b->intensity[c], 1e-7f);
     }
     assert_true(fabsf(a->inner_cone_deg - b->inner_cone_deg) < 1e-3f);
     assert_true(fabsf(a->outer_cone_deg - b->outer_cone_deg) < 1e-3f);
@@ -165,8 +167,8 @@ static void a_gltf_spot_light_is_its_json_equivalent(void **state)
 }
 
 /* a KHR_lights_punctual directional light on a rotated node: the light its JSON
- * equivalent gives, and the fog the import adds ends at the scene's bounds (sunlight in
- * an unbounded medium never arrives) */
+ * equivalent gives, and the fog that the import adds ends (sunlight in an unbounded
+ * medium never arrives) in a layer over the ground that the sun reaches through */
 static void a_gltf_directional_light_is_its_json_equivalent(void **state)
 {
     tyn_scene g, j;
@@ -180,12 +182,31 @@ static void a_gltf_directional_light_is_its_json_equivalent(void **state)
     assert_string_equal(a->name, b->name);
     for (int c = 0; c < 3; c++) {
         assert_true(fabsf(a->direction[c] - b->direction[c]) < 1e-5f);
-        assert_true(fabsf(a->intensity[c] - b->intensity[c]) < 1e-4f);
+        assert_float_equal(a->intensity[c], b->intensity[c], 1e-7f);
     }
+    /* the file's sun is its only light: no default point light beside it */
+    assert_int_equal(g.num_lights, 1);
+    /* the fog: a haze layer over the ground the model stands on, holding the model and
+     * the camera, far wider than the model, and thin enough along the sunlight for the
+     * sun to light the model (optical depth at most 1 from the layer's face to its centre) */
     assert_true(g.has_medium && g.medium.bounded);
-    float lo[3], hi[3];
+    float lo[3], hi[3], size = 0;
     tyn_scene_bounds(&g, lo, hi);
-    for (int c = 0; c < 3; c++) assert_true(g.medium.bounds_min[c] < lo[c] && g.medium.bounds_max[c] > hi[c]);
+    for (int c = 0; c < 3; c++) size = fmaxf(size, hi[c] - lo[c]);
+    for (int c = 0; c < 3; c++) {
+        assert_true(g.medium.bounds_min[c] <= lo[c] && g.medium.bounds_max[c] > hi[c]);
+        assert_true(g.medium.bounds_min[c] < g.camera.position[c] && g.medium.bounds_max[c] > g.camera.position[c]);
+    }
+    assert_float_equal(g.medium.bounds_min[1], lo[1], 1e-6f);
+    assert_true(g.medium.bounds_max[0] - g.medium.bounds_min[0] >= 50 * size);
+    assert_true(g.medium.bounds_max[2] - g.medium.bounds_min[2] >= 50 * size);
+    float path = INFINITY;
+    for (int c = 0; c < 3; c++)
+        if (a->direction[c] != 0) {
+            float mid = 0.5f * (lo[c] + hi[c]), face = a->direction[c] < 0 ? g.medium.bounds_max[c] : g.medium.bounds_min[c];
+            path = fminf(path, (face - mid) / -a->direction[c]);
+        }
+    assert_true(g.medium.extinction[1] * path <= 1.0f + 1e-5f);
     assert_int_equal(tyn_scene_triangle_count(&g), tyn_scene_triangle_count(&j));
     tyn_scene_release(&g);
     tyn_scene_release(&j);

@@ -24,8 +24,13 @@ typedef struct tyn_camera {
 
 typedef enum tyn_light_type { TYN_LIGHT_POINT = 0, TYN_LIGHT_SPOT, TYN_LIGHT_DIRECTIONAL } tyn_light_type;
 
+/* Lights are radiometric: W/sr, W/m^2. Photometric values (glTF's KHR_lights_punctual:
+ * candela for point and spot lights, lux for directional ones) are divided by this, the
+ * luminous efficacy of 555 nm light, as tyn_scene_load does for glTF files. */
+#define TYN_LUMENS_PER_WATT 683.0f
+
 typedef struct tyn_light {
-    tyn_light_type type;            /* only point lights are rendered for now; the others are kept */
+    tyn_light_type type;            /* point, spot, directional: all three are rendered, with volumetric shadows */
     char name[64];
     float position[3];
     float direction[3];             /* spot and directional: unit direction of travel */

@@ -1,8 +1,8 @@
 /* Mesh files through assimp: glTF 2.0, OBJ, PLY and whatever else assimp reads.
  * The only file that includes assimp. Node transforms are applied here (meshes are
  * instanced as the node tree says), materials map to ours, KHR_lights_punctual lights
- * become lights (their colour times intensity taken as W/sr) and the first camera can
- * become the scene's camera. */
+ * become lights (their colour times intensity, candela or lux, converted to W/sr or W/m^2
+ * at 683 lm/W: scene-format.md) and the first camera can become the scene's camera. */
 #include "internal.h"
 
 #include <assimp/cimport.h>
@@ -282,6 +282,7 @@ static long gltf_chain_depth(const cJSON *nodes)
  * are refused), and the first camera's projection (assimp 5.2 stores yfov x aspect in
  * mHorizontalFOV, neither the vertical nor the horizontal angle). */
 typedef struct gltf_facts {
+    bool gltf;                      /* the JSON was read: a glTF 2.0 file */
     long depth;
     int camera;                     /* cameras[0]: 0 none (or not a glTF), 1 perspective, 2 orthographic */
     double yfov, aspect;            /* radians; aspect 0 when the file gives none */
@@ -300,6 +301,7 @@ static void gltf_read_facts(const char *file, gltf_facts *g)
     if (!text) return;
     cJSON *root = cJSON_ParseWithLength(text, len);
     free(text);
+    g->gltf = root != NULL;
     g->depth = gltf_chain_depth(cJSON_GetObjectItemCaseSensitive(root, "nodes"));
     const cJSON *cams = cJSON_GetObjectItemCaseSensitive(root, "cameras");
     const cJSON *cam = cJSON_IsArray(cams) ? cams->child : NULL;
@@ -498,9 +500,12 @@ static bool import_file(tyn_scene *sc, const tyn__import_opts *o, const char *la
             xform_dir(&m, d, l->direction);
             float dl = sqrtf(l->direction[0] * l->direction[0] + l->direction[1] * l->direction[1] + l->direction[2] * l->direction[2]);
             for (int c = 0; c < 3; c++) l->direction[c] = dl > 0 ? l->direction[c] / dl : (c == 1 ? -1.0f : 0.0f);
-            l->intensity[0] = fmaxf(al->mColorDiffuse.r, 0.0f);
-            l->intensity[1] = fmaxf(al->mColorDiffuse.g, 0.0f);
-            l->intensity[2] = fmaxf(al->mColorDiffuse.b, 0.0f);
+            /* KHR_lights_punctual is photometric: candela (point, spot), lux (directional);
+             * tyndall is radiometric: W/sr, W/m^2, at 683 lm/W */
+            float unit = g->gltf ? 1.0f / TYN_LUMENS_PER_WATT : 1.0f;
+            l->intensity[0] = fmaxf(al->mColorDiffuse.r, 0.0f) * unit;
+            l->intensity[1] = fmaxf(al->mColorDiffuse.g, 0.0f) * unit;
+            l->intensity[2] = fmaxf(al->mColorDiffuse.b, 0.0f) * unit;
             l->inner_cone_deg = (float)(al->mAngleInnerCone * 180.0 / TYN__PI);
             l->outer_cone_deg = (float)(al->mAngleOuterCone * 180.0 / TYN__PI);
             snprintf(l->name, sizeof l->name, "%.63s", al->mName.data);

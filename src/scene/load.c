@@ -92,19 +92,37 @@ static bool load_mesh_as_scene(const char *path, tyn_scene *out, tyn_error *err)
         out->medium.albedo[c] = 0.9f;
         out->medium.ambient[c] = 0.0f;
     }
-    /* sunlight needs the fog to end (docs/lights.md): with a directional light it fills the
-     * scene's bounds, a quarter of their extent beyond them on every side */
+    /* sunlight needs the fog to end (docs/lights.md): with a directional light it is a
+     * haze layer over the ground the model stands on, 100 sizes wide (opaque long before
+     * its sides, so they are never seen), from the model's base (or below the camera) to a
+     * size above the model's top (or above the camera), a sky above it. A box that hugged
+     * the model showed as a glowing glass case around it. The sunlight crosses the layer
+     * from its top (or for a low sun from its side) to the model: the extinction is also
+     * at most 1 over that path, so that the sun still lights the model (a horizontal sun
+     * across 50 sizes of haze arrived at e^-25) */
     for (int i = 0; i < out->num_lights; i++)
         if (out->lights[i].type == TYN_LIGHT_DIRECTIONAL) {
+            const float *d = out->lights[i].direction, *eye = out->camera.position;
+            float mid[3];
             out->medium.bounded = true;
             for (int c = 0; c < 3; c++) {
-                out->medium.bounds_min[c] = lo[c] - 0.25f * ext;
-                out->medium.bounds_max[c] = hi[c] + 0.25f * ext;
+                mid[c] = 0.5f * (lo[c] + hi[c]);
+                out->medium.bounds_min[c] = fminf(mid[c], eye[c]) - 50.0f * ext;
+                out->medium.bounds_max[c] = fmaxf(mid[c], eye[c]) + 50.0f * ext;
             }
+            out->medium.bounds_min[1] = fminf(lo[1], eye[1] - 0.25f * ext);
+            out->medium.bounds_max[1] = fmaxf(hi[1] + ext, eye[1] + 0.5f * ext);
+            float sun_path = INFINITY; /* from the model's centre towards the sun to the layer's face */
+            for (int c = 0; c < 3; c++)
+                if (d[c] != 0.0f) {
+                    float face = d[c] < 0 ? out->medium.bounds_max[c] : out->medium.bounds_min[c];
+                    sun_path = fminf(sun_path, (face - mid[c]) / -d[c]);
+                }
+            for (int c = 0; c < 3; c++) out->medium.extinction[c] = fminf(out->medium.extinction[c], 1.0f / sun_path);
+            break;
         }
-    bool has_point = false;
-    for (int i = 0; i < out->num_lights; i++) has_point |= out->lights[i].type == TYN_LIGHT_POINT;
-    if (!has_point) {
+    /* a file without lights gets one above the model */
+    if (out->num_lights == 0) {
         tyn_light *l = tyn__scene_add_light(out);
         l->type = TYN_LIGHT_POINT;
         snprintf(l->name, sizeof l->name, "default");
