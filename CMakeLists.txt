@@ -132,6 +132,7 @@ add_executable(tyndall_cli
   apps/tyndall/cmd_reference.c
   apps/tyndall/cmd_render.c
   apps/tyndall/cmd_view.c
+  apps/tyndall/view_overlay.c
   apps/tyndall/cmd_bench.c
   apps/tyndall/bench_engine.c
 )
