@@ -105,7 +105,7 @@ static void help(FILE *f)
             "  --no-plot          no gnuplot plot (it needs gnuplot on PATH)\n"
             "  --quick            smoke test: 160x90, 1 frame, no warm-up, --reference no-iss,\n"
             "                     --shadow-map 512\n"
-            "                     (under 2 minutes; its figures are not the benchmark's)\n");
+            "                     (about a minute on two cores; its figures are not the benchmark's)\n");
 }
 
 static int fail_usage(const char *opt, const char *what, const char *got)

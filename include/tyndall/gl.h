@@ -79,8 +79,11 @@ typedef struct tyn_renderer tyn_renderer;
 tyn_renderer *tyn_renderer_create(const tyn_scene *scene, const tyn_renderer_desc *desc, tyn_error *err);
 /* The per-frame state, which tyn_renderer_draw uses. tyn_renderer_set_time sets all of it
  * from the scene's animation at `time` (camera, lights, medium, object transforms); the
- * setters below change one part, for engines that drive the scene themselves. Nothing
- * depends on the lights or the camera beyond the frame: moving them costs no rebuild. */
+ * setters below change one part, for engines that drive the scene themselves. Moving the
+ * camera costs nothing beyond the frame; a light that moves (or whose cone turns) has its
+ * shadow volumes rebuilt on the CPU at the next draw, and with ISS in a bounded medium its
+ * ISS grid too (tyn_renderer_timing says how many lights were rebuilt); the tables are
+ * only rebuilt by tyn_renderer_set_phase. */
 void tyn_renderer_set_time(tyn_renderer *r, float time);
 bool tyn_renderer_set_camera(tyn_renderer *r, const tyn_camera *camera, tyn_error *err); /* checked as the loader does */
 void tyn_renderer_set_mode(tyn_renderer *r, tyn_render_mode mode, bool no_iss); /* per frame, free */
@@ -123,7 +126,9 @@ int tyn_renderer_add_instance(tyn_renderer *r, int mesh, const float model[16], 
 bool tyn_renderer_set_instance(tyn_renderer *r, int instance, const float model[16], tyn_error *err);
 /* the ids of the others stay; a later add_instance may give this id again */
 bool tyn_renderer_remove_instance(tyn_renderer *r, int instance, tyn_error *err);
-/* NULL: clear air. Extinction, albedo and ambient change per frame at no cost. */
+/* NULL: clear air. Albedo and ambient change per frame at no cost, and so does the
+ * extinction, except with ISS in a bounded medium (medium.bounds), where a new extinction
+ * or box rebuilds each light's ISS grid on the CPU at the next draw. */
 bool tyn_renderer_set_medium(tyn_renderer *r, const tyn_medium *medium, tyn_error *err);
 const tyn_medium *tyn_renderer_medium(const tyn_renderer *r);          /* NULL: clear air */
 /* A new phase function rebuilds the Gamma and surface tables (tens of ms) and uploads
