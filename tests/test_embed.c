@@ -10,7 +10,9 @@
  * cannot take leaves the old one; casters handed over from interleaved vertex arrays
  * (16- and 32-bit indices) as instances with model matrices cast the shadows of the same
  * objects read from JSON, bit for bit, moved and removed alike; two views side by side
- * in one framebuffer (split screen, two eyes) are each the view alone, the fog added once.
+ * in one framebuffer (split screen, two eyes) are each the view alone, the fog added once;
+ * the caller's own lighting plus what composite_view adds from the caller's normals and
+ * albedo (the ISS and ambient fog on its surfaces) is the reference's full image.
  * llvmpipe headless; no GL error. */
 #include "testutil_gl.h"
 
@@ -464,6 +466,19 @@ static void bad_views_are_refused_and_draw_nothing(void **state)
     REFUSE(v.depth_texture = 987654, "is not a texture name");
     REFUSE(v.viewport[2] = W / 2, "the renderer's size");
     REFUSE(v.max_fog_distance = -1, "max_fog_distance");
+    /* the caller's surfaces: both textures or neither, colour textures covering the viewport */
+    GLuint rgba, small_rgba;
+    glCreateTextures(GL_TEXTURE_2D, 1, &rgba);
+    glTextureStorage2D(rgba, 1, GL_RGBA8, W, H);
+    glCreateTextures(GL_TEXTURE_2D, 1, &small_rgba);
+    glTextureStorage2D(small_rgba, 1, GL_RGBA8, W, H / 2);
+    REFUSE(v.normal_texture = rgba, "expected both (the caller's surfaces) or neither");
+    REFUSE((v.normal_texture = rgba, v.albedo_texture = wrong), "albedo_texture: expected a colour texture with red, green and blue");
+    REFUSE((v.normal_texture = small, v.albedo_texture = rgba), "normal_texture: expected a colour texture");
+    REFUSE((v.normal_texture = rgba, v.albedo_texture = small_rgba), "albedo_texture: 64x24 does not cover the viewport");
+    REFUSE((v.normal_texture = 987654, v.albedo_texture = rgba), "normal_texture: 987654 is not a texture name");
+    glDeleteTextures(1, &rgba);
+    glDeleteTextures(1, &small_rgba);
     tyn_renderer_set_mode(r, TYN_MODE_CLASSIC, false);
     REFUSE((void)0, "mode is classic");
     tyn_renderer_set_mode(r, TYN_MODE_FULL, false);
@@ -653,6 +668,71 @@ static void casters_from_vertex_arrays_are_the_scenes_objects(void **state)
     tyn_scene_release(&floor_only);
 }
 
+/* A caster that moves (an instance, or a scene object) has only its own volumes built
+ * again, for every light, and the image is bit for bit that of a renderer that built them
+ * all; a light that moves rebuilds its own volumes of every caster. */
+static void a_moving_caster_rebuilds_only_its_own_volumes(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    tyn_error err;
+    parse_casters(true, &s); /* the floor and a box; two lights */
+    const tyn_object *box = &s.objects[1];
+    float model[16], moved[16];
+    tyn_transform t = box->transform;
+    t.translate[0] += 1.2f;
+    tyn_transform_matrix(&t, model);
+    t.translate[2] -= 0.7f;
+    t.rotate_deg[1] -= 40;
+    tyn_transform_matrix(&t, moved);
+    tyn_mesh_data md = {.positions = box->mesh.positions, .stride = 12, .num_vertices = box->mesh.num_vertices,
+                        .indices = box->mesh.indices, .index_size = 4, .num_indices = 3 * box->mesh.num_triangles};
+    tyn_renderer_desc rd = {.width = W, .height = H};
+    tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
+    if (!r) fail_msg("%s", err.msg);
+    int mesh = tyn_renderer_add_mesh(r, &md, &err), inst = tyn_renderer_add_instance(r, mesh, model, &err);
+    if (mesh < 0 || inst < 0) fail_msg("%s", err.msg);
+    tyn_image img, fresh_img;
+    int built[5];
+    /* 0: the first draw; 1: nothing moved; 2: the instance moved; 3: the scene's box moved; 4: light 0 moved */
+    for (int step = 0; step < 5; step++) {
+        if (step == 2 && !tyn_renderer_set_instance(r, inst, moved, &err)) fail_msg("%s", err.msg);
+        tyn_transform bt = box->transform;
+        bt.translate[1] += 0.2f;
+        if (step == 3 && !tyn_renderer_set_transform(r, 1, &bt, &err)) fail_msg("%s", err.msg);
+        if (step == 4) {
+            tyn_light l = *tyn_renderer_light(r, 0);
+            l.position[0] += 0.3f;
+            if (!tyn_renderer_set_light(r, 0, &l, &err)) fail_msg("%s", err.msg);
+        }
+        if (!tyn_renderer_draw(r, &err)) fail_msg("%s", err.msg);
+        built[step] = tyn_renderer_timing(r).caster_volumes_rebuilt;
+        if (step == 2) { /* against a renderer that builds every volume at this state */
+            if (!tyn_renderer_read(r, &img, &err)) fail_msg("%s", err.msg);
+            tyn_renderer *fresh = tyn_renderer_create(&s, &rd, &err);
+            if (!fresh) fail_msg("%s", err.msg);
+            int m2 = tyn_renderer_add_mesh(fresh, &md, &err);
+            if (m2 < 0 || tyn_renderer_add_instance(fresh, m2, moved, &err) < 0) fail_msg("%s", err.msg);
+            if (!tyn_renderer_draw(fresh, &err) || !tyn_renderer_read(fresh, &fresh_img, &err)) fail_msg("%s", err.msg);
+            assert_int_equal(tyn_renderer_timing(fresh).caster_volumes_rebuilt, 6);
+            assert_memory_equal(img.data, fresh_img.data, sizeof(float) * 3 * W * H);
+            tyn_image_release(&img);
+            tyn_image_release(&fresh_img);
+            tyn_renderer_destroy(fresh);
+        }
+    }
+    print_message("  (light, caster) volumes built: first draw %d, nothing moved %d, the instance moved %d (bit for bit "
+                  "a full rebuild), the scene's box moved %d, light 0 moved %d\n", built[0], built[1], built[2], built[3],
+                  built[4]);
+    assert_int_equal(built[0], 6); /* 2 lights x 3 casters */
+    assert_int_equal(built[1], 0);
+    assert_int_equal(built[2], 2); /* the instance's, of each light */
+    assert_int_equal(built[3], 2);
+    assert_int_equal(built[4], 3); /* light 0's, of each caster */
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
 /* two eyes 0.3 m apart, side by side in one 2W x H framebuffer with one depth texture:
  * each half is the image of its view alone (nothing doubled, nothing leaking across) */
 static void two_views_side_by_side_are_each_the_view_alone(void **state)
@@ -742,6 +822,146 @@ static void two_views_side_by_side_are_each_the_view_alone(void **state)
     tyn_scene_release(&s);
 }
 
+/* ---- the caller's surfaces: its own lighting, normals and albedo ---- */
+
+/* A floor and a back wall (planes, nothing between them and the lights, so no surface
+ * is shadowed) of albedo 0.6 in gl-api's medium and lights: the caller lights them itself
+ * (Lambert, e^{-k l} to each light, which is the whole direct light here) into its
+ * colour, and writes their normals and albedo into two more targets */
+static const char *lit_json =
+    "{\"camera\": {\"position\": [0, 2, 6], \"target\": [0, 0.5, 0], \"fov_y\": 50},"
+    " \"image\": {\"width\": 64, \"height\": 48},"
+    " \"medium\": {\"extinction\": 0.2, \"albedo\": 0.8, \"phase\": {\"type\": \"henyey-greenstein\", \"g\": 0.3},"
+    " \"ambient\": 0.003},"
+    " \"lights\": [{\"position\": [-1, 2.5, 0], \"intensity\": [20, 15, 10]},"
+    "  {\"position\": [1.5, 1.5, -1], \"intensity\": [5, 10, 20]}],"
+    " \"materials\": [{\"name\": \"matte\", \"diffuse\": 0.6, \"specular\": 0}],"
+    " \"objects\": [{\"type\": \"plane\", \"size\": 20, \"material\": \"matte\"},"
+    "  {\"type\": \"plane\", \"size\": 20, \"material\": \"matte\", \"rotate_deg\": [90, 0, 0], \"translate\": [0, 0, -3]}]}";
+
+static const char *lit_vs = "#version 450 core\n"
+                            "layout(location = 0) in vec3 aPos; uniform mat4 uViewProj; out vec3 vPos;\n"
+                            "void main() { vPos = aPos; gl_Position = uViewProj * vec4(aPos, 1.0); }\n";
+static const char *lit_fs =
+    "#version 450 core\n"
+    "in vec3 vPos; uniform vec3 uEye, uL[2], uI[2]; uniform float uK, uRho; uniform bool uUnsigned;\n"
+    "layout(location = 0) out vec4 oColor; layout(location = 1) out vec4 oNormal; layout(location = 2) out vec4 oAlbedo;\n"
+    "void main() {\n"
+    "    vec3 n = normalize(cross(dFdx(vPos), dFdy(vPos)));\n"
+    "    n = abs(n.y) > abs(n.z) ? vec3(0.0, sign(n.y), 0.0) : vec3(0.0, 0.0, sign(n.z));\n" /* the planes' exact normals */
+    "    if (dot(n, uEye - vPos) < 0.0) n = -n;\n"
+    "    vec3 c = vec3(0.0);\n"
+    "    for (int i = 0; i < 2; i++) {\n"
+    "        vec3 d = uL[i] - vPos; float l = length(d);\n"
+    "        c += uRho / 3.14159265 * max(dot(n, d / l), 0.0) * uI[i] / (l * l) * exp(-uK * l);\n"
+    "    }\n"
+    "    oColor = vec4(c, 1.0);\n"
+    "    oNormal = vec4(uUnsigned ? 0.5 * n + 0.5 : n, 0.0);\n"
+    "    oAlbedo = vec4(vec3(uRho), 1.0);\n"
+    "}\n";
+
+/* the caller's lit frame of s (reversed Z, infinite far plane) and the view that hands
+ * over its depth, normals (RGBA32F signed, or RGBA8 as n * 0.5 + 0.5) and albedo */
+static tyn_view lit_caller_frame(caller *c, const tyn_scene *s, bool unsigned_normals, GLuint *normal, GLuint *albedo)
+{
+    caller_create(c, s, GL_DEPTH_COMPONENT32F, NULL, 0);
+    glDeleteProgram(c->prog);
+    GLuint a = shader(GL_VERTEX_SHADER, lit_vs), b = shader(GL_FRAGMENT_SHADER, lit_fs);
+    c->prog = glCreateProgram();
+    glAttachShader(c->prog, a);
+    glAttachShader(c->prog, b);
+    glLinkProgram(c->prog);
+    glDeleteShader(a);
+    glDeleteShader(b);
+    glCreateTextures(GL_TEXTURE_2D, 1, normal);
+    glTextureStorage2D(*normal, 1, unsigned_normals ? GL_RGBA8 : GL_RGBA32F, W, H);
+    glCreateTextures(GL_TEXTURE_2D, 1, albedo);
+    glTextureStorage2D(*albedo, 1, GL_RGBA8, W, H);
+    glNamedFramebufferTexture(c->fbo, GL_COLOR_ATTACHMENT1, *normal, 0);
+    glNamedFramebufferTexture(c->fbo, GL_COLOR_ATTACHMENT2, *albedo, 0);
+    static const GLenum bufs[3] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
+    glNamedFramebufferDrawBuffers(c->fbo, 3, bufs);
+    tyn_view v = {.viewport = {0, 0, W, H}, .depth_zero_to_one = true, .depth_texture = c->depth, .framebuffer = c->fbo,
+                  .normal_texture = *normal, .albedo_texture = *albedo, .normal_unsigned = unsigned_normals};
+    camera_view(&s->camera, v.view);
+    camera_proj(&s->camera, true, true, 0, 0, v.proj);
+    float VP[16];
+    mul(v.proj, v.view, VP);
+    glUseProgram(c->prog);
+    glUniform3fv(glGetUniformLocation(c->prog, "uEye"), 1, s->camera.position);
+    float L[6], I[6];
+    for (int i = 0; i < 2; i++)
+        for (int k = 0; k < 3; k++) {
+            L[3 * i + k] = s->lights[i].position[k];
+            I[3 * i + k] = s->lights[i].intensity[k];
+        }
+    glUniform3fv(glGetUniformLocation(c->prog, "uL"), 2, L);
+    glUniform3fv(glGetUniformLocation(c->prog, "uI"), 2, I);
+    glUniform1f(glGetUniformLocation(c->prog, "uK"), s->medium.extinction[0]);
+    glUniform1f(glGetUniformLocation(c->prog, "uRho"), s->materials[s->objects[0].material].diffuse[0]);
+    glUniform1i(glGetUniformLocation(c->prog, "uUnsigned"), unsigned_normals);
+    caller_draw(c, VP, true, true, black, black); /* black: the clear colour; the program ignores uColor */
+    return v;
+}
+
+/* The ISS on the caller's surfaces: the caller's own direct light, plus what
+ * composite_view adds over it from the caller's depth, normals and albedo (the medium,
+ * the ambient fog on the surfaces and their indirect single scattering), is the full
+ * image: the reference's (unoccluded ISS, the paper's, which the GL renderer computes)
+ * within 1e-3, and tyndall's own full render of the scene within 1e-4; with 8-bit
+ * normals (n * 0.5 + 0.5) within 1e-2 of it. Without the normals and albedo the ISS is
+ * missing (the surfaces' glow is a visible part of the image here). */
+static void the_callers_surfaces_get_their_iss(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_parse_json(lit_json, strlen(lit_json), "embed-lit.json", &s, &err)) fail_msg("%s", err.msg);
+    tyn_renderer *r = tyn_renderer_create(&s, &(tyn_renderer_desc){.width = W, .height = H}, &err);
+    if (!r) fail_msg("%s", err.msg);
+    /* tyndall's own full render of the scene, and the reference's */
+    tyn_image own, ref, got;
+    if (!tyn_renderer_draw(r, &err) || !tyn_renderer_read(r, &own, &err)) fail_msg("%s", err.msg);
+    tyn_ref_desc d = {.iss = TYN_REF_ISS_UNOCCLUDED, .width = W, .height = H};
+    if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
+    /* u 0: signed RGBA32F normals; 1: RGBA8 normals as n * 0.5 + 0.5; 2: the same frame
+     * without the surfaces' textures */
+    double e_own[2] = {0, 0}, e_ref = 0, e_none = 0;
+    for (int u = 0; u < 3; u++) {
+        caller c;
+        GLuint normal, albedo;
+        tyn_view v = lit_caller_frame(&c, &s, u == 1, &normal, &albedo);
+        if (u == 2) v.normal_texture = v.albedo_texture = 0;
+        if (!tyn_renderer_composite_view(r, &v, &err)) fail_msg("%s", err.msg);
+        float *rgba = read_color(c.color);
+        to_image(rgba, &got);
+        free(rgba);
+        tyn_image_metrics m;
+        if (!tyn_image_compare(&got, u == 2 ? &ref : &own, &m, &err)) fail_msg("%s", err.msg);
+        if (u < 2) e_own[u] = m.rel_l1;
+        else e_none = m.rel_l1;
+        if (u == 0) {
+            bool ok = tyn_test_expect_image("embed caller surfaces", &got, &ref, 1e-3, 0.01, &m);
+            e_ref = m.rel_l1;
+            if (!ok) fail_msg("the caller's surfaces with tyndall's ISS: %.3g relative L1 against the reference", e_ref);
+        }
+        tyn_image_release(&got);
+        glDeleteTextures(1, &normal);
+        glDeleteTextures(1, &albedo);
+        caller_destroy(&c);
+    }
+    print_message("caller's surfaces: %.3g against the reference, %.3g / %.3g (8-bit normals) against tyndall's own; "
+                  "without them %.3g\n", e_ref, e_own[0], e_own[1], e_none);
+    assert_true(e_own[0] <= 1e-4);
+    assert_true(e_own[1] <= 1e-2);
+    assert_true(e_none > 10 * e_ref && e_none > 1e-3); /* the ISS is a part of this image worth testing */
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    tyn_image_release(&own);
+    tyn_image_release(&ref);
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -753,6 +973,8 @@ int main(void)
         cmocka_unit_test(a_resized_renderer_is_one_made_at_that_size),
         cmocka_unit_test(casters_from_vertex_arrays_are_the_scenes_objects),
         cmocka_unit_test(two_views_side_by_side_are_each_the_view_alone),
+        cmocka_unit_test(the_callers_surfaces_get_their_iss),
+        cmocka_unit_test(a_moving_caster_rebuilds_only_its_own_volumes),
     };
     tyn_test_filter_from_env();
     return cmocka_run_group_tests(tests, tyn_test_gl_setup, tyn_test_gl_teardown);

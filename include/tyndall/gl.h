@@ -16,7 +16,7 @@
  * discard, primitive restart, sample coverage and shading, logic op, framebuffer sRGB,
  * clip distances 0-7, debug output). Blending is saved as for draw buffer 0 (a caller's
  * per-buffer glBlendFunci comes back as buffer 0's), and uniform-buffer binding 7 (its
- * frame constants). Texture units 0-11, image units 0-5 and storage-buffer bindings 1-4
+ * frame constants). Texture units 0-14, image units 0-5 and storage-buffer bindings 1-4
  * are left as tyndall used them.
  * GL errors: during each such call tyndall installs its own debug callback (the
  * caller's is put back afterwards, and receives every message of the call too if the
@@ -165,22 +165,36 @@ typedef struct tyn_view {
     unsigned framebuffer;           /* the caller's linear colour target (0: the default one) */
     float max_fog_distance;         /* > 0: every view ray ends there at the latest; 0: none (the
                                      * sky's rays run to infinity) */
+    /* Optional: the caller's surfaces, for the light that the fog sends onto them. Both 0
+     * (none), or both GL_TEXTURE_2D single-sampled colour textures covering the viewport:
+     * normal_texture the world-space unit normal in RGB, signed (a float or snorm format)
+     * or, with normal_unsigned, as n * 0.5 + 0.5 (an unorm format); albedo_texture the
+     * linear diffuse reflectance rho_d in RGB. Then tyndall adds, attenuated towards the
+     * eye, rho_d L_a (the ambient fog's light on them) and, in full mode with ISS, their
+     * indirect single scattering from every light (Lambert's; a caller's specular lobe
+     * gets none): colour = medium + (colour + fog's light on the surface) x T. */
+    unsigned normal_texture, albedo_texture;
+    bool normal_unsigned;
 } tyn_view;
 /* The medium over the caller's frame: like tyn_renderer_composite, but the view rays and
  * the shadow volumes use the caller's matrices and end at the caller's depth, so what
  * the caller drew and tyndall's scene does not hold still hides the fog behind it. The
  * scene's objects are the shadow casters; its camera is not used. Writes only the
- * viewport's colour (colour = medium + colour x T); on error nothing is drawn. */
+ * viewport's colour (colour = medium + colour x T, plus the fog's light on the caller's
+ * surfaces when it gives their normals and albedo); on error nothing is drawn. */
 bool tyn_renderer_composite_view(tyn_renderer *r, const tyn_view *view, tyn_error *err);
 bool tyn_renderer_read(tyn_renderer *r, tyn_image *out, tyn_error *err);    /* linear float RGB */
 long tyn_renderer_gl_errors(const tyn_renderer *r);  /* GL errors of the last call that touched GL */
 
 /* Wall times of the last draw, glFinish included: the whole frame, and the CPU's steps 1
- * and 4 (shadow volumes from the silhouettes) of the lights whose volumes were rebuilt:
- * a light's volumes are kept until it or a shadow caster moves. */
+ * and 4 (shadow volumes from the silhouettes) of the volumes that were rebuilt: a light's
+ * volumes are kept until it moves; a shadow caster (a scene object or an instance) that
+ * moves rebuilds only its own volumes. */
 typedef struct tyn_frame_timing {
     double frame_ms, cpu_volumes_ms;
     int volumes_rebuilt, volumes_reused;     /* lights */
+    int caster_volumes_rebuilt;              /* (light, caster) volumes built: a caster that moved
+                                              * rebuilds its own of every light, the others are kept */
     /* GPU time (timestamp queries) of the surface pass (step 2), of all lights' shadow-
      * volume passes (step 5) and of all lights' light passes (step 3 and the surface
      * terms); the rest of frame_ms is the CPU and the GPU waiting for it */

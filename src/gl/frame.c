@@ -369,6 +369,14 @@ bool tyn__gl_view_from(const tyn_view *in, tyn__gl_view *v, tyn_error *err)
     }
     v->max_fog_distance = in->max_fog_distance;
     v->depth_texture = in->depth_texture;
+    if ((in->normal_texture != 0) != (in->albedo_texture != 0)) {
+        tyn__set_error(err, "view: normal_texture and albedo_texture: expected both (the caller's surfaces) or neither, "
+                            "got %u and %u", in->normal_texture, in->albedo_texture);
+        return false;
+    }
+    v->normal_texture = in->normal_texture;
+    v->albedo_texture = in->albedo_texture;
+    v->normal_unsigned = in->normal_unsigned;
     memcpy(v->viewport, in->viewport, sizeof v->viewport);
     return true;
 }

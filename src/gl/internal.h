@@ -22,7 +22,7 @@ typedef enum tyn__uniform {
     TYN__U_VOLUMETRIC, TYN__U_SHADOWS, TYN__U_SORTED_ORDER, TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN,
     TYN__U_SCALE, TYN__U_SHADOW_FAR, TYN__U_NUM_LIGHTS, TYN__U_SHADOW_TEXEL, TYN__U_BOX_LO, TYN__U_BOX_HI,
     TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT, TYN__U_SPOT_DIR, TYN__U_SPOT_COS, TYN__U_SPOT_LAYER, TYN__U_SPOT_BINS,
-    TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH,
+    TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH, TYN__U_DIRECT, TYN__U_CALLER_SURFACES,
     TYN__U_COUNT
 } tyn__uniform;
 
@@ -179,6 +179,8 @@ typedef struct tyn__gl_view {
     bool zero_to_one;
     float max_fog_distance;         /* 0: none */
     unsigned depth_texture;
+    unsigned normal_texture, albedo_texture; /* 0: no surfaces of the caller's (tyn_view) */
+    bool normal_unsigned;
     int viewport[4];
 } tyn__gl_view;
 /* Checks a tyn_view's numbers and fills v (the GL objects are checked by the renderer) */
@@ -210,6 +212,8 @@ typedef struct tyn__gl_frame {
                                      * casters, tyn_renderer_add_instance) only cast shadows */
     const tyn_medium *medium;       /* NULL: clear air, or a mode without medium */
     bool surface_terms;             /* false: the medium's terms only (composite) */
+    bool direct_terms;              /* with surface_terms: the lights' direct light too (false: the
+                                     * caller's surfaces in composite_view get the ISS alone) */
     /* filled by tyn__gl_frame_begin */
     tyn__gl_eye eye;
     float view_proj[16];            /* the eye's, with tyndall's reversed Z */
@@ -280,6 +284,10 @@ typedef struct tyn__gl_volume_cache {
     float *v;                       /* nv homogeneous vertices: the volumes' sides (drawn) */
     bool *facing;                   /* per caster triangle (tri_slab): faces the light */
     bool valid;
+    /* per object: its vertices' place in v and their count, and whether they are still
+     * those of its model matrix (an object that moved rebuilds only its own) */
+    size_t *obj_at, *obj_n;
+    bool *obj_ok;
     float eye[3];                   /* the eye eye_count was counted for */
     int eye_count;                  /* the volumes containing it */
     bool eye_valid;
@@ -309,6 +317,7 @@ typedef struct tyn__gl_shadow_pass {
     int cache_cap;
     float *cache_models;            /* the model matrices every valid entry was built with */
     int rebuilt, reused;            /* lights, in this draw */
+    int casters_rebuilt;            /* (light, caster) volumes built in this draw */
 } tyn__gl_shadow_pass;
 bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool sorted, tyn_error *err);
 void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p);

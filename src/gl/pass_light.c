@@ -53,7 +53,7 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
              !!(key & V_SORTED), !!(key & V_TABLE), !!(key & V_SPOT), !!(key & V_BOUNDED), !!(key & V_OUTSIDE),
              !!(key & V_SUN), !!(key & V_LOBE_MIX));
     /* a variant with neither the medium nor the surfaces adds nothing and reads no light */
-    tyn__uniform uniforms[7];
+    tyn__uniform uniforms[8];
     int nu = 0;
     if (key & (V_MEDIUM | V_SURFACE)) { uniforms[nu++] = TYN__U_LIGHT_POS; uniforms[nu++] = TYN__U_LIGHT_I; }
     if (key & V_SPOT) { uniforms[nu++] = TYN__U_SPOT_DIR; uniforms[nu++] = TYN__U_SPOT_COS; }
@@ -62,6 +62,7 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
         uniforms[nu++] = TYN__U_SPOT_BINS;
     }
     if ((key & V_SHADOWS) && (key & (V_SURFACE | V_VOLUMETRIC))) uniforms[nu++] = TYN__U_EYE_COUNT;
+    if (key & V_SURFACE) uniforms[nu++] = TYN__U_DIRECT;
     const tyn__gl_program_desc d = {"fullscreen.vert", "light.frag", NULL, defines, uniforms, nu};
     return tyn__gl_program_link_kept(&d, v, &p->kept, err) ? v : NULL;
 }
@@ -361,6 +362,7 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
     if ((key & V_ISS) && (key & V_SURFACE) && (key & V_SUN)) sun_iss_table(p, f);
     if ((key & V_ISS) && (key & V_SURFACE) && (key & V_BOUNDED) && !(key & V_OUTSIDE)) iss_grid(p, f, flags.index, light);
     if (g->loc[TYN__U_EYE_COUNT] >= 0) tyn__gl_set_1i(g, TYN__U_EYE_COUNT, flags.eye_count);
+    if (g->loc[TYN__U_DIRECT] >= 0) tyn__gl_set_1f(g, TYN__U_DIRECT, f->direct_terms ? 1.0f : 0.0f);
     tyn__gl_frame_fullscreen(f);
     tyn__gl_frame_stamp(f, TYN__STAMP_LIGHT);
     return true;

@@ -21,6 +21,18 @@ void tyn__gl_present_draw(tyn__gl_present_pass *p, tyn__gl_frame *f, unsigned fr
                                       .blend = mode == TYN__PRESENT_COMPOSITE ? TYN__BLEND_COMPOSITE : TYN__BLEND_NONE};
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, framebuffer);
     glViewport(x, y, w, h);
+    /* the caller's draw buffer 0 alone (dual-source blending takes one, and a caller's
+     * G-buffer framebuffer has several), its list put back afterwards */
+    enum { MAX_SAVED = 8 };
+    GLint saved[MAX_SAVED], nbuf = 0;
+    glGetIntegerv(GL_MAX_DRAW_BUFFERS, &nbuf);
+    if (nbuf > MAX_SAVED) nbuf = MAX_SAVED;
+    bool several = false;
+    for (int i = 0; i < nbuf; i++) {
+        glGetIntegerv(GL_DRAW_BUFFER0 + i, &saved[i]);
+        if (i > 0 && saved[i] != GL_NONE) several = true;
+    }
+    if (several) glNamedFramebufferDrawBuffer(framebuffer, (GLenum)saved[0]);
     tyn__gl_apply(&f->state, &state);
     tyn__gl_frame_bind_block(f);
     glBindTextureUnit(10, f->tex_color);
@@ -32,4 +44,9 @@ void tyn__gl_present_draw(tyn__gl_present_pass *p, tyn__gl_frame *f, unsigned fr
     tyn__gl_set_2f(g, TYN__U_ORIGIN, (float)x, (float)y);
     tyn__gl_set_2f(g, TYN__U_SCALE, (float)f->width / (float)w, (float)f->height / (float)h);
     tyn__gl_frame_fullscreen(f);
+    if (several) {
+        GLenum list[MAX_SAVED];
+        for (int i = 0; i < nbuf; i++) list[i] = (GLenum)saved[i];
+        glNamedFramebufferDrawBuffers(framebuffer, nbuf, list);
+    }
 }

@@ -136,9 +136,15 @@ static void objects_destroy(tyn__gl_shadow_pass *p)
     p->caster_triangles = 0;
     /* the cached volumes were of the old objects (their facing flags too: sized by them) */
     for (int i = 0; i < p->cache_cap; i++) {
-        free(p->cache[i].facing);
-        p->cache[i].facing = NULL;
-        p->cache[i].valid = p->cache[i].eye_valid = false;
+        tyn__gl_volume_cache *c = &p->cache[i];
+        free(c->facing);
+        free(c->obj_at);
+        free(c->obj_n);
+        free(c->obj_ok);
+        c->facing = NULL;
+        c->obj_at = c->obj_n = NULL;
+        c->obj_ok = NULL;
+        c->valid = c->eye_valid = false;
     }
 }
 
@@ -199,16 +205,18 @@ void tyn__gl_shadow_remove(tyn__gl_shadow_pass *p, int light)
 void tyn__gl_shadow_begin(tyn__gl_shadow_pass *p, const tyn__gl_frame *f)
 {
     const tyn_scene *s = f->scene;
-    bool moved = false;
+    /* a caster that moved: its own volumes of every light are built again, the others' kept */
     for (int i = 0; i < s->num_objects; i++)
         if (s->objects[i].casts_shadows &&
-            memcmp(f->models + 16 * (size_t)i, p->cache_models + 16 * (size_t)i, 16 * sizeof(float)))
-            moved = true;
-    if (moved) {
-        for (int li = 0; li < p->cache_cap; li++) p->cache[li].valid = false;
-        memcpy(p->cache_models, f->models, 16 * sizeof(float) * (size_t)s->num_objects);
-    }
-    p->rebuilt = p->reused = 0;
+            memcmp(f->models + 16 * (size_t)i, p->cache_models + 16 * (size_t)i, 16 * sizeof(float))) {
+            for (int li = 0; li < p->cache_cap; li++)
+                if (p->cache[li].obj_ok) {
+                    p->cache[li].obj_ok[i] = false;
+                    p->cache[li].eye_valid = false;
+                }
+            memcpy(p->cache_models + 16 * (size_t)i, f->models + 16 * (size_t)i, 16 * sizeof(float));
+        }
+    p->rebuilt = p->reused = p->casters_rebuilt = 0;
     /* the overflow log: one counter per light, zero for the lights that draw no list */
     if (p->log_cap < f->num_lights) {
         glDeleteBuffers(1, &p->ssbo_log);
@@ -260,6 +268,7 @@ typedef struct volume_job {
     const tyn__gl_frame *f;
     const float *light;
     bool *facing;               /* the cache entry's, every object at its tri_slab */
+    const bool *ok;             /* the objects whose volumes are kept (skipped here) */
     int first, step;
 } volume_job;
 
@@ -270,6 +279,7 @@ static void *volume_worker(void *arg)
     const tyn_scene *s = j->f->scene;
     float *world = p->world + 3 * (size_t)p->max_vertices * (size_t)j->first;
     for (int i = j->first; i < s->num_objects; i += j->step) {
+        if (j->ok[i]) continue;
         p->slab_count[i] = 0;
         if (!s->objects[i].casts_shadows) continue;
         size_t caps;
@@ -279,26 +289,42 @@ static void *volume_worker(void *arg)
     return NULL;
 }
 
-/* steps 1 and 4 for light li into its cache entry, unless the entry holds them already.
- * Scenes with many caster triangles share the objects among threads; the slabs are then
- * packed in object order, so the volumes are the same as from one thread, vertex for
- * vertex. */
+/* steps 1 and 4 for light li into its cache entry, for the objects whose volumes it does
+ * not hold already (all of them when the light moved; a caster that moved, its own).
+ * Scenes with many caster triangles share the objects among threads; the volumes are
+ * then packed in object order, so they are the same as from one thread and as a full
+ * rebuild, vertex for vertex. */
 static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, int li)
 {
     const tyn_scene *s = f->scene;
+    int no = s->num_objects;
     float l4[4];
     tyn__gl_light4(&f->lights[li], l4);
     tyn__gl_volume_cache *vc = &p->cache[li];
-    if (vc->valid && !memcmp(vc->light, l4, sizeof vc->light)) {
+    if (!vc->obj_ok) {
+        vc->obj_at = tyn__xcalloc((size_t)no + 1, sizeof *vc->obj_at);
+        vc->obj_n = tyn__xcalloc((size_t)no + 1, sizeof *vc->obj_n);
+        vc->obj_ok = tyn__xcalloc((size_t)no + 1, sizeof *vc->obj_ok);
+        vc->valid = false;
+    }
+    if (!vc->valid || memcmp(vc->light, l4, sizeof vc->light)) /* a new light: every object again */
+        memset(vc->obj_ok, 0, sizeof *vc->obj_ok * (size_t)no);
+    int todo = 0, todo_triangles = 0;
+    for (int i = 0; i < no; i++)
+        if (!vc->obj_ok[i]) {
+            todo++;
+            todo_triangles += s->objects[i].casts_shadows ? s->objects[i].mesh.num_triangles : 0;
+        }
+    if (vc->valid && todo == 0) {
         p->reused++;
         return vc;
     }
-    int nt = p->caster_triangles >= TYN__SHADOW_THREADED_TRIANGLES ? p->threads : 1;
+    int nt = todo_triangles >= TYN__SHADOW_THREADED_TRIANGLES ? p->threads : 1;
     volume_job jobs[TYN__SHADOW_THREADS];
     pthread_t th[TYN__SHADOW_THREADS];
     int started = 0;
     if (!vc->facing) vc->facing = tyn__xmalloc(sizeof(bool) * ((size_t)p->caster_triangles + 1));
-    for (int t = 0; t < nt; t++) jobs[t] = (volume_job){p, f, l4, vc->facing, t, nt};
+    for (int t = 0; t < nt; t++) jobs[t] = (volume_job){p, f, l4, vc->facing, vc->obj_ok, t, nt};
     for (int t = 1; t < nt; t++)
         if (pthread_create(&th[t], NULL, volume_worker, &jobs[t]) == 0) started = t;
         else break;
@@ -309,14 +335,23 @@ static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame
     }
     volume_worker(&jobs[0]);
     for (int t = 1; t <= started; t++) pthread_join(th[t], NULL);
+    /* packed in object order: the new volumes from their slabs, the kept ones from v */
     size_t nv = 0;
-    for (int i = 0; i < s->num_objects; i++) {
-        if (p->slab_count[i] && p->slab[i] != nv)
-            memmove(p->volume + 4 * nv, p->volume + 4 * p->slab[i], sizeof(float) * 4 * p->slab_count[i]);
-        nv += p->slab_count[i];
+    for (int i = 0; i < no; i++) nv += vc->obj_ok[i] ? vc->obj_n[i] : p->slab_count[i];
+    float *packed = tyn__xmalloc(sizeof(float) * 4 * (nv ? nv : 1));
+    size_t at = 0;
+    for (int i = 0; i < no; i++) {
+        size_t n = vc->obj_ok[i] ? vc->obj_n[i] : p->slab_count[i];
+        const float *from = vc->obj_ok[i] ? vc->v + 4 * vc->obj_at[i] : p->volume + 4 * p->slab[i];
+        if (n) memcpy(packed + 4 * at, from, sizeof(float) * 4 * n);
+        if (!vc->obj_ok[i] && s->objects[i].casts_shadows) p->casters_rebuilt++;
+        vc->obj_at[i] = at;
+        vc->obj_n[i] = n;
+        vc->obj_ok[i] = true;
+        at += n;
     }
-    vc->v = tyn__xrealloc(vc->v, sizeof(float) * 4 * (nv ? nv : 1));
-    memcpy(vc->v, p->volume, sizeof(float) * 4 * nv);
+    free(vc->v);
+    vc->v = packed;
     vc->nv = nv;
     memcpy(vc->light, l4, sizeof vc->light);
     vc->valid = true;

@@ -14,8 +14,9 @@ bool tyn__gl_surface_create(tyn__gl_surface_pass *p, tyn_error *err)
 {
     const tyn__gl_program_desc d = {"surface.vert", "gbuffer.frag", NULL, NULL, uniforms, sizeof uniforms / sizeof *uniforms};
     const tyn__gl_program_desc sky = {"fullscreen.vert", "sky.frag", NULL, NULL, NULL, 0};
-    static const tyn__uniform import_uniforms[] = {TYN__U_ORIGIN, TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH};
-    const tyn__gl_program_desc import = {"fullscreen.vert", "depth_import.frag", NULL, NULL, import_uniforms, 3};
+    static const tyn__uniform import_uniforms[] = {TYN__U_ORIGIN, TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH, TYN__U_CALLER_SURFACES};
+    const tyn__gl_program_desc import = {"fullscreen.vert", "depth_import.frag", NULL, NULL, import_uniforms,
+                                         sizeof import_uniforms / sizeof *import_uniforms};
     glCreateSamplers(1, &p->sampler);
     glSamplerParameteri(p->sampler, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
     glSamplerParameteri(p->sampler, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
@@ -33,7 +34,8 @@ void tyn__gl_surface_destroy(tyn__gl_surface_pass *p)
     p->sampler = 0;
 }
 
-/* the caller's depth (f->view) into the distance, the ambient fog and tyndall's depth */
+/* the caller's depth (f->view) into the distance, the ambient fog and tyndall's depth;
+ * its normals and albedo, if it gave them, into the G-buffer */
 static void import_depth(tyn__gl_surface_pass *p, tyn__gl_frame *f)
 {
     /* the depth cleared to the far plane (0), then written through GEQUAL: always */
@@ -44,6 +46,13 @@ static void import_depth(tyn__gl_surface_pass *p, tyn__gl_frame *f)
     glClearBufferfi(GL_DEPTH_STENCIL, 0, 0.0f, 0);
     glBindTextureUnit(11, v->depth_texture);
     glBindSampler(11, p->sampler);
+    bool surfaces = v->albedo_texture != 0;
+    if (surfaces) { /* depth_import.frag's uCallerNormal, uCallerAlbedo */
+        glBindTextureUnit(12, v->normal_texture);
+        glBindTextureUnit(13, v->albedo_texture);
+        glBindSampler(12, p->sampler);
+        glBindSampler(13, p->sampler);
+    }
     const tyn__gl_program *g = &p->import;
     glUseProgram(g->id);
     tyn__gl_set_2f(g, TYN__U_ORIGIN, (float)v->viewport[0], (float)v->viewport[1]);
@@ -52,8 +61,15 @@ static void import_depth(tyn__gl_surface_pass *p, tyn__gl_frame *f)
     float our[3] = {0, 0, v->max_fog_distance}; /* depth = B / z - A, as the volumes are rasterised */
     tyn__gl_eye_depth_row(e, &our[0], &our[1]);
     tyn__gl_set_3fv(g, TYN__U_OUR_DEPTH, our);
+    tyn__gl_set_1i(g, TYN__U_CALLER_SURFACES, !surfaces ? 0 : v->normal_unsigned ? 2 : 1);
     tyn__gl_frame_fullscreen(f);
     glBindSampler(11, 0);
+    if (surfaces) { /* the light pass's 3D tables use these units too */
+        glBindSampler(12, 0);
+        glBindSampler(13, 0);
+        glBindTextureUnit(12, 0);
+        glBindTextureUnit(13, 0);
+    }
 }
 
 void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f)

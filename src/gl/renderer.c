@@ -317,6 +317,7 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
     }
     r->timing.volumes_rebuilt = r->shadow.rebuilt;
     r->timing.volumes_reused = r->shadow.reused;
+    r->timing.caster_volumes_rebuilt = r->shadow.casters_rebuilt;
     return ok;
 }
 
@@ -336,7 +337,10 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, const tyn__gl_view *v
     f->models = r->models;
     f->num_drawn = r->scene->num_objects;
     f->medium = medium ? &r->medium : NULL;
-    f->surface_terms = !medium_only;
+    /* composite_view over the caller's surfaces: their ISS, not their direct light */
+    bool caller_iss = view && view->albedo_texture && r->desc.mode == TYN_MODE_FULL && !r->desc.no_iss;
+    f->surface_terms = !medium_only || caller_iss;
+    f->direct_terms = !medium_only;
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &f->state);
     tyn__gl_save_stencil(&saved, f->fbo); /* classic counts shadows in the stencil buffer */
@@ -347,7 +351,7 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, const tyn__gl_view *v
         tyn__gl_frame_begin(f);
         tyn__gl_frame_stamp(f, TYN__STAMP_START);
         tyn__gl_surface_draw(&r->surface, f);
-        r->timing.volumes_rebuilt = r->timing.volumes_reused = 0;
+        r->timing.volumes_rebuilt = r->timing.volumes_reused = r->timing.caster_volumes_rebuilt = 0;
         t_cpu = 0;
         if (r->desc.mode == TYN_MODE_RAYMARCH || r->desc.mode == TYN_MODE_FROXEL) {
             ok = tyn__gl_baseline_draw(&r->baselines, f, &r->desc.baseline, r->desc.mode, err);
@@ -466,6 +470,40 @@ static bool depth_texture_ok(const tyn__gl_view *v, tyn_error *err)
     return true;
 }
 
+/* the caller's normal or albedo texture: a single-sampled 2D colour texture covering the viewport */
+static bool surface_texture_ok(const tyn__gl_view *v, unsigned t, const char *name, tyn_error *err)
+{
+    if (t == 0 || !glIsTexture(t)) {
+        tyn__set_error(err, "view: %s: %u is not a texture name", name, t);
+        return false;
+    }
+    GLint target = 0, format = 0, w = 0, h = 0, red = 0;
+    glGetTextureParameteriv(t, GL_TEXTURE_TARGET, &target);
+    if (target != GL_TEXTURE_2D) {
+        tyn__set_error(err, "view: %s: expected a GL_TEXTURE_2D (single-sampled), got target 0x%x", name, (unsigned)target);
+        return false;
+    }
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_INTERNAL_FORMAT, &format);
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_WIDTH, &w);
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_HEIGHT, &h);
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_RED_SIZE, &red);
+    GLint green = 0, blue = 0, depth = 0;
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_GREEN_SIZE, &green);
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_BLUE_SIZE, &blue);
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_DEPTH_SIZE, &depth);
+    if (depth > 0 || red == 0 || green == 0 || blue == 0) {
+        tyn__set_error(err, "view: %s: expected a colour texture with red, green and blue (RGB values), got internal "
+                            "format 0x%x", name, (unsigned)format);
+        return false;
+    }
+    if (w < v->viewport[0] + v->viewport[2] || h < v->viewport[1] + v->viewport[3]) {
+        tyn__set_error(err, "view: %s: %dx%d does not cover the viewport (%d, %d, %d x %d)", name, w, h, v->viewport[0],
+                       v->viewport[1], v->viewport[2], v->viewport[3]);
+        return false;
+    }
+    return true;
+}
+
 bool tyn_renderer_composite_view(tyn_renderer *r, const tyn_view *view, tyn_error *err)
 {
     if (!tyn__have(r, "renderer", err) || !tyn__have(view, "view", err)) return false;
@@ -484,7 +522,8 @@ bool tyn_renderer_composite_view(tyn_renderer *r, const tyn_view *view, tyn_erro
     }
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &r->frame.state);
-    bool ok = depth_texture_ok(&v, err);
+    bool ok = depth_texture_ok(&v, err) && (!v.albedo_texture || (surface_texture_ok(&v, v.normal_texture, "normal_texture", err) &&
+                                                                    surface_texture_ok(&v, v.albedo_texture, "albedo_texture", err)));
     if (!tyn__gl_leave(&r->debug, &saved, "composite_view", ok ? err : NULL) || !ok) return false;
     return draw_passes(r, true, &v, err) &&
            present(r, view->framebuffer, vp[0], vp[1], vp[2], vp[3], 1.0f, TYN__PRESENT_COMPOSITE, err);

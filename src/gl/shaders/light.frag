@@ -25,6 +25,7 @@ const bool kVolumetric = TYN_LIGHT_VOLUMETRIC != 0; // volumetric shadows (full)
 const bool kIss = TYN_LIGHT_ISS != 0;              // indirect single scattering on surfaces
 const bool kShadows = TYN_LIGHT_SHADOWS != 0;      // the light has shadow volumes
 const bool kSurfaceTerms = TYN_LIGHT_SURFACE != 0; // the surfaces' terms (off: composite)
+uniform float uDirect;     // 1: the surfaces' direct light; 0: their ISS alone (the caller's surfaces, composite_view)
 const bool kSortedOrder = TYN_LIGHT_SORTED != 0;   // --shadows sorted
 const bool kTable = TYN_LIGHT_TABLE != 0;          // the stretches from this light's table
 layout(binding = 11) uniform sampler2D uInscatter; // inscatter_table.comp's G(gamma, alpha)
@@ -681,7 +682,7 @@ void main()
 #endif
         if (ndl > 0.0 && (at_d == 0 || !kShadows)) {
             float spec = rdl > 0.0 ? (dif.a + 1.0) / (2.0 * PI_F) * pow(rdl, dif.a) : 0.0;
-            S += fall * uLightI * inv_l2 * exp(-ext * lpath) * (dif.rgb / PI_F * ndl + spc * spec);
+            S += uDirect * fall * uLightI * inv_l2 * exp(-ext * lpath) * (dif.rgb / PI_F * ndl + spc * spec);
         }
 #if TYN_LIGHT_SUN && TYN_LIGHT_ISS
         if (kMedium && kIss) S += uScat * uLightI * sun_iss(P, nrm, R, dif.rgb, spc, dif.a, lpath);
