@@ -464,7 +464,8 @@ static void bad_views_are_refused_and_draw_nothing(void **state)
     REFUSE(v.depth_texture = wrong, "expected GL_DEPTH_COMPONENT24");
     REFUSE(v.depth_texture = small, "does not cover the viewport");
     REFUSE(v.depth_texture = 987654, "is not a texture name");
-    REFUSE(v.viewport[2] = W / 2, "the renderer's size");
+    REFUSE(v.viewport[2] = 0, "width and height must be 1..");
+    REFUSE(v.viewport[0] = -1, "expected x, y >= 0");
     REFUSE(v.max_fog_distance = -1, "max_fog_distance");
     /* the caller's surfaces: both textures or neither, colour textures covering the viewport */
     GLuint rgba, small_rgba;
@@ -962,6 +963,112 @@ static void the_callers_surfaces_get_their_iss(void **state)
     tyn_scene_release(&s);
 }
 
+/* the caller's split framebuffer (2W x H) with two views of different sizes: A at
+ * (0, 0, W x H), B at (W, 0, W/2 x H/2), each drawn with its own matrices */
+typedef struct split_fb { GLuint color, depth, fbo; tyn_view v[2]; } split_fb;
+
+static void split_draw(split_fb *sp, caller *c, const tyn_scene *s)
+{
+    glBindFramebuffer(GL_FRAMEBUFFER, sp->fbo);
+    glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
+    glClearColor(bg[0], bg[1], bg[2], 1);
+    glClearDepth(0.0);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    for (int e = 0; e < 2; e++) {
+        tyn_camera cam = s->camera;
+        cam.position[0] += e ? 0.6f : -0.2f;
+        tyn_view *v = &sp->v[e];
+        *v = (tyn_view){.viewport = {e * W, 0, e ? W / 2 : W, e ? H / 2 : H}, .depth_zero_to_one = true,
+                        .depth_texture = sp->depth, .framebuffer = sp->fbo};
+        camera_view(&cam, v->view);
+        camera_proj(&cam, true, true, 0, 0, v->proj); /* the aspect W / H: both views have it */
+        float VP[16];
+        mul(v->proj, v->view, VP);
+        glViewport(v->viewport[0], v->viewport[1], v->viewport[2], v->viewport[3]);
+        glEnable(GL_DEPTH_TEST);
+        glDepthFunc(GL_GREATER);
+        glUseProgram(c->prog);
+        glUniformMatrix4fv(glGetUniformLocation(c->prog, "uViewProj"), 1, GL_FALSE, VP);
+        glUniform3fv(glGetUniformLocation(c->prog, "uColor"), 1, surf);
+        glBindVertexArray(c->vao);
+        glDrawArrays(GL_TRIANGLES, 0, 3 * c->n);
+        glBindVertexArray(0);
+        glUseProgram(0);
+        glDisable(GL_DEPTH_TEST);
+        glDepthFunc(GL_LESS);
+    }
+    glClipControl(GL_LOWER_LEFT, GL_NEGATIVE_ONE_TO_ONE);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+}
+
+static float *split_read(const split_fb *sp)
+{
+    float *p = malloc(sizeof(float) * 4 * 2 * W * H);
+    glGetTextureImage(sp->color, 0, GL_RGBA, GL_FLOAT, (GLsizei)(sizeof(float) * 4 * 2 * W * H), p);
+    return p;
+}
+
+/* Views of different sizes take turns in one renderer: each size's state is kept for its
+ * next turn (the float target's name stays), the frames repeat bit for bit, and each
+ * view is what a renderer made at its size gives. */
+static void views_of_different_sizes_take_turns(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    tyn_error err;
+    parse(wall_json, &s);
+    tyn_renderer *r = tyn_renderer_create(&s, &(tyn_renderer_desc){.width = W, .height = H}, &err);
+    tyn_renderer *ra = tyn_renderer_create(&s, &(tyn_renderer_desc){.width = W, .height = H}, &err);
+    tyn_renderer *rb = tyn_renderer_create(&s, &(tyn_renderer_desc){.width = W / 2, .height = H / 2}, &err);
+    if (!r || !ra || !rb) fail_msg("%s", err.msg);
+    split_fb sp;
+    glCreateTextures(GL_TEXTURE_2D, 1, &sp.color);
+    glTextureStorage2D(sp.color, 1, GL_RGBA32F, 2 * W, H);
+    glCreateTextures(GL_TEXTURE_2D, 1, &sp.depth);
+    glTextureStorage2D(sp.depth, 1, GL_DEPTH_COMPONENT32F, 2 * W, H);
+    glCreateFramebuffers(1, &sp.fbo);
+    glNamedFramebufferTexture(sp.fbo, GL_COLOR_ATTACHMENT0, sp.color, 0);
+    glNamedFramebufferTexture(sp.fbo, GL_DEPTH_ATTACHMENT, sp.depth, 0);
+    caller c;
+    caller_create(&c, &s, GL_DEPTH_COMPONENT32F, wall(), 12);
+    float *frame[3];
+    unsigned target[2][2];
+    for (int k = 0; k < 3; k++) { /* frames 0 and 1 by r; 2 by one renderer per size */
+        split_draw(&sp, &c, &s);
+        for (int e = 0; e < 2; e++) {
+            tyn_renderer *x = k < 2 ? r : e ? rb : ra;
+            if (!tyn_renderer_composite_view(x, &sp.v[e], &err)) fail_msg("%s", err.msg);
+            if (k < 2) target[k][e] = tyn_renderer_texture(r);
+        }
+        frame[k] = split_read(&sp);
+    }
+    double vs_own = 0, views_differ = 0;
+    for (size_t i = 0; i < 4 * 2 * (size_t)W * H; i++) vs_own = fmax(vs_own, fabs(frame[0][i] - frame[2][i]));
+    for (int y = 0; y < H / 2; y++)
+        for (int x = 0; x < W / 2; x++)
+            views_differ += fabs(frame[0][4 * ((size_t)y * 2 * W + x)] - frame[0][4 * ((size_t)y * 2 * W + W + x)]);
+    print_message("  views %dx%d and %dx%d in one renderer: the second frame %s the first, each view within %.2e of a "
+                  "renderer of its size; the float target kept per size (%s)\n", W, H, W / 2, H / 2,
+                  memcmp(frame[0], frame[1], sizeof(float) * 4 * 2 * W * H) ? "DIFFERS from" : "bit for bit", vs_own,
+                  target[0][0] == target[1][0] && target[0][1] == target[1][1] && target[0][0] != target[0][1] ? "yes" : "NO");
+    assert_memory_equal(frame[0], frame[1], sizeof(float) * 4 * 2 * W * H);
+    assert_true(vs_own < 1e-6);
+    assert_true(views_differ > 0);
+    assert_true(target[0][0] == target[1][0] && target[0][1] == target[1][1] && target[0][0] != target[0][1]);
+    /* a resize releases the kept sizes; the renderer then draws at its new size alone */
+    if (!tyn_renderer_resize(r, W, H, &err)) fail_msg("%s", err.msg);
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    for (int k = 0; k < 3; k++) free(frame[k]);
+    caller_destroy(&c);
+    glDeleteFramebuffers(1, &sp.fbo);
+    glDeleteTextures(1, &sp.color);
+    glDeleteTextures(1, &sp.depth);
+    tyn_renderer_destroy(r);
+    tyn_renderer_destroy(ra);
+    tyn_renderer_destroy(rb);
+    tyn_scene_release(&s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -975,6 +1082,7 @@ int main(void)
         cmocka_unit_test(two_views_side_by_side_are_each_the_view_alone),
         cmocka_unit_test(the_callers_surfaces_get_their_iss),
         cmocka_unit_test(a_moving_caster_rebuilds_only_its_own_volumes),
+        cmocka_unit_test(views_of_different_sizes_take_turns),
     };
     tyn_test_filter_from_env();
     return cmocka_run_group_tests(tests, tyn_test_gl_setup, tyn_test_gl_teardown);

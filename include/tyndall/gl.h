@@ -91,8 +91,9 @@ void tyn_renderer_set_mode(tyn_renderer *r, tyn_render_mode mode, bool no_iss); 
  * maps 16 to 8192); textures are remade at the next draw that needs them. */
 bool tyn_renderer_set_baseline(tyn_renderer *r, const tyn_baseline_desc *b, tyn_error *err);
 /* A new size: remakes only the per-size targets (the float target, G-buffer, depth and
- * the shadow volumes' per-pixel lists), not the tables, meshes or programs. On error
- * (a size beyond GL_MAX_TEXTURE_SIZE, out of memory) the old size stays. */
+ * the shadow volumes' per-pixel lists), not the tables, meshes or programs, and releases
+ * those kept for views of other sizes (composite_view). On error (a size beyond
+ * GL_MAX_TEXTURE_SIZE, out of memory) the old size stays. */
 bool tyn_renderer_resize(tyn_renderer *r, int width, int height, tyn_error *err);
 int tyn_renderer_width(const tyn_renderer *r);
 int tyn_renderer_height(const tyn_renderer *r);
@@ -154,7 +155,9 @@ bool tyn_renderer_composite(tyn_renderer *r, unsigned framebuffer, int x, int y,
 
 /* A frame the caller drew with its own camera and depth (docs/embedding.md). */
 typedef struct tyn_view {
-    int viewport[4];                /* x, y, w, h in framebuffer; w x h = the renderer's size */
+    int viewport[4];                /* x, y, w, h in framebuffer, any size: the renderer keeps the
+                                     * per-size state of up to 4 sizes, so views of different
+                                     * sizes take turns; read and texture give the last one's */
     float view[16];                 /* column-major, rigid (rotation + translation) */
     float proj[16];                 /* column-major OpenGL perspective: last row (0, 0, -1, 0) up
                                      * to scale; standard or reversed Z, finite or infinite far

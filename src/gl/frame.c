@@ -150,6 +150,47 @@ bool tyn__gl_frame_resize(tyn__gl_frame *f, int width, int height, tyn_error *er
     return targets_create(f, width, height, err);
 }
 
+#define SWAP(x, y)                                                                                                    \
+    do {                                                                                                              \
+        GLuint t_ = (x);                                                                                              \
+        (x) = (y);                                                                                                    \
+        (y) = t_;                                                                                                     \
+    } while (0)
+
+void tyn__gl_size_swap(tyn__gl_frame *f, tyn__gl_shadow_pass *p, tyn__gl_size_state *s)
+{
+    int w = f->width, h = f->height;
+    f->width = s->width;
+    f->height = s->height;
+    s->width = w;
+    s->height = h;
+    SWAP(f->fbo, s->fbo);
+    SWAP(f->tex_color, s->tex_color);
+    SWAP(f->tex_dist, s->tex_dist);
+    SWAP(f->tex_normal, s->tex_normal);
+    SWAP(f->tex_diffuse, s->tex_diffuse);
+    SWAP(f->tex_specular, s->tex_specular);
+    SWAP(f->rb_depth, s->rb_depth);
+    SWAP(p->tex_count, s->tex_count);
+    SWAP(p->tex_overflow, s->tex_overflow);
+    SWAP(p->ssbo_slots, s->ssbo_slots);
+    SWAP(p->ssbo_slot_ranks, s->ssbo_slot_ranks);
+    SWAP(p->ssbo_nodes, s->ssbo_nodes);
+    SWAP(p->capacity, s->capacity);
+}
+#undef SWAP
+
+void tyn__gl_size_release(tyn__gl_size_state *s)
+{
+    GLuint tex[7] = {s->tex_color, s->tex_dist, s->tex_normal, s->tex_diffuse, s->tex_specular, s->tex_count, s->tex_overflow};
+    glDeleteTextures(7, tex);
+    glDeleteRenderbuffers(1, &s->rb_depth);
+    glDeleteFramebuffers(1, &s->fbo);
+    GLuint b[3] = {s->ssbo_slots, s->ssbo_slot_ranks, s->ssbo_nodes};
+    glDeleteBuffers(3, b);
+    memset(s, 0, sizeof *s);
+}
+
 /* the objects' meshes, expanded per corner (positions and shading normals), object space */
 static void meshes_create(tyn__gl_frame *f)
 {

@@ -229,6 +229,21 @@ void tyn__gl_frame_destroy(tyn__gl_frame *f);
 void tyn__gl_frame_objects_changed(tyn__gl_frame *f);
 /* Remakes the per-size targets (not the tables, the meshes or the block). */
 bool tyn__gl_frame_resize(tyn__gl_frame *f, int width, int height, tyn_error *err);
+/* The per-size state of the frame (its targets) and of the shadow pass (its per-pixel
+ * lists), held apart: a renderer keeps those of up to TYN__VIEW_SIZES - 1 other sizes, so
+ * that views of different sizes take turns without remaking them (composite_view). */
+enum { TYN__VIEW_SIZES = 4 };
+typedef struct tyn__gl_size_state {
+    int width, height;              /* 0: empty */
+    GLuint fbo, tex_color, tex_dist, tex_normal, tex_diffuse, tex_specular, rb_depth;
+    GLuint tex_count, tex_overflow, ssbo_slots, ssbo_slot_ranks, ssbo_nodes, capacity;
+    unsigned long used;             /* when it was last the current one */
+} tyn__gl_size_state;
+/* exchange the frame's and the shadow pass's per-size state with s */
+struct tyn__gl_shadow_pass;
+void tyn__gl_size_swap(tyn__gl_frame *f, struct tyn__gl_shadow_pass *p, tyn__gl_size_state *s);
+/* deletes s's GL objects (s empty afterwards) */
+void tyn__gl_size_release(tyn__gl_size_state *s);
 /* (Re)builds the Gamma and surface tables and uploads them; on failure the old stay. */
 bool tyn__gl_frame_set_phase(tyn__gl_frame *f, const tyn_phase *phase, tyn_error *err);
 /* The camera frame and view-projection, the Frame block uploaded and bound, the tables

@@ -41,7 +41,46 @@ struct tyn_renderer {
     int num_meshes, meshes_cap;
     struct instance { int mesh, object; bool live; } *instances;
     int num_instances, instances_cap;
+    /* the per-size state of other sizes that views used, kept for their next turn */
+    tyn__gl_size_state sizes[TYN__VIEW_SIZES - 1];
+    unsigned long size_clock;
 };
+
+/* Makes w x h the current size: a kept one swapped in, or a new one made; the current one
+ * is kept (the least recently used kept one released when all TYN__VIEW_SIZES are taken).
+ * Inside a GL scope. On failure (out of memory) the current size stays. */
+static bool use_size(tyn_renderer *r, int w, int h, tyn_error *err)
+{
+    tyn__gl_frame *f = &r->frame;
+    if (f->width == w && f->height == h) return true;
+    int n = TYN__VIEW_SIZES - 1, slot = -1, lru = 0;
+    for (int i = 0; i < n; i++) {
+        if (r->sizes[i].width == w && r->sizes[i].height == h) slot = i;
+        if (r->sizes[i].used < r->sizes[lru].used) lru = i;
+    }
+    if (slot >= 0) {
+        tyn__gl_size_swap(f, &r->shadow, &r->sizes[slot]);
+        r->sizes[slot].used = ++r->size_clock;
+        return true;
+    }
+    for (int i = 0; i < n && slot < 0; i++)
+        if (r->sizes[i].width == 0) slot = i;
+    if (slot < 0) tyn__gl_size_release(&r->sizes[slot = lru]);
+    tyn__gl_size_swap(f, &r->shadow, &r->sizes[slot]); /* the current one kept; the frame's now empty */
+    r->sizes[slot].used = ++r->size_clock;
+    if (tyn__gl_frame_resize(f, w, h, err)) {
+        tyn__gl_shadow_resize(&r->shadow, f);
+        return true;
+    }
+    tyn__gl_size_swap(f, &r->shadow, &r->sizes[slot]); /* the failed targets out, the old size back */
+    tyn__gl_size_release(&r->sizes[slot]);
+    return false;
+}
+
+static void release_sizes(tyn_renderer *r)
+{
+    for (int i = 0; i < TYN__VIEW_SIZES - 1; i++) tyn__gl_size_release(&r->sizes[i]);
+}
 
 static bool create_passes(tyn_renderer *r, int width, int height, tyn_error *err)
 {
@@ -127,6 +166,7 @@ void tyn_renderer_destroy(tyn_renderer *r)
     /* the passes a failed create did not make are zero: their destroys do nothing */
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    release_sizes(r);
     tyn__gl_baselines_destroy(&r->baselines);
     tyn__gl_present_destroy(&r->present);
     tyn__gl_light_destroy(&r->light);
@@ -515,15 +555,17 @@ bool tyn_renderer_composite_view(tyn_renderer *r, const tyn_view *view, tyn_erro
     tyn__gl_view v;
     if (!tyn__gl_view_from(view, &v, err)) return false;
     const int *vp = view->viewport;
-    if (vp[0] < 0 || vp[1] < 0 || vp[2] != r->frame.width || vp[3] != r->frame.height) {
-        tyn__set_error(err, "view: viewport: expected x, y >= 0 and the renderer's size %dx%d, got (%d, %d, %d x %d)",
-                       r->frame.width, r->frame.height, vp[0], vp[1], vp[2], vp[3]);
+    if (vp[0] < 0 || vp[1] < 0) {
+        tyn__set_error(err, "view: viewport: expected x, y >= 0, got (%d, %d, %d x %d)", vp[0], vp[1], vp[2], vp[3]);
         return false;
     }
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &r->frame.state);
-    bool ok = depth_texture_ok(&v, err) && (!v.albedo_texture || (surface_texture_ok(&v, v.normal_texture, "normal_texture", err) &&
-                                                                    surface_texture_ok(&v, v.albedo_texture, "albedo_texture", err)));
+    /* a view of another size: that size's state, kept from its last turn or made */
+    bool ok = size_ok(vp[2], vp[3], err) && depth_texture_ok(&v, err) &&
+              (!v.albedo_texture || (surface_texture_ok(&v, v.normal_texture, "normal_texture", err) &&
+                                     surface_texture_ok(&v, v.albedo_texture, "albedo_texture", err))) &&
+              use_size(r, vp[2], vp[3], err);
     if (!tyn__gl_leave(&r->debug, &saved, "composite_view", ok ? err : NULL) || !ok) return false;
     return draw_passes(r, true, &v, err) &&
            present(r, view->framebuffer, vp[0], vp[1], vp[2], vp[3], 1.0f, TYN__PRESENT_COMPOSITE, err);
@@ -679,9 +721,10 @@ bool tyn_renderer_remove_instance(tyn_renderer *r, int id, tyn_error *err)
 bool tyn_renderer_resize(tyn_renderer *r, int width, int height, tyn_error *err)
 {
     if (!tyn__have(r, "renderer", err) || !size_ok(width, height, err)) return false;
-    if (width == r->frame.width && height == r->frame.height) return true;
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    release_sizes(r); /* the views' other sizes are of the old window */
+    if (width == r->frame.width && height == r->frame.height) return tyn__gl_leave(&r->debug, &saved, "resize", err);
     int w0 = r->frame.width, h0 = r->frame.height;
     bool ok = tyn__gl_frame_resize(&r->frame, width, height, err);
     if (ok) tyn__gl_shadow_resize(&r->shadow, &r->frame);
