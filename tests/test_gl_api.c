@@ -1000,9 +1000,31 @@ static void no_context_and_no_memory_are_named(void **state)
     tyn_scene_release(&s);
 }
 
+/* every mode's name parses back to it; other strings and NULL are refused */
+static void mode_names_parse_back(void **state)
+{
+    (void)state;
+    for (int m = 0; m < TYN_MODE_COUNT; m++) {
+        const char *n = tyn_render_mode_name((tyn_render_mode)m);
+        assert_non_null(n);
+        tyn_render_mode back = (tyn_render_mode)-1;
+        assert_true(tyn_render_mode_parse(n, &back));
+        assert_int_equal(back, m);
+    }
+    assert_null(tyn_render_mode_name((tyn_render_mode)TYN_MODE_COUNT));
+    assert_null(tyn_render_mode_name((tyn_render_mode)-1));
+    tyn_render_mode keep = TYN_MODE_SCATTER;
+    assert_false(tyn_render_mode_parse("fancy", &keep));
+    assert_false(tyn_render_mode_parse("Full", &keep));
+    assert_false(tyn_render_mode_parse(NULL, &keep));
+    assert_int_equal(keep, TYN_MODE_SCATTER);
+    assert_string_equal(tyn_render_mode_name(TYN_MODE_FULL), "full");
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(mode_names_parse_back),
         cmocka_unit_test(lights_add_up_and_removing_restores),
         cmocka_unit_test(the_api_refuses_null_and_what_the_loader_refuses),
         cmocka_unit_test(no_context_and_no_memory_are_named),

@@ -73,13 +73,13 @@ int tyn_cmd_render(int argc, char **argv)
             if (!tyn_cli_output_image("render", a, v, &out)) return TYN_EXIT_USAGE;
             i++;
         } else if (!strcmp(a, "--mode")) {
-            if (v && !strcmp(v, "classic")) d.mode = TYN_MODE_CLASSIC;
-            else if (v && !strcmp(v, "scatter")) d.mode = TYN_MODE_SCATTER;
-            else if (v && !strcmp(v, "full")) d.mode = TYN_MODE_FULL;
-            else if (v && !strcmp(v, "all")) all = true;
-            else if (v && !strcmp(v, "raymarch")) d.mode = TYN_MODE_RAYMARCH;
-            else if (v && !strcmp(v, "froxel")) d.mode = TYN_MODE_FROXEL;
-            else { fprintf(stderr, "tyndall render: --mode: expected classic, scatter, full, all, raymarch or froxel, got '%s'\n", v ? v : "(nothing)"); return TYN_EXIT_USAGE; }
+            if (v && !strcmp(v, "all")) all = true;
+            else if (!tyn_render_mode_parse(v, &d.mode)) {
+                fprintf(stderr, "tyndall render: --mode: expected all");
+                for (int m = 0; m < TYN_MODE_COUNT; m++) fprintf(stderr, ", %s", tyn_render_mode_name((tyn_render_mode)m));
+                fprintf(stderr, "; got '%s'\n", v ? v : "(nothing)");
+                return TYN_EXIT_USAGE;
+            }
             i++;
         } else if (!strcmp(a, "--shadows")) {
             if (v && !strcmp(v, "exact")) d.shadows = TYN_SHADOWS_EXACT;

@@ -38,10 +38,10 @@ static const char controls[] =
 
 #define TYN_VIEW_DEG (3.14159265358979323846 / 180.0)
 
+/* the mode's name, and the baselines' parameters the viewer runs them with */
 static const char *mode_name(tyn_render_mode m)
 {
-    static const char *names[] = {"full", "classic", "scatter", "raymarch-64", "froxel-160x90x64"};
-    return m >= 0 && m <= TYN_MODE_FROXEL ? names[m] : "?";
+    return m == TYN_MODE_RAYMARCH ? "raymarch-64" : m == TYN_MODE_FROXEL ? "froxel-160x90x64" : tyn_render_mode_name(m);
 }
 
 static void help(FILE *f)

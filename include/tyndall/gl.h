@@ -45,6 +45,12 @@ const char *tyn_gl_renderer_string(void); /* GL_RENDERER of the current context,
 typedef enum tyn_render_mode {
     TYN_MODE_FULL = 0, TYN_MODE_CLASSIC, TYN_MODE_SCATTER, TYN_MODE_RAYMARCH, TYN_MODE_FROXEL
 } tyn_render_mode;
+enum { TYN_MODE_COUNT = TYN_MODE_FROXEL + 1 };
+/* The modes' names, as the command line spells them: "full", "classic", "scatter",
+ * "raymarch", "froxel"; NULL for a value outside the enum. */
+const char *tyn_render_mode_name(tyn_render_mode mode);
+/* The mode a name stands for; false (out untouched) for any other string or NULL. */
+bool tyn_render_mode_parse(const char *name, tyn_render_mode *out);
 
 /* The baselines' parameters; 0 = the default. */
 typedef struct tyn_baseline_desc {

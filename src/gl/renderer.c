@@ -91,6 +91,25 @@ static bool create_passes(tyn_renderer *r, int width, int height, tyn_error *err
            tyn__gl_present_create(&r->present, err);
 }
 
+static const char *const mode_names[TYN_MODE_COUNT] = {
+    [TYN_MODE_FULL] = "full", [TYN_MODE_CLASSIC] = "classic", [TYN_MODE_SCATTER] = "scatter",
+    [TYN_MODE_RAYMARCH] = "raymarch", [TYN_MODE_FROXEL] = "froxel"};
+
+const char *tyn_render_mode_name(tyn_render_mode mode)
+{
+    return (int)mode >= 0 && (int)mode < TYN_MODE_COUNT ? mode_names[mode] : NULL;
+}
+
+bool tyn_render_mode_parse(const char *name, tyn_render_mode *out)
+{
+    for (int m = 0; name && m < TYN_MODE_COUNT; m++)
+        if (!strcmp(name, mode_names[m])) {
+            if (out) *out = (tyn_render_mode)m;
+            return true;
+        }
+    return false;
+}
+
 static bool size_ok(int width, int height, tyn_error *err)
 {
     GLint max_size = 0;
