@@ -8,7 +8,6 @@
  * llvmpipe pays for every path behind a uniform branch whether or not it is taken. The
  * variants of the renderer's mode are linked at create; any other on first use. */
 #include <math.h>
-#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -90,35 +89,15 @@ void tyn__gl_light_destroy(tyn__gl_light_pass *p)
     for (int k = 0; k < TYN_SPOT_ISS_BINS; k++) tyn_spot_iss_basis_release(&p->spot_basis[k]);
 }
 
-/* fn(ctx, first, step) on up to TYN__GRID_THREADS threads (the cores online, at most
- * items), thread t doing the items t, t + n, ...: disjoint parts, so that what they fill
+/* fn(ctx, first, step) on as many parts as cores online (at most TYN__GRID_THREADS and
+ * items), part t doing the items t, t + n, ...: disjoint parts, so that what they fill
  * is the same for any thread count */
-typedef struct par_job {
-    void (*fn)(void *ctx, int first, int step);
-    void *ctx;
-    int first, step;
-} par_job;
-
-static void *par_worker(void *arg)
-{
-    const par_job *j = arg;
-    j->fn(j->ctx, j->first, j->step);
-    return NULL;
-}
-
 static void parallel(void (*fn)(void *ctx, int first, int step), void *ctx, int items)
 {
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     int nt = cores < 1 ? 1 : cores > TYN__GRID_THREADS ? TYN__GRID_THREADS : (int)cores;
     if (nt > items) nt = items < 1 ? 1 : items;
-    par_job jobs[TYN__GRID_THREADS];
-    pthread_t th[TYN__GRID_THREADS];
-    int started = 0; /* threads 1..started run */
-    for (int t = 0; t < nt; t++) jobs[t] = (par_job){fn, ctx, t, nt};
-    for (int t = 1; t < nt && pthread_create(&th[t], NULL, par_worker, &jobs[t]) == 0; t++) started = t;
-    for (int t = started + 1; t < nt; t++) par_worker(&jobs[t]); /* a thread did not start: its part here */
-    par_worker(&jobs[0]);
-    for (int t = 1; t <= started; t++) pthread_join(th[t], NULL);
+    tyn__parallel_for(nt, fn, ctx);
 }
 
 /* a correction grid's build, its z-slices shared by threads */

@@ -11,7 +11,6 @@
  * far cap lies at infinity. The overflow nodes grow, and the frame is drawn again, when a
  * light wanted more than they hold (checked once per frame, after it). Without a medium
  * the same sides are counted in the stencil buffer instead (count_only). */
-#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -269,16 +268,15 @@ typedef struct volume_job {
     const float *light;
     bool *facing;               /* the cache entry's, every object at its tri_slab */
     const bool *ok;             /* the objects whose volumes are kept (skipped here) */
-    int first, step;
 } volume_job;
 
-static void *volume_worker(void *arg)
+static void volume_worker(void *arg, int first, int step)
 {
     const volume_job *j = arg;
     const tyn__gl_shadow_pass *p = j->p;
     const tyn_scene *s = j->f->scene;
-    float *world = p->world + 3 * (size_t)p->max_vertices * (size_t)j->first;
-    for (int i = j->first; i < s->num_objects; i += j->step) {
+    float *world = p->world + 3 * (size_t)p->max_vertices * (size_t)first;
+    for (int i = first; i < s->num_objects; i += step) {
         if (j->ok[i]) continue;
         p->slab_count[i] = 0;
         if (!s->objects[i].casts_shadows) continue;
@@ -286,7 +284,6 @@ static void *volume_worker(void *arg)
         p->slab_count[i] = tyn_shadow_volume_sides4(&s->objects[i].mesh, j->f->models + 16 * (size_t)i, j->light, p->volume + 4 * p->slab[i], NULL,
                                                     &caps, j->facing + p->tri_slab[i], world);
     }
-    return NULL;
 }
 
 /* steps 1 and 4 for light li into its cache entry, for the objects whose volumes it does
@@ -319,22 +316,10 @@ static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame
         p->reused++;
         return vc;
     }
-    int nt = todo_triangles >= TYN__SHADOW_THREADED_TRIANGLES ? p->threads : 1;
-    volume_job jobs[TYN__SHADOW_THREADS];
-    pthread_t th[TYN__SHADOW_THREADS];
-    int started = 0;
     if (!vc->facing) vc->facing = tyn__xmalloc(sizeof(bool) * ((size_t)p->caster_triangles + 1));
-    for (int t = 0; t < nt; t++) jobs[t] = (volume_job){p, f, l4, vc->facing, vc->obj_ok, t, nt};
-    for (int t = 1; t < nt; t++)
-        if (pthread_create(&th[t], NULL, volume_worker, &jobs[t]) == 0) started = t;
-        else break;
-    if (started < nt - 1) { /* a thread did not start: this one does the rest alone */
-        for (int t = 1; t <= started; t++) pthread_join(th[t], NULL);
-        started = 0;
-        jobs[0].step = 1;
-    }
-    volume_worker(&jobs[0]);
-    for (int t = 1; t <= started; t++) pthread_join(th[t], NULL);
+    /* the objects interleaved over the parts, each part with its own scratch (world) */
+    volume_job job = {p, f, l4, vc->facing, vc->obj_ok};
+    tyn__parallel_for(todo_triangles >= TYN__SHADOW_THREADED_TRIANGLES ? p->threads : 1, volume_worker, &job);
     /* packed in object order: the new volumes from their slabs, the kept ones from v */
     size_t nv = 0;
     for (int i = 0; i < no; i++) nv += vc->obj_ok[i] ? vc->obj_n[i] : p->slab_count[i];

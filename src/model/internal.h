@@ -24,6 +24,14 @@ void *tyn__xmalloc(size_t bytes);   /* aborts with a message on out-of-memory */
 void *tyn__xcalloc(size_t n, size_t size);
 void *tyn__xrealloc(void *old, size_t bytes);
 double tyn__now_seconds(void);      /* monotonic wall clock */
+/* The library's one fork-join: fn(ctx, t, parts) for every part t in [0, parts), part 0
+ * on the calling thread and the others on threads of their own (at most
+ * TYN__PARALLEL_MAX parts), joined before it returns. A part whose thread does not start
+ * runs on the calling thread instead, so the work is done, and its result the same,
+ * whatever starts. Parts split the items themselves: interleaved (first = t, step =
+ * parts) when each item's cost is alike, or from a shared atomic counter. */
+enum { TYN__PARALLEL_MAX = 64 };
+void tyn__parallel_for(int parts, void (*fn)(void *ctx, int part, int parts), void *ctx);
 
 /* Gauss-Legendre nodes and weights on [0, 1] for n = 4, 6, 8, 12. */
 const double *tyn__gl_nodes(int n);

@@ -2,6 +2,7 @@
 #include "internal.h"
 
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -60,6 +61,35 @@ void *tyn__xrealloc(void *old, size_t bytes)
         abort();
     }
     return p;
+}
+
+typedef struct part_job {
+    void (*fn)(void *ctx, int part, int parts);
+    void *ctx;
+    int part, parts;
+} part_job;
+
+static void *part_main(void *arg)
+{
+    const part_job *j = arg;
+    j->fn(j->ctx, j->part, j->parts);
+    return NULL;
+}
+
+void tyn__parallel_for(int parts, void (*fn)(void *ctx, int part, int parts), void *ctx)
+{
+    if (parts < 1) parts = 1;
+    if (parts > TYN__PARALLEL_MAX) parts = TYN__PARALLEL_MAX;
+    part_job jobs[TYN__PARALLEL_MAX];
+    pthread_t th[TYN__PARALLEL_MAX];
+    bool started[TYN__PARALLEL_MAX] = {false};
+    for (int t = 0; t < parts; t++) jobs[t] = (part_job){fn, ctx, t, parts};
+    for (int t = 1; t < parts; t++) started[t] = pthread_create(&th[t], NULL, part_main, &jobs[t]) == 0;
+    part_main(&jobs[0]);
+    for (int t = 1; t < parts; t++)
+        if (!started[t]) part_main(&jobs[t]); /* its thread did not start: here */
+    for (int t = 1; t < parts; t++)
+        if (started[t]) pthread_join(th[t], NULL);
 }
 
 double tyn__now_seconds(void)

@@ -274,8 +274,10 @@ static void sun_inscatter(tyn_ref_context *c, const ray_geom *g, const double w[
 
 typedef struct iss_job { tyn_ref_context *c; iss_table *t; atomic_int next; } iss_job;
 
-static void *iss_worker(void *arg)
+static void iss_worker(void *arg, int part, int parts)
 {
+    (void)part;
+    (void)parts;
     iss_job *j = arg;
     for (;;) {
         int i = atomic_fetch_add(&j->next, 1);
@@ -287,7 +289,6 @@ static void *iss_worker(void *arg)
             j->t->e[(size_t)i * j->c->n_psi + q] = sin(psi) * r.value * exp(mu); /* E e^{mu} */
         }
     }
-    return NULL;
 }
 
 static int thread_count(const tyn_ref_desc *d)
@@ -342,21 +343,6 @@ static void iss_cache_release(const double *e)
     pthread_mutex_unlock(&iss_cache_lock);
 }
 
-/* Runs fn(arg) on up to nt threads (at most 64) and waits for them. The workers take
- * their rows from a shared atomic counter, so any number of them finishes the job:
- * threads that fail to start are not joined, and if none starts the caller runs fn
- * itself. */
-static void run_workers(void *(*fn)(void *), void *arg, int nt)
-{
-    pthread_t th[64];
-    int started = 0;
-    if (nt > 64) nt = 64;
-    for (int i = 0; i < nt; i++)
-        if (pthread_create(&th[started], NULL, fn, arg) == 0) started++;
-    if (started == 0) fn(arg);
-    for (int i = 0; i < started; i++) pthread_join(th[i], NULL);
-}
-
 static void build_iss(tyn_ref_context *c, iss_table *t, double k, double lmax)
 {
     t->k = k;
@@ -373,7 +359,7 @@ static void build_iss(tyn_ref_context *c, iss_table *t, double k, double lmax)
         }
     t->e = tyn__xmalloc(sizeof(double) * ISS_N_MU * (size_t)c->n_psi);
     iss_job j = {c, t, 0};
-    run_workers(iss_worker, &j, thread_count(&c->desc));
+    tyn__parallel_for(thread_count(&c->desc), iss_worker, &j); /* the rows from a shared counter */
     iss_entry *x = tyn__xcalloc(1, sizeof *x);
     x->phase = *ph;
     if (ph->num_samples > 0) {
@@ -1435,8 +1421,10 @@ typedef struct render_job {
     double t0;
 } render_job;
 
-static void *render_worker(void *arg)
+static void render_worker(void *arg, int part, int parts)
 {
+    (void)part;
+    (void)parts;
     render_job *j = arg;
     tyn_ref_context *c = j->c;
     int n = c->desc.spp;
@@ -1474,7 +1462,6 @@ static void *render_worker(void *arg)
     pthread_mutex_lock(&c->lock);
     if (worst > c->max_rel_error) c->max_rel_error = worst;
     pthread_mutex_unlock(&c->lock);
-    return NULL;
 }
 
 bool tyn_ref_render(const tyn_scene *s, const tyn_ref_desc *desc, tyn_image *out, tyn_ref_stats *stats, tyn_error *err)
@@ -1485,7 +1472,7 @@ bool tyn_ref_render(const tyn_scene *s, const tyn_ref_desc *desc, tyn_image *out
     if (!c) return false;
     if (!tyn_image_alloc(out, c->width, c->height, err)) { tyn_ref_destroy(c); return false; }
     render_job j = {c, out, 0, 0, tyn__now_seconds()};
-    run_workers(render_worker, &j, thread_count(desc));
+    tyn__parallel_for(thread_count(desc), render_worker, &j); /* the rows from a shared counter */
     if (stats) {
         stats->seconds = tyn__now_seconds() - t0;
         stats->shadow_rays = atomic_load(&c->shadow_rays);
