@@ -59,9 +59,34 @@ static void attenuation_and_ambient_follow_model_md(void **state)
     assert_true(fabs(tyn_ambient_fog(1.0, 1e-12, 1.0) - 1e-12) < 1e-24); /* no cancellation */
 }
 
+/* tyn_medium_span: the slab test of the medium's box, its misses and its parallel rays */
+static void the_box_span_is_where_a_ray_is_inside(void **state)
+{
+    (void)state;
+    tyn_medium m = {.bounded = true, .bounds_min = {-1, 0, -2}, .bounds_max = {1, 3, 2}};
+    double t0, t1;
+    tyn_medium_span(&m, (double[3]){-5, 1, 0}, (double[3]){1, 0, 0}, &t0, &t1); /* through it along x */
+    assert_float_equal(t0, 4, 1e-12);
+    assert_float_equal(t1, 6, 1e-12);
+    tyn_medium_span(&m, (double[3]){0, 1, 0}, (double[3]){0, 2, 0}, &t0, &t1); /* from inside, u of length 2 */
+    assert_float_equal(t0, 0, 0);
+    assert_float_equal(t1, 1, 1e-12);
+    tyn_medium_span(&m, (double[3]){-5, 5, 0}, (double[3]){1, 0, 0}, &t0, &t1); /* parallel, above it */
+    assert_true(t1 < t0);
+    tyn_medium_span(&m, (double[3]){-5, 1, 0}, (double[3]){-1, 0, 0}, &t0, &t1); /* away from it */
+    assert_true(t1 < t0);
+    tyn_medium_span(&m, (double[3]){0, -1, 0}, (double[3]){0.6, 0.8, 0}, &t0, &t1); /* enters at y 0, leaves at x 1 */
+    assert_float_equal(t0, 1.25, 1e-12);
+    assert_float_equal(t1, 1 / 0.6, 1e-12);
+    m.bounded = false;
+    tyn_medium_span(&m, (double[3]){-5, 5, 0}, (double[3]){1, 0, 0}, &t0, &t1);
+    assert_true(t0 == 0 && isinf(t1));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(the_box_span_is_where_a_ray_is_inside),
         cmocka_unit_test(invalid_media_are_refused_never_clamped),
         cmocka_unit_test(attenuation_and_ambient_follow_model_md),
     };

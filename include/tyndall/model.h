@@ -100,6 +100,10 @@ typedef struct tyn_medium {
 
 bool tyn_medium_validate(const tyn_medium *m, tyn_error *err); /* NULL refused; limits above */
 bool tyn_medium_contains(const tyn_medium *m, const float p[3]); /* in its box (always, unbounded) */
+/* [*t0, *t1] of the ray o + x u (x >= 0, u any length) inside the medium's box: the slab
+ * test, [0, inf) unbounded; *t1 < *t0 when the ray misses it (the library's one ray-box
+ * span; frame.glsl's ray_box_span is its GLSL twin) */
+void tyn_medium_span(const tyn_medium *m, const double o[3], const double u[3], double *t0, double *t1);
 double tyn_transmittance(double extinction, double distance);  /* e^{-k d}; d = INFINITY gives 0 */
 double tyn_ambient_fog(double ambient, double extinction, double distance); /* L_a (1 - e^{-k d}) */
 

@@ -242,6 +242,22 @@ bool tyn_medium_contains(const tyn_medium *m, const float p[3])
     return true;
 }
 
+void tyn_medium_span(const tyn_medium *m, const double o[3], const double u[3], double *t0, double *t1)
+{
+    double lo = 0, hi = INFINITY;
+    for (int i = 0; m->bounded && i < 3; i++) {
+        if (u[i] != 0) {
+            double a = (m->bounds_min[i] - o[i]) / u[i], b = (m->bounds_max[i] - o[i]) / u[i];
+            lo = fmax(lo, fmin(a, b));
+            hi = fmin(hi, fmax(a, b));
+        } else if (o[i] < m->bounds_min[i] || o[i] > m->bounds_max[i]) {
+            hi = -1; /* parallel to the slab, outside it */
+        }
+    }
+    *t0 = lo;
+    *t1 = hi;
+}
+
 double tyn_transmittance(double k, double d)
 {
     if (!(k > 0.0) || !(d > 0.0)) return 1.0;

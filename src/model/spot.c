@@ -428,16 +428,8 @@ double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3]
 static double sun_through_box(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k,
                               double D)
 {
-    double lo = 0, hi = INFINITY;
-    for (int i = 0; i < 3; i++) {
-        if (u[i] != 0) {
-            double a = (m->bounds_min[i] - o[i]) / u[i], b = (m->bounds_max[i] - o[i]) / u[i];
-            lo = fmax(lo, fmin(a, b));
-            hi = fmin(hi, fmax(a, b));
-        } else if (o[i] < m->bounds_min[i] || o[i] > m->bounds_max[i]) {
-            return 0.0;
-        }
-    }
+    double lo, hi;
+    tyn_medium_span(m, o, u, &lo, &hi);
     return hi > lo ? tyn_sun_stretch(m, o, u, w, k, lo + D, lo, hi) : 0.0;
 }
 
@@ -616,11 +608,9 @@ typedef struct point_ctx { const tyn_medium *m; const float *s; const tyn_gamma_
 static void point_beyond_box(const void *v, const double p[3], const double u[3], double out[3])
 {
     const point_ctx *c = v;
-    double hi = INFINITY, a[3];
-    for (int i = 0; i < 3; i++) {
-        if (u[i] != 0) hi = fmin(hi, fmax((c->m->bounds_min[i] - p[i]) / u[i], (c->m->bounds_max[i] - p[i]) / u[i]));
-        a[i] = c->s[i] - p[i];
-    }
+    double lo, hi, a[3];
+    tyn_medium_span(c->m, p, u, &lo, &hi); /* p inside: where the ray leaves */
+    for (int i = 0; i < 3; i++) a[i] = c->s[i] - p[i];
     double t = a[0] * u[0] + a[1] * u[1] + a[2] * u[2];
     double cx = a[1] * u[2] - a[2] * u[1], cy = a[2] * u[0] - a[0] * u[2], cz = a[0] * u[1] - a[1] * u[0];
     double h = sqrt(cx * cx + cy * cy + cz * cz);

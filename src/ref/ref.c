@@ -193,29 +193,11 @@ static int lit_intervals(tyn_ref_context *c, const ray_geom *g, const float s[3]
 /* ---------------------------------------------------------------------------------- */
 /* The medium's box (medium.bounds; docs/lights.md): clear air outside it                */
 
-/* [*t0, *t1] of the ray o + x u (x >= 0) inside the box ([0, inf) without bounds; *t1 <
- * *t0 when it misses) */
-static void box_span(const tyn_medium *m, const double o[3], const double u[3], double *t0, double *t1)
-{
-    double lo = 0, hi = INFINITY;
-    for (int i = 0; m->bounded && i < 3; i++) {
-        if (u[i] != 0) {
-            double a = (m->bounds_min[i] - o[i]) / u[i], b = (m->bounds_max[i] - o[i]) / u[i];
-            lo = fmax(lo, fmin(a, b));
-            hi = fmin(hi, fmax(a, b));
-        } else if (o[i] < m->bounds_min[i] || o[i] > m->bounds_max[i]) {
-            hi = -1;
-        }
-    }
-    *t0 = lo;
-    *t1 = hi;
-}
-
 /* the length inside the box of the ray p + s w (w unit, s >= 0), to the distance l */
 static double in_box(const tyn_medium *m, const double p[3], const double w[3], double l)
 {
     double t0, t1;
-    box_span(m, p, w, &t0, &t1);
+    tyn_medium_span(m, p, w, &t0, &t1);
     return fmax(0.0, fmin(t1, l) - t0);
 }
 
@@ -691,7 +673,7 @@ static void deficit_general(tyn_ref_context *c, const double po[3], const double
         }
     }
     double b0, b1;
-    box_span(m, po, w, &b0, &b1);
+    tyn_medium_span(m, po, w, &b0, &b1);
     bool outside = !tyn_medium_contains(m, lt->position);
     static const double err_w[3] = {1, 0, 0};
     double S[3] = {0, 0, 0};
@@ -739,7 +721,7 @@ static void deficit_general_brute(tyn_ref_context *c, const double po[3], const 
     for (int ch = 0; ch < 3; ch++) Kd[ch] = 0;
     if (!(g.h > 0)) return;
     double thit = occluded ? (blocked ? 0.0 : first_hit(c, po, w)) : INFINITY, b0, b1;
-    box_span(m, po, w, &b0, &b1);
+    tyn_medium_span(m, po, w, &b0, &b1);
     double th0 = atan2(g.h, g.t), dth = (TYN__PI - th0) / ISS_BRUTE_STEPS, eps = 1e-7 * c->span;
     for (int i = 0; i < ISS_BRUTE_STEPS; i++) {
         double th = th0 + (i + 0.5) * dth, x = g.t - g.h / tan(th), r = g.h / sin(th), p[3];
@@ -764,7 +746,7 @@ static void sun_arriving(tyn_ref_context *c, const double po[3], const double w[
     ray_geom g = {.t = 0, .h = 0};
     for (int i = 0; i < 3; i++) { g.o[i] = po[i]; g.u[i] = w[i]; }
     double b0, b1, S[3];
-    box_span(&c->medium, po, w, &b0, &b1);
+    tyn_medium_span(&c->medium, po, w, &b0, &b1);
     double xe = !occluded ? b1 : blocked ? 0.0 : fmin(b1, first_hit(c, po, w));
     sun_inscatter(c, &g, sun, b0, xe, occluded, 4 * ISS_VIS_SAMPLES, 1e-4, brute ? ISS_BRUTE_STEPS : 0, S);
     double ph = tyn_phase_eval(&c->scene->phase, acos(fmax(-1.0, fmin(1.0, dot3(w, sun)))));
@@ -1103,7 +1085,7 @@ static void radiance(tyn_ref_context *c, const float of[3], const float df[3], i
     /* the view ray's part in the medium (all of it without bounds): light scatters in
      * [b0, b1] only, attenuated from b0 on; ld_path is the medium's length before d */
     double b0, b1;
-    box_span(m, g.o, g.u, &b0, &b1);
+    tyn_medium_span(m, g.o, g.u, &b0, &b1);
     if (!fog || !(b1 > b0)) b0 = b1 = 0;
     double ld_path = fog ? (m->bounded ? fmax(0.0, fmin(d, b1) - b0) : d) : 0.0;
 

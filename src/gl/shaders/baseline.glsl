@@ -97,14 +97,7 @@ vec3 surface_direct(vec3 P, vec3 nrm, vec3 u, vec4 dif, vec3 spc, vec3 ext)
 }
 
 // the ray's [t0, t1] inside the fog box (t1 <= t0: it misses), t0 >= 0
-vec2 box_span(vec3 o, vec3 u)
-{
-    vec3 uu = u;
-    for (int c = 0; c < 3; c++) if (abs(uu[c]) < 1e-20) uu[c] = 1e-20;
-    vec3 a = (uBoxLo - o) / uu, b = (uBoxHi - o) / uu;
-    vec3 lo = min(a, b), hi = max(a, b);
-    return vec2(max(max(lo.x, lo.y), max(lo.z, 0.0)), min(min(hi.x, hi.y), hi.z));
-}
+vec2 box_span(vec3 o, vec3 u) { return ray_box_span(o, u, uBoxLo, uBoxHi); }
 
 bool in_box(vec3 p) { return all(greaterThanEqual(p, uBoxLo)) && all(lessThanEqual(p, uBoxHi)); }
 

@@ -30,17 +30,19 @@ vec3 ndc_ray(vec2 ndc)
 // the unit view ray through a fragment (gl_FragCoord.xy; GL rows bottom to top)
 vec3 view_ray(vec2 frag) { return normalize(ndc_ray(frag / uSize * 2.0 - 1.0)); }
 
-// the part [t0, t1] of the ray o + x u (x >= 0) inside the medium's box ([0, inf)
-// unbounded; t1 <= t0: it misses)
-vec2 medium_span(vec3 o, vec3 u)
+// the part [t0, t1] of the ray o + x u (x >= 0) inside the box [lo, hi] (t1 <= t0: it
+// misses): the slab test, tyn_medium_span's twin (model.h)
+vec2 ray_box_span(vec3 o, vec3 u, vec3 lo, vec3 hi)
 {
-    if (!uBounded) return vec2(0.0, 1.0 / 0.0);
     vec3 uu = u;
     for (int c = 0; c < 3; c++) if (abs(uu[c]) < 1e-30) uu[c] = 1e-30;
-    vec3 a = (uMediumLo - o) / uu, b = (uMediumHi - o) / uu;
-    vec3 lo = min(a, b), hi = max(a, b);
-    return vec2(max(max(lo.x, lo.y), max(lo.z, 0.0)), min(min(hi.x, hi.y), hi.z));
+    vec3 a = (lo - o) / uu, b = (hi - o) / uu;
+    vec3 tn = min(a, b), tf = max(a, b);
+    return vec2(max(max(tn.x, tn.y), max(tn.z, 0.0)), min(min(tf.x, tf.y), tf.z));
 }
+
+// the part of the ray o + x u inside the medium's box ([0, inf) unbounded)
+vec2 medium_span(vec3 o, vec3 u) { return uBounded ? ray_box_span(o, u, uMediumLo, uMediumHi) : vec2(0.0, 1.0 / 0.0); }
 
 // the length inside the medium of the ray o + x u, x in [0, l]
 float medium_length(vec3 o, vec3 u, float l)
