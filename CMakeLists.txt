@@ -70,6 +70,7 @@ add_custom_command(
 
 # --- the library: one set of objects (position-independent), a static and a shared one --
 add_library(tyndall_objects OBJECT
+  src/base/base.c
   src/model/util.c
   src/model/quad.c
   src/model/phase.c
@@ -97,6 +98,7 @@ add_library(tyndall_objects OBJECT
   src/gl/pass_present.c
   src/gl/renderer.c
   src/gl/baseline.c
+  src/gl/baseline_inputs.c
   src/gl/baseline_march.c
   src/gl/baseline_froxel.c
   ${CMAKE_CURRENT_BINARY_DIR}/shaders.c

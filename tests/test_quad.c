@@ -37,7 +37,7 @@ static void gauss_legendre_rules_integrate_degree_2n_minus_1(void **state)
     int ns[] = {4, 6, 8, 12};
     for (int i = 0; i < 4; i++) {
         int n = ns[i];
-        const double *x = tyn__gl_nodes(n), *w = tyn__gl_weights(n);
+        const double *x = tyn__gauss_nodes(n), *w = tyn__gauss_weights(n);
         for (int d = 0; d <= 2 * n - 1; d++) {
             double s = 0.0;
             for (int q = 0; q < n; q++) s += w[q] * pow(x[q], d);

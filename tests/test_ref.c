@@ -338,7 +338,7 @@ static double spot_factor_in_the_light_frame(const tyn_scene *s, const double P[
     e2[1] = a[2] * e1[0] - a[0] * e1[2];
     e2[2] = a[0] * e1[1] - a[1] * e1[0];
     double ci = cos(lt->inner_cone_deg * M_PI / 180), co = cos(lt->outer_cone_deg * M_PI / 180), sum = 0;
-    const double *gx = tyn__gl_nodes(4), *gw = tyn__gl_weights(4);
+    const double *gx = tyn__gauss_nodes(4), *gw = tyn__gauss_weights(4);
     enum { NC = 16, NF = 128, NS = 100 };
     for (int part = 0; part < 2; part++) {
         double c0 = part ? lt->inner_cone_deg : 0, c1 = part ? lt->outer_cone_deg : lt->inner_cone_deg;

@@ -6,7 +6,7 @@
 #ifndef TYNDALL_IMAGE_H
 #define TYNDALL_IMAGE_H
 
-#include "tyndall/model.h"
+#include "tyndall/error.h"
 
 #ifdef __cplusplus
 extern "C" {

@@ -20,13 +20,14 @@
 #include <stdbool.h>
 #include <stddef.h>
 
+#include "tyndall/error.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
 
 #define TYN_VERSION_STRING "0.1.0"
 
-typedef struct tyn_error { char msg[512]; } tyn_error;    /* a readable failure reason */
 
 /* ---------------------------------------------------------------------------------- */
 /* Phase functions                                                                      */

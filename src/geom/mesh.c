@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "model/internal.h"
+#include "base/base.h"
 
 /* ---- welding: a hash grid of cell size eps, each vertex compared with 27 cells ---- */
 

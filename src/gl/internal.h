@@ -10,7 +10,7 @@
 #include <stddef.h>
 #include <stdint.h>
 
-#include "model/internal.h"
+#include "base/base.h"
 #include "tyndall/gl.h"
 
 /* ---------------------------------------------------------------------------------- */
@@ -455,7 +455,7 @@ void tyn__gl_present_destroy(tyn__gl_present_pass *p);
 void tyn__gl_present_draw(tyn__gl_present_pass *p, tyn__gl_frame *f, unsigned framebuffer, int x, int y, int w, int h,
                           float exposure, int mode);
 
-/* baseline.c, baseline_march.c, baseline_froxel.c: what engines use instead */
+/* baseline.c, baseline_march.c, baseline_froxel.c, baseline_inputs.c: what engines use instead */
 typedef struct tyn__gl_baseline_inputs {
     float lo[3], hi[3];             /* the fog box */
     float shadow_far;               /* the shadow maps' radial range */

@@ -85,7 +85,7 @@ static double table_angle(int j) { return angles[j]; }
  * head: val = tan(node/2), p = p~(node); tail: val = cot(node/2) - cot(a_j/2), p = p~(pi - node). */
 static void make_nodes(const tyn_phase *ph, int j, int n, bool tail, cell_nodes *c)
 {
-    const double *x = tyn__gl_nodes(n), *w = tyn__gl_weights(n);
+    const double *x = tyn__gauss_nodes(n), *w = tyn__gauss_weights(n);
     double a0 = table_angle(j - 1), a1 = table_angle(j);
     double u0 = log(a0), du = log(a1) - u0;
     for (int q = 0; q < n; q++) {
@@ -111,7 +111,7 @@ static void build_head(const tyn_phase *ph, float *out)
         make_nodes(ph, j, 12, false, &n12[j]);
         for (int q = 0; q < 12; q++) pmax = fmax(pmax, n12[j].p[q]);
     }
-    const double *x4 = tyn__gl_nodes(4), *w4 = tyn__gl_weights(4);
+    const double *x4 = tyn__gauss_nodes(4), *w4 = tyn__gauss_weights(4);
     double first_p[4], first_t[4];
     for (int q = 0; q < 4; q++) {
         double d = TYN_GAMMA_ANGLE_MIN * x4[q];
@@ -171,7 +171,7 @@ static void build_tail(const tyn_phase *ph, float *out)
     double *dense = tyn__xmalloc(sizeof(double) * DENSE_N);
     for (int i = 0; i < DENSE_N; i++)
         dense[i] = 4.0 * TYN__PI * tyn_phase_eval(ph, 0.5 * TYN__PI * (1.0 + (double)i / (DENSE_N - 1)));
-    const double *x12 = tyn__gl_nodes(12), *w12 = tyn__gl_weights(12);
+    const double *x12 = tyn__gauss_nodes(12), *w12 = tyn__gauss_weights(12);
     double p_first = 4.0 * TYN__PI * tyn_phase_eval(ph, TYN__PI - 0.5 * TYN_GAMMA_ANGLE_MIN);
     for (int i = 0; i < NL; i++) {
         double lam = table_lambda(i);

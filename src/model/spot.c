@@ -135,7 +135,7 @@ static void lobe_harmonics(double A, double B, double r, const double *cs, doubl
 
 static double b_node(int i, double *weight)
 {
-    const double *x = tyn__gl_nodes(4), *w = tyn__gl_weights(4);
+    const double *x = tyn__gauss_nodes(4), *w = tyn__gauss_weights(4);
     double db = TYN__PI / B_PANELS;
     *weight = w[i % 4] * db;
     return (i / 4 + x[i % 4]) * db;
@@ -175,7 +175,7 @@ static void lobe_at(const tyn_spot_iss_basis *b, int n, double al, double c[SPOT
 
 void tyn_spot_iss_basis_fill(const tyn_gamma_table *tab, tyn_spot_iss_basis *out, int first, int step)
 {
-    const double *x = tyn__gl_nodes(4), *w = tyn__gl_weights(4);
+    const double *x = tyn__gauss_nodes(4), *w = tyn__gauss_weights(4);
     double mus[TYN_SPOT_ISS_N_MU];
     for (int r = 0; r < TYN_SPOT_ISS_N_MU; r++) mus[r] = TYN_SURF_MU0 * sinh(r / (double)out->mu_scale);
     double *E = tyn__xmalloc(sizeof(double) * TYN_SPOT_ISS_N_MU * N_AL);
@@ -225,7 +225,7 @@ void tyn_spot_iss_basis_release(tyn_spot_iss_basis *b)
  * split where the circle crosses either cone, 8-point Gauss-Legendre in each piece */
 static void falloff_harmonics(double b, double chi, double ci, double co, double out[SPOT_M])
 {
-    const double *x = tyn__gl_nodes(8), *w = tyn__gl_weights(8);
+    const double *x = tyn__gauss_nodes(8), *w = tyn__gauss_weights(8);
     double a0 = cos(b) * cos(chi), a1 = sin(b) * sin(chi), cut[4] = {0, 0, 0, TYN__PI};
     int nc = 1;
     double cs[2] = {co, ci};
@@ -350,7 +350,7 @@ double tyn_sun_slab_g(double mu, double c)
 #define SUN_PANELS 128
 void tyn_sun_iss_build(const tyn_gamma_table *tab, tyn_sun_iss_table *out)
 {
-    const double *x = tyn__gl_nodes(4), *w = tyn__gl_weights(4);
+    const double *x = tyn__gauss_nodes(4), *w = tyn__gauss_weights(4);
     out->mu_scale = (float)((TYN_SUN_ISS_N_MU - 1) / asinh(TYN_SURF_MU_MAX / TYN_SURF_MU0));
     /* psi = pi s^2: nodes dense towards the sun, where the phase function peaks */
     enum { N = 4 * SUN_PANELS };

@@ -45,7 +45,7 @@ static void lobe_azimuths(double a, double b, double out[TYN_PHONG_COUNT])
     if (a + b <= 0.0) return;
     double phimax = a >= b ? TYN__PI : acos(-a / b);
     static const double edges[] = {0.0, 1.0 / 32, 1.0 / 16, 1.0 / 8, 1.0 / 4, 1.0 / 2, 1.0};
-    const double *x = tyn__gl_nodes(12), *w = tyn__gl_weights(12);
+    const double *x = tyn__gauss_nodes(12), *w = tyn__gauss_weights(12);
     for (int p = 0; p < 6; p++) {
         double lo = edges[p] * phimax, hi = edges[p + 1] * phimax;
         for (int q = 0; q < 12; q++) {
@@ -65,7 +65,7 @@ static void lobe_azimuths(double a, double b, double out[TYN_PHONG_COUNT])
 
 static void build_psi(void)
 {
-    const double *x = tyn__gl_nodes(4), *w = tyn__gl_weights(4);
+    const double *x = tyn__gauss_nodes(4), *w = tyn__gauss_weights(4);
     int n = 0;
     for (int c = 0; c < N_LOG_CELLS + N_LIN_CELLS; c++) {
         double lo, hi;

@@ -382,7 +382,7 @@ static double lobe_azimuth(double a, double b, double r)
     if (a + b <= 0.0) return 0.0;
     double phimax = a >= b ? TYN__PI : acos(-a / b);
     static const double edges[] = {0.0, 1.0 / 32, 1.0 / 16, 1.0 / 8, 1.0 / 4, 1.0 / 2, 1.0};
-    const double *x = tyn__gl_nodes(8), *w = tyn__gl_weights(8);
+    const double *x = tyn__gauss_nodes(8), *w = tyn__gauss_weights(8);
     double s = 0;
     for (int p = 0; p < 6; p++) {
         double lo = edges[p] * phimax, hi = edges[p + 1] * phimax;

@@ -19,7 +19,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "model/internal.h"
+#include "base/base.h"
 
 typedef struct mat4 { double m[4][4]; } mat4; /* row-major, as assimp's aiMatrix4x4 */
 

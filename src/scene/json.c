@@ -12,7 +12,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "model/internal.h"
+#include "base/base.h"
 
 bool tyn__scene_files_allowed = true;
 long tyn__scene_max_triangles = TYN__MAX_TRIANGLES_PER_OBJECT;

@@ -7,7 +7,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "model/internal.h"
+#include "base/base.h"
 
 /* the scenes under scenes/, embedded at build time (builtin_scenes.c, generated) */
 extern const tyn__embedded tyn__builtin_scenes[];

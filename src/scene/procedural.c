@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "model/internal.h"
+#include "base/base.h"
 
 int tyn__soup_vertex(tyn__soup *s, float px, float py, float pz, float nx, float ny, float nz)
 {

@@ -6,7 +6,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "model/internal.h"
+#include "base/base.h"
 
 static const char *const object_names[TYN_OBJECT_TYPE_COUNT] = {"plane", "box", "sphere", "cylinder",
                                                                 "cone", "torus", "heightfield", "mesh"};
