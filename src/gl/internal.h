@@ -27,8 +27,9 @@ typedef enum tyn__uniform {
 } tyn__uniform;
 
 /* vs NULL: a compute program. The fragment or compute shader gets model_defines.glsl,
- * frame.glsl, model.glsl and extra (if not NULL) before it. uniforms: every plain
- * uniform the program has (samplers and images are bound in the GLSL), no other. */
+ * frame.glsl, model.glsl and extra (if not NULL: one embedded file, or several separated
+ * by spaces, in that order) before it. uniforms: every plain uniform the program has
+ * (samplers and images are bound in the GLSL), no other. */
 typedef struct tyn__gl_program_desc {
     const char *vs, *main, *extra;
     const char *defines;        /* "#define ..." lines before everything else, or NULL */

@@ -62,7 +62,8 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
     }
     if ((key & V_SHADOWS) && (key & (V_SURFACE | V_VOLUMETRIC))) uniforms[nu++] = TYN__U_EYE_COUNT;
     if (key & V_SURFACE) uniforms[nu++] = TYN__U_DIRECT;
-    const tyn__gl_program_desc d = {"fullscreen.vert", "light.frag", NULL, defines, uniforms, nu};
+    const tyn__gl_program_desc d = {"fullscreen.vert", "light.frag",
+                                    "light_common.glsl light_spot.glsl light_sun.glsl light_point.glsl", defines, uniforms, nu};
     return tyn__gl_program_link_kept(&d, v, &p->kept, err) ? v : NULL;
 }
 

@@ -143,8 +143,24 @@ bool tyn__gl_program_link(const tyn__gl_program_desc *d, tyn__gl_program *out, t
                *frame = tyn__embedded_find(tyn__shaders, "frame.glsl"),
                *model = tyn__embedded_find(tyn__shaders, "model.glsl"),
                *vs = d->vs ? tyn__embedded_find(tyn__shaders, d->vs) : "",
-               *fs = tyn__embedded_find(tyn__shaders, d->main), *extra = d->extra ? tyn__embedded_find(tyn__shaders, d->extra) : "";
-    if (!defines || !frame || !model || !vs || !fs || !extra) {
+               *fs = tyn__embedded_find(tyn__shaders, d->main);
+    /* the extra files, by name, in their order */
+    enum { MAX_EXTRA = 8 };
+    const char *extra[MAX_EXTRA];
+    int nextra = 0;
+    bool found = true;
+    for (const char *e = d->extra; e && *e && found;) {
+        size_t n = strcspn(e, " ");
+        char name[64];
+        found = n > 0 && n < sizeof name && nextra < MAX_EXTRA;
+        if (found) {
+            memcpy(name, e, n);
+            name[n] = '\0';
+            found = (extra[nextra++] = tyn__embedded_find(tyn__shaders, name)) != NULL;
+        }
+        e += n + strspn(e + n, " ");
+    }
+    if (!defines || !frame || !model || !vs || !fs || !found) {
         tyn__set_error(err, "missing embedded shader (%s, %s, %s)", d->vs ? d->vs : "-", d->main, d->extra ? d->extra : "-");
         return false;
     }
@@ -156,8 +172,11 @@ bool tyn__gl_program_link(const tyn__gl_program_desc *d, tyn__gl_program *out, t
         glAttachShader(p, v);
         glDeleteShader(v);
     }
-    const char *fparts[] = {header, d->defines ? d->defines : "", defines, frame, model, extra, fs};
-    GLuint f = compile(d->vs ? GL_FRAGMENT_SHADER : GL_COMPUTE_SHADER, fparts, 7, d->main, err);
+    const char *fparts[6 + MAX_EXTRA] = {header, d->defines ? d->defines : "", defines, frame, model};
+    int nparts = 5;
+    for (int i = 0; i < nextra; i++) fparts[nparts++] = extra[i];
+    fparts[nparts++] = fs;
+    GLuint f = compile(d->vs ? GL_FRAGMENT_SHADER : GL_COMPUTE_SHADER, fparts, nparts, d->main, err);
     if (!f) { glDeleteProgram(p); return false; }
     glAttachShader(p, f);
     glDeleteShader(f);
