@@ -88,6 +88,9 @@ add_library(tyndall_objects OBJECT
   src/scene/import.c
   src/io/image.c
   src/ref/ref.c
+  src/ref/scene.c
+  src/ref/direct.c
+  src/ref/iss.c
   src/gl/context.c
   src/gl/state.c
   src/gl/program.c
