@@ -84,6 +84,7 @@ add_library(tyndall_objects OBJECT
   src/scene/scene.c
   src/scene/procedural.c
   src/scene/json.c
+  src/scene/json_read.c
   src/scene/load.c
   src/scene/import.c
   src/io/image.c

@@ -13,284 +13,30 @@
 #include <string.h>
 
 #include "base/base.h"
+#include "json_read.h"
 
 bool tyn__scene_files_allowed = true;
 long tyn__scene_max_triangles = TYN__MAX_TRIANGLES_PER_OBJECT;
-
-typedef struct jctx {
-    const char *file;
-    char dir[1024];
-    char path[512];
-    tyn_error *err;
-    bool failed;
-} jctx;
-
-static bool jfail(jctx *c, const char *fmt, ...)
-#if defined(__GNUC__)
-    __attribute__((format(printf, 2, 3)))
-#endif
-    ;
-
-static bool jfail(jctx *c, const char *fmt, ...)
-{
-    if (c->failed) return false;
-    c->failed = true;
-    char msg[400];
-    va_list ap;
-    va_start(ap, fmt);
-    vsnprintf(msg, sizeof msg, fmt, ap);
-    va_end(ap);
-    if (c->path[0]) tyn__set_error(c->err, "%s: %s: %s", c->file, c->path, msg);
-    else tyn__set_error(c->err, "%s: %s", c->file, msg);
-    return false;
-}
-
-/* the result of a shared check (tyn_camera_validate, tyn_light_validate: their message
- * already starts with the JSON path they were given) as this reader's failure */
-static bool jcheck(jctx *c, bool ok, const tyn_error *e)
-{
-    if (ok || c->failed) return ok;
-    c->failed = true;
-    tyn__set_error(c->err, "%s: %s", c->file, e->msg);
-    return false;
-}
-
-/* path handling: push a field or an index, pop by restoring the saved length */
-static size_t push_key(jctx *c, const char *key)
-{
-    size_t n = strlen(c->path);
-    snprintf(c->path + n, sizeof c->path - n, "%s%s", n ? "." : "", key);
-    return n;
-}
-
-static size_t push_index(jctx *c, int i)
-{
-    size_t n = strlen(c->path);
-    snprintf(c->path + n, sizeof c->path - n, "[%d]", i);
-    return n;
-}
-
-static void pop(jctx *c, size_t n) { c->path[n] = '\0'; }
-
-static const char *type_of(const cJSON *v)
-{
-    if (cJSON_IsNumber(v)) return "a number";
-    if (cJSON_IsString(v)) return "a string";
-    if (cJSON_IsBool(v)) return "a boolean";
-    if (cJSON_IsNull(v)) return "null";
-    if (cJSON_IsArray(v)) return "an array";
-    if (cJSON_IsObject(v)) return "an object";
-    return "something else";
-}
-
-/* Every field of obj must be in the NULL-terminated list. */
-static bool check_fields(jctx *c, const cJSON *obj, const char *const *allowed)
-{
-    for (const cJSON *f = obj->child; f; f = f->next) {
-        bool ok = false;
-        for (const char *const *a = allowed; *a; a++)
-            if (!strcmp(f->string, *a)) { ok = true; break; }
-        if (!ok) {
-            char list[300] = "";
-            for (const char *const *a = allowed; *a; a++) {
-                size_t n = strlen(list);
-                snprintf(list + n, sizeof list - n, "%s%s", a == allowed ? "" : ", ", *a);
-            }
-            size_t s = push_key(c, f->string);
-            jfail(c, "unknown field (expected one of: %s)", list);
-            pop(c, s);
-            return false;
-        }
-        for (const cJSON *g = f->next; g; g = g->next)
-            if (!strcmp(f->string, g->string)) {
-                size_t s = push_key(c, f->string);
-                jfail(c, "field given twice");
-                pop(c, s);
-                return false;
-            }
-    }
-    return true;
-}
-
-static bool want_object(jctx *c, const cJSON *v)
-{
-    if (!cJSON_IsObject(v)) return jfail(c, "expected an object, got %s", type_of(v));
-    return true;
-}
-
-typedef enum { R_ANY, R_POS, R_NONNEG, R_UNIT, R_ASYM } range;
-
-static bool check_range(jctx *c, double v, range r)
-{
-    switch (r) {
-    case R_POS: if (!(v > 0)) return jfail(c, "expected a number > 0, got %g", v); break;
-    case R_NONNEG: if (!(v >= 0)) return jfail(c, "expected a number >= 0, got %g", v); break;
-    case R_UNIT: if (!(v >= 0 && v <= 1)) return jfail(c, "expected a number in [0, 1], got %g", v); break;
-    case R_ASYM: if (!(v > -1 && v < 1)) return jfail(c, "expected a number in (-1, 1), got %g", v); break;
-    default: break;
-    }
-    return true;
-}
-
-/* cJSON turns NaN and Infinity literals into parse errors, but 1e999 becomes inf. */
-static bool num_value(jctx *c, const cJSON *v, double *out)
-{
-    if (!cJSON_IsNumber(v)) return jfail(c, "expected a number, got %s", type_of(v));
-    if (!isfinite(v->valuedouble)) return jfail(c, "expected a finite number");
-    if (fabs(v->valuedouble) > FLT_MAX) return jfail(c, "expected a number within float range, got %g", v->valuedouble);
-    *out = v->valuedouble;
-    return true;
-}
-
-static bool get_num(jctx *c, const cJSON *obj, const char *key, bool required, double def, range r, double *out)
-{
-    const cJSON *v = cJSON_GetObjectItemCaseSensitive(obj, key);
-    size_t s = push_key(c, key);
-    bool ok = true;
-    if (!v) {
-        if (required) ok = jfail(c, "missing (expected a number)");
-        else *out = def;
-    } else {
-        ok = num_value(c, v, out) && check_range(c, *out, r);
-    }
-    pop(c, s);
-    return ok;
-}
-
-static bool get_int(jctx *c, const cJSON *obj, const char *key, int def, int lo, int hi, int *out)
-{
-    const cJSON *v = cJSON_GetObjectItemCaseSensitive(obj, key);
-    size_t s = push_key(c, key);
-    bool ok = true;
-    if (!v) *out = def;
-    else if (!cJSON_IsNumber(v) || v->valuedouble != floor(v->valuedouble) || !isfinite(v->valuedouble))
-        ok = jfail(c, "expected an integer, got %s", cJSON_IsNumber(v) ? "a fraction" : type_of(v));
-    else if (v->valuedouble < lo || v->valuedouble > hi)
-        ok = jfail(c, "expected an integer in [%d, %d], got %.0f", lo, hi, v->valuedouble);
-    else *out = (int)v->valuedouble;
-    pop(c, s);
-    return ok;
-}
-
-static bool get_bool(jctx *c, const cJSON *obj, const char *key, bool def, bool *out)
-{
-    const cJSON *v = cJSON_GetObjectItemCaseSensitive(obj, key);
-    size_t s = push_key(c, key);
-    bool ok = true;
-    if (!v) *out = def;
-    else if (!cJSON_IsBool(v)) ok = jfail(c, "expected true or false, got %s", type_of(v));
-    else *out = cJSON_IsTrue(v);
-    pop(c, s);
-    return ok;
-}
-
-static bool get_string(jctx *c, const cJSON *obj, const char *key, bool required, const char **out)
-{
-    const cJSON *v = cJSON_GetObjectItemCaseSensitive(obj, key);
-    size_t s = push_key(c, key);
-    bool ok = true;
-    if (!v) {
-        if (required) ok = jfail(c, "missing (expected a string)");
-        else *out = NULL;
-    } else if (!cJSON_IsString(v)) ok = jfail(c, "expected a string, got %s", type_of(v));
-    else *out = v->valuestring;
-    pop(c, s);
-    return ok;
-}
-
-static bool vec_value(jctx *c, const cJSON *v, int n, float *out, range r)
-{
-    if (!cJSON_IsArray(v)) return jfail(c, "expected an array of %d numbers, got %s", n, type_of(v));
-    if (cJSON_GetArraySize(v) != n)
-        return jfail(c, "expected an array of %d numbers, got %d elements", n, cJSON_GetArraySize(v));
-    int i = 0;
-    for (const cJSON *e = v->child; e; e = e->next, i++) {
-        size_t s = push_index(c, i);
-        double d;
-        bool ok = num_value(c, e, &d) && check_range(c, d, r);
-        pop(c, s);
-        if (!ok) return false;
-        out[i] = (float)d;
-    }
-    return true;
-}
-
-static bool get_vec(jctx *c, const cJSON *obj, const char *key, int n, bool required, const float *def, range r,
-                    float *out)
-{
-    const cJSON *v = cJSON_GetObjectItemCaseSensitive(obj, key);
-    size_t s = push_key(c, key);
-    bool ok = true;
-    if (!v) {
-        if (required) ok = jfail(c, "missing (expected an array of %d numbers)", n);
-        else memcpy(out, def, sizeof(float) * (size_t)n);
-    } else {
-        ok = vec_value(c, v, n, out, r);
-    }
-    pop(c, s);
-    return ok;
-}
-
-/* a number or an RGB triple */
-static bool rgb_value(jctx *c, const cJSON *v, range r, float out[3])
-{
-    if (cJSON_IsNumber(v)) {
-        double d;
-        if (!num_value(c, v, &d) || !check_range(c, d, r)) return false;
-        out[0] = out[1] = out[2] = (float)d;
-        return true;
-    }
-    if (!cJSON_IsArray(v)) return jfail(c, "expected a number or an array of 3 numbers, got %s", type_of(v));
-    return vec_value(c, v, 3, out, r);
-}
-
-static bool get_rgb(jctx *c, const cJSON *obj, const char *key, bool required, float def, range r, float out[3])
-{
-    const cJSON *v = cJSON_GetObjectItemCaseSensitive(obj, key);
-    size_t s = push_key(c, key);
-    bool ok = true;
-    if (!v) {
-        if (required) ok = jfail(c, "missing (expected a number or an array of 3 numbers)");
-        else out[0] = out[1] = out[2] = def;
-    } else {
-        ok = rgb_value(c, v, r, out);
-    }
-    pop(c, s);
-    return ok;
-}
-
-static bool get_array(jctx *c, const cJSON *obj, const char *key, const cJSON **out)
-{
-    const cJSON *v = cJSON_GetObjectItemCaseSensitive(obj, key);
-    *out = v;
-    if (v && !cJSON_IsArray(v)) {
-        size_t s = push_key(c, key);
-        jfail(c, "expected an array, got %s", type_of(v));
-        pop(c, s);
-        return false;
-    }
-    return true;
-}
 
 /* ---------------------------------------------------------------------------------- */
 
 static bool read_camera(jctx *c, const cJSON *v, tyn_camera *cam)
 {
     static const char *const fields[] = {"position", "target", "up", "fov_y", "near", "far", NULL};
-    if (!want_object(c, v) || !check_fields(c, v, fields)) return false;
+    if (!tyn__json_want_object(c, v) || !tyn__json_check_fields(c, v, fields)) return false;
     tyn_camera d = *cam;
     double fov, nearp, farp;
-    if (!get_vec(c, v, "position", 3, false, d.position, R_ANY, cam->position) ||
-        !get_vec(c, v, "target", 3, false, d.target, R_ANY, cam->target) ||
-        !get_vec(c, v, "up", 3, false, d.up, R_ANY, cam->up) || !get_num(c, v, "fov_y", false, d.fov_y, R_ANY, &fov) ||
-        !get_num(c, v, "near", false, d.near_plane, R_POS, &nearp) ||
-        !get_num(c, v, "far", false, d.far_plane, R_POS, &farp))
+    if (!tyn__json_get_vec(c, v, "position", 3, false, d.position, R_ANY, cam->position) ||
+        !tyn__json_get_vec(c, v, "target", 3, false, d.target, R_ANY, cam->target) ||
+        !tyn__json_get_vec(c, v, "up", 3, false, d.up, R_ANY, cam->up) || !tyn__json_get_num(c, v, "fov_y", false, d.fov_y, R_ANY, &fov) ||
+        !tyn__json_get_num(c, v, "near", false, d.near_plane, R_POS, &nearp) ||
+        !tyn__json_get_num(c, v, "far", false, d.far_plane, R_POS, &farp))
         return false;
     cam->fov_y = (float)fov;
     cam->near_plane = (float)nearp;
     cam->far_plane = (float)farp;
     tyn_error e;
-    return jcheck(c, tyn_camera_validate(cam, c->path, &e), &e); /* what the API's setter checks */
+    return tyn__json_jcheck(c, tyn_camera_validate(cam, c->path, &e), &e); /* what the API's setter checks */
 }
 
 static bool read_track(jctx *c, const cJSON *keys, const char *field, int n, range r, tyn_track3 *tr, bool rgb)
@@ -305,20 +51,20 @@ static bool read_track(jctx *c, const cJSON *keys, const char *field, int n, ran
     for (const cJSON *k = keys->child; k; k = k->next, j++) {
         const cJSON *v = cJSON_GetObjectItemCaseSensitive(k, field);
         if (!v) continue;
-        size_t s = push_index(c, j);
+        size_t s = tyn__json_push_index(c, j);
         double t;
-        bool ok = get_num(c, k, "time", true, 0, R_NONNEG, &t);
+        bool ok = tyn__json_get_num(c, k, "time", true, 0, R_NONNEG, &t);
         if (ok) {
-            size_t s2 = push_key(c, field);
-            ok = rgb ? rgb_value(c, v, r, tr->keys[i].value) : vec_value(c, v, n, tr->keys[i].value, r);
-            pop(c, s2);
+            size_t s2 = tyn__json_push_key(c, field);
+            ok = rgb ? tyn__json_rgb_value(c, v, r, tr->keys[i].value) : tyn__json_vec_value(c, v, n, tr->keys[i].value, r);
+            tyn__json_pop(c, s2);
         }
         if (ok && i > 0 && !(t > tr->keys[i - 1].time)) {
-            size_t s2 = push_key(c, "time");
-            ok = jfail(c, "expected times in increasing order, got %g after %g", t, tr->keys[i - 1].time);
-            pop(c, s2);
+            size_t s2 = tyn__json_push_key(c, "time");
+            ok = tyn__json_jfail(c, "expected times in increasing order, got %g after %g", t, tr->keys[i - 1].time);
+            tyn__json_pop(c, s2);
         }
-        pop(c, s);
+        tyn__json_pop(c, s);
         if (!ok) { tr->count = i; return false; }
         tr->keys[i].time = (float)t;
         i++;
@@ -330,98 +76,98 @@ static bool read_track(jctx *c, const cJSON *keys, const char *field, int n, ran
 static bool read_keys(jctx *c, const cJSON *obj, const char *const *fields, float *duration, const cJSON **out)
 {
     const cJSON *keys;
-    if (!get_array(c, obj, "keys", &keys)) return false;
+    if (!tyn__json_get_array(c, obj, "keys", &keys)) return false;
     *out = keys;
     if (!keys) return true;
-    size_t s = push_key(c, "keys");
+    size_t s = tyn__json_push_key(c, "keys");
     int i = 0;
     for (const cJSON *k = keys->child; k; k = k->next, i++) {
-        size_t s2 = push_index(c, i);
-        bool ok = want_object(c, k) && check_fields(c, k, fields);
+        size_t s2 = tyn__json_push_index(c, i);
+        bool ok = tyn__json_want_object(c, k) && tyn__json_check_fields(c, k, fields);
         double t = 0;
-        if (ok) ok = get_num(c, k, "time", true, 0, R_NONNEG, &t);
-        pop(c, s2);
-        if (!ok) { pop(c, s); return false; }
+        if (ok) ok = tyn__json_get_num(c, k, "time", true, 0, R_NONNEG, &t);
+        tyn__json_pop(c, s2);
+        if (!ok) { tyn__json_pop(c, s); return false; }
         if (t > *duration) *duration = (float)t;
     }
-    pop(c, s);
+    tyn__json_pop(c, s);
     return true;
 }
 
 static bool read_phase(jctx *c, const cJSON *v, tyn_phase *out)
 {
     static const char *const fields[] = {"type", "g", "k", "lobes", "samples", NULL};
-    if (!want_object(c, v) || !check_fields(c, v, fields)) return false;
+    if (!tyn__json_want_object(c, v) || !tyn__json_check_fields(c, v, fields)) return false;
     const char *type;
-    if (!get_string(c, v, "type", true, &type)) return false;
+    if (!tyn__json_get_string(c, v, "type", true, &type)) return false;
     tyn_phase_desc d = {0};
     size_t s;
     if (!tyn_phase_type_from_name(type, &d.type)) {
-        s = push_key(c, "type");
-        jfail(c, "unknown phase function '%s' (expected isotropic, henyey-greenstein, schlick, rayleigh, mie-hazy, "
+        s = tyn__json_push_key(c, "type");
+        tyn__json_jfail(c, "unknown phase function '%s' (expected isotropic, henyey-greenstein, schlick, rayleigh, mie-hazy, "
                  "mie-murky, lobes or tabulated)", type);
-        pop(c, s);
+        tyn__json_pop(c, s);
         return false;
     }
     double g = 0, k = 0;
-    if (d.type == TYN_PHASE_HENYEY_GREENSTEIN && !get_num(c, v, "g", true, 0, R_ASYM, &g)) return false;
-    if (d.type == TYN_PHASE_SCHLICK && !get_num(c, v, "k", true, 0, R_ASYM, &k)) return false;
+    if (d.type == TYN_PHASE_HENYEY_GREENSTEIN && !tyn__json_get_num(c, v, "g", true, 0, R_ASYM, &g)) return false;
+    if (d.type == TYN_PHASE_SCHLICK && !tyn__json_get_num(c, v, "k", true, 0, R_ASYM, &k)) return false;
     d.g = g;
     d.k = k;
     double *samples = NULL;
     if (d.type == TYN_PHASE_LOBES) {
         const cJSON *lobes;
-        if (!get_array(c, v, "lobes", &lobes)) return false;
-        s = push_key(c, "lobes");
+        if (!tyn__json_get_array(c, v, "lobes", &lobes)) return false;
+        s = tyn__json_push_key(c, "lobes");
         int n = lobes ? cJSON_GetArraySize(lobes) : 0;
         if (n < 1 || n > TYN_PHASE_MAX_LOBES) {
-            jfail(c, "expected 1 to %d lobes, got %d", TYN_PHASE_MAX_LOBES, n);
-            pop(c, s);
+            tyn__json_jfail(c, "expected 1 to %d lobes, got %d", TYN_PHASE_MAX_LOBES, n);
+            tyn__json_pop(c, s);
             return false;
         }
         int i = 0;
         for (const cJSON *l = lobes->child; l; l = l->next, i++) {
             static const char *const lf[] = {"type", "g", "k", "weight", NULL};
-            size_t s2 = push_index(c, i);
+            size_t s2 = tyn__json_push_index(c, i);
             const char *lt;
             double w, p = 0;
-            bool ok = want_object(c, l) && check_fields(c, l, lf) && get_string(c, l, "type", true, &lt);
+            bool ok = tyn__json_want_object(c, l) && tyn__json_check_fields(c, l, lf) && tyn__json_get_string(c, l, "type", true, &lt);
             if (ok && (!tyn_phase_type_from_name(lt, &d.lobes[i].type) || d.lobes[i].type == TYN_PHASE_LOBES ||
                        d.lobes[i].type == TYN_PHASE_TABULATED)) {
-                size_t s3 = push_key(c, "type");
-                ok = jfail(c, "expected isotropic, henyey-greenstein, schlick, rayleigh, mie-hazy or mie-murky, got '%s'", lt);
-                pop(c, s3);
+                size_t s3 = tyn__json_push_key(c, "type");
+                ok = tyn__json_jfail(c, "expected isotropic, henyey-greenstein, schlick, rayleigh, mie-hazy or mie-murky, got '%s'", lt);
+                tyn__json_pop(c, s3);
             }
-            if (ok && d.lobes[i].type == TYN_PHASE_HENYEY_GREENSTEIN) ok = get_num(c, l, "g", true, 0, R_ASYM, &p);
-            if (ok && d.lobes[i].type == TYN_PHASE_SCHLICK) ok = get_num(c, l, "k", true, 0, R_ASYM, &p);
-            if (ok) ok = get_num(c, l, "weight", false, 1.0, R_POS, &w);
-            pop(c, s2);
-            if (!ok) { pop(c, s); return false; }
+            if (ok && d.lobes[i].type == TYN_PHASE_HENYEY_GREENSTEIN) ok = tyn__json_get_num(c, l, "g", true, 0, R_ASYM, &p);
+            if (ok && d.lobes[i].type == TYN_PHASE_SCHLICK) ok = tyn__json_get_num(c, l, "k", true, 0, R_ASYM, &p);
+            if (ok) ok = tyn__json_get_num(c, l, "weight", false, 1.0, R_POS, &w);
+            tyn__json_pop(c, s2);
+            if (!ok) { tyn__json_pop(c, s); return false; }
             d.lobes[i].param = p;
             d.lobes[i].weight = w;
         }
         d.num_lobes = n;
-        pop(c, s);
+        tyn__json_pop(c, s);
     }
     if (d.type == TYN_PHASE_TABULATED) {
         const cJSON *arr;
-        if (!get_array(c, v, "samples", &arr)) return false;
-        s = push_key(c, "samples");
+        if (!tyn__json_get_array(c, v, "samples", &arr)) return false;
+        s = tyn__json_push_key(c, "samples");
         int n = arr ? cJSON_GetArraySize(arr) : 0;
         if (n < 2 || n > TYN_PHASE_MAX_SAMPLES) {
-            jfail(c, "expected 2 to %d samples of p(theta), theta uniform on [0, pi], got %d", TYN_PHASE_MAX_SAMPLES, n);
-            pop(c, s);
+            tyn__json_jfail(c, "expected 2 to %d samples of p(theta), theta uniform on [0, pi], got %d", TYN_PHASE_MAX_SAMPLES, n);
+            tyn__json_pop(c, s);
             return false;
         }
         samples = tyn__xmalloc(sizeof(double) * (size_t)n);
         int i = 0;
         for (const cJSON *e = arr->child; e; e = e->next, i++) {
-            size_t s2 = push_index(c, i);
-            bool ok = num_value(c, e, &samples[i]) && check_range(c, samples[i], R_NONNEG);
-            pop(c, s2);
-            if (!ok) { free(samples); pop(c, s); return false; }
+            size_t s2 = tyn__json_push_index(c, i);
+            bool ok = tyn__json_num_value(c, e, &samples[i]) && tyn__json_check_range(c, samples[i], R_NONNEG);
+            tyn__json_pop(c, s2);
+            if (!ok) { free(samples); tyn__json_pop(c, s); return false; }
         }
-        pop(c, s);
+        tyn__json_pop(c, s);
         d.num_samples = n;
         d.samples = samples;
     }
@@ -435,11 +181,11 @@ static bool read_phase(jctx *c, const cJSON *v, tyn_phase *out)
         if (m[0] == '.' && colon) {
             size_t n = strlen(c->path);
             snprintf(c->path + n, sizeof c->path - n, "%.*s", (int)(colon - m), m);
-            jfail(c, "%s", colon[1] == ' ' ? colon + 2 : colon + 1);
-            pop(c, n);
+            tyn__json_jfail(c, "%s", colon[1] == ' ' ? colon + 2 : colon + 1);
+            tyn__json_pop(c, n);
             return false;
         }
-        return jfail(c, "%s", m[0] == ':' ? m + 2 : m);
+        return tyn__json_jfail(c, "%s", m[0] == ':' ? m + 2 : m);
     }
     return true;
 }
@@ -447,22 +193,22 @@ static bool read_phase(jctx *c, const cJSON *v, tyn_phase *out)
 static bool read_medium(jctx *c, const cJSON *v, tyn_scene *sc)
 {
     static const char *const fields[] = {"extinction", "albedo", "phase", "ambient", "bounds", "keys", NULL};
-    if (!want_object(c, v) || !check_fields(c, v, fields)) return false;
+    if (!tyn__json_want_object(c, v) || !tyn__json_check_fields(c, v, fields)) return false;
     const cJSON *bx = cJSON_GetObjectItemCaseSensitive(v, "bounds");
     if (bx) { /* an axis-aligned box, clear air outside */
         static const char *const bf[] = {"min", "max", NULL};
-        size_t s = push_key(c, "bounds");
+        size_t s = tyn__json_push_key(c, "bounds");
         float lo[3], hi[3];
-        bool ok = want_object(c, bx) && check_fields(c, bx, bf) && get_vec(c, bx, "min", 3, true, NULL, R_ANY, lo) &&
-                  get_vec(c, bx, "max", 3, true, NULL, R_ANY, hi);
+        bool ok = tyn__json_want_object(c, bx) && tyn__json_check_fields(c, bx, bf) && tyn__json_get_vec(c, bx, "min", 3, true, NULL, R_ANY, lo) &&
+                  tyn__json_get_vec(c, bx, "max", 3, true, NULL, R_ANY, hi);
         for (int i = 0; ok && i < 3; i++)
             if (!(lo[i] < hi[i])) {
-                size_t s2 = push_key(c, "max");
-                push_index(c, i);
-                ok = jfail(c, "expected a number > min[%d] (%g), got %g", i, lo[i], hi[i]);
-                pop(c, s2);
+                size_t s2 = tyn__json_push_key(c, "max");
+                tyn__json_push_index(c, i);
+                ok = tyn__json_jfail(c, "expected a number > min[%d] (%g), got %g", i, lo[i], hi[i]);
+                tyn__json_pop(c, s2);
             }
-        pop(c, s);
+        tyn__json_pop(c, s);
         if (!ok) return false;
         sc->medium.bounded = true;
         for (int i = 0; i < 3; i++) {
@@ -471,8 +217,8 @@ static bool read_medium(jctx *c, const cJSON *v, tyn_scene *sc)
         }
     }
     float e[3], a[3], l[3];
-    if (!get_rgb(c, v, "extinction", false, 0.1f, R_NONNEG, e) || !get_rgb(c, v, "albedo", false, 0.9f, R_UNIT, a) ||
-        !get_rgb(c, v, "ambient", false, 0.0f, R_NONNEG, l))
+    if (!tyn__json_get_rgb(c, v, "extinction", false, 0.1f, R_NONNEG, e) || !tyn__json_get_rgb(c, v, "albedo", false, 0.9f, R_UNIT, a) ||
+        !tyn__json_get_rgb(c, v, "ambient", false, 0.0f, R_NONNEG, l))
         return false;
     for (int i = 0; i < 3; i++) {
         sc->medium.extinction[i] = e[i];
@@ -481,10 +227,10 @@ static bool read_medium(jctx *c, const cJSON *v, tyn_scene *sc)
     }
     const cJSON *ph = cJSON_GetObjectItemCaseSensitive(v, "phase");
     if (ph) {
-        size_t s = push_key(c, "phase");
+        size_t s = tyn__json_push_key(c, "phase");
         tyn_phase p;
         bool ok = read_phase(c, ph, &p);
-        pop(c, s);
+        tyn__json_pop(c, s);
         if (!ok) return false;
         tyn_phase_release(&sc->phase);
         sc->phase = p;
@@ -493,11 +239,11 @@ static bool read_medium(jctx *c, const cJSON *v, tyn_scene *sc)
     const cJSON *keys;
     if (!read_keys(c, v, kf, &sc->duration, &keys)) return false;
     if (keys) {
-        size_t s = push_key(c, "keys");
+        size_t s = tyn__json_push_key(c, "keys");
         bool ok = read_track(c, keys, "extinction", 3, R_NONNEG, &sc->medium_anim.extinction, true) &&
                   read_track(c, keys, "albedo", 3, R_UNIT, &sc->medium_anim.albedo, true) &&
                   read_track(c, keys, "ambient", 3, R_NONNEG, &sc->medium_anim.ambient, true);
-        pop(c, s);
+        tyn__json_pop(c, s);
         if (!ok) return false;
     }
     sc->has_medium = true;
@@ -508,46 +254,46 @@ static bool read_light(jctx *c, const cJSON *v, tyn_scene *sc)
 {
     static const char *const fields[] = {"type", "name", "position", "direction", "intensity",
                                          "inner_cone_deg", "outer_cone_deg", "keys", NULL};
-    if (!want_object(c, v) || !check_fields(c, v, fields)) return false;
+    if (!tyn__json_want_object(c, v) || !tyn__json_check_fields(c, v, fields)) return false;
     const char *type, *name;
-    if (!get_string(c, v, "type", false, &type) || !get_string(c, v, "name", false, &name)) return false;
+    if (!tyn__json_get_string(c, v, "type", false, &type) || !tyn__json_get_string(c, v, "name", false, &name)) return false;
     tyn_light l = {0};
     if (!type || !strcmp(type, "point")) l.type = TYN_LIGHT_POINT;
     else if (!strcmp(type, "spot")) l.type = TYN_LIGHT_SPOT;
     else if (!strcmp(type, "directional")) l.type = TYN_LIGHT_DIRECTIONAL;
     else {
-        size_t s = push_key(c, "type");
-        jfail(c, "unknown light type '%s' (expected point, spot or directional)", type);
-        pop(c, s);
+        size_t s = tyn__json_push_key(c, "type");
+        tyn__json_jfail(c, "unknown light type '%s' (expected point, spot or directional)", type);
+        tyn__json_pop(c, s);
         return false;
     }
     static const float zero[3] = {0, 0, 0}, down[3] = {0, -1, 0};
     double inner, outer;
     if (l.type == TYN_LIGHT_DIRECTIONAL && cJSON_GetObjectItemCaseSensitive(v, "position")) {
-        size_t s = push_key(c, "position");
-        jfail(c, "not for a directional light (it is infinitely far: give its direction of travel only)");
-        pop(c, s);
+        size_t s = tyn__json_push_key(c, "position");
+        tyn__json_jfail(c, "not for a directional light (it is infinitely far: give its direction of travel only)");
+        tyn__json_pop(c, s);
         return false;
     }
-    if (!get_vec(c, v, "position", 3, l.type != TYN_LIGHT_DIRECTIONAL, zero, R_ANY, l.position) ||
-        !get_vec(c, v, "direction", 3, false, down, R_ANY, l.direction) ||
-        !get_rgb(c, v, "intensity", true, 0, R_NONNEG, l.intensity) ||
-        !get_num(c, v, "inner_cone_deg", false, 0.0, R_NONNEG, &inner) ||
-        !get_num(c, v, "outer_cone_deg", false, 45.0, R_NONNEG, &outer))
+    if (!tyn__json_get_vec(c, v, "position", 3, l.type != TYN_LIGHT_DIRECTIONAL, zero, R_ANY, l.position) ||
+        !tyn__json_get_vec(c, v, "direction", 3, false, down, R_ANY, l.direction) ||
+        !tyn__json_get_rgb(c, v, "intensity", true, 0, R_NONNEG, l.intensity) ||
+        !tyn__json_get_num(c, v, "inner_cone_deg", false, 0.0, R_NONNEG, &inner) ||
+        !tyn__json_get_num(c, v, "outer_cone_deg", false, 45.0, R_NONNEG, &outer))
         return false;
     double dl = sqrt((double)l.direction[0] * l.direction[0] + (double)l.direction[1] * l.direction[1] +
                      (double)l.direction[2] * l.direction[2]);
     if (!(dl > 0)) {
-        size_t s = push_key(c, "direction");
-        jfail(c, "expected a non-zero vector");
-        pop(c, s);
+        size_t s = tyn__json_push_key(c, "direction");
+        tyn__json_jfail(c, "expected a non-zero vector");
+        tyn__json_pop(c, s);
         return false;
     }
     for (int i = 0; i < 3; i++) l.direction[i] = (float)(l.direction[i] / dl);
     l.inner_cone_deg = (float)inner;
     l.outer_cone_deg = (float)outer;
     tyn_error e; /* a spot's cone (KHR_lights_punctual's half-angles) and the limits, as the API's setters */
-    if (!jcheck(c, tyn_light_validate(&l, c->path, &e), &e)) return false;
+    if (!tyn__json_jcheck(c, tyn_light_validate(&l, c->path, &e), &e)) return false;
     if (name) snprintf(l.name, sizeof l.name, "%s", name);
     static const char *const kf[] = {"time", "position", "intensity", NULL};
     const cJSON *keys;
@@ -556,11 +302,11 @@ static bool read_light(jctx *c, const cJSON *v, tyn_scene *sc)
     *dst = l;
     tyn__scene_finish(sc);
     if (keys) {
-        size_t s = push_key(c, "keys");
+        size_t s = tyn__json_push_key(c, "keys");
         tyn_light_anim *a = &sc->light_anim[sc->num_lights - 1];
         bool ok = read_track(c, keys, "position", 3, R_ANY, &a->position, false) &&
                   read_track(c, keys, "intensity", 3, R_NONNEG, &a->intensity, true);
-        pop(c, s);
+        tyn__json_pop(c, s);
         if (!ok) return false;
     }
     return true;
@@ -569,25 +315,25 @@ static bool read_light(jctx *c, const cJSON *v, tyn_scene *sc)
 static bool read_material(jctx *c, const cJSON *v, tyn_scene *sc)
 {
     static const char *const fields[] = {"name", "diffuse", "specular", "shininess", NULL};
-    if (!want_object(c, v) || !check_fields(c, v, fields)) return false;
+    if (!tyn__json_want_object(c, v) || !tyn__json_check_fields(c, v, fields)) return false;
     const char *name;
     tyn_material m = {0};
     double sh;
-    if (!get_string(c, v, "name", true, &name) || !get_rgb(c, v, "diffuse", false, 0.8f, R_UNIT, m.diffuse) ||
-        !get_rgb(c, v, "specular", false, 0.0f, R_UNIT, m.specular) ||
-        !get_num(c, v, "shininess", false, 16.0, R_NONNEG, &sh))
+    if (!tyn__json_get_string(c, v, "name", true, &name) || !tyn__json_get_rgb(c, v, "diffuse", false, 0.8f, R_UNIT, m.diffuse) ||
+        !tyn__json_get_rgb(c, v, "specular", false, 0.0f, R_UNIT, m.specular) ||
+        !tyn__json_get_num(c, v, "shininess", false, 16.0, R_NONNEG, &sh))
         return false;
     if (strlen(name) >= sizeof m.name || !name[0]) {
-        size_t s = push_key(c, "name");
-        jfail(c, "expected a name of 1 to %zu characters", sizeof m.name - 1);
-        pop(c, s);
+        size_t s = tyn__json_push_key(c, "name");
+        tyn__json_jfail(c, "expected a name of 1 to %zu characters", sizeof m.name - 1);
+        tyn__json_pop(c, s);
         return false;
     }
     for (int i = 0; i < sc->num_materials; i++)
         if (!strcmp(sc->materials[i].name, name)) {
-            size_t s = push_key(c, "name");
-            jfail(c, "material '%s' is defined twice", name);
-            pop(c, s);
+            size_t s = tyn__json_push_key(c, "name");
+            tyn__json_jfail(c, "material '%s' is defined twice", name);
+            tyn__json_pop(c, s);
             return false;
         }
     snprintf(m.name, sizeof m.name, "%s", name);
@@ -608,7 +354,7 @@ static int default_material(tyn_scene *sc)
 static bool too_many(jctx *c, double n)
 {
     if (n > (double)tyn__scene_max_triangles) {
-        jfail(c, "this tessellation would make %.3g triangles; at most %ld per object", n, tyn__scene_max_triangles);
+        tyn__json_jfail(c, "this tessellation would make %.3g triangles; at most %ld per object", n, tyn__scene_max_triangles);
         return true;
     }
     return false;
@@ -624,28 +370,28 @@ static void resolve_path(const jctx *c, const char *file, char *out, size_t n)
 static bool object_keys(jctx *c, const cJSON *keys, tyn_scene *sc)
 {
     if (!keys) return true;
-    size_t s = push_key(c, "keys");
+    size_t s = tyn__json_push_key(c, "keys");
     tyn_object_anim *a = &sc->object_anim[sc->num_objects - 1];
     bool ok = read_track(c, keys, "translate", 3, R_ANY, &a->translate, false) &&
               read_track(c, keys, "rotate_deg", 3, R_ANY, &a->rotate_deg, false) &&
               read_track(c, keys, "scale", 3, R_POS, &a->scale, true);
-    pop(c, s);
+    tyn__json_pop(c, s);
     return ok;
 }
 
 static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
 {
     static const char *const common[] = {"type", "name", "material", "casts_shadows", "translate", "rotate_deg", "scale", "keys"};
-    if (!want_object(c, v)) return false;
+    if (!tyn__json_want_object(c, v)) return false;
     const char *type;
-    if (!get_string(c, v, "type", true, &type)) return false;
+    if (!tyn__json_get_string(c, v, "type", true, &type)) return false;
     tyn_object_type ot = TYN_OBJECT_TYPE_COUNT;
     for (int i = 0; i < TYN_OBJECT_TYPE_COUNT; i++)
         if (!strcmp(type, tyn_object_type_name((tyn_object_type)i))) ot = (tyn_object_type)i;
     if (ot == TYN_OBJECT_TYPE_COUNT) {
-        size_t s = push_key(c, "type");
-        jfail(c, "unknown object type '%s' (expected plane, box, sphere, cylinder, cone, torus, heightfield or mesh)", type);
-        pop(c, s);
+        size_t s = tyn__json_push_key(c, "type");
+        tyn__json_jfail(c, "unknown object type '%s' (expected plane, box, sphere, cylinder, cone, torus, heightfield or mesh)", type);
+        tyn__json_pop(c, s);
         return false;
     }
     static const char *const specific[TYN_OBJECT_TYPE_COUNT][8] = {
@@ -663,27 +409,27 @@ static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
     for (int i = 0; i < 8; i++) fields[nf++] = common[i];
     for (int i = 0; i < 8 && specific[ot][i]; i++) fields[nf++] = specific[ot][i];
     fields[nf] = NULL;
-    if (!check_fields(c, v, fields)) return false;
+    if (!tyn__json_check_fields(c, v, fields)) return false;
 
     const char *name, *matname;
     bool shadows;
     tyn_transform tr;
     tyn__transform_identity(&tr);
     static const float zero[3] = {0, 0, 0};
-    if (!get_string(c, v, "name", false, &name) || !get_string(c, v, "material", false, &matname) ||
-        !get_bool(c, v, "casts_shadows", true, &shadows) ||
-        !get_vec(c, v, "translate", 3, false, zero, R_ANY, tr.translate) ||
-        !get_vec(c, v, "rotate_deg", 3, false, zero, R_ANY, tr.rotate_deg) ||
-        !get_rgb(c, v, "scale", false, 1.0f, R_POS, tr.scale))
+    if (!tyn__json_get_string(c, v, "name", false, &name) || !tyn__json_get_string(c, v, "material", false, &matname) ||
+        !tyn__json_get_bool(c, v, "casts_shadows", true, &shadows) ||
+        !tyn__json_get_vec(c, v, "translate", 3, false, zero, R_ANY, tr.translate) ||
+        !tyn__json_get_vec(c, v, "rotate_deg", 3, false, zero, R_ANY, tr.rotate_deg) ||
+        !tyn__json_get_rgb(c, v, "scale", false, 1.0f, R_POS, tr.scale))
         return false;
     int mat = -1;
     if (matname) {
         for (int i = 0; i < sc->num_materials; i++)
             if (!strcmp(sc->materials[i].name, matname)) mat = i;
         if (mat < 0) {
-            size_t s = push_key(c, "material");
-            jfail(c, "undefined material '%s' (define it under \"materials\")", matname);
-            pop(c, s);
+            size_t s = tyn__json_push_key(c, "material");
+            tyn__json_jfail(c, "undefined material '%s' (define it under \"materials\")", matname);
+            tyn__json_pop(c, s);
             return false;
         }
     }
@@ -700,17 +446,17 @@ static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
         double size;
         int sub;
         static const float up[3] = {0, 1, 0};
-        ok = get_vec(c, v, "point", 3, false, zero, R_ANY, p) && get_vec(c, v, "normal", 3, false, up, R_ANY, n) &&
-             get_num(c, v, "size", true, 0, R_POS, &size) && get_int(c, v, "subdivisions", 1, 1, INT_MAX, &sub);
+        ok = tyn__json_get_vec(c, v, "point", 3, false, zero, R_ANY, p) && tyn__json_get_vec(c, v, "normal", 3, false, up, R_ANY, n) &&
+             tyn__json_get_num(c, v, "size", true, 0, R_POS, &size) && tyn__json_get_int(c, v, "subdivisions", 1, 1, INT_MAX, &sub);
         if (!ok) break;
-        s = push_key(c, "subdivisions");
+        s = tyn__json_push_key(c, "subdivisions");
         if (too_many(c, 2.0 * sub * sub)) ok = false;
-        pop(c, s);
+        tyn__json_pop(c, s);
         double nl = sqrt((double)n[0] * n[0] + (double)n[1] * n[1] + (double)n[2] * n[2]);
         if (ok && !(nl > 0)) {
-            s = push_key(c, "normal");
-            ok = jfail(c, "expected a non-zero vector");
-            pop(c, s);
+            s = tyn__json_push_key(c, "normal");
+            ok = tyn__json_jfail(c, "expected a non-zero vector");
+            tyn__json_pop(c, s);
         }
         if (!ok) break;
         for (int i = 0; i < 3; i++) n[i] = (float)(n[i] / nl);
@@ -719,15 +465,15 @@ static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
     }
     case TYN_OBJECT_BOX: {
         float lo[3], hi[3];
-        ok = get_vec(c, v, "min", 3, true, zero, R_ANY, lo) && get_vec(c, v, "max", 3, true, zero, R_ANY, hi);
+        ok = tyn__json_get_vec(c, v, "min", 3, true, zero, R_ANY, lo) && tyn__json_get_vec(c, v, "max", 3, true, zero, R_ANY, hi);
         if (!ok) break;
         for (int i = 0; i < 3 && ok; i++)
             if (!(hi[i] > lo[i])) {
-                s = push_key(c, "max");
-                size_t s2 = push_index(c, i);
-                ok = jfail(c, "expected a number > min[%d] (%g), got %g", i, lo[i], hi[i]);
-                pop(c, s2);
-                pop(c, s);
+                s = tyn__json_push_key(c, "max");
+                size_t s2 = tyn__json_push_index(c, i);
+                ok = tyn__json_jfail(c, "expected a number > min[%d] (%g), got %g", i, lo[i], hi[i]);
+                tyn__json_pop(c, s2);
+                tyn__json_pop(c, s);
             }
         if (ok) tyn__gen_box(&soup, lo, hi);
         break;
@@ -736,12 +482,12 @@ static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
         float ce[3];
         double r;
         int sub;
-        ok = get_vec(c, v, "center", 3, false, zero, R_ANY, ce) && get_num(c, v, "radius", true, 0, R_POS, &r) &&
-             get_int(c, v, "subdivisions", 3, 0, INT_MAX, &sub);
+        ok = tyn__json_get_vec(c, v, "center", 3, false, zero, R_ANY, ce) && tyn__json_get_num(c, v, "radius", true, 0, R_POS, &r) &&
+             tyn__json_get_int(c, v, "subdivisions", 3, 0, INT_MAX, &sub);
         if (!ok) break;
-        s = push_key(c, "subdivisions");
+        s = tyn__json_push_key(c, "subdivisions");
         if (too_many(c, 20.0 * pow(4.0, sub))) ok = false;
-        pop(c, s);
+        tyn__json_pop(c, s);
         if (ok) tyn__gen_sphere(&soup, ce, (float)r, sub);
         break;
     }
@@ -752,13 +498,13 @@ static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
         int seg;
         bool caps;
         bool cyl = ot == TYN_OBJECT_CYLINDER;
-        ok = get_vec(c, v, "base", 3, false, zero, R_ANY, b) && get_num(c, v, "radius", true, 0, R_POS, &r) &&
-             get_num(c, v, "height", true, 0, R_POS, &h) && get_int(c, v, "segments", 32, 3, INT_MAX, &seg) &&
-             get_bool(c, v, cyl ? "caps" : "cap", true, &caps);
+        ok = tyn__json_get_vec(c, v, "base", 3, false, zero, R_ANY, b) && tyn__json_get_num(c, v, "radius", true, 0, R_POS, &r) &&
+             tyn__json_get_num(c, v, "height", true, 0, R_POS, &h) && tyn__json_get_int(c, v, "segments", 32, 3, INT_MAX, &seg) &&
+             tyn__json_get_bool(c, v, cyl ? "caps" : "cap", true, &caps);
         if (!ok) break;
-        s = push_key(c, "segments");
+        s = tyn__json_push_key(c, "segments");
         if (too_many(c, 4.0 * seg)) ok = false;
-        pop(c, s);
+        tyn__json_pop(c, s);
         if (!ok) break;
         if (cyl) tyn__gen_cylinder(&soup, b, (float)r, (float)h, seg, caps);
         else tyn__gen_cone(&soup, b, (float)r, (float)h, seg, caps);
@@ -768,13 +514,13 @@ static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
         float ce[3];
         double R, r;
         int seg, rings;
-        ok = get_vec(c, v, "center", 3, false, zero, R_ANY, ce) && get_num(c, v, "major_radius", true, 0, R_POS, &R) &&
-             get_num(c, v, "minor_radius", true, 0, R_POS, &r) && get_int(c, v, "segments", 48, 3, INT_MAX, &seg) &&
-             get_int(c, v, "rings", 24, 3, INT_MAX, &rings);
+        ok = tyn__json_get_vec(c, v, "center", 3, false, zero, R_ANY, ce) && tyn__json_get_num(c, v, "major_radius", true, 0, R_POS, &R) &&
+             tyn__json_get_num(c, v, "minor_radius", true, 0, R_POS, &r) && tyn__json_get_int(c, v, "segments", 48, 3, INT_MAX, &seg) &&
+             tyn__json_get_int(c, v, "rings", 24, 3, INT_MAX, &rings);
         if (!ok) break;
-        s = push_key(c, "segments");
+        s = tyn__json_push_key(c, "segments");
         if (too_many(c, 2.0 * seg * rings)) ok = false;
-        pop(c, s);
+        tyn__json_pop(c, s);
         if (ok) tyn__gen_torus(&soup, ce, (float)R, (float)r, seg, rings);
         break;
     }
@@ -782,39 +528,39 @@ static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
         float ce[3], size[2], res[2] = {64, 64}, def_res[2] = {64, 64};
         double amp;
         int seed;
-        ok = get_vec(c, v, "center", 3, false, zero, R_ANY, ce) && get_vec(c, v, "size", 2, true, zero, R_POS, size) &&
-             get_vec(c, v, "resolution", 2, false, def_res, R_ANY, res) &&
-             get_num(c, v, "amplitude", false, 1.0, R_ANY, &amp) && get_int(c, v, "seed", 1, 0, INT_MAX, &seed);
+        ok = tyn__json_get_vec(c, v, "center", 3, false, zero, R_ANY, ce) && tyn__json_get_vec(c, v, "size", 2, true, zero, R_POS, size) &&
+             tyn__json_get_vec(c, v, "resolution", 2, false, def_res, R_ANY, res) &&
+             tyn__json_get_num(c, v, "amplitude", false, 1.0, R_ANY, &amp) && tyn__json_get_int(c, v, "seed", 1, 0, INT_MAX, &seed);
         if (!ok) break;
-        s = push_key(c, "resolution");
+        s = tyn__json_push_key(c, "resolution");
         for (int i = 0; i < 2 && ok; i++)
             if (!(res[i] >= 2 && res[i] == floorf(res[i]))) {
-                size_t s2 = push_index(c, i);
-                ok = jfail(c, "expected an integer >= 2 (vertices along the side), got %g", res[i]);
-                pop(c, s2);
+                size_t s2 = tyn__json_push_index(c, i);
+                ok = tyn__json_jfail(c, "expected an integer >= 2 (vertices along the side), got %g", res[i]);
+                tyn__json_pop(c, s2);
             }
         if (ok && too_many(c, 2.0 * (res[0] - 1.0) * (res[1] - 1.0))) ok = false;
-        pop(c, s);
+        tyn__json_pop(c, s);
         if (!ok) break;
         int nx = (int)res[0], nz = (int)res[1];
         const cJSON *hs;
         float *heights = NULL;
-        ok = get_array(c, v, "heights", &hs);
+        ok = tyn__json_get_array(c, v, "heights", &hs);
         if (ok && hs) {
-            s = push_key(c, "heights");
-            if (cJSON_GetArraySize(hs) != nx * nz) ok = jfail(c, "expected %d numbers (resolution[0] x resolution[1]), got %d", nx * nz, cJSON_GetArraySize(hs));
+            s = tyn__json_push_key(c, "heights");
+            if (cJSON_GetArraySize(hs) != nx * nz) ok = tyn__json_jfail(c, "expected %d numbers (resolution[0] x resolution[1]), got %d", nx * nz, cJSON_GetArraySize(hs));
             if (ok) {
                 heights = tyn__xmalloc(sizeof(float) * (size_t)nx * nz);
                 int i = 0;
                 for (const cJSON *e = hs->child; e && ok; e = e->next, i++) {
-                    size_t s2 = push_index(c, i);
+                    size_t s2 = tyn__json_push_index(c, i);
                     double d;
-                    ok = num_value(c, e, &d);
+                    ok = tyn__json_num_value(c, e, &d);
                     heights[i] = (float)d;
-                    pop(c, s2);
+                    tyn__json_pop(c, s2);
                 }
             }
-            pop(c, s);
+            tyn__json_pop(c, s);
         }
         if (ok) tyn__gen_heightfield(&soup, ce, size, nx, nz, heights, (float)amp, (unsigned)seed);
         free(heights);
@@ -822,20 +568,20 @@ static bool read_object(jctx *c, const cJSON *v, tyn_scene *sc)
     }
     case TYN_OBJECT_MESH: {
         const char *file;
-        ok = get_string(c, v, "file", true, &file);
+        ok = tyn__json_get_string(c, v, "file", true, &file);
         if (!ok) break;
         if (!tyn__scene_files_allowed) {
-            s = push_key(c, "file");
-            ok = jfail(c, "mesh files are not read here");
-            pop(c, s);
+            s = tyn__json_push_key(c, "file");
+            ok = tyn__json_jfail(c, "mesh files are not read here");
+            tyn__json_pop(c, s);
             break;
         }
         char full[2048];
         resolve_path(c, file, full, sizeof full);
-        s = push_key(c, "file");
+        s = tyn__json_push_key(c, "file");
         char jp[512];
         snprintf(jp, sizeof jp, "%s", c->path);
-        pop(c, s);
+        tyn__json_pop(c, s);
         tyn__import_opts io = {.file = full, .json_path = jp, .material = mat, .merge = true,
                                .transform = tr, .casts_shadows = shadows, .object_name = name};
         int before = sc->num_objects;
@@ -871,17 +617,17 @@ static bool read_list(jctx *c, const cJSON *root, const char *key, tyn_scene *sc
                       bool (*item)(jctx *, const cJSON *, tyn_scene *))
 {
     const cJSON *arr;
-    if (!get_array(c, root, key, &arr)) return false;
+    if (!tyn__json_get_array(c, root, key, &arr)) return false;
     if (!arr) return true;
-    size_t s = push_key(c, key);
+    size_t s = tyn__json_push_key(c, key);
     int i = 0;
     for (const cJSON *e = arr->child; e; e = e->next, i++) {
-        size_t s2 = push_index(c, i);
+        size_t s2 = tyn__json_push_index(c, i);
         bool ok = item(c, e, sc);
-        pop(c, s2);
-        if (!ok) { pop(c, s); return false; }
+        tyn__json_pop(c, s2);
+        if (!ok) { tyn__json_pop(c, s); return false; }
     }
-    pop(c, s);
+    tyn__json_pop(c, s);
     return true;
 }
 
@@ -912,36 +658,36 @@ bool tyn_scene_parse_json(const char *text, size_t len, const char *path, tyn_sc
         size_t off = end && end >= text ? (size_t)(end - text) : 0;
         int line, col;
         line_col(text, off, &line, &col);
-        jfail(&c, "not valid JSON (line %d, column %d)", line, col);
+        tyn__json_jfail(&c, "not valid JSON (line %d, column %d)", line, col);
         tyn_scene_release(out);
         return false;
     }
-    bool ok = want_object(&c, root);
+    bool ok = tyn__json_want_object(&c, root);
     static const char *const fields[] = {"name", "camera", "image", "medium", "lights", "materials", "objects", NULL};
-    if (ok) ok = check_fields(&c, root, fields);
+    if (ok) ok = tyn__json_check_fields(&c, root, fields);
     const char *name = NULL;
-    if (ok) ok = get_string(&c, root, "name", false, &name);
+    if (ok) ok = tyn__json_get_string(&c, root, "name", false, &name);
     if (ok) {
         const char *base = path ? strrchr(path, '/') : NULL;
         snprintf(out->name, sizeof out->name, "%s", name ? name : base ? base + 1 : path ? path : "scene");
     }
     const cJSON *v;
     if (ok && (v = cJSON_GetObjectItemCaseSensitive(root, "camera"))) {
-        size_t s = push_key(&c, "camera");
+        size_t s = tyn__json_push_key(&c, "camera");
         ok = read_camera(&c, v, &out->camera);
-        pop(&c, s);
+        tyn__json_pop(&c, s);
     }
     if (ok && (v = cJSON_GetObjectItemCaseSensitive(root, "image"))) {
         static const char *const f[] = {"width", "height", NULL};
-        size_t s = push_key(&c, "image");
-        ok = want_object(&c, v) && check_fields(&c, v, f) && get_int(&c, v, "width", 640, 1, 16384, &out->width) &&
-             get_int(&c, v, "height", 360, 1, 16384, &out->height);
-        pop(&c, s);
+        size_t s = tyn__json_push_key(&c, "image");
+        ok = tyn__json_want_object(&c, v) && tyn__json_check_fields(&c, v, f) && tyn__json_get_int(&c, v, "width", 640, 1, 16384, &out->width) &&
+             tyn__json_get_int(&c, v, "height", 360, 1, 16384, &out->height);
+        tyn__json_pop(&c, s);
     }
     if (ok && (v = cJSON_GetObjectItemCaseSensitive(root, "medium"))) {
-        size_t s = push_key(&c, "medium");
+        size_t s = tyn__json_push_key(&c, "medium");
         ok = read_medium(&c, v, out);
-        pop(&c, s);
+        tyn__json_pop(&c, s);
     }
     if (ok) ok = read_list(&c, root, "materials", out, read_material);
     if (ok) ok = read_list(&c, root, "lights", out, read_light);
@@ -949,13 +695,13 @@ bool tyn_scene_parse_json(const char *text, size_t len, const char *path, tyn_sc
     /* sunlight in an unbounded medium never arrives: a directional light needs bounds */
     for (int i = 0; ok && out->has_medium && !out->medium.bounded && i < out->num_lights; i++)
         if (out->lights[i].type == TYN_LIGHT_DIRECTIONAL) {
-            size_t s = push_key(&c, "medium");
-            size_t s2 = push_key(&c, "bounds");
-            ok = jfail(&c, "missing: light %d is directional, and sunlight in an unbounded medium never arrives: give "
+            size_t s = tyn__json_push_key(&c, "medium");
+            size_t s2 = tyn__json_push_key(&c, "bounds");
+            ok = tyn__json_jfail(&c, "missing: light %d is directional, and sunlight in an unbounded medium never arrives: give "
                            "the medium a box ({\"min\": [x, y, z], \"max\": [x, y, z]}) outside which the air is clear",
                        i);
-            pop(&c, s2);
-            pop(&c, s);
+            tyn__json_pop(&c, s2);
+            tyn__json_pop(&c, s);
         }
     cJSON_Delete(root);
     if (!ok) {
