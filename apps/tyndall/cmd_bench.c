@@ -231,7 +231,9 @@ static const char *ref_name(tyn_ref_iss m)
     return m == TYN_REF_ISS_OCCLUDED ? "occluded" : m == TYN_REF_ISS_UNOCCLUDED ? "unoccluded" : "no-iss";
 }
 
-/* FNV-1a over everything that decides the reference image */
+/* FNV-1a over everything that decides the reference image, field by field (a canonical
+ * serialisation: numbers as doubles, never a struct's raw bytes, whose padding and the
+ * bytes after a name's end are whatever memory held) */
 static uint64_t fnv(uint64_t h, const void *data, size_t n)
 {
     const unsigned char *p = data;
@@ -239,42 +241,72 @@ static uint64_t fnv(uint64_t h, const void *data, size_t n)
     return h;
 }
 
+static uint64_t fnv_num(uint64_t h, double v)
+{
+    if (v == 0) v = 0; /* -0 and 0 alike */
+    return fnv(h, &v, sizeof v);
+}
+
+static uint64_t fnv_nums(uint64_t h, const float *v, size_t n)
+{
+    for (size_t i = 0; i < n; i++) h = fnv_num(h, v[i]);
+    return h;
+}
+
+static uint64_t fnv_dnums(uint64_t h, const double *v, size_t n)
+{
+    for (size_t i = 0; i < n; i++) h = fnv_num(h, v[i]);
+    return h;
+}
+
 static uint64_t scene_key(const tyn_scene *s, int w, int h, tyn_ref_iss mode)
 {
     uint64_t k = 1469598103934665603ull;
-    const int version = 1;
-    k = fnv(k, &version, sizeof version);
-    k = fnv(k, &w, sizeof w);
-    k = fnv(k, &h, sizeof h);
-    k = fnv(k, &mode, sizeof mode);
-    k = fnv(k, &s->camera, sizeof s->camera);
-    k = fnv(k, &s->has_medium, sizeof s->has_medium);
-    k = fnv(k, &s->medium, sizeof s->medium);
-    for (int i = 0; i <= 64; i++) {
-        double p = tyn_phase_eval(&s->phase, BENCH_PI * i / 64);
-        k = fnv(k, &p, sizeof p);
-    }
-    tyn_light lights[64];
-    int nl = s->num_lights < 64 ? s->num_lights : 64;
-    tyn_medium m;
+    k = fnv_num(k, 2); /* the key's version */
+    k = fnv_num(k, w);
+    k = fnv_num(k, h);
+    k = fnv_num(k, (double)mode);
+    const tyn_camera *cam = &s->camera;
+    k = fnv_nums(k, cam->position, 3);
+    k = fnv_nums(k, cam->target, 3);
+    k = fnv_nums(k, cam->up, 3);
+    k = fnv_num(fnv_num(fnv_num(k, cam->fov_y), cam->near_plane), cam->far_plane);
+    const tyn_medium *me = &s->medium;
+    k = fnv_num(k, s->has_medium);
+    k = fnv_dnums(k, me->extinction, 3);
+    k = fnv_dnums(k, me->albedo, 3);
+    k = fnv_dnums(k, me->ambient, 3);
+    k = fnv_num(k, me->bounded);
+    k = fnv_dnums(k, me->bounds_min, 3);
+    k = fnv_dnums(k, me->bounds_max, 3);
+    for (int i = 0; i <= 64; i++) k = fnv_num(k, tyn_phase_eval(&s->phase, BENCH_PI * i / 64));
+    /* the lights and transforms at time 0 (what the reference renders) */
+    tyn_light *lights = malloc(sizeof *lights * (size_t)(s->num_lights + 1));
     tyn_transform *tr = malloc(sizeof *tr * (size_t)(s->num_objects + 1));
-    if (s->num_lights <= 64) {
-        tyn_scene_at_time(s, 0.0f, lights, &m, tr);
-        k = fnv(k, lights, sizeof *lights * (size_t)nl);
-        k = fnv(k, tr, sizeof *tr * (size_t)s->num_objects);
-    } else {
-        k = fnv(k, s->lights, sizeof *s->lights * (size_t)s->num_lights);
+    tyn_medium m;
+    tyn_scene_at_time(s, 0.0f, lights, &m, tr);
+    for (int i = 0; i < s->num_lights; i++) {
+        const tyn_light *l = &lights[i];
+        k = fnv_num(k, (double)l->type);
+        k = fnv_nums(k, l->position, 3);
+        k = fnv_nums(k, l->direction, 3);
+        k = fnv_nums(k, l->intensity, 3);
+        k = fnv_num(fnv_num(k, l->inner_cone_deg), l->outer_cone_deg);
     }
-    free(tr);
-    k = fnv(k, s->materials, sizeof *s->materials * (size_t)s->num_materials);
+    for (int i = 0; i < s->num_materials; i++) {
+        const tyn_material *mt = &s->materials[i];
+        k = fnv_num(fnv_nums(fnv_nums(k, mt->diffuse, 3), mt->specular, 3), mt->shininess);
+    }
     for (int i = 0; i < s->num_objects; i++) {
         const tyn_object *o = &s->objects[i];
-        k = fnv(k, &o->material, sizeof o->material);
-        k = fnv(k, &o->casts_shadows, sizeof o->casts_shadows);
+        k = fnv_nums(fnv_nums(fnv_nums(k, tr[i].translate, 3), tr[i].rotate_deg, 3), tr[i].scale, 3);
+        k = fnv_num(fnv_num(k, o->material), o->casts_shadows);
         k = fnv(k, o->mesh.positions, sizeof(float) * 3 * (size_t)o->mesh.num_vertices);
         k = fnv(k, o->mesh.indices, sizeof *o->mesh.indices * 3 * (size_t)o->mesh.num_triangles);
         k = fnv(k, o->mesh.normals, sizeof(float) * 9 * (size_t)o->mesh.num_triangles);
     }
+    free(lights);
+    free(tr);
     return k;
 }
 
