@@ -213,9 +213,28 @@ static void builtin_scene_files_are_the_embedded_ones(void **state)
     assert_false(tyn_scene_open("no-such-scene", &s, &err));
 }
 
+/* every light type's name parses back to it (the scene format's, info's, the viewer's) */
+static void light_type_names_parse_back(void **state)
+{
+    (void)state;
+    for (int t = TYN_LIGHT_POINT; t <= TYN_LIGHT_DIRECTIONAL; t++) {
+        tyn_light_type back = (tyn_light_type)-1;
+        assert_non_null(tyn_light_type_name((tyn_light_type)t));
+        assert_true(tyn_light_type_parse(tyn_light_type_name((tyn_light_type)t), &back));
+        assert_int_equal(back, t);
+    }
+    assert_string_equal(tyn_light_type_name(TYN_LIGHT_DIRECTIONAL), "directional");
+    assert_null(tyn_light_type_name((tyn_light_type)3));
+    tyn_light_type keep = TYN_LIGHT_SPOT;
+    assert_false(tyn_light_type_parse("sun", &keep));
+    assert_false(tyn_light_type_parse(NULL, &keep));
+    assert_int_equal(keep, TYN_LIGHT_SPOT);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(light_type_names_parse_back),
         cmocka_unit_test(every_malformed_scene_gives_its_exact_message),
         cmocka_unit_test(fields_land_where_the_manual_says),
         cmocka_unit_test(animation_interpolates_linearly_and_holds_at_the_ends),

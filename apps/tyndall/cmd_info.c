@@ -55,7 +55,6 @@ int tyn_cmd_info(int argc, char **argv)
                s.medium.bounds_min[0], s.medium.bounds_min[1], s.medium.bounds_min[2], s.medium.bounds_max[0],
                s.medium.bounds_max[1], s.medium.bounds_max[2]);
     printf("lights     %d\n", s.num_lights);
-    static const char *ltype[] = {"point", "spot", "directional"};
     int name_w = 12; /* the names column as wide as the longest name (a node's name in a glTF) */
     for (int i = 0; i < s.num_lights; i++) {
         int n = (int)strlen(s.lights[i].name);
@@ -64,7 +63,7 @@ int tyn_cmd_info(int argc, char **argv)
     for (int i = 0; i < s.num_lights; i++) {
         const tyn_light *l = &s.lights[i];
         bool sun = l->type == TYN_LIGHT_DIRECTIONAL;
-        printf("  %-*s %-11s ", name_w, l->name[0] ? l->name : "-", ltype[l->type]);
+        printf("  %-*s %-11s ", name_w, l->name[0] ? l->name : "-", tyn_light_type_name(l->type));
         if (!sun) printf("position (%g, %g, %g) ", l->position[0], l->position[1], l->position[2]);
         if (l->type != TYN_LIGHT_POINT) printf("direction (%.4g, %.4g, %.4g) ", l->direction[0], l->direction[1], l->direction[2]);
         if (l->type == TYN_LIGHT_SPOT) printf("cone %g-%g deg ", l->inner_cone_deg, l->outer_cone_deg);

@@ -252,7 +252,6 @@ static void print_state(const viewer *v)
  * selected light and the exposure (ASCII only: the font has nothing else) */
 static void overlay_text(const viewer *v, char *t, size_t cap)
 {
-    static const char *ltype[] = {"point", "spot", "directional"};
     tyn_frame_timing ft = tyn_renderer_timing(v->r);
     size_t n = 0;
 #define OUT(...) (n += (size_t)snprintf(t + n, n < cap ? cap - n : 0, __VA_ARGS__))
@@ -270,7 +269,7 @@ static void overlay_text(const viewer *v, char *t, size_t cap)
     int i = selected_light(v);
     if (i >= 0) {
         const tyn_light *l = tyn_renderer_light(v->r, i);
-        OUT("light %d of %d '%s' %s:", i + 1, tyn_renderer_num_lights(v->r), l->name[0] ? l->name : "-", ltype[l->type]);
+        OUT("light %d of %d '%s' %s:", i + 1, tyn_renderer_num_lights(v->r), l->name[0] ? l->name : "-", tyn_light_type_name(l->type));
         if (l->type != TYN_LIGHT_DIRECTIONAL) OUT(" at (%.3g, %.3g, %.3g)", l->position[0], l->position[1], l->position[2]);
         if (l->type != TYN_LIGHT_POINT) OUT(" towards (%.3f, %.3f, %.3f)", l->direction[0], l->direction[1], l->direction[2]);
         OUT("\n    intensity (%.4g, %.4g, %.4g) %s", l->intensity[0], l->intensity[1], l->intensity[2],

@@ -129,6 +129,10 @@ bool tyn_scene_validate(const tyn_scene *scene, tyn_error *err);
 long tyn_scene_triangle_count(const tyn_scene *scene);
 void tyn_scene_bounds(const tyn_scene *scene, float lo[3], float hi[3]); /* geometry, world space, t = 0 */
 const char *tyn_object_type_name(tyn_object_type type);
+/* "point", "spot", "directional" (the scene format's names); NULL outside the enum */
+const char *tyn_light_type_name(tyn_light_type type);
+/* the type a name stands for; false (out untouched) for any other string or NULL */
+bool tyn_light_type_parse(const char *name, tyn_light_type *out);
 
 #ifdef __cplusplus
 }

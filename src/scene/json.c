@@ -258,10 +258,8 @@ static bool read_light(jctx *c, const cJSON *v, tyn_scene *sc)
     const char *type, *name;
     if (!tyn__json_get_string(c, v, "type", false, &type) || !tyn__json_get_string(c, v, "name", false, &name)) return false;
     tyn_light l = {0};
-    if (!type || !strcmp(type, "point")) l.type = TYN_LIGHT_POINT;
-    else if (!strcmp(type, "spot")) l.type = TYN_LIGHT_SPOT;
-    else if (!strcmp(type, "directional")) l.type = TYN_LIGHT_DIRECTIONAL;
-    else {
+    if (!type) l.type = TYN_LIGHT_POINT;
+    else if (!tyn_light_type_parse(type, &l.type)) {
         size_t s = tyn__json_push_key(c, "type");
         tyn__json_jfail(c, "unknown light type '%s' (expected point, spot or directional)", type);
         tyn__json_pop(c, s);

@@ -11,6 +11,25 @@
 static const char *const object_names[TYN_OBJECT_TYPE_COUNT] = {"plane", "box", "sphere", "cylinder",
                                                                 "cone", "torus", "heightfield", "mesh"};
 
+static const char *const light_type_names[] = {[TYN_LIGHT_POINT] = "point", [TYN_LIGHT_SPOT] = "spot",
+                                               [TYN_LIGHT_DIRECTIONAL] = "directional"};
+enum { LIGHT_TYPES = sizeof light_type_names / sizeof light_type_names[0] };
+
+const char *tyn_light_type_name(tyn_light_type t)
+{
+    return (int)t >= 0 && (int)t < LIGHT_TYPES ? light_type_names[t] : NULL;
+}
+
+bool tyn_light_type_parse(const char *name, tyn_light_type *out)
+{
+    for (int t = 0; name && t < LIGHT_TYPES; t++)
+        if (!strcmp(name, light_type_names[t])) {
+            if (out) *out = (tyn_light_type)t;
+            return true;
+        }
+    return false;
+}
+
 const char *tyn_object_type_name(tyn_object_type t)
 {
     return t >= 0 && t < TYN_OBJECT_TYPE_COUNT ? object_names[t] : "unknown";
