@@ -110,6 +110,18 @@ static void caller_destroy(caller *c)
     glDeleteBuffers(1, &c->vbo);
 }
 
+/* the caller's triangles through vp in one colour, into what is bound */
+static void caller_geometry(caller *c, const float vp[16], const float colour[3])
+{
+    glUseProgram(c->prog);
+    glUniformMatrix4fv(glGetUniformLocation(c->prog, "uViewProj"), 1, GL_FALSE, vp);
+    glUniform3fv(glGetUniformLocation(c->prog, "uColor"), 1, colour);
+    glBindVertexArray(c->vao);
+    glDrawArrays(GL_TRIANGLES, 0, 3 * c->n);
+    glBindVertexArray(0);
+    glUseProgram(0);
+}
+
 /* the caller's frame: background and surfaces in their colours, depth as its convention says */
 static void caller_draw(caller *c, const float vp[16], bool zero_to_one, bool reversed, const float bg[3],
                         const float surface[3])
@@ -123,13 +135,7 @@ static void caller_draw(caller *c, const float vp[16], bool zero_to_one, bool re
     glClearColor(bg[0], bg[1], bg[2], 1);
     glClearDepth(reversed ? 0.0 : 1.0);
     glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
-    glUseProgram(c->prog);
-    glUniformMatrix4fv(glGetUniformLocation(c->prog, "uViewProj"), 1, GL_FALSE, vp);
-    glUniform3fv(glGetUniformLocation(c->prog, "uColor"), 1, surface);
-    glBindVertexArray(c->vao);
-    glDrawArrays(GL_TRIANGLES, 0, 3 * c->n);
-    glBindVertexArray(0);
-    glUseProgram(0);
+    caller_geometry(c, vp, surface);
     glDisable(GL_DEPTH_TEST);
     glDepthFunc(GL_LESS);
     glClipControl(GL_LOWER_LEFT, GL_NEGATIVE_ONE_TO_ONE);
@@ -780,13 +786,7 @@ static void two_views_side_by_side_are_each_the_view_alone(void **state)
         glClearColor(bg[0], bg[1], bg[2], 1);
         glClearDepth(0.0);
         glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-        glUseProgram(c.prog);
-        glUniformMatrix4fv(glGetUniformLocation(c.prog, "uViewProj"), 1, GL_FALSE, VP);
-        glUniform3fv(glGetUniformLocation(c.prog, "uColor"), 1, surf);
-        glBindVertexArray(c.vao);
-        glDrawArrays(GL_TRIANGLES, 0, 3 * c.n);
-        glBindVertexArray(0);
-        glUseProgram(0);
+        caller_geometry(&c, VP, surf);
         glDisable(GL_SCISSOR_TEST);
         glDisable(GL_DEPTH_TEST);
         glDepthFunc(GL_LESS);
@@ -987,13 +987,7 @@ static void split_draw(split_fb *sp, caller *c, const tyn_scene *s)
         glViewport(v->viewport[0], v->viewport[1], v->viewport[2], v->viewport[3]);
         glEnable(GL_DEPTH_TEST);
         glDepthFunc(GL_GREATER);
-        glUseProgram(c->prog);
-        glUniformMatrix4fv(glGetUniformLocation(c->prog, "uViewProj"), 1, GL_FALSE, VP);
-        glUniform3fv(glGetUniformLocation(c->prog, "uColor"), 1, surf);
-        glBindVertexArray(c->vao);
-        glDrawArrays(GL_TRIANGLES, 0, 3 * c->n);
-        glBindVertexArray(0);
-        glUseProgram(0);
+        caller_geometry(c, VP, surf);
         glDisable(GL_DEPTH_TEST);
         glDepthFunc(GL_LESS);
     }

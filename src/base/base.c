@@ -27,6 +27,13 @@ bool tyn__has_suffix(const char *s, const char *suffix)
     return true;
 }
 
+int tyn__name_find(const char *const *names, int n, const char *name)
+{
+    for (int i = 0; name && i < n; i++)
+        if (names[i] && !strcmp(names[i], name)) return i;
+    return -1;
+}
+
 bool tyn__have(const void *p, const char *what, tyn_error *err)
 {
     if (p) return true;

@@ -19,6 +19,8 @@ void tyn__set_error(tyn_error *err, const char *fmt, ...)
 #endif
     ;
 
+/* the index of name in names[0 .. n) (NULL entries skipped), -1 if absent or NULL */
+int tyn__name_find(const char *const *names, int n, const char *name);
 /* a NULL at the public boundary: false with "WHAT: NULL" in err, else true */
 bool tyn__have(const void *p, const char *what, tyn_error *err);
 /* whether s ends with suffix, ASCII letters in any case (file extensions) */

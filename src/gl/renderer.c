@@ -102,12 +102,9 @@ const char *tyn_render_mode_name(tyn_render_mode mode)
 
 bool tyn_render_mode_parse(const char *name, tyn_render_mode *out)
 {
-    for (int m = 0; name && m < TYN_MODE_COUNT; m++)
-        if (!strcmp(name, mode_names[m])) {
-            if (out) *out = (tyn_render_mode)m;
-            return true;
-        }
-    return false;
+    int m = tyn__name_find(mode_names, TYN_MODE_COUNT, name);
+    if (m >= 0 && out) *out = (tyn_render_mode)m;
+    return m >= 0;
 }
 
 static bool size_ok(int width, int height, tyn_error *err)

@@ -22,12 +22,9 @@ const char *tyn_light_type_name(tyn_light_type t)
 
 bool tyn_light_type_parse(const char *name, tyn_light_type *out)
 {
-    for (int t = 0; name && t < LIGHT_TYPES; t++)
-        if (!strcmp(name, light_type_names[t])) {
-            if (out) *out = (tyn_light_type)t;
-            return true;
-        }
-    return false;
+    int t = tyn__name_find(light_type_names, LIGHT_TYPES, name);
+    if (t >= 0 && out) *out = (tyn_light_type)t;
+    return t >= 0;
 }
 
 const char *tyn_object_type_name(tyn_object_type t)
