@@ -15,7 +15,8 @@
  *   crate it draws but does not hand over: it casts no volumetric shadow, but it still
  *   hides the glow behind it, through the application's depth;
  * - resizing: the window's size is the frame's; tyn_renderer_resize keeps the tables.
- * tyndall gets only a medium and a light as a scene, and every frame the light and the
+ * tyndall gets no scene: the medium, its phase function and the light
+ * (tyn_renderer_create_effect), and every frame the light and the
  * frame (tyn_view: matrices, depth texture, colour target); tyn_renderer_composite_view
  * then blends the medium over the application's image: colour = in-scattered + colour x T. */
 #include <epoxy/gl.h>
@@ -27,10 +28,9 @@
 #include <tyndall/gl.h>
 
 /* what tyndall needs of the world beyond the casters: the medium and the light */
-static const char scene_json[] =
-    "{\"medium\": {\"extinction\": 0.18, \"albedo\": 0.9, \"phase\": {\"type\": \"henyey-greenstein\", \"g\": 0.35},"
-    "            \"ambient\": 0.002},"
-    " \"lights\": [{\"position\": [0, 2.5, -1.5], \"intensity\": [30, 24, 16]}]}";
+static const tyn_medium medium = {.extinction = {0.18, 0.18, 0.18}, .albedo = {0.9, 0.9, 0.9},
+                                  .ambient = {0.002, 0.002, 0.002}};
+static const tyn_light lamp = {.type = TYN_LIGHT_POINT, .position = {0, 2.5f, -1.5f}, .intensity = {30, 24, 16}};
 
 /* the application's vertex buffer: floor (6 vertices), pillar (36), crate (36) */
 enum { FLOOR_FIRST = 0, FLOOR_COUNT = 6, PILLAR_FIRST = 6, BOX_COUNT = 36, CRATE_FIRST = 42, NUM_VERTICES = 78 };
@@ -200,14 +200,11 @@ int main(int argc, char **argv)
     glfwSwapInterval(1);
 
     tyn_error err;
-    tyn_scene scene;
-    if (!tyn_scene_parse_json(scene_json, sizeof scene_json - 1, "fog_over_my_scene", &scene, &err)) {
-        fprintf(stderr, "fog_over_my_scene: %s\n", err.msg);
-        return 1;
-    }
     int W, H;
     glfwGetFramebufferSize(win, &W, &H);
-    tyn_renderer *fog = tyn_renderer_create(&scene, &(tyn_renderer_desc){.width = W, .height = H}, &err);
+    /* the effect alone: no scene, the medium, its phase function and the light */
+    tyn_renderer *fog = tyn_renderer_create_effect(&(tyn_effect_desc){.width = W, .height = H, .medium = &medium,
+        .phase = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 0.35}, .lights = &lamp, .num_lights = 1}, &err);
     if (!fog) { fprintf(stderr, "fog_over_my_scene: %s\n", err.msg); return 1; }
 
     /* the application's own resources */
@@ -311,7 +308,6 @@ int main(int argc, char **argv)
         if (glfwGetKey(win, GLFW_KEY_ESCAPE) == GLFW_PRESS) break;
     }
     tyn_renderer_destroy(fog);
-    tyn_scene_release(&scene);
     glfwDestroyWindow(win);
     glfwTerminate();
     return rc;

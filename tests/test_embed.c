@@ -1063,6 +1063,67 @@ static void views_of_different_sizes_take_turns(void **state)
     tyn_scene_release(&s);
 }
 
+/* The effect alone (tyn_renderer_create_effect): the medium, the phase and the lights in
+ * a desc, the casters as instances, no scene to keep: bit for bit the renderer of the
+ * same JSON scene over the same caller frame; bad descs are refused with a message. */
+static void an_effect_without_a_scene_is_the_scenes_renderer(void **state)
+{
+    (void)state;
+    tyn_scene with;
+    tyn_error err;
+    parse_casters(true, &with); /* the floor and a box; two lights; HG 0.3 */
+    tyn_renderer_desc rd = {.width = W, .height = H};
+    tyn_renderer *a = tyn_renderer_create(&with, &rd, &err);
+    if (!a) fail_msg("%s", err.msg);
+    tyn_effect_desc ed = {.width = W, .height = H, .medium = &with.medium,
+                          .phase = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 0.3},
+                          .lights = with.lights, .num_lights = with.num_lights};
+    tyn_renderer *e = tyn_renderer_create_effect(&ed, &err);
+    if (!e) fail_msg("%s", err.msg);
+    for (int i = 0; i < with.num_objects; i++) { /* the scene's objects as the engine's casters */
+        const tyn_mesh *m = &with.objects[i].mesh;
+        float model[16];
+        tyn_transform_matrix(&with.objects[i].transform, model);
+        int mesh = tyn_renderer_add_mesh(e, &(tyn_mesh_data){.positions = m->positions, .stride = 12,
+                                                              .num_vertices = m->num_vertices, .indices = m->indices,
+                                                              .index_size = 4, .num_indices = 3 * m->num_triangles}, &err);
+        if (mesh < 0 || tyn_renderer_add_instance(e, mesh, model, &err) < 0) fail_msg("%s", err.msg);
+    }
+    caller c;
+    caller_create(&c, &with, GL_DEPTH_COMPONENT32F, NULL, 0);
+    float *want = over_caller(a, &with, &c), *got = over_caller(e, &with, &c);
+    print_message("  the effect from a desc: %s the scene's renderer (rel L1 %.2e)\n",
+                  memcmp(got, want, sizeof(float) * 4 * W * H) ? "NOT" : "bit for bit", rel_l1(got, want));
+    assert_memory_equal(got, want, sizeof(float) * 4 * W * H);
+    free(want);
+    free(got);
+    /* bad descs */
+    tyn_light bad_light = with.lights[0];
+    bad_light.position[1] = NAN;
+    tyn_medium bad_medium = with.medium;
+    bad_medium.extinction[0] = -1;
+    struct { tyn_effect_desc d; const char *text; } bad[] = {
+        {{.width = W, .height = H}, "effect: medium"},
+        {{.width = W, .height = H, .medium = &with.medium, .num_lights = 2}, "effect: lights: expected"},
+        {{.width = W, .height = H, .medium = &with.medium, .lights = &bad_light, .num_lights = 1}, "position"},
+        {{.width = W, .height = H, .medium = &bad_medium}, "extinction"},
+        {{.width = 0, .height = H, .medium = &with.medium}, "width"},
+        {{.width = W, .height = H, .medium = &with.medium, .phase = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 2}}, "g"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        err.msg[0] = 0;
+        tyn_renderer *x = tyn_renderer_create_effect(&bad[i].d, &err);
+        if (x) fail_msg("bad effect desc %zu accepted", i);
+        print_message("  refused: %s\n", err.msg);
+        if (!strstr(err.msg, bad[i].text)) fail_msg("expected '%s' in '%s'", bad[i].text, err.msg);
+    }
+    assert_null(tyn_renderer_create_effect(NULL, &err));
+    caller_destroy(&c);
+    tyn_renderer_destroy(a);
+    tyn_renderer_destroy(e);
+    tyn_scene_release(&with);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1077,6 +1138,7 @@ int main(void)
         cmocka_unit_test(the_callers_surfaces_get_their_iss),
         cmocka_unit_test(a_moving_caster_rebuilds_only_its_own_volumes),
         cmocka_unit_test(views_of_different_sizes_take_turns),
+        cmocka_unit_test(an_effect_without_a_scene_is_the_scenes_renderer),
     };
     tyn_test_filter_from_env();
     return cmocka_run_group_tests(tests, tyn_test_gl_setup, tyn_test_gl_teardown);

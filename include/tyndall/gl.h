@@ -83,6 +83,20 @@ typedef struct tyn_renderer tyn_renderer;
 /* Builds the tables for the scene's phase function, uploads meshes and tables. The scene
  * must outlive the renderer. */
 tyn_renderer *tyn_renderer_create(const tyn_scene *scene, const tyn_renderer_desc *desc, tyn_error *err);
+/* The effect alone, for an engine that holds its world itself (docs/embedding.md): no
+ * scene to build or keep, only the medium, its phase function and the lights, which the
+ * renderer copies; the shadow casters come from tyn_renderer_add_mesh / _add_instance and
+ * the frames from tyn_renderer_composite_view; the setters (set_light, add_light,
+ * set_medium, set_phase, resize) work as on any renderer. */
+typedef struct tyn_effect_desc {
+    int width, height;              /* the first view's size (views of other sizes take turns) */
+    const tyn_medium *medium;       /* required (checked as the loader does) */
+    tyn_phase_desc phase;           /* the medium's phase function ({0}: isotropic) */
+    const tyn_light *lights;        /* num_lights lights, copied (checked as the loader does) */
+    int num_lights;
+    tyn_renderer_desc options;      /* mode, ISS, shadows, dss, baselines; its width and height unused */
+} tyn_effect_desc;
+tyn_renderer *tyn_renderer_create_effect(const tyn_effect_desc *desc, tyn_error *err);
 /* The per-frame state, which tyn_renderer_draw uses. tyn_renderer_set_time sets all of it
  * from the scene's animation at `time` (camera, lights, medium, object transforms); the
  * setters below change one part, for engines that drive the scene themselves. Moving the

@@ -41,6 +41,7 @@ struct tyn_renderer {
     int num_meshes, meshes_cap;
     struct instance { int mesh, object; bool live; } *instances;
     int num_instances, instances_cap;
+    tyn_scene *owned;               /* create_effect's scene, released with the renderer */
     /* the per-size state of other sizes that views used, kept for their next turn */
     tyn__gl_size_state sizes[TYN__VIEW_SIZES - 1];
     unsigned long size_clock;
@@ -176,6 +177,46 @@ tyn_renderer *tyn_renderer_create(const tyn_scene *s, const tyn_renderer_desc *d
     return r;
 }
 
+tyn_renderer *tyn_renderer_create_effect(const tyn_effect_desc *d, tyn_error *err)
+{
+    if (!tyn__have(d, "effect: desc", err) || !tyn__have(d->medium, "effect: medium", err)) return NULL;
+    if (d->num_lights < 0 || (d->num_lights > 0 && !d->lights)) {
+        tyn__set_error(err, "effect: lights: expected num_lights >= 0 lights, got %d and %s", d->num_lights,
+                       d->lights ? "an array" : "NULL");
+        return NULL;
+    }
+    /* a scene of its own: the medium and the lights, one material, no objects, a camera
+     * that views replace */
+    tyn_scene *s = tyn__xcalloc(1, sizeof *s);
+    snprintf(s->name, sizeof s->name, "effect");
+    s->width = d->width;
+    s->height = d->height;
+    s->camera = (tyn_camera){.position = {0, 0, 1}, .up = {0, 1, 0}, .fov_y = 45, .near_plane = 0.05f, .far_plane = 200};
+    s->has_medium = true;
+    s->medium = *d->medium;
+    s->num_materials = 1;
+    s->materials = tyn__xcalloc(1, sizeof *s->materials);
+    snprintf(s->materials[0].name, sizeof s->materials[0].name, "default");
+    for (int c = 0; c < 3; c++) s->materials[0].diffuse[c] = 0.8f;
+    s->num_lights = d->num_lights;
+    s->lights = tyn__xcalloc((size_t)d->num_lights + 1, sizeof *s->lights);
+    if (d->num_lights) memcpy(s->lights, d->lights, sizeof *s->lights * (size_t)d->num_lights);
+    tyn_renderer *r = NULL;
+    if (tyn_phase_init(&d->phase, &s->phase, err)) {
+        tyn_renderer_desc rd = d->options;
+        rd.width = d->width;
+        rd.height = d->height;
+        r = tyn_renderer_create(s, &rd, err);
+    }
+    if (!r) {
+        tyn_scene_release(s);
+        free(s);
+        return NULL;
+    }
+    r->owned = s;
+    return r;
+}
+
 void tyn_renderer_destroy(tyn_renderer *r)
 {
     if (!r) return;
@@ -197,6 +238,10 @@ void tyn_renderer_destroy(tyn_renderer *r)
     for (int i = 0; i < r->num_meshes; i++) tyn_mesh_release(&r->meshes[i]);
     free(r->meshes);
     free(r->instances);
+    if (r->owned) {
+        tyn_scene_release(r->owned);
+        free(r->owned);
+    }
     free(r);
 }
 
