@@ -15,67 +15,67 @@
  * ends there. */
 #define TYN_LIGHT_CUMULATIVE (TYN_LIGHT_TABLE && !TYN_LIGHT_SPOT && !TYN_LIGHT_OUTSIDE && !TYN_LIGHT_SUN)
 #if TYN_LIGHT_CUMULATIVE
-vec3 cG0, cScale; /* G where the ray enters the medium (0 at the eye without bounds), and
-                   * 1 / h times the attenuation to there */
-void cumulative_setup(float t, float h)
+/* pr.g0: G where the ray enters the medium (0 at the eye without bounds); pr.scale: 1 / h
+ * times the attenuation to there */
+void cumulative_setup(inout PixelRay pr, float t, float h)
 {
-    cG0 = vec3(0.0); /* the table's first column, alpha = 0 at the eye, is 0 */
-    cScale = vec3(1.0 / max(h, H_FLOOR));
+    pr.g0 = vec3(0.0); /* the table's first column, alpha = 0 at the eye, is 0 */
+    pr.scale = vec3(1.0 / max(h, H_FLOOR));
 #if TYN_LIGHT_BOUNDED
-    cG0 = table_g(alpha_at(sB0, t, h));
-    cScale *= exp(uExt * sB0);
+    pr.g0 = table_g(pr, alpha_at(pr, pr.b0, t, h));
+    pr.scale *= exp(uExt * pr.b0);
 #endif
 }
-vec3 cumulative(float t, float h, float x)
+vec3 cumulative(PixelRay pr, float t, float h, float x)
 {
     float hi = x;
 #if TYN_LIGHT_BOUNDED
-    hi = clamp(x, sB0, sB1);
+    hi = clamp(x, pr.b0, pr.b1);
 #endif
-    return (table_g(alpha_at(hi, t, h)) - cG0) * cScale;
+    return (table_g(pr, alpha_at(pr, hi, t, h)) - pr.g0) * pr.scale;
 }
 #endif
 
-vec3 stretch_in(float t, float h, float lo, float hi, float a0, float a1);
+vec3 stretch_in(PixelRay pr, float t, float h, float lo, float hi, float a0, float a1);
 /* the single scattering of one lit stretch [a, b] per channel (a grey medium: once);
  * out of order (--shadows sorted only) the stretch runs backwards and counts negative.
  * A spot's: the part inside the inner cone as a point light's, the shell's weighted by
  * the falloff, nothing outside the outer cone. */
-vec3 stretch(vec3 u, float t, float h, float a, float b)
+vec3 stretch(PixelRay pr, vec3 u, float t, float h, float a, float b)
 {
     float lo = min(a, b), hi = max(a, b), sg = a <= b ? 1.0 : -1.0;
 #if TYN_LIGHT_BOUNDED
     /* the part in the medium's box, attenuated from where the ray enters it */
-    lo = max(lo, sB0);
-    hi = min(hi, sB1);
+    lo = max(lo, pr.b0);
+    hi = min(hi, pr.b1);
 #endif
     if (!(hi > lo)) return vec3(0.0);
 #if TYN_LIGHT_SUN
-    return sg * sun_stretch(u, lo, hi);
+    return sg * sun_stretch(pr, u, lo, hi);
 #endif
-    float a0 = alpha_at(lo, t, h), a1 = alpha_at(hi, t, h);
-    vec3 v = stretch_in(t, h, lo, hi, a0, a1);
+    float a0 = alpha_at(pr, lo, t, h), a1 = alpha_at(pr, hi, t, h);
+    vec3 v = stretch_in(pr, t, h, lo, hi, a0, a1);
 #if TYN_LIGHT_OUTSIDE
-    v *= outside_factor(u, t, h, a0, a1);
+    v *= outside_factor(pr, u, t, h, a0, a1);
 #endif
 #if TYN_LIGHT_BOUNDED
-    v *= exp(uExt * sB0);
+    v *= exp(uExt * pr.b0);
 #endif
     return sg * v;
 }
 
 /* the stretch [lo, hi] (at the angles a0, a1): a point light's kernel, a spot's clipped to
  * its cone */
-vec3 stretch_in(float t, float h, float lo, float hi, float a0, float a1)
+vec3 stretch_in(PixelRay pr, float t, float h, float lo, float hi, float a0, float a1)
 {
 #if TYN_LIGHT_SPOT
-    float o0 = max(a0, sPhi - tGam - sBo), o1 = min(a1, sPhi - tGam + sBo);
+    float o0 = max(a0, pr.sphi - pr.gam - pr.sbo), o1 = min(a1, pr.sphi - pr.gam + pr.sbo);
     if (!(o1 > o0)) return vec3(0.0);
-    float i0 = clamp(sPhi - tGam - sBi, o0, o1), i1 = clamp(sPhi - tGam + sBi, i0, o1);
-    float xo0 = x_at(o0, a0, lo), xo1 = x_at(o1, a1, hi), xi0 = x_at(i0, o0, xo0), xi1 = x_at(i1, o1, xo1);
-    return kernel(t, h, xi0, xi1, i0, i1) + shell(t, h, xo0, xi0, o0, i0) + shell(t, h, xi1, xo1, i1, o1);
+    float i0 = clamp(pr.sphi - pr.gam - pr.sbi, o0, o1), i1 = clamp(pr.sphi - pr.gam + pr.sbi, i0, o1);
+    float xo0 = x_at(pr, o0, a0, lo), xo1 = x_at(pr, o1, a1, hi), xi0 = x_at(pr, i0, o0, xo0), xi1 = x_at(pr, i1, o1, xo1);
+    return kernel(pr, t, h, xi0, xi1, i0, i1) + shell(pr, t, h, xo0, xi0, o0, i0) + shell(pr, t, h, xi1, xo1, i1, o1);
 #else
-    return kernel(t, h, lo, hi, a0, a1);
+    return kernel(pr, t, h, lo, hi, a0, a1);
 #endif
 }
 
@@ -96,22 +96,23 @@ void main()
     vec3 w = vec3(diff_of_products(a.y, u.z, a.z, u.y), diff_of_products(a.z, u.x, a.x, u.z),
                   diff_of_products(a.x, u.y, a.y, u.x)); /* a x u */
     float h = length(w);
-    if (kMedium) table_row(t, h);
+    PixelRay pr = pixel_ray();
+    if (kMedium) table_row(pr, t, h);
 #if TYN_LIGHT_SPOT
-    if (kMedium) spot_row(u, w, t, h);
+    if (kMedium) spot_row(pr, u, w, t, h);
 #endif
 #if TYN_LIGHT_SUN
-    sPhase = phase_table(acos(clamp(dot(u, uLightPos), -1.0, 1.0)));
+    pr.phase = phase_table(acos(clamp(dot(u, uLightPos), -1.0, 1.0)));
 #endif
 #if TYN_LIGHT_BOUNDED
     vec2 span = medium_span(uCamPos, u);
-    sB0 = span.x;
-    sB1 = span.y > span.x ? span.y : span.x;
+    pr.b0 = span.x;
+    pr.b1 = span.y > span.x ? span.y : span.x;
 #endif
     vec3 L = vec3(0.0);
 #if TYN_LIGHT_CUMULATIVE
     vec3 Lc = vec3(0.0); /* the lit stretches as sums of cumulative(): the ends minus the starts */
-    if (kMedium) cumulative_setup(t, h);
+    if (kMedium) cumulative_setup(pr, t, h);
 #endif
     int cnt = c0, at_d = c0; /* the count along the ray; at the visible surface */
     float start = cnt == 0 ? 0.0 : -1.0;
@@ -193,11 +194,11 @@ void main()
 #if TYN_LIGHT_CUMULATIVE
         /* a lit stretch ends (+) or starts (-) here; one evaluation per crossing, not two */
         float sgn = before == 0 && cnt != 0 ? 1.0 : before != 0 && cnt == 0 ? -1.0 : 0.0;
-        if (sgn != 0.0) Lc += sgn * cumulative(t, h, dist);
+        if (sgn != 0.0) Lc += sgn * cumulative(pr, t, h, dist);
 #else
         if (before == 0 && cnt != 0) {
             /* out of order (sorted mode only), the stretch runs backwards and counts negative */
-            L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(u, t, h, start, dist);
+            L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(pr, u, t, h, start, dist);
         } else if (before != 0 && cnt == 0) {
             start = dist;
         }
@@ -206,11 +207,11 @@ void main()
     if (kMedium) {
         if (!kVolumetric) { cnt = 0; start = 0.0; }
 #if TYN_LIGHT_CUMULATIVE
-        if (cnt == 0) Lc += cumulative(t, h, d);
+        if (cnt == 0) Lc += cumulative(pr, t, h, d);
         L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * max(Lc, vec3(0.0));
 #else
         if (cnt == 0)
-            L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(u, t, h, start, d);
+            L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(pr, u, t, h, start, d);
 #endif
     }
     if (!isinf(d) && kSurfaceTerms) {

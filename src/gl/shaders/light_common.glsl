@@ -39,41 +39,49 @@ float diff_of_products(float a, float b, float c, float d)
     return fma(a, b, -w) + fma(-c, d, w);
 }
 
-/* the pixel's row of the light's table and what every stretch of the pixel shares
- * (set once per pixel by table_row, read by stretch) */
-float tRow, tD2, tSpan, tGam;
-void table_row(float t, float h)
+/* What every stretch of the pixel's ray shares: set once per pixel in main (table_row
+ * and the per-type setups) and handed to what reads it, so that no function talks to
+ * another through a global. */
+struct PixelRay {
+    float row, d2, span, gam;       /* the light's table row; |S - E|^2; pi - gamma; gamma, the
+                                     * angle at the eye between the ray and the light */
+    float b0, b1;                   /* medium.bounds: the ray's part in the box (the light's path
+                                     * is attenuated only inside it); [0, inf) without */
+    float sr, sphi, sbo, sbi;       /* a spot: the ray against its cone (spot_row) */
+    float phase;                    /* a sun: p~ at the ray's one scattering angle */
+    vec3 g0, scale;                 /* the cumulative variants' (cumulative_setup) */
+};
+PixelRay pixel_ray() { return PixelRay(0.0, 0.0, 0.0, 0.0, 0.0, 1.0 / 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, vec3(0.0), vec3(0.0)); }
+
+/* the pixel's row of the light's table and its angles */
+void table_row(inout PixelRay pr, float t, float h)
 {
     float gam = atan(h, t);
-    tD2 = t * t + h * h;
-    tGam = gam;
-    tSpan = PI_F - gam;
+    pr.d2 = t * t + h * h;
+    pr.gam = gam;
+    pr.span = PI_F - gam;
     if (!kTable) return;
-    tRow = (sqrt(gam / PI_F) * (float(textureSize(uInscatter, 0).y) - 1.0) + 0.5) / float(textureSize(uInscatter, 0).y);
+    pr.row = (sqrt(gam / PI_F) * (float(textureSize(uInscatter, 0).y) - 1.0) + 0.5) / float(textureSize(uInscatter, 0).y);
 }
 
-/* medium.bounds: the pixel's ray in the box, [sB0, sB1] (set in main with
- * TYN_LIGHT_BOUNDED); the light's path is attenuated only inside it */
-float sB0 = 0.0, sB1 = 1.0 / 0.0;
-
 /* alpha, the angle at the light between the eye and the point at x of the ray (the
- * table's column coordinate, 0 at the eye, tSpan at infinity) */
-float alpha_at(float x, float t, float h) { return isinf(x) ? tSpan : atan(x * h, tD2 - x * t); }
+ * table's column coordinate, 0 at the eye, pr.span at infinity) */
+float alpha_at(PixelRay pr, float x, float t, float h) { return isinf(x) ? pr.span : atan(x * h, pr.d2 - x * t); }
 
 /* G at the angle a of the pixel's row of the light's table (inscatter_table.comp) */
-vec3 table_g(float a)
+vec3 table_g(PixelRay pr, float a)
 {
     float nx = float(textureSize(uInscatter, 0).x);
-    return texture(uInscatter, vec2((a / tSpan * (nx - 1.0) + 0.5) / nx, tRow)).rgb;
+    return texture(uInscatter, vec2((a / pr.span * (nx - 1.0) + 0.5) / nx, pr.row)).rgb;
 }
 
 /* the kernel of [lo, hi] (lo <= hi), whose ends are at the angles a0, a1 */
-vec3 kernel(float t, float h, float lo, float hi, float a0, float a1)
+vec3 kernel(PixelRay pr, float t, float h, float lo, float hi, float a0, float a1)
 {
     vec3 v = vec3(0.0);
     if (!(hi > lo)) return v;
     if (kTable) /* G at the two ends */
-        return max(table_g(a1) - table_g(a0), vec3(0.0)) / max(h, H_FLOOR);
+        return max(table_g(pr, a1) - table_g(pr, a0), vec3(0.0)) / max(h, H_FLOOR);
     for (int c = 0; c < 3; c++) v[c] = c > 0 && uExt[c] == uExt[0] ? v[0] : dss_kernel(uExt[c], t, h, lo, hi);
     return v;
 }
@@ -130,12 +138,12 @@ bool in_medium(vec3 P)
 /* a light outside the medium's box: the kernel's e^{-k r} is e^{-k l} with l the light's
  * path inside the box; the stretch's kernel times the integrand-weighted mean of
  * e^{k (r - l)} (4-point Gauss-Legendre in alpha, as the spot's shell) */
-vec3 outside_factor(vec3 u, float t, float h, float a0, float a1)
+vec3 outside_factor(PixelRay pr, vec3 u, float t, float h, float a0, float a1)
 {
     vec3 num = vec3(0.0), den = vec3(0.0);
-    float hh = max(h, H_FLOOR), z0 = tan(0.5 * (tGam + a0)), D = sqrt(tD2);
+    float hh = max(h, H_FLOOR), z0 = tan(0.5 * (pr.gam + a0)), D = sqrt(pr.d2);
     for (int q = 0; q < 4; q++) {
-        float al = a0 + (a1 - a0) * GL4_X[q], th = tGam + al;
+        float al = a0 + (a1 - a0) * GL4_X[q], th = pr.gam + al;
         float x = D * sin(al) / sin(th);
         vec3 Q = uCamPos + x * u, w = uLightPos - Q;
         float r = length(w), l = medium_length(Q, w / r, r);

@@ -9,18 +9,17 @@ uniform vec2 uSpotCos; /* cos outer, cos inner */
 /* The pixel's ray against the cone, in alpha: the point at alpha sees the light from the
  * direction -(sin(th) n + cos(th) u), th = gamma + alpha the scattering angle and n the
  * unit normal from the ray to the light, so its cosine to the axis is
- * sR cos(th - sPhi): inside the outer cone where |th - sPhi| < sBo (one interval, the
- * cone being convex), inside the inner one where |th - sPhi| < sBi (< 0: nowhere). */
-float sR, sPhi, sBo, sBi;
-void spot_row(vec3 u, vec3 w, float t, float h)
+ * sr cos(th - sphi): inside the outer cone where |th - sphi| < sbo (one interval, the
+ * cone being convex), inside the inner one where |th - sphi| < sbi (< 0: nowhere). */
+void spot_row(inout PixelRay pr, vec3 u, vec3 w, float t, float h)
 {
     vec3 n = h > 0.0 ? cross(u, w) / h : vec3(0.0);
     float A = -dot(n, uSpotDir), B = -dot(u, uSpotDir);
-    sR = hyp(A, B);
-    sPhi = atan(A, B);
-    if (sPhi < -0.5 * PI_F) sPhi += 2.0 * PI_F; /* the window that meets [0, pi] */
-    sBo = sR > uSpotCos.x ? acos(uSpotCos.x / sR) : -1.0;
-    sBi = sR > uSpotCos.y ? acos(min(uSpotCos.y / sR, 1.0)) : -1.0;
+    pr.sr = hyp(A, B);
+    pr.sphi = atan(A, B);
+    if (pr.sphi < -0.5 * PI_F) pr.sphi += 2.0 * PI_F; /* the window that meets [0, pi] */
+    pr.sbo = pr.sr > uSpotCos.x ? acos(uSpotCos.x / pr.sr) : -1.0;
+    pr.sbi = pr.sr > uSpotCos.y ? acos(min(uSpotCos.y / pr.sr, 1.0)) : -1.0;
 }
 
 #if TYN_LIGHT_ISS
@@ -74,11 +73,11 @@ float spot_iss_lobe(float r, float chi, float mu, float nu, float cd)
 #endif
 
 /* the distance along the ray at the angle al: the ray's own end where al is that end's */
-float x_at(float al, float a_end, float x_end)
+float x_at(PixelRay pr, float al, float a_end, float x_end)
 {
     if (al == a_end) return x_end;
-    if (!(al < tSpan)) return 1.0 / 0.0;
-    return sqrt(tD2) * sin(al) / sin(tGam + al);
+    if (!(al < pr.span)) return 1.0 / 0.0;
+    return sqrt(pr.d2) * sin(al) / sin(pr.gam + al);
 }
 
 /* the falloff shell between the cones over [a0, a1]: the kernel weighted by the mean of
@@ -86,15 +85,15 @@ float x_at(float al, float a_end, float x_end)
  * Gauss-Legendre in alpha, where dx / r^2 = d(alpha) / h; x + r = t + h tan(th / 2); k the
  * first channel's, for all three), which is exact wherever s^2 is constant and never
  * leaves [0, 1] */
-vec3 shell(float t, float h, float x0, float x1, float a0, float a1)
+vec3 shell(PixelRay pr, float t, float h, float x0, float x1, float a0, float a1)
 {
     if (!(a1 > a0)) return vec3(0.0);
-    vec3 K = kernel(t, h, x0, x1, a0, a1);
+    vec3 K = kernel(pr, t, h, x0, x1, a0, a1);
     float num = 0.0, den = 0.0;
-    float hk = max(h, H_FLOOR) * uExt.r, z0 = tan(0.5 * (tGam + a0));
+    float hk = max(h, H_FLOOR) * uExt.r, z0 = tan(0.5 * (pr.gam + a0));
     for (int q = 0; q < 4; q++) {
-        float th = tGam + a0 + (a1 - a0) * GL4_X[q];
-        float s = clamp((sR * cos(th - sPhi) - uSpotCos.x) / (uSpotCos.y - uSpotCos.x), 0.0, 1.0);
+        float th = pr.gam + a0 + (a1 - a0) * GL4_X[q];
+        float s = clamp((pr.sr * cos(th - pr.sphi) - uSpotCos.x) / (uSpotCos.y - uSpotCos.x), 0.0, 1.0);
         float f = GL4_W[q] * phase_table(th) * exp(-hk * (tan(0.5 * th) - z0));
         num += f * (s * s);
         den += f;

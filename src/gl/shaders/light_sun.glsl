@@ -3,13 +3,12 @@
 // how they are put together).
 #if TYN_LIGHT_SUN
 /* A directional light (uLightPos: the unit direction towards it): the scattering angle is
- * the same all along the ray (sPhase: p~ there), so a lit stretch [x0, x1] inside the box
+ * the same all along the ray (pr.phase: p~ there), so a lit stretch [x0, x1] inside the box
  * is p~ int e^{-k (x - b0)} e^{-k l(x)} dx in closed form, l(x) the path from the point to
  * the box's boundary towards the sun: the least of three affine functions of x, so a sum
  * of exponentials over at most three pieces (as the reference's sun_stretch) */
-float sPhase = 0.0;
 vec3 sun_stretch_from(vec3 o, vec3 u, float b0, float x0, float x1);
-vec3 sun_stretch(vec3 u, float x0, float x1) { return sPhase * sun_stretch_from(uCamPos, u, sB0, x0, x1); }
+vec3 sun_stretch(PixelRay pr, vec3 u, float x0, float x1) { return pr.phase * sun_stretch_from(uCamPos, u, pr.b0, x0, x1); }
 
 /* the piece [a, b] of sun_stretch_from, where one face of the box is nearest towards the
  * sun all along (l(x) = A + B x for that face) */
