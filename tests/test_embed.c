@@ -53,6 +53,18 @@ static GLuint shader(GLenum type, const char *src)
     return s;
 }
 
+/* a program of the two shaders' sources */
+static GLuint program(const char *vs, const char *fs)
+{
+    GLuint a = shader(GL_VERTEX_SHADER, vs), b = shader(GL_FRAGMENT_SHADER, fs), p = glCreateProgram();
+    glAttachShader(p, a);
+    glAttachShader(p, b);
+    glLinkProgram(p);
+    glDeleteShader(a);
+    glDeleteShader(b);
+    return p;
+}
+
 /* the scene's objects as world-space triangles, plus extra (9 floats per triangle) */
 static void caller_create(caller *c, const tyn_scene *s, GLenum depth_format, const float *extra, int extra_tris)
 {
@@ -82,13 +94,7 @@ static void caller_create(caller *c, const tyn_scene *s, GLenum depth_format, co
     glEnableVertexArrayAttrib(c->vao, 0);
     glVertexArrayAttribFormat(c->vao, 0, 3, GL_FLOAT, GL_FALSE, 0);
     glVertexArrayAttribBinding(c->vao, 0, 0);
-    GLuint a = shader(GL_VERTEX_SHADER, vs_src), b = shader(GL_FRAGMENT_SHADER, fs_src);
-    c->prog = glCreateProgram();
-    glAttachShader(c->prog, a);
-    glAttachShader(c->prog, b);
-    glLinkProgram(c->prog);
-    glDeleteShader(a);
-    glDeleteShader(b);
+    c->prog = program(vs_src, fs_src);
     glCreateTextures(GL_TEXTURE_2D, 1, &c->color);
     glTextureStorage2D(c->color, 1, GL_RGBA32F, W, H);
     glCreateTextures(GL_TEXTURE_2D, 1, &c->depth);
@@ -867,13 +873,7 @@ static tyn_view lit_caller_frame(caller *c, const tyn_scene *s, bool unsigned_no
 {
     caller_create(c, s, GL_DEPTH_COMPONENT32F, NULL, 0);
     glDeleteProgram(c->prog);
-    GLuint a = shader(GL_VERTEX_SHADER, lit_vs), b = shader(GL_FRAGMENT_SHADER, lit_fs);
-    c->prog = glCreateProgram();
-    glAttachShader(c->prog, a);
-    glAttachShader(c->prog, b);
-    glLinkProgram(c->prog);
-    glDeleteShader(a);
-    glDeleteShader(b);
+    c->prog = program(lit_vs, lit_fs);
     glCreateTextures(GL_TEXTURE_2D, 1, normal);
     glTextureStorage2D(*normal, 1, unsigned_normals ? GL_RGBA8 : GL_RGBA32F, W, H);
     glCreateTextures(GL_TEXTURE_2D, 1, albedo);
