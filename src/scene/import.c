@@ -423,16 +423,20 @@ static bool import_camera(tyn_scene *sc, const struct aiScene *as, const gltf_fa
         long h = lround(sc->width / aspect);
         sc->height = (int)(h < 1 ? 1 : h > 16384 ? 16384 : h);
     }
-    float lo[3], hi[3], t0 = 0, t1 = INFINITY;
+    /* the view ray's span inside the bounds */
+    float lo[3], hi[3];
     tyn_scene_bounds(sc, lo, hi);
-    for (int c = 0; c < 3; c++) { /* the view ray's span inside the bounds (slabs) */
-        float a = (lo[c] - pos[c]) / f[c], b = (hi[c] - pos[c]) / f[c];
-        if (f[c] == 0) { a = pos[c] >= lo[c] && pos[c] <= hi[c] ? -INFINITY : INFINITY; b = -a; }
-        t0 = fmaxf(t0, fminf(a, b));
-        t1 = fminf(t1, fmaxf(a, b));
+    tyn_medium box = {.bounded = true};
+    double o[3], dir[3], t0, t1;
+    for (int c = 0; c < 3; c++) {
+        box.bounds_min[c] = lo[c];
+        box.bounds_max[c] = hi[c];
+        o[c] = pos[c];
+        dir[c] = f[c];
     }
+    tyn_medium_span(&box, o, dir, &t0, &t1);
     float dist;
-    if (t0 <= t1 && isfinite(t1)) dist = 0.5f * (t0 + t1);
+    if (t0 <= t1 && isfinite(t1)) dist = (float)(0.5 * (t0 + t1));
     else { /* the ray misses the bounds: as far as their centre lies along it, at least half their diagonal */
         float along = 0, diag = 0;
         for (int c = 0; c < 3; c++) {

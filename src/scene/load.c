@@ -112,13 +112,10 @@ static bool load_mesh_as_scene(const char *path, tyn_scene *out, tyn_error *err)
             }
             out->medium.bounds_min[1] = fminf(lo[1], eye[1] - 0.25f * ext);
             out->medium.bounds_max[1] = fmaxf(hi[1] + ext, eye[1] + 0.5f * ext);
-            float sun_path = INFINITY; /* from the model's centre towards the sun to the layer's face */
-            for (int c = 0; c < 3; c++)
-                if (d[c] != 0.0f) {
-                    float face = d[c] < 0 ? out->medium.bounds_max[c] : out->medium.bounds_min[c];
-                    sun_path = fminf(sun_path, (face - mid[c]) / -d[c]);
-                }
-            for (int c = 0; c < 3; c++) out->medium.extinction[c] = fminf(out->medium.extinction[c], 1.0f / sun_path);
+            /* the path from the model's centre towards the sun to the layer's face */
+            double from[3] = {mid[0], mid[1], mid[2]}, to_sun[3] = {-d[0], -d[1], -d[2]}, t0, sun_path;
+            tyn_medium_span(&out->medium, from, to_sun, &t0, &sun_path);
+            for (int c = 0; c < 3; c++) out->medium.extinction[c] = fmin(out->medium.extinction[c], 1.0 / sun_path);
             break;
         }
     /* a file without lights gets one above the model */
