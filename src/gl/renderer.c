@@ -532,24 +532,46 @@ bool tyn_renderer_composite(tyn_renderer *r, unsigned framebuffer, int x, int y,
     return draw_passes(r, true, NULL, err) && present(r, framebuffer, x, y, w, h, 1.0f, TYN__PRESENT_COMPOSITE, err);
 }
 
+/* A texture the caller names in its view: a GL_TEXTURE_2D (single-sampled: `hint` says
+ * what to do otherwise); its internal format. Its size is checked by covers(), after the
+ * caller has checked the format, so that a texture wrong in both is named for its format. */
+static bool texture_2d(unsigned t, const char *name, const char *hint, GLint *format, tyn_error *err)
+{
+    if (t == 0 || !glIsTexture(t)) {
+        tyn__set_error(err, "view: %s: %u is not a texture name", name, t);
+        return false;
+    }
+    GLint target = 0;
+    glGetTextureParameteriv(t, GL_TEXTURE_TARGET, &target);
+    if (target != GL_TEXTURE_2D) {
+        tyn__set_error(err, "view: %s: expected a GL_TEXTURE_2D (single-sampled%s), got target 0x%x", name, hint,
+                       (unsigned)target);
+        return false;
+    }
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_INTERNAL_FORMAT, format);
+    return true;
+}
+
+/* the texture's level 0 holds the viewport's far corner */
+static bool covers(const tyn__gl_view *v, unsigned t, const char *name, tyn_error *err)
+{
+    GLint w = 0, h = 0;
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_WIDTH, &w);
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_HEIGHT, &h);
+    if (w < v->viewport[0] + v->viewport[2] || h < v->viewport[1] + v->viewport[3]) {
+        tyn__set_error(err, "view: %s: %dx%d does not cover the viewport (%d, %d, %d x %d)", name, w, h, v->viewport[0],
+                       v->viewport[1], v->viewport[2], v->viewport[3]);
+        return false;
+    }
+    return true;
+}
+
 /* the caller's depth texture: a single-sampled 2D depth texture covering the viewport */
 static bool depth_texture_ok(const tyn__gl_view *v, tyn_error *err)
 {
     GLuint t = v->depth_texture;
-    if (t == 0 || !glIsTexture(t)) {
-        tyn__set_error(err, "view: depth_texture: %u is not a texture name", t);
-        return false;
-    }
-    GLint target = 0, format = 0, w = 0, h = 0, mode = GL_DEPTH_COMPONENT;
-    glGetTextureParameteriv(t, GL_TEXTURE_TARGET, &target);
-    if (target != GL_TEXTURE_2D) {
-        tyn__set_error(err, "view: depth_texture: expected a GL_TEXTURE_2D (single-sampled; resolve MSAA depth first), "
-                            "got target 0x%x", (unsigned)target);
-        return false;
-    }
-    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_INTERNAL_FORMAT, &format);
-    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_WIDTH, &w);
-    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_HEIGHT, &h);
+    GLint format = 0, mode = GL_DEPTH_COMPONENT;
+    if (!texture_2d(t, "depth_texture", "; resolve MSAA depth first", &format, err)) return false;
     if (format != GL_DEPTH_COMPONENT24 && format != GL_DEPTH_COMPONENT32F && format != GL_DEPTH24_STENCIL8 &&
         format != GL_DEPTH32F_STENCIL8) {
         tyn__set_error(err, "view: depth_texture: expected GL_DEPTH_COMPONENT24, GL_DEPTH_COMPONENT32F, GL_DEPTH24_STENCIL8 "
@@ -563,32 +585,15 @@ static bool depth_texture_ok(const tyn__gl_view *v, tyn_error *err)
                             "GL_DEPTH_COMPONENT");
         return false;
     }
-    if (w < v->viewport[0] + v->viewport[2] || h < v->viewport[1] + v->viewport[3]) {
-        tyn__set_error(err, "view: depth_texture: %dx%d does not cover the viewport (%d, %d, %d x %d)", w, h, v->viewport[0],
-                       v->viewport[1], v->viewport[2], v->viewport[3]);
-        return false;
-    }
-    return true;
+    return covers(v, t, "depth_texture", err);
 }
 
 /* the caller's normal or albedo texture: a single-sampled 2D colour texture covering the viewport */
 static bool surface_texture_ok(const tyn__gl_view *v, unsigned t, const char *name, tyn_error *err)
 {
-    if (t == 0 || !glIsTexture(t)) {
-        tyn__set_error(err, "view: %s: %u is not a texture name", name, t);
-        return false;
-    }
-    GLint target = 0, format = 0, w = 0, h = 0, red = 0;
-    glGetTextureParameteriv(t, GL_TEXTURE_TARGET, &target);
-    if (target != GL_TEXTURE_2D) {
-        tyn__set_error(err, "view: %s: expected a GL_TEXTURE_2D (single-sampled), got target 0x%x", name, (unsigned)target);
-        return false;
-    }
-    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_INTERNAL_FORMAT, &format);
-    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_WIDTH, &w);
-    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_HEIGHT, &h);
+    GLint format = 0, red = 0, green = 0, blue = 0, depth = 0;
+    if (!texture_2d(t, name, "", &format, err)) return false;
     glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_RED_SIZE, &red);
-    GLint green = 0, blue = 0, depth = 0;
     glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_GREEN_SIZE, &green);
     glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_BLUE_SIZE, &blue);
     glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_DEPTH_SIZE, &depth);
@@ -597,12 +602,7 @@ static bool surface_texture_ok(const tyn__gl_view *v, unsigned t, const char *na
                             "format 0x%x", name, (unsigned)format);
         return false;
     }
-    if (w < v->viewport[0] + v->viewport[2] || h < v->viewport[1] + v->viewport[3]) {
-        tyn__set_error(err, "view: %s: %dx%d does not cover the viewport (%d, %d, %d x %d)", name, w, h, v->viewport[0],
-                       v->viewport[1], v->viewport[2], v->viewport[3]);
-        return false;
-    }
-    return true;
+    return covers(v, t, name, err);
 }
 
 bool tyn_renderer_composite_view(tyn_renderer *r, const tyn_view *view, tyn_error *err)
