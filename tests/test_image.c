@@ -110,6 +110,9 @@ static void writers_choose_the_format_by_extension(void **state)
     assert_int_equal(fread(magic, 1, 10, f), 10);
     fclose(f);
     assert_memory_equal(magic, "#?RADIANCE", 10);
+    /* the one format an exposure changes */
+    assert_true(tyn_image_format_is_png("a/b.png") && tyn_image_format_is_png("B.PNG"));
+    assert_false(tyn_image_format_is_png("b.pfm") || tyn_image_format_is_png("png") || tyn_image_format_is_png(NULL));
     tyn_image_release(&a);
 }
 

@@ -33,8 +33,6 @@ double tyn_cli_seconds(void);
 /* an image to PATH (.png, .pfm, .hdr) with its parent folders made first; on failure
  * prints "tyndall SUB: ..." naming the path and the reason */
 bool tyn_cli_write_image(const char *sub, const struct tyn_image *img, const char *path, float exposure);
-/* whether PATH ends in .png (any case): the one format that an exposure changes */
-bool tyn_cli_is_png(const char *path);
 /* --exposure: a number > 0, or "auto" (0: automatic exposure, tyn_image_auto_exposure) */
 bool tyn_cli_parse_exposure(const char *sub, const char *opt, const char *text, double *out);
 /* the exposure a PNG of img gets: `fixed` when > 0, else the automatic one adapted from

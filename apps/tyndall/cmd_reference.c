@@ -101,7 +101,7 @@ int tyn_cmd_reference(int argc, char **argv)
         fprintf(stderr, "tyndall reference: %s\n", err.msg);
         rc = TYN_EXIT_USAGE;
     } else {
-        float e = tyn_cli_is_png(out) ? tyn_cli_exposure(&img, exposure, &adapted, 0.0f) : 1.0f;
+        float e = tyn_image_format_is_png(out) ? tyn_cli_exposure(&img, exposure, &adapted, 0.0f) : 1.0f;
         if (!tyn_cli_write_image("reference", &img, out, e)) {
             rc = TYN_EXIT_FAIL;
         } else {
@@ -109,7 +109,7 @@ int tyn_cmd_reference(int argc, char **argv)
                    "largest quadrature error estimate %.2e of its pixel%s",
                    out, img.width, img.height, d.spp * d.spp, st.seconds, st.shadow_rays, st.intervals,
                    st.iss_directions, st.max_rel_error, st.unconverged ? " (some quadratures hit their budget)" : "");
-            if (tyn_cli_is_png(out)) printf("; exposure %.3g%s", e, exposure > 0 ? "" : " (automatic)");
+            if (tyn_image_format_is_png(out)) printf("; exposure %.3g%s", e, exposure > 0 ? "" : " (automatic)");
             printf("\n");
         }
         tyn_image_release(&img);

@@ -200,7 +200,7 @@ int tyn_cmd_render(int argc, char **argv)
         if (frames > 0) snprintf(path, sizeof path, out, f);
         else snprintf(path, sizeof path, "%s", out);
         if (rc == TYN_EXIT_OK) {
-            bool png = tyn_cli_is_png(path);
+            bool png = tyn_image_format_is_png(path);
             float e = png ? tyn_cli_exposure(outimg, exposure, &adapted, f == 0 ? 0.0f : (float)(1.0 / fps)) : 1.0f;
             char exposure_note[64] = "";
             if (png) snprintf(exposure_note, sizeof exposure_note, "; exposure %.3g%s", e, exposure > 0 ? "" : frames > 0 ? " (automatic, adapting)" : " (automatic)");

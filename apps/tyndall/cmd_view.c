@@ -292,24 +292,20 @@ static bool screenshot(viewer *v, const char *path)
 {
     int fw = v->fw, fh = v->fh;
     bool ok;
-    if (tyn_cli_is_png(path)) {
-        unsigned char *px = malloc((size_t)fw * fh * 3), *row = malloc((size_t)fw * 3);
-        ok = px && row && tyn_cli_make_parent_dirs(path);
+    if (tyn_image_format_is_png(path)) {
+        unsigned char *px = malloc((size_t)fw * fh * 3);
+        ok = px && tyn_cli_make_parent_dirs(path);
         if (ok) {
             glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
             glReadBuffer(GL_BACK);
             glPixelStorei(GL_PACK_ALIGNMENT, 1);
             glReadPixels(0, 0, fw, fh, GL_RGB, GL_UNSIGNED_BYTE, px);
-            for (int y = 0; y < fh / 2; y++) { /* GL's rows run bottom to top */
-                memcpy(row, px + (size_t)y * fw * 3, (size_t)fw * 3);
-                memcpy(px + (size_t)y * fw * 3, px + (size_t)(fh - 1 - y) * fw * 3, (size_t)fw * 3);
-                memcpy(px + (size_t)(fh - 1 - y) * fw * 3, row, (size_t)fw * 3);
-            }
+            stbi_flip_vertically_on_write(1); /* GL's rows run bottom to top */
             ok = stbi_write_png(path, fw, fh, 3, px, fw * 3) != 0;
+            stbi_flip_vertically_on_write(0);
         }
         if (!ok) fprintf(stderr, "tyndall view: %s: cannot write the screenshot\n", path);
         free(px);
-        free(row);
     } else {
         tyn_image img;
         tyn_error err;

@@ -5,7 +5,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <strings.h>
 
 #include <sys/stat.h>
 #include <time.h>
@@ -123,12 +122,6 @@ bool tyn_cli_parse_double(const char *sub, const char *opt, const char *text, do
     }
     *out = v;
     return true;
-}
-
-bool tyn_cli_is_png(const char *path)
-{
-    size_t n = path ? strlen(path) : 0;
-    return n >= 4 && !strcasecmp(path + n - 4, ".png");
 }
 
 bool tyn_cli_parse_exposure(const char *sub, const char *opt, const char *text, double *out)

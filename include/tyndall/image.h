@@ -29,6 +29,8 @@ bool tyn_image_write_hdr(const tyn_image *img, const char *path, tyn_error *err)
 bool tyn_image_write(const tyn_image *img, const char *path, float exposure, tyn_error *err);
 /* whether tyn_image_write knows the path's format: .png, .pfm or .hdr (any case) */
 bool tyn_image_format_known(const char *path);
+/* whether it writes PNG there (.png, any case): the one format an exposure changes */
+bool tyn_image_format_is_png(const char *path);
 
 /* Automatic exposure, as engines' eye adaptation does it: the exposure that maps the
  * image's log-average luminance (Rec. 709 weights: 0.2126 R + 0.7152 G + 0.0722 B) to

@@ -10,6 +10,8 @@
 
 #include <stb_image_write.h>
 
+#include "base/base.h"
+
 static bool isspace_ascii(int c) { return c == ' ' || c == '\n' || c == '\r' || c == '\t'; }
 
 static void set_err(tyn_error *err, const char *fmt, const char *a, const char *b)
@@ -131,25 +133,18 @@ bool tyn_image_write_hdr(const tyn_image *img, const char *path, tyn_error *err)
     return sink_close(&s, ok, path, "Radiance HDR", err);
 }
 
-static bool has_ext(const char *path, const char *ext)
-{
-    size_t n = strlen(path), m = strlen(ext);
-    if (n < m) return false;
-    for (size_t i = 0; i < m; i++)
-        if ((path[n - m + i] | 0x20) != ext[i]) return false;
-    return true;
-}
-
 bool tyn_image_format_known(const char *path)
 {
-    return path && (has_ext(path, ".png") || has_ext(path, ".pfm") || has_ext(path, ".hdr"));
+    return path && (tyn__has_suffix(path, ".png") || tyn__has_suffix(path, ".pfm") || tyn__has_suffix(path, ".hdr"));
 }
+
+bool tyn_image_format_is_png(const char *path) { return path && tyn__has_suffix(path, ".png"); }
 
 bool tyn_image_write(const tyn_image *img, const char *path, float exposure, tyn_error *err)
 {
-    if (has_ext(path, ".png")) return tyn_image_write_png(img, path, exposure, err);
-    if (has_ext(path, ".pfm")) return tyn_image_write_pfm(img, path, err);
-    if (has_ext(path, ".hdr")) return tyn_image_write_hdr(img, path, err);
+    if (tyn__has_suffix(path, ".png")) return tyn_image_write_png(img, path, exposure, err);
+    if (tyn__has_suffix(path, ".pfm")) return tyn_image_write_pfm(img, path, err);
+    if (tyn__has_suffix(path, ".hdr")) return tyn_image_write_hdr(img, path, err);
     set_err(err, "%s: unknown image format (expected .png, .pfm or .hdr)%s", path, "");
     return false;
 }
