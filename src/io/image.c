@@ -149,6 +149,9 @@ bool tyn_image_write(const tyn_image *img, const char *path, float exposure, tyn
     return false;
 }
 
+/* Rec. 709's weights */
+static double luminance(const float *rgb) { return 0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]; }
+
 float tyn_image_auto_exposure(const tyn_image *img, float key)
 {
     if (!img || !img->data || img->width <= 0 || img->height <= 0) return 1.0f;
@@ -156,8 +159,7 @@ float tyn_image_auto_exposure(const tyn_image *img, float key)
     size_t n = (size_t)img->width * (size_t)img->height;
     double top = 0;
     for (size_t i = 0; i < n; i++) {
-        const float *p = img->data + 3 * i;
-        double y = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+        double y = luminance(img->data + 3 * i);
         if (isfinite(y) && y > top) top = y;
     }
     if (!(top > 0) || !isfinite(top)) return 1.0f;
@@ -167,15 +169,14 @@ float tyn_image_auto_exposure(const tyn_image *img, float key)
     enum { BINS_PER_STOP = 64, STOPS = 16, BINS = BINS_PER_STOP * STOPS };
     static const double ln2 = 0.69314718055994530942;
     size_t hist[BINS] = {0}, used = 0;
-    double floor_y = top * TYN_EXPOSURE_RANGE, sum = 0;
+    double floor_y = top * TYN_EXPOSURE_RANGE, sum = 0, log_top = log(top);
     for (size_t i = 0; i < n; i++) {
-        const float *p = img->data + 3 * i;
-        double y = 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2];
+        double y = luminance(img->data + 3 * i);
         if (!(isfinite(y) && y > 0 && y >= floor_y)) continue;
         double l = log(y);
         sum += l;
         used++;
-        int b = (int)floor((l - log(top)) / ln2 * BINS_PER_STOP) + BINS; /* 0 .. BINS: BINS is the top itself */
+        int b = (int)floor((l - log_top) / ln2 * BINS_PER_STOP) + BINS; /* 0 .. BINS: BINS is the top itself */
         hist[b < 0 ? 0 : b >= BINS ? BINS - 1 : b]++;
     }
     double e = key / exp(sum / (double)used);
