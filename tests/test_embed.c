@@ -746,6 +746,36 @@ static void a_moving_caster_rebuilds_only_its_own_volumes(void **state)
     tyn_scene_release(&s);
 }
 
+/* the caller's split framebuffer: colour and depth 2W x H side by side, and the views
+ * drawn into it */
+typedef struct split_fb { GLuint color, depth, fbo; tyn_view v[2]; } split_fb;
+
+static void split_fb_create(split_fb *sp)
+{
+    memset(sp, 0, sizeof *sp);
+    glCreateTextures(GL_TEXTURE_2D, 1, &sp->color);
+    glTextureStorage2D(sp->color, 1, GL_RGBA32F, 2 * W, H);
+    glCreateTextures(GL_TEXTURE_2D, 1, &sp->depth);
+    glTextureStorage2D(sp->depth, 1, GL_DEPTH_COMPONENT32F, 2 * W, H);
+    glCreateFramebuffers(1, &sp->fbo);
+    glNamedFramebufferTexture(sp->fbo, GL_COLOR_ATTACHMENT0, sp->color, 0);
+    glNamedFramebufferTexture(sp->fbo, GL_DEPTH_ATTACHMENT, sp->depth, 0);
+}
+
+static void split_fb_destroy(split_fb *sp)
+{
+    glDeleteFramebuffers(1, &sp->fbo);
+    glDeleteTextures(1, &sp->color);
+    glDeleteTextures(1, &sp->depth);
+}
+
+static float *split_read(const split_fb *sp)
+{
+    float *p = malloc(sizeof(float) * 4 * 2 * W * H);
+    glGetTextureImage(sp->color, 0, GL_RGBA, GL_FLOAT, (GLsizei)(sizeof(float) * 4 * 2 * W * H), p);
+    return p;
+}
+
 /* two eyes 0.3 m apart, side by side in one 2W x H framebuffer with one depth texture:
  * each half is the image of its view alone (nothing doubled, nothing leaking across) */
 static void two_views_side_by_side_are_each_the_view_alone(void **state)
@@ -756,15 +786,9 @@ static void two_views_side_by_side_are_each_the_view_alone(void **state)
     parse(wall_json, &s);
     tyn_renderer *r = tyn_renderer_create(&s, &(tyn_renderer_desc){.width = W, .height = H}, &err);
     if (!r) fail_msg("%s", err.msg);
-    /* the split framebuffer: colour and depth 2W x H */
-    GLuint color, depth, fbo;
-    glCreateTextures(GL_TEXTURE_2D, 1, &color);
-    glTextureStorage2D(color, 1, GL_RGBA32F, 2 * W, H);
-    glCreateTextures(GL_TEXTURE_2D, 1, &depth);
-    glTextureStorage2D(depth, 1, GL_DEPTH_COMPONENT32F, 2 * W, H);
-    glCreateFramebuffers(1, &fbo);
-    glNamedFramebufferTexture(fbo, GL_COLOR_ATTACHMENT0, color, 0);
-    glNamedFramebufferTexture(fbo, GL_DEPTH_ATTACHMENT, depth, 0);
+    split_fb sp;
+    split_fb_create(&sp);
+    GLuint depth = sp.depth, fbo = sp.fbo;
     caller c;
     caller_create(&c, &s, GL_DEPTH_COMPONENT32F, wall(), 12);
     float *alone[2];
@@ -806,8 +830,7 @@ static void two_views_side_by_side_are_each_the_view_alone(void **state)
     for (int e = 0; e < 2; e++)
         if (!tyn_renderer_composite_view(r, &eyes[e], &err)) fail_msg("%s", err.msg);
     assert_int_equal(tyn_renderer_gl_errors(r), 0);
-    float *split = malloc(sizeof(float) * 4 * 2 * W * H);
-    glGetTextureImage(color, 0, GL_RGBA, GL_FLOAT, (GLsizei)(sizeof(float) * 4 * 2 * W * H), split);
+    float *split = split_read(&sp);
     double worst = 0;
     for (int e = 0; e < 2; e++)
         for (int y = 0; y < H; y++)
@@ -822,9 +845,7 @@ static void two_views_side_by_side_are_each_the_view_alone(void **state)
     free(alone[0]);
     free(alone[1]);
     caller_destroy(&c);
-    glDeleteFramebuffers(1, &fbo);
-    glDeleteTextures(1, &color);
-    glDeleteTextures(1, &depth);
+    split_fb_destroy(&sp);
     tyn_renderer_destroy(r);
     tyn_scene_release(&s);
 }
@@ -963,10 +984,8 @@ static void the_callers_surfaces_get_their_iss(void **state)
     tyn_scene_release(&s);
 }
 
-/* the caller's split framebuffer (2W x H) with two views of different sizes: A at
- * (0, 0, W x H), B at (W, 0, W/2 x H/2), each drawn with its own matrices */
-typedef struct split_fb { GLuint color, depth, fbo; tyn_view v[2]; } split_fb;
-
+/* the caller's frame of two views of different sizes into sp: A at (0, 0, W x H), B at
+ * (W, 0, W/2 x H/2), each drawn with its own matrices */
 static void split_draw(split_fb *sp, caller *c, const tyn_scene *s)
 {
     glBindFramebuffer(GL_FRAMEBUFFER, sp->fbo);
@@ -995,12 +1014,6 @@ static void split_draw(split_fb *sp, caller *c, const tyn_scene *s)
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
 }
 
-static float *split_read(const split_fb *sp)
-{
-    float *p = malloc(sizeof(float) * 4 * 2 * W * H);
-    glGetTextureImage(sp->color, 0, GL_RGBA, GL_FLOAT, (GLsizei)(sizeof(float) * 4 * 2 * W * H), p);
-    return p;
-}
 
 /* Views of different sizes take turns in one renderer: each size's state is kept for its
  * next turn (the float target's name stays), the frames repeat bit for bit, and each
@@ -1016,13 +1029,7 @@ static void views_of_different_sizes_take_turns(void **state)
     tyn_renderer *rb = tyn_renderer_create(&s, &(tyn_renderer_desc){.width = W / 2, .height = H / 2}, &err);
     if (!r || !ra || !rb) fail_msg("%s", err.msg);
     split_fb sp;
-    glCreateTextures(GL_TEXTURE_2D, 1, &sp.color);
-    glTextureStorage2D(sp.color, 1, GL_RGBA32F, 2 * W, H);
-    glCreateTextures(GL_TEXTURE_2D, 1, &sp.depth);
-    glTextureStorage2D(sp.depth, 1, GL_DEPTH_COMPONENT32F, 2 * W, H);
-    glCreateFramebuffers(1, &sp.fbo);
-    glNamedFramebufferTexture(sp.fbo, GL_COLOR_ATTACHMENT0, sp.color, 0);
-    glNamedFramebufferTexture(sp.fbo, GL_DEPTH_ATTACHMENT, sp.depth, 0);
+    split_fb_create(&sp);
     caller c;
     caller_create(&c, &s, GL_DEPTH_COMPONENT32F, wall(), 12);
     float *frame[3];
@@ -1054,9 +1061,7 @@ static void views_of_different_sizes_take_turns(void **state)
     assert_int_equal(tyn_renderer_gl_errors(r), 0);
     for (int k = 0; k < 3; k++) free(frame[k]);
     caller_destroy(&c);
-    glDeleteFramebuffers(1, &sp.fbo);
-    glDeleteTextures(1, &sp.color);
-    glDeleteTextures(1, &sp.depth);
+    split_fb_destroy(&sp);
     tyn_renderer_destroy(r);
     tyn_renderer_destroy(ra);
     tyn_renderer_destroy(rb);
