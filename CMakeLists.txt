@@ -100,6 +100,7 @@ add_library(tyndall_objects OBJECT
   src/gl/pass_shadow.c
   src/gl/pass_light.c
   src/gl/pass_present.c
+  src/gl/effect.c
   src/gl/renderer.c
   src/gl/baseline.c
   src/gl/baseline_inputs.c

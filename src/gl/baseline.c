@@ -81,8 +81,8 @@ void tyn__gl_baselines_destroy(tyn__gl_baselines *b)
 static void fog_box(const tyn__gl_frame *f, float lo[3], float hi[3])
 {
     for (int c = 0; c < 3; c++) { lo[c] = INFINITY; hi[c] = -INFINITY; }
-    for (int i = 0; i < f->scene->num_objects; i++)
-        tyn_mesh_bounds_placed(&f->scene->objects[i].mesh, f->models + 16 * (size_t)i, lo, hi);
+    for (int i = 0; i < f->num_objects; i++)
+        tyn_mesh_bounds_placed(&f->objects[i].mesh, f->models + 16 * (size_t)i, lo, hi);
     for (int li = 0; li < f->num_lights; li++)
         for (int i = 0; i < 3; i++) {
             lo[i] = fminf(lo[i], f->lights[li].position[i]);

@@ -1,5 +1,5 @@
 /* The frame every pass draws into and reads from: the float target and G-buffer, the
- * phase function's tables, the scene's meshes, the Frame uniform block, object drawing
+ * phase function's tables, the meshes, the Frame uniform block, object drawing
  * and the GPU timestamps. */
 #include <math.h>
 #include <stdlib.h>
@@ -48,18 +48,17 @@ static float iss_exponent_of(const tyn_material *m) { return fminf(fmaxf(m->shin
 
 void tyn__gl_frame_iss_layers(tyn__gl_frame *f)
 {
-    const tyn_scene *s = f->scene;
     if (f->iss_layers >= 0) {
         bool same = true;
-        for (int i = 0; i < s->num_materials && same; i++)
-            same = iss_exponent_of(&s->materials[i]) == f->iss_exponent[f->iss_layer[i] - 1];
+        for (int i = 0; i < f->num_materials && same; i++)
+            same = iss_exponent_of(&f->materials[i]) == f->iss_exponent[f->iss_layer[i] - 1];
         if (same) return;
     }
-    f->iss_exponent = tyn__xrealloc(f->iss_exponent, sizeof(float) * (size_t)(s->num_materials + 1));
-    f->iss_layer = tyn__xrealloc(f->iss_layer, sizeof(int) * (size_t)(s->num_materials + 1));
+    f->iss_exponent = tyn__xrealloc(f->iss_exponent, sizeof(float) * (size_t)(f->num_materials + 1));
+    f->iss_layer = tyn__xrealloc(f->iss_layer, sizeof(int) * (size_t)(f->num_materials + 1));
     int n = 0;
-    for (int i = 0; i < s->num_materials; i++) {
-        float e = iss_exponent_of(&s->materials[i]);
+    for (int i = 0; i < f->num_materials; i++) {
+        float e = iss_exponent_of(&f->materials[i]);
         int j = 0;
         while (j < n && f->iss_exponent[j] != e) j++;
         if (j == n) f->iss_exponent[n++] = e;
@@ -191,70 +190,55 @@ void tyn__gl_size_release(tyn__gl_size_state *s)
     memset(s, 0, sizeof *s);
 }
 
-/* the objects' meshes, expanded per corner (positions and shading normals), object space */
-static void meshes_create(tyn__gl_frame *f)
+int tyn__gl_frame_add_mesh(tyn__gl_frame *f, const tyn_mesh *m)
 {
-    const tyn_scene *s = f->scene;
-    f->meshes = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *f->meshes);
-    f->num_meshes = s->num_objects;
-    for (int i = 0; i < s->num_objects; i++) {
-        const tyn_mesh *m = &s->objects[i].mesh;
-        size_t nc = 3 * (size_t)m->num_triangles;
-        float *v = tyn__xmalloc(sizeof(float) * 6 * (nc ? nc : 1));
-        for (size_t k = 0; k < nc; k++) {
-            memcpy(v + 6 * k, m->positions + 3 * (size_t)m->indices[k], 3 * sizeof(float));
-            memcpy(v + 6 * k + 3, m->normals + 3 * k, 3 * sizeof(float));
-        }
-        tyn__gl_mesh *g = &f->meshes[i];
-        glCreateBuffers(1, &g->vbo);
-        glNamedBufferStorage(g->vbo, (GLsizeiptr)(sizeof(float) * 6 * (nc ? nc : 1)), v, 0);
-        free(v);
-        glCreateVertexArrays(1, &g->vao);
-        glVertexArrayVertexBuffer(g->vao, 0, g->vbo, 0, 6 * sizeof(float));
-        for (GLuint a = 0; a < 2; a++) {
-            glEnableVertexArrayAttrib(g->vao, a);
-            glVertexArrayAttribFormat(g->vao, a, 3, GL_FLOAT, GL_FALSE, a * 3 * sizeof(float));
-            glVertexArrayAttribBinding(g->vao, a, 0);
-        }
-        g->count = (GLsizei)nc;
+    if (f->num_meshes == f->meshes_cap) {
+        f->meshes_cap = 2 * f->meshes_cap + 4;
+        f->meshes = tyn__xrealloc(f->meshes, sizeof *f->meshes * (size_t)f->meshes_cap);
     }
+    size_t nc = 3 * (size_t)m->num_triangles;
+    float *v = tyn__xmalloc(sizeof(float) * 6 * (nc ? nc : 1));
+    for (size_t k = 0; k < nc; k++) {
+        memcpy(v + 6 * k, m->positions + 3 * (size_t)m->indices[k], 3 * sizeof(float));
+        memcpy(v + 6 * k + 3, m->normals + 3 * k, 3 * sizeof(float));
+    }
+    tyn__gl_mesh *g = &f->meshes[f->num_meshes];
+    glCreateBuffers(1, &g->vbo);
+    glNamedBufferStorage(g->vbo, (GLsizeiptr)(sizeof(float) * 6 * (nc ? nc : 1)), v, 0);
+    free(v);
+    glCreateVertexArrays(1, &g->vao);
+    glVertexArrayVertexBuffer(g->vao, 0, g->vbo, 0, 6 * sizeof(float));
+    for (GLuint a = 0; a < 2; a++) {
+        glEnableVertexArrayAttrib(g->vao, a);
+        glVertexArrayAttribFormat(g->vao, a, 3, GL_FLOAT, GL_FALSE, a * 3 * sizeof(float));
+        glVertexArrayAttribBinding(g->vao, a, 0);
+    }
+    g->count = (GLsizei)nc;
+    return f->num_meshes++;
 }
 
-static void meshes_destroy(tyn__gl_frame *f)
-{
-    if (f->meshes)
-        for (int i = 0; i < f->num_meshes; i++) {
-            glDeleteBuffers(1, &f->meshes[i].vbo);
-            glDeleteVertexArrays(1, &f->meshes[i].vao);
-        }
-    free(f->meshes);
-    f->meshes = NULL;
-    f->num_meshes = 0;
-}
-
-void tyn__gl_frame_objects_changed(tyn__gl_frame *f)
-{
-    meshes_destroy(f);
-    meshes_create(f);
-}
-
-bool tyn__gl_frame_create(tyn__gl_frame *f, const tyn_scene *s, int width, int height, tyn_error *err)
+bool tyn__gl_frame_create(tyn__gl_frame *f, const tyn_phase *phase, const tyn_material *materials, int num_materials,
+                          int width, int height, tyn_error *err)
 {
     memset(f, 0, sizeof *f);
-    f->scene = s;
-    if (!tyn__gl_frame_set_phase(f, &s->phase, err) || !targets_create(f, width, height, err)) return false;
+    f->materials = materials;
+    f->num_materials = num_materials;
+    if (!tyn__gl_frame_set_phase(f, phase, err) || !targets_create(f, width, height, err)) return false;
     glCreateVertexArrays(1, &f->vao_empty);
     glCreateBuffers(1, &f->ubo);
     tyn__gl_frame_block zero;
     memset(&zero, 0, sizeof zero);
     glNamedBufferStorage(f->ubo, sizeof zero, &zero, GL_DYNAMIC_STORAGE_BIT);
-    meshes_create(f);
     return true;
 }
 
 void tyn__gl_frame_destroy(tyn__gl_frame *f)
 {
-    meshes_destroy(f);
+    for (int i = 0; i < f->num_meshes; i++) {
+        glDeleteBuffers(1, &f->meshes[i].vbo);
+        glDeleteVertexArrays(1, &f->meshes[i].vao);
+    }
+    free(f->meshes);
     GLuint tex[3] = {f->tex_gamma, f->tex_phase, f->tex_surface};
     glDeleteTextures(3, tex);
     targets_destroy(f);
@@ -502,24 +486,24 @@ void tyn__gl_frame_bind_gbuffer(const tyn__gl_frame *f)
 
 void tyn__gl_frame_draw_objects(const tyn__gl_frame *f, const tyn__gl_program *p, bool casters_only)
 {
-    const tyn_scene *s = f->scene;
     glUseProgram(p->id);
-    for (int i = 0; i < s->num_objects; i++) {
-        if (casters_only ? !s->objects[i].casts_shadows : i >= f->num_drawn) continue;
+    for (int i = 0; i < f->num_objects; i++) {
+        const tyn__gl_object *o = &f->objects[i];
+        if (casters_only ? !o->casts_shadows : !o->drawn) continue;
         const float *M = f->models + 16 * (size_t)i;
         float N[9];
         tyn__gl_set_mat4(p, TYN__U_MODEL, M);
         if (p->loc[TYN__U_NORMAL_MAT] >= 0) { /* the shadow maps' programs have no shading */
-            const tyn_material *mt = &s->materials[s->objects[i].material];
+            const tyn_material *mt = &f->materials[o->material];
             tyn__normal_matrix(M, N);
             tyn__gl_set_mat3(p, TYN__U_NORMAL_MAT, N);
             tyn__gl_set_3fv(p, TYN__U_DIFFUSE, mt->diffuse);
             tyn__gl_set_3fv(p, TYN__U_SPECULAR, mt->specular);
             tyn__gl_set_1f(p, TYN__U_SHININESS, mt->shininess);
-            tyn__gl_set_1f(p, TYN__U_ISS_LAYER, (float)f->iss_layer[s->objects[i].material]);
+            tyn__gl_set_1f(p, TYN__U_ISS_LAYER, (float)f->iss_layer[o->material]);
         }
-        glBindVertexArray(f->meshes[i].vao);
-        glDrawArrays(GL_TRIANGLES, 0, f->meshes[i].count);
+        glBindVertexArray(f->meshes[o->gl_mesh].vao);
+        glDrawArrays(GL_TRIANGLES, 0, f->meshes[o->gl_mesh].count);
     }
 }
 

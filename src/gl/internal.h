@@ -1,6 +1,6 @@
 /* What the GL layer's files share (docs/gl-passes.md): programs and their uniform table,
- * the caller's state and the pass state, the frame, and each pass's objects. The
- * renderer (renderer.c) owns a frame and the passes; passes and baselines see only the
+ * the caller's state and the pass state, the frame, and each pass's objects. The effect
+ * (effect.c, effect.h) owns a frame and the passes; passes and baselines see only the
  * frame and their own objects. */
 #ifndef TYNDALL_GL_INTERNAL_H
 #define TYNDALL_GL_INTERNAL_H
@@ -157,6 +157,17 @@ extern const int tyn__gl_frame_num_members;
 
 typedef struct tyn__gl_mesh { GLuint vao, vbo; GLsizei count; } tyn__gl_mesh;
 
+/* What the passes draw and what casts shadows: one object per placed instance of a mesh
+ * (its model matrix at the frame's models + 16 i) */
+typedef struct tyn__gl_object {
+    tyn_mesh mesh;                  /* the mesh's arrays (not owned: the effect's or a scene's) */
+    int gl_mesh;                    /* its vertex buffer: the frame's meshes[gl_mesh] */
+    int material;                   /* index into the frame's materials (drawn objects) */
+    bool casts_shadows;
+    bool drawn;                     /* drawn by tyndall; false: only casts shadows (the caller
+                                     * draws it: tyn_renderer_add_instance) */
+} tyn__gl_object;
+
 enum { TYN__STAMP_START, TYN__STAMP_SURFACE, TYN__STAMP_GAP, TYN__STAMP_SHADOW, TYN__STAMP_LIGHT };
 enum { TYN__UNIT_GAMMA, TYN__UNIT_PHASE, TYN__UNIT_SURFACE, TYN__UNIT_DIST, TYN__UNIT_NORMAL, TYN__UNIT_DIFFUSE,
        TYN__UNIT_SPECULAR }; /* texture units, as frame.glsl and model.glsl bind them */
@@ -188,7 +199,8 @@ typedef struct tyn__gl_view {
 bool tyn__gl_view_from(const tyn_view *in, tyn__gl_view *v, tyn_error *err);
 
 typedef struct tyn__gl_frame {
-    const tyn_scene *scene;
+    const tyn_material *materials;  /* the effect's; objects index them */
+    int num_materials;
     int width, height;
     /* the float target: radiance, distance to the visible surface, G-buffer (normal,
      * diffuse + shininess, specular), depth-stencil */
@@ -201,16 +213,17 @@ typedef struct tyn__gl_frame {
     int *iss_layer;                 /* per material: its layer in tex_surface */
     int iss_layers;                 /* Phong layers in tex_surface */
     unsigned phase_serial;          /* counts tyn__gl_frame_set_phase's changes of the tables */
-    tyn__gl_mesh *meshes;           /* per object, expanded per corner, object space */
-    int num_meshes;
+    tyn__gl_mesh *meshes;           /* per mesh (tyn__gl_frame_add_mesh), expanded per corner,
+                                     * object space */
+    int num_meshes, meshes_cap;
+    const tyn__gl_object *objects;  /* set by the effect when its instances change */
+    int num_objects;
     /* this draw's inputs, set by the renderer before tyn__gl_frame_begin */
     const tyn_camera *camera;       /* the eye from a camera, unless view is set */
     const tyn__gl_view *view;       /* the eye from the caller's matrices (composite_view) */
     const tyn_light *lights;
     int num_lights;
     const float *models;            /* per object its model matrix, column-major, 16 floats */
-    int num_drawn;                  /* objects [0, num_drawn) are drawn; the rest (the caller's
-                                     * casters, tyn_renderer_add_instance) only cast shadows */
     const tyn_medium *medium;       /* NULL: clear air, or a mode without medium */
     bool surface_terms;             /* false: the medium's terms only (composite) */
     bool direct_terms;              /* with surface_terms: the lights' direct light too (false: the
@@ -224,10 +237,12 @@ typedef struct tyn__gl_frame {
     int *query_tag, nq, query_cap;
 } tyn__gl_frame;
 
-bool tyn__gl_frame_create(tyn__gl_frame *f, const tyn_scene *s, int width, int height, tyn_error *err);
+/* materials: kept (not copied) as f->materials; the phase function's tables made */
+bool tyn__gl_frame_create(tyn__gl_frame *f, const tyn_phase *phase, const tyn_material *materials, int num_materials,
+                          int width, int height, tyn_error *err);
 void tyn__gl_frame_destroy(tyn__gl_frame *f);
-/* Remakes the meshes after f->scene's objects changed. */
-void tyn__gl_frame_objects_changed(tyn__gl_frame *f);
+/* m's vertex buffer (its triangles' corners: positions and shading normals); its index */
+int tyn__gl_frame_add_mesh(tyn__gl_frame *f, const tyn_mesh *m);
 /* Remakes the per-size targets (not the tables, the meshes or the block). */
 bool tyn__gl_frame_resize(tyn__gl_frame *f, int width, int height, tyn_error *err);
 /* The per-size state of the frame (its targets) and of the shadow pass (its per-pixel
@@ -260,7 +275,7 @@ void tyn__gl_frame_stamp(tyn__gl_frame *f, int tag);
 void tyn__gl_frame_read_stamps(const tyn__gl_frame *f, double *surface_ms, double *shadow_ms, double *light_ms);
 /* the G-buffer (distance, normal, diffuse, specular) on its texture units */
 void tyn__gl_frame_bind_gbuffer(const tyn__gl_frame *f);
-/* the scene's objects with their transforms through p (uModel, uNormalMat and the
+/* the frame's objects with their model matrices through p (uModel, uNormalMat and the
  * material uniforms); casters_only: those that cast shadows */
 void tyn__gl_frame_draw_objects(const tyn__gl_frame *f, const tyn__gl_program *p, bool casters_only);
 /* one full-screen triangle */
@@ -337,8 +352,8 @@ typedef struct tyn__gl_shadow_pass {
 } tyn__gl_shadow_pass;
 bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool sorted, tyn_error *err);
 void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p);
-/* remakes the per-object state after f->scene's objects changed (every light's volumes
- * are built again) */
+/* remakes the per-object state after f->objects changed (every light's volumes are
+ * built again) */
 void tyn__gl_shadow_objects_changed(tyn__gl_shadow_pass *p, const tyn__gl_frame *f);
 /* remakes the per-pixel state for f's size (after tyn__gl_frame_resize) */
 void tyn__gl_shadow_resize(tyn__gl_shadow_pass *p, const tyn__gl_frame *f);

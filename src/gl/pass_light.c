@@ -21,7 +21,7 @@ enum { V_MEDIUM = 1, V_VOLUMETRIC = 2, V_ISS = 4, V_SHADOWS = 8, V_SURFACE = 16,
 enum { UNIT_TABLE = 11, IMAGE_TABLE = 4, UNIT_SPOT_ISS = 12, UNIT_SUN_ISS = 13, UNIT_ISS_GRID = 14 };
 static const tyn__gl_pass_state state = {.no_depth_write = true, .blend = TYN__BLEND_ADD};
 
-static unsigned spot_bins_needed(const tyn_scene *s, bool *between);
+static unsigned spot_bins_needed(const tyn__gl_frame *f, bool *between);
 
 static int variant_key(const tyn__gl_frame *f, tyn__gl_light_flags flags)
 {
@@ -33,7 +33,7 @@ static int variant_key(const tyn__gl_frame *f, tyn__gl_light_flags flags)
     if (f->medium && f->medium->bounded) k |= V_BOUNDED | (flags.outside ? V_OUTSIDE : 0);
     if (flags.sun && (k & (V_MEDIUM | V_SURFACE))) k = (k & ~(V_TABLE | V_SPOT | V_OUTSIDE)) | V_SUN;
     bool between = false; /* a Phong exponent between the spot ISS bins: two of them mixed */
-    if ((k & V_SPOT) && (k & V_ISS) && (k & V_SURFACE)) spot_bins_needed(f->scene, &between);
+    if ((k & V_SPOT) && (k & V_ISS) && (k & V_SURFACE)) spot_bins_needed(f, &between);
     if (between) k |= V_LOBE_MIX;
     return k;
 }
@@ -184,16 +184,16 @@ static void sun_iss_table(tyn__gl_light_pass *p, const tyn__gl_frame *f)
     glBindTextureUnit(UNIT_SUN_ISS, p->tex_sun_iss);
 }
 
-/* the exponent bins the scene's materials need (bit k: r = 2^k): 0 (the Lambert
+/* the exponent bins the frame's materials need (bit k: r = 2^k): 0 (the Lambert
  * cosine) always; for a material with a specular part the two bins around its exponent
  * in log2 (one where it is a bin's), as light.frag's spot_iss_lobe reads them; between:
  * whether one is between two bins (the variants that mix two: TYN_LIGHT_LOBE_MIX) */
-static unsigned spot_bins_needed(const tyn_scene *s, bool *between)
+static unsigned spot_bins_needed(const tyn__gl_frame *f, bool *between)
 {
     unsigned bins = 1u;
     *between = false;
-    for (int i = 0; i < s->num_materials; i++) {
-        const tyn_material *m = &s->materials[i];
+    for (int i = 0; i < f->num_materials; i++) {
+        const tyn_material *m = &f->materials[i];
         if (!(m->specular[0] + m->specular[1] + m->specular[2] > 0)) continue;
         float kb = tyn__gl_spot_bin(m->shininess);
         int lo = (int)kb < TYN_SPOT_ISS_BINS - 2 ? (int)kb : TYN_SPOT_ISS_BINS - 2;
@@ -233,7 +233,7 @@ static void spot_iss_layer(tyn__gl_light_pass *p, const tyn__gl_frame *f, int in
 {
     enum { SLICES = TYN_SPOT_ISS_N_M / 4 * TYN_SPOT_ISS_N_NRM };
     bool between;
-    unsigned bins = spot_bins_needed(f->scene, &between);
+    unsigned bins = spot_bins_needed(f, &between);
     int slots = __builtin_popcount(bins);
     if (p->spot_layers < f->num_lights || p->spot_bins != bins) {
         glDeleteTextures(1, &p->tex_spot_iss);

@@ -73,21 +73,20 @@ void tyn__gl_shadow_resize(tyn__gl_shadow_pass *p, const tyn__gl_frame *f)
  * models the cached volumes were built with */
 static void objects_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f)
 {
-    const tyn_scene *s = f->scene;
     bool sorted = p->sorted;
-    p->slab = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->slab);
-    p->slab_count = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->slab_count);
-    p->tri_slab = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *p->tri_slab);
+    p->slab = tyn__xcalloc((size_t)f->num_objects + 1, sizeof *p->slab);
+    p->slab_count = tyn__xcalloc((size_t)f->num_objects + 1, sizeof *p->slab_count);
+    p->tri_slab = tyn__xcalloc((size_t)f->num_objects + 1, sizeof *p->tri_slab);
     size_t maxv = 0;
     int maxvert = 1;
-    for (int i = 0; i < s->num_objects; i++) {
+    for (int i = 0; i < f->num_objects; i++) {
         p->slab[i] = maxv;
         p->tri_slab[i] = (size_t)p->caster_triangles;
-        if (s->objects[i].casts_shadows) {
-            maxv += tyn_shadow_volume_sides_max_vertices(&s->objects[i].mesh);
-            p->caster_triangles += s->objects[i].mesh.num_triangles;
+        if (f->objects[i].casts_shadows) {
+            maxv += tyn_shadow_volume_sides_max_vertices(&f->objects[i].mesh);
+            p->caster_triangles += f->objects[i].mesh.num_triangles;
         }
-        if (s->objects[i].mesh.num_vertices > maxvert) maxvert = s->objects[i].mesh.num_vertices;
+        if (f->objects[i].mesh.num_vertices > maxvert) maxvert = f->objects[i].mesh.num_vertices;
     }
     p->volume_cap = maxv ? maxv : 1;
     p->volume = tyn__xmalloc(sizeof(float) * 4 * p->volume_cap);
@@ -110,7 +109,7 @@ static void objects_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f)
     glEnableVertexArrayAttrib(p->vao_volume, 0);
     glVertexArrayAttribFormat(p->vao_volume, 0, 4, GL_FLOAT, GL_FALSE, 0);
     glVertexArrayAttribBinding(p->vao_volume, 0, 0);
-    p->cache_models = tyn__xcalloc(16 * ((size_t)s->num_objects + 1), sizeof *p->cache_models);
+    p->cache_models = tyn__xcalloc(16 * ((size_t)f->num_objects + 1), sizeof *p->cache_models);
 }
 
 static void objects_destroy(tyn__gl_shadow_pass *p)
@@ -203,10 +202,9 @@ void tyn__gl_shadow_remove(tyn__gl_shadow_pass *p, int light)
 
 void tyn__gl_shadow_begin(tyn__gl_shadow_pass *p, const tyn__gl_frame *f)
 {
-    const tyn_scene *s = f->scene;
     /* a caster that moved: its own volumes of every light are built again, the others' kept */
-    for (int i = 0; i < s->num_objects; i++)
-        if (s->objects[i].casts_shadows &&
+    for (int i = 0; i < f->num_objects; i++)
+        if (f->objects[i].casts_shadows &&
             memcmp(f->models + 16 * (size_t)i, p->cache_models + 16 * (size_t)i, 16 * sizeof(float))) {
             for (int li = 0; li < p->cache_cap; li++)
                 if (p->cache[li].obj_ok) {
@@ -274,15 +272,16 @@ static void volume_worker(void *arg, int first, int step)
 {
     const volume_job *j = arg;
     const tyn__gl_shadow_pass *p = j->p;
-    const tyn_scene *s = j->f->scene;
+    const tyn__gl_frame *f = j->f;
     float *world = p->world + 3 * (size_t)p->max_vertices * (size_t)first;
-    for (int i = first; i < s->num_objects; i += step) {
+    for (int i = first; i < f->num_objects; i += step) {
         if (j->ok[i]) continue;
         p->slab_count[i] = 0;
-        if (!s->objects[i].casts_shadows) continue;
+        if (!f->objects[i].casts_shadows) continue;
         size_t caps;
-        p->slab_count[i] = tyn_shadow_volume_sides4(&s->objects[i].mesh, j->f->models + 16 * (size_t)i, j->light, p->volume + 4 * p->slab[i], NULL,
-                                                    &caps, j->facing + p->tri_slab[i], world);
+        p->slab_count[i] = tyn_shadow_volume_sides4(&f->objects[i].mesh, f->models + 16 * (size_t)i, j->light,
+                                                    p->volume + 4 * p->slab[i], NULL, &caps, j->facing + p->tri_slab[i],
+                                                    world);
     }
 }
 
@@ -293,8 +292,7 @@ static void volume_worker(void *arg, int first, int step)
  * rebuild, vertex for vertex. */
 static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, int li)
 {
-    const tyn_scene *s = f->scene;
-    int no = s->num_objects;
+    int no = f->num_objects;
     float l4[4];
     tyn__gl_light4(&f->lights[li], l4);
     tyn__gl_volume_cache *vc = &p->cache[li];
@@ -310,7 +308,7 @@ static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame
     for (int i = 0; i < no; i++)
         if (!vc->obj_ok[i]) {
             todo++;
-            todo_triangles += s->objects[i].casts_shadows ? s->objects[i].mesh.num_triangles : 0;
+            todo_triangles += f->objects[i].casts_shadows ? f->objects[i].mesh.num_triangles : 0;
         }
     if (vc->valid && todo == 0) {
         p->reused++;
@@ -329,7 +327,7 @@ static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame
         size_t n = vc->obj_ok[i] ? vc->obj_n[i] : p->slab_count[i];
         const float *from = vc->obj_ok[i] ? vc->v + 4 * vc->obj_at[i] : p->volume + 4 * p->slab[i];
         if (n) memcpy(packed + 4 * at, from, sizeof(float) * 4 * n);
-        if (!vc->obj_ok[i] && s->objects[i].casts_shadows) p->casters_rebuilt++;
+        if (!vc->obj_ok[i] && f->objects[i].casts_shadows) p->casters_rebuilt++;
         vc->obj_at[i] = at;
         vc->obj_n[i] = n;
         vc->obj_ok[i] = true;
@@ -358,9 +356,9 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
         rank_triangles(p, f, vc->v, nv, vc->light[3] != 0 ? f->lights[li].position : f->eye.pos);
     if (!vc->eye_valid || memcmp(vc->eye, eye, sizeof vc->eye)) { /* the eye or the volumes moved */
         vc->eye_count = 0;
-        for (int i = 0; i < f->scene->num_objects && nv; i++) {
-            if (!f->scene->objects[i].casts_shadows) continue;
-            vc->eye_count += tyn_shadow_count_mesh4(&f->scene->objects[i].mesh, f->models + 16 * (size_t)i,
+        for (int i = 0; i < f->num_objects && nv; i++) {
+            if (!f->objects[i].casts_shadows) continue;
+            vc->eye_count += tyn_shadow_count_mesh4(&f->objects[i].mesh, f->models + 16 * (size_t)i,
                                                     vc->facing + p->tri_slab[i],
                                                     vc->light, eye);
         }

@@ -1,0 +1,746 @@
+/* The effect (effect.h, docs/gl-passes.md): the renderer's core, with no scene. Its
+ * state (medium, phase tables, lights, materials, meshes and instances, camera, per-size
+ * state), and the frame in the order the paper gives it (docs/gl-renderer.md): step 2,
+ * the surfaces (or the caller's depth, composite_view); per light, steps 1 and 4 (the
+ * shadow volumes) and 5 (their crossings), then step 3 (the light pass); or, for the
+ * baselines, their passes after the surfaces. Every call that touches GL runs between
+ * tyn__gl_enter and tyn__gl_leave, which keep the caller's state and count this call's
+ * GL errors. The scene layer (renderer.c) makes an effect from a scene. */
+#include "tyndall/gl.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "gl/effect.h"
+
+/* Makes w x h the current size: a kept one swapped in, or a new one made; the current one
+ * is kept (the least recently used kept one released when all TYN__VIEW_SIZES are taken).
+ * Inside a GL scope. On failure (out of memory) the current size stays. */
+static bool use_size(tyn_renderer *r, int w, int h, tyn_error *err)
+{
+    tyn__gl_frame *f = &r->frame;
+    if (f->width == w && f->height == h) return true;
+    int n = TYN__VIEW_SIZES - 1, slot = -1, lru = 0;
+    for (int i = 0; i < n; i++) {
+        if (r->sizes[i].width == w && r->sizes[i].height == h) slot = i;
+        if (r->sizes[i].used < r->sizes[lru].used) lru = i;
+    }
+    if (slot >= 0) {
+        tyn__gl_size_swap(f, &r->shadow, &r->sizes[slot]);
+        r->sizes[slot].used = ++r->size_clock;
+        return true;
+    }
+    for (int i = 0; i < n && slot < 0; i++)
+        if (r->sizes[i].width == 0) slot = i;
+    if (slot < 0) tyn__gl_size_release(&r->sizes[slot = lru]);
+    tyn__gl_size_swap(f, &r->shadow, &r->sizes[slot]); /* the current one kept; the frame's now empty */
+    r->sizes[slot].used = ++r->size_clock;
+    if (tyn__gl_frame_resize(f, w, h, err)) {
+        tyn__gl_shadow_resize(&r->shadow, f);
+        return true;
+    }
+    tyn__gl_size_swap(f, &r->shadow, &r->sizes[slot]); /* the failed targets out, the old size back */
+    tyn__gl_size_release(&r->sizes[slot]);
+    return false;
+}
+
+static void release_sizes(tyn_renderer *r)
+{
+    for (int i = 0; i < TYN__VIEW_SIZES - 1; i++) tyn__gl_size_release(&r->sizes[i]);
+}
+
+static bool create_passes(tyn_renderer *r, const tyn_phase *phase, int width, int height, tyn_error *err)
+{
+    return tyn__gl_frame_create(&r->frame, phase, r->materials, r->num_materials, width, height, err) &&
+           tyn__gl_surface_create(&r->surface, err) &&
+           tyn__gl_shadow_create(&r->shadow, &r->frame, r->desc.shadows == TYN_SHADOWS_SORTED, err) &&
+           tyn__gl_light_create(&r->light, r->desc.mode, !r->desc.no_iss, r->desc.shadows == TYN_SHADOWS_SORTED,
+                                r->desc.dss == TYN_DSS_TABLE, err) &&
+           tyn__gl_present_create(&r->present, err);
+}
+
+static bool size_ok(int width, int height, tyn_error *err)
+{
+    GLint max_size = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_size);
+    if (width < 1 || height < 1 || width > max_size || height > max_size) {
+        tyn__set_error(err, "renderer: width and height must be 1..%d (GL_MAX_TEXTURE_SIZE of %s), got %dx%d", max_size,
+                       tyn_gl_renderer_string(), width, height);
+        return false;
+    }
+    return true;
+}
+
+/* sunlight needs a medium that ends */
+static bool lights_supported(const tyn_medium *m, const tyn_light *lights, int n, tyn_error *err)
+{
+    for (int i = 0; i < n; i++)
+        if (lights[i].type == TYN_LIGHT_DIRECTIONAL && !m->bounded) {
+            tyn__set_error(err, "light %d is directional and the medium has no bounds: sunlight in an unbounded medium "
+                                "never arrives (medium.bounds)", i);
+            return false;
+        }
+    return true;
+}
+
+static void grow_lights(tyn_renderer *r, int cap)
+{
+    r->lights = tyn__xrealloc(r->lights, sizeof *r->lights * (size_t)cap);
+    tyn__gl_shadow_reserve(&r->shadow, cap);
+    r->lights_cap = cap;
+}
+
+/* a spot's or a sun's direction made unit (the passes take it as one); every light that
+ * reaches here passed tyn_light_validate, so it has a length */
+static void unit_direction(tyn_light *l)
+{
+    if (l->type != TYN_LIGHT_SPOT && l->type != TYN_LIGHT_DIRECTIONAL) return;
+    double d = sqrt((double)l->direction[0] * l->direction[0] + (double)l->direction[1] * l->direction[1] +
+                    (double)l->direction[2] * l->direction[2]);
+    if (d > 0 && isfinite(d))
+        for (int i = 0; i < 3; i++) l->direction[i] = (float)(l->direction[i] / d);
+}
+
+/* checks a light from the API (as the loader does) and stores it in *out, its direction
+ * unit */
+static bool light_ok(const tyn_light *l, tyn_light *out, tyn_error *err)
+{
+    if (!tyn_light_validate(l, "light", err)) return false;
+    *out = *l;
+    unit_direction(out); /* finite and not zero: tyn_light_validate */
+    return true;
+}
+
+tyn_renderer *tyn__effect_create(const tyn__effect_init *in, tyn_error *err)
+{
+    const tyn_renderer_desc *desc = &in->desc;
+    if (!glGetString(GL_VERSION)) {
+        tyn__set_error(err, "renderer: no OpenGL context is current on this thread: make an OpenGL 4.5 core context "
+                            "current first (tyn_gl_headless_create, or your window's)");
+        return NULL;
+    }
+    if (epoxy_gl_version() < 45) {
+        tyn__set_error(err, "renderer: OpenGL 4.5 is needed, the current context is %s (%s)",
+                       (const char *)glGetString(GL_VERSION), tyn_gl_renderer_string());
+        return NULL;
+    }
+    if (!tyn__gl_baseline_check(&desc->baseline, err)) return NULL;
+    if (in->medium && !lights_supported(in->medium, in->lights, in->num_lights, err)) return NULL;
+    if (!size_ok(desc->width, desc->height, err)) return NULL;
+    tyn_renderer *r = tyn__xcalloc(1, sizeof *r);
+    r->desc = *desc;
+    r->camera = in->camera;
+    r->has_medium = in->medium != NULL;
+    if (in->medium) r->medium = *in->medium;
+    r->num_materials = in->num_materials;
+    r->materials = tyn__xcalloc((size_t)in->num_materials + 1, sizeof *r->materials);
+    if (in->num_materials) memcpy(r->materials, in->materials, sizeof *r->materials * (size_t)in->num_materials);
+    r->objects = tyn__xcalloc(1, sizeof *r->objects);
+    r->models = tyn__xcalloc(16, sizeof *r->models);
+    tyn__gl_caller_state saved;
+    tyn__effect_enter(r, &saved);
+    bool ok = create_passes(r, in->phase, desc->width, desc->height, err);
+    ok = tyn__effect_leave(r, &saved, "renderer: creating", ok ? err : NULL) && ok;
+    if (!ok) {
+        tyn__effect_destroy(r);
+        return NULL;
+    }
+    r->frame.objects = r->objects; /* none yet */
+    r->frame.models = r->models;
+    r->lights_cap = in->num_lights + 4;
+    r->lights = tyn__xcalloc((size_t)r->lights_cap, sizeof *r->lights);
+    tyn__gl_shadow_reserve(&r->shadow, r->lights_cap);
+    tyn__effect_set_lights(r, in->lights, in->num_lights);
+    return r;
+}
+
+tyn_renderer *tyn_renderer_create_effect(const tyn_effect_desc *d, tyn_error *err)
+{
+    if (!tyn__have(d, "effect: desc", err) || !tyn__have(d->medium, "effect: medium", err)) return NULL;
+    if (d->num_lights < 0 || (d->num_lights > 0 && !d->lights)) {
+        tyn__set_error(err, "effect: lights: expected num_lights >= 0 lights, got %d and %s", d->num_lights,
+                       d->lights ? "an array" : "NULL");
+        return NULL;
+    }
+    tyn_error e;
+    if (!tyn_medium_validate(d->medium, &e)) {
+        tyn__set_error(err, "effect: medium: %s", e.msg);
+        return NULL;
+    }
+    for (int i = 0; i < d->num_lights; i++) {
+        char where[32];
+        snprintf(where, sizeof where, "effect: lights[%d]", i);
+        if (!tyn_light_validate(&d->lights[i], where, err)) return NULL;
+    }
+    /* one material (the caller draws its own surfaces; tyndall's draw and composite show
+     * them in it), a camera that views replace */
+    tyn_material material = {.name = "default", .diffuse = {0.8f, 0.8f, 0.8f}};
+    tyn__effect_init in = {
+        .desc = d->options, .medium = d->medium, .lights = d->lights, .num_lights = d->num_lights,
+        .materials = &material, .num_materials = 1,
+        .camera = {.position = {0, 0, 1}, .up = {0, 1, 0}, .fov_y = 45, .near_plane = 0.05f, .far_plane = 200}};
+    in.desc.width = d->width;
+    in.desc.height = d->height;
+    tyn_phase phase;
+    if (!tyn_phase_init(&d->phase, &phase, err)) return NULL;
+    in.phase = &phase;
+    tyn_renderer *r = tyn__effect_create(&in, err);
+    tyn_phase_release(&phase);
+    return r;
+}
+
+void tyn__effect_destroy(tyn_renderer *r)
+{
+    if (!r) return;
+    /* the passes a failed create did not make are zero: their destroys do nothing */
+    tyn__gl_caller_state saved;
+    tyn__effect_enter(r, &saved);
+    release_sizes(r);
+    tyn__gl_baselines_destroy(&r->baselines);
+    tyn__gl_present_destroy(&r->present);
+    tyn__gl_light_destroy(&r->light);
+    tyn__gl_shadow_destroy(&r->shadow);
+    tyn__gl_surface_destroy(&r->surface);
+    tyn__gl_frame_destroy(&r->frame);
+    tyn__effect_leave(r, &saved, "renderer: destroying", NULL);
+    free(r->lights);
+    free(r->materials);
+    free(r->objects);
+    free(r->models);
+    for (int i = 0; i < r->num_meshes; i++)
+        if (r->meshes[i].owned) tyn_mesh_release(&r->meshes[i].mesh);
+    free(r->meshes);
+    free(r->instances);
+    free(r);
+}
+
+void tyn__effect_enter(tyn_renderer *r, tyn__gl_caller_state *saved) { tyn__gl_enter(&r->debug, saved, &r->frame.state); }
+
+bool tyn__effect_leave(tyn_renderer *r, const tyn__gl_caller_state *saved, const char *what, tyn_error *err)
+{
+    return tyn__gl_leave(&r->debug, saved, what, err);
+}
+
+bool tyn_renderer_set_baseline(tyn_renderer *r, const tyn_baseline_desc *b, tyn_error *err)
+{
+    if (!tyn__gl_baseline_check(b, err)) return false;
+    r->desc.baseline = *b;
+    return true;
+}
+
+bool tyn_renderer_set_camera(tyn_renderer *r, const tyn_camera *camera, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err) || !tyn_camera_validate(camera, "camera", err)) return false;
+    r->camera = *camera;
+    return true;
+}
+
+void tyn_renderer_set_mode(tyn_renderer *r, tyn_render_mode mode, bool no_iss)
+{
+    if (!r) return;
+    r->desc.mode = mode;
+    r->desc.no_iss = no_iss;
+}
+
+int tyn_renderer_width(const tyn_renderer *r) { return r->frame.width; }
+int tyn_renderer_height(const tyn_renderer *r) { return r->frame.height; }
+const tyn_camera *tyn_renderer_camera(const tyn_renderer *r) { return &r->camera; }
+int tyn_renderer_num_lights(const tyn_renderer *r) { return r->num_lights; }
+const tyn_light *tyn_renderer_light(const tyn_renderer *r, int index)
+{
+    return index >= 0 && index < r->num_lights ? &r->lights[index] : NULL;
+}
+
+int tyn_renderer_add_light(tyn_renderer *r, const tyn_light *light, tyn_error *err)
+{
+    tyn_light l;
+    if (!tyn__have(r, "renderer", err)) return -1;
+    if (!light_ok(light, &l, err)) return -1;
+    if (r->num_lights == r->lights_cap) grow_lights(r, 2 * r->lights_cap + 4);
+    r->lights[r->num_lights] = l;
+    tyn__gl_shadow_forget(&r->shadow, r->num_lights);
+    return r->num_lights++;
+}
+
+bool tyn_renderer_set_light(tyn_renderer *r, int index, const tyn_light *light, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err)) return false;
+    if (index < 0 || index >= r->num_lights) {
+        tyn__set_error(err, "light %d: no such light (the renderer has %d)", index, r->num_lights);
+        return false;
+    }
+    tyn_light l;
+    if (!light_ok(light, &l, err)) return false;
+    r->lights[index] = l;
+    return true;
+}
+
+bool tyn_renderer_remove_light(tyn_renderer *r, int index, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err)) return false;
+    if (index < 0 || index >= r->num_lights) {
+        tyn__set_error(err, "light %d: no such light (the renderer has %d)", index, r->num_lights);
+        return false;
+    }
+    memmove(&r->lights[index], &r->lights[index + 1], sizeof *r->lights * (size_t)(r->num_lights - index - 1));
+    tyn__gl_shadow_remove(&r->shadow, index);
+    r->num_lights--;
+    return true;
+}
+
+void tyn__effect_set_lights(tyn_renderer *r, const tyn_light *lights, int n)
+{
+    if (r->lights_cap < n + 1) grow_lights(r, n + 4);
+    if (n) memcpy(r->lights, lights, sizeof *r->lights * (size_t)n);
+    for (int i = 0; i < n; i++) unit_direction(&r->lights[i]); /* (a loaded scene's are already) */
+    r->num_lights = n;
+}
+
+bool tyn_renderer_set_medium(tyn_renderer *r, const tyn_medium *m, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err)) return false;
+    if (m && (!tyn_medium_validate(m, err) || !lights_supported(m, r->lights, r->num_lights, err)))
+        return false;
+    r->has_medium = m != NULL;
+    if (m) r->medium = *m;
+    return true;
+}
+
+const tyn_medium *tyn_renderer_medium(const tyn_renderer *r) { return r->has_medium ? &r->medium : NULL; }
+
+bool tyn_renderer_set_phase(tyn_renderer *r, const tyn_phase_desc *desc, tyn_error *err)
+{
+    tyn_phase ph;
+    if (!tyn__have(r, "renderer", err) || !tyn__have(desc, "phase", err)) return false;
+    if (!tyn_phase_init(desc, &ph, err)) return false;
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    bool ok = tyn__gl_frame_set_phase(&r->frame, &ph, err);
+    ok = tyn__gl_leave(&r->debug, &saved, "set_phase", ok ? err : NULL) && ok;
+    tyn_phase_release(&ph);
+    return ok;
+}
+
+/* per light: steps 1 and 4, step 5, then step 3; adds the CPU seconds of steps 1 and 4 */
+static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
+{
+    tyn__gl_frame *f = &r->frame;
+    bool ok = true;
+    tyn__gl_shadow_begin(&r->shadow, f);
+    for (int li = 0; li < r->num_lights; li++) {
+        bool sun = r->lights[li].type == TYN_LIGHT_DIRECTIONAL;
+        int eye_count = 0;
+        /* without a medium only the count at the surfaces matters: the stencil buffer */
+        bool stencil = f->medium == NULL;
+        size_t nv = tyn__gl_shadow_draw(&r->shadow, f, li, stencil, &eye_count, cpu);
+        tyn__gl_light_flags flags = {.iss = f->medium && !r->desc.no_iss,
+                                     .volumetric = r->desc.mode == TYN_MODE_FULL,
+                                     .shadows = nv > 0,
+                                     .sorted = r->desc.shadows == TYN_SHADOWS_SORTED,
+                                     .table = r->desc.dss == TYN_DSS_TABLE && !sun,
+                                     .sun = sun,
+                                     .spot = r->lights[li].type == TYN_LIGHT_SPOT,
+                                     .index = li,
+                                     .outside = !sun && f->medium && !tyn_medium_contains(f->medium, r->lights[li].position),
+                                     .stencil = stencil,
+                                     .eye_count = eye_count};
+        if (!(ok = tyn__gl_light_draw(&r->light, f, &r->lights[li], flags, err))) break;
+    }
+    r->timing.volumes_rebuilt = r->shadow.rebuilt;
+    r->timing.volumes_reused = r->shadow.reused;
+    r->timing.caster_volumes_rebuilt = r->shadow.casters_rebuilt;
+    return ok;
+}
+
+static bool draw_passes(tyn_renderer *r, bool medium_only, const tyn__gl_view *view, tyn_error *err)
+{
+    double t_start = tyn__now_seconds(), t_cpu = 0;
+    bool medium = r->has_medium && r->desc.mode != TYN_MODE_CLASSIC;
+    if (medium && (!tyn_medium_validate(&r->medium, err) ||
+                   !lights_supported(&r->medium, r->lights, r->num_lights, err)))
+        return false;
+    tyn__gl_frame *f = &r->frame;
+    f->camera = &r->camera;
+    f->view = view;
+    f->lights = r->lights;
+    f->num_lights = r->num_lights;
+    f->models = r->models;
+    f->medium = medium ? &r->medium : NULL;
+    /* composite_view over the caller's surfaces: their ISS, not their direct light */
+    bool caller_iss = view && view->albedo_texture && r->desc.mode == TYN_MODE_FULL && !r->desc.no_iss;
+    f->surface_terms = !medium_only || caller_iss;
+    f->direct_terms = !medium_only;
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &f->state);
+    tyn__gl_save_stencil(&saved, f->fbo); /* classic counts shadows in the stencil buffer */
+    bool ok = true;
+    /* a frame whose crossings overflowed the nodes is drawn again, with more (rare: the
+     * buffer only grows) */
+    for (int attempt = 0; attempt < 4; attempt++) {
+        tyn__gl_frame_begin(f);
+        tyn__gl_frame_stamp(f, TYN__STAMP_START);
+        tyn__gl_surface_draw(&r->surface, f);
+        r->timing.volumes_rebuilt = r->timing.volumes_reused = r->timing.caster_volumes_rebuilt = 0;
+        t_cpu = 0;
+        if (r->desc.mode == TYN_MODE_RAYMARCH || r->desc.mode == TYN_MODE_FROXEL) {
+            ok = tyn__gl_baseline_draw(&r->baselines, f, &r->desc.baseline, r->desc.mode, err);
+            break;
+        }
+        ok = light_passes(r, &t_cpu, err);
+        if (!ok || !tyn__gl_shadow_overflowed(&r->shadow, r->num_lights)) break;
+    }
+    glFinish();
+    r->timing.frame_ms = 1e3 * (tyn__now_seconds() - t_start);
+    tyn__gl_frame_read_stamps(f, &r->timing.gpu_surface_ms, &r->timing.gpu_shadow_ms, &r->timing.gpu_light_ms);
+    r->timing.cpu_volumes_ms = 1e3 * t_cpu;
+    return tyn__gl_leave(&r->debug, &saved, "render", ok ? err : NULL) && ok;
+}
+
+bool tyn_renderer_draw(tyn_renderer *r, tyn_error *err)
+{
+    return tyn__have(r, "renderer", err) && draw_passes(r, false, NULL, err);
+}
+
+bool tyn_renderer_read(tyn_renderer *r, tyn_image *out, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err) || !tyn__have(out, "image", err)) return false;
+    const tyn__gl_frame *f = &r->frame;
+    if (!tyn_image_alloc(out, f->width, f->height, err)) return false;
+    size_t n = (size_t)f->width * f->height;
+    float *rgba = tyn__xmalloc(sizeof(float) * 4 * n);
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    glGetTextureImage(f->tex_color, 0, GL_RGBA, GL_FLOAT, (GLsizei)(sizeof(float) * 4 * n), rgba);
+    if (!tyn__gl_leave(&r->debug, &saved, "read", err)) {
+        free(rgba);
+        tyn_image_release(out);
+        return false;
+    }
+    for (int y = 0; y < f->height; y++) /* GL rows run bottom to top */
+        for (int x = 0; x < f->width; x++)
+            memcpy(out->data + 3 * ((size_t)y * f->width + x), rgba + 4 * ((size_t)(f->height - 1 - y) * f->width + x),
+                   3 * sizeof(float));
+    free(rgba);
+    return true;
+}
+
+unsigned tyn_renderer_texture(const tyn_renderer *r) { return r->frame.tex_color; }
+
+static bool present(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, float exposure, int mode,
+                    tyn_error *err)
+{
+    if (w <= 0 || h <= 0 || !isfinite(exposure) || exposure < 0) {
+        tyn__set_error(err, "present: expected a positive viewport and a finite exposure >= 0 (got %dx%d, %g)", w, h,
+                       (double)exposure);
+        return false;
+    }
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    tyn__gl_present_draw(&r->present, &r->frame, framebuffer, x, y, w, h, exposure, mode);
+    return tyn__gl_leave(&r->debug, &saved, "present", err);
+}
+
+bool tyn_renderer_present(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, float exposure, bool srgb,
+                          tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err)) return false;
+    return present(r, framebuffer, x, y, w, h, exposure, srgb ? TYN__PRESENT_SRGB : TYN__PRESENT_LINEAR, err);
+}
+
+bool tyn_renderer_composite(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err)) return false;
+    return draw_passes(r, true, NULL, err) && present(r, framebuffer, x, y, w, h, 1.0f, TYN__PRESENT_COMPOSITE, err);
+}
+
+/* A texture the caller names in its view: a GL_TEXTURE_2D (single-sampled: `hint` says
+ * what to do otherwise); its internal format. Its size is checked by covers(), after the
+ * caller has checked the format, so that a texture wrong in both is named for its format. */
+static bool texture_2d(unsigned t, const char *name, const char *hint, GLint *format, tyn_error *err)
+{
+    if (t == 0 || !glIsTexture(t)) {
+        tyn__set_error(err, "view: %s: %u is not a texture name", name, t);
+        return false;
+    }
+    GLint target = 0;
+    glGetTextureParameteriv(t, GL_TEXTURE_TARGET, &target);
+    if (target != GL_TEXTURE_2D) {
+        tyn__set_error(err, "view: %s: expected a GL_TEXTURE_2D (single-sampled%s), got target 0x%x", name, hint,
+                       (unsigned)target);
+        return false;
+    }
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_INTERNAL_FORMAT, format);
+    return true;
+}
+
+/* the texture's level 0 holds the viewport's far corner */
+static bool covers(const tyn__gl_view *v, unsigned t, const char *name, tyn_error *err)
+{
+    GLint w = 0, h = 0;
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_WIDTH, &w);
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_HEIGHT, &h);
+    if (w < v->viewport[0] + v->viewport[2] || h < v->viewport[1] + v->viewport[3]) {
+        tyn__set_error(err, "view: %s: %dx%d does not cover the viewport (%d, %d, %d x %d)", name, w, h, v->viewport[0],
+                       v->viewport[1], v->viewport[2], v->viewport[3]);
+        return false;
+    }
+    return true;
+}
+
+/* the caller's depth texture: a single-sampled 2D depth texture covering the viewport */
+static bool depth_texture_ok(const tyn__gl_view *v, tyn_error *err)
+{
+    GLuint t = v->depth_texture;
+    GLint format = 0, mode = GL_DEPTH_COMPONENT;
+    if (!texture_2d(t, "depth_texture", "; resolve MSAA depth first", &format, err)) return false;
+    if (format != GL_DEPTH_COMPONENT24 && format != GL_DEPTH_COMPONENT32F && format != GL_DEPTH24_STENCIL8 &&
+        format != GL_DEPTH32F_STENCIL8) {
+        tyn__set_error(err, "view: depth_texture: expected GL_DEPTH_COMPONENT24, GL_DEPTH_COMPONENT32F, GL_DEPTH24_STENCIL8 "
+                            "or GL_DEPTH32F_STENCIL8, got internal format 0x%x", (unsigned)format);
+        return false;
+    }
+    if (format == GL_DEPTH24_STENCIL8 || format == GL_DEPTH32F_STENCIL8)
+        glGetTextureParameteriv(t, GL_DEPTH_STENCIL_TEXTURE_MODE, &mode);
+    if (mode != GL_DEPTH_COMPONENT) {
+        tyn__set_error(err, "view: depth_texture: its GL_DEPTH_STENCIL_TEXTURE_MODE is GL_STENCIL_INDEX; expected "
+                            "GL_DEPTH_COMPONENT");
+        return false;
+    }
+    return covers(v, t, "depth_texture", err);
+}
+
+/* the caller's normal or albedo texture: a single-sampled 2D colour texture covering the viewport */
+static bool surface_texture_ok(const tyn__gl_view *v, unsigned t, const char *name, tyn_error *err)
+{
+    GLint format = 0, red = 0, green = 0, blue = 0, depth = 0;
+    if (!texture_2d(t, name, "", &format, err)) return false;
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_RED_SIZE, &red);
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_GREEN_SIZE, &green);
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_BLUE_SIZE, &blue);
+    glGetTextureLevelParameteriv(t, 0, GL_TEXTURE_DEPTH_SIZE, &depth);
+    if (depth > 0 || red == 0 || green == 0 || blue == 0) {
+        tyn__set_error(err, "view: %s: expected a colour texture with red, green and blue (RGB values), got internal "
+                            "format 0x%x", name, (unsigned)format);
+        return false;
+    }
+    return covers(v, t, name, err);
+}
+
+bool tyn_renderer_composite_view(tyn_renderer *r, const tyn_view *view, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err) || !tyn__have(view, "view", err)) return false;
+    if (r->desc.mode == TYN_MODE_CLASSIC) {
+        tyn__set_error(err, "composite_view: the renderer's mode is classic, which has no medium: set full, scatter, "
+                            "raymarch or froxel (tyn_renderer_set_mode)");
+        return false;
+    }
+    tyn__gl_view v;
+    if (!tyn__gl_view_from(view, &v, err)) return false;
+    const int *vp = view->viewport;
+    if (vp[0] < 0 || vp[1] < 0) {
+        tyn__set_error(err, "view: viewport: expected x, y >= 0, got (%d, %d, %d x %d)", vp[0], vp[1], vp[2], vp[3]);
+        return false;
+    }
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    /* a view of another size: that size's state, kept from its last turn or made */
+    bool ok = size_ok(vp[2], vp[3], err) && depth_texture_ok(&v, err) &&
+              (!v.albedo_texture || (surface_texture_ok(&v, v.normal_texture, "normal_texture", err) &&
+                                     surface_texture_ok(&v, v.albedo_texture, "albedo_texture", err))) &&
+              use_size(r, vp[2], vp[3], err);
+    if (!tyn__gl_leave(&r->debug, &saved, "composite_view", ok ? err : NULL) || !ok) return false;
+    return draw_passes(r, true, &v, err) &&
+           present(r, view->framebuffer, vp[0], vp[1], vp[2], vp[3], 1.0f, TYN__PRESENT_COMPOSITE, err);
+}
+
+/* ---- meshes and their instances: the scene layer's objects, the caller's casters ---- */
+
+int tyn__effect_add_mesh(tyn_renderer *r, const tyn_mesh *m, bool owned)
+{
+    if (r->num_meshes == r->meshes_cap) {
+        r->meshes_cap = 2 * r->meshes_cap + 4;
+        r->meshes = tyn__xrealloc(r->meshes, sizeof *r->meshes * (size_t)r->meshes_cap);
+    }
+    r->meshes[r->num_meshes] = (tyn__effect_mesh){.mesh = *m, .owned = owned};
+    tyn__gl_frame_add_mesh(&r->frame, m); /* the same index */
+    return r->num_meshes++;
+}
+
+int tyn__effect_add_instance(tyn_renderer *r, int mesh, const float model[16], int material, bool casts_shadows,
+                             bool drawn)
+{
+    int id = r->base; /* a removed instance's id is given again */
+    while (id < r->num_instances && r->instances[id].live) id++;
+    if (id == r->instances_cap) {
+        r->instances_cap = 2 * r->instances_cap + 4;
+        r->instances = tyn__xrealloc(r->instances, sizeof *r->instances * (size_t)r->instances_cap);
+    }
+    if (id == r->num_instances) r->num_instances++;
+    /* its matrix at a new last object, for objects_changed to copy */
+    int n = r->num_objects;
+    r->models = tyn__xrealloc(r->models, 16 * sizeof(float) * ((size_t)n + 1));
+    memcpy(r->models + 16 * (size_t)n, model, 16 * sizeof(float));
+    r->num_objects = n + 1;
+    r->frame.models = r->models; /* (the frame's objects are the packed ones until objects_changed) */
+    r->instances[id] = (tyn__effect_instance){.mesh = mesh, .material = material, .casts_shadows = casts_shadows,
+                                              .drawn = drawn, .live = true, .object = n};
+    return id;
+}
+
+void tyn__effect_objects_changed(tyn_renderer *r)
+{
+    int live = 0;
+    for (int i = 0; i < r->num_instances; i++) live += r->instances[i].live;
+    float *models = tyn__xcalloc(16 * ((size_t)live + 1), sizeof *models);
+    tyn__gl_object *objects = tyn__xcalloc((size_t)live + 1, sizeof *objects);
+    int k = 0;
+    for (int i = 0; i < r->num_instances; i++) {
+        tyn__effect_instance *in = &r->instances[i];
+        if (!in->live) continue;
+        memcpy(models + 16 * (size_t)k, r->models + 16 * (size_t)in->object, 16 * sizeof(float));
+        objects[k] = (tyn__gl_object){.mesh = r->meshes[in->mesh].mesh, .gl_mesh = in->mesh, .material = in->material,
+                                      .casts_shadows = in->casts_shadows, .drawn = in->drawn};
+        in->object = k++;
+    }
+    free(r->models);
+    free(r->objects);
+    r->models = models;
+    r->objects = objects;
+    r->num_objects = k;
+    r->frame.objects = objects;
+    r->frame.num_objects = k;
+    r->frame.models = models;
+    tyn__gl_caller_state saved;
+    tyn__effect_enter(r, &saved);
+    tyn__gl_shadow_objects_changed(&r->shadow, &r->frame);
+    tyn__effect_leave(r, &saved, "instances", NULL);
+}
+
+void tyn__effect_place(tyn_renderer *r, int instance, const float model[16])
+{
+    memcpy(r->models + 16 * (size_t)r->instances[instance].object, model, 16 * sizeof(float));
+}
+
+int tyn_renderer_add_mesh(tyn_renderer *r, const tyn_mesh_data *d, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err) || !tyn__have(d, "mesh data", err)) return -1;
+    if (!d->positions || d->num_vertices < 3 || d->stride < 3 * sizeof(float)) {
+        tyn__set_error(err, "mesh: expected positions, num_vertices >= 3 and a stride of at least 12 bytes (got %s, %d, %zu)",
+                       d->positions ? "positions" : "NULL", d->num_vertices, d->stride);
+        return -1;
+    }
+    if (d->indices && d->index_size != 2 && d->index_size != 4) {
+        tyn__set_error(err, "mesh: index_size: expected 2 or 4 bytes, got %d", d->index_size);
+        return -1;
+    }
+    int ni = d->indices ? d->num_indices : d->num_vertices;
+    if (ni < 3 || ni % 3) {
+        tyn__set_error(err, "mesh: expected a positive multiple of 3 %s, got %d", d->indices ? "indices" : "vertices", ni);
+        return -1;
+    }
+    float *pos = tyn__xmalloc(sizeof(float) * 3 * (size_t)d->num_vertices);
+    for (int i = 0; i < d->num_vertices; i++) /* the caller's interleaved vertices, unaligned */
+        memcpy(pos + 3 * (size_t)i, (const char *)d->positions + (size_t)i * d->stride, 3 * sizeof(float));
+    uint32_t *idx = NULL;
+    if (d->indices) {
+        idx = tyn__xmalloc(sizeof(uint32_t) * (size_t)ni);
+        for (int i = 0; i < ni; i++) {
+            if (d->index_size == 2) {
+                uint16_t v;
+                memcpy(&v, (const char *)d->indices + 2 * (size_t)i, 2);
+                idx[i] = v;
+            } else {
+                memcpy(&idx[i], (const char *)d->indices + 4 * (size_t)i, 4);
+            }
+        }
+    }
+    char name[32];
+    snprintf(name, sizeof name, "mesh %d", r->num_meshes - r->base);
+    tyn_mesh_desc md = {.positions = pos, .num_vertices = d->num_vertices, .indices = idx, .num_triangles = ni / 3,
+                        .name = name};
+    tyn_mesh m;
+    bool ok = tyn_mesh_build(&md, &m, err);
+    free(pos);
+    free(idx);
+    if (!ok) return -1;
+    tyn__gl_caller_state saved;
+    tyn__effect_enter(r, &saved);
+    int id = tyn__effect_add_mesh(r, &m, true);
+    tyn__effect_leave(r, &saved, "add_mesh", NULL);
+    return id - r->base;
+}
+
+static bool model_ok(const float *m, const char *what, tyn_error *err)
+{
+    if (!tyn__have(m, what, err)) return false;
+    for (int i = 0; i < 16; i++)
+        if (!isfinite(m[i]) || fabsf(m[i]) > TYN_COORD_MAX) {
+            tyn__set_error(err, "%s: element %d is not a finite number within +-%g", what, i, TYN_COORD_MAX);
+            return false;
+        }
+    if (m[3] != 0 || m[7] != 0 || m[11] != 0 || m[15] != 1 || !(fabs(tyn__det3(m)) > 1e-30)) {
+        tyn__set_error(err, "%s: expected an affine, invertible matrix (last row 0 0 0 1)", what);
+        return false;
+    }
+    return true;
+}
+
+int tyn_renderer_add_instance(tyn_renderer *r, int mesh, const float model[16], tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err) || !model_ok(model, "instance: model", err)) return -1;
+    if (mesh < 0 || mesh >= r->num_meshes - r->base) {
+        tyn__set_error(err, "instance: mesh %d: no such mesh (%d added)", mesh, r->num_meshes - r->base);
+        return -1;
+    }
+    /* the caller's: it casts shadows, the caller draws it */
+    int id = tyn__effect_add_instance(r, r->base + mesh, model, 0, true, false);
+    tyn__effect_objects_changed(r);
+    return id - r->base;
+}
+
+static tyn__effect_instance *live_instance(tyn_renderer *r, int id, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err)) return NULL;
+    if (id < 0 || id >= r->num_instances - r->base || !r->instances[r->base + id].live) {
+        tyn__set_error(err, "instance %d: no such instance", id);
+        return NULL;
+    }
+    return &r->instances[r->base + id];
+}
+
+bool tyn_renderer_set_instance(tyn_renderer *r, int id, const float model[16], tyn_error *err)
+{
+    tyn__effect_instance *in = live_instance(r, id, err);
+    if (!in || !model_ok(model, "instance: model", err)) return false;
+    tyn__effect_place(r, r->base + id, model); /* its volumes rebuilt at the next draw */
+    return true;
+}
+
+bool tyn_renderer_remove_instance(tyn_renderer *r, int id, tyn_error *err)
+{
+    tyn__effect_instance *in = live_instance(r, id, err);
+    if (!in) return false;
+    in->live = false;
+    tyn__effect_objects_changed(r);
+    return true;
+}
+
+bool tyn_renderer_resize(tyn_renderer *r, int width, int height, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err) || !size_ok(width, height, err)) return false;
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    release_sizes(r); /* the views' other sizes are of the old window */
+    if (width == r->frame.width && height == r->frame.height) return tyn__gl_leave(&r->debug, &saved, "resize", err);
+    int w0 = r->frame.width, h0 = r->frame.height;
+    bool ok = tyn__gl_frame_resize(&r->frame, width, height, err);
+    if (ok) tyn__gl_shadow_resize(&r->shadow, &r->frame);
+    else tyn__gl_frame_resize(&r->frame, w0, h0, NULL); /* the old size back */
+    return tyn__gl_leave(&r->debug, &saved, "resize", ok ? err : NULL) && ok;
+}
+
+long tyn_renderer_gl_errors(const tyn_renderer *r) { return r->debug.errors; }
+
+tyn_frame_timing tyn_renderer_timing(const tyn_renderer *r) { return r->timing; }
