@@ -12,8 +12,9 @@
  * objects read from JSON, bit for bit, moved and removed alike; two views side by side
  * in one framebuffer (split screen, two eyes) are each the view alone, the fog added once;
  * the caller's own lighting plus what composite_view adds from the caller's normals and
- * albedo (the ISS and ambient fog on its surfaces) is the reference's full image.
- * llvmpipe headless; no GL error. */
+ * albedo (the ISS and ambient fog on its surfaces) is the reference's full image; a
+ * downsampled view is the reference's at its blocks' middle pixels and within stated
+ * bounds elsewhere. llvmpipe headless; no GL error. */
 #include "testutil_gl.h"
 
 #include <epoxy/gl.h>
@@ -333,8 +334,10 @@ static void parse(const char *extra, tyn_scene *s)
 }
 
 /* composite_view over a black frame the caller drew (with the wall if given, jittered by
- * (jx, jy) in NDC), against the reference of ref_scene offset as the jitter says */
-static double against_reference(const float *wall, float jx, float jy, const tyn_scene *ref_scene, float *out_rgba)
+ * (jx, jy) in NDC, downsampled by tyn_view.downsample), against the reference of
+ * ref_scene offset as the jitter says; within tol relative L1 and tol_over of the pixels over 5 % */
+static double against_reference(const float *wall, float jx, float jy, int downsample, double tol, double tol_over,
+                                const tyn_scene *ref_scene, float *out_rgba)
 {
     tyn_scene s;
     tyn_error err;
@@ -344,7 +347,9 @@ static double against_reference(const float *wall, float jx, float jy, const tyn
     caller c;
     caller_create(&c, &s, GL_DEPTH_COMPONENT32F, wall, wall ? 12 : 0);
     tyn_view v = caller_frame(&c, &s.camera, jx, jy, black, black);
+    v.downsample = downsample;
     if (!tyn_renderer_composite_view(r, &v, &err)) fail_msg("%s", err.msg);
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
     float *got = read_color(c.color);
     tyn_image a, b;
     to_image(got, &a);
@@ -356,8 +361,9 @@ static double against_reference(const float *wall, float jx, float jy, const tyn
         den += fabs(b.data[i]);
     }
     char label[64];
-    snprintf(label, sizeof label, "embed %s jitter %g %g", wall ? "wall" : "no wall", (double)jx, (double)jy);
-    bool ok = tyn_test_expect_image(label, &a, &b, 0.01, 0.01, NULL);
+    snprintf(label, sizeof label, "embed %s jitter %g %g downsample %d", wall ? "wall" : "no wall", (double)jx, (double)jy,
+             downsample);
+    bool ok = tyn_test_expect_image(label, &a, &b, tol, tol_over, NULL);
     if (out_rgba) memcpy(out_rgba, got, sizeof(float) * 4 * W * H);
     free(got);
     tyn_image_release(&a);
@@ -365,7 +371,7 @@ static double against_reference(const float *wall, float jx, float jy, const tyn
     caller_destroy(&c);
     tyn_renderer_destroy(r);
     tyn_scene_release(&s);
-    if (!ok) fail_msg("%s: outside 1%% relative L1 / 1%% of pixels over 5%% (images in TYN_TEST_OUT)", label);
+    if (!ok) fail_msg("%s: outside %g relative L1 / %g of pixels over 5%% (images in TYN_TEST_OUT)", label, tol, tol_over);
     return num / den;
 }
 
@@ -376,8 +382,8 @@ static void an_object_only_the_caller_draws_hides_the_glow(void **state)
     parse(wall_json, &with_wall);
     parse("", &without);
     float *hidden = malloc(sizeof(float) * 4 * W * H), *open = malloc(sizeof(float) * 4 * W * H);
-    double e = against_reference(wall(), 0, 0, &with_wall, hidden);
-    double e0 = against_reference(NULL, 0, 0, &without, open);
+    double e = against_reference(wall(), 0, 0, 1, 0.01, 0.01, &with_wall, hidden);
+    double e0 = against_reference(NULL, 0, 0, 1, 0.01, 0.01, &without, open);
     double change = rel_l1(hidden, open);
     print_message("  with the caller's wall %.2e, without %.2e relative L1 against the reference; the wall changes "
                   "the image by %.2e\n", e, e0, change);
@@ -389,6 +395,51 @@ static void an_object_only_the_caller_draws_hides_the_glow(void **state)
     tyn_scene_release(&without);
 }
 
+/* A downsampled view (tyn_view.downsample 2, 3, 4): the medium at one pixel per block,
+ * upsampled by depth, against the reference at every pixel, with the caller's wall in
+ * front of the glow. At each block's middle pixel (x = n i + n / 2, in GL's rows too) it
+ * is the reference's within 1e-4 relative L1 (the low grid's rays go through those
+ * pixels); elsewhere upsampling errs where the fog changes within a block: at 64 x 48
+ * each block is 1/32 to 1/16 of the image, so the bounds here are loose (the bench gives
+ * the errors at 640 x 360); the wall still hides the glow. */
+static void a_downsampled_view_is_the_reference_within_its_bounds(void **state)
+{
+    (void)state;
+    tyn_scene with_wall, without;
+    tyn_error err;
+    parse(wall_json, &with_wall);
+    parse("", &without);
+    tyn_image ref;
+    if (!tyn_ref_render(&with_wall, &(tyn_ref_desc){.iss = TYN_REF_ISS_OFF, .width = W, .height = H}, &ref, NULL, &err))
+        fail_msg("%s", err.msg);
+    float *low = malloc(sizeof(float) * 4 * W * H), *open = malloc(sizeof(float) * 4 * W * H);
+    /* rel L1, fraction of pixels over 5 %: the measured 0.040, 0.18; 0.072, 0.40; 0.10, 0.50 */
+    static const struct { int n; double tol, over; } cases[] = {{2, 0.05, 0.22}, {3, 0.09, 0.5}, {4, 0.125, 0.6}};
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        int n = cases[i].n;
+        double e = against_reference(wall(), 0, 0, n, cases[i].tol, cases[i].over, &with_wall, low);
+        against_reference(NULL, 0, 0, n, 2 * cases[i].tol, 2 * cases[i].over, &without, open);
+        double num = 0, den = 0; /* the middle pixels' error */
+        for (int y = n / 2; y < H; y += n)
+            for (int x = n / 2; x < W; x += n)
+                for (int c = 0; c < 3; c++) {
+                    double want = ref.data[3 * ((size_t)(H - 1 - y) * W + x) + c]; /* ref rows top to bottom */
+                    num += fabs(low[4 * (y * W + x) + c] - want);
+                    den += fabs(want);
+                }
+        double change = rel_l1(low, open);
+        print_message("  downsample %d: %.2e relative L1 against the reference with the caller's wall, %.2e at the "
+                      "blocks' middle pixels; the wall changes the image by %.2e\n", n, e, num / den, change);
+        assert_true(num / den < 1e-4);
+        assert_true(change > 0.05);
+    }
+    free(low);
+    free(open);
+    tyn_image_release(&ref);
+    tyn_scene_release(&with_wall);
+    tyn_scene_release(&without);
+}
+
 static void a_jittered_projection_is_the_reference_offset(void **state)
 {
     (void)state;
@@ -396,8 +447,8 @@ static void a_jittered_projection_is_the_reference_offset(void **state)
     parse(wall_json, &s);
     float *a = malloc(sizeof(float) * 4 * W * H), *b = malloc(sizeof(float) * 4 * W * H);
     const float jx = 0.37f * 2.0f / W, jy = -0.23f * 2.0f / H; /* 0.37 and -0.23 pixels */
-    double e = against_reference(wall(), jx, jy, &s, a);
-    against_reference(wall(), 0, 0, &s, b);
+    double e = against_reference(wall(), jx, jy, 1, 0.01, 0.01, &s, a);
+    against_reference(wall(), 0, 0, 1, 0.01, 0.01, &s, b);
     double shift = rel_l1(a, b);
     print_message("  jittered by (0.37, -0.23) px: %.2e relative L1 against the reference offset alike; the jitter "
                   "moves the image by %.2e\n", e, shift);
@@ -479,6 +530,8 @@ static void bad_views_are_refused_and_draw_nothing(void **state)
     REFUSE(v.viewport[2] = 0, "width and height must be 1..");
     REFUSE(v.viewport[0] = -1, "expected x, y >= 0");
     REFUSE(v.max_fog_distance = -1, "max_fog_distance");
+    REFUSE(v.downsample = 5, "downsample: expected 0 or 1 (every pixel), 2, 3 or 4, got 5");
+    REFUSE(v.downsample = -1, "downsample: expected");
     /* the caller's surfaces: both textures or neither, colour textures covering the viewport */
     GLuint rgba, small_rgba;
     glCreateTextures(GL_TEXTURE_2D, 1, &rgba);
@@ -1133,6 +1186,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(the_callers_depth_gives_tyndalls_composite),
+        cmocka_unit_test(a_downsampled_view_is_the_reference_within_its_bounds),
         cmocka_unit_test(an_object_only_the_caller_draws_hides_the_glow),
         cmocka_unit_test(a_jittered_projection_is_the_reference_offset),
         cmocka_unit_test(the_maximum_fog_distance_ends_the_rays),

@@ -28,19 +28,22 @@ typedef struct method {
     bool no_iss;
     int steps, fx[3];
     bool effect;                    /* an engine's frame (classic) + tyn_renderer_composite_view */
+    int downsample;                 /* effect: tyn_view.downsample */
 } method;
 
 static const method METHODS[] = {
-    {"classic", TYN_MODE_CLASSIC, true, 0, {0, 0, 0}, false},
-    {"full-no-iss", TYN_MODE_FULL, true, 0, {0, 0, 0}, false},
-    {"full", TYN_MODE_FULL, false, 0, {0, 0, 0}, false},
-    {"raymarch-16", TYN_MODE_RAYMARCH, true, 16, {0, 0, 0}, false},
-    {"raymarch-32", TYN_MODE_RAYMARCH, true, 32, {0, 0, 0}, false},
-    {"raymarch-64", TYN_MODE_RAYMARCH, true, 64, {0, 0, 0}, false},
-    {"raymarch-128", TYN_MODE_RAYMARCH, true, 128, {0, 0, 0}, false},
-    {"froxel-160x90x64", TYN_MODE_FROXEL, true, 0, {160, 90, 64}, false},
-    {"froxel-240x135x64", TYN_MODE_FROXEL, true, 0, {240, 135, 64}, false},
-    {"classic+effect", TYN_MODE_CLASSIC, true, 0, {0, 0, 0}, true},
+    {"classic", TYN_MODE_CLASSIC, true, 0, {0, 0, 0}, false, 0},
+    {"full-no-iss", TYN_MODE_FULL, true, 0, {0, 0, 0}, false, 0},
+    {"full", TYN_MODE_FULL, false, 0, {0, 0, 0}, false, 0},
+    {"raymarch-16", TYN_MODE_RAYMARCH, true, 16, {0, 0, 0}, false, 0},
+    {"raymarch-32", TYN_MODE_RAYMARCH, true, 32, {0, 0, 0}, false, 0},
+    {"raymarch-64", TYN_MODE_RAYMARCH, true, 64, {0, 0, 0}, false, 0},
+    {"raymarch-128", TYN_MODE_RAYMARCH, true, 128, {0, 0, 0}, false, 0},
+    {"froxel-160x90x64", TYN_MODE_FROXEL, true, 0, {160, 90, 64}, false, 0},
+    {"froxel-240x135x64", TYN_MODE_FROXEL, true, 0, {240, 135, 64}, false, 0},
+    {"classic+effect", TYN_MODE_CLASSIC, true, 0, {0, 0, 0}, true, 1},
+    {"classic+effect/2", TYN_MODE_CLASSIC, true, 0, {0, 0, 0}, true, 2},
+    {"classic+effect/4", TYN_MODE_CLASSIC, true, 0, {0, 0, 0}, true, 4},
 };
 enum { NMETHODS = sizeof METHODS / sizeof METHODS[0], MAX_LIST = 16 };
 
@@ -50,6 +53,9 @@ typedef struct result {
     double ms_median, ms_min, ms_max;
     double gpu_surface, gpu_shadow, gpu_light, cpu_volumes; /* medians */
     tyn_image_metrics err;
+    bool has_vs_effect;
+    tyn_image_metrics vs_effect;    /* a downsampled effect against classic+effect's image: the
+                                     * upsampling's own error */
 } result;
 
 typedef struct options {
@@ -89,7 +95,9 @@ static void help(FILE *f)
             "  --methods M,..     any of classic, full-no-iss, full, raymarch-16, raymarch-32,\n"
             "                     raymarch-64, raymarch-128, froxel-160x90x64, froxel-240x135x64,\n"
             "                     classic+effect (an engine's frame: the classic image and its own\n"
-            "                     depth pass, then tyn_renderer_composite_view) (default all)\n"
+            "                     depth pass, then tyn_renderer_composite_view), classic+effect/2,\n"
+            "                     classic+effect/4 (the same, the medium downsampled 2 or 4 times\n"
+            "                     in each direction: tyn_view.downsample) (default all)\n"
             "  --frames N         timed frames per method (default 30), --warmup N before (5)\n"
             "  --reference MODE   what the reference renders: unoccluded (default: indirect single\n"
             "                     scattering without occlusion of its in-scattering rays, what the\n"
@@ -187,7 +195,8 @@ static int parse(int argc, char **argv, options *o, char *lists[3])
                 while (m < NMETHODS && strcmp(METHODS[m].name, items[k])) m++;
                 if (m == NMETHODS)
                     return fail_usage(a, "methods among classic, full-no-iss, full, raymarch-16/32/64/128, "
-                                         "froxel-160x90x64, froxel-240x135x64, classic+effect", items[k]);
+                                         "froxel-160x90x64, froxel-240x135x64, classic+effect, classic+effect/2, "
+                                         "classic+effect/4", items[k]);
                 o->use[m] = true;
             }
         } else if (!strcmp(a, "--frames")) {
@@ -381,11 +390,12 @@ static bool run_method(tyn_renderer *r, const tyn_scene *s, const options *o, in
     tyn_bench_engine eng;
     if (m->effect) {
         tyn_renderer_set_time(r, 0.0f);
-        if (!tyn_bench_engine_create(&eng, s, tyn_renderer_width(r), tyn_renderer_height(r), tyn_renderer_camera(r))) {
+        if (!tyn_bench_engine_create(&eng, s, res->width, res->height, tyn_renderer_camera(r))) {
             fprintf(stderr, "tyndall bench: %s: the engine's own targets or program failed\n", m->name);
             tyn_bench_engine_destroy(&eng);
             return false;
         }
+        eng.view.downsample = m->downsample;
     }
     tyn_baseline_desc b = {.march_steps = m->steps, .froxels = {m->fx[0], m->fx[1], m->fx[2]},
                            .shadow_map_size = o->shadow_map};
@@ -569,6 +579,12 @@ static bool write_json(const char *path, const options *o, const char *device, c
             fprintf(f, "%s \"%s\": ", k == 0 ? "" : k % 3 == 0 ? ",\n    " : ",", fields[k].key);
             json_number(f, fields[k].value);
         }
+        if (r->has_vs_effect) {
+            fprintf(f, ", \"vs_effect_rel_l1\": ");
+            json_number(f, r->vs_effect.rel_l1);
+            fprintf(f, ", \"vs_effect_p99_rel_error\": ");
+            json_number(f, r->vs_effect.p99_rel);
+        }
         fprintf(f, ", \"non_finite\": %ld, \"reference\": \"%s\", \"device\": ", r->err.nan_or_inf, ref_name(o->reference));
         json_string(f, device);
         fprintf(f, "}%s\n", i + 1 < n ? "," : "");
@@ -627,6 +643,13 @@ static void write_markdown(FILE *f, const options *o, const char *device, const 
                 fprintf(f, "| %s | %.2f (%.2f-%.2f) | %.2f | %.2f | %.2f | %.2f | %.3g | %.3g | %.2f%% |\n",
                         METHODS[r->method].name, r->ms_median, r->ms_min, r->ms_max, r->gpu_surface, r->gpu_shadow,
                         r->gpu_light, r->cpu_volumes, r->err.rel_l1, r->err.p99_rel, 100 * r->err.frac_over_5);
+            }
+            for (int i = 0; i < n; i++) {
+                const result *r = &res[i];
+                if (strcmp(r->scene, o->scenes[si]) || r->width != w || r->height != h || !r->has_vs_effect) continue;
+                fprintf(f, "\n%s against classic+effect (the upsampling's own error): rel L1 %.3g, p99 rel %.3g, "
+                           "pixels > 5%% %.2f%%\n", METHODS[r->method].name, r->vs_effect.rel_l1, r->vs_effect.p99_rel,
+                        100 * r->vs_effect.frac_over_5);
             }
             /* ours: full, or full-no-iss where the reference has no ISS either */
             const char *ours = o->reference == TYN_REF_ISS_OFF ? "full-no-iss" : "full";
@@ -754,6 +777,20 @@ int tyn_cmd_bench(int argc, char **argv)
                 n++;
             }
             tyn_renderer_destroy(r);
+            int full_effect = -1; /* classic+effect's image, for the downsampled ones */
+            for (int k = first; k < n; k++)
+                if (METHODS[res[k].method].effect && METHODS[res[k].method].downsample == 1) full_effect = k - first;
+            for (int k = first; k < n && full_effect >= 0 && rc == TYN_EXIT_OK; k++) {
+                if (METHODS[res[k].method].downsample <= 1) continue;
+                if (!tyn_image_compare(&imgs[k - first], &imgs[full_effect], &res[k].vs_effect, &err)) {
+                    fprintf(stderr, "tyndall bench: %s\n", err.msg);
+                    rc = TYN_EXIT_FAIL;
+                    break;
+                }
+                res[k].has_vs_effect = true;
+                fprintf(stderr, "tyndall bench: %-10s %dx%d %-18s against classic+effect: rel L1 %.3e  p99 %.3e\n", label,
+                        w, h, METHODS[res[k].method].name, res[k].vs_effect.rel_l1, res[k].vs_effect.p99_rel);
+            }
             if (rc == TYN_EXIT_OK) {
                 char path[2048];
                 snprintf(path, sizeof path, "%s/crops-%s-%dx%d.png", o.out, label, w, h);

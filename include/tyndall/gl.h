@@ -115,6 +115,9 @@ bool tyn_renderer_set_baseline(tyn_renderer *r, const tyn_baseline_desc *b, tyn_
  * those kept for views of other sizes (composite_view). On error (a size beyond
  * GL_MAX_TEXTURE_SIZE, out of memory) the old size stays. */
 bool tyn_renderer_resize(tyn_renderer *r, int width, int height, tyn_error *err);
+/* the float target's size now (what read and texture give): the renderer's own (create's,
+ * resize's; draw and composite render at it) or, after composite_view, that view's (its
+ * low size if downsampled) */
 int tyn_renderer_width(const tyn_renderer *r);
 int tyn_renderer_height(const tyn_renderer *r);
 const tyn_camera *tyn_renderer_camera(const tyn_renderer *r);
@@ -198,6 +201,14 @@ typedef struct tyn_view {
      * gets none): colour = medium + (colour + fog's light on the surface) x T. */
     unsigned normal_texture, albedo_texture;
     bool normal_unsigned;
+    /* 0 or 1: the medium at every pixel of the viewport. 2, 3 or 4: computed at one pixel
+     * in downsample x downsample (the viewport's size divided, rounded up), the caller's
+     * depth read at each block's middle pixel, then brought to every pixel by depth-aware
+     * upsampling (bilinear where the four nearest blocks' depths agree with the pixel's,
+     * else the block of the nearest depth) while the transmittance of the caller's colour
+     * is exact per pixel: about 1/downsample^2 of the shadow and light passes' cost, the
+     * price engines pay for volumetric fog (docs/embedding.md gives the errors) */
+    int downsample;
 } tyn_view;
 /* The medium over the caller's frame: like tyn_renderer_composite, but the view rays and
  * the shadow volumes use the caller's matrices and end at the caller's depth, so what

@@ -131,6 +131,8 @@ tyn_renderer *tyn__effect_create(const tyn__effect_init *in, tyn_error *err)
     if (!size_ok(desc->width, desc->height, err)) return NULL;
     tyn_renderer *r = tyn__xcalloc(1, sizeof *r);
     r->desc = *desc;
+    r->size[0] = desc->width;
+    r->size[1] = desc->height;
     r->camera = in->camera;
     r->has_medium = in->medium != NULL;
     if (in->medium) r->medium = *in->medium;
@@ -374,6 +376,11 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, const tyn__gl_view *v
     f->direct_terms = !medium_only;
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &f->state);
+    /* draw and composite at the renderer's own size, whatever size the last view had */
+    if (!view && !use_size(r, r->size[0], r->size[1], err)) {
+        tyn__gl_leave(&r->debug, &saved, "render", NULL);
+        return false;
+    }
     tyn__gl_save_stencil(&saved, f->fbo); /* classic counts shadows in the stencil buffer */
     bool ok = true;
     /* a frame whose crossings overflowed the nodes is drawn again, with more (rare: the
@@ -429,7 +436,7 @@ bool tyn_renderer_read(tyn_renderer *r, tyn_image *out, tyn_error *err)
 unsigned tyn_renderer_texture(const tyn_renderer *r) { return r->frame.tex_color; }
 
 static bool present(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, float exposure, int mode,
-                    tyn_error *err)
+                    const tyn__gl_view *view, tyn_error *err)
 {
     if (w <= 0 || h <= 0 || !isfinite(exposure) || exposure < 0) {
         tyn__set_error(err, "present: expected a positive viewport and a finite exposure >= 0 (got %dx%d, %g)", w, h,
@@ -438,7 +445,7 @@ static bool present(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, 
     }
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &r->frame.state);
-    tyn__gl_present_draw(&r->present, &r->frame, framebuffer, x, y, w, h, exposure, mode);
+    tyn__gl_present_draw(&r->present, &r->frame, framebuffer, x, y, w, h, exposure, mode, view);
     return tyn__gl_leave(&r->debug, &saved, "present", err);
 }
 
@@ -446,13 +453,13 @@ bool tyn_renderer_present(tyn_renderer *r, unsigned framebuffer, int x, int y, i
                           tyn_error *err)
 {
     if (!tyn__have(r, "renderer", err)) return false;
-    return present(r, framebuffer, x, y, w, h, exposure, srgb ? TYN__PRESENT_SRGB : TYN__PRESENT_LINEAR, err);
+    return present(r, framebuffer, x, y, w, h, exposure, srgb ? TYN__PRESENT_SRGB : TYN__PRESENT_LINEAR, NULL, err);
 }
 
 bool tyn_renderer_composite(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, tyn_error *err)
 {
     if (!tyn__have(r, "renderer", err)) return false;
-    return draw_passes(r, true, NULL, err) && present(r, framebuffer, x, y, w, h, 1.0f, TYN__PRESENT_COMPOSITE, err);
+    return draw_passes(r, true, NULL, err) && present(r, framebuffer, x, y, w, h, 1.0f, TYN__PRESENT_COMPOSITE, NULL, err);
 }
 
 /* A texture the caller names in its view: a GL_TEXTURE_2D (single-sampled: `hint` says
@@ -545,14 +552,17 @@ bool tyn_renderer_composite_view(tyn_renderer *r, const tyn_view *view, tyn_erro
     }
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &r->frame.state);
-    /* a view of another size: that size's state, kept from its last turn or made */
+    /* a view of another size (or downsampled: its low size): that size's state, kept from
+     * its last turn or made */
     bool ok = size_ok(vp[2], vp[3], err) && depth_texture_ok(&v, err) &&
               (!v.albedo_texture || (surface_texture_ok(&v, v.normal_texture, "normal_texture", err) &&
                                      surface_texture_ok(&v, v.albedo_texture, "albedo_texture", err))) &&
-              use_size(r, vp[2], vp[3], err);
+              use_size(r, v.low[0], v.low[1], err);
     if (!tyn__gl_leave(&r->debug, &saved, "composite_view", ok ? err : NULL) || !ok) return false;
+    bool up = v.downsample > 1;
     return draw_passes(r, true, &v, err) &&
-           present(r, view->framebuffer, vp[0], vp[1], vp[2], vp[3], 1.0f, TYN__PRESENT_COMPOSITE, err);
+           present(r, view->framebuffer, vp[0], vp[1], vp[2], vp[3], 1.0f,
+                   up ? TYN__PRESENT_COMPOSITE_UPSAMPLE : TYN__PRESENT_COMPOSITE, up ? &v : NULL, err);
 }
 
 /* ---- meshes and their instances: the scene layer's objects, the caller's casters ---- */
@@ -733,11 +743,18 @@ bool tyn_renderer_resize(tyn_renderer *r, int width, int height, tyn_error *err)
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &r->frame.state);
     release_sizes(r); /* the views' other sizes are of the old window */
+    int own[2] = {r->size[0], r->size[1]};
+    r->size[0] = width;
+    r->size[1] = height;
     if (width == r->frame.width && height == r->frame.height) return tyn__gl_leave(&r->debug, &saved, "resize", err);
     int w0 = r->frame.width, h0 = r->frame.height;
     bool ok = tyn__gl_frame_resize(&r->frame, width, height, err);
     if (ok) tyn__gl_shadow_resize(&r->shadow, &r->frame);
-    else tyn__gl_frame_resize(&r->frame, w0, h0, NULL); /* the old size back */
+    else { /* the old size back */
+        tyn__gl_frame_resize(&r->frame, w0, h0, NULL);
+        r->size[0] = own[0];
+        r->size[1] = own[1];
+    }
     return tyn__gl_leave(&r->debug, &saved, "resize", ok ? err : NULL) && ok;
 }
 

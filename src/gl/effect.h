@@ -48,6 +48,8 @@ struct tyn_renderer {
     tyn__gl_object *objects;
     float *models;
     int num_objects;
+    int size[2];                    /* its own size (create's, resize's): draw and composite render
+                                     * at it; a view at its own (the frame's current size) */
     /* the per-size state of other sizes that views used, kept for their next turn */
     tyn__gl_size_state sizes[TYN__VIEW_SIZES - 1];
     unsigned long size_clock;

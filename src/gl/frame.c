@@ -403,7 +403,35 @@ bool tyn__gl_view_from(const tyn_view *in, tyn__gl_view *v, tyn_error *err)
     v->albedo_texture = in->albedo_texture;
     v->normal_unsigned = in->normal_unsigned;
     memcpy(v->viewport, in->viewport, sizeof v->viewport);
+    int ds = in->downsample ? in->downsample : 1;
+    if (ds < 1 || ds > 4) {
+        tyn__set_error(err, "view: downsample: expected 0 or 1 (every pixel), 2, 3 or 4, got %d", in->downsample);
+        return false;
+    }
+    v->downsample = ds;
+    /* the low grid's pixel i stands for the viewport's pixel ds i + ds / 2 (integer halves):
+     * NDC X of that pixel's centre = alpha x + beta for the low grid's NDC x */
+    for (int c = 0; c < 2; c++) {
+        int W = in->viewport[2 + c], lo = W > 0 ? (W + ds - 1) / ds : 0;
+        v->low[c] = lo;
+        if (ds == 1 || W <= 0) continue;
+        double alpha = (double)ds * lo / W, beta = alpha - 1 + (2.0 * (ds / 2) + 1 - ds) / W;
+        float *s_ = c ? &e->sy : &e->sx, *o_ = c ? &e->oy : &e->ox;
+        *o_ = (float)(beta * *s_ + *o_);
+        *s_ = (float)(alpha * *s_);
+    }
     return true;
+}
+
+void tyn__gl_view_uniforms(const tyn__gl_program *g, const tyn__gl_view *v, const tyn__gl_eye *e)
+{
+    const float map[4] = {v->a, v->b, v->sky_depth, v->zero_to_one ? 1.0f : 0.0f};
+    tyn__gl_set_4fv(g, TYN__U_DEPTH_MAP, map);
+    float our[3] = {0, 0, v->max_fog_distance}; /* depth = B / z - A, as the volumes are rasterised */
+    tyn__gl_eye_depth_row(e, &our[0], &our[1]);
+    tyn__gl_set_3fv(g, TYN__U_OUR_DEPTH, our);
+    const int ds[3] = {v->downsample, v->viewport[2] - 1, v->viewport[3] - 1};
+    tyn__gl_set_3iv(g, TYN__U_DOWNSAMPLE, ds);
 }
 
 void tyn__gl_frame_begin(tyn__gl_frame *f)

@@ -22,7 +22,7 @@ typedef enum tyn__uniform {
     TYN__U_VOLUMETRIC, TYN__U_SHADOWS, TYN__U_SORTED_ORDER, TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN,
     TYN__U_SCALE, TYN__U_SHADOW_FAR, TYN__U_NUM_LIGHTS, TYN__U_SHADOW_TEXEL, TYN__U_BOX_LO, TYN__U_BOX_HI,
     TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT, TYN__U_SPOT_DIR, TYN__U_SPOT_COS, TYN__U_SPOT_LAYER, TYN__U_SPOT_BINS,
-    TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH, TYN__U_DIRECT, TYN__U_CALLER_SURFACES,
+    TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH, TYN__U_DIRECT, TYN__U_CALLER_SURFACES, TYN__U_DOWNSAMPLE,
     TYN__U_COUNT
 } tyn__uniform;
 
@@ -194,8 +194,12 @@ typedef struct tyn__gl_view {
     unsigned normal_texture, albedo_texture; /* 0: no surfaces of the caller's (tyn_view) */
     bool normal_unsigned;
     int viewport[4];
+    int downsample;                 /* 1: every pixel; n: the eye's rays are those of the low size,
+                                     * one per n x n block, through its middle pixel (eye.sx, ox,
+                                     * sy, oy made for that grid) */
+    int low[2];                     /* the low size: the viewport's divided by n, rounded up */
 } tyn__gl_view;
-/* Checks a tyn_view's numbers and fills v (the GL objects are checked by the renderer) */
+/* Checks a tyn_view's numbers and fills v (the GL objects are checked by the effect) */
 bool tyn__gl_view_from(const tyn_view *in, tyn__gl_view *v, tyn_error *err);
 
 typedef struct tyn__gl_frame {
@@ -464,12 +468,22 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
                         tyn_error *err);
 
 /* pass_present.c: the float target into the caller's framebuffer */
-typedef struct tyn__gl_present_pass { tyn__gl_program prog; } tyn__gl_present_pass;
-enum { TYN__PRESENT_LINEAR, TYN__PRESENT_SRGB, TYN__PRESENT_COMPOSITE };
+typedef struct tyn__gl_present_pass {
+    tyn__gl_program prog;
+    tyn__gl_program upsample;       /* COMPOSITE_UPSAMPLE's (present.frag with TYN_UPSAMPLE) */
+    GLuint sampler;                 /* nearest, no comparison: the caller's depth texture */
+} tyn__gl_present_pass;
+/* COMPOSITE_UPSAMPLE: the composite of a downsampled view (tyn__gl_view.downsample > 1)
+ * at the caller's every pixel, from its depth texture */
+enum { TYN__PRESENT_LINEAR, TYN__PRESENT_SRGB, TYN__PRESENT_COMPOSITE, TYN__PRESENT_COMPOSITE_UPSAMPLE };
 bool tyn__gl_present_create(tyn__gl_present_pass *p, tyn_error *err);
 void tyn__gl_present_destroy(tyn__gl_present_pass *p);
+/* view: the view of COMPOSITE_UPSAMPLE (NULL otherwise) */
 void tyn__gl_present_draw(tyn__gl_present_pass *p, tyn__gl_frame *f, unsigned framebuffer, int x, int y, int w, int h,
-                          float exposure, int mode);
+                          float exposure, int mode, const tyn__gl_view *view);
+/* the caller's depth's mapping, as depth_import.frag's and present.frag's uDepthMap,
+ * uOurDepth and uDownsample read it */
+void tyn__gl_view_uniforms(const tyn__gl_program *g, const tyn__gl_view *v, const tyn__gl_eye *e);
 
 /* baseline.c, baseline_march.c, baseline_froxel.c, baseline_inputs.c: what engines use instead */
 typedef struct tyn__gl_baseline_inputs {

@@ -5,20 +5,33 @@
 #include "gl/internal.h"
 
 static const tyn__uniform uniforms[] = {TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN, TYN__U_SCALE};
+static const tyn__uniform upsample_uniforms[] = {TYN__U_ORIGIN, TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH, TYN__U_DOWNSAMPLE};
 
 bool tyn__gl_present_create(tyn__gl_present_pass *p, tyn_error *err)
 {
     const tyn__gl_program_desc d = {"fullscreen.vert", "present.frag", NULL, NULL, uniforms, sizeof uniforms / sizeof *uniforms};
-    return tyn__gl_program_link(&d, &p->prog, err);
+    const tyn__gl_program_desc u = {"fullscreen.vert", "present.frag", "caller_depth.glsl", "#define TYN_UPSAMPLE 1\n",
+                                    upsample_uniforms, sizeof upsample_uniforms / sizeof *upsample_uniforms};
+    glCreateSamplers(1, &p->sampler); /* the caller's depth: nearest, no comparison */
+    glSamplerParameteri(p->sampler, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glSamplerParameteri(p->sampler, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glSamplerParameteri(p->sampler, GL_TEXTURE_COMPARE_MODE, GL_NONE);
+    return tyn__gl_program_link(&d, &p->prog, err) && tyn__gl_program_link(&u, &p->upsample, err);
 }
 
-void tyn__gl_present_destroy(tyn__gl_present_pass *p) { tyn__gl_program_release(&p->prog); }
+void tyn__gl_present_destroy(tyn__gl_present_pass *p)
+{
+    tyn__gl_program_release(&p->prog);
+    tyn__gl_program_release(&p->upsample);
+    if (p->sampler) glDeleteSamplers(1, &p->sampler);
+    p->sampler = 0;
+}
 
 void tyn__gl_present_draw(tyn__gl_present_pass *p, tyn__gl_frame *f, unsigned framebuffer, int x, int y, int w, int h,
-                          float exposure, int mode)
+                          float exposure, int mode, const tyn__gl_view *view)
 {
     const tyn__gl_pass_state state = {.no_depth_write = true,
-                                      .blend = mode == TYN__PRESENT_COMPOSITE ? TYN__BLEND_COMPOSITE : TYN__BLEND_NONE};
+                                      .blend = mode >= TYN__PRESENT_COMPOSITE ? TYN__BLEND_COMPOSITE : TYN__BLEND_NONE};
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, framebuffer);
     glViewport(x, y, w, h);
     /* the caller's draw buffer 0 alone (dual-source blending takes one, and a caller's
@@ -37,13 +50,23 @@ void tyn__gl_present_draw(tyn__gl_present_pass *p, tyn__gl_frame *f, unsigned fr
     tyn__gl_frame_bind_block(f);
     glBindTextureUnit(10, f->tex_color);
     glBindTextureUnit(TYN__UNIT_DIST, f->tex_dist);
-    const tyn__gl_program *g = &p->prog;
+    const tyn__gl_program *g = mode == TYN__PRESENT_COMPOSITE_UPSAMPLE ? &p->upsample : &p->prog;
     glUseProgram(g->id);
-    tyn__gl_set_1i(g, TYN__U_MODE, mode);
-    tyn__gl_set_1f(g, TYN__U_EXPOSURE, exposure);
     tyn__gl_set_2f(g, TYN__U_ORIGIN, (float)x, (float)y);
-    tyn__gl_set_2f(g, TYN__U_SCALE, (float)f->width / (float)w, (float)f->height / (float)h);
+    if (mode == TYN__PRESENT_COMPOSITE_UPSAMPLE) { /* the caller's depth, read as the import did */
+        glBindTextureUnit(11, view->depth_texture);
+        glBindSampler(11, p->sampler);
+        tyn__gl_view_uniforms(g, view, &f->eye);
+    } else {
+        tyn__gl_set_1i(g, TYN__U_MODE, mode);
+        tyn__gl_set_1f(g, TYN__U_EXPOSURE, exposure);
+        tyn__gl_set_2f(g, TYN__U_SCALE, (float)f->width / (float)w, (float)f->height / (float)h);
+    }
     tyn__gl_frame_fullscreen(f);
+    if (mode == TYN__PRESENT_COMPOSITE_UPSAMPLE) {
+        glBindSampler(11, 0);
+        glBindTextureUnit(11, 0);
+    }
     if (several) {
         GLenum list[MAX_SAVED];
         for (int i = 0; i < nbuf; i++) list[i] = (GLenum)saved[i];

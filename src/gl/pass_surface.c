@@ -14,8 +14,9 @@ bool tyn__gl_surface_create(tyn__gl_surface_pass *p, tyn_error *err)
 {
     const tyn__gl_program_desc d = {"surface.vert", "gbuffer.frag", NULL, NULL, uniforms, sizeof uniforms / sizeof *uniforms};
     const tyn__gl_program_desc sky = {"fullscreen.vert", "sky.frag", NULL, NULL, NULL, 0};
-    static const tyn__uniform import_uniforms[] = {TYN__U_ORIGIN, TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH, TYN__U_CALLER_SURFACES};
-    const tyn__gl_program_desc import = {"fullscreen.vert", "depth_import.frag", NULL, NULL, import_uniforms,
+    static const tyn__uniform import_uniforms[] = {TYN__U_ORIGIN, TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH,
+                                                   TYN__U_CALLER_SURFACES, TYN__U_DOWNSAMPLE};
+    const tyn__gl_program_desc import = {"fullscreen.vert", "depth_import.frag", "caller_depth.glsl", NULL, import_uniforms,
                                          sizeof import_uniforms / sizeof *import_uniforms};
     glCreateSamplers(1, &p->sampler);
     glSamplerParameteri(p->sampler, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
@@ -56,11 +57,7 @@ static void import_depth(tyn__gl_surface_pass *p, tyn__gl_frame *f)
     const tyn__gl_program *g = &p->import;
     glUseProgram(g->id);
     tyn__gl_set_2f(g, TYN__U_ORIGIN, (float)v->viewport[0], (float)v->viewport[1]);
-    const float map[4] = {v->a, v->b, v->sky_depth, v->zero_to_one ? 1.0f : 0.0f};
-    tyn__gl_set_4fv(g, TYN__U_DEPTH_MAP, map);
-    float our[3] = {0, 0, v->max_fog_distance}; /* depth = B / z - A, as the volumes are rasterised */
-    tyn__gl_eye_depth_row(e, &our[0], &our[1]);
-    tyn__gl_set_3fv(g, TYN__U_OUR_DEPTH, our);
+    tyn__gl_view_uniforms(g, v, e);
     tyn__gl_set_1i(g, TYN__U_CALLER_SURFACES, !surfaces ? 0 : v->normal_unsigned ? 2 : 1);
     tyn__gl_frame_fullscreen(f);
     glBindSampler(11, 0);

@@ -2,7 +2,12 @@
 // 1: x exposure, then the sRGB curve (for an 8-bit, non-sRGB target); 2: composite the
 // medium over the caller's own image with dual-source blending,
 // dst = medium + dst * T per channel, T the transmittance of the pixel's ray inside the
-// medium (the target holds only the medium's terms).
+// medium (the target holds only the medium's terms). With TYN_UPSAMPLE (its own
+// program): that composite from a
+// downsampled view's target (one texel per uDownsample.x^2 block of the viewport), at
+// every pixel of the viewport: T from the caller's own depth there, the medium's terms
+// upsampled by depth (bilinear where the four nearest texels' distances agree with the
+// pixel's, else the texel of the nearest distance).
 layout(binding = 10) uniform sampler2D uColor;  // the distance: frame.glsl's uDist
 uniform int uMode;
 uniform float uExposure;
@@ -16,6 +21,49 @@ float srgb(float c)
     return c <= 0.0031308 ? 12.92 * c : 1.055 * pow(c, 1.0 / 2.4) - 0.055;
 }
 
+#ifdef TYN_UPSAMPLE
+const float SAME_DEPTH = 0.05;  // texels within 5 % of a pixel's distance (in 1 / distance) agree
+
+// 1 / distance, 0 at infinity: sky and far surfaces compare without infinities
+float closeness(float d) { return isinf(d) ? 0.0 : 1.0 / max(d, 1e-30); }
+
+void upsampled_composite()
+{
+    int n = uDownsample.x;
+    ivec2 P = ivec2(gl_FragCoord.xy - uOrigin);  // the viewport's pixel
+    // where it is in the low grid, whose texel i is the viewport's pixel n i + n / 2
+    vec2 q = (vec2(P) - float(n / 2)) / float(n);
+    vec3 ray = ndc_ray((q + 0.5) / uSize * 2.0 - 1.0);  // the pixel's own ray
+    float len = length(ray);
+    bool sky, cut;
+    float dist = caller_distance(texelFetch(uCallerDepth, ivec2(gl_FragCoord.xy), 0).r, len, sky, cut);
+    float c0 = closeness(dist);
+    ivec2 size = textureSize(uColor, 0), i0 = ivec2(floor(q));
+    vec2 fr = q - floor(q);
+    vec3 sum = vec3(0.0), nearest = vec3(0.0);
+    float wsum = 0.0, best = 1.0 / 0.0;
+    bool agree = true;
+    for (int k = 0; k < 4; k++) {
+        ivec2 o = ivec2(k & 1, k >> 1), t = clamp(i0 + o, ivec2(0), size - 1);
+        float ck = closeness(texelFetch(uDist, t, 0).r), diff = abs(ck - c0);
+        vec3 c = texelFetch(uColor, t, 0).rgb;
+        float w = (o.x == 1 ? fr.x : 1.0 - fr.x) * (o.y == 1 ? fr.y : 1.0 - fr.y);
+        sum += w * c;
+        wsum += w;
+        agree = agree && diff <= SAME_DEPTH * max(ck, c0);
+        if (diff < best) {
+            best = diff;
+            nearest = c;
+        }
+    }
+    oColor = vec4(agree ? sum / wsum : nearest, 0.0);
+    oFactor = vec4(exp(-uExt * min(medium_length(uCamPos, ray / len, dist), 3.0e38)), 1.0);
+}
+#endif
+
+#ifdef TYN_UPSAMPLE
+void main() { upsampled_composite(); }
+#else
 void main()
 {
     ivec2 size = textureSize(uColor, 0);
@@ -35,3 +83,4 @@ void main()
         oColor = vec4(c * uExposure, 1.0);
     }
 }
+#endif
