@@ -101,6 +101,10 @@ add_library(tyndall_objects OBJECT
   src/gl/pass_light.c
   src/gl/pass_present.c
   src/gl/effect.c
+  src/gl/light_grid.c
+  src/gl/light_point.c
+  src/gl/light_spot.c
+  src/gl/light_sun.c
   src/gl/renderer.c
   src/gl/baseline.c
   src/gl/baseline_inputs.c

@@ -129,7 +129,7 @@ static void shadow_maps(tyn__gl_baselines *b, tyn__gl_frame *f, int size, float 
     const tyn__gl_program *p = &b->smap;
     tyn__gl_set_1f(p, TYN__U_SHADOW_FAR, shadow_far);
     for (int li = 0; li < f->num_lights; li++) {
-        if (f->lights[li].type == TYN_LIGHT_DIRECTIONAL) continue; /* sun_maps */
+        if (tyn__gl_type_of(&f->lights[li])->at_infinity) continue; /* sun_maps */
         const float *L = f->lights[li].position;
         tyn__gl_set_3fv(p, TYN__U_LIGHT_POS, L);
         for (int face = 0; face < 6; face++) {
@@ -143,41 +143,6 @@ static void shadow_maps(tyn__gl_baselines *b, tyn__gl_frame *f, int size, float 
             tyn__gl_frame_draw_objects(f, p, true);
         }
     }
-}
-
-/* A sun's light space fitted to the fog box: x along rt, y along up, z along the light's
- * travel d, each scaled so that the box's projection spans [-1, 1]; out: the orthographic
- * view-projection (column-major; its first three rows are baseline.glsl's BLight.ls),
- * *foot the world size of a texel of a size x size map, *zscale the depth's units per metre */
-static void sun_space(const float dir[3], const float lo[3], const float hi[3], int size, float vp[16], float *foot,
-                      float *zscale)
-{
-    const float *d = dir; /* unit (the renderer's lights) */
-    float a[3] = {0, 1, 0};
-    if (fabsf(d[1]) >= 0.9f) { a[0] = 1; a[1] = 0; }
-    float rt[3] = {d[1] * a[2] - d[2] * a[1], d[2] * a[0] - d[0] * a[2], d[0] * a[1] - d[1] * a[0]};
-    float lr = sqrtf(rt[0] * rt[0] + rt[1] * rt[1] + rt[2] * rt[2]);
-    for (int i = 0; i < 3; i++) rt[i] /= lr;
-    float up[3] = {rt[1] * d[2] - rt[2] * d[1], rt[2] * d[0] - rt[0] * d[2], rt[0] * d[1] - rt[1] * d[0]};
-    const float *ax[3] = {rt, up, d};
-    float mn[3] = {INFINITY, INFINITY, INFINITY}, mx[3] = {-INFINITY, -INFINITY, -INFINITY};
-    for (int k = 0; k < 8; k++) {
-        float q[3] = {k & 1 ? hi[0] : lo[0], k & 2 ? hi[1] : lo[1], k & 4 ? hi[2] : lo[2]};
-        for (int r = 0; r < 3; r++) {
-            float v = ax[r][0] * q[0] + ax[r][1] * q[1] + ax[r][2] * q[2];
-            mn[r] = fminf(mn[r], v);
-            mx[r] = fmaxf(mx[r], v);
-        }
-    }
-    memset(vp, 0, 16 * sizeof(float));
-    for (int r = 0; r < 3; r++) {
-        float e = fmaxf(0.5f * (mx[r] - mn[r]), 1e-6f), c = 0.5f * (mx[r] + mn[r]);
-        for (int k = 0; k < 3; k++) vp[k * 4 + r] = ax[r][k] / e;
-        vp[12 + r] = -c / e;
-        if (r == 2) *zscale = 1 / e;
-    }
-    vp[15] = 1;
-    *foot = fmaxf(mx[0] - mn[0], mx[1] - mn[1]) / (float)size;
 }
 
 /* every directional light's depth along its direction over the fog box, into one 2D
@@ -201,9 +166,9 @@ static void sun_maps(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn__gl_basel
     glUseProgram(p->id);
     glEnable(GL_DEPTH_CLAMP); /* casters beyond the box towards the sun: depth 0, not clipped */
     for (int li = 0; li < f->num_lights; li++) {
-        if (f->lights[li].type != TYN_LIGHT_DIRECTIONAL) continue;
+        if (!tyn__gl_type_of(&f->lights[li])->at_infinity) continue;
         float vp[16], foot, zs;
-        sun_space(f->lights[li].direction, in->lo, in->hi, size, vp, &foot, &zs);
+        tyn__gl_sun_space(f->lights[li].direction, in->lo, in->hi, size, vp, &foot, &zs);
         glNamedFramebufferTextureLayer(b->fbo_smap, GL_DEPTH_ATTACHMENT, b->tex_sunmap, 0, li);
         glClearBufferfv(GL_DEPTH, 0, (const float[]){1.0f});
         tyn__gl_set_mat4(p, TYN__U_VIEW_PROJ, vp);
@@ -227,28 +192,7 @@ bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_bas
     int nl = f->num_lights;
     enum { STRIDE = 24 }; /* baseline.glsl's BLight */
     float *bl = tyn__xcalloc((size_t)(nl > 0 ? nl : 1), STRIDE * sizeof(float));
-    for (int li = 0; li < nl; li++) {
-        const tyn_light *l = &f->lights[li];
-        float *o = bl + STRIDE * li;
-        memcpy(o, l->position, 3 * sizeof(float));
-        memcpy(o + 4, l->intensity, 3 * sizeof(float));
-        o[11] = -2.0f; /* a point light: no cone */
-        if (l->type == TYN_LIGHT_DIRECTIONAL) { /* the unit direction towards the sun; -3 marks it */
-            for (int i = 0; i < 3; i++) o[i] = -l->direction[i];
-            o[11] = -3.0f;
-            float vp[16];
-            sun_space(l->direction, in.lo, in.hi, in.smap_size, vp, &o[8], &o[9]); /* spot.x, .y: foot, zscale */
-            for (int r = 0; r < 3; r++)
-                for (int k = 0; k < 4; k++) o[12 + 4 * r + k] = vp[k * 4 + r]; /* ls[r] */
-        }
-        if (l->type == TYN_LIGHT_SPOT) {
-            memcpy(o + 8, l->direction, 3 * sizeof(float));
-            float cone[2];
-            tyn__gl_spot_cosines(l, cone);
-            o[3] = cone[1];
-            o[11] = cone[0];
-        }
-    }
+    for (int li = 0; li < nl; li++) tyn__gl_type_of(&f->lights[li])->baseline(&f->lights[li], &in, bl + STRIDE * li);
     if (!b->ssbo_lights) glCreateBuffers(1, &b->ssbo_lights);
     glNamedBufferData(b->ssbo_lights, (GLsizeiptr)(STRIDE * sizeof(float) * (size_t)(nl > 0 ? nl : 1)), bl,
                       GL_STREAM_DRAW);
@@ -257,7 +201,7 @@ bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_bas
 
     shadow_maps(b, f, in.smap_size, in.shadow_far);
     bool suns = false;
-    for (int li = 0; li < nl; li++) suns |= f->lights[li].type == TYN_LIGHT_DIRECTIONAL;
+    for (int li = 0; li < nl; li++) suns |= tyn__gl_type_of(&f->lights[li])->at_infinity;
     if (suns || !b->tex_sunmap) sun_maps(b, f, &in); /* made once even without suns: the sampler needs a texture */
     glBindTextureUnit(UNIT_SUNMAP, b->tex_sunmap);
     tyn__gl_frame_stamp(f, TYN__STAMP_SHADOW);

@@ -73,13 +73,13 @@ static bool size_ok(int width, int height, tyn_error *err)
     return true;
 }
 
-/* sunlight needs a medium that ends */
+/* a light type that needs a medium that ends (sunlight) gets one */
 static bool lights_supported(const tyn_medium *m, const tyn_light *lights, int n, tyn_error *err)
 {
     for (int i = 0; i < n; i++)
-        if (lights[i].type == TYN_LIGHT_DIRECTIONAL && !m->bounded) {
-            tyn__set_error(err, "light %d is directional and the medium has no bounds: sunlight in an unbounded medium "
-                                "never arrives (medium.bounds)", i);
+        if (tyn__gl_type_of(&lights[i])->needs_bounds && !m->bounded) {
+            tyn__set_error(err, "light %d is %s and the medium has no bounds: its light in an unbounded medium "
+                                "never arrives (medium.bounds)", i, tyn__gl_type_of(&lights[i])->name);
             return false;
         }
     return true;
@@ -92,11 +92,11 @@ static void grow_lights(tyn_renderer *r, int cap)
     r->lights_cap = cap;
 }
 
-/* a spot's or a sun's direction made unit (the passes take it as one); every light that
- * reaches here passed tyn_light_validate, so it has a length */
+/* a directed light's direction (a spot's, a sun's) made unit (the passes take it as one);
+ * every light that reaches here passed tyn_light_validate, so it has a length */
 static void unit_direction(tyn_light *l)
 {
-    if (l->type != TYN_LIGHT_SPOT && l->type != TYN_LIGHT_DIRECTIONAL) return;
+    if (!tyn__gl_type_of(l)->directed) return;
     double d = sqrt((double)l->direction[0] * l->direction[0] + (double)l->direction[1] * l->direction[1] +
                     (double)l->direction[2] * l->direction[2]);
     if (d > 0 && isfinite(d))
@@ -332,7 +332,7 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
     bool ok = true;
     tyn__gl_shadow_begin(&r->shadow, f);
     for (int li = 0; li < r->num_lights; li++) {
-        bool sun = r->lights[li].type == TYN_LIGHT_DIRECTIONAL;
+        const tyn_light *l = &r->lights[li];
         int eye_count = 0;
         /* without a medium only the count at the surfaces matters: the stencil buffer */
         bool stencil = f->medium == NULL;
@@ -341,14 +341,13 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
                                      .volumetric = r->desc.mode == TYN_MODE_FULL,
                                      .shadows = nv > 0,
                                      .sorted = r->desc.shadows == TYN_SHADOWS_SORTED,
-                                     .table = r->desc.dss == TYN_DSS_TABLE && !sun,
-                                     .sun = sun,
-                                     .spot = r->lights[li].type == TYN_LIGHT_SPOT,
+                                     .table = r->desc.dss == TYN_DSS_TABLE,
                                      .index = li,
-                                     .outside = !sun && f->medium && !tyn_medium_contains(f->medium, r->lights[li].position),
+                                     .outside = !tyn__gl_type_of(l)->at_infinity && f->medium &&
+                                                !tyn_medium_contains(f->medium, l->position),
                                      .stencil = stencil,
                                      .eye_count = eye_count};
-        if (!(ok = tyn__gl_light_draw(&r->light, f, &r->lights[li], flags, err))) break;
+        if (!(ok = tyn__gl_light_draw(&r->light, f, l, flags, err))) break;
     }
     r->timing.volumes_rebuilt = r->shadow.rebuilt;
     r->timing.volumes_reused = r->shadow.reused;

@@ -381,15 +381,6 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
  * drawn again. Reads the per-light log back: the one wait for the GPU per frame. */
 bool tyn__gl_shadow_overflowed(tyn__gl_shadow_pass *p, int lights);
 
-/* a light in homogeneous coordinates: a point or spot (position, 1); a directional light
- * (-direction, 0), the point at infinity it comes from */
-static inline void tyn__gl_light4(const tyn_light *l, float out[4])
-{
-    bool sun = l->type == TYN_LIGHT_DIRECTIONAL;
-    for (int i = 0; i < 3; i++) out[i] = sun ? -l->direction[i] : l->position[i];
-    out[3] = sun ? 0.0f : 1.0f;
-}
-
 /* a texture's sampling: bilinear, clamped to its edges; depth_compare: a shadow map's
  * (compared with LEQUAL, 2 x 2 PCF) */
 static inline void tyn__gl_texture_linear(GLuint tex, bool depth_compare)
@@ -420,19 +411,29 @@ static inline float tyn__gl_spot_bin(float r)
     return fabsf(k - n) < 1e-4f ? n : k;
 }
 
-/* pass_light.c: step 3 per light, one program per variant (light.frag's TYN_LIGHT_*) */
+/* pass_light.c: step 3 per light, one program per variant: light.frag's switches, one
+ * bit each of the variant key. The type-free bits come from the frame and the mode; a
+ * light type adds its own (tyn__gl_light_type.variant). The combinations that occur:
+ * without MEDIUM, only SURFACE, SHADOWS and a type bit (classic; the composite's
+ * medium-free frame draws none); VOLUMETRIC, ISS, TABLE and BOUNDED only with MEDIUM;
+ * SORTED only with SHADOWS; OUTSIDE only with BOUNDED, never with SUN; TABLE never with
+ * SUN; LOBE_MIX only with SPOT, ISS and SURFACE; SPOT and SUN exclusive. */
+enum {
+    TYN__V_MEDIUM = 1, TYN__V_VOLUMETRIC = 2, TYN__V_ISS = 4, TYN__V_SHADOWS = 8, TYN__V_SURFACE = 16,
+    TYN__V_SORTED = 32, TYN__V_TABLE = 64, TYN__V_SPOT = 128, TYN__V_BOUNDED = 256, TYN__V_OUTSIDE = 512,
+    TYN__V_SUN = 1024, TYN__V_LOBE_MIX = 2048
+};
 typedef struct tyn__gl_light_flags {
     bool iss, volumetric, shadows, sorted, table;
-    bool spot;                  /* a spot light: its cone and falloff (uSpotDir, uSpotCos) */
-    int index;                  /* the light's index in the frame (its spot ISS layer) */
+    int index;                  /* the light's index in the frame (its per-light tables) */
     bool outside;               /* the light is outside the medium's bounds */
-    bool sun;                   /* a directional light (uLightPos: the direction towards it) */
     bool stencil;               /* the shadows counted in the stencil buffer (no list) */
     int eye_count;              /* the light's volumes containing the eye */
 } tyn__gl_light_flags;
-enum { TYN__LIGHT_VARIANTS = 4096, TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256, TYN__GRID_THREADS = 8 };
+enum { TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256, TYN__GRID_THREADS = 8 };
 typedef struct tyn__gl_light_pass {
-    tyn__gl_program variant[TYN__LIGHT_VARIANTS]; /* id 0: not linked yet */
+    struct tyn__gl_light_variant { int key; tyn__gl_program *prog; } *variants; /* those linked so far */
+    int num_variants, variants_cap;
     tyn__gl_program build;          /* inscatter_table.comp */
     GLuint tex_table;               /* this light's G(gamma, alpha), RGBA32F */
     GLuint tex_spot_iss;            /* RGBA32F 3D: the spot ISS factors (tyn_spot_iss_build), per
@@ -513,5 +514,64 @@ bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_bas
 void tyn__gl_baseline_uniforms(const tyn__gl_program *p, const tyn__gl_frame *f, const tyn__gl_baseline_inputs *in);
 void tyn__gl_march_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn__gl_baseline_inputs *in, int steps);
 void tyn__gl_froxel_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn__gl_baseline_inputs *in, const int dims[3]);
+
+/* baseline_inputs.c: a sun's light space fitted to the fog box: x along rt, y along up,
+ * z along the light's travel d (unit), each scaled so that the box's projection spans
+ * [-1, 1]; out: the orthographic view-projection (column-major; its first three rows are
+ * baseline.glsl's BLight.ls), *foot the world size of a texel of a size x size map,
+ * *zscale the depth's units per metre */
+void tyn__gl_sun_space(const float dir[3], const float lo[3], const float hi[3], int size, float vp[16], float *foot,
+                       float *zscale);
+
+/* ---------------------------------------------------------------------------------- */
+/* One home per light type (light_point.c, light_spot.c, light_sun.c; docs/extending.md):
+ * what the effect, the shadow pass, the light pass and the baselines need of a light,
+ * which they take from its type's table instead of switching on the type. light.frag's
+ * side is light_point.glsl, light_spot.glsl and light_sun.glsl. */
+typedef struct tyn__gl_light_type {
+    const char *name;               /* the scene format's: "point", "spot", "directional" */
+    bool needs_bounds;              /* its light arrives only through a medium that ends (sunlight) */
+    bool directed;                  /* it has a direction, which the effect makes unit */
+    bool at_infinity;               /* it comes from the point at infinity -direction: shadow volumes
+                                     * from (-direction, 0), an orthographic shadow map */
+    /* light.frag's key for this type from the type-free key k */
+    int (*variant)(const tyn__gl_frame *f, int k);
+    /* before the light pass draws with g (variant key): the type's per-light tables made,
+     * or kept from an earlier frame, and bound; its uniforms set */
+    void (*prepare)(tyn__gl_light_pass *p, const tyn__gl_frame *f, const tyn__gl_program *g, int key, int index,
+                    const tyn_light *l);
+    /* the baselines' record of it: baseline.glsl's BLight, 24 floats (zeroed), with the
+     * fog box and shadow-map size of in */
+    void (*baseline)(const tyn_light *l, const tyn__gl_baseline_inputs *in, float *o);
+} tyn__gl_light_type;
+extern const tyn__gl_light_type tyn__gl_light_point, tyn__gl_light_spot, tyn__gl_light_sun;
+/* l's type (every light that reaches the GL layer has a valid one) */
+static inline const tyn__gl_light_type *tyn__gl_type_of(const tyn_light *l)
+{
+    return l->type == TYN_LIGHT_SPOT ? &tyn__gl_light_spot
+           : l->type == TYN_LIGHT_DIRECTIONAL ? &tyn__gl_light_sun
+                                              : &tyn__gl_light_point;
+}
+
+/* a light in homogeneous coordinates: (position, 1); one at infinity (-direction, 0) */
+static inline void tyn__gl_light4(const tyn_light *l, float out[4])
+{
+    bool inf = tyn__gl_type_of(l)->at_infinity;
+    for (int i = 0; i < 3; i++) out[i] = inf ? -l->direction[i] : l->position[i];
+    out[3] = inf ? 0.0f : 1.0f;
+}
+
+/* light_grid.c: what the types share. fn(ctx, first, step) on as many parts as cores
+ * online (at most TYN__GRID_THREADS and items), part t doing the items t, t + n, ...:
+ * disjoint parts, so that what they fill is the same for any thread count */
+void tyn__gl_parallel_items(void (*fn)(void *ctx, int first, int step), void *ctx, int items);
+/* light index's ISS correction grid over the box of a medium that ends (a sun's:
+ * tyn_sun_iss_grid_build; a point or spot light's: tyn_point_iss_grid_build), built again
+ * when the light's direction or position, the box, the extinction or the phase function
+ * changed; bound for light.frag. Only for the variants that read it (ISS on the
+ * surfaces, the light inside the box); nothing otherwise. */
+void tyn__gl_light_iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int variant, int index, const tyn_light *l);
+/* light.frag's texture units of the per-light tables */
+enum { TYN__UNIT_TABLE = 11, TYN__IMAGE_TABLE = 4, TYN__UNIT_SPOT_ISS = 12, TYN__UNIT_SUN_ISS = 13, TYN__UNIT_ISS_GRID = 14 };
 
 #endif

@@ -1,0 +1,80 @@
+/* What the light types share on the C side (internal.h): the CPU tables' threads, and
+ * the ISS correction grids over the box of a medium that ends, for point, spot and sun
+ * lights alike (tyn_point_iss_grid_build, tyn_sun_iss_grid_build; docs/lights.md). */
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
+#include "gl/internal.h"
+
+void tyn__gl_parallel_items(void (*fn)(void *ctx, int first, int step), void *ctx, int items)
+{
+    long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    int nt = cores < 1 ? 1 : cores > TYN__GRID_THREADS ? TYN__GRID_THREADS : (int)cores;
+    if (nt > items) nt = items < 1 ? 1 : items;
+    tyn__parallel_for(nt, fn, ctx);
+}
+
+/* a correction grid's build, its z-slices shared by threads */
+typedef struct grid_job {
+    const tyn_medium *m;
+    const tyn_gamma_table *tab;
+    tyn_iss_grid *g;
+    const float *light;
+    double w[3];
+    bool sun;
+} grid_job;
+
+static void grid_part(void *ctx, int first, int step)
+{
+    const grid_job *j = ctx;
+    if (j->sun) tyn_sun_iss_grid_fill(j->m, j->w, j->tab, j->g, first, step);
+    else tyn_point_iss_grid_fill(j->m, j->light, j->tab, j->g, first, step);
+}
+
+void tyn__gl_light_iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int variant, int index,
+                            const tyn_light *light)
+{
+    bool reads = (variant & TYN__V_ISS) && (variant & TYN__V_SURFACE) && (variant & TYN__V_BOUNDED) &&
+                 !(variant & TYN__V_OUTSIDE);
+    if (!reads) return;
+    if (p->iss_grids < f->num_lights) {
+        p->iss_grid = tyn__xrealloc(p->iss_grid, sizeof *p->iss_grid * (size_t)f->num_lights);
+        memset(p->iss_grid + p->iss_grids, 0, sizeof *p->iss_grid * (size_t)(f->num_lights - p->iss_grids));
+        p->iss_grids = f->num_lights;
+    }
+    struct tyn__gl_iss_grid *k = &p->iss_grid[index];
+    const tyn_medium *m = f->medium;
+    bool sun = tyn__gl_type_of(light)->at_infinity;
+    const float *key = sun ? light->direction : light->position;
+    bool same = k->tex && k->phase_serial == f->phase_serial && k->sun == sun;
+    for (int i = 0; i < 3 && same; i++)
+        same = k->dir[i] == key[i] && k->ext[i] == m->extinction[i] && k->lo[i] == m->bounds_min[i] &&
+               k->hi[i] == m->bounds_max[i];
+    if (!same) {
+        tyn_iss_grid g = {.data = NULL};
+        grid_job job = {.m = m, .tab = &f->gamma, .g = &g, .light = light->position, .sun = sun};
+        for (int i = 0; sun && i < 3; i++) job.w[i] = -light->direction[i]; /* unit (the renderer's lights) */
+        tyn_iss_grid_alloc(m, sun ? TYN_SUN_GRID_MAX : TYN_POINT_GRID_MAX, &g);
+        tyn__gl_parallel_items(grid_part, &job, g.n[2]);
+        if (!k->tex || k->n[0] != g.n[0] || k->n[1] != g.n[1] || k->n[2] != g.n[2]) {
+            glDeleteTextures(1, &k->tex);
+            glCreateTextures(GL_TEXTURE_3D, 1, &k->tex);
+            glTextureStorage3D(k->tex, 1, GL_RGBA32F, g.n[0], g.n[1], TYN_ISS_GRID_FACES * g.n[2]);
+            tyn__gl_texture_linear(k->tex, false);
+        }
+        glTextureSubImage3D(k->tex, 0, 0, 0, 0, g.n[0], g.n[1], TYN_ISS_GRID_FACES * g.n[2], GL_RGBA, GL_FLOAT,
+                            g.data);
+        for (int i = 0; i < 3; i++) {
+            k->n[i] = g.n[i];
+            k->dir[i] = key[i];
+            k->ext[i] = m->extinction[i];
+            k->lo[i] = m->bounds_min[i];
+            k->hi[i] = m->bounds_max[i];
+        }
+        k->phase_serial = f->phase_serial;
+        k->sun = sun;
+        tyn_iss_grid_release(&g);
+    }
+    glBindTextureUnit(TYN__UNIT_ISS_GRID, k->tex);
+}
