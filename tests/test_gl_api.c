@@ -1,7 +1,8 @@
 /* Claim: the renderer's per-frame API does what it says. Lights added, moved and removed,
  * camera, object transforms, medium and phase set through it give the image of a
  * renderer made from a scene that says the same (the phase change rebuilds the tables);
- * lights add up; removing restores; tyn_renderer_present puts the float target into a
+ * lights add up; removing restores; a sun set into a medium without bounds is refused
+ * when it is set; tyn_renderer_present puts the float target into a
  * caller's framebuffer; tyn_renderer_composite blends the medium over the caller's image
  * with the exact transmittance; shadow volumes are rebuilt only for what moved. The
  * caller's debug callback and GL state survive every call, and tyndall's own state is
@@ -81,6 +82,13 @@ static void lights_add_up_and_removing_restores(void **state)
     tyn_light bad = l0;
     bad.intensity[1] = -1;
     assert_int_equal(tyn_renderer_add_light(r, &bad, &err), -1);
+    /* sunlight needs a medium that ends (this one has no bounds): refused when it is set,
+     * not at the next draw, which then draws what was there */
+    tyn_light sun = {.type = TYN_LIGHT_DIRECTIONAL, .direction = {0, -1, 0}, .intensity = {1, 1, 1}};
+    assert_int_equal(tyn_renderer_add_light(r, &sun, &err), -1);
+    assert_non_null(strstr(err.msg, "light 2 is directional and the medium has no bounds"));
+    assert_false(tyn_renderer_set_light(r, 0, &sun, &err));
+    assert_non_null(strstr(err.msg, "light 0 is directional and the medium has no bounds"));
     draw(r, &again); /* the same lights in the other order: the same sum */
     tyn_image sum;
     assert_true(tyn_image_alloc(&sum, both.width, both.height, &err));

@@ -123,6 +123,8 @@ int tyn_renderer_height(const tyn_renderer *r);
 const tyn_camera *tyn_renderer_camera(const tyn_renderer *r);
 int tyn_renderer_num_lights(const tyn_renderer *r);
 const tyn_light *tyn_renderer_light(const tyn_renderer *r, int index);   /* NULL if out of range */
+/* Lights are checked as the loader checks them, and a directional light against the
+ * medium (sunlight needs medium.bounds), when they are set: a draw does not check again. */
 int tyn_renderer_add_light(tyn_renderer *r, const tyn_light *light, tyn_error *err); /* its index, -1 on error */
 bool tyn_renderer_set_light(tyn_renderer *r, int index, const tyn_light *light, tyn_error *err);
 bool tyn_renderer_remove_light(tyn_renderer *r, int index, tyn_error *err); /* later lights move down one */

@@ -73,13 +73,14 @@ static bool size_ok(int width, int height, tyn_error *err)
     return true;
 }
 
-/* a light type that needs a medium that ends (sunlight) gets one */
-static bool lights_supported(const tyn_medium *m, const tyn_light *lights, int n, tyn_error *err)
+/* a light type that needs a medium that ends (sunlight) gets one; first: the index of
+ * lights[0] among the renderer's lights */
+static bool lights_supported(const tyn_medium *m, const tyn_light *lights, int n, int first, tyn_error *err)
 {
     for (int i = 0; i < n; i++)
         if (tyn__gl_type_of(&lights[i])->needs_bounds && !m->bounded) {
             tyn__set_error(err, "light %d is %s and the medium has no bounds: its light in an unbounded medium "
-                                "never arrives (medium.bounds)", i, tyn__gl_type_of(&lights[i])->name);
+                                "never arrives (medium.bounds)", first + i, tyn__gl_type_of(&lights[i])->name);
             return false;
         }
     return true;
@@ -127,7 +128,7 @@ tyn_renderer *tyn__effect_create(const tyn__effect_init *in, tyn_error *err)
         return NULL;
     }
     if (!tyn__gl_baseline_check(&desc->baseline, err)) return NULL;
-    if (in->medium && !lights_supported(in->medium, in->lights, in->num_lights, err)) return NULL;
+    if (in->medium && !lights_supported(in->medium, in->lights, in->num_lights, 0, err)) return NULL;
     if (!size_ok(desc->width, desc->height, err)) return NULL;
     tyn_renderer *r = tyn__xcalloc(1, sizeof *r);
     r->desc = *desc;
@@ -259,7 +260,8 @@ int tyn_renderer_add_light(tyn_renderer *r, const tyn_light *light, tyn_error *e
 {
     tyn_light l;
     if (!tyn__have(r, "renderer", err)) return -1;
-    if (!light_ok(light, &l, err)) return -1;
+    if (!light_ok(light, &l, err) || (r->has_medium && !lights_supported(&r->medium, &l, 1, r->num_lights, err)))
+        return -1;
     if (r->num_lights == r->lights_cap) grow_lights(r, 2 * r->lights_cap + 4);
     r->lights[r->num_lights] = l;
     tyn__gl_shadow_forget(&r->shadow, r->num_lights);
@@ -274,7 +276,7 @@ bool tyn_renderer_set_light(tyn_renderer *r, int index, const tyn_light *light, 
         return false;
     }
     tyn_light l;
-    if (!light_ok(light, &l, err)) return false;
+    if (!light_ok(light, &l, err) || (r->has_medium && !lights_supported(&r->medium, &l, 1, index, err))) return false;
     r->lights[index] = l;
     return true;
 }
@@ -303,7 +305,7 @@ void tyn__effect_set_lights(tyn_renderer *r, const tyn_light *lights, int n)
 bool tyn_renderer_set_medium(tyn_renderer *r, const tyn_medium *m, tyn_error *err)
 {
     if (!tyn__have(r, "renderer", err)) return false;
-    if (m && (!tyn_medium_validate(m, err) || !lights_supported(m, r->lights, r->num_lights, err)))
+    if (m && (!tyn_medium_validate(m, err) || !lights_supported(m, r->lights, r->num_lights, 0, err)))
         return false;
     r->has_medium = m != NULL;
     if (m) r->medium = *m;
@@ -325,6 +327,24 @@ bool tyn_renderer_set_phase(tyn_renderer *r, const tyn_phase_desc *desc, tyn_err
     return ok;
 }
 
+/* light li's light pass flags (its shadow volumes: nv vertices, eye_count of them around
+ * the eye); without a medium only the count at the surfaces matters: the stencil buffer */
+static tyn__gl_light_flags light_flags(const tyn_renderer *r, int li, size_t nv, int eye_count)
+{
+    const tyn__gl_frame *f = &r->frame;
+    const tyn_light *l = &r->lights[li];
+    return (tyn__gl_light_flags){.iss = f->medium && !r->desc.no_iss,
+                                 .volumetric = r->desc.mode == TYN_MODE_FULL,
+                                 .shadows = nv > 0,
+                                 .sorted = r->desc.shadows == TYN_SHADOWS_SORTED,
+                                 .table = r->desc.dss == TYN_DSS_TABLE,
+                                 .index = li,
+                                 .outside = !tyn__gl_type_of(l)->at_infinity && f->medium &&
+                                            !tyn_medium_contains(f->medium, l->position),
+                                 .stencil = f->medium == NULL,
+                                 .eye_count = eye_count};
+}
+
 /* per light: steps 1 and 4, step 5, then step 3; adds the CPU seconds of steps 1 and 4 */
 static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
 {
@@ -332,22 +352,9 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
     bool ok = true;
     tyn__gl_shadow_begin(&r->shadow, f);
     for (int li = 0; li < r->num_lights; li++) {
-        const tyn_light *l = &r->lights[li];
         int eye_count = 0;
-        /* without a medium only the count at the surfaces matters: the stencil buffer */
-        bool stencil = f->medium == NULL;
-        size_t nv = tyn__gl_shadow_draw(&r->shadow, f, li, stencil, &eye_count, cpu);
-        tyn__gl_light_flags flags = {.iss = f->medium && !r->desc.no_iss,
-                                     .volumetric = r->desc.mode == TYN_MODE_FULL,
-                                     .shadows = nv > 0,
-                                     .sorted = r->desc.shadows == TYN_SHADOWS_SORTED,
-                                     .table = r->desc.dss == TYN_DSS_TABLE,
-                                     .index = li,
-                                     .outside = !tyn__gl_type_of(l)->at_infinity && f->medium &&
-                                                !tyn_medium_contains(f->medium, l->position),
-                                     .stencil = stencil,
-                                     .eye_count = eye_count};
-        if (!(ok = tyn__gl_light_draw(&r->light, f, l, flags, err))) break;
+        size_t nv = tyn__gl_shadow_draw(&r->shadow, f, li, f->medium == NULL, &eye_count, cpu);
+        if (!(ok = tyn__gl_light_draw(&r->light, f, &r->lights[li], light_flags(r, li, nv, eye_count), err))) break;
     }
     r->timing.volumes_rebuilt = r->shadow.rebuilt;
     r->timing.volumes_reused = r->shadow.reused;
@@ -358,10 +365,9 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
 static bool draw_passes(tyn_renderer *r, bool medium_only, const tyn__gl_view *view, tyn_error *err)
 {
     double t_start = tyn__now_seconds(), t_cpu = 0;
+    /* (the medium and the lights were checked when they were set: set_medium, add_light,
+     * set_light, or the scene's load for its animation) */
     bool medium = r->has_medium && r->desc.mode != TYN_MODE_CLASSIC;
-    if (medium && (!tyn_medium_validate(&r->medium, err) ||
-                   !lights_supported(&r->medium, r->lights, r->num_lights, err)))
-        return false;
     tyn__gl_frame *f = &r->frame;
     f->camera = &r->camera;
     f->view = view;
@@ -382,6 +388,11 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, const tyn__gl_view *v
     }
     tyn__gl_save_stencil(&saved, f->fbo); /* classic counts shadows in the stencil buffer */
     bool ok = true;
+    /* the lights' tables (the CPU's share: a spot's ISS factors, a sun's ISS table, the
+     * box's ISS grids), made or kept before the passes, so that the light pass binds them */
+    bool baseline = r->desc.mode == TYN_MODE_RAYMARCH || r->desc.mode == TYN_MODE_FROXEL;
+    for (int li = 0; li < r->num_lights && !baseline; li++)
+        tyn__gl_light_tables(&r->light, f, &r->lights[li], light_flags(r, li, 0, 0));
     /* a frame whose crossings overflowed the nodes is drawn again, with more (rare: the
      * buffer only grows) */
     for (int attempt = 0; attempt < 4; attempt++) {
@@ -390,7 +401,7 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, const tyn__gl_view *v
         tyn__gl_surface_draw(&r->surface, f);
         r->timing.volumes_rebuilt = r->timing.volumes_reused = r->timing.caster_volumes_rebuilt = 0;
         t_cpu = 0;
-        if (r->desc.mode == TYN_MODE_RAYMARCH || r->desc.mode == TYN_MODE_FROXEL) {
+        if (baseline) {
             ok = tyn__gl_baseline_draw(&r->baselines, f, &r->desc.baseline, r->desc.mode, err);
             break;
         }

@@ -465,6 +465,10 @@ typedef struct tyn__gl_light_pass {
 bool tyn__gl_light_create(tyn__gl_light_pass *p, tyn_render_mode mode, bool iss, bool sorted, bool table,
                           tyn_error *err);
 void tyn__gl_light_destroy(tyn__gl_light_pass *p);
+/* the per-light tables of light (flags as for its draw; shadows do not matter), made or
+ * kept: before the frame's passes, so that the light pass only binds them */
+void tyn__gl_light_tables(tyn__gl_light_pass *p, const tyn__gl_frame *f, const tyn_light *light,
+                          tyn__gl_light_flags flags);
 bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light, tyn__gl_light_flags flags,
                         tyn_error *err);
 
@@ -536,10 +540,11 @@ typedef struct tyn__gl_light_type {
                                      * from (-direction, 0), an orthographic shadow map */
     /* light.frag's key for this type from the type-free key k */
     int (*variant)(const tyn__gl_frame *f, int k);
-    /* before the light pass draws with g (variant key): the type's per-light tables made,
-     * or kept from an earlier frame, and bound; its uniforms set */
-    void (*prepare)(tyn__gl_light_pass *p, const tyn__gl_frame *f, const tyn__gl_program *g, int key, int index,
-                    const tyn_light *l);
+    /* before the frame's passes (tyn__gl_light_tables): the per-light tables that the
+     * variant key reads made, or kept from an earlier frame (the CPU's share of a light) */
+    void (*tables)(tyn__gl_light_pass *p, const tyn__gl_frame *f, int key, int index, const tyn_light *l);
+    /* as the light pass draws with g (variant key): those tables bound, its uniforms set */
+    void (*bind)(const tyn__gl_light_pass *p, const tyn__gl_program *g, int key, int index, const tyn_light *l);
     /* the baselines' record of it: baseline.glsl's BLight, 24 floats (zeroed), with the
      * fog box and shadow-map size of in */
     void (*baseline)(const tyn_light *l, const tyn__gl_baseline_inputs *in, float *o);
@@ -568,9 +573,10 @@ void tyn__gl_parallel_items(void (*fn)(void *ctx, int first, int step), void *ct
 /* light index's ISS correction grid over the box of a medium that ends (a sun's:
  * tyn_sun_iss_grid_build; a point or spot light's: tyn_point_iss_grid_build), built again
  * when the light's direction or position, the box, the extinction or the phase function
- * changed; bound for light.frag. Only for the variants that read it (ISS on the
+ * changed; and bound for light.frag. Only for the variants that read it (ISS on the
  * surfaces, the light inside the box); nothing otherwise. */
 void tyn__gl_light_iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int variant, int index, const tyn_light *l);
+void tyn__gl_light_iss_grid_bind(const tyn__gl_light_pass *p, int variant, int index);
 /* light.frag's texture units of the per-light tables */
 enum { TYN__UNIT_TABLE = 11, TYN__IMAGE_TABLE = 4, TYN__UNIT_SPOT_ISS = 12, TYN__UNIT_SUN_ISS = 13, TYN__UNIT_ISS_GRID = 14 };
 

@@ -32,12 +32,17 @@ static void grid_part(void *ctx, int first, int step)
     else tyn_point_iss_grid_fill(j->m, j->light, j->tab, j->g, first, step);
 }
 
+/* the variants that read a grid: ISS on the surfaces, in a box, the light inside it */
+static bool reads_grid(int variant)
+{
+    return (variant & TYN__V_ISS) && (variant & TYN__V_SURFACE) && (variant & TYN__V_BOUNDED) &&
+           !(variant & TYN__V_OUTSIDE);
+}
+
 void tyn__gl_light_iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int variant, int index,
                             const tyn_light *light)
 {
-    bool reads = (variant & TYN__V_ISS) && (variant & TYN__V_SURFACE) && (variant & TYN__V_BOUNDED) &&
-                 !(variant & TYN__V_OUTSIDE);
-    if (!reads) return;
+    if (!reads_grid(variant)) return;
     if (p->iss_grids < f->num_lights) {
         p->iss_grid = tyn__xrealloc(p->iss_grid, sizeof *p->iss_grid * (size_t)f->num_lights);
         memset(p->iss_grid + p->iss_grids, 0, sizeof *p->iss_grid * (size_t)(f->num_lights - p->iss_grids));
@@ -76,5 +81,9 @@ void tyn__gl_light_iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int v
         k->sun = sun;
         tyn_iss_grid_release(&g);
     }
-    glBindTextureUnit(TYN__UNIT_ISS_GRID, k->tex);
+}
+
+void tyn__gl_light_iss_grid_bind(const tyn__gl_light_pass *p, int variant, int index)
+{
+    if (reads_grid(variant)) glBindTextureUnit(TYN__UNIT_ISS_GRID, p->iss_grid[index].tex);
 }

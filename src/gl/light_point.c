@@ -13,11 +13,16 @@ static int point_variant(const tyn__gl_frame *f, int k)
     return k;
 }
 
-static void point_prepare(tyn__gl_light_pass *p, const tyn__gl_frame *f, const tyn__gl_program *g, int key, int index,
-                          const tyn_light *l)
+static void point_tables(tyn__gl_light_pass *p, const tyn__gl_frame *f, int key, int index, const tyn_light *l)
+{
+    tyn__gl_light_iss_grid(p, f, key, index, l);
+}
+
+static void point_bind(const tyn__gl_light_pass *p, const tyn__gl_program *g, int key, int index, const tyn_light *l)
 {
     (void)g;
-    tyn__gl_light_iss_grid(p, f, key, index, l);
+    (void)l;
+    tyn__gl_light_iss_grid_bind(p, key, index);
 }
 
 /* the position; -2 marks no cone */
@@ -29,5 +34,5 @@ static void point_baseline(const tyn_light *l, const tyn__gl_baseline_inputs *in
     o[11] = -2.0f;
 }
 
-const tyn__gl_light_type tyn__gl_light_point = {.name = "point", .variant = point_variant, .prepare = point_prepare,
-                                                .baseline = point_baseline};
+const tyn__gl_light_type tyn__gl_light_point = {.name = "point", .variant = point_variant, .tables = point_tables,
+                                                .bind = point_bind, .baseline = point_baseline};

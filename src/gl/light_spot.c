@@ -81,7 +81,6 @@ static void spot_iss_layer(tyn__gl_light_pass *p, const tyn__gl_frame *f, int in
             glCopyImageSubData(p->tex_spot_iss, GL_TEXTURE_3D, 0, 0, 0, j * slots * SLICES, p->tex_spot_iss, GL_TEXTURE_3D,
                                0, 0, 0, index * slots * SLICES, TYN_SPOT_ISS_N_CHI, TYN_SPOT_ISS_N_MU, slots * SLICES);
             *k = *o;
-            glBindTextureUnit(TYN__UNIT_SPOT_ISS, p->tex_spot_iss);
             return;
         }
         tyn_spot_iss_table *t = tyn__xmalloc(sizeof *t);
@@ -104,7 +103,6 @@ static void spot_iss_layer(tyn__gl_light_pass *p, const tyn__gl_frame *f, int in
         free(t);
         *k = (struct tyn__gl_spot_key){ci, co, f->phase_serial, true};
     }
-    glBindTextureUnit(TYN__UNIT_SPOT_ISS, p->tex_spot_iss);
 }
 
 static int spot_variant(const tyn__gl_frame *f, int k)
@@ -115,8 +113,16 @@ static int spot_variant(const tyn__gl_frame *f, int k)
     return between ? k | TYN__V_LOBE_MIX : k;
 }
 
-static void spot_prepare(tyn__gl_light_pass *p, const tyn__gl_frame *f, const tyn__gl_program *g, int key, int index,
-                         const tyn_light *l)
+/* the variants that read the ISS factors (and have uSpotLayer, uSpotBins) */
+static bool reads_factors(int key) { return (key & TYN__V_SPOT) && (key & TYN__V_ISS) && (key & TYN__V_SURFACE); }
+
+static void spot_tables(tyn__gl_light_pass *p, const tyn__gl_frame *f, int key, int index, const tyn_light *l)
+{
+    if (reads_factors(key)) spot_iss_layer(p, f, index, l);
+    tyn__gl_light_iss_grid(p, f, key, index, l);
+}
+
+static void spot_bind(const tyn__gl_light_pass *p, const tyn__gl_program *g, int key, int index, const tyn_light *l)
 {
     if (key & TYN__V_SPOT) {
         tyn__gl_set_3fv(g, TYN__U_SPOT_DIR, l->direction);
@@ -124,12 +130,12 @@ static void spot_prepare(tyn__gl_light_pass *p, const tyn__gl_frame *f, const ty
         tyn__gl_spot_cosines(l, cone);
         tyn__gl_set_2f(g, TYN__U_SPOT_COS, cone[0], cone[1]);
     }
-    if (g->loc[TYN__U_SPOT_LAYER] >= 0) {
-        spot_iss_layer(p, f, index, l);
+    if (reads_factors(key)) {
+        glBindTextureUnit(TYN__UNIT_SPOT_ISS, p->tex_spot_iss);
         tyn__gl_set_1i(g, TYN__U_SPOT_LAYER, index);
         tyn__gl_set_1ui(g, TYN__U_SPOT_BINS, p->spot_bins);
     }
-    tyn__gl_light_iss_grid(p, f, key, index, l);
+    tyn__gl_light_iss_grid_bind(p, key, index);
 }
 
 /* the position, the unit direction and the cone's cosines (inner in .w of the position,
@@ -147,4 +153,4 @@ static void spot_baseline(const tyn_light *l, const tyn__gl_baseline_inputs *in,
 }
 
 const tyn__gl_light_type tyn__gl_light_spot = {.name = "spot", .directed = true, .variant = spot_variant,
-                                               .prepare = spot_prepare, .baseline = spot_baseline};
+                                               .tables = spot_tables, .bind = spot_bind, .baseline = spot_baseline};

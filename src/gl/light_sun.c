@@ -31,15 +31,23 @@ static void sun_iss_table(tyn__gl_light_pass *p, const tyn__gl_frame *f)
         p->sun_iss_serial = f->phase_serial;
         p->sun_iss_built = true;
     }
-    glBindTextureUnit(TYN__UNIT_SUN_ISS, p->tex_sun_iss);
 }
 
-static void sun_prepare(tyn__gl_light_pass *p, const tyn__gl_frame *f, const tyn__gl_program *g, int key, int index,
-                        const tyn_light *l)
+/* the variants that read the ISS table: ISS on the surfaces */
+static bool reads_table(int key) { return (key & TYN__V_ISS) && (key & TYN__V_SURFACE) && (key & TYN__V_SUN); }
+
+static void sun_tables(tyn__gl_light_pass *p, const tyn__gl_frame *f, int key, int index, const tyn_light *l)
+{
+    if (reads_table(key)) sun_iss_table(p, f);
+    tyn__gl_light_iss_grid(p, f, key, index, l);
+}
+
+static void sun_bind(const tyn__gl_light_pass *p, const tyn__gl_program *g, int key, int index, const tyn_light *l)
 {
     (void)g;
-    if ((key & TYN__V_ISS) && (key & TYN__V_SURFACE) && (key & TYN__V_SUN)) sun_iss_table(p, f);
-    tyn__gl_light_iss_grid(p, f, key, index, l);
+    (void)l;
+    if (reads_table(key)) glBindTextureUnit(TYN__UNIT_SUN_ISS, p->tex_sun_iss);
+    tyn__gl_light_iss_grid_bind(p, key, index);
 }
 
 /* the unit direction towards the sun; -3 marks it; spot.x, .y: the map's texel footprint
@@ -56,5 +64,5 @@ static void sun_baseline(const tyn_light *l, const tyn__gl_baseline_inputs *in, 
 }
 
 const tyn__gl_light_type tyn__gl_light_sun = {.name = "directional", .needs_bounds = true, .directed = true,
-                                              .at_infinity = true, .variant = sun_variant, .prepare = sun_prepare,
+                                              .at_infinity = true, .variant = sun_variant, .tables = sun_tables, .bind = sun_bind,
                                               .baseline = sun_baseline};

@@ -118,6 +118,13 @@ static bool build_table(tyn__gl_light_pass *p, const tyn_light *light, tyn_error
     return true;
 }
 
+void tyn__gl_light_tables(tyn__gl_light_pass *p, const tyn__gl_frame *f, const tyn_light *light,
+                          tyn__gl_light_flags flags)
+{
+    const tyn__gl_light_type *type = tyn__gl_type_of(light);
+    type->tables(p, f, variant_key(f, type, flags), flags.index, light);
+}
+
 bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light, tyn__gl_light_flags flags,
                         tyn_error *err)
 {
@@ -143,7 +150,7 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
         tyn__gl_set_3fv(g, TYN__U_LIGHT_POS, l4);
         tyn__gl_set_3fv(g, TYN__U_LIGHT_I, light->intensity);
     }
-    type->prepare(p, f, g, key, flags.index, light); /* the type's tables and uniforms */
+    type->bind(p, g, key, flags.index, light); /* the type's tables (tyn__gl_light_tables) and uniforms */
     if (g->loc[TYN__U_EYE_COUNT] >= 0) tyn__gl_set_1i(g, TYN__U_EYE_COUNT, flags.eye_count);
     if (g->loc[TYN__U_DIRECT] >= 0) tyn__gl_set_1f(g, TYN__U_DIRECT, f->direct_terms ? 1.0f : 0.0f);
     tyn__gl_frame_fullscreen(f);

@@ -356,5 +356,20 @@ bool tyn_scene_validate(const tyn_scene *s, tyn_error *err)
         tyn__set_error(err, "%s: %s", file, e.msg);
         return false;
     }
+    /* every key of the medium's animation, as the medium it makes: what lies between two
+     * keys is then valid too (each limit is an interval), so the renderer checks the
+     * medium once, here, not at every time it is set to */
+    const tyn_track3 *tracks[3] = {&s->medium_anim.extinction, &s->medium_anim.albedo, &s->medium_anim.ambient};
+    for (int t = 0; s->has_medium && t < 3; t++)
+        for (int k = 0; k < tracks[t]->count; k++) {
+            tyn_medium m = s->medium;
+            double *field = t == 0 ? m.extinction : t == 1 ? m.albedo : m.ambient;
+            for (int c = 0; c < 3; c++) field[c] = tracks[t]->keys[k].value[c];
+            if (!tyn_medium_validate(&m, &e)) {
+                tyn__set_error(err, "%s: medium animation, key %d (time %g): %s", file, k, (double)tracks[t]->keys[k].time,
+                               e.msg);
+                return false;
+            }
+        }
     return true;
 }
