@@ -98,9 +98,10 @@ typedef struct tyn_effect_desc {
 } tyn_effect_desc;
 tyn_renderer *tyn_renderer_create_effect(const tyn_effect_desc *desc, tyn_error *err);
 /* The per-frame state, which tyn_renderer_draw uses. tyn_renderer_set_time sets all of it
- * from the scene's animation at `time` (camera, lights, medium, object transforms); the
- * setters below change one part, for engines that drive the scene themselves. Moving the
- * camera costs nothing beyond the frame; a light that moves (or whose cone turns) has its
+ * from the scene's animation at `time` (camera, lights, medium, object transforms; on an
+ * effect from a desc, which has no scene, it does nothing); the setters below change one
+ * part, for engines that drive the scene themselves. Moving the camera costs nothing
+ * beyond the frame; a light that moves (or whose cone turns) has its
  * shadow volumes rebuilt on the CPU at the next draw, and with ISS in a bounded medium its
  * ISS grid too (tyn_renderer_timing says how many lights were rebuilt); the tables are
  * only rebuilt by tyn_renderer_set_phase. */

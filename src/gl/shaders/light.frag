@@ -1,7 +1,8 @@
 // The light pass's generic part, after light_common.glsl (the pass's inputs, the table
-// and kernel helpers) and the per-type files light_spot.glsl, light_sun.glsl and
-// light_point.glsl: one lit stretch whatever the type (stretch), and main, which walks
-// the pixel's crossings and adds the surface terms.
+// and kernel helpers, the light types' hooks) and the per-type files light_spot.glsl,
+// light_sun.glsl and light_point.glsl: one lit stretch whatever the type (stretch), and
+// main, which walks the pixel's crossings and adds the surface terms, calling the type's
+// hooks (light_ray, light_stretch, light_towards, light_iss) without knowing the type.
 /* The variants whose stretch [a, b] is C(b) - C(a) for one function C of the distance
  * along the ray (cumulative: the stretch from the eye): a point light from the table,
  * its medium ending or not (the box's clip and the attenuation from where the ray enters
@@ -36,47 +37,18 @@ vec3 cumulative(PixelRay pr, float t, float h, float x)
 }
 #endif
 
-vec3 stretch_in(PixelRay pr, float t, float h, float lo, float hi, float a0, float a1);
-/* the single scattering of one lit stretch [a, b] per channel (a grey medium: once);
- * out of order (--shadows sorted only) the stretch runs backwards and counts negative.
- * A spot's: the part inside the inner cone as a point light's, the shell's weighted by
- * the falloff, nothing outside the outer cone. */
+/* the single scattering of one lit stretch [a, b] per channel (a grey medium: once),
+ * its part in the medium's box, by the light's type (light_stretch); out of order
+ * (--shadows sorted only) the stretch runs backwards and counts negative */
 vec3 stretch(PixelRay pr, vec3 u, float t, float h, float a, float b)
 {
     float lo = min(a, b), hi = max(a, b), sg = a <= b ? 1.0 : -1.0;
 #if TYN_LIGHT_BOUNDED
-    /* the part in the medium's box, attenuated from where the ray enters it */
     lo = max(lo, pr.b0);
     hi = min(hi, pr.b1);
 #endif
     if (!(hi > lo)) return vec3(0.0);
-#if TYN_LIGHT_SUN
-    return sg * sun_stretch(pr, u, lo, hi);
-#endif
-    float a0 = alpha_at(pr, lo, t, h), a1 = alpha_at(pr, hi, t, h);
-    vec3 v = stretch_in(pr, t, h, lo, hi, a0, a1);
-#if TYN_LIGHT_OUTSIDE
-    v *= outside_factor(pr, u, t, h, a0, a1);
-#endif
-#if TYN_LIGHT_BOUNDED
-    v *= exp(uExt * pr.b0);
-#endif
-    return sg * v;
-}
-
-/* the stretch [lo, hi] (at the angles a0, a1): a point light's kernel, a spot's clipped to
- * its cone */
-vec3 stretch_in(PixelRay pr, float t, float h, float lo, float hi, float a0, float a1)
-{
-#if TYN_LIGHT_SPOT
-    float o0 = max(a0, pr.sphi - pr.gam - pr.sbo), o1 = min(a1, pr.sphi - pr.gam + pr.sbo);
-    if (!(o1 > o0)) return vec3(0.0);
-    float i0 = clamp(pr.sphi - pr.gam - pr.sbi, o0, o1), i1 = clamp(pr.sphi - pr.gam + pr.sbi, i0, o1);
-    float xo0 = x_at(pr, o0, a0, lo), xo1 = x_at(pr, o1, a1, hi), xi0 = x_at(pr, i0, o0, xo0), xi1 = x_at(pr, i1, o1, xo1);
-    return kernel(pr, t, h, xi0, xi1, i0, i1) + shell(pr, t, h, xo0, xi0, o0, i0) + shell(pr, t, h, xi1, xo1, i1, o1);
-#else
-    return kernel(pr, t, h, lo, hi, a0, a1);
-#endif
+    return sg * light_stretch(pr, u, t, h, lo, hi);
 }
 
 void main()
@@ -98,12 +70,7 @@ void main()
     float h = length(w);
     PixelRay pr = pixel_ray();
     if (kMedium) table_row(pr, t, h);
-#if TYN_LIGHT_SPOT
-    if (kMedium) spot_row(pr, u, w, t, h);
-#endif
-#if TYN_LIGHT_SUN
-    pr.phase = phase_table(acos(clamp(dot(u, uLightPos), -1.0, 1.0)));
-#endif
+    light_ray(pr, u, w, t, h);
 #if TYN_LIGHT_BOUNDED
     vec2 span = medium_span(uCamPos, u);
     pr.b0 = span.x;
@@ -220,13 +187,9 @@ void main()
         vec4 dif = texelFetch(uDiffuseT, ip, 0);
         vec4 spc4 = texelFetch(uSpecularT, ip, 0);
         vec3 spc = spc4.rgb;
-        vec3 ld = uLightPos - P;
-        float l = length(ld);
-        ld /= l;
-#if TYN_LIGHT_SUN
-        ld = uLightPos; /* towards the sun, which is infinitely far */
-        l = 1.0 / 0.0;
-#endif
+        vec3 ld;
+        float l, inv_l2, fall;
+        light_towards(P, ld, l, inv_l2, fall);
         vec3 R = u - 2.0 * dot(u, nrm) * nrm;
         float ndl = dot(nrm, ld), rdl = dot(R, ld);
         vec3 ext = kMedium ? uExt : vec3(0.0), S = vec3(0.0);
@@ -236,63 +199,12 @@ void main()
         lpath = medium_length(P, ld, l);
         dpath = medium_length(uCamPos, u, d);
 #endif
-        float fall = 1.0; /* a spot's falloff towards P */
-#if TYN_LIGHT_SPOT
-        float sf = clamp((-dot(ld, uSpotDir) - uSpotCos.x) / (uSpotCos.y - uSpotCos.x), 0.0, 1.0);
-        fall = sf * sf;
-#endif
-        float inv_l2 = 1.0 / (l * l);
-#if TYN_LIGHT_SUN
-        inv_l2 = 1.0; /* irradiance */
-#endif
         if (ndl > 0.0 && (at_d == 0 || !kShadows)) {
             float spec = rdl > 0.0 ? (dif.a + 1.0) / (2.0 * PI_F) * pow(rdl, dif.a) : 0.0;
             S += uDirect * fall * uLightI * inv_l2 * exp(-ext * lpath) * (dif.rgb / PI_F * ndl + spc * spec);
         }
-#if TYN_LIGHT_SUN && TYN_LIGHT_ISS
-        if (kMedium && kIss) S += uScat * uLightI * sun_iss(P, nrm, R, dif.rgb, spc, dif.a, lpath);
-#elif TYN_LIGHT_ISS
-        if (kMedium && kIss) {
-            float phi = acos(clamp(ndl, -1.0, 1.0)), phir = acos(clamp(rdl, -1.0, 1.0));
-            vec3 glam = vec3(0.0), gp = vec3(0.0);
-#if TYN_LIGHT_SPOT && TYN_LIGHT_ISS
-            float chi = acos(clamp(-dot(ld, uSpotDir), -1.0, 1.0)); /* P's angle from the axis */
-            /* the azimuths between the normal (the mirror direction R: the Phong lobe's) and
-             * the axis around the line to the light */
-            float cd = cos_azimuth(nrm, uSpotDir, ld), cdr = cos_azimuth(R, uSpotDir, ld);
-            /* channel 0's Lambert factor, the medium's where it ends too */
-            float F0 = spot_iss(0, chi, ext[0] * l, phi, cd);
-#endif
-            for (int c = 0; c < 3; c++) {
-                /* a grey medium: the tables once, not per channel */
-                if (c > 0 && ext[c] == ext[0]) { glam[c] = glam[0]; gp[c] = gp[0]; continue; }
-                float mu = ext[c] * l;
-                if (dif.r + dif.g + dif.b > 0.0) glam[c] = surface_lambert(mu, phi);
-                if (spc.r + spc.g + spc.b > 0.0) gp[c] = surface_phong(int(spc4.a + 0.5), mu, phir);
-#if TYN_LIGHT_SPOT && TYN_LIGHT_ISS
-                if (dif.r + dif.g + dif.b > 0.0) glam[c] *= c == 0 ? F0 : spot_iss(0, chi, mu, phi, cd);
-                if (spc.r + spc.g + spc.b > 0.0) gp[c] *= spot_iss_lobe(dif.a, chi, mu, phir, cdr);
-#endif
-            }
-            vec3 iss = uScat * uLightI / (4.0 * PI_F * l) * (dif.rgb / PI_F * glam + spc * gp);
-#if TYN_LIGHT_BOUNDED
-            /* a medium that ends (the light inside it: the renderer refuses the others) */
-#if !TYN_LIGHT_SPOT
-            float F0 = 1.0;
-#endif
-#if TYN_LIGHT_OUTSIDE
-            /* the light outside the box: the tables' attenuation is wrong everywhere, so
-             * every surface by directions */
-            iss = F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * point_iss_directions(P, nrm, R, dif.rgb, spc);
-#else
-            if (in_medium(P)) /* the tables count what lies beyond the box along each backward ray */
-                iss -= F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * dif.rgb * grid_correction(P, nrm);
-            else              /* clear air: what reaches P from the box, by directions */
-                iss = F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * point_iss_directions(P, nrm, R, dif.rgb, spc);
-#endif
-#endif
-            S += iss;
-        }
+#if TYN_LIGHT_ISS
+        if (kMedium && kIss) S += light_iss(P, nrm, R, ld, l, ndl, rdl, dif, spc4, ext, lpath);
 #endif
         L += exp(-ext * dpath) * S;
     }

@@ -155,3 +155,29 @@ vec3 outside_factor(PixelRay pr, vec3 u, float t, float h, float a0, float a1)
 }
 #endif
 
+/* Each light type's file defines the same hooks, under its own switch (light_spot.glsl
+ * TYN_LIGHT_SPOT, light_sun.glsl TYN_LIGHT_SUN, light_point.glsl neither), which
+ * light.frag's stretch and main call without knowing the type:
+ *   light_ray(pr, u, w, t, h)              the pixel's ray against the light, once per ray
+ *   light_stretch(pr, u, t, h, lo, hi)     a lit stretch [lo, hi] inside the medium's box
+ *   light_towards(P, ld, l, inv_l2, fall)  from a surface point: the unit direction to the
+ *                                          light, its distance, the irradiance's 1 / l^2
+ *                                          (1 for the sun), a falloff (a spot's)
+ *   light_iss(P, n, R, ld, l, ndl, rdl, dif, spc4, ext, lpath)   the ISS at P (with ISS)
+ * The positional lights (point and spot) share light_point.glsl's positional_* and differ
+ * in stretch_in (a spot's is clipped to its cone) and in their ISS factors (light_cone,
+ * cone_lambert, cone_lobe: a spot's tables, 1 for a point light). */
+#if !TYN_LIGHT_SUN
+vec3 stretch_in(PixelRay pr, float t, float h, float lo, float hi, float a0, float a1);
+vec3 positional_stretch(PixelRay pr, vec3 u, float t, float h, float lo, float hi);
+void positional_towards(vec3 P, out vec3 ld, out float l, out float inv_l2);
+#if TYN_LIGHT_ISS
+/* what a type's ISS factors need at P: its angle from a spot's axis, the azimuths of the
+ * normal and of the mirror direction, channel 0's Lambert factor */
+struct IssCone { float chi, cd, cdr, F0; };
+IssCone light_cone(vec3 nrm, vec3 R, vec3 ld, float l, float phi, vec3 ext);
+float cone_lambert(IssCone k, int c, float mu, float phi);
+float cone_lobe(IssCone k, float r, float mu, float phir);
+vec3 positional_iss(vec3 P, vec3 nrm, vec3 R, vec3 ld, float l, float ndl, float rdl, vec4 dif, vec4 spc4, vec3 ext);
+#endif
+#endif

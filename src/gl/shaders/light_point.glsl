@@ -61,3 +61,85 @@ vec3 point_iss_directions(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s)
 }
 #endif
 
+#if !TYN_LIGHT_SUN
+/* a positional light's lit stretch [lo, hi] (inside the box): its kernel between the
+ * angles at the ends (stretch_in: a spot's clipped to its cone), a light outside the box
+ * by its mean factor, attenuated from where the ray enters the box */
+vec3 positional_stretch(PixelRay pr, vec3 u, float t, float h, float lo, float hi)
+{
+    float a0 = alpha_at(pr, lo, t, h), a1 = alpha_at(pr, hi, t, h);
+    vec3 v = stretch_in(pr, t, h, lo, hi, a0, a1);
+#if TYN_LIGHT_OUTSIDE
+    v *= outside_factor(pr, u, t, h, a0, a1);
+#endif
+#if TYN_LIGHT_BOUNDED
+    v *= exp(uExt * pr.b0);
+#endif
+    return v;
+}
+
+void positional_towards(vec3 P, out vec3 ld, out float l, out float inv_l2)
+{
+    ld = uLightPos - P;
+    l = length(ld);
+    ld /= l;
+    inv_l2 = 1.0 / (l * l);
+}
+
+#if TYN_LIGHT_ISS
+/* a positional light's ISS at P: the surface tables per channel (a grey medium: once),
+ * times the type's factors; in a medium that ends, the grid's correction inside the box,
+ * by directions outside it or with the light outside it */
+vec3 positional_iss(vec3 P, vec3 nrm, vec3 R, vec3 ld, float l, float ndl, float rdl, vec4 dif, vec4 spc4, vec3 ext)
+{
+    vec3 spc = spc4.rgb;
+    float phi = acos(clamp(ndl, -1.0, 1.0)), phir = acos(clamp(rdl, -1.0, 1.0));
+    vec3 glam = vec3(0.0), gp = vec3(0.0);
+    IssCone k = light_cone(nrm, R, ld, l, phi, ext);
+    for (int c = 0; c < 3; c++) {
+        if (c > 0 && ext[c] == ext[0]) { glam[c] = glam[0]; gp[c] = gp[0]; continue; }
+        float mu = ext[c] * l;
+        if (dif.r + dif.g + dif.b > 0.0) glam[c] = surface_lambert(mu, phi);
+        if (spc.r + spc.g + spc.b > 0.0) gp[c] = surface_phong(int(spc4.a + 0.5), mu, phir);
+        if (dif.r + dif.g + dif.b > 0.0) glam[c] *= cone_lambert(k, c, mu, phi);
+        if (spc.r + spc.g + spc.b > 0.0) gp[c] *= cone_lobe(k, dif.a, mu, phir);
+    }
+    vec3 iss = uScat * uLightI / (4.0 * PI_F * l) * (dif.rgb / PI_F * glam + spc * gp);
+#if TYN_LIGHT_BOUNDED
+    /* a medium that ends */
+#if TYN_LIGHT_OUTSIDE
+    /* the light outside the box: the tables' attenuation is wrong everywhere, so every
+     * surface by directions */
+    iss = k.F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * point_iss_directions(P, nrm, R, dif.rgb, spc);
+#else
+    if (in_medium(P)) /* the tables count what lies beyond the box along each backward ray */
+        iss -= k.F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * dif.rgb * grid_correction(P, nrm);
+    else              /* clear air: what reaches P from the box, by directions */
+        iss = k.F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * point_iss_directions(P, nrm, R, dif.rgb, spc);
+#endif
+#endif
+    return iss;
+}
+#endif
+#endif
+
+#if !TYN_LIGHT_SPOT && !TYN_LIGHT_SUN
+/* the point light's hooks (light_common.glsl) */
+void light_ray(inout PixelRay pr, vec3 u, vec3 w, float t, float h) {}
+vec3 light_stretch(PixelRay pr, vec3 u, float t, float h, float lo, float hi) { return positional_stretch(pr, u, t, h, lo, hi); }
+vec3 stretch_in(PixelRay pr, float t, float h, float lo, float hi, float a0, float a1) { return kernel(pr, t, h, lo, hi, a0, a1); }
+void light_towards(vec3 P, out vec3 ld, out float l, out float inv_l2, out float fall)
+{
+    positional_towards(P, ld, l, inv_l2);
+    fall = 1.0;
+}
+#if TYN_LIGHT_ISS
+IssCone light_cone(vec3 nrm, vec3 R, vec3 ld, float l, float phi, vec3 ext) { return IssCone(0.0, 1.0, 1.0, 1.0); }
+float cone_lambert(IssCone k, int c, float mu, float phi) { return 1.0; }
+float cone_lobe(IssCone k, float r, float mu, float phir) { return 1.0; }
+vec3 light_iss(vec3 P, vec3 n, vec3 R, vec3 ld, float l, float ndl, float rdl, vec4 dif, vec4 spc4, vec3 ext, float lpath)
+{
+    return positional_iss(P, n, R, ld, l, ndl, rdl, dif, spc4, ext);
+}
+#endif
+#endif

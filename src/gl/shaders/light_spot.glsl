@@ -100,5 +100,51 @@ vec3 shell(PixelRay pr, float t, float h, float x0, float x1, float a0, float a1
     }
     return K * (den > 0.0 ? num / den : 0.0);
 }
-#endif
 
+/* the spot's hooks (light_common.glsl) */
+void light_ray(inout PixelRay pr, vec3 u, vec3 w, float t, float h)
+{
+    if (kMedium) spot_row(pr, u, w, t, h);
+}
+vec3 light_stretch(PixelRay pr, vec3 u, float t, float h, float lo, float hi) { return positional_stretch(pr, u, t, h, lo, hi); }
+
+/* the stretch [lo, hi] (at the angles a0, a1) clipped to the cone: the part inside the
+ * inner cone as a point light's, the shell's weighted by the falloff, nothing outside
+ * the outer cone */
+vec3 stretch_in(PixelRay pr, float t, float h, float lo, float hi, float a0, float a1)
+{
+    float o0 = max(a0, pr.sphi - pr.gam - pr.sbo), o1 = min(a1, pr.sphi - pr.gam + pr.sbo);
+    if (!(o1 > o0)) return vec3(0.0);
+    float i0 = clamp(pr.sphi - pr.gam - pr.sbi, o0, o1), i1 = clamp(pr.sphi - pr.gam + pr.sbi, i0, o1);
+    float xo0 = x_at(pr, o0, a0, lo), xo1 = x_at(pr, o1, a1, hi), xi0 = x_at(pr, i0, o0, xo0), xi1 = x_at(pr, i1, o1, xo1);
+    return kernel(pr, t, h, xi0, xi1, i0, i1) + shell(pr, t, h, xo0, xi0, o0, i0) + shell(pr, t, h, xi1, xo1, i1, o1);
+}
+
+void light_towards(vec3 P, out vec3 ld, out float l, out float inv_l2, out float fall)
+{
+    positional_towards(P, ld, l, inv_l2);
+    float sf = clamp((-dot(ld, uSpotDir) - uSpotCos.x) / (uSpotCos.y - uSpotCos.x), 0.0, 1.0);
+    fall = sf * sf;
+}
+
+#if TYN_LIGHT_ISS
+/* P's angle from the axis; the azimuths between the normal (the mirror direction R: the
+ * Phong lobe's) and the axis around the line to the light; channel 0's Lambert factor,
+ * the medium's where it ends too */
+IssCone light_cone(vec3 nrm, vec3 R, vec3 ld, float l, float phi, vec3 ext)
+{
+    IssCone k;
+    k.chi = acos(clamp(-dot(ld, uSpotDir), -1.0, 1.0));
+    k.cd = cos_azimuth(nrm, uSpotDir, ld);
+    k.cdr = cos_azimuth(R, uSpotDir, ld);
+    k.F0 = spot_iss(0, k.chi, ext[0] * l, phi, k.cd);
+    return k;
+}
+float cone_lambert(IssCone k, int c, float mu, float phi) { return c == 0 ? k.F0 : spot_iss(0, k.chi, mu, phi, k.cd); }
+float cone_lobe(IssCone k, float r, float mu, float phir) { return spot_iss_lobe(r, k.chi, mu, phir, k.cdr); }
+vec3 light_iss(vec3 P, vec3 n, vec3 R, vec3 ld, float l, float ndl, float rdl, vec4 dif, vec4 spc4, vec3 ext, float lpath)
+{
+    return positional_iss(P, n, R, ld, l, ndl, rdl, dif, spc4, ext);
+}
+#endif
+#endif

@@ -130,5 +130,25 @@ vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float shininess, fl
     return iss;
 }
 #endif
-#endif
 
+/* the sun's hooks (light_common.glsl) */
+void light_ray(inout PixelRay pr, vec3 u, vec3 w, float t, float h)
+{
+    pr.phase = phase_table(acos(clamp(dot(u, uLightPos), -1.0, 1.0)));
+}
+vec3 light_stretch(PixelRay pr, vec3 u, float t, float h, float lo, float hi) { return sun_stretch(pr, u, lo, hi); }
+/* towards the sun, which is infinitely far: irradiance */
+void light_towards(vec3 P, out vec3 ld, out float l, out float inv_l2, out float fall)
+{
+    ld = uLightPos;
+    l = 1.0 / 0.0;
+    inv_l2 = 1.0;
+    fall = 1.0;
+}
+#if TYN_LIGHT_ISS
+vec3 light_iss(vec3 P, vec3 n, vec3 R, vec3 ld, float l, float ndl, float rdl, vec4 dif, vec4 spc4, vec3 ext, float lpath)
+{
+    return uScat * uLightI * sun_iss(P, n, R, dif.rgb, spc4.rgb, dif.a, lpath);
+}
+#endif
+#endif
