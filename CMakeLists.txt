@@ -79,6 +79,8 @@ add_library(tyndall_objects OBJECT
   src/model/surface.c
   src/model/reference.c
   src/model/spot.c
+  src/model/sun.c
+  src/model/grid.c
   src/geom/mesh.c
   src/geom/shadow.c
   src/scene/scene.c

@@ -26,4 +26,13 @@ float tyn__table_cubic(const float *layer, int nrow, int ncol, float fr, float f
  * tables use (log-spaced cells near 0, uniform above; Gauss-Legendre 4 per cell). */
 int tyn__psi_quadrature(const double **nodes, const double **weights);
 
+/* grid.c: a correction grid's quadrature (the comment above tyn_iss_grid_alloc): fn gives
+ * the integrand per channel at node p for the unit direction w; around: a point light's
+ * position (a midpoint rule around it), or NULL (a spherical Fibonacci set of dirs);
+ * fills the z-slices first, first + step, ...; and its value at p for the unit normal n */
+typedef void (*tyn__grid_fn)(const void *ctx, const double p[3], const double w[3], double out[3]);
+void tyn__iss_grid_fill(const tyn_medium *m, int dirs, tyn__grid_fn fn, const void *ctx, const float *around,
+                        tyn_iss_grid *g, int first, int step);
+void tyn__iss_grid_at(const tyn_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3], double out[3]);
+
 #endif

@@ -1,0 +1,196 @@
+/* Sunlight in a medium that ends (docs/lights.md): the closed form of its in-scattering
+ * along a ray through the box, its ISS over a slab (a table per phase function), and its
+ * ISS correction grid over the box (grid.c's quadrature, the sun's integrand). */
+#include <math.h>
+#include <stdlib.h>
+
+#include "model/internal.h"
+
+/* ---------------------------------------------------------------------------------- */
+/* The sun's ISS over a slab (tyn_sun_iss_build)                                       */
+
+/* (1/pi) int_0^{2 pi} max(0, cos n.w) dphi for w at polar angle psi around the sun's
+ * direction and the normal n at chi from it: a = cos psi cos chi, b = sin psi sin chi */
+static double lambert_azimuth(double psi, double chi)
+{
+    double a = cos(psi) * cos(chi), b = sin(psi) * sin(chi);
+    if (a >= b) return 2 * a;
+    if (a <= -b) return 0.0;
+    return 2 / TYN__PI * (a * acos(-a / b) + sqrt(b * b - a * a));
+}
+
+/* the slab's backward-ray integral in units of 1/k: G = (1 - e^{-mu (1 - c) / c}) / (1 - c)
+ * towards the sun's side (c > 0, the ray reaches the face the light enters through), 1 /
+ * (1 - c) away from it */
+double tyn_sun_slab_g(double mu, double c)
+{
+    if (!(c > 0)) return 1 / (1 - c);
+    double z = mu * (1 - c) / c;
+    return z < 1e-6 ? mu / c * (1 - 0.5 * z) : -expm1(-z) / (1 - c);
+}
+
+#define SUN_PANELS 128
+void tyn_sun_iss_build(const tyn_gamma_table *tab, tyn_sun_iss_table *out)
+{
+    const double *x = tyn__gauss_nodes(4), *w = tyn__gauss_weights(4);
+    out->mu_scale = (float)((TYN_SUN_ISS_N_MU - 1) / asinh(TYN_SURF_MU_MAX / TYN_SURF_MU0));
+    /* psi = pi s^2: nodes dense towards the sun, where the phase function peaks */
+    enum { N = 4 * SUN_PANELS };
+    double *psi = tyn__xmalloc(sizeof(double) * N * 2), *wp = psi + N;
+    for (int p = 0; p < SUN_PANELS; p++)
+        for (int q = 0; q < 4; q++) {
+            double sv = (p + x[q]) / SUN_PANELS;
+            psi[4 * p + q] = TYN__PI * sv * sv;
+            wp[4 * p + q] = w[q] / SUN_PANELS * 2 * TYN__PI * sv * sin(psi[4 * p + q]) *
+                            (double)tyn_phase_table_eval(tab, (float)psi[4 * p + q]) / (4 * TYN__PI);
+        }
+    for (int r = 0; r < TYN_SUN_ISS_N_MU; r++) {
+        double mu = TYN_SURF_MU0 * sinh(r / (double)out->mu_scale);
+        for (int j = 0; j < TYN_SUN_ISS_N_CHI; j++) {
+            double chi = TYN__PI * j / (TYN_SUN_ISS_N_CHI - 1), s = 0;
+            for (int i = 0; i < N; i++) s += wp[i] * tyn_sun_slab_g(mu, cos(psi[i])) * lambert_azimuth(psi[i], chi);
+            out->data[r * TYN_SUN_ISS_N_CHI + j] = (float)s;
+        }
+    }
+    free(psi);
+}
+
+/* bilinear in a rows x cols table at fractional row fr (>= 0) and column fc, clamped to
+ * the table, as a GL_LINEAR fetch */
+static float bilinear(const float *data, int rows, int cols, float fr, float fc)
+{
+    fr = fminf(fmaxf(fr, 0.0f), (float)(rows - 1));
+    fc = fminf(fmaxf(fc, 0.0f), (float)(cols - 1));
+    int r0 = (int)fr < rows - 2 ? (int)fr : rows - 2, c0 = (int)fc < cols - 2 ? (int)fc : cols - 2;
+    float wr = fr - (float)r0, wc = fc - (float)c0;
+    const float *d = data + r0 * cols + c0;
+    float lo = d[0] + (d[1] - d[0]) * wc, hi = d[cols] + (d[cols + 1] - d[cols]) * wc;
+    return lo + (hi - lo) * wr;
+}
+
+float tyn_sun_iss_value(const tyn_sun_iss_table *t, float chi, float mu)
+{
+    return bilinear(t->data, TYN_SUN_ISS_N_MU, TYN_SUN_ISS_N_CHI, asinhf(fmaxf(mu, 0.0f) / (float)TYN_SURF_MU0) * t->mu_scale,
+                    chi / (float)TYN__PI * (TYN_SUN_ISS_N_CHI - 1));
+}
+
+/* int_{x0}^{x1} e^{-k (x - b0)} e^{-k l(x)} dx in closed form, l(x) the path from the point
+ * x of the ray o + x u to the box's boundary towards the sun (unit w), [x0, x1] inside the
+ * box: l is the least of three affine functions (one per axis), so the integral is a sum
+ * of exponentials over the pieces where one of them is the least */
+double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k, double b0,
+                       double x0, double x1)
+{
+    double A[3], B[3], cut[8];
+    int na = 0, nc = 0;
+    for (int i = 0; i < 3; i++) {
+        if (w[i] == 0) continue;
+        double f = w[i] > 0 ? m->bounds_max[i] : m->bounds_min[i];
+        A[na] = (f - o[i]) / w[i];
+        B[na] = -u[i] / w[i];
+        na++;
+    }
+    cut[nc++] = x0;
+    for (int i = 0; i < na; i++)
+        for (int j = i + 1; j < na; j++)
+            if (B[i] != B[j]) {
+                double x = (A[j] - A[i]) / (B[i] - B[j]);
+                if (x > x0 && x < x1) cut[nc++] = x;
+            }
+    cut[nc++] = x1;
+    for (int i = 1; i < nc; i++) /* insertion sort: at most five */
+        for (int j = i; j > 0 && cut[j - 1] > cut[j]; j--) { double t = cut[j]; cut[j] = cut[j - 1]; cut[j - 1] = t; }
+    double total = 0;
+    for (int p = 0; p + 1 < nc; p++) {
+        double a = cut[p], b = cut[p + 1], mid = 0.5 * (a + b);
+        if (!(b > a)) continue;
+        int best = 0;
+        for (int i = 1; i < na; i++)
+            if (A[i] + B[i] * mid < A[best] + B[best] * mid) best = i;
+        /* the piece is (f(a) - f(b)) / lam with f(a) = e^{ga} and f(b) = e^{ga - z}, both
+         * at most 1: taken from its larger end, so that neither overflows where the other
+         * underflows (lam < 0: the integrand grows along the piece) */
+        double lam = k * (1 + B[best]), z = lam * (b - a), ga = -k * (a - b0 + fmax(A[best] + B[best] * a, 0.0));
+        if (fabs(z) < 1e-9) total += exp(ga - 0.5 * z) * (b - a);
+        else if (z > 0) total += exp(ga) * (-expm1(-z) / lam);
+        else total += exp(ga - z) * (expm1(z) / lam);
+    }
+    return total;
+}
+
+/* the sun's integral along the ray o + s u through the box, from where it enters to
+ * where it leaves, attenuated from its entry and times e^{k D}; 0 when it misses */
+static double sun_through_box(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k,
+                              double D)
+{
+    double lo, hi;
+    tyn_medium_span(m, o, u, &lo, &hi);
+    return hi > lo ? tyn_sun_stretch(m, o, u, w, k, lo + D, lo, hi) : 0.0;
+}
+
+/* the path from p to the box's boundary towards the sun (unit w), p inside */
+static double sun_depth(const tyn_medium *m, const double p[3], const double w[3])
+{
+    double l = INFINITY;
+    for (int i = 0; i < 3; i++)
+        if (w[i] != 0) l = fmin(l, ((w[i] > 0 ? m->bounds_max[i] : m->bounds_min[i]) - p[i]) / w[i]);
+    return fmax(l, 0.0);
+}
+
+/* the distance from p (inside) to the nearest face the sunlight enters through: whatever
+ * reaches p from the box's sunlit haze has come at least that far through the medium, so
+ * the ISS at p is at most of the order of e^{-k D} / k (the grid's scale) */
+static double sun_face_distance(const tyn_medium *m, const double p[3], const double w[3])
+{
+    double l = INFINITY;
+    for (int i = 0; i < 3; i++)
+        if (w[i] != 0) l = fmin(l, w[i] > 0 ? m->bounds_max[i] - p[i] : p[i] - m->bounds_min[i]);
+    return fmax(l, 0.0);
+}
+
+typedef struct sun_ctx { const tyn_medium *m; const double *w; const tyn_gamma_table *tab; } sun_ctx;
+
+/* the box's arriving radiance minus the slab's, times the phase (per unit sigma_s E), over
+ * e^{-k D} at p (sun_face_distance): the correction decays as fast as the sunlight into
+ * the haze, by e^{-18} over a box 700 m tall in light haze, which a few nodes
+ * interpolated linearly could not follow (2.7 % off at 300 m, 853 % and negative at
+ * 700 m); the scaled value changes slowly between nodes */
+static void sun_correction(const void *v, const double p[3], const double u[3], double out[3])
+{
+    const sun_ctx *c = v;
+    const double *w = c->w;
+    double cs = u[0] * w[0] + u[1] * w[1] + u[2] * w[2], lp = sun_depth(c->m, p, w), D = sun_face_distance(c->m, p, w);
+    double ph = tyn_phase_table_eval(c->tab, (float)acos(fmax(-1.0, fmin(1.0, cs)))) / (4 * TYN__PI);
+    for (int ch = 0; ch < 3; ch++) {
+        double k = fmax(c->m->extinction[ch], 1e-20);
+        if (ch > 0 && c->m->extinction[ch] == c->m->extinction[ch - 1]) { out[ch] = out[ch - 1]; continue; }
+        out[ch] = ph * (sun_through_box(c->m, p, u, w, k, D) - exp(-k * (lp - D)) * tyn_sun_slab_g(k * lp, cs) / k);
+    }
+}
+
+void tyn_sun_iss_grid_fill(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_iss_grid *g,
+                           int first, int step)
+{
+    sun_ctx c = {m, w, tab};
+    tyn__iss_grid_fill(m, 1024, sun_correction, &c, NULL, g, first, step);
+}
+
+void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_iss_grid *g)
+{
+    tyn_iss_grid_alloc(m, TYN_SUN_GRID_MAX, g);
+    tyn_sun_iss_grid_fill(m, w, tab, g, 0, 1);
+}
+
+void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_iss_grid *g, const tyn_medium *m, const double w[3],
+                    const double p[3], const double n[3], double out[3])
+{
+    double corr[3], c = n[0] * w[0] + n[1] * w[1] + n[2] * w[2], lp = sun_depth(m, p, w), D = sun_face_distance(m, p, w);
+    tyn__iss_grid_at(g, m, p, n, corr);
+    for (int ch = 0; ch < 3; ch++) {
+        double k = fmax(m->extinction[ch], 1e-20), mu = k * lp;
+        /* the grid holds the correction over e^{-k D}; the sum is a radiance, >= 0 where
+         * the interpolated correction overshoots the slab */
+        out[ch] = fmax(0.0, exp(-mu) / k * tyn_sun_iss_value(t, (float)acos(fmax(-1.0, fmin(1.0, c))), (float)mu) +
+                                exp(-k * D) * corr[ch]);
+    }
+}
