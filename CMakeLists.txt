@@ -103,6 +103,7 @@ add_library(tyndall_objects OBJECT
   src/gl/pass_light.c
   src/gl/pass_present.c
   src/gl/effect.c
+  src/gl/effect_instances.c
   src/gl/light_grid.c
   src/gl/light_point.c
   src/gl/light_spot.c
