@@ -997,7 +997,7 @@ static void the_callers_surfaces_get_their_iss(void **state)
     /* tyndall's own full render of the scene, and the reference's */
     tyn_image own, ref, got;
     if (!tyn_renderer_draw(r, &err) || !tyn_renderer_read(r, &own, &err)) fail_msg("%s", err.msg);
-    tyn_ref_desc d = {.iss = TYN_REF_ISS_UNOCCLUDED, .width = W, .height = H};
+    tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_UNOCCLUDED, .width = W, .height = H};
     if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
     /* u 0: signed RGBA32F normals; 1: RGBA8 normals as n * 0.5 + 0.5; 2: the same frame
      * without the surfaces' textures */

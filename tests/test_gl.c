@@ -36,7 +36,7 @@ static void matches_reference_sized(const char *name, tyn_render_mode mode, bool
     assert_int_equal(tyn_renderer_gl_errors(r), 0);
     assert_memory_equal(a.data, a2.data, sizeof(float) * 3 * (size_t)a.width * a.height);
     tyn_renderer_destroy(r);
-    tyn_ref_desc d = {.iss = iss ? TYN_REF_ISS_UNOCCLUDED : TYN_REF_ISS_OFF, .width = W, .height = H,
+    tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = iss ? TYN_REF_ISS_UNOCCLUDED : TYN_REF_ISS_OFF, .width = W, .height = H,
                       .visibility_samples = visibility_samples};
     if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
     char label[96];
@@ -215,7 +215,7 @@ static void full_spot_iss_matches_the_reference(void **state)
             if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &img[k], &err)) fail_msg("%s", err.msg);
             tyn_renderer_destroy(r);
         }
-        tyn_ref_desc d = {.iss = TYN_REF_ISS_UNOCCLUDED, .width = 48, .height = 36};
+        tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_UNOCCLUDED, .width = 48, .height = 36};
         if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
         char label[96];
         char name[64];
@@ -474,7 +474,7 @@ static bool sun_layer_matches(double side, double height, double k, bool outside
     tyn_image a, b;
     draw_read(r, &a);
     tyn_renderer_destroy(r);
-    tyn_ref_desc d = {.iss = TYN_REF_ISS_UNOCCLUDED, .width = W, .height = H, .visibility_samples = 128};
+    tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_UNOCCLUDED, .width = W, .height = H, .visibility_samples = 128};
     if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
     double sum = 0;
     for (size_t i = 0; i < 3 * (size_t)W * H; i++) sum += fabs(b.data[i]);

@@ -1,7 +1,8 @@
 /* Claim: the reference renderer's exact lit intervals and adaptive quadrature agree with
  * brute force (uniform steps, an Embree occlusion query per step) on tiny images of the
  * cases that decide volumetric shadows; its output does not depend on the thread count;
- * its unoccluded indirect single scattering is the hemisphere integral of the definition. */
+ * its unoccluded indirect single scattering is the hemisphere integral of the definition;
+ * its ISS tables are shared only by the contexts given one cache. */
 #include "testutil.h"
 
 #include <math.h>
@@ -10,6 +11,7 @@
 #include <string.h>
 
 #include "model/internal.h"
+#include "ref/internal.h"
 #include "tyndall/ref.h"
 
 #define SRC TYN_TEST_SOURCE_DIR
@@ -114,13 +116,46 @@ static void shadows_are_really_there_and_follow_casts_shadows(void **state)
     tyn_scene_release(&no_cast);
 }
 
+/* The E tables are kept in a cache that the contexts given it share (a tool or a test
+ * rendering one medium again builds them once), and a context given none has its own:
+ * no process-wide state. */
+static void contexts_share_iss_tables_only_through_a_cache(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    tyn_error err;
+    load("ref-iss-plane", &s);
+    tyn_ref_cache *cache = tyn_ref_cache_create();
+    tyn_ref_desc shared = {.cache = cache, .iss = TYN_REF_ISS_UNOCCLUDED, .threads = 2},
+                 alone = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 2};
+    tyn_ref_context *a = tyn_ref_create(&s, &shared, &err), *b = tyn_ref_create(&s, &shared, &err),
+                    *c = tyn_ref_create(&s, &alone, &err);
+    if (!a || !b || !c) fail_msg("%s", err.msg);
+    assert_non_null(a->iss[0].e);
+    assert_ptr_equal(a->iss[0].e, b->iss[0].e);     /* built once, for both */
+    assert_ptr_not_equal(a->iss[0].e, c->iss[0].e); /* its own */
+    float o[3] = {0, 1.5f, 4}, u[3] = {0, -0.6f, -0.8f};
+    double la[3], lc[3];
+    tyn_ref_trace(a, o, u, la);
+    tyn_ref_trace(c, o, u, lc);
+    for (int ch = 0; ch < 3; ch++) assert_true(la[ch] == lc[ch]); /* the same tables, built apart */
+    tyn_ref_destroy(a);
+    tyn_ref_destroy(c);
+    tyn_ref_context *d = tyn_ref_create(&s, &shared, &err); /* after a was released: b's kept */
+    assert_ptr_equal(d->iss[0].e, b->iss[0].e);
+    tyn_ref_destroy(b);
+    tyn_ref_destroy(d);
+    tyn_ref_cache_destroy(cache);
+    tyn_scene_release(&s);
+}
+
 static void output_is_identical_for_any_thread_count(void **state)
 {
     tyn_scene s;
     load("ref-eye-in-shadow", &s);
     tyn_image one, two;
     tyn_error err;
-    tyn_ref_desc d1 = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1, .width = 24, .height = 16};
+    tyn_ref_desc d1 = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1, .width = 24, .height = 16};
     tyn_ref_desc d2 = d1;
     d2.threads = 2;
     if (!tyn_ref_render(&s, &d1, &one, NULL, &err) || !tyn_ref_render(&s, &d2, &two, NULL, &err)) fail_msg("%s", err.msg);
@@ -138,7 +173,7 @@ static double iss_against_definition(double spec, double shininess)
     s.materials[0].specular[0] = s.materials[0].specular[1] = s.materials[0].specular[2] = (float)spec;
     s.materials[0].shininess = (float)shininess;
     tyn_error err;
-    tyn_ref_desc on = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1}, off = {.iss = TYN_REF_ISS_OFF, .threads = 1};
+    tyn_ref_desc on = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1}, off = {.iss = TYN_REF_ISS_OFF, .threads = 1};
     tyn_ref_context *a = tyn_ref_create(&s, &on, &err), *b = tyn_ref_create(&s, &off, &err);
     assert_non_null(a);
     assert_non_null(b);
@@ -196,9 +231,10 @@ static void occluded_iss_matches_brute_force_and_converges(void **state)
     tyn_scene s;
     load("ref-iss-occluded", &s);
     tyn_error err;
-    tyn_ref_desc occ = {.iss = TYN_REF_ISS_OCCLUDED, .threads = 1}, unocc = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1},
+    tyn_ref_desc occ = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_OCCLUDED, .threads = 1},
+                 unocc = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1},
                  off = {.iss = TYN_REF_ISS_OFF, .threads = 1},
-                 fine = {.iss = TYN_REF_ISS_OCCLUDED, .threads = 1, .iss_directions = 4096};
+                 fine = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_OCCLUDED, .threads = 1, .iss_directions = 4096};
     tyn_ref_context *a = tyn_ref_create(&s, &occ, &err), *b = tyn_ref_create(&s, &unocc, &err),
                     *z = tyn_ref_create(&s, &off, &err), *f = tyn_ref_create(&s, &fine, &err);
     assert_non_null(a);
@@ -256,9 +292,10 @@ static void spot_iss_matches_brute_force_and_converges(void **state)
     load("ref-spot", &pt);
     pt.lights[0].type = TYN_LIGHT_POINT;
     tyn_error err;
-    tyn_ref_desc unocc = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1}, occ = {.iss = TYN_REF_ISS_OCCLUDED, .threads = 1},
+    tyn_ref_desc unocc = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1},
+                 occ = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_OCCLUDED, .threads = 1},
                  off = {.iss = TYN_REF_ISS_OFF, .threads = 1},
-                 fine = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1, .iss_directions = 4096};
+                 fine = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1, .iss_directions = 4096};
     tyn_ref_context *a = tyn_ref_create(&s, &unocc, &err), *o = tyn_ref_create(&s, &occ, &err),
                     *z = tyn_ref_create(&s, &off, &err), *f = tyn_ref_create(&s, &fine, &err),
                     *p = tyn_ref_create(&pt, &unocc, &err), *pz = tyn_ref_create(&pt, &off, &err);
@@ -385,7 +422,7 @@ static void hard_edged_spot_iss_is_the_integral_over_its_cone(void **state)
     load("gl-spot-hard-edge", &pt);
     pt.lights[0].type = TYN_LIGHT_POINT;
     tyn_error err;
-    tyn_ref_desc on = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1}, off = {.iss = TYN_REF_ISS_OFF, .threads = 1};
+    tyn_ref_desc on = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1}, off = {.iss = TYN_REF_ISS_OFF, .threads = 1};
     tyn_ref_context *a = tyn_ref_create(&s, &on, &err), *z = tyn_ref_create(&s, &off, &err),
                     *p = tyn_ref_create(&pt, &on, &err), *pz = tyn_ref_create(&pt, &off, &err);
     assert_non_null(a);
@@ -438,7 +475,7 @@ static void sun_iss_over_a_slab_is_its_closed_form(void **state)
     tyn_error err;
     double worst = 0;
     for (int mode = 0; mode < 2; mode++) {
-        tyn_ref_desc with = {.iss = mode ? TYN_REF_ISS_OCCLUDED : TYN_REF_ISS_UNOCCLUDED, .threads = 1},
+        tyn_ref_desc with = {.cache = tyn_test_ref_cache(), .iss = mode ? TYN_REF_ISS_OCCLUDED : TYN_REF_ISS_UNOCCLUDED, .threads = 1},
                      off = {.iss = TYN_REF_ISS_OFF, .threads = 1};
         tyn_ref_context *a = tyn_ref_create(&s, &with, &err), *z = tyn_ref_create(&s, &off, &err);
         if (!a || !z) fail_msg("%s", err.msg);
@@ -469,9 +506,10 @@ static double cubature_iss_agrees(const char *name, int step, double brute_max, 
     tyn_scene s;
     load(name, &s);
     tyn_error err;
-    tyn_ref_desc occ = {.iss = TYN_REF_ISS_OCCLUDED, .threads = 1}, unocc = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1},
+    tyn_ref_desc occ = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_OCCLUDED, .threads = 1},
+                 unocc = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1},
                  off = {.iss = TYN_REF_ISS_OFF, .threads = 1},
-                 fine = {.iss = TYN_REF_ISS_OCCLUDED, .threads = 1, .iss_directions = 4096};
+                 fine = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_OCCLUDED, .threads = 1, .iss_directions = 4096};
     tyn_ref_context *a = tyn_ref_create(&s, &occ, &err), *b = tyn_ref_create(&s, &unocc, &err),
                     *z = tyn_ref_create(&s, &off, &err), *f = tyn_ref_create(&s, &fine, &err);
     if (!a || !b || !z || !f) fail_msg("%s: %s", name, err.msg);
@@ -539,7 +577,8 @@ static void occluded_iss_of_a_lone_floor_is_the_unoccluded_one(void **state)
     tyn_scene s;
     load("ref-iss-plane", &s);
     tyn_error err;
-    tyn_ref_desc occ = {.iss = TYN_REF_ISS_OCCLUDED, .threads = 1}, unocc = {.iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1};
+    tyn_ref_desc occ = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_OCCLUDED, .threads = 1},
+                 unocc = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_UNOCCLUDED, .threads = 1};
     tyn_ref_context *a = tyn_ref_create(&s, &occ, &err), *b = tyn_ref_create(&s, &unocc, &err);
     assert_non_null(a);
     assert_non_null(b);
@@ -568,14 +607,14 @@ static void too_few_iss_directions_are_refused(void **state)
     tyn_error err;
     int bad[] = {1, 100, TYN_REF_ISS_DIRECTIONS_MIN - 1, -5};
     for (int i = 0; i < 4; i++) {
-        tyn_ref_desc d = {.iss = TYN_REF_ISS_OCCLUDED, .threads = 1, .iss_directions = bad[i]};
+        tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_OCCLUDED, .threads = 1, .iss_directions = bad[i]};
         err.msg[0] = 0;
         assert_null(tyn_ref_create(&s, &d, &err));
         assert_non_null(strstr(err.msg, "iss_directions"));
     }
     int good[] = {0, TYN_REF_ISS_DIRECTIONS_MIN};
     for (int i = 0; i < 2; i++) {
-        tyn_ref_desc d = {.iss = TYN_REF_ISS_OCCLUDED, .threads = 1, .iss_directions = good[i]};
+        tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_OCCLUDED, .threads = 1, .iss_directions = good[i]};
         tyn_ref_context *c = tyn_ref_create(&s, &d, &err);
         assert_non_null(c);
         tyn_ref_destroy(c);
@@ -631,6 +670,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(overlapping_shadow_volumes_match_brute_force),
+        cmocka_unit_test(contexts_share_iss_tables_only_through_a_cache),
         cmocka_unit_test(rays_through_shared_edges_and_vertices_are_stopped),
         cmocka_unit_test(eye_inside_a_shadow_volume_matches_brute_force),
         cmocka_unit_test(light_behind_the_eye_and_open_mesh_match_brute_force),

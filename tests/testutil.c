@@ -3,6 +3,8 @@
 #include <math.h>
 #include <stdlib.h>
 
+#include "tyndall/ref.h"
+
 double tyn_rng_uniform(tyn_rng *r)
 {
     r->s = r->s * 6364136223846793005ULL + 1442695040888963407ULL;
@@ -49,4 +51,16 @@ int tyn_test_env_int(const char *name, int def)
     const char *v = getenv(name);
     if (!v || !*v) return def;
     return atoi(v);
+}
+
+static tyn_ref_cache *shared_ref_cache;
+static void release_ref_cache(void) { tyn_ref_cache_destroy(shared_ref_cache); }
+
+tyn_ref_cache *tyn_test_ref_cache(void)
+{
+    if (!shared_ref_cache) {
+        shared_ref_cache = tyn_ref_cache_create();
+        atexit(release_ref_cache);
+    }
+    return shared_ref_cache;
 }

@@ -25,5 +25,8 @@ extern const int tyn_test_phase_count;
 int tyn_test_env_int(const char *name, int def);
 /* TYN_TEST_FILTER=pattern: only the tests whose names match run (cmocka's wildcards) */
 void tyn_test_filter_from_env(void);
+/* the reference renderer's ISS tables shared by every context of this test program
+ * (tyn_ref_desc.cache: seconds each to build), released at exit */
+struct tyn_ref_cache *tyn_test_ref_cache(void);
 
 #endif

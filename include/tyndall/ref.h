@@ -17,6 +17,13 @@ typedef enum tyn_ref_iss {
     TYN_REF_ISS_OFF
 } tyn_ref_iss;
 
+/* The ISS's E tables (per extinction and phase function, seconds each to build), kept for
+ * the contexts given the cache: tools and tests that render one medium many times build
+ * them once. Thread-safe; destroy it after the last context that uses it. */
+typedef struct tyn_ref_cache tyn_ref_cache;
+tyn_ref_cache *tyn_ref_cache_create(void);
+void tyn_ref_cache_destroy(tyn_ref_cache *cache);
+
 typedef struct tyn_ref_desc {
     int spp;                        /* N: N x N stratified samples per pixel; 0 = 1 */
     tyn_ref_iss iss;
@@ -30,6 +37,8 @@ typedef struct tyn_ref_desc {
     float pixel_offset[2];          /* every sample moved by this many pixels (x right, y down):
                                        the image of a projection jittered by (dx, dy) in NDC
                                        (y up) is the one offset by (-dx W / 2, dy H / 2) */
+    tyn_ref_cache *cache;           /* the E tables shared with other contexts; NULL: the
+                                       context's own, released with it */
 } tyn_ref_desc;
 
 #define TYN_REF_ISS_DIRECTIONS_MIN 160  /* the occluded ISS cubature's first level */

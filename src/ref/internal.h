@@ -50,6 +50,8 @@ struct tyn_ref_context {
     atomic_long shadow_rays, intervals, unconverged;
     double max_rel_error;
     pthread_mutex_t lock;
+    tyn_ref_cache *cache;           /* desc.cache, or its own (own_cache) */
+    bool own_cache;
 };
 
 typedef struct ray_geom { double o[3], u[3], t, h; } ray_geom;
@@ -91,7 +93,7 @@ double tyn__ref_box_weight(double x, void *v);
 void tyn__ref_build_iss(tyn_ref_context *c, iss_table *t, double k, double lmax);
 double *tyn__ref_build_lobe(const tyn_ref_context *c, double r);
 double tyn__ref_falloff_at(const spot_ray *sr, const double p[3]);
-void tyn__ref_iss_cache_release(const double *e);
+void tyn__ref_iss_cache_release(tyn_ref_cache *cache, const double *e);
 /* Subtracts from surf what occlusion (if occluded) removes from one light's ISS at P, and
  * for a spot what its falloff over the in-scattering rays changes from fall_p times the
  * point light's (d: distance from the eye; v: the point light's unoccluded ISS there,

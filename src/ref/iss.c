@@ -39,9 +39,9 @@ int tyn__ref_thread_count(const tyn_ref_desc *d)
     return n > 0 ? (int)n : 1;
 }
 
-/* A process-wide cache of E tables, so that tests and tools making several contexts for
- * one medium build each table once (it takes seconds). An entry stays while a context
- * uses it; at most ISS_CACHE_UNUSED unused ones are kept. */
+/* A cache of E tables (ref.h), so that tests and tools making several contexts for one
+ * medium build each table once (it takes seconds). An entry stays while a context uses
+ * it; at most ISS_CACHE_UNUSED unused ones are kept. */
 #define ISS_CACHE_UNUSED 4
 typedef struct iss_entry {
     struct iss_entry *next;
@@ -49,8 +49,30 @@ typedef struct iss_entry {
     double k, mu_max, *e;
     int refs;
 } iss_entry;
-static iss_entry *iss_cache;
-static pthread_mutex_t iss_cache_lock = PTHREAD_MUTEX_INITIALIZER;
+struct tyn_ref_cache {
+    iss_entry *entries;             /* newest first */
+    pthread_mutex_t lock;
+};
+
+tyn_ref_cache *tyn_ref_cache_create(void)
+{
+    tyn_ref_cache *c = tyn__xcalloc(1, sizeof *c);
+    pthread_mutex_init(&c->lock, NULL);
+    return c;
+}
+
+void tyn_ref_cache_destroy(tyn_ref_cache *c)
+{
+    if (!c) return;
+    for (iss_entry *x = c->entries, *next; x; x = next) {
+        next = x->next;
+        free(x->phase.samples);
+        free(x->e);
+        free(x);
+    }
+    pthread_mutex_destroy(&c->lock);
+    free(c);
+}
 
 static bool same_phase(const tyn_phase *a, const tyn_phase *b)
 {
@@ -65,11 +87,11 @@ static bool same_phase(const tyn_phase *a, const tyn_phase *b)
     return true;
 }
 
-void tyn__ref_iss_cache_release(const double *e)
+void tyn__ref_iss_cache_release(tyn_ref_cache *cache, const double *e)
 {
-    pthread_mutex_lock(&iss_cache_lock);
+    pthread_mutex_lock(&cache->lock);
     int unused = 0;
-    for (iss_entry **pp = &iss_cache; *pp;) {
+    for (iss_entry **pp = &cache->entries; *pp;) {
         iss_entry *x = *pp;
         if (x->e == e) x->refs--;
         if (x->refs == 0 && ++unused > ISS_CACHE_UNUSED) { /* newest first: drop the oldest unused */
@@ -81,7 +103,7 @@ void tyn__ref_iss_cache_release(const double *e)
         }
         pp = &x->next;
     }
-    pthread_mutex_unlock(&iss_cache_lock);
+    pthread_mutex_unlock(&cache->lock);
 }
 
 void tyn__ref_build_iss(tyn_ref_context *c, iss_table *t, double k, double lmax)
@@ -90,12 +112,13 @@ void tyn__ref_build_iss(tyn_ref_context *c, iss_table *t, double k, double lmax)
     t->mu_max = fmin(fmax(k * lmax, 1e-2), 300.0);
     t->scale = 1.0 / (asinh(t->mu_max / ISS_MU0) / (ISS_N_MU - 1)); /* row = asinh(mu/MU0) * scale */
     const tyn_phase *ph = &c->scene->phase;
-    pthread_mutex_lock(&iss_cache_lock); /* held while building: a second context waits for the first */
-    for (iss_entry *x = iss_cache; x; x = x->next)
+    tyn_ref_cache *cache = c->cache;
+    pthread_mutex_lock(&cache->lock); /* held while building: a second context waits for the first */
+    for (iss_entry *x = cache->entries; x; x = x->next)
         if (x->k == k && x->mu_max == t->mu_max && same_phase(&x->phase, ph)) {
             x->refs++;
             t->e = x->e;
-            pthread_mutex_unlock(&iss_cache_lock);
+            pthread_mutex_unlock(&cache->lock);
             return;
         }
     t->e = tyn__xmalloc(sizeof(double) * ISS_N_MU * (size_t)c->n_psi);
@@ -111,9 +134,9 @@ void tyn__ref_build_iss(tyn_ref_context *c, iss_table *t, double k, double lmax)
     x->mu_max = t->mu_max;
     x->e = t->e;
     x->refs = 1;
-    x->next = iss_cache;
-    iss_cache = x;
-    pthread_mutex_unlock(&iss_cache_lock);
+    x->next = cache->entries;
+    cache->entries = x;
+    pthread_mutex_unlock(&cache->lock);
 }
 
 /* E e^{mu} at psi node q, cubic in the row coordinate */

@@ -42,10 +42,15 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
     c->width = desc->width > 0 ? desc->width : s->width;
     c->height = desc->height > 0 ? desc->height : s->height;
     pthread_mutex_init(&c->lock, NULL);
+    c->cache = desc->cache;
+    if (!c->cache) {
+        c->cache = tyn_ref_cache_create();
+        c->own_cache = true;
+    }
     c->device = rtcNewDevice(NULL);
     if (!c->device) {
         tyn__set_error(err, "reference renderer: cannot create an Embree device (error %d)", (int)rtcGetDeviceError(NULL));
-        free(c);
+        tyn_ref_destroy(c);
         return NULL;
     }
     c->rtc = rtcNewScene(c->device);
@@ -137,7 +142,7 @@ void tyn_ref_destroy(tyn_ref_context *c)
 {
     if (!c) return;
     for (int i = 0; i < 3; i++)
-        if (c->iss[i].e) tyn__ref_iss_cache_release(c->iss[i].e);
+        if (c->iss[i].e) tyn__ref_iss_cache_release(c->cache, c->iss[i].e);
     if (c->lobe)
         for (int i = 0; i < c->scene->num_materials; i++) {
             bool shared = false;
@@ -152,6 +157,7 @@ void tyn_ref_destroy(tyn_ref_context *c)
     if (c->rtc) rtcReleaseScene(c->rtc);
     if (c->shadow) rtcReleaseScene(c->shadow);
     if (c->device) rtcReleaseDevice(c->device);
+    if (c->own_cache) tyn_ref_cache_destroy(c->cache);
     pthread_mutex_destroy(&c->lock);
     free(c);
 }
