@@ -148,6 +148,8 @@ add_executable(tyndall_cli
   apps/tyndall/cmd_view.c
   apps/tyndall/view_overlay.c
   apps/tyndall/cmd_bench.c
+  apps/tyndall/bench_cache.c
+  apps/tyndall/bench_report.c
   apps/tyndall/bench_engine.c
 )
 set_target_properties(tyndall_cli PROPERTIES OUTPUT_NAME tyndall)

@@ -1,0 +1,69 @@
+/* tyndall bench's parts (docs/bench.md): the methods, one result per method and size, the
+ * options; the runner (cmd_bench.c), the reference images and their cache
+ * (bench_cache.c), the reporters: crops, JSON, Markdown, plots (bench_report.c). */
+#ifndef TYNDALL_BENCH_H
+#define TYNDALL_BENCH_H
+
+#include <stdbool.h>
+#include <stdio.h>
+
+#include "tyndall/gl.h"
+#include "tyndall/image.h"
+#include "tyndall/ref.h"
+
+#define BENCH_PI 3.14159265358979323846
+
+typedef struct method {
+    const char *name;
+    tyn_render_mode mode;
+    bool no_iss;
+    int steps, fx[3];
+    bool effect;                    /* an engine's frame (classic) + tyn_renderer_composite_view */
+    int downsample;                 /* effect: tyn_view.downsample */
+} method;
+
+enum { NMETHODS = 12, MAX_LIST = 16 };
+
+typedef struct result {
+    const char *scene;
+    int method, width, height, frames;
+    double ms_median, ms_min, ms_max;
+    double gpu_surface, gpu_shadow, gpu_light, cpu_volumes; /* medians */
+    tyn_image_metrics err;
+    bool has_vs_effect;
+    tyn_image_metrics vs_effect;    /* a downsampled effect against classic+effect's image: the
+                                     * upsampling's own error */
+} result;
+
+typedef struct options {
+    const char *scenes[MAX_LIST];
+    int nscenes;
+    int sizes[MAX_LIST][2];
+    int nsizes;
+    bool use[NMETHODS];
+    int frames, warmup, shadow_map, threads;
+    tyn_ref_iss reference;
+    const char *cache, *out, *json;
+    bool plot, quick;
+} options;
+
+/* the methods, in the order the bench runs and reports them (cmd_bench.c) */
+extern const method METHODS[NMETHODS];
+
+/* bench_cache.c: the reference's mode by name; a scene's label for file names; the
+ * reference image of s at w x h, from o->cache when its key matches, else rendered (and
+ * cached) */
+const char *ref_name(tyn_ref_iss m);
+void label_of(const char *scene, char *out, size_t n);
+bool reference_image(const options *o, const tyn_scene *s, const char *label, int w, int h, tyn_image *out);
+
+/* bench_report.c: qsort's order of doubles (the medians, the crops' percentiles); the crops (every method beside the reference, error maps under them),
+ * bench.json, bench.md, the plot of error against time per scene */
+int cmp_double(const void *a, const void *b);
+bool write_crops(const char *path, const tyn_image *ref, tyn_image *imgs, const result *res, int n, const tyn_scene *s,
+                 int w, int h);
+bool write_json(const char *path, const options *o, const char *device, const result *res, int n);
+void write_markdown(FILE *f, const options *o, const char *device, const result *res, int n);
+bool write_plot(const options *o, const char *scene, const char *label, const result *res, int n);
+
+#endif
