@@ -569,10 +569,8 @@ bool tyn_renderer_composite_view(tyn_renderer *r, const tyn_view *view, tyn_erro
                                      surface_texture_ok(&v, v.albedo_texture, "albedo_texture", err))) &&
               use_size(r, v.low[0], v.low[1], err);
     if (!tyn__gl_leave(&r->debug, &saved, "composite_view", ok ? err : NULL) || !ok) return false;
-    bool up = v.downsample > 1;
     return draw_passes(r, true, &v, err) &&
-           present(r, view->framebuffer, vp[0], vp[1], vp[2], vp[3], 1.0f,
-                   up ? TYN__PRESENT_COMPOSITE_UPSAMPLE : TYN__PRESENT_COMPOSITE, up ? &v : NULL, err);
+           present(r, view->framebuffer, vp[0], vp[1], vp[2], vp[3], 1.0f, TYN__PRESENT_COMPOSITE, &v, err);
 }
 
 bool tyn_renderer_resize(tyn_renderer *r, int width, int height, tyn_error *err)

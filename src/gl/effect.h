@@ -55,8 +55,8 @@ struct tyn_renderer {
     unsigned long size_clock;
     /* the scene layer's (renderer.c): NULL for an effect made from a desc */
     const tyn_scene *scene;
-    tyn_transform *transforms;      /* the scene's objects' at the time set */
-    tyn_light *scene_lights;        /* the scene's lights at the time set */
+    tyn_transform *transforms;      /* set_time's: the scene's objects' and lights at the time, */
+    tyn_light *scene_lights;        /* before they are placed and set */
 };
 
 /* What an effect is made of; lights and materials are copied, the phase's tables made

@@ -475,15 +475,14 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
 /* pass_present.c: the float target into the caller's framebuffer */
 typedef struct tyn__gl_present_pass {
     tyn__gl_program prog;
-    tyn__gl_program upsample;       /* COMPOSITE_UPSAMPLE's (present.frag with TYN_UPSAMPLE) */
+    tyn__gl_program upsample;       /* a downsampled view's composite (present.frag with TYN_UPSAMPLE) */
     GLuint sampler;                 /* nearest, no comparison: the caller's depth texture */
 } tyn__gl_present_pass;
-/* COMPOSITE_UPSAMPLE: the composite of a downsampled view (tyn__gl_view.downsample > 1)
- * at the caller's every pixel, from its depth texture */
-enum { TYN__PRESENT_LINEAR, TYN__PRESENT_SRGB, TYN__PRESENT_COMPOSITE, TYN__PRESENT_COMPOSITE_UPSAMPLE };
+enum { TYN__PRESENT_LINEAR, TYN__PRESENT_SRGB, TYN__PRESENT_COMPOSITE };
 bool tyn__gl_present_create(tyn__gl_present_pass *p, tyn_error *err);
 void tyn__gl_present_destroy(tyn__gl_present_pass *p);
-/* view: the view of COMPOSITE_UPSAMPLE (NULL otherwise) */
+/* view: composite_view's (NULL otherwise); a downsampled one (downsample > 1) is composited
+ * at the caller's every pixel from its depth texture, the medium upsampled */
 void tyn__gl_present_draw(tyn__gl_present_pass *p, tyn__gl_frame *f, unsigned framebuffer, int x, int y, int w, int h,
                           float exposure, int mode, const tyn__gl_view *view);
 /* the caller's depth's mapping, as depth_import.frag's and present.frag's uDepthMap,

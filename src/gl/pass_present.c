@@ -31,7 +31,8 @@ void tyn__gl_present_draw(tyn__gl_present_pass *p, tyn__gl_frame *f, unsigned fr
                           float exposure, int mode, const tyn__gl_view *view)
 {
     const tyn__gl_pass_state state = {.no_depth_write = true,
-                                      .blend = mode >= TYN__PRESENT_COMPOSITE ? TYN__BLEND_COMPOSITE : TYN__BLEND_NONE};
+                                      .blend = mode == TYN__PRESENT_COMPOSITE ? TYN__BLEND_COMPOSITE : TYN__BLEND_NONE};
+    bool up = view && view->downsample > 1;
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, framebuffer);
     glViewport(x, y, w, h);
     /* the caller's draw buffer 0 alone (dual-source blending takes one, and a caller's
@@ -50,10 +51,10 @@ void tyn__gl_present_draw(tyn__gl_present_pass *p, tyn__gl_frame *f, unsigned fr
     tyn__gl_frame_bind_block(f);
     glBindTextureUnit(10, f->tex_color);
     glBindTextureUnit(TYN__UNIT_DIST, f->tex_dist);
-    const tyn__gl_program *g = mode == TYN__PRESENT_COMPOSITE_UPSAMPLE ? &p->upsample : &p->prog;
+    const tyn__gl_program *g = up ? &p->upsample : &p->prog;
     glUseProgram(g->id);
     tyn__gl_set_2f(g, TYN__U_ORIGIN, (float)x, (float)y);
-    if (mode == TYN__PRESENT_COMPOSITE_UPSAMPLE) { /* the caller's depth, read as the import did */
+    if (up) { /* the caller's depth, read as the import did */
         glBindTextureUnit(11, view->depth_texture);
         glBindSampler(11, p->sampler);
         tyn__gl_view_uniforms(g, view, &f->eye);
@@ -63,7 +64,7 @@ void tyn__gl_present_draw(tyn__gl_present_pass *p, tyn__gl_frame *f, unsigned fr
         tyn__gl_set_2f(g, TYN__U_SCALE, (float)f->width / (float)w, (float)f->height / (float)h);
     }
     tyn__gl_frame_fullscreen(f);
-    if (mode == TYN__PRESENT_COMPOSITE_UPSAMPLE) {
+    if (up) {
         glBindSampler(11, 0);
         glBindTextureUnit(11, 0);
     }

@@ -104,7 +104,6 @@ bool tyn_renderer_set_transform(tyn_renderer *r, int object, const tyn_transform
             tyn__set_error(err, "object %d: transform must be finite with non-zero scale", object);
             return false;
         }
-    r->transforms[object] = *t;
     float M[16];
     tyn_transform_matrix(t, M);
     tyn__effect_place(r, object, M);
