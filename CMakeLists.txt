@@ -78,6 +78,7 @@ add_library(tyndall_objects OBJECT
   src/model/dss.c
   src/model/surface.c
   src/model/reference.c
+  src/model/reach.c
   src/model/spot.c
   src/model/sun.c
   src/model/grid.c

@@ -1,0 +1,78 @@
+/* A positional light's reach (docs/light-reach.md): the radius outside which what the
+ * light adds to any pixel is at most a stated radiance, from bounds on the in-scattering
+ * of a view ray's parts outside the sphere, a surface's direct light and its ISS. */
+#include <math.h>
+#include <stdlib.h>
+
+#include "model/internal.h"
+
+enum { REACH_SAMPLES = 4096, REACH_WINDOWS = 256 };
+/* the trapezoid sums below undercount a peak between samples by far less than this */
+#define REACH_MARGIN 1.05
+
+tyn_reach_phase tyn_reach_phase_of(const tyn_phase *phase)
+{
+    /* F: the cumulative integral of p over theta, by the trapezoid rule */
+    double *F = malloc(sizeof(double) * (REACH_SAMPLES + 1));
+    double dt = TYN__PI / REACH_SAMPLES, prev = tyn_phase_eval(phase, 0.0), pmax = prev;
+    F[0] = 0;
+    for (int j = 1; j <= REACH_SAMPLES; j++) {
+        double p = tyn_phase_eval(phase, j * dt);
+        if (p > pmax) pmax = p;
+        F[j] = F[j - 1] + 0.5 * (prev + p) * dt;
+        prev = p;
+    }
+    double total = F[REACH_SAMPLES], c = fmax(total, 2 * pmax); /* s -> 0: 2 W(w) / w -> 2 p_max */
+    for (int m = 1; m <= REACH_WINDOWS; m++) {
+        double s = (double)m / REACH_WINDOWS;
+        int w = (int)ceil(asin(s) / dt); /* the window rounded up: W grows with its width */
+        if (w > REACH_SAMPLES) w = REACH_SAMPLES;
+        double most = 0;
+        for (int j = 0; j + w <= REACH_SAMPLES; j++)
+            if (F[j + w] - F[j] > most) most = F[j + w] - F[j];
+        /* the window's width is at most asin(s) + dt: W(asin s) <= most; s at most the grid's s */
+        double s_lo = (double)(m - 1) / REACH_WINDOWS;
+        if (s_lo > 0 && 2 * most / s_lo > c) c = 2 * most / s_lo;
+    }
+    free(F);
+    return (tyn_reach_phase){.ray = REACH_MARGIN * c, .total = REACH_MARGIN * total};
+}
+
+tyn_reach tyn_reach_of(const tyn_reach_phase *ph, const tyn_medium *m, bool iss, double brdf_max,
+                       const float intensity[3])
+{
+    tyn_reach r = {0};
+    for (int c = 0; c < 3; c++) {
+        double I = intensity[c] > 0 ? intensity[c] : 0;
+        r.b[c] = brdf_max * I;
+        if (!m) continue;
+        double ks = m->albedo[c] * m->extinction[c];
+        r.k[c] = m->bounded ? 0.0 : m->extinction[c]; /* clear air outside a box attenuates nothing */
+        r.a[c] = ks * I * ph->ray + (iss ? brdf_max * 2 * TYN__PI * TYN__PI * ks * I * ph->total : 0.0);
+    }
+    return r;
+}
+
+double tyn_reach_bound(const tyn_reach *r, double radius, double eye_distance)
+{
+    double most = 0;
+    for (int c = 0; c < 3; c++) {
+        double v = exp(-r->k[c] * fmax(radius, eye_distance)) * (r->a[c] / radius + r->b[c] / (radius * radius));
+        if (v > most) most = v;
+    }
+    return most;
+}
+
+double tyn_reach_radius(const tyn_reach *r, double eye_distance, double eps)
+{
+    if (!(eps > 0) || !isfinite(eps)) return INFINITY;
+    double lo = 1e-9, hi = 1e9;
+    if (tyn_reach_bound(r, hi, eye_distance) > eps) return INFINITY;
+    if (tyn_reach_bound(r, lo, eye_distance) <= eps) return lo;
+    for (int i = 0; i < 80; i++) { /* geometric bisection: the bound falls with the radius */
+        double mid = sqrt(lo * hi);
+        if (tyn_reach_bound(r, mid, eye_distance) <= eps) hi = mid;
+        else lo = mid;
+    }
+    return hi;
+}
