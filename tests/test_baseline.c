@@ -4,8 +4,9 @@
  * and at least 3 x closer than 16 steps); froxels converge as the grid is refined; with
  * no medium, the baselines' shadow-mapped surfaces equal the paper's classic mode up to
  * shadow-map edges; they honour a spot light's cone and falloff and a medium that ends
- * (the same convergence);
- * bad parameters are refused with the field named. Images of a failing
+ * (the same convergence); a froxel tile sizes the grid from the image; the engines'
+ * temporal froxels converge over still frames and follow a moving light; kept shadow maps
+ * are redrawn for what moved; bad parameters are refused with the field named. Images of a failing
  * comparison go to TYN_TEST_OUT. */
 #include "testutil_gl.h"
 
@@ -158,6 +159,104 @@ static void without_medium_the_baselines_are_classic_surfaces(void **state)
     tyn_scene_release(&s);
 }
 
+/* froxel_tile T is the grid of ceil(W / T) x ceil(H / T) froxels, bit for bit */
+static void a_froxel_tile_sizes_the_grid_from_the_image(void **state)
+{
+    (void)state;
+    tyn_image tiled, grid;
+    render(&scene, TYN_MODE_FROXEL, &(tyn_baseline_desc){.froxels = {0, 0, 32}, .froxel_tile = 7}, &tiled);
+    render(&scene, TYN_MODE_FROXEL, &(tyn_baseline_desc){.froxels = {(W + 6) / 7, (H + 6) / 7, 32}}, &grid);
+    assert_memory_equal(tiled.data, grid.data, sizeof(float) * 3 * W * H);
+    tyn_image_release(&tiled);
+    tyn_image_release(&grid);
+}
+
+/* froxel_temporal: the jittered injections of still frames average towards the froxels'
+ * mean, so that 24 still frames of a coarse grid are closer to the reference than its
+ * first one, and the history follows a light that moves: against 24 still frames drawn
+ * from the start at the new position, the frame after the move (its ghost) is off by
+ * more than twice what the frame 24 frames after it is, which is within 2 % (the
+ * jitter's own noise: the two sequences sample different points) */
+static void engine_froxels_converge_over_still_frames_and_follow_a_move(void **state)
+{
+    (void)state;
+    tyn_error err;
+    tyn_renderer_desc rd = {.mode = TYN_MODE_FROXEL, .no_iss = true, .width = W, .height = H,
+                            .baseline = {.froxels = {0, 0, 64}, .froxel_tile = 8, .froxel_temporal = true}};
+    tyn_renderer *r = tyn_renderer_create(&scene, &rd, &err), *fresh = NULL;
+    if (!r) fail_msg("%s", err.msg);
+    tyn_image first, still, moved, ref_moved;
+    if (!tyn_renderer_render(r, 0, &err) || !tyn_renderer_read(r, &first, &err)) fail_msg("%s", err.msg);
+    for (int k = 0; k < 24; k++)
+        if (!tyn_renderer_render(r, 0, &err)) fail_msg("%s", err.msg);
+    if (!tyn_renderer_read(r, &still, &err)) fail_msg("%s", err.msg);
+    double e1 = error_of("froxel-engine, first frame", &first, &reference, 1.0);
+    double e24 = error_of("froxel-engine, 24 still frames", &still, &reference, 1.0);
+    print_message("froxel-engine 12x9x64 at %dx%d: first frame %.3g, after 24 still frames %.3g\n", W, H, e1, e24);
+    assert_true(e24 < e1);
+    tyn_light l = *tyn_renderer_light(r, 0);
+    l.position[0] += 0.7f;
+    if (!tyn_renderer_set_light(r, 0, &l, &err)) fail_msg("%s", err.msg);
+    tyn_image ghost;
+    if (!tyn_renderer_draw(r, &err) || !tyn_renderer_read(r, &ghost, &err)) fail_msg("%s", err.msg);
+    for (int k = 1; k < 24; k++)
+        if (!tyn_renderer_draw(r, &err)) fail_msg("%s", err.msg);
+    if (!tyn_renderer_read(r, &moved, &err)) fail_msg("%s", err.msg);
+    if (!(fresh = tyn_renderer_create(&scene, &rd, &err))) fail_msg("%s", err.msg);
+    tyn_renderer_set_time(fresh, 0);
+    if (!tyn_renderer_set_light(fresh, 0, &l, &err)) fail_msg("%s", err.msg);
+    for (int k = 0; k < 24; k++)
+        if (!tyn_renderer_draw(fresh, &err)) fail_msg("%s", err.msg);
+    if (!tyn_renderer_read(fresh, &ref_moved, &err)) fail_msg("%s", err.msg);
+    double eg = error_of("froxel-engine, the frame after a move", &ghost, &ref_moved, 1.0);
+    double em = error_of("froxel-engine, 24 frames after a move", &moved, &ref_moved, 0.02);
+    print_message("froxel-engine after a move: %.3g, 24 frames later %.3g\n", eg, em);
+    assert_true(2 * em < eg);
+    tyn_image_release(&ghost);
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    tyn_image_release(&first);
+    tyn_image_release(&still);
+    tyn_image_release(&moved);
+    tyn_image_release(&ref_moved);
+    tyn_renderer_destroy(r);
+    tyn_renderer_destroy(fresh);
+}
+
+/* the cube shadow maps are kept for lights that did not move and redrawn for one that
+ * did, or for all when a caster moved: each frame bit for bit a new renderer's */
+static void kept_shadow_maps_follow_a_moving_light_and_caster(void **state)
+{
+    (void)state;
+    tyn_error err;
+    tyn_renderer_desc rd = {.mode = TYN_MODE_FROXEL, .no_iss = true, .width = W, .height = H,
+                            .baseline = {.froxels = {24, 18, 32}, .shadow_map_size = 256}};
+    tyn_renderer *r = tyn_renderer_create(&scene, &rd, &err);
+    if (!r) fail_msg("%s", err.msg);
+    tyn_image a, b;
+    if (!tyn_renderer_render(r, 0, &err)) fail_msg("%s", err.msg);
+    tyn_light l = *tyn_renderer_light(r, 0);
+    l.position[1] += 0.3f;
+    tyn_transform t = scene.objects[0].transform;
+    t.translate[0] += 0.2f;
+    for (int step = 0; step < 2; step++) {
+        /* step 0: the first light moved; step 1: and the first object too */
+        if (step == 0 && !tyn_renderer_set_light(r, 0, &l, &err)) fail_msg("%s", err.msg);
+        if (step == 1 && !tyn_renderer_set_transform(r, 0, &t, &err)) fail_msg("%s", err.msg);
+        if (!tyn_renderer_draw(r, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
+        tyn_renderer *fresh = tyn_renderer_create(&scene, &rd, &err);
+        if (!fresh) fail_msg("%s", err.msg);
+        tyn_renderer_set_time(fresh, 0);
+        if (!tyn_renderer_set_light(fresh, 0, &l, &err)) fail_msg("%s", err.msg);
+        if (step == 1 && !tyn_renderer_set_transform(fresh, 0, &t, &err)) fail_msg("%s", err.msg);
+        if (!tyn_renderer_draw(fresh, &err) || !tyn_renderer_read(fresh, &b, &err)) fail_msg("%s", err.msg);
+        assert_memory_equal(a.data, b.data, sizeof(float) * 3 * W * H);
+        tyn_image_release(&a);
+        tyn_image_release(&b);
+        tyn_renderer_destroy(fresh);
+    }
+    tyn_renderer_destroy(r);
+}
+
 static void bad_parameters_are_refused(void **state)
 {
     (void)state;
@@ -172,6 +271,8 @@ static void bad_parameters_are_refused(void **state)
     assert_non_null(strstr(err.msg, "height"));
     assert_false(tyn_renderer_set_baseline(r, &(tyn_baseline_desc){.shadow_map_size = 8}, &err));
     assert_non_null(strstr(err.msg, "shadow_map_size"));
+    assert_false(tyn_renderer_set_baseline(r, &(tyn_baseline_desc){.froxel_tile = 1}, &err));
+    assert_non_null(strstr(err.msg, "froxel_tile"));
     assert_true(tyn_renderer_set_baseline(r, &(tyn_baseline_desc){.march_steps = 8, .froxels = {8, 8, 8}}, &err));
     assert_true(tyn_renderer_render(r, 0.0f, &err));
     tyn_renderer_destroy(r);
@@ -186,6 +287,9 @@ int main(void)
         cmocka_unit_test(the_baselines_honour_a_medium_that_ends),
         cmocka_unit_test(the_baselines_honour_sunlight),
         cmocka_unit_test(without_medium_the_baselines_are_classic_surfaces),
+        cmocka_unit_test(a_froxel_tile_sizes_the_grid_from_the_image),
+        cmocka_unit_test(engine_froxels_converge_over_still_frames_and_follow_a_move),
+        cmocka_unit_test(kept_shadow_maps_follow_a_moving_light_and_caster),
         cmocka_unit_test(bad_parameters_are_refused),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

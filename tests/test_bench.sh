@@ -4,8 +4,9 @@
 # max, every error finite; the paper's method without ISS within 1% relative L1 of the
 # no-ISS reference; classic (no medium) far from it; ray marching closer with 128 steps
 # than with 16; the downsampled effects carry their error against the full-resolution
-# one; the markdown, the crops and the plots are written; a second run reuses
-# the cached reference; bad options exit 2 naming what was wrong. Never a speed.
+# one, the +reach methods their cutoff, froxel-engine its ghosting; the markdown, the crops
+# and the plots are written; a second run reuses the cached reference; bad options exit 2
+# naming what was wrong. Never a speed.
 # usage: test_bench.sh TYNDALL OUT_DIR
 set -u
 bin=$1 out=$2
@@ -20,7 +21,7 @@ j="$out/run/bench.json"
 check() { # a jq expression that must be true
     jq -e "$1" "$j" > /dev/null || fail "$2"
 }
-check '.results | length == 36' "expected 3 scenes x 12 methods"
+check '.results | length == 45' "expected 3 scenes x 15 methods"
 check '[.results[] | .frame_ms_median > 0 and .frame_ms_min > 0 and .frame_ms_min <= .frame_ms_median
         and .frame_ms_median <= .frame_ms_max and .frames >= 1] | all' "a frame time is missing, not positive or out of order"
 check '[.results[] | (.rel_l1 | type) == "number" and .rel_l1 >= 0 and (.p99_rel_error | type) == "number"
@@ -36,6 +37,13 @@ check '[.results[] | select(.method == "classic+effect") | .rel_l1 < 0.3] | all'
 check '[.results[] | select(.method == "classic+effect/2" or .method == "classic+effect/4")
         | (.vs_effect_rel_l1 | type == "number") and .vs_effect_rel_l1 > 0 and .vs_effect_rel_l1 < 0.2] | all' \
     "classic+effect/2 or /4: its error against classic+effect is missing, zero or over 0.2"
+# each light's reach: the cutoff recorded (1 % of the reference's mean radiance), and the
+# image within 1 % of the reference as full-no-iss is
+check '[.results[] | select(.method == "full-no-iss+reach") | .radiance_cutoff > 0 and .rel_l1 < 0.01] | all' \
+    "full-no-iss+reach: no cutoff recorded, or over 1% of the reference"
+# the method with history carries its ghosting: a moving frame against the still frames
+check '[.results[] | select(.method == "froxel-engine") | (.moving_vs_still_rel_l1 | type == "number")
+        and .moving_vs_still_rel_l1 >= 0] | all' "froxel-engine: no moving-frame error recorded"
 check '[.results[] | select(.method == "classic") | .rel_l1 > 0.5] | all' "classic (no medium) looks like the fog"
 check '[.results[] | select(.method | startswith("raymarch") or startswith("froxel")) | .rel_l1 < 0.3] | all' \
       "a baseline is over 30% off the reference"

@@ -461,6 +461,70 @@ static void draw_read(tyn_renderer *r, tyn_image *out)
     assert_int_equal(tyn_renderer_gl_errors(r), 0);
 }
 
+/* A light's reach (docs/light-reach.md): with radiance_cutoff E, what each point or spot
+ * light drops at a pixel is at most E, so the image is within N E of the exact one at
+ * every pixel and channel (N the positional lights; plus 2e-4 of the value for the
+ * in-scattering tables read at other angles), and (must_cut) not the exact one: something
+ * was cut. E is frac times the exact image's mean radiance. */
+static void reach_case(const char *name, tyn_render_mode mode, bool iss, tyn_shadow_method shadows, double frac,
+                       bool must_cut)
+{
+    tyn_scene s;
+    tyn_error err;
+    tyn_test_load_scene(name, &s);
+    tyn_renderer_desc rd = {.mode = mode, .no_iss = !iss, .width = 160, .height = 90, .shadows = shadows};
+    tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
+    if (!r) fail_msg("%s", err.msg);
+    tyn_image exact, cut;
+    tyn_renderer_set_time(r, 0);
+    draw_read(r, &exact);
+    size_t n = (size_t)3 * exact.width * exact.height;
+    double mean = 0;
+    for (size_t i = 0; i < n; i++) mean += exact.data[i] / (double)n;
+    float E = (float)(frac * mean);
+    if (!tyn_renderer_set_radiance_cutoff(r, E, &err)) fail_msg("%s", err.msg);
+    draw_read(r, &cut);
+    int positional = 0;
+    for (int i = 0; i < s.num_lights; i++) positional += s.lights[i].type != TYN_LIGHT_DIRECTIONAL;
+    double worst = 0, l1 = 0, sum = 0;
+    for (size_t i = 0; i < n; i++) {
+        double d = fabs((double)cut.data[i] - exact.data[i]), allowed = positional * (double)E + 2e-4 * fabs(exact.data[i]);
+        if (!(d <= allowed)) fail_msg("%s: pixel %zu channel %zu off by %.4g, more than %d lights x cutoff %.4g", name,
+                                      i / 3, i % 3, d, positional, (double)E);
+        if (d / (positional * (double)E) > worst) worst = d / (positional * (double)E);
+        l1 += d;
+        sum += fabs(exact.data[i]);
+    }
+    print_message("%s %s: cutoff %.3g (%.0e of the mean), relative L1 %.3g from the exact image, worst pixel %.3g of "
+                  "the bound, %d of %d lights unseen\n", name, tyn_render_mode_name(mode), (double)E, frac, l1 / sum,
+                  worst, tyn_renderer_timing(r).lights_unseen, s.num_lights);
+    if (must_cut && !(l1 > 0)) fail_msg("%s: the cutoff %.3g cut nothing: the test would hold for no reach at all", name, (double)E);
+    /* and off again: the exact image back */
+    if (!tyn_renderer_set_radiance_cutoff(r, 0, &err)) fail_msg("%s", err.msg);
+    tyn_image again;
+    draw_read(r, &again);
+    assert_memory_equal(again.data, exact.data, sizeof(float) * n);
+    tyn_image_release(&again);
+    tyn_image_release(&exact);
+    tyn_image_release(&cut);
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
+static void a_lights_reach_drops_at_most_the_cutoff(void **state)
+{
+    (void)state;
+    reach_case("street-16", TYN_MODE_FULL, false, TYN_SHADOWS_EXACT, 1e-2, true); /* point lamps, poles, cars */
+    reach_case("street-16", TYN_MODE_FULL, false, TYN_SHADOWS_SORTED, 1e-2, true);
+    reach_case("gl-sixteen-lights", TYN_MODE_FULL, true, TYN_SHADOWS_EXACT, 1e-2, true);
+    reach_case("ref-eye-in-shadow", TYN_MODE_FULL, true, TYN_SHADOWS_EXACT, 1e-1, true); /* the count at the eye */
+    reach_case("gl-spot-overlap", TYN_MODE_FULL, true, TYN_SHADOWS_EXACT, 1e-2, true);    /* spots and a point light */
+    reach_case("ref-bounds-point", TYN_MODE_FULL, true, TYN_SHADOWS_EXACT, 10.0, true);   /* a medium that ends: k counts as 0 */
+    reach_case("ref-sun-mixed", TYN_MODE_FULL, false, TYN_SHADOWS_EXACT, 1e-2, false);     /* suns have no reach */
+    reach_case("fig1", TYN_MODE_SCATTER, true, TYN_SHADOWS_EXACT, 1e-2, true);
+    reach_case("street-16", TYN_MODE_CLASSIC, false, TYN_SHADOWS_EXACT, 1.0, true);      /* the stencil's count */
+}
+
 /* GL full (ISS on) against the reference's unoccluded ISS for one generated scene: every
  * pixel finite, within 1 % relative L1 wherever the reference is not black */
 static bool sun_layer_matches(double side, double height, double k, bool outside, int W, int H)
@@ -556,6 +620,7 @@ int main(void)
         cmocka_unit_test(classic_paper_1),
         cmocka_unit_test(a_pixel_crossed_by_180_faces_is_right),
         cmocka_unit_test(full_sixteen_lights),
+        cmocka_unit_test(a_lights_reach_drops_at_most_the_cutoff),
         cmocka_unit_test(full_fig1),
         cmocka_unit_test(full_paper_1),
         cmocka_unit_test(full_spot_seen_from_outside_its_cone),

@@ -20,9 +20,13 @@ typedef struct method {
     int steps, fx[3];
     bool effect;                    /* an engine's frame (classic) + tyn_renderer_composite_view */
     int downsample;                 /* effect: tyn_view.downsample */
+    double cutoff;                  /* > 0: radiance_cutoff, this fraction of the reference's mean
+                                     * radiance (docs/light-reach.md) */
+    int tile;                       /* FROXEL: froxel_tile (0: the grid fx) */
+    bool temporal;                  /* FROXEL: froxel_temporal (a method with history) */
 } method;
 
-enum { NMETHODS = 12, MAX_LIST = 16 };
+enum { NMETHODS = 15, MAX_LIST = 16 };
 
 typedef struct result {
     const char *scene;
@@ -30,6 +34,10 @@ typedef struct result {
     double ms_median, ms_min, ms_max;
     double gpu_surface, gpu_shadow, gpu_light, cpu_volumes; /* medians */
     tyn_image_metrics err;
+    double cutoff;                  /* the radiance_cutoff it ran with (0: none) */
+    bool has_moving;                /* a method with history: a frame inside the moving-light
+                                     * sequence against the frame converged at its light positions */
+    tyn_image_metrics moving;
     bool has_vs_effect;
     tyn_image_metrics vs_effect;    /* a downsampled effect against classic+effect's image: the
                                      * upsampling's own error */

@@ -149,6 +149,16 @@ bool write_json(const char *path, const options *o, const char *device, const re
             fprintf(f, "%s \"%s\": ", k == 0 ? "" : k % 3 == 0 ? ",\n    " : ",", fields[k].key);
             json_number(f, fields[k].value);
         }
+        if (r->cutoff > 0) {
+            fprintf(f, ", \"radiance_cutoff\": ");
+            json_number(f, r->cutoff);
+        }
+        if (r->has_moving) {
+            fprintf(f, ", \"moving_vs_still_rel_l1\": ");
+            json_number(f, r->moving.rel_l1);
+            fprintf(f, ", \"moving_vs_still_p99_rel_error\": ");
+            json_number(f, r->moving.p99_rel);
+        }
         if (r->has_vs_effect) {
             fprintf(f, ", \"vs_effect_rel_l1\": ");
             json_number(f, r->vs_effect.rel_l1);
@@ -220,6 +230,13 @@ void write_markdown(FILE *f, const options *o, const char *device, const result 
                 fprintf(f, "\n%s against classic+effect (the upsampling's own error): rel L1 %.3g, p99 rel %.3g, "
                            "pixels > 5%% %.2f%%\n", METHODS[r->method].name, r->vs_effect.rel_l1, r->vs_effect.p99_rel,
                         100 * r->vs_effect.frac_over_5);
+            }
+            for (int i = 0; i < n; i++) {
+                const result *r = &res[i];
+                if (strcmp(r->scene, o->scenes[si]) || r->width != w || r->height != h || !r->has_moving) continue;
+                fprintf(f, "\n%s, a frame inside the moving-light sequence against still frames at its light "
+                           "positions (its ghosting): rel L1 %.3g, p99 rel %.3g, pixels > 5%% %.2f%%\n",
+                        METHODS[r->method].name, r->moving.rel_l1, r->moving.p99_rel, 100 * r->moving.frac_over_5);
             }
             /* ours: full, or full-no-iss where the reference has no ISS either */
             const char *ours = o->reference == TYN_REF_ISS_OFF ? "full-no-iss" : "full";

@@ -17,19 +17,31 @@
 #include "tyndall/gl.h"
 #include "tyndall/ref.h"
 
+/* the +reach methods' radiance_cutoff: 1 % of the reference image's mean radiance, per
+ * light and pixel at most (docs/light-reach.md) */
+#define BENCH_CUTOFF 0.01
+/* a method with history: still frames drawn before its error frame, and after the moving
+ * ones for the frame they are compared with (its 10 % history then averages the jittered
+ * points of 16 frames, the first one's weight down to 0.9^16 = 19 %) */
+#define BENCH_CONVERGE 16
+
 const method METHODS[] = {
-    {"classic", TYN_MODE_CLASSIC, true, 0, {0, 0, 0}, false, 0},
-    {"full-no-iss", TYN_MODE_FULL, true, 0, {0, 0, 0}, false, 0},
-    {"full", TYN_MODE_FULL, false, 0, {0, 0, 0}, false, 0},
-    {"raymarch-16", TYN_MODE_RAYMARCH, true, 16, {0, 0, 0}, false, 0},
-    {"raymarch-32", TYN_MODE_RAYMARCH, true, 32, {0, 0, 0}, false, 0},
-    {"raymarch-64", TYN_MODE_RAYMARCH, true, 64, {0, 0, 0}, false, 0},
-    {"raymarch-128", TYN_MODE_RAYMARCH, true, 128, {0, 0, 0}, false, 0},
-    {"froxel-160x90x64", TYN_MODE_FROXEL, true, 0, {160, 90, 64}, false, 0},
-    {"froxel-240x135x64", TYN_MODE_FROXEL, true, 0, {240, 135, 64}, false, 0},
-    {"classic+effect", TYN_MODE_CLASSIC, true, 0, {0, 0, 0}, true, 1},
-    {"classic+effect/2", TYN_MODE_CLASSIC, true, 0, {0, 0, 0}, true, 2},
-    {"classic+effect/4", TYN_MODE_CLASSIC, true, 0, {0, 0, 0}, true, 4},
+    {.name = "classic", .mode = TYN_MODE_CLASSIC, .no_iss = true},
+    {.name = "full-no-iss", .mode = TYN_MODE_FULL, .no_iss = true},
+    {.name = "full", .mode = TYN_MODE_FULL},
+    {.name = "full-no-iss+reach", .mode = TYN_MODE_FULL, .no_iss = true, .cutoff = BENCH_CUTOFF},
+    {.name = "full+reach", .mode = TYN_MODE_FULL, .cutoff = BENCH_CUTOFF},
+    {.name = "raymarch-16", .mode = TYN_MODE_RAYMARCH, .no_iss = true, .steps = 16},
+    {.name = "raymarch-32", .mode = TYN_MODE_RAYMARCH, .no_iss = true, .steps = 32},
+    {.name = "raymarch-64", .mode = TYN_MODE_RAYMARCH, .no_iss = true, .steps = 64},
+    {.name = "raymarch-128", .mode = TYN_MODE_RAYMARCH, .no_iss = true, .steps = 128},
+    {.name = "froxel-160x90x64", .mode = TYN_MODE_FROXEL, .no_iss = true, .fx = {160, 90, 64}},
+    {.name = "froxel-240x135x64", .mode = TYN_MODE_FROXEL, .no_iss = true, .fx = {240, 135, 64}},
+    /* as Godot 4, UE and HDRP ship it: 8 px tiles, 64 slices, jittered and reprojected, half floats */
+    {.name = "froxel-engine", .mode = TYN_MODE_FROXEL, .no_iss = true, .fx = {0, 0, 64}, .tile = 8, .temporal = true},
+    {.name = "classic+effect", .mode = TYN_MODE_CLASSIC, .no_iss = true, .effect = true, .downsample = 1},
+    {.name = "classic+effect/2", .mode = TYN_MODE_CLASSIC, .no_iss = true, .effect = true, .downsample = 2},
+    {.name = "classic+effect/4", .mode = TYN_MODE_CLASSIC, .no_iss = true, .effect = true, .downsample = 4},
 };
 _Static_assert(sizeof METHODS / sizeof METHODS[0] == NMETHODS, "NMETHODS counts METHODS (bench.h)");
 
@@ -55,8 +67,15 @@ static void help(FILE *f)
             "\n"
             "  --scenes A,B,..    built-in scenes or scene files (default paper-1,paper-2,paper-3)\n"
             "  --sizes WxH,..     resolutions (default 640x360,1280x720)\n"
-            "  --methods M,..     any of classic, full-no-iss, full, raymarch-16, raymarch-32,\n"
+            "  --methods M,..     any of classic, full-no-iss, full, full-no-iss+reach, full+reach\n"
+            "                     (each light only as far as it adds more than 1 %% of the\n"
+            "                     reference's mean radiance to a pixel: radiance_cutoff),\n"
+            "                     raymarch-16, raymarch-32,\n"
             "                     raymarch-64, raymarch-128, froxel-160x90x64, froxel-240x135x64,\n"
+            "                     froxel-engine (one froxel per 8 x 8 pixels, 64 slices, jittered\n"
+            "                     injection with reprojected history, half floats: as engines ship\n"
+            "                     it; its error after 16 still frames, and a moving frame against\n"
+            "                     the still frames at its light positions: its ghosting),\n"
             "                     classic+effect (an engine's frame: the classic image and its own\n"
             "                     depth pass, then tyn_renderer_composite_view), classic+effect/2,\n"
             "                     classic+effect/4 (the same, the medium downsampled 2 or 4 times\n"
@@ -157,8 +176,9 @@ static int parse(int argc, char **argv, options *o, char *lists[3])
                 int m = 0;
                 while (m < NMETHODS && strcmp(METHODS[m].name, items[k])) m++;
                 if (m == NMETHODS)
-                    return fail_usage(a, "methods among classic, full-no-iss, full, raymarch-16/32/64/128, "
-                                         "froxel-160x90x64, froxel-240x135x64, classic+effect, classic+effect/2, "
+                    return fail_usage(a, "methods among classic, full-no-iss, full, full-no-iss+reach, full+reach, "
+                                         "raymarch-16/32/64/128, "
+                                         "froxel-160x90x64, froxel-240x135x64, froxel-engine, classic+effect, classic+effect/2, "
                                          "classic+effect/4", items[k]);
                 o->use[m] = true;
             }
@@ -221,9 +241,17 @@ static bool run_method(tyn_renderer *r, const tyn_scene *s, const options *o, in
         eng.view.downsample = m->downsample;
     }
     tyn_baseline_desc b = {.march_steps = m->steps, .froxels = {m->fx[0], m->fx[1], m->fx[2]},
-                           .shadow_map_size = o->shadow_map};
+                           .shadow_map_size = o->shadow_map, .froxel_tile = m->tile, .froxel_temporal = m->temporal};
     tyn_renderer_set_mode(r, m->mode, m->no_iss);
     if (!tyn_renderer_set_baseline(r, &b, &err)) goto fail;
+    double mean = 0;
+    for (size_t i = 0; m->cutoff > 0 && i < (size_t)3 * ref->width * ref->height; i++)
+        mean += ref->data[i] / (3.0 * ref->width * ref->height);
+    res->cutoff = m->cutoff * mean;
+    if (!tyn_renderer_set_radiance_cutoff(r, (float)res->cutoff, &err)) goto fail;
+    /* a method with history: its still frame converged first */
+    for (int k = 0; m->temporal && k < BENCH_CONVERGE; k++)
+        if (!tyn_renderer_render(r, 0.0f, &err)) goto fail;
     if (m->effect ? !tyn_bench_engine_frame(&eng, r, &err) || !tyn_bench_engine_read(&eng, img, &err)
                   : !tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, img, &err))
         goto fail;
@@ -251,7 +279,19 @@ static bool run_method(tyn_renderer *r, const tyn_scene *s, const options *o, in
         v[3 * n + f] = t.gpu_light_ms;
         v[4 * n + f] = t.cpu_volumes_ms;
     }
+    if (m->temporal) { /* the last moving frame against still frames at its light positions */
+        tyn_image moving, still;
+        if (!tyn_renderer_read(r, &moving, &err)) { free(v); goto fail; }
+        for (int k = 0; k < BENCH_CONVERGE; k++)
+            if (!tyn_renderer_draw(r, &err)) { free(v); tyn_image_release(&moving); goto fail; }
+        bool ok = tyn_renderer_read(r, &still, &err) && tyn_image_compare(&moving, &still, &res->moving, &err);
+        tyn_image_release(&moving);
+        tyn_image_release(&still);
+        if (!ok) { free(v); goto fail; }
+        res->has_moving = true;
+    }
     for (int li = 0; li < nl; li++) tyn_renderer_set_light(r, li, &base[li], NULL);
+    tyn_renderer_set_radiance_cutoff(r, 0, NULL);
     res->method = mi;
     res->frames = n;
     res->ms_min = res->ms_max = v[0];

@@ -17,7 +17,8 @@ static void help(FILE *f)
 {
     fprintf(f,
             "usage: tyndall render SCENE -o OUT.{png,pfm,hdr} [--mode classic|scatter|full|all|raymarch|froxel]\n"
-            "                      [--no-iss] [--steps N] [--froxels WxHxD] [--shadow-map N]\n"
+            "                      [--no-iss] [--cutoff E] [--steps N] [--froxels WxHxD] [--froxel-tile N]\n"
+            "                      [--temporal] [--shadow-map N]\n"
             "                      [--shadows exact|sorted] [--dss table|exact] [--width W --height H] [--time T]\n"
             "                      [--frames N --fps F] [--exposure E|auto]\n"
             "                      [--extinction K] [--albedo A] [--phase-g G]\n"
@@ -37,8 +38,16 @@ static void help(FILE *f)
             "                   Hillaire 2015: inject, integrate front to back, apply)\n"
             "  --steps N        ray-marching steps per pixel (default 64)\n"
             "  --froxels WxHxD  froxel grid: screen tiles across, down, depth slices (default 160x90x64)\n"
+            "  --froxel-tile N  one froxel per N x N pixels instead (engines: 8); the depth from --froxels\n"
+            "  --temporal       froxels as engines ship them: each frame injected at a jittered point\n"
+            "                   of every froxel, blended with the last frames' (reprojected), in half\n"
+            "                   floats: a still image needs --frames (about 16) to converge\n"
             "  --shadow-map N   baselines: texels per cube shadow-map face side (default 1024)\n"
             "  --no-iss         without indirect single scattering\n"
+            "  --cutoff E       each point and spot light only as far as it adds more than the\n"
+            "                   radiance E (W/(m^2 sr)) to a pixel: at most E per light and pixel\n"
+            "                   lost, and a light costs only the pixels and casters it reaches\n"
+            "                   (docs/light-reach.md; default 0: every light everywhere)\n"
             "  --shadows exact  volumetric shadows from each pixel's own order of crossings (default)\n"
             "  --shadows sorted the paper's one global back-to-front order of the shadow planes:\n"
             "                   wrong where planes overlap differently per pixel (for comparison)\n"
@@ -123,8 +132,22 @@ int tyn_cmd_render(int argc, char **argv)
         } else if (!strcmp(a, "--froxels")) {
             if (!tyn_cli_parse_grid("render", a, v, d.baseline.froxels)) return TYN_EXIT_USAGE;
             i++;
+        } else if (!strcmp(a, "--froxel-tile")) {
+            if (!tyn_cli_parse_int("render", a, v, 2, 64, &d.baseline.froxel_tile)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--temporal")) {
+            d.baseline.froxel_temporal = true;
         } else if (!strcmp(a, "--no-iss")) {
             d.no_iss = true;
+        } else if (!strcmp(a, "--cutoff")) {
+            double x;
+            if (!tyn_cli_parse_double("render", a, v, &x)) return TYN_EXIT_USAGE;
+            if (!(x >= 0) || !isfinite(x)) {
+                fprintf(stderr, "tyndall render: --cutoff: expected a radiance >= 0 (W/(m^2 sr)), got '%s'\n", v);
+                return TYN_EXIT_USAGE;
+            }
+            d.radiance_cutoff = (float)x;
+            i++;
         } else if (a[0] == '-' && a[1]) {
             fprintf(stderr, "tyndall render: unknown option '%s' (try 'tyndall render --help')\n", a);
             return TYN_EXIT_USAGE;

@@ -57,6 +57,13 @@ typedef struct tyn_baseline_desc {
     int march_steps;                /* RAYMARCH: steps per pixel (64), at most 4096 */
     int froxels[3];                 /* FROXEL: grid width, height, depth slices (160 x 90 x 64) */
     int shadow_map_size;            /* texels per cube face side (1024); memory 24 B x size^2 per light */
+    /* FROXEL as engines ship it (Godot 4, UE, HDRP; docs/bench.md): froxel_tile > 0 sizes
+     * the grid's width and height from the image, one froxel per tile x tile pixels
+     * (engines: 8; froxels[0..1] then unused, froxels[2] still the slices); temporal:
+     * each frame's injection at a jittered point of every froxel, blended with the last
+     * frames' reprojected into it (a 10 % exponential history), in half-float volumes. */
+    int froxel_tile;                /* 0, or 2..64 pixels */
+    bool froxel_temporal;
 } tyn_baseline_desc;
 
 /* How the lit stretches of a ray are found (docs/gl-renderer.md). EXACT: each pixel's
@@ -77,6 +84,11 @@ typedef struct tyn_renderer_desc {
     tyn_shadow_method shadows;
     tyn_dss_method dss;
     tyn_baseline_desc baseline;
+    /* > 0: each point and spot light reaches, every frame, only as far as it adds more than
+     * this radiance (W/(m^2 sr)) to any pixel: what it adds outside that sphere is at most
+     * radiance_cutoff per light and pixel, and a light costs only the pixels and shadow
+     * casters inside it (docs/light-reach.md). 0: every light everywhere (exact). */
+    float radiance_cutoff;
 } tyn_renderer_desc;
 
 typedef struct tyn_renderer tyn_renderer;
@@ -111,6 +123,8 @@ void tyn_renderer_set_mode(tyn_renderer *r, tyn_render_mode mode, bool no_iss); 
 /* The baselines' parameters (checked: positive, grid at most 1024 x 1024 x 512, shadow
  * maps 16 to 8192); textures are remade at the next draw that needs them. */
 bool tyn_renderer_set_baseline(tyn_renderer *r, const tyn_baseline_desc *b, tyn_error *err);
+/* tyn_renderer_desc.radiance_cutoff for the next frames (checked: finite, >= 0). */
+bool tyn_renderer_set_radiance_cutoff(tyn_renderer *r, float radiance, tyn_error *err);
 /* A new size: remakes only the per-size targets (the float target, G-buffer, depth and
  * the shadow volumes' per-pixel lists), not the tables, meshes or programs, and releases
  * those kept for views of other sizes (composite_view). On error (a size beyond
@@ -232,6 +246,8 @@ typedef struct tyn_frame_timing {
     int volumes_rebuilt, volumes_reused;     /* lights */
     int caster_volumes_rebuilt;              /* (light, caster) volumes built: a caster that moved
                                               * rebuilds its own of every light, the others are kept */
+    int lights_unseen;                       /* with radiance_cutoff: lights whose reach no pixel
+                                              * sees, which cost nothing */
     /* GPU time (timestamp queries) of the surface pass (step 2), of all lights' shadow-
      * volume passes (step 5) and of all lights' light passes (step 3 and the surface
      * terms); the rest of frame_ms is the CPU and the GPU waiting for it */

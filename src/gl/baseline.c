@@ -28,6 +28,11 @@ bool tyn__gl_baseline_check(const tyn_baseline_desc *b, tyn_error *err)
                            b->froxels[i]);
             return false;
         }
+    if (b->froxel_tile != 0 && (b->froxel_tile < 2 || b->froxel_tile > 64)) {
+        tyn__set_error(err, "baseline: froxel_tile must be 2..64 pixels (0: the froxel grid as given), got %d",
+                       b->froxel_tile);
+        return false;
+    }
     if (b->shadow_map_size != 0 && (b->shadow_map_size < 16 || b->shadow_map_size > 8192)) {
         tyn__set_error(err, "baseline: shadow_map_size must be 16..8192 (0: %d), got %d", DEFAULT_SMAP, b->shadow_map_size);
         return false;
@@ -43,7 +48,7 @@ bool tyn__gl_baseline_check(const tyn_baseline_desc *b, tyn_error *err)
 static bool ensure_programs(tyn__gl_baselines *b, tyn_error *err)
 {
     if (b->linked) return true;
-    enum { N = 6 };
+    enum { N = 8 };
     const tyn__gl_program_desc descs[N] = {
         {"surface.vert", "shadowmap.frag", NULL, NULL, LIST(TYN__U_VIEW_PROJ, TYN__U_MODEL, TYN__U_LIGHT_POS, TYN__U_SHADOW_FAR)},
         {"surface.vert", "shadowmap.frag", NULL, "#define TYN_SHADOW_ORTHO 1\n", LIST(TYN__U_VIEW_PROJ, TYN__U_MODEL)},
@@ -54,8 +59,14 @@ static bool ensure_programs(tyn__gl_baselines *b, tyn_error *err)
         {NULL, "froxel_integrate.comp", "baseline.glsl", NULL, LIST(TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID)},
         {"fullscreen.vert", "froxel_apply.frag", "baseline.glsl", NULL,
          LIST(LIGHTS, TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_SURFACE_TERMS)},
+        {NULL, "froxel_inject.comp", "baseline.glsl", "#define TYN_FROXEL_TEMPORAL 1\n#define TYN_FX_FORMAT rgba16f\n",
+         LIST(LIGHTS, TYN__U_BOX_LO, TYN__U_BOX_HI, TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_JITTER,
+              TYN__U_PREV_VIEW_PROJ, TYN__U_PREV_SLICES)},
+        {NULL, "froxel_integrate.comp", "baseline.glsl", "#define TYN_FX_FORMAT rgba16f\n",
+         LIST(TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID)},
     };
-    tyn__gl_program *progs[N] = {&b->smap, &b->smap_ortho, &b->march, &b->inject, &b->integrate, &b->apply};
+    tyn__gl_program *progs[N] = {&b->smap, &b->smap_ortho, &b->march, &b->inject, &b->integrate, &b->apply,
+                                 &b->inject_t, &b->integrate_h};
     for (int i = 0; i < N; i++)
         if (!tyn__gl_program_link_kept(&descs[i], progs[i], &b->kept, err)) {
             for (int k = 0; k < i; k++) tyn__gl_program_release(progs[k]);
@@ -67,12 +78,16 @@ static bool ensure_programs(tyn__gl_baselines *b, tyn_error *err)
 
 void tyn__gl_baselines_destroy(tyn__gl_baselines *b)
 {
-    tyn__gl_program *progs[6] = {&b->smap, &b->smap_ortho, &b->march, &b->inject, &b->integrate, &b->apply};
-    for (int i = 0; i < 6; i++) tyn__gl_program_release(progs[i]);
+    tyn__gl_program *progs[8] = {&b->smap, &b->smap_ortho, &b->march, &b->inject, &b->integrate, &b->apply,
+                                 &b->inject_t, &b->integrate_h};
+    for (int i = 0; i < 8; i++) tyn__gl_program_release(progs[i]);
     GLuint tex[5] = {b->tex_smap, b->tex_fx_in, b->tex_fx_l, b->tex_fx_t, b->tex_sunmap};
     glDeleteTextures(5, tex);
     glDeleteFramebuffers(1, &b->fbo_smap);
     glDeleteBuffers(1, &b->ssbo_lights);
+    glDeleteTextures(1, &b->tex_fx_hist);
+    free(b->smap_pos);
+    free(b->smap_models);
     memset(b, 0, sizeof *b);
 }
 
@@ -105,7 +120,11 @@ static void fog_box(const tyn__gl_frame *f, float lo[3], float hi[3])
 static void shadow_maps(tyn__gl_baselines *b, tyn__gl_frame *f, int size, float shadow_far)
 {
     int nl = f->num_lights > 0 ? f->num_lights : 1;
+    bool all = b->smap_far != shadow_far || b->smap_models_n != f->num_objects ||
+               memcmp(b->smap_models, f->models, sizeof(float) * 16 * (size_t)f->num_objects);
     if (b->smap_lights < nl || b->smap_size != size) {
+        all = true;
+        b->smap_pos = tyn__xrealloc(b->smap_pos, sizeof(float) * 3 * (size_t)nl);
         glDeleteTextures(1, &b->tex_smap);
         glCreateTextures(GL_TEXTURE_CUBE_MAP_ARRAY, 1, &b->tex_smap);
         glTextureStorage3D(b->tex_smap, 1, GL_DEPTH_COMPONENT32F, size, size, 6 * nl);
@@ -129,8 +148,13 @@ static void shadow_maps(tyn__gl_baselines *b, tyn__gl_frame *f, int size, float 
     const tyn__gl_program *p = &b->smap;
     tyn__gl_set_1f(p, TYN__U_SHADOW_FAR, shadow_far);
     for (int li = 0; li < f->num_lights; li++) {
-        if (tyn__gl_type_of(&f->lights[li])->at_infinity) continue; /* sun_maps */
+        if (tyn__gl_type_of(&f->lights[li])->at_infinity) { /* sun_maps */
+            b->smap_pos[3 * li] = NAN;
+            continue;
+        }
         const float *L = f->lights[li].position;
+        if (!all && !memcmp(b->smap_pos + 3 * li, L, sizeof(float) * 3)) continue; /* as drawn last */
+        memcpy(b->smap_pos + 3 * li, L, sizeof(float) * 3);
         tyn__gl_set_3fv(p, TYN__U_LIGHT_POS, L);
         for (int face = 0; face < 6; face++) {
             const float *d = dirs[face], *up = ups[face];
@@ -142,6 +166,12 @@ static void shadow_maps(tyn__gl_baselines *b, tyn__gl_frame *f, int size, float 
             tyn__gl_set_mat4(p, TYN__U_VIEW_PROJ, vp);
             tyn__gl_frame_draw_objects(f, p, true);
         }
+    }
+    if (all) { /* what they were drawn with */
+        b->smap_far = shadow_far;
+        b->smap_models_n = f->num_objects;
+        b->smap_models = tyn__xrealloc(b->smap_models, sizeof(float) * 16 * ((size_t)f->num_objects + 1));
+        memcpy(b->smap_models, f->models, sizeof(float) * 16 * (size_t)f->num_objects);
     }
 }
 
@@ -227,7 +257,11 @@ bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_bas
         static const int def[3] = {DEFAULT_FX, DEFAULT_FY, DEFAULT_FZ};
         int dims[3];
         for (int i = 0; i < 3; i++) dims[i] = d->froxels[i] ? d->froxels[i] : def[i];
-        tyn__gl_froxel_draw(b, f, &in, dims);
+        if (d->froxel_tile) { /* one froxel per tile x tile pixels */
+            dims[0] = (f->width + d->froxel_tile - 1) / d->froxel_tile;
+            dims[1] = (f->height + d->froxel_tile - 1) / d->froxel_tile;
+        }
+        tyn__gl_froxel_draw(b, f, &in, dims, d->froxel_temporal);
     } else {
         tyn__gl_march_draw(b, f, &in, mode == TYN_MODE_RAYMARCH ? (d->march_steps ? d->march_steps : DEFAULT_STEPS) : 0);
     }

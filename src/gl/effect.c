@@ -61,6 +61,16 @@ static bool create_passes(tyn_renderer *r, const tyn_phase *phase, int width, in
            tyn__gl_present_create(&r->present, err);
 }
 
+static bool cutoff_ok(float radiance, tyn_error *err)
+{
+    if (!(radiance >= 0) || !isfinite(radiance)) {
+        tyn__set_error(err, "renderer: radiance_cutoff must be a radiance >= 0 (W/(m^2 sr); 0: off), got %g",
+                       (double)radiance);
+        return false;
+    }
+    return true;
+}
+
 static bool size_ok(int width, int height, tyn_error *err)
 {
     GLint max_size = 0;
@@ -127,7 +137,7 @@ tyn_renderer *tyn__effect_create(const tyn__effect_init *in, tyn_error *err)
                        (const char *)glGetString(GL_VERSION), tyn_gl_renderer_string());
         return NULL;
     }
-    if (!tyn__gl_baseline_check(&desc->baseline, err)) return NULL;
+    if (!tyn__gl_baseline_check(&desc->baseline, err) || !cutoff_ok(desc->radiance_cutoff, err)) return NULL;
     if (in->medium && !lights_supported(in->medium, in->lights, in->num_lights, 0, err)) return NULL;
     if (!size_ok(desc->width, desc->height, err)) return NULL;
     tyn_renderer *r = tyn__xcalloc(1, sizeof *r);
@@ -144,7 +154,8 @@ tyn_renderer *tyn__effect_create(const tyn__effect_init *in, tyn_error *err)
     r->models = tyn__xcalloc(16, sizeof *r->models);
     tyn__gl_caller_state saved;
     tyn__effect_enter(r, &saved);
-    bool ok = create_passes(r, in->phase, desc->width, desc->height, err);
+    bool ok = create_passes(r, in->phase, desc->width, desc->height, err) &&
+              (!(desc->radiance_cutoff > 0) || tyn__gl_shadow_use_reach(&r->shadow, err));
     ok = tyn__effect_leave(r, &saved, "renderer: creating", ok ? err : NULL) && ok;
     if (!ok) {
         tyn__effect_destroy(r);
@@ -230,6 +241,19 @@ bool tyn_renderer_set_baseline(tyn_renderer *r, const tyn_baseline_desc *b, tyn_
 {
     if (!tyn__gl_baseline_check(b, err)) return false;
     r->desc.baseline = *b;
+    return true;
+}
+
+bool tyn_renderer_set_radiance_cutoff(tyn_renderer *r, float radiance, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err) || !cutoff_ok(radiance, err)) return false;
+    if (radiance > 0 && !r->shadow.prog_reach.id) {
+        tyn__gl_caller_state saved;
+        tyn__effect_enter(r, &saved);
+        bool ok = tyn__gl_shadow_use_reach(&r->shadow, err);
+        if (!(tyn__effect_leave(r, &saved, "set_radiance_cutoff", ok ? err : NULL) && ok)) return false;
+    }
+    r->desc.radiance_cutoff = radiance;
     return true;
 }
 
@@ -342,7 +366,71 @@ static tyn__gl_light_flags light_flags(const tyn_renderer *r, int li, size_t nv,
                                  .outside = !tyn__gl_type_of(l)->at_infinity && f->medium &&
                                             !tyn_medium_contains(f->medium, l->position),
                                  .stencil = f->medium == NULL,
-                                 .eye_count = eye_count};
+                                 .eye_count = eye_count,
+                                 .reach = {INFINITY, {0, 0, f->width, f->height}}};
+}
+
+/* the largest value of the surfaces' BRDFs (Lambert + normalised Phong at its peak), and
+ * at least a white Lambert surface's (a caller's, composite_view) */
+static double brdf_max(const tyn__gl_frame *f)
+{
+    double most = 1 / TYN__PI;
+    for (int i = 0; i < f->num_materials; i++)
+        for (int c = 0; c < 3; c++) {
+            const tyn_material *m = &f->materials[i];
+            double v = m->diffuse[c] / TYN__PI + m->specular[c] * (m->shininess + 1) / (2 * TYN__PI);
+            if (v > most) most = v;
+        }
+    return most;
+}
+
+/* the target's pixels that the sphere (c, radius) can cover: its bounding box's corners
+ * projected, widened by a pixel; the whole target when a corner is not in front of the eye */
+static void reach_rect(const tyn__gl_frame *f, const float c[3], float radius, int rect[4])
+{
+    float lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    const float *m = f->view_proj;
+    for (int k = 0; k < 8; k++) {
+        float p[3] = {c[0] + (k & 1 ? radius : -radius), c[1] + (k & 2 ? radius : -radius),
+                      c[2] + (k & 4 ? radius : -radius)};
+        float clip[4];
+        for (int i = 0; i < 4; i++) clip[i] = m[i] * p[0] + m[4 + i] * p[1] + m[8 + i] * p[2] + m[12 + i];
+        if (!(clip[3] > 1e-6f * radius)) {
+            rect[0] = rect[1] = 0;
+            rect[2] = f->width;
+            rect[3] = f->height;
+            return;
+        }
+        for (int i = 0; i < 2; i++) {
+            lo[i] = fminf(lo[i], clip[i] / clip[3]);
+            hi[i] = fmaxf(hi[i], clip[i] / clip[3]);
+        }
+    }
+    int size[2] = {f->width, f->height};
+    for (int i = 0; i < 2; i++) {
+        double a = floor((lo[i] * 0.5 + 0.5) * size[i]) - 1, b = ceil((hi[i] * 0.5 + 0.5) * size[i]) + 1;
+        a = a < 0 ? 0 : a > size[i] ? size[i] : a;
+        b = b < a ? a : b > size[i] ? size[i] : b;
+        rect[i] = (int)a;
+        rect[2 + i] = (int)(b - a);
+    }
+}
+
+/* light li's reach this frame (docs/light-reach.md): none for a sun or without a cutoff */
+static tyn__gl_reach light_reach(const tyn_renderer *r, int li)
+{
+    const tyn__gl_frame *f = &r->frame;
+    const tyn_light *l = &r->lights[li];
+    tyn__gl_reach rc = {INFINITY, {0, 0, f->width, f->height}};
+    if (!(r->desc.radiance_cutoff > 0) || tyn__gl_type_of(l)->at_infinity) return rc;
+    tyn_reach b = tyn_reach_of(&f->reach_phase, f->medium, f->medium && !r->desc.no_iss, brdf_max(f), l->intensity);
+    double d2 = 0;
+    for (int i = 0; i < 3; i++) d2 += ((double)l->position[i] - f->eye.pos[i]) * ((double)l->position[i] - f->eye.pos[i]);
+    double radius = tyn_reach_radius(&b, sqrt(d2), r->desc.radiance_cutoff);
+    if (!(radius < 1e30)) return rc;
+    rc.radius = (float)radius;
+    reach_rect(f, l->position, rc.radius, rc.rect);
+    return rc;
 }
 
 /* per light: steps 1 and 4, step 5, then step 3; adds the CPU seconds of steps 1 and 4 */
@@ -351,11 +439,22 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
     tyn__gl_frame *f = &r->frame;
     bool ok = true;
     tyn__gl_shadow_begin(&r->shadow, f);
+    r->timing.lights_unseen = 0;
     for (int li = 0; li < r->num_lights; li++) {
         int eye_count = 0;
-        size_t nv = tyn__gl_shadow_draw(&r->shadow, f, li, f->medium == NULL, &eye_count, cpu);
-        if (!(ok = tyn__gl_light_draw(&r->light, f, &r->lights[li], light_flags(r, li, nv, eye_count), err))) break;
+        tyn__gl_reach reach = light_reach(r, li);
+        if (reach.rect[2] == 0 || reach.rect[3] == 0) { /* its reach is out of sight: it adds nothing */
+            r->timing.lights_unseen++;
+            continue;
+        }
+        size_t nv = tyn__gl_shadow_draw(&r->shadow, f, li, f->medium == NULL, &reach, &eye_count, cpu);
+        tyn__gl_light_flags flags = light_flags(r, li, nv, eye_count);
+        flags.reach = reach;
+        if (!(ok = tyn__gl_light_draw(&r->light, f, &r->lights[li], flags, err))) break;
     }
+    tyn__gl_pass_state off = f->state; /* no scissor left for what follows (a redrawn frame's clears) */
+    off.scissor = false;
+    tyn__gl_apply(&f->state, &off);
     r->timing.volumes_rebuilt = r->shadow.rebuilt;
     r->timing.volumes_reused = r->shadow.reused;
     r->timing.caster_volumes_rebuilt = r->shadow.casters_rebuilt;

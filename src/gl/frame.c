@@ -95,6 +95,7 @@ bool tyn__gl_frame_set_phase(tyn__gl_frame *f, const tyn_phase *phase, tyn_error
     }
     f->gamma = g;
     f->surf = sf;
+    f->reach_phase = tyn_reach_phase_of(phase);
     f->phase_serial++;
     f->tex_gamma = texture_array(g.n_angle, g.n_lambda, 2, g.data);
     f->iss_layers = -1; /* tex_surface made by tyn__gl_frame_iss_layers */

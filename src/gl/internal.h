@@ -23,6 +23,7 @@ typedef enum tyn__uniform {
     TYN__U_SCALE, TYN__U_SHADOW_FAR, TYN__U_NUM_LIGHTS, TYN__U_SHADOW_TEXEL, TYN__U_BOX_LO, TYN__U_BOX_HI,
     TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT, TYN__U_SPOT_DIR, TYN__U_SPOT_COS, TYN__U_SPOT_LAYER, TYN__U_SPOT_BINS,
     TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH, TYN__U_DIRECT, TYN__U_CALLER_SURFACES, TYN__U_DOWNSAMPLE,
+    TYN__U_REACH, TYN__U_JITTER, TYN__U_PREV_VIEW_PROJ, TYN__U_PREV_SLICES,
     TYN__U_COUNT
 } tyn__uniform;
 
@@ -89,6 +90,8 @@ typedef struct tyn__gl_pass_state {
                                  * where the depth test passes; EQUAL: only where the stencil
                                  * equals stencil_ref, unchanged */
     int stencil_ref;
+    bool scissor;               /* only inside scissor_box (x, y, w, h): a light's reach */
+    int scissor_box[4];
 } tyn__gl_pass_state;
 /* Sets what differs between *cache (the state in place) and *want; *cache = *want. */
 void tyn__gl_apply(tyn__gl_pass_state *cache, const tyn__gl_pass_state *want);
@@ -210,6 +213,7 @@ typedef struct tyn__gl_frame {
      * diffuse + shininess, specular), depth-stencil */
     GLuint fbo, tex_color, tex_dist, tex_normal, tex_diffuse, tex_specular, rb_depth, vao_empty, ubo;
     tyn_gamma_table gamma;          /* the phase function's tables, and their textures */
+    tyn_reach_phase reach_phase;    /* its constants for the lights' reach (tyn_reach_phase_of) */
     tyn_surface_tables surf;
     GLuint tex_gamma, tex_phase, tex_surface; /* tex_surface: Lambert, then one Phong layer per
                                                * distinct exponent of the scene's materials */
@@ -311,6 +315,10 @@ void tyn__gl_surface_destroy(tyn__gl_surface_pass *p);
 /* step 2 from the scene's objects, or (f->view set) from the caller's depth texture */
 void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f);
 
+/* A light's reach this frame (docs/light-reach.md): its radius (INFINITY: none) and the
+ * target's pixels it can touch, x, y, w, h (the whole target without a reach) */
+typedef struct tyn__gl_reach { float radius; int rect[4]; } tyn__gl_reach;
+
 /* pass_shadow.c: steps 1 and 4 on the CPU, kept per light; step 5, the crossings */
 typedef struct tyn__gl_volume_cache {
     float light[4];                 /* the light the volumes were built for (homogeneous:
@@ -323,6 +331,9 @@ typedef struct tyn__gl_volume_cache {
      * those of its model matrix (an object that moved rebuilds only its own) */
     size_t *obj_at, *obj_n;
     bool *obj_ok;
+    float reach;                    /* the reach they were built for (INFINITY: none); kept while
+                                     * the frame's is between half of it and it */
+    bool *obj_far;                  /* per object: beyond the reach (no volumes, not counted) */
     float eye[3];                   /* the eye eye_count was counted for */
     int eye_count;                  /* the volumes containing it */
     bool eye_valid;
@@ -333,6 +344,7 @@ enum { TYN__SLOTS = 8 };            /* crossings per pixel in its own slots (sha
 extern const char tyn__gl_slots_define[]; /* "#define TYN_SLOTS 8\n" for the shaders */
 typedef struct tyn__gl_shadow_pass {
     tyn__gl_program prog, prog_count; /* the crossings; the stencil count */
+    tyn__gl_program prog_reach;     /* the crossings inside a light's reach (made on first use) */
     bool sorted;                    /* --shadows sorted: the paper's global order */
     /* per pixel its count of crossings and the head of its overflow list; its TYN__SLOTS
      * slots (and their ranks, sorted); the overflow nodes */
@@ -366,6 +378,8 @@ void tyn__gl_shadow_forget(tyn__gl_shadow_pass *p, int light);     /* a new ligh
 void tyn__gl_shadow_remove(tyn__gl_shadow_pass *p, int light);     /* the lights after it move down */
 /* before the lights: every cached volume dropped if a caster moved */
 void tyn__gl_shadow_begin(tyn__gl_shadow_pass *p, const tyn__gl_frame *f);
+/* links the crossings' program for lights with a reach; before any draw with one */
+bool tyn__gl_shadow_use_reach(tyn__gl_shadow_pass *p, tyn_error *err);
 /* light li's volumes (rebuilt or reused) and their crossings in front of the visible
  * surfaces into the per-pixel lists, left bound for the light pass (those behind are
  * rejected by the depth test: the count at the eye, which needed them, comes from the
@@ -373,9 +387,12 @@ void tyn__gl_shadow_begin(tyn__gl_shadow_pass *p, const tyn__gl_frame *f);
  * CPU seconds of steps 1 and 4 and of the eye's count to *cpu_seconds. With count_only
  * (no volumetric shadows to draw: the count at the surfaces is all the light pass needs),
  * the crossings are counted in the stencil buffer instead (Everitt and Kilgard's z-pass,
- * the count at the eye from the CPU), no list. */
-size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, bool count_only, int *eye_count,
-                           double *cpu_seconds);
+ * the count at the eye from the CPU), no list. With a reach (reach->radius finite; see
+ * tyn__gl_shadow_use_reach) only the casters it touches have volumes, and the stencil or
+ * the lists are cleared and drawn in reach->rect, the lists holding only the crossings
+ * inside the sphere (those before it added to the count at its entry). */
+size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, bool count_only,
+                           const tyn__gl_reach *reach, int *eye_count, double *cpu_seconds);
 /* after a frame's lights: whether a light wanted more overflow nodes than there were (its
  * pixels then lack crossings); if so the node buffer has grown and the frame must be
  * drawn again. Reads the per-light log back: the one wait for the GPU per frame. */
@@ -417,11 +434,12 @@ static inline float tyn__gl_spot_bin(float r)
  * without MEDIUM, only SURFACE, SHADOWS and a type bit (classic; the composite's
  * medium-free frame draws none); VOLUMETRIC, ISS, TABLE and BOUNDED only with MEDIUM;
  * SORTED only with SHADOWS; OUTSIDE only with BOUNDED, never with SUN; TABLE never with
- * SUN; LOBE_MIX only with SPOT, ISS and SURFACE; SPOT and SUN exclusive. */
+ * SUN; LOBE_MIX only with SPOT, ISS and SURFACE; SPOT and SUN exclusive; REACH (a light's
+ * reach, docs/light-reach.md) never with SUN. */
 enum {
     TYN__V_MEDIUM = 1, TYN__V_VOLUMETRIC = 2, TYN__V_ISS = 4, TYN__V_SHADOWS = 8, TYN__V_SURFACE = 16,
     TYN__V_SORTED = 32, TYN__V_TABLE = 64, TYN__V_SPOT = 128, TYN__V_BOUNDED = 256, TYN__V_OUTSIDE = 512,
-    TYN__V_SUN = 1024, TYN__V_LOBE_MIX = 2048
+    TYN__V_SUN = 1024, TYN__V_LOBE_MIX = 2048, TYN__V_REACH = 4096
 };
 typedef struct tyn__gl_light_flags {
     bool iss, volumetric, shadows, sorted, table;
@@ -429,6 +447,7 @@ typedef struct tyn__gl_light_flags {
     bool outside;               /* the light is outside the medium's bounds */
     bool stencil;               /* the shadows counted in the stencil buffer (no list) */
     int eye_count;              /* the light's volumes containing the eye */
+    tyn__gl_reach reach;        /* its reach this frame (docs/light-reach.md); radius INFINITY: none */
 } tyn__gl_light_flags;
 enum { TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256, TYN__GRID_THREADS = 8 };
 typedef struct tyn__gl_light_pass {
@@ -498,6 +517,7 @@ typedef struct tyn__gl_baseline_inputs {
 } tyn__gl_baseline_inputs;
 typedef struct tyn__gl_baselines {
     tyn__gl_program smap, smap_ortho, march, inject, integrate, apply;
+    tyn__gl_program inject_t, integrate_h; /* froxel_temporal: jittered, reprojected, half floats */
     bool linked;
     tyn__gl_link_failure kept;
     GLuint tex_smap, fbo_smap, ssbo_lights;
@@ -506,6 +526,17 @@ typedef struct tyn__gl_baselines {
     int sunmap_lights, sunmap_size; /* what tex_sunmap was made for */
     GLuint tex_fx_in, tex_fx_l, tex_fx_t;
     int fx_dims[3];                 /* what the froxel textures were made for */
+    bool fx_half;                   /* ... and whether in half floats (froxel_temporal) */
+    GLuint tex_fx_hist;             /* froxel_temporal: the last frame's blended injection */
+    bool fx_history;                /* it holds one, seen through prev_view_proj */
+    float prev_view_proj[16], prev_z0, prev_zfar;
+    unsigned fx_frame;              /* the jitter's frame */
+    /* the cube shadow maps as last drawn: redrawn only for a light that moved, or when a
+     * caster moved or the maps' range changed (engines cache static lights' maps) */
+    float *smap_pos;                /* per light: its position (NAN: not drawn) */
+    float *smap_models;             /* the casters' model matrices they were drawn with */
+    int smap_models_n;
+    float smap_far;
     unsigned frame_index;           /* the ray-marching jitter's frame */
 } tyn__gl_baselines;
 bool tyn__gl_baseline_check(const tyn_baseline_desc *b, tyn_error *err);
@@ -516,7 +547,9 @@ bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_bas
 /* the uniforms of baseline.glsl (lights, shadow maps, fog box, slices) on p */
 void tyn__gl_baseline_uniforms(const tyn__gl_program *p, const tyn__gl_frame *f, const tyn__gl_baseline_inputs *in);
 void tyn__gl_march_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn__gl_baseline_inputs *in, int steps);
-void tyn__gl_froxel_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn__gl_baseline_inputs *in, const int dims[3]);
+/* temporal: jittered injection blended with the last frame's, reprojected (froxel_temporal) */
+void tyn__gl_froxel_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn__gl_baseline_inputs *in, const int dims[3],
+                         bool temporal);
 
 /* baseline_inputs.c: a sun's light space fitted to the fog box: x along rt, y along up,
  * z along the light's travel d (unit), each scaled so that the box's projection spans

@@ -26,6 +26,7 @@ static int variant_key(const tyn__gl_frame *f, const tyn__gl_light_type *type, t
     if (flags.shadows && !flags.stencil) k |= TYN__V_SHADOWS | (flags.sorted ? TYN__V_SORTED : 0);
     if (f->surface_terms) k |= TYN__V_SURFACE;
     if (f->medium && f->medium->bounded) k |= TYN__V_BOUNDED | (flags.outside ? TYN__V_OUTSIDE : 0);
+    if (isfinite(flags.reach.radius)) k |= TYN__V_REACH;
     return type->variant(f, k);
 }
 
@@ -33,18 +34,19 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
 {
     for (int i = 0; i < p->num_variants; i++) /* a few dozen at most: the combinations in use */
         if (p->variants[i].key == key) return p->variants[i].prog;
-    char defines[460];
+    char defines[500];
     snprintf(defines, sizeof defines,
              "%s#define TYN_LIGHT_MEDIUM %d\n#define TYN_LIGHT_VOLUMETRIC %d\n#define TYN_LIGHT_ISS %d\n"
              "#define TYN_LIGHT_SHADOWS %d\n#define TYN_LIGHT_SURFACE %d\n#define TYN_LIGHT_SORTED %d\n"
              "#define TYN_LIGHT_TABLE %d\n#define TYN_LIGHT_SPOT %d\n#define TYN_LIGHT_BOUNDED %d\n"
-             "#define TYN_LIGHT_OUTSIDE %d\n#define TYN_LIGHT_SUN %d\n#define TYN_LIGHT_LOBE_MIX %d\n",
+             "#define TYN_LIGHT_OUTSIDE %d\n#define TYN_LIGHT_SUN %d\n#define TYN_LIGHT_LOBE_MIX %d\n"
+             "#define TYN_LIGHT_REACH %d\n",
              tyn__gl_slots_define, !!(key & TYN__V_MEDIUM), !!(key & TYN__V_VOLUMETRIC), !!(key & TYN__V_ISS),
              !!(key & TYN__V_SHADOWS), !!(key & TYN__V_SURFACE), !!(key & TYN__V_SORTED), !!(key & TYN__V_TABLE),
              !!(key & TYN__V_SPOT), !!(key & TYN__V_BOUNDED), !!(key & TYN__V_OUTSIDE), !!(key & TYN__V_SUN),
-             !!(key & TYN__V_LOBE_MIX));
+             !!(key & TYN__V_LOBE_MIX), !!(key & TYN__V_REACH));
     /* a variant with neither the medium nor the surfaces adds nothing and reads no light */
-    tyn__uniform uniforms[8];
+    tyn__uniform uniforms[9];
     int nu = 0;
     if (key & (TYN__V_MEDIUM | TYN__V_SURFACE)) { uniforms[nu++] = TYN__U_LIGHT_POS; uniforms[nu++] = TYN__U_LIGHT_I; }
     if (key & TYN__V_SPOT) { uniforms[nu++] = TYN__U_SPOT_DIR; uniforms[nu++] = TYN__U_SPOT_COS; }
@@ -54,6 +56,7 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
     }
     if ((key & TYN__V_SHADOWS) && (key & (TYN__V_SURFACE | TYN__V_VOLUMETRIC))) uniforms[nu++] = TYN__U_EYE_COUNT;
     if (key & TYN__V_SURFACE) uniforms[nu++] = TYN__U_DIRECT;
+    if ((key & TYN__V_REACH) && (key & (TYN__V_MEDIUM | TYN__V_SURFACE))) uniforms[nu++] = TYN__U_REACH;
     const tyn__gl_program_desc d = {"fullscreen.vert", "light.frag",
                                     "light_common.glsl light_spot.glsl light_sun.glsl light_point.glsl", defines, uniforms, nu};
     tyn__gl_program *v = tyn__xcalloc(1, sizeof *v);
@@ -140,6 +143,8 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
         st.stencil = TYN__STENCIL_EQUAL;
         st.stencil_ref = (256 - flags.eye_count % 256) % 256;
     }
+    st.scissor = isfinite(flags.reach.radius); /* only where the light's reach can be seen */
+    memcpy(st.scissor_box, flags.reach.rect, sizeof st.scissor_box);
     tyn__gl_apply(&f->state, &st);
     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
     tyn__gl_frame_bind_gbuffer(f);
@@ -153,6 +158,7 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
     type->bind(p, g, key, flags.index, light); /* the type's tables (tyn__gl_light_tables) and uniforms */
     if (g->loc[TYN__U_EYE_COUNT] >= 0) tyn__gl_set_1i(g, TYN__U_EYE_COUNT, flags.eye_count);
     if (g->loc[TYN__U_DIRECT] >= 0) tyn__gl_set_1f(g, TYN__U_DIRECT, f->direct_terms ? 1.0f : 0.0f);
+    if (g->loc[TYN__U_REACH] >= 0) tyn__gl_set_1f(g, TYN__U_REACH, flags.reach.radius);
     tyn__gl_frame_fullscreen(f);
     tyn__gl_frame_stamp(f, TYN__STAMP_LIGHT);
     return true;

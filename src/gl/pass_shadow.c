@@ -11,6 +11,7 @@
  * far cap lies at infinity. The overflow nodes grow, and the frame is drawn again, when a
  * light wanted more than they hold (checked once per frame, after it). Without a medium
  * the same sides are counted in the stencil buffer instead (count_only). */
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -139,9 +140,10 @@ static void objects_destroy(tyn__gl_shadow_pass *p)
         free(c->obj_at);
         free(c->obj_n);
         free(c->obj_ok);
+        free(c->obj_far);
         c->facing = NULL;
         c->obj_at = c->obj_n = NULL;
-        c->obj_ok = NULL;
+        c->obj_ok = c->obj_far = NULL;
         c->valid = c->eye_valid = false;
     }
 }
@@ -174,6 +176,7 @@ void tyn__gl_shadow_destroy(tyn__gl_shadow_pass *p)
 {
     tyn__gl_program_release(&p->prog);
     tyn__gl_program_release(&p->prog_count);
+    tyn__gl_program_release(&p->prog_reach);
     per_size_destroy(p);
     objects_destroy(p);
     for (int i = 0; i < p->cache_cap; i++) free(p->cache[i].v);
@@ -266,7 +269,36 @@ typedef struct volume_job {
     const float *light;
     bool *facing;               /* the cache entry's, every object at its tri_slab */
     const bool *ok;             /* the objects whose volumes are kept (skipped here) */
+    float reach;                /* the light's reach (INFINITY: none) */
+    bool *far;                  /* the cache entry's: objects beyond it */
 } volume_job;
+
+/* whether object i's world bounds (its mesh's box through its model matrix) lie farther
+ * than reach from the light at l: then its shadow lies outside the reach's sphere too (a
+ * point of it is farther from the light than the caster) */
+static bool beyond_reach(const tyn__gl_frame *f, int i, const float *l, float reach)
+{
+    if (!isfinite(reach) || l[3] == 0) return false;
+    const tyn_mesh *m = &f->objects[i].mesh;
+    const float *M = f->models + 16 * (size_t)i;
+    float lo[3], hi[3];
+    for (int a = 0; a < 3; a++) { /* the box of the transformed box: centre and half-extent */
+        float c = M[12 + a], e = 0;
+        for (int b = 0; b < 3; b++) {
+            float mc = 0.5f * (m->bounds_min[b] + m->bounds_max[b]), me = 0.5f * (m->bounds_max[b] - m->bounds_min[b]);
+            c += M[4 * b + a] * mc;
+            e += fabsf(M[4 * b + a]) * me;
+        }
+        lo[a] = c - e;
+        hi[a] = c + e;
+    }
+    double d2 = 0;
+    for (int a = 0; a < 3; a++) {
+        double q = l[a] < lo[a] ? lo[a] - l[a] : l[a] > hi[a] ? l[a] - hi[a] : 0;
+        d2 += q * q;
+    }
+    return d2 > (double)reach * reach * (1 + 1e-5);
+}
 
 static void volume_worker(void *arg, int first, int step)
 {
@@ -277,7 +309,9 @@ static void volume_worker(void *arg, int first, int step)
     for (int i = first; i < f->num_objects; i += step) {
         if (j->ok[i]) continue;
         p->slab_count[i] = 0;
+        j->far[i] = false;
         if (!f->objects[i].casts_shadows) continue;
+        if ((j->far[i] = beyond_reach(f, i, j->light, j->reach))) continue;
         size_t caps;
         p->slab_count[i] = tyn_shadow_volume_sides4(&f->objects[i].mesh, f->models + 16 * (size_t)i, j->light,
                                                     p->volume + 4 * p->slab[i], NULL, &caps, j->facing + p->tri_slab[i],
@@ -290,7 +324,7 @@ static void volume_worker(void *arg, int first, int step)
  * Scenes with many caster triangles share the objects among threads; the volumes are
  * then packed in object order, so they are the same as from one thread and as a full
  * rebuild, vertex for vertex. */
-static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, int li)
+static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, int li, float reach)
 {
     int no = f->num_objects;
     float l4[4];
@@ -300,10 +334,16 @@ static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame
         vc->obj_at = tyn__xcalloc((size_t)no + 1, sizeof *vc->obj_at);
         vc->obj_n = tyn__xcalloc((size_t)no + 1, sizeof *vc->obj_n);
         vc->obj_ok = tyn__xcalloc((size_t)no + 1, sizeof *vc->obj_ok);
+        vc->obj_far = tyn__xcalloc((size_t)no + 1, sizeof *vc->obj_far);
         vc->valid = false;
     }
-    if (!vc->valid || memcmp(vc->light, l4, sizeof vc->light)) /* a new light: every object again */
+    /* a new light, or a reach beyond the one they were built for or below half of it:
+     * every object again (INFINITY, no reach, is kept by INFINITY only) */
+    bool reach_kept = reach <= vc->reach && (reach >= 0.5f * vc->reach || isinf(reach));
+    if (!vc->valid || memcmp(vc->light, l4, sizeof vc->light) || !reach_kept) {
         memset(vc->obj_ok, 0, sizeof *vc->obj_ok * (size_t)no);
+        vc->reach = reach;
+    }
     int todo = 0, todo_triangles = 0;
     for (int i = 0; i < no; i++)
         if (!vc->obj_ok[i]) {
@@ -316,7 +356,7 @@ static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame
     }
     if (!vc->facing) vc->facing = tyn__xmalloc(sizeof(bool) * ((size_t)p->caster_triangles + 1));
     /* the objects interleaved over the parts, each part with its own scratch (world) */
-    volume_job job = {p, f, l4, vc->facing, vc->obj_ok};
+    volume_job job = {p, f, l4, vc->facing, vc->obj_ok, vc->reach, vc->obj_far};
     tyn__parallel_for(todo_triangles >= TYN__SHADOW_THREADED_TRIANGLES ? p->threads : 1, volume_worker, &job);
     /* packed in object order: the new volumes from their slabs, the kept ones from v */
     size_t nv = 0;
@@ -343,11 +383,22 @@ static tyn__gl_volume_cache *volumes(tyn__gl_shadow_pass *p, const tyn__gl_frame
     return vc;
 }
 
-size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, bool count_only, int *eye_count,
-                           double *cpu_seconds)
+bool tyn__gl_shadow_use_reach(tyn__gl_shadow_pass *p, tyn_error *err)
+{
+    if (p->prog_reach.id) return true;
+    static const tyn__uniform reach_uniforms[] = {TYN__U_VIEW_PROJ, TYN__U_CAPACITY, TYN__U_LIGHT_POS, TYN__U_REACH};
+    char defines[128];
+    snprintf(defines, sizeof defines, "%s#define TYN_SHADOW_SORTED %d\n#define TYN_SHADOW_REACH 1\n", tyn__gl_slots_define,
+             p->sorted ? 1 : 0);
+    const tyn__gl_program_desc d = {"shadow.vert", "shadow.frag", NULL, defines, reach_uniforms, 4};
+    return tyn__gl_program_link(&d, &p->prog_reach, err);
+}
+
+size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, bool count_only,
+                           const tyn__gl_reach *reach, int *eye_count, double *cpu_seconds)
 {
     double t0 = tyn__now_seconds();
-    tyn__gl_volume_cache *vc = volumes(p, f, li);
+    tyn__gl_volume_cache *vc = volumes(p, f, li, reach->radius);
     size_t nv = vc->nv;
     const float *eye = f->eye.pos;
     /* sorted: a vertex at infinity placed at the far-plane distance from the light, or from
@@ -357,7 +408,7 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
     if (!vc->eye_valid || memcmp(vc->eye, eye, sizeof vc->eye)) { /* the eye or the volumes moved */
         vc->eye_count = 0;
         for (int i = 0; i < f->num_objects && nv; i++) {
-            if (!f->objects[i].casts_shadows) continue;
+            if (!f->objects[i].casts_shadows || vc->obj_far[i]) continue;
             vc->eye_count += tyn_shadow_count_mesh4(&f->objects[i].mesh, f->models + 16 * (size_t)i,
                                                     vc->facing + p->tri_slab[i],
                                                     vc->light, eye);
@@ -369,9 +420,13 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
     *cpu_seconds += tyn__now_seconds() - t0;
     tyn__gl_frame_stamp(f, TYN__STAMP_GAP);
     if (nv) glNamedBufferSubData(p->vbo_volume, 0, (GLsizeiptr)(sizeof(float) * 4 * nv), vc->v);
+    bool reached = isfinite(reach->radius);
     if (count_only) {
         static const GLint zero = 0;
-        tyn__gl_apply(&f->state, &state_count);
+        tyn__gl_pass_state st = state_count; /* the stencil cleared and counted inside the reach's rectangle */
+        st.scissor = reached;
+        memcpy(st.scissor_box, reach->rect, sizeof st.scissor_box);
+        tyn__gl_apply(&f->state, &st);
         glClearBufferiv(GL_STENCIL, 0, &zero);
         if (nv) {
             glDrawBuffers(0, NULL);
@@ -383,7 +438,10 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
         tyn__gl_frame_stamp(f, TYN__STAMP_SHADOW);
         return nv;
     }
-    tyn__gl_apply(&f->state, &state);
+    tyn__gl_pass_state st = state;
+    st.scissor = reached;
+    memcpy(st.scissor_box, reach->rect, sizeof st.scissor_box);
+    tyn__gl_apply(&f->state, &st);
     glBindImageTexture(0, p->tex_count, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
     glBindImageTexture(5, p->tex_overflow, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, p->ssbo_nodes);
@@ -391,14 +449,25 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
     if (p->sorted) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, p->ssbo_slot_ranks);
     if (p->sorted) glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, p->ssbo_ranks);
     static const GLuint zero = 0;
-    glClearTexImage(p->tex_count, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
-    glClearTexImage(p->tex_overflow, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+    if (reached) { /* the light pass reads only the reach's rectangle */
+        const int *b = reach->rect;
+        glClearTexSubImage(p->tex_count, 0, b[0], b[1], 0, b[2], b[3], 1, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+        glClearTexSubImage(p->tex_overflow, 0, b[0], b[1], 0, b[2], b[3], 1, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+    } else {
+        glClearTexImage(p->tex_count, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+        glClearTexImage(p->tex_overflow, 0, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+    }
     glClearNamedBufferSubData(p->ssbo_nodes, GL_R32UI, 0, 4, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
     if (nv) {
         glDrawBuffers(0, NULL);
-        glUseProgram(p->prog.id);
-        tyn__gl_set_mat4(&p->prog, TYN__U_VIEW_PROJ, f->view_proj);
-        tyn__gl_set_1ui(&p->prog, TYN__U_CAPACITY, p->capacity);
+        const tyn__gl_program *g = reached ? &p->prog_reach : &p->prog;
+        glUseProgram(g->id);
+        tyn__gl_set_mat4(g, TYN__U_VIEW_PROJ, f->view_proj);
+        tyn__gl_set_1ui(g, TYN__U_CAPACITY, p->capacity);
+        if (reached) {
+            tyn__gl_set_3fv(g, TYN__U_LIGHT_POS, f->lights[li].position);
+            tyn__gl_set_1f(g, TYN__U_REACH, reach->radius);
+        }
         glBindVertexArray(p->vao_volume);
         glDrawArrays(GL_TRIANGLES, 0, (GLsizei)nv);
         glMemoryBarrier(GL_SHADER_IMAGE_ACCESS_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);

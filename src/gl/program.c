@@ -33,7 +33,9 @@ static const char *const uniform_names[TYN__U_COUNT] = {
     [TYN__U_SPOT_LAYER] = "uSpotLayer",     [TYN__U_SPOT_BINS] = "uSpotBins",
     [TYN__U_DEPTH_MAP] = "uDepthMap",       [TYN__U_OUR_DEPTH] = "uOurDepth",
     [TYN__U_DIRECT] = "uDirect",            [TYN__U_CALLER_SURFACES] = "uCallerSurfaces",
-    [TYN__U_DOWNSAMPLE] = "uDownsample",
+    [TYN__U_DOWNSAMPLE] = "uDownsample",  [TYN__U_REACH] = "uReach",
+    [TYN__U_JITTER] = "uJitter",           [TYN__U_PREV_VIEW_PROJ] = "uPrevViewProj",
+    [TYN__U_PREV_SLICES] = "uPrevSlices",
 };
 
 /* a shader's compile status or a program's link status; on failure err gets the log

@@ -226,5 +226,8 @@ void tyn__gl_apply(tyn__gl_pass_state *cache, const tyn__gl_pass_state *want)
         if (want->blend == TYN__BLEND_ADD) glBlendFunc(GL_ONE, GL_ONE);
         if (want->blend == TYN__BLEND_COMPOSITE) glBlendFuncSeparate(GL_ONE, GL_SRC1_COLOR, GL_ZERO, GL_ONE);
     }
+    if (cache->scissor != want->scissor) enable_if(GL_SCISSOR_TEST, want->scissor);
+    if (want->scissor && (!cache->scissor || memcmp(cache->scissor_box, want->scissor_box, sizeof want->scissor_box)))
+        glScissor(want->scissor_box[0], want->scissor_box[1], want->scissor_box[2], want->scissor_box[3]);
     *cache = *want;
 }

@@ -6,7 +6,9 @@
 
 #include "model/internal.h"
 
-enum { REACH_SAMPLES = 4096, REACH_WINDOWS = 256 };
+enum { REACH_SAMPLES = 4096 };
+#define REACH_S0 1e-4
+#define REACH_S_STEP 1.02
 /* the trapezoid sums below undercount a peak between samples by far less than this */
 #define REACH_MARGIN 1.05
 
@@ -22,17 +24,20 @@ tyn_reach_phase tyn_reach_phase_of(const tyn_phase *phase)
         F[j] = F[j - 1] + 0.5 * (prev + p) * dt;
         prev = p;
     }
-    double total = F[REACH_SAMPLES], c = fmax(total, 2 * pmax); /* s -> 0: 2 W(w) / w -> 2 p_max */
-    for (int m = 1; m <= REACH_WINDOWS; m++) {
-        double s = (double)m / REACH_WINDOWS;
-        int w = (int)ceil(asin(s) / dt); /* the window rounded up: W grows with its width */
-        if (w > REACH_SAMPLES) w = REACH_SAMPLES;
+    /* s -> 0: 2 W(asin s) / s -> 2 p_max; below REACH_S0, asin(s) / s < 1.0001 */
+    double total = F[REACH_SAMPLES], c = fmax(total, 2 * pmax * 1.0001);
+    for (double s_lo = REACH_S0; s_lo < 1; s_lo *= REACH_S_STEP) {
+        /* for s in [s_lo, s_hi]: 2 W(asin s) / s <= 2 W(asin s_hi) / s_lo (W grows with its width) */
+        double s_hi = fmin(1.0, s_lo * REACH_S_STEP), w = asin(s_hi);
+        /* a window w wide, anywhere, lies in ceil(w / dt) + 1 whole cells, and holds at most
+         * p_max w */
+        int cells = (int)ceil(w / dt) + 1;
+        if (cells > REACH_SAMPLES) cells = REACH_SAMPLES;
         double most = 0;
-        for (int j = 0; j + w <= REACH_SAMPLES; j++)
-            if (F[j + w] - F[j] > most) most = F[j + w] - F[j];
-        /* the window's width is at most asin(s) + dt: W(asin s) <= most; s at most the grid's s */
-        double s_lo = (double)(m - 1) / REACH_WINDOWS;
-        if (s_lo > 0 && 2 * most / s_lo > c) c = 2 * most / s_lo;
+        for (int j = 0; j + cells <= REACH_SAMPLES; j++)
+            if (F[j + cells] - F[j] > most) most = F[j + cells] - F[j];
+        most = fmin(most, pmax * w);
+        if (2 * most / s_lo > c) c = 2 * most / s_lo;
     }
     free(F);
     return (tyn_reach_phase){.ray = REACH_MARGIN * c, .total = REACH_MARGIN * total};

@@ -1,10 +1,13 @@
 // Baseline, froxels, pass 2: front to back along each column, every slice's scattering
 // integrated against its own transmittance, S (1 - e^{-k len}) / k, added to what the
 // slices before it scattered times their transmittance; stored at the slice's far end.
+#ifndef TYN_FX_FORMAT
+#define TYN_FX_FORMAT rgba32f
+#endif
 layout(local_size_x = 8, local_size_y = 8, local_size_z = 1) in;
-layout(binding = 1, rgba32f) uniform readonly image3D uInject;
-layout(binding = 2, rgba32f) uniform writeonly image3D uFxL;
-layout(binding = 3, rgba32f) uniform writeonly image3D uFxT;
+layout(binding = 1, TYN_FX_FORMAT) uniform readonly image3D uInject;
+layout(binding = 2, TYN_FX_FORMAT) uniform writeonly image3D uFxL;
+layout(binding = 3, TYN_FX_FORMAT) uniform writeonly image3D uFxT;
 uniform ivec3 uGrid;
 
 void main()

@@ -22,16 +22,18 @@ void cumulative_setup(inout PixelRay pr, float t, float h)
 {
     pr.g0 = vec3(0.0); /* the table's first column, alpha = 0 at the eye, is 0 */
     pr.scale = vec3(1.0 / max(h, H_FLOOR));
+#if TYN_LIGHT_BOUNDED || TYN_LIGHT_REACH
+    pr.g0 = table_g(pr, alpha_at(pr, pr.c0, t, h));
+#endif
 #if TYN_LIGHT_BOUNDED
-    pr.g0 = table_g(pr, alpha_at(pr, pr.b0, t, h));
     pr.scale *= exp(uExt * pr.b0);
 #endif
 }
 vec3 cumulative(PixelRay pr, float t, float h, float x)
 {
     float hi = x;
-#if TYN_LIGHT_BOUNDED
-    hi = clamp(x, pr.b0, pr.b1);
+#if TYN_LIGHT_BOUNDED || TYN_LIGHT_REACH
+    hi = clamp(x, pr.c0, pr.c1);
 #endif
     return (table_g(pr, alpha_at(pr, hi, t, h)) - pr.g0) * pr.scale;
 }
@@ -43,9 +45,9 @@ vec3 cumulative(PixelRay pr, float t, float h, float x)
 vec3 stretch(PixelRay pr, vec3 u, float t, float h, float a, float b)
 {
     float lo = min(a, b), hi = max(a, b), sg = a <= b ? 1.0 : -1.0;
-#if TYN_LIGHT_BOUNDED
-    lo = max(lo, pr.b0);
-    hi = min(hi, pr.b1);
+#if TYN_LIGHT_BOUNDED || TYN_LIGHT_REACH
+    lo = max(lo, pr.c0);
+    hi = min(hi, pr.c1);
 #endif
     if (!(hi > lo)) return vec3(0.0);
     return sg * light_stretch(pr, u, t, h, lo, hi);
@@ -75,6 +77,15 @@ void main()
     vec2 span = medium_span(uCamPos, u);
     pr.b0 = span.x;
     pr.b1 = span.y > span.x ? span.y : span.x;
+    pr.c0 = pr.b0;
+    pr.c1 = pr.b1;
+#endif
+#if TYN_LIGHT_REACH
+    /* the ray's part inside the reach's sphere (empty where it passes outside) */
+    float half_chord = sqrt(max(uReach * uReach - h * h, 0.0));
+    pr.c0 = max(pr.c0, t - half_chord);
+    pr.c1 = h < uReach ? min(pr.c1, t + half_chord) : 0.0;
+    pr.c1 = max(pr.c1, pr.c0);
 #endif
     vec3 L = vec3(0.0);
 #if TYN_LIGHT_CUMULATIVE
@@ -87,6 +98,13 @@ void main()
     /* the crossings in order: by distance, or with --shadows sorted by the global rank
      * (key); sorted here when there are at most MAX_SORTED, else found one by one */
     uint n = kShadows ? imageLoad(uCount, ip).r : 0u;
+#if TYN_LIGHT_REACH
+    /* the volumes around the ray's entry into the reach: the eye's and those it crossed before */
+    cnt += int(n) >> 16;
+    at_d = cnt;
+    start = cnt == 0 ? 0.0 : -1.0;
+    n &= 0xffffu;
+#endif
     uint base = (uint(ip.y) * uint(uSize.x) + uint(ip.x)) * uint(TYN_SLOTS);
     uint head = n > uint(TYN_SLOTS) ? imageLoad(uOverflow, ip).r : 0u;
     bool many = n > uint(MAX_SORTED);
@@ -205,6 +223,9 @@ void main()
         }
 #if TYN_LIGHT_ISS
         if (kMedium && kIss) S += light_iss(P, nrm, R, ld, l, ndl, rdl, dif, spc4, ext, lpath);
+#endif
+#if TYN_LIGHT_REACH
+        if (l > uReach) S = vec3(0.0); /* beyond the reach: the light adds nothing here */
 #endif
         L += exp(-ext * dpath) * S;
     }

@@ -17,6 +17,11 @@ layout(std430, binding = 4) buffer SlotRanks { float slot_rank[]; };
 #endif
 uniform vec3 uLightPos, uLightI;
 uniform int uEyeCount;  // the light's volumes containing the eye (the CPU counts them)
+#if TYN_LIGHT_REACH
+// The light's reach (docs/light-reach.md): nothing of it outside this sphere around it,
+// and the count image's high 16 bits the signs of the crossings before the ray enters it
+uniform float uReach;
+#endif
 // The variant: pass_light.c compiles one program per combination a frame uses, each
 // TYN_LIGHT_* 0 or 1, because llvmpipe pays for every path behind a uniform branch
 // whether it is taken or not (docs/bench-results.md measures what each costs).
@@ -47,11 +52,13 @@ struct PixelRay {
                                      * angle at the eye between the ray and the light */
     float b0, b1;                   /* medium.bounds: the ray's part in the box (the light's path
                                      * is attenuated only inside it); [0, inf) without */
+    float c0, c1;                   /* the part a stretch is clipped to: the box's, and with a
+                                     * reach only inside its sphere (TYN_LIGHT_REACH) */
     float sr, sphi, sbo, sbi;       /* a spot: the ray against its cone (spot_row) */
     float phase;                    /* a sun: p~ at the ray's one scattering angle */
     vec3 g0, scale;                 /* the cumulative variants' (cumulative_setup) */
 };
-PixelRay pixel_ray() { return PixelRay(0.0, 0.0, 0.0, 0.0, 0.0, 1.0 / 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, vec3(0.0), vec3(0.0)); }
+PixelRay pixel_ray() { return PixelRay(0.0, 0.0, 0.0, 0.0, 0.0, 1.0 / 0.0, 0.0, 1.0 / 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, vec3(0.0), vec3(0.0)); }
 
 /* the pixel's row of the light's table and its angles */
 void table_row(inout PixelRay pr, float t, float h)

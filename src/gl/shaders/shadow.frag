@@ -20,12 +20,38 @@ layout(std430, binding = 2) readonly buffer Ranks { float rank[]; };
 layout(std430, binding = 4) buffer SlotRanks { float slot_rank[]; };
 #endif
 
+#ifndef TYN_SHADOW_REACH
+#define TYN_SHADOW_REACH 0
+#endif
+#if TYN_SHADOW_REACH
+// A light's reach (docs/light-reach.md): only the crossings inside its sphere matter, so
+// a crossing beyond the ray's exit from it is dropped, one before its entry only adds its
+// sign to the count of volumes at the entry (the count image's high 16 bits; the low 16
+// count the pixel's listed crossings), and the list holds those inside
+uniform vec3 uLightPos;
+uniform float uReach;
+#endif
+
 void main()
 {
     vec3 p = vWorld.xyz / vWorld.w;
-    uint bits = floatBitsToUint(length(p - uCamPos)) | (gl_FrontFacing ? 0u : 0x80000000u);
+    float dist = length(p - uCamPos);
+    uint bits = floatBitsToUint(dist) | (gl_FrontFacing ? 0u : 0x80000000u);
     ivec2 ip = ivec2(gl_FragCoord.xy);
+#if TYN_SHADOW_REACH
+    vec3 u = (p - uCamPos) / dist, a = uLightPos - uCamPos;
+    float t = dot(a, u), h2 = max(dot(a, a) - t * t, 0.0), r2 = uReach * uReach;
+    if (h2 >= r2) return; /* the ray misses the sphere: nothing of this light matters on it */
+    float half_chord = sqrt(r2 - h2);
+    if (dist > t + half_chord) return;
+    if (dist < t - half_chord) {
+        imageAtomicAdd(uCount, ip, gl_FrontFacing ? 0x00010000u : 0xffff0000u);
+        return;
+    }
+    uint k = imageAtomicAdd(uCount, ip, 1u) & 0xffffu;
+#else
     uint k = imageAtomicAdd(uCount, ip, 1u);
+#endif
     if (k < uint(TYN_SLOTS)) {
         uint at = (uint(ip.y) * uint(uSize.x) + uint(ip.x)) * uint(TYN_SLOTS) + k;
         slot[at] = bits;
