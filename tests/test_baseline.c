@@ -5,7 +5,8 @@
  * no medium, the baselines' shadow-mapped surfaces equal the paper's classic mode up to
  * shadow-map edges; they honour a spot light's cone and falloff and a medium that ends
  * (the same convergence); a froxel tile sizes the grid from the image; the engines'
- * temporal froxels converge over still frames and follow a moving light; kept shadow maps
+ * temporal froxels converge over still frames and follow a moving light; the engines'
+ * half-resolution marching converges and clips a spot's steps to its cone; kept shadow maps
  * are redrawn for what moved; bad parameters are refused with the field named. Images of a failing
  * comparison go to TYN_TEST_OUT. */
 #include "testutil_gl.h"
@@ -249,12 +250,48 @@ static void kept_shadow_maps_follow_a_moving_light_and_caster(void **state)
         if (!tyn_renderer_set_light(fresh, 0, &l, &err)) fail_msg("%s", err.msg);
         if (step == 1 && !tyn_renderer_set_transform(fresh, 0, &t, &err)) fail_msg("%s", err.msg);
         if (!tyn_renderer_draw(fresh, &err) || !tyn_renderer_read(fresh, &b, &err)) fail_msg("%s", err.msg);
-        assert_memory_equal(a.data, b.data, sizeof(float) * 3 * W * H);
+        if (memcmp(a.data, b.data, sizeof(float) * 3 * W * H))
+            fail_msg("step %d: the kept maps' frame differs from a new renderer's (%s)", step,
+                     step ? "a caster moved" : "a light moved");
         tyn_image_release(&a);
         tyn_image_release(&b);
         tyn_renderer_destroy(fresh);
     }
     tyn_renderer_destroy(r);
+}
+
+/* march_downsample 2 (raymarch-half): converges as its steps grow, to within the
+ * upsampling's error (many steps: 1 %), and a spot's steps clipped to its cone make 16
+ * of them closer to the reference than 16 full-resolution steps over the whole ray */
+static void engine_raymarching_converges_and_clips_to_cones(void **state)
+{
+    (void)state;
+    tyn_image few, many;
+    render(&scene, TYN_MODE_RAYMARCH, &(tyn_baseline_desc){.march_steps = 8, .march_downsample = 2, .shadow_map_size = 2048},
+           &few);
+    render(&scene, TYN_MODE_RAYMARCH,
+           &(tyn_baseline_desc){.march_steps = 256, .march_downsample = 2, .shadow_map_size = 2048}, &many);
+    double e8 = error_of("raymarch-half-8", &few, &reference, 1.0);
+    double e256 = error_of("raymarch-half-256", &many, &reference, 0.01);
+    assert_true(e256 < e8);
+    tyn_image_release(&few);
+    tyn_image_release(&many);
+    tyn_scene s;
+    tyn_error err;
+    tyn_test_load_scene("gl-spot-overlap", &s);
+    tyn_image ref, half, full;
+    tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .width = W, .height = H};
+    if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
+    render(&s, TYN_MODE_RAYMARCH, &(tyn_baseline_desc){.march_steps = 16, .march_downsample = 2}, &half);
+    render(&s, TYN_MODE_RAYMARCH, &(tyn_baseline_desc){.march_steps = 16}, &full);
+    double eh = error_of("raymarch-half-16, spot", &half, &ref, 1.0), ef = error_of("raymarch-16, spot", &full, &ref, 1.0);
+    print_message("raymarch at %dx%d: half 8 steps %.3g, 256 steps %.3g; spot: half-16 %.3g, full-16 %.3g\n", W, H, e8,
+                  e256, eh, ef);
+    assert_true(eh < ef);
+    tyn_image_release(&ref);
+    tyn_image_release(&half);
+    tyn_image_release(&full);
+    tyn_scene_release(&s);
 }
 
 static void bad_parameters_are_refused(void **state)
@@ -271,6 +308,8 @@ static void bad_parameters_are_refused(void **state)
     assert_non_null(strstr(err.msg, "height"));
     assert_false(tyn_renderer_set_baseline(r, &(tyn_baseline_desc){.shadow_map_size = 8}, &err));
     assert_non_null(strstr(err.msg, "shadow_map_size"));
+    assert_false(tyn_renderer_set_baseline(r, &(tyn_baseline_desc){.march_downsample = 5}, &err));
+    assert_non_null(strstr(err.msg, "march_downsample"));
     assert_false(tyn_renderer_set_baseline(r, &(tyn_baseline_desc){.froxel_tile = 1}, &err));
     assert_non_null(strstr(err.msg, "froxel_tile"));
     assert_true(tyn_renderer_set_baseline(r, &(tyn_baseline_desc){.march_steps = 8, .froxels = {8, 8, 8}}, &err));
@@ -290,6 +329,7 @@ int main(void)
         cmocka_unit_test(a_froxel_tile_sizes_the_grid_from_the_image),
         cmocka_unit_test(engine_froxels_converge_over_still_frames_and_follow_a_move),
         cmocka_unit_test(kept_shadow_maps_follow_a_moving_light_and_caster),
+        cmocka_unit_test(engine_raymarching_converges_and_clips_to_cones),
         cmocka_unit_test(bad_parameters_are_refused),
     };
     return cmocka_run_group_tests(tests, setup, teardown);

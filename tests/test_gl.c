@@ -516,12 +516,12 @@ static void a_lights_reach_drops_at_most_the_cutoff(void **state)
     (void)state;
     reach_case("street-16", TYN_MODE_FULL, false, TYN_SHADOWS_EXACT, 1e-2, true); /* point lamps, poles, cars */
     reach_case("street-16", TYN_MODE_FULL, false, TYN_SHADOWS_SORTED, 1e-2, true);
-    reach_case("gl-sixteen-lights", TYN_MODE_FULL, true, TYN_SHADOWS_EXACT, 1e-2, true);
-    reach_case("ref-eye-in-shadow", TYN_MODE_FULL, true, TYN_SHADOWS_EXACT, 1e-1, true); /* the count at the eye */
-    reach_case("gl-spot-overlap", TYN_MODE_FULL, true, TYN_SHADOWS_EXACT, 1e-2, true);    /* spots and a point light */
+    reach_case("gl-sixteen-lights", TYN_MODE_FULL, true, TYN_SHADOWS_EXACT, 0.3, true);
+    reach_case("ref-eye-in-shadow", TYN_MODE_FULL, true, TYN_SHADOWS_EXACT, 1.0, true); /* the count at the eye */
+    reach_case("gl-spot-overlap", TYN_MODE_FULL, true, TYN_SHADOWS_EXACT, 0.3, true);     /* spots and a point light */
     reach_case("ref-bounds-point", TYN_MODE_FULL, true, TYN_SHADOWS_EXACT, 10.0, true);   /* a medium that ends: k counts as 0 */
     reach_case("ref-sun-mixed", TYN_MODE_FULL, false, TYN_SHADOWS_EXACT, 1e-2, false);     /* suns have no reach */
-    reach_case("fig1", TYN_MODE_SCATTER, true, TYN_SHADOWS_EXACT, 1e-2, true);
+    reach_case("fig1", TYN_MODE_SCATTER, true, TYN_SHADOWS_EXACT, 0.3, true);
     reach_case("street-16", TYN_MODE_CLASSIC, false, TYN_SHADOWS_EXACT, 1.0, true);      /* the stencil's count */
 }
 

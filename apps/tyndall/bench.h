@@ -23,10 +23,11 @@ typedef struct method {
     double cutoff;                  /* > 0: radiance_cutoff, this fraction of the reference's mean
                                      * radiance (docs/light-reach.md) */
     int tile;                       /* FROXEL: froxel_tile (0: the grid fx) */
+    int march_downsample;           /* RAYMARCH: march_downsample (0: every pixel) */
     bool temporal;                  /* FROXEL: froxel_temporal (a method with history) */
 } method;
 
-enum { NMETHODS = 15, MAX_LIST = 16 };
+enum { NMETHODS = 16, MAX_LIST = 16 };
 
 typedef struct result {
     const char *scene;

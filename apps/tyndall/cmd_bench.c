@@ -35,6 +35,9 @@ const method METHODS[] = {
     {.name = "raymarch-32", .mode = TYN_MODE_RAYMARCH, .no_iss = true, .steps = 32},
     {.name = "raymarch-64", .mode = TYN_MODE_RAYMARCH, .no_iss = true, .steps = 64},
     {.name = "raymarch-128", .mode = TYN_MODE_RAYMARCH, .no_iss = true, .steps = 128},
+    /* as engines ship it: half resolution, 16 dithered steps per light (a spot's inside its
+     * cone), a depth-aware blur, a bilateral upsampling */
+    {.name = "raymarch-half", .mode = TYN_MODE_RAYMARCH, .no_iss = true, .steps = 16, .march_downsample = 2},
     {.name = "froxel-160x90x64", .mode = TYN_MODE_FROXEL, .no_iss = true, .fx = {160, 90, 64}},
     {.name = "froxel-240x135x64", .mode = TYN_MODE_FROXEL, .no_iss = true, .fx = {240, 135, 64}},
     /* as Godot 4, UE and HDRP ship it: 8 px tiles, 64 slices, jittered and reprojected, half floats */
@@ -65,13 +68,17 @@ static void help(FILE *f)
             "the reference is: relative L1 and the 99th percentile of the pixels' relative\n"
             "errors (as `tyndall compare`).\n"
             "\n"
-            "  --scenes A,B,..    built-in scenes or scene files (default paper-1,paper-2,paper-3)\n"
-            "  --sizes WxH,..     resolutions (default 640x360,1280x720)\n"
+            "  --scenes A,B,..    built-in scenes or scene files (default paper-1,paper-2,paper-3,\n"
+            "                     street,window,street-16; street-64 too is built in)\n"
+            "  --sizes WxH,..     resolutions (default 640x360,1280x720,1920x1080)\n"
             "  --methods M,..     any of classic, full-no-iss, full, full-no-iss+reach, full+reach\n"
             "                     (each light only as far as it adds more than 1 %% of the\n"
             "                     reference's mean radiance to a pixel: radiance_cutoff),\n"
             "                     raymarch-16, raymarch-32,\n"
-            "                     raymarch-64, raymarch-128, froxel-160x90x64, froxel-240x135x64,\n"
+            "                     raymarch-64, raymarch-128, raymarch-half (half resolution, 16\n"
+            "                     dithered steps per light clipped to a spot's cone, a depth-aware\n"
+            "                     blur, a bilateral upsampling: as engines ship it),\n"
+            "                     froxel-160x90x64, froxel-240x135x64,\n"
             "                     froxel-engine (one froxel per 8 x 8 pixels, 64 slices, jittered\n"
             "                     injection with reprojected history, half floats: as engines ship\n"
             "                     it; its error after 16 still frames, and a moving frame against\n"
@@ -93,7 +100,7 @@ static void help(FILE *f)
             "  --shadow-map N     the baselines' cube shadow-map face size (default 1024)\n"
             "  --threads N        the reference renderer's threads (default all cores)\n"
             "  --no-plot          no gnuplot plot (it needs gnuplot on PATH)\n"
-            "  --quick            smoke test: 160x90, 1 frame, no warm-up, --reference no-iss,\n"
+            "  --quick            smoke test: paper-1..3 at 160x90, 1 frame, no warm-up, --reference no-iss,\n"
             "                     --shadow-map 512\n"
             "                     (about a minute on two cores; its figures are not the benchmark's)\n");
 }
@@ -117,12 +124,12 @@ static int split(char *text, char **items, int max)
 
 static int parse(int argc, char **argv, options *o, char *lists[3])
 {
-    o->scenes[0] = "paper-1";
-    o->scenes[1] = "paper-2";
-    o->scenes[2] = "paper-3";
-    o->nscenes = 3;
+    static const char *const scenes[] = {"paper-1", "paper-2", "paper-3", "street", "window", "street-16"};
+    o->nscenes = (int)(sizeof scenes / sizeof *scenes);
+    for (int i = 0; i < o->nscenes; i++) o->scenes[i] = scenes[i];
     o->sizes[0][0] = 640, o->sizes[0][1] = 360, o->sizes[1][0] = 1280, o->sizes[1][1] = 720;
-    o->nsizes = 2;
+    o->sizes[2][0] = 1920, o->sizes[2][1] = 1080;
+    o->nsizes = 3;
     for (int m = 0; m < NMETHODS; m++) o->use[m] = true;
     o->frames = 30;
     o->warmup = 5;
@@ -130,7 +137,7 @@ static int parse(int argc, char **argv, options *o, char *lists[3])
     o->cache = "out/bench/cache";
     o->out = "out/bench";
     o->plot = true;
-    bool frames_set = false, warmup_set = false, ref_set = false, sizes_set = false;
+    bool frames_set = false, warmup_set = false, ref_set = false, sizes_set = false, scenes_set = false;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { help(stdout); return -1; }
@@ -149,6 +156,7 @@ static int parse(int argc, char **argv, options *o, char *lists[3])
             if (n <= 0) return fail_usage(a, "1 to 16 scenes, comma-separated", v);
             for (int k = 0; k < n; k++) o->scenes[k] = items[k];
             o->nscenes = n;
+            scenes_set = true;
         } else if (!strcmp(a, "--sizes")) {
             if (!v || !*v) return fail_usage(a, "sizes WxH, comma-separated", v);
             lists[1] = strdup(v);
@@ -177,7 +185,7 @@ static int parse(int argc, char **argv, options *o, char *lists[3])
                 while (m < NMETHODS && strcmp(METHODS[m].name, items[k])) m++;
                 if (m == NMETHODS)
                     return fail_usage(a, "methods among classic, full-no-iss, full, full-no-iss+reach, full+reach, "
-                                         "raymarch-16/32/64/128, "
+                                         "raymarch-16/32/64/128, raymarch-half, "
                                          "froxel-160x90x64, froxel-240x135x64, froxel-engine, classic+effect, classic+effect/2, "
                                          "classic+effect/4", items[k]);
                 o->use[m] = true;
@@ -210,6 +218,7 @@ static int parse(int argc, char **argv, options *o, char *lists[3])
     }
     if (o->quick) {
         if (!sizes_set) { o->sizes[0][0] = 160; o->sizes[0][1] = 90; o->nsizes = 1; }
+        if (!scenes_set) o->nscenes = 3; /* paper-1..3 */
         if (!frames_set) o->frames = 1;
         if (!warmup_set) o->warmup = 0;
         if (!o->shadow_map) o->shadow_map = 512;
@@ -241,7 +250,8 @@ static bool run_method(tyn_renderer *r, const tyn_scene *s, const options *o, in
         eng.view.downsample = m->downsample;
     }
     tyn_baseline_desc b = {.march_steps = m->steps, .froxels = {m->fx[0], m->fx[1], m->fx[2]},
-                           .shadow_map_size = o->shadow_map, .froxel_tile = m->tile, .froxel_temporal = m->temporal};
+                           .shadow_map_size = o->shadow_map, .froxel_tile = m->tile, .froxel_temporal = m->temporal,
+                           .march_downsample = m->march_downsample};
     tyn_renderer_set_mode(r, m->mode, m->no_iss);
     if (!tyn_renderer_set_baseline(r, &b, &err)) goto fail;
     double mean = 0;

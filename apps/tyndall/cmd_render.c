@@ -18,7 +18,7 @@ static void help(FILE *f)
     fprintf(f,
             "usage: tyndall render SCENE -o OUT.{png,pfm,hdr} [--mode classic|scatter|full|all|raymarch|froxel]\n"
             "                      [--no-iss] [--cutoff E] [--steps N] [--froxels WxHxD] [--froxel-tile N]\n"
-            "                      [--temporal] [--shadow-map N]\n"
+            "                      [--temporal] [--march-downsample N] [--shadow-map N]\n"
             "                      [--shadows exact|sorted] [--dss table|exact] [--width W --height H] [--time T]\n"
             "                      [--frames N --fps F] [--exposure E|auto]\n"
             "                      [--extinction K] [--albedo A] [--phase-g G]\n"
@@ -37,6 +37,9 @@ static void help(FILE *f)
             "  --mode froxel    a baseline: cube shadow maps and a --froxels grid (Wronski 2014,\n"
             "                   Hillaire 2015: inject, integrate front to back, apply)\n"
             "  --steps N        ray-marching steps per pixel (default 64)\n"
+            "  --march-downsample N  ray marching as engines ship it: at one pixel per N x N block\n"
+            "                   (2..4), --steps per light clipped to a spot's cone, a depth-aware\n"
+            "                   blur and a bilateral upsampling (default 1: every pixel)\n"
             "  --froxels WxHxD  froxel grid: screen tiles across, down, depth slices (default 160x90x64)\n"
             "  --froxel-tile N  one froxel per N x N pixels instead (engines: 8); the depth from --froxels\n"
             "  --temporal       froxels as engines ship them: each frame injected at a jittered point\n"
@@ -131,6 +134,9 @@ int tyn_cmd_render(int argc, char **argv)
             i++;
         } else if (!strcmp(a, "--froxels")) {
             if (!tyn_cli_parse_grid("render", a, v, d.baseline.froxels)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--march-downsample")) {
+            if (!tyn_cli_parse_int("render", a, v, 1, 4, &d.baseline.march_downsample)) return TYN_EXIT_USAGE;
             i++;
         } else if (!strcmp(a, "--froxel-tile")) {
             if (!tyn_cli_parse_int("render", a, v, 2, 64, &d.baseline.froxel_tile)) return TYN_EXIT_USAGE;

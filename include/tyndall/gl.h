@@ -64,6 +64,11 @@ typedef struct tyn_baseline_desc {
      * frames' reprojected into it (a 10 % exponential history), in half-float volumes. */
     int froxel_tile;                /* 0, or 2..64 pixels */
     bool froxel_temporal;
+    /* RAYMARCH as engines ship it: 2..4 marches at one pixel per march_downsample x
+     * march_downsample block (march_steps dithered steps per light, clipped to a spot's
+     * cone), blurs that by depth and brings it to every pixel by a bilateral upsampling;
+     * 0 or 1: every pixel, all lights' steps together (docs/bench.md) */
+    int march_downsample;
 } tyn_baseline_desc;
 
 /* How the lit stretches of a ray are found (docs/gl-renderer.md). EXACT: each pixel's

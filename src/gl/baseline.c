@@ -28,6 +28,10 @@ bool tyn__gl_baseline_check(const tyn_baseline_desc *b, tyn_error *err)
                            b->froxels[i]);
             return false;
         }
+    if (b->march_downsample < 0 || b->march_downsample > 4) {
+        tyn__set_error(err, "baseline: march_downsample must be 0..4 (0 or 1: every pixel), got %d", b->march_downsample);
+        return false;
+    }
     if (b->froxel_tile != 0 && (b->froxel_tile < 2 || b->froxel_tile > 64)) {
         tyn__set_error(err, "baseline: froxel_tile must be 2..64 pixels (0: the froxel grid as given), got %d",
                        b->froxel_tile);
@@ -48,7 +52,7 @@ bool tyn__gl_baseline_check(const tyn_baseline_desc *b, tyn_error *err)
 static bool ensure_programs(tyn__gl_baselines *b, tyn_error *err)
 {
     if (b->linked) return true;
-    enum { N = 8 };
+    enum { N = 11 };
     const tyn__gl_program_desc descs[N] = {
         {"surface.vert", "shadowmap.frag", NULL, NULL, LIST(TYN__U_VIEW_PROJ, TYN__U_MODEL, TYN__U_LIGHT_POS, TYN__U_SHADOW_FAR)},
         {"surface.vert", "shadowmap.frag", NULL, "#define TYN_SHADOW_ORTHO 1\n", LIST(TYN__U_VIEW_PROJ, TYN__U_MODEL)},
@@ -64,9 +68,14 @@ static bool ensure_programs(tyn__gl_baselines *b, tyn_error *err)
               TYN__U_PREV_VIEW_PROJ, TYN__U_PREV_SLICES)},
         {NULL, "froxel_integrate.comp", "baseline.glsl", "#define TYN_FX_FORMAT rgba16f\n",
          LIST(TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID)},
+        {"fullscreen.vert", "raymarch_half.frag", "baseline.glsl", NULL,
+         LIST(LIGHTS, TYN__U_BOX_LO, TYN__U_BOX_HI, TYN__U_STEPS, TYN__U_FRAME, TYN__U_DOWNSAMPLE)},
+        {"fullscreen.vert", "raymarch_blur.frag", NULL, NULL, NULL, 0},
+        {"fullscreen.vert", "raymarch_upsample.frag", "baseline.glsl", NULL,
+         LIST(LIGHTS, TYN__U_SURFACE_TERMS, TYN__U_DOWNSAMPLE)},
     };
     tyn__gl_program *progs[N] = {&b->smap, &b->smap_ortho, &b->march, &b->inject, &b->integrate, &b->apply,
-                                 &b->inject_t, &b->integrate_h};
+                                 &b->inject_t, &b->integrate_h, &b->march_half, &b->march_blur, &b->march_up};
     for (int i = 0; i < N; i++)
         if (!tyn__gl_program_link_kept(&descs[i], progs[i], &b->kept, err)) {
             for (int k = 0; k < i; k++) tyn__gl_program_release(progs[k]);
@@ -78,9 +87,13 @@ static bool ensure_programs(tyn__gl_baselines *b, tyn_error *err)
 
 void tyn__gl_baselines_destroy(tyn__gl_baselines *b)
 {
-    tyn__gl_program *progs[8] = {&b->smap, &b->smap_ortho, &b->march, &b->inject, &b->integrate, &b->apply,
-                                 &b->inject_t, &b->integrate_h};
-    for (int i = 0; i < 8; i++) tyn__gl_program_release(progs[i]);
+    tyn__gl_program *progs[11] = {&b->smap, &b->smap_ortho, &b->march, &b->inject, &b->integrate, &b->apply,
+                                  &b->inject_t, &b->integrate_h, &b->march_half, &b->march_blur, &b->march_up};
+    for (int i = 0; i < 11; i++) tyn__gl_program_release(progs[i]);
+    GLuint low[3] = {b->tex_low_scatter, b->tex_low_dist, b->tex_low_blur};
+    glDeleteTextures(3, low);
+    GLuint lf[2] = {b->fbo_low, b->fbo_blur};
+    glDeleteFramebuffers(2, lf);
     GLuint tex[5] = {b->tex_smap, b->tex_fx_in, b->tex_fx_l, b->tex_fx_t, b->tex_sunmap};
     glDeleteTextures(5, tex);
     glDeleteFramebuffers(1, &b->fbo_smap);
@@ -234,6 +247,11 @@ bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_bas
     for (int li = 0; li < nl; li++) suns |= tyn__gl_type_of(&f->lights[li])->at_infinity;
     if (suns || !b->tex_sunmap) sun_maps(b, f, &in); /* made once even without suns: the sampler needs a texture */
     glBindTextureUnit(UNIT_SUNMAP, b->tex_sunmap);
+    /* the maps' draws finished before the passes that sample them: on llvmpipe a compute
+     * pass (the froxels' injection) right after a few draws into the maps sometimes read
+     * them unfinished (test_baseline's kept maps differed from a new renderer's in 2 runs
+     * of 5; none in 4 with this barrier), though GL orders draws before fetches */
+    glMemoryBarrier(GL_ALL_BARRIER_BITS);
     tyn__gl_frame_stamp(f, TYN__STAMP_SHADOW);
     glBindTextureUnit(UNIT_SMAP, b->tex_smap);
 
@@ -262,6 +280,8 @@ bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_bas
             dims[1] = (f->height + d->froxel_tile - 1) / d->froxel_tile;
         }
         tyn__gl_froxel_draw(b, f, &in, dims, d->froxel_temporal);
+    } else if (mode == TYN_MODE_RAYMARCH && f->medium && d->march_downsample > 1) {
+        tyn__gl_march_half_draw(b, f, &in, d->march_steps ? d->march_steps : DEFAULT_STEPS, d->march_downsample);
     } else {
         tyn__gl_march_draw(b, f, &in, mode == TYN_MODE_RAYMARCH ? (d->march_steps ? d->march_steps : DEFAULT_STEPS) : 0);
     }

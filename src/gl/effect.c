@@ -416,8 +416,10 @@ static void reach_rect(const tyn__gl_frame *f, const float c[3], float radius, i
     }
 }
 
-/* light li's reach this frame (docs/light-reach.md): none for a sun or without a cutoff */
-static tyn__gl_reach light_reach(const tyn_renderer *r, int li)
+/* light li's reach this frame (docs/light-reach.md): none for a sun or without a cutoff,
+ * nor where it would clip nothing of cost: its rectangle the whole target and its sphere
+ * holding every caster (the casters' world box lo, hi) */
+static tyn__gl_reach light_reach(const tyn_renderer *r, int li, const float lo[3], const float hi[3])
 {
     const tyn__gl_frame *f = &r->frame;
     const tyn_light *l = &r->lights[li];
@@ -428,9 +430,15 @@ static tyn__gl_reach light_reach(const tyn_renderer *r, int li)
     for (int i = 0; i < 3; i++) d2 += ((double)l->position[i] - f->eye.pos[i]) * ((double)l->position[i] - f->eye.pos[i]);
     double radius = tyn_reach_radius(&b, sqrt(d2), r->desc.radiance_cutoff);
     if (!(radius < 1e30)) return rc;
-    rc.radius = (float)radius;
-    reach_rect(f, l->position, rc.radius, rc.rect);
-    return rc;
+    tyn__gl_reach cut = {(float)radius, {0}};
+    reach_rect(f, l->position, cut.radius, cut.rect);
+    double far2 = 0; /* the casters' box corner farthest from the light */
+    for (int i = 0; i < 3; i++) {
+        double d = fmax(fabs((double)lo[i] - l->position[i]), fabs((double)hi[i] - l->position[i]));
+        far2 += d * d;
+    }
+    bool whole = cut.rect[0] == 0 && cut.rect[1] == 0 && cut.rect[2] == f->width && cut.rect[3] == f->height;
+    return whole && far2 <= radius * radius ? rc : cut;
 }
 
 /* per light: steps 1 and 4, step 5, then step 3; adds the CPU seconds of steps 1 and 4 */
@@ -440,9 +448,12 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
     bool ok = true;
     tyn__gl_shadow_begin(&r->shadow, f);
     r->timing.lights_unseen = 0;
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}; /* the casters' */
+    for (int i = 0; i < f->num_objects && r->desc.radiance_cutoff > 0; i++)
+        if (f->objects[i].casts_shadows) tyn_mesh_bounds_placed(&f->objects[i].mesh, f->models + 16 * (size_t)i, lo, hi);
     for (int li = 0; li < r->num_lights; li++) {
         int eye_count = 0;
-        tyn__gl_reach reach = light_reach(r, li);
+        tyn__gl_reach reach = light_reach(r, li, lo, hi);
         if (reach.rect[2] == 0 || reach.rect[3] == 0) { /* its reach is out of sight: it adds nothing */
             r->timing.lights_unseen++;
             continue;

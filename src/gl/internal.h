@@ -518,6 +518,9 @@ typedef struct tyn__gl_baseline_inputs {
 typedef struct tyn__gl_baselines {
     tyn__gl_program smap, smap_ortho, march, inject, integrate, apply;
     tyn__gl_program inject_t, integrate_h; /* froxel_temporal: jittered, reprojected, half floats */
+    tyn__gl_program march_half, march_blur, march_up; /* march_downsample: march, blur, upsample */
+    GLuint fbo_low, fbo_blur, tex_low_scatter, tex_low_dist, tex_low_blur;
+    int low_size[2];                /* what the low targets were made for */
     bool linked;
     tyn__gl_link_failure kept;
     GLuint tex_smap, fbo_smap, ssbo_lights;
@@ -547,6 +550,9 @@ bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_bas
 /* the uniforms of baseline.glsl (lights, shadow maps, fog box, slices) on p */
 void tyn__gl_baseline_uniforms(const tyn__gl_program *p, const tyn__gl_frame *f, const tyn__gl_baseline_inputs *in);
 void tyn__gl_march_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn__gl_baseline_inputs *in, int steps);
+/* march_downsample ds: the march at one pixel per ds x ds block, blurred, upsampled */
+void tyn__gl_march_half_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn__gl_baseline_inputs *in, int steps,
+                             int ds);
 /* temporal: jittered injection blended with the last frame's, reprojected (froxel_temporal) */
 void tyn__gl_froxel_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn__gl_baseline_inputs *in, const int dims[3],
                          bool temporal);

@@ -51,28 +51,31 @@ float falloff(int li, vec3 ld)
     return s * s;
 }
 
-// sum over the lights of p(theta) I e^{-k l} / l^2 V at x seen along u (per unit sigma_s)
+// light li's p(theta) I e^{-k l} / l^2 V at x seen along u (per unit sigma_s)
+vec3 inscatter_one(int li, vec3 x, vec3 u, vec3 ext)
+{
+    vec3 I = blight[li].intensity.rgb;
+    if (I == vec3(0.0)) return vec3(0.0);
+    if (is_sun(li)) { /* irradiance from the unit direction pos, through the box */
+        vec3 w = blight[li].pos.xyz;
+        float V = sun_visibility(li, x, vec3(0.0));
+        if (V <= 0.0) return vec3(0.0);
+        float th = acos(clamp(dot(u, w), -1.0, 1.0));
+        return V * phase_table(th) * (1.0 / (4.0 * PI_F)) * I * exp(-ext * medium_length(x, w, 1e30));
+    }
+    vec3 ld = blight[li].pos.xyz - x;
+    float l2 = max(dot(ld, ld), 1e-12), l = sqrt(l2);
+    float V = shadow_visibility(li, x, vec3(0.0)) * falloff(li, ld / l);
+    if (V <= 0.0) return vec3(0.0);
+    float th = acos(clamp(dot(u, ld) / l, -1.0, 1.0));
+    return V * phase_table(th) * (1.0 / (4.0 * PI_F)) * I * exp(-ext * medium_length(x, ld / l, l)) / l2;
+}
+
+// the sum over the lights of inscatter_one
 vec3 inscatter(vec3 x, vec3 u, vec3 ext)
 {
     vec3 s = vec3(0.0);
-    for (int li = 0; li < uNumLights; li++) {
-        vec3 I = blight[li].intensity.rgb;
-        if (I == vec3(0.0)) continue;
-        if (is_sun(li)) { /* irradiance from the unit direction pos, through the box */
-            vec3 w = blight[li].pos.xyz;
-            float V = sun_visibility(li, x, vec3(0.0));
-            if (V <= 0.0) continue;
-            float th = acos(clamp(dot(u, w), -1.0, 1.0));
-            s += V * phase_table(th) * (1.0 / (4.0 * PI_F)) * I * exp(-ext * medium_length(x, w, 1e30));
-            continue;
-        }
-        vec3 ld = blight[li].pos.xyz - x;
-        float l2 = max(dot(ld, ld), 1e-12), l = sqrt(l2);
-        float V = shadow_visibility(li, x, vec3(0.0)) * falloff(li, ld / l);
-        if (V <= 0.0) continue;
-        float th = acos(clamp(dot(u, ld) / l, -1.0, 1.0));
-        s += V * phase_table(th) * (1.0 / (4.0 * PI_F)) * I * exp(-ext * medium_length(x, ld / l, l)) / l2;
-    }
+    for (int li = 0; li < uNumLights; li++) s += inscatter_one(li, x, u, ext);
     return s;
 }
 
