@@ -1153,6 +1153,28 @@ static void an_effect_without_a_scene_is_the_scenes_renderer(void **state)
     print_message("  the effect from a desc: %s the scene's renderer (rel L1 %.2e)\n",
                   memcmp(got, want, sizeof(float) * 4 * W * H) ? "NOT" : "bit for bit", rel_l1(got, want));
     assert_memory_equal(got, want, sizeof(float) * 4 * W * H);
+    /* each light's reach over the caller's frame (docs/light-reach.md): every pixel within
+     * lights x cutoff of the exact effect, and not the same image */
+    double mean = 0;
+    for (int i = 0; i < W * H; i++)
+        for (int k = 0; k < 3; k++) mean += got[4 * i + k] / (3.0 * W * H);
+    float cutoff = (float)(3 * mean);
+    if (!tyn_renderer_set_radiance_cutoff(e, cutoff, &err)) fail_msg("%s", err.msg);
+    float *cut = over_caller(e, &with, &c);
+    double most = 0, l1 = 0;
+    for (int i = 0; i < W * H; i++)
+        for (int k = 0; k < 3; k++) {
+            double dv = fabs((double)cut[4 * i + k] - got[4 * i + k]);
+            most = fmax(most, dv);
+            l1 += dv;
+        }
+    print_message("  the effect with a cutoff %.3g: at most %.3g off at a pixel (%d lights), %.3g in all\n", (double)cutoff,
+                  most, with.num_lights, l1);
+    assert_true(most <= with.num_lights * (double)cutoff + 1e-6 && l1 > 0);
+    assert_false(tyn_renderer_set_radiance_cutoff(e, -1, &err));
+    assert_non_null(strstr(err.msg, "radiance_cutoff"));
+    assert_false(tyn_renderer_set_radiance_cutoff(e, NAN, &err));
+    free(cut);
     free(want);
     free(got);
     /* bad descs */
@@ -1167,6 +1189,7 @@ static void an_effect_without_a_scene_is_the_scenes_renderer(void **state)
         {{.width = W, .height = H, .medium = &bad_medium}, "extinction"},
         {{.width = 0, .height = H, .medium = &with.medium}, "width"},
         {{.width = W, .height = H, .medium = &with.medium, .phase = {.type = TYN_PHASE_HENYEY_GREENSTEIN, .g = 2}}, "g"},
+        {{.width = W, .height = H, .medium = &with.medium, .options = {.radiance_cutoff = -1}}, "radiance_cutoff"},
     };
     for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
         err.msg[0] = 0;

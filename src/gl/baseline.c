@@ -70,7 +70,7 @@ static bool ensure_programs(tyn__gl_baselines *b, tyn_error *err)
          LIST(TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID)},
         {"fullscreen.vert", "raymarch_half.frag", "baseline.glsl", NULL,
          LIST(LIGHTS, TYN__U_BOX_LO, TYN__U_BOX_HI, TYN__U_STEPS, TYN__U_FRAME, TYN__U_DOWNSAMPLE)},
-        {"fullscreen.vert", "raymarch_blur.frag", NULL, NULL, NULL, 0},
+        {"fullscreen.vert", "raymarch_blur.frag", "baseline.glsl", NULL, NULL, 0},
         {"fullscreen.vert", "raymarch_upsample.frag", "baseline.glsl", NULL,
          LIST(LIGHTS, TYN__U_SURFACE_TERMS, TYN__U_DOWNSAMPLE)},
     };

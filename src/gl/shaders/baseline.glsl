@@ -120,3 +120,11 @@ vec3 froxel_dir(vec2 cell, vec2 grid)   // not normalised: its component along u
     vec2 ndc = cell / grid * 2.0 - 1.0;
     return ndc_ray(ndc);
 }
+
+// raymarch-half's blur and upsampling: how much a block at distance dn counts for a pixel
+// or block at d (either may be infinite: the sky)
+float depth_weight(float d, float dn)
+{
+    if (isinf(d) || isinf(dn)) return isinf(d) && isinf(dn) ? 1.0 : 0.0;
+    return 1.0 / (1.0 + 50.0 * abs(dn - d) / max(d, 1e-6));
+}

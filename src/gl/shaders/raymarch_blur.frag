@@ -1,16 +1,9 @@
 // Baseline raymarch-half, pass 2 of 3: a depth-aware 3 x 3 blur of the low-resolution
 // in-scattering (binomial weights, times how close each neighbour's distance is to the
-// block's own), which smooths the dither of the steps without bleeding across edges.
+// block's own: baseline.glsl's depth_weight), which smooths the dither of the steps without bleeding across edges.
 layout(binding = 8) uniform sampler2D uLowScatter;
 layout(binding = 9) uniform sampler2D uLowDist;
 out vec4 oColor;
-
-// the weight of a neighbour at distance dn for a block at d (both may be infinite: sky)
-float depth_weight(float d, float dn)
-{
-    if (isinf(d) || isinf(dn)) return isinf(d) && isinf(dn) ? 1.0 : 0.0;
-    return 1.0 / (1.0 + 50.0 * abs(dn - d) / max(d, 1e-6));
-}
 
 void main()
 {

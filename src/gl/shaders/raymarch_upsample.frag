@@ -9,12 +9,6 @@ uniform bool uSurfaceTerms;
 uniform int uDownsample;
 out vec4 oColor;
 
-float depth_weight(float d, float dn)
-{
-    if (isinf(d) || isinf(dn)) return isinf(d) && isinf(dn) ? 1.0 : 0.0;
-    return 1.0 / (1.0 + 50.0 * abs(dn - d) / max(d, 1e-6));
-}
-
 void main()
 {
     vec3 u = view_ray(gl_FragCoord.xy);
