@@ -188,6 +188,13 @@ expect_text "negative albedo named" "$out/stderr" "medium.albedo (r): expected a
 check "huge extinction refused" 2 "$bin" render fig1 --extinction 1e39 --width 8 --height 6 -o "$out/x.pfm"
 expect_text "huge extinction named" "$out/stderr" "extinction"
 
+# each light's reach and the engines' baselines: bad values refused, naming the option
+check "negative cutoff refused" 2 "$bin" render street-16 --cutoff -1 --width 8 --height 6 -o "$out/x.pfm"
+expect_text "negative cutoff named" "$out/stderr" "--cutoff: expected a radiance >= 0 (W/(m^2 sr)), got '-1'"
+check "a cutoff renders" 0 "$bin" render street-16 --cutoff 1e-3 --no-iss --width 16 --height 9 -o "$out/x.pfm"
+check "march downsample 5 refused" 2 "$bin" render fig1 --mode raymarch --march-downsample 5 --width 8 --height 6 -o "$out/x.pfm"
+check "froxel tile 1 refused" 2 "$bin" render fig1 --mode froxel --froxel-tile 1 --width 8 --height 6 -o "$out/x.pfm"
+
 # messages that misled: an unknown scene lists the built-ins; an unknown image format is
 # a usage error (status 2) found before rendering
 check "unknown scene" 2 "$bin" render nosuch --width 8 --height 6 -o "$out/x.pfm"
