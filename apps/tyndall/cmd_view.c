@@ -47,7 +47,8 @@ static const char *mode_name(tyn_render_mode m)
 static void help(FILE *f)
 {
     fprintf(f,
-            "usage: tyndall view SCENE [--width W --height H] [--exposure E|auto] [--overlay] [--script FILE]\n"
+            "usage: tyndall view SCENE [--width W --height H] [--exposure E|auto] [--overlay] [--cutoff E]\n"
+            "                          [--script FILE]\n"
             "\n"
             "Opens SCENE (a scene file, a glTF/OBJ/PLY file or a built-in scene) in a window and\n"
             "renders it in real time with the same renderer as `tyndall render`. The title bar\n"
@@ -60,6 +61,8 @@ static void help(FILE *f)
             "                   to middle grey, the brightest 1 %% at most clipping, adapting over\n"
             "                   0.4 s as an eye does (keys 9 0 shift it, X holds it)\n"
             "  --overlay        start with the overlay shown\n"
+            "  --cutoff E       each point and spot light only as far as it adds more than the\n"
+            "                   radiance E to a pixel (docs/light-reach.md; default 0: everywhere)\n"
             "  --script FILE    drive the viewer by events, one per line, FRAME ACTION [ARGS]:\n"
             "                   key NAME (1 2 3 4 5 9 0 i plus minus bracketleft bracketright comma\n"
             "                   period tab left right up down pageup pagedown space p w a s d h f1 t\n"
@@ -550,6 +553,7 @@ int tyn_cmd_view(int argc, char **argv)
     viewer v = {.mode = TYN_MODE_FULL, .drag_button = -1};
     const char *script = NULL;
     int width = 0, height = 0;
+    double cutoff = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { help(stdout); return TYN_EXIT_OK; }
@@ -561,6 +565,13 @@ int tyn_cmd_view(int argc, char **argv)
             i++;
         } else if (!strcmp(a, "--overlay")) {
             v.show_overlay = true;
+        } else if (!strcmp(a, "--cutoff")) {
+            if (!tyn_cli_parse_double("view", a, val, &cutoff)) return TYN_EXIT_USAGE;
+            if (!(cutoff >= 0) || !isfinite(cutoff)) {
+                fprintf(stderr, "tyndall view: --cutoff: expected a radiance >= 0 (W/(m^2 sr)), got '%s'\n", val);
+                return TYN_EXIT_USAGE;
+            }
+            i++;
         } else if (!strcmp(a, "--script")) {
             if (!val) { fprintf(stderr, "tyndall view: --script: expected a file name\n"); return TYN_EXIT_USAGE; }
             script = val;
@@ -627,7 +638,9 @@ int tyn_cmd_view(int argc, char **argv)
         if (w > 0 && h > 0 && (w != v.fw || h != v.fh)) { /* a new size: the same renderer, its tables kept */
             bool ok = v.r ? tyn_renderer_resize(v.r, w, h, &err)
                           : (v.r = tyn_renderer_create(&v.scene, &(tyn_renderer_desc){.width = w, .height = h, .mode = v.mode,
-                                                                                     .no_iss = v.no_iss}, &err)) != NULL;
+                                                                                     .no_iss = v.no_iss,
+                                                                                     .radiance_cutoff = (float)cutoff},
+                                                       &err)) != NULL;
             if (!ok) { fprintf(stderr, "tyndall view: %s\n", err.msg); rc = TYN_EXIT_FAIL; break; }
             v.fw = w;
             v.fh = h;
