@@ -47,7 +47,8 @@ bool tyn__gl_baseline_check(const tyn_baseline_desc *b, tyn_error *err)
 #define LIST(...) (const tyn__uniform[]){__VA_ARGS__}, sizeof((const tyn__uniform[]){__VA_ARGS__}) / sizeof(tyn__uniform)
 #define LIGHTS TYN__U_NUM_LIGHTS, TYN__U_SHADOW_FAR, TYN__U_SHADOW_TEXEL
 
-/* The six programs, linked on first use. A failure is kept with its message: nothing
+/* The baselines' programs (shadow maps, marching, froxels, and the engines' variants of
+ * both), linked on first use. A failure is kept with its message: nothing
  * linked so far leaks, and later calls give the same error without linking again. */
 static bool ensure_programs(tyn__gl_baselines *b, tyn_error *err)
 {
