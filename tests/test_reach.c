@@ -36,8 +36,10 @@ static void a_view_ray_outside_the_reach_holds_at_most_the_bound(void **state)
             /* the bound's ray term per unit sigma_s I: e^{-k max(R, D)} C / R */
             tyn_medium m = {.extinction = {k, k, k}, .albedo = {0.5, 0.5, 0.5}};
             const float I[3] = {2, 2, 2};
-            tyn_reach r = tyn_reach_of(&rp, &m, false, 0.0, I);
-            assert_true(r.k[0] == k && fabs(r.a[0] - 0.5 * k * 2 * rp.ray) <= 1e-12 * r.a[0] && r.b[0] == 0);
+            const float L[3] = {0, 0, 0};
+            tyn_reach r = tyn_reach_of(&rp, &m, false, 0.0, L, I);
+            assert_true(r.k[0] == k && fabs(r.ray[0] - 0.5 * k * 2 * rp.ray) <= 1e-12 * r.ray[0] && r.surface[0] == 0 &&
+                        r.iss[0] == 0 && isinf(r.ray_within));
             for (int i = 0; i < 170; i++) {
                 double R = tyn_rng_log(&g, 0.1, 50), D = tyn_rng_log(&g, 0.02, 200);
                 /* the ray at angle gam from the direction to the light; some through it */
@@ -98,8 +100,8 @@ static void the_radius_is_the_smallest_that_meets_the_threshold(void **state)
     assert_true(tyn_phase_init(&d, &ph, NULL));
     tyn_reach_phase rp = tyn_reach_phase_of(&ph);
     tyn_medium m = {.extinction = {0.06, 0.05, 0.04}, .albedo = {0.9, 0.9, 0.9}};
-    const float I[3] = {18, 14, 9};
-    tyn_reach r = tyn_reach_of(&rp, &m, true, 1.0 / M_PI, I);
+    const float I[3] = {18, 14, 9}, L[3] = {0, 4, 0};
+    tyn_reach r = tyn_reach_of(&rp, &m, true, 1.0 / M_PI, L, I);
     double last = INFINITY;
     for (double D = 1; D <= 400; D *= 2) {
         double R = tyn_reach_radius(&r, D, 1e-5);
@@ -111,13 +113,31 @@ static void the_radius_is_the_smallest_that_meets_the_threshold(void **state)
     }
     /* the channel that reaches farthest decides */
     tyn_reach one = r;
-    for (int c = 1; c < 3; c++) one.a[c] = one.b[c] = 0;
+    for (int c = 1; c < 3; c++) one.ray[c] = one.iss[c] = one.surface[c] = 0;
     assert_true(tyn_reach_radius(&one, 10, 1e-5) <= tyn_reach_radius(&r, 10, 1e-5));
     /* a medium that ends attenuates nothing outside it: k counts as 0, so it reaches farther */
     tyn_medium mb = m;
     mb.bounded = true;
-    tyn_reach rb = tyn_reach_of(&rp, &mb, true, 1.0 / M_PI, I);
+    for (int i = 0; i < 3; i++) {
+        mb.bounds_min[i] = -50;
+        mb.bounds_max[i] = 50;
+    }
+    tyn_reach rb = tyn_reach_of(&rp, &mb, true, 1.0 / M_PI, L, I);
     assert_true(rb.k[0] == 0 && tyn_reach_radius(&rb, 10, 1e-5) > tyn_reach_radius(&r, 10, 1e-5));
+    /* ... but a sphere that holds its box leaves no view ray anything to drop: without ISS
+     * the reach is at most the larger of the box's farthest corner and the surfaces' own */
+    mb.bounds_min[1] = 0;
+    mb.bounds_max[1] = 6;
+    for (int i = 0; i < 3; i += 2) {
+        mb.bounds_min[i] = -5;
+        mb.bounds_max[i] = 5;
+    }
+    tyn_reach small = tyn_reach_of(&rp, &mb, false, 1.0 / M_PI, L, I);
+    double corner = sqrt(5 * 5 + 4 * 4 + 5 * 5), surfaces = sqrt(small.surface[0] / 1e-5);
+    assert_true(fabs(small.ray_within - corner) < 1e-9);
+    double Rs = tyn_reach_radius(&small, 10, 1e-5);
+    assert_true(Rs <= fmax(corner, surfaces) * (1 + 1e-6));
+    assert_true(tyn_reach_bound(&small, corner * 1.0001, 10) <= small.surface[0] / (corner * corner));
     /* no threshold, or one no radius meets: no reach */
     assert_true(isinf(tyn_reach_radius(&r, 10, 0)));
     assert_true(isinf(tyn_reach_radius(&r, 10, NAN)));

@@ -405,16 +405,22 @@ void tyn_point_iss_grid_fill(const tyn_medium *m, const float light[3], const ty
 /* A point or spot light's reach (docs/light-reach.md): the radius R of a sphere around it
  * outside which all it adds to any pixel is at most a stated radiance eps. Per channel,
  * what lies beyond R is at most e^{-k max(R, D)} (a / R + b / R^2), D the eye's distance
- * to the light: a = sigma_s I (C + [ISS] f 2 pi^2 P), b = f I, f the largest BRDF value
- * of the surfaces, C and P the phase function's constants (tyn_reach_phase_of: P the
- * integral of p over theta in [0, pi], C the most a view ray's parts outside the sphere
- * can hold, per sigma_s I / R); k = 0 in a medium that ends (clear air around it). */
+ * to the light: a = sigma_s I ([R < ray_within] C + [ISS] f 2 pi^2 P), b = f I, f the
+ * largest BRDF value of the surfaces, C and P the phase function's constants
+ * (tyn_reach_phase_of: P the integral of p over theta in [0, pi], C the most a view ray's
+ * parts outside the sphere can hold, per sigma_s I / R); in a medium that ends k = 0
+ * (clear air around it) and ray_within its box's farthest corner from the light (a
+ * sphere that holds the box leaves no view ray anything to drop), else INFINITY. */
 typedef struct tyn_reach_phase { double ray, total; } tyn_reach_phase; /* C, P (with a 5 % margin) */
 tyn_reach_phase tyn_reach_phase_of(const tyn_phase *phase);
-typedef struct tyn_reach { double k[3], a[3], b[3]; } tyn_reach;
+typedef struct tyn_reach {
+    double k[3];
+    double ray[3], iss[3], surface[3];  /* a's two parts, b */
+    double ray_within;
+} tyn_reach;
 /* m NULL: clear air (only the surfaces' direct light); iss: the surfaces' ISS counted */
 tyn_reach tyn_reach_of(const tyn_reach_phase *ph, const tyn_medium *m, bool iss, double brdf_max,
-                       const float intensity[3]);
+                       const float position[3], const float intensity[3]);
 double tyn_reach_bound(const tyn_reach *r, double radius, double eye_distance); /* the largest channel's */
 /* the smallest R whose bound is at most eps (within 1e-7 relative); INFINITY when no R
  * up to 1e9 m is, or eps is not positive and finite */

@@ -425,7 +425,8 @@ static tyn__gl_reach light_reach(const tyn_renderer *r, int li, const float lo[3
     const tyn_light *l = &r->lights[li];
     tyn__gl_reach rc = {INFINITY, {0, 0, f->width, f->height}};
     if (!(r->desc.radiance_cutoff > 0) || tyn__gl_type_of(l)->at_infinity) return rc;
-    tyn_reach b = tyn_reach_of(&f->reach_phase, f->medium, f->medium && !r->desc.no_iss, brdf_max(f), l->intensity);
+    tyn_reach b = tyn_reach_of(&f->reach_phase, f->medium, f->medium && !r->desc.no_iss, brdf_max(f), l->position,
+                               l->intensity);
     double d2 = 0;
     for (int i = 0; i < 3; i++) d2 += ((double)l->position[i] - f->eye.pos[i]) * ((double)l->position[i] - f->eye.pos[i]);
     double radius = tyn_reach_radius(&b, sqrt(d2), r->desc.radiance_cutoff);

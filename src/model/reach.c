@@ -44,16 +44,25 @@ tyn_reach_phase tyn_reach_phase_of(const tyn_phase *phase)
 }
 
 tyn_reach tyn_reach_of(const tyn_reach_phase *ph, const tyn_medium *m, bool iss, double brdf_max,
-                       const float intensity[3])
+                       const float position[3], const float intensity[3])
 {
-    tyn_reach r = {0};
+    tyn_reach r = {.ray_within = INFINITY};
+    if (m && m->bounded) { /* the box's corner farthest from the light */
+        double far2 = 0;
+        for (int i = 0; i < 3; i++) {
+            double d = fmax(fabs(m->bounds_min[i] - position[i]), fabs(m->bounds_max[i] - position[i]));
+            far2 += d * d;
+        }
+        r.ray_within = sqrt(far2);
+    }
     for (int c = 0; c < 3; c++) {
         double I = intensity[c] > 0 ? intensity[c] : 0;
-        r.b[c] = brdf_max * I;
+        r.surface[c] = brdf_max * I;
         if (!m) continue;
         double ks = m->albedo[c] * m->extinction[c];
         r.k[c] = m->bounded ? 0.0 : m->extinction[c]; /* clear air outside a box attenuates nothing */
-        r.a[c] = ks * I * ph->ray + (iss ? brdf_max * 2 * TYN__PI * TYN__PI * ks * I * ph->total : 0.0);
+        r.ray[c] = ks * I * ph->ray;
+        r.iss[c] = iss ? brdf_max * 2 * TYN__PI * TYN__PI * ks * I * ph->total : 0.0;
     }
     return r;
 }
@@ -62,7 +71,8 @@ double tyn_reach_bound(const tyn_reach *r, double radius, double eye_distance)
 {
     double most = 0;
     for (int c = 0; c < 3; c++) {
-        double v = exp(-r->k[c] * fmax(radius, eye_distance)) * (r->a[c] / radius + r->b[c] / (radius * radius));
+        double a = (radius < r->ray_within ? r->ray[c] : 0.0) + r->iss[c];
+        double v = exp(-r->k[c] * fmax(radius, eye_distance)) * (a / radius + r->surface[c] / (radius * radius));
         if (v > most) most = v;
     }
     return most;
