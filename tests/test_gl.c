@@ -466,8 +466,8 @@ static void draw_read(tyn_renderer *r, tyn_image *out)
  * every pixel and channel (N the positional lights; plus 2e-4 of the value for the
  * in-scattering tables read at other angles), and (must_cut) not the exact one: something
  * was cut. E is frac times the exact image's mean radiance. */
-static void reach_case(const char *name, tyn_render_mode mode, bool iss, tyn_shadow_method shadows, double frac,
-                       bool must_cut)
+static void reach_case_turned(const char *name, tyn_render_mode mode, bool iss, tyn_shadow_method shadows, double frac,
+                              bool must_cut, bool look_back)
 {
     tyn_scene s;
     tyn_error err;
@@ -477,6 +477,11 @@ static void reach_case(const char *name, tyn_render_mode mode, bool iss, tyn_sha
     if (!r) fail_msg("%s", err.msg);
     tyn_image exact, cut;
     tyn_renderer_set_time(r, 0);
+    if (look_back) { /* the camera turned round: lights behind it, out of sight */
+        tyn_camera cam = *tyn_renderer_camera(r);
+        for (int i = 0; i < 3; i++) cam.target[i] = 2 * cam.position[i] - cam.target[i];
+        if (!tyn_renderer_set_camera(r, &cam, &err)) fail_msg("%s", err.msg);
+    }
     draw_read(r, &exact);
     size_t n = (size_t)3 * exact.width * exact.height;
     double mean = 0;
@@ -498,6 +503,8 @@ static void reach_case(const char *name, tyn_render_mode mode, bool iss, tyn_sha
     print_message("%s %s: cutoff %.3g (%.0e of the mean), relative L1 %.3g from the exact image, worst pixel %.3g of "
                   "the bound, %d of %d lights unseen\n", name, tyn_render_mode_name(mode), (double)E, frac, l1 / sum,
                   worst, tyn_renderer_timing(r).lights_unseen, s.num_lights);
+    if (look_back && tyn_renderer_timing(r).lights_unseen == 0)
+        fail_msg("%s turned round: no light out of sight, the test would not see them skipped", name);
     if (must_cut && !(l1 > 0)) fail_msg("%s: the cutoff %.3g cut nothing: the test would hold for no reach at all", name, (double)E);
     /* and off again: the exact image back */
     if (!tyn_renderer_set_radiance_cutoff(r, 0, &err)) fail_msg("%s", err.msg);
@@ -509,6 +516,12 @@ static void reach_case(const char *name, tyn_render_mode mode, bool iss, tyn_sha
     tyn_image_release(&cut);
     tyn_renderer_destroy(r);
     tyn_scene_release(&s);
+}
+
+static void reach_case(const char *name, tyn_render_mode mode, bool iss, tyn_shadow_method shadows, double frac,
+                       bool must_cut)
+{
+    reach_case_turned(name, mode, iss, shadows, frac, must_cut, false);
 }
 
 static void a_lights_reach_drops_at_most_the_cutoff(void **state)
@@ -523,6 +536,8 @@ static void a_lights_reach_drops_at_most_the_cutoff(void **state)
     reach_case("ref-sun-mixed", TYN_MODE_FULL, false, TYN_SHADOWS_EXACT, 1e-2, false);     /* suns have no reach */
     reach_case("fig1", TYN_MODE_SCATTER, true, TYN_SHADOWS_EXACT, 0.3, true);
     reach_case("street-16", TYN_MODE_CLASSIC, false, TYN_SHADOWS_EXACT, 1.0, true);      /* the stencil's count */
+    /* lamps behind the eye whose reach it does not see: skipped, the image as exact */
+    reach_case_turned("street-64", TYN_MODE_FULL, false, TYN_SHADOWS_EXACT, 1e-2, false, true);
 }
 
 /* GL full (ISS on) against the reference's unoccluded ISS for one generated scene: every

@@ -385,26 +385,38 @@ static double brdf_max(const tyn__gl_frame *f)
 }
 
 /* the target's pixels that the sphere (c, radius) can cover: its bounding box's corners
- * projected, widened by a pixel; the whole target when a corner is not in front of the eye */
+ * projected, widened by a pixel; none when the box lies behind the eye (no view ray, all
+ * starting at the eye, meets it), the whole target when it straddles the eye's plane */
 static void reach_rect(const tyn__gl_frame *f, const float c[3], float radius, int rect[4])
 {
     float lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
     const float *m = f->view_proj;
+    int behind = 0;
+    bool straddles = false;
     for (int k = 0; k < 8; k++) {
         float p[3] = {c[0] + (k & 1 ? radius : -radius), c[1] + (k & 2 ? radius : -radius),
                       c[2] + (k & 4 ? radius : -radius)};
         float clip[4];
         for (int i = 0; i < 4; i++) clip[i] = m[i] * p[0] + m[4 + i] * p[1] + m[8 + i] * p[2] + m[12 + i];
-        if (!(clip[3] > 1e-6f * radius)) {
-            rect[0] = rect[1] = 0;
-            rect[2] = f->width;
-            rect[3] = f->height;
-            return;
+        if (!(clip[3] > 1e-6f * radius)) { /* clip.w: the depth in front of the eye's plane */
+            behind += clip[3] < 0;
+            straddles = true;
+            continue;
         }
         for (int i = 0; i < 2; i++) {
             lo[i] = fminf(lo[i], clip[i] / clip[3]);
             hi[i] = fmaxf(hi[i], clip[i] / clip[3]);
         }
+    }
+    if (behind == 8) { /* wholly behind the eye */
+        rect[0] = rect[1] = rect[2] = rect[3] = 0;
+        return;
+    }
+    if (straddles) {
+        rect[0] = rect[1] = 0;
+        rect[2] = f->width;
+        rect[3] = f->height;
+        return;
     }
     int size[2] = {f->width, f->height};
     for (int i = 0; i < 2; i++) {
