@@ -17,6 +17,8 @@ int tyn_cmd_bench(int argc, char **argv);
 
 /* Option parsing helpers: each prints "tyndall SUB: --opt: expected ..." on failure. */
 bool tyn_cli_parse_double(const char *sub, const char *opt, const char *text, double *out);
+/* --cutoff: a radiance >= 0 (tyn_renderer_desc.radiance_cutoff) */
+bool tyn_cli_parse_cutoff(const char *sub, const char *opt, const char *text, float *out);
 bool tyn_cli_parse_int(const char *sub, const char *opt, const char *text, int lo, int hi, int *out);
 /* a froxel grid "WxHxD", each 1..1024 (D 1..512) */
 bool tyn_cli_parse_grid(const char *sub, const char *opt, const char *text, int out[3]);

@@ -146,13 +146,7 @@ int tyn_cmd_render(int argc, char **argv)
         } else if (!strcmp(a, "--no-iss")) {
             d.no_iss = true;
         } else if (!strcmp(a, "--cutoff")) {
-            double x;
-            if (!tyn_cli_parse_double("render", a, v, &x)) return TYN_EXIT_USAGE;
-            if (!(x >= 0) || !isfinite(x)) {
-                fprintf(stderr, "tyndall render: --cutoff: expected a radiance >= 0 (W/(m^2 sr)), got '%s'\n", v);
-                return TYN_EXIT_USAGE;
-            }
-            d.radiance_cutoff = (float)x;
+            if (!tyn_cli_parse_cutoff("render", a, v, &d.radiance_cutoff)) return TYN_EXIT_USAGE;
             i++;
         } else if (a[0] == '-' && a[1]) {
             fprintf(stderr, "tyndall render: unknown option '%s' (try 'tyndall render --help')\n", a);

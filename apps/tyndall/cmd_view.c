@@ -553,7 +553,7 @@ int tyn_cmd_view(int argc, char **argv)
     viewer v = {.mode = TYN_MODE_FULL, .drag_button = -1};
     const char *script = NULL;
     int width = 0, height = 0;
-    double cutoff = 0;
+    float cutoff = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { help(stdout); return TYN_EXIT_OK; }
@@ -566,11 +566,7 @@ int tyn_cmd_view(int argc, char **argv)
         } else if (!strcmp(a, "--overlay")) {
             v.show_overlay = true;
         } else if (!strcmp(a, "--cutoff")) {
-            if (!tyn_cli_parse_double("view", a, val, &cutoff)) return TYN_EXIT_USAGE;
-            if (!(cutoff >= 0) || !isfinite(cutoff)) {
-                fprintf(stderr, "tyndall view: --cutoff: expected a radiance >= 0 (W/(m^2 sr)), got '%s'\n", val);
-                return TYN_EXIT_USAGE;
-            }
+            if (!tyn_cli_parse_cutoff("view", a, val, &cutoff)) return TYN_EXIT_USAGE;
             i++;
         } else if (!strcmp(a, "--script")) {
             if (!val) { fprintf(stderr, "tyndall view: --script: expected a file name\n"); return TYN_EXIT_USAGE; }
@@ -639,7 +635,7 @@ int tyn_cmd_view(int argc, char **argv)
             bool ok = v.r ? tyn_renderer_resize(v.r, w, h, &err)
                           : (v.r = tyn_renderer_create(&v.scene, &(tyn_renderer_desc){.width = w, .height = h, .mode = v.mode,
                                                                                      .no_iss = v.no_iss,
-                                                                                     .radiance_cutoff = (float)cutoff},
+                                                                                     .radiance_cutoff = cutoff},
                                                        &err)) != NULL;
             if (!ok) { fprintf(stderr, "tyndall view: %s\n", err.msg); rc = TYN_EXIT_FAIL; break; }
             v.fw = w;

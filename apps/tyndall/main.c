@@ -111,6 +111,18 @@ bool tyn_cli_output_image(const char *sub, const char *opt, const char *text, co
     return true;
 }
 
+bool tyn_cli_parse_cutoff(const char *sub, const char *opt, const char *text, float *out)
+{
+    double v;
+    if (!tyn_cli_parse_double(sub, opt, text, &v)) return false;
+    if (!(v >= 0)) {
+        fprintf(stderr, "tyndall %s: %s: expected a radiance >= 0 (W/(m^2 sr)), got '%s'\n", sub, opt, text);
+        return false;
+    }
+    *out = (float)v;
+    return true;
+}
+
 bool tyn_cli_parse_double(const char *sub, const char *opt, const char *text, double *out)
 {
     char *end = NULL;

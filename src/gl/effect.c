@@ -351,9 +351,13 @@ bool tyn_renderer_set_phase(tyn_renderer *r, const tyn_phase_desc *desc, tyn_err
     return ok;
 }
 
+/* no reach: the light everywhere, the whole target */
+static tyn__gl_reach no_reach(const tyn__gl_frame *f) { return (tyn__gl_reach){INFINITY, {0, 0, f->width, f->height}}; }
+
 /* light li's light pass flags (its shadow volumes: nv vertices, eye_count of them around
- * the eye); without a medium only the count at the surfaces matters: the stencil buffer */
-static tyn__gl_light_flags light_flags(const tyn_renderer *r, int li, size_t nv, int eye_count)
+ * the eye, its reach); without a medium only the count at the surfaces matters: the
+ * stencil buffer */
+static tyn__gl_light_flags light_flags(const tyn_renderer *r, int li, size_t nv, int eye_count, tyn__gl_reach reach)
 {
     const tyn__gl_frame *f = &r->frame;
     const tyn_light *l = &r->lights[li];
@@ -367,7 +371,7 @@ static tyn__gl_light_flags light_flags(const tyn_renderer *r, int li, size_t nv,
                                             !tyn_medium_contains(f->medium, l->position),
                                  .stencil = f->medium == NULL,
                                  .eye_count = eye_count,
-                                 .reach = {INFINITY, {0, 0, f->width, f->height}}};
+                                 .reach = reach};
 }
 
 /* the largest value of the surfaces' BRDFs (Lambert + normalised Phong at its peak), and
@@ -430,14 +434,14 @@ static void reach_rect(const tyn__gl_frame *f, const float c[3], float radius, i
 
 /* light li's reach this frame (docs/light-reach.md): none for a sun or without a cutoff,
  * nor where it would clip nothing of cost: its rectangle the whole target and its sphere
- * holding every caster (the casters' world box lo, hi) */
-static tyn__gl_reach light_reach(const tyn_renderer *r, int li, const float lo[3], const float hi[3])
+ * holding every caster (the casters' world box lo, hi); brdf: the frame's brdf_max */
+static tyn__gl_reach light_reach(const tyn_renderer *r, int li, const float lo[3], const float hi[3], double brdf)
 {
     const tyn__gl_frame *f = &r->frame;
     const tyn_light *l = &r->lights[li];
-    tyn__gl_reach rc = {INFINITY, {0, 0, f->width, f->height}};
+    tyn__gl_reach rc = no_reach(f);
     if (!(r->desc.radiance_cutoff > 0) || tyn__gl_type_of(l)->at_infinity) return rc;
-    tyn_reach b = tyn_reach_of(&f->reach_phase, f->medium, f->medium && !r->desc.no_iss, brdf_max(f), l->position,
+    tyn_reach b = tyn_reach_of(&f->reach_phase, f->medium, f->medium && !r->desc.no_iss, brdf, l->position,
                                l->intensity);
     double d2 = 0;
     for (int i = 0; i < 3; i++) d2 += ((double)l->position[i] - f->eye.pos[i]) * ((double)l->position[i] - f->eye.pos[i]);
@@ -461,24 +465,21 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
     bool ok = true;
     tyn__gl_shadow_begin(&r->shadow, f);
     r->timing.lights_unseen = 0;
-    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY}; /* the casters' */
+    /* what every light's reach reads: the casters' world box, the surfaces' largest BRDF */
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
     for (int i = 0; i < f->num_objects && r->desc.radiance_cutoff > 0; i++)
         if (f->objects[i].casts_shadows) tyn_mesh_bounds_placed(&f->objects[i].mesh, f->models + 16 * (size_t)i, lo, hi);
+    double brdf = r->desc.radiance_cutoff > 0 ? brdf_max(f) : 0;
     for (int li = 0; li < r->num_lights; li++) {
         int eye_count = 0;
-        tyn__gl_reach reach = light_reach(r, li, lo, hi);
+        tyn__gl_reach reach = light_reach(r, li, lo, hi, brdf);
         if (reach.rect[2] == 0 || reach.rect[3] == 0) { /* its reach is out of sight: it adds nothing */
             r->timing.lights_unseen++;
             continue;
         }
         size_t nv = tyn__gl_shadow_draw(&r->shadow, f, li, f->medium == NULL, &reach, &eye_count, cpu);
-        tyn__gl_light_flags flags = light_flags(r, li, nv, eye_count);
-        flags.reach = reach;
-        if (!(ok = tyn__gl_light_draw(&r->light, f, &r->lights[li], flags, err))) break;
+        if (!(ok = tyn__gl_light_draw(&r->light, f, &r->lights[li], light_flags(r, li, nv, eye_count, reach), err))) break;
     }
-    tyn__gl_pass_state off = f->state; /* no scissor left for what follows (a redrawn frame's clears) */
-    off.scissor = false;
-    tyn__gl_apply(&f->state, &off);
     r->timing.volumes_rebuilt = r->shadow.rebuilt;
     r->timing.volumes_reused = r->shadow.reused;
     r->timing.caster_volumes_rebuilt = r->shadow.casters_rebuilt;
@@ -515,7 +516,7 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, const tyn__gl_view *v
      * box's ISS grids), made or kept before the passes, so that the light pass binds them */
     bool baseline = r->desc.mode == TYN_MODE_RAYMARCH || r->desc.mode == TYN_MODE_FROXEL;
     for (int li = 0; li < r->num_lights && !baseline; li++)
-        tyn__gl_light_tables(&r->light, f, &r->lights[li], light_flags(r, li, 0, 0));
+        tyn__gl_light_tables(&r->light, f, &r->lights[li], light_flags(r, li, 0, 0, no_reach(f)));
     /* a frame whose crossings overflowed the nodes is drawn again, with more (rare: the
      * buffer only grows) */
     for (int attempt = 0; attempt < 4; attempt++) {

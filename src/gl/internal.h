@@ -318,6 +318,12 @@ void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f);
 /* A light's reach this frame (docs/light-reach.md): its radius (INFINITY: none) and the
  * target's pixels it can touch, x, y, w, h (the whole target without a reach) */
 typedef struct tyn__gl_reach { float radius; int rect[4]; } tyn__gl_reach;
+/* a pass's state limited to the reach's rectangle (no scissor without a reach) */
+static inline void tyn__gl_scissor_to(tyn__gl_pass_state *st, const tyn__gl_reach *reach)
+{
+    st->scissor = isfinite(reach->radius);
+    for (int i = 0; i < 4; i++) st->scissor_box[i] = reach->rect[i];
+}
 
 /* pass_shadow.c: steps 1 and 4 on the CPU, kept per light; step 5, the crossings */
 typedef struct tyn__gl_volume_cache {

@@ -143,8 +143,7 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
         st.stencil = TYN__STENCIL_EQUAL;
         st.stencil_ref = (256 - flags.eye_count % 256) % 256;
     }
-    st.scissor = isfinite(flags.reach.radius); /* only where the light's reach can be seen */
-    memcpy(st.scissor_box, flags.reach.rect, sizeof st.scissor_box);
+    tyn__gl_scissor_to(&st, &flags.reach); /* only where the light's reach can be seen */
     tyn__gl_apply(&f->state, &st);
     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
     tyn__gl_frame_bind_gbuffer(f);

@@ -279,19 +279,8 @@ typedef struct volume_job {
 static bool beyond_reach(const tyn__gl_frame *f, int i, const float *l, float reach)
 {
     if (!isfinite(reach) || l[3] == 0) return false;
-    const tyn_mesh *m = &f->objects[i].mesh;
-    const float *M = f->models + 16 * (size_t)i;
-    float lo[3], hi[3];
-    for (int a = 0; a < 3; a++) { /* the box of the transformed box: centre and half-extent */
-        float c = M[12 + a], e = 0;
-        for (int b = 0; b < 3; b++) {
-            float mc = 0.5f * (m->bounds_min[b] + m->bounds_max[b]), me = 0.5f * (m->bounds_max[b] - m->bounds_min[b]);
-            c += M[4 * b + a] * mc;
-            e += fabsf(M[4 * b + a]) * me;
-        }
-        lo[a] = c - e;
-        hi[a] = c + e;
-    }
+    float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    tyn_mesh_bounds_placed(&f->objects[i].mesh, f->models + 16 * (size_t)i, lo, hi);
     double d2 = 0;
     for (int a = 0; a < 3; a++) {
         double q = l[a] < lo[a] ? lo[a] - l[a] : l[a] > hi[a] ? l[a] - hi[a] : 0;
@@ -424,8 +413,7 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
     if (count_only) {
         static const GLint zero = 0;
         tyn__gl_pass_state st = state_count; /* the stencil cleared and counted inside the reach's rectangle */
-        st.scissor = reached;
-        memcpy(st.scissor_box, reach->rect, sizeof st.scissor_box);
+        tyn__gl_scissor_to(&st, reach);
         tyn__gl_apply(&f->state, &st);
         glClearBufferiv(GL_STENCIL, 0, &zero);
         if (nv) {
@@ -439,8 +427,7 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
         return nv;
     }
     tyn__gl_pass_state st = state;
-    st.scissor = reached;
-    memcpy(st.scissor_box, reach->rect, sizeof st.scissor_box);
+    tyn__gl_scissor_to(&st, reach);
     tyn__gl_apply(&f->state, &st);
     glBindImageTexture(0, p->tex_count, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
     glBindImageTexture(5, p->tex_overflow, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
