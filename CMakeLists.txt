@@ -99,6 +99,8 @@ add_library(tyndall_objects OBJECT
   src/gl/state.c
   src/gl/program.c
   src/gl/frame.c
+  src/gl/cube_maps.c
+  src/gl/pass_shadow_map.c
   src/gl/pass_surface.c
   src/gl/pass_shadow.c
   src/gl/pass_light.c

@@ -4,7 +4,7 @@
 # max, every error finite; the paper's method without ISS within 1% relative L1 of the
 # no-ISS reference; classic (no medium) far from it; ray marching closer with 128 steps
 # than with 16; the downsampled effects carry their error against the full-resolution
-# one, the +reach methods their cutoff, froxel-engine its ghosting; the markdown, the crops
+# one, the +reach methods their cutoff, the cube maps' shadows within 2 %, froxel-engine its ghosting; the markdown, the crops
 # and the plots are written; a second run reuses the cached reference; bad options exit 2
 # naming what was wrong. Never a speed.
 # usage: test_bench.sh TYNDALL OUT_DIR
@@ -21,7 +21,7 @@ j="$out/run/bench.json"
 check() { # a jq expression that must be true
     jq -e "$1" "$j" > /dev/null || fail "$2"
 }
-check '.results | length == 48' "expected 3 scenes x 16 methods"
+check '.results | length == 51' "expected 3 scenes x 17 methods"
 check '[.results[] | .frame_ms_median > 0 and .frame_ms_min > 0 and .frame_ms_min <= .frame_ms_median
         and .frame_ms_median <= .frame_ms_max and .frames >= 1] | all' "a frame time is missing, not positive or out of order"
 check '[.results[] | (.rel_l1 | type) == "number" and .rel_l1 >= 0 and (.p99_rel_error | type) == "number"
@@ -41,6 +41,9 @@ check '[.results[] | select(.method == "classic+effect/2" or .method == "classic
 # image within 1 % of the reference as full-no-iss is
 check '[.results[] | select(.method == "full-no-iss+reach") | .radiance_cutoff > 0 and .rel_l1 < 0.01] | all' \
     "full-no-iss+reach: no cutoff recorded, or over 1% of the reference"
+# the cube maps' volumetric shadows: a texel's staircase at their edges
+check '[.results[] | select(.method == "full-no-iss+map") | .rel_l1 < 0.02] | all' \
+    "full-no-iss+map (the cube maps' shadows, 512 texels) over 2% of the reference"
 # the method with history carries its ghosting: a moving frame against the still frames
 check '[.results[] | select(.method == "froxel-engine") | (.moving_vs_still_rel_l1 | type == "number")
         and .moving_vs_still_rel_l1 >= 0] | all' "froxel-engine: no moving-frame error recorded"

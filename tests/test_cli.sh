@@ -194,6 +194,9 @@ expect_text "negative cutoff named" "$out/stderr" "--cutoff: expected a radiance
 check "a cutoff renders" 0 "$bin" render street-16 --cutoff 1e-3 --no-iss --width 16 --height 9 -o "$out/x.pfm"
 check "march downsample 5 refused" 2 "$bin" render fig1 --mode raymarch --march-downsample 5 --width 8 --height 6 -o "$out/x.pfm"
 check "froxel tile 1 refused" 2 "$bin" render fig1 --mode froxel --froxel-tile 1 --width 8 --height 6 -o "$out/x.pfm"
+check "an unknown shadow method refused" 2 "$bin" render fig1 --shadows maps --width 8 --height 6 -o "$out/x.pfm"
+expect_text "the shadow methods named" "$out/stderr" "--shadows: expected exact, sorted or map, got 'maps'"
+check "shadows from maps render" 0 "$bin" render fig1 --shadows map --shadow-map 64 --no-iss --width 16 --height 9 -o "$out/x.pfm"
 
 # messages that misled: an unknown scene lists the built-ins; an unknown image format is
 # a usage error (status 2) found before rendering

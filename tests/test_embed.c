@@ -734,6 +734,139 @@ static void casters_from_vertex_arrays_are_the_scenes_objects(void **state)
     tyn_scene_release(&floor_only);
 }
 
+/* --shadows map with the engine's own cube maps (tyn_renderer_set_light_shadow_map): the
+ * test's maps of the casters' radial distance, found by casting a ray through every
+ * texel's centre (GL's cube-map faces, as the GL spec's table gives them) against the
+ * scene's triangles on the CPU, as R32F distances and as a depth texture of each face's
+ * perspective, give within 1e-4 relative L1 of the image from tyndall's own maps of the
+ * same size (the floor alone's image is more than 10 times further); a map that is not a
+ * cube map is refused by name, and NULL gives tyndall's own maps back. */
+static float ray_triangle(const float o[3], const float d[3], const float *v0, const float *v1, const float *v2)
+{
+    float e1[3], e2[3], p[3], q[3], tv[3];
+    for (int i = 0; i < 3; i++) { e1[i] = v1[i] - v0[i]; e2[i] = v2[i] - v0[i]; tv[i] = o[i] - v0[i]; }
+    p[0] = d[1] * e2[2] - d[2] * e2[1]; p[1] = d[2] * e2[0] - d[0] * e2[2]; p[2] = d[0] * e2[1] - d[1] * e2[0];
+    float det = e1[0] * p[0] + e1[1] * p[1] + e1[2] * p[2];
+    if (fabsf(det) < 1e-12f) return INFINITY;
+    float u = (tv[0] * p[0] + tv[1] * p[1] + tv[2] * p[2]) / det;
+    q[0] = tv[1] * e1[2] - tv[2] * e1[1]; q[1] = tv[2] * e1[0] - tv[0] * e1[2]; q[2] = tv[0] * e1[1] - tv[1] * e1[0];
+    float v = (d[0] * q[0] + d[1] * q[1] + d[2] * q[2]) / det, t = (e2[0] * q[0] + e2[1] * q[1] + e2[2] * q[2]) / det;
+    return u >= 0 && v >= 0 && u + v <= 1 && t > 0 ? t : INFINITY;
+}
+
+/* a cube map of light L's radial distance to s's objects, N texels per side: as R32F
+ * distances, or (depth) as the window depth of a 90-degree perspective with near n, far f */
+static GLuint engine_cube_map(const tyn_scene *s, const float L[3], int N, bool depth, float n, float f)
+{
+    int nt = 0;
+    for (int o = 0; o < s->num_objects; o++) nt += s->objects[o].mesh.num_triangles;
+    float *tri = malloc(sizeof(float) * 9 * (size_t)nt), *texels = malloc(sizeof(float) * (size_t)N * N);
+    int k = 0;
+    for (int o = 0; o < s->num_objects; o++) {
+        const tyn_mesh *m = &s->objects[o].mesh;
+        float M[16];
+        tyn_transform_matrix(&s->objects[o].transform, M);
+        for (int t = 0; t < 3 * m->num_triangles; t++, k++) {
+            const float *p = m->positions + 3 * m->indices[t];
+            for (int i = 0; i < 3; i++) tri[3 * k + i] = M[i] * p[0] + M[4 + i] * p[1] + M[8 + i] * p[2] + M[12 + i];
+        }
+    }
+    GLuint tex;
+    glCreateTextures(GL_TEXTURE_CUBE_MAP, 1, &tex);
+    glTextureStorage2D(tex, 1, depth ? GL_DEPTH_COMPONENT32F : GL_R32F, N, N);
+    for (int face = 0; face < 6; face++) {
+        for (int j = 0; j < N; j++)
+            for (int i = 0; i < N; i++) {
+                float sc = 2 * (i + 0.5f) / N - 1, tc = 2 * (j + 0.5f) / N - 1, d[3];
+                switch (face) { /* the GL spec's major axis and (sc, tc) per face, inverted */
+                case 0: d[0] = 1; d[1] = -tc; d[2] = -sc; break;
+                case 1: d[0] = -1; d[1] = -tc; d[2] = sc; break;
+                case 2: d[0] = sc; d[1] = 1; d[2] = tc; break;
+                case 3: d[0] = sc; d[1] = -1; d[2] = -tc; break;
+                case 4: d[0] = sc; d[1] = -tc; d[2] = 1; break;
+                default: d[0] = -sc; d[1] = -tc; d[2] = -1;
+                }
+                float len = sqrtf(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]), u[3] = {d[0] / len, d[1] / len, d[2] / len};
+                float r = INFINITY;
+                for (int t = 0; t < nt; t++) r = fminf(r, ray_triangle(L, u, tri + 9 * t, tri + 9 * t + 3, tri + 9 * t + 6));
+                float z = r / len; /* along the face's axis */
+                texels[j * N + i] = !depth ? (isinf(r) ? 1e30f : r)
+                                  : isinf(r) || z >= f ? 1.0f
+                                                       : 0.5f * ((f + n) / (f - n) - 2 * f * n / ((f - n) * z)) + 0.5f;
+            }
+        glTextureSubImage3D(tex, 0, 0, 0, face, N, N, 1, depth ? GL_DEPTH_COMPONENT : GL_RED, GL_FLOAT, texels);
+    }
+    free(tri);
+    free(texels);
+    return tex;
+}
+
+static float *map_image(const tyn_scene *s, const GLuint *maps, bool depth)
+{
+    tyn_error err;
+    tyn_renderer_desc rd = {.width = W, .height = H, .no_iss = true, .shadows = TYN_SHADOWS_MAP,
+                            .baseline = {.shadow_map_size = 128}};
+    tyn_renderer *r = tyn_renderer_create(s, &rd, &err);
+    if (!r) fail_msg("%s", err.msg);
+    for (int li = 0; maps && li < s->num_lights; li++) {
+        tyn_light_shadow_map m = {.texture = maps[li], .encoding = depth ? TYN_CUBE_DEPTH : TYN_CUBE_DISTANCE,
+                                  .near_plane = 0.05f, .far_plane = depth ? 100.0f : 1e29f, .version = 1};
+        if (!tyn_renderer_set_light_shadow_map(r, li, &m, &err)) fail_msg("%s", err.msg);
+    }
+    tyn_image img;
+    if (!tyn_renderer_draw(r, &err) || !tyn_renderer_read(r, &img, &err)) fail_msg("%s", err.msg);
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    tyn_renderer_destroy(r);
+    float *out = malloc(sizeof(float) * 4 * W * H);
+    for (int i = 0; i < W * H; i++) {
+        memcpy(out + 4 * i, img.data + 3 * i, 3 * sizeof(float));
+        out[4 * i + 3] = 1;
+    }
+    tyn_image_release(&img);
+    return out;
+}
+
+static void an_engines_cube_maps_cast_the_shadows(void **state)
+{
+    (void)state;
+    tyn_scene with, floor_only;
+    tyn_error err;
+    parse_casters(true, &with);
+    parse_casters(false, &floor_only);
+    float *own = map_image(&with, NULL, false), *open = map_image(&floor_only, NULL, false);
+    double far_off = rel_l1(open, own);
+    for (int depth = 0; depth < 2; depth++) {
+        GLuint maps[2];
+        for (int li = 0; li < 2; li++) maps[li] = engine_cube_map(&with, with.lights[li].position, 128, depth, 0.05f, 100.0f);
+        float *got = map_image(&with, maps, depth);
+        double e = rel_l1(got, own);
+        print_message("  the engine's %s maps: rel L1 %.2e from tyndall's own (the floor alone's: %.2e)\n",
+                      depth ? "depth" : "distance", e, far_off);
+        assert_true(e <= 1e-4 && far_off > 10 * e);
+        free(got);
+        glDeleteTextures(2, maps);
+    }
+    /* refused: a 2D texture; NULL: tyndall's own maps again */
+    tyn_renderer_desc rd = {.width = W, .height = H, .no_iss = true, .shadows = TYN_SHADOWS_MAP};
+    tyn_renderer *r = tyn_renderer_create(&with, &rd, &err);
+    if (!r) fail_msg("%s", err.msg);
+    GLuint flat;
+    glCreateTextures(GL_TEXTURE_2D, 1, &flat);
+    glTextureStorage2D(flat, 1, GL_R32F, 8, 8);
+    tyn_light_shadow_map m = {.texture = flat, .far_plane = 10};
+    assert_false(tyn_renderer_set_light_shadow_map(r, 0, &m, &err));
+    print_message("  a 2D texture: %s\n", err.msg);
+    assert_non_null(strstr(err.msg, "GL_TEXTURE_CUBE_MAP"));
+    assert_false(tyn_renderer_set_light_shadow_map(r, 5, &m, &err));
+    assert_true(tyn_renderer_set_light_shadow_map(r, 0, NULL, &err));
+    glDeleteTextures(1, &flat);
+    tyn_renderer_destroy(r);
+    free(own);
+    free(open);
+    tyn_scene_release(&with);
+    tyn_scene_release(&floor_only);
+}
+
 /* A caster that moves (an instance, or a scene object) has only its own volumes built
  * again, for every light, and the image is bit for bit that of a renderer that built them
  * all; a light that moves rebuilds its own volumes of every caster. */
@@ -1219,6 +1352,7 @@ int main(void)
         cmocka_unit_test(two_views_side_by_side_are_each_the_view_alone),
         cmocka_unit_test(the_callers_surfaces_get_their_iss),
         cmocka_unit_test(a_moving_caster_rebuilds_only_its_own_volumes),
+        cmocka_unit_test(an_engines_cube_maps_cast_the_shadows),
         cmocka_unit_test(views_of_different_sizes_take_turns),
         cmocka_unit_test(an_effect_without_a_scene_is_the_scenes_renderer),
     };

@@ -387,6 +387,72 @@ static void sorted_shadows_are_measured_where_volumes_overlap(void **state)
     tyn_scene_release(&s);
 }
 
+/* --shadows map (docs/shadow-map-volumes.md): a point or spot light's volumetric shadows
+ * from the walls of its cube map's lit region, its surfaces' from the same map (2 x 2
+ * PCF), a sun's from its exact volumes; against the reference without ISS at 160 x 120,
+ * at the default 1024 texels per side: within 2 % relative L1 and at most 3 % of the
+ * pixels over 5 % (a texel's staircase at the shadows' edges) on a scene of the paper,
+ * sixteen lights, spots with a point light, the eye in a shadow, a light in a closed box,
+ * a medium that ends with the light inside it and outside, two suns with a spot and a
+ * point light, fig1's colonnade; classic's surface shadows on overlapping occluders; and
+ * on paper-1 the error at 256 texels more than at 1024 (it is the map's). */
+static tyn_image map_render(const tyn_scene *s, tyn_render_mode mode, int size, int W, int H)
+{
+    tyn_error err;
+    tyn_renderer_desc rd = {.mode = mode, .no_iss = true, .width = W, .height = H, .shadows = TYN_SHADOWS_MAP,
+                            .baseline = {.shadow_map_size = size}};
+    tyn_renderer *r = tyn_renderer_create(s, &rd, &err);
+    if (!r) fail_msg("%s", err.msg);
+    tyn_image a, a2;
+    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
+    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a2, &err)) fail_msg("%s", err.msg);
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    /* the second frame keeps the maps and the walls: the same image */
+    assert_memory_equal(a.data, a2.data, sizeof(float) * 3 * (size_t)a.width * a.height);
+    tyn_image_release(&a2);
+    tyn_renderer_destroy(r);
+    return a;
+}
+
+static void map_shadows_match_the_reference(void **state)
+{
+    static const struct { const char *name; tyn_render_mode mode; } cases[] = {
+        {"paper-1", TYN_MODE_FULL},          {"gl-sixteen-lights", TYN_MODE_FULL}, {"gl-spot-overlap", TYN_MODE_FULL},
+        {"ref-eye-in-shadow", TYN_MODE_FULL}, {"gl-light-in-closed-box", TYN_MODE_FULL},
+        {"ref-bounds-point", TYN_MODE_FULL},  {"ref-bounds-light-outside", TYN_MODE_FULL},
+        {"ref-sun-mixed", TYN_MODE_FULL},     {"fig1", TYN_MODE_FULL}, {"ref-overlap", TYN_MODE_CLASSIC}};
+    const int W = 160, H = 120;
+    bool ok = true;
+    for (int i = 0; i < (int)(sizeof cases / sizeof *cases); i++) {
+        tyn_scene s;
+        tyn_error err;
+        tyn_test_load_scene(cases[i].name, &s);
+        if (cases[i].mode == TYN_MODE_CLASSIC) s.has_medium = false;
+        tyn_image a = map_render(&s, cases[i].mode, 1024, W, H), b;
+        tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_OFF, .width = W, .height = H};
+        if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
+        char label[96];
+        snprintf(label, sizeof label, "%s %s shadows map", cases[i].name,
+                 cases[i].mode == TYN_MODE_CLASSIC ? "classic" : "full");
+        tyn_image_metrics m;
+        ok &= tyn_test_expect_image(label, &a, &b, 0.02, 0.03, &m);
+        if (i == 0) { /* the map's error: a quarter of the texels' side, more of it */
+            tyn_image c = map_render(&s, cases[i].mode, 256, W, H);
+            tyn_image_metrics m256;
+            ok &= tyn_test_expect_image("paper-1 full shadows map 256", &c, &b, -1, -1, &m256);
+            if (!(m256.rel_l1 > m.rel_l1)) {
+                fprintf(stderr, "paper-1: map 256 relative L1 %g, not more than 1024's %g\n", m256.rel_l1, m.rel_l1);
+                ok = false;
+            }
+            tyn_image_release(&c);
+        }
+        tyn_image_release(&a);
+        tyn_image_release(&b);
+        tyn_scene_release(&s);
+    }
+    if (!ok) fail_msg("--shadows map: outside 2%% relative L1 / 3%% of pixels over 5%% (images in TYN_TEST_OUT)");
+}
+
 /* The default light pass (TYN_DSS_TABLE: the lit stretches from a per-light table built
  * each frame) against the exact per-pixel kernel (TYN_DSS_EXACT), for every phase
  * function, a scene with the light in view (the table's hardest rows: rays passing
@@ -664,6 +730,7 @@ int main(void)
         cmocka_unit_test(classic_sunlight_surface_shadows),
         cmocka_unit_test(full_spot_iss_matches_the_reference),
         cmocka_unit_test(sorted_shadows_are_measured_where_volumes_overlap),
+        cmocka_unit_test(map_shadows_match_the_reference),
         cmocka_unit_test(full_each_phase_function),
         cmocka_unit_test(animation_every_frame_matches),
         cmocka_unit_test(the_inscattering_table_matches_the_exact_kernel),

@@ -25,9 +25,10 @@ typedef struct method {
     int tile;                       /* FROXEL: froxel_tile (0: the grid fx) */
     int march_downsample;           /* RAYMARCH: march_downsample (0: every pixel) */
     bool temporal;                  /* FROXEL: froxel_temporal (a method with history) */
+    tyn_shadow_method shadows;      /* FULL: exact volumes, or the cube maps' (--shadow-map's size) */
 } method;
 
-enum { NMETHODS = 16, MAX_LIST = 16 };
+enum { NMETHODS = 17, MAX_LIST = 16 };
 
 typedef struct result {
     const char *scene;

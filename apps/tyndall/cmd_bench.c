@@ -31,6 +31,8 @@ const method METHODS[] = {
     {.name = "full", .mode = TYN_MODE_FULL},
     {.name = "full-no-iss+reach", .mode = TYN_MODE_FULL, .no_iss = true, .cutoff = BENCH_CUTOFF},
     {.name = "full+reach", .mode = TYN_MODE_FULL, .cutoff = BENCH_CUTOFF},
+    /* volumetric shadows from the lights' cube maps (docs/shadow-map-volumes.md) */
+    {.name = "full-no-iss+map", .mode = TYN_MODE_FULL, .no_iss = true, .shadows = TYN_SHADOWS_MAP},
     {.name = "raymarch-16", .mode = TYN_MODE_RAYMARCH, .no_iss = true, .steps = 16},
     {.name = "raymarch-32", .mode = TYN_MODE_RAYMARCH, .no_iss = true, .steps = 32},
     {.name = "raymarch-64", .mode = TYN_MODE_RAYMARCH, .no_iss = true, .steps = 64},
@@ -74,6 +76,8 @@ static void help(FILE *f)
             "  --methods M,..     any of classic, full-no-iss, full, full-no-iss+reach, full+reach\n"
             "                     (each light only as far as it adds more than 1 %% of the\n"
             "                     reference's mean radiance to a pixel: radiance_cutoff),\n"
+            "                     full-no-iss+map (volumetric shadows from the lights' cube maps of\n"
+            "                     --shadow-map texels per side: docs/shadow-map-volumes.md),\n"
             "                     raymarch-16, raymarch-32,\n"
             "                     raymarch-64, raymarch-128, raymarch-half (half resolution, 16\n"
             "                     dithered steps per light clipped to a spot's cone, a depth-aware\n"
@@ -97,7 +101,8 @@ static void help(FILE *f)
             "  --out DIR          bench.json, bench.md, plot-SCENE.png, crops-SCENE-WxH.png\n"
             "                     (default out/bench)\n"
             "  --json FILE        the JSON somewhere else\n"
-            "  --shadow-map N     the baselines' cube shadow-map face size (default 1024)\n"
+            "  --shadow-map N     the baselines' and full-no-iss+map's cube shadow-map face size\n"
+            "                     (default 1024)\n"
             "  --threads N        the reference renderer's threads (default all cores)\n"
             "  --no-plot          no gnuplot plot (it needs gnuplot on PATH)\n"
             "  --quick            smoke test: paper-1..3 at 160x90, 1 frame, no warm-up, --reference no-iss,\n"
@@ -176,15 +181,16 @@ static int parse(int argc, char **argv, options *o, char *lists[3])
         } else if (!strcmp(a, "--methods")) {
             if (!v || !*v) return fail_usage(a, "a comma-separated list of methods", v);
             lists[2] = strdup(v);
-            char *items[MAX_LIST];
-            int n = split(lists[2], items, MAX_LIST);
-            if (n <= 0) return fail_usage(a, "1 to 16 methods, comma-separated", v);
+            char *items[NMETHODS];
+            int n = split(lists[2], items, NMETHODS);
+            if (n <= 0) return fail_usage(a, "1 to 17 methods, comma-separated", v);
             for (int m = 0; m < NMETHODS; m++) o->use[m] = false;
             for (int k = 0; k < n; k++) {
                 int m = 0;
                 while (m < NMETHODS && strcmp(METHODS[m].name, items[k])) m++;
                 if (m == NMETHODS)
                     return fail_usage(a, "methods among classic, full-no-iss, full, full-no-iss+reach, full+reach, "
+                                         "full-no-iss+map, "
                                          "raymarch-16/32/64/128, raymarch-half, "
                                          "froxel-160x90x64, froxel-240x135x64, froxel-engine, classic+effect, classic+effect/2, "
                                          "classic+effect/4", items[k]);
@@ -253,7 +259,7 @@ static bool run_method(tyn_renderer *r, const tyn_scene *s, const options *o, in
                            .shadow_map_size = o->shadow_map, .froxel_tile = m->tile, .froxel_temporal = m->temporal,
                            .march_downsample = m->march_downsample};
     tyn_renderer_set_mode(r, m->mode, m->no_iss);
-    if (!tyn_renderer_set_baseline(r, &b, &err)) goto fail;
+    if (!tyn_renderer_set_baseline(r, &b, &err) || !tyn_renderer_set_shadows(r, m->shadows, &err)) goto fail;
     double mean = 0;
     for (size_t i = 0; m->cutoff > 0 && i < (size_t)3 * ref->width * ref->height; i++)
         mean += ref->data[i] / (3.0 * ref->width * ref->height);

@@ -19,7 +19,7 @@ static void help(FILE *f)
             "usage: tyndall render SCENE -o OUT.{png,pfm,hdr} [--mode classic|scatter|full|all|raymarch|froxel]\n"
             "                      [--no-iss] [--cutoff E] [--steps N] [--froxels WxHxD] [--froxel-tile N]\n"
             "                      [--temporal] [--march-downsample N] [--shadow-map N]\n"
-            "                      [--shadows exact|sorted] [--dss table|exact] [--width W --height H] [--time T]\n"
+            "                      [--shadows exact|sorted|map] [--dss table|exact] [--width W --height H] [--time T]\n"
             "                      [--frames N --fps F] [--exposure E|auto]\n"
             "                      [--extinction K] [--albedo A] [--phase-g G]\n"
             "\n"
@@ -45,15 +45,21 @@ static void help(FILE *f)
             "  --temporal       froxels as engines ship them: each frame injected at a jittered point\n"
             "                   of every froxel, blended with the last frames' (reprojected), in half\n"
             "                   floats: a still image needs --frames (about 16) to converge\n"
-            "  --shadow-map N   baselines: texels per cube shadow-map face side (default 1024)\n"
+            "  --shadow-map N   baselines and --shadows map: texels per cube shadow-map face side\n"
+            "                   (default 1024)\n"
             "  --no-iss         without indirect single scattering\n"
             "  --cutoff E       each point and spot light only as far as it adds more than the\n"
             "                   radiance E (W/(m^2 sr)) to a pixel: at most E per light and pixel\n"
             "                   lost, and a light costs only the pixels and casters it reaches\n"
             "                   (docs/light-reach.md; default 0: every light everywhere)\n"
-            "  --shadows exact  volumetric shadows from each pixel's own order of crossings (default)\n"
+            "  --shadows exact  volumetric shadows from each pixel's own order of crossings (default)\n");
+    fprintf(f,
             "  --shadows sorted the paper's one global back-to-front order of the shadow planes:\n"
             "                   wrong where planes overlap differently per pixel (for comparison)\n"
+            "  --shadows map    a point or spot light's shadows from its cube shadow map\n"
+            "                   (--shadow-map N texels per side): its lit region as one mesh, no\n"
+            "                   silhouettes or lists; about a texel off at the shadows' edges\n"
+            "                   (docs/shadow-map-volumes.md); suns keep their exact volumes\n"
             "  --dss table      each lit stretch from a per-light, per-frame table of the in-scattering\n"
             "                   (a compute pass; one fetch per end; default)\n"
             "  --dss exact      each lit stretch by the robust segment kernel per pixel (slower)\n"
@@ -96,7 +102,8 @@ int tyn_cmd_render(int argc, char **argv)
         } else if (!strcmp(a, "--shadows")) {
             if (v && !strcmp(v, "exact")) d.shadows = TYN_SHADOWS_EXACT;
             else if (v && !strcmp(v, "sorted")) d.shadows = TYN_SHADOWS_SORTED;
-            else { fprintf(stderr, "tyndall render: --shadows: expected exact or sorted, got '%s'\n", v ? v : "(nothing)"); return TYN_EXIT_USAGE; }
+            else if (v && !strcmp(v, "map")) d.shadows = TYN_SHADOWS_MAP;
+            else { fprintf(stderr, "tyndall render: --shadows: expected exact, sorted or map, got '%s'\n", v ? v : "(nothing)"); return TYN_EXIT_USAGE; }
             i++;
         } else if (!strcmp(a, "--dss")) {
             if (v && !strcmp(v, "table")) d.dss = TYN_DSS_TABLE;

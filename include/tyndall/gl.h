@@ -56,7 +56,8 @@ bool tyn_render_mode_parse(const char *name, tyn_render_mode *out);
 typedef struct tyn_baseline_desc {
     int march_steps;                /* RAYMARCH: steps per pixel (64), at most 4096 */
     int froxels[3];                 /* FROXEL: grid width, height, depth slices (160 x 90 x 64) */
-    int shadow_map_size;            /* texels per cube face side (1024); memory 24 B x size^2 per light */
+    int shadow_map_size;            /* texels per cube face side (1024), also --shadows map's (TYN_SHADOWS_MAP);
+                                     * memory 24 B x size^2 per light */
     /* FROXEL as engines ship it (Godot 4, UE, HDRP; docs/bench.md): froxel_tile > 0 sizes
      * the grid's width and height from the image, one froxel per tile x tile pixels
      * (engines: 8; froxels[0..1] then unused, froxels[2] still the slices); temporal:
@@ -74,8 +75,12 @@ typedef struct tyn_baseline_desc {
 /* How the lit stretches of a ray are found (docs/gl-renderer.md). EXACT: each pixel's
  * shadow-volume crossings in their own order of distance. SORTED: in the paper's single
  * global back-to-front order of the volume faces (by centroid), which is wrong where
- * faces overlap in depth differently at different pixels: kept to measure that error. */
-typedef enum tyn_shadow_method { TYN_SHADOWS_EXACT = 0, TYN_SHADOWS_SORTED } tyn_shadow_method;
+ * faces overlap in depth differently at different pixels: kept to measure that error.
+ * MAP: a point or spot light's from its cube shadow map (baseline.shadow_map_size texels
+ * per face side; docs/shadow-map-volumes.md): its lit region as one mesh whose faces add
+ * the in-scattering up to them, no silhouettes, lists or sort, about a texel's error at
+ * the shadows' edges; the surfaces' shadows from the same map; a sun's stay EXACT. */
+typedef enum tyn_shadow_method { TYN_SHADOWS_EXACT = 0, TYN_SHADOWS_SORTED, TYN_SHADOWS_MAP } tyn_shadow_method;
 /* How the light pass integrates a lit stretch of a view ray: TABLE, from a table of the
  * light's in-scattering built for the frame (a compute pass, 512 x 256, one bilinear
  * fetch per end; docs/gl-passes.md); EXACT, the robust segment kernel per pixel
@@ -95,6 +100,28 @@ typedef struct tyn_renderer_desc {
      * casters inside it (docs/light-reach.md). 0: every light everywhere (exact). */
     float radiance_cutoff;
 } tyn_renderer_desc;
+
+/* An engine's own cube shadow map of a point or spot light, for TYN_SHADOWS_MAP
+ * (tyn_renderer_set_light_shadow_map, docs/shadow-map-volumes.md): a GL_TEXTURE_CUBE_MAP
+ * centred on the light, in GL's faces and their orientation (as a samplerCube reads it),
+ * of a depth or one-channel float format, any size; resampled (nearest) into tyndall's
+ * maps of baseline.shadow_map_size texels per side when its version changes. */
+typedef enum tyn_cube_map_encoding {
+    TYN_CUBE_DISTANCE = 0,          /* the radial distance from the light, times scale; >= far_plane: no caster */
+    TYN_CUBE_DEPTH,                 /* the window depth of each face's 90-degree perspective projection
+                                     * with near_plane and far_plane, as GL's default clip space makes it
+                                     * (z_ndc = 2 d - 1; 0 near, 1 far); 1: no caster */
+    TYN_CUBE_DEPTH_ZERO_TO_ONE,     /* the same with glClipControl's GL_ZERO_TO_ONE (d = z_ndc) */
+    TYN_CUBE_DEPTH_REVERSED         /* GL_ZERO_TO_ONE with reversed Z: 1 near, 0 far; 0: no caster */
+} tyn_cube_map_encoding;
+typedef struct tyn_light_shadow_map {
+    unsigned texture;               /* the GL_TEXTURE_CUBE_MAP (0: tyndall draws its own) */
+    tyn_cube_map_encoding encoding;
+    float near_plane, far_plane;    /* DEPTH: the faces' projection's; DISTANCE: far_plane only */
+    float scale;                    /* DISTANCE: world units per unit of the texels' value (0: 1) */
+    unsigned version;               /* the engine changes it whenever it redraws the map: tyndall
+                                     * reads it again (and rebuilds the light's walls) only then */
+} tyn_light_shadow_map;
 
 typedef struct tyn_renderer tyn_renderer;
 /* Builds the tables for the scene's phase function, uploads meshes and tables. The scene
@@ -128,6 +155,16 @@ void tyn_renderer_set_mode(tyn_renderer *r, tyn_render_mode mode, bool no_iss); 
 /* The baselines' parameters (checked: positive, grid at most 1024 x 1024 x 512, shadow
  * maps 16 to 8192); textures are remade at the next draw that needs them. */
 bool tyn_renderer_set_baseline(tyn_renderer *r, const tyn_baseline_desc *b, tyn_error *err);
+/* Under TYN_SHADOWS_MAP, light index's shadows from the engine's cube map instead of the
+ * one tyndall draws of its casters (checked: a point or spot light, a cube-map texture,
+ * square, of a depth or R16F / R32F format, 0 < near_plane < far_plane, scale >= 0);
+ * map NULL or map->texture 0: tyndall's own again. The texture must stay valid while it is
+ * set; the setting follows the light's index (remove_light moves later ones down). */
+bool tyn_renderer_set_light_shadow_map(tyn_renderer *r, int index, const tyn_light_shadow_map *map, tyn_error *err);
+/* tyn_renderer_desc.shadows for the next frames: EXACT and MAP in turn (free; a MAP frame
+ * draws the maps it lacks); SORTED only on a renderer made with it (its shadow pass
+ * ranks faces), and from it only to itself (checked). */
+bool tyn_renderer_set_shadows(tyn_renderer *r, tyn_shadow_method shadows, tyn_error *err);
 /* tyn_renderer_desc.radiance_cutoff for the next frames (checked: finite, >= 0). */
 bool tyn_renderer_set_radiance_cutoff(tyn_renderer *r, float radiance, tyn_error *err);
 /* A new size: remakes only the per-size targets (the float target, G-buffer, depth and

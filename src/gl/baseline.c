@@ -1,6 +1,6 @@
 /* The methods engines use instead of the paper's (docs/bench.md), after the same surface
  * pass: a cube shadow map per point or spot light, an orthographic one over the fog box
- * per directional light, then the medium by ray marching
+ * per directional light (cube_maps.c, here), then the medium by ray marching
  * (baseline_march.c) or by a froxel grid (baseline_froxel.c). Same lights, medium,
  * phase table and surface shading as the paper's passes. This file: their programs,
  * their shared inputs (the fog box, the lights' buffer, the shadow maps) and the order. */
@@ -11,7 +11,7 @@
 
 #include "gl/internal.h"
 
-enum { DEFAULT_STEPS = 64, DEFAULT_FX = 160, DEFAULT_FY = 90, DEFAULT_FZ = 64, DEFAULT_SMAP = 1024 };
+enum { DEFAULT_STEPS = 64, DEFAULT_FX = 160, DEFAULT_FY = 90, DEFAULT_FZ = 64, DEFAULT_SMAP = TYN__CUBE_MAP_DEFAULT };
 enum { UNIT_SMAP = 7, UNIT_SUNMAP = 10 }; /* baseline.glsl's uShadowMap, uSunMap */
 
 bool tyn__gl_baseline_check(const tyn_baseline_desc *b, tyn_error *err)
@@ -53,29 +53,28 @@ bool tyn__gl_baseline_check(const tyn_baseline_desc *b, tyn_error *err)
 static bool ensure_programs(tyn__gl_baselines *b, tyn_error *err)
 {
     if (b->linked) return true;
-    enum { N = 11 };
+    enum { N = 10 };
     const tyn__gl_program_desc descs[N] = {
-        {"surface.vert", "shadowmap.frag", NULL, NULL, LIST(TYN__U_VIEW_PROJ, TYN__U_MODEL, TYN__U_LIGHT_POS, TYN__U_SHADOW_FAR)},
         {"surface.vert", "shadowmap.frag", NULL, "#define TYN_SHADOW_ORTHO 1\n", LIST(TYN__U_VIEW_PROJ, TYN__U_MODEL)},
-        {"fullscreen.vert", "raymarch.frag", "baseline.glsl", NULL,
+        {"fullscreen.vert", "raymarch.frag", "cube_map.glsl baseline.glsl", NULL,
          LIST(LIGHTS, TYN__U_BOX_LO, TYN__U_BOX_HI, TYN__U_SURFACE_TERMS, TYN__U_STEPS, TYN__U_FRAME)},
-        {NULL, "froxel_inject.comp", "baseline.glsl", NULL,
+        {NULL, "froxel_inject.comp", "cube_map.glsl baseline.glsl", NULL,
          LIST(LIGHTS, TYN__U_BOX_LO, TYN__U_BOX_HI, TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID)},
-        {NULL, "froxel_integrate.comp", "baseline.glsl", NULL, LIST(TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID)},
-        {"fullscreen.vert", "froxel_apply.frag", "baseline.glsl", NULL,
+        {NULL, "froxel_integrate.comp", "cube_map.glsl baseline.glsl", NULL, LIST(TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID)},
+        {"fullscreen.vert", "froxel_apply.frag", "cube_map.glsl baseline.glsl", NULL,
          LIST(LIGHTS, TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_SURFACE_TERMS)},
-        {NULL, "froxel_inject.comp", "baseline.glsl", "#define TYN_FROXEL_TEMPORAL 1\n#define TYN_FX_FORMAT rgba16f\n",
+        {NULL, "froxel_inject.comp", "cube_map.glsl baseline.glsl", "#define TYN_FROXEL_TEMPORAL 1\n#define TYN_FX_FORMAT rgba16f\n",
          LIST(LIGHTS, TYN__U_BOX_LO, TYN__U_BOX_HI, TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_JITTER,
               TYN__U_PREV_VIEW_PROJ, TYN__U_PREV_SLICES)},
-        {NULL, "froxel_integrate.comp", "baseline.glsl", "#define TYN_FX_FORMAT rgba16f\n",
+        {NULL, "froxel_integrate.comp", "cube_map.glsl baseline.glsl", "#define TYN_FX_FORMAT rgba16f\n",
          LIST(TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID)},
-        {"fullscreen.vert", "raymarch_half.frag", "baseline.glsl", NULL,
+        {"fullscreen.vert", "raymarch_half.frag", "cube_map.glsl baseline.glsl", NULL,
          LIST(LIGHTS, TYN__U_BOX_LO, TYN__U_BOX_HI, TYN__U_STEPS, TYN__U_FRAME, TYN__U_DOWNSAMPLE)},
-        {"fullscreen.vert", "raymarch_blur.frag", "baseline.glsl", NULL, NULL, 0},
-        {"fullscreen.vert", "raymarch_upsample.frag", "baseline.glsl", NULL,
+        {"fullscreen.vert", "raymarch_blur.frag", "cube_map.glsl baseline.glsl", NULL, NULL, 0},
+        {"fullscreen.vert", "raymarch_upsample.frag", "cube_map.glsl baseline.glsl", NULL,
          LIST(LIGHTS, TYN__U_SURFACE_TERMS, TYN__U_DOWNSAMPLE)},
     };
-    tyn__gl_program *progs[N] = {&b->smap, &b->smap_ortho, &b->march, &b->inject, &b->integrate, &b->apply,
+    tyn__gl_program *progs[N] = {&b->smap_ortho, &b->march, &b->inject, &b->integrate, &b->apply,
                                  &b->inject_t, &b->integrate_h, &b->march_half, &b->march_blur, &b->march_up};
     for (int i = 0; i < N; i++)
         if (!tyn__gl_program_link_kept(&descs[i], progs[i], &b->kept, err)) {
@@ -88,20 +87,19 @@ static bool ensure_programs(tyn__gl_baselines *b, tyn_error *err)
 
 void tyn__gl_baselines_destroy(tyn__gl_baselines *b)
 {
-    tyn__gl_program *progs[11] = {&b->smap, &b->smap_ortho, &b->march, &b->inject, &b->integrate, &b->apply,
+    tyn__gl_program *progs[10] = {&b->smap_ortho, &b->march, &b->inject, &b->integrate, &b->apply,
                                   &b->inject_t, &b->integrate_h, &b->march_half, &b->march_blur, &b->march_up};
-    for (int i = 0; i < 11; i++) tyn__gl_program_release(progs[i]);
+    for (int i = 0; i < 10; i++) tyn__gl_program_release(progs[i]);
     GLuint low[3] = {b->tex_low_scatter, b->tex_low_dist, b->tex_low_blur};
     glDeleteTextures(3, low);
     GLuint lf[2] = {b->fbo_low, b->fbo_blur};
     glDeleteFramebuffers(2, lf);
-    GLuint tex[5] = {b->tex_smap, b->tex_fx_in, b->tex_fx_l, b->tex_fx_t, b->tex_sunmap};
-    glDeleteTextures(5, tex);
+    GLuint tex[4] = {b->tex_fx_in, b->tex_fx_l, b->tex_fx_t, b->tex_sunmap};
+    glDeleteTextures(4, tex);
+    tyn__gl_cube_maps_destroy(&b->cubes);
     glDeleteFramebuffers(1, &b->fbo_smap);
     glDeleteBuffers(1, &b->ssbo_lights);
     glDeleteTextures(1, &b->tex_fx_hist);
-    free(b->smap_pos);
-    free(b->smap_models);
     memset(b, 0, sizeof *b);
 }
 
@@ -130,65 +128,6 @@ static void fog_box(const tyn__gl_frame *f, float lo[3], float hi[3])
     }
 }
 
-/* every light's six faces of radial distance, into one cube-map array */
-static void shadow_maps(tyn__gl_baselines *b, tyn__gl_frame *f, int size, float shadow_far)
-{
-    int nl = f->num_lights > 0 ? f->num_lights : 1;
-    bool all = b->smap_far != shadow_far || b->smap_models_n != f->num_objects ||
-               memcmp(b->smap_models, f->models, sizeof(float) * 16 * (size_t)f->num_objects);
-    if (b->smap_lights < nl || b->smap_size != size) {
-        all = true;
-        b->smap_pos = tyn__xrealloc(b->smap_pos, sizeof(float) * 3 * (size_t)nl);
-        glDeleteTextures(1, &b->tex_smap);
-        glCreateTextures(GL_TEXTURE_CUBE_MAP_ARRAY, 1, &b->tex_smap);
-        glTextureStorage3D(b->tex_smap, 1, GL_DEPTH_COMPONENT32F, size, size, 6 * nl);
-        tyn__gl_texture_linear(b->tex_smap, true);
-        b->smap_lights = nl;
-        b->smap_size = size;
-    }
-    if (!b->fbo_smap) {
-        glCreateFramebuffers(1, &b->fbo_smap);
-        glNamedFramebufferDrawBuffer(b->fbo_smap, GL_NONE);
-        glNamedFramebufferReadBuffer(b->fbo_smap, GL_NONE);
-    }
-    /* the GL cube-map faces: +X, -X, +Y, -Y, +Z, -Z, each with the up that makes the
-     * rendered image match the face's (s, t) orientation */
-    static const float dirs[6][3] = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
-    static const float ups[6][3] = {{0, -1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}, {0, -1, 0}, {0, -1, 0}};
-    static const tyn__gl_pass_state state = {.depth_test = true};
-    glBindFramebuffer(GL_FRAMEBUFFER, b->fbo_smap);
-    glViewport(0, 0, size, size);
-    tyn__gl_apply(&f->state, &state);
-    const tyn__gl_program *p = &b->smap;
-    tyn__gl_set_1f(p, TYN__U_SHADOW_FAR, shadow_far);
-    for (int li = 0; li < f->num_lights; li++) {
-        if (tyn__gl_type_of(&f->lights[li])->at_infinity) { /* sun_maps */
-            b->smap_pos[3 * li] = NAN;
-            continue;
-        }
-        const float *L = f->lights[li].position;
-        if (!all && !memcmp(b->smap_pos + 3 * li, L, sizeof(float) * 3)) continue; /* as drawn last */
-        memcpy(b->smap_pos + 3 * li, L, sizeof(float) * 3);
-        tyn__gl_set_3fv(p, TYN__U_LIGHT_POS, L);
-        for (int face = 0; face < 6; face++) {
-            const float *d = dirs[face], *up = ups[face];
-            float rt[3] = {d[1] * up[2] - d[2] * up[1], d[2] * up[0] - d[0] * up[2], d[0] * up[1] - d[1] * up[0]};
-            float vp[16];
-            tyn__gl_view_proj(L, d, rt, up, 1.0f, 1.0f, 0.01f, shadow_far, vp);
-            glNamedFramebufferTextureLayer(b->fbo_smap, GL_DEPTH_ATTACHMENT, b->tex_smap, 0, 6 * li + face);
-            glClearBufferfv(GL_DEPTH, 0, (const float[]){1.0f});
-            tyn__gl_set_mat4(p, TYN__U_VIEW_PROJ, vp);
-            tyn__gl_frame_draw_objects(f, p, true);
-        }
-    }
-    if (all) { /* what they were drawn with */
-        b->smap_far = shadow_far;
-        b->smap_models_n = f->num_objects;
-        b->smap_models = tyn__xrealloc(b->smap_models, sizeof(float) * 16 * ((size_t)f->num_objects + 1));
-        memcpy(b->smap_models, f->models, sizeof(float) * 16 * (size_t)f->num_objects);
-    }
-}
-
 /* every directional light's depth along its direction over the fog box, into one 2D
  * array (a layer per light index; points' layers unused) */
 static void sun_maps(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn__gl_baseline_inputs *in)
@@ -201,6 +140,11 @@ static void sun_maps(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn__gl_basel
         tyn__gl_texture_linear(b->tex_sunmap, true);
         b->sunmap_lights = nl;
         b->sunmap_size = size;
+    }
+    if (!b->fbo_smap) {
+        glCreateFramebuffers(1, &b->fbo_smap);
+        glNamedFramebufferDrawBuffer(b->fbo_smap, GL_NONE);
+        glNamedFramebufferReadBuffer(b->fbo_smap, GL_NONE);
     }
     static const tyn__gl_pass_state state = {.depth_test = true};
     glBindFramebuffer(GL_FRAMEBUFFER, b->fbo_smap);
@@ -243,7 +187,7 @@ bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_bas
     free(bl);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, b->ssbo_lights);
 
-    shadow_maps(b, f, in.smap_size, in.shadow_far);
+    if (!tyn__gl_cube_maps_draw(&b->cubes, f, in.smap_size, in.shadow_far, err)) return false;
     bool suns = false;
     for (int li = 0; li < nl; li++) suns |= tyn__gl_type_of(&f->lights[li])->at_infinity;
     if (suns || !b->tex_sunmap) sun_maps(b, f, &in); /* made once even without suns: the sampler needs a texture */
@@ -254,7 +198,7 @@ bool tyn__gl_baseline_draw(tyn__gl_baselines *b, tyn__gl_frame *f, const tyn_bas
      * of 5; none in 4 with this barrier), though GL orders draws before fetches */
     glMemoryBarrier(GL_ALL_BARRIER_BITS);
     tyn__gl_frame_stamp(f, TYN__STAMP_SHADOW);
-    glBindTextureUnit(UNIT_SMAP, b->tex_smap);
+    glBindTextureUnit(UNIT_SMAP, b->cubes.tex);
 
     /* the froxel slices reach the fog box's farthest view depth */
     const tyn__gl_eye *c = &f->eye;

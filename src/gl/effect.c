@@ -99,6 +99,8 @@ static bool lights_supported(const tyn_medium *m, const tyn_light *lights, int n
 static void grow_lights(tyn_renderer *r, int cap)
 {
     r->lights = tyn__xrealloc(r->lights, sizeof *r->lights * (size_t)cap);
+    r->light_maps = tyn__xrealloc(r->light_maps, sizeof *r->light_maps * (size_t)cap);
+    memset(r->light_maps + r->lights_cap, 0, sizeof *r->light_maps * (size_t)(cap - r->lights_cap));
     tyn__gl_shadow_reserve(&r->shadow, cap);
     r->lights_cap = cap;
 }
@@ -165,6 +167,7 @@ tyn_renderer *tyn__effect_create(const tyn__effect_init *in, tyn_error *err)
     r->frame.models = r->models;
     r->lights_cap = in->num_lights + 4;
     r->lights = tyn__xcalloc((size_t)r->lights_cap, sizeof *r->lights);
+    r->light_maps = tyn__xcalloc((size_t)r->lights_cap, sizeof *r->light_maps);
     tyn__gl_shadow_reserve(&r->shadow, r->lights_cap);
     tyn__effect_set_lights(r, in->lights, in->num_lights);
     return r;
@@ -216,10 +219,12 @@ void tyn__effect_destroy(tyn_renderer *r)
     tyn__gl_present_destroy(&r->present);
     tyn__gl_light_destroy(&r->light);
     tyn__gl_shadow_destroy(&r->shadow);
+    tyn__gl_map_destroy(&r->map);
     tyn__gl_surface_destroy(&r->surface);
     tyn__gl_frame_destroy(&r->frame);
     tyn__effect_leave(r, &saved, "renderer: destroying", NULL);
     free(r->lights);
+    free(r->light_maps);
     free(r->materials);
     free(r->objects);
     free(r->models);
@@ -288,6 +293,7 @@ int tyn_renderer_add_light(tyn_renderer *r, const tyn_light *light, tyn_error *e
         return -1;
     if (r->num_lights == r->lights_cap) grow_lights(r, 2 * r->lights_cap + 4);
     r->lights[r->num_lights] = l;
+    r->light_maps[r->num_lights] = (tyn_light_shadow_map){0};
     tyn__gl_shadow_forget(&r->shadow, r->num_lights);
     return r->num_lights++;
 }
@@ -313,9 +319,73 @@ bool tyn_renderer_remove_light(tyn_renderer *r, int index, tyn_error *err)
         return false;
     }
     memmove(&r->lights[index], &r->lights[index + 1], sizeof *r->lights * (size_t)(r->num_lights - index - 1));
+    memmove(&r->light_maps[index], &r->light_maps[index + 1], sizeof *r->light_maps * (size_t)(r->num_lights - index - 1));
+    r->light_maps[r->num_lights - 1] = (tyn_light_shadow_map){0};
     tyn__gl_shadow_remove(&r->shadow, index);
     r->num_lights--;
     return true;
+}
+
+bool tyn_renderer_set_shadows(tyn_renderer *r, tyn_shadow_method shadows, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err)) return false;
+    bool sorted = r->desc.shadows == TYN_SHADOWS_SORTED;
+    if (shadows != TYN_SHADOWS_EXACT && shadows != TYN_SHADOWS_SORTED && shadows != TYN_SHADOWS_MAP) {
+        tyn__set_error(err, "shadows: expected TYN_SHADOWS_EXACT, _SORTED or _MAP, got %d", (int)shadows);
+        return false;
+    }
+    if (sorted != (shadows == TYN_SHADOWS_SORTED)) {
+        tyn__set_error(err, "shadows: TYN_SHADOWS_SORTED is chosen when the renderer is made (tyn_renderer_desc.shadows)");
+        return false;
+    }
+    r->desc.shadows = shadows;
+    return true;
+}
+
+bool tyn_renderer_set_light_shadow_map(tyn_renderer *r, int index, const tyn_light_shadow_map *map, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err)) return false;
+    if (index < 0 || index >= r->num_lights) {
+        tyn__set_error(err, "light %d: no such light (the renderer has %d)", index, r->num_lights);
+        return false;
+    }
+    if (!map || !map->texture) {
+        r->light_maps[index] = (tyn_light_shadow_map){0};
+        return true;
+    }
+    const char *why = NULL;
+    if (tyn__gl_type_of(&r->lights[index])->at_infinity) why = "a directional light has no cube map (its shadows stay exact)";
+    else if (!(map->far_plane > 0) || !isfinite(map->far_plane)) why = "far_plane must be finite and > 0";
+    else if (map->encoding != TYN_CUBE_DISTANCE && !(map->near_plane > 0 && map->near_plane < map->far_plane))
+        why = "near_plane must be > 0 and < far_plane";
+    else if (map->encoding > TYN_CUBE_DEPTH_REVERSED) why = "encoding must be a tyn_cube_map_encoding";
+    else if (!(map->scale >= 0) || !isfinite(map->scale)) why = "scale must be finite and >= 0";
+    if (why) {
+        tyn__set_error(err, "light %d's shadow map: %s", index, why);
+        return false;
+    }
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    GLint target = 0, w = 0, h = 0, format = 0;
+    if (glIsTexture(map->texture)) {
+        glGetTextureParameteriv(map->texture, GL_TEXTURE_TARGET, &target);
+        glGetTextureLevelParameteriv(map->texture, 0, GL_TEXTURE_WIDTH, &w);
+        glGetTextureLevelParameteriv(map->texture, 0, GL_TEXTURE_HEIGHT, &h);
+        glGetTextureLevelParameteriv(map->texture, 0, GL_TEXTURE_INTERNAL_FORMAT, &format);
+    }
+    bool depth = format == GL_DEPTH_COMPONENT16 || format == GL_DEPTH_COMPONENT24 || format == GL_DEPTH_COMPONENT32 ||
+                 format == GL_DEPTH_COMPONENT32F || format == GL_DEPTH24_STENCIL8 || format == GL_DEPTH32F_STENCIL8;
+    if (!glIsTexture(map->texture) || target != GL_TEXTURE_CUBE_MAP)
+        why = "texture must be a GL_TEXTURE_CUBE_MAP";
+    else if (w <= 0 || w != h) why = "its faces must be square, of at least one texel";
+    else if (!depth && format != GL_R16F && format != GL_R32F) why = "its format must be a depth format, GL_R16F or GL_R32F";
+    bool ok = tyn__gl_leave(&r->debug, &saved, "set_light_shadow_map", err);
+    if (why) {
+        tyn__set_error(err, "light %d's shadow map (texture %u): %s", index, map->texture, why);
+        return false;
+    }
+    if (ok) r->light_maps[index] = *map;
+    return ok;
 }
 
 void tyn__effect_set_lights(tyn_renderer *r, const tyn_light *lights, int n)
@@ -470,6 +540,10 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
     for (int i = 0; i < f->num_objects && r->desc.radiance_cutoff > 0; i++)
         if (f->objects[i].casts_shadows) tyn_mesh_bounds_placed(&f->objects[i].mesh, f->models + 16 * (size_t)i, lo, hi);
     double brdf = r->desc.radiance_cutoff > 0 ? brdf_max(f) : 0;
+    /* --shadows map: the lights' cube maps, where they or the casters moved */
+    bool use_map = r->desc.shadows == TYN_SHADOWS_MAP;
+    int map_size = r->desc.baseline.shadow_map_size ? r->desc.baseline.shadow_map_size : TYN__CUBE_MAP_DEFAULT;
+    if (use_map && !tyn__gl_map_begin(&r->map, f, map_size, err)) return false;
     for (int li = 0; li < r->num_lights; li++) {
         int eye_count = 0;
         tyn__gl_reach reach = light_reach(r, li, lo, hi, brdf);
@@ -477,8 +551,17 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
             r->timing.lights_unseen++;
             continue;
         }
-        size_t nv = tyn__gl_shadow_draw(&r->shadow, f, li, f->medium == NULL, &reach, &eye_count, cpu);
-        if (!(ok = tyn__gl_light_draw(&r->light, f, &r->lights[li], light_flags(r, li, nv, eye_count, reach), err))) break;
+        const tyn_light *l = &r->lights[li];
+        bool map = use_map && tyn__gl_map_light(&r->map, l);
+        size_t nv = map ? 0 : tyn__gl_shadow_draw(&r->shadow, f, li, f->medium == NULL, &reach, &eye_count, cpu);
+        tyn__gl_light_flags flags = light_flags(r, li, nv, eye_count, reach);
+        flags.map = map;
+        flags.map_range = r->map.range;
+        flags.map_size = map_size;
+        /* the lit region's mesh adds the in-scattering with its shadows (without volumetric
+         * shadows the light pass adds its own, unshadowed; the map shadows the surfaces) */
+        if (map && f->medium && flags.volumetric && !(ok = tyn__gl_map_draw(&r->map, &r->light, &r->shadow, f, l, flags, err))) break;
+        if (!(ok = tyn__gl_light_draw(&r->light, f, l, flags, err))) break;
     }
     r->timing.volumes_rebuilt = r->shadow.rebuilt;
     r->timing.volumes_reused = r->shadow.reused;
@@ -496,6 +579,7 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, const tyn__gl_view *v
     f->camera = &r->camera;
     f->view = view;
     f->lights = r->lights;
+    f->light_maps = r->desc.shadows == TYN_SHADOWS_MAP ? r->light_maps : NULL;
     f->num_lights = r->num_lights;
     f->models = r->models;
     f->medium = medium ? &r->medium : NULL;
@@ -530,7 +614,9 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, const tyn__gl_view *v
             break;
         }
         ok = light_passes(r, &t_cpu, err);
-        if (!ok || !tyn__gl_shadow_overflowed(&r->shadow, r->num_lights)) break;
+        bool grew = ok && tyn__gl_shadow_overflowed(&r->shadow, r->num_lights);
+        if (ok && r->desc.shadows == TYN_SHADOWS_MAP) grew |= tyn__gl_map_overflowed(&r->map, r->num_lights);
+        if (!grew) break;
     }
     glFinish();
     r->timing.frame_ms = 1e3 * (tyn__now_seconds() - t_start);

@@ -27,12 +27,14 @@ struct tyn_renderer {
     tyn__gl_surface_pass surface;
     tyn__gl_shadow_pass shadow;
     tyn__gl_light_pass light;
+    tyn__gl_map_pass map;           /* --shadows map */
     tyn__gl_present_pass present;
     tyn__gl_baselines baselines;
     /* the per-frame state, set by the caller (or by the scene layer's animation) */
     tyn_camera camera;
     tyn_light *lights;
     int num_lights, lights_cap;
+    tyn_light_shadow_map *light_maps; /* per light: an engine's cube map (texture 0: none) */
     tyn_medium medium;
     bool has_medium;
     tyn_material *materials;        /* a copy; the frame's */

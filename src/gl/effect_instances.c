@@ -68,7 +68,8 @@ void tyn__effect_objects_changed(tyn_renderer *r)
     tyn__gl_caller_state saved;
     tyn__effect_enter(r, &saved);
     tyn__gl_shadow_objects_changed(&r->shadow, &r->frame);
-    r->baselines.smap_models_n = -1; /* the baselines' shadow maps drawn again */
+    tyn__gl_cube_maps_forget(&r->baselines.cubes); /* the shadow maps drawn again */
+    tyn__gl_cube_maps_forget(&r->map.cubes);
     tyn__effect_leave(r, &saved, "instances", NULL);
 }
 

@@ -23,7 +23,7 @@ typedef enum tyn__uniform {
     TYN__U_SCALE, TYN__U_SHADOW_FAR, TYN__U_NUM_LIGHTS, TYN__U_SHADOW_TEXEL, TYN__U_BOX_LO, TYN__U_BOX_HI,
     TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT, TYN__U_SPOT_DIR, TYN__U_SPOT_COS, TYN__U_SPOT_LAYER, TYN__U_SPOT_BINS,
     TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH, TYN__U_DIRECT, TYN__U_CALLER_SURFACES, TYN__U_DOWNSAMPLE,
-    TYN__U_REACH, TYN__U_JITTER, TYN__U_PREV_VIEW_PROJ, TYN__U_PREV_SLICES,
+    TYN__U_REACH, TYN__U_JITTER, TYN__U_PREV_VIEW_PROJ, TYN__U_PREV_SLICES, TYN__U_LATTICE, TYN__U_MAP_LAYER, TYN__U_FACE, TYN__U_IMPORT,
     TYN__U_COUNT
 } tyn__uniform;
 
@@ -230,6 +230,8 @@ typedef struct tyn__gl_frame {
     const tyn_camera *camera;       /* the eye from a camera, unless view is set */
     const tyn__gl_view *view;       /* the eye from the caller's matrices (composite_view) */
     const tyn_light *lights;
+    const tyn_light_shadow_map *light_maps; /* --shadows map: per light an engine's cube map (texture 0:
+                                             * none), or NULL */
     int num_lights;
     const float *models;            /* per object its model matrix, column-major, 16 floats */
     const tyn_medium *medium;       /* NULL: clear air, or a mode without medium */
@@ -403,6 +405,8 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
  * pixels then lack crossings); if so the node buffer has grown and the frame must be
  * drawn again. Reads the per-light log back: the one wait for the GPU per frame. */
 bool tyn__gl_shadow_overflowed(tyn__gl_shadow_pass *p, int lights);
+/* --shadows map: the per-pixel count image cleared (in reach->rect) and bound at image 0 */
+void tyn__gl_shadow_count_image(tyn__gl_shadow_pass *p, const tyn__gl_reach *reach);
 
 /* a texture's sampling: bilinear, clamped to its edges; depth_compare: a shadow map's
  * (compared with LEQUAL, 2 x 2 PCF) */
@@ -441,11 +445,14 @@ static inline float tyn__gl_spot_bin(float r)
  * medium-free frame draws none); VOLUMETRIC, ISS, TABLE and BOUNDED only with MEDIUM;
  * SORTED only with SHADOWS; OUTSIDE only with BOUNDED, never with SUN; TABLE never with
  * SUN; LOBE_MIX only with SPOT, ISS and SURFACE; SPOT and SUN exclusive; REACH (a light's
- * reach, docs/light-reach.md) never with SUN. */
+ * reach, docs/light-reach.md) never with SUN. MAP (--shadows map, docs/shadow-map-volumes.md:
+ * the surfaces' shadows from the cube map; with VOLUMETRIC no in-scattering of the light
+ * pass's own, the mesh's instead) never with SHADOWS or SUN; MESH (the lit region's mesh: the medium's terms of its fragments)
+ * only with MEDIUM and VOLUMETRIC, never with SURFACE, ISS, SHADOWS, MAP or SUN. */
 enum {
     TYN__V_MEDIUM = 1, TYN__V_VOLUMETRIC = 2, TYN__V_ISS = 4, TYN__V_SHADOWS = 8, TYN__V_SURFACE = 16,
     TYN__V_SORTED = 32, TYN__V_TABLE = 64, TYN__V_SPOT = 128, TYN__V_BOUNDED = 256, TYN__V_OUTSIDE = 512,
-    TYN__V_SUN = 1024, TYN__V_LOBE_MIX = 2048, TYN__V_REACH = 4096
+    TYN__V_SUN = 1024, TYN__V_LOBE_MIX = 2048, TYN__V_REACH = 4096, TYN__V_MAP = 8192, TYN__V_MESH = 16384
 };
 typedef struct tyn__gl_light_flags {
     bool iss, volumetric, shadows, sorted, table;
@@ -454,6 +461,10 @@ typedef struct tyn__gl_light_flags {
     bool stencil;               /* the shadows counted in the stencil buffer (no list) */
     int eye_count;              /* the light's volumes containing the eye */
     tyn__gl_reach reach;        /* its reach this frame (docs/light-reach.md); radius INFINITY: none */
+    bool map;                   /* --shadows map: its in-scattering drawn by its lit region's mesh
+                                 * (tyn__gl_light_mesh_draw), its surfaces' shadows from its cube map */
+    float map_range;            /* the cube maps' range and texels per side */
+    int map_size;
 } tyn__gl_light_flags;
 enum { TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256, TYN__GRID_THREADS = 8 };
 typedef struct tyn__gl_light_pass {
@@ -496,6 +507,73 @@ void tyn__gl_light_tables(tyn__gl_light_pass *p, const tyn__gl_frame *f, const t
                           tyn__gl_light_flags flags);
 bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light, tyn__gl_light_flags flags,
                         tyn_error *err);
+/* --shadows map: light's lit region's walls (the buffer at binding 6 and the indirect
+ * command bound, lit_walls.comp's), each fragment in front of the surfaces adding its +-F
+ * into the float target and its +-1 into the count image (docs/shadow-map-volumes.md) */
+bool tyn__gl_light_mesh_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light,
+                             tyn__gl_light_flags flags, tyn_error *err);
+
+/* cube_maps.c: the point and spot lights' cube shadow maps of radial distance (the
+ * baselines', --shadows map's): one GL_TEXTURE_CUBE_MAP_ARRAY of DEPTH_COMPONENT32F, six
+ * layers per light index (GL's face order), each texel the distance to the nearest caster
+ * over range (1: none nearer than range); sampled with LEQUAL comparison, bilinear (2 x 2
+ * PCF), unless a sampler object says otherwise */
+enum { TYN__CUBE_MAP_DEFAULT = 1024 }; /* texels per side, tyn_baseline_desc.shadow_map_size 0 */
+typedef struct tyn__gl_cube_maps {
+    tyn__gl_program prog;           /* shadowmap.frag */
+    tyn__gl_link_failure kept;
+    GLuint tex, fbo;
+    int lights, size;               /* what tex was made for */
+    float *pos;                     /* per light: its position as drawn (NAN: not drawn) */
+    float *models;                  /* the casters' model matrices they were drawn with */
+    int models_n;                   /* -1: draw them all again */
+    float range;
+    int redrawn;                    /* lights drawn (or read from an engine's map) in the last call */
+    unsigned *stamp, clock;         /* per light: the clock when its map was last drawn */
+    tyn__gl_program import;         /* cube_import.frag: an engine's map into one face (on first use) */
+    float range_now;                /* this call's range */
+    GLuint sampler;                 /* nearest, no comparison: the engine's map */
+    struct tyn__gl_cube_source { unsigned texture, version; } *source; /* per light: the engine's map it
+                                     * was read from (texture 0: drawn by tyndall) */
+} tyn__gl_cube_maps;
+/* every point and spot light's map drawn again where it moved (all of them when a caster
+ * moved, or range or size changed), the frame's casters through it, or read from the
+ * engine's map (f->light_maps) where its texture or version changed; leaves cm->fbo bound */
+bool tyn__gl_cube_maps_draw(tyn__gl_cube_maps *cm, tyn__gl_frame *f, int size, float range, tyn_error *err);
+/* the casters changed: every map drawn again at the next call */
+void tyn__gl_cube_maps_forget(tyn__gl_cube_maps *cm);
+void tyn__gl_cube_maps_destroy(tyn__gl_cube_maps *cm);
+
+/* pass_shadow_map.c: --shadows map (docs/shadow-map-volumes.md), a point or spot light's
+ * volumetric shadows from its cube map: its lit region's mesh */
+typedef struct tyn__gl_map_pass {
+    tyn__gl_cube_maps cubes;
+    tyn__gl_program walls, finish;  /* lit_walls.comp: the walls appended; the draw's count and the eye */
+    tyn__gl_link_failure kept;
+    GLuint raw;                     /* a nearest sampler, no comparison */
+    /* per light: its walls (a header, then their vertices), the vertices the buffer holds,
+     * the map they were made from (its stamp; 0: none), the vertices it wanted */
+    struct tyn__gl_map_walls { GLuint ssbo, capacity; unsigned stamp; } *lw;
+    int lw_cap;
+    GLuint log;                     /* per light: the vertices it wanted this frame */
+    int size;                       /* this frame's texels per side */
+    float range;                    /* the maps' range this frame */
+    bool casters;                   /* this frame has shadow casters (without, no light has a map) */
+    int walls_built;                /* lights whose walls were made this frame (the others kept) */
+} tyn__gl_map_pass;
+/* before the lights: the maps drawn where lights or casters moved (size texels per side),
+ * bound for the light pass; the frame's target bound again */
+bool tyn__gl_map_begin(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size, tyn_error *err);
+/* whether l's shadows come from the map this frame (a point or spot light, casters) */
+bool tyn__gl_map_light(const tyn__gl_map_pass *mp, const tyn_light *l);
+/* l's walls appended and drawn: their share of its in-scattering added, their count per
+ * pixel in sp's count image (cleared in flags.reach's rectangle) for the light pass */
+bool tyn__gl_map_draw(tyn__gl_map_pass *mp, tyn__gl_light_pass *lp, struct tyn__gl_shadow_pass *sp, tyn__gl_frame *f,
+                      const tyn_light *light, tyn__gl_light_flags flags, tyn_error *err);
+/* after a frame's lights: whether a light wanted more wall vertices than there was room
+ * for; if so the buffer has grown and the frame must be drawn again */
+bool tyn__gl_map_overflowed(tyn__gl_map_pass *mp, int lights);
+void tyn__gl_map_destroy(tyn__gl_map_pass *mp);
 
 /* pass_present.c: the float target into the caller's framebuffer */
 typedef struct tyn__gl_present_pass {
@@ -522,15 +600,15 @@ typedef struct tyn__gl_baseline_inputs {
     int smap_size;
 } tyn__gl_baseline_inputs;
 typedef struct tyn__gl_baselines {
-    tyn__gl_program smap, smap_ortho, march, inject, integrate, apply;
+    tyn__gl_program smap_ortho, march, inject, integrate, apply;
     tyn__gl_program inject_t, integrate_h; /* froxel_temporal: jittered, reprojected, half floats */
     tyn__gl_program march_half, march_blur, march_up; /* march_downsample: march, blur, upsample */
     GLuint fbo_low, fbo_blur, tex_low_scatter, tex_low_dist, tex_low_blur;
     int low_size[2];                /* what the low targets were made for */
     bool linked;
     tyn__gl_link_failure kept;
-    GLuint tex_smap, fbo_smap, ssbo_lights;
-    int smap_lights, smap_size;     /* what tex_smap was made for */
+    tyn__gl_cube_maps cubes;        /* the point and spot lights' */
+    GLuint fbo_smap, ssbo_lights;   /* fbo_smap: the suns' maps */
     GLuint tex_sunmap;              /* the suns' orthographic maps over the fog box, one layer per light */
     int sunmap_lights, sunmap_size; /* what tex_sunmap was made for */
     GLuint tex_fx_in, tex_fx_l, tex_fx_t;
@@ -540,12 +618,6 @@ typedef struct tyn__gl_baselines {
     bool fx_history;                /* it holds one, seen through prev_view_proj */
     float prev_view_proj[16], prev_z0, prev_zfar;
     unsigned fx_frame;              /* the jitter's frame */
-    /* the cube shadow maps as last drawn: redrawn only for a light that moved, or when a
-     * caster moved or the maps' range changed (engines cache static lights' maps) */
-    float *smap_pos;                /* per light: its position (NAN: not drawn) */
-    float *smap_models;             /* the casters' model matrices they were drawn with */
-    int smap_models_n;
-    float smap_far;
     unsigned frame_index;           /* the ray-marching jitter's frame */
 } tyn__gl_baselines;
 bool tyn__gl_baseline_check(const tyn_baseline_desc *b, tyn_error *err);

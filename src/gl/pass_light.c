@@ -27,6 +27,7 @@ static int variant_key(const tyn__gl_frame *f, const tyn__gl_light_type *type, t
     if (f->surface_terms) k |= TYN__V_SURFACE;
     if (f->medium && f->medium->bounded) k |= TYN__V_BOUNDED | (flags.outside ? TYN__V_OUTSIDE : 0);
     if (isfinite(flags.reach.radius)) k |= TYN__V_REACH;
+    if (flags.map) k |= TYN__V_MAP;
     return type->variant(f, k);
 }
 
@@ -34,19 +35,19 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
 {
     for (int i = 0; i < p->num_variants; i++) /* a few dozen at most: the combinations in use */
         if (p->variants[i].key == key) return p->variants[i].prog;
-    char defines[500];
+    char defines[600];
     snprintf(defines, sizeof defines,
              "%s#define TYN_LIGHT_MEDIUM %d\n#define TYN_LIGHT_VOLUMETRIC %d\n#define TYN_LIGHT_ISS %d\n"
              "#define TYN_LIGHT_SHADOWS %d\n#define TYN_LIGHT_SURFACE %d\n#define TYN_LIGHT_SORTED %d\n"
              "#define TYN_LIGHT_TABLE %d\n#define TYN_LIGHT_SPOT %d\n#define TYN_LIGHT_BOUNDED %d\n"
              "#define TYN_LIGHT_OUTSIDE %d\n#define TYN_LIGHT_SUN %d\n#define TYN_LIGHT_LOBE_MIX %d\n"
-             "#define TYN_LIGHT_REACH %d\n",
+             "#define TYN_LIGHT_REACH %d\n#define TYN_LIGHT_MAP %d\n#define TYN_LIGHT_MESH %d\n",
              tyn__gl_slots_define, !!(key & TYN__V_MEDIUM), !!(key & TYN__V_VOLUMETRIC), !!(key & TYN__V_ISS),
              !!(key & TYN__V_SHADOWS), !!(key & TYN__V_SURFACE), !!(key & TYN__V_SORTED), !!(key & TYN__V_TABLE),
              !!(key & TYN__V_SPOT), !!(key & TYN__V_BOUNDED), !!(key & TYN__V_OUTSIDE), !!(key & TYN__V_SUN),
-             !!(key & TYN__V_LOBE_MIX), !!(key & TYN__V_REACH));
+             !!(key & TYN__V_LOBE_MIX), !!(key & TYN__V_REACH), !!(key & TYN__V_MAP), !!(key & TYN__V_MESH));
     /* a variant with neither the medium nor the surfaces adds nothing and reads no light */
-    tyn__uniform uniforms[9];
+    tyn__uniform uniforms[14];
     int nu = 0;
     if (key & (TYN__V_MEDIUM | TYN__V_SURFACE)) { uniforms[nu++] = TYN__U_LIGHT_POS; uniforms[nu++] = TYN__U_LIGHT_I; }
     if (key & TYN__V_SPOT) { uniforms[nu++] = TYN__U_SPOT_DIR; uniforms[nu++] = TYN__U_SPOT_COS; }
@@ -57,8 +58,14 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
     if ((key & TYN__V_SHADOWS) && (key & (TYN__V_SURFACE | TYN__V_VOLUMETRIC))) uniforms[nu++] = TYN__U_EYE_COUNT;
     if (key & TYN__V_SURFACE) uniforms[nu++] = TYN__U_DIRECT;
     if ((key & TYN__V_REACH) && (key & (TYN__V_MEDIUM | TYN__V_SURFACE))) uniforms[nu++] = TYN__U_REACH;
-    const tyn__gl_program_desc d = {"fullscreen.vert", "light.frag",
-                                    "light_common.glsl light_spot.glsl light_sun.glsl light_point.glsl", defines, uniforms, nu};
+    if ((key & TYN__V_MAP) && (key & TYN__V_SURFACE)) { /* the surfaces' shadows from the map */
+        uniforms[nu++] = TYN__U_SHADOW_FAR;
+        uniforms[nu++] = TYN__U_SHADOW_TEXEL;
+        uniforms[nu++] = TYN__U_MAP_LAYER;
+    }
+    if (key & TYN__V_MESH) uniforms[nu++] = TYN__U_VIEW_PROJ;
+    const tyn__gl_program_desc d = {key & TYN__V_MESH ? "lit_mesh.vert" : "fullscreen.vert", "light.frag",
+                                    "cube_map.glsl light_common.glsl light_spot.glsl light_sun.glsl light_point.glsl", defines, uniforms, nu};
     tyn__gl_program *v = tyn__xcalloc(1, sizeof *v);
     if (!tyn__gl_program_link_kept(&d, v, &p->kept, err)) {
         free(v);
@@ -128,23 +135,13 @@ void tyn__gl_light_tables(tyn__gl_light_pass *p, const tyn__gl_frame *f, const t
     type->tables(p, f, variant_key(f, type, flags), flags.index, light);
 }
 
-bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light, tyn__gl_light_flags flags,
-                        tyn_error *err)
+/* light's program for key linked, its tables bound, its uniforms set */
+static const tyn__gl_program *use_variant(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light,
+                                          const tyn__gl_light_flags *flags, int key, tyn_error *err)
 {
-    const tyn__gl_light_type *type = tyn__gl_type_of(light);
-    int key = variant_key(f, type, flags);
     const tyn__gl_program *g = variant(p, key, err);
-    if (!g) return false;
-    if ((key & TYN__V_TABLE) && !build_table(p, light, err)) return false;
-    static const GLenum color[1] = {GL_COLOR_ATTACHMENT0};
-    glDrawBuffers(1, color);
-    tyn__gl_pass_state st = state;
-    if (flags.stencil && flags.shadows) { /* lit where the count, the eye's included, is 0 */
-        st.stencil = TYN__STENCIL_EQUAL;
-        st.stencil_ref = (256 - flags.eye_count % 256) % 256;
-    }
-    tyn__gl_scissor_to(&st, &flags.reach); /* only where the light's reach can be seen */
-    tyn__gl_apply(&f->state, &st);
+    if (!g) return NULL;
+    if ((key & TYN__V_TABLE) && !build_table(p, light, err)) return NULL;
     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
     tyn__gl_frame_bind_gbuffer(f);
     glUseProgram(g->id);
@@ -154,11 +151,55 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
         tyn__gl_set_3fv(g, TYN__U_LIGHT_POS, l4);
         tyn__gl_set_3fv(g, TYN__U_LIGHT_I, light->intensity);
     }
-    type->bind(p, g, key, flags.index, light); /* the type's tables (tyn__gl_light_tables) and uniforms */
-    if (g->loc[TYN__U_EYE_COUNT] >= 0) tyn__gl_set_1i(g, TYN__U_EYE_COUNT, flags.eye_count);
+    tyn__gl_type_of(light)->bind(p, g, key, flags->index, light); /* the type's tables (tyn__gl_light_tables) and uniforms */
+    if (g->loc[TYN__U_EYE_COUNT] >= 0) tyn__gl_set_1i(g, TYN__U_EYE_COUNT, flags->eye_count);
     if (g->loc[TYN__U_DIRECT] >= 0) tyn__gl_set_1f(g, TYN__U_DIRECT, f->direct_terms ? 1.0f : 0.0f);
-    if (g->loc[TYN__U_REACH] >= 0) tyn__gl_set_1f(g, TYN__U_REACH, flags.reach.radius);
+    if (g->loc[TYN__U_REACH] >= 0) tyn__gl_set_1f(g, TYN__U_REACH, flags->reach.radius);
+    if (g->loc[TYN__U_MAP_LAYER] >= 0) {
+        tyn__gl_set_1i(g, TYN__U_MAP_LAYER, flags->index);
+        tyn__gl_set_1f(g, TYN__U_SHADOW_FAR, flags->map_range);
+        tyn__gl_set_1f(g, TYN__U_SHADOW_TEXEL, 2.0f / (float)flags->map_size);
+    }
+    return g;
+}
+
+bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light, tyn__gl_light_flags flags,
+                        tyn_error *err)
+{
+    int key = variant_key(f, tyn__gl_type_of(light), flags);
+    static const GLenum color[1] = {GL_COLOR_ATTACHMENT0};
+    glDrawBuffers(1, color);
+    tyn__gl_pass_state st = state;
+    if (flags.stencil && flags.shadows) { /* lit where the count, the eye's included, is 0 */
+        st.stencil = TYN__STENCIL_EQUAL;
+        st.stencil_ref = (256 - flags.eye_count % 256) % 256;
+    }
+    tyn__gl_scissor_to(&st, &flags.reach); /* only where the light's reach can be seen */
+    tyn__gl_apply(&f->state, &st);
+    if (!use_variant(p, f, light, &flags, key, err)) return false;
     tyn__gl_frame_fullscreen(f);
     tyn__gl_frame_stamp(f, TYN__STAMP_LIGHT);
+    return true;
+}
+
+bool tyn__gl_light_mesh_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light,
+                             tyn__gl_light_flags flags, tyn_error *err)
+{
+    /* the medium's terms alone, as its type integrates them, of the mesh's fragments */
+    int key = variant_key(f, tyn__gl_type_of(light), flags);
+    key &= ~(TYN__V_SURFACE | TYN__V_ISS | TYN__V_SHADOWS | TYN__V_SORTED | TYN__V_LOBE_MIX | TYN__V_MAP);
+    key |= TYN__V_MESH;
+    static const GLenum color[1] = {GL_COLOR_ATTACHMENT0};
+    glDrawBuffers(1, color);
+    /* the walls in front of the surfaces, those at infinity where no surface is (depth-clamped) */
+    tyn__gl_pass_state st = {.depth_test = true, .depth_lequal = true, .no_depth_write = true, .blend = TYN__BLEND_ADD,
+                             .depth_clamp = true, .reversed_z = true};
+    tyn__gl_scissor_to(&st, &flags.reach);
+    tyn__gl_apply(&f->state, &st);
+    const tyn__gl_program *g = use_variant(p, f, light, &flags, key, err);
+    if (!g) return false;
+    tyn__gl_set_mat4(g, TYN__U_VIEW_PROJ, f->view_proj);
+    glBindVertexArray(f->vao_empty);
+    glDrawArraysIndirect(GL_TRIANGLES, NULL);
     return true;
 }

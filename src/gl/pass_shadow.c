@@ -482,3 +482,11 @@ bool tyn__gl_shadow_overflowed(tyn__gl_shadow_pass *p, int lights)
     glNamedBufferData(p->ssbo_nodes, 16 + 16 * (GLsizeiptr)p->capacity, NULL, GL_DYNAMIC_DRAW);
     return true;
 }
+
+void tyn__gl_shadow_count_image(tyn__gl_shadow_pass *p, const tyn__gl_reach *reach)
+{
+    static const GLuint zero = 0;
+    const int *b = reach->rect;
+    glClearTexSubImage(p->tex_count, 0, b[0], b[1], 0, b[2], b[3], 1, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+    glBindImageTexture(0, p->tex_count, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
+}

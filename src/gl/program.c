@@ -35,7 +35,9 @@ static const char *const uniform_names[TYN__U_COUNT] = {
     [TYN__U_DIRECT] = "uDirect",            [TYN__U_CALLER_SURFACES] = "uCallerSurfaces",
     [TYN__U_DOWNSAMPLE] = "uDownsample",  [TYN__U_REACH] = "uReach",
     [TYN__U_JITTER] = "uJitter",           [TYN__U_PREV_VIEW_PROJ] = "uPrevViewProj",
-    [TYN__U_PREV_SLICES] = "uPrevSlices",
+    [TYN__U_PREV_SLICES] = "uPrevSlices",  [TYN__U_LATTICE] = "uLattice",
+    [TYN__U_MAP_LAYER] = "uMapLayer",      [TYN__U_FACE] = "uFace",
+    [TYN__U_IMPORT] = "uImport",
 };
 
 /* a shader's compile status or a program's link status; on failure err gets the log
@@ -119,6 +121,7 @@ static bool fill_uniforms(tyn__gl_program *out, const tyn__gl_program_desc *d, t
         bool opaque;
         switch (type) { /* samplers and images: bound in the GLSL */
         case GL_SAMPLER_2D: case GL_SAMPLER_2D_ARRAY: case GL_SAMPLER_3D: case GL_SAMPLER_CUBE_MAP_ARRAY_SHADOW:
+        case GL_SAMPLER_CUBE_MAP_ARRAY: case GL_SAMPLER_CUBE:
         case GL_SAMPLER_2D_ARRAY_SHADOW:
         case GL_UNSIGNED_INT_IMAGE_2D: case GL_IMAGE_2D: case GL_IMAGE_3D: opaque = true; break;
         default: opaque = false;

@@ -16,15 +16,10 @@ uniform float uShadowFar, uShadowTexel;   // the maps' radial range; 2 / texels 
 uniform vec3 uBoxLo, uBoxHi;
 uniform float uZ0, uZFar;                 // froxels: slice depths z(w) = z0 ((1 + Z / z0)^w - 1)
 
-// the light's visibility at p (n: the surface normal, or 0 in the medium): the radial
-// distance, less 1.5 texel footprints, against the map; surfaces also move off along n
+// the light's visibility at p (n: the surface normal, or 0 in the medium; cube_map.glsl)
 float shadow_visibility(int li, vec3 p, vec3 n)
 {
-    vec3 lp = blight[li].pos.xyz;
-    float foot = length(p - lp) * uShadowTexel;
-    vec3 w = p + n * (1.5 * foot) - lp;
-    float ref = min((length(w) - 1.5 * foot) / uShadowFar, 1.0);
-    return texture(uShadowMap, vec4(w, float(li)), ref);
+    return cube_visibility(uShadowMap, float(li), blight[li].pos.xyz, p, n, uShadowFar, uShadowTexel);
 }
 
 bool is_sun(int li) { return blight[li].spot.w < -2.5; }

@@ -53,23 +53,15 @@ vec3 stretch(PixelRay pr, vec3 u, float t, float h, float a, float b)
     return sg * light_stretch(pr, u, t, h, lo, hi);
 }
 
-void main()
+/* the pixel's ray u against the light: t, the distance along it to the point nearest the
+ * light, h, the light's distance from it, and what its stretches share */
+PixelRay ray_setup(vec3 u, out float t, out float h)
 {
-    vec3 u = view_ray(gl_FragCoord.xy);
-    ivec2 ip = ivec2(gl_FragCoord.xy);
-    float d = texelFetch(uDist, ip, 0).r;
-
-    int c0 = kShadows ? uEyeCount : 0; /* volumes containing the eye: the faces behind the
-                                       * surface, which would give it, are not in the list */
-    /* a lit surface lies on its volume's sides where they leave it: crossings within 1e-4
-     * of d belong to the surface itself, not to what is in front of it */
-    float dlim = d * (1.0 - 1e-4);
-
     vec3 a = uLightPos - uCamPos;
-    float t = dot(a, u);
+    t = dot(a, u);
     vec3 w = vec3(diff_of_products(a.y, u.z, a.z, u.y), diff_of_products(a.z, u.x, a.x, u.z),
                   diff_of_products(a.x, u.y, a.y, u.x)); /* a x u */
-    float h = length(w);
+    h = length(w);
     PixelRay pr = pixel_ray();
     if (kMedium) table_row(pr, t, h);
     light_ray(pr, u, w, t, h);
@@ -87,10 +79,57 @@ void main()
     pr.c1 = h < uReach ? min(pr.c1, t + half_chord) : 0.0;
     pr.c1 = max(pr.c1, pr.c0);
 #endif
+#if TYN_LIGHT_CUMULATIVE
+    if (kMedium) cumulative_setup(pr, t, h);
+#endif
+    return pr;
+}
+
+#if TYN_LIGHT_MESH
+/* --shadows map (docs/shadow-map-volumes.md): one fragment of a wall of the light's lit
+ * region (lit_mesh.vert), in front of the visible surface (the depth test runs first), vH
+ * its point (homogeneous: w = 0 at infinity). Along the view ray the walls in front of the
+ * surface bound its lit stretches: an entry (a front face) adds -F and 1 to the pixel's
+ * count, an exit +F and -1, F the single scattering from the eye to the wall, in any
+ * order; the light pass then adds F(surface) where the count, the eye's included, says
+ * the ray ends lit. */
+layout(early_fragment_tests) in;
+in vec4 vH;
+void main()
+{
+    vec3 u = view_ray(gl_FragCoord.xy);
+    ivec2 ip = ivec2(gl_FragCoord.xy);
+    float d = texelFetch(uDist, ip, 0).r;
+    float t, h;
+    PixelRay pr = ray_setup(u, t, h);
+    float x = vH.w > 0.0 ? max(dot(vH.xyz - uCamPos * vH.w, u) / vH.w, 0.0) : 1.0 / 0.0;
+    x = min(x, d);
+#if TYN_LIGHT_CUMULATIVE
+    vec3 F = cumulative(pr, t, h, x);
+#else
+    vec3 F = stretch(pr, u, t, h, 0.0, x);
+#endif
+    imageAtomicAdd(uCount, ip, gl_FrontFacing ? 1u : 0xffffffffu);
+    oColor = vec4((gl_FrontFacing ? -1.0 : 1.0) * uScat * uLightI * (1.0 / (4.0 * PI_F)) * F, 0.0);
+}
+#else
+void main()
+{
+    vec3 u = view_ray(gl_FragCoord.xy);
+    ivec2 ip = ivec2(gl_FragCoord.xy);
+    float d = texelFetch(uDist, ip, 0).r;
+    float t, h;
+    PixelRay pr = ray_setup(u, t, h);
+
+    int c0 = kShadows ? uEyeCount : 0; /* volumes containing the eye: the faces behind the
+                                       * surface, which would give it, are not in the list */
+    /* a lit surface lies on its volume's sides where they leave it: crossings within 1e-4
+     * of d belong to the surface itself, not to what is in front of it */
+    float dlim = d * (1.0 - 1e-4);
+
     vec3 L = vec3(0.0);
 #if TYN_LIGHT_CUMULATIVE
     vec3 Lc = vec3(0.0); /* the lit stretches as sums of cumulative(): the ends minus the starts */
-    if (kMedium) cumulative_setup(pr, t, h);
 #endif
     int cnt = c0, at_d = c0; /* the count along the ray; at the visible surface */
     float start = cnt == 0 ? 0.0 : -1.0;
@@ -189,7 +228,19 @@ void main()
         }
 #endif
     }
-    if (kMedium) {
+#if TYN_LIGHT_MAP && TYN_LIGHT_VOLUMETRIC && TYN_LIGHT_MEDIUM
+    /* --shadows map: the walls in front of the surface added their +-F; the ray's last lit
+     * stretch ends at the surface where the count (the eye's, the walls' entries less their
+     * exits) says it is lit */
+    if (wall_info.x + int(imageLoad(uCount, ip).r) > 0) {
+#if TYN_LIGHT_CUMULATIVE
+        L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * cumulative(pr, t, h, d);
+#else
+        L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(pr, u, t, h, 0.0, d);
+#endif
+    }
+#endif
+    if (kMedium && !(kMap && kVolumetric)) { /* --shadows map: the walls and the count above */
         if (!kVolumetric) { cnt = 0; start = 0.0; }
 #if TYN_LIGHT_CUMULATIVE
         if (cnt == 0) Lc += cumulative(pr, t, h, d);
@@ -217,6 +268,9 @@ void main()
         lpath = medium_length(P, ld, l);
         dpath = medium_length(uCamPos, u, d);
 #endif
+#if TYN_LIGHT_MAP && TYN_LIGHT_SURFACE
+        fall *= ndl > 0.0 ? cube_visibility(uMapShadow, float(uMapLayer), uLightPos, P, nrm, uShadowFar, uShadowTexel) : 0.0;
+#endif
         if (ndl > 0.0 && (at_d == 0 || !kShadows)) {
             float spec = rdl > 0.0 ? (dif.a + 1.0) / (2.0 * PI_F) * pow(rdl, dif.a) : 0.0;
             S += uDirect * fall * uLightI * inv_l2 * exp(-ext * lpath) * (dif.rgb / PI_F * ndl + spc * spec);
@@ -231,3 +285,4 @@ void main()
     }
     oColor = vec4(L, 1.0);
 }
+#endif

@@ -33,6 +33,16 @@ const bool kSurfaceTerms = TYN_LIGHT_SURFACE != 0; // the surfaces' terms (off: 
 uniform float uDirect;     // 1: the surfaces' direct light; 0: their ISS alone (the caller's surfaces, composite_view)
 const bool kSortedOrder = TYN_LIGHT_SORTED != 0;   // --shadows sorted
 const bool kTable = TYN_LIGHT_TABLE != 0;          // the stretches from this light's table
+const bool kMap = TYN_LIGHT_MAP != 0;              // --shadows map: the surfaces' shadows from the
+                                                   // map, the volumetric ones from the lit region's mesh
+#if TYN_LIGHT_MAP && TYN_LIGHT_SURFACE
+layout(binding = 15) uniform samplerCubeArrayShadow uMapShadow; // cube_maps.c's
+uniform int uMapLayer;                             // the light's cube in it
+uniform float uShadowFar, uShadowTexel;            // its radial range; 2 / texels per side
+#endif
+#if TYN_LIGHT_MAP && TYN_LIGHT_VOLUMETRIC && TYN_LIGHT_MEDIUM
+layout(std430, binding = 6) readonly buffer Walls { uvec4 wall_cmd; ivec4 wall_info; }; // lit_walls.comp's: x the eye's count
+#endif
 layout(binding = 11) uniform sampler2D uInscatter; // inscatter_table.comp's G(gamma, alpha)
 out vec4 oColor;
 const float GL4_X[4] = float[4](0.069431844202973712, 0.33000947820757187, 0.66999052179242813, 0.93056815579702629);
