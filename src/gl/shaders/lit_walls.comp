@@ -101,8 +101,26 @@ void triangle(vec3 p0, float s0, vec3 p1, float s1, vec3 p2, float s2, vec3 outw
     wv[at + 2u] = flip ? vert(p1, s1) : vert(p2, s2);
 }
 
-/* the wall between texels A and B (faces fa, fb; planes pa, pb) along their shared edge p1 p2 */
-void wall(int fa, ivec2 a, vec3 pa, int fb, ivec2 b, vec3 pb, ivec3 p1, ivec3 p2)
+/* the wall's edge along the corner ray of sa to sb, with the other texels' tops at that
+ * corner (o: -1 where none) that lie between them as vertices too, in order from sa: so
+ * that the walls meeting along a corner ray share its pieces edge for edge (no T-junction
+ * for the rasteriser to leave a crack at); n of them in c */
+int chain(float sa, float sb, vec2 o, out float c[4])
+{
+    c[0] = sa;
+    int n = 1;
+    float lo = min(sa, sb), hi = max(sa, sb);
+    bool in0 = o.x > lo && o.x < hi, in1 = o.y > lo && o.y < hi && o.y != o.x;
+    if (in0 && in1 && (abs(o.y - sa) < abs(o.x - sa))) o = o.yx; /* nearer sa first */
+    if (in0 || (in1 && !in0)) c[n++] = in0 ? o.x : o.y;
+    if (in0 && in1) c[n++] = o.y;
+    c[n++] = sb;
+    return n;
+}
+
+/* the wall between texels A and B (faces fa, fb; planes pa, pb) along their shared edge
+ * p1 p2; o1, o2: the tops at p1 and p2 of the corners' other texels (-1: none) */
+void wall(int fa, ivec2 a, vec3 pa, int fb, ivec2 b, vec3 pb, ivec3 p1, ivec3 p2, vec2 o1, vec2 o2)
 {
     if (pa.x == 0.0 && pb.x == 0.0) return; /* both open */
     float a1 = s_on(pa, fa, a, p1), a2 = s_on(pa, fa, a, p2), b1 = s_on(pb, fb, b, p1), b2 = s_on(pb, fb, b, p2);
@@ -110,17 +128,27 @@ void wall(int fa, ivec2 a, vec3 pa, int fb, ivec2 b, vec3 pb, ivec3 p1, ivec3 p2
     if (abs(d1) <= TAU * max(a1, b1) && abs(d2) <= TAU * max(a2, b2)) return; /* one surface */
     vec3 ab = vec3(centre(fb, b) - centre(fa, a)); /* from A's side to B's */
     vec3 q1 = vec3(p1), q2 = vec3(p2);
+    float c1[4], c2[4];
+    int n1 = chain(a1, b1, o1, c1), n2 = chain(a2, b2, o2, c2);
     /* where A's top is nearer (larger s), the lit side is B's beyond it: outward to A */
-    if (d1 * d2 < 0.0) { /* the tops cross: two triangles, each with its own side */
+    if (d1 * d2 < 0.0) { /* the tops cross at x: a fan from it to each corner's edge */
         float l = d1 / (d1 - d2);
         vec3 qx = mix(q1, q2, l);
         float sx = mix(a1, a2, l);
-        triangle(q1, a1, q1, b1, qx, sx, d1 > 0.0 ? -ab : ab);
-        triangle(qx, sx, q2, a2, q2, b2, d2 > 0.0 ? -ab : ab);
-    } else {
+        for (int i = 0; i + 1 < n1; i++) triangle(q1, c1[i], q1, c1[i + 1], qx, sx, d1 > 0.0 ? -ab : ab);
+        for (int j = 0; j + 1 < n2; j++) triangle(qx, sx, q2, c2[j], q2, c2[j + 1], d2 > 0.0 ? -ab : ab);
+    } else { /* a ladder between the two corners' edges */
         vec3 o = (abs(d1) > abs(d2) ? d1 : d2) > 0.0 ? -ab : ab;
-        triangle(q1, a1, q2, a2, q2, b2, o);
-        triangle(q1, a1, q2, b2, q1, b1, o);
+        int i = 0, j = 0;
+        while (i + 1 < n1 || j + 1 < n2) {
+            if (i + 1 < n1 && (j + 1 >= n2 || i <= j)) {
+                triangle(q1, c1[i], q2, c2[j], q1, c1[i + 1], o);
+                i++;
+            } else {
+                triangle(q1, c1[i], q2, c2[j], q2, c2[j + 1], o);
+                j++;
+            }
+        }
     }
 }
 
@@ -162,10 +190,23 @@ void main()
         p1[ax] += 1; p2[ax] += 1;
         p1[other] -= 1; p2[other] += 1;
         if (t[i] + 1 < M) {
-            ivec2 n = t, ln = l + 1;
+            ivec2 n = t, ln = l + 1, e = ivec2(0), f = ivec2(0);
             n[i] += 1;
             ln[i] += 1;
-            wall(face, t, pl, face, n, tp[ln.y * TP + ln.x], p1, p2);
+            e[1 - i] = 1; /* along other */
+            f[i] = 1;
+            vec3 pn = tp[ln.y * TP + ln.x];
+            /* the corners' other texels: on this face, before and after along other */
+            vec2 o1 = vec2(-1.0), o2 = vec2(-1.0);
+            if (t[1 - i] > 0) {
+                ivec2 la = l + 1 - e, lb = la + f;
+                o1 = vec2(s_on(tp[la.y * TP + la.x], face, t - e, p1), s_on(tp[lb.y * TP + lb.x], face, n - e, p1));
+            }
+            if (t[1 - i] + 1 < M) {
+                ivec2 la = l + 1 + e, lb = la + f;
+                o2 = vec2(s_on(tp[la.y * TP + la.x], face, t + e, p2), s_on(tp[lb.y * TP + lb.x], face, n + e, p2));
+            }
+            wall(face, t, pl, face, n, pn, p1, p2, o1, o2);
         }
         for (int side = 0; side < 2; side++) { /* across the face's edges */
             if (side == 0 ? t[i] + 1 < M : t[i] > 0) continue;
@@ -179,7 +220,7 @@ void main()
             int fn;
             ivec2 tn;
             texel_of(cn, fn, tn);
-            if (fn > face) wall(face, t, pl, fn, tn, plane(fn, tn), q1, q2);
+            if (fn > face) wall(face, t, pl, fn, tn, plane(fn, tn), q1, q2, vec2(-1.0), vec2(-1.0));
         }
     }
 }
