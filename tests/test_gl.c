@@ -387,15 +387,17 @@ static void sorted_shadows_are_measured_where_volumes_overlap(void **state)
     tyn_scene_release(&s);
 }
 
-/* --shadows map (docs/shadow-map-volumes.md): a point or spot light's volumetric shadows
- * from the walls of its cube map's lit region, its surfaces' from the same map (2 x 2
- * PCF), a sun's from its exact volumes; against the reference without ISS at 160 x 120,
- * at the default 1024 texels per side: within 2 % relative L1 and at most 3 % of the
- * pixels over 5 % (a texel's staircase at the shadows' edges) on a scene of the paper,
- * sixteen lights, spots with a point light, the eye in a shadow, a light in a closed box,
- * a medium that ends with the light inside it and outside, two suns with a spot and a
- * point light, fig1's colonnade; classic's surface shadows on overlapping occluders; and
- * on paper-1 the error at 256 texels more than at 1024 (it is the map's). */
+/* --shadows map (docs/shadow-map-volumes.md): a light's volumetric shadows from the walls
+ * of its map's lit region (a point or spot light's cube map, a sun's orthographic map
+ * over the medium's box), its surfaces' from the same map (2 x 2 PCF); against the
+ * reference without ISS at 160 x 120, at the default 1024 texels per side: within 2 %
+ * relative L1 and at most 3 % of the pixels over 5 % (a texel's staircase at the shadows'
+ * edges) on a scene of the paper, sixteen lights, spots with a point light, the eye in a
+ * shadow, a light in a closed box, a medium that ends with the light inside it and
+ * outside, two suns with a spot and a point light, sunlight through a window with the eye
+ * inside the box and outside it, the window room, fig1's colonnade; classic's surface
+ * shadows on overlapping occluders; and on paper-1 the error at 256 texels more than at
+ * 1024 (it is the map's). */
 static tyn_image map_render(const tyn_scene *s, tyn_render_mode mode, int size, int W, int H)
 {
     tyn_error err;
@@ -420,7 +422,9 @@ static void map_shadows_match_the_reference(void **state)
         {"paper-1", TYN_MODE_FULL},          {"gl-sixteen-lights", TYN_MODE_FULL}, {"gl-spot-overlap", TYN_MODE_FULL},
         {"ref-eye-in-shadow", TYN_MODE_FULL}, {"gl-light-in-closed-box", TYN_MODE_FULL},
         {"ref-bounds-point", TYN_MODE_FULL},  {"ref-bounds-light-outside", TYN_MODE_FULL},
-        {"ref-sun-mixed", TYN_MODE_FULL},     {"fig1", TYN_MODE_FULL}, {"ref-overlap", TYN_MODE_CLASSIC}};
+        {"ref-sun-mixed", TYN_MODE_FULL},     {"ref-sun-window", TYN_MODE_FULL},
+        {"ref-sun-window-outside", TYN_MODE_FULL}, {"window", TYN_MODE_FULL},
+        {"fig1", TYN_MODE_FULL},              {"ref-overlap", TYN_MODE_CLASSIC}};
     const int W = 160, H = 120;
     bool ok = true;
     for (int i = 0; i < (int)(sizeof cases / sizeof *cases); i++) {

@@ -76,10 +76,11 @@ typedef struct tyn_baseline_desc {
  * shadow-volume crossings in their own order of distance. SORTED: in the paper's single
  * global back-to-front order of the volume faces (by centroid), which is wrong where
  * faces overlap in depth differently at different pixels: kept to measure that error.
- * MAP: a point or spot light's from its cube shadow map (baseline.shadow_map_size texels
- * per face side; docs/shadow-map-volumes.md): its lit region as one mesh whose faces add
- * the in-scattering up to them, no silhouettes, lists or sort, about a texel's error at
- * the shadows' edges; the surfaces' shadows from the same map; a sun's stay EXACT. */
+ * MAP: from each light's shadow map (baseline.shadow_map_size texels per side; a point or
+ * spot light's cube map, a sun's orthographic map over the medium's box; docs/shadow-map-
+ * volumes.md): the walls of its lit region add the in-scattering up to them, no
+ * silhouettes, lists or sort, a texel's staircase at the shadows' edges; the surfaces'
+ * shadows from the same map; without a medium a sun's stay EXACT. */
 typedef enum tyn_shadow_method { TYN_SHADOWS_EXACT = 0, TYN_SHADOWS_SORTED, TYN_SHADOWS_MAP } tyn_shadow_method;
 /* How the light pass integrates a lit stretch of a view ray: TABLE, from a table of the
  * light's in-scattering built for the frame (a compute pass, 512 x 256, one bilinear

@@ -98,6 +98,7 @@ bool tyn__gl_cube_maps_draw(tyn__gl_cube_maps *cm, tyn__gl_frame *f, int size, f
     glUseProgram(p->id);
     tyn__gl_set_1f(p, TYN__U_SHADOW_FAR, range);
     cm->redrawn = 0;
+    cm->redrawn_all = all;
     for (int li = 0; li < f->num_lights; li++) {
         if (tyn__gl_type_of(&f->lights[li])->at_infinity) { /* an orthographic map instead */
             cm->pos[3 * li] = NAN;

@@ -558,6 +558,7 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
         flags.map = map;
         flags.map_range = r->map.range;
         flags.map_size = map_size;
+        if (map && tyn__gl_type_of(l)->at_infinity) flags.map_sun = tyn__gl_map_sun(&r->map, li);
         /* the lit region's mesh adds the in-scattering with its shadows (without volumetric
          * shadows the light pass adds its own, unshadowed; the map shadows the surfaces) */
         if (map && f->medium && flags.volumetric && !(ok = tyn__gl_map_draw(&r->map, &r->light, &r->shadow, f, l, flags, err))) break;

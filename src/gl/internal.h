@@ -24,6 +24,7 @@ typedef enum tyn__uniform {
     TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT, TYN__U_SPOT_DIR, TYN__U_SPOT_COS, TYN__U_SPOT_LAYER, TYN__U_SPOT_BINS,
     TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH, TYN__U_DIRECT, TYN__U_CALLER_SURFACES, TYN__U_DOWNSAMPLE,
     TYN__U_REACH, TYN__U_JITTER, TYN__U_PREV_VIEW_PROJ, TYN__U_PREV_SLICES, TYN__U_LATTICE, TYN__U_MAP_LAYER, TYN__U_FACE, TYN__U_IMPORT,
+    TYN__U_SUN_SPACE, TYN__U_SUN_INV, TYN__U_SUN_FOOT,
     TYN__U_COUNT
 } tyn__uniform;
 
@@ -446,9 +447,10 @@ static inline float tyn__gl_spot_bin(float r)
  * SORTED only with SHADOWS; OUTSIDE only with BOUNDED, never with SUN; TABLE never with
  * SUN; LOBE_MIX only with SPOT, ISS and SURFACE; SPOT and SUN exclusive; REACH (a light's
  * reach, docs/light-reach.md) never with SUN. MAP (--shadows map, docs/shadow-map-volumes.md:
- * the surfaces' shadows from the cube map; with VOLUMETRIC no in-scattering of the light
- * pass's own, the mesh's instead) never with SHADOWS or SUN; MESH (the lit region's mesh: the medium's terms of its fragments)
- * only with MEDIUM and VOLUMETRIC, never with SURFACE, ISS, SHADOWS, MAP or SUN. */
+ * the surfaces' shadows from the map; with VOLUMETRIC no in-scattering of the light
+ * pass's own, the walls' instead) never with SHADOWS; MESH (the lit region's walls: the
+ * medium's terms of their fragments) only with MEDIUM and VOLUMETRIC, never with SURFACE,
+ * ISS, SHADOWS or MAP. */
 enum {
     TYN__V_MEDIUM = 1, TYN__V_VOLUMETRIC = 2, TYN__V_ISS = 4, TYN__V_SHADOWS = 8, TYN__V_SURFACE = 16,
     TYN__V_SORTED = 32, TYN__V_TABLE = 64, TYN__V_SPOT = 128, TYN__V_BOUNDED = 256, TYN__V_OUTSIDE = 512,
@@ -465,6 +467,8 @@ typedef struct tyn__gl_light_flags {
                                  * (tyn__gl_light_mesh_draw), its surfaces' shadows from its cube map */
     float map_range;            /* the cube maps' range and texels per side */
     int map_size;
+    const float *map_sun;       /* a sun's: its map's view-projection (16 floats), then a texel in
+                                 * metres and depth units per metre */
 } tyn__gl_light_flags;
 enum { TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256, TYN__GRID_THREADS = 8 };
 typedef struct tyn__gl_light_pass {
@@ -529,6 +533,7 @@ typedef struct tyn__gl_cube_maps {
     int models_n;                   /* -1: draw them all again */
     float range;
     int redrawn;                    /* lights drawn (or read from an engine's map) in the last call */
+    bool redrawn_all;               /* ... all of them (a caster moved, the range or the size changed) */
     unsigned *stamp, clock;         /* per light: the clock when its map was last drawn */
     tyn__gl_program import;         /* cube_import.frag: an engine's map into one face (on first use) */
     float range_now;                /* this call's range */
@@ -560,12 +565,24 @@ typedef struct tyn__gl_map_pass {
     float range;                    /* the maps' range this frame */
     bool casters;                   /* this frame has shadow casters (without, no light has a map) */
     int walls_built;                /* lights whose walls were made this frame (the others kept) */
+    /* the suns' orthographic maps over the medium's box (a layer per light index), drawn
+     * again where a sun turned or a caster moved; per light its view-projection, inverse,
+     * texel in metres and depth units per metre (tyn__gl_sun_space), and its direction */
+    tyn__gl_program smap_ortho, walls_sun, finish_sun;
+    GLuint tex_sun, fbo_sun;
+    int sun_layers, sun_size;
+    struct tyn__gl_map_sun { float vp[16], foot, zscale, inv[16], dir[3]; } *suns;
+    float sun_box[6];               /* the box they were drawn over */
+    bool sun_maps;                  /* this frame's suns have maps (casters and a medium that ends) */
 } tyn__gl_map_pass;
 /* before the lights: the maps drawn where lights or casters moved (size texels per side),
  * bound for the light pass; the frame's target bound again */
 bool tyn__gl_map_begin(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size, tyn_error *err);
-/* whether l's shadows come from the map this frame (a point or spot light, casters) */
+/* whether l's shadows come from the map this frame (casters, and for a sun a medium that ends) */
 bool tyn__gl_map_light(const tyn__gl_map_pass *mp, const tyn_light *l);
+/* light li's sun map: its view-projection, a texel in metres, depth units per metre
+ * (tyn__gl_light_flags.map_sun); NULL without sun maps this frame */
+const float *tyn__gl_map_sun(const tyn__gl_map_pass *mp, int li);
 /* l's walls appended and drawn: their share of its in-scattering added, their count per
  * pixel in sp's count image (cleared in flags.reach's rectangle) for the light pass */
 bool tyn__gl_map_draw(tyn__gl_map_pass *mp, tyn__gl_light_pass *lp, struct tyn__gl_shadow_pass *sp, tyn__gl_frame *f,

@@ -58,7 +58,13 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
     if ((key & TYN__V_SHADOWS) && (key & (TYN__V_SURFACE | TYN__V_VOLUMETRIC))) uniforms[nu++] = TYN__U_EYE_COUNT;
     if (key & TYN__V_SURFACE) uniforms[nu++] = TYN__U_DIRECT;
     if ((key & TYN__V_REACH) && (key & (TYN__V_MEDIUM | TYN__V_SURFACE))) uniforms[nu++] = TYN__U_REACH;
-    if ((key & TYN__V_MAP) && (key & TYN__V_SURFACE)) { /* the surfaces' shadows from the map */
+    bool vol = (key & TYN__V_VOLUMETRIC) && (key & TYN__V_MEDIUM);
+    if ((key & TYN__V_MAP) && (key & TYN__V_SUN) && ((key & TYN__V_SURFACE) || vol)) {
+        /* a sun's map: the surfaces' shadows, the count's start at the box's entry */
+        uniforms[nu++] = TYN__U_SUN_SPACE;
+        uniforms[nu++] = TYN__U_SUN_FOOT;
+        uniforms[nu++] = TYN__U_MAP_LAYER;
+    } else if ((key & TYN__V_MAP) && (key & TYN__V_SURFACE)) { /* the surfaces' shadows from the map */
         uniforms[nu++] = TYN__U_SHADOW_FAR;
         uniforms[nu++] = TYN__U_SHADOW_TEXEL;
         uniforms[nu++] = TYN__U_MAP_LAYER;
@@ -155,10 +161,12 @@ static const tyn__gl_program *use_variant(tyn__gl_light_pass *p, tyn__gl_frame *
     if (g->loc[TYN__U_EYE_COUNT] >= 0) tyn__gl_set_1i(g, TYN__U_EYE_COUNT, flags->eye_count);
     if (g->loc[TYN__U_DIRECT] >= 0) tyn__gl_set_1f(g, TYN__U_DIRECT, f->direct_terms ? 1.0f : 0.0f);
     if (g->loc[TYN__U_REACH] >= 0) tyn__gl_set_1f(g, TYN__U_REACH, flags->reach.radius);
-    if (g->loc[TYN__U_MAP_LAYER] >= 0) {
-        tyn__gl_set_1i(g, TYN__U_MAP_LAYER, flags->index);
-        tyn__gl_set_1f(g, TYN__U_SHADOW_FAR, flags->map_range);
-        tyn__gl_set_1f(g, TYN__U_SHADOW_TEXEL, 2.0f / (float)flags->map_size);
+    if (g->loc[TYN__U_MAP_LAYER] >= 0) tyn__gl_set_1i(g, TYN__U_MAP_LAYER, flags->index);
+    if (g->loc[TYN__U_SHADOW_FAR] >= 0) tyn__gl_set_1f(g, TYN__U_SHADOW_FAR, flags->map_range);
+    if (g->loc[TYN__U_SHADOW_TEXEL] >= 0) tyn__gl_set_1f(g, TYN__U_SHADOW_TEXEL, 2.0f / (float)flags->map_size);
+    if (g->loc[TYN__U_SUN_SPACE] >= 0) {
+        tyn__gl_set_mat4(g, TYN__U_SUN_SPACE, flags->map_sun);
+        tyn__gl_set_2f(g, TYN__U_SUN_FOOT, flags->map_sun[16], flags->map_sun[17]);
     }
     return g;
 }

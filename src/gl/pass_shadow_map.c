@@ -10,13 +10,20 @@
 
 #include "gl/internal.h"
 
-enum { UNIT_MAP = 15, WALLS_BINDING = 6, HEADER = 32 }; /* light_common.glsl's uMapShadow; lit_walls.comp's */
+enum { UNIT_MAP = 15, UNIT_SUN = 17, WALLS_BINDING = 6, HEADER = 32 }; /* light_common.glsl's uMapShadow,
+                                                                         * uSunMapShadow; lit_walls.comp's */
 
 void tyn__gl_map_destroy(tyn__gl_map_pass *mp)
 {
     tyn__gl_cube_maps_destroy(&mp->cubes);
     tyn__gl_program_release(&mp->walls);
     tyn__gl_program_release(&mp->finish);
+    tyn__gl_program_release(&mp->smap_ortho);
+    tyn__gl_program_release(&mp->walls_sun);
+    tyn__gl_program_release(&mp->finish_sun);
+    glDeleteTextures(1, &mp->tex_sun);
+    glDeleteFramebuffers(1, &mp->fbo_sun);
+    free(mp->suns);
     for (int i = 0; i < mp->lw_cap; i++) glDeleteBuffers(1, &mp->lw[i].ssbo);
     free(mp->lw);
     glDeleteBuffers(1, &mp->log);
@@ -31,6 +38,80 @@ static void make_buffer(struct tyn__gl_map_walls *w, GLuint capacity)
     glNamedBufferData(w->ssbo, HEADER + 16 * (GLsizeiptr)capacity, NULL, GL_DYNAMIC_COPY);
 }
 
+/* m's inverse, m affine (its last row 0 0 0 1), column-major */
+static void affine_inverse(const float m[16], float o[16])
+{
+    double a = m[0], b = m[4], c = m[8], d = m[1], e = m[5], g = m[9], h = m[2], i = m[6], k = m[10];
+    double det = a * (e * k - g * i) - b * (d * k - g * h) + c * (d * i - e * h);
+    double r[9] = {(e * k - g * i) / det, (c * i - b * k) / det, (b * g - c * e) / det,
+                   (g * h - d * k) / det, (a * k - c * h) / det, (c * d - a * g) / det,
+                   (d * i - e * h) / det, (b * h - a * i) / det, (a * e - b * d) / det}; /* rows */
+    memset(o, 0, 16 * sizeof(float));
+    for (int row = 0; row < 3; row++) {
+        double t = 0;
+        for (int col = 0; col < 3; col++) {
+            o[col * 4 + row] = (float)r[row * 3 + col];
+            t -= r[row * 3 + col] * m[12 + col];
+        }
+        o[12 + row] = (float)t;
+    }
+    o[15] = 1;
+}
+
+/* every sun's orthographic map over the medium's box (a medium that ends: suns need one),
+ * drawn again where it turned, the box changed, or the casters moved (the cube maps
+ * were all drawn again); stamped on the cube maps' clock */
+static void sun_maps(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size)
+{
+    mp->sun_maps = false;
+    bool any = false;
+    for (int li = 0; li < f->num_lights; li++) any |= tyn__gl_type_of(&f->lights[li])->at_infinity;
+    if (!any || !f->medium || !f->medium->bounded) return;
+    mp->sun_maps = true;
+    int nl = f->num_lights;
+    float box[6];
+    for (int i = 0; i < 3; i++) {
+        box[i] = (float)f->medium->bounds_min[i];
+        box[3 + i] = (float)f->medium->bounds_max[i];
+    }
+    bool all = mp->cubes.redrawn_all || memcmp(box, mp->sun_box, sizeof box) || mp->sun_size != size;
+    if (mp->sun_layers < nl || mp->sun_size != size) {
+        glDeleteTextures(1, &mp->tex_sun);
+        glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &mp->tex_sun);
+        glTextureStorage3D(mp->tex_sun, 1, GL_DEPTH_COMPONENT32F, size, size, nl);
+        tyn__gl_texture_linear(mp->tex_sun, true);
+        mp->suns = tyn__xrealloc(mp->suns, sizeof *mp->suns * (size_t)nl);
+        for (int i = 0; i < nl; i++) mp->suns[i].dir[0] = NAN;
+        mp->sun_layers = nl;
+        mp->sun_size = size;
+        all = true;
+    }
+    memcpy(mp->sun_box, box, sizeof box);
+    if (!mp->fbo_sun) {
+        glCreateFramebuffers(1, &mp->fbo_sun);
+        glNamedFramebufferDrawBuffer(mp->fbo_sun, GL_NONE);
+        glNamedFramebufferReadBuffer(mp->fbo_sun, GL_NONE);
+    }
+    static const tyn__gl_pass_state state = {.depth_test = true, .depth_clamp = true}; /* casters beyond the
+                                                                                        * box towards the sun: 0 */
+    glBindFramebuffer(GL_FRAMEBUFFER, mp->fbo_sun);
+    glViewport(0, 0, size, size);
+    tyn__gl_apply(&f->state, &state);
+    for (int li = 0; li < nl; li++) {
+        const tyn_light *l = &f->lights[li];
+        struct tyn__gl_map_sun *sn = &mp->suns[li];
+        if (!tyn__gl_type_of(l)->at_infinity || (!all && !memcmp(sn->dir, l->direction, sizeof sn->dir))) continue;
+        memcpy(sn->dir, l->direction, sizeof sn->dir);
+        tyn__gl_sun_space(l->direction, box, box + 3, size, sn->vp, &sn->foot, &sn->zscale);
+        affine_inverse(sn->vp, sn->inv);
+        mp->cubes.stamp[li] = ++mp->cubes.clock;
+        glNamedFramebufferTextureLayer(mp->fbo_sun, GL_DEPTH_ATTACHMENT, mp->tex_sun, 0, li);
+        glClearBufferfv(GL_DEPTH, 0, (const float[]){1.0f});
+        tyn__gl_set_mat4(&mp->smap_ortho, TYN__U_VIEW_PROJ, sn->vp);
+        tyn__gl_frame_draw_objects(f, &mp->smap_ortho, true);
+    }
+}
+
 bool tyn__gl_map_begin(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size, tyn_error *err)
 {
     if (!mp->walls.id) {
@@ -40,6 +121,16 @@ bool tyn__gl_map_begin(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size, tyn_err
         const tyn__gl_program_desc e = {NULL, "lit_walls.comp", NULL, "#define TYN_WALLS_FINISH 1\n", u + 1, 4};
         if (!tyn__gl_program_link_kept(&d, &mp->walls, &mp->kept, err)) return false;
         if (!tyn__gl_program_link_kept(&e, &mp->finish, &mp->kept, err)) return false;
+        static const tyn__uniform us[] = {TYN__U_LATTICE, TYN__U_MAP_LAYER, TYN__U_CAPACITY, TYN__U_SUN_INV};
+        static const tyn__uniform uo[] = {TYN__U_VIEW_PROJ, TYN__U_MODEL};
+        const tyn__gl_program_desc ds = {NULL, "lit_walls.comp", NULL, "#define TYN_WALLS_SUN 1\n", us, 4};
+        const tyn__gl_program_desc es = {NULL, "lit_walls.comp", NULL, "#define TYN_WALLS_SUN 1\n#define TYN_WALLS_FINISH 1\n",
+                                         us + 2, 1};
+        const tyn__gl_program_desc os = {"surface.vert", "shadowmap.frag", NULL, "#define TYN_SHADOW_ORTHO 1\n", uo, 2};
+        if (!tyn__gl_program_link_kept(&ds, &mp->walls_sun, &mp->kept, err) ||
+            !tyn__gl_program_link_kept(&es, &mp->finish_sun, &mp->kept, err) ||
+            !tyn__gl_program_link_kept(&os, &mp->smap_ortho, &mp->kept, err))
+            return false;
         glCreateSamplers(1, &mp->raw);
         glSamplerParameteri(mp->raw, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
         glSamplerParameteri(mp->raw, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
@@ -79,17 +170,21 @@ bool tyn__gl_map_begin(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size, tyn_err
     mp->range = 2.0f * sqrtf(diag) + 1e-3f;
     mp->size = size;
     bool ok = tyn__gl_cube_maps_draw(&mp->cubes, f, size, mp->range, err);
+    if (ok) sun_maps(mp, f, size);
     glMemoryBarrier(GL_ALL_BARRIER_BITS); /* the maps finished before the walls' fetches */
     glBindFramebuffer(GL_FRAMEBUFFER, f->fbo);
     glViewport(0, 0, f->width, f->height);
     glBindTextureUnit(UNIT_MAP, mp->cubes.tex);
+    if (mp->tex_sun) glBindTextureUnit(UNIT_SUN, mp->tex_sun);
     return ok;
 }
 
 bool tyn__gl_map_light(const tyn__gl_map_pass *mp, const tyn_light *l)
 {
-    return mp->casters && !tyn__gl_type_of(l)->at_infinity;
+    return mp->casters && (!tyn__gl_type_of(l)->at_infinity || mp->sun_maps);
 }
+
+const float *tyn__gl_map_sun(const tyn__gl_map_pass *mp, int li) { return mp->sun_maps ? mp->suns[li].vp : NULL; }
 
 bool tyn__gl_map_draw(tyn__gl_map_pass *mp, tyn__gl_light_pass *lp, tyn__gl_shadow_pass *sp, tyn__gl_frame *f,
                       const tyn_light *light, tyn__gl_light_flags flags, tyn_error *err)
@@ -106,21 +201,26 @@ bool tyn__gl_map_draw(tyn__gl_map_pass *mp, tyn__gl_light_pass *lp, tyn__gl_shad
     static const GLuint zero[8] = {0};
     if (build) glNamedBufferSubData(w->ssbo, 0, HEADER, zero);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, WALLS_BINDING, w->ssbo);
-    glBindSampler(UNIT_MAP, mp->raw); /* the distances themselves, not compared */
-    const tyn__gl_program *progs[2] = {&mp->walls, &mp->finish};
+    bool sun = tyn__gl_type_of(light)->at_infinity;
+    int unit = sun ? UNIT_SUN : UNIT_MAP;
+    glBindSampler(unit, mp->raw); /* the distances themselves, not compared */
+    const tyn__gl_program *progs[2] = {sun ? &mp->walls_sun : &mp->walls, sun ? &mp->finish_sun : &mp->finish};
     for (int i = build ? 0 : 1; i < 2; i++) {
         const tyn__gl_program *g = progs[i];
         glUseProgram(g->id);
         if (i == 0) tyn__gl_set_1i(g, TYN__U_LATTICE, mp->size);
-        tyn__gl_set_1i(g, TYN__U_MAP_LAYER, flags.index);
-        tyn__gl_set_1f(g, TYN__U_SHADOW_FAR, mp->range);
-        tyn__gl_set_3fv(g, TYN__U_LIGHT_POS, light->position);
+        if (i == 0 || !sun) tyn__gl_set_1i(g, TYN__U_MAP_LAYER, flags.index);
+        if (sun && i == 0) tyn__gl_set_mat4(g, TYN__U_SUN_INV, mp->suns[flags.index].inv);
+        if (!sun) {
+            tyn__gl_set_1f(g, TYN__U_SHADOW_FAR, mp->range);
+            tyn__gl_set_3fv(g, TYN__U_LIGHT_POS, light->position);
+        }
         tyn__gl_set_1ui(g, TYN__U_CAPACITY, w->capacity);
-        if (i == 0) glDispatchCompute((GLuint)(mp->size + 15) / 16, (GLuint)(mp->size + 15) / 16, 6);
+        if (i == 0) glDispatchCompute((GLuint)(mp->size + 15) / 16, (GLuint)(mp->size + 15) / 16, sun ? 1 : 6);
         else glDispatchCompute(1, 1, 1);
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_COMMAND_BARRIER_BIT);
     }
-    glBindSampler(UNIT_MAP, 0); /* the light pass compares (2 x 2 PCF) */
+    glBindSampler(unit, 0); /* the light pass compares (2 x 2 PCF) */
     if (build) {
         w->stamp = mp->cubes.stamp[flags.index];
         mp->walls_built++;

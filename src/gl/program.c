@@ -37,7 +37,8 @@ static const char *const uniform_names[TYN__U_COUNT] = {
     [TYN__U_JITTER] = "uJitter",           [TYN__U_PREV_VIEW_PROJ] = "uPrevViewProj",
     [TYN__U_PREV_SLICES] = "uPrevSlices",  [TYN__U_LATTICE] = "uLattice",
     [TYN__U_MAP_LAYER] = "uMapLayer",      [TYN__U_FACE] = "uFace",
-    [TYN__U_IMPORT] = "uImport",
+    [TYN__U_IMPORT] = "uImport",           [TYN__U_SUN_SPACE] = "uSunSpace",
+    [TYN__U_SUN_INV] = "uSunInv",          [TYN__U_SUN_FOOT] = "uSunFoot",
 };
 
 /* a shader's compile status or a program's link status; on failure err gets the log

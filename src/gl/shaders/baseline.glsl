@@ -24,17 +24,11 @@ float shadow_visibility(int li, vec3 p, vec3 n)
 
 bool is_sun(int li) { return blight[li].spot.w < -2.5; }
 
-// a sun's visibility at p (n: the surface normal, or 0): its orthographic map over the fog
-// box, the depth less 1.5 texel footprints, surfaces' slope-scaled: across a texel a
-// surface's depth in the map changes by the tangent of its angle from the sun (moving the
-// point off along n instead would shift the shadows' edges sideways by as much)
+// a sun's visibility at p (n: the surface normal, or 0; cube_map.glsl)
 float sun_visibility(int li, vec3 p, vec3 n)
 {
-    vec4 q = vec4(p, 1.0);
-    vec3 s = vec3(dot(blight[li].ls[0], q), dot(blight[li].ls[1], q), dot(blight[li].ls[2], q));
-    float cn = n == vec3(0.0) ? 1.0 : clamp(dot(n, blight[li].pos.xyz), 0.2, 1.0);
-    float bias = (1.5 + 1.5 * sqrt(1.0 - cn * cn) / cn) * blight[li].spot.x * blight[li].spot.y;
-    return texture(uSunMap, vec4(0.5 * s.xy + 0.5, float(li), min(0.5 * (s.z - bias) + 0.5, 1.0)));
+    mat3x4 ls = mat3x4(blight[li].ls[0], blight[li].ls[1], blight[li].ls[2]);
+    return ortho_visibility(uSunMap, float(li), ls, p, n, blight[li].pos.xyz, blight[li].spot.x, blight[li].spot.y);
 }
 
 // the light's falloff towards -ld (ld: the unit direction from the point to the light)

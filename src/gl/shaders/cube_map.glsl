@@ -9,3 +9,18 @@ float cube_visibility(samplerCubeArrayShadow map, float layer, vec3 lp, vec3 p, 
     float ref = min((length(w) - 1.5 * foot) / far, 1.0);
     return texture(map, vec4(w, layer), ref);
 }
+
+// A sun's visibility at p (n: the surface normal, or 0) from its orthographic map over the
+// fog box (layer: the light's; ls: the map's view-projection rows, to [-1, 1] over the
+// box; to_sun: the unit direction towards it; foot: a texel in metres, zscale: depth
+// units per metre): the depth less 1.5 texel footprints, surfaces' slope-scaled (across a
+// texel a surface's depth in the map changes by the tangent of its angle from the sun).
+float ortho_visibility(sampler2DArrayShadow map, float layer, mat3x4 ls, vec3 p, vec3 n, vec3 to_sun, float foot,
+                       float zscale)
+{
+    vec4 q = vec4(p, 1.0);
+    vec3 s = vec3(dot(ls[0], q), dot(ls[1], q), dot(ls[2], q));
+    float cn = n == vec3(0.0) ? 1.0 : clamp(dot(n, to_sun), 0.2, 1.0);
+    float bias = (1.5 + 1.5 * sqrt(1.0 - cn * cn) / cn) * foot * zscale;
+    return texture(map, vec4(0.5 * s.xy + 0.5, layer, min(0.5 * (s.z - bias) + 0.5, 1.0)));
+}

@@ -103,6 +103,9 @@ void main()
     float t, h;
     PixelRay pr = ray_setup(u, t, h);
     float x = vH.w > 0.0 ? max(dot(vH.xyz - uCamPos * vH.w, u) / vH.w, 0.0) : 1.0 / 0.0;
+#if TYN_LIGHT_SUN
+    if (x < pr.b0) discard; /* before the box: the count starts at its entry */
+#endif
     x = min(x, d);
 #if TYN_LIGHT_CUMULATIVE
     vec3 F = cumulative(pr, t, h, x);
@@ -232,7 +235,13 @@ void main()
     /* --shadows map: the walls in front of the surface added their +-F; the ray's last lit
      * stretch ends at the surface where the count (the eye's, the walls' entries less their
      * exits) says it is lit */
-    if (wall_info.x + int(imageLoad(uCount, ip).r) > 0) {
+#if TYN_LIGHT_SUN
+    /* a sun's walls count from the ray's entry into the box: whether it is lit there */
+    int c_start = sun_map_visibility(uCamPos + max(pr.b0, 0.0) * u, vec3(0.0)) > 0.5 ? 1 : 0;
+#else
+    int c_start = wall_info.x; /* the eye's */
+#endif
+    if (c_start + int(imageLoad(uCount, ip).r) > 0) {
 #if TYN_LIGHT_CUMULATIVE
         L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * cumulative(pr, t, h, d);
 #else
@@ -268,7 +277,9 @@ void main()
         lpath = medium_length(P, ld, l);
         dpath = medium_length(uCamPos, u, d);
 #endif
-#if TYN_LIGHT_MAP && TYN_LIGHT_SURFACE
+#if TYN_LIGHT_MAP && TYN_LIGHT_SURFACE && TYN_LIGHT_SUN
+        fall *= ndl > 0.0 ? sun_map_visibility(P, nrm) : 0.0;
+#elif TYN_LIGHT_MAP && TYN_LIGHT_SURFACE
         fall *= ndl > 0.0 ? cube_visibility(uMapShadow, float(uMapLayer), uLightPos, P, nrm, uShadowFar, uShadowTexel) : 0.0;
 #endif
         if (ndl > 0.0 && (at_d == 0 || !kShadows)) {

@@ -35,10 +35,23 @@ const bool kSortedOrder = TYN_LIGHT_SORTED != 0;   // --shadows sorted
 const bool kTable = TYN_LIGHT_TABLE != 0;          // the stretches from this light's table
 const bool kMap = TYN_LIGHT_MAP != 0;              // --shadows map: the surfaces' shadows from the
                                                    // map, the volumetric ones from the lit region's mesh
-#if TYN_LIGHT_MAP && TYN_LIGHT_SURFACE
+#if TYN_LIGHT_MAP && TYN_LIGHT_SURFACE && !TYN_LIGHT_SUN
 layout(binding = 15) uniform samplerCubeArrayShadow uMapShadow; // cube_maps.c's
 uniform int uMapLayer;                             // the light's cube in it
 uniform float uShadowFar, uShadowTexel;            // its radial range; 2 / texels per side
+#endif
+#if TYN_LIGHT_MAP && TYN_LIGHT_SUN && (TYN_LIGHT_SURFACE || (TYN_LIGHT_VOLUMETRIC && TYN_LIGHT_MEDIUM))
+// a sun's orthographic map over the fog box (pass_shadow_map.c): its layer, its
+// view-projection (to [-1, 1] over the box), a texel in metres and depth units per metre
+layout(binding = 17) uniform sampler2DArrayShadow uSunMapShadow;
+uniform int uMapLayer;
+uniform mat4 uSunSpace;
+uniform vec2 uSunFoot;
+float sun_map_visibility(vec3 p, vec3 n)
+{
+    return ortho_visibility(uSunMapShadow, float(uMapLayer), mat3x4(transpose(uSunSpace)), p, n, uLightPos, uSunFoot.x,
+                            uSunFoot.y);
+}
 #endif
 #if TYN_LIGHT_MAP && TYN_LIGHT_VOLUMETRIC && TYN_LIGHT_MEDIUM
 layout(std430, binding = 6) readonly buffer Walls { uvec4 wall_cmd; ivec4 wall_info; }; // lit_walls.comp's: x the eye's count

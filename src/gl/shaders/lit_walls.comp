@@ -10,7 +10,21 @@
 // The tops themselves are not drawn: they lie on the casters, which the view rays end at.
 // One invocation per texel (a tile of 16 x 16 per work group): its walls with the texel after it along each axis of its face,
 // and across the face's far and near edges those with a texel of a face of higher index.
+#ifndef TYN_WALLS_SUN
+#define TYN_WALLS_SUN 0
+#endif
+#if TYN_WALLS_SUN
+// A sun's map (pass_shadow_map.c): orthographic over the fog box, one layer per light, its
+// texels' depth d in [0, 1] from the side towards the sun; s = 1 - d, affine across a
+// plane; a texel that saw nothing has its top at the box's far side (s = 0, finite). The
+// lattice is one face's (k = 0), its points mapped back to the world through uSunInv.
+layout(binding = 17) uniform sampler2DArray uSunRaw; // nearest, no comparison
+uniform mat4 uSunInv;
+#else
 layout(binding = 15) uniform samplerCubeArray uCubeRaw; // nearest, no comparison
+uniform vec3 uLightPos;
+uniform float uShadowFar;
+#endif
 layout(std430, binding = 6) buffer Walls {
     uint count, instances, first, base_instance; // glDrawArraysIndirect's command
     int eye_inside;                              // the eye in the lit region (its count)
@@ -18,11 +32,10 @@ layout(std430, binding = 6) buffer Walls {
     vec4 wv[];                                   // the walls' vertices (homogeneous, w = 0 at infinity)
 };
 uniform int uLattice, uMapLayer;
-uniform float uShadowFar;
-uniform vec3 uLightPos;
 uniform uint uCapacity; // vertices wv holds
 
-const float TAU = 1e-2; // tops that differ by less (relative, in s) are one surface
+const float TAU = 1e-2;     // tops that differ by less (relative, in s) are one surface
+const float TAU_SUN = 1e-3; // a sun's: in depth over the box
 
 #ifndef TYN_WALLS_FINISH
 layout(local_size_x = 16, local_size_y = 16) in;
@@ -30,8 +43,12 @@ layout(local_size_x = 16, local_size_y = 16) in;
 
 float s_at(ivec3 c)
 {
+#if TYN_WALLS_SUN
+    return 1.0 - texelFetch(uSunRaw, ivec3((c.y + M - 1) / 2, (c.z + M - 1) / 2, uMapLayer), 0).r;
+#else
     float v = textureLod(uCubeRaw, vec4(vec3(c), float(uMapLayer)), 0.0).r;
     return v < 1.0 ? length(vec3(c)) / (max(v, 1e-7) * uShadowFar) : 0.0;
+#endif
 }
 
 ivec3 centre(int face, ivec2 ab)
@@ -79,12 +96,22 @@ float s_on(vec3 pl, int face, ivec2 ab, ivec3 p)
     int k = face >> 1;
     ivec3 c = centre(face, ab);
     float s = pl.x + pl.y * float(p[(k + 1) % 3] - c[(k + 1) % 3]) + pl.z * float(p[(k + 2) % 3] - c[(k + 2) % 3]);
+#if TYN_WALLS_SUN
+    return clamp(s, 0.0, 1.0); /* within the box */
+#else
     return max(s, 0.25 * pl.x); /* a grazing plane: at most 4 times as far */
+#endif
 }
 
+#if TYN_WALLS_SUN
+/* the point of the map's lattice point p at depth 1 - s */
+vec4 vert(vec3 p, float s) { return uSunInv * vec4(p.y / float(M), p.z / float(M), 1.0 - 2.0 * s, 1.0); }
+vec3 rel(vec3 p, float s) { return vert(p, s).xyz; }
+#else
 /* the point at s along p (relative to the light; far along p where s = 0) */
 vec3 rel(vec3 p, float s) { return s > 0.0 ? p / s : p * (1e3 * uShadowFar / length(p)); }
 vec4 vert(vec3 p, float s) { return s > 0.0 ? vec4(uLightPos + p / s, 1.0) : vec4(normalize(p), 0.0); }
+#endif
 
 /* one triangle of a wall, wound so that its normal points to `out` (away from the lit side) */
 void triangle(vec3 p0, float s0, vec3 p1, float s1, vec3 p2, float s2, vec3 outward)
@@ -125,8 +152,15 @@ void wall(int fa, ivec2 a, vec3 pa, int fb, ivec2 b, vec3 pb, ivec3 p1, ivec3 p2
     if (pa.x == 0.0 && pb.x == 0.0) return; /* both open */
     float a1 = s_on(pa, fa, a, p1), a2 = s_on(pa, fa, a, p2), b1 = s_on(pb, fb, b, p1), b2 = s_on(pb, fb, b, p2);
     float d1 = a1 - b1, d2 = a2 - b2;
+#if TYN_WALLS_SUN
+    if (abs(d1) <= TAU_SUN && abs(d2) <= TAU_SUN) return; /* one surface */
+#else
     if (abs(d1) <= TAU * max(a1, b1) && abs(d2) <= TAU * max(a2, b2)) return; /* one surface */
+#endif
     vec3 ab = vec3(centre(fb, b) - centre(fa, a)); /* from A's side to B's */
+#if TYN_WALLS_SUN
+    ab = mat3(uSunInv) * vec3(ab.y, ab.z, 0.0); /* in the world */
+#endif
     vec3 q1 = vec3(p1), q2 = vec3(p2);
     float c1[4], c2[4];
     int n1 = chain(a1, b1, o1, c1), n2 = chain(a2, b2, o2, c2);
@@ -208,7 +242,7 @@ void main()
             }
             wall(face, t, pl, face, n, pn, p1, p2, o1, o2);
         }
-        for (int side = 0; side < 2; side++) { /* across the face's edges */
+        for (int side = 0; side < 2 && !bool(TYN_WALLS_SUN); side++) { /* across the face's edges */
             if (side == 0 ? t[i] + 1 < M : t[i] > 0) continue;
             ivec3 q1 = c, q2 = c;
             int dir = side == 0 ? 1 : -1;
@@ -233,8 +267,12 @@ void main()
     instances = 1u;
     first = 0u;
     base_instance = 0u;
+#if TYN_WALLS_SUN
+    eye_inside = 0; /* the light pass looks the ray's entry into the box up itself */
+#else
     vec3 e = uCamPos - uLightPos;
     float v = textureLod(uCubeRaw, vec4(e, float(uMapLayer)), 0.0).r;
     eye_inside = v >= 1.0 || length(e) < v * uShadowFar ? 1 : 0;
+#endif
 }
 #endif
