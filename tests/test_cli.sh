@@ -196,6 +196,8 @@ check "march downsample 5 refused" 2 "$bin" render fig1 --mode raymarch --march-
 check "froxel tile 1 refused" 2 "$bin" render fig1 --mode froxel --froxel-tile 1 --width 8 --height 6 -o "$out/x.pfm"
 check "an unknown shadow method refused" 2 "$bin" render fig1 --shadows maps --width 8 --height 6 -o "$out/x.pfm"
 expect_text "the shadow methods named" "$out/stderr" "--shadows: expected exact, sorted or map, got 'maps'"
+check "view: an unknown shadow method refused" 2 "$bin" view fig1 --shadows maps
+expect_text "view: the shadow methods named" "$out/stderr" "tyndall view: --shadows: expected exact, sorted or map, got 'maps'"
 check "shadows from maps render" 0 "$bin" render fig1 --shadows map --shadow-map 64 --no-iss --width 16 --height 9 -o "$out/x.pfm"
 
 # messages that misled: an unknown scene lists the built-ins; an unknown image format is

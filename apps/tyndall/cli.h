@@ -4,6 +4,8 @@
 
 #include <stdbool.h>
 
+#include "tyndall/gl.h"
+
 /* Exit statuses: 0 success, 1 runtime failure, 2 bad usage or bad input. */
 enum { TYN_EXIT_OK = 0, TYN_EXIT_FAIL = 1, TYN_EXIT_USAGE = 2 };
 
@@ -19,6 +21,8 @@ int tyn_cmd_bench(int argc, char **argv);
 bool tyn_cli_parse_double(const char *sub, const char *opt, const char *text, double *out);
 /* --cutoff: a radiance >= 0 (tyn_renderer_desc.radiance_cutoff) */
 bool tyn_cli_parse_cutoff(const char *sub, const char *opt, const char *text, float *out);
+/* --shadows: exact, sorted or map (tyn_renderer_desc.shadows) */
+bool tyn_cli_parse_shadows(const char *sub, const char *opt, const char *text, tyn_shadow_method *out);
 bool tyn_cli_parse_int(const char *sub, const char *opt, const char *text, int lo, int hi, int *out);
 /* a froxel grid "WxHxD", each 1..1024 (D 1..512) */
 bool tyn_cli_parse_grid(const char *sub, const char *opt, const char *text, int out[3]);

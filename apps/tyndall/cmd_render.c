@@ -100,10 +100,7 @@ int tyn_cmd_render(int argc, char **argv)
             }
             i++;
         } else if (!strcmp(a, "--shadows")) {
-            if (v && !strcmp(v, "exact")) d.shadows = TYN_SHADOWS_EXACT;
-            else if (v && !strcmp(v, "sorted")) d.shadows = TYN_SHADOWS_SORTED;
-            else if (v && !strcmp(v, "map")) d.shadows = TYN_SHADOWS_MAP;
-            else { fprintf(stderr, "tyndall render: --shadows: expected exact, sorted or map, got '%s'\n", v ? v : "(nothing)"); return TYN_EXIT_USAGE; }
+            if (!tyn_cli_parse_shadows("render", a, v, &d.shadows)) return TYN_EXIT_USAGE;
             i++;
         } else if (!strcmp(a, "--dss")) {
             if (v && !strcmp(v, "table")) d.dss = TYN_DSS_TABLE;

@@ -48,7 +48,7 @@ static void help(FILE *f)
 {
     fprintf(f,
             "usage: tyndall view SCENE [--width W --height H] [--exposure E|auto] [--overlay] [--cutoff E]\n"
-            "                          [--script FILE]\n"
+            "                          [--shadows exact|sorted|map] [--shadow-map N] [--script FILE]\n"
             "\n"
             "Opens SCENE (a scene file, a glTF/OBJ/PLY file or a built-in scene) in a window and\n"
             "renders it in real time with the same renderer as `tyndall render`. The title bar\n"
@@ -63,6 +63,9 @@ static void help(FILE *f)
             "  --overlay        start with the overlay shown\n"
             "  --cutoff E       each point and spot light only as far as it adds more than the\n"
             "                   radiance E to a pixel (docs/light-reach.md; default 0: everywhere)\n"
+            "  --shadows M      how the volumetric shadows are found, as `tyndall render --shadows`:\n"
+            "                   exact (default), sorted, map (each light's shadow map of --shadow-map\n"
+            "                   N texels per side, default 1024: docs/shadow-map-volumes.md)\n"
             "  --script FILE    drive the viewer by events, one per line, FRAME ACTION [ARGS]:\n"
             "                   key NAME (1 2 3 4 5 9 0 i plus minus bracketleft bracketright comma\n"
             "                   period tab left right up down pageup pagedown space p w a s d h f1 t\n"
@@ -554,6 +557,8 @@ int tyn_cmd_view(int argc, char **argv)
     const char *script = NULL;
     int width = 0, height = 0;
     float cutoff = 0;
+    tyn_shadow_method shadows = TYN_SHADOWS_EXACT;
+    int map_size = 0;
     for (int i = 1; i < argc; i++) {
         const char *a = argv[i], *val = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--help") || !strcmp(a, "-h")) { help(stdout); return TYN_EXIT_OK; }
@@ -567,6 +572,12 @@ int tyn_cmd_view(int argc, char **argv)
             v.show_overlay = true;
         } else if (!strcmp(a, "--cutoff")) {
             if (!tyn_cli_parse_cutoff("view", a, val, &cutoff)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--shadows")) {
+            if (!tyn_cli_parse_shadows("view", a, val, &shadows)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--shadow-map")) {
+            if (!tyn_cli_parse_int("view", a, val, 16, 8192, &map_size)) return TYN_EXIT_USAGE;
             i++;
         } else if (!strcmp(a, "--script")) {
             if (!val) { fprintf(stderr, "tyndall view: --script: expected a file name\n"); return TYN_EXIT_USAGE; }
@@ -635,7 +646,9 @@ int tyn_cmd_view(int argc, char **argv)
             bool ok = v.r ? tyn_renderer_resize(v.r, w, h, &err)
                           : (v.r = tyn_renderer_create(&v.scene, &(tyn_renderer_desc){.width = w, .height = h, .mode = v.mode,
                                                                                      .no_iss = v.no_iss,
-                                                                                     .radiance_cutoff = cutoff},
+                                                                                     .radiance_cutoff = cutoff,
+                                                                                     .shadows = shadows,
+                                                                                     .baseline = {.shadow_map_size = map_size}},
                                                        &err)) != NULL;
             if (!ok) { fprintf(stderr, "tyndall view: %s\n", err.msg); rc = TYN_EXIT_FAIL; break; }
             v.fw = w;

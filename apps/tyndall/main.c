@@ -111,6 +111,18 @@ bool tyn_cli_output_image(const char *sub, const char *opt, const char *text, co
     return true;
 }
 
+bool tyn_cli_parse_shadows(const char *sub, const char *opt, const char *text, tyn_shadow_method *out)
+{
+    static const char *const names[] = {"exact", "sorted", "map"};
+    for (int i = 0; i < 3; i++)
+        if (text && !strcmp(text, names[i])) {
+            *out = (tyn_shadow_method)i;
+            return true;
+        }
+    fprintf(stderr, "tyndall %s: %s: expected exact, sorted or map, got '%s'\n", sub, opt, text ? text : "(nothing)");
+    return false;
+}
+
 bool tyn_cli_parse_cutoff(const char *sub, const char *opt, const char *text, float *out)
 {
     double v;
