@@ -855,7 +855,8 @@ static void a_baseline_link_failure_leaks_nothing_and_is_not_retried(void **stat
     }
     print_message("a failed baseline link: '%.80s...', %ld programs linked over 3 frames\n", err.msg,
                   tyn__gl_programs_linked - linked);
-    assert_int_equal(tyn__gl_programs_linked - linked, 5); /* the five before it, once */
+    assert_int_equal(tyn__gl_programs_linked - linked, 4); /* the four before it, once (the cube maps' own
+                                                            * program is linked when they are drawn, after) */
     tyn__gl_fail_shader = NULL;
     tyn_renderer_destroy(r);
     assert_int_equal(live_programs(), before);
