@@ -194,6 +194,29 @@ void texel_of(ivec3 c, out int face, out ivec2 ab)
     ab = ivec2((c[(k + 1) % 3] + M - 1) / 2, (c[(k + 2) % 3] + M - 1) / 2);
 }
 
+/* the tops at lattice point q of the texels around it other than A and B (face fa, a;
+ * fb, b), by their planes from the map: at most two (-1: none), for a corner on a face's
+ * edge, where the texels around it lie on two or three faces */
+vec2 others(ivec3 q, int fa, ivec2 a, int fb, ivec2 b)
+{
+    vec2 o = vec2(-1.0);
+    int n = 0;
+    for (int ax = 0; ax < 3 && !bool(TYN_WALLS_SUN); ax++) { /* a sun's map has one face */
+        if (abs(q[ax]) != M) continue;
+        int a1 = (ax + 1) % 3, a2 = (ax + 2) % 3, face = 2 * ax + (q[ax] < 0 ? 1 : 0);
+        for (int k = 0; k < 4; k++) {
+            ivec3 c = q;
+            c[a1] += (k & 1) != 0 ? 1 : -1;
+            c[a2] += (k & 2) != 0 ? 1 : -1;
+            if (abs(c[a1]) >= M || abs(c[a2]) >= M) continue;
+            ivec2 t = ivec2((c[a1] + M - 1) / 2, (c[a2] + M - 1) / 2);
+            if ((face == fa && t == a) || (face == fb && t == b) || n >= 2) continue;
+            o[n++] = s_on(plane(face, t), face, t, q);
+        }
+    }
+    return o;
+}
+
 /* a tile of T x T texels of one face per work group, with the s of a ring of 2 texels
  * around it and the planes of a ring of 1, in shared memory: a texel's s is fetched about
  * once, not once per plane of its neighbours' */
@@ -231,14 +254,18 @@ void main()
             f[i] = 1;
             vec3 pn = tp[ln.y * TP + ln.x];
             /* the corners' other texels: on this face, before and after along other */
-            vec2 o1 = vec2(-1.0), o2 = vec2(-1.0);
+            vec2 o1, o2; /* (on the face's edge: the other faces' texels there) */
             if (t[1 - i] > 0) {
                 ivec2 la = l + 1 - e, lb = la + f;
                 o1 = vec2(s_on(tp[la.y * TP + la.x], face, t - e, p1), s_on(tp[lb.y * TP + lb.x], face, n - e, p1));
+            } else {
+                o1 = others(p1, face, t, face, n);
             }
             if (t[1 - i] + 1 < M) {
                 ivec2 la = l + 1 + e, lb = la + f;
                 o2 = vec2(s_on(tp[la.y * TP + la.x], face, t + e, p2), s_on(tp[lb.y * TP + lb.x], face, n + e, p2));
+            } else {
+                o2 = others(p2, face, t, face, n);
             }
             wall(face, t, pl, face, n, pn, p1, p2, o1, o2);
         }
@@ -254,7 +281,7 @@ void main()
             int fn;
             ivec2 tn;
             texel_of(cn, fn, tn);
-            if (fn > face) wall(face, t, pl, fn, tn, plane(fn, tn), q1, q2, vec2(-1.0), vec2(-1.0));
+            if (fn > face) wall(face, t, pl, fn, tn, plane(fn, tn), q1, q2, others(q1, face, t, fn, tn), others(q2, face, t, fn, tn));
         }
     }
 }
