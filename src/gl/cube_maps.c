@@ -32,11 +32,7 @@ static bool import(tyn__gl_cube_maps *cm, tyn__gl_frame *f, int li, const tyn_li
         static const tyn__uniform u[] = {TYN__U_FACE, TYN__U_IMPORT, TYN__U_SHADOW_FAR, TYN__U_SHADOW_TEXEL};
         const tyn__gl_program_desc d = {"fullscreen.vert", "cube_import.frag", NULL, NULL, u, 4};
         if (!tyn__gl_program_link_kept(&d, &cm->import, &cm->kept, err)) return false;
-        glCreateSamplers(1, &cm->sampler);
-        glSamplerParameteri(cm->sampler, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-        glSamplerParameteri(cm->sampler, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-        glSamplerParameteri(cm->sampler, GL_TEXTURE_COMPARE_MODE, GL_NONE);
-        glSamplerParameteri(cm->sampler, GL_TEXTURE_CUBE_MAP_SEAMLESS, GL_FALSE);
+        cm->sampler = tyn__gl_sampler_nearest();
     }
     enum { UNIT_ENGINE = 16 }; /* cube_import.frag's uEngineMap */
     const tyn__gl_program *g = &cm->import;

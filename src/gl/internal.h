@@ -423,6 +423,18 @@ static inline void tyn__gl_texture_linear(GLuint tex, bool depth_compare)
     glTextureParameteri(tex, GL_TEXTURE_COMPARE_FUNC, GL_LEQUAL);
 }
 
+/* a sampler object that reads texels as they are: nearest, no comparison (a caller's depth,
+ * a shadow map's distances) */
+static inline GLuint tyn__gl_sampler_nearest(void)
+{
+    GLuint s;
+    glCreateSamplers(1, &s);
+    glSamplerParameteri(s, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+    glSamplerParameteri(s, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    glSamplerParameteri(s, GL_TEXTURE_COMPARE_MODE, GL_NONE);
+    return s;
+}
+
 /* a spot's cosines of its cone's half-angles: out[0] outer, out[1] inner */
 static inline void tyn__gl_spot_cosines(const tyn_light *l, float out[2])
 {

@@ -12,10 +12,7 @@ bool tyn__gl_present_create(tyn__gl_present_pass *p, tyn_error *err)
     const tyn__gl_program_desc d = {"fullscreen.vert", "present.frag", NULL, NULL, uniforms, sizeof uniforms / sizeof *uniforms};
     const tyn__gl_program_desc u = {"fullscreen.vert", "present.frag", "caller_depth.glsl", "#define TYN_UPSAMPLE 1\n",
                                     upsample_uniforms, sizeof upsample_uniforms / sizeof *upsample_uniforms};
-    glCreateSamplers(1, &p->sampler); /* the caller's depth: nearest, no comparison */
-    glSamplerParameteri(p->sampler, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-    glSamplerParameteri(p->sampler, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    glSamplerParameteri(p->sampler, GL_TEXTURE_COMPARE_MODE, GL_NONE);
+    p->sampler = tyn__gl_sampler_nearest(); /* the caller's depth: nearest, no comparison */
     return tyn__gl_program_link(&d, &p->prog, err) && tyn__gl_program_link(&u, &p->upsample, err);
 }
 

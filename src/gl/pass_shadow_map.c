@@ -131,10 +131,7 @@ bool tyn__gl_map_begin(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size, tyn_err
             !tyn__gl_program_link_kept(&es, &mp->finish_sun, &mp->kept, err) ||
             !tyn__gl_program_link_kept(&os, &mp->smap_ortho, &mp->kept, err))
             return false;
-        glCreateSamplers(1, &mp->raw);
-        glSamplerParameteri(mp->raw, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-        glSamplerParameteri(mp->raw, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-        glSamplerParameteri(mp->raw, GL_TEXTURE_COMPARE_MODE, GL_NONE);
+        mp->raw = tyn__gl_sampler_nearest();
     }
     int nl = f->num_lights > 0 ? f->num_lights : 1;
     if (mp->lw_cap < nl) {

@@ -18,10 +18,7 @@ bool tyn__gl_surface_create(tyn__gl_surface_pass *p, tyn_error *err)
                                                    TYN__U_CALLER_SURFACES, TYN__U_DOWNSAMPLE};
     const tyn__gl_program_desc import = {"fullscreen.vert", "depth_import.frag", "caller_depth.glsl", NULL, import_uniforms,
                                          sizeof import_uniforms / sizeof *import_uniforms};
-    glCreateSamplers(1, &p->sampler);
-    glSamplerParameteri(p->sampler, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-    glSamplerParameteri(p->sampler, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
-    glSamplerParameteri(p->sampler, GL_TEXTURE_COMPARE_MODE, GL_NONE);
+    p->sampler = tyn__gl_sampler_nearest();
     return tyn__gl_program_link(&d, &p->prog, err) && tyn__gl_program_link(&sky, &p->sky, err) &&
            tyn__gl_program_link(&import, &p->import, err);
 }

@@ -85,6 +85,19 @@ PixelRay ray_setup(vec3 u, out float t, out float h)
     return pr;
 }
 
+#if TYN_LIGHT_MAP || TYN_LIGHT_MESH
+/* --shadows map: the lit stretch from the eye to x, F(x) (the cumulative form where the
+ * variant has one) */
+vec3 from_eye(PixelRay pr, vec3 u, float t, float h, float x)
+{
+#if TYN_LIGHT_CUMULATIVE
+    return cumulative(pr, t, h, x);
+#else
+    return stretch(pr, u, t, h, 0.0, x);
+#endif
+}
+#endif
+
 #if TYN_LIGHT_MESH
 /* --shadows map (docs/shadow-map-volumes.md): one fragment of a wall of the light's lit
  * region (lit_mesh.vert), in front of the visible surface (the depth test runs first), vH
@@ -107,11 +120,7 @@ void main()
     if (x < pr.b0) discard; /* before the box: the count starts at its entry */
 #endif
     x = min(x, d);
-#if TYN_LIGHT_CUMULATIVE
-    vec3 F = cumulative(pr, t, h, x);
-#else
-    vec3 F = stretch(pr, u, t, h, 0.0, x);
-#endif
+    vec3 F = from_eye(pr, u, t, h, x);
     imageAtomicAdd(uCount, ip, gl_FrontFacing ? 1u : 0xffffffffu);
     oColor = vec4((gl_FrontFacing ? -1.0 : 1.0) * uScat * uLightI * (1.0 / (4.0 * PI_F)) * F, 0.0);
 }
@@ -242,11 +251,7 @@ void main()
     int c_start = wall_info.x; /* the eye's */
 #endif
     if (c_start + int(imageLoad(uCount, ip).r) > 0) {
-#if TYN_LIGHT_CUMULATIVE
-        L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * cumulative(pr, t, h, d);
-#else
-        L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(pr, u, t, h, 0.0, d);
-#endif
+        L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * from_eye(pr, u, t, h, d);
     }
 #endif
     if (kMedium && !(kMap && kVolumetric)) { /* --shadows map: the walls and the count above */
