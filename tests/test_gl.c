@@ -510,7 +510,7 @@ static void sun_layer_scene(double side, double height, double k, bool outside, 
              "  \"shininess\": 16}],"
              " \"objects\": [{\"type\": \"plane\", \"size\": %.9g, \"material\": \"matte\"},"
              "  {\"type\": \"box\", \"min\": [%.9g, 0, %.9g], \"max\": [%.9g, %.9g, %.9g], \"material\": \"grey\"}]}",
-             eye[0], eye[1], eye[2], tgt[0], tgt[1], tgt[2], 1e-4 * fmin(side, h), 40 * fmax(side, h), k, -side / 2, -0.01 * h,
+             eye[0], eye[1], eye[2], tgt[0], tgt[1], tgt[2], fmin(1e-3, 1e-4 * fmin(side, h)), 40 * fmax(side, h), k, -side / 2, -0.01 * h,
              -side / 2, side / 2, h, side / 2, 4 * side, 0.1 * side, 0.05 * side, 0.2 * side, 0.4 * h, 0.25 * side);
 }
 
@@ -611,8 +611,9 @@ static void a_lights_reach_drops_at_most_the_cutoff(void **state)
 }
 
 /* GL full (ISS on) against the reference's unoccluded ISS for one generated scene: every
- * pixel finite, within 1 % relative L1 wherever the reference is not black */
-static bool sun_layer_matches(double side, double height, double k, bool outside, int W, int H)
+ * pixel finite and, if hold, within 1 % relative L1 and 1 % of pixels over 5 % wherever
+ * the reference is not black (else measured and printed only) */
+static bool sun_layer_matches(double side, double height, double k, bool outside, int W, int H, bool hold)
 {
     char label[96];
     tyn_scene s;
@@ -628,7 +629,8 @@ static bool sun_layer_matches(double side, double height, double k, bool outside
     double sum = 0;
     for (size_t i = 0; i < 3 * (size_t)W * H; i++) sum += fabs(b.data[i]);
     snprintf(label, sizeof label, "sun layer %g x %g m k %g eye %s", side, height, k, outside ? "outside" : "inside");
-    bool ok = tyn_test_expect_image(label, &a, &b, sum > 0 ? 0.01 : -1, sum > 0 ? 0.01 : -1, NULL);
+    double limit = sum > 0 && hold ? 0.01 : -1;
+    bool ok = tyn_test_expect_image(label, &a, &b, limit, limit, NULL);
     tyn_image_release(&a);
     tyn_image_release(&b);
     tyn_scene_release(&s);
@@ -640,7 +642,7 @@ static void full_sun_iss_in_a_deep_haze_layer(void **state)
     (void)state;
     const double heights[] = {100, 300, 700};
     int bad = 0;
-    for (size_t i = 0; i < 3; i++) bad += !sun_layer_matches(4000, heights[i], 0.02, false, 48, 27);
+    for (size_t i = 0; i < 3; i++) bad += !sun_layer_matches(4000, heights[i], 0.02, false, 48, 27, true);
     assert_int_equal(bad, 0);
 }
 
@@ -648,8 +650,7 @@ static void full_sun_iss_in_a_deep_haze_layer(void **state)
  * 1e5 m wide (half as tall), the eye inside and outside, looking up and down (a 100
  * degree field of view across the horizon): every pixel finite and not negative (dense
  * haze gave NaN pixels from 0 * inf in the closed form: 2,068 of 160x90 on `window` at
- * extinction 50; a box of +-1000 m 43 %). Against the reference this sweep is not yet
- * within 1 % everywhere (docs/lights.md: the sun's ISS seen from outside dense boxes). */
+ * extinction 50; a box of +-1000 m 43 %). Against the reference: the next test. */
 static void full_sun_over_extreme_media_is_finite(void **state)
 {
     (void)state;
@@ -678,6 +679,39 @@ static void full_sun_over_extreme_media_is_finite(void **state)
                 tyn_renderer_destroy(r);
                 tyn_scene_release(&s);
             }
+    assert_int_equal(bad, 0);
+}
+
+/* The same sweep against the reference's unoccluded ISS (32x20): within 1 % relative L1
+ * and 1 % of pixels over 5 % wherever the reference is not black. Open, printed but not
+ * held to it (docs/lights.md, the sun's ISS): the ground outside a dense box that shades
+ * it, lit only by the box's glow from a skin about 1 / k thick along its sunlit edges,
+ * which GL's hemisphere directions mostly miss (k 1 on 100 / 2000 / 1e5 m: 0.11 / 1.6 /
+ * 1.0; k 50 on 100 m: 6.7e-3 but 38 % of pixels over 5 %, on 2000 m: 1.0); and the
+ * ground deep inside the box of k 1 on 100 m (2.6e-2, at radiances of 1e-25), where the
+ * correction is a sum of terms decaying from each sunlit face that one scale per node
+ * does not follow. Before the grid's scale was smooth (tyn__sun_scale_distance) the
+ * 1e5 m box of k 1e-4 was 4.3e-2 off with the eye inside; before the slab's weight
+ * (tyn__sun_slab_weight) the 1 cm boxes put 1500 times the glow into the shade. */
+static void full_sun_over_extreme_media_matches_the_reference(void **state)
+{
+    (void)state;
+    const double ks[] = {1e-4, 1.0, 50.0, 1e3}, sides[] = {1e-2, 100.0, 2000.0, 1e5};
+    const struct { double k, side; int outside; } open[] = {{1, 100, 0}, {1, 100, 1}, {1, 2000, 1}, {1, 1e5, 1},
+                                                            {50, 100, 1}, {50, 2000, 1}};
+    int bad = 0, held = 0;
+    for (size_t a = 0; a < sizeof ks / sizeof *ks; a++)
+        for (size_t b = 0; b < sizeof sides / sizeof *sides; b++)
+            for (int outside = 0; outside < 2; outside++) {
+                bool hold = true;
+                for (size_t i = 0; i < sizeof open / sizeof *open; i++)
+                    if (open[i].k == ks[a] && open[i].side == sides[b] && open[i].outside == outside) hold = false;
+                if (!hold) print_message("  open, not held to 1 %%:\n");
+                bool ok = sun_layer_matches(sides[b], sides[b] / 2, ks[a], outside, 32, 20, hold);
+                bad += hold && !ok;
+                held += hold;
+            }
+    print_message("sun sweep: %d of %d scenes held to 1 %%, %d outside it\n", held, held + 6, bad);
     assert_int_equal(bad, 0);
 }
 
@@ -728,6 +762,7 @@ int main(void)
         cmocka_unit_test(full_sun_iss_grazing),
         cmocka_unit_test(full_sun_iss_in_a_deep_haze_layer),
         cmocka_unit_test(full_sun_over_extreme_media_is_finite),
+        cmocka_unit_test(full_sun_over_extreme_media_matches_the_reference),
         cmocka_unit_test(full_bounded_iss_light_inside),
         cmocka_unit_test(full_bounded_iss_light_outside),
         cmocka_unit_test(full_two_suns_a_spot_and_a_point_light),

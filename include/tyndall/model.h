@@ -352,15 +352,16 @@ double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3]
  * +x, -x, +y, -y, +z, -z)
  *   C(n) = e^{k D} int_{H(n)} cos / pi p(psi) (S_box - S_slab) dw
  * (per unit sigma_s E; S: the in-scattering integral along the backward ray, through the
- * box in closed form, and the slab's e^{-k l} G / k; D the node's distance to the nearest
- * face the sunlight enters through, so that C changes slowly however deep the box), and
+ * box in closed form, and the slab's e^{-k l} G / k times min(1, 2 k L), L the box's
+ * largest extent; e^{-k D} = sum_i e^{-k d_i}, d_i the node's distance to the faces the
+ * sunlight enters through, so that C changes slowly however deep the box), and
  * (faces 6-8) the coefficients Q_ab of n_x n_y, n_y n_z, n_z n_x in C's spherical harmonics of degree 2 (C is the
  * clamped cosine's convolution of the radiance, whose degree 2 part is a quarter of the
  * radiance's: Q_ab = 1.092548^2 / 4 int n_a n_b (S_box - S_slab) p dw / pi... in the units
  * above), by 1024 directions over the sphere. data: RGBA floats (A unused), face-major:
  * [face][z][y][x], as a 3D texture of depth TYN_ISS_GRID_FACES n[2]. At a point
- * (tyn_sun_iss_at, as light.frag: the slab's table plus e^{-k D} times the grid, at
- * least 0), trilinear per face and, for a unit normal n,
+ * (tyn_sun_iss_at, as light.frag: the slab's table, weighted, plus e^{-k D} times the
+ * grid, at least 0), trilinear per face and, for a unit normal n,
  *   C(n) = sum_a n_a^2 (C_a+ + C_a-) / 2 + n_a (C_a+ - C_a-) / 2 + sum_{a<b} n_a n_b Q_ab:
  * exact for axis normals at the nodes, for tilted ones up to C's harmonics of degree 4
  * and beyond. */

@@ -34,5 +34,9 @@ typedef void (*tyn__grid_fn)(const void *ctx, const double p[3], const double w[
 void tyn__iss_grid_fill(const tyn_medium *m, int dirs, tyn__grid_fn fn, const void *ctx, const float *around,
                         tyn_iss_grid *g, int first, int step);
 void tyn__iss_grid_at(const tyn_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3], double out[3]);
+/* the sun's correction grid's scale at p is e^{-k D}, D from here (sun.c) */
+double tyn__sun_scale_distance(const tyn_medium *m, const double p[3], const double w[3], double k);
+/* the slab's weight in the sun's ISS in the box (sun.c) */
+double tyn__sun_slab_weight(const tyn_medium *m, double k);
 
 #endif

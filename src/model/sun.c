@@ -137,21 +137,47 @@ static double sun_depth(const tyn_medium *m, const double p[3], const double w[3
     return fmax(l, 0.0);
 }
 
-/* the distance from p (inside) to the nearest face the sunlight enters through: whatever
- * reaches p from the box's sunlit haze has come at least that far through the medium, so
- * the ISS at p is at most of the order of e^{-k D} / k (the grid's scale) */
-static double sun_face_distance(const tyn_medium *m, const double p[3], const double w[3])
+/* the grid's scale at p (inside) for extinction k: e^{-k D} = sum over the faces the
+ * sunlight enters through of e^{-k d_i}, d_i the distance from p to face i. Whatever
+ * reaches p from the box's sunlit haze has come at least min d_i through the medium, so
+ * the ISS at p is at most of the order of that sum over k. The sum, not the nearest
+ * face's term alone: the scaled correction must be smooth for the grid's trilinear fetch,
+ * and e^{-k min d_i} has a kink where two faces are equally near (at the middle of a
+ * 100 km box in haze of 1e-4 per metre, where three are, 7 % off). D per channel, as a
+ * distance (-ln of the sum over k), from the nearest face so that nothing underflows. */
+double tyn__sun_scale_distance(const tyn_medium *m, const double p[3], const double w[3], double k)
 {
-    double l = INFINITY;
+    double d[3], lo = INFINITY, sum = 0;
+    int n = 0;
     for (int i = 0; i < 3; i++)
-        if (w[i] != 0) l = fmin(l, w[i] > 0 ? m->bounds_max[i] - p[i] : p[i] - m->bounds_min[i]);
-    return fmax(l, 0.0);
+        if (w[i] != 0) {
+            d[n] = fmax(w[i] > 0 ? m->bounds_max[i] - p[i] : p[i] - m->bounds_min[i], 0.0);
+            lo = fmin(lo, d[n++]);
+        }
+    if (n == 0) return 0.0;
+    for (int i = 0; i < n; i++) sum += exp(-k * (d[i] - lo));
+    return lo - log(sum) / k;
+}
+
+/* the slab's weight in the box's ISS for extinction k: min(1, 2 k L), L the box's largest
+ * extent. The slab (a half-space below the face the light enters through) holds haze to
+ * infinity where the box ends, of the order of 1/k, while the box holds of the order of
+ * L: in an optically thin box (a centimetre of haze of 1e-4 per metre) the grid's
+ * correction would have to cancel all but 1e-11 of the slab's term (GL was 1500 times too
+ * bright in the shade), and its nine harmonics cannot follow the slab's lobe. Weighted
+ * so, both terms stay of the order of the ISS; whole from k L = 1/2 on (a room 8 m wide
+ * in haze of 0.12 per metre has k L = 0.96, any haze layer far more). */
+double tyn__sun_slab_weight(const tyn_medium *m, double k)
+{
+    double L = 0;
+    for (int i = 0; i < 3; i++) L = fmax(L, m->bounds_max[i] - m->bounds_min[i]);
+    return fmin(1.0, 2 * k * L);
 }
 
 typedef struct sun_ctx { const tyn_medium *m; const double *w; const tyn_gamma_table *tab; } sun_ctx;
 
 /* the box's arriving radiance minus the slab's, times the phase (per unit sigma_s E), over
- * e^{-k D} at p (sun_face_distance): the correction decays as fast as the sunlight into
+ * e^{-k D} at p (tyn__sun_scale_distance): the correction decays as fast as the sunlight into
  * the haze, by e^{-18} over a box 700 m tall in light haze, which a few nodes
  * interpolated linearly could not follow (2.7 % off at 300 m, 853 % and negative at
  * 700 m); the scaled value changes slowly between nodes */
@@ -159,12 +185,13 @@ static void sun_correction(const void *v, const double p[3], const double u[3], 
 {
     const sun_ctx *c = v;
     const double *w = c->w;
-    double cs = u[0] * w[0] + u[1] * w[1] + u[2] * w[2], lp = sun_depth(c->m, p, w), D = sun_face_distance(c->m, p, w);
+    double cs = u[0] * w[0] + u[1] * w[1] + u[2] * w[2], lp = sun_depth(c->m, p, w);
     double ph = tyn_phase_table_eval(c->tab, (float)acos(fmax(-1.0, fmin(1.0, cs)))) / (4 * TYN__PI);
     for (int ch = 0; ch < 3; ch++) {
         double k = fmax(c->m->extinction[ch], 1e-20);
         if (ch > 0 && c->m->extinction[ch] == c->m->extinction[ch - 1]) { out[ch] = out[ch - 1]; continue; }
-        out[ch] = ph * (sun_through_box(c->m, p, u, w, k, D) - exp(-k * (lp - D)) * tyn_sun_slab_g(k * lp, cs) / k);
+        double D = tyn__sun_scale_distance(c->m, p, w, k), beta = tyn__sun_slab_weight(c->m, k);
+        out[ch] = ph * (sun_through_box(c->m, p, u, w, k, D) - beta * exp(-k * (lp - D)) * tyn_sun_slab_g(k * lp, cs) / k);
     }
 }
 
@@ -184,13 +211,13 @@ void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_ga
 void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_iss_grid *g, const tyn_medium *m, const double w[3],
                     const double p[3], const double n[3], double out[3])
 {
-    double corr[3], c = n[0] * w[0] + n[1] * w[1] + n[2] * w[2], lp = sun_depth(m, p, w), D = sun_face_distance(m, p, w);
+    double corr[3], c = n[0] * w[0] + n[1] * w[1] + n[2] * w[2], lp = sun_depth(m, p, w);
     tyn__iss_grid_at(g, m, p, n, corr);
     for (int ch = 0; ch < 3; ch++) {
-        double k = fmax(m->extinction[ch], 1e-20), mu = k * lp;
+        double k = fmax(m->extinction[ch], 1e-20), mu = k * lp, D = tyn__sun_scale_distance(m, p, w, k);
+        double slab = exp(-mu) / k * tyn_sun_iss_value(t, (float)acos(fmax(-1.0, fmin(1.0, c))), (float)mu);
         /* the grid holds the correction over e^{-k D}; the sum is a radiance, >= 0 where
          * the interpolated correction overshoots the slab */
-        out[ch] = fmax(0.0, exp(-mu) / k * tyn_sun_iss_value(t, (float)acos(fmax(-1.0, fmin(1.0, c))), (float)mu) +
-                                exp(-k * D) * corr[ch]);
+        out[ch] = fmax(0.0, tyn__sun_slab_weight(m, k) * slab + exp(-k * D) * corr[ch]);
     }
 }

@@ -99,19 +99,26 @@ vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float shininess, fl
         }
         iss += rho_d * acc * (1.0 / (4.0 * PI_F * float(SUN_OUT_DIRS)));
     } else if (rho_d.r + rho_d.g + rho_d.b > 0.0) {
+        /* the slab's weight min(1, 2 k L), L the box's largest extent (tyn__sun_slab_weight:
+         * optically thin boxes) */
+        vec3 ext = uMediumHi - uMediumLo, beta = min(vec3(1.0), 2.0 * k * max(ext.x, max(ext.y, ext.z)));
         vec3 base, mu = k * lP;
         float chi = acos(clamp(dot(n, sw), -1.0, 1.0));
         for (int c = 0; c < 3; c++) {
             if (c > 0 && k[c] == k[0]) { base[c] = base[0]; continue; }
             base[c] = exp(-mu[c]) / k[c] * texture(uSunIss, iss_table_coords(vec2(textureSize(uSunIss, 0)), chi, mu[c])).r;
         }
-        /* the grid holds the correction over e^{-k D}, D the distance to the nearest face
-         * the sunlight enters through (tyn_sun_iss_at); a radiance, so >= 0 */
-        vec3 D = mix(P - uMediumLo, uMediumHi - P, greaterThan(sw, vec3(0.0)));
+        /* the grid holds the correction over e^{-k D} = sum over the faces the sunlight
+         * enters through of e^{-k d_i} (tyn__sun_scale_distance: smooth where the nearest
+         * face changes); a radiance, so >= 0 */
+        vec3 D = max(mix(P - uMediumLo, uMediumHi - P, greaterThan(sw, vec3(0.0))), vec3(0.0));
         float Dm = 1e38;
         for (int i = 0; i < 3; i++)
             if (sw[i] != 0.0) Dm = min(Dm, D[i]);
-        iss += rho_d * max(base + exp(-k * max(Dm, 0.0)) * grid_correction(P, n), vec3(0.0));
+        vec3 sum = vec3(0.0);
+        for (int i = 0; i < 3; i++)
+            if (sw[i] != 0.0) sum += exp(-k * (D[i] - Dm));
+        iss += rho_d * max(beta * base + exp(-k * Dm) * sum * grid_correction(P, n), vec3(0.0));
     }
     if (rho_s.r + rho_s.g + rho_s.b > 0.0) {
         /* the normalised Phong lobe by SUN_LOBE_DIRS directions distributed as it is (cos a =
