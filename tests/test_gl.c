@@ -683,22 +683,24 @@ static void full_sun_over_extreme_media_is_finite(void **state)
 }
 
 /* The same sweep against the reference's unoccluded ISS (32x20): within 1 % relative L1
- * and 1 % of pixels over 5 % wherever the reference is not black. Open, printed but not
- * held to it (docs/lights.md, the sun's ISS): the ground outside a dense box that shades
- * it, lit only by the box's glow from a skin about 1 / k thick along its sunlit edges,
- * which GL's hemisphere directions mostly miss (k 1 on 100 / 2000 / 1e5 m: 0.11 / 1.6 /
- * 1.0; k 50 on 100 m: 6.7e-3 but 38 % of pixels over 5 %, on 2000 m: 1.0); and the
- * ground deep inside the box of k 1 on 100 m (2.6e-2, at radiances of 1e-25), where the
- * correction is a sum of terms decaying from each sunlit face that one scale per node
- * does not follow. Before the grid's scale was smooth (tyn__sun_scale_distance) the
- * 1e5 m box of k 1e-4 was 4.3e-2 off with the eye inside; before the slab's weight
- * (tyn__sun_slab_weight) the 1 cm boxes put 1500 times the glow into the shade. */
+ * and 1 % of pixels over 5 % wherever the reference is not black. The ground outside a
+ * dense box that shades it is lit only by the box's glow, from a skin about 1 / k thick
+ * along the edges with the faces the sunlight enters through: GL integrates those bands
+ * over their area (sun_bands), the reference over the faces P sees with cells graded
+ * towards those edges (face_breakpoints); both of them had missed it, the hemisphere's
+ * directions in GL and the directions' cells in the reference (k 1 on 2000 m: GL 1.58,
+ * the reference 20 times too dark). Open, printed but not held to it (docs/lights.md,
+ * the sun's ISS): the ground deep inside the box of k 1 on 100 m (2.6e-2, at radiances
+ * of 1e-25), where the correction is a sum of terms decaying from each sunlit face that
+ * one scale per node does not follow. Before the grid's scale was smooth
+ * (tyn__sun_scale_distance) the 1e5 m box of k 1e-4 was 4.3e-2 off with the eye inside;
+ * before the slab's weight (tyn__sun_slab_weight) the 1 cm boxes put 1500 times the glow
+ * into the shade. */
 static void full_sun_over_extreme_media_matches_the_reference(void **state)
 {
     (void)state;
     const double ks[] = {1e-4, 1.0, 50.0, 1e3}, sides[] = {1e-2, 100.0, 2000.0, 1e5};
-    const struct { double k, side; int outside; } open[] = {{1, 100, 0}, {1, 100, 1}, {1, 2000, 1}, {1, 1e5, 1},
-                                                            {50, 100, 1}, {50, 2000, 1}};
+    const struct { double k, side; int outside; } open[] = {{1, 100, 0}};
     int bad = 0, held = 0;
     for (size_t a = 0; a < sizeof ks / sizeof *ks; a++)
         for (size_t b = 0; b < sizeof sides / sizeof *sides; b++)
@@ -711,7 +713,8 @@ static void full_sun_over_extreme_media_matches_the_reference(void **state)
                 bad += hold && !ok;
                 held += hold;
             }
-    print_message("sun sweep: %d of %d scenes held to 1 %%, %d outside it\n", held, held + 6, bad);
+    print_message("sun sweep: %d of %d scenes held to 1 %%, %d outside it\n", held,
+                  held + (int)(sizeof open / sizeof *open), bad);
     assert_int_equal(bad, 0);
 }
 

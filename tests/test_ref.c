@@ -494,6 +494,70 @@ static void sun_iss_over_a_slab_is_its_closed_form(void **state)
     assert_true(worst < 2e-3);
 }
 
+/* The ISS of the sun on the ground outside a dense box of haze (2000 x 1000 x 2000 m,
+ * k = 1 per metre), in the box's shade, where only the box's glow lights it: a skin about
+ * 1 m thick along the edges of the face it sees with the faces the sunlight enters
+ * through. Against the area integral over that face on a grid graded towards those edges
+ * (1500 x 1500 cells, converged to 1e-4), unoccluded and occluded (nothing is in the
+ * way), within 3e-3: the directions' cells had missed the skin, 20 times too dark. */
+static void sun_iss_outside_a_dense_box_is_its_area_integral(void **state)
+{
+    const char *json =
+        "{\"camera\": {\"position\": [-1600, 1.7, 200], \"target\": [0, 1.7, 0], \"near\": 1e-3, \"far\": 1e5},"
+        " \"medium\": {\"extinction\": 1, \"albedo\": 0.9, \"phase\": {\"type\": \"henyey-greenstein\", \"g\": 0.6},"
+        "  \"bounds\": {\"min\": [-1000, -10, -1000], \"max\": [1000, 1000, 1000]}},"
+        " \"lights\": [{\"type\": \"directional\", \"direction\": [-0.5, -0.7, -0.3], \"intensity\": 3}],"
+        " \"materials\": [{\"name\": \"matte\", \"diffuse\": 0.5}],"
+        " \"objects\": [{\"type\": \"plane\", \"size\": 8000, \"material\": \"matte\"}]}";
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_parse_json(json, strlen(json), "dense-box", &s, &err)) fail_msg("%s", err.msg);
+    const tyn_medium *m = &s.medium;
+    double w[3] = {0.5, 0.7, 0.3}, lw = sqrt(0.83), k = m->extinction[0];
+    for (int i = 0; i < 3; i++) w[i] /= lw;
+    const double pts[][2] = {{-1600, 200}, {-1300, 150}, {-1100, -500}};
+    double worst = 0, want[3] = {0, 0, 0};
+    for (int mode = 0; mode < 2; mode++) {
+        tyn_ref_desc with = {.cache = tyn_test_ref_cache(), .iss = mode ? TYN_REF_ISS_OCCLUDED : TYN_REF_ISS_UNOCCLUDED, .threads = 1},
+                     off = {.iss = TYN_REF_ISS_OFF, .threads = 1};
+        tyn_ref_context *a = tyn_ref_create(&s, &with, &err), *z = tyn_ref_create(&s, &off, &err);
+        if (!a || !z) fail_msg("%s", err.msg);
+        for (size_t p = 0; p < sizeof pts / sizeof *pts; p++) {
+            double P[3] = {pts[p][0], 0, pts[p][1]}, fx = m->bounds_min[0], sum = 0;
+            double ylo = m->bounds_min[1], yhi = m->bounds_max[1], zlo = m->bounds_min[2], zhi = m->bounds_max[2];
+            enum { N = 1500 };
+            for (int i = 0; i < N && mode == 0; i++) {
+                double y0 = yhi - (yhi - ylo) * pow((double)i / N, 4), y1 = yhi - (yhi - ylo) * pow((double)(i + 1) / N, 4);
+                for (int j = 0; j < N; j++) {
+                    double z0 = zhi - (zhi - zlo) * pow((double)j / N, 4), z1 = zhi - (zhi - zlo) * pow((double)(j + 1) / N, 4);
+                    double v[3] = {fx - P[0], 0.5 * (y0 + y1) - P[1], 0.5 * (z0 + z1) - P[2]};
+                    double r2 = v[0] * v[0] + v[1] * v[1] + v[2] * v[2], r = sqrt(r2), u[3] = {v[0] / r, v[1] / r, v[2] / r};
+                    if (!(u[1] > 0)) continue;
+                    double lo, hi;
+                    tyn_medium_span(m, P, u, &lo, &hi);
+                    if (!(hi > lo)) continue;
+                    double c = u[0] * w[0] + u[1] * w[1] + u[2] * w[2];
+                    sum += tyn_phase_eval(&s.phase, acos(fmax(-1.0, fmin(1.0, c)))) * tyn_sun_stretch(m, P, u, w, k, lo, lo, hi) *
+                           u[1] / TYN__PI * (fabs(v[0]) / r) / r2 * (y0 - y1) * (z0 - z1);
+                }
+            }
+            if (mode == 0) want[p] = s.materials[0].diffuse[0] * m->albedo[0] * k * s.lights[0].intensity[0] * sum;
+            const float o[3] = {(float)P[0], 2, (float)P[2]}, u[3] = {0, -1, 0};
+            double got[3];
+            iss_of(a, z, o, u, false, got);
+            double e = fabs(got[0] / want[p] - 1);
+            print_message("  %s, ground at (%g, 0, %g): reference %.6g, area integral %.6g (%.2e)\n",
+                          mode ? "occluded" : "unoccluded", P[0], P[2], got[0], want[p], e);
+            worst = fmax(worst, e);
+        }
+        tyn_ref_destroy(a);
+        tyn_ref_destroy(z);
+    }
+    print_message("sun ISS outside a dense box: largest difference from the area integral %.2e\n", worst);
+    tyn_scene_release(&s);
+    assert_true(worst < 3e-3);
+}
+
 /* The ISS of every light in a scene where it is a cubature over the directions (the sun;
  * any light in a medium that ends: the table's value corrected by what the box removes
  * or adds along every in-scattering ray), unoccluded and occluded, on every second
@@ -691,6 +755,7 @@ int main(void)
         cmocka_unit_test(spot_iss_matches_brute_force_and_converges),
         cmocka_unit_test(hard_edged_spot_iss_is_the_integral_over_its_cone),
         cmocka_unit_test(sun_iss_over_a_slab_is_its_closed_form),
+        cmocka_unit_test(sun_iss_outside_a_dense_box_is_its_area_integral),
         cmocka_unit_test(sun_iss_matches_brute_force_and_converges),
         cmocka_unit_test(bounded_iss_matches_brute_force_and_converges),
         cmocka_unit_test(too_few_iss_directions_are_refused),

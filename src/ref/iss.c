@@ -549,14 +549,20 @@ typedef struct iss_site {
     double fall_p;                  /* a spot's falloff towards the surface point */
     double cuts[8];                 /* azimuths the first level's cells must not straddle */
     int ncuts;
+    /* the sun seen from outside the box: cells over one face of the box that P sees (the
+     * coordinates along fb and fc at face_at along fa) instead of directions, their first
+     * level between the breakpoints bu (along fb) and bv (along fc) */
+    bool on_face;
+    int fa, fb, fc, nbu, nbv;
+    double face_at, bu[40], bv[40];
     double qerr;
     int evals;
 } iss_site;
 
-static void site_eval(iss_site *st, double psi, double phi, double f[3])
+/* the integrand for the unit direction w, times jac (the cell coordinates' measure) */
+static void direction_eval(iss_site *st, const double w[3], double jac, double f[3])
 {
-    double sp = sin(psi), cp = cos(psi), w[3];
-    for (int k = 0; k < 3; k++) w[k] = cp * st->ld[k] + sp * (cos(phi) * st->t[k] + sin(phi) * st->b[k]);
+    double sp = jac;
     double cn = tyn__ref_dot3(w, st->n), cr = tyn__ref_dot3(w, st->R);
     double wd = cn > 0 ? cn / TYN__PI : 0.0, ws = cr > 0 ? (st->r + 1) / (2 * TYN__PI) * pow(cr, st->r) : 0.0;
     double g[3], any = 0;
@@ -572,6 +578,26 @@ static void site_eval(iss_site *st, double psi, double phi, double f[3])
     st->qerr += q * g[0] * sp;
     st->evals++;
     for (int ch = 0; ch < 3; ch++) f[ch] = g[ch] * k3[ch] * sp;
+}
+
+/* at (psi, phi) around the light, dw = sin psi dpsi dphi; or, on a face of the box (x, y)
+ * along fb and fc, dw = cos / r^2 dA */
+static void site_eval(iss_site *st, double psi, double phi, double f[3])
+{
+    double w[3];
+    if (st->on_face) {
+        double v[3];
+        v[st->fa] = st->face_at - st->po[st->fa];
+        v[st->fb] = psi - st->po[st->fb];
+        v[st->fc] = phi - st->po[st->fc];
+        double r2 = tyn__ref_dot3(v, v), r = sqrt(r2);
+        for (int k = 0; k < 3; k++) w[k] = v[k] / r;
+        direction_eval(st, w, fabs(v[st->fa]) / (r * r2), f);
+        return;
+    }
+    double sp = sin(psi), cp = cos(psi);
+    for (int k = 0; k < 3; k++) w[k] = cp * st->ld[k] + sp * (cos(phi) * st->t[k] + sin(phi) * st->b[k]);
+    direction_eval(st, w, sp, f);
 }
 
 typedef struct iss_cell {
@@ -618,8 +644,20 @@ static double site_integrate(iss_site *st, double tol, double rel, int budget, d
     /* the sun's first level is finer: its cubature carries all of the ISS, and a sunbeam
      * seen from P can be narrow */
     int NP = st->sun ? 8 : 4, NA = st->sun ? 16 : 8;
-    int cap = NP * (NA + st->ncuts) + 3 * (budget / 16 + 1), nc = 0;
+    int cap = (st->on_face ? st->nbu * st->nbv : NP * (NA + st->ncuts)) + 3 * (budget / 16 + 1), nc = 0;
     iss_cell *cells = tyn__xmalloc(sizeof *cells * (size_t)cap);
+    for (int i = 0; st->on_face && i + 1 < st->nbu; i++)
+        for (int j = 0; j + 1 < st->nbv; j++) {
+            iss_cell *cl = &cells[nc++];
+            cl->psi0 = st->bu[i];
+            cl->phi0 = st->bv[j];
+            cl->dpsi = st->bu[i + 1] - st->bu[i];
+            cl->dphi = st->bv[j + 1] - st->bv[j];
+            double centre[3];
+            site_eval(st, cl->psi0 + cl->dpsi / 2, cl->phi0 + cl->dphi / 2, centre);
+            cell_fill(st, cl, centre);
+        }
+    if (st->on_face) NP = 0;
     /* the azimuths in pieces at the cuts (one piece, [0, 2 pi), without), each piece in
      * cells of at most 2 pi / NA */
     double edge[9];
@@ -743,6 +781,32 @@ double tyn__ref_iss_deficit(tyn_ref_context *c, const double P[3], const double 
 
 /* ---------------------------------------------------------------------------------- */
 
+/* The first level's breakpoints along axis b of a face of the box (at most 40, sorted):
+ * its ends; from the end where the sunlight enters (sun: towards the sun) 1/(4 k), 1/k,
+ * 4/k, ... in; and around P's foot on the face (pb), delta / 4, delta, 4 delta, ... to
+ * either side (delta: P's distance from the face) */
+static int face_breakpoints(const tyn_medium *m, int b, const double sun[3], double k, double pb, double delta,
+                            double out[40])
+{
+    double lo = m->bounds_min[b], hi = m->bounds_max[b], L = hi - lo;
+    int n = 0;
+    out[n++] = lo;
+    out[n++] = hi;
+    if (sun[b] != 0 && k < INFINITY)
+        for (double s = 0.25 / k; s < L && n < 20; s *= 2) out[n++] = sun[b] > 0 ? hi - s : lo + s;
+    if (pb > lo && pb < hi) out[n++] = pb;
+    for (double s = 0.25 * delta; s > 0 && s < L && n < 38; s *= 4) {
+        if (pb - s > lo && pb - s < hi) out[n++] = pb - s;
+        if (pb + s > lo && pb + s < hi) out[n++] = pb + s;
+    }
+    qsort(out, (size_t)n, sizeof *out, tyn__ref_cmp_d);
+    int u = 1;
+    for (int i = 1; i < n; i++)
+        if (out[i] - out[u - 1] > 1e-9 * L) out[u++] = out[i];
+    out[u - 1] = hi;
+    return u;
+}
+
 /* Adds to surf the ISS of the sun at P: no table (the paper's tables are a point
  * light's), the cubature over the directions (around the sun's direction, where the
  * phase function peaks) of the BRDF times sun_arriving, to iss_tol of its value or
@@ -761,11 +825,39 @@ double tyn__ref_iss_sun(tyn_ref_context *c, const double P[3], const double ng[3
     }
     frame_around(st.ld, st.t, st.b);
     for (int ch = 0; ch < 3; ch++) pre[ch] = m->albedo[ch] * m->extinction[ch] * lt->intensity[ch];
-    double out[3];
-    /* four times the directions: no table carries the bulk, the cubature is all of it */
-    double e = site_integrate(&st, tol_abs / fmax(pre[0] * tyn_transmittance(m->extinction[0], d), 1e-300), c->iss_tol,
-                              4 * c->iss_budget, out);
-    atomic_fetch_add_explicit(&c->iss_evals, st.evals, memory_order_relaxed);
+    double out[3], tol = tol_abs / fmax(pre[0] * tyn_transmittance(m->extinction[0], d), 1e-300), e = 0;
+    const float pf[3] = {(float)st.po[0], (float)st.po[1], (float)st.po[2]};
+    if (m->bounded && !tyn_medium_contains(m, pf)) {
+        /* outside the box: over the faces P sees (every direction with light enters
+         * through one), each face's first cells graded towards its edges with the faces
+         * the sunlight enters through, where a dense box's glow lies in a skin of 1/k
+         * (the directions' cells missed it: 20 times too dark from a 2000 m box's shade
+         * at k = 1), and towards P's foot on it */
+        double kmin = INFINITY;
+        for (int ch = 0; ch < 3; ch++)
+            if (m->extinction[ch] > 0) kmin = fmin(kmin, m->extinction[ch]);
+        out[0] = out[1] = out[2] = 0;
+        for (int a = 0; a < 3; a++) {
+            if (st.po[a] >= m->bounds_min[a] && st.po[a] <= m->bounds_max[a]) continue;
+            st.on_face = true;
+            st.fa = a;
+            st.fb = (a + 1) % 3;
+            st.fc = (a + 2) % 3;
+            st.face_at = st.po[a] < m->bounds_min[a] ? m->bounds_min[a] : m->bounds_max[a];
+            double delta = fabs(st.po[a] - st.face_at);
+            st.nbu = face_breakpoints(m, st.fb, st.ld, kmin, st.po[st.fb], delta, st.bu);
+            st.nbv = face_breakpoints(m, st.fc, st.ld, kmin, st.po[st.fc], delta, st.bv);
+            st.evals = 0;
+            double o[3];
+            e += site_integrate(&st, tol, c->iss_tol, 4 * c->iss_budget + 5 * st.nbu * st.nbv, o);
+            atomic_fetch_add_explicit(&c->iss_evals, st.evals, memory_order_relaxed);
+            for (int ch = 0; ch < 3; ch++) out[ch] += o[ch];
+        }
+    } else {
+        /* four times the directions: no table carries the bulk, the cubature is all of it */
+        e = site_integrate(&st, tol, c->iss_tol, 4 * c->iss_budget, out);
+        atomic_fetch_add_explicit(&c->iss_evals, st.evals, memory_order_relaxed);
+    }
     for (int ch = 0; ch < 3; ch++) surf[ch] += pre[ch] * out[ch];
     return pre[0] * tyn_transmittance(m->extinction[0], d) * e;
 }
