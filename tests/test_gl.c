@@ -690,12 +690,11 @@ static void full_sun_over_extreme_media_is_finite(void **state)
  * towards those edges (face_breakpoints); both of them had missed it, the hemisphere's
  * directions in GL and the directions' cells in the reference (k 1 on 2000 m: GL 1.58,
  * the reference 20 times too dark). Open, printed but not held to it (docs/lights.md,
- * the sun's ISS): the ground deep inside the box of k 1 on 100 m (2.6e-2, at radiances
- * of 1e-25), where the correction is a sum of terms decaying from each sunlit face that
- * one scale per node does not follow. Before the grid's scale was smooth
- * (tyn__sun_scale_distance) the 1e5 m box of k 1e-4 was 4.3e-2 off with the eye inside;
- * before the slab's weight (tyn__sun_slab_weight) the 1 cm boxes put 1500 times the glow
- * into the shade. */
+ * the sun's ISS): the box of k 1 on 100 m with the eye inside, 1.8e-3 relative L1 but 13 %
+ * of pixels over 5 %, on the grey box's Phong lobe at radiances of 1e-25. Before the
+ * grid's layers (one per sunlit face, each over its own e^{-k d}) the 1e5 m box of k 1e-4
+ * was 4.3e-2 off with the eye inside and that 100 m box 2.6e-2; before the slab's weight
+ * (tyn__sun_slab_weight) the 1 cm boxes put 1500 times the glow into the shade. */
 static void full_sun_over_extreme_media_matches_the_reference(void **state)
 {
     (void)state;

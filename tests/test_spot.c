@@ -387,9 +387,12 @@ static void the_sun_iss_is_its_definition_in_a_box(void **state)
 /* the same at the box's extremes, within 1 % of the definition: the middle of a haze box
  * 100 km wide and 50 km tall (k 1e-4), where three sunlit faces are equally near (the
  * grid scaled by the nearest face's term alone was 7 % low there: a kink at the nodes'
- * midpoint), and a box of 1 cm in the same haze (the slab's term unweighted, 1/k, had to
- * be cancelled by the grid to 1e-11: GL put 1500 times the glow into the shade) */
-static void the_sun_iss_is_its_definition_in_vast_and_tiny_boxes(void **state)
+ * midpoint); a box of 1 cm in the same haze (the slab's term unweighted, 1/k, had to be
+ * cancelled by the grid to 1e-11: GL put 1500 times the glow into the shade); and the
+ * floor of a 100 m box of k 1, 20 to 90 mean free paths from the sunlit faces (one scale
+ * for the faces' sum: 0.8 to 1.45 of the definition, the faces' parts decaying with
+ * different factors) */
+static void the_sun_iss_is_its_definition_in_vast_tiny_and_dense_boxes(void **state)
 {
     (void)state;
     tyn_phase ph;
@@ -399,12 +402,14 @@ static void the_sun_iss_is_its_definition_in_vast_and_tiny_boxes(void **state)
     for (int i = 0; i < 3; i++) w[i] /= lw;
     tyn_sun_iss_table *t = malloc(sizeof *t);
     tyn_sun_iss_build(&tab, t);
-    const double sides[] = {1e5, 1e-2}, pts[][2][6] = {{{0, 0, 0, 0, 1, 0}, {3000, 0, 0, 0, 1, 0}},
-                                                        {{0.0015, 0, 0, 0, 1, 0}, {0.001, 0.002, 0.002, 1, 0, 0}}};
+    const double sides[] = {1e5, 1e-2, 100}, ks[] = {1e-4, 1e-4, 1.0};
+    const double pts[][2][6] = {{{0, 0, 0, 0, 1, 0}, {3000, 0, 0, 0, 1, 0}},
+                                {{0.0015, 0, 0, 0, 1, 0}, {0.001, 0.002, 0.002, 1, 0, 0}},
+                                {{0, 0, 0, 0, 1, 0}, {5, 0, 3, 0, 1, 0}}};
     double worst = 0;
-    for (int b = 0; b < 2; b++) {
-        double side = sides[b], h = side / 2;
-        tyn_medium m = {.extinction = {1e-4, 1e-4, 1e-4}, .albedo = {0.9, 0.9, 0.9}, .bounded = true,
+    for (int b = 0; b < 3; b++) {
+        double side = sides[b], h = side / 2, k = ks[b];
+        tyn_medium m = {.extinction = {k, k, k}, .albedo = {0.9, 0.9, 0.9}, .bounded = true,
                         .bounds_min = {-side / 2, -0.01 * h, -side / 2}, .bounds_max = {side / 2, h, side / 2}};
         tyn_iss_grid g = {.data = NULL};
         tyn_sun_iss_grid_build(&m, w, &tab, &g);
@@ -414,12 +419,12 @@ static void the_sun_iss_is_its_definition_in_vast_and_tiny_boxes(void **state)
             tyn_sun_iss_at(t, &g, &m, w, p, n, got);
             double e = fabs(got[0] - want) / want;
             worst = fmax(worst, e);
-            print_message("  box %g m, p (%g %g %g): table + grid %.6g, definition %.6g (%.2e)\n", side, p[0], p[1], p[2],
-                          got[0], want, e);
+            print_message("  box %g m, k %g, p (%g %g %g): table + grid %.6g, definition %.6g (%.2e)\n", side, k, p[0],
+                          p[1], p[2], got[0], want, e);
         }
         tyn_iss_grid_release(&g);
     }
-    print_message("sun ISS in a vast and a tiny box: largest difference from its definition %.2e\n", worst);
+    print_message("sun ISS in a vast, a tiny and a dense box: largest difference from its definition %.2e\n", worst);
     free(t);
     tyn_gamma_release(&tab);
     tyn_phase_release(&ph);
@@ -575,7 +580,7 @@ int main(void)
         cmocka_unit_test(the_spot_iss_factor_is_its_definition),
         cmocka_unit_test(the_sun_iss_table_is_its_definition),
         cmocka_unit_test(the_sun_iss_is_its_definition_in_a_box),
-        cmocka_unit_test(the_sun_iss_is_its_definition_in_vast_and_tiny_boxes),
+        cmocka_unit_test(the_sun_iss_is_its_definition_in_vast_tiny_and_dense_boxes),
         cmocka_unit_test(the_sun_stretch_is_finite_and_exact_over_extreme_media),
         cmocka_unit_test(the_point_iss_correction_is_its_definition),
     };

@@ -502,7 +502,7 @@ typedef struct tyn__gl_light_pass {
      * for (dir: a sun's direction, a point light's position) */
     struct tyn__gl_iss_grid {
         GLuint tex;
-        int n[3];
+        int n[3], layers;
         float dir[3], ext[3];
         double lo[3], hi[3];
         unsigned phase_serial;

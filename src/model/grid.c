@@ -15,8 +15,9 @@
  * and the azimuth (a_j = sin psi dpsi dphi, which cancels the 1/psi peak of what arrives
  * from near the light: the uniform set missed it where a light is near a face). */
 
-void tyn_iss_grid_alloc(const tyn_medium *m, int max_nodes, tyn_iss_grid *g)
+void tyn_iss_grid_alloc(const tyn_medium *m, int max_nodes, int layers, tyn_iss_grid *g)
 {
+    g->layers = layers;
     double ext[3], span = 0;
     for (int i = 0; i < 3; i++) span = fmax(span, ext[i] = m->bounds_max[i] - m->bounds_min[i]);
     for (int i = 0; i < 3; i++) {
@@ -24,7 +25,7 @@ void tyn_iss_grid_alloc(const tyn_medium *m, int max_nodes, tyn_iss_grid *g)
         g->n[i] = n < 8 ? 8 : n > max_nodes ? max_nodes : n;
     }
     free(g->data);
-    g->data = tyn__xcalloc((size_t)g->n[0] * g->n[1] * g->n[2] * TYN_ISS_GRID_FACES * 4, sizeof(float));
+    g->data = tyn__xcalloc((size_t)layers * g->n[0] * g->n[1] * g->n[2] * TYN_ISS_GRID_FACES * 4, sizeof(float));
 }
 
 /* fills the z-slices first, first + step, ... of the allocated grid g */
@@ -41,8 +42,8 @@ void tyn__iss_grid_fill(const tyn_medium *m, int dirs, tyn__grid_fn fn, const vo
     for (int z = first; z < g->n[2]; z += step)
         for (int y = 0; y < g->n[1]; y++)
             for (int x = 0; x < g->n[0]; x++) {
-                int idx[3] = {x, y, z};
-                double p[3], acc[TYN_ISS_GRID_FACES][3] = {{0}};
+                int idx[3] = {x, y, z}, L = g->layers;
+                double p[3], acc[TYN_SUN_GRID_LAYERS][TYN_ISS_GRID_FACES][3] = {{{0}}};
                 /* nodes dense towards the faces (Chebyshev-Lobatto), where the corrections
                  * change fastest: at 0.5 - 0.5 cos(pi t), t uniform */
                 for (int i = 0; i < 3; i++)
@@ -64,7 +65,7 @@ void tyn__iss_grid_fill(const tyn_medium *m, int dirs, tyn__grid_fn fn, const vo
                 }
                 int np = 16, na = dirs / np;
                 for (int j = 0; j < dirs; j++) {
-                    double d[3], w[3], wt = 4 * TYN__PI / dirs;
+                    double d[TYN_SUN_GRID_LAYERS][3] = {{0}}, w[3], wt = 4 * TYN__PI / dirs;
                     if (around) {
                         double psi = (j / na + 0.5) * TYN__PI / np, phi = (j % na + 0.5) * 2 * TYN__PI / na;
                         for (int i = 0; i < 3; i++)
@@ -74,27 +75,31 @@ void tyn__iss_grid_fill(const tyn_medium *m, int dirs, tyn__grid_fn fn, const vo
                         for (int i = 0; i < 3; i++) w[i] = dir[j][i];
                     }
                     fn(ctx, p, w, d);
-                    for (int f = 0; f < 6; f++) {
-                        double cn = (f & 1 ? -1.0 : 1.0) * w[f >> 1];
-                        if (cn > 0)
-                            for (int ch = 0; ch < 3; ch++) acc[f][ch] += wt * cn * d[ch];
-                    }
-                    for (int f = 0; f < 3; f++) { /* the degree 2 harmonics x y, y z, z x */
-                        double q = 0.298416 * w[f] * w[(f + 1) % 3];
-                        for (int ch = 0; ch < 3; ch++) acc[6 + f][ch] += wt * q * d[ch];
+                    for (int l = 0; l < L; l++) {
+                        for (int f = 0; f < 6; f++) {
+                            double cn = (f & 1 ? -1.0 : 1.0) * w[f >> 1];
+                            if (cn > 0)
+                                for (int ch = 0; ch < 3; ch++) acc[l][f][ch] += wt * cn * d[l][ch];
+                        }
+                        for (int f = 0; f < 3; f++) { /* the degree 2 harmonics x y, y z, z x */
+                            double q = 0.298416 * w[f] * w[(f + 1) % 3];
+                            for (int ch = 0; ch < 3; ch++) acc[l][6 + f][ch] += wt * q * d[l][ch];
+                        }
                     }
                 }
                 /* the Lambert cosine over pi */
-                for (int f = 0; f < TYN_ISS_GRID_FACES; f++)
-                    for (int ch = 0; ch < 3; ch++)
-                        g->data[(((size_t)f * g->n[2] + z) * g->n[1] + y) * g->n[0] * 4 + (size_t)x * 4 + ch] =
-                            (float)(acc[f][ch] / TYN__PI);
+                for (int l = 0; l < L; l++)
+                    for (int f = 0; f < TYN_ISS_GRID_FACES; f++)
+                        for (int ch = 0; ch < 3; ch++)
+                            g->data[((((size_t)l * TYN_ISS_GRID_FACES + f) * g->n[2] + z) * g->n[1] + y) * g->n[0] * 4 +
+                                    (size_t)x * 4 + ch] = (float)(acc[l][f][ch] / TYN__PI);
             }
     free(dir);
 }
 
-/* the grid at p for the unit normal n: trilinear per face, combined as model.h says */
-void tyn__iss_grid_at(const tyn_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3], double out[3])
+/* the grid's layer at p for the unit normal n: trilinear per face, combined as model.h says */
+void tyn__iss_grid_at(const tyn_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3], int layer,
+                      double out[3])
 {
     double f[3];
     int i0[3];
@@ -109,7 +114,9 @@ void tyn__iss_grid_at(const tyn_iss_grid *g, const tyn_medium *m, const double p
         for (int q = 0; q < 8; q++) {
             int x = i0[0] + (q & 1), y = i0[1] + (q >> 1 & 1), z = i0[2] + (q >> 2);
             double wq = (q & 1 ? f[0] : 1 - f[0]) * (q >> 1 & 1 ? f[1] : 1 - f[1]) * (q >> 2 ? f[2] : 1 - f[2]);
-            const float *d = &g->data[(((size_t)face * g->n[2] + z) * g->n[1] + y) * g->n[0] * 4 + (size_t)x * 4];
+            const float *d =
+                &g->data[((((size_t)layer * TYN_ISS_GRID_FACES + face) * g->n[2] + z) * g->n[1] + y) * g->n[0] * 4 +
+                         (size_t)x * 4];
             for (int ch = 0; ch < 3; ch++) v[face][ch] += wq * d[ch];
         }
     for (int ch = 0; ch < 3; ch++) {
@@ -124,8 +131,9 @@ typedef struct point_ctx { const tyn_medium *m; const float *s; const tyn_gamma_
 
 /* a point light's in-scattering integral beyond where the backward ray leaves the box
  * (what the unbounded surface tables count and the box does not hold), per channel */
-static void point_beyond_box(const void *v, const double p[3], const double u[3], double out[3])
+static void point_beyond_box(const void *v, const double p[3], const double u[3], double (*layers)[3])
 {
+    double *out = layers[0];
     const point_ctx *c = v;
     double lo, hi, a[3];
     tyn_medium_span(c->m, p, u, &lo, &hi); /* p inside: where the ray leaves */
@@ -148,14 +156,14 @@ void tyn_point_iss_grid_fill(const tyn_medium *m, const float light[3], const ty
 
 void tyn_point_iss_grid_build(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_iss_grid *g)
 {
-    tyn_iss_grid_alloc(m, TYN_POINT_GRID_MAX, g);
+    tyn_iss_grid_alloc(m, TYN_POINT_GRID_MAX, 1, g);
     tyn_point_iss_grid_fill(m, light, tab, g, 0, 1);
 }
 
 void tyn_point_iss_correction_at(const tyn_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3],
                                  double out[3])
 {
-    tyn__iss_grid_at(g, m, p, n, out);
+    tyn__iss_grid_at(g, m, p, n, 0, out);
 }
 
 void tyn_iss_grid_release(tyn_iss_grid *g)

@@ -30,12 +30,11 @@ int tyn__psi_quadrature(const double **nodes, const double **weights);
  * the integrand per channel at node p for the unit direction w; around: a point light's
  * position (a midpoint rule around it), or NULL (a spherical Fibonacci set of dirs);
  * fills the z-slices first, first + step, ...; and its value at p for the unit normal n */
-typedef void (*tyn__grid_fn)(const void *ctx, const double p[3], const double w[3], double out[3]);
+typedef void (*tyn__grid_fn)(const void *ctx, const double p[3], const double w[3], double (*out)[3]);
 void tyn__iss_grid_fill(const tyn_medium *m, int dirs, tyn__grid_fn fn, const void *ctx, const float *around,
                         tyn_iss_grid *g, int first, int step);
-void tyn__iss_grid_at(const tyn_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3], double out[3]);
-/* the sun's correction grid's scale at p is e^{-k D}, D from here (sun.c) */
-double tyn__sun_scale_distance(const tyn_medium *m, const double p[3], const double w[3], double k);
+void tyn__iss_grid_at(const tyn_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3], int layer,
+                      double out[3]);
 /* the slab's weight in the sun's ISS in the box (sun.c) */
 double tyn__sun_slab_weight(const tyn_medium *m, double k);
 

@@ -78,17 +78,20 @@ float tyn_sun_iss_value(const tyn_sun_iss_table *t, float chi, float mu)
  * x of the ray o + x u to the box's boundary towards the sun (unit w), [x0, x1] inside the
  * box: l is the least of three affine functions (one per axis), so the integral is a sum
  * of exponentials over the pieces where one of them is the least */
-double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k, double b0,
-                       double x0, double x1)
+/* tyn_sun_stretch, and with per_axis: each piece attenuated from b0 + D[a] instead of b0
+ * and added to per_axis[a] as well, a the axis of the face nearest towards the sun along
+ * it (the face the light there entered through) */
+static double sun_stretch_core(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k,
+                               double b0, double x0, double x1, const double D[3], double per_axis[3])
 {
     double A[3], B[3], cut[8];
-    int na = 0, nc = 0;
+    int na = 0, nc = 0, axis[3];
     for (int i = 0; i < 3; i++) {
         if (w[i] == 0) continue;
         double f = w[i] > 0 ? m->bounds_max[i] : m->bounds_min[i];
         A[na] = (f - o[i]) / w[i];
         B[na] = -u[i] / w[i];
-        na++;
+        axis[na++] = i;
     }
     cut[nc++] = x0;
     for (int i = 0; i < na; i++)
@@ -110,53 +113,54 @@ double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3]
         /* the piece is (f(a) - f(b)) / lam with f(a) = e^{ga} and f(b) = e^{ga - z}, both
          * at most 1: taken from its larger end, so that neither overflows where the other
          * underflows (lam < 0: the integrand grows along the piece) */
-        double lam = k * (1 + B[best]), z = lam * (b - a), ga = -k * (a - b0 + fmax(A[best] + B[best] * a, 0.0));
-        if (fabs(z) < 1e-9) total += exp(ga - 0.5 * z) * (b - a);
-        else if (z > 0) total += exp(ga) * (-expm1(-z) / lam);
-        else total += exp(ga - z) * (expm1(z) / lam);
+        double from = per_axis ? b0 + D[axis[best]] : b0, piece;
+        double lam = k * (1 + B[best]), z = lam * (b - a), ga = -k * (a - from + fmax(A[best] + B[best] * a, 0.0));
+        if (fabs(z) < 1e-9) piece = exp(ga - 0.5 * z) * (b - a);
+        else if (z > 0) piece = exp(ga) * (-expm1(-z) / lam);
+        else piece = exp(ga - z) * (expm1(z) / lam);
+        total += piece;
+        if (per_axis) per_axis[axis[best]] += piece;
     }
     return total;
 }
 
-/* the sun's integral along the ray o + s u through the box, from where it enters to
- * where it leaves, attenuated from its entry and times e^{k D}; 0 when it misses */
-static double sun_through_box(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k,
-                              double D)
+double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k, double b0,
+                       double x0, double x1)
 {
-    double lo, hi;
-    tyn_medium_span(m, o, u, &lo, &hi);
-    return hi > lo ? tyn_sun_stretch(m, o, u, w, k, lo + D, lo, hi) : 0.0;
+    return sun_stretch_core(m, o, u, w, k, b0, x0, x1, NULL, NULL);
 }
 
-/* the path from p to the box's boundary towards the sun (unit w), p inside */
-static double sun_depth(const tyn_medium *m, const double p[3], const double w[3])
+/* the sun's integral along the ray o + s u through the box, from where it enters to
+ * where it leaves, attenuated from its entry, split by the axis of the face each stretch's
+ * light entered through, the part of axis a times e^{k D[a]}; 0 when it misses */
+static void sun_through_box(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k,
+                            const double D[3], double per_axis[3])
+{
+    double lo, hi;
+    per_axis[0] = per_axis[1] = per_axis[2] = 0;
+    tyn_medium_span(m, o, u, &lo, &hi);
+    if (hi > lo) sun_stretch_core(m, o, u, w, k, lo, lo, hi, D, per_axis);
+}
+
+/* the path from p to the box's boundary towards the sun (unit w), p inside; *axis: that
+ * face's axis */
+static double sun_depth(const tyn_medium *m, const double p[3], const double w[3], int *axis)
 {
     double l = INFINITY;
     for (int i = 0; i < 3; i++)
-        if (w[i] != 0) l = fmin(l, ((w[i] > 0 ? m->bounds_max[i] : m->bounds_min[i]) - p[i]) / w[i]);
+        if (w[i] != 0) {
+            double li = ((w[i] > 0 ? m->bounds_max[i] : m->bounds_min[i]) - p[i]) / w[i];
+            if (li < l) { l = li; *axis = i; }
+        }
     return fmax(l, 0.0);
 }
 
-/* the grid's scale at p (inside) for extinction k: e^{-k D} = sum over the faces the
- * sunlight enters through of e^{-k d_i}, d_i the distance from p to face i. Whatever
- * reaches p from the box's sunlit haze has come at least min d_i through the medium, so
- * the ISS at p is at most of the order of that sum over k. The sum, not the nearest
- * face's term alone: the scaled correction must be smooth for the grid's trilinear fetch,
- * and e^{-k min d_i} has a kink where two faces are equally near (at the middle of a
- * 100 km box in haze of 1e-4 per metre, where three are, 7 % off). D per channel, as a
- * distance (-ln of the sum over k), from the nearest face so that nothing underflows. */
-double tyn__sun_scale_distance(const tyn_medium *m, const double p[3], const double w[3], double k)
+/* the distances from p to the box's faces the sunlight enters through, per axis (0 where
+ * it enters through none on that axis) */
+static void sun_face_distances(const tyn_medium *m, const double p[3], const double w[3], double d[3])
 {
-    double d[3], lo = INFINITY, sum = 0;
-    int n = 0;
     for (int i = 0; i < 3; i++)
-        if (w[i] != 0) {
-            d[n] = fmax(w[i] > 0 ? m->bounds_max[i] - p[i] : p[i] - m->bounds_min[i], 0.0);
-            lo = fmin(lo, d[n++]);
-        }
-    if (n == 0) return 0.0;
-    for (int i = 0; i < n; i++) sum += exp(-k * (d[i] - lo));
-    return lo - log(sum) / k;
+        d[i] = w[i] == 0 ? 0.0 : fmax(w[i] > 0 ? m->bounds_max[i] - p[i] : p[i] - m->bounds_min[i], 0.0);
 }
 
 /* the slab's weight in the box's ISS for extinction k: min(1, 2 k L), L the box's largest
@@ -176,22 +180,33 @@ double tyn__sun_slab_weight(const tyn_medium *m, double k)
 
 typedef struct sun_ctx { const tyn_medium *m; const double *w; const tyn_gamma_table *tab; } sun_ctx;
 
-/* the box's arriving radiance minus the slab's, times the phase (per unit sigma_s E), over
- * e^{-k D} at p (tyn__sun_scale_distance): the correction decays as fast as the sunlight into
- * the haze, by e^{-18} over a box 700 m tall in light haze, which a few nodes
- * interpolated linearly could not follow (2.7 % off at 300 m, 853 % and negative at
- * 700 m); the scaled value changes slowly between nodes */
-static void sun_correction(const void *v, const double p[3], const double u[3], double out[3])
+/* the box's arriving radiance minus the slab's, times the phase (per unit sigma_s E), in
+ * layers by the axis of the face the light entered through (the slab's: p's), each over
+ * e^{-k d} of that face at p: whatever reaches p through a face has crossed at least its
+ * distance of haze, so the layer decays as fast as the sunlight into the haze from that
+ * face, by e^{-18} over a box 700 m tall in light haze, which a few nodes interpolated
+ * linearly could not follow (2.7 % off at 300 m, 853 % and negative at 700 m); scaled,
+ * it changes slowly between nodes. One scale for the sum of the faces' parts had a kink
+ * where two faces are equally near (the middle of a 100 km box in haze of 1e-4 per metre,
+ * 7 % dark), or, smooth, could not follow the sum's parts that decay from different faces
+ * with different factors (the floor deep in a 100 m box of k = 1: 0.8 to 1.45) */
+static void sun_correction(const void *v, const double p[3], const double u[3], double (*out)[3])
 {
     const sun_ctx *c = v;
     const double *w = c->w;
-    double cs = u[0] * w[0] + u[1] * w[1] + u[2] * w[2], lp = sun_depth(c->m, p, w);
+    int entry = 0;
+    double cs = u[0] * w[0] + u[1] * w[1] + u[2] * w[2], lp = sun_depth(c->m, p, w, &entry), D[3], part[3];
     double ph = tyn_phase_table_eval(c->tab, (float)acos(fmax(-1.0, fmin(1.0, cs)))) / (4 * TYN__PI);
+    sun_face_distances(c->m, p, w, D);
     for (int ch = 0; ch < 3; ch++) {
         double k = fmax(c->m->extinction[ch], 1e-20);
-        if (ch > 0 && c->m->extinction[ch] == c->m->extinction[ch - 1]) { out[ch] = out[ch - 1]; continue; }
-        double D = tyn__sun_scale_distance(c->m, p, w, k), beta = tyn__sun_slab_weight(c->m, k);
-        out[ch] = ph * (sun_through_box(c->m, p, u, w, k, D) - beta * exp(-k * (lp - D)) * tyn_sun_slab_g(k * lp, cs) / k);
+        if (ch > 0 && c->m->extinction[ch] == c->m->extinction[ch - 1]) {
+            for (int l = 0; l < TYN_SUN_GRID_LAYERS; l++) out[l][ch] = out[l][ch - 1];
+            continue;
+        }
+        sun_through_box(c->m, p, u, w, k, D, part);
+        double slab = tyn__sun_slab_weight(c->m, k) * exp(-k * (lp - D[entry])) * tyn_sun_slab_g(k * lp, cs) / k;
+        for (int l = 0; l < TYN_SUN_GRID_LAYERS; l++) out[l][ch] = ph * (part[l] - (l == entry ? slab : 0.0));
     }
 }
 
@@ -204,20 +219,24 @@ void tyn_sun_iss_grid_fill(const tyn_medium *m, const double w[3], const tyn_gam
 
 void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_iss_grid *g)
 {
-    tyn_iss_grid_alloc(m, TYN_SUN_GRID_MAX, g);
+    tyn_iss_grid_alloc(m, TYN_SUN_GRID_MAX, TYN_SUN_GRID_LAYERS, g);
     tyn_sun_iss_grid_fill(m, w, tab, g, 0, 1);
 }
 
 void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_iss_grid *g, const tyn_medium *m, const double w[3],
                     const double p[3], const double n[3], double out[3])
 {
-    double corr[3], c = n[0] * w[0] + n[1] * w[1] + n[2] * w[2], lp = sun_depth(m, p, w);
-    tyn__iss_grid_at(g, m, p, n, corr);
+    int entry = 0;
+    double corr[TYN_SUN_GRID_LAYERS][3], c = n[0] * w[0] + n[1] * w[1] + n[2] * w[2], lp = sun_depth(m, p, w, &entry), D[3];
+    sun_face_distances(m, p, w, D);
+    for (int l = 0; l < TYN_SUN_GRID_LAYERS; l++) tyn__iss_grid_at(g, m, p, n, l, corr[l]);
     for (int ch = 0; ch < 3; ch++) {
-        double k = fmax(m->extinction[ch], 1e-20), mu = k * lp, D = tyn__sun_scale_distance(m, p, w, k);
+        double k = fmax(m->extinction[ch], 1e-20), mu = k * lp, sum = 0;
         double slab = exp(-mu) / k * tyn_sun_iss_value(t, (float)acos(fmax(-1.0, fmin(1.0, c))), (float)mu);
-        /* the grid holds the correction over e^{-k D}; the sum is a radiance, >= 0 where
-         * the interpolated correction overshoots the slab */
-        out[ch] = fmax(0.0, tyn__sun_slab_weight(m, k) * slab + exp(-k * D) * corr[ch]);
+        /* each layer holds its part over e^{-k d} of its face; the sum is a radiance, >= 0
+         * where the interpolated correction overshoots the slab */
+        for (int l = 0; l < TYN_SUN_GRID_LAYERS; l++)
+            if (w[l] != 0) sum += exp(-k * D[l]) * corr[l][ch];
+        out[ch] = fmax(0.0, tyn__sun_slab_weight(m, k) * slab + sum);
     }
 }

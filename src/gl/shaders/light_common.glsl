@@ -138,19 +138,19 @@ void frame_around(vec3 z, out vec3 t, out vec3 b)
  * mixed harmonics), the nodes at 0.5 - 0.5 cos(pi t) of the box (t uniform), trilinear,
  * combined for the normal n as model.h says */
 layout(binding = 14) uniform sampler3D uIssGrid;
-vec3 grid_correction(vec3 P, vec3 n)
+vec3 grid_correction(vec3 P, vec3 n, int layer, int layers)
 {
     vec3 size = vec3(textureSize(uIssGrid, 0)), g = clamp((P - uMediumLo) / (uMediumHi - uMediumLo), 0.0, 1.0);
     g = acos(1.0 - 2.0 * g) * (1.0 / PI_F);
-    float nz = size.z / float(TYN_ISS_GRID_FACES);
+    float nz = size.z / float(TYN_ISS_GRID_FACES * layers), l0 = float(layer * TYN_ISS_GRID_FACES);
     vec2 xy = (g.xy * (size.xy - 1.0) + 0.5) / size.xy;
     float z = g.z * (nz - 1.0) + 0.5;
     vec3 corr = vec3(0.0);
     /* C(n) = sum_a n_a^2 (C_a+ + C_a-) / 2 + n_a (C_a+ - C_a-) / 2 + n_a n_(a+1) Q_a (model.h) */
     for (int a = 0; a < 3; a++) {
-        vec3 cp = texture(uIssGrid, vec3(xy, (float(2 * a) * nz + z) / size.z)).rgb;
-        vec3 cm = texture(uIssGrid, vec3(xy, (float(2 * a + 1) * nz + z) / size.z)).rgb;
-        vec3 q = texture(uIssGrid, vec3(xy, (float(6 + a) * nz + z) / size.z)).rgb;
+        vec3 cp = texture(uIssGrid, vec3(xy, ((l0 + float(2 * a)) * nz + z) / size.z)).rgb;
+        vec3 cm = texture(uIssGrid, vec3(xy, ((l0 + float(2 * a + 1)) * nz + z) / size.z)).rgb;
+        vec3 q = texture(uIssGrid, vec3(xy, ((l0 + float(6 + a)) * nz + z) / size.z)).rgb;
         corr += n[a] * n[a] * 0.5 * (cp + cm) + n[a] * 0.5 * (cp - cm) + n[a] * n[(a + 1) % 3] * q;
     }
     return corr;

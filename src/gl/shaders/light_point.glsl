@@ -113,7 +113,7 @@ vec3 positional_iss(vec3 P, vec3 nrm, vec3 R, vec3 ld, float l, float ndl, float
     iss = k.F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * point_iss_directions(P, nrm, R, dif.rgb, spc);
 #else
     if (in_medium(P)) /* the tables count what lies beyond the box along each backward ray */
-        iss -= k.F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * dif.rgb * grid_correction(P, nrm);
+        iss -= k.F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * dif.rgb * grid_correction(P, nrm, 0, 1);
     else              /* clear air: what reaches P from the box, by directions */
         iss = k.F0 * uScat * uLightI * (1.0 / (4.0 * PI_F)) * point_iss_directions(P, nrm, R, dif.rgb, spc);
 #endif

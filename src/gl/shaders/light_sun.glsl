@@ -232,17 +232,13 @@ vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float shininess, fl
             if (c > 0 && k[c] == k[0]) { base[c] = base[0]; continue; }
             base[c] = exp(-mu[c]) / k[c] * texture(uSunIss, iss_table_coords(vec2(textureSize(uSunIss, 0)), chi, mu[c])).r;
         }
-        /* the grid holds the correction over e^{-k D} = sum over the faces the sunlight
-         * enters through of e^{-k d_i} (tyn__sun_scale_distance: smooth where the nearest
-         * face changes); a radiance, so >= 0 */
-        vec3 D = max(mix(P - uMediumLo, uMediumHi - P, greaterThan(sw, vec3(0.0))), vec3(0.0));
-        float Dm = 1e38;
-        for (int i = 0; i < 3; i++)
-            if (sw[i] != 0.0) Dm = min(Dm, D[i]);
-        vec3 sum = vec3(0.0);
-        for (int i = 0; i < 3; i++)
-            if (sw[i] != 0.0) sum += exp(-k * (D[i] - Dm));
-        iss += rho_d * max(beta * base + exp(-k * Dm) * sum * grid_correction(P, n), vec3(0.0));
+        /* the grid's layers hold the correction through the face the sunlight enters by
+         * on each axis over that face's e^{-k d} (tyn_sun_iss_at); a radiance, so >= 0 */
+        vec3 D = max(mix(P - uMediumLo, uMediumHi - P, greaterThan(sw, vec3(0.0))), vec3(0.0)), corr = vec3(0.0);
+        for (int a = 0; a < 3; a++)
+            if (along(sw, a) != 0.0)
+                corr += exp(-k * along(D, a)) * grid_correction(P, n, a, TYN_SUN_GRID_LAYERS);
+        iss += rho_d * max(beta * base + corr, vec3(0.0));
     }
     if (rho_s.r + rho_s.g + rho_s.b > 0.0) {
         /* the normalised Phong lobe by SUN_LOBE_DIRS directions distributed as it is (cos a =
