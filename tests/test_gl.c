@@ -611,8 +611,8 @@ static void a_lights_reach_drops_at_most_the_cutoff(void **state)
 }
 
 /* GL full (ISS on) against the reference's unoccluded ISS for one generated scene: every
- * pixel finite and, if hold, within 1 % relative L1 and 1 % of pixels over 5 % wherever
- * the reference is not black (else measured and printed only) */
+ * pixel finite and within 1 % relative L1 wherever the reference is not black, and (if
+ * hold) with at most 1 % of pixels over 5 % */
 static bool sun_layer_matches(double side, double height, double k, bool outside, int W, int H, bool hold)
 {
     char label[96];
@@ -629,8 +629,7 @@ static bool sun_layer_matches(double side, double height, double k, bool outside
     double sum = 0;
     for (size_t i = 0; i < 3 * (size_t)W * H; i++) sum += fabs(b.data[i]);
     snprintf(label, sizeof label, "sun layer %g x %g m k %g eye %s", side, height, k, outside ? "outside" : "inside");
-    double limit = sum > 0 && hold ? 0.01 : -1;
-    bool ok = tyn_test_expect_image(label, &a, &b, limit, limit, NULL);
+    bool ok = tyn_test_expect_image(label, &a, &b, sum > 0 ? 0.01 : -1, sum > 0 && hold ? 0.01 : -1, NULL);
     tyn_image_release(&a);
     tyn_image_release(&b);
     tyn_scene_release(&s);
@@ -683,15 +682,15 @@ static void full_sun_over_extreme_media_is_finite(void **state)
 }
 
 /* The same sweep against the reference's unoccluded ISS (32x20): within 1 % relative L1
- * and 1 % of pixels over 5 % wherever the reference is not black. The ground outside a
+ * wherever the reference is not black, and 1 % of pixels over 5 %. The ground outside a
  * dense box that shades it is lit only by the box's glow, from a skin about 1 / k thick
  * along the edges with the faces the sunlight enters through: GL integrates those bands
  * over their area (sun_bands), the reference over the faces P sees with cells graded
  * towards those edges (face_breakpoints); both of them had missed it, the hemisphere's
  * directions in GL and the directions' cells in the reference (k 1 on 2000 m: GL 1.58,
- * the reference 20 times too dark). Open, printed but not held to it (docs/lights.md,
- * the sun's ISS): the box of k 1 on 100 m with the eye inside, 1.8e-3 relative L1 but 13 %
- * of pixels over 5 %, on the grey box's Phong lobe at radiances of 1e-25. Before the
+ * the reference 20 times too dark). Not held to the pixels over 5 % (docs/lights.md, the
+ * sun's ISS): the box of k 1 on 100 m with the eye inside, 1.8e-3 relative L1 but 13 % of
+ * pixels over 5 %, on the grey box's Phong lobe at radiances of 1e-25. Before the
  * grid's layers (one per sunlit face, each over its own e^{-k d}) the 1e5 m box of k 1e-4
  * was 4.3e-2 off with the eye inside and that 100 m box 2.6e-2; before the slab's weight
  * (tyn__sun_slab_weight) the 1 cm boxes put 1500 times the glow into the shade. */
@@ -707,13 +706,13 @@ static void full_sun_over_extreme_media_matches_the_reference(void **state)
                 bool hold = true;
                 for (size_t i = 0; i < sizeof open / sizeof *open; i++)
                     if (open[i].k == ks[a] && open[i].side == sides[b] && open[i].outside == outside) hold = false;
-                if (!hold) print_message("  open, not held to 1 %%:\n");
+                if (!hold) print_message("  not held to the pixels over 5 %%:\n");
                 bool ok = sun_layer_matches(sides[b], sides[b] / 2, ks[a], outside, 32, 20, hold);
-                bad += hold && !ok;
+                bad += !ok;
                 held += hold;
             }
-    print_message("sun sweep: %d of %d scenes held to 1 %%, %d outside it\n", held,
-                  held + (int)(sizeof open / sizeof *open), bad);
+    print_message("sun sweep: %d scenes, %d held to the pixels over 5 %% too, %d outside their limits\n",
+                  held + (int)(sizeof open / sizeof *open), held, bad);
     assert_int_equal(bad, 0);
 }
 
