@@ -350,21 +350,22 @@ double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3]
  * (node-centred, dense towards the faces, 8 to TYN_SUN_GRID_MAX nodes per axis,
  * proportional to the box's extent), per channel, for the six axis normals (faces 0-5:
  * +x, -x, +y, -y, +z, -z)
- *   C_a(n) = e^{k d_a} int_{H(n)} cos / pi p(psi) (S_box,a - S_slab,a) dw
- * in TYN_SUN_GRID_LAYERS layers a, one per axis (per unit sigma_s E; S_box,a: the
- * in-scattering integral along the backward ray, through the box in closed form, over the
- * stretches whose light entered by the face on axis a; S_slab,a: the slab's e^{-k l} G / k
- * times min(1, 2 k L), L the box's largest extent, in the layer of the face the light at
- * the node entered by; d_a the node's distance to that face on axis a, so that C_a changes
- * slowly however deep the box), and
+ *   C(n) = e^{k D} int_{H(n)} cos / pi p(psi) (S_box - S_slab) dw
+ * (per unit sigma_s E; S: the in-scattering integral along the backward ray, through the
+ * box in closed form, and the slab's e^{-k l} G / k times min(1, 2 k L), L the box's
+ * largest extent; e^{-k D} = sum_a e^{-k d_a}, d_a the node's distance to the face the
+ * sunlight enters through on axis a, so that C changes slowly however deep the box); in
+ * a dense box (tyn_sun_iss_grid_layers) in TYN_SUN_GRID_LAYERS layers instead, one per
+ * axis a, C_a over e^{-k d_a} alone of S_box's stretches whose light entered by that
+ * axis's face and (for the face the node's light entered by) the slab's; and
  * (faces 6-8) the coefficients Q_ab of n_x n_y, n_y n_z, n_z n_x in C's spherical harmonics of degree 2 (C is the
  * clamped cosine's convolution of the radiance, whose degree 2 part is a quarter of the
  * radiance's: Q_ab = 1.092548^2 / 4 int n_a n_b (S_box - S_slab) p dw / pi... in the units
  * above), by 1024 directions over the sphere. data: RGBA floats (A unused), layer- and
  * face-major: [layer][face][z][y][x], as a 3D texture of depth layers TYN_ISS_GRID_FACES
  * n[2] (a point light's grid: one layer). At a point (tyn_sun_iss_at, as light.frag: the
- * slab's table, weighted, plus the layers each times e^{-k d_a}, at least 0), trilinear
- * per face and, for a unit normal n,
+ * slab's table, weighted, plus the layer times e^{-k D} or the layers each times
+ * e^{-k d_a}, at least 0), trilinear per face and, for a unit normal n,
  *   C(n) = sum_a n_a^2 (C_a+ + C_a-) / 2 + n_a (C_a+ - C_a-) / 2 + sum_{a<b} n_a n_b Q_ab:
  * exact for axis normals at the nodes, for tilted ones up to C's harmonics of degree 4
  * and beyond. */
@@ -372,8 +373,9 @@ double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3]
 #define TYN_SUN_GRID_MAX 24
 typedef struct tyn_iss_grid {
     int n[3];
-    int layers; /* a sun's: 3, one per axis (its correction through the face the sunlight
-                 * enters by on that axis, over that face's own e^{-k d}); a point light's: 1 */
+    int layers; /* a sun's in a dense box (tyn_sun_iss_grid_layers): 3, one per axis (its
+                 * correction through the face the sunlight enters by on that axis, over that
+                 * face's own e^{-k d}); otherwise 1 */
     float *data;
 } tyn_iss_grid;
 void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_iss_grid *g);
@@ -404,6 +406,14 @@ void tyn_point_iss_correction_at(const tyn_iss_grid *g, const tyn_medium *m, con
  * callers; the build functions are alloc + fill(0, 1)). */
 #define TYN_SUN_GRID_LAYERS 3
 void tyn_iss_grid_alloc(const tyn_medium *m, int max_nodes, int layers, tyn_iss_grid *g);
+/* A sun's grid in a box that is dense for its ISS, where a skin of TYN_SUN_SKIN / k (k the
+ * least extinction) is at most half the box's largest extent: TYN_SUN_GRID_LAYERS layers
+ * (each over its own face's e^{-k d}: where the parts that come through different faces
+ * decay with different factors); elsewhere one, over e^{-k D} = sum_a e^{-k d_a}, which
+ * is as exact there and costs GL a third of the fetches. GL's light pass then also
+ * integrates the glow's bands seen from outside the box (docs/lights.md). */
+#define TYN_SUN_SKIN 8
+int tyn_sun_iss_grid_layers(const tyn_medium *m);
 void tyn_sun_iss_grid_fill(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_iss_grid *g,
                            int first, int step);
 void tyn_point_iss_grid_fill(const tyn_medium *m, const float light[3], const tyn_gamma_table *tab, tyn_iss_grid *g,

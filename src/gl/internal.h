@@ -466,7 +466,8 @@ static inline float tyn__gl_spot_bin(float r)
 enum {
     TYN__V_MEDIUM = 1, TYN__V_VOLUMETRIC = 2, TYN__V_ISS = 4, TYN__V_SHADOWS = 8, TYN__V_SURFACE = 16,
     TYN__V_SORTED = 32, TYN__V_TABLE = 64, TYN__V_SPOT = 128, TYN__V_BOUNDED = 256, TYN__V_OUTSIDE = 512,
-    TYN__V_SUN = 1024, TYN__V_LOBE_MIX = 2048, TYN__V_REACH = 4096, TYN__V_MAP = 8192, TYN__V_MESH = 16384
+    TYN__V_SUN = 1024, TYN__V_LOBE_MIX = 2048, TYN__V_REACH = 4096, TYN__V_MAP = 8192, TYN__V_MESH = 16384,
+    TYN__V_DENSE = 32768 /* a sun in a box dense for its ISS (tyn_sun_iss_grid_layers) */
 };
 typedef struct tyn__gl_light_flags {
     bool iss, volumetric, shadows, sorted, table;

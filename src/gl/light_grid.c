@@ -60,7 +60,7 @@ void tyn__gl_light_iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int v
         tyn_iss_grid g = {.data = NULL};
         grid_job job = {.m = m, .tab = &f->gamma, .g = &g, .light = light->position, .sun = sun};
         for (int i = 0; sun && i < 3; i++) job.w[i] = -light->direction[i]; /* unit (the renderer's lights) */
-        tyn_iss_grid_alloc(m, sun ? TYN_SUN_GRID_MAX : TYN_POINT_GRID_MAX, sun ? TYN_SUN_GRID_LAYERS : 1, &g);
+        tyn_iss_grid_alloc(m, sun ? TYN_SUN_GRID_MAX : TYN_POINT_GRID_MAX, sun ? tyn_sun_iss_grid_layers(m) : 1, &g);
         tyn__gl_parallel_items(grid_part, &job, g.n[2]);
         int depth = g.layers * TYN_ISS_GRID_FACES * g.n[2];
         if (!k->tex || k->n[0] != g.n[0] || k->n[1] != g.n[1] || k->n[2] != g.n[2] || k->layers != g.layers) {

@@ -10,8 +10,13 @@
 
 static int sun_variant(const tyn__gl_frame *f, int k)
 {
-    (void)f; /* one closed form per crossing: no table; the sun is never outside the box */
-    return k & (TYN__V_MEDIUM | TYN__V_SURFACE) ? (k & ~(TYN__V_TABLE | TYN__V_SPOT | TYN__V_OUTSIDE)) | TYN__V_SUN : k;
+    /* one closed form per crossing: no table; the sun is never outside the box; a box
+     * dense for its ISS: the grid's layers and the glow's bands (tyn_sun_iss_grid_layers),
+     * compiled only there (llvmpipe pays for a branch's code taken or not: the bands cost
+     * ref-sun-window-outside 11 % of its frame where no pixel used them) */
+    if (!(k & (TYN__V_MEDIUM | TYN__V_SURFACE))) return k;
+    bool dense = (k & TYN__V_ISS) && f->medium && f->medium->bounded && tyn_sun_iss_grid_layers(f->medium) > 1;
+    return (k & ~(TYN__V_TABLE | TYN__V_SPOT | TYN__V_OUTSIDE)) | TYN__V_SUN | (dense ? TYN__V_DENSE : 0);
 }
 
 /* the sun's ISS table (tyn_sun_iss_build), one for every sun, built again when the phase

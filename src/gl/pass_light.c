@@ -41,11 +41,12 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
              "#define TYN_LIGHT_SHADOWS %d\n#define TYN_LIGHT_SURFACE %d\n#define TYN_LIGHT_SORTED %d\n"
              "#define TYN_LIGHT_TABLE %d\n#define TYN_LIGHT_SPOT %d\n#define TYN_LIGHT_BOUNDED %d\n"
              "#define TYN_LIGHT_OUTSIDE %d\n#define TYN_LIGHT_SUN %d\n#define TYN_LIGHT_LOBE_MIX %d\n"
-             "#define TYN_LIGHT_REACH %d\n#define TYN_LIGHT_MAP %d\n#define TYN_LIGHT_MESH %d\n",
+             "#define TYN_LIGHT_REACH %d\n#define TYN_LIGHT_MAP %d\n#define TYN_LIGHT_MESH %d\n#define TYN_LIGHT_DENSE %d\n",
              tyn__gl_slots_define, !!(key & TYN__V_MEDIUM), !!(key & TYN__V_VOLUMETRIC), !!(key & TYN__V_ISS),
              !!(key & TYN__V_SHADOWS), !!(key & TYN__V_SURFACE), !!(key & TYN__V_SORTED), !!(key & TYN__V_TABLE),
              !!(key & TYN__V_SPOT), !!(key & TYN__V_BOUNDED), !!(key & TYN__V_OUTSIDE), !!(key & TYN__V_SUN),
-             !!(key & TYN__V_LOBE_MIX), !!(key & TYN__V_REACH), !!(key & TYN__V_MAP), !!(key & TYN__V_MESH));
+             !!(key & TYN__V_LOBE_MIX), !!(key & TYN__V_REACH), !!(key & TYN__V_MAP), !!(key & TYN__V_MESH),
+             !!(key & TYN__V_DENSE));
     /* a variant with neither the medium nor the surfaces adds nothing and reads no light */
     tyn__uniform uniforms[14];
     int nu = 0;

@@ -163,6 +163,35 @@ static void sun_face_distances(const tyn_medium *m, const double p[3], const dou
         d[i] = w[i] == 0 ? 0.0 : fmax(w[i] > 0 ? m->bounds_max[i] - p[i] : p[i] - m->bounds_min[i], 0.0);
 }
 
+/* one layer's scale at p (inside) for extinction k: e^{-k D} = sum over the faces the
+ * sunlight enters through of e^{-k d_a}: smooth where the nearest face changes (that
+ * face's term alone has a kink where two are equally near: the middle of a 100 km box in
+ * haze of 1e-4 per metre, 7 % dark); D as a distance, from the nearest face so that
+ * nothing underflows */
+static double sun_scale_distance(const tyn_medium *m, const double p[3], const double w[3], double k)
+{
+    double d[3], lo = INFINITY, sum = 0;
+    int n = 0;
+    for (int i = 0; i < 3; i++)
+        if (w[i] != 0) {
+            d[n] = fmax(w[i] > 0 ? m->bounds_max[i] - p[i] : p[i] - m->bounds_min[i], 0.0);
+            lo = fmin(lo, d[n++]);
+        }
+    if (n == 0) return 0.0;
+    for (int i = 0; i < n; i++) sum += exp(-k * (d[i] - lo));
+    return lo - log(sum) / k;
+}
+
+int tyn_sun_iss_grid_layers(const tyn_medium *m)
+{
+    double k = INFINITY, L = 0;
+    for (int i = 0; i < 3; i++) {
+        if (m->extinction[i] > 0) k = fmin(k, m->extinction[i]);
+        L = fmax(L, m->bounds_max[i] - m->bounds_min[i]);
+    }
+    return k < INFINITY && 2.0 * TYN_SUN_SKIN / k <= L ? TYN_SUN_GRID_LAYERS : 1;
+}
+
 /* the slab's weight in the box's ISS for extinction k: min(1, 2 k L), L the box's largest
  * extent. The slab (a half-space below the face the light enters through) holds haze to
  * infinity where the box ends, of the order of 1/k, while the box holds of the order of
@@ -178,7 +207,7 @@ double tyn__sun_slab_weight(const tyn_medium *m, double k)
     return fmin(1.0, 2 * k * L);
 }
 
-typedef struct sun_ctx { const tyn_medium *m; const double *w; const tyn_gamma_table *tab; } sun_ctx;
+typedef struct sun_ctx { const tyn_medium *m; const double *w; const tyn_gamma_table *tab; int layers; } sun_ctx;
 
 /* the box's arriving radiance minus the slab's, times the phase (per unit sigma_s E), in
  * layers by the axis of the face the light entered through (the slab's: p's), each over
@@ -201,7 +230,14 @@ static void sun_correction(const void *v, const double p[3], const double u[3], 
     for (int ch = 0; ch < 3; ch++) {
         double k = fmax(c->m->extinction[ch], 1e-20);
         if (ch > 0 && c->m->extinction[ch] == c->m->extinction[ch - 1]) {
-            for (int l = 0; l < TYN_SUN_GRID_LAYERS; l++) out[l][ch] = out[l][ch - 1];
+            for (int l = 0; l < c->layers; l++) out[l][ch] = out[l][ch - 1];
+            continue;
+        }
+        if (c->layers == 1) { /* all faces in one layer, over the sum of their terms */
+            double Ds = sun_scale_distance(c->m, p, w, k), all[3] = {Ds, Ds, Ds};
+            sun_through_box(c->m, p, u, w, k, all, part);
+            double slab = tyn__sun_slab_weight(c->m, k) * exp(-k * (lp - Ds)) * tyn_sun_slab_g(k * lp, cs) / k;
+            out[0][ch] = ph * (part[0] + part[1] + part[2] - slab);
             continue;
         }
         sun_through_box(c->m, p, u, w, k, D, part);
@@ -213,13 +249,13 @@ static void sun_correction(const void *v, const double p[3], const double u[3], 
 void tyn_sun_iss_grid_fill(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_iss_grid *g,
                            int first, int step)
 {
-    sun_ctx c = {m, w, tab};
+    sun_ctx c = {m, w, tab, g->layers};
     tyn__iss_grid_fill(m, 1024, sun_correction, &c, NULL, g, first, step);
 }
 
 void tyn_sun_iss_grid_build(const tyn_medium *m, const double w[3], const tyn_gamma_table *tab, tyn_iss_grid *g)
 {
-    tyn_iss_grid_alloc(m, TYN_SUN_GRID_MAX, TYN_SUN_GRID_LAYERS, g);
+    tyn_iss_grid_alloc(m, TYN_SUN_GRID_MAX, tyn_sun_iss_grid_layers(m), g);
     tyn_sun_iss_grid_fill(m, w, tab, g, 0, 1);
 }
 
@@ -229,13 +265,15 @@ void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_iss_grid *g, const tyn
     int entry = 0;
     double corr[TYN_SUN_GRID_LAYERS][3], c = n[0] * w[0] + n[1] * w[1] + n[2] * w[2], lp = sun_depth(m, p, w, &entry), D[3];
     sun_face_distances(m, p, w, D);
-    for (int l = 0; l < TYN_SUN_GRID_LAYERS; l++) tyn__iss_grid_at(g, m, p, n, l, corr[l]);
+    for (int l = 0; l < g->layers; l++) tyn__iss_grid_at(g, m, p, n, l, corr[l]);
     for (int ch = 0; ch < 3; ch++) {
         double k = fmax(m->extinction[ch], 1e-20), mu = k * lp, sum = 0;
         double slab = exp(-mu) / k * tyn_sun_iss_value(t, (float)acos(fmax(-1.0, fmin(1.0, c))), (float)mu);
-        /* each layer holds its part over e^{-k d} of its face; the sum is a radiance, >= 0
-         * where the interpolated correction overshoots the slab */
-        for (int l = 0; l < TYN_SUN_GRID_LAYERS; l++)
+        /* each layer holds its part over e^{-k d} of its face (one layer: over the sum of
+         * the faces' terms); the sum is a radiance, >= 0 where the interpolated correction
+         * overshoots the slab */
+        if (g->layers == 1) sum = exp(-k * sun_scale_distance(m, p, w, k)) * corr[0][ch];
+        for (int l = 0; l < g->layers && g->layers > 1; l++)
             if (w[l] != 0) sum += exp(-k * D[l]) * corr[l][ch];
         out[ch] = fmax(0.0, tyn__sun_slab_weight(m, k) * slab + sum);
     }

@@ -88,6 +88,7 @@ vec3 sun_arriving(vec3 P, vec3 w)
     return sp.y > sp.x ? sun_stretch_from(P, w, sp.x, sp.x, sp.y) : vec3(0.0);
 }
 
+#if TYN_LIGHT_DENSE
 /* The glow of a dense box seen from outside it. Where the box is many mean free paths
  * across, its haze glows only in a skin about 1/k thick under the faces the sunlight
  * enters through, and a face that P sees and the sunlight does not enter shows that glow
@@ -98,7 +99,7 @@ vec3 sun_arriving(vec3 P, vec3 w)
  * along it by Gauss nodes in the angle seen from P; the hemisphere's directions that
  * enter the box through a band are left out. A band is used where it is at most half
  * its face, below that the hemisphere's directions resolve the glow. */
-const float SUN_SKIN = 8.0;
+const float SUN_SKIN = float(TYN_SUN_SKIN);
 const float SKIN_X[6] = float[6](0.0337652429, 0.1693953068, 0.3806904070, 0.6193095930, 0.8306046932, 0.9662347571);
 const float SKIN_W[6] = float[6](0.0856622462, 0.1803807865, 0.2339569673, 0.2339569673, 0.1803807865, 0.0856622462);
 const float EDGE_X[8] = float[8](0.0198550718, 0.1016667613, 0.2372337950, 0.4082826788, 0.5917173212, 0.7627662050,
@@ -197,6 +198,7 @@ vec3 sun_bands(vec3 P, vec3 Pn, vec3 n, float width, float kw)
     }
     return acc * (1.0 / (4.0 * PI_F * PI_F));
 }
+#endif
 
 const int SUN_LOBE_DIRS = 16;
 vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float shininess, float lP)
@@ -209,19 +211,25 @@ vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float shininess, fl
          * cosine-distributed directions, each the box's closed form */
         vec3 t, b, acc = vec3(0.0);
         frame_around(n, t, b);
+        bool banded = false;
+#if TYN_LIGHT_DENSE
         /* the bands of a dense box's glow (sun_bands), for the least extinction */
         float kw = max(min(k.r, min(k.g, k.b)), 1e-20), width = SUN_SKIN / kw, edge;
-        bool banded = false;
         for (int a = 0; a < 3; a++)
             for (int j = 1; j < 3; j++) banded = banded || sun_band(P, a, (a + j) % 3, width, edge);
+#endif
         for (int i = 0; i < SUN_OUT_DIRS; i++) {
             float r = sqrt((float(i) + 0.5) / float(SUN_OUT_DIRS)), f = 2.3999632 * float(i);
             vec3 w = r * (cos(f) * t + sin(f) * b) + sqrt(max(0.0, 1.0 - r * r)) * n;
-            if (!banded || !sun_in_band(Pn, w, width))
-                acc += phase_table(acos(clamp(dot(w, sw), -1.0, 1.0))) * sun_arriving(Pn, w);
+#if TYN_LIGHT_DENSE
+            if (banded && sun_in_band(Pn, w, width)) continue;
+#endif
+            acc += phase_table(acos(clamp(dot(w, sw), -1.0, 1.0))) * sun_arriving(Pn, w);
         }
         iss += rho_d * acc * (1.0 / (4.0 * PI_F * float(SUN_OUT_DIRS)));
+#if TYN_LIGHT_DENSE
         if (banded) iss += rho_d * sun_bands(P, Pn, n, width, kw);
+#endif
     } else if (rho_d.r + rho_d.g + rho_d.b > 0.0) {
         /* the slab's weight min(1, 2 k L), L the box's largest extent (tyn__sun_slab_weight:
          * optically thin boxes) */
@@ -232,12 +240,24 @@ vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float shininess, fl
             if (c > 0 && k[c] == k[0]) { base[c] = base[0]; continue; }
             base[c] = exp(-mu[c]) / k[c] * texture(uSunIss, iss_table_coords(vec2(textureSize(uSunIss, 0)), chi, mu[c])).r;
         }
-        /* the grid's layers hold the correction through the face the sunlight enters by
-         * on each axis over that face's e^{-k d} (tyn_sun_iss_at); a radiance, so >= 0 */
+        /* in a dense box the grid's layers hold the correction through the face the
+         * sunlight enters by on each axis over that face's e^{-k d}, elsewhere one layer
+         * the whole over e^{-k D} = sum of the faces' terms (tyn_sun_iss_at); a radiance,
+         * so >= 0 */
         vec3 D = max(mix(P - uMediumLo, uMediumHi - P, greaterThan(sw, vec3(0.0))), vec3(0.0)), corr = vec3(0.0);
+#if TYN_LIGHT_DENSE
         for (int a = 0; a < 3; a++)
             if (along(sw, a) != 0.0)
                 corr += exp(-k * along(D, a)) * grid_correction(P, n, a, TYN_SUN_GRID_LAYERS);
+#else
+        float Dm = 1e38;
+        for (int i = 0; i < 3; i++)
+            if (sw[i] != 0.0) Dm = min(Dm, D[i]);
+        vec3 sum = vec3(0.0);
+        for (int i = 0; i < 3; i++)
+            if (sw[i] != 0.0) sum += exp(-k * (D[i] - Dm));
+        corr = exp(-k * Dm) * sum * grid_correction(P, n, 0, 1);
+#endif
         iss += rho_d * max(beta * base + corr, vec3(0.0));
     }
     if (rho_s.r + rho_s.g + rho_s.b > 0.0) {
