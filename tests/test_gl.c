@@ -693,7 +693,7 @@ static void full_sun_over_extreme_media_is_finite(void **state)
  * pixels over 5 %, on the grey box's Phong lobe at radiances of 1e-25. Before the
  * grid's layers (one per sunlit face, each over its own e^{-k d}) the 1e5 m box of k 1e-4
  * was 4.3e-2 off with the eye inside and that 100 m box 2.6e-2; before the slab's weight
- * (tyn__sun_slab_weight) the 1 cm boxes put 1500 times the glow into the shade. */
+ * (sun_slab_weight in sun.c) the 1 cm boxes put 1500 times the glow into the shade. */
 static void full_sun_over_extreme_media_matches_the_reference(void **state)
 {
     (void)state;

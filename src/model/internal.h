@@ -35,7 +35,5 @@ void tyn__iss_grid_fill(const tyn_medium *m, int dirs, tyn__grid_fn fn, const vo
                         tyn_iss_grid *g, int first, int step);
 void tyn__iss_grid_at(const tyn_iss_grid *g, const tyn_medium *m, const double p[3], const double n[3], int layer,
                       double out[3]);
-/* the slab's weight in the sun's ISS in the box (sun.c) */
-double tyn__sun_slab_weight(const tyn_medium *m, double k);
 
 #endif

@@ -131,15 +131,16 @@ double tyn_sun_stretch(const tyn_medium *m, const double o[3], const double u[3]
 }
 
 /* the sun's integral along the ray o + s u through the box, from where it enters to
- * where it leaves, attenuated from its entry, split by the axis of the face each stretch's
- * light entered through, the part of axis a times e^{k D[a]}; 0 when it misses */
-static void sun_through_box(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k,
-                            const double D[3], double per_axis[3])
+ * where it leaves, attenuated from its entry, times e^{k D0}; with per_axis also split by
+ * the axis of the face each stretch's light entered through, the part of axis a times
+ * e^{k (D0 + D[a])} instead; 0 when it misses */
+static double sun_through_box(const tyn_medium *m, const double o[3], const double u[3], const double w[3], double k,
+                              double D0, const double D[3], double per_axis[3])
 {
     double lo, hi;
-    per_axis[0] = per_axis[1] = per_axis[2] = 0;
+    if (per_axis) per_axis[0] = per_axis[1] = per_axis[2] = 0;
     tyn_medium_span(m, o, u, &lo, &hi);
-    if (hi > lo) sun_stretch_core(m, o, u, w, k, lo, lo, hi, D, per_axis);
+    return hi > lo ? sun_stretch_core(m, o, u, w, k, lo + D0, lo, hi, D, per_axis) : 0.0;
 }
 
 /* the path from p to the box's boundary towards the sun (unit w), p inside; *axis: that
@@ -163,22 +164,19 @@ static void sun_face_distances(const tyn_medium *m, const double p[3], const dou
         d[i] = w[i] == 0 ? 0.0 : fmax(w[i] > 0 ? m->bounds_max[i] - p[i] : p[i] - m->bounds_min[i], 0.0);
 }
 
-/* one layer's scale at p (inside) for extinction k: e^{-k D} = sum over the faces the
- * sunlight enters through of e^{-k d_a}: smooth where the nearest face changes (that
- * face's term alone has a kink where two are equally near: the middle of a 100 km box in
- * haze of 1e-4 per metre, 7 % dark); D as a distance, from the nearest face so that
- * nothing underflows */
-static double sun_scale_distance(const tyn_medium *m, const double p[3], const double w[3], double k)
+/* one layer's scale at a point (inside) for extinction k, from its distances D to the
+ * faces the sunlight enters through (sun_face_distances): e^{-k D} = sum over those faces
+ * of e^{-k D[a]}: smooth where the nearest face changes (that face's term alone has a
+ * kink where two are equally near: the middle of a 100 km box in haze of 1e-4 per metre,
+ * 7 % dark); D as a distance, from the nearest face so that nothing underflows */
+static double sun_scale_distance(const double D[3], const double w[3], double k)
 {
-    double d[3], lo = INFINITY, sum = 0;
-    int n = 0;
+    double lo = INFINITY, sum = 0;
     for (int i = 0; i < 3; i++)
-        if (w[i] != 0) {
-            d[n] = fmax(w[i] > 0 ? m->bounds_max[i] - p[i] : p[i] - m->bounds_min[i], 0.0);
-            lo = fmin(lo, d[n++]);
-        }
-    if (n == 0) return 0.0;
-    for (int i = 0; i < n; i++) sum += exp(-k * (d[i] - lo));
+        if (w[i] != 0) lo = fmin(lo, D[i]);
+    if (!(lo < INFINITY)) return 0.0;
+    for (int i = 0; i < 3; i++)
+        if (w[i] != 0) sum += exp(-k * (D[i] - lo));
     return lo - log(sum) / k;
 }
 
@@ -200,7 +198,7 @@ int tyn_sun_iss_grid_layers(const tyn_medium *m)
  * bright in the shade), and its nine harmonics cannot follow the slab's lobe. Weighted
  * so, both terms stay of the order of the ISS; whole from k L = 1/2 on (a room 8 m wide
  * in haze of 0.12 per metre has k L = 0.96, any haze layer far more). */
-double tyn__sun_slab_weight(const tyn_medium *m, double k)
+static double sun_slab_weight(const tyn_medium *m, double k)
 {
     double L = 0;
     for (int i = 0; i < 3; i++) L = fmax(L, m->bounds_max[i] - m->bounds_min[i]);
@@ -234,14 +232,13 @@ static void sun_correction(const void *v, const double p[3], const double u[3], 
             continue;
         }
         if (c->layers == 1) { /* all faces in one layer, over the sum of their terms */
-            double Ds = sun_scale_distance(c->m, p, w, k), all[3] = {Ds, Ds, Ds};
-            sun_through_box(c->m, p, u, w, k, all, part);
-            double slab = tyn__sun_slab_weight(c->m, k) * exp(-k * (lp - Ds)) * tyn_sun_slab_g(k * lp, cs) / k;
-            out[0][ch] = ph * (part[0] + part[1] + part[2] - slab);
+            double Ds = sun_scale_distance(D, w, k);
+            double slab = sun_slab_weight(c->m, k) * exp(-k * (lp - Ds)) * tyn_sun_slab_g(k * lp, cs) / k;
+            out[0][ch] = ph * (sun_through_box(c->m, p, u, w, k, Ds, NULL, NULL) - slab);
             continue;
         }
-        sun_through_box(c->m, p, u, w, k, D, part);
-        double slab = tyn__sun_slab_weight(c->m, k) * exp(-k * (lp - D[entry])) * tyn_sun_slab_g(k * lp, cs) / k;
+        sun_through_box(c->m, p, u, w, k, 0.0, D, part);
+        double slab = sun_slab_weight(c->m, k) * exp(-k * (lp - D[entry])) * tyn_sun_slab_g(k * lp, cs) / k;
         for (int l = 0; l < TYN_SUN_GRID_LAYERS; l++) out[l][ch] = ph * (part[l] - (l == entry ? slab : 0.0));
     }
 }
@@ -272,9 +269,10 @@ void tyn_sun_iss_at(const tyn_sun_iss_table *t, const tyn_iss_grid *g, const tyn
         /* each layer holds its part over e^{-k d} of its face (one layer: over the sum of
          * the faces' terms); the sum is a radiance, >= 0 where the interpolated correction
          * overshoots the slab */
-        if (g->layers == 1) sum = exp(-k * sun_scale_distance(m, p, w, k)) * corr[0][ch];
-        for (int l = 0; l < g->layers && g->layers > 1; l++)
-            if (w[l] != 0) sum += exp(-k * D[l]) * corr[l][ch];
-        out[ch] = fmax(0.0, tyn__sun_slab_weight(m, k) * slab + sum);
+        if (g->layers == 1) sum = exp(-k * sun_scale_distance(D, w, k)) * corr[0][ch];
+        else
+            for (int l = 0; l < g->layers; l++)
+                if (w[l] != 0) sum += exp(-k * D[l]) * corr[l][ch];
+        out[ch] = fmax(0.0, sun_slab_weight(m, k) * slab + sum);
     }
 }

@@ -559,10 +559,9 @@ typedef struct iss_site {
     int evals;
 } iss_site;
 
-/* the integrand for the unit direction w, times jac (the cell coordinates' measure) */
-static void direction_eval(iss_site *st, const double w[3], double jac, double f[3])
+/* the integrand for the unit direction w, times sp (the cell coordinates' measure) */
+static void direction_eval(iss_site *st, const double w[3], double sp, double f[3])
 {
-    double sp = jac;
     double cn = tyn__ref_dot3(w, st->n), cr = tyn__ref_dot3(w, st->R);
     double wd = cn > 0 ? cn / TYN__PI : 0.0, ws = cr > 0 ? (st->r + 1) / (2 * TYN__PI) * pow(cr, st->r) : 0.0;
     double g[3], any = 0;
@@ -782,8 +781,8 @@ double tyn__ref_iss_deficit(tyn_ref_context *c, const double P[3], const double 
 /* ---------------------------------------------------------------------------------- */
 
 /* The first level's breakpoints along axis b of a face of the box (at most 40, sorted):
- * its ends; from the end where the sunlight enters (sun: towards the sun) 1/(4 k), 1/k,
- * 4/k, ... in; and around P's foot on the face (pb), delta / 4, delta, 4 delta, ... to
+ * its ends; from the end where the sunlight enters (sun: towards the sun) 1/(4 k),
+ * 1/(2 k), 1/k, ... in; and around P's foot on the face (pb), delta / 4, delta, 4 delta, ... to
  * either side (delta: P's distance from the face) */
 static int face_breakpoints(const tyn_medium *m, int b, const double sun[3], double k, double pb, double delta,
                             double out[40])

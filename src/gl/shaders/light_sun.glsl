@@ -107,9 +107,9 @@ const float EDGE_X[8] = float[8](0.0198550718, 0.1016667613, 0.2372337950, 0.408
 const float EDGE_W[8] = float[8](0.0506142681, 0.1111905172, 0.1568533229, 0.1813418917, 0.1813418917, 0.1568533229,
                                  0.1111905172, 0.0506142681);
 
-/* the unit vector of axis i and a vector's component along it: components are picked by
- * dot products, not by indices that vary per pixel (which llvmpipe got wrong here: most
- * of the bands came out black, a few 100 times too bright) */
+/* the unit vector of axis i and a vector's component along it: the bands' axes vary with
+ * the face, so components are picked by dot products rather than by indices that vary
+ * per pixel (which llvmpipe has got wrong elsewhere: sun_stretch_faces' sort) */
 vec3 unit_axis(int i) { return vec3(i == 0 ? 1.0 : 0.0, i == 1 ? 1.0 : 0.0, i == 2 ? 1.0 : 0.0); }
 float along(vec3 v, int i) { return dot(v, unit_axis(i)); }
 
@@ -166,6 +166,7 @@ vec3 sun_bands(vec3 P, vec3 Pn, vec3 n, float width, float kw)
             float into = edge > 0.5 * (along(uMediumLo, b) + along(uMediumHi, b)) ? -1.0 : 1.0;
             float span = 1.0 - exp(-kw * width);
             vec3 ea = unit_axis(a), eb = unit_axis(b), ec = unit_axis(c);
+            vec3 toward = mix(uMediumLo, uMediumHi, greaterThan(sw, vec3(0.0)));
             for (int i = 0; i < 6; i++) {
                 /* e from the edge into the face, distributed as e^{-k e} over the band */
                 float t = SKIN_X[i] * span, e = -log(1.0 - t) / kw, de = SKIN_W[i] * span / (kw * (1.0 - t));
@@ -181,7 +182,6 @@ vec3 sun_bands(vec3 P, vec3 Pn, vec3 n, float width, float kw)
                     vec3 w = v / r;
                     float cp = dot(n, w);
                     if (!(cp > 0.0)) continue;
-                    vec3 toward = mix(uMediumLo, uMediumHi, greaterThan(sw, vec3(0.0)));
                     vec3 away = mix(uMediumLo, uMediumHi, greaterThan(w, vec3(0.0)));
                     vec3 D = (along(toward, a) - f) * ea - into * e * eb + (along(toward, c) - pc - dq) * ec;
                     vec3 X = (along(away, a) - f) * ea + (along(away, b) - edge - into * e) * eb +
@@ -231,7 +231,7 @@ vec3 sun_iss(vec3 P, vec3 n, vec3 R, vec3 rho_d, vec3 rho_s, float shininess, fl
         if (banded) iss += rho_d * sun_bands(P, Pn, n, width, kw);
 #endif
     } else if (rho_d.r + rho_d.g + rho_d.b > 0.0) {
-        /* the slab's weight min(1, 2 k L), L the box's largest extent (tyn__sun_slab_weight:
+        /* the slab's weight min(1, 2 k L), L the box's largest extent (sun_slab_weight in sun.c:
          * optically thin boxes) */
         vec3 ext = uMediumHi - uMediumLo, beta = min(vec3(1.0), 2.0 * k * max(ext.x, max(ext.y, ext.z)));
         vec3 base, mu = k * lP;
