@@ -82,6 +82,7 @@ add_library(tyndall_objects OBJECT
   src/model/spot.c
   src/model/sun.c
   src/model/grid.c
+  src/geom/bvh.c
   src/geom/mesh.c
   src/geom/shadow.c
   src/scene/scene.c

@@ -4,6 +4,7 @@
 
 #include <math.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "scene/internal.h"
 #include "tyndall/geom.h"
@@ -353,6 +354,137 @@ static void facing_in_object_space_is_facing_in_world_space(void **state)
     tyn__soup_free(&s);
 }
 
+/* a small LCG for reproducible random geometry */
+static float bvh_rand(unsigned *s)
+{
+    *s = *s * 1664525u + 1013904223u;
+    return (float)(*s >> 8) * (1.0f / 16777216.0f);
+}
+
+/* the nearest hit by every triangle in turn: what the hierarchy must find */
+static float brute_hit(const float *corners, int n, const float o[3], const float d[3], float t_max, int *tri)
+{
+    float best = t_max;
+    *tri = -1;
+    for (int t = 0; t < n; t++) {
+        const float *c = corners + 9 * t;
+        float h = tyn_triangle_hit(c, c + 3, c + 6, o, d);
+        if (h >= 0.0f && h < best) { best = h; *tri = t; }
+    }
+    return *tri >= 0 ? best : INFINITY;
+}
+
+static void the_bvh_finds_the_nearest_hit_that_brute_force_finds(void **state)
+{
+    /* soups of 1 to 3000 triangles: random slivers, a dense cluster, zero-area and
+     * coincident triangles, one non-finite, a grid of copies of one triangle (every
+     * centroid alike per cell), rays from outside, inside and along axes */
+    unsigned seed = 12345u;
+    const int sizes[] = {1, 2, 5, 40, 700, 3000};
+    int rays_hit = 0, rays = 0;
+    for (int si = 0; si < 6; si++) {
+        int n = sizes[si];
+        float *c = malloc(sizeof(float) * 9 * (size_t)n);
+        for (int t = 0; t < n; t++) {
+            float cx = 10.0f * bvh_rand(&seed) - 5.0f, cy = 10.0f * bvh_rand(&seed) - 5.0f, cz = 10.0f * bvh_rand(&seed) - 5.0f;
+            if (t % 7 == 3) { cx *= 0.01f; cy *= 0.01f; cz *= 0.01f; } /* a dense cluster at the origin */
+            float size = t % 5 == 0 ? 3.0f : 0.4f;
+            for (int v = 0; v < 3; v++)
+                for (int a = 0; a < 3; a++) c[9 * t + 3 * v + a] = (a == 0 ? cx : a == 1 ? cy : cz) + size * (bvh_rand(&seed) - 0.5f);
+            if (t % 11 == 4) memcpy(c + 9 * t + 6, c + 9 * t + 3, sizeof(float) * 3); /* zero area */
+            if (t % 13 == 6 && t > 0) memcpy(c + 9 * t, c + 9 * (t - 1), sizeof(float) * 9); /* coincident */
+        }
+        if (n >= 40) c[9 * 17 + 4] = NAN;
+        tyn_bvh bvh;
+        tyn_error err;
+        assert_true(tyn_bvh_build(c, n, &bvh, &err));
+        assert_int_equal(bvh.num_triangles + bvh.num_skipped, n);
+        assert_int_equal(bvh.num_skipped, n >= 40 ? 1 : 0);
+        if (n >= 40) c[9 * 17 + 4] = INFINITY; /* brute force: the skipped triangle cannot be hit either */
+        for (int r = 0; r < 4000; r++) {
+            float o[3], d[3];
+            for (int a = 0; a < 3; a++) {
+                o[a] = (r % 3 == 0 ? 30.0f : 8.0f) * (bvh_rand(&seed) - 0.5f);
+                d[a] = bvh_rand(&seed) - 0.5f;
+            }
+            if (r % 17 == 0) { d[0] = d[1] = 0.0f; d[2] = 1.0f; } /* along an axis: zero components */
+            /* half the rays towards a triangle's corner region, so that many hit */
+            if (r % 2 == 0) {
+                int t = (int)(bvh_rand(&seed) * (float)n) % n;
+                for (int a = 0; a < 3; a++) d[a] = (c[9 * t + a] + c[9 * t + 3 + a] + c[9 * t + 6 + a]) / 3.0f - o[a];
+            }
+            float t_max = r % 5 == 0 ? 4.0f : INFINITY;
+            int bt, ht;
+            float want = brute_hit(c, n, o, d, t_max, &bt);
+            float got = tyn_bvh_hit(&bvh, o, d, 0.0f, t_max, &ht);
+            rays++;
+            rays_hit += isfinite(want);
+            if (!(got == want || (isinf(got) && isinf(want))))
+                fail_msg("o %g %g %g d %g %g %g: %d triangles, ray %d: the hierarchy's hit %g (triangle %d), brute force %g (triangle %d)", o[0], o[1], o[2], d[0], d[1], d[2], n, r, got, ht,
+                         want, bt);
+            if (isfinite(want) && ht != bt) /* coincident triangles: the same t either way */
+                assert_true(tyn_triangle_hit(c + 9 * ht, c + 9 * ht + 3, c + 9 * ht + 6, o, d) == want);
+        }
+        tyn_bvh_release(&bvh);
+        free(c);
+    }
+    assert_true(rays_hit > rays / 3); /* the test exercises hits, not only misses */
+    /* no triangle: a hierarchy that nothing hits */
+    tyn_bvh none;
+    assert_true(tyn_bvh_build(NULL, 0, &none, NULL));
+    assert_true(isinf(tyn_bvh_hit(&none, (const float[]){0, 0, 0}, (const float[]){0, 0, 1}, 0.0f, INFINITY, NULL)));
+    tyn_bvh_release(&none);
+}
+
+static void the_bvh_is_shallow_and_its_leaves_hold_every_triangle_once(void **state)
+{
+    /* a 64 x 64 grid of quads (8192 triangles), the shape of a floor */
+    enum { G = 64 };
+    float *c = malloc(sizeof(float) * 9 * 2 * G * G);
+    for (int i = 0; i < G; i++)
+        for (int j = 0; j < G; j++) {
+            float x0 = (float)i, x1 = x0 + 1, z0 = (float)j, z1 = z0 + 1, *q = c + 18 * (i * G + j);
+            const float v[18] = {x0, 0, z0, x1, 0, z0, x1, 0, z1, x0, 0, z0, x1, 0, z1, x0, 0, z1};
+            memcpy(q, v, sizeof v);
+        }
+    tyn_bvh bvh;
+    assert_true(tyn_bvh_build(c, 2 * G * G, &bvh, NULL));
+    int *seen = calloc(2 * G * G, sizeof(int)), max_depth = 0, leaves = 0;
+    int stack[128], depth[128], top = 0;
+    stack[top] = 0;
+    depth[top++] = 0;
+    while (top > 0) {
+        int i = stack[--top], dp = depth[top];
+        const float *nd = bvh.nodes + 8 * i;
+        int32_t index, count;
+        memcpy(&index, nd + 3, sizeof index);
+        memcpy(&count, nd + 7, sizeof count);
+        if (dp > max_depth) max_depth = dp;
+        if (count > 0) {
+            leaves++;
+            assert_true(count <= 4);
+            for (int k = index; k < index + count; k++) {
+                seen[bvh.source[k]]++;
+                for (int v = 0; v < 3; v++) /* inside its leaf's box */
+                    for (int a = 0; a < 3; a++)
+                        assert_true(bvh.triangles[12 * k + 4 * v + a] >= nd[a] && bvh.triangles[12 * k + 4 * v + a] <= nd[4 + a]);
+            }
+            continue;
+        }
+        assert_true(index > i && index + 1 < bvh.num_nodes);
+        stack[top] = index;
+        depth[top++] = dp + 1;
+        stack[top] = index + 1;
+        depth[top++] = dp + 1;
+    }
+    for (int t = 0; t < 2 * G * G; t++) assert_int_equal(seen[t], 1);
+    /* log2(8192 / 4) = 11: a balanced tree; 24 leaves room for the SAH's uneven cuts */
+    if (max_depth > 24) fail_msg("depth %d over 8192 triangles", max_depth);
+    tyn_bvh_release(&bvh);
+    free(seen);
+    free(c);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -365,6 +497,8 @@ int main(void)
         cmocka_unit_test(the_count_of_volumes_at_a_point_is_right_and_the_parts_make_the_volume),
         cmocka_unit_test(facing_in_object_space_is_facing_in_world_space),
         cmocka_unit_test(a_directional_lights_volumes_are_parallel_and_count_right),
+        cmocka_unit_test(the_bvh_finds_the_nearest_hit_that_brute_force_finds),
+        cmocka_unit_test(the_bvh_is_shallow_and_its_leaves_hold_every_triangle_once),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

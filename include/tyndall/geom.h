@@ -103,6 +103,33 @@ size_t tyn_shadow_volume_sides4(const tyn_mesh *mesh, const float model[16], con
 int tyn_shadow_count_mesh4(const tyn_mesh *mesh, const float model[16], const bool *facing, const float light[4],
                            const float p[3]);
 
+/* A bounding-volume hierarchy over world-space triangles (binned SAH), laid out for a
+ * shader to walk as stored (docs/occluded-iss.md). nodes: 8 floats per node, node 0 the
+ * root: its box's lo (3), then as int32 bits `index`; its box's hi (3), then `count`.
+ * count > 0: a leaf of triangles index .. index + count - 1; count 0: an interior node,
+ * its children at index and index + 1 (index < 0: an empty leaf, only as the root of a
+ * hierarchy of no triangle). triangles: 12 floats each in the leaves' order, three
+ * corners of xyz and a pad (a shader's vec4); source: each one's index in the input.
+ * Triangles with a non-finite corner are left out (num_skipped); zero-area ones kept
+ * (no ray hits them). */
+typedef struct tyn_bvh {
+    int num_nodes, num_triangles, num_skipped;
+    float *nodes;
+    float *triangles;
+    int32_t *source;
+} tyn_bvh;
+
+/* Builds over num_triangles triangles, 9 floats each (three corners). */
+bool tyn_bvh_build(const float *corners, int num_triangles, tyn_bvh *out, tyn_error *err);
+void tyn_bvh_release(tyn_bvh *bvh);
+/* The nearest t in [t_min, t_max) where o + t d meets a triangle, INFINITY if none;
+ * *triangle (unless NULL) its input index, -1 if none. d need not be unit. */
+float tyn_bvh_hit(const tyn_bvh *bvh, const float o[3], const float d[3], float t_min, float t_max, int *triangle);
+/* Moller-Trumbore in float: t where o + t d meets triangle (a, b, c), edges included,
+ * INFINITY where it misses, the ray is within 1e-6 rad of the triangle's plane or the
+ * triangle has no area above rounding (t may be negative). */
+float tyn_triangle_hit(const float a[3], const float b[3], const float c[3], const float o[3], const float d[3]);
+
 #ifdef __cplusplus
 }
 #endif
