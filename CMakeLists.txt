@@ -109,6 +109,7 @@ add_library(tyndall_objects OBJECT
   src/gl/effect.c
   src/gl/effect_instances.c
   src/gl/effect_maps.c
+  src/gl/iss_occluded.c
   src/gl/light_grid.c
   src/gl/light_point.c
   src/gl/light_spot.c

@@ -17,7 +17,7 @@ static void help(FILE *f)
 {
     fprintf(f,
             "usage: tyndall render SCENE -o OUT.{png,pfm,hdr} [--mode classic|scatter|full|all|raymarch|froxel]\n"
-            "                      [--no-iss] [--cutoff E] [--steps N] [--froxels WxHxD] [--froxel-tile N]\n"
+            "                      [--no-iss] [--iss occluded|unoccluded] [--cutoff E] [--steps N] [--froxels WxHxD] [--froxel-tile N]\n"
             "                      [--temporal] [--march-downsample N] [--shadow-map N]\n"
             "                      [--shadows exact|sorted|map] [--dss table|exact] [--width W --height H] [--time T]\n"
             "                      [--frames N --fps F] [--exposure E|auto]\n"
@@ -48,6 +48,11 @@ static void help(FILE *f)
             "  --shadow-map N   baselines and --shadows map: texels per cube shadow-map face side\n"
             "                   (default 1024)\n"
             "  --no-iss         without indirect single scattering\n"
+            "  --iss unoccluded the paper's indirect single scattering (default): the surfaces' glow\n"
+            "                   from the fog as if no wall or shadow hid any of it\n"
+            "  --iss occluded   less what the scene's geometry and the lights' volumetric shadows\n"
+            "                   hide: 16 backward rays per probe of 4 x 4 pixels, gathered over\n"
+            "                   4 x 4 probes (docs/occluded-iss.md); --mode full only\n"
             "  --cutoff E       each point and spot light only as far as it adds more than the\n"
             "                   radiance E (W/(m^2 sr)) to a pixel: at most E per light and pixel\n"
             "                   lost, and a light costs only the pixels and casters it reaches\n"
@@ -101,6 +106,11 @@ int tyn_cmd_render(int argc, char **argv)
             i++;
         } else if (!strcmp(a, "--shadows")) {
             if (!tyn_cli_parse_shadows("render", a, v, &d.shadows)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--iss")) {
+            if (v && !strcmp(v, "occluded")) d.iss = TYN_ISS_OCCLUDED;
+            else if (v && !strcmp(v, "unoccluded")) d.iss = TYN_ISS_UNOCCLUDED;
+            else { fprintf(stderr, "tyndall render: --iss: expected occluded or unoccluded, got '%s'\n", v ? v : "(nothing)"); return TYN_EXIT_USAGE; }
             i++;
         } else if (!strcmp(a, "--dss")) {
             if (v && !strcmp(v, "table")) d.dss = TYN_DSS_TABLE;

@@ -87,11 +87,19 @@ typedef enum tyn_shadow_method { TYN_SHADOWS_EXACT = 0, TYN_SHADOWS_SORTED, TYN_
  * fetch per end; docs/gl-passes.md); EXACT, the robust segment kernel per pixel
  * (tyn_dss_kernel's float32 mirror: two bicubic Gamma lookups and quadrature fallbacks). */
 typedef enum tyn_dss_method { TYN_DSS_TABLE = 0, TYN_DSS_EXACT } tyn_dss_method;
+/* The indirect single scattering on surfaces (with a medium, unless no_iss), per light:
+ * UNOCCLUDED, the paper's tables, whose backward rays run to infinity through walls and
+ * shadows; OCCLUDED, that less what the scene's geometry and the light's volumetric
+ * shadows remove, from probes of a few backward rays each at a quarter of the resolution
+ * in each direction, walking a hierarchy of the scene's triangles, with each light's
+ * shadow map for the shadows (docs/occluded-iss.md). */
+typedef enum tyn_iss_method { TYN_ISS_UNOCCLUDED = 0, TYN_ISS_OCCLUDED } tyn_iss_method;
 
 typedef struct tyn_renderer_desc {
     int width, height;              /* 0 = the scene's */
     tyn_render_mode mode;
     bool no_iss;                    /* indirect single scattering off */
+    tyn_iss_method iss;             /* how it sees occluders (FULL mode; others: UNOCCLUDED) */
     tyn_shadow_method shadows;
     tyn_dss_method dss;
     tyn_baseline_desc baseline;

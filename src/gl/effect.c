@@ -144,6 +144,7 @@ tyn_renderer *tyn__effect_create(const tyn__effect_init *in, tyn_error *err)
     if (!size_ok(desc->width, desc->height, err)) return NULL;
     tyn_renderer *r = tyn__xcalloc(1, sizeof *r);
     r->desc = *desc;
+    tyn__gl_occluded_init(&r->occluded);
     r->size[0] = desc->width;
     r->size[1] = desc->height;
     r->camera = in->camera;
@@ -220,6 +221,7 @@ void tyn__effect_destroy(tyn_renderer *r)
     tyn__gl_light_destroy(&r->light);
     tyn__gl_shadow_destroy(&r->shadow);
     tyn__gl_map_destroy(&r->map);
+    tyn__gl_occluded_destroy(&r->occluded);
     tyn__gl_surface_destroy(&r->surface);
     tyn__gl_frame_destroy(&r->frame);
     tyn__effect_leave(r, &saved, "renderer: destroying", NULL);
@@ -466,6 +468,13 @@ static tyn__gl_reach light_reach(const tyn_renderer *r, int li, const float lo[3
     return whole && far2 <= radius * radius ? rc : cut;
 }
 
+/* whether this frame's ISS is the occluded one: FULL, a medium, ISS on, the surfaces' terms */
+static bool occluded_iss(const tyn_renderer *r)
+{
+    return r->desc.iss == TYN_ISS_OCCLUDED && r->desc.mode == TYN_MODE_FULL && r->frame.medium && !r->desc.no_iss &&
+           r->frame.surface_terms;
+}
+
 /* per light: steps 1 and 4, step 5, then step 3; adds the CPU seconds of steps 1 and 4 */
 static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
 {
@@ -478,10 +487,13 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
     for (int i = 0; i < f->num_objects && r->desc.radiance_cutoff > 0; i++)
         if (f->objects[i].casts_shadows) tyn_mesh_bounds_placed(&f->objects[i].mesh, f->models + 16 * (size_t)i, lo, hi);
     double brdf = r->desc.radiance_cutoff > 0 ? brdf_max(f) : 0;
-    /* --shadows map: the lights' cube maps, where they or the casters moved */
+    /* --shadows map: the lights' cube maps, where they or the casters moved; the occluded
+     * ISS's shadows from the same maps, whatever the shadows' method */
     bool use_map = r->desc.shadows == TYN_SHADOWS_MAP;
+    bool occluded = occluded_iss(r);
     int map_size = r->desc.baseline.shadow_map_size ? r->desc.baseline.shadow_map_size : TYN__CUBE_MAP_DEFAULT;
-    if (use_map && !tyn__gl_map_begin(&r->map, f, map_size, err)) return false;
+    if ((use_map || occluded) && !tyn__gl_map_begin(&r->map, f, map_size, err)) return false;
+    if (occluded) tyn__gl_occluded_begin(&r->occluded, f);
     for (int li = 0; li < r->num_lights; li++) {
         int eye_count = 0;
         tyn__gl_reach reach = light_reach(r, li, lo, hi, brdf);
@@ -497,6 +509,13 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
         flags.map_range = r->map.range;
         flags.map_size = map_size;
         if (map && tyn__gl_type_of(l)->at_infinity) flags.map_sun = tyn__gl_map_sun(&r->map, li);
+        if (occluded) { /* the probes first, their visibility from the light's map where it has one */
+            flags.occluded = true;
+            flags.probe = r->occluded.spacing;
+            flags.deficit_map = tyn__gl_map_light(&r->map, l);
+            if (flags.deficit_map && tyn__gl_type_of(l)->at_infinity) flags.map_sun = tyn__gl_map_sun(&r->map, li);
+            if (!(ok = tyn__gl_occluded_draw(&r->occluded, &r->light, f, l, flags, err))) break;
+        }
         /* the lit region's mesh adds the in-scattering with its shadows (without volumetric
          * shadows the light pass adds its own, unshadowed; the map shadows the surfaces) */
         if (map && f->medium && flags.volumetric && !(ok = tyn__gl_map_draw(&r->map, &r->light, &r->shadow, f, l, flags, err))) break;

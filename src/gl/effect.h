@@ -27,7 +27,8 @@ struct tyn_renderer {
     tyn__gl_surface_pass surface;
     tyn__gl_shadow_pass shadow;
     tyn__gl_light_pass light;
-    tyn__gl_map_pass map;           /* --shadows map */
+    tyn__gl_map_pass map;           /* --shadows map, and the occluded ISS's visibility */
+    tyn__gl_occluded occluded;      /* the occluded ISS's hierarchy and probes */
     tyn__gl_present_pass present;
     tyn__gl_baselines baselines;
     /* the per-frame state, set by the caller (or by the scene layer's animation) */

@@ -24,7 +24,7 @@ typedef enum tyn__uniform {
     TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT, TYN__U_SPOT_DIR, TYN__U_SPOT_COS, TYN__U_SPOT_LAYER, TYN__U_SPOT_BINS,
     TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH, TYN__U_DIRECT, TYN__U_CALLER_SURFACES, TYN__U_DOWNSAMPLE,
     TYN__U_REACH, TYN__U_JITTER, TYN__U_PREV_VIEW_PROJ, TYN__U_PREV_SLICES, TYN__U_LATTICE, TYN__U_MAP_LAYER, TYN__U_FACE, TYN__U_IMPORT,
-    TYN__U_SUN_SPACE, TYN__U_SUN_INV, TYN__U_SUN_FOOT,
+    TYN__U_SUN_SPACE, TYN__U_SUN_INV, TYN__U_SUN_FOOT, TYN__U_PROBE,
     TYN__U_COUNT
 } tyn__uniform;
 
@@ -467,7 +467,10 @@ enum {
     TYN__V_MEDIUM = 1, TYN__V_VOLUMETRIC = 2, TYN__V_ISS = 4, TYN__V_SHADOWS = 8, TYN__V_SURFACE = 16,
     TYN__V_SORTED = 32, TYN__V_TABLE = 64, TYN__V_SPOT = 128, TYN__V_BOUNDED = 256, TYN__V_OUTSIDE = 512,
     TYN__V_SUN = 1024, TYN__V_LOBE_MIX = 2048, TYN__V_REACH = 4096, TYN__V_MAP = 8192, TYN__V_MESH = 16384,
-    TYN__V_DENSE = 32768 /* a sun in a box dense for its ISS (tyn_sun_iss_grid_layers) */
+    TYN__V_DENSE = 32768, /* a sun in a box dense for its ISS (tyn_sun_iss_grid_layers) */
+    TYN__V_OCCLUDED = 65536, /* the ISS less the probes' deficit (docs/occluded-iss.md) */
+    TYN__V_DEFICIT = 131072  /* the probes themselves: MEDIUM with the type's bits, MAP
+                              * where the light has a map, never SURFACE */
 };
 typedef struct tyn__gl_light_flags {
     bool iss, volumetric, shadows, sorted, table;
@@ -482,6 +485,9 @@ typedef struct tyn__gl_light_flags {
     int map_size;
     const float *map_sun;       /* a sun's: its map's view-projection (16 floats), then a texel in
                                  * metres and depth units per metre */
+    bool occluded;              /* its ISS less the deficit bound on TYN__UNIT_DEFICIT */
+    int probe;                  /* the deficit's probes: one per probe x probe pixels */
+    bool deficit_map;           /* the deficit's visibility from its map (map_range, map_sun) */
 } tyn__gl_light_flags;
 enum { TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256, TYN__GRID_THREADS = 8 };
 typedef struct tyn__gl_light_pass {
@@ -529,6 +535,35 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
  * into the float target and its +-1 into the count image (docs/shadow-map-volumes.md) */
 bool tyn__gl_light_mesh_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light,
                              tyn__gl_light_flags flags, tyn_error *err);
+/* the light's occluded-ISS probes into the target bound (iss_occluded.c's, its viewport
+ * set): the hierarchy's buffers and the light's map bound */
+bool tyn__gl_light_deficit_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light,
+                                tyn__gl_light_flags flags, tyn_error *err);
+
+/* iss_occluded.c: the occluded ISS's probes (docs/occluded-iss.md): the scene's triangles
+ * in a hierarchy (src/geom/bvh.c) in two shader storage buffers, rebuilt when an object
+ * moved; a probe target of one texel per `spacing` x `spacing` pixels: the width / 160
+ * rounded, 1 to TYN__ISS_PROBE_MAX (the gather's 4 x 4 probes the same part of any image) */
+enum { TYN__ISS_PROBE_MAX = 4, TYN__UNIT_DEFICIT = 18, TYN__BINDING_OCC_NODES = 9, TYN__BINDING_OCC_TRIS = 10 };
+typedef struct tyn__gl_occluded {
+    GLuint ssbo_nodes, ssbo_tris, fbo, tex[4]; /* the probes: the Lambert term's integrals
+                                                * occluded (alpha 1 on a surface) and not,
+                                                * the Phong lobe's occluded and not */
+    int size[2];                    /* the probe target's */
+    int spacing;                    /* pixels per probe and side */
+    float *models;                  /* what the hierarchy was built for */
+    int models_n;                   /* -1: nothing built */
+    int triangles, nodes;
+    double build_ms;                /* the last rebuild's CPU time */
+} tyn__gl_occluded;
+void tyn__gl_occluded_init(tyn__gl_occluded *o);
+void tyn__gl_occluded_destroy(tyn__gl_occluded *o);
+/* before the lights: the hierarchy as the objects are placed now, its buffers bound, the
+ * probe target of the frame's size */
+void tyn__gl_occluded_begin(tyn__gl_occluded *o, tyn__gl_frame *f);
+/* light's probes drawn and bound on TYN__UNIT_DEFICIT and the three next; the frame's target bound again */
+bool tyn__gl_occluded_draw(tyn__gl_occluded *o, tyn__gl_light_pass *lp, tyn__gl_frame *f, const tyn_light *light,
+                           tyn__gl_light_flags flags, tyn_error *err);
 
 /* cube_maps.c: the point and spot lights' cube shadow maps of radial distance (the
  * baselines', --shadows map's): one GL_TEXTURE_CUBE_MAP_ARRAY of DEPTH_COMPONENT32F, six

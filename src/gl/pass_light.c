@@ -28,6 +28,7 @@ static int variant_key(const tyn__gl_frame *f, const tyn__gl_light_type *type, t
     if (f->medium && f->medium->bounded) k |= TYN__V_BOUNDED | (flags.outside ? TYN__V_OUTSIDE : 0);
     if (isfinite(flags.reach.radius)) k |= TYN__V_REACH;
     if (flags.map) k |= TYN__V_MAP;
+    if (flags.occluded && (k & TYN__V_ISS) && (k & TYN__V_SURFACE)) k |= TYN__V_OCCLUDED;
     return type->variant(f, k);
 }
 
@@ -35,22 +36,26 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
 {
     for (int i = 0; i < p->num_variants; i++) /* a few dozen at most: the combinations in use */
         if (p->variants[i].key == key) return p->variants[i].prog;
-    char defines[600];
+    char defines[800];
     snprintf(defines, sizeof defines,
              "%s#define TYN_LIGHT_MEDIUM %d\n#define TYN_LIGHT_VOLUMETRIC %d\n#define TYN_LIGHT_ISS %d\n"
              "#define TYN_LIGHT_SHADOWS %d\n#define TYN_LIGHT_SURFACE %d\n#define TYN_LIGHT_SORTED %d\n"
              "#define TYN_LIGHT_TABLE %d\n#define TYN_LIGHT_SPOT %d\n#define TYN_LIGHT_BOUNDED %d\n"
              "#define TYN_LIGHT_OUTSIDE %d\n#define TYN_LIGHT_SUN %d\n#define TYN_LIGHT_LOBE_MIX %d\n"
-             "#define TYN_LIGHT_REACH %d\n#define TYN_LIGHT_MAP %d\n#define TYN_LIGHT_MESH %d\n#define TYN_LIGHT_DENSE %d\n",
+             "#define TYN_LIGHT_REACH %d\n#define TYN_LIGHT_MAP %d\n#define TYN_LIGHT_MESH %d\n#define TYN_LIGHT_DENSE %d\n"
+             "#define TYN_LIGHT_OCCLUDED %d\n#define TYN_LIGHT_DEFICIT %d\n",
              tyn__gl_slots_define, !!(key & TYN__V_MEDIUM), !!(key & TYN__V_VOLUMETRIC), !!(key & TYN__V_ISS),
              !!(key & TYN__V_SHADOWS), !!(key & TYN__V_SURFACE), !!(key & TYN__V_SORTED), !!(key & TYN__V_TABLE),
              !!(key & TYN__V_SPOT), !!(key & TYN__V_BOUNDED), !!(key & TYN__V_OUTSIDE), !!(key & TYN__V_SUN),
              !!(key & TYN__V_LOBE_MIX), !!(key & TYN__V_REACH), !!(key & TYN__V_MAP), !!(key & TYN__V_MESH),
-             !!(key & TYN__V_DENSE));
+             !!(key & TYN__V_DENSE), !!(key & TYN__V_OCCLUDED), !!(key & TYN__V_DEFICIT));
     /* a variant with neither the medium nor the surfaces adds nothing and reads no light */
-    tyn__uniform uniforms[14];
+    tyn__uniform uniforms[16];
     int nu = 0;
-    if (key & (TYN__V_MEDIUM | TYN__V_SURFACE)) { uniforms[nu++] = TYN__U_LIGHT_POS; uniforms[nu++] = TYN__U_LIGHT_I; }
+    if (key & (TYN__V_MEDIUM | TYN__V_SURFACE)) {
+        uniforms[nu++] = TYN__U_LIGHT_POS;
+        if (!(key & TYN__V_DEFICIT)) uniforms[nu++] = TYN__U_LIGHT_I; /* the probes: per unit intensity */
+    }
     if (key & TYN__V_SPOT) { uniforms[nu++] = TYN__U_SPOT_DIR; uniforms[nu++] = TYN__U_SPOT_COS; }
     if ((key & TYN__V_SPOT) && (key & TYN__V_ISS) && (key & TYN__V_SURFACE)) {
         uniforms[nu++] = TYN__U_SPOT_LAYER;
@@ -60,19 +65,22 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
     if (key & TYN__V_SURFACE) uniforms[nu++] = TYN__U_DIRECT;
     if ((key & TYN__V_REACH) && (key & (TYN__V_MEDIUM | TYN__V_SURFACE))) uniforms[nu++] = TYN__U_REACH;
     bool vol = (key & TYN__V_VOLUMETRIC) && (key & TYN__V_MEDIUM);
-    if ((key & TYN__V_MAP) && (key & TYN__V_SUN) && ((key & TYN__V_SURFACE) || vol)) {
+    bool deficit = key & TYN__V_DEFICIT; /* the occluded ISS's probes: the map's visibility */
+    if ((key & TYN__V_MAP) && (key & TYN__V_SUN) && ((key & TYN__V_SURFACE) || vol || deficit)) {
         /* a sun's map: the surfaces' shadows, the count's start at the box's entry */
         uniforms[nu++] = TYN__U_SUN_SPACE;
         uniforms[nu++] = TYN__U_SUN_FOOT;
         uniforms[nu++] = TYN__U_MAP_LAYER;
-    } else if ((key & TYN__V_MAP) && (key & TYN__V_SURFACE)) { /* the surfaces' shadows from the map */
+    } else if ((key & TYN__V_MAP) && ((key & TYN__V_SURFACE) || deficit)) { /* the surfaces' shadows from the map */
         uniforms[nu++] = TYN__U_SHADOW_FAR;
         uniforms[nu++] = TYN__U_SHADOW_TEXEL;
         uniforms[nu++] = TYN__U_MAP_LAYER;
     }
     if (key & TYN__V_MESH) uniforms[nu++] = TYN__U_VIEW_PROJ;
+    if (key & (TYN__V_DEFICIT | TYN__V_OCCLUDED)) uniforms[nu++] = TYN__U_PROBE;
     const tyn__gl_program_desc d = {key & TYN__V_MESH ? "lit_mesh.vert" : "fullscreen.vert", "light.frag",
-                                    "cube_map.glsl light_common.glsl light_spot.glsl light_sun.glsl light_point.glsl", defines, uniforms, nu};
+                                    "cube_map.glsl light_common.glsl light_spot.glsl light_sun.glsl light_point.glsl light_occluded.glsl",
+                                    defines, uniforms, nu};
     tyn__gl_program *v = tyn__xcalloc(1, sizeof *v);
     if (!tyn__gl_program_link_kept(&d, v, &p->kept, err)) {
         free(v);
@@ -156,12 +164,13 @@ static const tyn__gl_program *use_variant(tyn__gl_light_pass *p, tyn__gl_frame *
         float l4[4];
         tyn__gl_light4(light, l4);
         tyn__gl_set_3fv(g, TYN__U_LIGHT_POS, l4);
-        tyn__gl_set_3fv(g, TYN__U_LIGHT_I, light->intensity);
+        if (!(key & TYN__V_DEFICIT)) tyn__gl_set_3fv(g, TYN__U_LIGHT_I, light->intensity);
     }
     tyn__gl_type_of(light)->bind(p, g, key, flags->index, light); /* the type's tables (tyn__gl_light_tables) and uniforms */
     if (g->loc[TYN__U_EYE_COUNT] >= 0) tyn__gl_set_1i(g, TYN__U_EYE_COUNT, flags->eye_count);
     if (g->loc[TYN__U_DIRECT] >= 0) tyn__gl_set_1f(g, TYN__U_DIRECT, f->direct_terms ? 1.0f : 0.0f);
     if (g->loc[TYN__U_REACH] >= 0) tyn__gl_set_1f(g, TYN__U_REACH, flags->reach.radius);
+    if (g->loc[TYN__U_PROBE] >= 0) tyn__gl_set_1i(g, TYN__U_PROBE, flags->probe);
     if (g->loc[TYN__U_MAP_LAYER] >= 0) tyn__gl_set_1i(g, TYN__U_MAP_LAYER, flags->index);
     if (g->loc[TYN__U_SHADOW_FAR] >= 0) tyn__gl_set_1f(g, TYN__U_SHADOW_FAR, flags->map_range);
     if (g->loc[TYN__U_SHADOW_TEXEL] >= 0) tyn__gl_set_1f(g, TYN__U_SHADOW_TEXEL, 2.0f / (float)flags->map_size);
@@ -210,5 +219,21 @@ bool tyn__gl_light_mesh_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_
     tyn__gl_set_mat4(g, TYN__U_VIEW_PROJ, f->view_proj);
     glBindVertexArray(f->vao_empty);
     glDrawArraysIndirect(GL_TRIANGLES, NULL);
+    return true;
+}
+
+bool tyn__gl_light_deficit_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light,
+                                tyn__gl_light_flags flags, tyn_error *err)
+{
+    /* the type's bits and the medium's; the ray's own stretches, not the eye's table */
+    int key = variant_key(f, tyn__gl_type_of(light), flags);
+    key &= TYN__V_MEDIUM | TYN__V_SPOT | TYN__V_BOUNDED | TYN__V_OUTSIDE | TYN__V_SUN | TYN__V_REACH;
+    key |= TYN__V_DEFICIT | (flags.deficit_map ? TYN__V_MAP : 0);
+    static const GLenum color[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2, GL_COLOR_ATTACHMENT3};
+    glDrawBuffers(4, color);
+    static const tyn__gl_pass_state st = {.no_depth_write = true};
+    tyn__gl_apply(&f->state, &st);
+    if (!use_variant(p, f, light, &flags, key, err)) return false;
+    tyn__gl_frame_fullscreen(f);
     return true;
 }

@@ -53,20 +53,21 @@ vec3 stretch(PixelRay pr, vec3 u, float t, float h, float a, float b)
     return sg * light_stretch(pr, u, t, h, lo, hi);
 }
 
-/* the pixel's ray u against the light: t, the distance along it to the point nearest the
- * light, h, the light's distance from it, and what its stretches share */
-PixelRay ray_setup(vec3 u, out float t, out float h)
+/* the ray o + x u (the pixel's from the eye, or a backward ray from a surface) against the
+ * light: t, the distance along it to the point nearest the light, h, the light's distance
+ * from it, and what its stretches share */
+PixelRay ray_setup(vec3 o, vec3 u, out float t, out float h)
 {
-    vec3 a = uLightPos - uCamPos;
+    vec3 a = uLightPos - o;
     t = dot(a, u);
     vec3 w = vec3(diff_of_products(a.y, u.z, a.z, u.y), diff_of_products(a.z, u.x, a.x, u.z),
                   diff_of_products(a.x, u.y, a.y, u.x)); /* a x u */
     h = length(w);
-    PixelRay pr = pixel_ray();
+    PixelRay pr = pixel_ray(o);
     if (kMedium) table_row(pr, t, h);
     light_ray(pr, u, w, t, h);
 #if TYN_LIGHT_BOUNDED
-    vec2 span = medium_span(uCamPos, u);
+    vec2 span = medium_span(o, u);
     pr.b0 = span.x;
     pr.b1 = span.y > span.x ? span.y : span.x;
     pr.c0 = pr.b0;
@@ -114,7 +115,7 @@ void main()
     ivec2 ip = ivec2(gl_FragCoord.xy);
     float d = texelFetch(uDist, ip, 0).r;
     float t, h;
-    PixelRay pr = ray_setup(u, t, h);
+    PixelRay pr = ray_setup(uCamPos, u, t, h);
     float x = vH.w > 0.0 ? max(dot(vH.xyz - uCamPos * vH.w, u) / vH.w, 0.0) : 1.0 / 0.0;
 #if TYN_LIGHT_SUN
     if (x < pr.b0) discard; /* before the box: the count starts at its entry */
@@ -124,14 +125,14 @@ void main()
     imageAtomicAdd(uCount, ip, gl_FrontFacing ? 1u : 0xffffffffu);
     oColor = vec4((gl_FrontFacing ? -1.0 : 1.0) * uScat * uLightI * (1.0 / (4.0 * PI_F)) * F, 0.0);
 }
-#else
+#elif !TYN_LIGHT_DEFICIT /* the deficit's main: light_occluded.glsl */
 void main()
 {
     vec3 u = view_ray(gl_FragCoord.xy);
     ivec2 ip = ivec2(gl_FragCoord.xy);
     float d = texelFetch(uDist, ip, 0).r;
     float t, h;
-    PixelRay pr = ray_setup(u, t, h);
+    PixelRay pr = ray_setup(uCamPos, u, t, h);
 
     int c0 = kShadows ? uEyeCount : 0; /* volumes containing the eye: the faces behind the
                                        * surface, which would give it, are not in the list */
@@ -292,7 +293,13 @@ void main()
             S += uDirect * fall * uLightI * inv_l2 * exp(-ext * lpath) * (dif.rgb / PI_F * ndl + spc * spec);
         }
 #if TYN_LIGHT_ISS
+#if TYN_LIGHT_OCCLUDED
+        /* scaled by what the walls and the shadows leave of it (light_occluded.glsl) */
+        if (kMedium && kIss)
+            S += deficit_ratio(ip, d, nrm, dif.rgb, spc) * light_iss(P, nrm, R, ld, l, ndl, rdl, dif, spc4, ext, lpath);
+#else
         if (kMedium && kIss) S += light_iss(P, nrm, R, ld, l, ndl, rdl, dif, spc4, ext, lpath);
+#endif
 #endif
 #if TYN_LIGHT_REACH
         if (l > uReach) S = vec3(0.0); /* beyond the reach: the light adds nothing here */

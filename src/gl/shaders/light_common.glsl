@@ -35,12 +35,12 @@ const bool kSortedOrder = TYN_LIGHT_SORTED != 0;   // --shadows sorted
 const bool kTable = TYN_LIGHT_TABLE != 0;          // the stretches from this light's table
 const bool kMap = TYN_LIGHT_MAP != 0;              // --shadows map: the surfaces' shadows from the
                                                    // map, the volumetric ones from the lit region's mesh
-#if TYN_LIGHT_MAP && TYN_LIGHT_SURFACE && !TYN_LIGHT_SUN
+#if TYN_LIGHT_MAP && (TYN_LIGHT_SURFACE || TYN_LIGHT_DEFICIT) && !TYN_LIGHT_SUN
 layout(binding = 15) uniform samplerCubeArrayShadow uMapShadow; // cube_maps.c's
 uniform int uMapLayer;                             // the light's cube in it
 uniform float uShadowFar, uShadowTexel;            // its radial range; 2 / texels per side
 #endif
-#if TYN_LIGHT_MAP && TYN_LIGHT_SUN && (TYN_LIGHT_SURFACE || (TYN_LIGHT_VOLUMETRIC && TYN_LIGHT_MEDIUM))
+#if TYN_LIGHT_MAP && TYN_LIGHT_SUN && (TYN_LIGHT_SURFACE || TYN_LIGHT_DEFICIT || (TYN_LIGHT_VOLUMETRIC && TYN_LIGHT_MEDIUM))
 // a sun's orthographic map over the fog box (pass_shadow_map.c): its layer, its
 // view-projection (to [-1, 1] over the box), a texel in metres and depth units per metre
 layout(binding = 17) uniform sampler2DArrayShadow uSunMapShadow;
@@ -80,8 +80,10 @@ struct PixelRay {
     float sr, sphi, sbo, sbi;       /* a spot: the ray against its cone (spot_row) */
     float phase;                    /* a sun: p~ at the ray's one scattering angle */
     vec3 g0, scale;                 /* the cumulative variants' (cumulative_setup) */
+    vec3 o;                         /* the ray's origin: the eye, or a surface point's backward
+                                     * ray (the occluded ISS's deficit) */
 };
-PixelRay pixel_ray() { return PixelRay(0.0, 0.0, 0.0, 0.0, 0.0, 1.0 / 0.0, 0.0, 1.0 / 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, vec3(0.0), vec3(0.0)); }
+PixelRay pixel_ray(vec3 o) { return PixelRay(0.0, 0.0, 0.0, 0.0, 0.0, 1.0 / 0.0, 0.0, 1.0 / 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, vec3(0.0), vec3(0.0), o); }
 
 /* the pixel's row of the light's table and its angles */
 void table_row(inout PixelRay pr, float t, float h)
@@ -175,7 +177,7 @@ vec3 outside_factor(PixelRay pr, vec3 u, float t, float h, float a0, float a1)
     for (int q = 0; q < 4; q++) {
         float al = a0 + (a1 - a0) * GL4_X[q], th = pr.gam + al;
         float x = D * sin(al) / sin(th);
-        vec3 Q = uCamPos + x * u, w = uLightPos - Q;
+        vec3 Q = pr.o + x * u, w = uLightPos - Q;
         float r = length(w), l = medium_length(Q, w / r, r);
         vec3 f = GL4_W[q] * phase_table(th) * exp(-uExt * (hh * (tan(0.5 * th) - z0)));
         num += f * exp(uExt * (r - l));

@@ -9,7 +9,7 @@
  * of exponentials over at most three pieces (as the reference's sun_stretch) */
 vec3 sun_stretch_from(vec3 o, vec3 u, float b0, float x0, float x1);
 vec3 sun_stretch_faces(vec3 D, vec3 u, float b0, float x0, float x1);
-vec3 sun_stretch(PixelRay pr, vec3 u, float x0, float x1) { return pr.phase * sun_stretch_from(uCamPos, u, pr.b0, x0, x1); }
+vec3 sun_stretch(PixelRay pr, vec3 u, float x0, float x1) { return pr.phase * sun_stretch_from(pr.o, u, pr.b0, x0, x1); }
 
 /* the piece [a, b] of sun_stretch_from, where one face of the box is nearest towards the
  * sun all along (l(x) = A + B x for that face) */

@@ -1,0 +1,231 @@
+// light.frag's occluded ISS (docs/occluded-iss.md): what the walls and the volumetric
+// shadows remove from the paper's unoccluded ISS. TYN_LIGHT_DEFICIT: its own main, a probe
+// per uProbe x uProbe block of pixels (iss_occluded.c), N backward rays from the surface
+// point, each ending at its first hit in the scene's hierarchy (src/geom/bvh.c) and
+// shadowed where the light's shadow map says so; TYN_LIGHT_OCCLUDED: the light pass's
+// ISS less the deficit gathered from the probes around the pixel.
+uniform int uProbe;           // pixels per probe and side (iss_occluded.c's spacing)
+const int DEFICIT_DIRS = 16;  // backward rays per probe: over the 4 x 4 probes of a block, 256
+const int DEFICIT_STRETCHES = 8; // visibility samples along each ray's lit part
+const int LOBE_DIRS = 8;      // backward rays per probe in a Phong lobe (a specular surface's)
+
+#if TYN_LIGHT_DEFICIT
+layout(std430, binding = 9) readonly buffer OccNodes { vec4 occ_node[]; }; // tyn_bvh's nodes, 2 per node
+layout(std430, binding = 10) readonly buffer OccTris { vec4 occ_tri[]; };  // its triangles, 3 per triangle
+
+PixelRay ray_setup(vec3 o, vec3 u, out float t, out float h);
+vec3 stretch(PixelRay pr, vec3 u, float t, float h, float a, float b);
+
+/* tyn_triangle_hit's float operations: t where o + t d meets the triangle, inf if not */
+float triangle_hit(vec3 a, vec3 b, vec3 c, vec3 o, vec3 d)
+{
+    vec3 e1 = b - a, e2 = c - a, s = o - a, p = cross(d, e2);
+    float det = dot(e1, p);
+    if (!(det * det > 1e-12 * dot(d, d) * dot(e1, e1) * dot(e2, e2))) return 1.0 / 0.0;
+    float inv = 1.0 / det, u = dot(s, p) * inv;
+    if (!(u >= 0.0 && u <= 1.0)) return 1.0 / 0.0;
+    vec3 q = cross(s, e1);
+    float v = dot(d, q) * inv;
+    if (!(v >= 0.0 && u + v <= 1.0)) return 1.0 / 0.0;
+    return dot(e2, q) * inv;
+}
+
+/* the ray's entry and exit of node i's box */
+vec2 node_slab(int i, vec3 o, vec3 inv)
+{
+    vec3 a = (occ_node[2 * i].xyz - o) * inv, b = (occ_node[2 * i + 1].xyz - o) * inv;
+    vec3 lo = min(a, b), hi = max(a, b);
+    return vec2(max(max(lo.x, lo.y), lo.z), min(min(hi.x, hi.y), hi.z));
+}
+
+/* the nearest hit of o + t d, t in (0, t_max), in the hierarchy (tyn_bvh_hit's walk) */
+float occluder_hit(vec3 o, vec3 d, float t_max)
+{
+    vec3 dd = d;
+    for (int c = 0; c < 3; c++) if (abs(dd[c]) < 1e-30) dd[c] = 1e-30;
+    vec3 inv = 1.0 / dd;
+    float best = t_max;
+    int stack[40];
+    int top = 1;
+    stack[0] = 0;
+    while (top > 0) {
+        int i = stack[--top];
+        vec2 s = node_slab(i, o, inv);
+        if (!(s.x <= s.y && s.y >= 0.0 && s.x <= best)) continue;
+        int index = floatBitsToInt(occ_node[2 * i].w), count = floatBitsToInt(occ_node[2 * i + 1].w);
+        if (count > 0 || index < 0) {
+            for (int k = index; k < index + count; k++) {
+                float t = triangle_hit(occ_tri[3 * k].xyz, occ_tri[3 * k + 1].xyz, occ_tri[3 * k + 2].xyz, o, d);
+                if (t >= 0.0 && t < best) best = t;
+            }
+            continue;
+        }
+        vec2 a = node_slab(index, o, inv), b = node_slab(index + 1, o, inv);
+        bool left_first = a.x <= b.x;
+        if (top < 39) stack[top++] = left_first ? index + 1 : index;
+        if (top < 40) stack[top++] = left_first ? index : index + 1;
+    }
+    return best;
+}
+
+/* the light's visibility at a point of the medium, from its shadow map */
+float deficit_visibility(vec3 Q)
+{
+#if TYN_LIGHT_SUN
+    return sun_map_visibility(Q, vec3(0.0));
+#else
+    return cube_visibility(uMapShadow, float(uMapLayer), uLightPos, Q, vec3(0.0), uShadowFar, uShadowTexel);
+#endif
+}
+
+/* a hash of three integers in [0, 1) (the probes' jitter: fixed, so a frame is the same twice) */
+float hash3(uvec3 v)
+{
+    v = v * 1664525u + 1013904223u;
+    v.x += v.y * v.z; v.y += v.z * v.x; v.z += v.x * v.y;
+    v ^= v >> 16u;
+    v.x += v.y * v.z; v.y += v.z * v.x; v.z += v.x * v.y;
+    return float(v.x >> 8) * (1.0 / 16777216.0);
+}
+
+/* the in-scattering arriving at P along the backward ray P + x w, per unit sigma_s I /
+ * (4 pi): unocc, the whole ray's (the paper's), and occ, its part before the first hit
+ * weighted by the light's visibility from its map at DEFICIT_STRETCHES points (uniform
+ * in the angle the ray subtends at a positional light, where its 1 / r^2 peak is; in x
+ * for a sun), each stretch between them the type's exact integral */
+void ray_arriving(vec3 P, vec3 w, out vec3 occ, out vec3 unocc)
+{
+    float t, h;
+    PixelRay pr = ray_setup(P, w, t, h);
+    unocc = stretch(pr, w, t, h, 0.0, 1.0 / 0.0);
+    occ = vec3(0.0);
+    float hit = occluder_hit(P, w, 1.0 / 0.0);
+    float lo = max(pr.c0, 0.0), hi = min(pr.c1, hit);
+    if (!(hi > lo)) return;
+#if TYN_LIGHT_SUN
+    if (isinf(hi)) { occ = unocc; return; } /* (a sun has a medium that ends) */
+    float p0 = lo, p1 = hi;
+#else
+    float p0 = atan(h, t - lo), p1 = isinf(hi) ? PI_F : atan(h, t - hi);
+#endif
+    float xa = lo;
+    for (int j = 0; j < DEFICIT_STRETCHES; j++) {
+        float pm = mix(p0, p1, (float(j) + 0.5) / float(DEFICIT_STRETCHES));
+        float pb = mix(p0, p1, float(j + 1) / float(DEFICIT_STRETCHES));
+#if TYN_LIGHT_SUN
+        float xm = pm, xb = j + 1 == DEFICIT_STRETCHES ? hi : pb;
+#else
+        float xm = t - h * cos(pm) / sin(pm), xb = j + 1 == DEFICIT_STRETCHES ? hi : t - h * cos(pb) / sin(pb);
+#endif
+        float V = deficit_visibility(P + xm * w);
+        if (V > 0.0) occ += V * stretch(pr, w, t, h, xa, xb);
+        xa = xb;
+    }
+    occ = min(occ, unocc);
+}
+
+/* The probe at its block's middle pixel: the ISS's integrals over its backward rays,
+ * occluded and not, per unit sigma_s I / (4 pi), for the Lambert term ((1 / pi) int L
+ * cos dw; oLambertOcc.a = 1 on a surface) and the Phong lobe's (int (r + 1) / (2 pi)
+ * cos^r L dw). The light pass scales the tables' ISS by their ratio (deficit_ratio): a
+ * ratio estimator, exact where nothing occludes, and as exact relative to what is left
+ * where nearly everything is (a room). DEFICIT_DIRS directions stratified over the 4 x 4
+ * probes of a block together (each probe a 4 x 4 subset of a 16 x 16 grid, so that the
+ * gather's 16 probes hold 256): a positional light's around the direction to it, psi of
+ * density 2 (pi - psi) / pi^2 (the in-scattering's (pi - psi) / sin psi without
+ * extinction, times dw = sin psi dpsi dphi), a sun's cosine-distributed; the lobe's
+ * LOBE_DIRS by its own density (4 x 2 per probe). */
+layout(location = 1) out vec4 oLambertUn;
+layout(location = 2) out vec4 oLobeOcc;
+layout(location = 3) out vec4 oLobeUn;
+void main()
+{
+    ivec2 pc = ivec2(gl_FragCoord.xy), full = ivec2(uSize);
+    ivec2 ip = min(pc * uProbe + uProbe / 2, full - 1);
+    float d = texelFetch(uDist, ip, 0).r;
+    oColor = oLambertUn = oLobeOcc = oLobeUn = vec4(0.0);
+    if (isinf(d)) return;
+    vec3 u = view_ray(vec2(ip) + 0.5), n = texelFetch(uNormal, ip, 0).xyz;
+    vec3 P = uCamPos + d * u, R = u - 2.0 * dot(u, n) * n;
+    vec4 dif = texelFetch(uDiffuseT, ip, 0);
+    vec3 spc = texelFetch(uSpecularT, ip, 0).rgb;
+    P += n * (1e-4 * max(d, 1e-3)); /* off the surface it starts on */
+    int q = (pc.x & 3) + 4 * (pc.y & 3);
+    vec3 occ = vec3(0.0), un = vec3(0.0), ax, bx, z, o1, u1;
+#if TYN_LIGHT_SUN
+    z = n;
+#else
+    z = normalize(uLightPos - P);
+#endif
+    frame_around(z, ax, bx);
+    for (int k = 0; k < DEFICIT_DIRS && dif.r + dif.g + dif.b > 0.0; k++) {
+        float s1 = (float(4 * (k & 3) + (q & 3)) + hash3(uvec3(pc, 2 * k))) / 16.0;
+        float s2 = (float(4 * (k >> 2) + (q >> 2)) + hash3(uvec3(pc, 2 * k + 1))) / 16.0;
+        float phi = 2.0 * PI_F * s2, weight;
+        vec3 w;
+#if TYN_LIGHT_SUN
+        float ct = sqrt(1.0 - s1), st = sqrt(s1);
+        w = ct * z + st * (cos(phi) * ax + sin(phi) * bx);
+        weight = 1.0; /* cos / pi over the density cos / pi */
+#else
+        float psi = PI_F * (1.0 - sqrt(1.0 - s1)), sp = sin(psi);
+        w = cos(psi) * z + sp * (cos(phi) * ax + sin(phi) * bx);
+        weight = max(dot(w, n), 0.0) * sp * PI_F * PI_F / max(PI_F - psi, 1e-6); /* (cos / pi) / density */
+#endif
+        if (dot(w, n) <= 0.0) continue;
+        ray_arriving(P, w, o1, u1);
+        occ += weight * o1;
+        un += weight * u1;
+    }
+    oColor = vec4(occ / float(DEFICIT_DIRS), 1.0);
+    oLambertUn = vec4(un / float(DEFICIT_DIRS), 0.0);
+    occ = un = vec3(0.0);
+    frame_around(R, ax, bx);
+    for (int k = 0; k < LOBE_DIRS && spc.r + spc.g + spc.b > 0.0; k++) {
+        float s1 = (float(4 * (k & 3) + (q & 3)) + hash3(uvec3(pc, 64 + 2 * k))) / 16.0;
+        float s2 = (float(4 * (k >> 2) + (q >> 2)) + hash3(uvec3(pc, 65 + 2 * k))) / 8.0;
+        float ca = pow(max(s1, 1e-12), 1.0 / (dif.a + 1.0)), sa = sqrt(max(1.0 - ca * ca, 0.0)), phi = 2.0 * PI_F * s2;
+        vec3 w = ca * R + sa * (cos(phi) * ax + sin(phi) * bx);
+        if (dot(w, n) <= 0.0) continue;
+        ray_arriving(P, w, o1, u1);
+        occ += o1;
+        un += u1;
+    }
+    oLobeOcc = vec4(occ / float(LOBE_DIRS), 0.0);
+    oLobeUn = vec4(un / float(LOBE_DIRS), 0.0);
+}
+#endif
+
+#if TYN_LIGHT_OCCLUDED
+layout(binding = 18) uniform sampler2D uLambertOcc; // the probes (TYN_LIGHT_DEFICIT)
+layout(binding = 19) uniform sampler2D uLambertUn;
+layout(binding = 20) uniform sampler2D uLobeOcc;
+layout(binding = 21) uniform sampler2D uLobeUn;
+
+/* the occluded ISS over the unoccluded at the pixel ip (its surface at distance d, normal
+ * n, albedos rho_d and rho_s), per channel: the ratio of the sums over the 4 x 4 probes
+ * around it (each holds other directions), each probe weighted by how near its point is
+ * to the pixel's tangent plane and how alike their normals are; 1 where no probe serves */
+vec3 deficit_ratio(ivec2 ip, float d, vec3 n, vec3 rho_d, vec3 rho_s)
+{
+    ivec2 np = textureSize(uLambertOcc, 0), full = ivec2(uSize);
+    ivec2 base = ivec2(floor(vec2(ip - uProbe / 2) / float(uProbe))) - 1; /* the probes around ip: base .. base + 3 */
+    vec3 P = uCamPos + d * view_ray(vec2(ip) + 0.5), occ = vec3(0.0), un = vec3(0.0);
+    for (int j = 0; j < 4; j++)
+        for (int i = 0; i < 4; i++) {
+            ivec2 pc = clamp(base + ivec2(i, j), ivec2(0), np - 1);
+            vec4 v = texelFetch(uLambertOcc, pc, 0);
+            ivec2 pp = min(pc * uProbe + uProbe / 2, full - 1);
+            float dp = texelFetch(uDist, pp, 0).r;
+            if (!(v.a > 0.0) || isinf(dp)) continue;
+            vec3 Pp = uCamPos + dp * view_ray(vec2(pp) + 0.5), npn = texelFetch(uNormal, pp, 0).xyz;
+            float plane = abs(dot(n, Pp - P)) / (0.01 * d + 1e-6), cn = max(dot(n, npn), 0.0);
+            float wt = exp(-plane * plane) * cn * cn * cn * cn;
+            occ += wt * (rho_d * v.rgb + rho_s * texelFetch(uLobeOcc, pc, 0).rgb);
+            un += wt * (rho_d * texelFetch(uLambertUn, pc, 0).rgb + rho_s * texelFetch(uLobeUn, pc, 0).rgb);
+        }
+    vec3 r;
+    for (int c = 0; c < 3; c++) r[c] = un[c] > 0.0 ? clamp(occ[c] / un[c], 0.0, 1.0) : 1.0;
+    return r;
+}
+#endif
