@@ -15,7 +15,7 @@ const tyn__gl_block_member tyn__gl_frame_members[] = {
     MEMBER("uMuScale", mu_scale), MEMBER("uScat", scat),              MEMBER("uMedium", medium),
     MEMBER("uAmbient", ambient), MEMBER("uSize", size),               MEMBER("uRayOff", ray_off),
     MEMBER("uMediumLo", box_lo),
-    MEMBER("uBounded", bounded), MEMBER("uMediumHi", box_hi),
+    MEMBER("uBounded", bounded), MEMBER("uMediumHi", box_hi),     MEMBER("uPhaseG", phase_g),
 };
 const int tyn__gl_frame_num_members = sizeof tyn__gl_frame_members / sizeof tyn__gl_frame_members[0];
 
@@ -97,6 +97,12 @@ bool tyn__gl_frame_set_phase(tyn__gl_frame *f, const tyn_phase *phase, tyn_error
     f->surf = sf;
     f->reach_phase = tyn_reach_phase_of(phase);
     f->phase_serial++;
+    double g_sum = 0; /* 2 pi int p cos sin dtheta, midpoint rule */
+    for (int i = 0; i < 2048; i++) {
+        double th = TYN__PI * (i + 0.5) / 2048;
+        g_sum += tyn_phase_eval(phase, th) * cos(th) * sin(th);
+    }
+    f->phase_g = (float)(2 * TYN__PI * g_sum * TYN__PI / 2048);
     f->tex_gamma = texture_array(g.n_angle, g.n_lambda, 2, g.data);
     f->iss_layers = -1; /* tex_surface made by tyn__gl_frame_iss_layers */
     tyn__gl_frame_iss_layers(f);
@@ -468,6 +474,7 @@ void tyn__gl_frame_begin(tyn__gl_frame *f)
     }
     b->size[0] = (float)f->width;
     b->size[1] = (float)f->height;
+    b->phase_g = f->phase_g;
     glNamedBufferSubData(f->ubo, 0, sizeof *b, b);
     tyn__gl_frame_iss_layers(f);
     tyn__gl_frame_bind_block(f);

@@ -148,7 +148,7 @@ typedef struct tyn__gl_frame_block {
     float size[2], ray_off[2];      /* ox, oy */
     float box_lo[3];                /* medium.bounds (bounded: 1), else unused */
     uint32_t bounded;               /* GLSL bool */
-    float box_hi[3], pad2;
+    float box_hi[3], phase_g;       /* the phase function's mean cosine (the occluded ISS's sampling) */
 } tyn__gl_frame_block;
 _Static_assert(sizeof(tyn__gl_frame_block) == 160, "tyn__gl_frame_block mirrors frame.glsl's std140 block");
 _Static_assert(offsetof(tyn__gl_frame_block, cam_f) == 16 && offsetof(tyn__gl_frame_block, ext) == 64 &&
@@ -222,6 +222,7 @@ typedef struct tyn__gl_frame {
     int *iss_layer;                 /* per material: its layer in tex_surface */
     int iss_layers;                 /* Phong layers in tex_surface */
     unsigned phase_serial;          /* counts tyn__gl_frame_set_phase's changes of the tables */
+    float phase_g;                  /* its mean cosine */
     tyn__gl_mesh *meshes;           /* per mesh (tyn__gl_frame_add_mesh), expanded per corner,
                                      * object space */
     int num_meshes, meshes_cap;

@@ -11,7 +11,7 @@ layout(std140, binding = 7) uniform Frame {
     vec3 uAmbient; float uFramePad0;     // the ambient radiance L_a
     vec2 uSize;    vec2 uRayOff;         // the target's size in pixels; (ox, oy)
     vec3 uMediumLo; bool uBounded;       // medium.bounds: the medium fills this box only
-    vec3 uMediumHi; float uFramePad2;
+    vec3 uMediumHi; float uPhaseG;       // the phase function's mean cosine
 };
 layout(binding = 3) uniform sampler2D uDist;
 layout(binding = 4) uniform sampler2D uNormal;

@@ -154,6 +154,10 @@ void main()
     vec3 occ = vec3(0.0), un = vec3(0.0), ax, bx, z, o1, u1;
 #if TYN_LIGHT_SUN
     z = n;
+    vec3 sx, sy; /* the frame around the direction to the sun */
+    frame_around(uLightPos, sx, sy);
+    float g = clamp(uPhaseG, 0.0, 0.95);
+    bool two = g > 0.05; /* forward scattering: half the rays by the phase function */
 #else
     z = normalize(uLightPos - P);
 #endif
@@ -164,9 +168,31 @@ void main()
         float phi = 2.0 * PI_F * s2, weight;
         vec3 w;
 #if TYN_LIGHT_SUN
-        float ct = sqrt(1.0 - s1), st = sqrt(s1);
-        w = ct * z + st * (cos(phi) * ax + sin(phi) * bx);
-        weight = 1.0; /* cos / pi over the density cos / pi */
+        /* a sun's in-scattering along w follows the phase function at the angle between w
+         * and the sun: with g > 0.05 half the rays (odd k) by a Henyey-Greenstein density of
+         * the phase's mean cosine around the sun, half by the cosine, each 4 x 2 of a 16 x 8
+         * grid over the 4 x 4 probes, weighted by the balance heuristic */
+        int kk = two ? k >> 1 : k;
+        if (two) {
+            s1 = (float(4 * (kk & 3) + (q & 3)) + hash3(uvec3(pc, 2 * k))) / 16.0;
+            s2 = (float(4 * (kk >> 2) + (q >> 2)) + hash3(uvec3(pc, 2 * k + 1))) / 8.0;
+            phi = 2.0 * PI_F * s2;
+        }
+        if (two && (k & 1) == 1) {
+            float f = (1.0 - g * g) / (1.0 - g + 2.0 * g * s1), ch = clamp((1.0 + g * g - f * f) / (2.0 * g), -1.0, 1.0);
+            w = ch * uLightPos + sqrt(max(1.0 - ch * ch, 0.0)) * (cos(phi) * sx + sin(phi) * sy);
+        } else {
+            float ct = sqrt(1.0 - s1), st = sqrt(s1);
+            w = ct * z + st * (cos(phi) * ax + sin(phi) * bx);
+        }
+        float cn = max(dot(w, n), 0.0), pc_ = cn / PI_F;
+        if (two) {
+            float dh = 1.0 + g * g - 2.0 * g * dot(w, uLightPos);
+            float ph = (1.0 - g * g) / (4.0 * PI_F * dh * sqrt(dh));
+            weight = pc_ / (0.5 * pc_ + 0.5 * ph);
+        } else {
+            weight = 1.0; /* cos / pi over the density cos / pi */
+        }
 #else
         float psi = PI_F * (1.0 - sqrt(1.0 - s1)), sp = sin(psi);
         w = cos(psi) * z + sp * (cos(phi) * ax + sin(phi) * bx);
