@@ -90,9 +90,10 @@ float hash3(uvec3 v)
 
 /* the in-scattering arriving at P along the backward ray P + x w, per unit sigma_s I /
  * (4 pi): unocc, the whole ray's (the paper's), and occ, its part before the first hit
- * weighted by the light's visibility from its map at DEFICIT_STRETCHES points (uniform
- * in the angle the ray subtends at a positional light, where its 1 / r^2 peak is; in x
- * for a sun), each stretch between them the type's exact integral */
+ * weighted by the light's visibility from its map. */
+#if TYN_LIGHT_SUN
+/* A sun: the type's closed form over the ray's box span, and before the hit over
+ * DEFICIT_STRETCHES stretches uniform in x, each weighted by the visibility at its middle */
 void ray_arriving(vec3 P, vec3 w, out vec3 occ, out vec3 unocc)
 {
     float t, h;
@@ -102,27 +103,68 @@ void ray_arriving(vec3 P, vec3 w, out vec3 occ, out vec3 unocc)
     float hit = occluder_hit(P, w, 1.0 / 0.0);
     float lo = max(pr.c0, 0.0), hi = min(pr.c1, hit);
     if (!(hi > lo)) return;
-#if TYN_LIGHT_SUN
     if (isinf(hi)) { occ = unocc; return; } /* (a sun has a medium that ends) */
-    float p0 = lo, p1 = hi;
-#else
-    float p0 = atan(h, t - lo), p1 = isinf(hi) ? PI_F : atan(h, t - hi);
-#endif
     float xa = lo;
     for (int j = 0; j < DEFICIT_STRETCHES; j++) {
-        float pm = mix(p0, p1, (float(j) + 0.5) / float(DEFICIT_STRETCHES));
-        float pb = mix(p0, p1, float(j + 1) / float(DEFICIT_STRETCHES));
-#if TYN_LIGHT_SUN
-        float xm = pm, xb = j + 1 == DEFICIT_STRETCHES ? hi : pb;
-#else
-        float xm = t - h * cos(pm) / sin(pm), xb = j + 1 == DEFICIT_STRETCHES ? hi : t - h * cos(pb) / sin(pb);
-#endif
+        float xm = mix(lo, hi, (float(j) + 0.5) / float(DEFICIT_STRETCHES));
+        float xb = j + 1 == DEFICIT_STRETCHES ? hi : mix(lo, hi, float(j + 1) / float(DEFICIT_STRETCHES));
         float V = deficit_visibility(P + xm * w);
         if (V > 0.0) occ += V * stretch(pr, w, t, h, xa, xb);
         xa = xb;
     }
     occ = min(occ, unocc);
 }
+#else
+/* A positional light: a midpoint rule of DEFICIT_STRETCHES nodes in the angle th at the
+ * point between the ray and the light (dx / r^2 = dth / h takes the 1 / r^2 peak, x = t -
+ * h cot th), over the ray's part in the box and the reach (a spot's: in its outer cone,
+ * |th - sphi| < sbo), for occ up to the hit with the visibility at each node: the same
+ * nodes for both where nothing occludes, so that their ratio is then exactly 1. Not the
+ * light pass's exact stretches: the robust segment kernel per stretch cost 95 % of the
+ * probes' time (fig1 640x360: 6.1 s a frame against 0.34 s without). */
+vec3 arriving_density(vec3 P, vec3 w, float t, float h, float th, float x0)
+{
+    float x = t - h * cos(th) / sin(th);
+    vec3 Q = P + x * w, ld;
+    float l, inv_l2, fall;
+    light_towards(Q, ld, l, inv_l2, fall);
+    float r = l;
+#if TYN_LIGHT_BOUNDED
+    r = medium_length(Q, ld, l); /* attenuated inside the box only */
+#endif
+    return fall * phase_table(th) * exp(-uExt * (x - x0 + r));
+}
+
+void ray_arriving(vec3 P, vec3 w, out vec3 occ, out vec3 unocc)
+{
+    float t, h;
+    PixelRay pr = ray_setup(P, w, t, h);
+    h = max(h, 1e-6 * length(uLightPos - P));
+    occ = unocc = vec3(0.0);
+    float lo = max(pr.c0, 0.0), hi = pr.c1;
+    if (!(hi > lo)) return;
+    float th0 = atan(h, t - lo), th1 = isinf(hi) ? PI_F : atan(h, t - hi);
+#if TYN_LIGHT_SPOT
+    if (pr.sbo < 0.0) return; /* the ray misses the cone */
+    th0 = max(th0, pr.sphi - pr.sbo);
+    th1 = min(th1, pr.sphi + pr.sbo);
+#endif
+    if (!(th1 > th0)) return;
+    float hit = occluder_hit(P, w, 1.0 / 0.0), x0 = pr.b0;
+    float thh = min(th1, isinf(hit) ? PI_F : atan(h, t - hit));
+    float du = (th1 - th0) / float(DEFICIT_STRETCHES), dd = (thh - th0) / float(DEFICIT_STRETCHES);
+    for (int j = 0; j < DEFICIT_STRETCHES; j++) {
+        float tu = th0 + (float(j) + 0.5) * du;
+        unocc += arriving_density(P, w, t, h, tu, x0);
+        if (!(dd > 0.0)) continue;
+        float td = th0 + (float(j) + 0.5) * dd, x = t - h * cos(td) / sin(td);
+        float V = deficit_visibility(P + x * w);
+        if (V > 0.0) occ += V * arriving_density(P, w, t, h, td, x0);
+    }
+    unocc *= du / h;
+    occ = min(occ * (dd / h), unocc);
+}
+#endif
 
 /* The probe at its block's middle pixel: the ISS's integrals over its backward rays,
  * occluded and not, per unit sigma_s I / (4 pi), for the Lambert term ((1 / pi) int L
