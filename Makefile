@@ -31,7 +31,7 @@ build: deps $(BUILD)/CMakeCache.txt
 demo: build
 	$(BUILD)/tyndall render fig1 --mode all --exposure 3 -o out/fig1.png
 	$(BUILD)/tyndall render street --exposure 3 -o out/street.png
-	$(BUILD)/tyndall render window --no-iss --exposure 3 -o out/window.png
+	$(BUILD)/tyndall render window --iss occluded --exposure 3 -o out/window.png
 	$(BUILD)/tyndall render fig1 --width 320 --height 180 --exposure 3 --frames 24 --fps 6 -o out/anim/frame%04d.png
 	ffmpeg -loglevel error -y -framerate 6 -i out/anim/frame%04d.png -pix_fmt yuv420p out/anim.mp4
 	@echo out/anim.mp4

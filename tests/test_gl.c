@@ -457,6 +457,83 @@ static void map_shadows_match_the_reference(void **state)
     if (!ok) fail_msg("--shadows map: outside 2%% relative L1 / 3%% of pixels over 5%% (images in TYN_TEST_OUT)");
 }
 
+/* renders s at W x H in FULL with the ISS as asked (no_iss: none), read once */
+static tyn_image iss_render(const tyn_scene *s, bool no_iss, tyn_iss_method iss, int W, int H)
+{
+    tyn_error err;
+    tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = no_iss, .iss = iss, .width = W, .height = H};
+    tyn_renderer *r = tyn_renderer_create(s, &rd, &err);
+    if (!r) fail_msg("%s", err.msg);
+    tyn_image a, a2;
+    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
+    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a2, &err)) fail_msg("%s", err.msg);
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    assert_memory_equal(a.data, a2.data, sizeof(float) * 3 * (size_t)a.width * a.height); /* the same frame twice */
+    tyn_renderer_destroy(r);
+    tyn_image_release(&a2);
+    return a;
+}
+
+/* Claim (issue 28): with --iss occluded, GL's full image is within each scene's stated
+ * relative L1 (the goal's 2 % where met: the point lights; the sunlit rooms, whose
+ * occluded ISS is 2-3 % of the unoccluded, seen through a window, 4.5 %: their probes'
+ * noise, docs/occluded-iss.md) of the reference's occluded ISS (its default, the exact model; 2048
+ * directions a point on fig1, whose floor is not converged at 512) at 64 x 36, and nearer
+ * to it than both the paper's unoccluded ISS and no ISS at all: rooms, colonnades and a
+ * pillar, point lights, a sun and specular floors. */
+static void full_occluded_iss_matches_the_occluded_reference(void **state)
+{
+    static const struct { const char *name; double max_rel_l1, max_over_5; int directions; } cases[] = {
+        {"fig1", 0.02, 0.20, 2048}, {"window", 0.045, 0.35, 512}, {"ref-iss-occluded", 0.005, 0.05, 1024},
+        {"ref-sun-window", 0.045, 0.45, 512}};
+    const int W = 64, H = 36;
+    bool ok = true;
+    for (int i = 0; i < (int)(sizeof cases / sizeof *cases); i++) {
+        tyn_scene s;
+        tyn_error err;
+        tyn_test_load_scene(cases[i].name, &s);
+        tyn_image occ = iss_render(&s, false, TYN_ISS_OCCLUDED, W, H), un = iss_render(&s, false, TYN_ISS_UNOCCLUDED, W, H),
+                  none = iss_render(&s, true, TYN_ISS_UNOCCLUDED, W, H), ref;
+        tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_OCCLUDED, .width = W, .height = H,
+                          .iss_directions = cases[i].directions};
+        if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
+        char label[96];
+        tyn_image_metrics mo, mu, mn;
+        snprintf(label, sizeof label, "%s full iss occluded", cases[i].name);
+        ok &= tyn_test_expect_image(label, &occ, &ref, cases[i].max_rel_l1, cases[i].max_over_5, &mo);
+        snprintf(label, sizeof label, "%s full iss unoccluded vs occluded", cases[i].name);
+        tyn_test_expect_image(label, &un, &ref, -1, -1, &mu);
+        snprintf(label, sizeof label, "%s full no iss vs occluded", cases[i].name);
+        tyn_test_expect_image(label, &none, &ref, -1, -1, &mn);
+        if (!(mo.rel_l1 < mu.rel_l1 && mo.rel_l1 < mn.rel_l1)) {
+            fprintf(stderr, "%s: occluded ISS %g relative L1, not below the unoccluded's %g and no ISS's %g\n",
+                    cases[i].name, mo.rel_l1, mu.rel_l1, mn.rel_l1);
+            ok = false;
+        }
+        tyn_image_release(&occ);
+        tyn_image_release(&un);
+        tyn_image_release(&none);
+        tyn_image_release(&ref);
+        tyn_scene_release(&s);
+    }
+    if (!ok) fail_msg("--iss occluded: outside the stated error of the occluded reference, or not nearer than both others");
+}
+
+/* Claim: where nothing occludes (a light over a floor plane in fog: no ray from the floor
+ * meets anything, no shadow in the medium), the occluded ISS is the unoccluded one: the
+ * probes' ratio is exactly 1 (within 1e-5 relative L1) */
+static void occluded_iss_is_the_paper_s_where_nothing_occludes(void **state)
+{
+    tyn_scene s;
+    tyn_test_load_scene("gl-glow", &s);
+    tyn_image occ = iss_render(&s, false, TYN_ISS_OCCLUDED, 96, 72), un = iss_render(&s, false, TYN_ISS_UNOCCLUDED, 96, 72);
+    bool ok = tyn_test_expect_image("gl-glow iss occluded vs unoccluded", &occ, &un, 1e-5, 0.0, NULL);
+    tyn_image_release(&occ);
+    tyn_image_release(&un);
+    tyn_scene_release(&s);
+    if (!ok) fail_msg("gl-glow: the occluded ISS differs from the unoccluded where nothing occludes");
+}
+
 /* The default light pass (TYN_DSS_TABLE: the lit stretches from a per-light table built
  * each frame) against the exact per-pixel kernel (TYN_DSS_EXACT), for every phase
  * function, a scene with the light in view (the table's hardest rows: rays passing
@@ -720,6 +797,8 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(glow_with_iss_matches_the_reference),
+        cmocka_unit_test(full_occluded_iss_matches_the_occluded_reference),
+        cmocka_unit_test(occluded_iss_is_the_paper_s_where_nothing_occludes),
         cmocka_unit_test(glow_without_iss_matches_the_reference),
         cmocka_unit_test(rgb_medium_three_lights_light_behind_the_eye_match),
         cmocka_unit_test(classic_matches_the_reference_without_medium),

@@ -26,9 +26,10 @@ typedef struct method {
     int march_downsample;           /* RAYMARCH: march_downsample (0: every pixel) */
     bool temporal;                  /* FROXEL: froxel_temporal (a method with history) */
     tyn_shadow_method shadows;      /* FULL: exact volumes, or the cube maps' (--shadow-map's size) */
+    tyn_iss_method iss;             /* FULL: the paper's ISS, or the occluded one */
 } method;
 
-enum { NMETHODS = 17, MAX_LIST = 16 };
+enum { NMETHODS = 18, MAX_LIST = 16 };
 
 typedef struct result {
     const char *scene;

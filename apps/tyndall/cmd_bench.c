@@ -31,6 +31,8 @@ const method METHODS[] = {
     {.name = "full", .mode = TYN_MODE_FULL},
     {.name = "full-no-iss+reach", .mode = TYN_MODE_FULL, .no_iss = true, .cutoff = BENCH_CUTOFF},
     {.name = "full+reach", .mode = TYN_MODE_FULL, .cutoff = BENCH_CUTOFF},
+    /* the ISS that sees the walls and the volumetric shadows (docs/occluded-iss.md) */
+    {.name = "full+occluded", .mode = TYN_MODE_FULL, .iss = TYN_ISS_OCCLUDED},
     /* volumetric shadows from the lights' cube maps (docs/shadow-map-volumes.md) */
     {.name = "full-no-iss+map", .mode = TYN_MODE_FULL, .no_iss = true, .shadows = TYN_SHADOWS_MAP},
     {.name = "raymarch-16", .mode = TYN_MODE_RAYMARCH, .no_iss = true, .steps = 16},
@@ -76,6 +78,8 @@ static void help(FILE *f)
             "  --methods M,..     any of classic, full-no-iss, full, full-no-iss+reach, full+reach\n"
             "                     (each light only as far as it adds more than 1 %% of the\n"
             "                     reference's mean radiance to a pixel: radiance_cutoff),\n"
+            "                     full+occluded (the ISS that sees the walls and the volumetric\n"
+            "                     shadows: docs/occluded-iss.md; compare it with --reference occluded),\n"
             "                     full-no-iss+map (volumetric shadows from the lights' cube maps of\n"
             "                     --shadow-map texels per side: docs/shadow-map-volumes.md),\n"
             "                     raymarch-16, raymarch-32,\n"
@@ -183,14 +187,14 @@ static int parse(int argc, char **argv, options *o, char *lists[3])
             lists[2] = strdup(v);
             char *items[NMETHODS];
             int n = split(lists[2], items, NMETHODS);
-            if (n <= 0) return fail_usage(a, "1 to 17 methods, comma-separated", v);
+            if (n <= 0) return fail_usage(a, "1 to 18 methods, comma-separated", v);
             for (int m = 0; m < NMETHODS; m++) o->use[m] = false;
             for (int k = 0; k < n; k++) {
                 int m = 0;
                 while (m < NMETHODS && strcmp(METHODS[m].name, items[k])) m++;
                 if (m == NMETHODS)
                     return fail_usage(a, "methods among classic, full-no-iss, full, full-no-iss+reach, full+reach, "
-                                         "full-no-iss+map, "
+                                         "full+occluded, full-no-iss+map, "
                                          "raymarch-16/32/64/128, raymarch-half, "
                                          "froxel-160x90x64, froxel-240x135x64, froxel-engine, classic+effect, classic+effect/2, "
                                          "classic+effect/4", items[k]);
@@ -259,6 +263,7 @@ static bool run_method(tyn_renderer *r, const tyn_scene *s, const options *o, in
                            .shadow_map_size = o->shadow_map, .froxel_tile = m->tile, .froxel_temporal = m->temporal,
                            .march_downsample = m->march_downsample};
     tyn_renderer_set_mode(r, m->mode, m->no_iss);
+    tyn_renderer_set_iss(r, m->iss);
     if (!tyn_renderer_set_baseline(r, &b, &err) || !tyn_renderer_set_shadows(r, m->shadows, &err)) goto fail;
     double mean = 0;
     for (size_t i = 0; m->cutoff > 0 && i < (size_t)3 * ref->width * ref->height; i++)

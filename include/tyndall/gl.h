@@ -161,6 +161,7 @@ tyn_renderer *tyn_renderer_create_effect(const tyn_effect_desc *desc, tyn_error 
 void tyn_renderer_set_time(tyn_renderer *r, float time);
 bool tyn_renderer_set_camera(tyn_renderer *r, const tyn_camera *camera, tyn_error *err); /* checked as the loader does */
 void tyn_renderer_set_mode(tyn_renderer *r, tyn_render_mode mode, bool no_iss); /* per frame, free */
+void tyn_renderer_set_iss(tyn_renderer *r, tyn_iss_method iss); /* per frame, free (its programs on first use) */
 /* The baselines' parameters (checked: positive, grid at most 1024 x 1024 x 512, shadow
  * maps 16 to 8192); textures are remade at the next draw that needs them. */
 bool tyn_renderer_set_baseline(tyn_renderer *r, const tyn_baseline_desc *b, tyn_error *err);

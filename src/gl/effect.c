@@ -278,6 +278,11 @@ void tyn_renderer_set_mode(tyn_renderer *r, tyn_render_mode mode, bool no_iss)
     r->desc.no_iss = no_iss;
 }
 
+void tyn_renderer_set_iss(tyn_renderer *r, tyn_iss_method iss)
+{
+    if (r && (iss == TYN_ISS_UNOCCLUDED || iss == TYN_ISS_OCCLUDED)) r->desc.iss = iss;
+}
+
 int tyn_renderer_width(const tyn_renderer *r) { return r->frame.width; }
 int tyn_renderer_height(const tyn_renderer *r) { return r->frame.height; }
 const tyn_camera *tyn_renderer_camera(const tyn_renderer *r) { return &r->camera; }
@@ -468,11 +473,12 @@ static tyn__gl_reach light_reach(const tyn_renderer *r, int li, const float lo[3
     return whole && far2 <= radius * radius ? rc : cut;
 }
 
-/* whether this frame's ISS is the occluded one: FULL, a medium, ISS on, the surfaces' terms */
+/* whether this frame's ISS is the occluded one: FULL, a medium, ISS on, the surfaces' terms,
+ * tyndall's own view (not yet composite_view's: the caller's surfaces are not probed) */
 static bool occluded_iss(const tyn_renderer *r)
 {
     return r->desc.iss == TYN_ISS_OCCLUDED && r->desc.mode == TYN_MODE_FULL && r->frame.medium && !r->desc.no_iss &&
-           r->frame.surface_terms;
+           r->frame.surface_terms && !r->frame.view;
 }
 
 /* per light: steps 1 and 4, step 5, then step 3; adds the CPU seconds of steps 1 and 4 */
