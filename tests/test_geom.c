@@ -485,6 +485,47 @@ static void the_bvh_is_shallow_and_its_leaves_hold_every_triangle_once(void **st
     free(c);
 }
 
+/* the top level over boxes: every box in exactly one leaf, inside every box above it
+ * (so that a walk that enters only the boxes a ray meets reaches every box it meets),
+ * a non-finite box left out */
+static void the_bvh_over_boxes_holds_each_box_once_inside_its_ancestors(void **state)
+{
+    enum { N = 500 };
+    unsigned seed = 99u;
+    float b[6 * N];
+    for (int i = 0; i < N; i++)
+        for (int a = 0; a < 3; a++) {
+            float c = 40.0f * bvh_rand(&seed) - 20.0f, e = (i % 9 == 0 ? 10.0f : 0.5f) * bvh_rand(&seed);
+            b[6 * i + a] = c - e;
+            b[6 * i + 3 + a] = c + e;
+        }
+    b[6 * 7 + 4] = NAN;
+    tyn_bvh bvh;
+    assert_true(tyn_bvh_build_boxes(b, N, &bvh, NULL));
+    assert_null(bvh.triangles);
+    assert_int_equal(bvh.num_triangles, N - 1);
+    assert_int_equal(bvh.num_skipped, 1);
+    int seen[N] = {0}, parent[4 * N];
+    for (int i = 0; i < bvh.num_nodes; i++) parent[i] = -1;
+    for (int i = 0; i < bvh.num_nodes; i++) {
+        const float *nd = bvh.nodes + 8 * i;
+        int32_t index, count;
+        memcpy(&index, nd + 3, sizeof index);
+        memcpy(&count, nd + 7, sizeof count);
+        if (count == 0) { parent[index] = parent[index + 1] = i; continue; }
+        for (int k = index; k < index + count; k++) {
+            int item = bvh.source[k];
+            seen[item]++;
+            for (int up = i; up >= 0; up = parent[up]) /* inside this leaf's box and every box above it */
+                for (int a = 0; a < 3; a++)
+                    if (!(b[6 * item + a] >= bvh.nodes[8 * up + a] && b[6 * item + 3 + a] <= bvh.nodes[8 * up + 4 + a]))
+                        fail_msg("box %d outside node %d on axis %d", item, up, a);
+        }
+    }
+    for (int i = 0; i < N; i++) assert_int_equal(seen[i], i == 7 ? 0 : 1);
+    tyn_bvh_release(&bvh);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -499,6 +540,7 @@ int main(void)
         cmocka_unit_test(a_directional_lights_volumes_are_parallel_and_count_right),
         cmocka_unit_test(the_bvh_finds_the_nearest_hit_that_brute_force_finds),
         cmocka_unit_test(the_bvh_is_shallow_and_its_leaves_hold_every_triangle_once),
+        cmocka_unit_test(the_bvh_over_boxes_holds_each_box_once_inside_its_ancestors),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -534,6 +534,51 @@ static void occluded_iss_is_the_paper_s_where_nothing_occludes(void **state)
     if (!ok) fail_msg("gl-glow: the occluded ISS differs from the unoccluded where nothing occludes");
 }
 
+/* ref-iss-occluded with its pillar squashed into a plate above the floor, by a scale of
+ * sy in y, rendered once */
+static tyn_image plate_render(const tyn_scene *s0, float sy)
+{
+    tyn_error err;
+    tyn_scene s = *s0;
+    tyn_object objects[2] = {s0->objects[0], s0->objects[1]};
+    objects[1].transform.scale[0] = objects[1].transform.scale[2] = 2.5f;
+    objects[1].transform.scale[1] = sy;
+    objects[1].transform.translate[1] = 1.5f;
+    s.objects = objects;
+    tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .iss = TYN_ISS_OCCLUDED, .width = 48, .height = 27};
+    tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
+    if (!r) fail_msg("%s", err.msg);
+    tyn_image a;
+    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    tyn_renderer_destroy(r);
+    return a;
+}
+
+/* Claim: an object whose matrix has no usable inverse (a box squashed by a scale of 1e-31,
+ * its determinant under the 1e-30 the API takes as invertible) still occludes the ISS's
+ * backward rays (its triangles placed in the world instead of the rays in its space):
+ * the image within 1e-3 relative L1 of the same box squashed to 1e-6 (an invertible
+ * matrix), and not the image of the pillar */
+static void a_flat_instance_occludes_the_iss(void **state)
+{
+    tyn_scene s;
+    tyn_test_load_scene("ref-iss-occluded", &s);
+    tyn_image flat = plate_render(&s, 1e-31f), thin = plate_render(&s, 1e-6f), pillar = plate_render(&s, 1.0f);
+    tyn_image_metrics m;
+    bool ok = tyn_test_expect_image("flat plate vs a thin one, iss occluded", &flat, &thin, 1e-3, -1, NULL);
+    tyn_test_expect_image("a block vs a thin plate, iss occluded", &pillar, &thin, -1, -1, &m);
+    if (!(m.rel_l1 > 1e-2)) {
+        fprintf(stderr, "a block instead of the plate changed the image by %g only\n", m.rel_l1);
+        ok = false;
+    }
+    tyn_image_release(&flat);
+    tyn_image_release(&thin);
+    tyn_image_release(&pillar);
+    tyn_scene_release(&s);
+    if (!ok) fail_msg("a flat object: not the thin one's image, or the same as a block's");
+}
+
 /* The default light pass (TYN_DSS_TABLE: the lit stretches from a per-light table built
  * each frame) against the exact per-pixel kernel (TYN_DSS_EXACT), for every phase
  * function, a scene with the light in view (the table's hardest rows: rays passing
@@ -799,6 +844,7 @@ int main(void)
         cmocka_unit_test(glow_with_iss_matches_the_reference),
         cmocka_unit_test(full_occluded_iss_matches_the_occluded_reference),
         cmocka_unit_test(occluded_iss_is_the_paper_s_where_nothing_occludes),
+        cmocka_unit_test(a_flat_instance_occludes_the_iss),
         cmocka_unit_test(glow_without_iss_matches_the_reference),
         cmocka_unit_test(rgb_medium_three_lights_light_behind_the_eye_match),
         cmocka_unit_test(classic_matches_the_reference_without_medium),

@@ -121,6 +121,10 @@ typedef struct tyn_bvh {
 
 /* Builds over num_triangles triangles, 9 floats each (three corners). */
 bool tyn_bvh_build(const float *corners, int num_triangles, tyn_bvh *out, tyn_error *err);
+/* The same over boxes, 6 floats each (lo, hi): a leaf's items are source[index ..
+ * index + count - 1] (num_triangles counts the boxes kept, triangles is NULL); the top
+ * level over a scene's placed instances, each with a hierarchy of its own mesh. */
+bool tyn_bvh_build_boxes(const float *boxes, int num_boxes, tyn_bvh *out, tyn_error *err);
 void tyn_bvh_release(tyn_bvh *bvh);
 /* The nearest t in [t_min, t_max) where o + t d meets a triangle, INFINITY if none;
  * *triangle (unless NULL) its input index, -1 if none. d need not be unit. */

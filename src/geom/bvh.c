@@ -128,26 +128,29 @@ static void split(build *b, int i, int first, int count, int depth)
     split(b, left + 1, mid, first + count - mid, depth + 1);
 }
 
-bool tyn_bvh_build(const float *corners, int num_triangles, tyn_bvh *out, tyn_error *err)
+/* the hierarchy over n items, corners (9 floats each: triangles) or boxes (6 each: lo,
+ * hi) as given; items with a non-finite coordinate left out */
+static bool build_items(const float *corners, const float *boxes, int count, tyn_bvh *out, tyn_error *err)
 {
     memset(out, 0, sizeof *out);
-    if (num_triangles < 0) {
-        tyn__set_error(err, "bvh: expected a triangle count of 0 or more, got %d", num_triangles);
+    if (count < 0) {
+        tyn__set_error(err, "bvh: expected a count of 0 or more, got %d", count);
         return false;
     }
     build b = {.corners = corners};
-    b.order = tyn__xcalloc((size_t)num_triangles + 1, sizeof *b.order);
-    b.centroid = tyn__xcalloc(3 * (size_t)num_triangles + 1, sizeof *b.centroid);
-    b.bounds = tyn__xcalloc((size_t)num_triangles + 1, sizeof *b.bounds);
-    int n = 0;
-    for (int t = 0; t < num_triangles; t++) {
-        const float *c = corners + 9 * (size_t)t;
+    b.order = tyn__xcalloc((size_t)count + 1, sizeof *b.order);
+    b.centroid = tyn__xcalloc(3 * (size_t)count + 1, sizeof *b.centroid);
+    b.bounds = tyn__xcalloc((size_t)count + 1, sizeof *b.bounds);
+    int n = 0, per = corners ? 9 : 6;
+    for (int t = 0; t < count; t++) {
+        const float *c = (corners ? corners : boxes) + (size_t)per * t;
         bool ok = true;
-        for (int k = 0; k < 9; k++) ok = ok && isfinite(c[k]);
+        for (int k = 0; k < per; k++) ok = ok && isfinite(c[k]);
         if (!ok) { out->num_skipped++; continue; } /* nothing a ray can hit */
         box_empty(&b.bounds[t]);
-        for (int v = 0; v < 3; v++) box_grow(&b.bounds[t], c + 3 * v);
-        for (int a = 0; a < 3; a++) b.centroid[3 * t + a] = (c[a] + c[3 + a] + c[6 + a]) * (1.0f / 3.0f);
+        for (int v = 0; v < per / 3; v++) box_grow(&b.bounds[t], c + 3 * v);
+        for (int a = 0; a < 3; a++)
+            b.centroid[3 * t + a] = corners ? (c[a] + c[3 + a] + c[6 + a]) * (1.0f / 3.0f) : 0.5f * (c[a] + c[3 + a]);
         b.order[n++] = t;
     }
     b.nodes = tyn__xcalloc(8 * (size_t)(2 * n + 1), sizeof(float));
@@ -157,23 +160,34 @@ bool tyn_bvh_build(const float *corners, int num_triangles, tyn_bvh *out, tyn_er
         box e;
         box_empty(&e);
         node_set(&b, 0, &e, 0, 0);
-        int32_t one = -1; /* a leaf of no triangle, told from an interior node by index < 0 */
+        int32_t one = -1; /* a leaf of nothing, told from an interior node by index < 0 */
         memcpy(b.nodes + 3, &one, sizeof one);
     }
     out->num_nodes = b.num_nodes;
     out->num_triangles = n;
     out->nodes = tyn__xrealloc(b.nodes, 8 * sizeof(float) * (size_t)b.num_nodes);
-    out->triangles = tyn__xcalloc(12 * (size_t)n + 1, sizeof(float));
     out->source = tyn__xcalloc((size_t)n + 1, sizeof(int32_t));
+    if (corners) out->triangles = tyn__xcalloc(12 * (size_t)n + 1, sizeof(float));
     for (int k = 0; k < n; k++) {
         int t = b.order[k];
         out->source[k] = t;
-        for (int v = 0; v < 3; v++) memcpy(out->triangles + 12 * (size_t)k + 4 * v, corners + 9 * (size_t)t + 3 * v, sizeof(float) * 3);
+        for (int v = 0; corners && v < 3; v++)
+            memcpy(out->triangles + 12 * (size_t)k + 4 * v, corners + 9 * (size_t)t + 3 * v, sizeof(float) * 3);
     }
     free(b.order);
     free(b.centroid);
     free(b.bounds);
     return true;
+}
+
+bool tyn_bvh_build(const float *corners, int num_triangles, tyn_bvh *out, tyn_error *err)
+{
+    return build_items(corners, NULL, num_triangles, out, err);
+}
+
+bool tyn_bvh_build_boxes(const float *boxes, int num_boxes, tyn_bvh *out, tyn_error *err)
+{
+    return build_items(NULL, boxes, num_boxes, out, err);
 }
 
 void tyn_bvh_release(tyn_bvh *bvh)

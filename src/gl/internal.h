@@ -542,19 +542,33 @@ bool tyn__gl_light_deficit_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const t
                                 tyn__gl_light_flags flags, tyn_error *err);
 
 /* iss_occluded.c: the occluded ISS's probes (docs/occluded-iss.md): the scene's triangles
- * in a hierarchy (src/geom/bvh.c) in two shader storage buffers, rebuilt when an object
+ * in two levels of hierarchies (src/geom/bvh.c) in shader storage buffers: one per mesh
+ * in its own space, built once, and one over the placed instances, rebuilt when an object
  * moved; a probe target of one texel per `spacing` x `spacing` pixels: the width / 160
  * rounded, 1 to TYN__ISS_PROBE_MAX (the gather's 4 x 4 probes the same part of any image) */
-enum { TYN__ISS_PROBE_MAX = 4, TYN__UNIT_DEFICIT = 18, TYN__BINDING_OCC_NODES = 9, TYN__BINDING_OCC_TRIS = 10 };
+enum { TYN__ISS_PROBE_MAX = 4, TYN__UNIT_DEFICIT = 18, TYN__BINDING_OCC_NODES = 9, TYN__BINDING_OCC_TRIS = 10,
+       TYN__BINDING_OCC_TOP = 11 };
 typedef struct tyn__gl_occluded {
-    GLuint ssbo_nodes, ssbo_tris, fbo, tex[4]; /* the probes: the Lambert term's integrals
-                                                * occluded (alpha 1 on a surface) and not,
-                                                * the Phong lobe's occluded and not */
+    GLuint ssbo_nodes, ssbo_tris;   /* the meshes' hierarchies' nodes and triangles, one after another */
+    GLuint ssbo_top;                /* the instances' hierarchy and the instances (light_occluded.glsl) */
+    GLuint fbo, tex[4];             /* the probes: the Lambert term's integrals occluded (alpha 1 on
+                                     * a surface) and not, the Phong lobe's occluded and not */
     int size[2];                    /* the probe target's */
     int spacing;                    /* pixels per probe and side */
-    float *models;                  /* what the hierarchy was built for */
+    struct tyn__gl_occ_mesh {       /* per frame mesh (tyn__gl_object.gl_mesh) */
+        const float *positions;     /* what its hierarchy was built from */
+        const uint32_t *indices;
+        int triangles;
+        int root;                   /* its root in ssbo_nodes; -1: none (no object uses it) */
+    } *meshes;
+    int num_meshes;                 /* -1: none built */
+    float *models;                  /* what the top level was built for */
     int models_n;                   /* -1: nothing built */
-    int triangles, nodes;
+    bool baked;                     /* the last build had instances of a singular matrix, their
+                                     * triangles placed in the world as one more mesh */
+    int baked_root;                 /* that mesh's root in ssbo_nodes */
+    float baked_box[6];             /* its box: lo, hi */
+    int triangles, nodes;           /* in the meshes' hierarchies */
     double build_ms;                /* the last rebuild's CPU time */
 } tyn__gl_occluded;
 void tyn__gl_occluded_init(tyn__gl_occluded *o);

@@ -10,8 +10,12 @@ const int DEFICIT_STRETCHES = 8; // visibility samples along each ray's lit part
 const int LOBE_DIRS = 8;      // backward rays per probe in a Phong lobe (a specular surface's)
 
 #if TYN_LIGHT_DEFICIT
-layout(std430, binding = 9) readonly buffer OccNodes { vec4 occ_node[]; }; // tyn_bvh's nodes, 2 per node
-layout(std430, binding = 10) readonly buffer OccTris { vec4 occ_tri[]; };  // its triangles, 3 per triangle
+layout(std430, binding = 9) readonly buffer OccNodes { vec4 occ_node[]; }; // the meshes' hierarchies, 2 per node
+layout(std430, binding = 10) readonly buffer OccTris { vec4 occ_tri[]; };  // their triangles, 3 per triangle
+/* the instances' hierarchy: occ_top[0].x the instances' offset (int bits), 2 per node from
+ * occ_top[1]; per instance (a leaf's index and count in this order) the rows of its
+ * inverse model matrix and its mesh's root in occ_node (iss_occluded.c) */
+layout(std430, binding = 11) readonly buffer OccTop { vec4 occ_top[]; };
 
 PixelRay ray_setup(vec3 o, vec3 u, out float t, out float h);
 vec3 stretch(PixelRay pr, vec3 u, float t, float h, float a, float b);
@@ -30,27 +34,31 @@ float triangle_hit(vec3 a, vec3 b, vec3 c, vec3 o, vec3 d)
     return dot(e2, q) * inv;
 }
 
-/* the ray's entry and exit of node i's box */
-vec2 node_slab(int i, vec3 o, vec3 inv)
+/* the ray's entry and exit of a box */
+vec2 box_slab(vec4 lo, vec4 hi, vec3 o, vec3 inv)
 {
-    vec3 a = (occ_node[2 * i].xyz - o) * inv, b = (occ_node[2 * i + 1].xyz - o) * inv;
-    vec3 lo = min(a, b), hi = max(a, b);
-    return vec2(max(max(lo.x, lo.y), lo.z), min(min(hi.x, hi.y), hi.z));
+    vec3 a = (lo.xyz - o) * inv, b = (hi.xyz - o) * inv;
+    vec3 l = min(a, b), h = max(a, b);
+    return vec2(max(max(l.x, l.y), l.z), min(min(h.x, h.y), h.z));
 }
 
-/* the nearest hit of o + t d, t in (0, t_max), in the hierarchy (tyn_bvh_hit's walk) */
-float occluder_hit(vec3 o, vec3 d, float t_max)
+vec3 inverse_dir(vec3 d)
 {
-    vec3 dd = d;
-    for (int c = 0; c < 3; c++) if (abs(dd[c]) < 1e-30) dd[c] = 1e-30;
-    vec3 inv = 1.0 / dd;
-    float best = t_max;
-    int stack[40];
+    for (int c = 0; c < 3; c++) if (abs(d[c]) < 1e-30) d[c] = 1e-30;
+    return 1.0 / d;
+}
+
+/* the nearest hit of o + t d, t in [0, best), in the mesh hierarchy at root (tyn_bvh_hit's
+ * walk, o and d in the mesh's space: the same t as in the world's) */
+float mesh_hit(int root, vec3 o, vec3 d, float best)
+{
+    vec3 inv = inverse_dir(d);
+    int stack[64];
     int top = 1;
-    stack[0] = 0;
+    stack[0] = root;
     while (top > 0) {
         int i = stack[--top];
-        vec2 s = node_slab(i, o, inv);
+        vec2 s = box_slab(occ_node[2 * i], occ_node[2 * i + 1], o, inv);
         if (!(s.x <= s.y && s.y >= 0.0 && s.x <= best)) continue;
         int index = floatBitsToInt(occ_node[2 * i].w), count = floatBitsToInt(occ_node[2 * i + 1].w);
         if (count > 0 || index < 0) {
@@ -60,10 +68,45 @@ float occluder_hit(vec3 o, vec3 d, float t_max)
             }
             continue;
         }
-        vec2 a = node_slab(index, o, inv), b = node_slab(index + 1, o, inv);
+        vec2 a = box_slab(occ_node[2 * index], occ_node[2 * index + 1], o, inv);
+        vec2 b = box_slab(occ_node[2 * index + 2], occ_node[2 * index + 3], o, inv);
         bool left_first = a.x <= b.x;
-        if (top < 39) stack[top++] = left_first ? index + 1 : index;
-        if (top < 40) stack[top++] = left_first ? index : index + 1;
+        if (top < 63) stack[top++] = left_first ? index + 1 : index;
+        if (top < 64) stack[top++] = left_first ? index : index + 1;
+    }
+    return best;
+}
+
+/* the nearest hit of the world's ray o + t d, t in [0, t_max), over every instance: the
+ * instances' hierarchy, then each instance's mesh with the ray in its space */
+float occluder_hit(vec3 o, vec3 d, float t_max)
+{
+    vec3 inv = inverse_dir(d);
+    float best = t_max;
+    int base = floatBitsToInt(occ_top[0].x);
+    int stack[64];
+    int top = 1;
+    stack[0] = 0;
+    while (top > 0) {
+        int i = stack[--top];
+        vec2 s = box_slab(occ_top[1 + 2 * i], occ_top[2 + 2 * i], o, inv);
+        if (!(s.x <= s.y && s.y >= 0.0 && s.x <= best)) continue;
+        int index = floatBitsToInt(occ_top[1 + 2 * i].w), count = floatBitsToInt(occ_top[2 + 2 * i].w);
+        if (count > 0 || index < 0) {
+            for (int k = index; k < index + count; k++) {
+                int r = base + 4 * k;
+                vec4 o4 = vec4(o, 1.0);
+                vec3 oo = vec3(dot(occ_top[r], o4), dot(occ_top[r + 1], o4), dot(occ_top[r + 2], o4));
+                vec3 dd = vec3(dot(occ_top[r].xyz, d), dot(occ_top[r + 1].xyz, d), dot(occ_top[r + 2].xyz, d));
+                best = mesh_hit(floatBitsToInt(occ_top[r + 3].x), oo, dd, best);
+            }
+            continue;
+        }
+        vec2 a = box_slab(occ_top[1 + 2 * index], occ_top[2 + 2 * index], o, inv);
+        vec2 b = box_slab(occ_top[3 + 2 * index], occ_top[4 + 2 * index], o, inv);
+        bool left_first = a.x <= b.x;
+        if (top < 63) stack[top++] = left_first ? index + 1 : index;
+        if (top < 64) stack[top++] = left_first ? index : index + 1;
     }
     return best;
 }
