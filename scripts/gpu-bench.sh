@@ -1,7 +1,9 @@
 #!/bin/sh
 # One short bench on a GPU (issues 12, 27): paper-1..3 and the 16-lamp street at 1280x720
 # and 1920x1080, the paper's Table I (classic, full-no-iss, full), each light's reach
-# (full-no-iss+reach), the volumetric shadows from cube maps (full-no-iss+map, 1024
+# (full-no-iss+reach), the ISS that sees the walls (full+occluded, issue 28: its cost on a
+# GPU; its error only means something against an occluded reference, which this run does
+# not make), the volumetric shadows from cube maps (full-no-iss+map, 1024
 # texels per side: docs/shadow-map-volumes.md, a method for a GPU), the methods engines
 # ship (raymarch-64, froxel-160x90x64, the engines' own froxels: froxel-engine), and the
 # effect over an engine's frame at half resolution (classic+effect/2), headless through
@@ -18,6 +20,6 @@ bin=build/tyndall
 command -v nvidia-smi > /dev/null 2>&1 && nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader
 mkdir -p "$out"
 "$bin" bench --scenes paper-1,paper-2,paper-3,street-16 --sizes 1280x720,1920x1080 \
-    --methods classic,full-no-iss,full,full-no-iss+reach,full-no-iss+map,raymarch-64,froxel-160x90x64,froxel-engine,classic+effect/2 \
+    --methods classic,full-no-iss,full,full-no-iss+reach,full+occluded,full-no-iss+map,raymarch-64,froxel-160x90x64,froxel-engine,classic+effect/2 \
     --frames 10 --warmup 3 --reference no-iss --threads "$(nproc)" --no-plot --out "$out" --cache "$out/cache"
 cat "$out/bench.md"
