@@ -114,6 +114,25 @@ const char *tyn__embedded_find(const tyn__embedded *table, const char *name)
     return NULL;
 }
 
+void tyn__affine_inverse(const float m[16], float o[16])
+{
+    double a = m[0], b = m[4], c = m[8], d = m[1], e = m[5], g = m[9], h = m[2], i = m[6], k = m[10];
+    double det = a * (e * k - g * i) - b * (d * k - g * h) + c * (d * i - e * h);
+    double r[9] = {(e * k - g * i) / det, (c * i - b * k) / det, (b * g - c * e) / det,
+                   (g * h - d * k) / det, (a * k - c * h) / det, (c * d - a * g) / det,
+                   (d * i - e * h) / det, (b * h - a * i) / det, (a * e - b * d) / det}; /* rows */
+    memset(o, 0, 16 * sizeof(float));
+    for (int row = 0; row < 3; row++) {
+        double t = 0;
+        for (int col = 0; col < 3; col++) {
+            o[col * 4 + row] = (float)r[row * 3 + col];
+            t -= r[row * 3 + col] * m[12 + col];
+        }
+        o[12 + row] = (float)t;
+    }
+    o[15] = 1;
+}
+
 double tyn__det3(const float m[16])
 {
     return (double)m[0] * ((double)m[5] * m[10] - (double)m[9] * m[6]) -

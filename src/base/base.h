@@ -49,5 +49,7 @@ const char *tyn__embedded_find(const tyn__embedded *table, const char *name); /*
 void tyn__normal_matrix(const float m[16], float n[9]);
 /* the determinant of a column-major 4x4's upper-left 3x3, in double */
 double tyn__det3(const float m[16]);
+/* o = m's inverse, m affine (its last row 0 0 0 1) and invertible, column-major, in double */
+void tyn__affine_inverse(const float m[16], float o[16]);
 
 #endif

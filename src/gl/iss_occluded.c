@@ -45,19 +45,10 @@ static bool singular(const float M[16])
 /* the rows of M's inverse (M affine, column-major): world to the mesh's space, 12 floats */
 static void inverse_rows(const float M[16], float r[12])
 {
-    double a = M[0], b = M[4], c = M[8], d = M[1], e = M[5], g = M[9], h = M[2], i = M[6], k = M[10];
-    double det = a * (e * k - g * i) - b * (d * k - g * h) + c * (d * i - e * h);
-    double m[9] = {(e * k - g * i) / det, (c * i - b * k) / det, (b * g - c * e) / det,
-                   (g * h - d * k) / det, (a * k - c * h) / det, (c * d - a * g) / det,
-                   (d * i - e * h) / det, (b * h - a * i) / det, (a * e - b * d) / det}; /* rows */
-    for (int row = 0; row < 3; row++) {
-        double t = 0;
-        for (int col = 0; col < 3; col++) {
-            r[4 * row + col] = (float)m[3 * row + col];
-            t -= m[3 * row + col] * M[12 + col];
-        }
-        r[4 * row + 3] = (float)t;
-    }
+    float inv[16];
+    tyn__affine_inverse(M, inv);
+    for (int row = 0; row < 3; row++)
+        for (int col = 0; col < 4; col++) r[4 * row + col] = inv[4 * col + row];
 }
 
 typedef struct grow { float *v; size_t n, cap; } grow; /* floats */

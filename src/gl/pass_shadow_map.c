@@ -38,26 +38,6 @@ static void make_buffer(struct tyn__gl_map_walls *w, GLuint capacity)
     glNamedBufferData(w->ssbo, HEADER + 16 * (GLsizeiptr)capacity, NULL, GL_DYNAMIC_COPY);
 }
 
-/* m's inverse, m affine (its last row 0 0 0 1), column-major */
-static void affine_inverse(const float m[16], float o[16])
-{
-    double a = m[0], b = m[4], c = m[8], d = m[1], e = m[5], g = m[9], h = m[2], i = m[6], k = m[10];
-    double det = a * (e * k - g * i) - b * (d * k - g * h) + c * (d * i - e * h);
-    double r[9] = {(e * k - g * i) / det, (c * i - b * k) / det, (b * g - c * e) / det,
-                   (g * h - d * k) / det, (a * k - c * h) / det, (c * d - a * g) / det,
-                   (d * i - e * h) / det, (b * h - a * i) / det, (a * e - b * d) / det}; /* rows */
-    memset(o, 0, 16 * sizeof(float));
-    for (int row = 0; row < 3; row++) {
-        double t = 0;
-        for (int col = 0; col < 3; col++) {
-            o[col * 4 + row] = (float)r[row * 3 + col];
-            t -= r[row * 3 + col] * m[12 + col];
-        }
-        o[12 + row] = (float)t;
-    }
-    o[15] = 1;
-}
-
 /* every sun's orthographic map over the medium's box (a medium that ends: suns need one),
  * drawn again where it turned, the box changed, or the casters moved (the cube maps
  * were all drawn again); stamped on the cube maps' clock */
@@ -103,7 +83,7 @@ static void sun_maps(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size)
         if (!tyn__gl_type_of(l)->at_infinity || (!all && !memcmp(sn->dir, l->direction, sizeof sn->dir))) continue;
         memcpy(sn->dir, l->direction, sizeof sn->dir);
         tyn__gl_sun_space(l->direction, box, box + 3, size, sn->vp, &sn->foot, &sn->zscale);
-        affine_inverse(sn->vp, sn->inv);
+        tyn__affine_inverse(sn->vp, sn->inv);
         mp->cubes.stamp[li] = ++mp->cubes.clock;
         glNamedFramebufferTextureLayer(mp->fbo_sun, GL_DEPTH_ATTACHMENT, mp->tex_sun, 0, li);
         glClearBufferfv(GL_DEPTH, 0, (const float[]){1.0f});
