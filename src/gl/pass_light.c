@@ -231,7 +231,20 @@ bool tyn__gl_light_deficit_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const t
     key |= TYN__V_DEFICIT | (flags.deficit_map ? TYN__V_MAP : 0);
     static const GLenum color[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2, GL_COLOR_ATTACHMENT3};
     glDrawBuffers(4, color);
-    static const tyn__gl_pass_state st = {.no_depth_write = true};
+    /* only the probes the light pass gathers inside the light's reach: its rectangle in
+     * probes, and the gather's two more on each side */
+    tyn__gl_pass_state st = {.no_depth_write = true};
+    if (isfinite(flags.reach.radius)) {
+        const int *r = flags.reach.rect, sp = flags.probe > 0 ? flags.probe : 1;
+        int x0 = r[0] / sp - 2, y0 = r[1] / sp - 2, x1 = (r[0] + r[2] + sp - 1) / sp + 2, y1 = (r[1] + r[3] + sp - 1) / sp + 2;
+        x0 = x0 < 0 ? 0 : x0;
+        y0 = y0 < 0 ? 0 : y0;
+        st.scissor = true;
+        st.scissor_box[0] = x0;
+        st.scissor_box[1] = y0;
+        st.scissor_box[2] = x1 - x0;
+        st.scissor_box[3] = y1 - y0;
+    }
     tyn__gl_apply(&f->state, &st);
     if (!use_variant(p, f, light, &flags, key, err)) return false;
     tyn__gl_frame_fullscreen(f);
