@@ -296,7 +296,8 @@ void main()
 #if TYN_LIGHT_OCCLUDED
         /* scaled by what the walls and the shadows leave of it (light_occluded.glsl) */
         if (kMedium && kIss)
-            S += deficit_ratio(ip, d, nrm, dif.rgb, spc) * light_iss(P, nrm, R, ld, l, ndl, rdl, dif, spc4, ext, lpath);
+            S += deficit_ratio(ip, d, nrm, dif.rgb, spc, ndl > 0.0 && (at_d == 0 || !kShadows) && fall > 0.0 ? 1.0 : 0.0) *
+                 light_iss(P, nrm, R, ld, l, ndl, rdl, dif, spc4, ext, lpath);
 #else
         if (kMedium && kIss) S += light_iss(P, nrm, R, ld, l, ndl, rdl, dif, spc4, ext, lpath);
 #endif

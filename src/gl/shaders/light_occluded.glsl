@@ -48,65 +48,64 @@ vec3 inverse_dir(vec3 d)
     return 1.0 / d;
 }
 
-/* the nearest hit of o + t d, t in [0, best), in the mesh hierarchy at root (tyn_bvh_hit's
- * walk, o and d in the mesh's space: the same t as in the world's) */
-float mesh_hit(int root, vec3 o, vec3 d, float best)
-{
-    vec3 inv = inverse_dir(d);
-    int stack[64];
-    int top = 1;
-    stack[0] = root;
-    while (top > 0) {
-        int i = stack[--top];
-        vec2 s = box_slab(occ_node[2 * i], occ_node[2 * i + 1], o, inv);
-        if (!(s.x <= s.y && s.y >= 0.0 && s.x <= best)) continue;
-        int index = floatBitsToInt(occ_node[2 * i].w), count = floatBitsToInt(occ_node[2 * i + 1].w);
-        if (count > 0 || index < 0) {
-            for (int k = index; k < index + count; k++) {
-                float t = triangle_hit(occ_tri[3 * k].xyz, occ_tri[3 * k + 1].xyz, occ_tri[3 * k + 2].xyz, o, d);
-                if (t >= 0.0 && t < best) best = t;
-            }
-            continue;
-        }
-        vec2 a = box_slab(occ_node[2 * index], occ_node[2 * index + 1], o, inv);
-        vec2 b = box_slab(occ_node[2 * index + 2], occ_node[2 * index + 3], o, inv);
-        bool left_first = a.x <= b.x;
-        if (top < 63) stack[top++] = left_first ? index + 1 : index;
-        if (top < 64) stack[top++] = left_first ? index : index + 1;
-    }
-    return best;
-}
-
 /* the nearest hit of the world's ray o + t d, t in [0, t_max), over every instance: the
- * instances' hierarchy, then each instance's mesh with the ray in its space */
+ * instances' hierarchy, then each instance's mesh with the ray carried into its space by
+ * its inverse (the same t as in the world's). One loop over one stack: llvmpipe ran the
+ * calling loop's later iterations for some pixels only, and every loop after it once,
+ * when the walk was loops nested in loops (ref-sun-window: 653 of 1024 rays traced). An
+ * entry is a kind (bits 28-29) and an index: an instances' node, a mesh's node, an instance
+ * to enter, the end of the instance entered (back to the world's ray); a leaf's at most
+ * 4 triangles (LEAF_MAX) or instances unrolled. */
+const int WALK_TOP = 0, WALK_MESH = 1, WALK_ENTER = 2, WALK_LEAVE = 3;
 float occluder_hit(vec3 o, vec3 d, float t_max)
 {
-    vec3 inv = inverse_dir(d);
+    vec3 inv_w = inverse_dir(d), oo = o, dd = d, inv = inv_w;
     float best = t_max;
     int base = floatBitsToInt(occ_top[0].x);
-    int stack[64];
+    int stack[96];
     int top = 1;
-    stack[0] = 0;
+    stack[0] = WALK_TOP << 28;
     while (top > 0) {
-        int i = stack[--top];
-        vec2 s = box_slab(occ_top[1 + 2 * i], occ_top[2 + 2 * i], o, inv);
-        if (!(s.x <= s.y && s.y >= 0.0 && s.x <= best)) continue;
-        int index = floatBitsToInt(occ_top[1 + 2 * i].w), count = floatBitsToInt(occ_top[2 + 2 * i].w);
-        if (count > 0 || index < 0) {
-            for (int k = index; k < index + count; k++) {
-                int r = base + 4 * k;
-                vec4 o4 = vec4(o, 1.0);
-                vec3 oo = vec3(dot(occ_top[r], o4), dot(occ_top[r + 1], o4), dot(occ_top[r + 2], o4));
-                vec3 dd = vec3(dot(occ_top[r].xyz, d), dot(occ_top[r + 1].xyz, d), dot(occ_top[r + 2].xyz, d));
-                best = mesh_hit(floatBitsToInt(occ_top[r + 3].x), oo, dd, best);
+        int e = stack[--top], kind = e >> 28, i = e & 0x0fffffff;
+        if (kind == WALK_LEAVE) {
+            oo = o;
+            dd = d;
+            inv = inv_w;
+        } else if (kind == WALK_ENTER) {
+            int r = base + 4 * i;
+            vec4 o4 = vec4(o, 1.0);
+            oo = vec3(dot(occ_top[r], o4), dot(occ_top[r + 1], o4), dot(occ_top[r + 2], o4));
+            dd = vec3(dot(occ_top[r].xyz, d), dot(occ_top[r + 1].xyz, d), dot(occ_top[r + 2].xyz, d));
+            inv = inverse_dir(dd);
+            if (top < 95) stack[top++] = WALK_LEAVE << 28;
+            if (top < 95) stack[top++] = (WALK_MESH << 28) | floatBitsToInt(occ_top[r + 3].x);
+        } else {
+            bool mesh = kind == WALK_MESH;
+            vec4 lo = mesh ? occ_node[2 * i] : occ_top[1 + 2 * i], hi = mesh ? occ_node[2 * i + 1] : occ_top[2 + 2 * i];
+            vec2 s = box_slab(lo, hi, oo, inv);
+            int index = floatBitsToInt(lo.w), count = floatBitsToInt(hi.w);
+            if (s.x <= s.y && s.y >= 0.0 && s.x <= best && index >= 0) {
+                if (count > 0 && mesh) { /* up to 4 triangles */
+                    for (int q = 0; q < 4; q++) {
+                        int k = index + min(q, count - 1);
+                        float t = triangle_hit(occ_tri[3 * k].xyz, occ_tri[3 * k + 1].xyz, occ_tri[3 * k + 2].xyz, oo, dd);
+                        if (q < count && t >= 0.0 && t < best) best = t;
+                    }
+                } else if (count > 0) { /* up to 4 instances to enter */
+                    for (int q = 0; q < 4; q++)
+                        if (q < count && top < 95) stack[top++] = (WALK_ENTER << 28) | (index + q);
+                } else {
+                    vec4 la = mesh ? occ_node[2 * index] : occ_top[1 + 2 * index];
+                    vec4 ha = mesh ? occ_node[2 * index + 1] : occ_top[2 + 2 * index];
+                    vec4 lb = mesh ? occ_node[2 * index + 2] : occ_top[3 + 2 * index];
+                    vec4 hb = mesh ? occ_node[2 * index + 3] : occ_top[4 + 2 * index];
+                    bool left_first = box_slab(la, ha, oo, inv).x <= box_slab(lb, hb, oo, inv).x;
+                    int tag = kind << 28;
+                    if (top < 95) stack[top++] = tag | (left_first ? index + 1 : index);
+                    if (top < 95) stack[top++] = tag | (left_first ? index : index + 1);
+                }
             }
-            continue;
         }
-        vec2 a = box_slab(occ_top[1 + 2 * index], occ_top[2 + 2 * index], o, inv);
-        vec2 b = box_slab(occ_top[3 + 2 * index], occ_top[4 + 2 * index], o, inv);
-        bool left_first = a.x <= b.x;
-        if (top < 63) stack[top++] = left_first ? index + 1 : index;
-        if (top < 64) stack[top++] = left_first ? index : index + 1;
     }
     return best;
 }
@@ -145,15 +144,19 @@ void ray_arriving(vec3 P, vec3 w, out vec3 occ, out vec3 unocc)
     occ = vec3(0.0);
     float hit = occluder_hit(P, w, 1.0 / 0.0);
     float lo = max(pr.c0, 0.0), hi = min(pr.c1, hit);
-    if (!(hi > lo)) return;
-    if (isinf(hi)) { occ = unocc; return; } /* (a sun has a medium that ends) */
-    float xa = lo;
-    for (int j = 0; j < DEFICIT_STRETCHES; j++) {
-        float xm = mix(lo, hi, (float(j) + 0.5) / float(DEFICIT_STRETCHES));
-        float xb = j + 1 == DEFICIT_STRETCHES ? hi : mix(lo, hi, float(j + 1) / float(DEFICIT_STRETCHES));
-        float V = deficit_visibility(P + xm * w);
-        if (V > 0.0) occ += V * stretch(pr, w, t, h, xa, xb);
-        xa = xb;
+    /* no early return nor continue here or in the loops that call this: llvmpipe then ran
+     * the calling loop's later iterations for some pixels only, and the loops after it
+     * once (ref-sun-window: 653 of 1024 rays traced, the Phong lobe's 1 of 8) */
+    if (hi > lo && isinf(hi)) occ = unocc; /* (a sun has a medium that ends) */
+    if (hi > lo && !isinf(hi)) {
+        float xa = lo;
+        for (int j = 0; j < DEFICIT_STRETCHES; j++) {
+            float xm = mix(lo, hi, (float(j) + 0.5) / float(DEFICIT_STRETCHES));
+            float xb = j + 1 == DEFICIT_STRETCHES ? hi : mix(lo, hi, float(j + 1) / float(DEFICIT_STRETCHES));
+            float V = deficit_visibility(P + xm * w);
+            if (V > 0.0) occ += V * stretch(pr, w, t, h, xa, xb);
+            xa = xb;
+        }
     }
     occ = min(occ, unocc);
 }
@@ -185,27 +188,25 @@ void ray_arriving(vec3 P, vec3 w, out vec3 occ, out vec3 unocc)
     h = max(h, 1e-6 * length(uLightPos - P));
     occ = unocc = vec3(0.0);
     float lo = max(pr.c0, 0.0), hi = pr.c1;
-    if (!(hi > lo)) return;
     float th0 = atan(h, t - lo), th1 = isinf(hi) ? PI_F : atan(h, t - hi);
 #if TYN_LIGHT_SPOT
-    if (pr.sbo < 0.0) return; /* the ray misses the cone */
-    th0 = max(th0, pr.sphi - pr.sbo);
-    th1 = min(th1, pr.sphi + pr.sbo);
+    th0 = max(th0, pr.sphi - pr.sbo); /* the ray misses the cone where sbo < 0 */
+    th1 = pr.sbo < 0.0 ? th0 : min(th1, pr.sphi + pr.sbo);
 #endif
-    if (!(th1 > th0)) return;
-    float hit = occluder_hit(P, w, 1.0 / 0.0), x0 = pr.b0;
-    float thh = min(th1, isinf(hit) ? PI_F : atan(h, t - hit));
-    float du = (th1 - th0) / float(DEFICIT_STRETCHES), dd = (thh - th0) / float(DEFICIT_STRETCHES);
-    for (int j = 0; j < DEFICIT_STRETCHES; j++) {
-        float tu = th0 + (float(j) + 0.5) * du;
-        unocc += arriving_density(P, w, t, h, tu, x0);
-        if (!(dd > 0.0)) continue;
-        float td = th0 + (float(j) + 0.5) * dd, x = t - h * cos(td) / sin(td);
-        float V = deficit_visibility(P + x * w);
-        if (V > 0.0) occ += V * arriving_density(P, w, t, h, td, x0);
+    if (hi > lo && th1 > th0) { /* structured, as the sun's (no return in a loop's callee) */
+        float hit = occluder_hit(P, w, 1.0 / 0.0), x0 = pr.b0;
+        float thh = min(th1, isinf(hit) ? PI_F : atan(h, t - hit));
+        float du = (th1 - th0) / float(DEFICIT_STRETCHES), dd = max(thh - th0, 0.0) / float(DEFICIT_STRETCHES);
+        for (int j = 0; j < DEFICIT_STRETCHES; j++) {
+            float tu = th0 + (float(j) + 0.5) * du;
+            unocc += arriving_density(P, w, t, h, tu, x0);
+            float td = th0 + (float(j) + 0.5) * dd, x = t - h * cos(td) / sin(td);
+            float V = dd > 0.0 ? deficit_visibility(P + x * w) : 0.0;
+            if (V > 0.0) occ += V * arriving_density(P, w, t, h, td, x0);
+        }
+        unocc *= du / h;
+        occ = min(occ * (dd / h), unocc);
     }
-    unocc *= du / h;
-    occ = min(occ * (dd / h), unocc);
 }
 #endif
 
@@ -283,13 +284,22 @@ void main()
         w = cos(psi) * z + sp * (cos(phi) * ax + sin(phi) * bx);
         weight = max(dot(w, n), 0.0) * sp * PI_F * PI_F / max(PI_F - psi, 1e-6); /* (cos / pi) / density */
 #endif
-        if (dot(w, n) <= 0.0) continue;
-        ray_arriving(P, w, o1, u1);
-        occ += weight * o1;
-        un += weight * u1;
+        if (dot(w, n) > 0.0) {
+            ray_arriving(P, w, o1, u1);
+            occ += weight * o1;
+            un += weight * u1;
+        }
     }
     oColor = vec4(occ / float(DEFICIT_DIRS), 1.0);
-    oLambertUn = vec4(un / float(DEFICIT_DIRS), 0.0);
+    /* whether the light reaches the probe's point: the gather does not mix lit and
+     * shadowed points (their occluded ISS differs most: rays towards the light) */
+    vec3 ldp;
+    float lp, ilp, fallp;
+    light_towards(P, ldp, lp, ilp, fallp);
+    float litp = dot(ldp, n) > 0.0 && fallp > 0.0 ? deficit_visibility(P + n * (1e-3 * max(d, 1e-3))) : 0.0;
+    oLambertUn = vec4(un / float(DEFICIT_DIRS), litp);
+
+
     occ = un = vec3(0.0);
     frame_around(R, ax, bx);
     for (int k = 0; k < LOBE_DIRS && spc.r + spc.g + spc.b > 0.0; k++) {
@@ -297,10 +307,11 @@ void main()
         float s2 = (float(4 * (k >> 2) + (q >> 2)) + hash3(uvec3(pc, 65 + 2 * k))) / 8.0;
         float ca = pow(max(s1, 1e-12), 1.0 / (dif.a + 1.0)), sa = sqrt(max(1.0 - ca * ca, 0.0)), phi = 2.0 * PI_F * s2;
         vec3 w = ca * R + sa * (cos(phi) * ax + sin(phi) * bx);
-        if (dot(w, n) <= 0.0) continue;
-        ray_arriving(P, w, o1, u1);
-        occ += o1;
-        un += u1;
+        if (dot(w, n) > 0.0) {
+            ray_arriving(P, w, o1, u1);
+            occ += o1;
+            un += u1;
+        }
     }
     oLobeOcc = vec4(occ / float(LOBE_DIRS), 0.0);
     oLobeUn = vec4(un / float(LOBE_DIRS), 0.0);
@@ -317,7 +328,7 @@ layout(binding = 21) uniform sampler2D uLobeUn;
  * n, albedos rho_d and rho_s), per channel: the ratio of the sums over the 4 x 4 probes
  * around it (each holds other directions), each probe weighted by how near its point is
  * to the pixel's tangent plane and how alike their normals are; 1 where no probe serves */
-vec3 deficit_ratio(ivec2 ip, float d, vec3 n, vec3 rho_d, vec3 rho_s)
+vec3 deficit_ratio(ivec2 ip, float d, vec3 n, vec3 rho_d, vec3 rho_s, float lit)
 {
     ivec2 np = textureSize(uLambertOcc, 0), full = ivec2(uSize);
     ivec2 base = ivec2(floor(vec2(ip - uProbe / 2) / float(uProbe))) - 1; /* the probes around ip: base .. base + 3 */
@@ -328,12 +339,13 @@ vec3 deficit_ratio(ivec2 ip, float d, vec3 n, vec3 rho_d, vec3 rho_s)
             vec4 v = texelFetch(uLambertOcc, pc, 0);
             ivec2 pp = min(pc * uProbe + uProbe / 2, full - 1);
             float dp = texelFetch(uDist, pp, 0).r;
-            if (!(v.a > 0.0) || isinf(dp)) continue;
-            vec3 Pp = uCamPos + dp * view_ray(vec2(pp) + 0.5), npn = texelFetch(uNormal, pp, 0).xyz;
+            vec3 Pp = uCamPos + (isinf(dp) ? 0.0 : dp) * view_ray(vec2(pp) + 0.5), npn = texelFetch(uNormal, pp, 0).xyz;
             float plane = abs(dot(n, Pp - P)) / (0.01 * d + 1e-6), cn = max(dot(n, npn), 0.0);
-            float wt = exp(-plane * plane) * cn * cn * cn * cn;
+            vec4 lu = texelFetch(uLambertUn, pc, 0);
+            float wl = abs(lu.a - lit) > 0.5 ? 0.02 : 1.0;
+            float wt = v.a > 0.0 && !isinf(dp) ? wl * exp(-plane * plane) * cn * cn * cn * cn : 0.0;
             occ += wt * (rho_d * v.rgb + rho_s * texelFetch(uLobeOcc, pc, 0).rgb);
-            un += wt * (rho_d * texelFetch(uLambertUn, pc, 0).rgb + rho_s * texelFetch(uLobeUn, pc, 0).rgb);
+            un += wt * (rho_d * lu.rgb + rho_s * texelFetch(uLobeUn, pc, 0).rgb);
         }
     vec3 r;
     for (int c = 0; c < 3; c++) r[c] = un[c] > 0.0 ? clamp(occ[c] / un[c], 0.0, 1.0) : 1.0;
