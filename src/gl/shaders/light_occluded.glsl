@@ -48,64 +48,70 @@ vec3 inverse_dir(vec3 d)
     return 1.0 / d;
 }
 
+/* the nearest hit of o + t d, t in [0, best), in the mesh hierarchy at root (tyn_bvh_hit's
+ * walk, o and d in the mesh's space: the same t as in the world's) */
+float mesh_hit(int root, vec3 o, vec3 d, float best)
+{
+    vec3 inv = inverse_dir(d);
+    int stack[64];
+    int top = 1;
+    stack[0] = root;
+    while (top > 0) {
+        int i = stack[--top];
+        vec2 s = box_slab(occ_node[2 * i], occ_node[2 * i + 1], o, inv);
+        if (!(s.x <= s.y && s.y >= 0.0 && s.x <= best)) continue;
+        int index = floatBitsToInt(occ_node[2 * i].w), count = floatBitsToInt(occ_node[2 * i + 1].w);
+        if (count > 0 || index < 0) {
+            for (int k = index; k < index + count; k++) {
+                float t = triangle_hit(occ_tri[3 * k].xyz, occ_tri[3 * k + 1].xyz, occ_tri[3 * k + 2].xyz, o, d);
+                if (t >= 0.0 && t < best) best = t;
+            }
+            continue;
+        }
+        vec2 a = box_slab(occ_node[2 * index], occ_node[2 * index + 1], o, inv);
+        vec2 b = box_slab(occ_node[2 * index + 2], occ_node[2 * index + 3], o, inv);
+        bool left_first = a.x <= b.x;
+        if (top < 63) stack[top++] = left_first ? index + 1 : index;
+        if (top < 64) stack[top++] = left_first ? index : index + 1;
+    }
+    return best;
+}
+
 /* the nearest hit of the world's ray o + t d, t in [0, t_max), over every instance: the
- * instances' hierarchy, then each instance's mesh with the ray carried into its space by
- * its inverse (the same t as in the world's). One loop over one stack: llvmpipe ran the
- * calling loop's later iterations for some pixels only, and every loop after it once,
- * when the walk was loops nested in loops (ref-sun-window: 653 of 1024 rays traced). An
- * entry is a kind (bits 28-29) and an index: an instances' node, a mesh's node, an instance
- * to enter, the end of the instance entered (back to the world's ray); a leaf's at most
- * 4 triangles (LEAF_MAX) or instances unrolled. */
-const int WALK_TOP = 0, WALK_MESH = 1, WALK_ENTER = 2, WALK_LEAVE = 3;
+ * instances' hierarchy, then each instance's mesh with the ray in its space. Every loop
+ * iteration of an invocation counts against llvmpipe's 65535 (gallivm's loop limiter,
+ * across all loops of the shader): past it every loop runs once. 24 rays a probe walk a
+ * few thousand; a variant of 1024 rays a probe reached it (ref-sun-window: 653 rays
+ * traced). One loop over one stack for both levels instead was 38 % slower (fig1
+ * 640x360: 578 against 420 ms; llvmpipe runs each kind of entry's code for all). */
 float occluder_hit(vec3 o, vec3 d, float t_max)
 {
-    vec3 inv_w = inverse_dir(d), oo = o, dd = d, inv = inv_w;
+    vec3 inv = inverse_dir(d);
     float best = t_max;
     int base = floatBitsToInt(occ_top[0].x);
-    int stack[96];
+    int stack[64];
     int top = 1;
-    stack[0] = WALK_TOP << 28;
+    stack[0] = 0;
     while (top > 0) {
-        int e = stack[--top], kind = e >> 28, i = e & 0x0fffffff;
-        if (kind == WALK_LEAVE) {
-            oo = o;
-            dd = d;
-            inv = inv_w;
-        } else if (kind == WALK_ENTER) {
-            int r = base + 4 * i;
-            vec4 o4 = vec4(o, 1.0);
-            oo = vec3(dot(occ_top[r], o4), dot(occ_top[r + 1], o4), dot(occ_top[r + 2], o4));
-            dd = vec3(dot(occ_top[r].xyz, d), dot(occ_top[r + 1].xyz, d), dot(occ_top[r + 2].xyz, d));
-            inv = inverse_dir(dd);
-            if (top < 95) stack[top++] = WALK_LEAVE << 28;
-            if (top < 95) stack[top++] = (WALK_MESH << 28) | floatBitsToInt(occ_top[r + 3].x);
-        } else {
-            bool mesh = kind == WALK_MESH;
-            vec4 lo = mesh ? occ_node[2 * i] : occ_top[1 + 2 * i], hi = mesh ? occ_node[2 * i + 1] : occ_top[2 + 2 * i];
-            vec2 s = box_slab(lo, hi, oo, inv);
-            int index = floatBitsToInt(lo.w), count = floatBitsToInt(hi.w);
-            if (s.x <= s.y && s.y >= 0.0 && s.x <= best && index >= 0) {
-                if (count > 0 && mesh) { /* up to 4 triangles */
-                    for (int q = 0; q < 4; q++) {
-                        int k = index + min(q, count - 1);
-                        float t = triangle_hit(occ_tri[3 * k].xyz, occ_tri[3 * k + 1].xyz, occ_tri[3 * k + 2].xyz, oo, dd);
-                        if (q < count && t >= 0.0 && t < best) best = t;
-                    }
-                } else if (count > 0) { /* up to 4 instances to enter */
-                    for (int q = 0; q < 4; q++)
-                        if (q < count && top < 95) stack[top++] = (WALK_ENTER << 28) | (index + q);
-                } else {
-                    vec4 la = mesh ? occ_node[2 * index] : occ_top[1 + 2 * index];
-                    vec4 ha = mesh ? occ_node[2 * index + 1] : occ_top[2 + 2 * index];
-                    vec4 lb = mesh ? occ_node[2 * index + 2] : occ_top[3 + 2 * index];
-                    vec4 hb = mesh ? occ_node[2 * index + 3] : occ_top[4 + 2 * index];
-                    bool left_first = box_slab(la, ha, oo, inv).x <= box_slab(lb, hb, oo, inv).x;
-                    int tag = kind << 28;
-                    if (top < 95) stack[top++] = tag | (left_first ? index + 1 : index);
-                    if (top < 95) stack[top++] = tag | (left_first ? index : index + 1);
-                }
+        int i = stack[--top];
+        vec2 s = box_slab(occ_top[1 + 2 * i], occ_top[2 + 2 * i], o, inv);
+        if (!(s.x <= s.y && s.y >= 0.0 && s.x <= best)) continue;
+        int index = floatBitsToInt(occ_top[1 + 2 * i].w), count = floatBitsToInt(occ_top[2 + 2 * i].w);
+        if (count > 0 || index < 0) {
+            for (int k = index; k < index + count; k++) {
+                int r = base + 4 * k;
+                vec4 o4 = vec4(o, 1.0);
+                vec3 oo = vec3(dot(occ_top[r], o4), dot(occ_top[r + 1], o4), dot(occ_top[r + 2], o4));
+                vec3 dd = vec3(dot(occ_top[r].xyz, d), dot(occ_top[r + 1].xyz, d), dot(occ_top[r + 2].xyz, d));
+                best = mesh_hit(floatBitsToInt(occ_top[r + 3].x), oo, dd, best);
             }
+            continue;
         }
+        vec2 a = box_slab(occ_top[1 + 2 * index], occ_top[2 + 2 * index], o, inv);
+        vec2 b = box_slab(occ_top[3 + 2 * index], occ_top[4 + 2 * index], o, inv);
+        bool left_first = a.x <= b.x;
+        if (top < 63) stack[top++] = left_first ? index + 1 : index;
+        if (top < 64) stack[top++] = left_first ? index : index + 1;
     }
     return best;
 }
@@ -144,9 +150,6 @@ void ray_arriving(vec3 P, vec3 w, out vec3 occ, out vec3 unocc)
     occ = vec3(0.0);
     float hit = occluder_hit(P, w, 1.0 / 0.0);
     float lo = max(pr.c0, 0.0), hi = min(pr.c1, hit);
-    /* no early return nor continue here or in the loops that call this: llvmpipe then ran
-     * the calling loop's later iterations for some pixels only, and the loops after it
-     * once (ref-sun-window: 653 of 1024 rays traced, the Phong lobe's 1 of 8) */
     if (hi > lo && isinf(hi)) occ = unocc; /* (a sun has a medium that ends) */
     if (hi > lo && !isinf(hi)) {
         float xa = lo;
@@ -193,7 +196,7 @@ void ray_arriving(vec3 P, vec3 w, out vec3 occ, out vec3 unocc)
     th0 = max(th0, pr.sphi - pr.sbo); /* the ray misses the cone where sbo < 0 */
     th1 = pr.sbo < 0.0 ? th0 : min(th1, pr.sphi + pr.sbo);
 #endif
-    if (hi > lo && th1 > th0) { /* structured, as the sun's (no return in a loop's callee) */
+    if (hi > lo && th1 > th0) {
         float hit = occluder_hit(P, w, 1.0 / 0.0), x0 = pr.b0;
         float thh = min(th1, isinf(hit) ? PI_F : atan(h, t - hit));
         float du = (th1 - th0) / float(DEFICIT_STRETCHES), dd = max(thh - th0, 0.0) / float(DEFICIT_STRETCHES);
@@ -343,7 +346,7 @@ vec3 deficit_ratio(ivec2 ip, float d, vec3 n, vec3 rho_d, vec3 rho_s, float lit)
             float plane = abs(dot(n, Pp - P)) / (0.01 * d + 1e-6), cn = max(dot(n, npn), 0.0);
             vec4 lu = texelFetch(uLambertUn, pc, 0);
             float wl = abs(lu.a - lit) > 0.5 ? 0.02 : 1.0;
-            float wt = v.a > 0.0 && !isinf(dp) ? wl * exp(-plane * plane) * cn * cn * cn * cn : 0.0;
+            float c4 = cn * cn * cn * cn, wt = v.a > 0.0 && !isinf(dp) ? wl * exp(-4.0 * plane * plane) * c4 * c4 * c4 * c4 : 0.0;
             occ += wt * (rho_d * v.rgb + rho_s * texelFetch(uLobeOcc, pc, 0).rgb);
             un += wt * (rho_d * lu.rgb + rho_s * texelFetch(uLobeUn, pc, 0).rgb);
         }
