@@ -539,21 +539,13 @@ static void occluded_iss_is_the_paper_s_where_nothing_occludes(void **state)
  * sy in y, rendered once */
 static tyn_image plate_render(const tyn_scene *s0, float sy)
 {
-    tyn_error err;
     tyn_scene s = *s0;
     tyn_object objects[2] = {s0->objects[0], s0->objects[1]};
     objects[1].transform.scale[0] = objects[1].transform.scale[2] = 2.5f;
     objects[1].transform.scale[1] = sy;
     objects[1].transform.translate[1] = 1.5f;
     s.objects = objects;
-    tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .iss = TYN_ISS_OCCLUDED, .width = 48, .height = 27};
-    tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
-    if (!r) fail_msg("%s", err.msg);
-    tyn_image a;
-    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
-    assert_int_equal(tyn_renderer_gl_errors(r), 0);
-    tyn_renderer_destroy(r);
-    return a;
+    return iss_render(&s, false, TYN_ISS_OCCLUDED, 48, 27);
 }
 
 /* Claim: an object whose matrix has no usable inverse (a box squashed by a scale of 1e-31,
