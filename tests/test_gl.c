@@ -14,6 +14,22 @@
 #include "tyndall/geom.h"
 #include "tyndall/ref.h"
 
+/* s rendered by a renderer of rd, twice: no GL error, the same frame both times; the first */
+static tyn_image render_twice(const tyn_scene *s, const tyn_renderer_desc *rd)
+{
+    tyn_error err;
+    tyn_renderer *r = tyn_renderer_create(s, rd, &err);
+    if (!r) fail_msg("%s", err.msg);
+    tyn_image a, a2;
+    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
+    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a2, &err)) fail_msg("%s", err.msg);
+    assert_int_equal(tyn_renderer_gl_errors(r), 0);
+    assert_memory_equal(a.data, a2.data, sizeof(float) * 3 * (size_t)a.width * a.height);
+    tyn_renderer_destroy(r);
+    tyn_image_release(&a2);
+    return a;
+}
+
 /* name: a file under tests/scenes, or a built-in scene; phase: NULL to keep the scene's;
  * visibility_samples: the reference's, 0 for its default (512) */
 static void matches_reference_sized(const char *name, tyn_render_mode mode, bool iss, const tyn_phase_desc *phase,
@@ -28,14 +44,7 @@ static void matches_reference_sized(const char *name, tyn_render_mode mode, bool
     }
     if (mode == TYN_MODE_CLASSIC) s.has_medium = false; /* the reference of classic: no medium */
     tyn_renderer_desc rd = {.mode = mode, .no_iss = !iss, .width = W, .height = H, .dss = dss};
-    tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
-    if (!r) fail_msg("%s", err.msg);
-    tyn_image a, a2, b;
-    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
-    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a2, &err)) fail_msg("%s", err.msg);
-    assert_int_equal(tyn_renderer_gl_errors(r), 0);
-    assert_memory_equal(a.data, a2.data, sizeof(float) * 3 * (size_t)a.width * a.height);
-    tyn_renderer_destroy(r);
+    tyn_image a = render_twice(&s, &rd), b;
     tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = iss ? TYN_REF_ISS_UNOCCLUDED : TYN_REF_ISS_OFF, .width = W, .height = H,
                       .visibility_samples = visibility_samples};
     if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
@@ -45,7 +54,6 @@ static void matches_reference_sized(const char *name, tyn_render_mode mode, bool
              dss == TYN_DSS_EXACT ? " dss exact" : "");
     bool ok = tyn_test_expect_image(label, &a, &b, 0.01, 0.01, NULL);
     tyn_image_release(&a);
-    tyn_image_release(&a2);
     tyn_image_release(&b);
     tyn_scene_release(&s);
     if (!ok) fail_msg("%s: outside 1%% relative L1 / 1%% of pixels over 5%% (images in TYN_TEST_OUT)", name);
@@ -400,20 +408,9 @@ static void sorted_shadows_are_measured_where_volumes_overlap(void **state)
  * 1024 (it is the map's). */
 static tyn_image map_render(const tyn_scene *s, tyn_render_mode mode, int size, int W, int H)
 {
-    tyn_error err;
     tyn_renderer_desc rd = {.mode = mode, .no_iss = true, .width = W, .height = H, .shadows = TYN_SHADOWS_MAP,
                             .baseline = {.shadow_map_size = size}};
-    tyn_renderer *r = tyn_renderer_create(s, &rd, &err);
-    if (!r) fail_msg("%s", err.msg);
-    tyn_image a, a2;
-    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
-    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a2, &err)) fail_msg("%s", err.msg);
-    assert_int_equal(tyn_renderer_gl_errors(r), 0);
-    /* the second frame keeps the maps and the walls: the same image */
-    assert_memory_equal(a.data, a2.data, sizeof(float) * 3 * (size_t)a.width * a.height);
-    tyn_image_release(&a2);
-    tyn_renderer_destroy(r);
-    return a;
+    return render_twice(s, &rd); /* the second frame keeps the maps and the walls: the same image */
 }
 
 static void map_shadows_match_the_reference(void **state)
@@ -457,21 +454,11 @@ static void map_shadows_match_the_reference(void **state)
     if (!ok) fail_msg("--shadows map: outside 2%% relative L1 / 3%% of pixels over 5%% (images in TYN_TEST_OUT)");
 }
 
-/* renders s at W x H in FULL with the ISS as asked (no_iss: none), read once */
+/* renders s at W x H in FULL with the ISS as asked (no_iss: none) */
 static tyn_image iss_render(const tyn_scene *s, bool no_iss, tyn_iss_method iss, int W, int H)
 {
-    tyn_error err;
     tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = no_iss, .iss = iss, .width = W, .height = H};
-    tyn_renderer *r = tyn_renderer_create(s, &rd, &err);
-    if (!r) fail_msg("%s", err.msg);
-    tyn_image a, a2;
-    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
-    if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a2, &err)) fail_msg("%s", err.msg);
-    assert_int_equal(tyn_renderer_gl_errors(r), 0);
-    assert_memory_equal(a.data, a2.data, sizeof(float) * 3 * (size_t)a.width * a.height); /* the same frame twice */
-    tyn_renderer_destroy(r);
-    tyn_image_release(&a2);
-    return a;
+    return render_twice(s, &rd);
 }
 
 /* Claim (issue 28): with --iss occluded, GL's full image is within each scene's stated

@@ -1,4 +1,4 @@
-/* A bounding-volume hierarchy over world-space triangles: binned SAH, built on the CPU,
+/* A bounding-volume hierarchy over triangles or boxes: binned SAH, built on the CPU,
  * laid out for a shader to walk as it is (the occluded ISS's backward rays,
  * docs/occluded-iss.md). Ray-triangle by Moller-Trumbore in float, the same operations
  * the shader does. */
@@ -34,10 +34,9 @@ static double box_area(const box *b)
 }
 
 typedef struct build {
-    const float *corners;   /* the input's, 9 per triangle */
-    int *order;             /* the triangles in leaf order as the build partitions them */
-    float *centroid;        /* 3 per input triangle */
-    box *bounds;            /* per input triangle */
+    int *order;             /* the items in leaf order as the build partitions them */
+    float *centroid;        /* 3 per input item */
+    box *bounds;            /* per input item */
     float *nodes;
     int num_nodes;
 } build;
@@ -52,8 +51,16 @@ static void node_set(build *b, int i, const box *bx, int index, int count)
     memcpy(n + 7, &w[1], sizeof(float));
 }
 
+/* item t's bin along axis a over the centroids' box cb (extent ext > 0 on a) */
+static int bin_of(const build *b, int t, int a, const box *cb, float ext)
+{
+    int j = (int)((b->centroid[3 * t + a] - cb->lo[a]) / ext * BINS);
+    return j < 0 ? 0 : j >= BINS ? BINS - 1 : j;
+}
+
 /* node i over order[first .. first + count): a leaf, or split at the binned SAH's best
- * plane (the median along the widest axis where the centroids coincide) */
+ * plane (in halves of the input's order where no plane pays and the items are too many
+ * for a leaf) */
 static void split(build *b, int i, int first, int count, int depth)
 {
     box bx, cb;
@@ -76,9 +83,7 @@ static void split(build *b, int i, int first, int count, int depth)
         int num[BINS] = {0};
         for (int j = 0; j < BINS; j++) box_empty(&bin[j]);
         for (int k = first; k < first + count; k++) {
-            int t = b->order[k];
-            int j = (int)((b->centroid[3 * t + a] - cb.lo[a]) / ext * BINS);
-            j = j < 0 ? 0 : j >= BINS ? BINS - 1 : j;
+            int t = b->order[k], j = bin_of(b, t, a, &cb, ext);
             num[j]++;
             box_join(&bin[j], &b->bounds[t]);
         }
@@ -109,9 +114,7 @@ static void split(build *b, int i, int first, int count, int depth)
         int lo = first, hi = first + count - 1;
         while (lo <= hi) {
             int t = b->order[lo];
-            int j = (int)((b->centroid[3 * t + best_axis] - cb.lo[best_axis]) / ext * BINS);
-            j = j < 0 ? 0 : j >= BINS ? BINS - 1 : j;
-            if (j < best_bin) lo++;
+            if (bin_of(b, t, best_axis, &cb, ext) < best_bin) lo++;
             else { b->order[lo] = b->order[hi]; b->order[hi--] = t; }
         }
         mid = lo;
@@ -137,7 +140,7 @@ static bool build_items(const float *corners, const float *boxes, int count, tyn
         tyn__set_error(err, "bvh: expected a count of 0 or more, got %d", count);
         return false;
     }
-    build b = {.corners = corners};
+    build b = {0};
     b.order = tyn__xcalloc((size_t)count + 1, sizeof *b.order);
     b.centroid = tyn__xcalloc(3 * (size_t)count + 1, sizeof *b.centroid);
     b.bounds = tyn__xcalloc((size_t)count + 1, sizeof *b.bounds);

@@ -514,12 +514,11 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
         flags.map = map;
         flags.map_range = r->map.range;
         flags.map_size = map_size;
-        if (map && tyn__gl_type_of(l)->at_infinity) flags.map_sun = tyn__gl_map_sun(&r->map, li);
+        flags.deficit_map = occluded && tyn__gl_map_light(&r->map, l);
+        if ((map || flags.deficit_map) && tyn__gl_type_of(l)->at_infinity) flags.map_sun = tyn__gl_map_sun(&r->map, li);
         if (occluded) { /* the probes first, their visibility from the light's map where it has one */
             flags.occluded = true;
             flags.probe = r->occluded.spacing;
-            flags.deficit_map = tyn__gl_map_light(&r->map, l);
-            if (flags.deficit_map && tyn__gl_type_of(l)->at_infinity) flags.map_sun = tyn__gl_map_sun(&r->map, li);
             if (!(ok = tyn__gl_occluded_draw(&r->occluded, &r->light, f, l, flags, err))) break;
         }
         /* the lit region's mesh adds the in-scattering with its shadows (without volumetric

@@ -536,8 +536,8 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
  * into the float target and its +-1 into the count image (docs/shadow-map-volumes.md) */
 bool tyn__gl_light_mesh_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light,
                              tyn__gl_light_flags flags, tyn_error *err);
-/* the light's occluded-ISS probes into the target bound (iss_occluded.c's, its viewport
- * set): the hierarchy's buffers and the light's map bound */
+/* the light's occluded-ISS probes into the target bound (iss_occluded.c's four, its
+ * viewport set): the hierarchies' buffers and the light's map bound */
 bool tyn__gl_light_deficit_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light *light,
                                 tyn__gl_light_flags flags, tyn_error *err);
 
@@ -568,8 +568,6 @@ typedef struct tyn__gl_occluded {
                                      * triangles placed in the world as one more mesh */
     int baked_root;                 /* that mesh's root in ssbo_nodes */
     float baked_box[6];             /* its box: lo, hi */
-    int triangles, nodes;           /* in the meshes' hierarchies */
-    double build_ms;                /* the last rebuild's CPU time */
 } tyn__gl_occluded;
 void tyn__gl_occluded_init(tyn__gl_occluded *o);
 void tyn__gl_occluded_destroy(tyn__gl_occluded *o);

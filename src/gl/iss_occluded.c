@@ -152,8 +152,6 @@ static void build_meshes(tyn__gl_occluded *o, const tyn__gl_frame *f)
     }
     upload(&o->ssbo_nodes, nodes.v, sizeof(float) * nodes.n);
     upload(&o->ssbo_tris, tris.v, sizeof(float) * tris.n);
-    o->nodes = (int)(nodes.n / 8);
-    o->triangles = (int)(tris.n / 12);
     free(nodes.v);
     free(tris.v);
     free(baked.v);
@@ -208,13 +206,11 @@ void tyn__gl_occluded_begin(tyn__gl_occluded *o, tyn__gl_frame *f)
                 !memcmp(o->models, f->models, sizeof(float) * 16 * (size_t)f->num_objects);
     bool meshes = meshes_current(o, f, same);
     if (!same || !meshes) {
-        double t0 = tyn__now_seconds();
         if (!meshes) build_meshes(o, f);
         build_top(o, f);
         o->models = tyn__xrealloc(o->models, sizeof(float) * 16 * ((size_t)f->num_objects + 1));
         memcpy(o->models, f->models, sizeof(float) * 16 * (size_t)f->num_objects);
         o->models_n = f->num_objects;
-        o->build_ms = 1e3 * (tyn__now_seconds() - t0);
     }
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, TYN__BINDING_OCC_NODES, o->ssbo_nodes);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, TYN__BINDING_OCC_TRIS, o->ssbo_tris);
@@ -234,6 +230,8 @@ void tyn__gl_occluded_begin(tyn__gl_occluded *o, tyn__gl_frame *f)
             glTextureParameteri(o->tex[i], GL_TEXTURE_MAG_FILTER, GL_NEAREST);
             glNamedFramebufferTexture(o->fbo, GL_COLOR_ATTACHMENT0 + (GLenum)i, o->tex[i], 0);
         }
+        static const GLenum color[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2, GL_COLOR_ATTACHMENT3};
+        glNamedFramebufferDrawBuffers(o->fbo, 4, color); /* the probes' four sums */
         o->size[0] = w;
         o->size[1] = h;
     }

@@ -229,8 +229,6 @@ bool tyn__gl_light_deficit_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const t
     int key = variant_key(f, tyn__gl_type_of(light), flags);
     key &= TYN__V_MEDIUM | TYN__V_SPOT | TYN__V_BOUNDED | TYN__V_OUTSIDE | TYN__V_SUN | TYN__V_REACH;
     key |= TYN__V_DEFICIT | (flags.deficit_map ? TYN__V_MAP : 0);
-    static const GLenum color[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2, GL_COLOR_ATTACHMENT3};
-    glDrawBuffers(4, color);
     /* only the probes the light pass gathers inside the light's reach: its rectangle in
      * probes, and the gather's two more on each side */
     tyn__gl_pass_state st = {.no_depth_write = true};

@@ -1,9 +1,9 @@
 // light.frag's occluded ISS (docs/occluded-iss.md): what the walls and the volumetric
-// shadows remove from the paper's unoccluded ISS. TYN_LIGHT_DEFICIT: its own main, a probe
-// per uProbe x uProbe block of pixels (iss_occluded.c), N backward rays from the surface
-// point, each ending at its first hit in the scene's hierarchy (src/geom/bvh.c) and
+// shadows leave of the paper's unoccluded ISS. TYN_LIGHT_DEFICIT: its own main, a probe
+// per uProbe x uProbe block of pixels (iss_occluded.c), backward rays from the surface
+// point, each ending at its first hit in the scene's hierarchies (src/geom/bvh.c) and
 // shadowed where the light's shadow map says so; TYN_LIGHT_OCCLUDED: the light pass's
-// ISS less the deficit gathered from the probes around the pixel.
+// ISS scaled by the ratio occluded / unoccluded gathered from the probes around the pixel.
 uniform int uProbe;           // pixels per probe and side (iss_occluded.c's spacing)
 const int DEFICIT_DIRS = 16;  // backward rays per probe: over the 4 x 4 probes of a block, 256
 const int DEFICIT_STRETCHES = 8; // visibility samples along each ray's lit part
@@ -222,8 +222,9 @@ void ray_arriving(vec3 P, vec3 w, out vec3 occ, out vec3 unocc)
  * probes of a block together (each probe a 4 x 4 subset of a 16 x 16 grid, so that the
  * gather's 16 probes hold 256): a positional light's around the direction to it, psi of
  * density 2 (pi - psi) / pi^2 (the in-scattering's (pi - psi) / sin psi without
- * extinction, times dw = sin psi dpsi dphi), a sun's cosine-distributed; the lobe's
- * LOBE_DIRS by its own density (4 x 2 per probe). */
+ * extinction, times dw = sin psi dpsi dphi), a sun's cosine-distributed and by the phase
+ * function around it; the lobe's LOBE_DIRS by its own density (4 x 2 per probe).
+ * oLambertUn.a: whether the light reaches the probe's point (the gather's guide). */
 layout(location = 1) out vec4 oLambertUn;
 layout(location = 2) out vec4 oLobeOcc;
 layout(location = 3) out vec4 oLobeUn;
@@ -252,21 +253,23 @@ void main()
 #endif
     frame_around(z, ax, bx);
     for (int k = 0; k < DEFICIT_DIRS && dif.r + dif.g + dif.b > 0.0; k++) {
-        float s1 = (float(4 * (k & 3) + (q & 3)) + hash3(uvec3(pc, 2 * k))) / 16.0;
-        float s2 = (float(4 * (k >> 2) + (q >> 2)) + hash3(uvec3(pc, 2 * k + 1))) / 16.0;
+        /* ray k's stratum: 4 x 4 of a 16 x 16 grid over the 4 x 4 probes; a sun's in-scattering
+         * along w follows the phase function at the angle between w and the sun: with g >
+         * 0.05 half the rays (odd k) by a Henyey-Greenstein density of the phase's mean cosine
+         * around the sun, half by the cosine, each 4 x 2 of a 16 x 8 grid, weighted by the
+         * balance heuristic */
+#if TYN_LIGHT_SUN
+        int kk = two ? k >> 1 : k;
+        float rows = two ? 8.0 : 16.0;
+#else
+        int kk = k;
+        float rows = 16.0;
+#endif
+        float s1 = (float(4 * (kk & 3) + (q & 3)) + hash3(uvec3(pc, 2 * k))) / 16.0;
+        float s2 = (float(4 * (kk >> 2) + (q >> 2)) + hash3(uvec3(pc, 2 * k + 1))) / rows;
         float phi = 2.0 * PI_F * s2, weight;
         vec3 w;
 #if TYN_LIGHT_SUN
-        /* a sun's in-scattering along w follows the phase function at the angle between w
-         * and the sun: with g > 0.05 half the rays (odd k) by a Henyey-Greenstein density of
-         * the phase's mean cosine around the sun, half by the cosine, each 4 x 2 of a 16 x 8
-         * grid over the 4 x 4 probes, weighted by the balance heuristic */
-        int kk = two ? k >> 1 : k;
-        if (two) {
-            s1 = (float(4 * (kk & 3) + (q & 3)) + hash3(uvec3(pc, 2 * k))) / 16.0;
-            s2 = (float(4 * (kk >> 2) + (q >> 2)) + hash3(uvec3(pc, 2 * k + 1))) / 8.0;
-            phi = 2.0 * PI_F * s2;
-        }
         if (two && (k & 1) == 1) {
             float f = (1.0 - g * g) / (1.0 - g + 2.0 * g * s1), ch = clamp((1.0 + g * g - f * f) / (2.0 * g), -1.0, 1.0);
             w = ch * uLightPos + sqrt(max(1.0 - ch * ch, 0.0)) * (cos(phi) * sx + sin(phi) * sy);
@@ -274,13 +277,11 @@ void main()
             float ct = sqrt(1.0 - s1), st = sqrt(s1);
             w = ct * z + st * (cos(phi) * ax + sin(phi) * bx);
         }
-        float cn = max(dot(w, n), 0.0), pc_ = cn / PI_F;
+        weight = 1.0; /* cos / pi over the density cos / pi */
         if (two) {
-            float dh = 1.0 + g * g - 2.0 * g * dot(w, uLightPos);
+            float pcos = max(dot(w, n), 0.0) / PI_F, dh = 1.0 + g * g - 2.0 * g * dot(w, uLightPos);
             float ph = (1.0 - g * g) / (4.0 * PI_F * dh * sqrt(dh));
-            weight = pc_ / (0.5 * pc_ + 0.5 * ph);
-        } else {
-            weight = 1.0; /* cos / pi over the density cos / pi */
+            weight = pcos / (0.5 * pcos + 0.5 * ph);
         }
 #else
         float psi = PI_F * (1.0 - sqrt(1.0 - s1)), sp = sin(psi);
@@ -301,8 +302,6 @@ void main()
     light_towards(P, ldp, lp, ilp, fallp);
     float litp = dot(ldp, n) > 0.0 && fallp > 0.0 ? deficit_visibility(P + n * (1e-3 * max(d, 1e-3))) : 0.0;
     oLambertUn = vec4(un / float(DEFICIT_DIRS), litp);
-
-
     occ = un = vec3(0.0);
     frame_around(R, ax, bx);
     for (int k = 0; k < LOBE_DIRS && spc.r + spc.g + spc.b > 0.0; k++) {
@@ -328,9 +327,10 @@ layout(binding = 20) uniform sampler2D uLobeOcc;
 layout(binding = 21) uniform sampler2D uLobeUn;
 
 /* the occluded ISS over the unoccluded at the pixel ip (its surface at distance d, normal
- * n, albedos rho_d and rho_s), per channel: the ratio of the sums over the 4 x 4 probes
- * around it (each holds other directions), each probe weighted by how near its point is
- * to the pixel's tangent plane and how alike their normals are; 1 where no probe serves */
+ * n, albedos rho_d and rho_s, lit: 1 where the light reaches it), per channel: the ratio
+ * of the sums over the 4 x 4 probes around it (each holds other directions), each probe
+ * weighted by how near its point is to the pixel's tangent plane, how alike their normals
+ * are, and 0.02 where the light reaches one point of the two only; 1 where no probe serves */
 vec3 deficit_ratio(ivec2 ip, float d, vec3 n, vec3 rho_d, vec3 rho_s, float lit)
 {
     ivec2 np = textureSize(uLambertOcc, 0), full = ivec2(uSize);
