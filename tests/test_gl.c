@@ -522,6 +522,29 @@ static void occluded_iss_is_the_paper_s_where_nothing_occludes(void **state)
     if (!ok) fail_msg("gl-glow: the occluded ISS differs from the unoccluded where nothing occludes");
 }
 
+/* Claim: the occluded ISS works with --shadows map (the lights' volumetric shadows from
+ * their maps: the probes use the same maps): ref-iss-occluded and window within the maps'
+ * 2 % relative L1 (the map test's bound) of the same with exact shadow volumes */
+static void occluded_iss_with_map_shadows(void **state)
+{
+    static const char *names[] = {"ref-iss-occluded", "window"};
+    bool ok = true;
+    for (int i = 0; i < 2; i++) {
+        tyn_scene s;
+        tyn_test_load_scene(names[i], &s);
+        tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .iss = TYN_ISS_OCCLUDED, .width = 64, .height = 36,
+                                .shadows = TYN_SHADOWS_MAP};
+        tyn_image map = render_twice(&s, &rd), exact = iss_render(&s, false, TYN_ISS_OCCLUDED, 64, 36);
+        char label[96];
+        snprintf(label, sizeof label, "%s iss occluded, shadows map vs exact", names[i]);
+        ok &= tyn_test_expect_image(label, &map, &exact, 0.02, -1, NULL);
+        tyn_image_release(&map);
+        tyn_image_release(&exact);
+        tyn_scene_release(&s);
+    }
+    if (!ok) fail_msg("--iss occluded with --shadows map: outside 2 %% of exact shadows");
+}
+
 /* ref-iss-occluded with its pillar squashed into a plate above the floor, by a scale of
  * sy in y, rendered once */
 static tyn_image plate_render(const tyn_scene *s0, float sy)
@@ -825,6 +848,7 @@ int main(void)
         cmocka_unit_test(full_occluded_iss_matches_the_occluded_reference),
         cmocka_unit_test(occluded_iss_is_the_paper_s_where_nothing_occludes),
         cmocka_unit_test(a_flat_instance_occludes_the_iss),
+        cmocka_unit_test(occluded_iss_with_map_shadows),
         cmocka_unit_test(glow_without_iss_matches_the_reference),
         cmocka_unit_test(rgb_medium_three_lights_light_behind_the_eye_match),
         cmocka_unit_test(classic_matches_the_reference_without_medium),

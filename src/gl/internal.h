@@ -469,7 +469,8 @@ enum {
     TYN__V_SORTED = 32, TYN__V_TABLE = 64, TYN__V_SPOT = 128, TYN__V_BOUNDED = 256, TYN__V_OUTSIDE = 512,
     TYN__V_SUN = 1024, TYN__V_LOBE_MIX = 2048, TYN__V_REACH = 4096, TYN__V_MAP = 8192, TYN__V_MESH = 16384,
     TYN__V_DENSE = 32768, /* a sun in a box dense for its ISS (tyn_sun_iss_grid_layers) */
-    TYN__V_OCCLUDED = 65536, /* the ISS less the probes' deficit (docs/occluded-iss.md) */
+    TYN__V_OCCLUDED = 65536, /* the ISS scaled by the probes' ratio (docs/occluded-iss.md):
+                              * only with ISS and SURFACE, never with MESH */
     TYN__V_DEFICIT = 131072  /* the probes themselves: MEDIUM with the type's bits, MAP
                               * where the light has a map, never SURFACE */
 };

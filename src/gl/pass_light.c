@@ -205,7 +205,7 @@ bool tyn__gl_light_mesh_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_
 {
     /* the medium's terms alone, as its type integrates them, of the mesh's fragments */
     int key = variant_key(f, tyn__gl_type_of(light), flags);
-    key &= ~(TYN__V_SURFACE | TYN__V_ISS | TYN__V_SHADOWS | TYN__V_SORTED | TYN__V_LOBE_MIX | TYN__V_MAP);
+    key &= ~(TYN__V_SURFACE | TYN__V_ISS | TYN__V_SHADOWS | TYN__V_SORTED | TYN__V_LOBE_MIX | TYN__V_MAP | TYN__V_OCCLUDED);
     key |= TYN__V_MESH;
     static const GLenum color[1] = {GL_COLOR_ATTACHMENT0};
     glDrawBuffers(1, color);
