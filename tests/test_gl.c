@@ -242,17 +242,15 @@ static void full_spot_iss_matches_the_reference(void **state)
     if (!ok) fail_msg("spot ISS: outside 1%% relative L1 / 1%% of pixels over 5%% (images in TYN_TEST_OUT)");
 }
 
-/* 90 thin plates in a row above the view, the light above them: the rays beneath the
- * row cross 180 shadow-volume faces (counted here on the CPU along the central ray),
- * more than the light pass sorts in registers (32), more than a pixel's own slots (8),
- * and more than the 128 the light pass once kept and silently cut. Every such pixel
- * must be right, not only the image on average: the worst pixel within 3 % of the
- * reference (the cut lists gave 47 %). */
-static void a_pixel_crossed_by_180_faces_is_right(void **state)
+/* thin plates in a row above the view, the light above them: the rays beneath the row
+ * cross more shadow-volume faces (counted here on the CPU along the central ray) than
+ * MIN_CROSSINGS. Every such pixel must be right, not only the image on average: the
+ * worst pixel within 3 % of the reference. */
+static void many_crossings_are_right(const char *scene, int min_crossings, int visibility_samples)
 {
     tyn_scene s;
     tyn_error err;
-    tyn_test_load_scene("gl-many-crossings", &s);
+    tyn_test_load_scene(scene, &s);
     /* the central ray's crossings, from the count of volumes along it */
     const float *eye = s.camera.position, *light = s.lights[0].position;
     float dir[3], len = 0;
@@ -287,7 +285,7 @@ static void a_pixel_crossed_by_180_faces_is_right(void **state)
     }
     free(caps);
     print_message("the central ray crosses %d shadow-volume faces\n", crossings);
-    assert_true(crossings > 128);
+    assert_true(crossings > min_crossings);
 
     tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = true};
     tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
@@ -296,9 +294,9 @@ static void a_pixel_crossed_by_180_faces_is_right(void **state)
     if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
     assert_int_equal(tyn_renderer_gl_errors(r), 0);
     tyn_renderer_destroy(r);
-    tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF};
+    tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .visibility_samples = visibility_samples};
     if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
-    bool ok = tyn_test_expect_image("gl-many-crossings full iss off", &a, &b, 0.01, 0.01, NULL);
+    bool ok = tyn_test_expect_image(scene, &a, &b, 0.01, 0.01, NULL);
     double worst = 0, largest = 0;
     size_t n = (size_t)a.width * a.height;
     for (size_t i = 0; i < 3 * n; i++) largest = fmax(largest, b.data[i]);
@@ -316,6 +314,27 @@ static void a_pixel_crossed_by_180_faces_is_right(void **state)
     tyn_scene_release(&s);
     assert_true(ok);
     assert_true(worst <= 0.03);
+}
+
+/* 90 plates, 180 faces: more than the light pass sorts in registers (32), more than a
+ * pixel's own slots (8), and more than the 128 the light pass once kept and silently cut
+ * (the cut lists gave a worst pixel of 47 %) */
+static void a_pixel_crossed_by_180_faces_is_right(void **state)
+{
+    (void)state;
+    many_crossings_are_right("gl-many-crossings", 128, 0);
+}
+
+/* 180 plates, 360 faces: past what llvmpipe lets one invocation's loops run (65535
+ * iterations, gallivm's loop limiter, after which every loop runs once, silently): a
+ * walk that looked through all n crossings for each next one (n^2 steps) stopped early
+ * and left speckles (2.4 % of the pixels over 5 %). The reference finds the ray's lit
+ * stretches from its visibility at samples along the ray: its default 512 (in angle, and
+ * as many in distance) miss some of the 5 cm gaps, hence 8192 */
+static void a_pixel_crossed_by_360_faces_is_right(void **state)
+{
+    (void)state;
+    many_crossings_are_right("gl-many-crossings-360", 300, 8192);
 }
 
 static void animation_every_frame_matches(void **state)
@@ -868,6 +887,7 @@ int main(void)
         cmocka_unit_test(classic_occluder_crossing_the_near_plane),
         cmocka_unit_test(classic_paper_1),
         cmocka_unit_test(a_pixel_crossed_by_180_faces_is_right),
+        cmocka_unit_test(a_pixel_crossed_by_360_faces_is_right),
         cmocka_unit_test(full_sixteen_lights),
         cmocka_unit_test(a_lights_reach_drops_at_most_the_cutoff),
         cmocka_unit_test(full_fig1),

@@ -471,8 +471,10 @@ enum {
     TYN__V_DENSE = 32768, /* a sun in a box dense for its ISS (tyn_sun_iss_grid_layers) */
     TYN__V_OCCLUDED = 65536, /* the ISS scaled by the probes' ratio (docs/occluded-iss.md):
                               * only with ISS and SURFACE, never with MESH */
-    TYN__V_DEFICIT = 131072  /* the probes themselves: MEDIUM with the type's bits, MAP
+    TYN__V_DEFICIT = 131072, /* the probes themselves: MEDIUM with the type's bits, MAP
                               * where the light has a map, never SURFACE */
+    TYN__V_MANY = 262144     /* the light pass of the pixels with more crossings than it sorts
+                              * at once (light.frag): only with SHADOWS */
 };
 typedef struct tyn__gl_light_flags {
     bool iss, volumetric, shadows, sorted, table;
@@ -520,6 +522,8 @@ typedef struct tyn__gl_light_pass {
     int iss_grids;
     int spot_layers;                /* lights tex_spot_iss has room for */
     struct tyn__gl_spot_key { float ci, co; unsigned phase_serial; bool built; } *spot_key;
+    GLuint many_cmd;                /* the TYN__V_MANY pass's indirect draw: one instance of the
+                                     * full-screen triangle where the light pass found such a pixel */
     tyn__gl_link_failure kept;
 } tyn__gl_light_pass;
 /* links the variants a frame of this mode uses (the others on first use) */
@@ -548,7 +552,7 @@ bool tyn__gl_light_deficit_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const t
  * moved; a probe target of one texel per `spacing` x `spacing` pixels: the width / 160
  * rounded, 1 to TYN__ISS_PROBE_MAX (the gather's 4 x 4 probes the same part of any image) */
 enum { TYN__ISS_PROBE_MAX = 4, TYN__UNIT_DEFICIT = 18, TYN__BINDING_OCC_NODES = 9, TYN__BINDING_OCC_TRIS = 10,
-       TYN__BINDING_OCC_TOP = 11 };
+       TYN__BINDING_OCC_TOP = 11, TYN__BINDING_MANY = 12 };
 typedef struct tyn__gl_occluded {
     GLuint ssbo_nodes, ssbo_tris;   /* the meshes' hierarchies' nodes and triangles, one after another */
     GLuint ssbo_top;                /* the instances' hierarchy and the instances (light_occluded.glsl) */

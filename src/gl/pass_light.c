@@ -36,19 +36,19 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
 {
     for (int i = 0; i < p->num_variants; i++) /* a few dozen at most: the combinations in use */
         if (p->variants[i].key == key) return p->variants[i].prog;
-    char defines[800];
+    char defines[1024];
     snprintf(defines, sizeof defines,
              "%s#define TYN_LIGHT_MEDIUM %d\n#define TYN_LIGHT_VOLUMETRIC %d\n#define TYN_LIGHT_ISS %d\n"
              "#define TYN_LIGHT_SHADOWS %d\n#define TYN_LIGHT_SURFACE %d\n#define TYN_LIGHT_SORTED %d\n"
              "#define TYN_LIGHT_TABLE %d\n#define TYN_LIGHT_SPOT %d\n#define TYN_LIGHT_BOUNDED %d\n"
              "#define TYN_LIGHT_OUTSIDE %d\n#define TYN_LIGHT_SUN %d\n#define TYN_LIGHT_LOBE_MIX %d\n"
              "#define TYN_LIGHT_REACH %d\n#define TYN_LIGHT_MAP %d\n#define TYN_LIGHT_MESH %d\n#define TYN_LIGHT_DENSE %d\n"
-             "#define TYN_LIGHT_OCCLUDED %d\n#define TYN_LIGHT_DEFICIT %d\n",
+             "#define TYN_LIGHT_OCCLUDED %d\n#define TYN_LIGHT_DEFICIT %d\n#define TYN_LIGHT_MANY %d\n",
              tyn__gl_slots_define, !!(key & TYN__V_MEDIUM), !!(key & TYN__V_VOLUMETRIC), !!(key & TYN__V_ISS),
              !!(key & TYN__V_SHADOWS), !!(key & TYN__V_SURFACE), !!(key & TYN__V_SORTED), !!(key & TYN__V_TABLE),
              !!(key & TYN__V_SPOT), !!(key & TYN__V_BOUNDED), !!(key & TYN__V_OUTSIDE), !!(key & TYN__V_SUN),
              !!(key & TYN__V_LOBE_MIX), !!(key & TYN__V_REACH), !!(key & TYN__V_MAP), !!(key & TYN__V_MESH),
-             !!(key & TYN__V_DENSE), !!(key & TYN__V_OCCLUDED), !!(key & TYN__V_DEFICIT));
+             !!(key & TYN__V_DENSE), !!(key & TYN__V_OCCLUDED), !!(key & TYN__V_DEFICIT), !!(key & TYN__V_MANY));
     /* a variant with neither the medium nor the surfaces adds nothing and reads no light */
     tyn__uniform uniforms[16];
     int nu = 0;
@@ -114,6 +114,7 @@ void tyn__gl_light_destroy(tyn__gl_light_pass *p)
     free(p->variants);
     tyn__gl_program_release(&p->build);
     glDeleteTextures(1, &p->tex_table);
+    glDeleteBuffers(1, &p->many_cmd);
     glDeleteTextures(1, &p->tex_spot_iss);
     glDeleteTextures(1, &p->tex_sun_iss);
     for (int i = 0; i < p->iss_grids; i++) glDeleteTextures(1, &p->iss_grid[i].tex);
@@ -156,7 +157,8 @@ static const tyn__gl_program *use_variant(tyn__gl_light_pass *p, tyn__gl_frame *
 {
     const tyn__gl_program *g = variant(p, key, err);
     if (!g) return NULL;
-    if ((key & TYN__V_TABLE) && !build_table(p, light, err)) return NULL;
+    /* (the TYN__V_MANY pass draws right after its light's own: the same table) */
+    if ((key & TYN__V_TABLE) && !(key & TYN__V_MANY) && !build_table(p, light, err)) return NULL;
     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
     tyn__gl_frame_bind_gbuffer(f);
     glUseProgram(g->id);
@@ -194,8 +196,30 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
     }
     tyn__gl_scissor_to(&st, &flags.reach); /* only where the light's reach can be seen */
     tyn__gl_apply(&f->state, &st);
+    /* with the crossings' lists, the pixels with more than the pass sorts at once are left
+     * to a second pass of their own (TYN__V_MANY), drawn only where the first found one:
+     * the common pass carries none of their code, which llvmpipe would run for every
+     * pixel (fig1 640x360 without ISS: 59 against 66 ms a frame) */
+    bool lists = key & TYN__V_SHADOWS;
+    if (lists) {
+        static const GLuint none[4] = {3, 0, 0, 0}; /* vertices, instances, first, base instance */
+        if (!p->many_cmd) {
+            glCreateBuffers(1, &p->many_cmd);
+            glNamedBufferData(p->many_cmd, sizeof none, NULL, GL_DYNAMIC_DRAW);
+        }
+        glNamedBufferSubData(p->many_cmd, 0, sizeof none, none);
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, TYN__BINDING_MANY, p->many_cmd);
+    }
     if (!use_variant(p, f, light, &flags, key, err)) return false;
     tyn__gl_frame_fullscreen(f);
+    if (lists) {
+        glMemoryBarrier(GL_COMMAND_BARRIER_BIT);
+        if (!use_variant(p, f, light, &flags, key | TYN__V_MANY, err)) return false;
+        glBindVertexArray(f->vao_empty);
+        glBindBuffer(GL_DRAW_INDIRECT_BUFFER, p->many_cmd);
+        glDrawArraysIndirect(GL_TRIANGLES, NULL);
+        glBindBuffer(GL_DRAW_INDIRECT_BUFFER, 0);
+    }
     tyn__gl_frame_stamp(f, TYN__STAMP_LIGHT);
     return true;
 }

@@ -126,6 +126,32 @@ void main()
     oColor = vec4((gl_FrontFacing ? -1.0 : 1.0) * uScat * uLightI * (1.0 / (4.0 * PI_F)) * F, 0.0);
 }
 #elif !TYN_LIGHT_DEFICIT /* the deficit's main: light_occluded.glsl */
+/* crossing q of the pixel's list (its first TYN_SLOTS in its slots, base the first's
+ * index, then its overflow nodes from i): its key (the distance, or with --shadows sorted
+ * its plane's rank), distance and sign (+1 entering a volume); false where the overflow
+ * nodes dropped it (more than they held) */
+bool crossing_at(uint q, uint base, inout uint i, out float key, out float dist, out float sg)
+{
+    uint bits;
+    key = 0.0;
+    if (q < uint(TYN_SLOTS)) {
+        bits = slot[base + q];
+#if TYN_LIGHT_SORTED
+        key = slot_rank[base + q];
+#endif
+    } else {
+        if (i == 0u) { dist = 0.0; sg = 0.0; return false; }
+        uvec4 e = node[i - 1u];
+        bits = e.x;
+        key = uintBitsToFloat(e.z);
+        i = e.y;
+    }
+    dist = uintBitsToFloat(bits & 0x7fffffffu);
+    sg = (bits & 0x80000000u) != 0u ? -1.0 : 1.0;
+    if (!kSortedOrder) key = dist;
+    return true;
+}
+
 void main()
 {
     vec3 u = view_ray(gl_FragCoord.xy);
@@ -148,7 +174,7 @@ void main()
     float start = cnt == 0 ? 0.0 : -1.0;
 
     /* the crossings in order: by distance, or with --shadows sorted by the global rank
-     * (key); sorted here when there are at most MAX_SORTED, else found one by one */
+     * (key) */
     uint n = kShadows ? imageLoad(uCount, ip).r : 0u;
 #if TYN_LIGHT_REACH
     /* the volumes around the ray's entry into the reach: the eye's and those it crossed before */
@@ -159,87 +185,111 @@ void main()
 #endif
     uint base = (uint(ip.y) * uint(uSize.x) + uint(ip.x)) * uint(TYN_SLOTS);
     uint head = n > uint(TYN_SLOTS) ? imageLoad(uOverflow, ip).r : 0u;
+    /* At most MAX_SORTED crossings: sorted by insertion, in one pass. More: left to the
+     * TYN_LIGHT_MANY pass, which takes them in passes of MAX_SORTED, each a scan of the
+     * whole list for the MAX_SORTED first after the last pass's last (ordered by key, then
+     * by place in the list, so that ties are taken one by one and none is lost) into a
+     * max-heap, then a heap sort. llvmpipe stops every loop of an invocation once its
+     * loops together ran 65535 iterations: a selection of each next crossing by a scan of
+     * all n (n^2 steps) stopped silently past about 256; the passes take at most about
+     * n (6 + n / MAX_SORTED) */
     bool many = n > uint(MAX_SORTED);
+#if TYN_LIGHT_SHADOWS
+#if TYN_LIGHT_MANY
+    if (!many) discard; /* the light's own pass drew it */
+    many = true;
+#else
+    if (many) { /* for the TYN_LIGHT_MANY pass */
+        many_cmd[1] = 1u;
+        discard;
+    }
+    many = false;
+#endif
+#endif
     float ck[MAX_SORTED], cd[MAX_SORTED], cs[MAX_SORTED];
+    uint cq[MAX_SORTED];
     int m = 0;
     if (!many) {
         uint i = head;
         for (uint q = 0u; q < n; q++) {
-            uint bits; float key = 0.0;
-            if (q < uint(TYN_SLOTS)) {
-                bits = slot[base + q];
-#if TYN_LIGHT_SORTED
-                key = slot_rank[base + q];
-#endif
-            } else {
-                if (i == 0u) break; /* dropped: more than the overflow nodes held */
-                uvec4 e = node[i - 1u];
-                bits = e.x;
-                key = uintBitsToFloat(e.z);
-                i = e.y;
-            }
-            float dist = uintBitsToFloat(bits & 0x7fffffffu), sg = (bits & 0x80000000u) != 0u ? -1.0 : 1.0;
-            if (!kSortedOrder) key = dist;
+            float key, dd, s1;
+            if (!crossing_at(q, base, i, key, dd, s1)) break;
             int j = m++;
             while (j > 0 && ck[j - 1] > key) { ck[j] = ck[j - 1]; cd[j] = cd[j - 1]; cs[j] = cs[j - 1]; j--; }
-            ck[j] = key;
-            cd[j] = dist;
-            cs[j] = sg;
+            ck[j] = key; cd[j] = dd; cs[j] = s1;
         }
     }
-    float last = -1.0; /* selection: the key of the last crossing taken (keys are >= 0) */
-    for (int k = 0; kShadows; k++) {
-        float dist, sg;
-        if (!many) {
-            if (k >= m) break;
-            dist = cd[k];
-            sg = cs[k];
-        } else { /* the next key after last, and the sum of the signs of its ties */
-            float best = 0.0;
-            bool found = false;
-            dist = 0.0;
-            sg = 0.0;
+    /* the heap's order: entry a after entry b, or after the crossing (K, Q) */
+#define AFTER(a, b) (ck[a] > ck[b] || (ck[a] == ck[b] && cq[a] > cq[b]))
+#define AFTER_KQ(a, K, Q) (ck[a] > (K) || (ck[a] == (K) && cq[a] > (Q)))
+    /* (K, D, S, Q) into the heap of its first N entries from the top, its largest child up
+     * while that one is after it */
+#define HEAP_DOWN(N, K, D, S, Q) \
+    { \
+        int j = 0; \
+        for (;;) { \
+            int c = 2 * j + 1; \
+            if (c >= (N)) break; \
+            if (c + 1 < (N) && AFTER(c + 1, c)) c++; \
+            if (!AFTER_KQ(c, K, Q)) break; \
+            ck[j] = ck[c]; cd[j] = cd[c]; cs[j] = cs[c]; cq[j] = cq[c]; \
+            j = c; \
+        } \
+        ck[j] = (K); cd[j] = (D); cs[j] = (S); cq[j] = (Q); \
+    }
+    float last_key = -1.0; /* keys are >= 0 */
+    uint last_q = 0u;
+    bool walking = true;
+    for (;;) {
+        if (many) { /* the next pass */
+            m = 0;
             uint i = head;
             for (uint q = 0u; q < n; q++) {
-                uint bits; float key = 0.0;
-                if (q < uint(TYN_SLOTS)) {
-                    bits = slot[base + q];
-#if TYN_LIGHT_SORTED
-                    key = slot_rank[base + q];
-#endif
-                } else {
-                    if (i == 0u) break;
-                    uvec4 e = node[i - 1u];
-                    bits = e.x;
-                    key = uintBitsToFloat(e.z);
-                    i = e.y;
+                float key, dd, s1;
+                if (!crossing_at(q, base, i, key, dd, s1)) break;
+                if (key < last_key || (key == last_key && q <= last_q)) continue; /* an earlier pass's */
+                if (m < MAX_SORTED) { /* room: sifted up from the end */
+                    int j = m++;
+                    while (j > 0 && !AFTER_KQ((j - 1) / 2, key, q)) {
+                        int p = (j - 1) / 2;
+                        ck[j] = ck[p]; cd[j] = cd[p]; cs[j] = cs[p]; cq[j] = cq[p];
+                        j = p;
+                    }
+                    ck[j] = key; cd[j] = dd; cs[j] = s1; cq[j] = q;
+                } else if (AFTER_KQ(0, key, q)) { /* full: in place of the largest, if before it */
+                    HEAP_DOWN(MAX_SORTED, key, dd, s1, q)
                 }
-                float dd = uintBitsToFloat(bits & 0x7fffffffu), s1 = (bits & 0x80000000u) != 0u ? -1.0 : 1.0;
-                if (!kSortedOrder) key = dd;
-                if (!(key > last)) continue;
-                if (!found || key < best) { best = key; dist = dd; sg = s1; found = true; }
-                else if (key == best) sg += s1;
             }
-            if (!found) break;
-            last = best;
+            for (int e = m - 1; e > 0; e--) { /* sorted ascending: the largest to the end, one at a time */
+                float tk = ck[e], td = cd[e], ts = cs[e];
+                uint tq = cq[e];
+                ck[e] = ck[0]; cd[e] = cd[0]; cs[e] = cs[0]; cq[e] = cq[0];
+                HEAP_DOWN(e, tk, td, ts, tq)
+            }
         }
-        if (!(dist < dlim)) { if (kSortedOrder) continue; else break; }
-        at_d += int(sg);
-        if (!kMedium || !kVolumetric) continue;
-        int before = cnt;
-        cnt += int(sg);
+        for (int k = 0; k < m; k++) {
+            float dist = cd[k], sg = cs[k];
+            if (!(dist < dlim)) { if (kSortedOrder) continue; walking = false; break; }
+            at_d += int(sg);
+            if (!kMedium || !kVolumetric) continue;
+            int before = cnt;
+            cnt += int(sg);
 #if TYN_LIGHT_CUMULATIVE
-        /* a lit stretch ends (+) or starts (-) here; one evaluation per crossing, not two */
-        float sgn = before == 0 && cnt != 0 ? 1.0 : before != 0 && cnt == 0 ? -1.0 : 0.0;
-        if (sgn != 0.0) Lc += sgn * cumulative(pr, t, h, dist);
+            /* a lit stretch ends (+) or starts (-) here; one evaluation per crossing, not two */
+            float sgn = before == 0 && cnt != 0 ? 1.0 : before != 0 && cnt == 0 ? -1.0 : 0.0;
+            if (sgn != 0.0) Lc += sgn * cumulative(pr, t, h, dist);
 #else
-        if (before == 0 && cnt != 0) {
-            /* out of order (sorted mode only), the stretch runs backwards and counts negative */
-            L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(pr, u, t, h, start, dist);
-        } else if (before != 0 && cnt == 0) {
-            start = dist;
-        }
+            if (before == 0 && cnt != 0) {
+                /* out of order (sorted mode only), the stretch runs backwards and counts negative */
+                L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * stretch(pr, u, t, h, start, dist);
+            } else if (before != 0 && cnt == 0) {
+                start = dist;
+            }
 #endif
+        }
+        if (!many || m < MAX_SORTED || !walking) break;
+        last_key = ck[m - 1];
+        last_q = cq[m - 1];
     }
 #if TYN_LIGHT_MAP && TYN_LIGHT_VOLUMETRIC && TYN_LIGHT_MEDIUM
     /* --shadows map: the walls in front of the surface added their +-F; the ray's last lit

@@ -4,10 +4,15 @@
 // (model.glsl), and the surface terms: direct light masked by the count at the surface,
 // indirect single scattering from the tables (unoccluded, as the model says).
 // A pixel's crossings (shadow.frag): its first TYN_SLOTS in its own slots, the rest in its
-// overflow list. Up to MAX_SORTED are sorted in registers; a pixel with more is walked by
-// selection (each step the next distance, scanning them all): slow, rare, and exact for
-// any number of crossings.
+// overflow list. The light pass sorts up to MAX_SORTED; a pixel with more is left to the
+// TYN_LIGHT_MANY pass, which takes them in order MAX_SORTED at a time (light.frag): exact
+// for any number of crossings.
 #define MAX_SORTED 32
+#if TYN_LIGHT_SHADOWS
+/* the TYN_LIGHT_MANY pass's indirect draw: its instance count, set to 1 by a pixel that
+ * needs it */
+layout(std430, binding = 12) buffer Many { uint many_cmd[4]; };
+#endif
 layout(binding = 0, r32ui) uniform coherent uimage2D uCount;
 layout(binding = 5, r32ui) uniform coherent uimage2D uOverflow;
 layout(std430, binding = 1) buffer Nodes { uint used; uint pad0, pad1, pad2; uvec4 node[]; };
