@@ -475,7 +475,7 @@ typedef struct caller_state {
     GLint depth_func, clip_origin, clip_depth, blend[4], blend_eq[2], cull_mode, front_face, polygon_mode, provoking;
     GLint scissor[4], viewport[4], stencil_mask[2], pixel[N_PIXEL];
     GLint stencil_func[2][3], stencil_op[2][3]; /* front, back: func ref mask; fail zfail zpass */
-    GLint draw_fbo, read_fbo, program, vao, pack_buffer, unpack_buffer, ubo; /* names, 0 for none */
+    GLint draw_fbo, read_fbo, program, vao, pack_buffer, unpack_buffer, indirect_buffer, ubo; /* names, 0 for none */
     GLfloat depth_range[2];
 } caller_state;
 
@@ -579,7 +579,7 @@ static caller_state hostile_state(void)
     c.draw_fbo = c.read_fbo = (GLint)own_fbo;
     c.program = (GLint)own_program;
     c.vao = (GLint)own_vao;
-    c.pack_buffer = c.unpack_buffer = c.ubo = (GLint)own_buffer;
+    c.pack_buffer = c.unpack_buffer = c.indirect_buffer = c.ubo = (GLint)own_buffer;
     return c;
 }
 
@@ -632,6 +632,7 @@ static caller_state random_state(tyn_rng *g)
     c.vao = tyn_rng_uniform(g) < 0.5 ? (GLint)own_vao : 0;
     c.pack_buffer = tyn_rng_uniform(g) < 0.5 ? own : 0;
     c.unpack_buffer = tyn_rng_uniform(g) < 0.5 ? own : 0;
+    c.indirect_buffer = tyn_rng_uniform(g) < 0.5 ? own : 0;
     c.ubo = tyn_rng_uniform(g) < 0.5 ? own : 0;
     return c;
 }
@@ -670,6 +671,7 @@ static void apply_state(const caller_state *c)
     glBindVertexArray((GLuint)c->vao);
     glBindBuffer(GL_PIXEL_PACK_BUFFER, (GLuint)c->pack_buffer);
     glBindBuffer(GL_PIXEL_UNPACK_BUFFER, (GLuint)c->unpack_buffer);
+    glBindBuffer(GL_DRAW_INDIRECT_BUFFER, (GLuint)c->indirect_buffer);
     if (c->ubo) glBindBufferRange(GL_UNIFORM_BUFFER, TYN__FRAME_BINDING, (GLuint)c->ubo, 256, 512);
     else glBindBufferBase(GL_UNIFORM_BUFFER, TYN__FRAME_BINDING, 0);
 }
@@ -724,6 +726,7 @@ static caller_state read_state(void)
     glGetIntegerv(GL_VERTEX_ARRAY_BINDING, &c.vao);
     glGetIntegerv(GL_PIXEL_PACK_BUFFER_BINDING, &c.pack_buffer);
     glGetIntegerv(GL_PIXEL_UNPACK_BUFFER_BINDING, &c.unpack_buffer);
+    glGetIntegerv(GL_DRAW_INDIRECT_BUFFER_BINDING, &c.indirect_buffer);
     glGetIntegeri_v(GL_UNIFORM_BUFFER_BINDING, TYN__FRAME_BINDING, &c.ubo);
     return c;
 }
@@ -742,7 +745,7 @@ static void expect_state(const caller_state *want, const char *after)
     SAME(depth_mask); SAME(color_mask); SAME(depth_func); SAME(clip_origin); SAME(clip_depth); SAME(blend);
     SAME(blend_eq); SAME(cull_mode); SAME(front_face); SAME(polygon_mode); SAME(provoking); SAME(scissor);
     SAME(viewport); SAME(stencil_mask); SAME(stencil_func); SAME(stencil_op); SAME(pixel); SAME(draw_fbo); SAME(read_fbo); SAME(program); SAME(vao);
-    SAME(pack_buffer); SAME(unpack_buffer); SAME(ubo);
+    SAME(pack_buffer); SAME(unpack_buffer); SAME(indirect_buffer); SAME(ubo);
 #undef SAME
     for (int i = 0; i < 2; i++)
         if (fabsf(got.depth_range[i] - w.depth_range[i]) > 1e-6f) fail_msg("after %s: the depth range changed", after);

@@ -9,14 +9,14 @@
  * used to add only the medium to an image the caller drew itself (tyn_renderer_composite).
  * Every call that touches GL (create, set_phase, draw, present, composite, read) works
  * whatever state the caller left and puts it back: framebuffers, viewport, scissor box,
- * program, vertex array, pixel pack/unpack buffers and storage parameters, blend
+ * program, vertex array, pixel pack/unpack and draw-indirect buffers, pixel storage parameters, blend
  * function and equation, depth function, mask and range, clip control, colour and
  * stencil write masks, stencil functions and operations (both faces), polygon mode, front face, provoking vertex, and the enables
  * (depth, blend, cull, stencil, scissor, depth clamp, polygon offsets, rasterizer
  * discard, primitive restart, sample coverage and shading, logic op, framebuffer sRGB,
  * clip distances 0-7, debug output). Blending is saved as for draw buffer 0 (a caller's
  * per-buffer glBlendFunci comes back as buffer 0's), and uniform-buffer binding 7 (its
- * frame constants). Texture units 0-14, image units 0-5 and storage-buffer bindings 1-4
+ * frame constants). Texture units 0-21, image units 0-5 and storage-buffer bindings 1-12
  * are left as tyndall used them.
  * GL errors: during each such call tyndall installs its own debug callback (the
  * caller's is put back afterwards, and receives every message of the call too if the

@@ -106,7 +106,7 @@ typedef struct tyn__gl_debug {
 
 enum { TYN__GL_MAX_ENABLES = 32, TYN__GL_MAX_PIXEL = 12, TYN__GL_COLOR_MASKS = 8 };
 typedef struct tyn__gl_caller_state {
-    GLint draw_fbo, read_fbo, viewport[4], scissor_box[4], program, vao, pack_buffer, unpack_buffer;
+    GLint draw_fbo, read_fbo, viewport[4], scissor_box[4], program, vao, pack_buffer, unpack_buffer, indirect_buffer;
     GLint blend_src, blend_dst, blend_src_a, blend_dst_a, blend_eq, blend_eq_a, depth_func, clip_origin, clip_depth;
     GLint stencil_mask, stencil_mask_back, polygon_mode[2], front_face, provoking;
     GLint stencil_func[2][3], stencil_op[2][3]; /* front, back: func ref mask; fail zfail zpass */

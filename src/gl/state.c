@@ -110,6 +110,7 @@ void tyn__gl_enter(tyn__gl_debug *d, tyn__gl_caller_state *g, tyn__gl_pass_state
     glGetIntegerv(GL_VERTEX_ARRAY_BINDING, &g->vao);
     glGetIntegerv(GL_PIXEL_PACK_BUFFER_BINDING, &g->pack_buffer);
     glGetIntegerv(GL_PIXEL_UNPACK_BUFFER_BINDING, &g->unpack_buffer);
+    glGetIntegerv(GL_DRAW_INDIRECT_BUFFER_BINDING, &g->indirect_buffer);
     glGetIntegeri_v(GL_UNIFORM_BUFFER_BINDING, TYN__FRAME_BINDING, &g->ubo);
     glGetIntegeri_v(GL_UNIFORM_BUFFER_START, TYN__FRAME_BINDING, &g->ubo_start);
     glGetIntegeri_v(GL_UNIFORM_BUFFER_SIZE, TYN__FRAME_BINDING, &g->ubo_size);
@@ -163,6 +164,7 @@ bool tyn__gl_leave(tyn__gl_debug *d, const tyn__gl_caller_state *g, const char *
     glBindVertexArray((GLuint)g->vao);
     glBindBuffer(GL_PIXEL_PACK_BUFFER, (GLuint)g->pack_buffer);
     glBindBuffer(GL_PIXEL_UNPACK_BUFFER, (GLuint)g->unpack_buffer);
+    glBindBuffer(GL_DRAW_INDIRECT_BUFFER, (GLuint)g->indirect_buffer);
     if (g->ubo_size > 0)
         glBindBufferRange(GL_UNIFORM_BUFFER, TYN__FRAME_BINDING, (GLuint)g->ubo, g->ubo_start, g->ubo_size);
     else
