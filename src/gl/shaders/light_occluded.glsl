@@ -48,18 +48,27 @@ vec3 inverse_dir(vec3 d)
     return 1.0 / d;
 }
 
+/* whether the ray's slab s (entry, exit) meets [0, best] */
+bool slab_meets(vec2 s, float best) { return s.x <= s.y && s.y >= 0.0 && s.x <= best; }
+
 /* the nearest hit of o + t d, t in [0, best), in the mesh hierarchy at root (tyn_bvh_hit's
- * walk, o and d in the mesh's space: the same t as in the world's) */
+ * walk, o and d in the mesh's space: the same t as in the world's). Both children's boxes
+ * are tested at their parent and only those the ray meets are pushed, with their entry,
+ * the nearer last: each iteration a node the ray meets, not one to test and drop (a frame
+ * of fig1 640x360 406 -> 377 ms, paper-1 233 -> 203, the same image) */
 float mesh_hit(int root, vec3 o, vec3 d, float best)
 {
     vec3 inv = inverse_dir(d);
     int stack[64];
-    int top = 1;
+    float near[64];
+    vec2 s = box_slab(occ_node[2 * root], occ_node[2 * root + 1], o, inv);
+    int top = slab_meets(s, best) ? 1 : 0;
     stack[0] = root;
+    near[0] = s.x;
     while (top > 0) {
-        int i = stack[--top];
-        vec2 s = box_slab(occ_node[2 * i], occ_node[2 * i + 1], o, inv);
-        if (!(s.x <= s.y && s.y >= 0.0 && s.x <= best)) continue;
+        --top;
+        int i = stack[top];
+        if (near[top] > best) continue; /* a nearer hit since it was pushed */
         int index = floatBitsToInt(occ_node[2 * i].w), count = floatBitsToInt(occ_node[2 * i + 1].w);
         if (count > 0 || index < 0) {
             for (int k = index; k < index + count; k++) {
@@ -70,9 +79,16 @@ float mesh_hit(int root, vec3 o, vec3 d, float best)
         }
         vec2 a = box_slab(occ_node[2 * index], occ_node[2 * index + 1], o, inv);
         vec2 b = box_slab(occ_node[2 * index + 2], occ_node[2 * index + 3], o, inv);
-        bool left_first = a.x <= b.x;
-        if (top < 63) stack[top++] = left_first ? index + 1 : index;
-        if (top < 64) stack[top++] = left_first ? index : index + 1;
+        bool ha = slab_meets(a, best), hb = slab_meets(b, best), a_first = a.x <= b.x;
+        if (ha && hb && top < 63) { /* the farther first, the nearer on top */
+            stack[top] = a_first ? index + 1 : index;
+            near[top++] = a_first ? b.x : a.x;
+            stack[top] = a_first ? index : index + 1;
+            near[top++] = a_first ? a.x : b.x;
+        } else if ((ha || hb) && top < 64) {
+            stack[top] = ha ? index : index + 1;
+            near[top++] = ha ? a.x : b.x;
+        }
     }
     return best;
 }
@@ -90,12 +106,15 @@ float occluder_hit(vec3 o, vec3 d, float t_max)
     float best = t_max;
     int base = floatBitsToInt(occ_top[0].x);
     int stack[64];
-    int top = 1;
+    float near[64];
+    vec2 s = box_slab(occ_top[1], occ_top[2], o, inv);
+    int top = slab_meets(s, best) ? 1 : 0;
     stack[0] = 0;
+    near[0] = s.x;
     while (top > 0) {
-        int i = stack[--top];
-        vec2 s = box_slab(occ_top[1 + 2 * i], occ_top[2 + 2 * i], o, inv);
-        if (!(s.x <= s.y && s.y >= 0.0 && s.x <= best)) continue;
+        --top;
+        int i = stack[top];
+        if (near[top] > best) continue;
         int index = floatBitsToInt(occ_top[1 + 2 * i].w), count = floatBitsToInt(occ_top[2 + 2 * i].w);
         if (count > 0 || index < 0) {
             for (int k = index; k < index + count; k++) {
@@ -109,9 +128,16 @@ float occluder_hit(vec3 o, vec3 d, float t_max)
         }
         vec2 a = box_slab(occ_top[1 + 2 * index], occ_top[2 + 2 * index], o, inv);
         vec2 b = box_slab(occ_top[3 + 2 * index], occ_top[4 + 2 * index], o, inv);
-        bool left_first = a.x <= b.x;
-        if (top < 63) stack[top++] = left_first ? index + 1 : index;
-        if (top < 64) stack[top++] = left_first ? index : index + 1;
+        bool ha = slab_meets(a, best), hb = slab_meets(b, best), a_first = a.x <= b.x;
+        if (ha && hb && top < 63) {
+            stack[top] = a_first ? index + 1 : index;
+            near[top++] = a_first ? b.x : a.x;
+            stack[top] = a_first ? index : index + 1;
+            near[top++] = a_first ? a.x : b.x;
+        } else if ((ha || hb) && top < 64) {
+            stack[top] = ha ? index : index + 1;
+            near[top++] = ha ? a.x : b.x;
+        }
     }
     return best;
 }
