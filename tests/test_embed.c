@@ -1170,6 +1170,50 @@ static void the_callers_surfaces_get_their_iss(void **state)
     tyn_scene_release(&s);
 }
 
+/* The occluded ISS on the caller's surfaces (tyn_renderer_desc.iss = TYN_ISS_OCCLUDED:
+ * the probes read the caller's depth, normals and albedo from the G-buffer as they read
+ * tyndall's own): the caller's lit frame plus composite_view is tyndall's own full
+ * occluded render within 1e-4 (the wall hides the fog behind it from the floor's
+ * backward rays: the unoccluded image is about 1e-3 from it, more than 100 times the
+ * composite's difference) */
+static void the_callers_surfaces_get_the_occluded_iss(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_parse_json(lit_json, strlen(lit_json), "embed-lit.json", &s, &err)) fail_msg("%s", err.msg);
+    tyn_image own, got[2];
+    for (int k = 0; k < 2; k++) { /* k 0: occluded, 1: the paper's unoccluded */
+        tyn_renderer_desc rd = {.width = W, .height = H, .iss = k == 0 ? TYN_ISS_OCCLUDED : TYN_ISS_UNOCCLUDED};
+        tyn_renderer *r = tyn_renderer_create(&s, &rd, &err);
+        if (!r) fail_msg("%s", err.msg);
+        if (k == 0 && (!tyn_renderer_draw(r, &err) || !tyn_renderer_read(r, &own, &err))) fail_msg("%s", err.msg);
+        caller c;
+        GLuint normal, albedo;
+        tyn_view v = lit_caller_frame(&c, &s, false, &normal, &albedo);
+        if (!tyn_renderer_composite_view(r, &v, &err)) fail_msg("%s", err.msg);
+        float *rgba = read_color(c.color);
+        to_image(rgba, &got[k]);
+        free(rgba);
+        assert_int_equal(tyn_renderer_gl_errors(r), 0);
+        glDeleteTextures(1, &normal);
+        glDeleteTextures(1, &albedo);
+        caller_destroy(&c);
+        tyn_renderer_destroy(r);
+    }
+    tyn_image_metrics m;
+    bool ok = tyn_test_expect_image("embed caller surfaces, iss occluded", &got[0], &own, 1e-4, 0.001, &m);
+    double e_own = m.rel_l1;
+    if (!tyn_image_compare(&got[1], &own, &m, &err)) fail_msg("%s", err.msg);
+    print_message("caller's surfaces, occluded ISS: %.3g against tyndall's own; the unoccluded %.3g from it\n", e_own,
+                  m.rel_l1);
+    assert_true(ok);
+    assert_true(m.rel_l1 > 100 * e_own && m.rel_l1 > 5e-4);
+    for (int k = 0; k < 2; k++) tyn_image_release(&got[k]);
+    tyn_image_release(&own);
+    tyn_scene_release(&s);
+}
+
 /* the caller's frame of two views of different sizes into sp: A at (0, 0, W x H), B at
  * (W, 0, W/2 x H/2), each drawn with its own matrices */
 static void split_draw(split_fb *sp, caller *c, const tyn_scene *s)
@@ -1351,6 +1395,7 @@ int main(void)
         cmocka_unit_test(casters_from_vertex_arrays_are_the_scenes_objects),
         cmocka_unit_test(two_views_side_by_side_are_each_the_view_alone),
         cmocka_unit_test(the_callers_surfaces_get_their_iss),
+        cmocka_unit_test(the_callers_surfaces_get_the_occluded_iss),
         cmocka_unit_test(a_moving_caster_rebuilds_only_its_own_volumes),
         cmocka_unit_test(an_engines_cube_maps_cast_the_shadows),
         cmocka_unit_test(views_of_different_sizes_take_turns),

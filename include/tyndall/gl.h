@@ -92,8 +92,9 @@ typedef enum tyn_dss_method { TYN_DSS_TABLE = 0, TYN_DSS_EXACT } tyn_dss_method;
  * shadows; OCCLUDED, that less what the scene's geometry and the light's volumetric
  * shadows remove, from probes of a few backward rays each at a quarter of the resolution
  * in each direction, walking a hierarchy of the scene's triangles, with each light's
- * shadow map for the shadows (docs/occluded-iss.md); tyndall's own frames only (under
- * tyn_renderer_composite_view the caller's surfaces get the unoccluded ISS). */
+ * shadow map for the shadows (docs/occluded-iss.md); under tyn_renderer_composite_view
+ * on the caller's surfaces too (its normals and albedo given), the scene's objects the
+ * occluders. */
 typedef enum tyn_iss_method { TYN_ISS_UNOCCLUDED = 0, TYN_ISS_OCCLUDED } tyn_iss_method;
 
 typedef struct tyn_renderer_desc {

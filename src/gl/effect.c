@@ -473,12 +473,13 @@ static tyn__gl_reach light_reach(const tyn_renderer *r, int li, const float lo[3
     return whole && far2 <= radius * radius ? rc : cut;
 }
 
-/* whether this frame's ISS is the occluded one: FULL, a medium, ISS on, the surfaces' terms,
- * tyndall's own view (not yet composite_view's: the caller's surfaces are not probed) */
+/* whether this frame's ISS is the occluded one: FULL, a medium, ISS on, the surfaces' terms
+ * (tyndall's own, or under composite_view the caller's, from its depth, normals and
+ * albedo in the G-buffer: the probes read them there alike) */
 static bool occluded_iss(const tyn_renderer *r)
 {
     return r->desc.iss == TYN_ISS_OCCLUDED && r->desc.mode == TYN_MODE_FULL && r->frame.medium && !r->desc.no_iss &&
-           r->frame.surface_terms && !r->frame.view;
+           r->frame.surface_terms;
 }
 
 /* per light: steps 1 and 4, step 5, then step 3; adds the CPU seconds of steps 1 and 4 */
