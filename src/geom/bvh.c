@@ -246,19 +246,29 @@ static int32_t node_int(const float *n, int k)
     return v;
 }
 
+/* whether the slab [t0, t1] meets [t_min, best] */
+static bool meets(float t0, float t1, float t_min, float best) { return t0 <= t1 && t1 >= t_min && t0 <= best; }
+
 float tyn_bvh_hit(const tyn_bvh *bvh, const float o[3], const float d[3], float t_min, float t_max, int *triangle)
 {
     float inv[3];
     for (int a = 0; a < 3; a++) /* a zero component: a huge one of its sign, no 0 * inf */
         inv[a] = 1.0f / (fabsf(d[a]) > 1e-30f ? d[a] : copysignf(1e-30f, d[a]));
-    float best = t_max;
+    float best = t_max, near[STACK];
     int hit = -1, stack[STACK], top = 0;
-    stack[top++] = 0;
+    /* both children's boxes tested at their parent, only those the ray meets pushed with
+     * their entry, the nearer last so that it is taken first (light_occluded.glsl walks
+     * the same way) */
+    float r0, r1;
+    slab(bvh->nodes, o, inv, &r0, &r1);
+    if (meets(r0, r1, t_min, best)) {
+        stack[top] = 0;
+        near[top++] = r0;
+    }
     while (top > 0) {
-        const float *n = bvh->nodes + 8 * (size_t)stack[--top];
-        float t0, t1;
-        slab(n, o, inv, &t0, &t1);
-        if (!(t0 <= t1 && t1 >= t_min && t0 <= best)) continue;
+        --top;
+        if (near[top] > best) continue; /* a nearer hit since it was pushed */
+        const float *n = bvh->nodes + 8 * (size_t)stack[top];
         int32_t index = node_int(n, 3), count = node_int(n, 7);
         if (count > 0 || index < 0) {
             for (int k = index; k < index + count; k++) {
@@ -268,13 +278,19 @@ float tyn_bvh_hit(const tyn_bvh *bvh, const float o[3], const float d[3], float 
             }
             continue;
         }
-        /* the nearer child last, so that it is taken first */
         float a0, a1, b0, b1;
         slab(bvh->nodes + 8 * (size_t)index, o, inv, &a0, &a1);
         slab(bvh->nodes + 8 * (size_t)(index + 1), o, inv, &b0, &b1);
-        bool left_first = a0 <= b0;
-        stack[top++] = left_first ? index + 1 : index;
-        stack[top++] = left_first ? index : index + 1;
+        bool ha = meets(a0, a1, t_min, best), hb = meets(b0, b1, t_min, best), a_first = a0 <= b0;
+        if (ha && hb) {
+            stack[top] = a_first ? index + 1 : index;
+            near[top++] = a_first ? b0 : a0;
+            stack[top] = a_first ? index : index + 1;
+            near[top++] = a_first ? a0 : b0;
+        } else if (ha || hb) {
+            stack[top] = ha ? index : index + 1;
+            near[top++] = ha ? a0 : b0;
+        }
     }
     if (triangle) *triangle = hit >= 0 ? bvh->source[hit] : -1;
     return hit >= 0 ? best : INFINITY;
