@@ -51,6 +51,23 @@ vec3 inverse_dir(vec3 d)
 /* whether the ray's slab s (entry, exit) meets [0, best] */
 bool slab_meets(vec2 s, float best) { return s.x <= s.y && s.y >= 0.0 && s.x <= best; }
 
+/* the children index and index + 1 of slabs A and B pushed on the walk's stack (stack,
+ * near, top) where the ray meets them before best, the farther first, the nearer on top
+ * (a macro: the arrays are the caller's own) */
+#define PUSH_MET(A, B, index) \
+    { \
+        bool ha = slab_meets(A, best), hb = slab_meets(B, best), a_first = A.x <= B.x; \
+        if (ha && hb && top < 63) { \
+            stack[top] = a_first ? index + 1 : index; \
+            near[top++] = a_first ? B.x : A.x; \
+            stack[top] = a_first ? index : index + 1; \
+            near[top++] = a_first ? A.x : B.x; \
+        } else if ((ha || hb) && top < 64) { \
+            stack[top] = ha ? index : index + 1; \
+            near[top++] = ha ? A.x : B.x; \
+        } \
+    }
+
 /* the nearest hit of o + t d, t in [0, best), in the mesh hierarchy at root (tyn_bvh_hit's
  * walk, o and d in the mesh's space: the same t as in the world's). Both children's boxes
  * are tested at their parent and only those the ray meets are pushed, with their entry,
@@ -79,16 +96,7 @@ float mesh_hit(int root, vec3 o, vec3 d, float best)
         }
         vec2 a = box_slab(occ_node[2 * index], occ_node[2 * index + 1], o, inv);
         vec2 b = box_slab(occ_node[2 * index + 2], occ_node[2 * index + 3], o, inv);
-        bool ha = slab_meets(a, best), hb = slab_meets(b, best), a_first = a.x <= b.x;
-        if (ha && hb && top < 63) { /* the farther first, the nearer on top */
-            stack[top] = a_first ? index + 1 : index;
-            near[top++] = a_first ? b.x : a.x;
-            stack[top] = a_first ? index : index + 1;
-            near[top++] = a_first ? a.x : b.x;
-        } else if ((ha || hb) && top < 64) {
-            stack[top] = ha ? index : index + 1;
-            near[top++] = ha ? a.x : b.x;
-        }
+        PUSH_MET(a, b, index)
     }
     return best;
 }
@@ -128,16 +136,7 @@ float occluder_hit(vec3 o, vec3 d, float t_max)
         }
         vec2 a = box_slab(occ_top[1 + 2 * index], occ_top[2 + 2 * index], o, inv);
         vec2 b = box_slab(occ_top[3 + 2 * index], occ_top[4 + 2 * index], o, inv);
-        bool ha = slab_meets(a, best), hb = slab_meets(b, best), a_first = a.x <= b.x;
-        if (ha && hb && top < 63) {
-            stack[top] = a_first ? index + 1 : index;
-            near[top++] = a_first ? b.x : a.x;
-            stack[top] = a_first ? index : index + 1;
-            near[top++] = a_first ? a.x : b.x;
-        } else if ((ha || hb) && top < 64) {
-            stack[top] = ha ? index : index + 1;
-            near[top++] = ha ? a.x : b.x;
-        }
+        PUSH_MET(a, b, index)
     }
     return best;
 }
