@@ -244,7 +244,7 @@ static void full_spot_iss_matches_the_reference(void **state)
 
 /* thin plates in a row above the view, the light above them: the rays beneath the row
  * cross more shadow-volume faces (counted here on the CPU along the central ray) than
- * MIN_CROSSINGS. Every such pixel must be right, not only the image on average: the
+ * min_crossings. Every such pixel must be right, not only the image on average: the
  * worst pixel within 3 % of the reference. */
 static void many_crossings_are_right(const char *scene, int min_crossings, int visibility_samples)
 {
@@ -325,10 +325,10 @@ static void a_pixel_crossed_by_180_faces_is_right(void **state)
     many_crossings_are_right("gl-many-crossings", 128, 0);
 }
 
-/* 180 plates, 360 faces: past what llvmpipe lets one invocation's loops run (65535
- * iterations, gallivm's loop limiter, after which every loop runs once, silently): a
- * walk that looked through all n crossings for each next one (n^2 steps) stopped early
- * and left speckles (2.4 % of the pixels over 5 %). The reference finds the ray's lit
+/* 180 plates, 348 faces on the central ray: past what llvmpipe lets one invocation's
+ * loops run (65535 iterations, gallivm's loop limiter, after which every loop runs once,
+ * silently): a walk that looked through all n crossings for each next one (n^2 steps)
+ * stopped early (2.1 % of the pixels over 5 %, the worst 88 % off). The reference finds the ray's lit
  * stretches from its visibility at samples along the ray: its default 512 (in angle, and
  * as many in distance) miss some of the 5 cm gaps, hence 8192 */
 static void a_pixel_crossed_by_360_faces_is_right(void **state)

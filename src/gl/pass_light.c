@@ -199,7 +199,8 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
     /* with the crossings' lists, the pixels with more than the pass sorts at once are left
      * to a second pass of their own (TYN__V_MANY), drawn only where the first found one:
      * the common pass carries none of their code, which llvmpipe would run for every
-     * pixel (fig1 640x360 without ISS: 59 against 66 ms a frame) */
+     * pixel (fig1 640x360 without ISS: the heap in the one pass made a frame 12 % slower;
+     * split, 69 ms against 70 for the n^2 walk it replaced, one sitting) */
     bool lists = key & TYN__V_SHADOWS;
     if (lists) {
         static const GLuint none[4] = {3, 0, 0, 0}; /* vertices, instances, first, base instance */

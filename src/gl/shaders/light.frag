@@ -189,10 +189,10 @@ void main()
      * TYN_LIGHT_MANY pass, which takes them in passes of MAX_SORTED, each a scan of the
      * whole list for the MAX_SORTED first after the last pass's last (ordered by key, then
      * by place in the list, so that ties are taken one by one and none is lost) into a
-     * max-heap, then a heap sort. llvmpipe stops every loop of an invocation once its
-     * loops together ran 65535 iterations: a selection of each next crossing by a scan of
-     * all n (n^2 steps) stopped silently past about 256; the passes take at most about
-     * n (6 + n / MAX_SORTED) */
+     * max-heap, then a heap sort: at most about n (6 + n / MAX_SORTED) steps. llvmpipe
+     * stops every loop of an invocation once its loops together have run 65535 iterations,
+     * silently: a selection of each next crossing by a scan of all n (n^2 steps) would be
+     * wrong past about 256 */
     bool many = n > uint(MAX_SORTED);
 #if TYN_LIGHT_SHADOWS
 #if TYN_LIGHT_MANY
