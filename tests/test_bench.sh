@@ -5,8 +5,10 @@
 # no-ISS reference; classic (no medium) far from it; ray marching closer with 128 steps
 # than with 16; the downsampled effects carry their error against the full-resolution
 # one, the +reach methods their cutoff, the cube maps' shadows within 2 %, froxel-engine its ghosting; the markdown, the crops
-# and the plots are written; a second run reuses the cached reference; bad options exit 2
-# naming what was wrong. Never a speed.
+# and the plots are written; a second run reuses the cached reference; a reference of a
+# sample of the pixels (--reference-pixels) gives the whole image's errors within 25 % where
+# they are spread (classic, froxels; the paper's method's few pixels' error stays < 1 %);
+# bad options exit 2 naming what was wrong. Never a speed.
 # usage: test_bench.sh TYNDALL OUT_DIR
 set -u
 bin=$1 out=$2
@@ -61,6 +63,19 @@ grep -q '| paper-2 | 160x90 |' "$out/run/bench.md" || fail "bench.md has no Tabl
 "$bin" bench --quick --scenes paper-1 --methods classic --out "$out/again" --cache "$out/cache" --no-plot \
     > /dev/null 2> "$out/again.err" || fail "second run"
 grep -q "reference paper-1 160x90 (no-iss): $out/cache/" "$out/again.err" || fail "the cached reference was not reused"
+# the reference on a sample: one pixel per 4 x 4 block (at most 1600 blocks of 160x90),
+# every pixel of the bright ones; the same methods' errors as against the whole reference
+"$bin" bench --quick --scenes paper-1,paper-2 --methods classic,full-no-iss,froxel-160x90x64 --reference-pixels 1600 \
+    --out "$out/sampled" --cache "$out/cache" --no-plot > /dev/null 2> "$out/sampled.err" || fail "the sampled run"
+js="$out/sampled/bench.json"
+jq -e '[.results[] | .reference_block == 4 and .reference_share > 1 / 16 and .reference_share < 0.5] | all' "$js" \
+    > /dev/null || fail "the sampled run: expected one pixel per 4 x 4 block and some bright blocks whole"
+jq -e -s '[.[1].results[] as $s | .[0].results[] | select(.scene == $s.scene and .method == $s.method
+        and .method != "full-no-iss") | ((($s.rel_l1 - .rel_l1) | fabs) < 0.25 * .rel_l1)] | length == 4 and all' \
+    "$j" "$js" > /dev/null || fail "a sampled reference's rel L1 more than 25 % from the whole image's"
+jq -e '[.results[] | select(.method == "full-no-iss") | .rel_l1 < 0.01] | length == 2 and all' "$js" > /dev/null ||
+    fail "full-no-iss over 1 % of a sampled reference"
+ls "$out/cache" | grep -q -- '-160x90-1in16-no-iss-' || fail "the sampled reference was not cached as such"
 expect2() { # args: what-to-find, bench arguments...
     what=$1; shift
     "$bin" bench "$@" --out "$out/bad" > /dev/null 2> "$out/bad.err"
@@ -72,5 +87,6 @@ expect2 "nope" --methods full,nope
 expect2 "nosuch.json" --scenes "$out/nosuch.json"
 expect2 "--reference" --reference exact
 expect2 "--frames" --frames 0
+expect2 "--reference-pixels" --reference-pixels -1
 [ "$fails" -eq 0 ] && echo "bench: all checks passed"
 exit "$fails"

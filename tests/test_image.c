@@ -94,6 +94,50 @@ static void compare_metrics_follow_their_definitions(void **state)
     tyn_image_release(&c);
 }
 
+/* a pixel of weight k counts as k copies of it, and a pixel of weight 0 (NaN here: a
+ * sampled reference's unrendered pixel) is left out */
+static void weighted_compare_counts_a_pixel_as_its_weight_in_copies(void **state)
+{
+    enum { N = 7 };
+    const int weight[N] = {1, 3, 0, 2, 5, 0, 1};
+    int copies = 0;
+    for (int i = 0; i < N; i++) copies += weight[i];
+    tyn_image a, b, ea, eb;
+    assert_true(tyn_image_alloc(&a, N, 1, NULL) && tyn_image_alloc(&b, N, 1, NULL));
+    assert_true(tyn_image_alloc(&ea, copies, 1, NULL) && tyn_image_alloc(&eb, copies, 1, NULL));
+    float w[N];
+    for (int i = 0, k = 0; i < N; i++) {
+        w[i] = (float)weight[i];
+        for (int c = 0; c < 3; c++) {
+            b.data[3 * i + c] = weight[i] ? 0.5f + 0.3f * i + 0.1f * c : NAN;
+            a.data[3 * i + c] = weight[i] ? b.data[3 * i + c] * (1 + 0.04f * (i - 3)) + 0.01f * c : 7;
+        }
+        for (int j = 0; j < weight[i]; j++, k++) {
+            memcpy(ea.data + 3 * k, a.data + 3 * i, 3 * sizeof(float));
+            memcpy(eb.data + 3 * k, b.data + 3 * i, 3 * sizeof(float));
+        }
+    }
+    tyn_image_metrics mw, me;
+    tyn_error err;
+    assert_true(tyn_image_compare_weighted(&a, &b, w, &mw, &err));
+    assert_true(tyn_image_compare(&ea, &eb, &me, &err));
+    assert_int_equal(mw.nan_or_inf, 0);
+    assert_true(mw.rel_l1 > 0.01);
+    assert_float_equal(mw.rel_l1, me.rel_l1, 1e-12 + 1e-9 * me.rel_l1);
+    assert_float_equal(mw.rmse, me.rmse, 1e-9 * me.rmse);
+    assert_float_equal(mw.frac_over_5, me.frac_over_5, 1e-12);
+    assert_true(mw.frac_over_5 > 0 && mw.frac_over_5 < 1);
+    assert_float_equal(mw.max_abs, me.max_abs, 1e-7);
+    /* NULL weights: the plain compare */
+    tyn_image_metrics mn, mp;
+    assert_true(tyn_image_compare_weighted(&ea, &eb, NULL, &mn, &err) && tyn_image_compare(&ea, &eb, &mp, &err));
+    assert_memory_equal(&mn, &mp, sizeof mn);
+    tyn_image_release(&a);
+    tyn_image_release(&b);
+    tyn_image_release(&ea);
+    tyn_image_release(&eb);
+}
+
 static void writers_choose_the_format_by_extension(void **state)
 {
     tyn_image a;
@@ -209,6 +253,7 @@ int main(void)
         cmocka_unit_test(pfm_round_trips_with_rows_bottom_to_top),
         cmocka_unit_test(bad_pfm_files_are_refused),
         cmocka_unit_test(compare_metrics_follow_their_definitions),
+        cmocka_unit_test(weighted_compare_counts_a_pixel_as_its_weight_in_copies),
         cmocka_unit_test(writers_choose_the_format_by_extension),
         cmocka_unit_test(auto_exposure_writes_the_same_png_for_radiance_times_1000),
         cmocka_unit_test(auto_exposure_maps_the_log_average_to_middle_grey),

@@ -165,6 +165,37 @@ static void output_is_identical_for_any_thread_count(void **state)
     tyn_scene_release(&s);
 }
 
+/* pixel_mask: the masked pixels alone, each as the whole image has it, the others NaN */
+static void a_masked_reference_renders_its_pixels_alone_and_the_same_values(void **state)
+{
+    tyn_scene s;
+    load("ref-eye-in-shadow", &s);
+    enum { W = 26, H = 17 };
+    unsigned char mask[W * H];
+    int masked = 0;
+    for (int i = 0; i < W * H; i++) masked += mask[i] = (unsigned char)((i % W) * 7 + (i / W) * 3) % 5 == 0;
+    tyn_image full, part;
+    tyn_error err;
+    tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_UNOCCLUDED, .width = W, .height = H};
+    tyn_ref_desc dm = d;
+    dm.pixel_mask = mask;
+    if (!tyn_ref_render(&s, &d, &full, NULL, &err) || !tyn_ref_render(&s, &dm, &part, NULL, &err)) fail_msg("%s", err.msg);
+    int finite = 0, lit = 0;
+    for (int i = 0; i < W * H; i++) {
+        const float *p = part.data + 3 * i, *q = full.data + 3 * i;
+        for (int c = 0; c < 3; c++) assert_true(mask[i] ? isfinite(p[c]) : isnan(p[c]));
+        if (!mask[i]) continue;
+        finite++;
+        lit += q[0] > 0;
+        assert_memory_equal(p, q, 3 * sizeof(float));
+    }
+    assert_int_equal(finite, masked);
+    assert_true(lit > masked / 2); /* the values compared are not all black */
+    tyn_image_release(&full);
+    tyn_image_release(&part);
+    tyn_scene_release(&s);
+}
+
 /* ISS on the floor, with a Lambertian and (spec > 0) a Phong lobe, against tyn_ref_surface */
 static double iss_against_definition(double spec, double shininess)
 {
@@ -749,6 +780,7 @@ int main(void)
         cmocka_unit_test(two_suns_a_spot_and_a_point_light_match_brute_force),
         cmocka_unit_test(shadows_are_really_there_and_follow_casts_shadows),
         cmocka_unit_test(output_is_identical_for_any_thread_count),
+        cmocka_unit_test(a_masked_reference_renders_its_pixels_alone_and_the_same_values),
         cmocka_unit_test(unoccluded_iss_is_the_hemisphere_integral),
         cmocka_unit_test(occluded_iss_matches_brute_force_and_converges),
         cmocka_unit_test(occluded_iss_of_a_lone_floor_is_the_unoccluded_one),

@@ -38,6 +38,9 @@ typedef struct result {
     double gpu_surface, gpu_shadow, gpu_light, cpu_volumes; /* medians */
     tyn_image_metrics err;
     double cutoff;                  /* the radiance_cutoff it ran with (0: none) */
+    int ref_stride;                 /* the reference's sample (ref_sample): 1 pixel per ref_stride^2
+                                     * block but the bright ones (1: every pixel) */
+    double ref_share;               /* the share of the pixels it rendered */
     bool has_moving;                /* a method with history: a frame inside the moving-light
                                      * sequence against the frame converged at its light positions */
     tyn_image_metrics moving;
@@ -54,6 +57,7 @@ typedef struct options {
     bool use[NMETHODS];
     int frames, warmup, shadow_map, threads;
     tyn_ref_iss reference;
+    long ref_pixels;                /* the reference's most pixels per image (0: every pixel) */
     const char *cache, *out, *json;
     bool plot, quick;
 } options;
@@ -66,13 +70,29 @@ extern const method METHODS[NMETHODS];
  * cached) */
 const char *ref_name(tyn_ref_iss m);
 void label_of(const char *scene, char *out, size_t n);
-bool reference_image(const options *o, const tyn_scene *s, const char *label, int w, int h, tyn_image *out);
+/* The pixels a reference renders at w x h (docs/bench.md): all of them where they number at
+ * most o->ref_pixels (or it is 0: mask and weight NULL); else every pixel of the blocks of
+ * stride x stride where the pilot (the paper's method's image at t = 0) is bright, and one
+ * pixel, at a place drawn per block, of each other block, standing for the block (its
+ * weight: the block's pixel count) */
+typedef struct ref_sample {
+    int width, height, stride;
+    unsigned char *mask;            /* w x h, rows from the top: rendered */
+    float *weight;                  /* w x h: the pixels each rendered one stands for (0: none) */
+    long pixels, dense_pixels;      /* rendered, of which in the bright blocks */
+} ref_sample;
+bool ref_sample_make(const options *o, const tyn_image *pilot, ref_sample *out);
+void ref_sample_release(ref_sample *s);
+bool reference_image(const options *o, const tyn_scene *s, const char *label, const ref_sample *sample, tyn_image *out);
+/* a against the reference, on the sample's pixels with their weights */
+bool compare_to_reference(const tyn_image *a, const tyn_image *ref, const ref_sample *sample, tyn_image_metrics *m,
+                          tyn_error *err);
 
 /* bench_report.c: qsort's order of doubles (the medians, the crops' percentiles); the crops (every method beside the reference, error maps under them),
  * bench.json, bench.md, the plot of error against time per scene */
 int cmp_double(const void *a, const void *b);
-bool write_crops(const char *path, const tyn_image *ref, tyn_image *imgs, const result *res, int n, const tyn_scene *s,
-                 int w, int h);
+bool write_crops(const char *path, const tyn_image *ref, const ref_sample *sample, tyn_image *imgs, const result *res,
+                 int n, const tyn_scene *s, int w, int h);
 bool write_json(const char *path, const options *o, const char *device, const result *res, int n);
 void write_markdown(FILE *f, const options *o, const char *device, const result *res, int n);
 bool write_plot(const options *o, const char *scene, const char *label, const result *res, int n);

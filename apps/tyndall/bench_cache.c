@@ -109,18 +109,115 @@ void label_of(const char *scene, char *out, size_t n)
             *p = '_';
 }
 
-bool reference_image(const options *o, const tyn_scene *s, const char *label, int w, int h, tyn_image *out)
+/* a 32-bit mix of a block's coordinates and a salt (splitmix64's finaliser) */
+static uint32_t block_hash(uint32_t bx, uint32_t by, uint32_t salt)
 {
-    char path[2048], tmp[2100];
+    uint64_t z = ((uint64_t)bx << 32 | by) + 0x9e3779b97f4a7c15ull * (salt + 1);
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ull;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebull;
+    return (uint32_t)((z ^ (z >> 31)) >> 32);
+}
+
+void ref_sample_release(ref_sample *s)
+{
+    free(s->mask);
+    free(s->weight);
+    memset(s, 0, sizeof *s);
+}
+
+bool ref_sample_make(const options *o, const tyn_image *pilot, ref_sample *out)
+{
+    int w = pilot->width, h = pilot->height, n = 1;
+    memset(out, 0, sizeof *out);
+    out->width = w;
+    out->height = h;
+    out->stride = 1;
+    out->pixels = (long)w * h;
+    if (o->ref_pixels <= 0 || (long)w * h <= o->ref_pixels) return true;
+    while (n < 64 && (long)((w + n - 1) / n) * ((h + n - 1) / n) > o->ref_pixels) n++;
+    size_t np = (size_t)w * h;
+    out->stride = n;
+    out->mask = calloc(np, 1);
+    out->weight = calloc(np, sizeof *out->weight);
+    if (!out->mask || !out->weight) {
+        ref_sample_release(out);
+        return false;
+    }
+    /* the bright blocks: a pixel over K times the pilot's mean, K from 4 doubled until they
+     * hold at most ref_pixels pixels (the glow around a light: a few pixels hold most of a
+     * whole image's L1, which a sparse sample would catch or miss by chance) */
+    int bw = (w + n - 1) / n, bh = (h + n - 1) / n;
+    float *peak = calloc((size_t)bw * bh, sizeof *peak);
+    if (!peak) {
+        ref_sample_release(out);
+        return false;
+    }
+    double mean = 0;
+    for (size_t i = 0; i < np; i++) {
+        float v = fabsf(pilot->data[3 * i]) + fabsf(pilot->data[3 * i + 1]) + fabsf(pilot->data[3 * i + 2]);
+        if (!isfinite(v)) v = 0;
+        mean += v / (double)np;
+        float *pk = &peak[(i / w / n) * bw + (i % w) / n];
+        if (v > *pk) *pk = v;
+    }
+    double k = 4;
+    for (;;) {
+        long dense = 0;
+        for (int by = 0; by < bh; by++)
+            for (int bx = 0; bx < bw; bx++)
+                if (peak[by * bw + bx] > k * mean) {
+                    int cw = w - bx * n < n ? w - bx * n : n, ch = h - by * n < n ? h - by * n : n;
+                    dense += (long)cw * ch;
+                }
+        if (dense <= o->ref_pixels || !(mean > 0)) break;
+        k *= 2;
+    }
+    out->pixels = out->dense_pixels = 0;
+    for (int by = 0; by < bh; by++)
+        for (int bx = 0; bx < bw; bx++) {
+            int cw = w - bx * n < n ? w - bx * n : n, ch = h - by * n < n ? h - by * n : n;
+            bool dense = mean > 0 && peak[by * bw + bx] > k * mean;
+            int sx = (int)(block_hash((uint32_t)bx, (uint32_t)by, 0) % (uint32_t)cw);
+            int sy = (int)(block_hash((uint32_t)bx, (uint32_t)by, 1) % (uint32_t)ch);
+            for (int y = 0; y < ch; y++)
+                for (int x = 0; x < cw; x++) {
+                    size_t i = (size_t)(by * n + y) * w + bx * n + x;
+                    if (dense) out->weight[i] = 1;
+                    else if (x == sx && y == sy) out->weight[i] = (float)(cw * ch);
+                    else continue;
+                    out->mask[i] = 1;
+                    out->pixels++;
+                    out->dense_pixels += dense;
+                }
+        }
+    free(peak);
+    return true;
+}
+
+bool compare_to_reference(const tyn_image *a, const tyn_image *ref, const ref_sample *sample, tyn_image_metrics *m,
+                          tyn_error *err)
+{
+    return tyn_image_compare_weighted(a, ref, sample->weight, m, err);
+}
+
+bool reference_image(const options *o, const tyn_scene *s, const char *label, const ref_sample *sample, tyn_image *out)
+{
+    char path[2048], tmp[2100], part[32] = "";
+    int w = sample->width, h = sample->height;
     uint64_t key = scene_key(s, w, h, o->reference);
-    snprintf(path, sizeof path, "%s/ref-%s-%dx%d-%s-%016llx.pfm", o->cache, label, w, h, ref_name(o->reference),
+    if (sample->mask) { /* the sample's pixels too */
+        key = fnv(key, sample->mask, (size_t)w * h);
+        snprintf(part, sizeof part, "-1in%d", sample->stride * sample->stride);
+    }
+    snprintf(path, sizeof path, "%s/ref-%s-%dx%d%s-%s-%016llx.pfm", o->cache, label, w, h, part, ref_name(o->reference),
              (unsigned long long)key);
     tyn_error err;
     FILE *probe = fopen(path, "rb");
     if (probe) {
         fclose(probe);
         if (tyn_image_read_pfm(path, out, &err) && out->width == w && out->height == h) {
-            fprintf(stderr, "tyndall bench: reference %s %dx%d (%s): %s\n", label, w, h, ref_name(o->reference), path);
+            fprintf(stderr, "tyndall bench: reference %s %dx%d%s (%s): %s\n", label, w, h, part, ref_name(o->reference),
+                    path);
             return true;
         }
         if (out->data) tyn_image_release(out);
@@ -130,15 +227,18 @@ bool reference_image(const options *o, const tyn_scene *s, const char *label, in
         fprintf(stderr, "tyndall bench: --cache %s: cannot create the directory (%s)\n", o->cache, strerror(errno));
         return false;
     }
-    fprintf(stderr, "tyndall bench: reference %s %dx%d (%s) ...\n", label, w, h, ref_name(o->reference));
-    tyn_ref_desc d = {.iss = o->reference, .width = w, .height = h, .threads = o->threads, .progress = true};
+    fprintf(stderr, "tyndall bench: reference %s %dx%d%s (%s) ...\n", label, w, h,
+            sample->mask ? " (a sample of its pixels)" : "", ref_name(o->reference));
+    tyn_ref_desc d = {.iss = o->reference, .width = w, .height = h, .threads = o->threads, .progress = true,
+                      .pixel_mask = sample->mask};
     tyn_ref_stats st;
     if (!tyn_ref_render(s, &d, out, &st, &err)) {
         fprintf(stderr, "tyndall bench: reference of %s: %s\n", label, err.msg);
         return false;
     }
-    fprintf(stderr, "tyndall bench: reference %s %dx%d: %.1f s, largest error estimate %.2g of its pixel\n", label, w, h,
-            st.seconds, st.max_rel_error);
+    fprintf(stderr, "tyndall bench: reference %s %dx%d%s: %ld pixels (%ld in bright blocks), %.1f s, largest error "
+                    "estimate %.2g of its pixel\n", label, w, h, part, sample->pixels, sample->dense_pixels, st.seconds,
+            st.max_rel_error);
     snprintf(tmp, sizeof tmp, "%s.tmp%ld", path, (long)getpid());
     if (!tyn_image_write_pfm(out, tmp, &err) || rename(tmp, path)) {
         fprintf(stderr, "tyndall bench: cannot write the cached reference %s: %s\n", path, err.msg);

@@ -50,9 +50,39 @@ static void blit(tyn_image *dst, int dx, int dy, const tyn_image *src, int sx, i
         }
 }
 
-bool write_crops(const char *path, const tyn_image *ref, tyn_image *imgs, const result *res, int n,
-                        const tyn_scene *s, int w, int h)
+/* a sampled image (the reference's, or an error map against it) shown whole: each block
+ * of the sample that is not rendered whole given its one pixel's value */
+static void fill_blocks(tyn_image *img, const ref_sample *sample)
 {
+    int w = img->width, h = img->height, n = sample->stride;
+    for (int by = 0; by < h; by += n)
+        for (int bx = 0; bx < w; bx += n) {
+            float v[3] = {0, 0, 0};
+            int rendered = 0, all = 0;
+            for (int y = by; y < by + n && y < h; y++)
+                for (int x = bx; x < bx + n && x < w; x++, all++)
+                    if (sample->mask[(size_t)y * w + x]) {
+                        memcpy(v, img->data + 3 * ((size_t)y * w + x), sizeof v);
+                        rendered++;
+                    }
+            if (rendered == all) continue;
+            for (int y = by; y < by + n && y < h; y++)
+                for (int x = bx; x < bx + n && x < w; x++) memcpy(img->data + 3 * ((size_t)y * w + x), v, sizeof v);
+        }
+}
+
+bool write_crops(const char *path, const tyn_image *sampled_ref, const ref_sample *sample, tyn_image *imgs,
+                 const result *res, int n, const tyn_scene *s, int w, int h)
+{
+    tyn_image shown = {0};
+    tyn_error err;
+    const tyn_image *ref = sampled_ref;
+    if (sample->mask) { /* the sample's blocks, for the eye and the exposure */
+        if (!tyn_image_alloc(&shown, w, h, &err)) return false;
+        memcpy(shown.data, sampled_ref->data, sizeof(float) * 3 * (size_t)w * h);
+        fill_blocks(&shown, sample);
+        ref = &shown;
+    }
     /* the crop: a third of the image each way, centred on the first light in view; small images whole */
     int cw = w > 320 ? w / 3 : w, ch = w > 320 ? h / 3 : h;
     double F[3], R[3], U[3];
@@ -83,18 +113,23 @@ bool write_crops(const char *path, const tyn_image *ref, tyn_image *imgs, const 
     const int label = 14, cols = n + 1 < 5 ? n + 1 : 5, rows = (n + 1 + cols - 1) / cols;
     int tw = cw + 4, th_ = label + 2 * ch + 6;
     tyn_image out;
-    tyn_error err;
-    if (!tyn_image_alloc(&out, cols * tw, rows * th_, &err)) return false;
+    if (!tyn_image_alloc(&out, cols * tw, rows * th_, &err)) {
+        if (shown.data) tyn_image_release(&shown);
+        return false;
+    }
     for (int k = 0; k <= n; k++) {
         int tx = (k % cols) * tw + 2, ty = (k / cols) * th_;
         const tyn_image *img = k == 0 ? ref : &imgs[k - 1];
         char text[128];
-        if (k == 0) snprintf(text, sizeof text, "reference x%.3g", exposure);
+        if (k == 0 && sample->mask)
+            snprintf(text, sizeof text, "reference 1 in %d x%.3g", sample->stride * sample->stride, exposure);
+        else if (k == 0) snprintf(text, sizeof text, "reference x%.3g", exposure);
         else snprintf(text, sizeof text, "%s  L1 %.3g", METHODS[res[k - 1].method].name, res[k - 1].err.rel_l1);
         draw_text(&out, tx + 2, ty + 3, text);
         blit(&out, tx, ty + label, img, x0, y0, cw, ch, exposure);
         tyn_image e;
-        if (tyn_image_error_map(img, ref, 0.05f, &e, &err)) {
+        if (tyn_image_error_map(img, sampled_ref, 0.05f, &e, &err)) {
+            if (sample->mask) fill_blocks(&e, sample);
             blit(&out, tx, ty + label + ch + 2, &e, x0, y0, cw, ch, 1.0f);
             tyn_image_release(&e);
         }
@@ -102,6 +137,7 @@ bool write_crops(const char *path, const tyn_image *ref, tyn_image *imgs, const 
     bool ok = tyn_image_write_png(&out, path, 1.0f, &err);
     if (!ok) fprintf(stderr, "tyndall bench: %s\n", err.msg);
     tyn_image_release(&out);
+    if (shown.data) tyn_image_release(&shown);
     return ok;
 }
 
@@ -165,7 +201,10 @@ bool write_json(const char *path, const options *o, const char *device, const re
             fprintf(f, ", \"vs_effect_p99_rel_error\": ");
             json_number(f, r->vs_effect.p99_rel);
         }
-        fprintf(f, ", \"non_finite\": %ld, \"reference\": \"%s\", \"device\": ", r->err.nan_or_inf, ref_name(o->reference));
+        fprintf(f, ", \"non_finite\": %ld, \"reference\": \"%s\", \"reference_block\": %d, \"reference_share\": ",
+                r->err.nan_or_inf, ref_name(o->reference), r->ref_stride > 1 ? r->ref_stride : 1);
+        json_number(f, r->ref_stride > 1 ? r->ref_share : 1.0);
+        fprintf(f, ", \"device\": ");
         json_string(f, device);
         fprintf(f, "}%s\n", i + 1 < n ? "," : "");
     }
@@ -217,13 +256,19 @@ void write_markdown(FILE *f, const options *o, const char *device, const result 
             fprintf(f, "\n## %s, %dx%d\n\n| method | frame ms median (min-max) | GPU surface | GPU shadows | GPU light/medium | "
                        "CPU steps 1+4 | rel L1 | p99 rel | pixels > 5%% |\n|---|---|---|---|---|---|---|---|---|\n",
                     o->scenes[si], w, h);
+            int stride = 1;
+            double share = 1;
             for (int i = 0; i < n; i++) {
                 const result *r = &res[i];
                 if (strcmp(r->scene, o->scenes[si]) || r->width != w || r->height != h) continue;
+                if (r->ref_stride > 1) stride = r->ref_stride, share = r->ref_share;
                 fprintf(f, "| %s | %.2f (%.2f-%.2f) | %.2f | %.2f | %.2f | %.2f | %.3g | %.3g | %.2f%% |\n",
                         METHODS[r->method].name, r->ms_median, r->ms_min, r->ms_max, r->gpu_surface, r->gpu_shadow,
                         r->gpu_light, r->cpu_volumes, r->err.rel_l1, r->err.p99_rel, 100 * r->err.frac_over_5);
             }
+            if (stride > 1)
+                fprintf(f, "\nThe errors: on the reference's sample (--reference-pixels), %.1f %% of the pixels: one in "
+                           "each %d x %d block, every pixel of the bright blocks.\n", 100 * share, stride, stride);
             for (int i = 0; i < n; i++) {
                 const result *r = &res[i];
                 if (strcmp(r->scene, o->scenes[si]) || r->width != w || r->height != h || !r->has_vs_effect) continue;

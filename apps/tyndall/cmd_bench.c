@@ -24,6 +24,9 @@
  * ones for the frame they are compared with (its 10 % history then averages the jittered
  * points of 16 frames, the first one's weight down to 0.9^16 = 19 %) */
 #define BENCH_CONVERGE 16
+/* the reference's most pixels per image by default: a 640x360 image's; larger sizes are
+ * measured on a stratified sample of that many (one pixel per N x N block) */
+#define BENCH_REF_PIXELS (640L * 360)
 
 const method METHODS[] = {
     {.name = "classic", .mode = TYN_MODE_CLASSIC, .no_iss = true},
@@ -58,12 +61,13 @@ static void help(FILE *f)
             "usage: tyndall bench [--quick] [--scenes A,B,..] [--sizes WxH,..] [--methods M,..]\n"
             "                     [--frames N] [--warmup N] [--reference unoccluded|occluded|no-iss]\n"
             "                     [--out DIR] [--json FILE] [--cache DIR] [--shadow-map N]\n"
-            "                     [--threads N] [--no-plot]\n"
+            "                     [--reference-pixels N] [--threads N] [--no-plot]\n"
             "\n"
             "Times the paper's method (its Table I: classic, full without ISS, full) and the\n"
             "methods engines use instead (shadow-mapped ray marching, froxel fog) in the same\n"
             "renderer on the same scenes, and measures each one's error against the CPU\n"
-            "reference renderer at the same resolution (docs/bench.md).\n"
+            "reference renderer at the same resolution (docs/bench.md); past 640x360 the error\n"
+            "is measured on a stratified sample of the pixels (--reference-pixels).\n"
             "\n"
             "Per scene, size and method: a warm-up, then N frames with every light moving on a\n"
             "0.5 m circle (volumes, silhouettes and shadow maps are redone every frame), each\n"
@@ -95,11 +99,18 @@ static void help(FILE *f)
             "                     depth pass, then tyn_renderer_composite_view), classic+effect/2,\n"
             "                     classic+effect/4 (the same, the medium downsampled 2 or 4 times\n"
             "                     in each direction: tyn_view.downsample) (default all)\n"
+            );
+    fprintf(f,
             "  --frames N         timed frames per method (default 30), --warmup N before (5)\n"
             "  --reference MODE   what the reference renders: unoccluded (default: indirect single\n"
             "                     scattering without occlusion of its in-scattering rays, what the\n"
             "                     surface tables approximate), occluded (the exact model; about\n"
             "                     30 min per 320x240 image on 2 cores) or no-iss\n"
+            "  --reference-pixels N  the reference's most pixels per image (default 230400, a\n"
+            "                     640x360 image's): a larger image's reference renders one pixel\n"
+            "                     in each N x N block (the smallest N that fits, at a place drawn\n"
+            "                     per block), and the errors are those of that sample; 0: every\n"
+            "                     pixel of every size\n"
             "  --cache DIR        reference images, reused when scene, size and mode match\n"
             "                     (default out/bench/cache)\n"
             "  --out DIR          bench.json, bench.md, plot-SCENE.png, crops-SCENE-WxH.png\n"
@@ -144,6 +155,7 @@ static int parse(int argc, char **argv, options *o, char *lists[3])
     o->warmup = 5;
     o->reference = TYN_REF_ISS_UNOCCLUDED;
     o->cache = "out/bench/cache";
+    o->ref_pixels = BENCH_REF_PIXELS;
     o->out = "out/bench";
     o->plot = true;
     bool frames_set = false, warmup_set = false, ref_set = false, sizes_set = false, scenes_set = false;
@@ -208,6 +220,10 @@ static int parse(int argc, char **argv, options *o, char *lists[3])
             warmup_set = true;
         } else if (!strcmp(a, "--shadow-map")) {
             if (!tyn_cli_parse_int("bench", a, v, 16, 8192, &o->shadow_map)) return TYN_EXIT_USAGE;
+        } else if (!strcmp(a, "--reference-pixels")) {
+            int px;
+            if (!tyn_cli_parse_int("bench", a, v, 0, 1 << 30, &px)) return TYN_EXIT_USAGE;
+            o->ref_pixels = px;
         } else if (!strcmp(a, "--threads")) {
             if (!tyn_cli_parse_int("bench", a, v, 1, 4096, &o->threads)) return TYN_EXIT_USAGE;
         } else if (!strcmp(a, "--reference")) {
@@ -244,8 +260,8 @@ static double median(double *v, int n)
 }
 
 /* one method on one renderer: the error frame at t = 0, then warm-up and timed frames */
-static bool run_method(tyn_renderer *r, const tyn_scene *s, const options *o, int mi, const tyn_image *ref, tyn_image *img,
-                       result *res)
+static bool run_method(tyn_renderer *r, const tyn_scene *s, const options *o, int mi, const tyn_image *ref,
+                       const ref_sample *sample, tyn_image *img, result *res)
 {
     const method *m = &METHODS[mi];
     tyn_error err;
@@ -265,10 +281,11 @@ static bool run_method(tyn_renderer *r, const tyn_scene *s, const options *o, in
     tyn_renderer_set_mode(r, m->mode, m->no_iss);
     tyn_renderer_set_iss(r, m->iss);
     if (!tyn_renderer_set_baseline(r, &b, &err) || !tyn_renderer_set_shadows(r, m->shadows, &err)) goto fail;
-    double mean = 0;
+    double mean = 0; /* of the reference's pixels (its sample's) */
+    size_t nmean = 0;
     for (size_t i = 0; m->cutoff > 0 && i < (size_t)3 * ref->width * ref->height; i++)
-        mean += ref->data[i] / (3.0 * ref->width * ref->height);
-    res->cutoff = m->cutoff * mean;
+        if (isfinite(ref->data[i])) mean += ref->data[i], nmean++;
+    res->cutoff = nmean ? m->cutoff * mean / (double)nmean : 0;
     if (!tyn_renderer_set_radiance_cutoff(r, (float)res->cutoff, &err)) goto fail;
     /* a method with history: its still frame converged first */
     for (int k = 0; m->temporal && k < BENCH_CONVERGE; k++)
@@ -276,7 +293,9 @@ static bool run_method(tyn_renderer *r, const tyn_scene *s, const options *o, in
     if (m->effect ? !tyn_bench_engine_frame(&eng, r, &err) || !tyn_bench_engine_read(&eng, img, &err)
                   : !tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, img, &err))
         goto fail;
-    if (!tyn_image_compare(img, ref, &res->err, &err)) goto fail;
+    if (!compare_to_reference(img, ref, sample, &res->err, &err)) goto fail;
+    res->ref_stride = sample->stride;
+    res->ref_share = (double)sample->pixels / ((double)sample->width * sample->height);
     int n = o->frames, nl = tyn_renderer_num_lights(r);
     double *v = malloc(sizeof(double) * 5 * (size_t)n);
     tyn_light base[64];
@@ -376,8 +395,6 @@ int tyn_cmd_bench(int argc, char **argv)
         label_of(o.scenes[si], label, sizeof label);
         for (int zi = 0; rc == TYN_EXIT_OK && zi < o.nsizes; zi++) {
             int w = o.sizes[zi][0], h = o.sizes[zi][1], first = n;
-            tyn_image ref = {0};
-            if (!reference_image(&o, &scenes[si], label, w, h, &ref)) { rc = TYN_EXIT_FAIL; break; }
             /* created with ISS only when a method renders it (a scene whose ISS the GL
              * renderer refuses still benches its other methods) */
             bool iss = false;
@@ -386,7 +403,27 @@ int tyn_cmd_bench(int argc, char **argv)
             tyn_renderer *r = tyn_renderer_create(&scenes[si], &d, &err);
             if (!r) {
                 fprintf(stderr, "tyndall bench: %s: %s\n", label, err.msg);
-                tyn_image_release(&ref);
+                rc = TYN_EXIT_FAIL;
+                break;
+            }
+            /* the reference's pixels, from the paper's method's image at t = 0 where they
+             * are too many (docs/bench.md) */
+            tyn_image ref = {0}, pilot = {0};
+            ref_sample sample = {0};
+            bool need = o.ref_pixels > 0 && (long)w * h > o.ref_pixels;
+            if (need) tyn_renderer_set_mode(r, TYN_MODE_FULL, true);
+            if (need && (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &pilot, &err))) {
+                fprintf(stderr, "tyndall bench: %s: the reference's pilot image: %s\n", label, err.msg);
+                rc = TYN_EXIT_FAIL;
+            }
+            if (rc == TYN_EXIT_OK && !ref_sample_make(&o, need ? &pilot : &(tyn_image){.width = w, .height = h}, &sample)) {
+                fprintf(stderr, "tyndall bench: %s: out of memory for the reference's sample\n", label);
+                rc = TYN_EXIT_FAIL;
+            }
+            if (pilot.data) tyn_image_release(&pilot);
+            if (rc != TYN_EXIT_OK || !reference_image(&o, &scenes[si], label, &sample, &ref)) {
+                ref_sample_release(&sample);
+                tyn_renderer_destroy(r);
                 rc = TYN_EXIT_FAIL;
                 break;
             }
@@ -396,7 +433,7 @@ int tyn_cmd_bench(int argc, char **argv)
                 x->scene = o.scenes[si];
                 x->width = w;
                 x->height = h;
-                if (!run_method(r, &scenes[si], &o, mi, &ref, &imgs[n - first], x)) { rc = TYN_EXIT_FAIL; break; }
+                if (!run_method(r, &scenes[si], &o, mi, &ref, &sample, &imgs[n - first], x)) { rc = TYN_EXIT_FAIL; break; }
                 fprintf(stderr, "tyndall bench: %-10s %dx%d %-18s %9.2f ms (%.2f-%.2f)  rel L1 %.3e  p99 %.3e\n", label, w,
                         h, METHODS[mi].name, x->ms_median, x->ms_min, x->ms_max, x->err.rel_l1, x->err.p99_rel);
                 n++;
@@ -419,10 +456,11 @@ int tyn_cmd_bench(int argc, char **argv)
             if (rc == TYN_EXIT_OK) {
                 char path[2048];
                 snprintf(path, sizeof path, "%s/crops-%s-%dx%d.png", o.out, label, w, h);
-                if (!write_crops(path, &ref, imgs, res + first, n - first, &scenes[si], w, h)) rc = TYN_EXIT_FAIL;
+                if (!write_crops(path, &ref, &sample, imgs, res + first, n - first, &scenes[si], w, h)) rc = TYN_EXIT_FAIL;
             }
             for (int k = 0; k < n - first; k++) tyn_image_release(&imgs[k]);
             tyn_image_release(&ref);
+            ref_sample_release(&sample);
         }
     }
     if (rc == TYN_EXIT_OK) {

@@ -65,6 +65,13 @@ typedef struct tyn_image_metrics {
 } tyn_image_metrics;
 
 bool tyn_image_compare(const tyn_image *a, const tyn_image *b, tyn_image_metrics *out, tyn_error *err);
+/* The same, each pixel counted w[i] times (w: width x height weights, rows as the
+ * images'; a pixel of weight 0 is left out, its values unread): estimates of the whole
+ * image's metrics from a weighted sample of its pixels (a pixel of weight k standing for
+ * k); the 99th percentile is the first error, in order, whose weight and the smaller
+ * ones' reach 99 % of the total. NULL: tyn_image_compare. */
+bool tyn_image_compare_weighted(const tyn_image *a, const tyn_image *b, const float *w, tyn_image_metrics *out,
+                                tyn_error *err);
 /* The difference as displayed: both images x exposure through the sRGB curve to 8 bits
  * (as tyn_image_write_png does); mean_abs: the mean |a8 - b8| / 255 over pixels and
  * channels; frac_over_2pct: the fraction of pixels with a channel differing by more than

@@ -39,6 +39,11 @@ typedef struct tyn_ref_desc {
                                        (y up) is the one offset by (-dx W / 2, dy H / 2) */
     tyn_ref_cache *cache;           /* the E tables shared with other contexts; NULL: the
                                        context's own, released with it */
+    const unsigned char *pixel_mask; /* NULL: every pixel. Else width x height bytes, rows from
+                                       the top: only the pixels whose byte is nonzero are
+                                       rendered, the others are NaN (a sample of a large
+                                       image, on which its error is estimated at a small
+                                       one's cost: tyndall bench's --reference-pixels) */
 } tyn_ref_desc;
 
 #define TYN_REF_ISS_DIRECTIONS_MIN 160  /* the occluded ISS cubature's first level */

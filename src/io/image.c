@@ -251,17 +251,28 @@ static int cmp_float(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
-static float *pixel_rel_errors(const tyn_image *a, const tyn_image *b)
+/* every pixel's relative error; w (NULL: every pixel once) weighs the mean of the finite
+ * pixels that sets the floor, and a pixel of weight 0 is left out (its error 0) */
+static float *pixel_rel_errors(const tyn_image *a, const tyn_image *b, const float *w)
 {
     size_t n = (size_t)a->width * a->height;
-    double mean = 0;
-    for (size_t i = 0; i < n; i++)
-        mean += fabs(b->data[3 * i]) + fabs(b->data[3 * i + 1]) + fabs(b->data[3 * i + 2]);
-    mean /= (double)n;
+    double mean = 0, sw = 0;
+    for (size_t i = 0; i < n; i++) {
+        double wi = w ? w[i] : 1;
+        double v = fabs(b->data[3 * i]) + fabs(b->data[3 * i + 1]) + fabs(b->data[3 * i + 2]);
+        if (!(wi > 0) || !isfinite(v)) continue; /* (a non-finite pixel is reported, not averaged) */
+        mean += wi * v;
+        sw += wi;
+    }
+    mean = sw > 0 ? mean / sw : 0;
     double floor_v = mean > 0 ? 1e-3 * mean : 1e-30;
     float *e = malloc(sizeof(float) * n);
     if (!e) return NULL;
     for (size_t i = 0; i < n; i++) {
+        if (w && !(w[i] > 0)) {
+            e[i] = 0;
+            continue;
+        }
         double num = 0, den = 0;
         for (int c = 0; c < 3; c++) {
             num += fabs((double)a->data[3 * i + c] - b->data[3 * i + c]);
@@ -273,36 +284,71 @@ static float *pixel_rel_errors(const tyn_image *a, const tyn_image *b)
     return e;
 }
 
-bool tyn_image_compare(const tyn_image *a, const tyn_image *b, tyn_image_metrics *m, tyn_error *err)
+typedef struct weighted_error { float e, w; } weighted_error;
+
+static int cmp_weighted(const void *a, const void *b) { return cmp_float(&((const weighted_error *)a)->e, &((const weighted_error *)b)->e); }
+
+bool tyn_image_compare_weighted(const tyn_image *a, const tyn_image *b, const float *w, tyn_image_metrics *m,
+                                tyn_error *err)
 {
     memset(m, 0, sizeof *m);
     if (a->width != b->width || a->height != b->height) {
         if (err) snprintf(err->msg, sizeof err->msg, "images differ in size: %dx%d and %dx%d", a->width, a->height, b->width, b->height);
         return false;
     }
-    size_t n = (size_t)a->width * a->height;
-    double sd = 0, sb = 0, sq = 0;
-    for (size_t i = 0; i < 3 * n; i++) {
-        double x = a->data[i], y = b->data[i];
-        /* either image (a NaN in the reference would otherwise read as no error at all) */
-        if (!isfinite(x) || !isfinite(y)) { m->nan_or_inf++; continue; }
-        double d = fabs(x - y);
-        sd += d;
-        sb += fabs(y);
-        sq += d * d;
-        if (d > m->max_abs) m->max_abs = d;
+    size_t n = (size_t)a->width * a->height, counted = 0;
+    double sd = 0, sb = 0, sq = 0, sw = 0;
+    for (size_t p = 0; p < n; p++) {
+        double wp = w ? w[p] : 1;
+        if (!(wp > 0)) continue;
+        sw += wp;
+        counted++;
+        for (int c = 0; c < 3; c++) {
+            double x = a->data[3 * p + c], y = b->data[3 * p + c];
+            /* either image (a NaN in the reference would otherwise read as no error at all) */
+            if (!isfinite(x) || !isfinite(y)) { m->nan_or_inf++; continue; }
+            double d = fabs(x - y);
+            sd += wp * d;
+            sb += wp * fabs(y);
+            sq += wp * d * d;
+            if (d > m->max_abs) m->max_abs = d;
+        }
     }
     m->rel_l1 = sb > 0 ? sd / sb : (sd > 0 ? INFINITY : 0.0);
-    m->rmse = sqrt(sq / (3.0 * (double)n));
-    float *e = pixel_rel_errors(a, b);
-    if (!e) { if (err) snprintf(err->msg, sizeof err->msg, "out of memory"); return false; }
-    size_t over = 0;
-    for (size_t i = 0; i < n; i++) over += e[i] > 0.05f;
-    m->frac_over_5 = (double)over / (double)n;
-    qsort(e, n, sizeof *e, cmp_float);
-    m->p99_rel = e[(size_t)(0.99 * (double)(n - 1))];
+    m->rmse = sw > 0 ? sqrt(sq / (3.0 * sw)) : 0;
+    float *e = pixel_rel_errors(a, b, w);
+    weighted_error *we = w ? malloc(sizeof *we * (counted ? counted : 1)) : NULL;
+    if (!e || (w && !we)) {
+        free(e);
+        if (err) snprintf(err->msg, sizeof err->msg, "out of memory");
+        return false;
+    }
+    double over = 0;
+    for (size_t i = 0, k = 0; i < n; i++) {
+        double wi = w ? w[i] : 1;
+        if (!(wi > 0)) continue;
+        over += e[i] > 0.05f ? wi : 0;
+        if (we) we[k++] = (weighted_error){e[i], (float)wi};
+    }
+    m->frac_over_5 = sw > 0 ? over / sw : 0;
+    if (!w) { /* the 99th percentile: the pixel at 0.99 (n - 1) in order */
+        qsort(e, n, sizeof *e, cmp_float);
+        m->p99_rel = e[(size_t)(0.99 * (double)(n - 1))];
+    } else if (counted) { /* the first whose weight with the smaller ones' reaches 99 % */
+        qsort(we, counted, sizeof *we, cmp_weighted);
+        double cum = 0;
+        size_t k = 0;
+        while (k + 1 < counted && (cum += we[k].w) < 0.99 * sw) k++;
+        m->p99_rel = we[k].e;
+    }
+    free(we);
     free(e);
     return true;
+}
+
+bool tyn_image_compare(const tyn_image *a, const tyn_image *b, tyn_image_metrics *m, tyn_error *err)
+{
+    return tyn_image_compare_weighted(a, b, NULL, m, err);
 }
 
 bool tyn_image_display_diff(const tyn_image *a, const tyn_image *b, float exposure, double *mean_abs,
@@ -338,7 +384,7 @@ bool tyn_image_error_map(const tyn_image *a, const tyn_image *b, float full_scal
         return false;
     }
     if (!tyn_image_alloc(out, a->width, a->height, err)) return false;
-    float *e = pixel_rel_errors(a, b);
+    float *e = pixel_rel_errors(a, b, NULL);
     if (!e) { tyn_image_release(out); return false; }
     for (size_t i = 0; i < (size_t)a->width * a->height; i++) tyn_heat_color(e[i] / full_scale, out->data + 3 * i);
     free(e);

@@ -183,6 +183,11 @@ static void render_worker(void *arg, int part, int parts)
         int y = atomic_fetch_add(&j->next_row, 1);
         if (y >= c->height) break;
         for (int x = 0; x < c->width; x++) {
+            float *px = j->img->data + 3 * ((size_t)y * c->width + x);
+            if (c->desc.pixel_mask && !c->desc.pixel_mask[(size_t)y * c->width + x]) {
+                px[0] = px[1] = px[2] = NAN; /* not in the sample */
+                continue;
+            }
             double acc[3] = {0, 0, 0};
             for (int sy = 0; sy < n; sy++)
                 for (int sx = 0; sx < n; sx++) {
@@ -195,7 +200,6 @@ static void render_worker(void *arg, int part, int parts)
                     if (tot > 0 && e / tot > worst) worst = e / tot;
                     for (int k = 0; k < 3; k++) acc[k] += rgb[k];
                 }
-            float *px = j->img->data + 3 * ((size_t)y * c->width + x);
             for (int k = 0; k < 3; k++) px[k] = (float)(acc[k] / (n * n));
         }
         int done = atomic_fetch_add(&j->rows_done, 1) + 1;
