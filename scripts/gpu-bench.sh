@@ -5,12 +5,16 @@
 # GPU; its error only means something against an occluded reference, which this run does
 # not make), the volumetric shadows from cube maps (full-no-iss+map, 1024
 # texels per side: docs/shadow-map-volumes.md, a method for a GPU), the methods engines
-# ship (raymarch-64, froxel-160x90x64, the engines' own froxels: froxel-engine), and the
+# ship (raymarch-64, froxel-160x90x64, and as engines configure them: raymarch-half,
+# froxel-engine), and the
 # effect over an engine's frame at half resolution (classic+effect/2), headless through
 # EGL (the NVIDIA driver's EGL device when EGL_PLATFORM_SURFACELESS_MESA is not there),
 # 10 frames after 3 of warm-up.
-# References: no-ISS, from the CPU reference renderer on every core (about a minute per
-# scene and size on 16 cores); the whole run is meant to stay under 8 minutes.
+# References: no-ISS, from the CPU reference renderer on every core, each on a sample of
+# 230 400 pixels (the default --reference-pixels: one pixel per 2 x 2 or 3 x 3 block and
+# every pixel of the bright blocks, docs/bench.md; on 2 cores 42 s for paper-1
+# and 606 s for the 16-lamp street, so on 16 about 6 s to 2 min per scene and size);
+# the whole run is meant to stay under 10 minutes.
 # usage: scripts/gpu-bench.sh [OUT_DIR]   (needs build/tyndall: `make build` first, or a
 # build folder carried over from a machine with the same Debian packages)
 set -eu
@@ -20,6 +24,6 @@ bin=build/tyndall
 command -v nvidia-smi > /dev/null 2>&1 && nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader
 mkdir -p "$out"
 "$bin" bench --scenes paper-1,paper-2,paper-3,street-16 --sizes 1280x720,1920x1080 \
-    --methods classic,full-no-iss,full,full-no-iss+reach,full+occluded,full-no-iss+map,raymarch-64,froxel-160x90x64,froxel-engine,classic+effect/2 \
+    --methods classic,full-no-iss,full,full-no-iss+reach,full+occluded,full-no-iss+map,raymarch-64,raymarch-half,froxel-160x90x64,froxel-engine,classic+effect/2 \
     --frames 10 --warmup 3 --reference no-iss --threads "$(nproc)" --no-plot --out "$out" --cache "$out/cache"
 cat "$out/bench.md"

@@ -31,7 +31,7 @@ static tyn_image render_twice(const tyn_scene *s, const tyn_renderer_desc *rd)
 }
 
 /* name: a file under tests/scenes, or a built-in scene; phase: NULL to keep the scene's;
- * visibility_samples: the reference's, 0 for its default (512) */
+ * visibility_samples: the reference's where a light has no wedges, 0 for its default (512) */
 static void matches_reference_sized(const char *name, tyn_render_mode mode, bool iss, const tyn_phase_desc *phase,
                                     int visibility_samples, tyn_dss_method dss, int W, int H)
 {
@@ -328,13 +328,13 @@ static void a_pixel_crossed_by_180_faces_is_right(void **state)
 /* 180 plates, 348 faces on the central ray: past what llvmpipe lets one invocation's
  * loops run (65535 iterations, gallivm's loop limiter, after which every loop runs once,
  * silently): a walk that looked through all n crossings for each next one (n^2 steps)
- * stopped early (2.1 % of the pixels over 5 %, the worst 88 % off). The reference finds the ray's lit
- * stretches from its visibility at samples along the ray: its default 512 (in angle, and
- * as many in distance) miss some of the 5 cm gaps, hence 8192 */
+ * stopped early (2.1 % of the pixels over 5 %, the worst 88 % off). (The reference finds the
+ * 5 cm gaps between the plates' shadows from their wedges; its visibility samples, which it
+ * used before, missed some: test_ref's lit_gaps_thinner_than_the_samples_match_brute_force) */
 static void a_pixel_crossed_by_360_faces_is_right(void **state)
 {
     (void)state;
-    many_crossings_are_right("gl-many-crossings-360", 300, 8192);
+    many_crossings_are_right("gl-many-crossings-360", 300, 0);
 }
 
 static void animation_every_frame_matches(void **state)
@@ -353,9 +353,7 @@ static void animation_every_frame_matches(void **state)
         float t = 2.0f * f / 60.0f;
         tyn_image a, b;
         if (!tyn_renderer_render(r, t, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
-        /* 64 visibility samples: the occluders span > 0.25 rad seen from the light, five
-         * times the sample spacing (pi/64), so no shadow can fall between samples */
-        tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .time = t, .visibility_samples = 64};
+        tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .time = t};
         if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
         tyn_image_metrics m;
         char label[64];
@@ -377,10 +375,7 @@ static void full_each_phase_function(void **state)
 {
     for (int i = 0; i < tyn_test_phase_count; i++) {
         print_message("  phase %s\n", tyn_test_phases[i].name);
-        /* 64 visibility samples (an eighth of the default): this scene's thinnest occluder
-         * (the torus' tube) spans 0.14 rad seen from the light, three times the spacing
-         * pi/64, and ten references at the default would double the suite's time */
-        matches_reference_with("ref-light-in-view", TYN_MODE_FULL, false, &tyn_test_phases[i].desc, 64, TYN_DSS_TABLE);
+        matches_reference_with("ref-light-in-view", TYN_MODE_FULL, false, &tyn_test_phases[i].desc, 0, TYN_DSS_TABLE);
     }
 }
 
@@ -768,7 +763,7 @@ static bool sun_layer_matches(double side, double height, double k, bool outside
     tyn_image a, b;
     draw_read(r, &a);
     tyn_renderer_destroy(r);
-    tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_UNOCCLUDED, .width = W, .height = H, .visibility_samples = 128};
+    tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_UNOCCLUDED, .width = W, .height = H};
     if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
     double sum = 0;
     for (size_t i = 0; i < 3 * (size_t)W * H; i++) sum += fabs(b.data[i]);

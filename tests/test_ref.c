@@ -59,6 +59,36 @@ static void agrees_with_brute_force(const char *name)
 }
 
 static void overlapping_shadow_volumes_match_brute_force(void **state) { agrees_with_brute_force("ref-overlap"); }
+
+/* 180 plates 5 cm apart (gl-many-crossings-360): the lit gaps between their shadows are
+ * narrower than 512 visibility samples' spacing, which missed some (10 % too dark); the
+ * lit intervals from the shadows' wedges find them all. Rays through the row against
+ * brute force (400000 steps: 0.05 mm; 40000 are 3.6e-3 off) */
+static void lit_gaps_thinner_than_the_samples_match_brute_force(void **state)
+{
+    tyn_scene s;
+    load("gl-many-crossings-360", &s);
+    tyn_error err;
+    tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .threads = 1};
+    tyn_ref_context *c = tyn_ref_create(&s, &d, &err);
+    if (!c) fail_msg("%s", err.msg);
+    double worst = 0;
+    for (int y = 17; y <= 18; y++)
+        for (int x = 26; x <= 37; x++) {
+            float o[3], u[3];
+            double a[3], b[3];
+            tyn_ref_camera_ray(&s, 64, 36, x + 0.5, y + 0.5, o, u);
+            tyn_ref_trace(c, o, u, a);
+            tyn_ref_trace_brute(c, o, u, 400000, b);
+            double e = fabs(a[0] - b[0]) / fmax(b[0], 1e-12);
+            if (e > TOL) print_message("  pixel (%d, %d) of 64x36: exact %.8g brute %.8g\n", x, y, a[0], b[0]);
+            worst = fmax(worst, e);
+        }
+    print_message("gl-many-crossings-360: 24 rays through the row: largest difference from brute force %.2e\n", worst);
+    tyn_ref_destroy(c);
+    tyn_scene_release(&s);
+    assert_true(worst <= TOL);
+}
 static void eye_inside_a_shadow_volume_matches_brute_force(void **state) { agrees_with_brute_force("ref-eye-in-shadow"); }
 static void light_behind_the_eye_and_open_mesh_match_brute_force(void **state) { agrees_with_brute_force("ref-light-behind"); }
 static void light_in_view_matches_brute_force(void **state) { agrees_with_brute_force("ref-light-in-view"); }
@@ -765,6 +795,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(overlapping_shadow_volumes_match_brute_force),
+        cmocka_unit_test(lit_gaps_thinner_than_the_samples_match_brute_force),
         cmocka_unit_test(contexts_share_iss_tables_only_through_a_cache),
         cmocka_unit_test(rays_through_shared_edges_and_vertices_are_stopped),
         cmocka_unit_test(eye_inside_a_shadow_volume_matches_brute_force),

@@ -49,7 +49,7 @@ static uint64_t fnv_dnums(uint64_t h, const double *v, size_t n)
 static uint64_t scene_key(const tyn_scene *s, int w, int h, tyn_ref_iss mode)
 {
     uint64_t k = 1469598103934665603ull;
-    k = fnv_num(k, 2); /* the key's version */
+    k = fnv_num(k, 3); /* the key's version (3: the lit intervals from the wedges) */
     k = fnv_num(k, w);
     k = fnv_num(k, h);
     k = fnv_num(k, (double)mode);

@@ -30,7 +30,10 @@ typedef struct tyn_ref_desc {
     int threads;                    /* 0 = every core */
     int width, height;              /* 0 = the scene's */
     float time;                     /* animation time, seconds */
-    int visibility_samples;         /* per ray and light, each of angle and distance; 0 = 512 */
+    int visibility_samples;         /* where a light's lit intervals cannot come from its wedges
+                                       (docs/reference-renderer.md: more than 16 M edges in
+                                       all, or a ray from past their reach), its visibility
+                                       samples per ray, each of angle and distance; 0 = 512 */
     bool progress;                  /* a progress bar with ETA on stderr (when it is a terminal) */
     int iss_directions;             /* occluded ISS: most directions per surface point and light; 0 = 512,
                                        else >= TYN_REF_ISS_DIRECTIONS_MIN (fewer is refused) */

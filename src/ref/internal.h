@@ -35,6 +35,9 @@ struct tyn_ref_context {
     RTCDevice device;
     RTCScene rtc;                   /* everything: what camera rays see */
     RTCScene shadow;                /* the objects that cast shadows: what shadow rays test */
+    RTCScene *wedges;               /* per light: its casters' edges, each extruded away from it
+                                     * into a quad (NULL: none, or too many: visibility sampled) */
+    double wedge_mid[3], wedge_radius;  /* the geometry's middle; how far the wedges reach */
     float **normals;                /* per object: 9 per triangle, world space */
     tyn_light *lights;
     tyn_medium medium;
@@ -55,6 +58,15 @@ struct tyn_ref_context {
 };
 
 typedef struct ray_geom { double o[3], u[3], t, h; } ray_geom;
+
+/* the casters' edges in world space, each once per mesh (its vertices welded by place):
+ * 12 floats an edge (its ends a and b, the third vertices of its first two triangles)
+ * and how many triangles it has (1: an open mesh's border; 3: three or more) */
+typedef struct ref_edges { float *v; unsigned char *tris; size_t n, cap; } ref_edges;
+/* appends a placed mesh's edges (world-space vertices, its triangles' indices) */
+void tyn__ref_add_edges(ref_edges *e, const float *world, const unsigned *indices, int num_triangles);
+/* every light's wedges (c->wedges), extruded to radius; false: Embree failed */
+bool tyn__ref_build_wedges(tyn_ref_context *c, const ref_edges *e, double radius);
 
 /* A spot light's cone (made once per light and ray) and its falloff at a point; NULL
  * stands for a point light (falloff 1) */

@@ -67,6 +67,7 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
     tyn_scene_at_time(s, desc->time, c->lights, &c->medium, tr);
     c->normals = tyn__xcalloc((size_t)s->num_objects + 1, sizeof *c->normals);
     float lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    ref_edges edges = {0}; /* the casters', for the lights' wedges */
     for (int i = 0; i < s->num_objects; i++) {
         const tyn_mesh *me = &s->objects[i].mesh;
         float M[16];
@@ -79,6 +80,8 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
         if (!vb || !ib) {
             tyn__set_error(err, "reference renderer: Embree could not allocate buffers for object %d", i);
             rtcReleaseGeometry(geom);
+            free(edges.v);
+            free(edges.tris);
             free(tr);
             tyn_ref_destroy(c);
             return NULL;
@@ -94,7 +97,10 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
         for (int k = 0; k < 3 * me->num_triangles; k++) tyn__ref_mat_normal(NM, me->normals + 3 * (size_t)k, c->normals[i] + 3 * (size_t)k);
         rtcCommitGeometry(geom);
         rtcAttachGeometryByID(c->rtc, geom, (unsigned)i);
-        if (s->objects[i].casts_shadows) rtcAttachGeometryByID(c->shadow, geom, (unsigned)i);
+        if (s->objects[i].casts_shadows) {
+            rtcAttachGeometryByID(c->shadow, geom, (unsigned)i);
+            tyn__ref_add_edges(&edges, vb, me->indices, me->num_triangles);
+        }
         rtcReleaseGeometry(geom);
     }
     free(tr);
@@ -105,6 +111,29 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
         c->span = sqrt((double)(hi[0] - lo[0]) * (hi[0] - lo[0]) + (double)(hi[1] - lo[1]) * (hi[1] - lo[1]) +
                        (double)(hi[2] - lo[2]) * (hi[2] - lo[2]));
     if (!(c->span > 0)) c->span = 1.0;
+    /* the wedges reach past every ray's far end (docs/reference-renderer.md): 16 times the
+     * geometry's span and the eye's and the lights' distances from its middle */
+    double reach = c->span;
+    for (int i = -1; i < s->num_lights; i++) {
+        const float *p = i < 0 ? s->camera.position : c->lights[i].position;
+        if (i >= 0 && c->lights[i].type == TYN_LIGHT_DIRECTIONAL) continue;
+        double dd = 0;
+        for (int k = 0; k < 3; k++) {
+            double e = p[k] - (s->num_objects > 0 ? 0.5 * ((double)lo[k] + hi[k]) : 0.0); /* (c->wedge_mid) */
+            dd += e * e;
+        }
+        reach = fmax(reach, c->span + sqrt(dd));
+    }
+    for (int k = 0; k < 3; k++) c->wedge_mid[k] = s->num_objects > 0 ? 0.5 * ((double)lo[k] + hi[k]) : 0.0;
+    c->wedge_radius = 16.0 * reach;
+    bool built = tyn__ref_build_wedges(c, &edges, c->wedge_radius);
+    free(edges.v);
+    free(edges.tris);
+    if (!built) {
+        tyn__set_error(err, "reference renderer: Embree could not allocate the lights' wedges");
+        tyn_ref_destroy(c);
+        return NULL;
+    }
     c->iss_budget = c->desc.iss_directions > 0 ? c->desc.iss_directions : 512;
     c->iss_tol = 1e-3;
     if (s->has_medium && c->desc.iss != TYN_REF_ISS_OFF) {
@@ -156,6 +185,9 @@ void tyn_ref_destroy(tyn_ref_context *c)
     free(c->lights);
     if (c->rtc) rtcReleaseScene(c->rtc);
     if (c->shadow) rtcReleaseScene(c->shadow);
+    for (int i = 0; c->wedges && i < c->scene->num_lights; i++)
+        if (c->wedges[i]) rtcReleaseScene(c->wedges[i]);
+    free(c->wedges);
     if (c->device) rtcReleaseDevice(c->device);
     if (c->own_cache) tyn_ref_cache_destroy(c->cache);
     pthread_mutex_destroy(&c->lock);

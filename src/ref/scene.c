@@ -88,17 +88,275 @@ bool tyn__ref_visible_dir(tyn_ref_context *c, const double x[3], const double w[
     return tyn__ref_unoccluded(c, x, w, eps, INFINITY);
 }
 
+
+/* ---------------------------------------------------------------------------------- */
+/* Exact lit intervals (docs/reference-renderer.md). The shadow of a set of triangles is
+ * the union of each triangle's shadow frustum, whose sides are its edges extruded away
+ * from the light; so along a ray visibility can change only where the ray crosses such
+ * a quad, a *wedge*. Every crossing is found (Embree, each wedge scene watertight), each
+ * stretch between two is classified by one occlusion query at its middle, and each
+ * change is located to the tolerance around the crossing that causes it. */
+
+typedef struct edge_key { unsigned a, b, third; } edge_key;
+
+static int cmp_edge(const void *x, const void *y)
+{
+    const edge_key *p = x, *q = y;
+    return p->a != q->a ? (p->a > q->a) - (p->a < q->a) : (p->b > q->b) - (p->b < q->b);
+}
+
+static const float *weld_by; /* (qsort has no user pointer; the reference's create is serial) */
+static int cmp_place(const void *x, const void *y)
+{
+    const float *p = weld_by + 3 * (size_t)*(const unsigned *)x, *q = weld_by + 3 * (size_t)*(const unsigned *)y;
+    for (int k = 0; k < 3; k++)
+        if (p[k] != q[k]) return (p[k] > q[k]) - (p[k] < q[k]);
+    return 0;
+}
+
+void tyn__ref_add_edges(ref_edges *e, const float *world, const unsigned *indices, int num_triangles)
+{
+    size_t n = 3 * (size_t)num_triangles, m = 0, nv = 0;
+    for (size_t i = 0; i < n; i++) nv = indices[i] + 1 > nv ? indices[i] + 1 : nv;
+    /* the vertices welded by place: each one's first of the same place */
+    unsigned *order = tyn__xmalloc(sizeof *order * (nv ? nv : 1)), *weld = tyn__xmalloc(sizeof *weld * (nv ? nv : 1));
+    for (size_t i = 0; i < nv; i++) order[i] = (unsigned)i;
+    weld_by = world;
+    qsort(order, nv, sizeof *order, cmp_place);
+    for (size_t i = 0; i < nv; i++)
+        weld[order[i]] = i > 0 && cmp_place(&order[i], &order[i - 1]) == 0 ? weld[order[i - 1]] : order[i];
+    free(order);
+    edge_key *k = tyn__xmalloc(sizeof *k * (n ? n : 1));
+    for (size_t t = 0; t < n; t += 3)
+        for (int j = 0; j < 3; j++) {
+            unsigned a = weld[indices[t + j]], b = weld[indices[t + (j + 1) % 3]], c = indices[t + (j + 2) % 3];
+            if (a != b) k[m++] = (edge_key){a < b ? a : b, a < b ? b : a, c};
+        }
+    free(weld);
+    qsort(k, m, sizeof *k, cmp_edge);
+    for (size_t i = 0, j; i < m; i = j) {
+        for (j = i + 1; j < m && k[j].a == k[i].a && k[j].b == k[i].b; j++) {}
+        if (e->n == e->cap) {
+            e->cap = 2 * e->cap + 1024;
+            e->v = tyn__xrealloc(e->v, sizeof(float) * 12 * e->cap);
+            e->tris = tyn__xrealloc(e->tris, e->cap);
+        }
+        float *v = e->v + 12 * e->n;
+        memcpy(v, world + 3 * (size_t)k[i].a, 3 * sizeof(float));
+        memcpy(v + 3, world + 3 * (size_t)k[i].b, 3 * sizeof(float));
+        memcpy(v + 6, world + 3 * (size_t)k[i].third, 3 * sizeof(float));
+        memcpy(v + 9, world + 3 * (size_t)k[j - 1].third, 3 * sizeof(float));
+        e->tris[e->n++] = (unsigned char)(j - i > 3 ? 3 : j - i);
+    }
+    free(k);
+}
+
+/* whether the edge's wedge can bound the light's shadow: an open border, a place where
+ * three or more triangles meet, or a silhouette, where both triangles lie on one side of
+ * the plane through the edge and the light (or the sun's direction); an edge between
+ * triangles on either side of it is inside the union of their shadows */
+static bool silhouette(const float *v, int tris, const tyn_light *lt)
+{
+    if (tris != 2) return true;
+    double a[3], b[3], d[3], nrm[3], s1 = 0, s2 = 0;
+    for (int k = 0; k < 3; k++) {
+        a[k] = v[k];
+        b[k] = v[3 + k] - a[k];
+        d[k] = lt->type == TYN_LIGHT_DIRECTIONAL ? lt->direction[k] : a[k] - lt->position[k];
+    }
+    nrm[0] = b[1] * d[2] - b[2] * d[1];
+    nrm[1] = b[2] * d[0] - b[0] * d[2];
+    nrm[2] = b[0] * d[1] - b[1] * d[0];
+    for (int k = 0; k < 3; k++) {
+        s1 += nrm[k] * (v[6 + k] - a[k]);
+        s2 += nrm[k] * (v[9 + k] - a[k]);
+    }
+    return !(s1 * s2 < 0);
+}
+
+/* the wedges of every light; the most quads in all before visibility is sampled instead */
+#define WEDGES_MAX 16000000.0
+
+bool tyn__ref_build_wedges(tyn_ref_context *c, const ref_edges *e, double radius)
+{
+    int nl = c->scene->num_lights;
+    c->wedges = tyn__xcalloc((size_t)nl + 1, sizeof *c->wedges);
+    if (e->n == 0 || (double)e->n * nl > WEDGES_MAX) return true;
+    for (int li = 0; li < nl; li++) {
+        const tyn_light *lt = &c->lights[li];
+        bool sun = lt->type == TYN_LIGHT_DIRECTIONAL;
+        RTCScene sc = rtcNewScene(c->device);
+        rtcSetSceneFlags(sc, RTC_SCENE_FLAG_ROBUST); /* a ray through two wedges' seam meets one */
+        rtcSetSceneBuildQuality(sc, RTC_BUILD_QUALITY_HIGH);
+        RTCGeometry geom = rtcNewGeometry(c->device, RTC_GEOMETRY_TYPE_QUAD);
+        float *vb = rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 4 * e->n);
+        unsigned *ib = rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4, 4 * sizeof(unsigned), e->n);
+        if (!vb || !ib) {
+            rtcReleaseGeometry(geom);
+            rtcReleaseScene(sc);
+            return false;
+        }
+        size_t q = 0;
+        for (size_t i = 0; i < e->n; i++) {
+            const float *ab = e->v + 12 * i;
+            float *v = vb + 12 * q;
+            bool ok = silhouette(ab, e->tris[i], lt);
+            for (int j = 0; j < 2; j++) { /* a, b, then b and a moved away from the light */
+                const float *x = ab + 3 * j;
+                double d[3], l = 0;
+                for (int k = 0; k < 3; k++) {
+                    d[k] = sun ? lt->direction[k] : x[k] - lt->position[k];
+                    l += d[k] * d[k];
+                }
+                l = sqrt(l);
+                ok &= l > 1e-9 * radius;
+                for (int k = 0; k < 3; k++) {
+                    v[3 * j + k] = x[k];
+                    v[3 * (3 - j) + k] = (float)(x[k] + (l > 0 ? radius * d[k] / l : 0));
+                }
+            }
+            if (!ok) continue; /* inside the shadows, or the light on the edge's end (the
+                                * neighbouring wedges bound it) */
+            for (int k = 0; k < 4; k++) ib[4 * q + k] = (unsigned)(4 * q + k);
+            q++;
+        }
+        for (size_t i = q; i < e->n; i++) { /* the skipped: degenerate, never met */
+            for (int k = 0; k < 4; k++) ib[4 * i + k] = (unsigned)(4 * i);
+            memset(vb + 12 * i, 0, 12 * sizeof(float));
+        }
+        rtcCommitGeometry(geom);
+        rtcAttachGeometry(sc, geom);
+        rtcReleaseGeometry(geom);
+        rtcCommitScene(sc);
+        c->wedges[li] = sc;
+    }
+    return true;
+}
+
+/* the wedge scene of the light at s, or of the sun towards sun_dir (a light of the same
+ * place or direction has the same wedges) */
+static RTCScene wedges_of(const tyn_ref_context *c, const float s[3], const double *sun_dir)
+{
+    for (int li = 0; c->wedges && li < c->scene->num_lights; li++) {
+        const tyn_light *lt = &c->lights[li];
+        if ((lt->type == TYN_LIGHT_DIRECTIONAL) != (sun_dir != NULL)) continue;
+        bool same = true;
+        for (int k = 0; k < 3; k++)
+            same &= sun_dir ? fabs(sun_dir[k] + lt->direction[k]) < 1e-9 : lt->position[k] == s[k];
+        if (same) return c->wedges[li];
+    }
+    return NULL;
+}
+
+/* the wedges' crossings of g in (0, D), in order, into *t (grown as needed); their count */
+static int wedge_crossings(tyn_ref_context *c, RTCScene sc, const ray_geom *g, double D, double **t, int *cap)
+{
+    struct RTCIntersectContext ictx;
+    rtcInitIntersectContext(&ictx);
+    int n = 0;
+    float t0 = 0.0f;
+    for (;;) {
+        struct RTCRayHit rh = {0};
+        rh.ray.org_x = (float)g->o[0];
+        rh.ray.org_y = (float)g->o[1];
+        rh.ray.org_z = (float)g->o[2];
+        rh.ray.dir_x = (float)g->u[0];
+        rh.ray.dir_y = (float)g->u[1];
+        rh.ray.dir_z = (float)g->u[2];
+        rh.ray.tnear = t0;
+        rh.ray.tfar = (float)D;
+        rh.ray.mask = 0xffffffffu;
+        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+        rtcIntersect1(sc, &ictx, &rh);
+        atomic_fetch_add_explicit(&c->shadow_rays, 1, memory_order_relaxed);
+        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID || !(rh.ray.tfar < D)) return n;
+        if (n == *cap) {
+            *cap = 2 * *cap + 64;
+            *t = tyn__xrealloc(*t, sizeof **t * (size_t)*cap);
+        }
+        (*t)[n++] = rh.ray.tfar;
+        t0 = nextafterf(rh.ray.tfar, INFINITY); /* past it: a wedge of the same crossing adds nothing */
+    }
+}
+
 /* the light at s, or the sun towards the unit sun_dir (s unused) */
 static bool sees(tyn_ref_context *c, const double p[3], const float s[3], const double *sun_dir, double eps)
 {
     return sun_dir ? tyn__ref_visible_dir(c, p, sun_dir, eps) : tyn__ref_visible(c, p, s, eps);
 }
 
+static bool sees_at(tyn_ref_context *c, const ray_geom *g, double x, const float s[3], const double *sun_dir, double eps)
+{
+    double p[3];
+    tyn__ref_point_on(g, x, p);
+    return sees(c, p, s, sun_dir, eps);
+}
+
+/* the change of visibility in [lo, hi] (seen from lo: was), to tol: at the crossing x
+ * that causes it when both sides of x agree, else by bisection */
+static double edge_between(tyn_ref_context *c, const ray_geom *g, double lo, double hi, double x, bool was, const float s[3],
+                           const double *sun_dir, double eps, double tol)
+{
+    double d = 0.25 * tol;
+    if (x - d > lo && x + d < hi && sees_at(c, g, x - d, s, sun_dir, eps) == was &&
+        sees_at(c, g, x + d, s, sun_dir, eps) != was)
+        return x;
+    while (hi - lo > tol) {
+        double mid = 0.5 * (lo + hi);
+        if (sees_at(c, g, mid, s, sun_dir, eps) == was) lo = mid;
+        else hi = mid;
+    }
+    return 0.5 * (lo + hi);
+}
+
+/* lit intervals of [0, D] from the wedges' crossings, or -1 where there are no wedges */
+static int lit_intervals_exact(tyn_ref_context *c, const ray_geom *g, const float s[3], const double *sun_dir, double D,
+                               double tol, double *iv, int cap)
+{
+    RTCScene sc = wedges_of(c, s, sun_dir);
+    if (!sc) return -1;
+    /* a segment the wedges may not reach (a ray from far away: tyn_ref_trace) */
+    for (int e = 0; e < 2; e++) {
+        double d2 = 0;
+        for (int k = 0; k < 3; k++) {
+            double v = g->o[k] + (e ? D * g->u[k] : 0.0) - c->wedge_mid[k];
+            d2 += v * v;
+        }
+        if (!(sqrt(d2) <= 0.5 * c->wedge_radius)) return -1;
+    }
+    int cap_x = 0, nx;
+    double *x = NULL, eps = 1e-7 * (c->span + D);
+    nx = wedge_crossings(c, sc, g, D, &x, &cap_x);
+    /* the stretches between crossings: b_0 = 0, the crossings, b_{nx+1} = D */
+    int count = 0;
+    double prev_lo = 0, prev_hi = nx > 0 ? x[0] : D, start = 0;
+    bool prev = sees_at(c, g, 0.5 * (prev_lo + prev_hi), s, sun_dir, eps);
+    for (int k = 1; k <= nx; k++) {
+        double lo = x[k - 1], hi = k < nx ? x[k] : D;
+        if (!(hi > lo)) continue; /* two crossings at one point */
+        bool cur = sees_at(c, g, 0.5 * (lo + hi), s, sun_dir, eps);
+        if (cur != prev) {
+            double edge = edge_between(c, g, 0.5 * (prev_lo + prev_hi), 0.5 * (lo + hi), lo, prev, s, sun_dir, eps, tol * D);
+            if (prev && count < cap) { iv[2 * count] = start; iv[2 * count + 1] = edge; count++; }
+            else start = edge;
+            prev = cur;
+        }
+        prev_lo = lo;
+        prev_hi = hi;
+    }
+    if (prev && count < cap) { iv[2 * count] = start; iv[2 * count + 1] = D; count++; }
+    free(x);
+    return count;
+}
+
 /* lit intervals of [0, D] (D finite) for the light at s (sun_dir NULL) or the sun towards
- * sun_dir; the last may be extended to infinity by the caller */
+ * sun_dir; the last may be extended to infinity by the caller. Exact from the wedges
+ * where the light has them; else V samples of visibility (see the docs) */
 static int lit_intervals_of(tyn_ref_context *c, const ray_geom *g, const float s[3], const double *sun_dir, double D,
                             int V, double tol, double *iv, int cap)
 {
+    int exact = lit_intervals_exact(c, g, s, sun_dir, D, tol, iv, cap);
+    if (exact >= 0) return exact;
     double *x = tyn__xmalloc(sizeof(double) * (size_t)(2 * V + 2));
     int n = 0;
     double eps = 1e-7 * (c->span + D);
