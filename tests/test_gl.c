@@ -337,6 +337,27 @@ static void a_pixel_crossed_by_360_faces_is_right(void **state)
     many_crossings_are_right("gl-many-crossings-360", 300, 0);
 }
 
+/* the sun's shadows on the window scene's floor: their edges where the reference has them.
+ * A crossing counted as the surface's own within 1e-4 of it moved them by a tenth of a
+ * pixel where the mullions' and the sill's volumes meet the floor at a grazing angle:
+ * 5.0e-4 relative L1 (7e-5 of the pixels over 5 %) at 640x360; within 2e-5, 1.5e-4 */
+static void shadow_edges_on_surfaces_are_where_the_reference_has_them(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    tyn_error err;
+    tyn_test_load_scene("window", &s);
+    tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = true, .width = 640, .height = 360};
+    tyn_image a = render_twice(&s, &rd), b;
+    tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .width = 640, .height = 360};
+    if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
+    bool ok = tyn_test_expect_image("window shadow edges", &a, &b, 3e-4, 4e-5, NULL);
+    tyn_image_release(&a);
+    tyn_image_release(&b);
+    tyn_scene_release(&s);
+    if (!ok) fail_msg("window 640x360 without ISS: over 3e-4 relative L1 or 0.004 %% of pixels over 5 %%");
+}
+
 static void animation_every_frame_matches(void **state)
 {
     /* 60 frames of a light orbiting an occluder (small images), each within the
@@ -883,6 +904,7 @@ int main(void)
         cmocka_unit_test(classic_paper_1),
         cmocka_unit_test(a_pixel_crossed_by_180_faces_is_right),
         cmocka_unit_test(a_pixel_crossed_by_360_faces_is_right),
+        cmocka_unit_test(shadow_edges_on_surfaces_are_where_the_reference_has_them),
         cmocka_unit_test(full_sixteen_lights),
         cmocka_unit_test(a_lights_reach_drops_at_most_the_cutoff),
         cmocka_unit_test(full_fig1),

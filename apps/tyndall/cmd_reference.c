@@ -28,7 +28,7 @@ static void help(FILE *f)
             "  --time T                 animation time in seconds (default 0)\n"
             "  --threads N              worker threads (default all cores); the image is the same\n"
             "  --visibility-samples V   where a light's shadow edges are too many for its exact lit\n"
-            "                           intervals (over 16 million edges for all lights), its\n"
+            "                           intervals (past 4 million silhouette edges in all), its\n"
             "                           visibility samples per ray, in angle and in distance (512)\n"
             "  --exposure E|auto        PNG only: multiply by E before the sRGB curve; auto (default):\n"
             "                           the log-average luminance to middle grey, the top 1 %% at most\n"

@@ -31,7 +31,7 @@ typedef struct tyn_ref_desc {
     int width, height;              /* 0 = the scene's */
     float time;                     /* animation time, seconds */
     int visibility_samples;         /* where a light's lit intervals cannot come from its wedges
-                                       (docs/reference-renderer.md: more than 16 M edges in
+                                       (docs/reference-renderer.md: past 4 M silhouette edges in
                                        all, or a ray from past their reach), its visibility
                                        samples per ray, each of angle and distance; 0 = 512 */
     bool progress;                  /* a progress bar with ETA on stderr (when it is a terminal) */

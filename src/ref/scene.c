@@ -174,59 +174,66 @@ static bool silhouette(const float *v, int tris, const tyn_light *lt)
     return !(s1 * s2 < 0);
 }
 
-/* the wedges of every light; the most quads in all before visibility is sampled instead */
-#define WEDGES_MAX 16000000.0
+/* the wedges of all the lights together, at most (64 bytes each and Embree's hierarchy):
+ * past it a light's visibility is sampled instead */
+#define WEDGES_MAX 4000000
+
+/* x moved by radius away from the light; false where x is on the light */
+static bool away_from(const float x[3], const tyn_light *lt, double radius, float out[3])
+{
+    double d[3], l = 0;
+    for (int k = 0; k < 3; k++) {
+        d[k] = lt->type == TYN_LIGHT_DIRECTIONAL ? lt->direction[k] : x[k] - lt->position[k];
+        l += d[k] * d[k];
+    }
+    l = sqrt(l);
+    for (int k = 0; k < 3; k++) out[k] = (float)(x[k] + (l > 0 ? radius * d[k] / l : 0));
+    return l > 1e-9 * radius;
+}
+
+/* the edge's wedge for the light: its ends, then them moved away; false where it cannot
+ * bound the shadow (inside it), or the light is on one of its ends (the neighbouring
+ * wedges bound it) */
+static bool wedge_of(const float *edge, int tris, const tyn_light *lt, double radius, float q[12])
+{
+    if (!silhouette(edge, tris, lt)) return false;
+    memcpy(q, edge, 6 * sizeof(float));
+    return away_from(edge + 3, lt, radius, q + 6) && away_from(edge, lt, radius, q + 9);
+}
 
 bool tyn__ref_build_wedges(tyn_ref_context *c, const ref_edges *e, double radius)
 {
     int nl = c->scene->num_lights;
     c->wedges = tyn__xcalloc((size_t)nl + 1, sizeof *c->wedges);
-    if (e->n == 0 || (double)e->n * nl > WEDGES_MAX) return true;
-    for (int li = 0; li < nl; li++) {
+    size_t total = 0;
+    float q[12];
+    for (int li = 0; li < nl && e->n > 0; li++) {
         const tyn_light *lt = &c->lights[li];
-        bool sun = lt->type == TYN_LIGHT_DIRECTIONAL;
+        size_t n = 0;
+        for (size_t i = 0; i < e->n; i++) n += wedge_of(e->v + 12 * i, e->tris[i], lt, radius, q);
+        if ((total += n) > WEDGES_MAX) break; /* this light and the rest: sampled */
         RTCScene sc = rtcNewScene(c->device);
         rtcSetSceneFlags(sc, RTC_SCENE_FLAG_ROBUST); /* a ray through two wedges' seam meets one */
         rtcSetSceneBuildQuality(sc, RTC_BUILD_QUALITY_HIGH);
-        RTCGeometry geom = rtcNewGeometry(c->device, RTC_GEOMETRY_TYPE_QUAD);
-        float *vb = rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 4 * e->n);
-        unsigned *ib = rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4, 4 * sizeof(unsigned), e->n);
-        if (!vb || !ib) {
-            rtcReleaseGeometry(geom);
-            rtcReleaseScene(sc);
-            return false;
-        }
-        size_t q = 0;
-        for (size_t i = 0; i < e->n; i++) {
-            const float *ab = e->v + 12 * i;
-            float *v = vb + 12 * q;
-            bool ok = silhouette(ab, e->tris[i], lt);
-            for (int j = 0; j < 2; j++) { /* a, b, then b and a moved away from the light */
-                const float *x = ab + 3 * j;
-                double d[3], l = 0;
-                for (int k = 0; k < 3; k++) {
-                    d[k] = sun ? lt->direction[k] : x[k] - lt->position[k];
-                    l += d[k] * d[k];
-                }
-                l = sqrt(l);
-                ok &= l > 1e-9 * radius;
-                for (int k = 0; k < 3; k++) {
-                    v[3 * j + k] = x[k];
-                    v[3 * (3 - j) + k] = (float)(x[k] + (l > 0 ? radius * d[k] / l : 0));
-                }
+        if (n > 0) {
+            RTCGeometry geom = rtcNewGeometry(c->device, RTC_GEOMETRY_TYPE_QUAD);
+            float *vb = rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), 4 * n);
+            unsigned *ib = rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT4, 4 * sizeof(unsigned), n);
+            if (!vb || !ib) {
+                rtcReleaseGeometry(geom);
+                rtcReleaseScene(sc);
+                return false;
             }
-            if (!ok) continue; /* inside the shadows, or the light on the edge's end (the
-                                * neighbouring wedges bound it) */
-            for (int k = 0; k < 4; k++) ib[4 * q + k] = (unsigned)(4 * q + k);
-            q++;
+            for (size_t i = 0, k = 0; i < e->n; i++) {
+                if (!wedge_of(e->v + 12 * i, e->tris[i], lt, radius, q)) continue;
+                memcpy(vb + 12 * k, q, sizeof q);
+                for (int j = 0; j < 4; j++) ib[4 * k + j] = (unsigned)(4 * k + j);
+                k++;
+            }
+            rtcCommitGeometry(geom);
+            rtcAttachGeometry(sc, geom);
+            rtcReleaseGeometry(geom);
         }
-        for (size_t i = q; i < e->n; i++) { /* the skipped: degenerate, never met */
-            for (int k = 0; k < 4; k++) ib[4 * i + k] = (unsigned)(4 * i);
-            memset(vb + 12 * i, 0, 12 * sizeof(float));
-        }
-        rtcCommitGeometry(geom);
-        rtcAttachGeometry(sc, geom);
-        rtcReleaseGeometry(geom);
         rtcCommitScene(sc);
         c->wedges[li] = sc;
     }

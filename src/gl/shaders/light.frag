@@ -162,9 +162,12 @@ void main()
 
     int c0 = kShadows ? uEyeCount : 0; /* volumes containing the eye: the faces behind the
                                        * surface, which would give it, are not in the list */
-    /* a lit surface lies on its volume's sides where they leave it: crossings within 1e-4
-     * of d belong to the surface itself, not to what is in front of it */
-    float dlim = d * (1.0 - 1e-4);
+    /* a lit surface lies on its volume's sides where they leave it: crossings within 2e-5
+     * of d belong to the surface itself, not to what is in front of it. (1e-4 moved the
+     * shadows' edges on surfaces by a tenth of a pixel where a volume's face meets them at
+     * a grazing angle, window 1280x720: 1.1e-3 relative L1, 2e-5: 1.1e-4; 1e-5 let three
+     * pixels by paper-2's 1080p silhouettes shadow themselves) */
+    float dlim = d * (1.0 - 2e-5);
 
     vec3 L = vec3(0.0);
 #if TYN_LIGHT_CUMULATIVE
