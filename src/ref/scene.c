@@ -105,13 +105,14 @@ static int cmp_edge(const void *x, const void *y)
     return p->a != q->a ? (p->a > q->a) - (p->a < q->a) : (p->b > q->b) - (p->b < q->b);
 }
 
-static const float *weld_by; /* (qsort has no user pointer; the reference's create is serial) */
+typedef struct placed_vertex { float p[3]; unsigned i; } placed_vertex;
+
 static int cmp_place(const void *x, const void *y)
 {
-    const float *p = weld_by + 3 * (size_t)*(const unsigned *)x, *q = weld_by + 3 * (size_t)*(const unsigned *)y;
+    const placed_vertex *a = x, *b = y;
     for (int k = 0; k < 3; k++)
-        if (p[k] != q[k]) return (p[k] > q[k]) - (p[k] < q[k]);
-    return 0;
+        if (a->p[k] != b->p[k]) return (a->p[k] > b->p[k]) - (a->p[k] < b->p[k]);
+    return (a->i > b->i) - (a->i < b->i);
 }
 
 void tyn__ref_add_edges(ref_edges *e, const float *world, const unsigned *indices, int num_triangles)
@@ -119,12 +120,18 @@ void tyn__ref_add_edges(ref_edges *e, const float *world, const unsigned *indice
     size_t n = 3 * (size_t)num_triangles, m = 0, nv = 0;
     for (size_t i = 0; i < n; i++) nv = indices[i] + 1 > nv ? indices[i] + 1 : nv;
     /* the vertices welded by place: each one's first of the same place */
-    unsigned *order = tyn__xmalloc(sizeof *order * (nv ? nv : 1)), *weld = tyn__xmalloc(sizeof *weld * (nv ? nv : 1));
-    for (size_t i = 0; i < nv; i++) order[i] = (unsigned)i;
-    weld_by = world;
+    placed_vertex *order = tyn__xmalloc(sizeof *order * (nv ? nv : 1));
+    unsigned *weld = tyn__xmalloc(sizeof *weld * (nv ? nv : 1));
+    for (size_t i = 0; i < nv; i++) {
+        memcpy(order[i].p, world + 3 * i, sizeof order[i].p);
+        order[i].i = (unsigned)i;
+    }
     qsort(order, nv, sizeof *order, cmp_place);
     for (size_t i = 0; i < nv; i++)
-        weld[order[i]] = i > 0 && cmp_place(&order[i], &order[i - 1]) == 0 ? weld[order[i - 1]] : order[i];
+        weld[order[i].i] = i > 0 && order[i].p[0] == order[i - 1].p[0] && order[i].p[1] == order[i - 1].p[1] &&
+                                   order[i].p[2] == order[i - 1].p[2]
+                               ? weld[order[i - 1].i]
+                               : order[i].i;
     free(order);
     edge_key *k = tyn__xmalloc(sizeof *k * (n ? n : 1));
     for (size_t t = 0; t < n; t += 3)
