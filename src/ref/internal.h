@@ -38,6 +38,7 @@ struct tyn_ref_context {
     RTCScene *wedges;               /* per light: its casters' edges, each extruded away from it
                                      * into a quad (NULL: none, or too many: visibility sampled) */
     double wedge_mid[3], wedge_radius;  /* the geometry's middle; how far the wedges reach */
+    double wedge_reach;             /* the span and the eye's and the lights' distances from it */
     float **normals;                /* per object: 9 per triangle, world space */
     tyn_light *lights;
     tyn_medium medium;

@@ -111,8 +111,9 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
         c->span = sqrt((double)(hi[0] - lo[0]) * (hi[0] - lo[0]) + (double)(hi[1] - lo[1]) * (hi[1] - lo[1]) +
                        (double)(hi[2] - lo[2]) * (hi[2] - lo[2]));
     if (!(c->span > 0)) c->span = 1.0;
-    /* the wedges reach past every ray's far end (docs/reference-renderer.md): 16 times the
-     * geometry's span and the eye's and the lights' distances from its middle */
+    /* the wedges reach past every ray's far end (docs/reference-renderer.md): 32 times the
+     * geometry's span and the eye's and the lights' distances from its middle (a view
+     * ray's far end is at most 15 times that from the middle) */
     double reach = c->span;
     for (int i = -1; i < s->num_lights; i++) {
         const float *p = i < 0 ? s->camera.position : c->lights[i].position;
@@ -125,7 +126,8 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
         reach = fmax(reach, c->span + sqrt(dd));
     }
     for (int k = 0; k < 3; k++) c->wedge_mid[k] = s->num_objects > 0 ? 0.5 * ((double)lo[k] + hi[k]) : 0.0;
-    c->wedge_radius = 16.0 * reach;
+    c->wedge_reach = reach;
+    c->wedge_radius = 32.0 * reach;
     bool built = tyn__ref_build_wedges(c, &edges, c->wedge_radius);
     free(edges.v);
     free(edges.tris);

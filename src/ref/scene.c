@@ -88,7 +88,6 @@ bool tyn__ref_visible_dir(tyn_ref_context *c, const double x[3], const double w[
     return tyn__ref_unoccluded(c, x, w, eps, INFINITY);
 }
 
-
 /* ---------------------------------------------------------------------------------- */
 /* Exact lit intervals (docs/reference-renderer.md). The shadow of a set of triangles is
  * the union of each triangle's shadow frustum, whose sides are its edges extruded away
@@ -329,14 +328,16 @@ static int lit_intervals_exact(tyn_ref_context *c, const ray_geom *g, const floa
 {
     RTCScene sc = wedges_of(c, s, sun_dir);
     if (!sc) return -1;
-    /* a segment the wedges may not reach (a ray from far away: tyn_ref_trace) */
+    /* a segment the wedges may not reach: a point whose shadow from a light (or the sun)
+     * lies farther than it from an edge, more than the wedges' radius (a ray from far
+     * away: tyn_ref_trace) */
     for (int e = 0; e < 2; e++) {
         double d2 = 0;
         for (int k = 0; k < 3; k++) {
             double v = g->o[k] + (e ? D * g->u[k] : 0.0) - c->wedge_mid[k];
             d2 += v * v;
         }
-        if (!(sqrt(d2) <= 0.5 * c->wedge_radius)) return -1;
+        if (!(sqrt(d2) <= c->wedge_radius - c->wedge_reach)) return -1;
     }
     int cap_x = 0, nx;
     double *x = NULL, eps = 1e-7 * (c->span + D);
