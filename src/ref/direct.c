@@ -26,7 +26,7 @@ static void sun_light(tyn_ref_context *c, const ray_geom *g, const tyn_light *lt
     double xe = fmin(hit ? d : INFINITY, b1);
     if (fog && xe > b0 && isfinite(xe)) {
         double ph = tyn_phase_eval(&s->phase, acos(fmax(-1.0, fmin(1.0, tyn__ref_dot3(g->u, w))))), S[3];
-        tyn__ref_sun_inscatter(c, g, w, b0, xe, true, c->desc.visibility_samples, 1e-6, brute_steps, S);
+        tyn__ref_sun_inscatter(c, g, lt, w, b0, xe, true, c->desc.visibility_samples, 1e-6, brute_steps, S);
         for (int ch = 0; ch < 3; ch++) L[ch] += m->albedo[ch] * m->extinction[ch] * lt->intensity[ch] * ph * S[ch];
     }
     if (!hit) return;
@@ -133,7 +133,7 @@ void tyn__ref_radiance(tyn_ref_context *c, const float of[3], const float df[3],
                 }
             } else {
                 double iv[512];
-                int ni = tyn__ref_lit_intervals(c, &g, lt->position, D, c->desc.visibility_samples, 1e-6, iv, 256);
+                int ni = tyn__ref_lit_intervals(c, &g, lt, D, c->desc.visibility_samples, 1e-6, iv, 256);
                 atomic_fetch_add_explicit(&c->intervals, ni, memory_order_relaxed);
                 for (int k = 0; k < ni; k++) {
                     double x0 = iv[2 * k], x1 = iv[2 * k + 1];

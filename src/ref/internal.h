@@ -66,8 +66,8 @@ typedef struct ray_geom { double o[3], u[3], t, h; } ray_geom;
 typedef struct ref_edges { float *v; unsigned char *tris; size_t n, cap; } ref_edges;
 /* appends a placed mesh's edges (world-space vertices, its triangles' indices) */
 void tyn__ref_add_edges(ref_edges *e, const float *world, const unsigned *indices, int num_triangles);
-/* every light's wedges (c->wedges), extruded to radius; false: Embree failed */
-bool tyn__ref_build_wedges(tyn_ref_context *c, const ref_edges *e, double radius);
+/* every light's wedges (c->wedges), extruded to c->wedge_radius; false: Embree failed */
+bool tyn__ref_build_wedges(tyn_ref_context *c, const ref_edges *e);
 
 /* A spot light's cone (made once per light and ray) and its falloff at a point; NULL
  * stands for a point light (falloff 1) */
@@ -84,7 +84,8 @@ int tyn__ref_cmp_d(const void *a, const void *b);
 double tyn__ref_in_box(const tyn_medium *m, const double p[3], const double w[3], double l);
 /* the length inside the box of the segment from a to the light at b */
 double tyn__ref_in_box_to(const tyn_medium *m, const double a[3], const float b[3]);
-int tyn__ref_lit_intervals(tyn_ref_context *c, const ray_geom *g, const float s[3], double D, int V, double tol, double *iv, int cap);
+/* the lit intervals of [0, D] along g for lt, one of c->lights (docs/reference-renderer.md) */
+int tyn__ref_lit_intervals(tyn_ref_context *c, const ray_geom *g, const tyn_light *lt, double D, int V, double tol, double *iv, int cap);
 /* a normal through the normal matrix nm (tyn__normal_matrix), renormalised */
 void tyn__ref_mat_normal(const float nm[9], const float n[3], float o[3]);
 /* ---------------------------------------------------------------------------------- */
@@ -96,7 +97,9 @@ void tyn__ref_point_on(const ray_geom *g, double x, double p[3]);
  * form by tyn_sun_stretch, attenuated from b0 (V visibility samples, edges to tol of the
  * length); brute force (brute_steps > 0): uniform steps with the path and (occluded) a
  * visibility query at each. w: unit, towards the sun. */
-void tyn__ref_sun_inscatter(tyn_ref_context *c, const ray_geom *g, const double w[3], double b0, double xe, bool occluded, int V, double tol, int brute_steps, double S[3]);
+void tyn__ref_sun_inscatter(tyn_ref_context *c, const ray_geom *g, const tyn_light *lt, const double w[3], double b0, double xe, bool occluded, int V, double tol, int brute_steps, double S[3]);
+/* the first hit of scene sc along o + t u in [tnear, tfar], or infinity */
+double tyn__ref_first_hit(RTCScene sc, const double o[3], const double u[3], float tnear, float tfar);
 /* nothing of the shadow scene on x + t w, t in [tnear, tfar] (w unit) */
 bool tyn__ref_unoccluded(tyn_ref_context *c, const double x[3], const double w[3], double tnear, double tfar);
 bool tyn__ref_visible(tyn_ref_context *c, const double x[3], const float s[3], double eps);

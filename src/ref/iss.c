@@ -249,18 +249,7 @@ static void ray_setup(ray_geom *g, const double o[3], const double u[3], const f
 /* distance to the first surface along o + x u, or infinity */
 static double first_hit(tyn_ref_context *c, const double o[3], const double u[3])
 {
-    struct RTCIntersectContext ictx;
-    rtcInitIntersectContext(&ictx);
-    struct RTCRayHit rh;
-    memset(&rh, 0, sizeof rh);
-    rh.ray.org_x = (float)o[0]; rh.ray.org_y = (float)o[1]; rh.ray.org_z = (float)o[2];
-    rh.ray.dir_x = (float)u[0]; rh.ray.dir_y = (float)u[1]; rh.ray.dir_z = (float)u[2];
-    rh.ray.tnear = 0.0f;
-    rh.ray.tfar = INFINITY;
-    rh.ray.mask = 0xffffffffu;
-    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-    rtcIntersect1(c->rtc, &ictx, &rh);
-    return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID ? (double)rh.ray.tfar : INFINITY;
+    return tyn__ref_first_hit(c->rtc, o, u, 0.0f, INFINITY);
 }
 
 /* far end used for a ray to infinity: past it visibility is held constant */
@@ -364,7 +353,7 @@ static void deficit_exact(tyn_ref_context *c, const double po[3], const double w
     int ns = 0;
     if ((part & DEFICIT_SHADOW) && thit > 0) {
         double D = isfinite(thit) ? thit : far_end(c, &g), lit[2 * 64];
-        int nl = tyn__ref_lit_intervals(c, &g, lt->position, D, ISS_VIS_SAMPLES, 1e-4, lit, 64);
+        int nl = tyn__ref_lit_intervals(c, &g, lt, D, ISS_VIS_SAMPLES, 1e-4, lit, 64);
         double x = 0;
         for (int k = 0; k < nl; k++) {
             if (lit[2 * k] > x) { sh[2 * ns] = x; sh[2 * ns + 1] = lit[2 * k]; ns++; }
@@ -437,7 +426,7 @@ static void deficit_general(tyn_ref_context *c, const double po[3], const double
         nl = 0;
         if (thit > 0) {
             double D = isfinite(thit) ? thit : far_end(c, &g);
-            nl = tyn__ref_lit_intervals(c, &g, lt->position, D, ISS_VIS_SAMPLES, 1e-4, lit, 64);
+            nl = tyn__ref_lit_intervals(c, &g, lt, D, ISS_VIS_SAMPLES, 1e-4, lit, 64);
             if (!isfinite(thit) && nl > 0 && lit[2 * nl - 1] >= D) lit[2 * nl - 1] = INFINITY;
         }
     }
@@ -509,15 +498,15 @@ static void deficit_general_brute(tyn_ref_context *c, const double po[3], const 
 /* The sun's in-scattered radiance arriving at po from direction w, without sigma_s E: the
  * phase at the angle to the sun times sun_inscatter along the backward ray in the box,
  * up to the first surface when occluded (none when w points into the surface). */
-static void sun_arriving(tyn_ref_context *c, const double po[3], const double w[3], const double sun[3], bool blocked,
-                         bool occluded, bool brute, double k3[3])
+static void sun_arriving(tyn_ref_context *c, const double po[3], const double w[3], const tyn_light *lt,
+                         const double sun[3], bool blocked, bool occluded, bool brute, double k3[3])
 {
     ray_geom g = {.t = 0, .h = 0};
     for (int i = 0; i < 3; i++) { g.o[i] = po[i]; g.u[i] = w[i]; }
     double b0, b1, S[3];
     tyn_medium_span(&c->medium, po, w, &b0, &b1);
     double xe = !occluded ? b1 : blocked ? 0.0 : fmin(b1, first_hit(c, po, w));
-    tyn__ref_sun_inscatter(c, &g, sun, b0, xe, occluded, 4 * ISS_VIS_SAMPLES, 1e-4, brute ? ISS_BRUTE_STEPS : 0, S);
+    tyn__ref_sun_inscatter(c, &g, lt, sun, b0, xe, occluded, 4 * ISS_VIS_SAMPLES, 1e-4, brute ? ISS_BRUTE_STEPS : 0, S);
     double ph = tyn_phase_eval(&c->scene->phase, acos(fmax(-1.0, fmin(1.0, tyn__ref_dot3(w, sun)))));
     for (int ch = 0; ch < 3; ch++) k3[ch] = ph * S[ch];
 }
@@ -569,7 +558,7 @@ static void direction_eval(iss_site *st, const double w[3], double sp, double f[
     if (!(any > 0) || !(sp > 0)) { f[0] = f[1] = f[2] = 0; return; }
     bool blocked = tyn__ref_dot3(w, st->ng) <= 0;
     double k3[3], q = 0;
-    if (st->sun) sun_arriving(st->c, st->po, w, st->ld, blocked, st->occluded, st->brute, k3);
+    if (st->sun) sun_arriving(st->c, st->po, w, st->lt, st->ld, blocked, st->occluded, st->brute, k3);
     else if (st->general && st->brute) deficit_general_brute(st->c, st->po, w, blocked, st->lt, st->occluded, st->fall_p, k3);
     else if (st->general) deficit_general(st->c, st->po, w, blocked, st->lt, st->occluded, st->fall_p, k3, &q);
     else if (st->brute) deficit_brute(st->c, st->po, w, blocked, st->lt, DEFICIT_HIT | DEFICIT_SHADOW, k3);

@@ -114,21 +114,18 @@ tyn_ref_context *tyn_ref_create(const tyn_scene *s, const tyn_ref_desc *desc, ty
     /* the wedges reach past every ray's far end (docs/reference-renderer.md): 32 times the
      * geometry's span and the eye's and the lights' distances from its middle (a view
      * ray's far end is at most 15 times that from the middle) */
+    for (int k = 0; k < 3; k++) c->wedge_mid[k] = s->num_objects > 0 ? 0.5 * ((double)lo[k] + hi[k]) : 0.0;
     double reach = c->span;
     for (int i = -1; i < s->num_lights; i++) {
         const float *p = i < 0 ? s->camera.position : c->lights[i].position;
         if (i >= 0 && c->lights[i].type == TYN_LIGHT_DIRECTIONAL) continue;
         double dd = 0;
-        for (int k = 0; k < 3; k++) {
-            double e = p[k] - (s->num_objects > 0 ? 0.5 * ((double)lo[k] + hi[k]) : 0.0); /* (c->wedge_mid) */
-            dd += e * e;
-        }
+        for (int k = 0; k < 3; k++) dd += (p[k] - c->wedge_mid[k]) * (p[k] - c->wedge_mid[k]);
         reach = fmax(reach, c->span + sqrt(dd));
     }
-    for (int k = 0; k < 3; k++) c->wedge_mid[k] = s->num_objects > 0 ? 0.5 * ((double)lo[k] + hi[k]) : 0.0;
     c->wedge_reach = reach;
     c->wedge_radius = 32.0 * reach;
-    bool built = tyn__ref_build_wedges(c, &edges, c->wedge_radius);
+    bool built = tyn__ref_build_wedges(c, &edges);
     free(edges.v);
     free(edges.tris);
     if (!built) {

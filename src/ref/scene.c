@@ -207,8 +207,9 @@ static bool wedge_of(const float *edge, int tris, const tyn_light *lt, double ra
     return away_from(edge + 3, lt, radius, q + 6) && away_from(edge, lt, radius, q + 9);
 }
 
-bool tyn__ref_build_wedges(tyn_ref_context *c, const ref_edges *e, double radius)
+bool tyn__ref_build_wedges(tyn_ref_context *c, const ref_edges *e)
 {
+    double radius = c->wedge_radius;
     int nl = c->scene->num_lights;
     c->wedges = tyn__xcalloc((size_t)nl + 1, sizeof *c->wedges);
     size_t total = 0;
@@ -246,87 +247,105 @@ bool tyn__ref_build_wedges(tyn_ref_context *c, const ref_edges *e, double radius
     return true;
 }
 
-/* the wedge scene of the light at s, or of the sun towards sun_dir (a light of the same
- * place or direction has the same wedges) */
-static RTCScene wedges_of(const tyn_ref_context *c, const float s[3], const double *sun_dir)
+/* the wedge scene of lt, one of c->lights (NULL: none) */
+static RTCScene wedges_of(const tyn_ref_context *c, const tyn_light *lt)
 {
-    for (int li = 0; c->wedges && li < c->scene->num_lights; li++) {
-        const tyn_light *lt = &c->lights[li];
-        if ((lt->type == TYN_LIGHT_DIRECTIONAL) != (sun_dir != NULL)) continue;
-        bool same = true;
-        for (int k = 0; k < 3; k++)
-            same &= sun_dir ? fabs(sun_dir[k] + lt->direction[k]) < 1e-9 : lt->position[k] == s[k];
-        if (same) return c->wedges[li];
-    }
-    return NULL;
+    ptrdiff_t i = lt - c->lights;
+    return c->wedges && i >= 0 && i < c->scene->num_lights ? c->wedges[i] : NULL;
+}
+
+double tyn__ref_first_hit(RTCScene sc, const double o[3], const double u[3], float tnear, float tfar)
+{
+    struct RTCIntersectContext ictx;
+    rtcInitIntersectContext(&ictx);
+    struct RTCRayHit rh;
+    memset(&rh, 0, sizeof rh);
+    rh.ray.org_x = (float)o[0];
+    rh.ray.org_y = (float)o[1];
+    rh.ray.org_z = (float)o[2];
+    rh.ray.dir_x = (float)u[0];
+    rh.ray.dir_y = (float)u[1];
+    rh.ray.dir_z = (float)u[2];
+    rh.ray.tnear = tnear;
+    rh.ray.tfar = tfar;
+    rh.ray.mask = 0xffffffffu;
+    rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+    rtcIntersect1(sc, &ictx, &rh);
+    return rh.hit.geomID != RTC_INVALID_GEOMETRY_ID ? (double)rh.ray.tfar : INFINITY;
 }
 
 /* the wedges' crossings of g in (0, D), in order, into *t (grown as needed); their count */
 static int wedge_crossings(tyn_ref_context *c, RTCScene sc, const ray_geom *g, double D, double **t, int *cap)
 {
-    struct RTCIntersectContext ictx;
-    rtcInitIntersectContext(&ictx);
     int n = 0;
     float t0 = 0.0f;
     for (;;) {
-        struct RTCRayHit rh = {0};
-        rh.ray.org_x = (float)g->o[0];
-        rh.ray.org_y = (float)g->o[1];
-        rh.ray.org_z = (float)g->o[2];
-        rh.ray.dir_x = (float)g->u[0];
-        rh.ray.dir_y = (float)g->u[1];
-        rh.ray.dir_z = (float)g->u[2];
-        rh.ray.tnear = t0;
-        rh.ray.tfar = (float)D;
-        rh.ray.mask = 0xffffffffu;
-        rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-        rtcIntersect1(sc, &ictx, &rh);
+        double th = tyn__ref_first_hit(sc, g->o, g->u, t0, (float)D);
         atomic_fetch_add_explicit(&c->shadow_rays, 1, memory_order_relaxed);
-        if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID || !(rh.ray.tfar < D)) return n;
+        if (!(th < D)) return n;
         if (n == *cap) {
             *cap = 2 * *cap + 64;
             *t = tyn__xrealloc(*t, sizeof **t * (size_t)*cap);
         }
-        (*t)[n++] = rh.ray.tfar;
-        t0 = nextafterf(rh.ray.tfar, INFINITY); /* past it: a wedge of the same crossing adds nothing */
+        (*t)[n++] = th;
+        t0 = nextafterf((float)th, INFINITY); /* past it: a wedge of the same crossing adds nothing */
     }
 }
 
-/* the light at s, or the sun towards the unit sun_dir (s unused) */
-static bool sees(tyn_ref_context *c, const double p[3], const float s[3], const double *sun_dir, double eps)
-{
-    return sun_dir ? tyn__ref_visible_dir(c, p, sun_dir, eps) : tyn__ref_visible(c, p, s, eps);
-}
+/* lt (one of c->lights) seen from x + u t: a positional light at its place, the sun
+ * towards the unit sun_dir (NULL for a positional light) */
+typedef struct seen_light { const tyn_light *lt; const double *sun_dir; double eps; } seen_light;
 
-static bool sees_at(tyn_ref_context *c, const ray_geom *g, double x, const float s[3], const double *sun_dir, double eps)
+static bool sees_at(tyn_ref_context *c, const ray_geom *g, double x, const seen_light *l)
 {
     double p[3];
     tyn__ref_point_on(g, x, p);
-    return sees(c, p, s, sun_dir, eps);
+    return l->sun_dir ? tyn__ref_visible_dir(c, p, l->sun_dir, l->eps) : tyn__ref_visible(c, p, l->lt->position, l->eps);
 }
 
-/* the change of visibility in [lo, hi] (seen from lo: was), to tol: at the crossing x
- * that causes it when both sides of x agree, else by bisection */
-static double edge_between(tyn_ref_context *c, const ray_geom *g, double lo, double hi, double x, bool was, const float s[3],
-                           const double *sun_dir, double eps, double tol)
+/* the change of visibility in [lo, hi] (seen from lo: was), to tol: at the crossing x that
+ * causes it when both sides of x agree (x NaN: none known), else by bisection */
+static double edge_between(tyn_ref_context *c, const ray_geom *g, double lo, double hi, double x, bool was,
+                           const seen_light *l, double tol)
 {
     double d = 0.25 * tol;
-    if (x - d > lo && x + d < hi && sees_at(c, g, x - d, s, sun_dir, eps) == was &&
-        sees_at(c, g, x + d, s, sun_dir, eps) != was)
-        return x;
+    if (x - d > lo && x + d < hi && sees_at(c, g, x - d, l) == was && sees_at(c, g, x + d, l) != was) return x;
     while (hi - lo > tol) {
         double mid = 0.5 * (lo + hi);
-        if (sees_at(c, g, mid, s, sun_dir, eps) == was) lo = mid;
+        if (sees_at(c, g, mid, l) == was) lo = mid;
         else hi = mid;
     }
     return 0.5 * (lo + hi);
 }
 
-/* lit intervals of [0, D] from the wedges' crossings, or -1 where there are no wedges */
-static int lit_intervals_exact(tyn_ref_context *c, const ray_geom *g, const float s[3], const double *sun_dir, double D,
-                               double tol, double *iv, int cap)
+/* the lit intervals of [0, D] from visibility at the m ordered points x (x[0] standing for
+ * 0 on): between two that differ the edge, near the crossing hint[i - 1] between x[i - 1]
+ * and x[i] (hint NULL: none known) */
+static int intervals_from(tyn_ref_context *c, const ray_geom *g, const seen_light *l, const double *x, const double *hint,
+                          int m, double D, double tol, double *iv, int cap)
 {
-    RTCScene sc = wedges_of(c, s, sun_dir);
+    int count = 0;
+    double start = 0;
+    bool prev = sees_at(c, g, x[0], l);
+    for (int i = 1; i < m; i++) {
+        bool cur = sees_at(c, g, x[i], l);
+        if (cur == prev) continue;
+        double edge = edge_between(c, g, x[i - 1], x[i], hint ? hint[i - 1] : NAN, prev, l, tol * D);
+        if (prev && count < cap) { iv[2 * count] = start; iv[2 * count + 1] = edge; count++; }
+        else start = edge;
+        prev = cur;
+    }
+    if (prev && count < cap) { iv[2 * count] = start; iv[2 * count + 1] = D; count++; }
+    return count;
+}
+
+/* lit intervals of [0, D] from the wedges' crossings: one point in the middle of each
+ * stretch between two, the crossing between two stretches their edge's hint; -1 where
+ * there are no wedges */
+static int lit_intervals_exact(tyn_ref_context *c, const ray_geom *g, const seen_light *l, double D, double tol,
+                               double *iv, int cap)
+{
+    RTCScene sc = wedges_of(c, l->lt);
     if (!sc) return -1;
     /* a segment the wedges may not reach: a point whose shadow from a light (or the sun)
      * lies farther than it from an edge, more than the wedges' radius (a ray from far
@@ -340,41 +359,35 @@ static int lit_intervals_exact(tyn_ref_context *c, const ray_geom *g, const floa
         if (!(sqrt(d2) <= c->wedge_radius - c->wedge_reach)) return -1;
     }
     int cap_x = 0, nx;
-    double *x = NULL, eps = 1e-7 * (c->span + D);
+    double *x = NULL;
     nx = wedge_crossings(c, sc, g, D, &x, &cap_x);
-    /* the stretches between crossings: b_0 = 0, the crossings, b_{nx+1} = D */
-    int count = 0;
-    double prev_lo = 0, prev_hi = nx > 0 ? x[0] : D, start = 0;
-    bool prev = sees_at(c, g, 0.5 * (prev_lo + prev_hi), s, sun_dir, eps);
-    for (int k = 1; k <= nx; k++) {
-        double lo = x[k - 1], hi = k < nx ? x[k] : D;
-        if (!(hi > lo)) continue; /* two crossings at one point */
-        bool cur = sees_at(c, g, 0.5 * (lo + hi), s, sun_dir, eps);
-        if (cur != prev) {
-            double edge = edge_between(c, g, 0.5 * (prev_lo + prev_hi), 0.5 * (lo + hi), lo, prev, s, sun_dir, eps, tol * D);
-            if (prev && count < cap) { iv[2 * count] = start; iv[2 * count + 1] = edge; count++; }
-            else start = edge;
-            prev = cur;
-        }
-        prev_lo = lo;
-        prev_hi = hi;
+    /* the stretches: 0, the crossings, D; those of no length (two crossings at one point)
+     * left out */
+    double *mid = tyn__xmalloc(sizeof *mid * (size_t)(2 * nx + 2)), *hint = mid + nx + 1;
+    int m = 0;
+    for (int k = 0; k <= nx; k++) {
+        double lo = k > 0 ? x[k - 1] : 0.0, hi = k < nx ? x[k] : D;
+        if (k > 0 && !(hi > lo)) continue;
+        if (m > 0) hint[m - 1] = lo;
+        mid[m++] = 0.5 * (lo + hi);
     }
-    if (prev && count < cap) { iv[2 * count] = start; iv[2 * count + 1] = D; count++; }
+    int count = intervals_from(c, g, l, mid, hint, m, D, tol, iv, cap);
+    free(mid);
     free(x);
     return count;
 }
 
-/* lit intervals of [0, D] (D finite) for the light at s (sun_dir NULL) or the sun towards
- * sun_dir; the last may be extended to infinity by the caller. Exact from the wedges
- * where the light has them; else V samples of visibility (see the docs) */
-static int lit_intervals_of(tyn_ref_context *c, const ray_geom *g, const float s[3], const double *sun_dir, double D,
+/* lit intervals of [0, D] (D finite) for lt (sun_dir NULL) or the sun lt towards sun_dir;
+ * the last may be extended to infinity by the caller. Exact from the wedges where the
+ * light has them; else from V samples of visibility (see the docs), each change bisected */
+static int lit_intervals_of(tyn_ref_context *c, const ray_geom *g, const tyn_light *lt, const double *sun_dir, double D,
                             int V, double tol, double *iv, int cap)
 {
-    int exact = lit_intervals_exact(c, g, s, sun_dir, D, tol, iv, cap);
+    const seen_light l = {lt, sun_dir, 1e-7 * (c->span + D)};
+    int exact = lit_intervals_exact(c, g, &l, D, tol, iv, cap);
     if (exact >= 0) return exact;
     double *x = tyn__xmalloc(sizeof(double) * (size_t)(2 * V + 2));
     int n = 0;
-    double eps = 1e-7 * (c->span + D);
     if (!sun_dir && g->h > 0) {
         double a0 = atan2(-g->t, g->h), a1 = atan2(D - g->t, g->h);
         for (int i = 0; i < V; i++) {
@@ -390,36 +403,15 @@ static int lit_intervals_of(tyn_ref_context *c, const ray_geom *g, const float s
         double xi = fmin(x[i], hi_end);
         if (m == 0 || xi > x[m - 1]) x[m++] = xi;
     }
-    int count = 0;
-    double p[3];
-    tyn__ref_point_on(g, x[0], p);
-    bool prev = sees(c, p, s, sun_dir, eps);
-    double start = prev ? 0.0 : -1.0;
-    for (int i = 1; i < m; i++) {
-        tyn__ref_point_on(g, x[i], p);
-        bool cur = sees(c, p, s, sun_dir, eps);
-        if (cur == prev) continue;
-        double lo = x[i - 1], hi = x[i];
-        while (hi - lo > tol * D) {
-            double mid = 0.5 * (lo + hi);
-            tyn__ref_point_on(g, mid, p);
-            if (sees(c, p, s, sun_dir, eps) == prev) lo = mid;
-            else hi = mid;
-        }
-        double edge = 0.5 * (lo + hi);
-        if (prev && count < cap) { iv[2 * count] = start; iv[2 * count + 1] = edge; count++; }
-        else start = edge;
-        prev = cur;
-    }
-    if (prev && count < cap) { iv[2 * count] = start; iv[2 * count + 1] = D; count++; }
+    int count = intervals_from(c, g, &l, x, NULL, m, D, tol, iv, cap);
     free(x);
     return count;
 }
 
-int tyn__ref_lit_intervals(tyn_ref_context *c, const ray_geom *g, const float s[3], double D, int V, double tol, double *iv,
-                         int cap)
+int tyn__ref_lit_intervals(tyn_ref_context *c, const ray_geom *g, const tyn_light *lt, double D, int V, double tol,
+                           double *iv, int cap)
 {
-    return lit_intervals_of(c, g, s, NULL, D, V, tol, iv, cap);
+    return lit_intervals_of(c, g, lt, NULL, D, V, tol, iv, cap);
 }
 
 /* ---------------------------------------------------------------------------------- */
@@ -448,8 +440,8 @@ double tyn__ref_in_box_to(const tyn_medium *m, const double a[3], const float b[
  * form by tyn_sun_stretch, attenuated from b0 (V visibility samples, edges to tol of the
  * length); brute force (brute_steps > 0): uniform steps with the path and (occluded) a
  * visibility query at each. w: unit, towards the sun. */
-void tyn__ref_sun_inscatter(tyn_ref_context *c, const ray_geom *g, const double w[3], double b0, double xe, bool occluded,
-                          int V, double tol, int brute_steps, double S[3])
+void tyn__ref_sun_inscatter(tyn_ref_context *c, const ray_geom *g, const tyn_light *lt, const double w[3], double b0,
+                            double xe, bool occluded, int V, double tol, int brute_steps, double S[3])
 {
     const tyn_medium *m = &c->medium;
     S[0] = S[1] = S[2] = 0;
@@ -470,7 +462,7 @@ void tyn__ref_sun_inscatter(tyn_ref_context *c, const ray_geom *g, const double 
     iv[0] = b0;
     iv[1] = xe;
     if (occluded) {
-        ni = lit_intervals_of(c, g, NULL, w, xe, V, tol, iv, 256);
+        ni = lit_intervals_of(c, g, lt, w, xe, V, tol, iv, 256);
         atomic_fetch_add_explicit(&c->intervals, ni, memory_order_relaxed);
     }
     for (int k = 0; k < ni; k++) {
