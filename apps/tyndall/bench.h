@@ -81,12 +81,12 @@ typedef struct ref_sample {
     float *weight;                  /* w x h: the pixels each rendered one stands for (0: none) */
     long pixels, dense_pixels;      /* rendered, of which in the bright blocks */
 } ref_sample;
-bool ref_sample_make(const options *o, const tyn_image *pilot, ref_sample *out);
+/* whether w x h needs a sample (more pixels than o->ref_pixels) */
+bool ref_sample_needed(const options *o, int w, int h);
+/* pilot: the image at w x h that picks the bright blocks, read only where one is needed */
+bool ref_sample_make(const options *o, int w, int h, const tyn_image *pilot, ref_sample *out);
 void ref_sample_release(ref_sample *s);
 bool reference_image(const options *o, const tyn_scene *s, const char *label, const ref_sample *sample, tyn_image *out);
-/* a against the reference, on the sample's pixels with their weights */
-bool compare_to_reference(const tyn_image *a, const tyn_image *ref, const ref_sample *sample, tyn_image_metrics *m,
-                          tyn_error *err);
 
 /* bench_report.c: qsort's order of doubles (the medians, the crops' percentiles); the crops (every method beside the reference, error maps under them),
  * bench.json, bench.md, the plot of error against time per scene */

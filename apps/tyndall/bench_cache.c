@@ -125,15 +125,20 @@ void ref_sample_release(ref_sample *s)
     memset(s, 0, sizeof *s);
 }
 
-bool ref_sample_make(const options *o, const tyn_image *pilot, ref_sample *out)
+bool ref_sample_needed(const options *o, int w, int h) { return o->ref_pixels > 0 && (long)w * h > o->ref_pixels; }
+
+/* the pixels of block b (of n) along a side of size w */
+static int block_extent(int w, int b, int n) { return w - b * n < n ? w - b * n : n; }
+
+bool ref_sample_make(const options *o, int w, int h, const tyn_image *pilot, ref_sample *out)
 {
-    int w = pilot->width, h = pilot->height, n = 1;
+    int n = 1;
     memset(out, 0, sizeof *out);
     out->width = w;
     out->height = h;
     out->stride = 1;
     out->pixels = (long)w * h;
-    if (o->ref_pixels <= 0 || (long)w * h <= o->ref_pixels) return true;
+    if (!ref_sample_needed(o, w, h)) return true;
     while (n < 64 && (long)((w + n - 1) / n) * ((h + n - 1) / n) > o->ref_pixels) n++;
     size_t np = (size_t)w * h;
     out->stride = n;
@@ -165,17 +170,14 @@ bool ref_sample_make(const options *o, const tyn_image *pilot, ref_sample *out)
         long dense = 0;
         for (int by = 0; by < bh; by++)
             for (int bx = 0; bx < bw; bx++)
-                if (peak[by * bw + bx] > k * mean) {
-                    int cw = w - bx * n < n ? w - bx * n : n, ch = h - by * n < n ? h - by * n : n;
-                    dense += (long)cw * ch;
-                }
+                if (peak[by * bw + bx] > k * mean) dense += (long)block_extent(w, bx, n) * block_extent(h, by, n);
         if (dense <= o->ref_pixels || !(mean > 0)) break;
         k *= 2;
     }
     out->pixels = out->dense_pixels = 0;
     for (int by = 0; by < bh; by++)
         for (int bx = 0; bx < bw; bx++) {
-            int cw = w - bx * n < n ? w - bx * n : n, ch = h - by * n < n ? h - by * n : n;
+            int cw = block_extent(w, bx, n), ch = block_extent(h, by, n);
             bool dense = mean > 0 && peak[by * bw + bx] > k * mean;
             int sx = (int)(block_hash((uint32_t)bx, (uint32_t)by, 0) % (uint32_t)cw);
             int sy = (int)(block_hash((uint32_t)bx, (uint32_t)by, 1) % (uint32_t)ch);
@@ -192,12 +194,6 @@ bool ref_sample_make(const options *o, const tyn_image *pilot, ref_sample *out)
         }
     free(peak);
     return true;
-}
-
-bool compare_to_reference(const tyn_image *a, const tyn_image *ref, const ref_sample *sample, tyn_image_metrics *m,
-                          tyn_error *err)
-{
-    return tyn_image_compare_weighted(a, ref, sample->weight, m, err);
 }
 
 bool reference_image(const options *o, const tyn_scene *s, const char *label, const ref_sample *sample, tyn_image *out)

@@ -25,7 +25,8 @@
  * points of 16 frames, the first one's weight down to 0.9^16 = 19 %) */
 #define BENCH_CONVERGE 16
 /* the reference's most pixels per image by default: a 640x360 image's; larger sizes are
- * measured on a stratified sample of that many (one pixel per N x N block) */
+ * measured on a sample (ref_sample_make: one pixel per block, every pixel of the bright
+ * blocks) */
 #define BENCH_REF_PIXELS (640L * 360)
 
 const method METHODS[] = {
@@ -295,7 +296,7 @@ static bool run_method(tyn_renderer *r, const tyn_scene *s, const options *o, in
     if (m->effect ? !tyn_bench_engine_frame(&eng, r, &err) || !tyn_bench_engine_read(&eng, img, &err)
                   : !tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, img, &err))
         goto fail;
-    if (!compare_to_reference(img, ref, sample, &res->err, &err)) goto fail;
+    if (!tyn_image_compare_weighted(img, ref, sample->weight, &res->err, &err)) goto fail; /* its sample's pixels */
     res->ref_stride = sample->stride;
     res->ref_share = (double)sample->pixels / ((double)sample->width * sample->height);
     int n = o->frames, nl = tyn_renderer_num_lights(r);
@@ -412,13 +413,13 @@ int tyn_cmd_bench(int argc, char **argv)
              * are too many (docs/bench.md) */
             tyn_image ref = {0}, pilot = {0};
             ref_sample sample = {0};
-            bool need = o.ref_pixels > 0 && (long)w * h > o.ref_pixels;
+            bool need = ref_sample_needed(&o, w, h);
             if (need) tyn_renderer_set_mode(r, TYN_MODE_FULL, true);
             if (need && (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &pilot, &err))) {
                 fprintf(stderr, "tyndall bench: %s: the reference's pilot image: %s\n", label, err.msg);
                 rc = TYN_EXIT_FAIL;
             }
-            if (rc == TYN_EXIT_OK && !ref_sample_make(&o, need ? &pilot : &(tyn_image){.width = w, .height = h}, &sample)) {
+            if (rc == TYN_EXIT_OK && !ref_sample_make(&o, w, h, &pilot, &sample)) {
                 fprintf(stderr, "tyndall bench: %s: out of memory for the reference's sample\n", label);
                 rc = TYN_EXIT_FAIL;
             }
