@@ -30,10 +30,9 @@ static tyn_image render_twice(const tyn_scene *s, const tyn_renderer_desc *rd)
     return a;
 }
 
-/* name: a file under tests/scenes, or a built-in scene; phase: NULL to keep the scene's;
- * visibility_samples: the reference's where a light has no wedges, 0 for its default (512) */
+/* name: a file under tests/scenes, or a built-in scene; phase: NULL to keep the scene's */
 static void matches_reference_sized(const char *name, tyn_render_mode mode, bool iss, const tyn_phase_desc *phase,
-                                    int visibility_samples, tyn_dss_method dss, int W, int H)
+                                    tyn_dss_method dss, int W, int H)
 {
     tyn_scene s;
     tyn_error err;
@@ -45,8 +44,7 @@ static void matches_reference_sized(const char *name, tyn_render_mode mode, bool
     if (mode == TYN_MODE_CLASSIC) s.has_medium = false; /* the reference of classic: no medium */
     tyn_renderer_desc rd = {.mode = mode, .no_iss = !iss, .width = W, .height = H, .dss = dss};
     tyn_image a = render_twice(&s, &rd), b;
-    tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = iss ? TYN_REF_ISS_UNOCCLUDED : TYN_REF_ISS_OFF, .width = W, .height = H,
-                      .visibility_samples = visibility_samples};
+    tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = iss ? TYN_REF_ISS_UNOCCLUDED : TYN_REF_ISS_OFF, .width = W, .height = H};
     if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
     char label[96];
     snprintf(label, sizeof label, "%s %s iss %s%s", name,
@@ -60,14 +58,14 @@ static void matches_reference_sized(const char *name, tyn_render_mode mode, bool
 }
 
 static void matches_reference_with(const char *name, tyn_render_mode mode, bool iss, const tyn_phase_desc *phase,
-                                   int visibility_samples, tyn_dss_method dss)
+                                   tyn_dss_method dss)
 {
-    matches_reference_sized(name, mode, iss, phase, visibility_samples, dss, 160, 120);
+    matches_reference_sized(name, mode, iss, phase, dss, 160, 120);
 }
 
 static void matches_reference(const char *name, tyn_render_mode mode, bool iss)
 {
-    matches_reference_with(name, mode, iss, NULL, 0, TYN_DSS_TABLE);
+    matches_reference_with(name, mode, iss, NULL, TYN_DSS_TABLE);
 }
 
 static void glow_with_iss_matches_the_reference(void **state) { matches_reference("gl-glow", TYN_MODE_SCATTER, true); }
@@ -119,7 +117,7 @@ static void full_paper_1(void **state) { matches_reference("paper-1", TYN_MODE_F
 static void full_spot_seen_from_outside_its_cone(void **state) { matches_reference("ref-spot", TYN_MODE_FULL, false); }
 static void full_spot_seen_from_outside_exact_kernel(void **state)
 {
-    matches_reference_with("ref-spot", TYN_MODE_FULL, false, NULL, 0, TYN_DSS_EXACT);
+    matches_reference_with("ref-spot", TYN_MODE_FULL, false, NULL, TYN_DSS_EXACT);
 }
 /* inner = 0: the whole cone is falloff shell */
 static void full_eye_inside_a_spot_cone(void **state) { matches_reference("ref-spot-eye-inside", TYN_MODE_FULL, false); }
@@ -178,7 +176,7 @@ static void full_bounded_iss_light_inside(void **state) { matches_reference("ref
  * 48x32: the reference's ISS of a light outside the box takes 50 ms a pixel) */
 static void full_bounded_iss_light_outside(void **state)
 {
-    matches_reference_sized("ref-bounds-light-outside", TYN_MODE_FULL, true, NULL, 0, TYN_DSS_TABLE, 48, 32);
+    matches_reference_sized("ref-bounds-light-outside", TYN_MODE_FULL, true, NULL, TYN_DSS_TABLE, 48, 32);
 }
 static void full_two_suns_a_spot_and_a_point_light(void **state)
 {
@@ -246,7 +244,7 @@ static void full_spot_iss_matches_the_reference(void **state)
  * cross more shadow-volume faces (counted here on the CPU along the central ray) than
  * min_crossings. Every such pixel must be right, not only the image on average: the
  * worst pixel within 3 % of the reference. */
-static void many_crossings_are_right(const char *scene, int min_crossings, int visibility_samples)
+static void many_crossings_are_right(const char *scene, int min_crossings)
 {
     tyn_scene s;
     tyn_error err;
@@ -294,7 +292,7 @@ static void many_crossings_are_right(const char *scene, int min_crossings, int v
     if (!tyn_renderer_render(r, 0.0f, &err) || !tyn_renderer_read(r, &a, &err)) fail_msg("%s", err.msg);
     assert_int_equal(tyn_renderer_gl_errors(r), 0);
     tyn_renderer_destroy(r);
-    tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .visibility_samples = visibility_samples};
+    tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF};
     if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
     bool ok = tyn_test_expect_image(scene, &a, &b, 0.01, 0.01, NULL);
     double worst = 0, largest = 0;
@@ -322,7 +320,7 @@ static void many_crossings_are_right(const char *scene, int min_crossings, int v
 static void a_pixel_crossed_by_180_faces_is_right(void **state)
 {
     (void)state;
-    many_crossings_are_right("gl-many-crossings", 128, 0);
+    many_crossings_are_right("gl-many-crossings", 128);
 }
 
 /* 180 plates, 348 faces on the central ray: past what llvmpipe lets one invocation's
@@ -334,7 +332,7 @@ static void a_pixel_crossed_by_180_faces_is_right(void **state)
 static void a_pixel_crossed_by_360_faces_is_right(void **state)
 {
     (void)state;
-    many_crossings_are_right("gl-many-crossings-360", 300, 0);
+    many_crossings_are_right("gl-many-crossings-360", 300);
 }
 
 /* the sun's shadows on the window scene's floor: their edges where the reference has them.
@@ -396,7 +394,7 @@ static void full_each_phase_function(void **state)
 {
     for (int i = 0; i < tyn_test_phase_count; i++) {
         print_message("  phase %s\n", tyn_test_phases[i].name);
-        matches_reference_with("ref-light-in-view", TYN_MODE_FULL, false, &tyn_test_phases[i].desc, 0, TYN_DSS_TABLE);
+        matches_reference_with("ref-light-in-view", TYN_MODE_FULL, false, &tyn_test_phases[i].desc, TYN_DSS_TABLE);
     }
 }
 
