@@ -12,8 +12,8 @@
 # 10 frames after 3 of warm-up.
 # References: no-ISS, from the CPU reference renderer on every core, each on a sample of
 # 230 400 pixels (the default --reference-pixels: one pixel per 2 x 2 or 3 x 3 block and
-# every pixel of the bright blocks, docs/bench.md; on 2 cores 42 s for paper-1
-# and 606 s for the 16-lamp street, so on 16 about 6 s to 2 min per scene and size);
+# every pixel of the bright blocks, docs/bench.md; on 2 cores such a sample takes 3.5 s
+# for paper-1 and 20 s for the 16-lamp street, up to twice that with the bright blocks);
 # the whole run is meant to stay under 10 minutes.
 # usage: scripts/gpu-bench.sh [OUT_DIR]   (needs build/tyndall: `make build` first, or a
 # build folder carried over from a machine with the same Debian packages)
