@@ -23,7 +23,7 @@ j="$out/run/bench.json"
 check() { # a jq expression that must be true
     jq -e "$1" "$j" > /dev/null || fail "$2"
 }
-check '.results | length == 54' "expected 3 scenes x 18 methods"
+check '.results | length == 63' "expected 3 scenes x 21 methods"
 check '[.results[] | .frame_ms_median > 0 and .frame_ms_min > 0 and .frame_ms_min <= .frame_ms_median
         and .frame_ms_median <= .frame_ms_max and .frames >= 1] | all' "a frame time is missing, not positive or out of order"
 check '[.results[] | (.rel_l1 | type) == "number" and .rel_l1 >= 0 and (.p99_rel_error | type) == "number"
@@ -37,8 +37,15 @@ check '[.results[] | select(.method == "classic+effect") | .rel_l1 < 0.3] | all'
 # the downsampled effects are measured against the full-resolution one: finite, and not
 # another image (the quick bench's 160x90 is 40x23 at /4: a coarse upsampling)
 check '[.results[] | select(.method == "classic+effect/2" or .method == "classic+effect/4")
-        | (.vs_effect_rel_l1 | type == "number") and .vs_effect_rel_l1 > 0 and .vs_effect_rel_l1 < 0.2] | all' \
+        | (.vs_twin_rel_l1 | type == "number") and .vs_twin_rel_l1 > 0 and .vs_twin_rel_l1 < 0.2] | all' \
     "classic+effect/2 or /4: its error against classic+effect is missing, zero or over 0.2"
+# the paper's method with its medium downsampled: measured against its twin at every
+# pixel, and near the reference (the surfaces exact, the medium upsampled)
+check '[.results[] | select(.method == "full-no-iss/2" or .method == "full-no-iss/4" or .method == "full/2")
+        | (.vs_twin_rel_l1 | type == "number") and .vs_twin_rel_l1 > 0 and .vs_twin_rel_l1 < 0.2] | all' \
+    "full-no-iss/2, /4 or full/2: its error against its twin is missing, zero or over 0.2"
+check '[.results[] | select(.method == "full-no-iss/2") | .rel_l1 < 0.1] | all' \
+    "full-no-iss/2 over 10% of the reference"
 # each light's reach: the cutoff recorded (1 % of the reference's mean radiance), and the
 # image within 1 % of the reference as full-no-iss is
 check '[.results[] | select(.method == "full-no-iss+reach") | .radiance_cutoff > 0 and .rel_l1 < 0.01] | all' \

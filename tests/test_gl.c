@@ -356,6 +356,70 @@ static void shadow_edges_on_surfaces_are_where_the_reference_has_them(void **sta
     if (!ok) fail_msg("window 640x360 without ISS: over 3e-4 relative L1 or 0.004 %% of pixels over 5 %%");
 }
 
+/* rel L1 of a against b over the pixels (x, y) with x % n == n / 2 and y % n == n / 2 (in
+ * GL's rows: the images' rows run top to bottom) when middles, over the others when not */
+static double blocks_rel_l1(const tyn_image *a, const tyn_image *b, int n, bool middles)
+{
+    double num = 0, den = 0;
+    for (int y = 0; y < a->height; y++)
+        for (int x = 0; x < a->width; x++) {
+            int gy = a->height - 1 - y;
+            if ((x % n == n / 2 && gy % n == n / 2) != middles) continue;
+            for (int c = 0; c < 3; c++) {
+                size_t i = 3 * ((size_t)y * a->width + x) + c;
+                num += fabs(a->data[i] - b->data[i]);
+                den += fabs(b->data[i]);
+            }
+        }
+    return num / den;
+}
+
+/* medium_downsample (the engines' lever in tyndall's own frame): the medium's terms at one
+ * pixel per n x n block, upsampled by depth; the surfaces, their stencil shadows, their
+ * ISS and the attenuation at every pixel. At the blocks' middle pixels, whose rays the
+ * low grid's are, the image is the full-resolution one's (the surfaces' shadows from the
+ * stencil buffer instead of the lists: the same); elsewhere within the stated bounds of
+ * the reference (the upsampling's error, measured at 160 x 120) */
+static void a_downsampled_medium_is_the_full_one_at_the_blocks_middles(void **state)
+{
+    (void)state;
+    static const struct { const char *scene; bool iss; int n; double mid, all, over; } cases[] = {
+        /* measured: paper-1 1.8e-2 (1.3 % of pixels over 5 %) and 6.9e-2 (7.4 %), window
+         * 1.3e-2 (3.5 %), ref-spot 3.8e-2 (3.8 %), ref-eye-in-shadow with ISS 7.8e-4 (0.06 %) */
+        {"paper-1", false, 2, 2e-4, 0.025, 0.02}, {"paper-1", false, 4, 2e-4, 0.09, 0.1},
+        {"window", false, 2, 2e-4, 0.02, 0.05},   {"ref-spot", false, 2, 2e-4, 0.05, 0.05},
+        {"ref-eye-in-shadow", true, 2, 2e-4, 1.2e-3, 0.002},
+    };
+    for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
+        tyn_scene s;
+        tyn_error err;
+        tyn_test_load_scene(cases[k].scene, &s);
+        tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = !cases[k].iss, .width = 160, .height = 120};
+        tyn_image full = render_twice(&s, &rd), low, ref;
+        rd.medium_downsample = cases[k].n;
+        low = render_twice(&s, &rd);
+        tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = cases[k].iss ? TYN_REF_ISS_UNOCCLUDED : TYN_REF_ISS_OFF,
+                          .width = 160, .height = 120};
+        if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
+        double mid = blocks_rel_l1(&low, &full, cases[k].n, true), rest = blocks_rel_l1(&low, &full, cases[k].n, false);
+        char label[96];
+        snprintf(label, sizeof label, "%s medium_downsample %d iss %s", cases[k].scene, cases[k].n,
+                 cases[k].iss ? "on" : "off");
+        tyn_image_metrics m;
+        bool ok = tyn_test_expect_image(label, &low, &ref, cases[k].all, cases[k].over, &m);
+        print_message("  %s: %.2e relative L1 against the full-resolution image at the blocks' middles, %.2e "
+                      "elsewhere; %.2e against the reference (%.2f %% of pixels over 5 %%)\n",
+                      label, mid, rest, m.rel_l1, 100 * m.frac_over_5);
+        assert_true(mid < cases[k].mid);
+        assert_true(rest > 0); /* upsampled, not drawn at every pixel */
+        tyn_image_release(&full);
+        tyn_image_release(&low);
+        tyn_image_release(&ref);
+        tyn_scene_release(&s);
+        if (!ok) fail_msg("%s: outside the stated bounds of the reference (images in TYN_TEST_OUT)", label);
+    }
+}
+
 static void animation_every_frame_matches(void **state)
 {
     /* 60 frames of a light orbiting an occluder (small images), each within the
@@ -903,6 +967,7 @@ int main(void)
         cmocka_unit_test(a_pixel_crossed_by_180_faces_is_right),
         cmocka_unit_test(a_pixel_crossed_by_360_faces_is_right),
         cmocka_unit_test(shadow_edges_on_surfaces_are_where_the_reference_has_them),
+        cmocka_unit_test(a_downsampled_medium_is_the_full_one_at_the_blocks_middles),
         cmocka_unit_test(full_sixteen_lights),
         cmocka_unit_test(a_lights_reach_drops_at_most_the_cutoff),
         cmocka_unit_test(full_fig1),

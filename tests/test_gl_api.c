@@ -972,6 +972,23 @@ static void the_api_refuses_null_and_what_the_loader_refuses(void **state)
     m = *tyn_renderer_medium(r); m.bounded = true;
     m.bounds_min[0] = -1e300; m.bounds_max[0] = 1; m.bounds_min[1] = m.bounds_min[2] = -1; m.bounds_max[1] = m.bounds_max[2] = 1;
     REFUSED(tyn_renderer_set_medium(r, &m, &err));
+    /* a downsampled medium: 0 to 4, with tyndall's medium, shadow volumes, the unoccluded ISS */
+    REFUSED(tyn_renderer_set_medium_downsample(r, 5, &err));
+    assert_non_null(strstr(err.msg, "medium_downsample"));
+    REFUSED(tyn_renderer_set_medium_downsample(r, -1, &err));
+    REFUSED(tyn_renderer_create(&s, &(tyn_renderer_desc){.width = 40, .height = 30, .mode = TYN_MODE_CLASSIC,
+                                                        .medium_downsample = 2}, &err));
+    REFUSED(tyn_renderer_create(&s, &(tyn_renderer_desc){.width = 40, .height = 30, .shadows = TYN_SHADOWS_MAP,
+                                                        .medium_downsample = 2}, &err));
+    REFUSED(tyn_renderer_create(&s, &(tyn_renderer_desc){.width = 40, .height = 30, .iss = TYN_ISS_OCCLUDED,
+                                                        .medium_downsample = 4}, &err));
+    /* allowed, then a mode that has no medium of tyndall's: the draw says why it fails */
+    assert_true(tyn_renderer_set_medium_downsample(r, 2, &err));
+    tyn_renderer_set_mode(r, TYN_MODE_RAYMARCH, true);
+    REFUSED(tyn_renderer_draw(r, &err));
+    assert_non_null(strstr(err.msg, "medium_downsample"));
+    tyn_renderer_set_mode(r, TYN_MODE_FULL, false);
+    assert_true(tyn_renderer_set_medium_downsample(r, 0, &err));
     draw(r, &after);
     assert_memory_equal(before.data, after.data, sizeof(float) * 3 * (size_t)before.width * before.height);
     assert_int_equal(tyn_renderer_num_lights(r), s.num_lights);

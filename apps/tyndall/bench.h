@@ -19,7 +19,9 @@ typedef struct method {
     bool no_iss;
     int steps, fx[3];
     bool effect;                    /* an engine's frame (classic) + tyn_renderer_composite_view */
-    int downsample;                 /* effect: tyn_view.downsample */
+    int downsample;                 /* effect: tyn_view.downsample; FULL: medium_downsample */
+    const char *twin;               /* downsampled: the method at every pixel that its image is
+                                     * compared with (the upsampling's own error) */
     double cutoff;                  /* > 0: radiance_cutoff, this fraction of the reference's mean
                                      * radiance (docs/light-reach.md) */
     int tile;                       /* FROXEL: froxel_tile (0: the grid fx) */
@@ -29,7 +31,7 @@ typedef struct method {
     tyn_iss_method iss;             /* FULL: the paper's ISS, or the occluded one */
 } method;
 
-enum { NMETHODS = 18, MAX_LIST = 16 };
+enum { NMETHODS = 21, MAX_LIST = 16 };
 
 typedef struct result {
     const char *scene;
@@ -44,8 +46,8 @@ typedef struct result {
     bool has_moving;                /* a method with history: a frame inside the moving-light
                                      * sequence against the frame converged at its light positions */
     tyn_image_metrics moving;
-    bool has_vs_effect;
-    tyn_image_metrics vs_effect;    /* a downsampled effect against classic+effect's image: the
+    bool has_vs_twin;
+    tyn_image_metrics vs_twin;      /* a downsampled method against its twin's image: the
                                      * upsampling's own error */
 } result;
 

@@ -195,11 +195,11 @@ bool write_json(const char *path, const options *o, const char *device, const re
             fprintf(f, ", \"moving_vs_still_p99_rel_error\": ");
             json_number(f, r->moving.p99_rel);
         }
-        if (r->has_vs_effect) {
-            fprintf(f, ", \"vs_effect_rel_l1\": ");
-            json_number(f, r->vs_effect.rel_l1);
-            fprintf(f, ", \"vs_effect_p99_rel_error\": ");
-            json_number(f, r->vs_effect.p99_rel);
+        if (r->has_vs_twin) {
+            fprintf(f, ", \"twin\": \"%s\", \"vs_twin_rel_l1\": ", METHODS[r->method].twin);
+            json_number(f, r->vs_twin.rel_l1);
+            fprintf(f, ", \"vs_twin_p99_rel_error\": ");
+            json_number(f, r->vs_twin.p99_rel);
         }
         fprintf(f, ", \"non_finite\": %ld, \"reference\": \"%s\", \"reference_block\": %d, \"reference_share\": ",
                 r->err.nan_or_inf, ref_name(o->reference), r->ref_stride > 1 ? r->ref_stride : 1);
@@ -271,10 +271,10 @@ void write_markdown(FILE *f, const options *o, const char *device, const result 
                            "each %d x %d block, every pixel of the bright blocks.\n", 100 * share, stride, stride);
             for (int i = 0; i < n; i++) {
                 const result *r = &res[i];
-                if (strcmp(r->scene, o->scenes[si]) || r->width != w || r->height != h || !r->has_vs_effect) continue;
-                fprintf(f, "\n%s against classic+effect (the upsampling's own error): rel L1 %.3g, p99 rel %.3g, "
-                           "pixels > 5%% %.2f%%\n", METHODS[r->method].name, r->vs_effect.rel_l1, r->vs_effect.p99_rel,
-                        100 * r->vs_effect.frac_over_5);
+                if (strcmp(r->scene, o->scenes[si]) || r->width != w || r->height != h || !r->has_vs_twin) continue;
+                fprintf(f, "\n%s against %s (the upsampling's own error): rel L1 %.3g, p99 rel %.3g, "
+                           "pixels > 5%% %.2f%%\n", METHODS[r->method].name, METHODS[r->method].twin, r->vs_twin.rel_l1,
+                        r->vs_twin.p99_rel, 100 * r->vs_twin.frac_over_5);
             }
             for (int i = 0; i < n; i++) {
                 const result *r = &res[i];

@@ -51,8 +51,15 @@ const method METHODS[] = {
     /* as Godot 4, UE and HDRP ship it: 8 px tiles, 64 slices, jittered and reprojected, half floats */
     {.name = "froxel-engine", .mode = TYN_MODE_FROXEL, .no_iss = true, .fx = {0, 0, 64}, .tile = 8, .temporal = true},
     {.name = "classic+effect", .mode = TYN_MODE_CLASSIC, .no_iss = true, .effect = true, .downsample = 1},
-    {.name = "classic+effect/2", .mode = TYN_MODE_CLASSIC, .no_iss = true, .effect = true, .downsample = 2},
-    {.name = "classic+effect/4", .mode = TYN_MODE_CLASSIC, .no_iss = true, .effect = true, .downsample = 4},
+    {.name = "classic+effect/2", .mode = TYN_MODE_CLASSIC, .no_iss = true, .effect = true, .downsample = 2,
+     .twin = "classic+effect"},
+    {.name = "classic+effect/4", .mode = TYN_MODE_CLASSIC, .no_iss = true, .effect = true, .downsample = 4,
+     .twin = "classic+effect"},
+    /* the paper's method with the engines' lever: the medium at one pixel per 2 x 2 or 4 x 4,
+     * the surfaces, their shadows and ISS at every pixel (medium_downsample) */
+    {.name = "full-no-iss/2", .mode = TYN_MODE_FULL, .no_iss = true, .downsample = 2, .twin = "full-no-iss"},
+    {.name = "full-no-iss/4", .mode = TYN_MODE_FULL, .no_iss = true, .downsample = 4, .twin = "full-no-iss"},
+    {.name = "full/2", .mode = TYN_MODE_FULL, .downsample = 2, .twin = "full"},
 };
 _Static_assert(sizeof METHODS / sizeof METHODS[0] == NMETHODS, "NMETHODS counts METHODS (bench.h)");
 
@@ -99,7 +106,10 @@ static void help(FILE *f)
             "                     classic+effect (an engine's frame: the classic image and its own\n"
             "                     depth pass, then tyn_renderer_composite_view), classic+effect/2,\n"
             "                     classic+effect/4 (the same, the medium downsampled 2 or 4 times\n"
-            "                     in each direction: tyn_view.downsample) (default all)\n"
+            "                     in each direction: tyn_view.downsample), full-no-iss/2,\n"
+            "                     full-no-iss/4, full/2 (the medium's terms downsampled 2 or 4\n"
+            "                     times, the surfaces, their shadows and ISS at every pixel:\n"
+            "                     medium_downsample) (default all)\n"
             );
     fprintf(f,
             "  --frames N         timed frames per method (default 30), --warmup N before (5)\n"
@@ -202,7 +212,7 @@ static int parse(int argc, char **argv, options *o, char *lists[3])
             lists[2] = strdup(v);
             char *items[NMETHODS];
             int n = split(lists[2], items, NMETHODS);
-            if (n <= 0) return fail_usage(a, "1 to 18 methods, comma-separated", v);
+            if (n <= 0) return fail_usage(a, "1 to 21 methods, comma-separated", v);
             for (int m = 0; m < NMETHODS; m++) o->use[m] = false;
             for (int k = 0; k < n; k++) {
                 int m = 0;
@@ -212,7 +222,7 @@ static int parse(int argc, char **argv, options *o, char *lists[3])
                                          "full+occluded, full-no-iss+map, "
                                          "raymarch-16/32/64/128, raymarch-half, "
                                          "froxel-160x90x64, froxel-240x135x64, froxel-engine, classic+effect, classic+effect/2, "
-                                         "classic+effect/4", items[k]);
+                                         "classic+effect/4, full-no-iss/2, full-no-iss/4, full/2", items[k]);
                 o->use[m] = true;
             }
         } else if (!strcmp(a, "--frames")) {
@@ -283,7 +293,9 @@ static bool run_method(tyn_renderer *r, const tyn_scene *s, const options *o, in
                            .march_downsample = m->march_downsample};
     tyn_renderer_set_mode(r, m->mode, m->no_iss);
     tyn_renderer_set_iss(r, m->iss);
-    if (!tyn_renderer_set_baseline(r, &b, &err) || !tyn_renderer_set_shadows(r, m->shadows, &err)) goto fail;
+    if (!tyn_renderer_set_baseline(r, &b, &err) || !tyn_renderer_set_shadows(r, m->shadows, &err) ||
+        !tyn_renderer_set_medium_downsample(r, m->effect ? 0 : m->downsample, &err))
+        goto fail;
     double mean = 0; /* of the reference's pixels (its sample's) */
     size_t nmean = 0;
     for (size_t i = 0; m->cutoff > 0 && i < (size_t)3 * ref->width * ref->height; i++)
@@ -442,19 +454,20 @@ int tyn_cmd_bench(int argc, char **argv)
                 n++;
             }
             tyn_renderer_destroy(r);
-            int full_effect = -1; /* classic+effect's image, for the downsampled ones */
-            for (int k = first; k < n; k++)
-                if (METHODS[res[k].method].effect && METHODS[res[k].method].downsample == 1) full_effect = k - first;
-            for (int k = first; k < n && full_effect >= 0 && rc == TYN_EXIT_OK; k++) {
-                if (METHODS[res[k].method].downsample <= 1) continue;
-                if (!tyn_image_compare(&imgs[k - first], &imgs[full_effect], &res[k].vs_effect, &err)) {
+            for (int k = first; k < n && rc == TYN_EXIT_OK; k++) { /* the downsampled against their twins */
+                const char *twin = METHODS[res[k].method].twin;
+                int t = -1;
+                for (int j = first; j < n && twin; j++)
+                    if (!strcmp(METHODS[res[j].method].name, twin)) t = j - first;
+                if (t < 0) continue;
+                if (!tyn_image_compare(&imgs[k - first], &imgs[t], &res[k].vs_twin, &err)) {
                     fprintf(stderr, "tyndall bench: %s\n", err.msg);
                     rc = TYN_EXIT_FAIL;
                     break;
                 }
-                res[k].has_vs_effect = true;
-                fprintf(stderr, "tyndall bench: %-10s %dx%d %-18s against classic+effect: rel L1 %.3e  p99 %.3e\n", label,
-                        w, h, METHODS[res[k].method].name, res[k].vs_effect.rel_l1, res[k].vs_effect.p99_rel);
+                res[k].has_vs_twin = true;
+                fprintf(stderr, "tyndall bench: %-10s %dx%d %-18s against %s: rel L1 %.3e  p99 %.3e\n", label, w, h,
+                        METHODS[res[k].method].name, twin, res[k].vs_twin.rel_l1, res[k].vs_twin.p99_rel);
             }
             if (rc == TYN_EXIT_OK) {
                 char path[2048];

@@ -18,7 +18,7 @@ static void help(FILE *f)
     fprintf(f,
             "usage: tyndall render SCENE -o OUT.{png,pfm,hdr} [--mode classic|scatter|full|all|raymarch|froxel]\n"
             "                      [--no-iss] [--iss occluded|unoccluded] [--cutoff E] [--steps N] [--froxels WxHxD] [--froxel-tile N]\n"
-            "                      [--temporal] [--march-downsample N] [--shadow-map N]\n"
+            "                      [--temporal] [--march-downsample N] [--medium-downsample N] [--shadow-map N]\n"
             "                      [--shadows exact|sorted|map] [--dss table|exact] [--width W --height H] [--time T]\n"
             "                      [--frames N --fps F] [--exposure E|auto]\n"
             "                      [--extinction K] [--albedo A] [--phase-g G]\n"
@@ -40,6 +40,10 @@ static void help(FILE *f)
             "  --march-downsample N  ray marching as engines ship it: at one pixel per N x N block\n"
             "                   (2..4), --steps per light clipped to a spot's cone, a depth-aware\n"
             "                   blur and a bilateral upsampling (default 1: every pixel)\n"
+            "  --medium-downsample N  full and scatter: the medium's in-scattering, its volumetric\n"
+            "                   shadows and the ambient fog at one pixel per N x N block (2..4),\n"
+            "                   upsampled by depth; the surfaces, their shadows and ISS and the\n"
+            "                   attenuation stay exact at every pixel (default 1: every pixel)\n"
             "  --froxels WxHxD  froxel grid: screen tiles across, down, depth slices (default 160x90x64)\n"
             "  --froxel-tile N  one froxel per N x N pixels instead (engines: 8); the depth from --froxels\n"
             "  --temporal       froxels as engines ship them: each frame injected at a jittered point\n"
@@ -153,6 +157,9 @@ int tyn_cmd_render(int argc, char **argv)
         } else if (!strcmp(a, "--march-downsample")) {
             if (!tyn_cli_parse_int("render", a, v, 1, 4, &d.baseline.march_downsample)) return TYN_EXIT_USAGE;
             i++;
+        } else if (!strcmp(a, "--medium-downsample")) {
+            if (!tyn_cli_parse_int("render", a, v, 1, 4, &d.medium_downsample)) return TYN_EXIT_USAGE;
+            i++;
         } else if (!strcmp(a, "--froxel-tile")) {
             if (!tyn_cli_parse_int("render", a, v, 2, 64, &d.baseline.froxel_tile)) return TYN_EXIT_USAGE;
             i++;
@@ -211,6 +218,7 @@ int tyn_cmd_render(int argc, char **argv)
     for (int k = 0; k < nmodes && rc == TYN_EXIT_OK; k++) {
         tyn_renderer_desc dk = d;
         if (all) dk.mode = modes[k];
+        if (dk.mode == TYN_MODE_CLASSIC) dk.medium_downsample = 0; /* no medium to downsample */
         r[k] = tyn_renderer_create(&s, &dk, &err);
         if (!r[k]) { fprintf(stderr, "tyndall render: %s: %s\n", scene_name, err.msg); rc = TYN_EXIT_USAGE; }
     }

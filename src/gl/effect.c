@@ -71,6 +71,27 @@ static bool cutoff_ok(float radiance, tyn_error *err)
     return true;
 }
 
+/* a downsampled medium (medium_downsample): 0 to 4, in a mode with a medium of tyndall's
+ * own light pass, with shadow volumes and the unoccluded ISS */
+static bool downsample_ok(const tyn_renderer_desc *d, tyn_error *err)
+{
+    int n = d->medium_downsample;
+    if (n < 0 || n > 4) {
+        tyn__set_error(err, "renderer: medium_downsample: expected 0 or 1 (every pixel), 2, 3 or 4, got %d", n);
+        return false;
+    }
+    if (n <= 1) return true;
+    const char *why = d->mode != TYN_MODE_FULL && d->mode != TYN_MODE_SCATTER ? "a mode with tyndall's medium (full or scatter)"
+                      : d->shadows == TYN_SHADOWS_MAP                      ? "shadow volumes (shadows EXACT or SORTED, not MAP)"
+                      : d->iss == TYN_ISS_OCCLUDED && !d->no_iss            ? "the unoccluded ISS (iss UNOCCLUDED, or no_iss)"
+                                                                            : NULL;
+    if (why) {
+        tyn__set_error(err, "renderer: medium_downsample %d needs %s", n, why);
+        return false;
+    }
+    return true;
+}
+
 static bool size_ok(int width, int height, tyn_error *err)
 {
     GLint max_size = 0;
@@ -139,7 +160,9 @@ tyn_renderer *tyn__effect_create(const tyn__effect_init *in, tyn_error *err)
                        (const char *)glGetString(GL_VERSION), tyn_gl_renderer_string());
         return NULL;
     }
-    if (!tyn__gl_baseline_check(&desc->baseline, err) || !cutoff_ok(desc->radiance_cutoff, err)) return NULL;
+    if (!tyn__gl_baseline_check(&desc->baseline, err) || !cutoff_ok(desc->radiance_cutoff, err) ||
+        !downsample_ok(desc, err))
+        return NULL;
     if (in->medium && !lights_supported(in->medium, in->lights, in->num_lights, 0, err)) return NULL;
     if (!size_ok(desc->width, desc->height, err)) return NULL;
     tyn_renderer *r = tyn__xcalloc(1, sizeof *r);
@@ -216,6 +239,7 @@ void tyn__effect_destroy(tyn_renderer *r)
     tyn__gl_caller_state saved;
     tyn__effect_enter(r, &saved);
     release_sizes(r);
+    glDeleteFramebuffers(1, &r->fbo_own_color);
     tyn__gl_baselines_destroy(&r->baselines);
     tyn__gl_present_destroy(&r->present);
     tyn__gl_light_destroy(&r->light);
@@ -261,6 +285,16 @@ bool tyn_renderer_set_radiance_cutoff(tyn_renderer *r, float radiance, tyn_error
         if (!(tyn__effect_leave(r, &saved, "set_radiance_cutoff", ok ? err : NULL) && ok)) return false;
     }
     r->desc.radiance_cutoff = radiance;
+    return true;
+}
+
+bool tyn_renderer_set_medium_downsample(tyn_renderer *r, int n, tyn_error *err)
+{
+    if (!tyn__have(r, "renderer", err)) return false;
+    tyn_renderer_desc d = r->desc;
+    d.medium_downsample = n;
+    if (!downsample_ok(&d, err)) return false;
+    r->desc.medium_downsample = n;
     return true;
 }
 
@@ -370,21 +404,21 @@ bool tyn_renderer_set_phase(tyn_renderer *r, const tyn_phase_desc *desc, tyn_err
 static tyn__gl_reach no_reach(const tyn__gl_frame *f) { return (tyn__gl_reach){INFINITY, {0, 0, f->width, f->height}}; }
 
 /* light li's light pass flags (its shadow volumes: nv vertices, eye_count of them around
- * the eye, its reach); without a medium only the count at the surfaces matters: the
- * stencil buffer */
+ * the eye, its reach); without a medium, or with the surfaces alone, only the count at
+ * the surfaces matters: the stencil buffer */
 static tyn__gl_light_flags light_flags(const tyn_renderer *r, int li, size_t nv, int eye_count, tyn__gl_reach reach)
 {
     const tyn__gl_frame *f = &r->frame;
     const tyn_light *l = &r->lights[li];
     return (tyn__gl_light_flags){.iss = f->medium && !r->desc.no_iss,
-                                 .volumetric = r->desc.mode == TYN_MODE_FULL,
+                                 .volumetric = r->desc.mode == TYN_MODE_FULL && !f->surfaces_alone,
                                  .shadows = nv > 0,
                                  .sorted = r->desc.shadows == TYN_SHADOWS_SORTED,
                                  .table = r->desc.dss == TYN_DSS_TABLE,
                                  .index = li,
                                  .outside = !tyn__gl_type_of(l)->at_infinity && f->medium &&
                                             !tyn_medium_contains(f->medium, l->position),
-                                 .stencil = f->medium == NULL,
+                                 .stencil = f->medium == NULL || f->surfaces_alone,
                                  .eye_count = eye_count,
                                  .reach = reach};
 }
@@ -510,7 +544,9 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
         }
         const tyn_light *l = &r->lights[li];
         bool map = use_map && tyn__gl_map_light(&r->map, l);
-        size_t nv = map ? 0 : tyn__gl_shadow_draw(&r->shadow, f, li, f->medium == NULL, &reach, &eye_count, cpu);
+        size_t nv = map ? 0
+                        : tyn__gl_shadow_draw(&r->shadow, f, li, f->medium == NULL || f->surfaces_alone, &reach,
+                                              &eye_count, cpu);
         tyn__gl_light_flags flags = light_flags(r, li, nv, eye_count, reach);
         flags.map = map;
         flags.map_range = r->map.range;
@@ -525,6 +561,19 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
         /* the lit region's mesh adds the in-scattering with its shadows (without volumetric
          * shadows the light pass adds its own, unshadowed; the map shadows the surfaces) */
         if (map && f->medium && flags.volumetric && !(ok = tyn__gl_map_draw(&r->map, &r->light, &r->shadow, f, l, flags, err))) break;
+        if (f->surfaces_alone && flags.iss && flags.shadows) {
+            /* the stencil test masks the direct light; the ISS, which shadows do not
+             * touch, in a second draw without it */
+            tyn__gl_light_flags direct = flags, iss = flags;
+            direct.iss = false;
+            iss.shadows = false;
+            ok = tyn__gl_light_draw(&r->light, f, l, direct, err);
+            f->direct_terms = false;
+            ok = ok && tyn__gl_light_draw(&r->light, f, l, iss, err);
+            f->direct_terms = true;
+            if (!ok) break;
+            continue;
+        }
         if (!(ok = tyn__gl_light_draw(&r->light, f, l, flags, err))) break;
     }
     r->timing.volumes_rebuilt = r->shadow.rebuilt;
@@ -533,8 +582,13 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
     return ok;
 }
 
-static bool draw_passes(tyn_renderer *r, bool medium_only, const tyn__gl_view *view, tyn_error *err)
+/* what a draw's passes add: everything (draw), the medium's terms only (composite,
+ * composite_view, a downsampled medium's low half) or the surfaces alone (its full half) */
+typedef enum { DRAW_ALL, DRAW_MEDIUM, DRAW_SURFACES } draw_what;
+
+static bool draw_passes(tyn_renderer *r, draw_what what, const tyn__gl_view *view, tyn_error *err)
 {
+    bool medium_only = what == DRAW_MEDIUM;
     double t_start = tyn__now_seconds(), t_cpu = 0;
     /* (the medium and the lights were checked when they were set: set_medium, add_light,
      * set_light, or the scene's load for its animation) */
@@ -551,6 +605,7 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, const tyn__gl_view *v
     bool caller_iss = view && view->albedo_texture && r->desc.mode == TYN_MODE_FULL && !r->desc.no_iss;
     f->surface_terms = !medium_only || caller_iss;
     f->direct_terms = !medium_only;
+    f->surfaces_alone = what == DRAW_SURFACES && medium;
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &f->state);
     /* draw and composite at the renderer's own size, whatever size the last view had */
@@ -589,9 +644,70 @@ static bool draw_passes(tyn_renderer *r, bool medium_only, const tyn__gl_view *v
     return tyn__gl_leave(&r->debug, &saved, "render", ok ? err : NULL) && ok;
 }
 
+static bool present(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, float exposure, int mode,
+                    const tyn__gl_view *view, tyn_error *err);
+
+/* the own camera's view of the frame's own depth (reversed Z, GL_ZERO_TO_ONE: eye depth
+ * B / (depth + A), the far plane at 0), downsampled n times: the low half of a
+ * downsampled medium, read as composite_view reads a caller's */
+static void own_view(const tyn_renderer *r, int n, tyn__gl_view *v)
+{
+    const tyn__gl_frame *f = &r->frame;
+    memset(v, 0, sizeof *v);
+    v->eye = f->eye; /* the surfaces' draw's */
+    tyn__gl_eye_depth_row(&f->eye, &v->a, &v->b);
+    v->zero_to_one = true;
+    v->sky_depth = 0.0f;
+    v->depth_texture = f->tex_depth;
+    v->viewport[2] = f->width;
+    v->viewport[3] = f->height;
+    v->downsample = n;
+    tyn__gl_view_downsample(v);
+}
+
+/* medium_downsample: the surfaces alone at every pixel, their shadows in the stencil
+ * buffer; the medium's terms at the low size from the frame's own depth; composited by
+ * the upsampling present into the frame's colour (colour = medium + colour x T), so
+ * that read, texture and present give the whole image at the renderer's size */
+static bool draw_downsampled(tyn_renderer *r, tyn_error *err)
+{
+    double t0 = tyn__now_seconds();
+    if (!draw_passes(r, DRAW_SURFACES, NULL, err)) return false;
+    tyn_frame_timing full = r->timing;
+    tyn__gl_view v;
+    own_view(r, r->desc.medium_downsample, &v);
+    GLuint color = r->frame.tex_color;
+    tyn__gl_caller_state saved;
+    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    if (!r->fbo_own_color) glCreateFramebuffers(1, &r->fbo_own_color);
+    /* the colour alone: the composite reads the depth that shares the frame's framebuffer */
+    glNamedFramebufferTexture(r->fbo_own_color, GL_COLOR_ATTACHMENT0, color, 0);
+    bool ok = use_size(r, v.low[0], v.low[1], err);
+    if (!tyn__gl_leave(&r->debug, &saved, "render", ok ? err : NULL) || !ok) return false;
+    ok = draw_passes(r, DRAW_MEDIUM, &v, err) &&
+         present(r, r->fbo_own_color, 0, 0, v.viewport[2], v.viewport[3], 1.0f, TYN__PRESENT_COMPOSITE, &v, err);
+    tyn_frame_timing low = r->timing;
+    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+    bool back = use_size(r, r->size[0], r->size[1], err); /* kept: a swap */
+    glFinish();
+    if (!tyn__gl_leave(&r->debug, &saved, "render", ok && back ? err : NULL) || !ok || !back) return false;
+    r->timing = full;
+    r->timing.frame_ms = 1e3 * (tyn__now_seconds() - t0);
+    r->timing.gpu_surface_ms += low.gpu_surface_ms;
+    r->timing.gpu_shadow_ms += low.gpu_shadow_ms;
+    r->timing.gpu_light_ms += low.gpu_light_ms;
+    r->timing.cpu_volumes_ms += low.cpu_volumes_ms;
+    r->timing.volumes_rebuilt += low.volumes_rebuilt;
+    r->timing.caster_volumes_rebuilt += low.caster_volumes_rebuilt;
+    return true;
+}
+
 bool tyn_renderer_draw(tyn_renderer *r, tyn_error *err)
 {
-    return tyn__have(r, "renderer", err) && draw_passes(r, false, NULL, err);
+    if (!tyn__have(r, "renderer", err)) return false;
+    if (r->desc.medium_downsample <= 1) return draw_passes(r, DRAW_ALL, NULL, err);
+    /* the mode, the shadows or the ISS set since may no longer allow it */
+    return downsample_ok(&r->desc, err) && (r->has_medium ? draw_downsampled(r, err) : draw_passes(r, DRAW_ALL, NULL, err));
 }
 
 bool tyn_renderer_read(tyn_renderer *r, tyn_image *out, tyn_error *err)
@@ -643,7 +759,8 @@ bool tyn_renderer_present(tyn_renderer *r, unsigned framebuffer, int x, int y, i
 bool tyn_renderer_composite(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, tyn_error *err)
 {
     if (!tyn__have(r, "renderer", err)) return false;
-    return draw_passes(r, true, NULL, err) && present(r, framebuffer, x, y, w, h, 1.0f, TYN__PRESENT_COMPOSITE, NULL, err);
+    return draw_passes(r, DRAW_MEDIUM, NULL, err) &&
+           present(r, framebuffer, x, y, w, h, 1.0f, TYN__PRESENT_COMPOSITE, NULL, err);
 }
 
 /* A texture the caller names in its view: a GL_TEXTURE_2D (single-sampled: `hint` says
@@ -743,7 +860,7 @@ bool tyn_renderer_composite_view(tyn_renderer *r, const tyn_view *view, tyn_erro
                                      surface_texture_ok(&v, v.albedo_texture, "albedo_texture", err))) &&
               use_size(r, v.low[0], v.low[1], err);
     if (!tyn__gl_leave(&r->debug, &saved, "composite_view", ok ? err : NULL) || !ok) return false;
-    return draw_passes(r, true, &v, err) &&
+    return draw_passes(r, DRAW_MEDIUM, &v, err) &&
            present(r, view->framebuffer, vp[0], vp[1], vp[2], vp[3], 1.0f, TYN__PRESENT_COMPOSITE, &v, err);
 }
 

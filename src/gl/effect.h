@@ -56,6 +56,7 @@ struct tyn_renderer {
     /* the per-size state of other sizes that views used, kept for their next turn */
     tyn__gl_size_state sizes[TYN__VIEW_SIZES - 1];
     unsigned long size_clock;
+    GLuint fbo_own_color;           /* medium_downsample: the own size's colour alone, composited into */
     /* the scene layer's (renderer.c): NULL for an effect made from a desc */
     const tyn_scene *scene;
     tyn_transform *transforms;      /* set_time's: the scene's objects' and lights at the time, */

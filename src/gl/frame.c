@@ -116,9 +116,9 @@ static void targets_destroy(tyn__gl_frame *f)
 {
     GLuint tex[5] = {f->tex_color, f->tex_dist, f->tex_normal, f->tex_diffuse, f->tex_specular};
     glDeleteTextures(5, tex);
-    glDeleteRenderbuffers(1, &f->rb_depth);
+    glDeleteTextures(1, &f->tex_depth);
     glDeleteFramebuffers(1, &f->fbo);
-    f->tex_color = f->tex_dist = f->tex_normal = f->tex_diffuse = f->tex_specular = f->rb_depth = f->fbo = 0;
+    f->tex_color = f->tex_dist = f->tex_normal = f->tex_diffuse = f->tex_specular = f->tex_depth = f->fbo = 0;
 }
 
 static bool targets_create(tyn__gl_frame *f, int width, int height, tyn_error *err)
@@ -133,9 +133,9 @@ static bool targets_create(tyn__gl_frame *f, int width, int height, tyn_error *e
     f->tex_specular = texture_2d(GL_RGBA32F, width, height);
     const GLuint attach[5] = {f->tex_color, f->tex_dist, f->tex_normal, f->tex_diffuse, f->tex_specular};
     for (int i = 0; i < 5; i++) glNamedFramebufferTexture(f->fbo, GL_COLOR_ATTACHMENT0 + (GLenum)i, attach[i], 0);
-    glCreateRenderbuffers(1, &f->rb_depth);
-    glNamedRenderbufferStorage(f->rb_depth, GL_DEPTH32F_STENCIL8, width, height); /* reversed Z */
-    glNamedFramebufferRenderbuffer(f->fbo, GL_DEPTH_STENCIL_ATTACHMENT, GL_RENDERBUFFER, f->rb_depth);
+    /* reversed Z; a texture, so that a downsampled medium reads it (medium_downsample) */
+    f->tex_depth = texture_2d(GL_DEPTH32F_STENCIL8, width, height);
+    glNamedFramebufferTexture(f->fbo, GL_DEPTH_STENCIL_ATTACHMENT, f->tex_depth, 0);
     /* GL_OUT_OF_MEMORY (also the driver's "texture too large") leaves the textures empty
      * and the framebuffer incomplete: say which it was */
     if (glGetError() == GL_OUT_OF_MEMORY) {
@@ -176,7 +176,7 @@ void tyn__gl_size_swap(tyn__gl_frame *f, tyn__gl_shadow_pass *p, tyn__gl_size_st
     SWAP(f->tex_normal, s->tex_normal);
     SWAP(f->tex_diffuse, s->tex_diffuse);
     SWAP(f->tex_specular, s->tex_specular);
-    SWAP(f->rb_depth, s->rb_depth);
+    SWAP(f->tex_depth, s->tex_depth);
     SWAP(p->tex_count, s->tex_count);
     SWAP(p->tex_overflow, s->tex_overflow);
     SWAP(p->ssbo_slots, s->ssbo_slots);
@@ -190,7 +190,7 @@ void tyn__gl_size_release(tyn__gl_size_state *s)
 {
     GLuint tex[7] = {s->tex_color, s->tex_dist, s->tex_normal, s->tex_diffuse, s->tex_specular, s->tex_count, s->tex_overflow};
     glDeleteTextures(7, tex);
-    glDeleteRenderbuffers(1, &s->rb_depth);
+    glDeleteTextures(1, &s->tex_depth);
     glDeleteFramebuffers(1, &s->fbo);
     GLuint b[3] = {s->ssbo_slots, s->ssbo_slot_ranks, s->ssbo_nodes};
     glDeleteBuffers(3, b);
@@ -416,10 +416,18 @@ bool tyn__gl_view_from(const tyn_view *in, tyn__gl_view *v, tyn_error *err)
         return false;
     }
     v->downsample = ds;
+    tyn__gl_view_downsample(v);
+    return true;
+}
+
+void tyn__gl_view_downsample(tyn__gl_view *v)
+{
     /* the low grid's pixel i stands for the viewport's pixel ds i + ds / 2 (integer halves):
      * NDC X of that pixel's centre = alpha x + beta for the low grid's NDC x */
+    int ds = v->downsample;
+    tyn__gl_eye *e = &v->eye;
     for (int c = 0; c < 2; c++) {
-        int W = in->viewport[2 + c], lo = W > 0 ? (W + ds - 1) / ds : 0;
+        int W = v->viewport[2 + c], lo = W > 0 ? (W + ds - 1) / ds : 0;
         v->low[c] = lo;
         if (ds == 1 || W <= 0) continue;
         double alpha = (double)ds * lo / W, beta = alpha - 1 + (2.0 * (ds / 2) + 1 - ds) / W;
@@ -427,7 +435,6 @@ bool tyn__gl_view_from(const tyn_view *in, tyn__gl_view *v, tyn_error *err)
         *o_ = (float)(beta * *s_ + *o_);
         *s_ = (float)(alpha * *s_);
     }
-    return true;
 }
 
 void tyn__gl_view_uniforms(const tyn__gl_program *g, const tyn__gl_view *v, const tyn__gl_eye *e)

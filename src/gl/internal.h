@@ -205,6 +205,9 @@ typedef struct tyn__gl_view {
 } tyn__gl_view;
 /* Checks a tyn_view's numbers and fills v (the GL objects are checked by the effect) */
 bool tyn__gl_view_from(const tyn_view *in, tyn__gl_view *v, tyn_error *err);
+/* v's low size and its eye's rays made those of the low grid, from its viewport and its
+ * downsample (1 to 4) */
+void tyn__gl_view_downsample(tyn__gl_view *v);
 
 typedef struct tyn__gl_frame {
     const tyn_material *materials;  /* the effect's; objects index them */
@@ -212,7 +215,7 @@ typedef struct tyn__gl_frame {
     int width, height;
     /* the float target: radiance, distance to the visible surface, G-buffer (normal,
      * diffuse + shininess, specular), depth-stencil */
-    GLuint fbo, tex_color, tex_dist, tex_normal, tex_diffuse, tex_specular, rb_depth, vao_empty, ubo;
+    GLuint fbo, tex_color, tex_dist, tex_normal, tex_diffuse, tex_specular, tex_depth, vao_empty, ubo;
     tyn_gamma_table gamma;          /* the phase function's tables, and their textures */
     tyn_reach_phase reach_phase;    /* its constants for the lights' reach (tyn_reach_phase_of) */
     tyn_surface_tables surf;
@@ -238,6 +241,10 @@ typedef struct tyn__gl_frame {
     const float *models;            /* per object its model matrix, column-major, 16 floats */
     const tyn_medium *medium;       /* NULL: clear air, or a mode without medium */
     bool surface_terms;             /* false: the medium's terms only (composite) */
+    bool surfaces_alone;            /* with surface_terms: the surfaces' light as it leaves them, not
+                                     * attenuated towards the eye, no in-scattering and no ambient
+                                     * fog, their shadows in the stencil buffer: the full-resolution
+                                     * half of a downsampled medium (tyn_renderer_desc.medium_downsample) */
     bool direct_terms;              /* with surface_terms: the lights' direct light too (false: the
                                      * caller's surfaces in composite_view get the ISS alone) */
     /* filled by tyn__gl_frame_begin */
@@ -263,7 +270,7 @@ bool tyn__gl_frame_resize(tyn__gl_frame *f, int width, int height, tyn_error *er
 enum { TYN__VIEW_SIZES = 4 };
 typedef struct tyn__gl_size_state {
     int width, height;              /* 0: empty */
-    GLuint fbo, tex_color, tex_dist, tex_normal, tex_diffuse, tex_specular, rb_depth;
+    GLuint fbo, tex_color, tex_dist, tex_normal, tex_diffuse, tex_specular, tex_depth;
     GLuint tex_count, tex_overflow, ssbo_slots, ssbo_slot_ranks, ssbo_nodes, capacity;
     unsigned long used;             /* when it was last the current one */
 } tyn__gl_size_state;
@@ -473,8 +480,11 @@ enum {
                               * only with ISS and SURFACE, never with MESH */
     TYN__V_DEFICIT = 131072, /* the probes themselves: MEDIUM with the type's bits, MAP
                               * where the light has a map, never SURFACE */
-    TYN__V_MANY = 262144     /* the light pass of the pixels with more crossings than it sorts
+    TYN__V_MANY = 262144,    /* the light pass of the pixels with more crossings than it sorts
                               * at once (light.frag): only with SHADOWS */
+    TYN__V_ALONE = 524288    /* the surfaces' light as it leaves them (frame.surfaces_alone):
+                              * only with MEDIUM and SURFACE, never with VOLUMETRIC, SHADOWS,
+                              * TABLE, MAP, MESH or DEFICIT */
 };
 typedef struct tyn__gl_light_flags {
     bool iss, volumetric, shadows, sorted, table;

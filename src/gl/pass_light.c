@@ -29,7 +29,11 @@ static int variant_key(const tyn__gl_frame *f, const tyn__gl_light_type *type, t
     if (isfinite(flags.reach.radius)) k |= TYN__V_REACH;
     if (flags.map) k |= TYN__V_MAP;
     if (flags.occluded && (k & TYN__V_ISS) && (k & TYN__V_SURFACE)) k |= TYN__V_OCCLUDED;
-    return type->variant(f, k);
+    k = type->variant(f, k);
+    /* the surfaces alone: the medium only on the light's way to them; no table, no lists */
+    if (f->surfaces_alone && (k & TYN__V_MEDIUM) && (k & TYN__V_SURFACE))
+        k = (k & ~(TYN__V_VOLUMETRIC | TYN__V_TABLE | TYN__V_SHADOWS | TYN__V_SORTED)) | TYN__V_ALONE;
+    return k;
 }
 
 static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error *err)
@@ -43,12 +47,14 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
              "#define TYN_LIGHT_TABLE %d\n#define TYN_LIGHT_SPOT %d\n#define TYN_LIGHT_BOUNDED %d\n"
              "#define TYN_LIGHT_OUTSIDE %d\n#define TYN_LIGHT_SUN %d\n#define TYN_LIGHT_LOBE_MIX %d\n"
              "#define TYN_LIGHT_REACH %d\n#define TYN_LIGHT_MAP %d\n#define TYN_LIGHT_MESH %d\n#define TYN_LIGHT_DENSE %d\n"
-             "#define TYN_LIGHT_OCCLUDED %d\n#define TYN_LIGHT_DEFICIT %d\n#define TYN_LIGHT_MANY %d\n",
+             "#define TYN_LIGHT_OCCLUDED %d\n#define TYN_LIGHT_DEFICIT %d\n#define TYN_LIGHT_MANY %d\n"
+             "#define TYN_LIGHT_ALONE %d\n",
              tyn__gl_slots_define, !!(key & TYN__V_MEDIUM), !!(key & TYN__V_VOLUMETRIC), !!(key & TYN__V_ISS),
              !!(key & TYN__V_SHADOWS), !!(key & TYN__V_SURFACE), !!(key & TYN__V_SORTED), !!(key & TYN__V_TABLE),
              !!(key & TYN__V_SPOT), !!(key & TYN__V_BOUNDED), !!(key & TYN__V_OUTSIDE), !!(key & TYN__V_SUN),
              !!(key & TYN__V_LOBE_MIX), !!(key & TYN__V_REACH), !!(key & TYN__V_MAP), !!(key & TYN__V_MESH),
-             !!(key & TYN__V_DENSE), !!(key & TYN__V_OCCLUDED), !!(key & TYN__V_DEFICIT), !!(key & TYN__V_MANY));
+             !!(key & TYN__V_DENSE), !!(key & TYN__V_OCCLUDED), !!(key & TYN__V_DEFICIT), !!(key & TYN__V_MANY),
+             !!(key & TYN__V_ALONE));
     /* a variant with neither the medium nor the surfaces adds nothing and reads no light */
     tyn__uniform uniforms[16];
     int nu = 0;

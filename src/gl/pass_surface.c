@@ -75,9 +75,11 @@ void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f)
                                    GL_COLOR_ATTACHMENT3, GL_COLOR_ATTACHMENT4};
     glDrawBuffers(5, bufs);
     tyn__gl_apply(&f->state, &state);
-    bool bounded = m && m->bounded; /* then the sky's ambient fog comes from sky.frag */
-    const float sky[4] = {m && !bounded ? (float)m->ambient[0] : 0.0f, m && !bounded ? (float)m->ambient[1] : 0.0f,
-                          m && !bounded ? (float)m->ambient[2] : 0.0f, 0.0f};
+    /* then the sky's ambient fog comes from sky.frag; none with the surfaces alone (the
+     * downsampled medium's) */
+    bool bounded = m && m->bounded && !f->surfaces_alone, fog = m && !m->bounded && !f->surfaces_alone;
+    const float sky[4] = {fog ? (float)m->ambient[0] : 0.0f, fog ? (float)m->ambient[1] : 0.0f,
+                          fog ? (float)m->ambient[2] : 0.0f, 0.0f};
     static const float far_away[4] = {INFINITY, 0, 0, 0}, zero4[4] = {0, 0, 0, 0};
     if (f->view) {
         import_depth(p, f);
@@ -89,7 +91,7 @@ void tyn__gl_surface_draw(tyn__gl_surface_pass *p, tyn__gl_frame *f)
     for (int i = 2; i < 5; i++) glClearBufferfv(GL_COLOR, i, zero4);
     glClearBufferfi(GL_DEPTH_STENCIL, 0, 0.0f, 0); /* reversed Z: 0 is the far plane */
     tyn__gl_set_mat4(&p->prog, TYN__U_VIEW_PROJ, f->view_proj);
-    tyn__gl_set_1i(&p->prog, TYN__U_SURFACE_TERMS, f->surface_terms);
+    tyn__gl_set_1i(&p->prog, TYN__U_SURFACE_TERMS, !f->surface_terms ? 0 : f->surfaces_alone ? 2 : 1);
     tyn__gl_frame_draw_objects(f, &p->prog, false);
     if (bounded) {
         static const tyn__gl_pass_state sky_state = {.no_depth_write = true, .blend = TYN__BLEND_ADD};

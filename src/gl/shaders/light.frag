@@ -308,7 +308,7 @@ void main()
         L += uScat * uLightI * (1.0 / (4.0 * PI_F)) * from_eye(pr, u, t, h, d);
     }
 #endif
-    if (kMedium && !(kMap && kVolumetric)) { /* --shadows map: the walls and the count above */
+    if (kMedium && !(kMap && kVolumetric) && !kAlone) { /* --shadows map: the walls and the count above */
         if (!kVolumetric) { cnt = 0; start = 0.0; }
 #if TYN_LIGHT_CUMULATIVE
         if (cnt == 0) Lc += cumulative(pr, t, h, d);
@@ -359,7 +359,7 @@ void main()
 #if TYN_LIGHT_REACH
         if (l > uReach) S = vec3(0.0); /* beyond the reach: the light adds nothing here */
 #endif
-        L += exp(-ext * dpath) * S;
+        L += kAlone ? S : exp(-ext * dpath) * S; /* alone: the composite attenuates it */
     }
     oColor = vec4(L, 1.0);
 }

@@ -35,6 +35,9 @@ const bool kVolumetric = TYN_LIGHT_VOLUMETRIC != 0; // volumetric shadows (full)
 const bool kIss = TYN_LIGHT_ISS != 0;              // indirect single scattering on surfaces
 const bool kShadows = TYN_LIGHT_SHADOWS != 0;      // the light has shadow volumes
 const bool kSurfaceTerms = TYN_LIGHT_SURFACE != 0; // the surfaces' terms (off: composite)
+const bool kAlone = TYN_LIGHT_ALONE != 0;          // the surfaces' light as it leaves them: no
+                                                   // in-scattering, no attenuation towards the eye
+                                                   // (a downsampled medium's full-resolution half)
 uniform float uDirect;     // 1: the surfaces' direct light; 0: their ISS alone (the caller's surfaces, composite_view)
 const bool kSortedOrder = TYN_LIGHT_SORTED != 0;   // --shadows sorted
 const bool kTable = TYN_LIGHT_TABLE != 0;          // the stretches from this light's table
