@@ -356,6 +356,31 @@ static void shadow_edges_on_surfaces_are_where_the_reference_has_them(void **sta
     if (!ok) fail_msg("window 640x360 without ISS: over 3e-4 relative L1 or 0.004 %% of pixels over 5 %%");
 }
 
+/* The stencil buffer's shadows (classic; a downsampled medium's surfaces) count a face
+ * where it is in front of the surface or at its depth: a lit surface lies on its own
+ * volume's sides along its silhouette as seen from the light, and where a view ray meets
+ * it at a grazing angle those faces shadowed it (paper-2 at 640 x 360: the cylinders' sides
+ * by the lamps, lit in the reference, black: 1.69e-3 relative L1). The faces are counted
+ * 2e-5 of their distance behind where they are, as the lists are (light.frag): 7.5e-4,
+ * the rest at 69 pixels (0.03 %) of terminators that GL and Embree put apart */
+static void classic_lit_surfaces_do_not_shadow_themselves(void **state)
+{
+    (void)state;
+    tyn_scene s;
+    tyn_error err;
+    tyn_test_load_scene("paper-2", &s);
+    s.has_medium = false; /* the reference of classic: no medium */
+    tyn_renderer_desc rd = {.mode = TYN_MODE_CLASSIC, .no_iss = true, .width = 640, .height = 360};
+    tyn_image a = render_twice(&s, &rd), b;
+    tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_OFF, .width = 640, .height = 360};
+    if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
+    bool ok = tyn_test_expect_image("paper-2 classic 640x360", &a, &b, 1e-3, 5e-4, NULL);
+    tyn_image_release(&a);
+    tyn_image_release(&b);
+    tyn_scene_release(&s);
+    if (!ok) fail_msg("paper-2 classic 640x360: over 1e-3 relative L1 or 0.05 %% of pixels over 5 %%");
+}
+
 /* rel L1 of a against b over the pixels (x, y) with x % n == n / 2 and y % n == n / 2 (in
  * GL's rows: the images' rows run top to bottom) when middles, over the others when not */
 static double blocks_rel_l1(const tyn_image *a, const tyn_image *b, int n, bool middles)
@@ -967,6 +992,7 @@ int main(void)
         cmocka_unit_test(a_pixel_crossed_by_180_faces_is_right),
         cmocka_unit_test(a_pixel_crossed_by_360_faces_is_right),
         cmocka_unit_test(shadow_edges_on_surfaces_are_where_the_reference_has_them),
+        cmocka_unit_test(classic_lit_surfaces_do_not_shadow_themselves),
         cmocka_unit_test(a_downsampled_medium_is_the_full_one_at_the_blocks_middles),
         cmocka_unit_test(full_sixteen_lights),
         cmocka_unit_test(a_lights_reach_drops_at_most_the_cutoff),

@@ -161,7 +161,7 @@ bool tyn__gl_shadow_create(tyn__gl_shadow_pass *p, const tyn__gl_frame *f, bool 
     snprintf(defines, sizeof defines, "%s#define TYN_SHADOW_SORTED %d\n", tyn__gl_slots_define, sorted ? 1 : 0);
     const tyn__gl_program_desc d = {"shadow.vert", "shadow.frag", NULL, defines, uniforms, sizeof uniforms / sizeof *uniforms};
     if (!tyn__gl_program_link(&d, &p->prog, err)) return false;
-    const tyn__gl_program_desc dc = {"shadow.vert", "stencil.frag", NULL, NULL, uniforms, 1};
+    const tyn__gl_program_desc dc = {"shadow.vert", "stencil.frag", NULL, "#define TYN_SHADOW_COUNT 1\n", uniforms, 1};
     if (!tyn__gl_program_link(&dc, &p->prog_count, err)) {
         tyn__gl_program_release(&p->prog);
         return false;

@@ -174,8 +174,8 @@ bool tyn__gl_program_link(const tyn__gl_program_desc *d, tyn__gl_program *out, t
     }
     GLuint p = glCreateProgram();
     if (d->vs) {
-        const char *vparts[] = {header, vs};
-        GLuint v = compile(GL_VERTEX_SHADER, vparts, 2, d->vs, err);
+        const char *vparts[] = {header, d->defines ? d->defines : "", vs}; /* the desc's defines too */
+        GLuint v = compile(GL_VERTEX_SHADER, vparts, 3, d->vs, err);
         if (!v) { glDeleteProgram(p); return false; }
         glAttachShader(p, v);
         glDeleteShader(v);
