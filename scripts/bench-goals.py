@@ -4,19 +4,23 @@
 usage: scripts/bench-goals.py BENCH.json [BENCH.json ...]
 
 Per scene and size: every method's median frame (ms) and relative L1 against the
-reference; ours is the fastest of full-no-iss and full-no-iss+reach that stays within
-1e-3 relative L1 and 0.5 % of pixels over 5 % (the goal's bar); against froxel-engine and
+reference; ours is the fastest of full-no-iss, full-no-iss+reach and the downsampled
+full-no-iss/2, /4, /2+refine and /4+refine (those that ran) that stays within 1e-3
+relative L1 and 0.5 % of pixels over 5 % (the goal's bar); against froxel-engine and
 raymarch-half its speed-up (their ms / ours) and how many times more exact it is (their
-rel L1 / ours); and full-no-iss / classic (and full / classic where `full` ran). The
+rel L1 / ours); and full-no-iss / classic, ours / classic (and full / classic where
+`full` ran). The
 results of several files are merged (a later file's result of the same scene, size and
 method wins).
 """
 import json
 import sys
 
-OURS = ("full-no-iss", "full-no-iss+reach")
+OURS = ("full-no-iss", "full-no-iss+reach", "full-no-iss/2", "full-no-iss/4", "full-no-iss/2+refine",
+        "full-no-iss/4+refine")
 PEERS = ("froxel-engine", "raymarch-half")
-COLUMNS = ("classic", "full-no-iss", "full-no-iss+reach", "full", "raymarch-half", "froxel-engine")
+COLUMNS = ("classic", "full-no-iss", "full-no-iss+reach", "full-no-iss/2", "full-no-iss/2+refine", "full-no-iss/4+refine",
+           "full", "raymarch-half", "froxel-engine")
 
 
 def main(paths):
@@ -45,8 +49,8 @@ def main(paths):
         print("| %s, %dx%d | %s |" % (key[0], key[1], key[2], " | ".join(cells)))
     print()
     print("| scene, size | ours | vs froxel-engine: faster, more exact | vs raymarch-half: faster, more exact "
-          "| full-no-iss / classic | full / classic |")
-    print("|---|---|---|---|---|---|")
+          "| full-no-iss / classic | ours / classic | full / classic |")
+    print("|---|---|---|---|---|---|---|")
     for key in order:
         row = results[key]
         ok = [row[m] for m in OURS if m in row and row[m]["rel_l1"] <= 1e-3 and row[m]["frac_over_5pct"] <= 0.005]
@@ -60,8 +64,7 @@ def main(paths):
             else:
                 cells.append("")
         c = row.get("classic")
-        for m in ("full-no-iss", "full"):
-            r = row.get(m)
+        for r in (row.get("full-no-iss"), ours, row.get("full")):
             cells.append("%.2f" % (r["frame_ms_median"] / c["frame_ms_median"]) if c and r else "")
         print("| %s, %dx%d | %s |" % (key[0], key[1], key[2], " | ".join(cells)))
 

@@ -6,7 +6,9 @@
 # not make), the volumetric shadows from cube maps (full-no-iss+map, 1024
 # texels per side: docs/shadow-map-volumes.md, a method for a GPU), the methods engines
 # ship (raymarch-64, froxel-160x90x64, and as engines configure them: raymarch-half,
-# froxel-engine), and the
+# froxel-engine), the paper's method with its medium at a quarter of the resolution in each
+# direction and its untrusted pixels drawn again (full-no-iss/4+refine, and /2+refine:
+# docs/downsampled-medium.md), and the
 # effect over an engine's frame at half resolution (classic+effect/2), headless through
 # EGL (the NVIDIA driver's EGL device when EGL_PLATFORM_SURFACELESS_MESA is not there),
 # 10 frames after 3 of warm-up.
@@ -24,6 +26,6 @@ bin=build/tyndall
 command -v nvidia-smi > /dev/null 2>&1 && nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv,noheader
 mkdir -p "$out"
 "$bin" bench --scenes paper-1,paper-2,paper-3,street-16 --sizes 1280x720,1920x1080 \
-    --methods classic,full-no-iss,full,full-no-iss+reach,full+occluded,full-no-iss+map,raymarch-64,raymarch-half,froxel-160x90x64,froxel-engine,classic+effect/2 \
+    --methods classic,full-no-iss,full,full-no-iss+reach,full+occluded,full-no-iss+map,full-no-iss/2+refine,full-no-iss/4+refine,raymarch-64,raymarch-half,froxel-160x90x64,froxel-engine,classic+effect/2 \
     --frames 10 --warmup 3 --reference no-iss --threads "$(nproc)" --no-plot --out "$out" --cache "$out/cache"
 cat "$out/bench.md"

@@ -23,7 +23,7 @@ j="$out/run/bench.json"
 check() { # a jq expression that must be true
     jq -e "$1" "$j" > /dev/null || fail "$2"
 }
-check '.results | length == 63' "expected 3 scenes x 21 methods"
+check '.results | length == 69' "expected 3 scenes x 23 methods"
 check '[.results[] | .frame_ms_median > 0 and .frame_ms_min > 0 and .frame_ms_min <= .frame_ms_median
         and .frame_ms_median <= .frame_ms_max and .frames >= 1] | all' "a frame time is missing, not positive or out of order"
 check '[.results[] | (.rel_l1 | type) == "number" and .rel_l1 >= 0 and (.p99_rel_error | type) == "number"
@@ -46,6 +46,13 @@ check '[.results[] | select(.method == "full-no-iss/2" or .method == "full-no-is
     "full-no-iss/2, /4 or full/2: its error against its twin is missing, zero or over 0.2"
 check '[.results[] | select(.method == "full-no-iss/2") | .rel_l1 < 0.1] | all' \
     "full-no-iss/2 over 10% of the reference"
+# refined, closer to its twin than without (the same scene)
+for s in paper-1 paper-2 paper-3; do
+    jq -e --arg s "$s" '[.results[] | select(.scene == $s)] as $r
+        | ($r[] | select(.method == "full-no-iss/2+refine") | .vs_twin_rel_l1)
+          < ($r[] | select(.method == "full-no-iss/2") | .vs_twin_rel_l1)' "$j" > /dev/null \
+        || fail "$s: full-no-iss/2+refine no closer to full-no-iss than full-no-iss/2"
+done
 # each light's reach: the cutoff recorded (1 % of the reference's mean radiance), and the
 # image within 1 % of the reference as full-no-iss is
 check '[.results[] | select(.method == "full-no-iss+reach") | .radiance_cutoff > 0 and .rel_l1 < 0.01] | all' \

@@ -404,16 +404,25 @@ static double blocks_rel_l1(const tyn_image *a, const tyn_image *b, int n, bool 
  * ISS and the attenuation at every pixel. At the blocks' middle pixels, whose rays the
  * low grid's are, the image is the full-resolution one's (the surfaces' shadows from the
  * stencil buffer instead of the lists: the same); elsewhere within the stated bounds of
- * the reference (the upsampling's error, measured at 160 x 120) */
+ * the reference (the upsampling's error, measured at 160 x 120). With medium_refine the
+ * pixels the upsampling cannot be trusted at are drawn again: the image then comes within
+ * `refined` of the full-resolution one everywhere. */
 static void a_downsampled_medium_is_the_full_one_at_the_blocks_middles(void **state)
 {
     (void)state;
-    static const struct { const char *scene; bool iss; int n; double mid, all, over; } cases[] = {
-        /* measured: paper-1 1.8e-2 (1.3 % of pixels over 5 %) and 6.9e-2 (7.4 %), window
-         * 1.3e-2 (3.5 %), ref-spot 3.8e-2 (3.8 %), ref-eye-in-shadow with ISS 7.8e-4 (0.06 %) */
-        {"paper-1", false, 2, 2e-4, 0.025, 0.02}, {"paper-1", false, 4, 2e-4, 0.09, 0.1},
-        {"window", false, 2, 2e-4, 0.02, 0.05},   {"ref-spot", false, 2, 2e-4, 0.05, 0.05},
-        {"ref-eye-in-shadow", true, 2, 2e-4, 1.2e-3, 0.002},
+    static const struct { const char *scene; bool iss; int n; float refine; double mid, all, over, refined; } cases[] = {
+        /* against the reference, measured: paper-1 1.8e-2 (1.3 % of pixels over 5 %) and
+         * 6.9e-2 (7.4 %), window 1.3e-2 (3.5 %), ref-spot 3.8e-2 (3.8 %), ref-eye-in-shadow
+         * with ISS 7.9e-4 (0.06 %); at the middles at most 5.5e-6 */
+        {"paper-1", false, 2, 0, 2e-5, 0.025, 0.02, 1}, {"paper-1", false, 4, 0, 2e-5, 0.09, 0.1, 1},
+        {"window", false, 2, 0, 2e-5, 0.02, 0.05, 1},   {"ref-spot", false, 2, 0, 2e-5, 0.05, 0.05, 1},
+        {"ref-eye-in-shadow", true, 2, 0, 2e-5, 1.2e-3, 0.002, 1},
+        /* refined (10 %), measured against the full-resolution image: 1.1e-3, 8.4e-4, 1.1e-3,
+         * 9.5e-4, 2.0e-4; against the reference 1.1e-3 (0.04 %), 8.8e-4 (0.09 %), 1.2e-3
+         * (0.15 %), 9.6e-4 (0.07 %), 2.3e-4 (0.06 %) */
+        {"paper-1", false, 2, 0.1f, 2e-5, 2e-3, 0.002, 2e-3}, {"paper-1", false, 4, 0.1f, 2e-5, 2e-3, 0.003, 2e-3},
+        {"window", false, 4, 0.1f, 2e-5, 2e-3, 0.003, 2e-3},  {"ref-spot", false, 2, 0.1f, 2e-5, 2e-3, 0.002, 2e-3},
+        {"ref-eye-in-shadow", true, 4, 0.1f, 2e-5, 5e-4, 0.002, 5e-4},
     };
     for (size_t k = 0; k < sizeof cases / sizeof cases[0]; k++) {
         tyn_scene s;
@@ -422,21 +431,24 @@ static void a_downsampled_medium_is_the_full_one_at_the_blocks_middles(void **st
         tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = !cases[k].iss, .width = 160, .height = 120};
         tyn_image full = render_twice(&s, &rd), low, ref;
         rd.medium_downsample = cases[k].n;
+        rd.medium_refine = cases[k].refine;
         low = render_twice(&s, &rd);
         tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = cases[k].iss ? TYN_REF_ISS_UNOCCLUDED : TYN_REF_ISS_OFF,
                           .width = 160, .height = 120};
         if (!tyn_ref_render(&s, &d, &ref, NULL, &err)) fail_msg("%s", err.msg);
         double mid = blocks_rel_l1(&low, &full, cases[k].n, true), rest = blocks_rel_l1(&low, &full, cases[k].n, false);
         char label[96];
-        snprintf(label, sizeof label, "%s medium_downsample %d iss %s", cases[k].scene, cases[k].n,
-                 cases[k].iss ? "on" : "off");
+        snprintf(label, sizeof label, "%s medium_downsample %d refine %g iss %s", cases[k].scene, cases[k].n,
+                 (double)cases[k].refine, cases[k].iss ? "on" : "off");
         tyn_image_metrics m;
         bool ok = tyn_test_expect_image(label, &low, &ref, cases[k].all, cases[k].over, &m);
+        double whole = blocks_rel_l1(&low, &full, 1, true);
         print_message("  %s: %.2e relative L1 against the full-resolution image at the blocks' middles, %.2e "
-                      "elsewhere; %.2e against the reference (%.2f %% of pixels over 5 %%)\n",
-                      label, mid, rest, m.rel_l1, 100 * m.frac_over_5);
+                      "elsewhere, %.2e in all; %.2e against the reference (%.2f %% of pixels over 5 %%)\n",
+                      label, mid, rest, whole, m.rel_l1, 100 * m.frac_over_5);
         assert_true(mid < cases[k].mid);
         assert_true(rest > 0); /* upsampled, not drawn at every pixel */
+        assert_true(whole < cases[k].refined);
         tyn_image_release(&full);
         tyn_image_release(&low);
         tyn_image_release(&ref);

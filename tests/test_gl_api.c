@@ -23,10 +23,13 @@
 #include "tyndall/gl.h"
 
 
+/* a mode's renderer; TYN_MODE_FULL_DOWNSAMPLED: full, its medium downsampled 2 x 2 and refined */
+#define TYN_MODE_FULL_DOWNSAMPLED ((tyn_render_mode)100)
 static tyn_renderer *make_mode(const tyn_scene *s, tyn_render_mode mode)
 {
     tyn_error err;
     tyn_renderer_desc d = {.mode = mode};
+    if (mode == TYN_MODE_FULL_DOWNSAMPLED) d = (tyn_renderer_desc){.mode = TYN_MODE_FULL, .medium_downsample = 2, .medium_refine = 0.1f};
     tyn_renderer *r = tyn_renderer_create(s, &d, &err);
     if (!r) fail_msg("%s", err.msg);
     return r;
@@ -803,30 +806,31 @@ static void under_caller_state(const caller_state *cs, const tyn_scene *s, tyn_r
 
 /* Depth writes off and GL_GREATER (and the rest of hostile_state), then 12 randomised
  * caller states: the same image as from a clean context and the state back, every call;
- * full (per-pixel lists) and classic (the stencil count) */
+ * full (per-pixel lists), classic (the stencil count) and full with its medium downsampled
+ * and refined (both, the upsampling's composite and its stencil marks) */
 static void a_callers_state_changes_nothing_and_comes_back(void **state)
 {
     tyn_scene s;
     tyn_test_load_scene("gl-api", &s);
-    static const tyn_render_mode modes[2] = {TYN_MODE_FULL, TYN_MODE_CLASSIC};
-    tyn_image want[2];
-    for (int m = 0; m < 2; m++) {
+    static const tyn_render_mode modes[3] = {TYN_MODE_FULL, TYN_MODE_CLASSIC, TYN_MODE_FULL_DOWNSAMPLED};
+    tyn_image want[3];
+    for (int m = 0; m < 3; m++) {
         tyn_renderer *clean = make_mode(&s, modes[m]);
         draw(clean, &want[m]);
         tyn_renderer_destroy(clean);
     }
     make_own_objects();
     caller_state hostile = hostile_state();
-    for (int m = 0; m < 2; m++) under_caller_state(&hostile, &s, modes[m], &want[m]);
+    for (int m = 0; m < 3; m++) under_caller_state(&hostile, &s, modes[m], &want[m]);
     print_message("a hostile caller's state: the same image, the state back after every call\n");
     tyn_rng g = {12345};
     for (int round = 0; round < 12; round++) {
         caller_state cs = random_state(&g);
-        under_caller_state(&cs, &s, modes[round % 2], &want[round % 2]);
+        under_caller_state(&cs, &s, modes[round % 3], &want[round % 3]);
     }
     print_message("12 randomised caller states: the same image, the state back after every call\n");
     delete_own_objects();
-    for (int m = 0; m < 2; m++) tyn_image_release(&want[m]);
+    for (int m = 0; m < 3; m++) tyn_image_release(&want[m]);
     tyn_scene_release(&s);
 }
 
@@ -973,9 +977,9 @@ static void the_api_refuses_null_and_what_the_loader_refuses(void **state)
     m.bounds_min[0] = -1e300; m.bounds_max[0] = 1; m.bounds_min[1] = m.bounds_min[2] = -1; m.bounds_max[1] = m.bounds_max[2] = 1;
     REFUSED(tyn_renderer_set_medium(r, &m, &err));
     /* a downsampled medium: 0 to 4, with tyndall's medium, shadow volumes, the unoccluded ISS */
-    REFUSED(tyn_renderer_set_medium_downsample(r, 5, &err));
+    REFUSED(tyn_renderer_set_medium_downsample(r, 5, 0, &err));
     assert_non_null(strstr(err.msg, "medium_downsample"));
-    REFUSED(tyn_renderer_set_medium_downsample(r, -1, &err));
+    REFUSED(tyn_renderer_set_medium_downsample(r, -1, 0, &err));
     REFUSED(tyn_renderer_create(&s, &(tyn_renderer_desc){.width = 40, .height = 30, .mode = TYN_MODE_CLASSIC,
                                                         .medium_downsample = 2}, &err));
     REFUSED(tyn_renderer_create(&s, &(tyn_renderer_desc){.width = 40, .height = 30, .shadows = TYN_SHADOWS_MAP,
@@ -983,12 +987,14 @@ static void the_api_refuses_null_and_what_the_loader_refuses(void **state)
     REFUSED(tyn_renderer_create(&s, &(tyn_renderer_desc){.width = 40, .height = 30, .iss = TYN_ISS_OCCLUDED,
                                                         .medium_downsample = 4}, &err));
     /* allowed, then a mode that has no medium of tyndall's: the draw says why it fails */
-    assert_true(tyn_renderer_set_medium_downsample(r, 2, &err));
+    REFUSED(tyn_renderer_set_medium_downsample(r, 2, NAN, &err));
+    REFUSED(tyn_renderer_set_medium_downsample(r, 2, -0.1f, &err));
+    assert_true(tyn_renderer_set_medium_downsample(r, 2, 0.1f, &err));
     tyn_renderer_set_mode(r, TYN_MODE_RAYMARCH, true);
     REFUSED(tyn_renderer_draw(r, &err));
     assert_non_null(strstr(err.msg, "medium_downsample"));
     tyn_renderer_set_mode(r, TYN_MODE_FULL, false);
-    assert_true(tyn_renderer_set_medium_downsample(r, 0, &err));
+    assert_true(tyn_renderer_set_medium_downsample(r, 0, 0, &err));
     draw(r, &after);
     assert_memory_equal(before.data, after.data, sizeof(float) * 3 * (size_t)before.width * before.height);
     assert_int_equal(tyn_renderer_num_lights(r), s.num_lights);

@@ -20,6 +20,7 @@ typedef struct method {
     int steps, fx[3];
     bool effect;                    /* an engine's frame (classic) + tyn_renderer_composite_view */
     int downsample;                 /* effect: tyn_view.downsample; FULL: medium_downsample */
+    float refine;                   /* FULL, downsampled: medium_refine */
     const char *twin;               /* downsampled: the method at every pixel that its image is
                                      * compared with (the upsampling's own error) */
     double cutoff;                  /* > 0: radiance_cutoff, this fraction of the reference's mean
@@ -31,7 +32,7 @@ typedef struct method {
     tyn_iss_method iss;             /* FULL: the paper's ISS, or the occluded one */
 } method;
 
-enum { NMETHODS = 21, MAX_LIST = 16 };
+enum { NMETHODS = 23, MAX_LIST = 16 };
 
 typedef struct result {
     const char *scene;

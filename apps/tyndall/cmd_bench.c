@@ -60,6 +60,12 @@ const method METHODS[] = {
     {.name = "full-no-iss/2", .mode = TYN_MODE_FULL, .no_iss = true, .downsample = 2, .twin = "full-no-iss"},
     {.name = "full-no-iss/4", .mode = TYN_MODE_FULL, .no_iss = true, .downsample = 4, .twin = "full-no-iss"},
     {.name = "full/2", .mode = TYN_MODE_FULL, .downsample = 2, .twin = "full"},
+    /* and the pixels the upsampling cannot be trusted at drawn again at every pixel
+     * (medium_refine: their low texels disagree with their depth or differ by > 10 %) */
+    {.name = "full-no-iss/2+refine", .mode = TYN_MODE_FULL, .no_iss = true, .downsample = 2, .refine = 0.1f,
+     .twin = "full-no-iss"},
+    {.name = "full-no-iss/4+refine", .mode = TYN_MODE_FULL, .no_iss = true, .downsample = 4, .refine = 0.1f,
+     .twin = "full-no-iss"},
 };
 _Static_assert(sizeof METHODS / sizeof METHODS[0] == NMETHODS, "NMETHODS counts METHODS (bench.h)");
 
@@ -109,7 +115,10 @@ static void help(FILE *f)
             "                     in each direction: tyn_view.downsample), full-no-iss/2,\n"
             "                     full-no-iss/4, full/2 (the medium's terms downsampled 2 or 4\n"
             "                     times, the surfaces, their shadows and ISS at every pixel:\n"
-            "                     medium_downsample) (default all)\n"
+            "                     medium_downsample), full-no-iss/2+refine, full-no-iss/4+refine\n"
+            "                     (and the pixels whose low texels disagree with their depth or\n"
+            "                     differ by over 10 %% drawn again at every pixel: medium_refine)\n"
+            "                     (default all)\n"
             );
     fprintf(f,
             "  --frames N         timed frames per method (default 30), --warmup N before (5)\n"
@@ -212,7 +221,7 @@ static int parse(int argc, char **argv, options *o, char *lists[3])
             lists[2] = strdup(v);
             char *items[NMETHODS];
             int n = split(lists[2], items, NMETHODS);
-            if (n <= 0) return fail_usage(a, "1 to 21 methods, comma-separated", v);
+            if (n <= 0) return fail_usage(a, "1 to 23 methods, comma-separated", v);
             for (int m = 0; m < NMETHODS; m++) o->use[m] = false;
             for (int k = 0; k < n; k++) {
                 int m = 0;
@@ -222,7 +231,8 @@ static int parse(int argc, char **argv, options *o, char *lists[3])
                                          "full+occluded, full-no-iss+map, "
                                          "raymarch-16/32/64/128, raymarch-half, "
                                          "froxel-160x90x64, froxel-240x135x64, froxel-engine, classic+effect, classic+effect/2, "
-                                         "classic+effect/4, full-no-iss/2, full-no-iss/4, full/2", items[k]);
+                                         "classic+effect/4, full-no-iss/2, full-no-iss/4, full/2, full-no-iss/2+refine, "
+                                         "full-no-iss/4+refine", items[k]);
                 o->use[m] = true;
             }
         } else if (!strcmp(a, "--frames")) {
@@ -294,7 +304,7 @@ static bool run_method(tyn_renderer *r, const tyn_scene *s, const options *o, in
     tyn_renderer_set_mode(r, m->mode, m->no_iss);
     tyn_renderer_set_iss(r, m->iss);
     if (!tyn_renderer_set_baseline(r, &b, &err) || !tyn_renderer_set_shadows(r, m->shadows, &err) ||
-        !tyn_renderer_set_medium_downsample(r, m->effect ? 0 : m->downsample, &err))
+        !tyn_renderer_set_medium_downsample(r, m->effect ? 0 : m->downsample, m->refine, &err))
         goto fail;
     double mean = 0; /* of the reference's pixels (its sample's) */
     size_t nmean = 0;

@@ -18,7 +18,7 @@ static void help(FILE *f)
     fprintf(f,
             "usage: tyndall render SCENE -o OUT.{png,pfm,hdr} [--mode classic|scatter|full|all|raymarch|froxel]\n"
             "                      [--no-iss] [--iss occluded|unoccluded] [--cutoff E] [--steps N] [--froxels WxHxD] [--froxel-tile N]\n"
-            "                      [--temporal] [--march-downsample N] [--medium-downsample N] [--shadow-map N]\n"
+            "                      [--temporal] [--march-downsample N] [--medium-downsample N [--medium-refine F]] [--shadow-map N]\n"
             "                      [--shadows exact|sorted|map] [--dss table|exact] [--width W --height H] [--time T]\n"
             "                      [--frames N --fps F] [--exposure E|auto]\n"
             "                      [--extinction K] [--albedo A] [--phase-g G]\n"
@@ -44,6 +44,9 @@ static void help(FILE *f)
             "                   shadows and the ambient fog at one pixel per N x N block (2..4),\n"
             "                   upsampled by depth; the surfaces, their shadows and ISS and the\n"
             "                   attenuation stay exact at every pixel (default 1: every pixel)\n"
+            "  --medium-refine F  with it: the pixels whose low texels disagree with their depth\n"
+            "                   or differ by more than F of their mean (e.g. 0.1) drawn again at\n"
+            "                   full resolution (default 0: none; docs/downsampled-medium.md)\n"
             "  --froxels WxHxD  froxel grid: screen tiles across, down, depth slices (default 160x90x64)\n"
             "  --froxel-tile N  one froxel per N x N pixels instead (engines: 8); the depth from --froxels\n"
             "  --temporal       froxels as engines ship them: each frame injected at a jittered point\n"
@@ -159,6 +162,15 @@ int tyn_cmd_render(int argc, char **argv)
             i++;
         } else if (!strcmp(a, "--medium-downsample")) {
             if (!tyn_cli_parse_int("render", a, v, 1, 4, &d.medium_downsample)) return TYN_EXIT_USAGE;
+            i++;
+        } else if (!strcmp(a, "--medium-refine")) {
+            char *end = NULL;
+            double x = v ? strtod(v, &end) : NAN;
+            if (!v || end == v || *end || !(x >= 0) || !isfinite(x) || x > 1e6) {
+                fprintf(stderr, "tyndall render: --medium-refine: expected a fraction >= 0, got '%s'\n", v ? v : "");
+                return TYN_EXIT_USAGE;
+            }
+            d.medium_refine = (float)x;
             i++;
         } else if (!strcmp(a, "--froxel-tile")) {
             if (!tyn_cli_parse_int("render", a, v, 2, 64, &d.baseline.froxel_tile)) return TYN_EXIT_USAGE;

@@ -117,9 +117,14 @@ typedef struct tyn_renderer_desc {
      * every pixel by depth-aware upsampling, as composite_view does (tyn_view.downsample),
      * while the surfaces, their shadows (in the stencil buffer) and their ISS, and the
      * transmittance towards the eye, stay exact at every pixel: the engines' lever
-     * (docs/gl-renderer.md gives its cost and error). Not composite or composite_view,
-     * whose view says its own downsample. */
+     * (docs/downsampled-medium.md gives its cost and error). Not composite or
+     * composite_view, whose view says its own downsample. */
     int medium_downsample;
+    /* with medium_downsample: > 0: a pixel whose low texels disagree with its depth, or
+     * whose low texels' medium differs by more than this fraction of their mean, gets its
+     * in-scattering at full resolution (the crossings and the light pass at those pixels
+     * alone); 0: the upsampling everywhere */
+    float medium_refine;
 } tyn_renderer_desc;
 
 /* An engine's own cube shadow map of a point or spot light, for TYN_SHADOWS_MAP
@@ -187,10 +192,11 @@ bool tyn_renderer_set_light_shadow_map(tyn_renderer *r, int index, const tyn_lig
  * draws the maps it lacks); SORTED only on a renderer made with it (its shadow pass
  * ranks faces), and from it only to itself (checked). */
 bool tyn_renderer_set_shadows(tyn_renderer *r, tyn_shadow_method shadows, tyn_error *err);
-/* tyn_renderer_desc.medium_downsample for the next frames (checked: 0 to 4; 2 to 4 with
- * the renderer's mode, shadows and ISS as they are now: a later set_mode, set_shadows or
- * set_iss that no longer allows it makes tyn_renderer_draw fail and say why) */
-bool tyn_renderer_set_medium_downsample(tyn_renderer *r, int n, tyn_error *err);
+/* tyn_renderer_desc.medium_downsample and medium_refine for the next frames (checked: n
+ * 0 to 4, 2 to 4 with the renderer's mode, shadows and ISS as they are now, refine finite
+ * and >= 0: a later set_mode, set_shadows or set_iss that no longer allows it makes
+ * tyn_renderer_draw fail and say why) */
+bool tyn_renderer_set_medium_downsample(tyn_renderer *r, int n, float refine, tyn_error *err);
 /* tyn_renderer_desc.radiance_cutoff for the next frames (checked: finite, >= 0). */
 bool tyn_renderer_set_radiance_cutoff(tyn_renderer *r, float radiance, tyn_error *err);
 /* A new size: remakes only the per-size targets (the float target, G-buffer, depth and

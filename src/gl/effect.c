@@ -80,6 +80,11 @@ static bool downsample_ok(const tyn_renderer_desc *d, tyn_error *err)
         tyn__set_error(err, "renderer: medium_downsample: expected 0 or 1 (every pixel), 2, 3 or 4, got %d", n);
         return false;
     }
+    if (!(d->medium_refine >= 0) || !isfinite(d->medium_refine)) {
+        tyn__set_error(err, "renderer: medium_refine: expected a finite fraction >= 0 (0: none), got %g",
+                       (double)d->medium_refine);
+        return false;
+    }
     if (n <= 1) return true;
     const char *why = d->mode != TYN_MODE_FULL && d->mode != TYN_MODE_SCATTER ? "a mode with tyndall's medium (full or scatter)"
                       : d->shadows == TYN_SHADOWS_MAP                      ? "shadow volumes (shadows EXACT or SORTED, not MAP)"
@@ -239,7 +244,7 @@ void tyn__effect_destroy(tyn_renderer *r)
     tyn__gl_caller_state saved;
     tyn__effect_enter(r, &saved);
     release_sizes(r);
-    glDeleteFramebuffers(1, &r->fbo_own_color);
+    glDeleteFramebuffers(1, &r->fbo_own);
     tyn__gl_baselines_destroy(&r->baselines);
     tyn__gl_present_destroy(&r->present);
     tyn__gl_light_destroy(&r->light);
@@ -288,13 +293,15 @@ bool tyn_renderer_set_radiance_cutoff(tyn_renderer *r, float radiance, tyn_error
     return true;
 }
 
-bool tyn_renderer_set_medium_downsample(tyn_renderer *r, int n, tyn_error *err)
+bool tyn_renderer_set_medium_downsample(tyn_renderer *r, int n, float refine, tyn_error *err)
 {
     if (!tyn__have(r, "renderer", err)) return false;
     tyn_renderer_desc d = r->desc;
     d.medium_downsample = n;
+    d.medium_refine = refine;
     if (!downsample_ok(&d, err)) return false;
     r->desc.medium_downsample = n;
+    r->desc.medium_refine = refine;
     return true;
 }
 
@@ -583,12 +590,15 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
 }
 
 /* what a draw's passes add: everything (draw), the medium's terms only (composite,
- * composite_view, a downsampled medium's low half) or the surfaces alone (its full half) */
-typedef enum { DRAW_ALL, DRAW_MEDIUM, DRAW_SURFACES } draw_what;
+ * composite_view, a downsampled medium's low half), the surfaces alone (its full half) or
+ * the medium's terms only where the stencil is 1, over the frame as it is (its refined
+ * pixels: no surface pass, the G-buffer and the depth of its surfaces' draw; a frame
+ * whose crossings overflowed is not drawn again but says so in r->refine_grew) */
+typedef enum { DRAW_ALL, DRAW_MEDIUM, DRAW_SURFACES, DRAW_REFINE } draw_what;
 
 static bool draw_passes(tyn_renderer *r, draw_what what, const tyn__gl_view *view, tyn_error *err)
 {
-    bool medium_only = what == DRAW_MEDIUM;
+    bool medium_only = what == DRAW_MEDIUM || what == DRAW_REFINE;
     double t_start = tyn__now_seconds(), t_cpu = 0;
     /* (the medium and the lights were checked when they were set: set_medium, add_light,
      * set_light, or the scene's load for its animation) */
@@ -606,6 +616,8 @@ static bool draw_passes(tyn_renderer *r, draw_what what, const tyn__gl_view *vie
     f->surface_terms = !medium_only || caller_iss;
     f->direct_terms = !medium_only;
     f->surfaces_alone = what == DRAW_SURFACES && medium;
+    f->refine = what == DRAW_REFINE;
+    r->refine_grew = false;
     tyn__gl_caller_state saved;
     tyn__gl_enter(&r->debug, &saved, &f->state);
     /* draw and composite at the renderer's own size, whatever size the last view had */
@@ -625,7 +637,13 @@ static bool draw_passes(tyn_renderer *r, draw_what what, const tyn__gl_view *vie
     for (int attempt = 0; attempt < 4; attempt++) {
         tyn__gl_frame_begin(f);
         tyn__gl_frame_stamp(f, TYN__STAMP_START);
-        tyn__gl_surface_draw(&r->surface, f);
+        if (f->refine) { /* over the frame as it is */
+            glBindFramebuffer(GL_FRAMEBUFFER, f->fbo);
+            glViewport(0, 0, f->width, f->height);
+            tyn__gl_frame_stamp(f, TYN__STAMP_SURFACE);
+        } else {
+            tyn__gl_surface_draw(&r->surface, f);
+        }
         r->timing.volumes_rebuilt = r->timing.volumes_reused = r->timing.caster_volumes_rebuilt = 0;
         t_cpu = 0;
         if (baseline) {
@@ -635,8 +653,10 @@ static bool draw_passes(tyn_renderer *r, draw_what what, const tyn__gl_view *vie
         ok = light_passes(r, &t_cpu, err);
         bool grew = ok && tyn__gl_shadow_overflowed(&r->shadow, r->num_lights);
         if (ok && r->desc.shadows == TYN_SHADOWS_MAP) grew |= tyn__gl_map_overflowed(&r->map, r->num_lights);
-        if (!grew) break;
+        r->refine_grew = grew && f->refine;
+        if (!grew || f->refine) break;
     }
+    f->refine = false;
     glFinish();
     r->timing.frame_ms = 1e3 * (tyn__now_seconds() - t_start);
     tyn__gl_frame_read_stamps(f, &r->timing.gpu_surface_ms, &r->timing.gpu_shadow_ms, &r->timing.gpu_light_ms);
@@ -665,40 +685,61 @@ static void own_view(const tyn_renderer *r, int n, tyn__gl_view *v)
     tyn__gl_view_downsample(v);
 }
 
-/* medium_downsample: the surfaces alone at every pixel, their shadows in the stencil
- * buffer; the medium's terms at the low size from the frame's own depth; composited by
- * the upsampling present into the frame's colour (colour = medium + colour x T), so
- * that read, texture and present give the whole image at the renderer's size */
+/* timing's GPU and CPU figures with add's added */
+static void timing_add(tyn_frame_timing *timing, const tyn_frame_timing *add)
+{
+    timing->gpu_surface_ms += add->gpu_surface_ms;
+    timing->gpu_shadow_ms += add->gpu_shadow_ms;
+    timing->gpu_light_ms += add->gpu_light_ms;
+    timing->cpu_volumes_ms += add->cpu_volumes_ms;
+    timing->volumes_rebuilt += add->volumes_rebuilt;
+    timing->caster_volumes_rebuilt += add->caster_volumes_rebuilt;
+}
+
+/* medium_downsample (docs/downsampled-medium.md): the surfaces alone at every pixel, their
+ * shadows in the stencil buffer; the medium's terms at the low size from the frame's own
+ * depth; composited by the upsampling present into the frame's colour (colour = medium +
+ * colour x T); with medium_refine, the pixels the upsampling cannot be trusted at marked
+ * and their in-scattering drawn at every pixel. The own size is current afterwards, so
+ * that read, texture and present give the whole image. */
 static bool draw_downsampled(tyn_renderer *r, tyn_error *err)
 {
     double t0 = tyn__now_seconds();
-    if (!draw_passes(r, DRAW_SURFACES, NULL, err)) return false;
-    tyn_frame_timing full = r->timing;
-    tyn__gl_view v;
-    own_view(r, r->desc.medium_downsample, &v);
-    GLuint color = r->frame.tex_color;
-    tyn__gl_caller_state saved;
-    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
-    if (!r->fbo_own_color) glCreateFramebuffers(1, &r->fbo_own_color);
-    /* the colour alone: the composite reads the depth that shares the frame's framebuffer */
-    glNamedFramebufferTexture(r->fbo_own_color, GL_COLOR_ATTACHMENT0, color, 0);
-    bool ok = use_size(r, v.low[0], v.low[1], err);
-    if (!tyn__gl_leave(&r->debug, &saved, "render", ok ? err : NULL) || !ok) return false;
-    ok = draw_passes(r, DRAW_MEDIUM, &v, err) &&
-         present(r, r->fbo_own_color, 0, 0, v.viewport[2], v.viewport[3], 1.0f, TYN__PRESENT_COMPOSITE, &v, err);
-    tyn_frame_timing low = r->timing;
-    tyn__gl_enter(&r->debug, &saved, &r->frame.state);
-    bool back = use_size(r, r->size[0], r->size[1], err); /* kept: a swap */
-    glFinish();
-    if (!tyn__gl_leave(&r->debug, &saved, "render", ok && back ? err : NULL) || !ok || !back) return false;
-    r->timing = full;
+    float refine = r->desc.medium_refine;
+    tyn_frame_timing sum = {0};
+    /* a refinement whose crossings overflowed the nodes: the frame drawn again (the
+     * buffer only grows) */
+    for (int attempt = 0; attempt < 4; attempt++) {
+        if (!draw_passes(r, DRAW_SURFACES, NULL, err)) return false;
+        sum = r->timing;
+        tyn__gl_view v;
+        own_view(r, r->desc.medium_downsample, &v);
+        GLuint color = r->frame.tex_color, depth = r->frame.tex_depth, dist = r->frame.tex_dist, fbo = r->frame.fbo;
+        tyn__gl_caller_state saved;
+        tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+        if (!r->fbo_own) glCreateFramebuffers(1, &r->fbo_own);
+        /* the colour and the stencil; not the distance, which the composite reads */
+        glNamedFramebufferTexture(r->fbo_own, GL_COLOR_ATTACHMENT0, color, 0);
+        glNamedFramebufferTexture(r->fbo_own, GL_DEPTH_STENCIL_ATTACHMENT, depth, 0);
+        bool ok = use_size(r, v.low[0], v.low[1], err);
+        if (!tyn__gl_leave(&r->debug, &saved, "render", ok ? err : NULL) || !ok) return false;
+        ok = draw_passes(r, DRAW_MEDIUM, &v, err);
+        timing_add(&sum, &r->timing);
+        tyn__gl_enter(&r->debug, &saved, &r->frame.state);
+        /* the refinement's marks; the caller's references read with the own size's framebuffer
+         * bound, which has been drawn to (Mesa reads them clamped to the stencil bits of a
+         * framebuffer it has validated, and fbo_own's attachments are new) */
+        tyn__gl_save_stencil(&saved, fbo);
+        if (ok) tyn__gl_present_own(&r->present, &r->frame, r->fbo_own, dist, &v, refine);
+        bool back = use_size(r, r->size[0], r->size[1], err); /* kept: a swap */
+        if (!tyn__gl_leave(&r->debug, &saved, "render", ok && back ? err : NULL) || !ok || !back) return false;
+        if (!(refine > 0)) break;
+        if (!draw_passes(r, DRAW_REFINE, NULL, err)) return false;
+        timing_add(&sum, &r->timing);
+        if (!r->refine_grew) break;
+    }
+    r->timing = sum;
     r->timing.frame_ms = 1e3 * (tyn__now_seconds() - t0);
-    r->timing.gpu_surface_ms += low.gpu_surface_ms;
-    r->timing.gpu_shadow_ms += low.gpu_shadow_ms;
-    r->timing.gpu_light_ms += low.gpu_light_ms;
-    r->timing.cpu_volumes_ms += low.cpu_volumes_ms;
-    r->timing.volumes_rebuilt += low.volumes_rebuilt;
-    r->timing.caster_volumes_rebuilt += low.caster_volumes_rebuilt;
     return true;
 }
 

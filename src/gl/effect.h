@@ -56,7 +56,9 @@ struct tyn_renderer {
     /* the per-size state of other sizes that views used, kept for their next turn */
     tyn__gl_size_state sizes[TYN__VIEW_SIZES - 1];
     unsigned long size_clock;
-    GLuint fbo_own_color;           /* medium_downsample: the own size's colour alone, composited into */
+    GLuint fbo_own;                 /* medium_downsample: the own size's colour and depth-stencil,
+                                     * composited into (the distance, which it reads, not attached) */
+    bool refine_grew;               /* the last DRAW_REFINE's crossings overflowed the nodes */
     /* the scene layer's (renderer.c): NULL for an effect made from a desc */
     const tyn_scene *scene;
     tyn_transform *transforms;      /* set_time's: the scene's objects' and lights at the time, */

@@ -24,7 +24,7 @@ typedef enum tyn__uniform {
     TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT, TYN__U_SPOT_DIR, TYN__U_SPOT_COS, TYN__U_SPOT_LAYER, TYN__U_SPOT_BINS,
     TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH, TYN__U_DIRECT, TYN__U_CALLER_SURFACES, TYN__U_DOWNSAMPLE,
     TYN__U_REACH, TYN__U_JITTER, TYN__U_PREV_VIEW_PROJ, TYN__U_PREV_SLICES, TYN__U_LATTICE, TYN__U_MAP_LAYER, TYN__U_FACE, TYN__U_IMPORT,
-    TYN__U_SUN_SPACE, TYN__U_SUN_INV, TYN__U_SUN_FOOT, TYN__U_PROBE,
+    TYN__U_SUN_SPACE, TYN__U_SUN_INV, TYN__U_SUN_FOOT, TYN__U_PROBE, TYN__U_REFINE,
     TYN__U_COUNT
 } tyn__uniform;
 
@@ -34,7 +34,8 @@ typedef enum tyn__uniform {
  * (samplers and images are bound in the GLSL), no other. */
 typedef struct tyn__gl_program_desc {
     const char *vs, *main, *extra;
-    const char *defines;        /* "#define ..." lines before everything else, or NULL */
+    const char *defines;        /* "#define ..." lines before everything else (the vertex
+                                 * shader's too), or NULL */
     const tyn__uniform *uniforms;
     int num_uniforms;
 } tyn__gl_program_desc;
@@ -78,7 +79,7 @@ extern long tyn__gl_programs_linked;
 
 /* What a pass declares of the fixed-function state; zero is the neutral state. */
 typedef enum tyn__blend { TYN__BLEND_NONE, TYN__BLEND_ADD, TYN__BLEND_COMPOSITE } tyn__blend;
-typedef enum { TYN__STENCIL_OFF, TYN__STENCIL_COUNT, TYN__STENCIL_EQUAL } tyn__stencil;
+typedef enum { TYN__STENCIL_OFF, TYN__STENCIL_COUNT, TYN__STENCIL_EQUAL, TYN__STENCIL_MARK } tyn__stencil;
 typedef struct tyn__gl_pass_state {
     bool depth_test;            /* with GL_LESS, or GL_LEQUAL if depth_lequal */
     bool depth_lequal;
@@ -89,7 +90,8 @@ typedef struct tyn__gl_pass_state {
     tyn__blend blend;           /* ADD: ONE, ONE; COMPOSITE: ONE, SRC1_COLOR (alpha ZERO, ONE) */
     tyn__stencil stencil;       /* COUNT: front faces increment, back faces decrement (wrapping)
                                  * where the depth test passes; EQUAL: only where the stencil
-                                 * equals stencil_ref, unchanged */
+                                 * equals stencil_ref, unchanged; MARK: stencil_ref written
+                                 * wherever a fragment is drawn */
     int stencil_ref;
     bool scissor;               /* only inside scissor_box (x, y, w, h): a light's reach */
     int scissor_box[4];
@@ -245,6 +247,9 @@ typedef struct tyn__gl_frame {
                                      * attenuated towards the eye, no in-scattering and no ambient
                                      * fog, their shadows in the stencil buffer: the full-resolution
                                      * half of a downsampled medium (tyn_renderer_desc.medium_downsample) */
+    bool refine;                    /* the medium's terms only where the stencil is 1 (the
+                                     * shadow and light passes): a downsampled medium's pixels the
+                                     * upsampling could not be trusted at */
     bool direct_terms;              /* with surface_terms: the lights' direct light too (false: the
                                      * caller's surfaces in composite_view get the ISS alone) */
     /* filled by tyn__gl_frame_begin */
@@ -672,6 +677,8 @@ void tyn__gl_map_destroy(tyn__gl_map_pass *mp);
 typedef struct tyn__gl_present_pass {
     tyn__gl_program prog;
     tyn__gl_program upsample;       /* a downsampled view's composite (present.frag with TYN_UPSAMPLE) */
+    tyn__gl_program own, own_mark, own_fog; /* tyndall's own frame's (TYN_OWN): the composite, the
+                                     * pixels to refine into the stencil, their ambient fog */
     GLuint sampler;                 /* nearest, no comparison: the caller's depth texture */
 } tyn__gl_present_pass;
 enum { TYN__PRESENT_LINEAR, TYN__PRESENT_SRGB, TYN__PRESENT_COMPOSITE };
@@ -681,6 +688,14 @@ void tyn__gl_present_destroy(tyn__gl_present_pass *p);
  * at the caller's every pixel from its depth texture, the medium upsampled */
 void tyn__gl_present_draw(tyn__gl_present_pass *p, tyn__gl_frame *f, unsigned framebuffer, int x, int y, int w, int h,
                           float exposure, int mode, const tyn__gl_view *view);
+/* medium_downsample (docs/downsampled-medium.md): the low size's medium (f's targets now)
+ * composited over the own frame's colour in fbo (its colour and depth-stencil: the own
+ * size's), upsampled by depth read from dist (the own size's distance texture); with
+ * refine > 0 the pixels the upsampling cannot be trusted at are marked 1 in the stencil
+ * (the others 0) and get only their ambient fog and T, for the light pass to add their
+ * in-scattering at every pixel */
+void tyn__gl_present_own(tyn__gl_present_pass *p, tyn__gl_frame *f, GLuint fbo, GLuint dist, const tyn__gl_view *view,
+                         float refine);
 /* the caller's depth's mapping, as depth_import.frag's and present.frag's uDepthMap,
  * uOurDepth and uDownsample read it */
 void tyn__gl_view_uniforms(const tyn__gl_program *g, const tyn__gl_view *v, const tyn__gl_eye *e);

@@ -200,6 +200,10 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
         st.stencil = TYN__STENCIL_EQUAL;
         st.stencil_ref = (256 - flags.eye_count % 256) % 256;
     }
+    if (f->refine) { /* only the pixels to refine */
+        st.stencil = TYN__STENCIL_EQUAL;
+        st.stencil_ref = 1;
+    }
     tyn__gl_scissor_to(&st, &flags.reach); /* only where the light's reach can be seen */
     tyn__gl_apply(&f->state, &st);
     /* with the crossings' lists, the pixels with more than the pass sorts at once are left

@@ -428,6 +428,10 @@ size_t tyn__gl_shadow_draw(tyn__gl_shadow_pass *p, tyn__gl_frame *f, int li, boo
     }
     tyn__gl_pass_state st = state;
     tyn__gl_scissor_to(&st, reach);
+    if (f->refine) { /* only the pixels to refine (early_fragment_tests: before the shader) */
+        st.stencil = TYN__STENCIL_EQUAL;
+        st.stencil_ref = 1;
+    }
     tyn__gl_apply(&f->state, &st);
     glBindImageTexture(0, p->tex_count, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);
     glBindImageTexture(5, p->tex_overflow, 0, GL_FALSE, 0, GL_READ_WRITE, GL_R32UI);

@@ -212,12 +212,15 @@ void tyn__gl_apply(tyn__gl_pass_state *cache, const tyn__gl_pass_state *want)
         glDepthFunc(want->reversed_z ? (want->depth_lequal ? GL_GEQUAL : GL_GREATER) : (want->depth_lequal ? GL_LEQUAL : GL_LESS));
     if (cache->no_depth_write != want->no_depth_write) glDepthMask(want->no_depth_write ? GL_FALSE : GL_TRUE);
     if (cache->depth_clamp != want->depth_clamp) enable_if(GL_DEPTH_CLAMP, want->depth_clamp);
-    if (cache->stencil != want->stencil || (want->stencil == TYN__STENCIL_EQUAL && cache->stencil_ref != want->stencil_ref)) {
+    if (cache->stencil != want->stencil || (want->stencil >= TYN__STENCIL_EQUAL && cache->stencil_ref != want->stencil_ref)) {
         enable_if(GL_STENCIL_TEST, want->stencil != TYN__STENCIL_OFF);
         if (want->stencil == TYN__STENCIL_COUNT) {
             glStencilFunc(GL_ALWAYS, 0, 0xff);
             glStencilOpSeparate(GL_FRONT, GL_KEEP, GL_KEEP, GL_INCR_WRAP);
             glStencilOpSeparate(GL_BACK, GL_KEEP, GL_KEEP, GL_DECR_WRAP);
+        } else if (want->stencil == TYN__STENCIL_MARK) {
+            glStencilFunc(GL_ALWAYS, want->stencil_ref & 0xff, 0xff);
+            glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
         } else {
             glStencilFunc(want->stencil == TYN__STENCIL_EQUAL ? GL_EQUAL : GL_ALWAYS, want->stencil_ref & 0xff, 0xff);
             glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);

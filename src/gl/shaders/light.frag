@@ -152,6 +152,10 @@ bool crossing_at(uint q, uint base, inout uint i, out float key, out float dist,
     return true;
 }
 
+/* the stencil test (classic's shadows, a downsampled medium's refined pixels) before the
+ * shader, which writes many_cmd: a shader with side effects otherwise runs, and pays, for
+ * every fragment the test then rejects */
+layout(early_fragment_tests) in;
 void main()
 {
     vec3 u = view_ray(gl_FragCoord.xy);
