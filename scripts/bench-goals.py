@@ -5,7 +5,7 @@ usage: scripts/bench-goals.py BENCH.json [BENCH.json ...]
 
 Per scene and size: every method's median frame (ms) and relative L1 against the
 reference; ours is the fastest of full-no-iss, full-no-iss+reach and the downsampled
-full-no-iss/2, /4, /2+refine and /4+refine (those that ran) that stays within 1e-3
+full-no-iss/2, /4, /2+refine, /4+refine and /4+refine+reach (those that ran) that stays within 1e-3
 relative L1 and 0.5 % of pixels over 5 % (the goal's bar); against froxel-engine and
 raymarch-half its speed-up (their ms / ours) and how many times more exact it is (their
 rel L1 / ours); and full-no-iss / classic, ours / classic (and full / classic where
@@ -17,10 +17,10 @@ import json
 import sys
 
 OURS = ("full-no-iss", "full-no-iss+reach", "full-no-iss/2", "full-no-iss/4", "full-no-iss/2+refine",
-        "full-no-iss/4+refine")
+        "full-no-iss/4+refine", "full-no-iss/4+refine+reach")
 PEERS = ("froxel-engine", "raymarch-half")
-COLUMNS = ("classic", "full-no-iss", "full-no-iss+reach", "full-no-iss/2", "full-no-iss/2+refine", "full-no-iss/4+refine",
-           "full", "raymarch-half", "froxel-engine")
+COLUMNS = ("classic", "full-no-iss", "full-no-iss+reach", "full-no-iss/2", "full-no-iss/4", "full-no-iss/2+refine",
+           "full-no-iss/4+refine", "full-no-iss/4+refine+reach", "full", "raymarch-half", "froxel-engine")
 
 
 def main(paths):

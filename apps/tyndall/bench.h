@@ -32,7 +32,7 @@ typedef struct method {
     tyn_iss_method iss;             /* FULL: the paper's ISS, or the occluded one */
 } method;
 
-enum { NMETHODS = 23, MAX_LIST = 16 };
+enum { NMETHODS = 24, MAX_LIST = 16 };
 
 typedef struct result {
     const char *scene;

@@ -66,6 +66,9 @@ const method METHODS[] = {
      .twin = "full-no-iss"},
     {.name = "full-no-iss/4+refine", .mode = TYN_MODE_FULL, .no_iss = true, .downsample = 4, .refine = 0.1f,
      .twin = "full-no-iss"},
+    /* and each light's reach: every pass of each light inside its rectangle */
+    {.name = "full-no-iss/4+refine+reach", .mode = TYN_MODE_FULL, .no_iss = true, .downsample = 4, .refine = 0.1f,
+     .cutoff = BENCH_CUTOFF, .twin = "full-no-iss+reach"},
 };
 _Static_assert(sizeof METHODS / sizeof METHODS[0] == NMETHODS, "NMETHODS counts METHODS (bench.h)");
 
@@ -117,7 +120,8 @@ static void help(FILE *f)
             "                     times, the surfaces, their shadows and ISS at every pixel:\n"
             "                     medium_downsample), full-no-iss/2+refine, full-no-iss/4+refine\n"
             "                     (and the pixels whose low texels disagree with their depth or\n"
-            "                     differ by over 10 %% drawn again at every pixel: medium_refine)\n"
+            "                     differ by over 10 %% drawn again at every pixel: medium_refine),\n"
+            "                     full-no-iss/4+refine+reach (and each light's reach)\n"
             "                     (default all)\n"
             );
     fprintf(f,
@@ -221,7 +225,7 @@ static int parse(int argc, char **argv, options *o, char *lists[3])
             lists[2] = strdup(v);
             char *items[NMETHODS];
             int n = split(lists[2], items, NMETHODS);
-            if (n <= 0) return fail_usage(a, "1 to 23 methods, comma-separated", v);
+            if (n <= 0) return fail_usage(a, "1 to 24 methods, comma-separated", v);
             for (int m = 0; m < NMETHODS; m++) o->use[m] = false;
             for (int k = 0; k < n; k++) {
                 int m = 0;
@@ -232,7 +236,7 @@ static int parse(int argc, char **argv, options *o, char *lists[3])
                                          "raymarch-16/32/64/128, raymarch-half, "
                                          "froxel-160x90x64, froxel-240x135x64, froxel-engine, classic+effect, classic+effect/2, "
                                          "classic+effect/4, full-no-iss/2, full-no-iss/4, full/2, full-no-iss/2+refine, "
-                                         "full-no-iss/4+refine", items[k]);
+                                         "full-no-iss/4+refine, full-no-iss/4+refine+reach", items[k]);
                 o->use[m] = true;
             }
         } else if (!strcmp(a, "--frames")) {
