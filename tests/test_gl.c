@@ -457,6 +457,48 @@ static void a_downsampled_medium_is_the_full_one_at_the_blocks_middles(void **st
     }
 }
 
+/* A light seen in the image: its glow peaks at its own pixel, up to thousands of times
+ * its surroundings, and where that pixel lies between the low texels, which see the glow
+ * alike on either side of it, none of them shows it (the 1920 x 1080 street: one pixel of
+ * 72 among 0.008s held 2.5e-3 relative L1 of the image). The refinement marks the pixels
+ * around every light seen: there the image is the full-resolution one's. The camera looks
+ * straight at the light, which so lies at the middle of the middle pixel of a 161 x 121
+ * image, between the texels of a 2 x 2 downsampling. */
+static void a_lights_glow_between_the_low_texels_is_refined(void **state)
+{
+    (void)state;
+    static const char json[] =
+        "{\"camera\": {\"position\": [0, 1.5, 6], \"target\": [0.3, 1.8, 0], \"fov_y\": 50},"
+        " \"medium\": {\"extinction\": 0.15, \"albedo\": 0.9, \"ambient\": 0.002},"
+        " \"lights\": [{\"position\": [0.3, 1.8, 0], \"intensity\": [20, 18, 15]}],"
+        " \"objects\": [{\"type\": \"plane\", \"size\": 30}]}";
+    tyn_scene s;
+    tyn_error err;
+    if (!tyn_scene_parse_json(json, strlen(json), "glow-centre.json", &s, &err)) fail_msg("%s", err.msg);
+    tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = true, .width = 161, .height = 121};
+    tyn_image full = render_twice(&s, &rd);
+    size_t peak = 60 * 161 + 80; /* the middle pixel: the light's */
+    rd.medium_downsample = 2;
+    tyn_image plain = render_twice(&s, &rd);
+    rd.medium_refine = 0.1f;
+    tyn_image refined = render_twice(&s, &rd);
+    double want = 0, got = 0, up = 0, next = 0;
+    for (int c = 0; c < 3; c++) {
+        want += full.data[3 * peak + c];
+        next += full.data[3 * (peak + 2) + c];
+        got += refined.data[3 * peak + c];
+        up += plain.data[3 * peak + c];
+    }
+    print_message("  the glow's peak %.4g at every pixel (two pixels to the right %.4g); downsampled %.4g, refined %.4g\n",
+                  want, next, up, got);
+    assert_true(want > 3 * next); /* the peak */
+    assert_true(fabs(got - want) <= 1e-3 * want);
+    tyn_image_release(&full);
+    tyn_image_release(&plain);
+    tyn_image_release(&refined);
+    tyn_scene_release(&s);
+}
+
 static void animation_every_frame_matches(void **state)
 {
     /* 60 frames of a light orbiting an occluder (small images), each within the
@@ -1006,6 +1048,7 @@ int main(void)
         cmocka_unit_test(shadow_edges_on_surfaces_are_where_the_reference_has_them),
         cmocka_unit_test(classic_lit_surfaces_do_not_shadow_themselves),
         cmocka_unit_test(a_downsampled_medium_is_the_full_one_at_the_blocks_middles),
+        cmocka_unit_test(a_lights_glow_between_the_low_texels_is_refined),
         cmocka_unit_test(full_sixteen_lights),
         cmocka_unit_test(a_lights_reach_drops_at_most_the_cutoff),
         cmocka_unit_test(full_fig1),

@@ -685,6 +685,36 @@ static void own_view(const tyn_renderer *r, int n, tyn__gl_view *v)
     tyn__gl_view_downsample(v);
 }
 
+/* the rectangles (x, y, w, h) of (2 n + 1) x (2 n + 1) own pixels around each point and spot
+ * light the eye sees (in front of it, within n pixels of the image): a light's glow peaks
+ * at its own pixel, between the low texels, where no texel's value shows it; at most
+ * max of them */
+static int light_marks(const tyn_renderer *r, int n, int (*marks)[4], int max)
+{
+    const tyn__gl_eye *e = &r->frame.eye;
+    int W = r->frame.width, H = r->frame.height, k = 0;
+    for (int li = 0; li < r->num_lights && k < max; li++) {
+        const tyn_light *l = &r->lights[li];
+        if (tyn__gl_type_of(l)->at_infinity) continue;
+        float d[3] = {l->position[0] - e->pos[0], l->position[1] - e->pos[1], l->position[2] - e->pos[2]};
+        float z = d[0] * e->f[0] + d[1] * e->f[1] + d[2] * e->f[2];
+        if (!(z > 0)) continue;
+        float x = d[0] * e->r[0] + d[1] * e->r[1] + d[2] * e->r[2], y = d[0] * e->u[0] + d[1] * e->u[1] + d[2] * e->u[2];
+        float px = (((x / z) - e->ox) / e->sx + 1) * 0.5f * W, py = (((y / z) - e->oy) / e->sy + 1) * 0.5f * H;
+        if (!(px > -n && px < W + n && py > -n && py < H + n)) continue;
+        int cx = (int)floorf(px), cy = (int)floorf(py);
+        int x0 = cx - n < 0 ? 0 : cx - n, y0 = cy - n < 0 ? 0 : cy - n;
+        int x1 = cx + n + 1 > W ? W : cx + n + 1, y1 = cy + n + 1 > H ? H : cy + n + 1;
+        if (x1 <= x0 || y1 <= y0) continue;
+        marks[k][0] = x0;
+        marks[k][1] = y0;
+        marks[k][2] = x1 - x0;
+        marks[k][3] = y1 - y0;
+        k++;
+    }
+    return k;
+}
+
 /* timing's GPU and CPU figures with add's added */
 static void timing_add(tyn_frame_timing *timing, const tyn_frame_timing *add)
 {
@@ -714,6 +744,8 @@ static bool draw_downsampled(tyn_renderer *r, tyn_error *err)
         sum = r->timing;
         tyn__gl_view v;
         own_view(r, r->desc.medium_downsample, &v);
+        enum { MAX_MARKS = 256 };
+        int marks[MAX_MARKS][4], num_marks = refine > 0 ? light_marks(r, 3 * r->desc.medium_downsample, marks, MAX_MARKS) : 0;
         GLuint color = r->frame.tex_color, depth = r->frame.tex_depth, dist = r->frame.tex_dist, fbo = r->frame.fbo;
         tyn__gl_caller_state saved;
         tyn__gl_enter(&r->debug, &saved, &r->frame.state);
@@ -730,7 +762,7 @@ static bool draw_downsampled(tyn_renderer *r, tyn_error *err)
          * bound, which has been drawn to (Mesa reads them clamped to the stencil bits of a
          * framebuffer it has validated, and fbo_own's attachments are new) */
         tyn__gl_save_stencil(&saved, fbo);
-        if (ok) tyn__gl_present_own(&r->present, &r->frame, r->fbo_own, dist, &v, refine);
+        if (ok) tyn__gl_present_own(&r->present, &r->frame, r->fbo_own, dist, &v, refine, (const int (*)[4])marks, num_marks);
         bool back = use_size(r, r->size[0], r->size[1], err); /* kept: a swap */
         if (!tyn__gl_leave(&r->debug, &saved, "render", ok && back ? err : NULL) || !ok || !back) return false;
         if (!(refine > 0)) break;

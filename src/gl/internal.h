@@ -692,10 +692,11 @@ void tyn__gl_present_draw(tyn__gl_present_pass *p, tyn__gl_frame *f, unsigned fr
  * composited over the own frame's colour in fbo (its colour and depth-stencil: the own
  * size's), upsampled by depth read from dist (the own size's distance texture); with
  * refine > 0 the pixels the upsampling cannot be trusted at are marked 1 in the stencil
- * (the others 0) and get only their ambient fog and T, for the light pass to add their
- * in-scattering at every pixel */
+ * (the others 0), and the rectangles marks (x, y, w, h: around the lights seen, whose
+ * glow's peak falls between the low texels), and get only their ambient fog and T, for
+ * the light pass to add their in-scattering at every pixel */
 void tyn__gl_present_own(tyn__gl_present_pass *p, tyn__gl_frame *f, GLuint fbo, GLuint dist, const tyn__gl_view *view,
-                         float refine);
+                         float refine, const int (*marks)[4], int num_marks);
 /* the caller's depth's mapping, as depth_import.frag's and present.frag's uDepthMap,
  * uOurDepth and uDownsample read it */
 void tyn__gl_view_uniforms(const tyn__gl_program *g, const tyn__gl_view *v, const tyn__gl_eye *e);

@@ -2,6 +2,8 @@
  * times an exposure (linear, or through the sRGB curve), or the composite of the medium
  * over the caller's own image, colour = medium + colour x e^{-k d} per channel, with
  * dual-source blending (present.frag). */
+#include <string.h>
+
 #include "gl/internal.h"
 
 static const tyn__uniform uniforms[] = {TYN__U_MODE, TYN__U_EXPOSURE, TYN__U_ORIGIN, TYN__U_SCALE};
@@ -98,7 +100,7 @@ static void own_draw(tyn__gl_frame *f, const tyn__gl_program *g, const tyn__gl_v
 }
 
 void tyn__gl_present_own(tyn__gl_present_pass *p, tyn__gl_frame *f, GLuint fbo, GLuint dist, const tyn__gl_view *v,
-                         float refine)
+                         float refine, const int (*marks)[4], int num_marks)
 {
     glBindFramebuffer(GL_DRAW_FRAMEBUFFER, fbo);
     glViewport(0, 0, v->viewport[2], v->viewport[3]);
@@ -116,6 +118,14 @@ void tyn__gl_present_own(tyn__gl_present_pass *p, tyn__gl_frame *f, GLuint fbo, 
         glClearBufferiv(GL_STENCIL, 0, &zero);
         glDrawBuffer(GL_NONE);
         own_draw(f, &p->own_mark, v, &mark, refine);
+        static const GLint one = 1;
+        for (int i = 0; i < num_marks; i++) {
+            tyn__gl_pass_state box = mark;
+            box.scissor = true;
+            memcpy(box.scissor_box, marks[i], sizeof box.scissor_box);
+            tyn__gl_apply(&f->state, &box);
+            glClearBufferiv(GL_STENCIL, 0, &one);
+        }
         glDrawBuffer(GL_COLOR_ATTACHMENT0);
         st.stencil = TYN__STENCIL_EQUAL;
         st.stencil_ref = 1;
