@@ -164,10 +164,10 @@ int tyn_cmd_render(int argc, char **argv)
             if (!tyn_cli_parse_int("render", a, v, 1, 4, &d.medium_downsample)) return TYN_EXIT_USAGE;
             i++;
         } else if (!strcmp(a, "--medium-refine")) {
-            char *end = NULL;
-            double x = v ? strtod(v, &end) : NAN;
-            if (!v || end == v || *end || !(x >= 0) || !isfinite(x) || x > 1e6) {
-                fprintf(stderr, "tyndall render: --medium-refine: expected a fraction >= 0, got '%s'\n", v ? v : "");
+            double x;
+            if (!tyn_cli_parse_double("render", a, v, &x)) return TYN_EXIT_USAGE;
+            if (!(x >= 0) || x > 1e6) {
+                fprintf(stderr, "tyndall render: --medium-refine: expected a fraction >= 0, got '%s'\n", v);
                 return TYN_EXIT_USAGE;
             }
             d.medium_refine = (float)x;

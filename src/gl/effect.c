@@ -421,7 +421,8 @@ static tyn__gl_light_flags light_flags(const tyn_renderer *r, int li, size_t nv,
                                  .volumetric = r->desc.mode == TYN_MODE_FULL && !f->surfaces_alone,
                                  .shadows = nv > 0,
                                  .sorted = r->desc.shadows == TYN_SHADOWS_SORTED,
-                                 .table = r->desc.dss == TYN_DSS_TABLE,
+                                 .table = r->desc.dss == TYN_DSS_TABLE && !f->surfaces_alone, /* no in-scattering */
+                                 .direct = f->direct_terms,
                                  .index = li,
                                  .outside = !tyn__gl_type_of(l)->at_infinity && f->medium &&
                                             !tyn_medium_contains(f->medium, l->position),
@@ -447,17 +448,23 @@ static double brdf_max(const tyn__gl_frame *f)
 /* the target's pixels that the sphere (c, radius) can cover: its bounding box's corners
  * projected, widened by a pixel; none when the box lies behind the eye (no view ray, all
  * starting at the eye, meets it), the whole target when it straddles the eye's plane */
+/* p's clip coordinates in the frame's view-projection */
+static void clip_of(const tyn__gl_frame *f, const float p[3], float clip[4])
+{
+    const float *m = f->view_proj;
+    for (int i = 0; i < 4; i++) clip[i] = m[i] * p[0] + m[4 + i] * p[1] + m[8 + i] * p[2] + m[12 + i];
+}
+
 static void reach_rect(const tyn__gl_frame *f, const float c[3], float radius, int rect[4])
 {
     float lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
-    const float *m = f->view_proj;
     int behind = 0;
     bool straddles = false;
     for (int k = 0; k < 8; k++) {
         float p[3] = {c[0] + (k & 1 ? radius : -radius), c[1] + (k & 2 ? radius : -radius),
                       c[2] + (k & 4 ? radius : -radius)};
         float clip[4];
-        for (int i = 0; i < 4; i++) clip[i] = m[i] * p[0] + m[4 + i] * p[1] + m[8 + i] * p[2] + m[12 + i];
+        clip_of(f, p, clip);
         if (!(clip[3] > 1e-6f * radius)) { /* clip.w: the depth in front of the eye's plane */
             behind += clip[3] < 0;
             straddles = true;
@@ -574,11 +581,9 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
             tyn__gl_light_flags direct = flags, iss = flags;
             direct.iss = false;
             iss.shadows = false;
-            ok = tyn__gl_light_draw(&r->light, f, l, direct, err);
-            f->direct_terms = false;
-            ok = ok && tyn__gl_light_draw(&r->light, f, l, iss, err);
-            f->direct_terms = true;
-            if (!ok) break;
+            iss.direct = false;
+            if (!(ok = tyn__gl_light_draw(&r->light, f, l, direct, err) && tyn__gl_light_draw(&r->light, f, l, iss, err)))
+                break;
             continue;
         }
         if (!(ok = tyn__gl_light_draw(&r->light, f, l, flags, err))) break;
@@ -691,16 +696,14 @@ static void own_view(const tyn_renderer *r, int n, tyn__gl_view *v)
  * max of them */
 static int light_marks(const tyn_renderer *r, int n, int (*marks)[4], int max)
 {
-    const tyn__gl_eye *e = &r->frame.eye;
     int W = r->frame.width, H = r->frame.height, k = 0;
     for (int li = 0; li < r->num_lights && k < max; li++) {
         const tyn_light *l = &r->lights[li];
         if (tyn__gl_type_of(l)->at_infinity) continue;
-        float d[3] = {l->position[0] - e->pos[0], l->position[1] - e->pos[1], l->position[2] - e->pos[2]};
-        float z = d[0] * e->f[0] + d[1] * e->f[1] + d[2] * e->f[2];
-        if (!(z > 0)) continue;
-        float x = d[0] * e->r[0] + d[1] * e->r[1] + d[2] * e->r[2], y = d[0] * e->u[0] + d[1] * e->u[1] + d[2] * e->u[2];
-        float px = (((x / z) - e->ox) / e->sx + 1) * 0.5f * W, py = (((y / z) - e->oy) / e->sy + 1) * 0.5f * H;
+        float clip[4];
+        clip_of(&r->frame, l->position, clip); /* clip.w: the depth in front of the eye */
+        if (!(clip[3] > 0)) continue;
+        float px = (clip[0] / clip[3] + 1) * 0.5f * W, py = (clip[1] / clip[3] + 1) * 0.5f * H;
         if (!(px > -n && px < W + n && py > -n && py < H + n)) continue;
         int cx = (int)floorf(px), cy = (int)floorf(py);
         int x0 = cx - n < 0 ? 0 : cx - n, y0 = cy - n < 0 ? 0 : cy - n;

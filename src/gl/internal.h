@@ -493,6 +493,9 @@ enum {
 };
 typedef struct tyn__gl_light_flags {
     bool iss, volumetric, shadows, sorted, table;
+    bool direct;                /* with the surfaces' terms: their direct light (false: their ISS
+                                 * alone: the caller's surfaces, or a second draw of the surfaces
+                                 * alone without the stencil test) */
     int index;                  /* the light's index in the frame (its per-light tables) */
     bool outside;               /* the light is outside the medium's bounds */
     bool stencil;               /* the shadows counted in the stencil buffer (no list) */

@@ -29,11 +29,10 @@ static int variant_key(const tyn__gl_frame *f, const tyn__gl_light_type *type, t
     if (isfinite(flags.reach.radius)) k |= TYN__V_REACH;
     if (flags.map) k |= TYN__V_MAP;
     if (flags.occluded && (k & TYN__V_ISS) && (k & TYN__V_SURFACE)) k |= TYN__V_OCCLUDED;
-    k = type->variant(f, k);
-    /* the surfaces alone: the medium only on the light's way to them; no table, no lists */
-    if (f->surfaces_alone && (k & TYN__V_MEDIUM) && (k & TYN__V_SURFACE))
-        k = (k & ~(TYN__V_VOLUMETRIC | TYN__V_TABLE | TYN__V_SHADOWS | TYN__V_SORTED)) | TYN__V_ALONE;
-    return k;
+    /* the surfaces alone: the medium only on the light's way to them (light_flags leave out
+     * the volumetric shadows and the table; their shadows are in the stencil: no lists) */
+    if (f->surfaces_alone && (k & TYN__V_MEDIUM) && (k & TYN__V_SURFACE)) k |= TYN__V_ALONE;
+    return type->variant(f, k);
 }
 
 static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error *err)
@@ -176,7 +175,7 @@ static const tyn__gl_program *use_variant(tyn__gl_light_pass *p, tyn__gl_frame *
     }
     tyn__gl_type_of(light)->bind(p, g, key, flags->index, light); /* the type's tables (tyn__gl_light_tables) and uniforms */
     if (g->loc[TYN__U_EYE_COUNT] >= 0) tyn__gl_set_1i(g, TYN__U_EYE_COUNT, flags->eye_count);
-    if (g->loc[TYN__U_DIRECT] >= 0) tyn__gl_set_1f(g, TYN__U_DIRECT, f->direct_terms ? 1.0f : 0.0f);
+    if (g->loc[TYN__U_DIRECT] >= 0) tyn__gl_set_1f(g, TYN__U_DIRECT, flags->direct ? 1.0f : 0.0f);
     if (g->loc[TYN__U_REACH] >= 0) tyn__gl_set_1f(g, TYN__U_REACH, flags->reach.radius);
     if (g->loc[TYN__U_PROBE] >= 0) tyn__gl_set_1i(g, TYN__U_PROBE, flags->probe);
     if (g->loc[TYN__U_MAP_LAYER] >= 0) tyn__gl_set_1i(g, TYN__U_MAP_LAYER, flags->index);
