@@ -30,6 +30,22 @@ static tyn_image render_twice(const tyn_scene *s, const tyn_renderer_desc *rd)
     return a;
 }
 
+/* s rendered by a renderer of rd (twice, the same) against the reference of the same size
+ * with iss (cached), within max_rel_l1 and max_over_5 of the pixels over 5 %; the images
+ * and the error map in TYN_TEST_OUT when not */
+static bool renders_as_the_reference(const tyn_scene *s, const tyn_renderer_desc *rd, tyn_ref_iss iss,
+                                     const char *label, double max_rel_l1, double max_over_5)
+{
+    tyn_error err;
+    tyn_image a = render_twice(s, rd), b;
+    tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = iss, .width = rd->width, .height = rd->height};
+    if (!tyn_ref_render(s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
+    bool ok = tyn_test_expect_image(label, &a, &b, max_rel_l1, max_over_5, NULL);
+    tyn_image_release(&a);
+    tyn_image_release(&b);
+    return ok;
+}
+
 /* name: a file under tests/scenes, or a built-in scene; phase: NULL to keep the scene's */
 static void matches_reference_sized(const char *name, tyn_render_mode mode, bool iss, const tyn_phase_desc *phase,
                                     tyn_dss_method dss, int W, int H)
@@ -43,16 +59,11 @@ static void matches_reference_sized(const char *name, tyn_render_mode mode, bool
     }
     if (mode == TYN_MODE_CLASSIC) s.has_medium = false; /* the reference of classic: no medium */
     tyn_renderer_desc rd = {.mode = mode, .no_iss = !iss, .width = W, .height = H, .dss = dss};
-    tyn_image a = render_twice(&s, &rd), b;
-    tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = iss ? TYN_REF_ISS_UNOCCLUDED : TYN_REF_ISS_OFF, .width = W, .height = H};
-    if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
     char label[96];
     snprintf(label, sizeof label, "%s %s iss %s%s", name,
              mode == TYN_MODE_CLASSIC ? "classic" : mode == TYN_MODE_SCATTER ? "scatter" : "full", iss ? "on" : "off",
              dss == TYN_DSS_EXACT ? " dss exact" : "");
-    bool ok = tyn_test_expect_image(label, &a, &b, 0.01, 0.01, NULL);
-    tyn_image_release(&a);
-    tyn_image_release(&b);
+    bool ok = renders_as_the_reference(&s, &rd, iss ? TYN_REF_ISS_UNOCCLUDED : TYN_REF_ISS_OFF, label, 0.01, 0.01);
     tyn_scene_release(&s);
     if (!ok) fail_msg("%s: outside 1%% relative L1 / 1%% of pixels over 5%% (images in TYN_TEST_OUT)", name);
 }
@@ -343,15 +354,9 @@ static void shadow_edges_on_surfaces_are_where_the_reference_has_them(void **sta
 {
     (void)state;
     tyn_scene s;
-    tyn_error err;
     tyn_test_load_scene("window", &s);
     tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .no_iss = true, .width = 640, .height = 360};
-    tyn_image a = render_twice(&s, &rd), b;
-    tyn_ref_desc d = {.iss = TYN_REF_ISS_OFF, .width = 640, .height = 360};
-    if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
-    bool ok = tyn_test_expect_image("window shadow edges", &a, &b, 3e-4, 4e-5, NULL);
-    tyn_image_release(&a);
-    tyn_image_release(&b);
+    bool ok = renders_as_the_reference(&s, &rd, TYN_REF_ISS_OFF, "window shadow edges", 3e-4, 4e-5);
     tyn_scene_release(&s);
     if (!ok) fail_msg("window 640x360 without ISS: over 3e-4 relative L1 or 0.004 %% of pixels over 5 %%");
 }
@@ -367,16 +372,10 @@ static void classic_lit_surfaces_do_not_shadow_themselves(void **state)
 {
     (void)state;
     tyn_scene s;
-    tyn_error err;
     tyn_test_load_scene("paper-2", &s);
     s.has_medium = false; /* the reference of classic: no medium */
     tyn_renderer_desc rd = {.mode = TYN_MODE_CLASSIC, .no_iss = true, .width = 640, .height = 360};
-    tyn_image a = render_twice(&s, &rd), b;
-    tyn_ref_desc d = {.cache = tyn_test_ref_cache(), .iss = TYN_REF_ISS_OFF, .width = 640, .height = 360};
-    if (!tyn_ref_render(&s, &d, &b, NULL, &err)) fail_msg("%s", err.msg);
-    bool ok = tyn_test_expect_image("paper-2 classic 640x360", &a, &b, 1e-3, 5e-4, NULL);
-    tyn_image_release(&a);
-    tyn_image_release(&b);
+    bool ok = renders_as_the_reference(&s, &rd, TYN_REF_ISS_OFF, "paper-2 classic 640x360", 1e-3, 5e-4);
     tyn_scene_release(&s);
     if (!ok) fail_msg("paper-2 classic 640x360: over 1e-3 relative L1 or 0.05 %% of pixels over 5 %%");
 }
