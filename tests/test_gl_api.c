@@ -393,6 +393,63 @@ static void drain_gl_errors(void)
 
 /* an engine's callback stays installed through create, draw and destroy, receives
  * tyndall's messages while tyndall runs, and its own errors afterwards */
+/* A light's in-scattering table is computed for what it depends on (the light's and the
+ * eye's positions, the extinction, the phase function) and kept for the frame's later
+ * passes and for later frames; a kept table gives the image a new one gives */
+static void in_scattering_tables_are_built_only_for_what_changed(void **state)
+{
+    tyn_scene s;
+    tyn_test_load_scene("gl-api", &s);
+    tyn_error err;
+    /* downsampled and refined: each light's medium drawn twice a frame (low, refinement) */
+    tyn_renderer *r = make_mode(&s, TYN_MODE_FULL_DOWNSAMPLED);
+    tyn_image a, b, c, want;
+    draw(r, &a);
+    tyn_frame_timing t = tyn_renderer_timing(r);
+    assert_int_equal(t.tables_built, 2);
+    assert_int_equal(t.tables_kept, 2);
+    draw(r, &b);
+    t = tyn_renderer_timing(r);
+    assert_int_equal(t.tables_built, 0);
+    assert_int_equal(t.tables_kept, 4);
+    assert_memory_equal(a.data, b.data, sizeof(float) * 3 * (size_t)a.width * a.height);
+    tyn_light l = *tyn_renderer_light(r, 1);
+    l.position[1] += 0.5f;
+    assert_true(tyn_renderer_set_light(r, 1, &l, &err));
+    draw(r, &c);
+    t = tyn_renderer_timing(r);
+    assert_int_equal(t.tables_built, 1);
+    assert_int_equal(t.tables_kept, 3);
+    s.lights[1] = l;
+    tyn_renderer *q = make_mode(&s, TYN_MODE_FULL_DOWNSAMPLED);
+    draw(q, &want);
+    assert_memory_equal(c.data, want.data, sizeof(float) * 3 * (size_t)c.width * c.height);
+    tyn_renderer_destroy(q);
+    /* the extinction, the phase function and the eye each make every light's anew */
+    tyn_medium m = s.medium;
+    m.extinction[1] *= 1.5;
+    assert_true(tyn_renderer_set_medium(r, &m, &err));
+    tyn_image_release(&c);
+    draw(r, &c);
+    assert_int_equal(tyn_renderer_timing(r).tables_built, 2);
+    tyn_phase_desc ph = {.type = TYN_PHASE_SCHLICK, .k = 0.4};
+    assert_true(tyn_renderer_set_phase(r, &ph, &err));
+    tyn_image_release(&c);
+    draw(r, &c);
+    assert_int_equal(tyn_renderer_timing(r).tables_built, 2);
+    tyn_camera cam = s.camera;
+    cam.position[0] += 0.25f;
+    assert_true(tyn_renderer_set_camera(r, &cam, &err));
+    tyn_image_release(&c);
+    draw(r, &c);
+    assert_int_equal(tyn_renderer_timing(r).tables_built, 2);
+    assert_int_equal(tyn_renderer_timing(r).tables_kept, 2);
+    tyn_image *imgs[] = {&a, &b, &c, &want};
+    for (int i = 0; i < 4; i++) tyn_image_release(imgs[i]);
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
 static void the_callers_debug_callback_is_kept(void **state)
 {
     caller_log log = {0};
@@ -1068,6 +1125,7 @@ int main(void)
         cmocka_unit_test(present_puts_the_image_into_the_callers_framebuffer),
         cmocka_unit_test(composite_blends_the_medium_over_the_callers_image),
         cmocka_unit_test(shadow_volumes_are_rebuilt_only_when_something_moves),
+        cmocka_unit_test(in_scattering_tables_are_built_only_for_what_changed),
         cmocka_unit_test(the_callers_debug_callback_is_kept),
         cmocka_unit_test(gl_errors_are_counted_per_renderer_and_per_call),
         cmocka_unit_test(a_callers_state_changes_nothing_and_comes_back),

@@ -322,6 +322,10 @@ typedef struct tyn_frame_timing {
                                               * rebuilds its own of every light, the others are kept */
     int lights_unseen;                       /* with radiance_cutoff: lights whose reach no pixel
                                               * sees, which cost nothing */
+    int tables_built, tables_kept;           /* lights' in-scattering tables (TYN_DSS_TABLE)
+                                              * computed, and kept from an earlier pass or
+                                              * frame of the same light and eye positions,
+                                              * medium and phase function */
     /* GPU time (timestamp queries) of the surface pass (step 2), of all lights' shadow-
      * volume passes (step 5) and of all lights' light passes (step 3 and the surface
      * terms); the rest of frame_ms is the CPU and the GPU waiting for it */

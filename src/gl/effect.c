@@ -664,6 +664,8 @@ static bool draw_passes(tyn_renderer *r, draw_what what, const tyn__gl_view *vie
     f->refine = false;
     glFinish();
     r->timing.frame_ms = 1e3 * (tyn__now_seconds() - t_start);
+    r->timing.tables_built = r->light.tables_built; /* the frame's so far (tyn__gl_light_frame_begin) */
+    r->timing.tables_kept = r->light.tables_kept;
     tyn__gl_frame_read_stamps(f, &r->timing.gpu_surface_ms, &r->timing.gpu_shadow_ms, &r->timing.gpu_light_ms);
     r->timing.cpu_volumes_ms = 1e3 * t_cpu;
     return tyn__gl_leave(&r->debug, &saved, "render", ok ? err : NULL) && ok;
@@ -775,12 +777,15 @@ static bool draw_downsampled(tyn_renderer *r, tyn_error *err)
     }
     r->timing = sum;
     r->timing.frame_ms = 1e3 * (tyn__now_seconds() - t0);
+    r->timing.tables_built = r->light.tables_built;
+    r->timing.tables_kept = r->light.tables_kept;
     return true;
 }
 
 bool tyn_renderer_draw(tyn_renderer *r, tyn_error *err)
 {
     if (!tyn__have(r, "renderer", err)) return false;
+    tyn__gl_light_frame_begin(&r->light);
     if (r->desc.medium_downsample <= 1) return draw_passes(r, DRAW_ALL, NULL, err);
     /* the mode, the shadows or the ISS set since may no longer allow it */
     return downsample_ok(&r->desc, err) && (r->has_medium ? draw_downsampled(r, err) : draw_passes(r, DRAW_ALL, NULL, err));
@@ -835,6 +840,7 @@ bool tyn_renderer_present(tyn_renderer *r, unsigned framebuffer, int x, int y, i
 bool tyn_renderer_composite(tyn_renderer *r, unsigned framebuffer, int x, int y, int w, int h, tyn_error *err)
 {
     if (!tyn__have(r, "renderer", err)) return false;
+    tyn__gl_light_frame_begin(&r->light);
     return draw_passes(r, DRAW_MEDIUM, NULL, err) &&
            present(r, framebuffer, x, y, w, h, 1.0f, TYN__PRESENT_COMPOSITE, NULL, err);
 }
@@ -936,6 +942,7 @@ bool tyn_renderer_composite_view(tyn_renderer *r, const tyn_view *view, tyn_erro
                                      surface_texture_ok(&v, v.albedo_texture, "albedo_texture", err))) &&
               use_size(r, v.low[0], v.low[1], err);
     if (!tyn__gl_leave(&r->debug, &saved, "composite_view", ok ? err : NULL) || !ok) return false;
+    tyn__gl_light_frame_begin(&r->light);
     return draw_passes(r, DRAW_MEDIUM, &v, err) &&
            present(r, view->framebuffer, vp[0], vp[1], vp[2], vp[3], 1.0f, TYN__PRESENT_COMPOSITE, &v, err);
 }

@@ -511,12 +511,24 @@ typedef struct tyn__gl_light_flags {
     int probe;                  /* the deficit's probes: one per probe x probe pixels */
     bool deficit_map;           /* the deficit's visibility from its map (map_range, map_sun) */
 } tyn__gl_light_flags;
-enum { TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256, TYN__GRID_THREADS = 8 };
+/* TYN__TABLE_SLOTS: the in-scattering tables kept at most (2 MiB each, made on first use) */
+enum { TYN__TABLE_COLUMNS = 512, TYN__TABLE_ROWS = 256, TYN__TABLE_SLOTS = 32, TYN__GRID_THREADS = 8 };
 typedef struct tyn__gl_light_pass {
     struct tyn__gl_light_variant { int key; tyn__gl_program *prog; } *variants; /* those linked so far */
     int num_variants, variants_cap;
     tyn__gl_program build;          /* inscatter_table.comp */
-    GLuint tex_table;               /* this light's G(gamma, alpha), RGBA32F */
+    /* the lights' G(gamma, alpha), RGBA32F, each kept with what it was built for: a table
+     * depends only on the light's and the eye's positions, the extinction and the phase
+     * function, so a kept one is what a build would write (pass_light.c's table_for) */
+    struct tyn__gl_table_slot {
+        GLuint tex;
+        float light[3], eye[3], ext[3];
+        unsigned phase_serial;
+        unsigned long used;         /* table_clock at its last use */
+    } table[TYN__TABLE_SLOTS];
+    int table_slots;                /* made so far */
+    unsigned long table_clock, table_frame; /* uses so far; the clock when the frame began */
+    int tables_built, tables_kept;  /* this frame's (tyn_frame_timing) */
     GLuint tex_spot_iss;            /* RGBA32F 3D: the spot ISS factors (tyn_spot_iss_build), per
                                      * light, per exponent bin in use, 2 N_NRM slices (harmonics
                                      * 0-3, then 4-7) */
@@ -548,6 +560,9 @@ typedef struct tyn__gl_light_pass {
 bool tyn__gl_light_create(tyn__gl_light_pass *p, tyn_render_mode mode, bool iss, bool sorted, bool table,
                           tyn_error *err);
 void tyn__gl_light_destroy(tyn__gl_light_pass *p);
+/* a frame begins (tyn_renderer_draw, composite, composite_view: all its passes): the
+ * in-scattering tables it uses are kept for its later passes, its counts start at 0 */
+void tyn__gl_light_frame_begin(tyn__gl_light_pass *p);
 /* the per-light tables of light (flags as for its draw; shadows do not matter), made or
  * kept: before the frame's passes, so that the light pass only binds them */
 void tyn__gl_light_tables(tyn__gl_light_pass *p, const tyn__gl_frame *f, const tyn_light *light,

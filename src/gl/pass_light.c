@@ -118,7 +118,7 @@ void tyn__gl_light_destroy(tyn__gl_light_pass *p)
     }
     free(p->variants);
     tyn__gl_program_release(&p->build);
-    glDeleteTextures(1, &p->tex_table);
+    for (int i = 0; i < p->table_slots; i++) glDeleteTextures(1, &p->table[i].tex);
     glDeleteBuffers(1, &p->many_cmd);
     glDeleteTextures(1, &p->tex_spot_iss);
     glDeleteTextures(1, &p->tex_sun_iss);
@@ -128,24 +128,72 @@ void tyn__gl_light_destroy(tyn__gl_light_pass *p)
     for (int k = 0; k < TYN_SPOT_ISS_BINS; k++) tyn_spot_iss_basis_release(&p->spot_basis[k]);
 }
 
-/* this light's G(gamma, alpha) for the frame (inscatter_table.comp); the program and the
- * texture are made on first use (classic, --dss exact and the baselines never need them) */
-static bool build_table(tyn__gl_light_pass *p, const tyn_light *light, tyn_error *err)
+void tyn__gl_light_frame_begin(tyn__gl_light_pass *p)
+{
+    p->table_frame = p->table_clock;
+    p->tables_built = p->tables_kept = 0;
+}
+
+static bool same3(const float a[3], const float b[3]) { return a[0] == b[0] && a[1] == b[1] && a[2] == b[2]; }
+
+/* the slot holding light's table for the frame f: a kept one built for the same light and
+ * eye positions, extinction and phase function; else a new one while fewer than
+ * TYN__TABLE_SLOTS are made, else the one least recently used before this frame began
+ * (none: the last, rebuilt as often as it is needed: a frame of more lights than slots
+ * keeps the first ones' for its later passes); *fresh: it must be built */
+static struct tyn__gl_table_slot *table_for(tyn__gl_light_pass *p, const tyn__gl_frame *f, const tyn_light *light,
+                                            bool *fresh)
+{
+    const float *eye = f->block.cam_pos, *ext = f->block.ext;
+    struct tyn__gl_table_slot *pick = NULL;
+    for (int i = 0; i < p->table_slots; i++) {
+        struct tyn__gl_table_slot *t = &p->table[i];
+        if (same3(t->light, light->position) && same3(t->eye, eye) && same3(t->ext, ext) &&
+            t->phase_serial == f->phase_serial) {
+            *fresh = false;
+            return t;
+        }
+        if (t->used < p->table_frame && (!pick || t->used < pick->used)) pick = t;
+    }
+    *fresh = true;
+    if (p->table_slots < TYN__TABLE_SLOTS) {
+        pick = &p->table[p->table_slots++];
+        glCreateTextures(GL_TEXTURE_2D, 1, &pick->tex);
+        glTextureStorage2D(pick->tex, 1, GL_RGBA32F, TYN__TABLE_COLUMNS, TYN__TABLE_ROWS);
+        tyn__gl_texture_linear(pick->tex, false);
+    }
+    if (!pick) pick = &p->table[TYN__TABLE_SLOTS - 1];
+    memcpy(pick->light, light->position, sizeof pick->light);
+    memcpy(pick->eye, eye, sizeof pick->eye);
+    memcpy(pick->ext, ext, sizeof pick->ext);
+    pick->phase_serial = f->phase_serial;
+    return pick;
+}
+
+/* this light's G(gamma, alpha) for the frame (inscatter_table.comp), kept or built, bound;
+ * the program and the textures are made on first use (classic, --dss exact and the
+ * baselines never need them) */
+static bool build_table(tyn__gl_light_pass *p, const tyn__gl_frame *f, const tyn_light *light, tyn_error *err)
 {
     if (!p->build.id) {
         static const tyn__uniform build[] = {TYN__U_LIGHT_POS};
         const tyn__gl_program_desc d = {NULL, "inscatter_table.comp", NULL, NULL, build, 1};
         if (!tyn__gl_program_link_kept(&d, &p->build, &p->kept, err)) return false;
-        glCreateTextures(GL_TEXTURE_2D, 1, &p->tex_table);
-        glTextureStorage2D(p->tex_table, 1, GL_RGBA32F, TYN__TABLE_COLUMNS, TYN__TABLE_ROWS);
-        tyn__gl_texture_linear(p->tex_table, false);
     }
-    glUseProgram(p->build.id);
-    tyn__gl_set_3fv(&p->build, TYN__U_LIGHT_POS, light->position);
-    glBindImageTexture(TYN__IMAGE_TABLE, p->tex_table, 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
-    glDispatchCompute((TYN__TABLE_ROWS + 15) / 16, 1, 1);
-    glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
-    glBindTextureUnit(TYN__UNIT_TABLE, p->tex_table);
+    bool fresh;
+    struct tyn__gl_table_slot *t = table_for(p, f, light, &fresh);
+    t->used = ++p->table_clock;
+    if (fresh) {
+        glUseProgram(p->build.id);
+        tyn__gl_set_3fv(&p->build, TYN__U_LIGHT_POS, light->position);
+        glBindImageTexture(TYN__IMAGE_TABLE, t->tex, 0, GL_FALSE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+        glDispatchCompute((TYN__TABLE_ROWS + 15) / 16, 1, 1);
+        glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
+        p->tables_built++;
+    } else {
+        p->tables_kept++;
+    }
+    glBindTextureUnit(TYN__UNIT_TABLE, t->tex);
     return true;
 }
 
@@ -163,7 +211,7 @@ static const tyn__gl_program *use_variant(tyn__gl_light_pass *p, tyn__gl_frame *
     const tyn__gl_program *g = variant(p, key, err);
     if (!g) return NULL;
     /* (the TYN__V_MANY pass draws right after its light's own: the same table) */
-    if ((key & TYN__V_TABLE) && !(key & TYN__V_MANY) && !build_table(p, light, err)) return NULL;
+    if ((key & TYN__V_TABLE) && !(key & TYN__V_MANY) && !build_table(p, f, light, err)) return NULL;
     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
     tyn__gl_frame_bind_gbuffer(f);
     glUseProgram(g->id);
