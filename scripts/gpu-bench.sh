@@ -11,7 +11,9 @@
 # docs/downsampled-medium.md), and the
 # effect over an engine's frame at half resolution (classic+effect/2), headless through
 # EGL (the NVIDIA driver's EGL device when EGL_PLATFORM_SURFACELESS_MESA is not there),
-# 10 frames after 3 of warm-up.
+# 10 frames after 3 of warm-up. Then window at 1280x720 (classic, full-no-iss, full): its
+# moving lamp's ISS grid in the room's medium built each frame by a compute pass on a GPU,
+# by the CPU on llvmpipe (docs/lights.md).
 # References: no-ISS, from the CPU reference renderer on every core, each on a sample of
 # 230 400 pixels (the default --reference-pixels: one pixel per 2 x 2 or 3 x 3 block and
 # every pixel of the bright blocks, docs/bench.md; on 2 cores such a sample takes 3.5 s
@@ -29,3 +31,6 @@ mkdir -p "$out"
     --methods classic,full-no-iss,full,full-no-iss+reach,full+occluded,full-no-iss+map,full-no-iss/2+refine,full-no-iss/4+refine,raymarch-64,raymarch-half,froxel-160x90x64,froxel-engine,classic+effect/2 \
     --frames 10 --warmup 3 --reference no-iss --threads "$(nproc)" --no-plot --out "$out" --cache "$out/cache"
 cat "$out/bench.md"
+"$bin" bench --scenes window --sizes 1280x720 --methods classic,full-no-iss,full \
+    --frames 10 --warmup 3 --reference no-iss --threads "$(nproc)" --no-plot --out "$out/window" --cache "$out/cache"
+cat "$out/window/bench.md"

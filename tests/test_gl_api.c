@@ -19,6 +19,7 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include "gl/effect.h"
 #include "gl/internal.h"
 #include "tyndall/gl.h"
 
@@ -447,6 +448,34 @@ static void in_scattering_tables_are_built_only_for_what_changed(void **state)
     tyn_image *imgs[] = {&a, &b, &c, &want};
     for (int i = 0; i < 4; i++) tyn_image_release(imgs[i]);
     tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
+/* A point or spot light's ISS correction grid in a medium that ends, built by the compute
+ * pass (what a GPU does) or by the C code (what llvmpipe does): the same image */
+static void the_iss_grids_compute_pass_is_the_c_codes(void **state)
+{
+    tyn_scene s;
+    tyn_test_load_scene("ref-bounds-point", &s);
+    s.medium.extinction[1] = s.medium.extinction[2] = 0.3; /* per channel, two alike */
+    tyn_error err;
+    tyn_light spot = {.type = TYN_LIGHT_SPOT, .position = {-1, 2.5f, 1}, .direction = {0.3f, -0.9f, -0.3f},
+                      .intensity = {20, 15, 10}, .inner_cone_deg = 20, .outer_cone_deg = 35};
+    float n = sqrtf(spot.direction[0] * spot.direction[0] + spot.direction[1] * spot.direction[1] +
+                    spot.direction[2] * spot.direction[2]);
+    for (int i = 0; i < 3; i++) spot.direction[i] /= n;
+    tyn_image img[2];
+    for (int gpu = 0; gpu < 2; gpu++) {
+        tyn_renderer *r = make(&s);
+        assert_true(tyn_renderer_add_light(r, &spot, &err) == 1);
+        r->light.grids_on_gpu = gpu;
+        draw(r, &img[gpu]);
+        assert_int_equal(r->light.point_grid.id != 0, gpu); /* the path asked for was the one taken */
+        tyn_renderer_destroy(r);
+    }
+    /* (the grid 1 % off: 1.2e-5; the float sums against the C code's double ones: 2.5e-10) */
+    assert_true(tyn_test_expect_image("iss-grid-compute", &img[1], &img[0], 1e-6, 0, NULL));
+    for (int i = 0; i < 2; i++) tyn_image_release(&img[i]);
     tyn_scene_release(&s);
 }
 
@@ -1126,6 +1155,7 @@ int main(void)
         cmocka_unit_test(composite_blends_the_medium_over_the_callers_image),
         cmocka_unit_test(shadow_volumes_are_rebuilt_only_when_something_moves),
         cmocka_unit_test(in_scattering_tables_are_built_only_for_what_changed),
+        cmocka_unit_test(the_iss_grids_compute_pass_is_the_c_codes),
         cmocka_unit_test(the_callers_debug_callback_is_kept),
         cmocka_unit_test(gl_errors_are_counted_per_renderer_and_per_call),
         cmocka_unit_test(a_callers_state_changes_nothing_and_comes_back),

@@ -632,15 +632,16 @@ static bool draw_passes(tyn_renderer *r, draw_what what, const tyn__gl_view *vie
     }
     tyn__gl_save_stencil(&saved, f->fbo); /* classic counts shadows in the stencil buffer */
     bool ok = true;
-    /* the lights' tables (the CPU's share: a spot's ISS factors, a sun's ISS table, the
-     * box's ISS grids), made or kept before the passes, so that the light pass binds them */
     bool baseline = r->desc.mode == TYN_MODE_RAYMARCH || r->desc.mode == TYN_MODE_FROXEL;
-    for (int li = 0; li < r->num_lights && !baseline; li++)
-        tyn__gl_light_tables(&r->light, f, &r->lights[li], light_flags(r, li, 0, 0, no_reach(f)));
     /* a frame whose crossings overflowed the nodes is drawn again, with more (rare: the
      * buffer only grows) */
     for (int attempt = 0; attempt < 4; attempt++) {
         tyn__gl_frame_begin(f);
+        /* the lights' tables (a spot's ISS factors, a sun's ISS table, the box's ISS grids),
+         * made or kept before the passes, so that the light pass binds them; after the
+         * frame's block, which the grids' compute pass reads */
+        for (int li = 0; li < r->num_lights && !baseline; li++)
+            tyn__gl_light_tables(&r->light, f, &r->lights[li], light_flags(r, li, 0, 0, no_reach(f)));
         tyn__gl_frame_stamp(f, TYN__STAMP_START);
         if (f->refine) { /* over the frame as it is */
             glBindFramebuffer(GL_FRAMEBUFFER, f->fbo);

@@ -24,7 +24,7 @@ typedef enum tyn__uniform {
     TYN__U_Z0, TYN__U_ZFAR, TYN__U_GRID, TYN__U_STEPS, TYN__U_FRAME, TYN__U_EYE_COUNT, TYN__U_SPOT_DIR, TYN__U_SPOT_COS, TYN__U_SPOT_LAYER, TYN__U_SPOT_BINS,
     TYN__U_DEPTH_MAP, TYN__U_OUR_DEPTH, TYN__U_DIRECT, TYN__U_CALLER_SURFACES, TYN__U_DOWNSAMPLE,
     TYN__U_REACH, TYN__U_JITTER, TYN__U_PREV_VIEW_PROJ, TYN__U_PREV_SLICES, TYN__U_LATTICE, TYN__U_MAP_LAYER, TYN__U_FACE, TYN__U_IMPORT,
-    TYN__U_SUN_SPACE, TYN__U_SUN_INV, TYN__U_SUN_FOOT, TYN__U_PROBE, TYN__U_REFINE,
+    TYN__U_SUN_SPACE, TYN__U_SUN_INV, TYN__U_SUN_FOOT, TYN__U_PROBE, TYN__U_REFINE, TYN__U_GRID_EXT,
     TYN__U_COUNT
 } tyn__uniform;
 
@@ -550,6 +550,11 @@ typedef struct tyn__gl_light_pass {
         bool sun;
     } *iss_grid;
     int iss_grids;
+    /* a point or spot light's grid built by iss_grid_point.comp (on a GPU; on a rasteriser
+     * that runs on the CPU, llvmpipe's, tyn_point_iss_grid_build's C is faster) */
+    bool grids_on_gpu;
+    tyn__gl_program point_grid;
+    tyn__gl_link_failure point_grid_failed;
     int spot_layers;                /* lights tex_spot_iss has room for */
     struct tyn__gl_spot_key { float ci, co; unsigned phase_serial; bool built; } *spot_key;
     GLuint many_cmd;                /* the TYN__V_MANY pass's indirect draw: one instance of the
@@ -821,6 +826,6 @@ void tyn__gl_parallel_items(void (*fn)(void *ctx, int first, int step), void *ct
 void tyn__gl_light_iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int variant, int index, const tyn_light *l);
 void tyn__gl_light_iss_grid_bind(const tyn__gl_light_pass *p, int variant, int index);
 /* light.frag's texture units of the per-light tables */
-enum { TYN__UNIT_TABLE = 11, TYN__IMAGE_TABLE = 4, TYN__UNIT_SPOT_ISS = 12, TYN__UNIT_SUN_ISS = 13, TYN__UNIT_ISS_GRID = 14 };
+enum { TYN__UNIT_TABLE = 11, TYN__IMAGE_TABLE = 4, TYN__IMAGE_GRID = 5, TYN__UNIT_SPOT_ISS = 12, TYN__UNIT_SUN_ISS = 13, TYN__UNIT_ISS_GRID = 14 };
 
 #endif

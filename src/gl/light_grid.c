@@ -32,6 +32,44 @@ static void grid_part(void *ctx, int first, int step)
     else tyn_point_iss_grid_fill(j->m, j->light, j->tab, j->g, first, step);
 }
 
+/* a point or spot light's grid on the GPU (iss_grid_point.comp, tyn_point_iss_grid_build's
+ * twin in float): its program, linked on first use; false if it does not link (the CPU
+ * builds the grid then, and the failure is kept, not retried) */
+static bool point_grid_program(tyn__gl_light_pass *p)
+{
+    if (p->point_grid.id) return true;
+    static const tyn__uniform u[] = {TYN__U_LIGHT_POS, TYN__U_BOX_LO, TYN__U_BOX_HI, TYN__U_GRID_EXT, TYN__U_GRID};
+    const tyn__gl_program_desc d = {NULL, "iss_grid_point.comp", NULL, NULL, u, 5};
+    tyn_error err;
+    return tyn__gl_program_link_kept(&d, &p->point_grid, &p->point_grid_failed, &err);
+}
+
+/* fills tex (g's nodes, one layer) with light's grid for the frame's medium and phase */
+static void point_grid_dispatch(tyn__gl_light_pass *p, const tyn__gl_frame *f, const tyn_light *light,
+                                const tyn_iss_grid *g, GLuint tex)
+{
+    const tyn_medium *m = f->medium;
+    float lo[3], hi[3], ext[3];
+    for (int i = 0; i < 3; i++) {
+        lo[i] = (float)m->bounds_min[i];
+        hi[i] = (float)m->bounds_max[i];
+        ext[i] = (float)m->extinction[i];
+    }
+    const tyn__gl_program *g_ = &p->point_grid;
+    glUseProgram(g_->id);
+    tyn__gl_set_3fv(g_, TYN__U_LIGHT_POS, light->position);
+    tyn__gl_set_3fv(g_, TYN__U_BOX_LO, lo);
+    tyn__gl_set_3fv(g_, TYN__U_BOX_HI, hi);
+    tyn__gl_set_3fv(g_, TYN__U_GRID_EXT, ext);
+    tyn__gl_set_3iv(g_, TYN__U_GRID, g->n);
+    tyn__gl_frame_bind_block(f);
+    glBindTextureUnit(TYN__UNIT_GAMMA, f->tex_gamma);
+    glBindTextureUnit(TYN__UNIT_PHASE, f->tex_phase);
+    glBindImageTexture(TYN__IMAGE_GRID, tex, 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
+    glDispatchCompute((GLuint)(g->n[0] * g->n[1] * g->n[2] + 63) / 64, 1, 1);
+    glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
+}
+
 /* the variants that read a grid: ISS on the surfaces, in a box, the light inside it */
 static bool reads_grid(int variant)
 {
@@ -58,10 +96,14 @@ void tyn__gl_light_iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int v
                k->hi[i] == m->bounds_max[i];
     if (!same) {
         tyn_iss_grid g = {.data = NULL};
-        grid_job job = {.m = m, .tab = &f->gamma, .g = &g, .light = light->position, .sun = sun};
-        for (int i = 0; sun && i < 3; i++) job.w[i] = -light->direction[i]; /* unit (the renderer's lights) */
+        /* the nodes per axis, and for a sun the data, on the CPU */
         tyn_iss_grid_alloc(m, sun ? TYN_SUN_GRID_MAX : TYN_POINT_GRID_MAX, sun ? tyn_sun_iss_grid_layers(m) : 1, &g);
-        tyn__gl_parallel_items(grid_part, &job, g.n[2]);
+        bool gpu = !sun && p->grids_on_gpu && point_grid_program(p);
+        if (!gpu) {
+            grid_job job = {.m = m, .tab = &f->gamma, .g = &g, .light = light->position, .sun = sun};
+            for (int i = 0; sun && i < 3; i++) job.w[i] = -light->direction[i]; /* unit (the renderer's lights) */
+            tyn__gl_parallel_items(grid_part, &job, g.n[2]);
+        }
         int depth = g.layers * TYN_ISS_GRID_FACES * g.n[2];
         if (!k->tex || k->n[0] != g.n[0] || k->n[1] != g.n[1] || k->n[2] != g.n[2] || k->layers != g.layers) {
             glDeleteTextures(1, &k->tex);
@@ -69,7 +111,8 @@ void tyn__gl_light_iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int v
             glTextureStorage3D(k->tex, 1, GL_RGBA32F, g.n[0], g.n[1], depth);
             tyn__gl_texture_linear(k->tex, false);
         }
-        glTextureSubImage3D(k->tex, 0, 0, 0, 0, g.n[0], g.n[1], depth, GL_RGBA, GL_FLOAT, g.data);
+        if (gpu) point_grid_dispatch(p, f, light, &g, k->tex);
+        else glTextureSubImage3D(k->tex, 0, 0, 0, 0, g.n[0], g.n[1], depth, GL_RGBA, GL_FLOAT, g.data);
         k->layers = g.layers;
         for (int i = 0; i < 3; i++) {
             k->n[i] = g.n[i];

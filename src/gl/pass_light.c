@@ -103,6 +103,10 @@ bool tyn__gl_light_create(tyn__gl_light_pass *p, tyn_render_mode mode, bool iss,
                           tyn_error *err)
 {
     memset(p, 0, sizeof *p);
+    /* a rasteriser on the CPU runs the grids' scalar C code faster than their compute pass
+     * (docs/lights.md) */
+    const char *dev = tyn_gl_renderer_string();
+    p->grids_on_gpu = !strstr(dev, "llvmpipe") && !strstr(dev, "softpipe") && !strstr(dev, "SwiftShader");
     if (mode != TYN_MODE_CLASSIC && mode != TYN_MODE_SCATTER && mode != TYN_MODE_FULL) return true;
     int base = TYN__V_SURFACE |
                (mode != TYN_MODE_CLASSIC ? TYN__V_MEDIUM | (iss ? TYN__V_ISS : 0) | (table ? TYN__V_TABLE : 0) : 0) |
@@ -118,6 +122,7 @@ void tyn__gl_light_destroy(tyn__gl_light_pass *p)
     }
     free(p->variants);
     tyn__gl_program_release(&p->build);
+    tyn__gl_program_release(&p->point_grid);
     for (int i = 0; i < p->table_slots; i++) glDeleteTextures(1, &p->table[i].tex);
     glDeleteBuffers(1, &p->many_cmd);
     glDeleteTextures(1, &p->tex_spot_iss);
