@@ -479,6 +479,41 @@ static void the_iss_grids_compute_pass_is_the_c_codes(void **state)
     tyn_scene_release(&s);
 }
 
+/* The occluded ISS's probes at one size, another, and the first again: the probe textures
+ * are kept (made for the largest), and the image is the first one's */
+static void occluded_iss_probes_are_kept_across_sizes(void **state)
+{
+    tyn_scene s;
+    tyn_test_load_scene("gl-api", &s);
+    tyn_error err;
+    tyn_renderer_desc d = {.mode = TYN_MODE_FULL, .iss = TYN_ISS_OCCLUDED};
+    tyn_renderer *r = tyn_renderer_create(&s, &d, &err);
+    if (!r) fail_msg("%s", err.msg);
+    tyn_image a, b, c;
+    draw(r, &a);
+    GLuint probes = r->occluded.tex[0];
+    assert_true(tyn_renderer_resize(r, 40, 30, &err));
+    draw(r, &c);
+    assert_true(tyn_renderer_resize(r, s.width, s.height, &err));
+    draw(r, &b);
+    assert_true(r->occluded.tex[0] == probes); /* a smaller view used the same textures */
+    assert_memory_equal(a.data, b.data, sizeof(float) * 3 * (size_t)a.width * a.height);
+    /* the small view's own image: as a renderer made at that size draws it */
+    tyn_renderer_desc d2 = d;
+    d2.width = 40;
+    d2.height = 30;
+    tyn_renderer *q = tyn_renderer_create(&s, &d2, &err);
+    if (!q) fail_msg("%s", err.msg);
+    tyn_image want;
+    draw(q, &want);
+    assert_memory_equal(c.data, want.data, sizeof(float) * 3 * (size_t)c.width * c.height);
+    tyn_renderer_destroy(q);
+    tyn_image *imgs[] = {&a, &b, &c, &want};
+    for (int i = 0; i < 4; i++) tyn_image_release(imgs[i]);
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
 static void the_callers_debug_callback_is_kept(void **state)
 {
     caller_log log = {0};
@@ -1156,6 +1191,7 @@ int main(void)
         cmocka_unit_test(shadow_volumes_are_rebuilt_only_when_something_moves),
         cmocka_unit_test(in_scattering_tables_are_built_only_for_what_changed),
         cmocka_unit_test(the_iss_grids_compute_pass_is_the_c_codes),
+        cmocka_unit_test(occluded_iss_probes_are_kept_across_sizes),
         cmocka_unit_test(the_callers_debug_callback_is_kept),
         cmocka_unit_test(gl_errors_are_counted_per_renderer_and_per_call),
         cmocka_unit_test(a_callers_state_changes_nothing_and_comes_back),

@@ -596,7 +596,9 @@ typedef struct tyn__gl_occluded {
     GLuint ssbo_top;                /* the instances' hierarchy and the instances (light_occluded.glsl) */
     GLuint fbo, tex[4];             /* the probes: the Lambert term's integrals occluded (alpha 1 on
                                      * a surface) and not, the Phong lobe's occluded and not */
-    int size[2];                    /* the probe target's */
+    int size[2];                    /* the probes of this frame: the viewport drawn */
+    int cap[2];                     /* the probe textures' size: the largest asked for, so that
+                                     * views of sizes that alternate do not make them anew */
     int spacing;                    /* pixels per probe and side */
     struct tyn__gl_occ_mesh {       /* per frame mesh (tyn__gl_object.gl_mesh) */
         const float *positions;     /* what its hierarchy was built from */

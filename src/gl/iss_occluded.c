@@ -219,21 +219,24 @@ void tyn__gl_occluded_begin(tyn__gl_occluded *o, tyn__gl_frame *f)
     sp = sp < 1 ? 1 : sp > TYN__ISS_PROBE_MAX ? TYN__ISS_PROBE_MAX : sp;
     o->spacing = sp;
     int w = (f->width + sp - 1) / sp, h = (f->height + sp - 1) / sp;
-    if (o->size[0] != w || o->size[1] != h) {
+    o->size[0] = w;
+    o->size[1] = h;
+    if (o->cap[0] < w || o->cap[1] < h) {
+        int cw = o->cap[0] > w ? o->cap[0] : w, ch = o->cap[1] > h ? o->cap[1] : h;
         glDeleteFramebuffers(1, &o->fbo);
         glDeleteTextures(4, o->tex);
         glCreateTextures(GL_TEXTURE_2D, 4, o->tex);
         glCreateFramebuffers(1, &o->fbo);
         for (int i = 0; i < 4; i++) {
-            glTextureStorage2D(o->tex[i], 1, GL_RGBA32F, w, h);
+            glTextureStorage2D(o->tex[i], 1, GL_RGBA32F, cw, ch);
             glTextureParameteri(o->tex[i], GL_TEXTURE_MIN_FILTER, GL_NEAREST);
             glTextureParameteri(o->tex[i], GL_TEXTURE_MAG_FILTER, GL_NEAREST);
             glNamedFramebufferTexture(o->fbo, GL_COLOR_ATTACHMENT0 + (GLenum)i, o->tex[i], 0);
         }
         static const GLenum color[4] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2, GL_COLOR_ATTACHMENT3};
         glNamedFramebufferDrawBuffers(o->fbo, 4, color); /* the probes' four sums */
-        o->size[0] = w;
-        o->size[1] = h;
+        o->cap[0] = cw;
+        o->cap[1] = ch;
     }
 }
 

@@ -358,7 +358,7 @@ layout(binding = 21) uniform sampler2D uLobeUn;
  * are, and 0.02 where the light reaches one point of the two only; 1 where no probe serves */
 vec3 deficit_ratio(ivec2 ip, float d, vec3 n, vec3 rho_d, vec3 rho_s, float lit)
 {
-    ivec2 np = textureSize(uLambertOcc, 0), full = ivec2(uSize);
+    ivec2 full = ivec2(uSize), np = (full + uProbe - 1) / uProbe; /* this frame's probes (the textures may be larger) */
     ivec2 base = ivec2(floor(vec2(ip - uProbe / 2) / float(uProbe))) - 1; /* the probes around ip: base .. base + 3 */
     vec3 P = uCamPos + d * view_ray(vec2(ip) + 0.5), occ = vec3(0.0), un = vec3(0.0);
     for (int j = 0; j < 4; j++)
