@@ -64,6 +64,23 @@ static double diff(const tyn_image *a, const tyn_image *b)
     return worst / fmax(top, 1e-30);
 }
 
+/* draws r into *img; the frame's timing */
+static tyn_frame_timing draw_timed(tyn_renderer *r, tyn_image *img)
+{
+    draw(r, img);
+    return tyn_renderer_timing(r);
+}
+
+/* light i of r raised by dy; the light as set */
+static tyn_light raise_light(tyn_renderer *r, int i, float dy)
+{
+    tyn_error err;
+    tyn_light l = *tyn_renderer_light(r, i);
+    l.position[1] += dy;
+    if (!tyn_renderer_set_light(r, i, &l, &err)) fail_msg("%s", err.msg);
+    return l;
+}
+
 static void lights_add_up_and_removing_restores(void **state)
 {
     tyn_scene s;
@@ -333,19 +350,14 @@ static void shadow_volumes_are_rebuilt_only_when_something_moves(void **state)
     tyn_renderer *r = make(&s);
     tyn_error err;
     tyn_image a, b, c, want;
-    draw(r, &a);
-    tyn_frame_timing t = tyn_renderer_timing(r);
+    tyn_frame_timing t = draw_timed(r, &a);
     assert_int_equal(t.volumes_rebuilt, 2);
-    draw(r, &b);
-    t = tyn_renderer_timing(r);
+    t = draw_timed(r, &b);
     assert_int_equal(t.volumes_rebuilt, 0);
     assert_int_equal(t.volumes_reused, 2);
     assert_memory_equal(a.data, b.data, sizeof(float) * 3 * (size_t)a.width * a.height);
-    tyn_light l = *tyn_renderer_light(r, 1);
-    l.position[1] += 0.5f;
-    assert_true(tyn_renderer_set_light(r, 1, &l, &err));
-    draw(r, &c);
-    t = tyn_renderer_timing(r);
+    raise_light(r, 1, 0.5f);
+    t = draw_timed(r, &c);
     assert_int_equal(t.volumes_rebuilt, 1);
     assert_int_equal(t.volumes_reused, 1);
     tyn_transform moved = s.objects[1].transform;
@@ -405,23 +417,17 @@ static void in_scattering_tables_are_built_only_for_what_changed(void **state)
     /* downsampled and refined: each light's medium drawn twice a frame (low, refinement) */
     tyn_renderer *r = make_mode(&s, TYN_MODE_FULL_DOWNSAMPLED);
     tyn_image a, b, c, want;
-    draw(r, &a);
-    tyn_frame_timing t = tyn_renderer_timing(r);
+    tyn_frame_timing t = draw_timed(r, &a);
     assert_int_equal(t.tables_built, 2);
     assert_int_equal(t.tables_kept, 2);
-    draw(r, &b);
-    t = tyn_renderer_timing(r);
+    t = draw_timed(r, &b);
     assert_int_equal(t.tables_built, 0);
     assert_int_equal(t.tables_kept, 4);
     assert_memory_equal(a.data, b.data, sizeof(float) * 3 * (size_t)a.width * a.height);
-    tyn_light l = *tyn_renderer_light(r, 1);
-    l.position[1] += 0.5f;
-    assert_true(tyn_renderer_set_light(r, 1, &l, &err));
-    draw(r, &c);
-    t = tyn_renderer_timing(r);
+    s.lights[1] = raise_light(r, 1, 0.5f);
+    t = draw_timed(r, &c);
     assert_int_equal(t.tables_built, 1);
     assert_int_equal(t.tables_kept, 3);
-    s.lights[1] = l;
     tyn_renderer *q = make_mode(&s, TYN_MODE_FULL_DOWNSAMPLED);
     draw(q, &want);
     assert_memory_equal(c.data, want.data, sizeof(float) * 3 * (size_t)c.width * c.height);
