@@ -265,7 +265,8 @@ static void overlay_text(const viewer *v, char *t, size_t cap)
         v->playing ? "  |  playing" : "");
     OUT("frame %.1f ms (%.1f fps): CPU shadow volumes %.2f ms (%d lights rebuilt, %d reused)\n", ft.frame_ms,
         ft.frame_ms > 0 ? 1000.0 / ft.frame_ms : 0.0, ft.cpu_volumes_ms, ft.volumes_rebuilt, ft.volumes_reused);
-    OUT("GPU: surfaces %.2f ms, shadow volumes %.2f ms, lights %.2f ms\n", ft.gpu_surface_ms, ft.gpu_shadow_ms, ft.gpu_light_ms);
+    OUT("GPU: surfaces %.2f ms, shadow volumes %.2f ms, lights %.2f ms (%d in-scattering tables built, %d kept)\n",
+        ft.gpu_surface_ms, ft.gpu_shadow_ms, ft.gpu_light_ms, ft.tables_built, ft.tables_kept);
     if (v->scene.has_medium)
         OUT("medium: extinction %.4g %.4g %.4g /m, albedo %.3g %.3g %.3g, phase %s g %.2f\n", v->medium.extinction[0],
             v->medium.extinction[1], v->medium.extinction[2], v->medium.albedo[0], v->medium.albedo[1],
