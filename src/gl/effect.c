@@ -445,15 +445,16 @@ static double brdf_max(const tyn__gl_frame *f)
     return most;
 }
 
-/* the target's pixels that the sphere (c, radius) can cover: its bounding box's corners
- * projected, widened by a pixel; none when the box lies behind the eye (no view ray, all
- * starting at the eye, meets it), the whole target when it straddles the eye's plane */
 /* p's clip coordinates in the frame's view-projection */
 static void clip_of(const tyn__gl_frame *f, const float p[3], float clip[4])
 {
     const float *m = f->view_proj;
     for (int i = 0; i < 4; i++) clip[i] = m[i] * p[0] + m[4 + i] * p[1] + m[8 + i] * p[2] + m[12 + i];
 }
+
+/* the target's pixels that the sphere (c, radius) can cover: its bounding box's corners
+ * projected, widened by a pixel; none when the box lies behind the eye (no view ray, all
+ * starting at the eye, meets it), the whole target when it straddles the eye's plane */
 
 static void reach_rect(const tyn__gl_frame *f, const float c[3], float radius, int rect[4])
 {
@@ -721,9 +722,12 @@ static int light_marks(const tyn_renderer *r, int n, int (*marks)[4], int max)
     return k;
 }
 
-/* timing's GPU and CPU figures with add's added */
+/* timing's GPU and CPU figures with add's added; the frame's table counts add's (they
+ * count from the frame's start) */
 static void timing_add(tyn_frame_timing *timing, const tyn_frame_timing *add)
 {
+    timing->tables_built = add->tables_built;
+    timing->tables_kept = add->tables_kept;
     timing->gpu_surface_ms += add->gpu_surface_ms;
     timing->gpu_shadow_ms += add->gpu_shadow_ms;
     timing->gpu_light_ms += add->gpu_light_ms;
@@ -778,8 +782,6 @@ static bool draw_downsampled(tyn_renderer *r, tyn_error *err)
     }
     r->timing = sum;
     r->timing.frame_ms = 1e3 * (tyn__now_seconds() - t0);
-    r->timing.tables_built = r->light.tables_built;
-    r->timing.tables_kept = r->light.tables_kept;
     return true;
 }
 

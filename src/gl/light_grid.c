@@ -38,33 +38,20 @@ static void grid_part(void *ctx, int first, int step)
 static bool point_grid_program(tyn__gl_light_pass *p)
 {
     if (p->point_grid.id) return true;
-    static const tyn__uniform u[] = {TYN__U_LIGHT_POS, TYN__U_BOX_LO, TYN__U_BOX_HI, TYN__U_GRID_EXT, TYN__U_GRID};
-    const tyn__gl_program_desc d = {NULL, "iss_grid_point.comp", NULL, NULL, u, 5};
+    static const tyn__uniform u[] = {TYN__U_LIGHT_POS, TYN__U_GRID};
+    const tyn__gl_program_desc d = {NULL, "iss_grid_point.comp", NULL, NULL, u, 2};
     tyn_error err;
     return tyn__gl_program_link_kept(&d, &p->point_grid, &p->point_grid_failed, &err);
 }
 
-/* fills tex (g's nodes, one layer) with light's grid for the frame's medium and phase */
-static void point_grid_dispatch(tyn__gl_light_pass *p, const tyn__gl_frame *f, const tyn_light *light,
-                                const tyn_iss_grid *g, GLuint tex)
+/* fills tex (g's nodes, one layer) with light's grid for the frame's medium and phase: the
+ * Frame block, the Gamma and phase tables as tyn__gl_frame_begin uploaded and bound them */
+static void point_grid_dispatch(tyn__gl_light_pass *p, const tyn_light *light, const tyn_iss_grid *g, GLuint tex)
 {
-    const tyn_medium *m = f->medium;
-    float lo[3], hi[3], ext[3];
-    for (int i = 0; i < 3; i++) {
-        lo[i] = (float)m->bounds_min[i];
-        hi[i] = (float)m->bounds_max[i];
-        ext[i] = (float)m->extinction[i];
-    }
-    const tyn__gl_program *g_ = &p->point_grid;
-    glUseProgram(g_->id);
-    tyn__gl_set_3fv(g_, TYN__U_LIGHT_POS, light->position);
-    tyn__gl_set_3fv(g_, TYN__U_BOX_LO, lo);
-    tyn__gl_set_3fv(g_, TYN__U_BOX_HI, hi);
-    tyn__gl_set_3fv(g_, TYN__U_GRID_EXT, ext);
-    tyn__gl_set_3iv(g_, TYN__U_GRID, g->n);
-    tyn__gl_frame_bind_block(f);
-    glBindTextureUnit(TYN__UNIT_GAMMA, f->tex_gamma);
-    glBindTextureUnit(TYN__UNIT_PHASE, f->tex_phase);
+    const tyn__gl_program *prog = &p->point_grid;
+    glUseProgram(prog->id);
+    tyn__gl_set_3fv(prog, TYN__U_LIGHT_POS, light->position);
+    tyn__gl_set_3iv(prog, TYN__U_GRID, g->n);
     glBindImageTexture(TYN__IMAGE_GRID, tex, 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_RGBA32F);
     glDispatchCompute((GLuint)(g->n[0] * g->n[1] * g->n[2] + 63) / 64, 1, 1);
     glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
@@ -111,7 +98,7 @@ void tyn__gl_light_iss_grid(tyn__gl_light_pass *p, const tyn__gl_frame *f, int v
             glTextureStorage3D(k->tex, 1, GL_RGBA32F, g.n[0], g.n[1], depth);
             tyn__gl_texture_linear(k->tex, false);
         }
-        if (gpu) point_grid_dispatch(p, f, light, &g, k->tex);
+        if (gpu) point_grid_dispatch(p, light, &g, k->tex);
         else glTextureSubImage3D(k->tex, 0, 0, 0, 0, g.n[0], g.n[1], depth, GL_RGBA, GL_FLOAT, g.data);
         k->layers = g.layers;
         for (int i = 0; i < 3; i++) {

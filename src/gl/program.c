@@ -40,7 +40,6 @@ static const char *const uniform_names[TYN__U_COUNT] = {
     [TYN__U_IMPORT] = "uImport",           [TYN__U_SUN_SPACE] = "uSunSpace",
     [TYN__U_SUN_INV] = "uSunInv",          [TYN__U_SUN_FOOT] = "uSunFoot",
     [TYN__U_PROBE] = "uProbe",             [TYN__U_REFINE] = "uRefine",
-    [TYN__U_GRID_EXT] = "uGridExt",
 };
 
 /* a shader's compile status or a program's link status; on failure err gets the log

@@ -6,12 +6,10 @@
 // carrying the DSS kernel of its ray beyond where it leaves the box (dss_kernel, as
 // tyn_dss_kernel), summed for the six axis normals (max(0, w . n)) and the three mixed
 // degree 2 harmonics, over pi. One invocation per node; out: face-major depth layers,
-// [face][z][y][x], RGB.
+// [face][z][y][x], RGB. The medium's box and extinction from the Frame block.
 layout(local_size_x = 64) in;
 layout(binding = 5, rgba32f) uniform writeonly image3D uGridOut;
 uniform vec3 uLightPos;
-uniform vec3 uBoxLo, uBoxHi;  // the medium's box
-uniform vec3 uGridExt;        // its extinction per channel
 uniform ivec3 uGrid;          // nodes per axis
 
 void main()
@@ -19,8 +17,7 @@ void main()
     int id = int(gl_GlobalInvocationID.x), nx = uGrid.x, ny = uGrid.y, nz = uGrid.z;
     if (id >= nx * ny * nz) return;
     ivec3 idx = ivec3(id % nx, (id / nx) % ny, id / (nx * ny));
-    vec3 ext = uBoxHi - uBoxLo;
-    vec3 p = uBoxLo + ext * (0.5 - 0.5 * cos(PI_F * vec3(idx) / vec3(uGrid - 1)));
+    vec3 p = uMediumLo + (uMediumHi - uMediumLo) * (0.5 - 0.5 * cos(PI_F * vec3(idx) / vec3(uGrid - 1)));
     // the frame (t, b, c) with c towards the light
     vec3 c = vec3(0.0, 0.0, 1.0), t = vec3(1.0, 0.0, 0.0), b = vec3(0.0, 1.0, 0.0), a = uLightPos - p;
     float lc = length(a);
@@ -32,17 +29,16 @@ void main()
     const int NP = 16, NA = TYN_POINT_GRID_DIRS / NP;
     vec3 acc[TYN_ISS_GRID_FACES];
     for (int f = 0; f < TYN_ISS_GRID_FACES; f++) acc[f] = vec3(0.0);
-    bool grey = uGridExt.g == uGridExt.r && uGridExt.b == uGridExt.r;
     for (int j = 0; j < TYN_POINT_GRID_DIRS; j++) {
         float psi = (float(j / NA) + 0.5) * PI_F / float(NP), phi = (float(j % NA) + 0.5) * 2.0 * PI_F / float(NA);
         vec3 w = cos(psi) * c + sin(psi) * (cos(phi) * t + sin(phi) * b);
         float wt = sin(psi) * (PI_F / float(NP)) * (2.0 * PI_F / float(NA));
         // beyond where the backward ray leaves the box (p is inside)
-        float hi = max(ray_box_span(p, w, uBoxLo, uBoxHi).y, 0.0), tt = dot(a, w), h = length(cross(a, w));
-        vec3 d;
-        d.r = dss_kernel(uGridExt.r, tt, h, hi, 1.0 / 0.0);
-        d.g = grey ? d.r : uGridExt.g == uGridExt.r ? d.r : dss_kernel(uGridExt.g, tt, h, hi, 1.0 / 0.0);
-        d.b = grey ? d.r : uGridExt.b == uGridExt.g ? d.g : dss_kernel(uGridExt.b, tt, h, hi, 1.0 / 0.0);
+        float hi = max(medium_span(p, w).y, 0.0), tt = dot(a, w), h = length(cross(a, w));
+        vec3 d;  // a channel of the same extinction as the one before: its value
+        d.r = dss_kernel(uExt.r, tt, h, hi, 1.0 / 0.0);
+        d.g = uExt.g == uExt.r ? d.r : dss_kernel(uExt.g, tt, h, hi, 1.0 / 0.0);
+        d.b = uExt.b == uExt.g ? d.g : dss_kernel(uExt.b, tt, h, hi, 1.0 / 0.0);
         for (int f = 0; f < 6; f++) {
             float cn = ((f & 1) == 1 ? -1.0 : 1.0) * w[f >> 1];
             if (cn > 0.0) acc[f] += wt * cn * d;
