@@ -548,7 +548,7 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
     bool use_map = r->desc.shadows == TYN_SHADOWS_MAP;
     bool occluded = occluded_iss(r);
     int map_size = r->desc.baseline.shadow_map_size ? r->desc.baseline.shadow_map_size : TYN__CUBE_MAP_DEFAULT;
-    if ((use_map || occluded) && !tyn__gl_map_begin(&r->map, f, map_size, err)) return false;
+    if ((use_map || occluded) && !tyn__gl_map_begin(&r->map, f, map_size, occluded, err)) return false;
     if (occluded) tyn__gl_occluded_begin(&r->occluded, f);
     for (int li = 0; li < r->num_lights; li++) {
         int eye_count = 0;

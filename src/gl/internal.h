@@ -506,7 +506,8 @@ typedef struct tyn__gl_light_flags {
     float map_range;            /* the cube maps' range and texels per side */
     int map_size;
     const float *map_sun;       /* a sun's: its map's view-projection (16 floats), then a texel in
-                                 * metres and depth units per metre */
+                                 * metres and depth units per metre, then its inverse (16 floats:
+                                 * struct tyn__gl_map_sun) */
     bool occluded;              /* its ISS less the deficit bound on TYN__UNIT_DEFICIT */
     int probe;                  /* the deficit's probes: one per probe x probe pixels */
     bool deficit_map;           /* the deficit's visibility from its map (map_range, map_sun) */
@@ -677,13 +678,21 @@ typedef struct tyn__gl_map_pass {
     tyn__gl_program smap_ortho, walls_sun, finish_sun;
     GLuint tex_sun, fbo_sun;
     int sun_layers, sun_size;
-    struct tyn__gl_map_sun { float vp[16], foot, zscale, inv[16], dir[3]; } *suns;
+    struct tyn__gl_map_sun { float vp[16], foot, zscale, inv[16], dir[3]; unsigned lit_stamp; } *suns;
     float sun_box[6];               /* the box they were drawn over */
     bool sun_maps;                  /* this frame's suns have maps (casters and a medium that ends) */
+    /* with the occluded ISS, per sun the volume it lights (sun_lit.comp: per map texel the
+     * length of its ray lit inside the box; R32F, a layer per light, lit_side texels per
+     * side, the power of two at or above the maps', with their mips), made with the map */
+    tyn__gl_program sun_lit;
+    GLuint tex_lit;
+    int lit_side, lit_layers;
 } tyn__gl_map_pass;
+enum { TYN__UNIT_SUN_LIT = 22 }; /* light_occluded.glsl's uSunLit */
 /* before the lights: the maps drawn where lights or casters moved (size texels per side),
- * bound for the light pass; the frame's target bound again */
-bool tyn__gl_map_begin(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size, tyn_error *err);
+ * and with lit_volume the suns' lit volumes; bound for the light pass; the frame's target
+ * bound again */
+bool tyn__gl_map_begin(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size, bool lit_volume, tyn_error *err);
 /* whether l's shadows come from the map this frame (casters, and for a sun a medium that ends) */
 bool tyn__gl_map_light(const tyn__gl_map_pass *mp, const tyn_light *l);
 /* light li's sun map: its view-projection, a texel in metres, depth units per metre

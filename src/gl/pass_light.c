@@ -8,6 +8,7 @@
  * llvmpipe pays for every path behind a uniform branch whether or not it is taken. The
  * variants of the renderer's mode are linked at create; any other on first use. */
 #include <math.h>
+#include <stddef.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -76,6 +77,7 @@ static const tyn__gl_program *variant(tyn__gl_light_pass *p, int key, tyn_error 
         uniforms[nu++] = TYN__U_SUN_SPACE;
         uniforms[nu++] = TYN__U_SUN_FOOT;
         uniforms[nu++] = TYN__U_MAP_LAYER;
+        if (deficit) uniforms[nu++] = TYN__U_SUN_INV; /* the probes' points in its lit volume */
     } else if ((key & TYN__V_MAP) && ((key & TYN__V_SURFACE) || deficit)) { /* the surfaces' shadows from the map */
         uniforms[nu++] = TYN__U_SHADOW_FAR;
         uniforms[nu++] = TYN__U_SHADOW_TEXEL;
@@ -238,6 +240,8 @@ static const tyn__gl_program *use_variant(tyn__gl_light_pass *p, tyn__gl_frame *
         tyn__gl_set_mat4(g, TYN__U_SUN_SPACE, flags->map_sun);
         tyn__gl_set_2f(g, TYN__U_SUN_FOOT, flags->map_sun[16], flags->map_sun[17]);
     }
+    if (g->loc[TYN__U_SUN_INV] >= 0)
+        tyn__gl_set_mat4(g, TYN__U_SUN_INV, flags->map_sun + offsetof(struct tyn__gl_map_sun, inv) / sizeof(float));
     return g;
 }
 

@@ -10,7 +10,7 @@
 
 #include "gl/internal.h"
 
-enum { UNIT_MAP = 15, UNIT_SUN = 17, WALLS_BINDING = 6, HEADER = 32 }; /* light_common.glsl's uMapShadow,
+enum { UNIT_MAP = 15, UNIT_SUN = 17, WALLS_BINDING = 6, HEADER = 32, LIT_IMAGE = 6 }; /* light_common.glsl's uMapShadow,
                                                                          * uSunMapShadow; lit_walls.comp's */
 
 void tyn__gl_map_destroy(tyn__gl_map_pass *mp)
@@ -21,7 +21,9 @@ void tyn__gl_map_destroy(tyn__gl_map_pass *mp)
     tyn__gl_program_release(&mp->smap_ortho);
     tyn__gl_program_release(&mp->walls_sun);
     tyn__gl_program_release(&mp->finish_sun);
+    tyn__gl_program_release(&mp->sun_lit);
     glDeleteTextures(1, &mp->tex_sun);
+    glDeleteTextures(1, &mp->tex_lit);
     glDeleteFramebuffers(1, &mp->fbo_sun);
     free(mp->suns);
     for (int i = 0; i < mp->lw_cap; i++) glDeleteBuffers(1, &mp->lw[i].ssbo);
@@ -38,10 +40,26 @@ static void make_buffer(struct tyn__gl_map_walls *w, GLuint capacity)
     glNamedBufferData(w->ssbo, HEADER + 16 * (GLsizeiptr)capacity, NULL, GL_DYNAMIC_COPY);
 }
 
+/* sun li's lit volume from its map (sun_lit.comp), its mips made by the caller */
+static void lit_volume_of(tyn__gl_map_pass *mp, int li, int size)
+{
+    glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT);
+    glUseProgram(mp->sun_lit.id);
+    tyn__gl_set_mat4(&mp->sun_lit, TYN__U_SUN_INV, mp->suns[li].inv);
+    tyn__gl_set_1i(&mp->sun_lit, TYN__U_LATTICE, size);
+    tyn__gl_set_1i(&mp->sun_lit, TYN__U_MAP_LAYER, li);
+    glBindTextureUnit(UNIT_SUN, mp->tex_sun);
+    glBindSampler(UNIT_SUN, mp->raw);
+    glBindImageTexture(LIT_IMAGE, mp->tex_lit, 0, GL_TRUE, 0, GL_WRITE_ONLY, GL_R32F);
+    glDispatchCompute((GLuint)(mp->lit_side + 15) / 16, (GLuint)(mp->lit_side + 15) / 16, 1);
+    glBindSampler(UNIT_SUN, 0);
+}
+
 /* every sun's orthographic map over the medium's box (a medium that ends: suns need one),
  * drawn again where it turned, the box changed, or the casters moved (the cube maps
- * were all drawn again); stamped on the cube maps' clock */
-static void sun_maps(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size)
+ * were all drawn again); stamped on the cube maps' clock; with lit_volume, the lit
+ * volume of each sun drawn again and of any not made yet */
+static void sun_maps(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size, bool lit_volume)
 {
     mp->sun_maps = false;
     bool any = false;
@@ -61,12 +79,26 @@ static void sun_maps(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size)
         glTextureStorage3D(mp->tex_sun, 1, GL_DEPTH_COMPONENT32F, size, size, nl);
         tyn__gl_texture_linear(mp->tex_sun, true);
         mp->suns = tyn__xrealloc(mp->suns, sizeof *mp->suns * (size_t)nl);
-        for (int i = 0; i < nl; i++) mp->suns[i].dir[0] = NAN;
+        for (int i = 0; i < nl; i++) {
+            mp->suns[i].dir[0] = NAN;
+            mp->suns[i].lit_stamp = 0; /* the clock starts at 1 */
+        }
         mp->sun_layers = nl;
         mp->sun_size = size;
         all = true;
     }
     memcpy(mp->sun_box, box, sizeof box);
+    bool lit_all = false;
+    if (lit_volume && (!mp->tex_lit || mp->lit_layers < nl || mp->lit_side < size)) {
+        int side = 1, levels = 1;
+        while (side < size) { side *= 2; levels++; }
+        glDeleteTextures(1, &mp->tex_lit);
+        glCreateTextures(GL_TEXTURE_2D_ARRAY, 1, &mp->tex_lit);
+        glTextureStorage3D(mp->tex_lit, levels, GL_R32F, side, side, nl);
+        mp->lit_side = side;
+        mp->lit_layers = nl;
+        lit_all = true;
+    }
     if (!mp->fbo_sun) {
         glCreateFramebuffers(1, &mp->fbo_sun);
         glNamedFramebufferDrawBuffer(mp->fbo_sun, GL_NONE);
@@ -77,6 +109,7 @@ static void sun_maps(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size)
     glBindFramebuffer(GL_FRAMEBUFFER, mp->fbo_sun);
     glViewport(0, 0, size, size);
     tyn__gl_apply(&f->state, &state);
+    bool drawn = false, made = false;
     for (int li = 0; li < nl; li++) {
         const tyn_light *l = &f->lights[li];
         struct tyn__gl_map_sun *sn = &mp->suns[li];
@@ -89,10 +122,22 @@ static void sun_maps(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size)
         glClearBufferfv(GL_DEPTH, 0, (const float[]){1.0f});
         tyn__gl_set_mat4(&mp->smap_ortho, TYN__U_VIEW_PROJ, sn->vp);
         tyn__gl_frame_draw_objects(f, &mp->smap_ortho, true);
+        drawn = true;
+    }
+    for (int li = 0; li < nl && lit_volume && (drawn || lit_all); li++) {
+        const tyn_light *l = &f->lights[li];
+        if (!tyn__gl_type_of(l)->at_infinity || (!lit_all && mp->suns[li].lit_stamp == mp->cubes.stamp[li])) continue;
+        lit_volume_of(mp, li, size);
+        mp->suns[li].lit_stamp = mp->cubes.stamp[li];
+        made = true;
+    }
+    if (made) {
+        glMemoryBarrier(GL_TEXTURE_FETCH_BARRIER_BIT | GL_TEXTURE_UPDATE_BARRIER_BIT);
+        glGenerateTextureMipmap(mp->tex_lit); /* the means of 2 x 2, up to the whole map's */
     }
 }
 
-bool tyn__gl_map_begin(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size, tyn_error *err)
+bool tyn__gl_map_begin(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size, bool lit_volume, tyn_error *err)
 {
     if (!mp->walls.id) {
         static const tyn__uniform u[] = {TYN__U_LATTICE, TYN__U_MAP_LAYER, TYN__U_SHADOW_FAR, TYN__U_LIGHT_POS,
@@ -112,6 +157,11 @@ bool tyn__gl_map_begin(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size, tyn_err
             !tyn__gl_program_link_kept(&os, &mp->smap_ortho, &mp->kept, err))
             return false;
         mp->raw = tyn__gl_sampler_nearest();
+    }
+    if (lit_volume && !mp->sun_lit.id) {
+        static const tyn__uniform ul[] = {TYN__U_SUN_INV, TYN__U_LATTICE, TYN__U_MAP_LAYER};
+        const tyn__gl_program_desc dl = {NULL, "sun_lit.comp", NULL, NULL, ul, 3};
+        if (!tyn__gl_program_link_kept(&dl, &mp->sun_lit, &mp->kept, err)) return false;
     }
     int nl = f->num_lights > 0 ? f->num_lights : 1;
     if (mp->lw_cap < nl) {
@@ -147,12 +197,13 @@ bool tyn__gl_map_begin(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size, tyn_err
     mp->range = 2.0f * sqrtf(diag) + 1e-3f;
     mp->size = size;
     bool ok = tyn__gl_cube_maps_draw(&mp->cubes, f, size, mp->range, err);
-    if (ok) sun_maps(mp, f, size);
+    if (ok) sun_maps(mp, f, size, lit_volume);
     glMemoryBarrier(GL_ALL_BARRIER_BITS); /* the maps finished before the walls' fetches */
     glBindFramebuffer(GL_FRAMEBUFFER, f->fbo);
     glViewport(0, 0, f->width, f->height);
     glBindTextureUnit(UNIT_MAP, mp->cubes.tex);
     if (mp->tex_sun) glBindTextureUnit(UNIT_SUN, mp->tex_sun);
+    if (mp->tex_lit) glBindTextureUnit(TYN__UNIT_SUN_LIT, mp->tex_lit);
     return ok;
 }
 

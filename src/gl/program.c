@@ -125,7 +125,7 @@ static bool fill_uniforms(tyn__gl_program *out, const tyn__gl_program_desc *d, t
         case GL_SAMPLER_2D: case GL_SAMPLER_2D_ARRAY: case GL_SAMPLER_3D: case GL_SAMPLER_CUBE_MAP_ARRAY_SHADOW:
         case GL_SAMPLER_CUBE_MAP_ARRAY: case GL_SAMPLER_CUBE:
         case GL_SAMPLER_2D_ARRAY_SHADOW:
-        case GL_UNSIGNED_INT_IMAGE_2D: case GL_IMAGE_2D: case GL_IMAGE_3D: opaque = true; break;
+        case GL_UNSIGNED_INT_IMAGE_2D: case GL_IMAGE_2D: case GL_IMAGE_2D_ARRAY: case GL_IMAGE_3D: opaque = true; break;
         default: opaque = false;
         }
         if (block >= 0 || opaque) continue;

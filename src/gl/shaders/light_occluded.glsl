@@ -7,6 +7,7 @@
 uniform int uProbe;           // pixels per probe and side (iss_occluded.c's spacing)
 const int DEFICIT_DIRS = 16;  // backward rays per probe: over the 4 x 4 probes of a block, 256
 const int DEFICIT_STRETCHES = 8; // visibility samples along each ray's lit part
+const int POINT_SAMPLES = 4; // a sun's points in the box per probe, joined to it
 const int LOBE_DIRS = 8;      // backward rays per probe in a Phong lobe (a specular surface's)
 
 #if TYN_LIGHT_DEFICIT
@@ -151,6 +152,48 @@ float deficit_visibility(vec3 Q)
 #endif
 }
 
+#if TYN_LIGHT_SUN
+/* The volume the sun lights inside the box, from its map (pass_shadow_map.c, sun_lit.comp):
+ * per map texel the length of its ray lit inside the box, with the mips of their means */
+layout(binding = 22) uniform sampler2DArray uSunLit;
+uniform mat4 uSunInv; // the map's normalised coordinates to the world
+
+/* the lit volume in cubic metres (0 where the sun lights none of the box) */
+float sun_lit_volume()
+{
+    int side = textureSize(uSunLit, 0).x, n = textureSize(uSunMapShadow, 0).x;
+    vec3 ex = uSunInv[0].xyz * (2.0 / float(n)), ey = uSunInv[1].xyz * (2.0 / float(n));
+    float mean = texelFetch(uSunLit, ivec3(0, 0, uMapLayer), textureQueryLevels(uSunLit) - 1).r;
+    return mean * float(side) * float(side) * length(cross(ex, ey));
+}
+
+/* a point of it, uniform over it (density 1 / sun_lit_volume()): a texel by its lit
+ * length, down the mips by xi (each level's 2 x 2 by their means, first the column, then
+ * the row), a point of the texel by xj.xy, and along its ray's lit part by xj.z */
+vec3 sun_lit_point(vec2 xi, vec3 xj)
+{
+    int top = textureQueryLevels(uSunLit) - 1, n = textureSize(uSunMapShadow, 0).x;
+    ivec2 c = ivec2(0);
+    for (int lv = top - 1; lv >= 0; lv--) {
+        c *= 2;
+        float a = texelFetch(uSunLit, ivec3(c, uMapLayer), lv).r, b = texelFetch(uSunLit, ivec3(c + ivec2(1, 0), uMapLayer), lv).r;
+        float d = texelFetch(uSunLit, ivec3(c + ivec2(0, 1), uMapLayer), lv).r, e = texelFetch(uSunLit, ivec3(c + ivec2(1, 1), uMapLayer), lv).r;
+        float left = a + d, all = left + b + e;
+        bool right = !(xi.x * all < left);
+        xi.x = right ? (xi.x * all - left) / max(all - left, 1e-30) : xi.x * all / max(left, 1e-30);
+        float lo = right ? b : a, col = lo + (right ? e : d);
+        bool up = !(xi.y * col < lo);
+        xi.y = up ? (xi.y * col - lo) / max(col - lo, 1e-30) : xi.y * col / max(lo, 1e-30);
+        xi = clamp(xi, 0.0, 1.0);
+        c += ivec2(right ? 1 : 0, up ? 1 : 0);
+    }
+    float len = texelFetch(uSunLit, ivec3(c, uMapLayer), 0).r;
+    vec2 ndc = (vec2(c) + xj.xy) * (2.0 / float(n)) - 1.0;
+    vec3 a = (uSunInv * vec4(ndc, -1.0, 1.0)).xyz, d = normalize(uSunInv[2].xyz);
+    return a + (ray_box_span(a, d, uMediumLo, uMediumHi).x + xj.z * len) * d;
+}
+#endif
+
 /* a hash of three integers in [0, 1) (the probes' jitter: fixed, so a frame is the same twice) */
 float hash3(uvec3 v)
 {
@@ -167,7 +210,7 @@ float hash3(uvec3 v)
 #if TYN_LIGHT_SUN
 /* A sun: the type's closed form over the ray's box span, and before the hit over
  * DEFICIT_STRETCHES stretches uniform in x, each weighted by the visibility at its middle */
-void ray_arriving(vec3 P, vec3 w, out vec3 occ, out vec3 unocc)
+void ray_arriving(vec3 P, vec3 w, float mis, out vec3 occ, out vec3 unocc)
 {
     float t, h;
     PixelRay pr = ray_setup(P, w, t, h);
@@ -182,7 +225,7 @@ void ray_arriving(vec3 P, vec3 w, out vec3 occ, out vec3 unocc)
             float xm = mix(lo, hi, (float(j) + 0.5) / float(DEFICIT_STRETCHES));
             float xb = j + 1 == DEFICIT_STRETCHES ? hi : mix(lo, hi, float(j + 1) / float(DEFICIT_STRETCHES));
             float V = deficit_visibility(P + xm * w);
-            if (V > 0.0) occ += V * stretch(pr, w, t, h, xa, xb);
+            if (V > 0.0) occ += V / (1.0 + mis * xm * xm) * stretch(pr, w, t, h, xa, xb);
             xa = xb;
         }
     }
@@ -209,7 +252,7 @@ vec3 arriving_density(vec3 P, vec3 w, float t, float h, float th, float x0)
     return fall * phase_table(th) * exp(-uExt * (x - x0 + r));
 }
 
-void ray_arriving(vec3 P, vec3 w, out vec3 occ, out vec3 unocc)
+void ray_arriving(vec3 P, vec3 w, float mis, out vec3 occ, out vec3 unocc)
 {
     float t, h;
     PixelRay pr = ray_setup(P, w, t, h);
@@ -273,6 +316,8 @@ void main()
     frame_around(uLightPos, sx, sy);
     float g = clamp(uPhaseG, 0.0, 0.95);
     bool two = g > 0.05; /* forward scattering: half the rays by the phase function */
+    float vol = sun_lit_volume();
+    int points = vol > 0.0 ? POINT_SAMPLES : 0;
 #else
     z = normalize(uLightPos - P);
 #endif
@@ -285,10 +330,10 @@ void main()
          * balance heuristic */
 #if TYN_LIGHT_SUN
         int kk = two ? k >> 1 : k;
-        float rows = two ? 8.0 : 16.0;
+        float rows = float(two ? DEFICIT_DIRS / 2 : DEFICIT_DIRS);
 #else
         int kk = k;
-        float rows = 16.0;
+        float rows = float(DEFICIT_DIRS);
 #endif
         float s1 = (float(4 * (kk & 3) + (q & 3)) + hash3(uvec3(pc, 2 * k))) / 16.0;
         float s2 = (float(4 * (kk >> 2) + (q >> 2)) + hash3(uvec3(pc, 2 * k + 1))) / rows;
@@ -314,11 +359,48 @@ void main()
         weight = max(dot(w, n), 0.0) * sp * PI_F * PI_F / max(PI_F - psi, 1e-6); /* (cos / pi) / density */
 #endif
         if (dot(w, n) > 0.0) {
-            ray_arriving(P, w, o1, u1);
+            float mis = 0.0;
+#if TYN_LIGHT_SUN
+            mis = points > 0 ? float(points) * PI_F * weight / (vol * float(DEFICIT_DIRS) * max(dot(w, n), 1e-12)) : 0.0;
+#endif
+            ray_arriving(P, w, mis, o1, u1);
             occ += weight * o1;
             un += weight * u1;
         }
     }
+#if TYN_LIGHT_SUN
+    /* points uniform in the box, each joined to P: the lit volume's share, which the rays
+     * miss where it is seen through a window; balance heuristic with the rays' density */
+    vec3 opts = vec3(0.0);
+    vec3 face = mix(uMediumLo, uMediumHi, greaterThan(uLightPos, vec3(0.0)));
+    for (int k = 0; k < points && dif.r + dif.g + dif.b > 0.0; k++) {
+        uint s = uint(5 * k);
+        vec3 X = sun_lit_point(vec2((float(q + 16 * k) + hash3(uvec3(pc, 128 + s))) / float(16 * points), hash3(uvec3(pc, 129 + s))),
+                               vec3(hash3(uvec3(pc, 130 + s)), hash3(uvec3(pc, 131 + s)), hash3(uvec3(pc, 132 + s))));
+        vec3 dv = X - P;
+        float x2 = dot(dv, dv), x = sqrt(x2);
+        if (!(x > 1e-6)) continue;
+        vec3 w = dv / x;
+        float c = dot(w, n);
+        if (!(c > 0.0)) continue;
+        float V = deficit_visibility(X);
+        if (!(V > 0.0)) continue;
+        if (occluder_hit(P, w, x) < x * (1.0 - 1e-4)) continue;
+        float l = 1e30;
+        for (int i = 0; i < 3; i++) if (abs(uLightPos[i]) > 1e-12) l = min(l, (face[i] - X[i]) / uLightPos[i]);
+        float t, h;
+        PixelRay pr = ray_setup(P, w, t, h);
+        vec3 gx = pr.phase * exp(-uExt * (x - pr.b0 + max(l, 0.0)));
+        float pcos = c / PI_F, pw = pcos;
+        if (two) {
+            float dh = 1.0 + g * g - 2.0 * g * dot(w, uLightPos);
+            pw = 0.5 * pcos + 0.5 * (1.0 - g * g) / (4.0 * PI_F * dh * sqrt(dh));
+        }
+        float wp = float(points) * x2 / (float(points) * x2 + float(DEFICIT_DIRS) * pw * vol);
+        opts += V * pcos * gx * (vol / x2) * wp;
+    }
+    if (points > 0) occ += opts * (float(DEFICIT_DIRS) / float(points));
+#endif
     oColor = vec4(occ / float(DEFICIT_DIRS), 1.0);
     /* whether the light reaches the probe's point: the gather does not mix lit and
      * shadowed points (their occluded ISS differs most: rays towards the light) */
@@ -335,7 +417,7 @@ void main()
         float ca = pow(max(s1, 1e-12), 1.0 / (dif.a + 1.0)), sa = sqrt(max(1.0 - ca * ca, 0.0)), phi = 2.0 * PI_F * s2;
         vec3 w = ca * R + sa * (cos(phi) * ax + sin(phi) * bx);
         if (dot(w, n) > 0.0) {
-            ray_arriving(P, w, o1, u1);
+            ray_arriving(P, w, 0.0, o1, u1);
             occ += o1;
             un += u1;
         }
@@ -359,10 +441,13 @@ layout(binding = 21) uniform sampler2D uLobeUn;
 vec3 deficit_ratio(ivec2 ip, float d, vec3 n, vec3 rho_d, vec3 rho_s, float lit)
 {
     ivec2 full = ivec2(uSize), np = (full + uProbe - 1) / uProbe; /* this frame's probes (the textures may be larger) */
-    ivec2 base = ivec2(floor(vec2(ip - uProbe / 2) / float(uProbe))) - 1; /* the probes around ip: base .. base + 3 */
+    vec2 u = vec2(ip - uProbe / 2) / float(uProbe);
+    ivec2 base = ivec2(floor(u + 0.5)) - 2;
     vec3 P = uCamPos + d * view_ray(vec2(ip) + 0.5), occ = vec3(0.0), un = vec3(0.0);
-    for (int j = 0; j < 4; j++)
-        for (int i = 0; i < 4; i++) {
+    for (int j = 0; j < 5; j++)
+        for (int i = 0; i < 5; i++) {
+            vec2 k = vec2(base + ivec2(i, j));
+            vec2 bw = clamp(min(k + 0.5, u + 2.0) - max(k - 0.5, u - 2.0), 0.0, 1.0);
             ivec2 pc = clamp(base + ivec2(i, j), ivec2(0), np - 1);
             vec4 v = texelFetch(uLambertOcc, pc, 0);
             ivec2 pp = min(pc * uProbe + uProbe / 2, full - 1);
@@ -370,7 +455,7 @@ vec3 deficit_ratio(ivec2 ip, float d, vec3 n, vec3 rho_d, vec3 rho_s, float lit)
             vec3 Pp = uCamPos + (isinf(dp) ? 0.0 : dp) * view_ray(vec2(pp) + 0.5), npn = texelFetch(uNormal, pp, 0).xyz;
             float plane = abs(dot(n, Pp - P)) / (0.01 * d + 1e-6), cn = max(dot(n, npn), 0.0);
             vec4 lu = texelFetch(uLambertUn, pc, 0);
-            float wl = abs(lu.a - lit) > 0.5 ? 0.02 : 1.0;
+            float wl = (abs(lu.a - lit) > 0.5 ? 0.1 : 1.0) * bw.x * bw.y;
             float c4 = cn * cn * cn * cn, wt = v.a > 0.0 && !isinf(dp) ? wl * exp(-4.0 * plane * plane) * c4 * c4 * c4 * c4 : 0.0;
             occ += wt * (rho_d * v.rgb + rho_s * texelFetch(uLobeOcc, pc, 0).rgb);
             un += wt * (rho_d * lu.rgb + rho_s * texelFetch(uLobeUn, pc, 0).rgb);
