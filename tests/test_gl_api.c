@@ -520,6 +520,59 @@ static void occluded_iss_probes_are_kept_across_sizes(void **state)
     tyn_scene_release(&s);
 }
 
+/* the volume sun li lights in the box, from the renderer's lit lengths (their mean over
+ * the map, its side's texels squared, a texel's area from the map's inverse) */
+static double lit_volume(const tyn_renderer *r, int li)
+{
+    const tyn__gl_map_pass *mp = &r->map;
+    int top = 0;
+    while ((1 << top) < mp->lit_side) top++;
+    float *mean = test_malloc(sizeof(float) * (size_t)mp->lit_layers);
+    glGetTextureImage(mp->tex_lit, top, GL_RED, GL_FLOAT, (GLsizei)(sizeof(float) * (size_t)mp->lit_layers), mean);
+    const float *inv = mp->suns[li].inv;
+    double n = mp->sun_size, ex[3], ey[3];
+    for (int a = 0; a < 3; a++) {
+        ex[a] = 2.0 * inv[a] / n;
+        ey[a] = 2.0 * inv[4 + a] / n;
+    }
+    double cx = ex[1] * ey[2] - ex[2] * ey[1], cy = ex[2] * ey[0] - ex[0] * ey[2], cz = ex[0] * ey[1] - ex[1] * ey[0];
+    double v = mean[li] * (double)mp->lit_side * mp->lit_side * sqrt(cx * cx + cy * cy + cz * cz);
+    test_free(mean);
+    return v;
+}
+
+/* Claim: the occluded ISS's points for a sun are drawn over the volume it lights inside
+ * the box, the box less the shadow of a slab above it: its lit lengths add up to that
+ * volume within 0.5 %, slanting (22.6 m^3) and again once the sun has turned straight
+ * down (16 m^3: the slab shades the half x < 0) */
+static void a_suns_lit_volume_is_what_it_lights_of_the_box(void **state)
+{
+    tyn_scene s;
+    tyn_test_load_scene("gl-sun-lit-volume", &s);
+    tyn_error err;
+    tyn_renderer_desc d = {.mode = TYN_MODE_FULL, .iss = TYN_ISS_OCCLUDED};
+    tyn_renderer *r = tyn_renderer_create(&s, &d, &err);
+    if (!r) fail_msg("%s", err.msg);
+    tyn_image img;
+    draw(r, &img);
+    tyn_image_release(&img);
+    /* lit where x > -0.75 (2.1 - y): 4 * int_0^2 (2 + 0.75 (2.1 - y)) dy */
+    double slanted = lit_volume(r, 0);
+    print_message("sun's lit volume, slanting: %.4f m^3 (22.6 exactly)\n", slanted);
+    assert_true(fabs(slanted - 22.6) < 0.005 * 22.6);
+    tyn_light l = *tyn_renderer_light(r, 0);
+    l.direction[0] = 0.0f;
+    l.direction[1] = -1.0f;
+    if (!tyn_renderer_set_light(r, 0, &l, &err)) fail_msg("%s", err.msg);
+    draw(r, &img);
+    tyn_image_release(&img);
+    double down = lit_volume(r, 0);
+    print_message("sun's lit volume, straight down: %.4f m^3 (16 exactly)\n", down);
+    assert_true(fabs(down - 16.0) < 0.005 * 16.0);
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
 static void the_callers_debug_callback_is_kept(void **state)
 {
     caller_log log = {0};
@@ -1198,6 +1251,7 @@ int main(void)
         cmocka_unit_test(in_scattering_tables_are_built_only_for_what_changed),
         cmocka_unit_test(the_iss_grids_compute_pass_is_the_c_codes),
         cmocka_unit_test(occluded_iss_probes_are_kept_across_sizes),
+        cmocka_unit_test(a_suns_lit_volume_is_what_it_lights_of_the_box),
         cmocka_unit_test(the_callers_debug_callback_is_kept),
         cmocka_unit_test(gl_errors_are_counted_per_renderer_and_per_call),
         cmocka_unit_test(a_callers_state_changes_nothing_and_comes_back),
