@@ -194,6 +194,13 @@ vec3 sun_lit_point(vec2 xi, vec3 xj)
 }
 #endif
 
+/* a unit vector's octahedral coordinates in [-1, 1]^2 (the probe's normal in two floats) */
+vec2 octahedral(vec3 n)
+{
+    vec2 p = n.xy / (abs(n.x) + abs(n.y) + abs(n.z));
+    return n.z >= 0.0 ? p : (1.0 - abs(p.yx)) * vec2(p.x >= 0.0 ? 1.0 : -1.0, p.y >= 0.0 ? 1.0 : -1.0);
+}
+
 /* a hash of three integers in [0, 1) (the probes' jitter: fixed, so a frame is the same twice) */
 float hash3(uvec3 v)
 {
@@ -401,7 +408,7 @@ void main()
     }
     if (points > 0) occ += opts * (float(DEFICIT_DIRS) / float(points));
 #endif
-    oColor = vec4(occ / float(DEFICIT_DIRS), 1.0);
+    oColor = vec4(occ / float(DEFICIT_DIRS), d); /* and where the probe is, for the gather */
     /* whether the light reaches the probe's point: the gather does not mix lit and
      * shadowed points (their occluded ISS differs most: rays towards the light) */
     vec3 ldp;
@@ -422,8 +429,9 @@ void main()
             un += u1;
         }
     }
-    oLobeOcc = vec4(occ / float(LOBE_DIRS), 0.0);
-    oLobeUn = vec4(un / float(LOBE_DIRS), 0.0);
+    vec2 on = octahedral(n); /* its normal */
+    oLobeOcc = vec4(occ / float(LOBE_DIRS), on.x);
+    oLobeUn = vec4(un / float(LOBE_DIRS), on.y);
 }
 #endif
 
@@ -449,16 +457,17 @@ vec3 deficit_ratio(ivec2 ip, float d, vec3 n, vec3 rho_d, vec3 rho_s, float lit)
             vec2 k = vec2(base + ivec2(i, j));
             vec2 bw = clamp(min(k + 0.5, u + 2.0) - max(k - 0.5, u - 2.0), 0.0, 1.0);
             ivec2 pc = clamp(base + ivec2(i, j), ivec2(0), np - 1);
-            vec4 v = texelFetch(uLambertOcc, pc, 0);
-            ivec2 pp = min(pc * uProbe + uProbe / 2, full - 1);
-            float dp = texelFetch(uDist, pp, 0).r;
-            vec3 Pp = uCamPos + (isinf(dp) ? 0.0 : dp) * view_ray(vec2(pp) + 0.5), npn = texelFetch(uNormal, pp, 0).xyz;
-            float plane = abs(dot(n, Pp - P)) / (0.01 * d + 1e-6), cn = max(dot(n, npn), 0.0);
-            vec4 lu = texelFetch(uLambertUn, pc, 0);
+            vec4 v = texelFetch(uLambertOcc, pc, 0), lu = texelFetch(uLambertUn, pc, 0);
+            vec4 lo = texelFetch(uLobeOcc, pc, 0), lw = texelFetch(uLobeUn, pc, 0);
+            /* the probe's point (v.a its distance, 0 where it saw no surface) and normal */
+            vec3 Pp = uCamPos + v.a * view_ray(vec2(min(pc * uProbe + uProbe / 2, full - 1)) + 0.5);
+            vec3 npn = vec3(lo.a, lw.a, 1.0 - abs(lo.a) - abs(lw.a));
+            if (npn.z < 0.0) npn.xy = (1.0 - abs(npn.yx)) * vec2(npn.x >= 0.0 ? 1.0 : -1.0, npn.y >= 0.0 ? 1.0 : -1.0);
+            float plane = abs(dot(n, Pp - P)) / (0.01 * d + 1e-6), cn = max(dot(n, normalize(npn)), 0.0);
             float wl = (abs(lu.a - lit) > 0.5 ? 0.1 : 1.0) * bw.x * bw.y;
-            float c4 = cn * cn * cn * cn, wt = v.a > 0.0 && !isinf(dp) ? wl * exp(-4.0 * plane * plane) * c4 * c4 * c4 * c4 : 0.0;
-            occ += wt * (rho_d * v.rgb + rho_s * texelFetch(uLobeOcc, pc, 0).rgb);
-            un += wt * (rho_d * lu.rgb + rho_s * texelFetch(uLobeUn, pc, 0).rgb);
+            float c4 = cn * cn * cn * cn, wt = v.a > 0.0 ? wl * exp(-4.0 * plane * plane) * c4 * c4 * c4 * c4 : 0.0;
+            occ += wt * (rho_d * v.rgb + rho_s * lo.rgb);
+            un += wt * (rho_d * lu.rgb + rho_s * lw.rgb);
         }
     vec3 r;
     for (int c = 0; c < 3; c++) r[c] = un[c] > 0.0 ? clamp(occ[c] / un[c], 0.0, 1.0) : 1.0;
