@@ -639,16 +639,18 @@ static tyn_image iss_render(const tyn_scene *s, bool no_iss, tyn_iss_method iss,
 /* Claim (issue 28): with --iss occluded, GL's full image is within each scene's stated
  * relative L1 of the reference's occluded ISS (the exact model) at 64 x 36, and nearer to
  * it than both the paper's unoccluded ISS and no ISS at all: rooms, colonnades and a
- * pillar, point lights, a sun and specular floors. The bounds: the goal's 2 % for every
- * scene (the sunlit rooms, whose occluded ISS is 0.1-25 % of the unoccluded, seen through
- * a window, by the probes' points in the sun's lit volume: docs/occluded-iss.md), and
- * ref-iss-occluded's 0.5 %. The reference's directions a point: 1024 on fig1 (its floor's ISS is not converged at
- * 512: 3.2e-3 of the image off 2048's, 1024 1.3e-3), 512 where that is converged. */
+ * pillar, point lights, suns (through a window, the eye inside and outside; grazing) and
+ * specular floors. The bounds: the goal's 2 % for every scene (the sunlit rooms, whose
+ * occluded ISS is 0.1-25 % of the unoccluded, seen through a window, by the probes' points
+ * in the sun's lit volume: docs/occluded-iss.md), ref-iss-occluded's 0.5 % and
+ * ref-sun-grazing's 1 %. The reference's directions a point: 1024 on fig1 (its floor's ISS
+ * is not converged at 512: 3.2e-3 of the image off 2048's, 1024 1.3e-3), 512 where that is
+ * converged. */
 static void full_occluded_iss_matches_the_occluded_reference(void **state)
 {
     static const struct { const char *name; double max_rel_l1, max_over_5; int directions; } cases[] = {
         {"fig1", 0.02, 0.12, 1024}, {"window", 0.02, 0.18, 512}, {"ref-iss-occluded", 0.005, 0.02, 1024},
-        {"ref-sun-window", 0.02, 0.18, 512}};
+        {"ref-sun-window", 0.02, 0.18, 512}, {"ref-sun-window-outside", 0.02, 0.2, 512}, {"ref-sun-grazing", 0.01, 0.25, 512}};
     const int W = 64, H = 36;
     bool ok = true;
     for (int i = 0; i < (int)(sizeof cases / sizeof *cases); i++) {
