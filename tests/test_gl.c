@@ -649,7 +649,7 @@ static tyn_image iss_render(const tyn_scene *s, bool no_iss, tyn_iss_method iss,
 static void full_occluded_iss_matches_the_occluded_reference(void **state)
 {
     static const struct { const char *name; double max_rel_l1, max_over_5; int directions; } cases[] = {
-        {"fig1", 0.02, 0.12, 1024}, {"window", 0.02, 0.18, 512}, {"ref-iss-occluded", 0.005, 0.02, 1024},
+        {"fig1", 0.02, 0.14, 1024}, {"window", 0.02, 0.18, 512}, {"ref-iss-occluded", 0.005, 0.02, 1024},
         {"ref-sun-window", 0.02, 0.18, 512}, {"ref-sun-window-outside", 0.02, 0.2, 512}, {"ref-sun-grazing", 0.01, 0.25, 512}};
     const int W = 64, H = 36;
     bool ok = true;

@@ -5,10 +5,17 @@
 // shadowed where the light's shadow map says so; TYN_LIGHT_OCCLUDED: the light pass's
 // ISS scaled by the ratio occluded / unoccluded gathered from the probes around the pixel.
 uniform int uProbe;           // pixels per probe and side (iss_occluded.c's spacing)
-const int DEFICIT_DIRS = 16;  // backward rays per probe: over the 4 x 4 probes of a block, 256
+// backward rays per probe for the Lambert term: over the 4 x 4 probes of a block, 256 for
+// a sun, 128 for a positional light (16 a probe: fig1 1.09 against 1.15 %, paper-1 0.21
+// against 0.24 % at 80 x 45, for a quarter more time a frame)
+#if TYN_LIGHT_SUN
+const int DEFICIT_DIRS = 16;
+#else
+const int DEFICIT_DIRS = 8;
+#endif
 const int DEFICIT_STRETCHES = 8; // visibility samples along each ray's lit part
-const int POINT_SAMPLES = 4; // a sun's points in the box per probe, joined to it
-const int LOBE_DIRS = 8;      // backward rays per probe in a Phong lobe (a specular surface's)
+const int POINT_SAMPLES = 4;     // a sun's points in its lit volume per probe, joined to it
+const int LOBE_DIRS = 8;         // backward rays per probe in a Phong lobe (a specular surface's)
 
 #if TYN_LIGHT_DEFICIT
 layout(std430, binding = 9) readonly buffer OccNodes { vec4 occ_node[]; }; // the meshes' hierarchies, 2 per node
@@ -290,12 +297,13 @@ void ray_arriving(vec3 P, vec3 w, float mis, out vec3 occ, out vec3 unocc)
 
 /* The probe at its block's middle pixel: the ISS's integrals over its backward rays,
  * occluded and not, per unit sigma_s I / (4 pi), for the Lambert term ((1 / pi) int L
- * cos dw; oLambertOcc.a = 1 on a surface) and the Phong lobe's (int (r + 1) / (2 pi)
- * cos^r L dw). The light pass scales the tables' ISS by their ratio (deficit_ratio): a
+ * cos dw; oLambertOcc.a the probe's distance on a surface, 0 elsewhere) and the Phong
+ * lobe's (int (r + 1) / (2 pi) cos^r L dw; their alphas the probe's octahedral normal).
+ * The light pass scales the tables' ISS by their ratio (deficit_ratio): a
  * ratio estimator, exact where nothing occludes, and as exact relative to what is left
  * where nearly everything is (a room). DEFICIT_DIRS directions stratified over the 4 x 4
- * probes of a block together (each probe a 4 x 4 subset of a 16 x 16 grid, so that the
- * gather's 16 probes hold 256): a positional light's around the direction to it, psi of
+ * probes of a block together (each probe a 4 x DEFICIT_DIRS / 4 subset of a 16 x
+ * 4 DEFICIT_DIRS grid, which the gather's probes hold): a positional light's around the direction to it, psi of
  * density 2 (pi - psi) / pi^2 (the in-scattering's (pi - psi) / sin psi without
  * extinction, times dw = sin psi dpsi dphi), a sun's cosine-distributed and by the phase
  * function around it; the lobe's LOBE_DIRS by its own density (4 x 2 per probe).
@@ -330,11 +338,11 @@ void main()
 #endif
     frame_around(z, ax, bx);
     for (int k = 0; k < DEFICIT_DIRS && dif.r + dif.g + dif.b > 0.0; k++) {
-        /* ray k's stratum: 4 x 4 of a 16 x 16 grid over the 4 x 4 probes; a sun's in-scattering
-         * along w follows the phase function at the angle between w and the sun: with g >
-         * 0.05 half the rays (odd k) by a Henyey-Greenstein density of the phase's mean cosine
-         * around the sun, half by the cosine, each 4 x 2 of a 16 x 8 grid, weighted by the
-         * balance heuristic */
+        /* ray k's stratum: of a 16 x 4 DEFICIT_DIRS grid over the 4 x 4 probes; a sun's
+         * in-scattering along w follows the phase function at the angle between w and the
+         * sun: with g > 0.05 half the rays (odd k) by a Henyey-Greenstein density of the
+         * phase's mean cosine around the sun, half by the cosine, each of a 16 x 2
+         * DEFICIT_DIRS grid, weighted by the balance heuristic */
 #if TYN_LIGHT_SUN
         int kk = two ? k >> 1 : k;
         float rows = float(two ? DEFICIT_DIRS / 2 : DEFICIT_DIRS);
