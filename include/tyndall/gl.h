@@ -56,7 +56,8 @@ bool tyn_render_mode_parse(const char *name, tyn_render_mode *out);
 typedef struct tyn_baseline_desc {
     int march_steps;                /* RAYMARCH: steps per pixel (64), at most 4096 */
     int froxels[3];                 /* FROXEL: grid width, height, depth slices (160 x 90 x 64) */
-    int shadow_map_size;            /* texels per cube face side (1024), also --shadows map's (TYN_SHADOWS_MAP);
+    int shadow_map_size;            /* texels per cube face side (1024), also --shadows map's (TYN_SHADOWS_MAP)
+                                     * and TYN_ISS_OCCLUDED's (256 where only it reads them);
                                      * memory 24 B x size^2 per light */
     /* FROXEL as engines ship it (Godot 4, UE, HDRP; docs/bench.md): froxel_tile > 0 sizes
      * the grid's width and height from the image, one froxel per tile x tile pixels

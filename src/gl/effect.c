@@ -547,7 +547,11 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
      * ISS's shadows from the same maps, whatever the shadows' method */
     bool use_map = r->desc.shadows == TYN_SHADOWS_MAP;
     bool occluded = occluded_iss(r);
-    int map_size = r->desc.baseline.shadow_map_size ? r->desc.baseline.shadow_map_size : TYN__CUBE_MAP_DEFAULT;
+    /* maps that only the occluded ISS's probes read are smaller: the ISS is smooth (its
+     * error the same at 256 as at 1024, docs/occluded-iss.md) */
+    int map_size = r->desc.baseline.shadow_map_size ? r->desc.baseline.shadow_map_size
+                   : use_map                         ? TYN__CUBE_MAP_DEFAULT
+                                                     : TYN__ISS_MAP_DEFAULT;
     if ((use_map || occluded) && !tyn__gl_map_begin(&r->map, f, map_size, occluded, err)) return false;
     if (occluded) tyn__gl_occluded_begin(&r->occluded, f);
     for (int li = 0; li < r->num_lights; li++) {

@@ -629,7 +629,8 @@ bool tyn__gl_occluded_draw(tyn__gl_occluded *o, tyn__gl_light_pass *lp, tyn__gl_
  * layers per light index (GL's face order), each texel the distance to the nearest caster
  * over range (1: none nearer than range); sampled with LEQUAL comparison, bilinear (2 x 2
  * PCF), unless a sampler object says otherwise */
-enum { TYN__CUBE_MAP_DEFAULT = 1024 }; /* texels per side, tyn_baseline_desc.shadow_map_size 0 */
+enum { TYN__CUBE_MAP_DEFAULT = 1024, /* texels per side, tyn_baseline_desc.shadow_map_size 0 */
+       TYN__ISS_MAP_DEFAULT = 256 };  /* the same for the maps only the occluded ISS reads */
 typedef struct tyn__gl_cube_maps {
     tyn__gl_program prog;           /* shadowmap.frag */
     tyn__gl_link_failure kept;
