@@ -699,6 +699,21 @@ static void occluded_iss_is_the_paper_s_where_nothing_occludes(void **state)
     if (!ok) fail_msg("gl-glow: the occluded ISS differs from the unoccluded where nothing occludes");
 }
 
+/* Claim: where nothing casts a shadow (a sun and a lamp in a fog box over a floor that
+ * casts none: no shadow maps), the occluded ISS is drawn, and it is the unoccluded one
+ * (the floor's rays meet nothing, the lights reach everywhere: within 1e-5) */
+static void occluded_iss_without_shadow_casters(void **state)
+{
+    tyn_scene s;
+    tyn_test_load_scene("gl-no-casters", &s);
+    tyn_image occ = iss_render(&s, false, TYN_ISS_OCCLUDED, 48, 36), un = iss_render(&s, false, TYN_ISS_UNOCCLUDED, 48, 36);
+    bool ok = tyn_test_expect_image("gl-no-casters iss occluded vs unoccluded", &occ, &un, 1e-5, 0.0, NULL);
+    tyn_image_release(&occ);
+    tyn_image_release(&un);
+    tyn_scene_release(&s);
+    if (!ok) fail_msg("gl-no-casters: the occluded ISS differs from the unoccluded where nothing casts a shadow");
+}
+
 /* Claim: the occluded ISS works with --shadows map (the lights' volumetric shadows from
  * their maps: the probes use the same maps): ref-iss-occluded and window within the maps'
  * 2 % relative L1 (the map test's bound) of the same with exact shadow volumes */
@@ -1024,6 +1039,7 @@ int main(void)
         cmocka_unit_test(glow_with_iss_matches_the_reference),
         cmocka_unit_test(full_occluded_iss_matches_the_occluded_reference),
         cmocka_unit_test(occluded_iss_is_the_paper_s_where_nothing_occludes),
+        cmocka_unit_test(occluded_iss_without_shadow_casters),
         cmocka_unit_test(a_flat_instance_occludes_the_iss),
         cmocka_unit_test(occluded_iss_with_map_shadows),
         cmocka_unit_test(glow_without_iss_matches_the_reference),

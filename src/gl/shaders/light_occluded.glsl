@@ -152,14 +152,16 @@ float occluder_hit(vec3 o, vec3 d, float t_max)
 /* the light's visibility at a point of the medium, from its shadow map */
 float deficit_visibility(vec3 Q)
 {
-#if TYN_LIGHT_SUN
+#if !TYN_LIGHT_MAP
+    return 1.0; /* nothing casts a shadow (effect.c: no maps then) */
+#elif TYN_LIGHT_SUN
     return sun_map_visibility(Q, vec3(0.0));
 #else
     return cube_visibility(uMapShadow, float(uMapLayer), uLightPos, Q, vec3(0.0), uShadowFar, uShadowTexel);
 #endif
 }
 
-#if TYN_LIGHT_SUN
+#if TYN_LIGHT_SUN && TYN_LIGHT_MAP
 /* The volume the sun lights inside the box, from its map (pass_shadow_map.c, sun_lit.comp):
  * per map texel the length of its ray lit inside the box, with the mips of their means */
 layout(binding = 22) uniform sampler2DArray uSunLit;
@@ -331,7 +333,11 @@ void main()
     frame_around(uLightPos, sx, sy);
     float g = clamp(uPhaseG, 0.0, 0.95);
     bool two = g > 0.05; /* forward scattering: half the rays by the phase function */
+#if TYN_LIGHT_MAP
     float vol = sun_lit_volume();
+#else
+    float vol = 0.0; /* no caster, no map: the rays alone, which then need no help */
+#endif
     int points = vol > 0.0 ? POINT_SAMPLES : 0;
 #else
     z = normalize(uLightPos - P);
@@ -383,9 +389,10 @@ void main()
             un += weight * u1;
         }
     }
-#if TYN_LIGHT_SUN
-    /* points uniform in the box, each joined to P: the lit volume's share, which the rays
-     * miss where it is seen through a window; balance heuristic with the rays' density */
+#if TYN_LIGHT_SUN && TYN_LIGHT_MAP
+    /* points uniform over the volume the sun lights, each joined to P: the beams, which the
+     * rays find only where a few cross one (a room seen through a window); weighted
+     * against the rays by the balance heuristic (the rays' density at the point) */
     vec3 opts = vec3(0.0);
     vec3 face = mix(uMediumLo, uMediumHi, greaterThan(uLightPos, vec3(0.0)));
     for (int k = 0; k < points && dif.r + dif.g + dif.b > 0.0; k++) {
