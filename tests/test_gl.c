@@ -684,19 +684,28 @@ static void full_occluded_iss_matches_the_occluded_reference(void **state)
     if (!ok) fail_msg("--iss occluded: outside the stated error of the occluded reference, or not nearer than both others");
 }
 
+/* whether scene name's occluded ISS is its unoccluded one at W x H, within 1e-5 relative L1 */
+static bool occluded_is_unoccluded(const char *name, int W, int H)
+{
+    tyn_scene s;
+    tyn_test_load_scene(name, &s);
+    tyn_image occ = iss_render(&s, false, TYN_ISS_OCCLUDED, W, H), un = iss_render(&s, false, TYN_ISS_UNOCCLUDED, W, H);
+    char label[96];
+    snprintf(label, sizeof label, "%s iss occluded vs unoccluded", name);
+    bool ok = tyn_test_expect_image(label, &occ, &un, 1e-5, 0.0, NULL);
+    tyn_image_release(&occ);
+    tyn_image_release(&un);
+    tyn_scene_release(&s);
+    return ok;
+}
+
 /* Claim: where nothing occludes (a light over a floor plane in fog: no ray from the floor
  * meets anything, no shadow in the medium), the occluded ISS is the unoccluded one: the
  * probes' ratio is exactly 1 (within 1e-5 relative L1) */
 static void occluded_iss_is_the_paper_s_where_nothing_occludes(void **state)
 {
-    tyn_scene s;
-    tyn_test_load_scene("gl-glow", &s);
-    tyn_image occ = iss_render(&s, false, TYN_ISS_OCCLUDED, 96, 72), un = iss_render(&s, false, TYN_ISS_UNOCCLUDED, 96, 72);
-    bool ok = tyn_test_expect_image("gl-glow iss occluded vs unoccluded", &occ, &un, 1e-5, 0.0, NULL);
-    tyn_image_release(&occ);
-    tyn_image_release(&un);
-    tyn_scene_release(&s);
-    if (!ok) fail_msg("gl-glow: the occluded ISS differs from the unoccluded where nothing occludes");
+    if (!occluded_is_unoccluded("gl-glow", 96, 72))
+        fail_msg("gl-glow: the occluded ISS differs from the unoccluded where nothing occludes");
 }
 
 /* Claim: where nothing casts a shadow (a sun and a lamp in a fog box over a floor that
@@ -704,14 +713,8 @@ static void occluded_iss_is_the_paper_s_where_nothing_occludes(void **state)
  * (the floor's rays meet nothing, the lights reach everywhere: within 1e-5) */
 static void occluded_iss_without_shadow_casters(void **state)
 {
-    tyn_scene s;
-    tyn_test_load_scene("gl-no-casters", &s);
-    tyn_image occ = iss_render(&s, false, TYN_ISS_OCCLUDED, 48, 36), un = iss_render(&s, false, TYN_ISS_UNOCCLUDED, 48, 36);
-    bool ok = tyn_test_expect_image("gl-no-casters iss occluded vs unoccluded", &occ, &un, 1e-5, 0.0, NULL);
-    tyn_image_release(&occ);
-    tyn_image_release(&un);
-    tyn_scene_release(&s);
-    if (!ok) fail_msg("gl-no-casters: the occluded ISS differs from the unoccluded where nothing casts a shadow");
+    if (!occluded_is_unoccluded("gl-no-casters", 48, 36))
+        fail_msg("gl-no-casters: the occluded ISS differs from the unoccluded where nothing casts a shadow");
 }
 
 /* Claim: the occluded ISS works with --shadows map (the lights' volumetric shadows from

@@ -24,13 +24,16 @@
 #include "tyndall/gl.h"
 
 
-/* a mode's renderer; TYN_MODE_FULL_DOWNSAMPLED: full, its medium downsampled 2 x 2 and refined */
+/* a mode's renderer; TYN_MODE_FULL_DOWNSAMPLED: full, its medium downsampled 2 x 2 and
+ * refined; TYN_MODE_FULL_OCCLUDED: full with the occluded ISS */
 #define TYN_MODE_FULL_DOWNSAMPLED ((tyn_render_mode)100)
+#define TYN_MODE_FULL_OCCLUDED ((tyn_render_mode)101)
 static tyn_renderer *make_mode(const tyn_scene *s, tyn_render_mode mode)
 {
     tyn_error err;
     tyn_renderer_desc d = {.mode = mode};
     if (mode == TYN_MODE_FULL_DOWNSAMPLED) d = (tyn_renderer_desc){.mode = TYN_MODE_FULL, .medium_downsample = 2, .medium_refine = 0.1f};
+    if (mode == TYN_MODE_FULL_OCCLUDED) d = (tyn_renderer_desc){.mode = TYN_MODE_FULL, .iss = TYN_ISS_OCCLUDED};
     tyn_renderer *r = tyn_renderer_create(s, &d, &err);
     if (!r) fail_msg("%s", err.msg);
     return r;
@@ -550,9 +553,7 @@ static void a_suns_lit_volume_is_what_it_lights_of_the_box(void **state)
     tyn_scene s;
     tyn_test_load_scene("gl-sun-lit-volume", &s);
     tyn_error err;
-    tyn_renderer_desc d = {.mode = TYN_MODE_FULL, .iss = TYN_ISS_OCCLUDED};
-    tyn_renderer *r = tyn_renderer_create(&s, &d, &err);
-    if (!r) fail_msg("%s", err.msg);
+    tyn_renderer *r = make_mode(&s, TYN_MODE_FULL_OCCLUDED);
     tyn_image img;
     draw(r, &img);
     tyn_image_release(&img);
