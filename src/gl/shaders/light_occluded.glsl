@@ -393,9 +393,9 @@ void main()
     /* points uniform over the volume the sun lights, each joined to P: the beams, which the
      * rays find only where a few cross one (a room seen through a window); weighted
      * against the rays by the balance heuristic (the rays' density at the point) */
-    vec3 opts = vec3(0.0);
+    vec3 opts = vec3(0.0), lpts = vec3(0.0); /* the Lambert term's, the lobe's */
     vec3 face = mix(uMediumLo, uMediumHi, greaterThan(uLightPos, vec3(0.0)));
-    for (int k = 0; k < points && dif.r + dif.g + dif.b > 0.0; k++) {
+    for (int k = 0; k < points && dif.r + dif.g + dif.b + spc.r + spc.g + spc.b > 0.0; k++) {
         uint s = uint(5 * k);
         vec3 X = sun_lit_point(vec2((float(q + 16 * k) + hash3(uvec3(pc, 128 + s))) / float(16 * points), hash3(uvec3(pc, 129 + s))),
                                vec3(hash3(uvec3(pc, 130 + s)), hash3(uvec3(pc, 131 + s)), hash3(uvec3(pc, 132 + s))));
@@ -420,6 +420,9 @@ void main()
         }
         float wp = float(points) * x2 / (float(points) * x2 + float(DEFICIT_DIRS) * pw * vol);
         opts += V * pcos * gx * (vol / x2) * wp;
+        /* the lobe's (its rays' density is its own integrand) */
+        float fl = (dif.a + 1.0) / (2.0 * PI_F) * pow(max(dot(w, R), 0.0), dif.a);
+        lpts += V * fl * gx * (vol / x2) * (float(points) * x2 / (float(points) * x2 + float(LOBE_DIRS) * fl * vol));
     }
     if (points > 0) occ += opts * (float(DEFICIT_DIRS) / float(points));
 #endif
@@ -439,11 +442,18 @@ void main()
         float ca = pow(max(s1, 1e-12), 1.0 / (dif.a + 1.0)), sa = sqrt(max(1.0 - ca * ca, 0.0)), phi = 2.0 * PI_F * s2;
         vec3 w = ca * R + sa * (cos(phi) * ax + sin(phi) * bx);
         if (dot(w, n) > 0.0) {
-            ray_arriving(P, w, 0.0, o1, u1);
+            float mis = 0.0;
+#if TYN_LIGHT_SUN && TYN_LIGHT_MAP
+            mis = points > 0 ? float(points) * 2.0 * PI_F / (vol * float(LOBE_DIRS) * (dif.a + 1.0) * pow(max(ca, 1e-30), dif.a)) : 0.0;
+#endif
+            ray_arriving(P, w, mis, o1, u1);
             occ += o1;
             un += u1;
         }
     }
+#if TYN_LIGHT_SUN && TYN_LIGHT_MAP
+    if (points > 0) occ += lpts * (float(LOBE_DIRS) / float(points));
+#endif
     vec2 on = octahedral(n); /* its normal */
     oLobeOcc = vec4(occ / float(LOBE_DIRS), on.x);
     oLobeUn = vec4(un / float(LOBE_DIRS), on.y);
