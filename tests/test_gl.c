@@ -456,6 +456,38 @@ static void a_downsampled_medium_is_the_full_one_at_the_blocks_middles(void **st
     }
 }
 
+/* Claim: a downsampled, refined medium keeps the occluded ISS: the surfaces' pass draws
+ * their probes and gathers them at every pixel, telling lit pixels from shadowed ones by
+ * the stencil (the ISS with the direct light where the count is 0, alone and unlit where
+ * it is not). Within 1.5e-3 relative L1 of the full-resolution occluded frame (the
+ * medium's own downsampling error; measured 4.4e-4 and 7.2e-4 at 128 x 72, the unoccluded
+ * pair's 1.4e-4 and 6.2e-4), and at least ten times nearer it than the paper's ISS is */
+static void a_downsampled_medium_keeps_the_occluded_iss(void **state)
+{
+    (void)state;
+    static const char *const scenes[] = {"window", "fig1"};
+    for (int k = 0; k < 2; k++) {
+        tyn_scene s;
+        tyn_test_load_scene(scenes[k], &s);
+        tyn_renderer_desc rd = {.mode = TYN_MODE_FULL, .iss = TYN_ISS_OCCLUDED, .width = 128, .height = 72};
+        tyn_image full = render_twice(&s, &rd), low, paper;
+        rd.medium_downsample = 4;
+        rd.medium_refine = 0.1f;
+        low = render_twice(&s, &rd);
+        rd.iss = TYN_ISS_UNOCCLUDED;
+        paper = render_twice(&s, &rd);
+        double near = blocks_rel_l1(&low, &full, 1, true), far = blocks_rel_l1(&paper, &full, 1, true);
+        print_message("  %s /4 refined, occluded ISS: %.2e relative L1 from the full-resolution frame; the paper's ISS %.2e\n",
+                      scenes[k], near, far);
+        assert_true(near < 1.5e-3);
+        assert_true(far > 10 * near);
+        tyn_image_release(&full);
+        tyn_image_release(&low);
+        tyn_image_release(&paper);
+        tyn_scene_release(&s);
+    }
+}
+
 /* A light seen in the image: its glow peaks at its own pixel, up to thousands of times
  * its surroundings, and where that pixel lies between the low texels, which see the glow
  * alike on either side of it, none of them shows it (the 1920 x 1080 street: one pixel of
@@ -1068,6 +1100,7 @@ int main(void)
         cmocka_unit_test(shadow_edges_on_surfaces_are_where_the_reference_has_them),
         cmocka_unit_test(classic_lit_surfaces_do_not_shadow_themselves),
         cmocka_unit_test(a_downsampled_medium_is_the_full_one_at_the_blocks_middles),
+        cmocka_unit_test(a_downsampled_medium_keeps_the_occluded_iss),
         cmocka_unit_test(a_lights_glow_between_the_low_texels_is_refined),
         cmocka_unit_test(full_sixteen_lights),
         cmocka_unit_test(a_lights_reach_drops_at_most_the_cutoff),

@@ -1157,7 +1157,7 @@ static void the_api_refuses_null_and_what_the_loader_refuses(void **state)
     m = *tyn_renderer_medium(r); m.bounded = true;
     m.bounds_min[0] = -1e300; m.bounds_max[0] = 1; m.bounds_min[1] = m.bounds_min[2] = -1; m.bounds_max[1] = m.bounds_max[2] = 1;
     REFUSED(tyn_renderer_set_medium(r, &m, &err));
-    /* a downsampled medium: 0 to 4, with tyndall's medium, shadow volumes, the unoccluded ISS */
+    /* a downsampled medium: 0 to 4, with tyndall's medium and shadow volumes */
     REFUSED(tyn_renderer_set_medium_downsample(r, 5, 0, &err));
     assert_non_null(strstr(err.msg, "medium_downsample"));
     REFUSED(tyn_renderer_set_medium_downsample(r, -1, 0, &err));
@@ -1165,8 +1165,6 @@ static void the_api_refuses_null_and_what_the_loader_refuses(void **state)
                                                         .medium_downsample = 2}, &err));
     REFUSED(tyn_renderer_create(&s, &(tyn_renderer_desc){.width = 40, .height = 30, .shadows = TYN_SHADOWS_MAP,
                                                         .medium_downsample = 2}, &err));
-    REFUSED(tyn_renderer_create(&s, &(tyn_renderer_desc){.width = 40, .height = 30, .iss = TYN_ISS_OCCLUDED,
-                                                        .medium_downsample = 4}, &err));
     /* allowed, then a mode that has no medium of tyndall's: the draw says why it fails */
     REFUSED(tyn_renderer_set_medium_downsample(r, 2, NAN, &err));
     REFUSED(tyn_renderer_set_medium_downsample(r, 2, -0.1f, &err));

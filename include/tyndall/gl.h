@@ -112,7 +112,7 @@ typedef struct tyn_renderer_desc {
      * casters inside it (docs/light-reach.md). 0: every light everywhere (exact). */
     float radiance_cutoff;
     /* 0 or 1: the medium at every pixel. 2, 3 or 4 (full and scatter modes, shadow
-     * volumes, the unoccluded ISS): tyn_renderer_draw computes the medium's terms (the
+     * volumes): tyn_renderer_draw computes the medium's terms (the
      * in-scattering with its volumetric shadows, the ambient fog) at one pixel per n x n
      * block, from the frame's own depth at each block's middle pixel, and brings them to
      * every pixel by depth-aware upsampling, as composite_view does (tyn_view.downsample),

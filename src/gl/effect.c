@@ -88,7 +88,6 @@ static bool downsample_ok(const tyn_renderer_desc *d, tyn_error *err)
     if (n <= 1) return true;
     const char *why = d->mode != TYN_MODE_FULL && d->mode != TYN_MODE_SCATTER ? "a mode with tyndall's medium (full or scatter)"
                       : d->shadows == TYN_SHADOWS_MAP                      ? "shadow volumes (shadows EXACT or SORTED, not MAP)"
-                      : d->iss == TYN_ISS_OCCLUDED && !d->no_iss            ? "the unoccluded ISS (iss UNOCCLUDED, or no_iss)"
                                                                             : NULL;
     if (why) {
         tyn__set_error(err, "renderer: medium_downsample %d needs %s", n, why);
@@ -582,11 +581,14 @@ static bool light_passes(tyn_renderer *r, double *cpu, tyn_error *err)
         if (map && f->medium && flags.volumetric && !(ok = tyn__gl_map_draw(&r->map, &r->light, &r->shadow, f, l, flags, err))) break;
         if (f->surfaces_alone && flags.iss && flags.shadows) {
             /* the stencil test masks the direct light; the ISS, which shadows do not
-             * touch, in a second draw without it */
+             * touch, in a second draw without it; the occluded ISS's gather tells lit
+             * pixels from shadowed ones, so it is drawn with the direct light where the
+             * count is 0 and alone, unlit, where it is not */
             tyn__gl_light_flags direct = flags, iss = flags;
-            direct.iss = false;
+            direct.iss = flags.occluded;
             iss.shadows = false;
             iss.direct = false;
+            iss.in_shadow = flags.occluded;
             if (!(ok = tyn__gl_light_draw(&r->light, f, l, direct, err) && tyn__gl_light_draw(&r->light, f, l, iss, err)))
                 break;
             continue;

@@ -79,7 +79,7 @@ extern long tyn__gl_programs_linked;
 
 /* What a pass declares of the fixed-function state; zero is the neutral state. */
 typedef enum tyn__blend { TYN__BLEND_NONE, TYN__BLEND_ADD, TYN__BLEND_COMPOSITE } tyn__blend;
-typedef enum { TYN__STENCIL_OFF, TYN__STENCIL_COUNT, TYN__STENCIL_EQUAL, TYN__STENCIL_MARK } tyn__stencil;
+typedef enum { TYN__STENCIL_OFF, TYN__STENCIL_COUNT, TYN__STENCIL_EQUAL, TYN__STENCIL_MARK, TYN__STENCIL_NOT_EQUAL } tyn__stencil;
 typedef struct tyn__gl_pass_state {
     bool depth_test;            /* with GL_LESS, or GL_LEQUAL if depth_lequal */
     bool depth_lequal;
@@ -499,6 +499,8 @@ typedef struct tyn__gl_light_flags {
     int index;                  /* the light's index in the frame (its per-light tables) */
     bool outside;               /* the light is outside the medium's bounds */
     bool stencil;               /* the shadows counted in the stencil buffer (no list) */
+    bool in_shadow;             /* with stencil: only where the count is not 0, the surfaces
+                                 * unlit (the occluded ISS's gather there: their ISS alone) */
     int eye_count;              /* the light's volumes containing the eye */
     tyn__gl_reach reach;        /* its reach this frame (docs/light-reach.md); radius INFINITY: none */
     bool map;                   /* --shadows map: its in-scattering drawn by its lit region's mesh

@@ -230,7 +230,7 @@ static const tyn__gl_program *use_variant(tyn__gl_light_pass *p, tyn__gl_frame *
     }
     tyn__gl_type_of(light)->bind(p, g, key, flags->index, light); /* the type's tables (tyn__gl_light_tables) and uniforms */
     if (g->loc[TYN__U_EYE_COUNT] >= 0) tyn__gl_set_1i(g, TYN__U_EYE_COUNT, flags->eye_count);
-    if (g->loc[TYN__U_DIRECT] >= 0) tyn__gl_set_1f(g, TYN__U_DIRECT, flags->direct ? 1.0f : 0.0f);
+    if (g->loc[TYN__U_DIRECT] >= 0) tyn__gl_set_1f(g, TYN__U_DIRECT, flags->in_shadow ? -1.0f : flags->direct ? 1.0f : 0.0f);
     if (g->loc[TYN__U_REACH] >= 0) tyn__gl_set_1f(g, TYN__U_REACH, flags->reach.radius);
     if (g->loc[TYN__U_PROBE] >= 0) tyn__gl_set_1i(g, TYN__U_PROBE, flags->probe);
     if (g->loc[TYN__U_MAP_LAYER] >= 0) tyn__gl_set_1i(g, TYN__U_MAP_LAYER, flags->index);
@@ -252,8 +252,8 @@ bool tyn__gl_light_draw(tyn__gl_light_pass *p, tyn__gl_frame *f, const tyn_light
     static const GLenum color[1] = {GL_COLOR_ATTACHMENT0};
     glDrawBuffers(1, color);
     tyn__gl_pass_state st = state;
-    if (flags.stencil && flags.shadows) { /* lit where the count, the eye's included, is 0 */
-        st.stencil = TYN__STENCIL_EQUAL;
+    if (flags.stencil && (flags.shadows || flags.in_shadow)) { /* lit where the count, the eye's included, is 0 */
+        st.stencil = flags.in_shadow ? TYN__STENCIL_NOT_EQUAL : TYN__STENCIL_EQUAL;
         st.stencil_ref = (256 - flags.eye_count % 256) % 256;
     }
     if (f->refine) { /* only the pixels to refine */

@@ -222,7 +222,10 @@ void tyn__gl_apply(tyn__gl_pass_state *cache, const tyn__gl_pass_state *want)
             glStencilFunc(GL_ALWAYS, want->stencil_ref & 0xff, 0xff);
             glStencilOp(GL_KEEP, GL_KEEP, GL_REPLACE);
         } else {
-            glStencilFunc(want->stencil == TYN__STENCIL_EQUAL ? GL_EQUAL : GL_ALWAYS, want->stencil_ref & 0xff, 0xff);
+            glStencilFunc(want->stencil == TYN__STENCIL_EQUAL       ? GL_EQUAL
+                          : want->stencil == TYN__STENCIL_NOT_EQUAL ? GL_NOTEQUAL
+                                                                    : GL_ALWAYS,
+                          want->stencil_ref & 0xff, 0xff);
             glStencilOp(GL_KEEP, GL_KEEP, GL_KEEP);
         }
     }

@@ -348,13 +348,13 @@ void main()
         bool lit = ndl > 0.0 && (at_d == 0 || !kShadows); /* the light reaches the surface */
         if (lit) {
             float spec = rdl > 0.0 ? (dif.a + 1.0) / (2.0 * PI_F) * pow(rdl, dif.a) : 0.0;
-            S += uDirect * fall * uLightI * inv_l2 * exp(-ext * lpath) * (dif.rgb / PI_F * ndl + spc * spec);
+            S += max(uDirect, 0.0) * fall * uLightI * inv_l2 * exp(-ext * lpath) * (dif.rgb / PI_F * ndl + spc * spec);
         }
 #if TYN_LIGHT_ISS
 #if TYN_LIGHT_OCCLUDED
         /* scaled by what the walls and the shadows leave of it (light_occluded.glsl) */
         if (kMedium && kIss)
-            S += deficit_ratio(ip, d, nrm, dif.rgb, spc, lit && fall > 0.0 ? 1.0 : 0.0) *
+            S += deficit_ratio(ip, d, nrm, dif.rgb, spc, lit && fall > 0.0 && uDirect >= 0.0 ? 1.0 : 0.0) *
                  light_iss(P, nrm, R, ld, l, ndl, rdl, dif, spc4, ext, lpath);
 #else
         if (kMedium && kIss) S += light_iss(P, nrm, R, ld, l, ndl, rdl, dif, spc4, ext, lpath);

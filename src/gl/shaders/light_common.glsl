@@ -38,7 +38,8 @@ const bool kSurfaceTerms = TYN_LIGHT_SURFACE != 0; // the surfaces' terms (off: 
 const bool kAlone = TYN_LIGHT_ALONE != 0;          // the surfaces' light as it leaves them: no
                                                    // in-scattering, no attenuation towards the eye
                                                    // (a downsampled medium's full-resolution half)
-uniform float uDirect;     // 1: the surfaces' direct light; 0: their ISS alone (the caller's surfaces, composite_view)
+uniform float uDirect;     // 1: the surfaces' direct light; 0: their ISS alone (the caller's surfaces, composite_view);
+                           // -1: their ISS alone, the light known not to reach them (the stencil's shadow)
 const bool kSortedOrder = TYN_LIGHT_SORTED != 0;   // --shadows sorted
 const bool kTable = TYN_LIGHT_TABLE != 0;          // the stretches from this light's table
 const bool kMap = TYN_LIGHT_MAP != 0;              // --shadows map: the surfaces' shadows from the
