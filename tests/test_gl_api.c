@@ -574,6 +574,38 @@ static void a_suns_lit_volume_is_what_it_lights_of_the_box(void **state)
     tyn_scene_release(&s);
 }
 
+/* Claim: the lit volume follows its sun's map even where the map was drawn anew while
+ * nothing read the volume: with --shadows map the maps are drawn whatever the ISS, so a
+ * sun that turned straight down while the ISS was the paper's has, once it is occluded
+ * again, the volume of its new direction (16 m^3), not the old one's (22.6) */
+static void a_suns_lit_volume_follows_a_turn_made_while_unread(void **state)
+{
+    tyn_scene s;
+    tyn_test_load_scene("gl-sun-lit-volume", &s);
+    tyn_error err;
+    tyn_renderer_desc d = {.mode = TYN_MODE_FULL, .iss = TYN_ISS_OCCLUDED, .shadows = TYN_SHADOWS_MAP};
+    tyn_renderer *r = tyn_renderer_create(&s, &d, &err);
+    if (!r) fail_msg("%s", err.msg);
+    tyn_image img;
+    draw(r, &img);
+    tyn_image_release(&img);
+    tyn_renderer_set_iss(r, TYN_ISS_UNOCCLUDED);
+    tyn_light l = *tyn_renderer_light(r, 0);
+    l.direction[0] = 0.0f;
+    l.direction[1] = -1.0f;
+    if (!tyn_renderer_set_light(r, 0, &l, &err)) fail_msg("%s", err.msg);
+    draw(r, &img); /* the map drawn for the new direction, the volume not read */
+    tyn_image_release(&img);
+    tyn_renderer_set_iss(r, TYN_ISS_OCCLUDED);
+    draw(r, &img);
+    tyn_image_release(&img);
+    double down = lit_volume(r, 0);
+    print_message("sun's lit volume after a turn made while unread: %.4f m^3 (16 exactly)\n", down);
+    assert_true(fabs(down - 16.0) < 0.005 * 16.0);
+    tyn_renderer_destroy(r);
+    tyn_scene_release(&s);
+}
+
 static void the_callers_debug_callback_is_kept(void **state)
 {
     caller_log log = {0};
@@ -1251,6 +1283,7 @@ int main(void)
         cmocka_unit_test(the_iss_grids_compute_pass_is_the_c_codes),
         cmocka_unit_test(occluded_iss_probes_are_kept_across_sizes),
         cmocka_unit_test(a_suns_lit_volume_is_what_it_lights_of_the_box),
+        cmocka_unit_test(a_suns_lit_volume_follows_a_turn_made_while_unread),
         cmocka_unit_test(the_callers_debug_callback_is_kept),
         cmocka_unit_test(gl_errors_are_counted_per_renderer_and_per_call),
         cmocka_unit_test(a_callers_state_changes_nothing_and_comes_back),

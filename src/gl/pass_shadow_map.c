@@ -109,7 +109,7 @@ static void sun_maps(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size, bool lit_
     glBindFramebuffer(GL_FRAMEBUFFER, mp->fbo_sun);
     glViewport(0, 0, size, size);
     tyn__gl_apply(&f->state, &state);
-    bool drawn = false, made = false;
+    bool made = false;
     for (int li = 0; li < nl; li++) {
         const tyn_light *l = &f->lights[li];
         struct tyn__gl_map_sun *sn = &mp->suns[li];
@@ -122,9 +122,8 @@ static void sun_maps(tyn__gl_map_pass *mp, tyn__gl_frame *f, int size, bool lit_
         glClearBufferfv(GL_DEPTH, 0, (const float[]){1.0f});
         tyn__gl_set_mat4(&mp->smap_ortho, TYN__U_VIEW_PROJ, sn->vp);
         tyn__gl_frame_draw_objects(f, &mp->smap_ortho, true);
-        drawn = true;
     }
-    for (int li = 0; li < nl && lit_volume && (drawn || lit_all); li++) {
+    for (int li = 0; li < nl && lit_volume; li++) { /* those whose map is newer than their volume */
         const tyn_light *l = &f->lights[li];
         if (!tyn__gl_type_of(l)->at_infinity || (!lit_all && mp->suns[li].lit_stamp == mp->cubes.stamp[li])) continue;
         lit_volume_of(mp, li, size);
