@@ -454,7 +454,6 @@ static void clip_of(const tyn__gl_frame *f, const float p[3], float clip[4])
 /* the target's pixels that the sphere (c, radius) can cover: its bounding box's corners
  * projected, widened by a pixel; none when the box lies behind the eye (no view ray, all
  * starting at the eye, meets it), the whole target when it straddles the eye's plane */
-
 static void reach_rect(const tyn__gl_frame *f, const float c[3], float radius, int rect[4])
 {
     float lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};

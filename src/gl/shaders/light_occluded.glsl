@@ -17,6 +17,21 @@ const int DEFICIT_STRETCHES = 8; // visibility samples along each ray's lit part
 const int POINT_SAMPLES = 4;     // a sun's points in its lit volume per probe, joined to it
 const int LOBE_DIRS = 8;         // backward rays per probe in a Phong lobe (a specular surface's)
 
+/* the lower hemisphere's fold of the octahedral map, its own inverse */
+vec2 octahedral_fold(vec2 p) { return (1.0 - abs(p.yx)) * vec2(p.x >= 0.0 ? 1.0 : -1.0, p.y >= 0.0 ? 1.0 : -1.0); }
+/* a unit vector's octahedral coordinates in [-1, 1]^2 (a probe's normal in two floats), and back */
+vec2 octahedral(vec3 n)
+{
+    vec2 p = n.xy / (abs(n.x) + abs(n.y) + abs(n.z));
+    return n.z >= 0.0 ? p : octahedral_fold(p);
+}
+vec3 from_octahedral(vec2 p)
+{
+    vec3 n = vec3(p, 1.0 - abs(p.x) - abs(p.y));
+    if (n.z < 0.0) n.xy = octahedral_fold(n.xy);
+    return normalize(n);
+}
+
 #if TYN_LIGHT_DEFICIT
 layout(std430, binding = 9) readonly buffer OccNodes { vec4 occ_node[]; }; // the meshes' hierarchies, 2 per node
 layout(std430, binding = 10) readonly buffer OccTris { vec4 occ_tri[]; };  // their triangles, 3 per triangle
@@ -203,12 +218,19 @@ vec3 sun_lit_point(vec2 xi, vec3 xj)
 }
 #endif
 
-/* a unit vector's octahedral coordinates in [-1, 1]^2 (the probe's normal in two floats) */
-vec2 octahedral(vec3 n)
+#if TYN_LIGHT_SUN
+/* the density of a sun's Lambert rays at w: the cosine's about n, with two also half the
+ * rays by the Henyey-Greenstein density of mean cosine g about the sun (main) */
+float sun_ray_density(vec3 w, vec3 n, float g, bool two)
 {
-    vec2 p = n.xy / (abs(n.x) + abs(n.y) + abs(n.z));
-    return n.z >= 0.0 ? p : (1.0 - abs(p.yx)) * vec2(p.x >= 0.0 ? 1.0 : -1.0, p.y >= 0.0 ? 1.0 : -1.0);
+    float pcos = max(dot(w, n), 0.0) / PI_F, dh = 1.0 + g * g - 2.0 * g * dot(w, uLightPos);
+    return two ? 0.5 * pcos + 0.5 * (1.0 - g * g) / (4.0 * PI_F * dh * sqrt(dh)) : pcos;
 }
+#endif
+
+/* the Phong lobe's density (r + 1) / (2 pi) cos^r at the cosine c to the mirror direction:
+ * its rays' and its integrand's */
+float lobe_density(float c, float r) { return (r + 1.0) / (2.0 * PI_F) * pow(max(c, 0.0), r); }
 
 /* a hash of three integers in [0, 1) (the probes' jitter: fixed, so a frame is the same twice) */
 float hash3(uvec3 v)
@@ -368,12 +390,7 @@ void main()
             float ct = sqrt(1.0 - s1), st = sqrt(s1);
             w = ct * z + st * (cos(phi) * ax + sin(phi) * bx);
         }
-        weight = 1.0; /* cos / pi over the density cos / pi */
-        if (two) {
-            float pcos = max(dot(w, n), 0.0) / PI_F, dh = 1.0 + g * g - 2.0 * g * dot(w, uLightPos);
-            float ph = (1.0 - g * g) / (4.0 * PI_F * dh * sqrt(dh));
-            weight = pcos / (0.5 * pcos + 0.5 * ph);
-        }
+        weight = max(dot(w, n), 0.0) / (PI_F * sun_ray_density(w, n, g, two)); /* (cos / pi) / density */
 #else
         float psi = PI_F * (1.0 - sqrt(1.0 - s1)), sp = sin(psi);
         w = cos(psi) * z + sp * (cos(phi) * ax + sin(phi) * bx);
@@ -382,7 +399,7 @@ void main()
         if (dot(w, n) > 0.0) {
             float mis = 0.0;
 #if TYN_LIGHT_SUN
-            mis = points > 0 ? float(points) * PI_F * weight / (vol * float(DEFICIT_DIRS) * max(dot(w, n), 1e-12)) : 0.0;
+            mis = points > 0 ? float(points) / (vol * float(DEFICIT_DIRS) * sun_ray_density(w, n, g, two)) : 0.0;
 #endif
             ray_arriving(P, w, mis, o1, u1);
             occ += weight * o1;
@@ -394,7 +411,6 @@ void main()
      * rays find only where a few cross one (a room seen through a window); weighted
      * against the rays by the balance heuristic (the rays' density at the point) */
     vec3 opts = vec3(0.0), lpts = vec3(0.0); /* the Lambert term's, the lobe's */
-    vec3 face = mix(uMediumLo, uMediumHi, greaterThan(uLightPos, vec3(0.0)));
     for (int k = 0; k < points && dif.r + dif.g + dif.b + spc.r + spc.g + spc.b > 0.0; k++) {
         uint s = uint(5 * k);
         vec3 X = sun_lit_point(vec2((float(q + 16 * k) + hash3(uvec3(pc, 128 + s))) / float(16 * points), hash3(uvec3(pc, 129 + s))),
@@ -408,20 +424,13 @@ void main()
         float V = deficit_visibility(X);
         if (!(V > 0.0)) continue;
         if (occluder_hit(P, w, x) < x * (1.0 - 1e-4)) continue;
-        float l = 1e30;
-        for (int i = 0; i < 3; i++) if (abs(uLightPos[i]) > 1e-12) l = min(l, (face[i] - X[i]) / uLightPos[i]);
         float t, h;
         PixelRay pr = ray_setup(P, w, t, h);
-        vec3 gx = pr.phase * exp(-uExt * (x - pr.b0 + max(l, 0.0)));
-        float pcos = c / PI_F, pw = pcos;
-        if (two) {
-            float dh = 1.0 + g * g - 2.0 * g * dot(w, uLightPos);
-            pw = 0.5 * pcos + 0.5 * (1.0 - g * g) / (4.0 * PI_F * dh * sqrt(dh));
-        }
-        float wp = float(points) * x2 / (float(points) * x2 + float(DEFICIT_DIRS) * pw * vol);
-        opts += V * pcos * gx * (vol / x2) * wp;
+        vec3 gx = pr.phase * exp(-uExt * (x - pr.b0 + medium_length(X, uLightPos, 1.0 / 0.0)));
+        float wp = float(points) * x2 / (float(points) * x2 + float(DEFICIT_DIRS) * sun_ray_density(w, n, g, two) * vol);
+        opts += V * (c / PI_F) * gx * (vol / x2) * wp;
         /* the lobe's (its rays' density is its own integrand) */
-        float fl = (dif.a + 1.0) / (2.0 * PI_F) * pow(max(dot(w, R), 0.0), dif.a);
+        float fl = lobe_density(dot(w, R), dif.a);
         lpts += V * fl * gx * (vol / x2) * (float(points) * x2 / (float(points) * x2 + float(LOBE_DIRS) * fl * vol));
     }
     if (points > 0) occ += opts * (float(DEFICIT_DIRS) / float(points));
@@ -444,7 +453,7 @@ void main()
         if (dot(w, n) > 0.0) {
             float mis = 0.0;
 #if TYN_LIGHT_SUN && TYN_LIGHT_MAP
-            mis = points > 0 ? float(points) * 2.0 * PI_F / (vol * float(LOBE_DIRS) * (dif.a + 1.0) * pow(max(ca, 1e-30), dif.a)) : 0.0;
+            mis = points > 0 ? float(points) / (vol * float(LOBE_DIRS) * max(lobe_density(ca, dif.a), 1e-30)) : 0.0;
 #endif
             ray_arriving(P, w, mis, o1, u1);
             occ += o1;
@@ -486,9 +495,7 @@ vec3 deficit_ratio(ivec2 ip, float d, vec3 n, vec3 rho_d, vec3 rho_s, float lit)
             vec4 lo = texelFetch(uLobeOcc, pc, 0), lw = texelFetch(uLobeUn, pc, 0);
             /* the probe's point (v.a its distance, 0 where it saw no surface) and normal */
             vec3 Pp = uCamPos + v.a * view_ray(vec2(min(pc * uProbe + uProbe / 2, full - 1)) + 0.5);
-            vec3 npn = vec3(lo.a, lw.a, 1.0 - abs(lo.a) - abs(lw.a));
-            if (npn.z < 0.0) npn.xy = (1.0 - abs(npn.yx)) * vec2(npn.x >= 0.0 ? 1.0 : -1.0, npn.y >= 0.0 ? 1.0 : -1.0);
-            float plane = abs(dot(n, Pp - P)) / (0.01 * d + 1e-6), cn = max(dot(n, normalize(npn)), 0.0);
+            float plane = abs(dot(n, Pp - P)) / (0.01 * d + 1e-6), cn = max(dot(n, from_octahedral(vec2(lo.a, lw.a))), 0.0);
             float wl = (abs(lu.a - lit) > 0.5 ? 0.1 : 1.0) * bw.x * bw.y;
             float c4 = cn * cn * cn * cn, wt = v.a > 0.0 ? wl * exp(-4.0 * plane * plane) * c4 * c4 * c4 * c4 : 0.0;
             occ += wt * (rho_d * v.rgb + rho_s * lo.rgb);
