@@ -544,6 +544,27 @@ static double lit_volume(const tyn_renderer *r, int li)
     return v;
 }
 
+/* r's first light's lit volume within 0.5 % of want m^3 */
+static void expect_lit_volume(const tyn_renderer *r, double want, const char *when)
+{
+    double v = lit_volume(r, 0);
+    print_message("sun's lit volume, %s: %.4f m^3 (%g exactly)\n", when, v, want);
+    assert_true(fabs(v - want) < 0.005 * want);
+}
+
+/* r's light 0, a sun, turned straight down, and a frame drawn */
+static void sun_down_and_draw(tyn_renderer *r)
+{
+    tyn_error err;
+    tyn_light l = *tyn_renderer_light(r, 0);
+    l.direction[0] = 0.0f;
+    l.direction[1] = -1.0f;
+    if (!tyn_renderer_set_light(r, 0, &l, &err)) fail_msg("%s", err.msg);
+    tyn_image img;
+    draw(r, &img);
+    tyn_image_release(&img);
+}
+
 /* Claim: the occluded ISS's points for a sun are drawn over the volume it lights inside
  * the box, the box less the shadow of a slab above it: its lit lengths add up to that
  * volume within 0.5 %, slanting (22.6 m^3) and again once the sun has turned straight
@@ -552,24 +573,14 @@ static void a_suns_lit_volume_is_what_it_lights_of_the_box(void **state)
 {
     tyn_scene s;
     tyn_test_load_scene("gl-sun-lit-volume", &s);
-    tyn_error err;
     tyn_renderer *r = make_mode(&s, TYN_MODE_FULL_OCCLUDED);
     tyn_image img;
     draw(r, &img);
     tyn_image_release(&img);
     /* lit where x > -0.75 (2.1 - y): 4 * int_0^2 (2 + 0.75 (2.1 - y)) dy */
-    double slanted = lit_volume(r, 0);
-    print_message("sun's lit volume, slanting: %.4f m^3 (22.6 exactly)\n", slanted);
-    assert_true(fabs(slanted - 22.6) < 0.005 * 22.6);
-    tyn_light l = *tyn_renderer_light(r, 0);
-    l.direction[0] = 0.0f;
-    l.direction[1] = -1.0f;
-    if (!tyn_renderer_set_light(r, 0, &l, &err)) fail_msg("%s", err.msg);
-    draw(r, &img);
-    tyn_image_release(&img);
-    double down = lit_volume(r, 0);
-    print_message("sun's lit volume, straight down: %.4f m^3 (16 exactly)\n", down);
-    assert_true(fabs(down - 16.0) < 0.005 * 16.0);
+    expect_lit_volume(r, 22.6, "slanting");
+    sun_down_and_draw(r);
+    expect_lit_volume(r, 16.0, "straight down");
     tyn_renderer_destroy(r);
     tyn_scene_release(&s);
 }
@@ -590,18 +601,11 @@ static void a_suns_lit_volume_follows_a_turn_made_while_unread(void **state)
     draw(r, &img);
     tyn_image_release(&img);
     tyn_renderer_set_iss(r, TYN_ISS_UNOCCLUDED);
-    tyn_light l = *tyn_renderer_light(r, 0);
-    l.direction[0] = 0.0f;
-    l.direction[1] = -1.0f;
-    if (!tyn_renderer_set_light(r, 0, &l, &err)) fail_msg("%s", err.msg);
-    draw(r, &img); /* the map drawn for the new direction, the volume not read */
-    tyn_image_release(&img);
+    sun_down_and_draw(r); /* the map drawn for the new direction, the volume not read */
     tyn_renderer_set_iss(r, TYN_ISS_OCCLUDED);
     draw(r, &img);
     tyn_image_release(&img);
-    double down = lit_volume(r, 0);
-    print_message("sun's lit volume after a turn made while unread: %.4f m^3 (16 exactly)\n", down);
-    assert_true(fabs(down - 16.0) < 0.005 * 16.0);
+    expect_lit_volume(r, 16.0, "after a turn made while unread");
     tyn_renderer_destroy(r);
     tyn_scene_release(&s);
 }
